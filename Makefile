@@ -1,0 +1,167 @@
+# dmc - Makefile. `make help` lists the targets.
+#
+#   make BUILD=debug      debug flavour (-O0 -g), default BUILD=release (-O2)
+#   make SANITIZE=1       build with AddressSanitizer and UBSan
+#   make V=1              show the full commands
+
+BUILD    ?= release
+SANITIZE ?= 0
+PREFIX   ?= /usr/local
+DESTDIR  ?=
+CC       ?= cc
+AR       ?= ar
+
+ifeq ($(V),1)
+  Q :=
+else
+  Q := @
+endif
+
+OUT := build/$(BUILD)$(if $(filter 1,$(SANITIZE)),-san)
+
+# Determinism: no FMA contraction and no fast-math, so that the same input
+# gives the same bits on every compiler and on WebAssembly.
+WARN     := -Wall -Wextra -Wpedantic -Werror
+CSTD     := -std=c99 -D_POSIX_C_SOURCE=200809L
+FPFLAGS  := -ffp-contract=off -fno-fast-math
+ifeq ($(BUILD),debug)
+  OPT := -O0 -g
+else ifeq ($(BUILD),release)
+  OPT := -O2 -DNDEBUG
+else
+  $(error BUILD must be release or debug, not '$(BUILD)')
+endif
+ifeq ($(SANITIZE),1)
+  OPT += -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all
+  SANLDFLAGS := -fsanitize=address,undefined
+endif
+ALL_CFLAGS  := $(CSTD) $(WARN) $(FPFLAGS) $(OPT) -fPIC -Iinclude $(CFLAGS)
+ALL_LDFLAGS := $(SANLDFLAGS) $(LDFLAGS)
+LIBS        := -lm -lpthread
+
+VERSION := 0.1.0
+
+# Library sources, one file per concern (see docs/ARCHITECTURE.md).
+LIB_SRC := c/common.c c/animation.c c/io_file.c c/io_pc2.c c/io_mdd.c c/io_obj.c \
+           c/metric.c c/diameter.c
+CLI_COMMON := c/cli/cliutil.c
+CLIS := dmcmetric
+
+LIB_OBJ := $(LIB_SRC:%.c=$(OUT)/obj/%.o)
+CLI_BIN := $(CLIS:%=$(OUT)/bin/%)
+
+UNIT_TESTS := $(patsubst tests/unit/%.c,$(OUT)/tests/%,$(wildcard tests/unit/test_*.c))
+BENCH_BIN  := $(OUT)/bench/bench_metric
+
+# Debian packages the project builds and tests with (README: "Dependencies").
+DEB_PACKAGES := build-essential pkg-config libcmocka-dev libsuitesparse-dev liblapack-dev \
+                libopenblas-dev libtinygltf-dev nlohmann-json3-dev libstb-dev clang \
+                emscripten nodejs
+
+.SECONDARY:
+
+.PHONY: all lib cli test unit-tests bench demo deps install uninstall clean help
+
+## all: static and shared libdmc and the command-line tools
+all: lib cli
+
+## lib: build/$(BUILD)/lib/libdmc.a and libdmc.so
+lib: $(OUT)/lib/libdmc.a $(OUT)/lib/libdmc.so
+
+## cli: dmcmetric (and, as they land, dmcenc and dmcdec)
+cli: $(CLI_BIN)
+
+$(OUT)/obj/%.o: %.c include/dmc.h c/internal.h c/io.h
+	@mkdir -p $(dir $@)
+	@$(if $(Q),echo "  CC      $<")
+	$(Q)$(CC) $(ALL_CFLAGS) -c $< -o $@
+
+$(OUT)/lib/libdmc.a: $(LIB_OBJ)
+	@mkdir -p $(dir $@)
+	@$(if $(Q),echo "  AR      $@")
+	$(Q)rm -f $@ && $(AR) rcs $@ $^
+
+$(OUT)/lib/libdmc.so: $(LIB_OBJ)
+	@mkdir -p $(dir $@)
+	@$(if $(Q),echo "  LD      $@")
+	$(Q)$(CC) -shared -Wl,-soname,libdmc.so.0 $(ALL_LDFLAGS) -o $@ $^ $(LIBS)
+
+$(OUT)/bin/%: $(OUT)/obj/c/cli/%.o $(CLI_COMMON:%.c=$(OUT)/obj/%.o) $(OUT)/lib/libdmc.a
+	@mkdir -p $(dir $@)
+	@$(if $(Q),echo "  LD      $@")
+	$(Q)$(CC) $(ALL_LDFLAGS) -o $@ $^ $(LIBS)
+
+$(OUT)/obj/c/cli/%.o: c/cli/%.c include/dmc.h c/cli/cliutil.h
+	@mkdir -p $(dir $@)
+	@$(if $(Q),echo "  CC      $<")
+	$(Q)$(CC) $(ALL_CFLAGS) -Ic/cli -c $< -o $@
+
+$(OUT)/tests/%: tests/unit/%.c tests/unit/testutil.h $(OUT)/lib/libdmc.a
+	@mkdir -p $(dir $@)
+	@$(if $(Q),echo "  CC      $<")
+	$(Q)$(CC) $(ALL_CFLAGS) -Ic -Itests/unit $(ALL_LDFLAGS) -o $@ $< $(OUT)/lib/libdmc.a -lcmocka $(LIBS)
+
+$(OUT)/tests/distort: tests/tools/distort.c $(OUT)/lib/libdmc.a
+	@mkdir -p $(dir $@)
+	@$(if $(Q),echo "  CC      $<")
+	$(Q)$(CC) $(ALL_CFLAGS) $(ALL_LDFLAGS) -o $@ $< $(OUT)/lib/libdmc.a $(LIBS)
+
+$(OUT)/bench/%: tests/bench/%.c $(OUT)/lib/libdmc.a
+	@mkdir -p $(dir $@)
+	@$(if $(Q),echo "  CC      $<")
+	$(Q)$(CC) $(ALL_CFLAGS) -Ic $(ALL_LDFLAGS) -o $@ $< $(OUT)/lib/libdmc.a $(LIBS)
+
+## test: install missing dependencies, build, run every test; ends with "N passed, N failed"
+test: deps
+	$(Q)$(MAKE) --no-print-directory unit-tests
+	$(Q)OUT=$(OUT) sh tests/run.sh
+
+unit-tests: all $(UNIT_TESTS) $(OUT)/tests/distort
+
+## bench: speed figures (metric on pdance, diameter on a 100k-vertex mesh); needs ../shared/data
+bench: all $(BENCH_BIN)
+	$(Q)$(BENCH_BIN) $(BENCH_ARGS)
+
+## demo: measure a coarsely quantised copy of a shared sequence (the web player demo comes with the codec)
+demo: deps
+	$(Q)$(MAKE) --no-print-directory all $(OUT)/tests/distort
+	$(Q)OUT=$(OUT) sh examples/demo.sh $(INPUT)
+
+## deps: install missing Debian packages (as root), else print the apt-get line and fail
+deps:
+	@missing=""; for p in $(DEB_PACKAGES); do \
+	  dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || missing="$$missing $$p"; \
+	done; \
+	if [ -z "$$missing" ]; then exit 0; fi; \
+	if [ "$$(id -u)" = 0 ]; then \
+	  echo "deps: installing$$missing"; \
+	  apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends $$missing; \
+	else \
+	  echo "deps: missing Debian packages. Run:"; \
+	  echo "  sudo apt-get update && sudo apt-get install -y --no-install-recommends$$missing"; \
+	  exit 1; \
+	fi
+
+## install: headers, libraries, tools and dmc.pc under $(DESTDIR)$(PREFIX)
+install: all
+	install -d $(DESTDIR)$(PREFIX)/include $(DESTDIR)$(PREFIX)/lib/pkgconfig $(DESTDIR)$(PREFIX)/bin
+	install -m 644 include/dmc.h $(DESTDIR)$(PREFIX)/include/dmc.h
+	install -m 644 $(OUT)/lib/libdmc.a $(DESTDIR)$(PREFIX)/lib/libdmc.a
+	install -m 755 $(OUT)/lib/libdmc.so $(DESTDIR)$(PREFIX)/lib/libdmc.so.$(VERSION)
+	ln -sf libdmc.so.$(VERSION) $(DESTDIR)$(PREFIX)/lib/libdmc.so.0
+	ln -sf libdmc.so.0 $(DESTDIR)$(PREFIX)/lib/libdmc.so
+	install -m 755 $(CLI_BIN) $(DESTDIR)$(PREFIX)/bin/
+	sed -e 's|@PREFIX@|$(PREFIX)|' -e 's|@VERSION@|$(VERSION)|' dmc.pc.in > $(DESTDIR)$(PREFIX)/lib/pkgconfig/dmc.pc
+
+uninstall:
+	rm -f $(DESTDIR)$(PREFIX)/include/dmc.h $(DESTDIR)$(PREFIX)/lib/libdmc.* \
+	      $(DESTDIR)$(PREFIX)/lib/pkgconfig/dmc.pc $(CLIS:%=$(DESTDIR)$(PREFIX)/bin/%)
+
+## clean: remove build/
+clean:
+	rm -rf build
+
+## help: this list
+help:
+	@echo "dmc - make targets (BUILD=release|debug, SANITIZE=1, V=1, PREFIX=, DESTDIR=):"
+	@sed -n 's/^## \([a-z-]*\): \(.*\)/  \1\t\2/p' $(MAKEFILE_LIST) | expand -t 12

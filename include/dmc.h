@@ -1,0 +1,302 @@
+/*
+ * dmc.h - the public interface of libdmc, a codec for animated triangle
+ * meshes with fixed connectivity (vertex animations, point caches).
+ *
+ * This header is the contract. Conventions that hold for every function:
+ *
+ * - Errors: functions return a dmc_status. DMC_OK (0) is success; anything
+ *   else is an error, and dmc_status_string() names it. Functions that take a
+ *   `dmc_error *err` also write a sentence there saying what was wrong with
+ *   the input (which file, which field, which value). `err` may be NULL.
+ *   On error, output handles are set to NULL and nothing is leaked.
+ * - Memory: every object is created with an optional dmc_allocator (NULL means
+ *   malloc/free). The allocator is used for all memory the object owns and
+ *   must stay valid until the object is destroyed. There is no global state.
+ * - Ownership: pointers returned by accessors are borrowed from the object and
+ *   valid until it is destroyed or modified. Input arrays are copied unless a
+ *   function says otherwise.
+ * - Thread safety: distinct objects may be used from distinct threads at the
+ *   same time. One object must not be used by two threads at once unless its
+ *   function says it is read-only (`const`).
+ * - Units: positions are in the animation's own units; the metrics are
+ *   dimensionless (relative to edge lengths or to the diameter D).
+ * - Layout: positions are frame-major: frame f, vertex v, axis a lives at
+ *   index (f * vertex_count + v) * 3 + a. Triangles are three 0-based vertex
+ *   indices each, counter-clockwise as given by the input.
+ */
+#ifndef DMC_H
+#define DMC_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define DMC_VERSION_MAJOR 0
+#define DMC_VERSION_MINOR 1
+#define DMC_VERSION_PATCH 0
+
+/* ------------------------------------------------------------------------ */
+/* Status and errors                                                        */
+/* ------------------------------------------------------------------------ */
+
+typedef enum dmc_status {
+    DMC_OK = 0,
+    DMC_ERROR_INVALID_ARGUMENT = 1, /* a caller error: NULL pointer, bad parameter */
+    DMC_ERROR_OUT_OF_MEMORY = 2,    /* the allocator returned NULL */
+    DMC_ERROR_IO = 3,               /* a file could not be opened, read or written */
+    DMC_ERROR_FORMAT = 4,           /* input bytes are not a valid file of their format */
+    DMC_ERROR_TRUNCATED = 5,        /* input ends before its header says it does */
+    DMC_ERROR_BAD_DATA = 6,         /* well-formed input with unusable values (NaN, ...) */
+    DMC_ERROR_MISMATCH = 7,         /* two inputs disagree (vertex counts, ...) */
+    DMC_ERROR_TOO_LARGE = 8,        /* sizes that overflow or exceed the limits */
+    DMC_ERROR_UNSUPPORTED = 9       /* valid but not supported (format version, ...) */
+} dmc_status;
+
+/* Returns a constant, static, English name of the status, e.g.
+ * "DMC_ERROR_FORMAT". Never NULL; unknown values give "DMC_ERROR_UNKNOWN".
+ * Thread-safe. */
+const char *dmc_status_string(dmc_status status);
+
+/* A status with the message that explains it. Zero-initialise before use
+ * (`dmc_error e = {0};`); functions overwrite it on error and leave it alone
+ * on success. The message is NUL-terminated UTF-8, at most 511 bytes. */
+typedef struct dmc_error {
+    dmc_status status;
+    char message[512];
+} dmc_error;
+
+/* ------------------------------------------------------------------------ */
+/* Allocator                                                                */
+/* ------------------------------------------------------------------------ */
+
+/* A caller-provided allocator. `alloc` returns size bytes aligned for any
+ * type, or NULL on failure (which every function turns into
+ * DMC_ERROR_OUT_OF_MEMORY). `free` accepts NULL. `opaque` is passed back
+ * unchanged. Both functions must be callable from any thread that uses an
+ * object made with this allocator. */
+typedef struct dmc_allocator {
+    void *(*alloc)(void *opaque, size_t size);
+    void (*free)(void *opaque, void *ptr);
+    void *opaque;
+} dmc_allocator;
+
+/* ------------------------------------------------------------------------ */
+/* Animations: positions of V vertices over F frames, plus triangles        */
+/* ------------------------------------------------------------------------ */
+
+typedef struct dmc_animation dmc_animation;
+
+/* Limits accepted by every reader and by dmc_animation_create. Inputs beyond
+ * them are refused with DMC_ERROR_TOO_LARGE before anything is allocated. */
+#define DMC_MAX_VERTICES  (1u << 26)  /* 67 million */
+#define DMC_MAX_FRAMES    (1u << 24)
+#define DMC_MAX_TRIANGLES (1u << 27)
+#define DMC_MAX_POSITIONS ((uint64_t)1 << 32) /* V * F, i.e. 48 GiB of floats */
+
+/* Timing metadata, carried from the input format to the output. */
+typedef struct dmc_timing {
+    double fps;          /* playback rate in frames per second; > 0 */
+    double start_frame;  /* PC2 "start frame" (frames); 0 when unknown */
+    double sampling;     /* PC2 "sampling": frames between samples; 1 when unknown */
+} dmc_timing;
+
+/* Creates an animation of vertex_count vertices and frame_count frames with
+ * all positions zero, no triangles, and timing {30, 0, 1}.
+ * Errors: DMC_ERROR_INVALID_ARGUMENT (out is NULL, a count is 0),
+ * DMC_ERROR_TOO_LARGE (beyond the DMC_MAX_* limits), DMC_ERROR_OUT_OF_MEMORY. */
+dmc_status dmc_animation_create(uint32_t vertex_count, uint32_t frame_count,
+                                const dmc_allocator *allocator,
+                                dmc_animation **out, dmc_error *err);
+
+/* Destroys the animation and everything it owns. Accepts NULL. */
+void dmc_animation_destroy(dmc_animation *animation);
+
+uint32_t dmc_animation_vertex_count(const dmc_animation *animation);
+uint32_t dmc_animation_frame_count(const dmc_animation *animation);
+uint32_t dmc_animation_triangle_count(const dmc_animation *animation);
+
+/* Positions, frame-major (see the layout note at the top), owned by the
+ * animation; vertex_count * frame_count * 3 floats. */
+float *dmc_animation_positions(dmc_animation *animation);
+const float *dmc_animation_positions_const(const dmc_animation *animation);
+
+/* Triangles, triangle_count * 3 indices, owned by the animation; NULL when
+ * the animation has none. */
+const uint32_t *dmc_animation_triangles(const dmc_animation *animation);
+
+/* Copies triangle_count triangles in. Every index must be < vertex_count.
+ * Errors: DMC_ERROR_INVALID_ARGUMENT, DMC_ERROR_BAD_DATA (index out of range,
+ * named in the message), DMC_ERROR_TOO_LARGE, DMC_ERROR_OUT_OF_MEMORY. On
+ * error the animation's triangles are unchanged. triangle_count 0 removes
+ * them. */
+dmc_status dmc_animation_set_triangles(dmc_animation *animation,
+                                       const uint32_t *triangles,
+                                       uint32_t triangle_count, dmc_error *err);
+
+dmc_timing dmc_animation_timing(const dmc_animation *animation);
+/* Errors: DMC_ERROR_INVALID_ARGUMENT when fps <= 0, sampling <= 0 or a field
+ * is not finite. */
+dmc_status dmc_animation_set_timing(dmc_animation *animation, dmc_timing timing,
+                                    dmc_error *err);
+
+/* Checks that every position is finite. Returns DMC_ERROR_BAD_DATA naming the
+ * first bad frame, vertex and axis otherwise. Read-only. */
+dmc_status dmc_animation_check_finite(const dmc_animation *animation, dmc_error *err);
+
+/* ------------------------------------------------------------------------ */
+/* Readers and writers                                                      */
+/* ------------------------------------------------------------------------ */
+
+/* File formats understood by the readers and writers.
+ * - PC2: Point Cache 2, little endian: "POINTCACHE2\0", int32 version 1,
+ *   int32 vertex count, float32 start frame, float32 sampling, int32 frame
+ *   count, then frames x vertices x 3 float32. Start frame and sampling are
+ *   kept in dmc_timing and written back.
+ * - MDD: big endian: int32 frame count, int32 vertex count, frame count
+ *   float32 times (seconds), then frames x vertices x 3 float32. A file with
+ *   exactly one frame more than its header says (Blender's exporter writes
+ *   the rest pose first) is accepted and that first frame is skipped. fps is
+ *   taken from the first two times when they increase.
+ * - OBJ: `v x y z` and `f` lines (`f 1 2 3`, `1/2/3`, `1//3`, negative
+ *   indices); polygons are split as fans from their first corner. An OBJ is
+ *   one frame; an OBJ sequence is one file per frame.
+ * Readers accept no positions that are NaN or Inf (DMC_ERROR_BAD_DATA). */
+typedef enum dmc_file_format {
+    DMC_FORMAT_UNKNOWN = 0,
+    DMC_FORMAT_PC2 = 1,
+    DMC_FORMAT_MDD = 2,
+    DMC_FORMAT_OBJ = 3,          /* one OBJ file: one frame with triangles */
+    DMC_FORMAT_OBJ_SEQUENCE = 4  /* a directory of OBJs or a printf pattern */
+} dmc_file_format;
+
+/* Guesses the format from a path: a directory or a name containing a printf
+ * conversion (%d, %04d) is an OBJ sequence, else the extension decides
+ * (.pc2, .mdd, .obj, case-insensitive). Returns DMC_FORMAT_UNKNOWN otherwise.
+ * Touches the file system only to test whether path is a directory. */
+dmc_file_format dmc_guess_format(const char *path);
+
+/* In-memory readers: parse `size` bytes at `data` (not retained). The
+ * result has no triangles except for OBJ. Every size in a header is checked
+ * against `size` before anything is allocated, so hostile input costs no
+ * more memory than its own length justifies. `name` is used in messages
+ * only (may be NULL).
+ * Errors: DMC_ERROR_FORMAT (wrong magic, unparsable line), DMC_ERROR_TRUNCATED,
+ * DMC_ERROR_BAD_DATA (NaN/Inf, zero frames or vertices, index out of range),
+ * DMC_ERROR_TOO_LARGE, DMC_ERROR_UNSUPPORTED (PC2 version other than 1),
+ * DMC_ERROR_OUT_OF_MEMORY. */
+dmc_status dmc_read_pc2_memory(const uint8_t *data, size_t size, const char *name,
+                               const dmc_allocator *allocator,
+                               dmc_animation **out, dmc_error *err);
+dmc_status dmc_read_mdd_memory(const uint8_t *data, size_t size, const char *name,
+                               const dmc_allocator *allocator,
+                               dmc_animation **out, dmc_error *err);
+dmc_status dmc_read_obj_memory(const uint8_t *data, size_t size, const char *name,
+                               const dmc_allocator *allocator,
+                               dmc_animation **out, dmc_error *err);
+
+/* Reads an animation from a file of the given format (DMC_FORMAT_UNKNOWN:
+ * guessed with dmc_guess_format). For an OBJ sequence, `path` is a
+ * directory (every *.obj in it, in numeric order of the digits in their
+ * names: 1.obj, 2.obj, ..., 10.obj) or a printf pattern such as
+ * "frame_%04d.obj" (frames from the first number that exists, 0 or 1, up to
+ * the first missing one). The faces come from the first frame; every frame
+ * must have the same vertex count. Errors as the memory readers, plus
+ * DMC_ERROR_IO; messages name the file. */
+dmc_status dmc_read_animation(const char *path, dmc_file_format format,
+                              const dmc_allocator *allocator,
+                              dmc_animation **out, dmc_error *err);
+
+/* Takes the triangles of `mesh` (typically a one-frame OBJ) into
+ * `animation`. Errors: DMC_ERROR_MISMATCH when the vertex counts differ,
+ * DMC_ERROR_BAD_DATA when mesh has no triangles, and those of
+ * dmc_animation_set_triangles. */
+dmc_status dmc_animation_take_connectivity(dmc_animation *animation,
+                                           const dmc_animation *mesh,
+                                           dmc_error *err);
+
+/* Writes the animation. PC2 and MDD carry positions and timing; OBJ writes
+ * frame 0 with triangles; an OBJ sequence writes one OBJ per frame through
+ * the printf pattern `path` (one integer conversion, frames numbered from
+ * 0). Each file is written to a temporary name beside it and renamed when
+ * complete, so a failure leaves no half-written file.
+ * Errors: DMC_ERROR_INVALID_ARGUMENT (unknown format, bad pattern),
+ * DMC_ERROR_IO, DMC_ERROR_TOO_LARGE (counts beyond the format's int32). */
+dmc_status dmc_write_animation(const char *path, dmc_file_format format,
+                               const dmc_animation *animation, dmc_error *err);
+
+/* ------------------------------------------------------------------------ */
+/* Metrics: STED, KG, vertex errors                                         */
+/* ------------------------------------------------------------------------ */
+
+/* STED parameters (docs/METRICS.md and the STED definition it cites). */
+typedef struct dmc_sted_params {
+    uint32_t width;   /* topological neighbourhood width w, >= 1; default 1 */
+    double dt;        /* temporal edge time step, > 0; default 0.0003 */
+    uint32_t window;  /* temporal window half-width ws, >= 1; default 5 */
+    double c;         /* temporal weight, >= 0; default 9.144e-05 */
+    uint32_t threads; /* worker threads, 1..64; default 1. Results do not
+                         depend on it (per-frame sums are added in order). */
+} dmc_sted_params;
+
+/* Fills the defaults above. */
+void dmc_sted_params_default(dmc_sted_params *params);
+
+typedef struct dmc_metric_result {
+    double sted;       /* sqrt(sted_spat^2 + c^2 sted_temp^2) */
+    double sted_spat;  /* mean deviation of relative edge-length change */
+    double sted_temp;  /* mean relative change of temporal edge length */
+    double kg;         /* KG error in percent */
+    double max_error;  /* largest vertex displacement / D */
+    double rms_error;  /* RMS vertex displacement / D */
+    double diameter;   /* D: exact diameter of the original's frame 0 */
+} dmc_metric_result;
+
+/* Scalar type of a positions array handed to the metric. */
+typedef enum dmc_scalar { DMC_FLOAT32 = 0, DMC_FLOAT64 = 1 } dmc_scalar;
+
+/* A metric prepared for one original animation: neighbourhoods, diameter and
+ * the original's temporal statistics are computed once, so that evaluating
+ * many distorted versions (as a rate-distortion search does) costs only the
+ * per-frame work. */
+typedef struct dmc_metric dmc_metric;
+
+/* Prepares the metric. `original` holds frame_count * vertex_count * 3
+ * values of `type`, frame-major; it is borrowed, not copied, and must stay
+ * unchanged until the metric is destroyed. `triangles` (triangle_count * 3
+ * indices) is copied into the neighbourhood structure.
+ * Errors: DMC_ERROR_INVALID_ARGUMENT (NULL, zero counts, bad parameters),
+ * DMC_ERROR_BAD_DATA (triangle index out of range, NaN/Inf in the
+ * original), DMC_ERROR_TOO_LARGE, DMC_ERROR_OUT_OF_MEMORY. */
+dmc_status dmc_metric_create(const dmc_sted_params *params, uint32_t vertex_count,
+                             uint32_t frame_count, const void *original,
+                             dmc_scalar type, const uint32_t *triangles,
+                             uint32_t triangle_count, const dmc_allocator *allocator,
+                             dmc_metric **out, dmc_error *err);
+
+void dmc_metric_destroy(dmc_metric *metric);
+
+/* Evaluates a distorted version with the same layout as the original.
+ * Errors: DMC_ERROR_INVALID_ARGUMENT, DMC_ERROR_BAD_DATA (NaN/Inf in
+ * `distorted`), DMC_ERROR_OUT_OF_MEMORY. Not safe to call on one metric from
+ * two threads at once (it reuses scratch space). */
+dmc_status dmc_metric_evaluate(dmc_metric *metric, const void *distorted,
+                               dmc_scalar type, dmc_metric_result *result,
+                               dmc_error *err);
+
+/* The exact diameter (largest distance between any two points) of
+ * point_count points (x, y, z doubles). Expected O(n log n): a k-d tree
+ * farthest-point search pruned by the best distance found so far.
+ * Returns DMC_OK and writes *diameter (0 for fewer than two points).
+ * Errors: DMC_ERROR_INVALID_ARGUMENT, DMC_ERROR_OUT_OF_MEMORY. */
+dmc_status dmc_point_diameter(const double *points, uint32_t point_count,
+                              const dmc_allocator *allocator, double *diameter,
+                              dmc_error *err);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* DMC_H */
