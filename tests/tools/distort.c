@@ -6,6 +6,8 @@
  *       cos(2.3v+0.1f), sin(0.7v-0.2f)), D the diameter of frame 0
  *   distort IN OUT --quantise BITS [--frames N]  positions rounded to a
  *       uniform grid of 2^BITS steps over the bounding box of all frames
+ *   distort IN OUT --copy [--frames N]     an unchanged copy (of the first
+ *       N frames)
  *
  * The output format follows OUT's extension. Exit 0 ok, 1 bad data, 2 usage.
  */
@@ -18,7 +20,7 @@
 
 static int usage(void)
 {
-    fputs("usage: distort IN OUT (--sine A | --quantise BITS) [--frames N]\n", stderr);
+    fputs("usage: distort IN OUT (--sine A | --quantise BITS | --copy) [--frames N]\n", stderr);
     return 2;
 }
 
@@ -41,7 +43,7 @@ int main(int argc, char **argv)
     dmc_animation *in = NULL, *out = NULL;
     dmc_error err = {0};
     double amp = 0.0;
-    int bits = 0, i;
+    int bits = 0, copy = 0, i;
     long frames = -1;
     uint32_t V, F, f, v;
 
@@ -52,12 +54,14 @@ int main(int argc, char **argv)
             amp = atof(argv[++i]);
         else if (!strcmp(argv[i], "--quantise") && i + 1 < argc)
             bits = atoi(argv[++i]);
+        else if (!strcmp(argv[i], "--copy"))
+            copy = 1;
         else if (!strcmp(argv[i], "--frames") && i + 1 < argc)
             frames = atol(argv[++i]);
         else
             return usage();
     }
-    if ((amp == 0.0) == (bits == 0) || bits < 0 || bits > 24)
+    if ((amp != 0.0) + (bits != 0) + copy != 1 || bits < 0 || bits > 24)
         return usage();
     if (dmc_read_animation(argv[1], DMC_FORMAT_UNKNOWN, NULL, &in, &err) != DMC_OK) {
         fprintf(stderr, "distort: %s\n", err.message);
@@ -78,7 +82,9 @@ int main(int argc, char **argv)
         const float *x = dmc_animation_positions_const(in);
         float *y = dmc_animation_positions(out);
         size_t n = (size_t)V * F * 3, k;
-        if (amp != 0.0) {
+        if (copy) {
+            memcpy(y, x, n * sizeof *y);
+        } else if (amp != 0.0) {
             double ad = amp * frame0_diameter(in);
             for (f = 0; f < F; f++)
                 for (v = 0; v < V; v++) {

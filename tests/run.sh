@@ -1,0 +1,48 @@
+#!/bin/sh
+# Runs every test suite and closes with one line "N passed, N failed".
+# Each suite speaks TAP: the cmocka binaries (CMOCKA_MESSAGE_OUTPUT=TAP) and
+# the shell suites in tests/cli. A suite that crashes or reports fewer
+# results than it planned has the missing ones counted as failed.
+set -u
+OUT=${OUT:-build/release}
+passed=0 failed=0 skipped=0
+log=$(mktemp)
+trap 'rm -f "$log"' EXIT
+
+n_lines() { grep -E -c "$1" "$log" | tr -d ' '; }
+
+count() { # count NAME, reading the suite's TAP from $log
+    plan=$(sed -n 's/^1\.\.\([0-9]*\).*/\1/p' "$log" | head -n 1)
+    skip=$(n_lines '^(not )?ok [0-9]+.*# SKIP')
+    ok=$(( $(n_lines '^ok ') - $(n_lines '^ok [0-9]+.*# SKIP') ))
+    bad=$(( $(n_lines '^not ok ') - $(n_lines '^not ok [0-9]+.*# SKIP') ))
+    seen=$((ok + bad + skip))
+    missing=0
+    if [ -z "$plan" ]; then missing=1; elif [ "$seen" -lt "$plan" ]; then missing=$((plan - seen)); fi
+    grep -E '^not ok ' "$log" | grep -v '# SKIP' | sed "s|^|  FAIL $1: |"
+    if [ "$missing" -gt 0 ]; then
+        echo "  FAIL $1: $missing result(s) missing (crash or early exit); last output:"
+        tail -n 20 "$log" | sed 's/^/    | /'
+    fi
+    grep -E '^#|^  ' "$log" | grep -v '^# ok' | sed 's/^/    /' | head -n 40
+    passed=$((passed + ok))
+    failed=$((failed + bad + missing))
+    skipped=$((skipped + skip))
+    printf '%-24s %3d passed, %d failed, %d skipped\n' "$1" "$ok" "$((bad + missing))" "$skip"
+}
+
+for t in "$OUT"/tests/test_*; do
+    [ -x "$t" ] || continue
+    CMOCKA_MESSAGE_OUTPUT=TAP "$t" > "$log" 2>&1
+    count "$(basename "$t")"
+done
+for s in tests/cli/test_*.sh; do
+    OUT=$OUT sh "$s" > "$log" 2>&1
+    count "cli/$(basename "$s" .sh | sed s/^test_//)"
+done
+
+if [ "$skipped" -gt 0 ]; then
+    echo "$skipped test(s) skipped: ../shared/data is missing or incomplete"
+fi
+echo "$passed passed, $failed failed"
+[ "$failed" -eq 0 ]
