@@ -119,12 +119,12 @@ test: deps
 unit-tests: all $(UNIT_TESTS) $(OUT)/tests/distort
 
 ## bench: speed figures (metric on pdance, diameter on a 100k-vertex mesh); needs ../shared/data
-bench: all $(BENCH_BIN)
-	$(Q)$(BENCH_BIN) $(BENCH_ARGS)
+bench: all $(BENCH_BIN) $(OUT)/tests/distort
+	$(Q)OUT=$(OUT) sh tests/bench/run.sh
 
 ## demo: measure a coarsely quantised copy of a shared sequence (the web player demo comes with the codec)
 demo: deps
-	$(Q)$(MAKE) --no-print-directory all $(OUT)/tests/distort
+	$(Q)$(MAKE) -s --no-print-directory all $(OUT)/tests/distort
 	$(Q)OUT=$(OUT) sh examples/demo.sh $(INPUT)
 
 ## deps: install missing Debian packages (as root), else print the apt-get line and fail

@@ -4,10 +4,12 @@
  * STED normalises its temporal part by the largest distance between two
  * vertices of the original's first frame. Testing all pairs is O(n^2), so a
  * k-d tree is searched instead: a good lower bound comes from a few
- * farthest-point sweeps, then every point looks for a partner farther than
- * the best distance so far, skipping each tree box whose farthest corner is
- * not farther. The answer is exact: any pair longer than the final value
- * would have been found from either of its endpoints.
+ * farthest-point sweeps, then pairs of tree boxes are searched together
+ * (a dual-tree search), skipping every pair of boxes whose farthest corners
+ * are not farther apart than the best distance so far. The answer is exact:
+ * any longer pair of points lies in a pair of boxes that is never skipped.
+ * Searching box pairs rather than one point at a time keeps the hardest case,
+ * points on a sphere where every point is extreme, near O(n log n).
  */
 #include "internal.h"
 
@@ -32,19 +34,6 @@ static double dist2(const double *a, const double *b)
 {
     double dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
     return dx * dx + dy * dy + dz * dz;
-}
-
-/* Squared distance from p to the farthest point of the node's box. */
-static double max_dist2(const double *p, const kd_node *n)
-{
-    double s = 0.0;
-    int a;
-    for (a = 0; a < 3; a++) {
-        double d0 = fabs(p[a] - n->lo[a]), d1 = fabs(p[a] - n->hi[a]);
-        double d = d0 > d1 ? d0 : d1;
-        s += d * d;
-    }
-    return s;
 }
 
 /* Reorders perm[lo..hi) so that the element at k has rank k along axis. */
@@ -121,27 +110,58 @@ static uint32_t build(kd_tree *t, uint32_t begin, uint32_t end)
     return id;
 }
 
-static void search(const kd_tree *t, uint32_t id, const double *p, double *best2)
+/* Squared distance between the farthest corners of two boxes. */
+static double box_max_dist2(const kd_node *a, const kd_node *b)
 {
-    const kd_node *n = &t->nodes[id];
-    if (max_dist2(p, n) <= *best2)
+    double s = 0.0;
+    int k;
+    for (k = 0; k < 3; k++) {
+        double d0 = fabs(a->hi[k] - b->lo[k]), d1 = fabs(b->hi[k] - a->lo[k]);
+        double d = d0 > d1 ? d0 : d1;
+        s += d * d;
+    }
+    return s;
+}
+
+static double box_extent(const kd_node *n)
+{
+    double e = 0.0;
+    int k;
+    for (k = 0; k < 3; k++)
+        if (n->hi[k] - n->lo[k] > e)
+            e = n->hi[k] - n->lo[k];
+    return e;
+}
+
+static void search_pair(const kd_tree *t, uint32_t ia, uint32_t ib, double *best2)
+{
+    const kd_node *a = &t->nodes[ia], *b = &t->nodes[ib];
+    if (box_max_dist2(a, b) <= *best2)
         return;
-    if (!n->left) {
-        uint32_t i;
-        for (i = n->begin; i < n->end; i++) {
-            double d = dist2(p, t->pts + 3 * (size_t)t->perm[i]);
-            if (d > *best2)
-                *best2 = d;
+    if (!a->left && !b->left) {
+        uint32_t i, j;
+        for (i = a->begin; i < a->end; i++) {
+            const double *p = t->pts + 3 * (size_t)t->perm[i];
+            for (j = b->begin; j < b->end; j++) {
+                double d = dist2(p, t->pts + 3 * (size_t)t->perm[j]);
+                if (d > *best2)
+                    *best2 = d;
+            }
         }
         return;
     }
-    {
-        double dl = max_dist2(p, &t->nodes[n->left]);
-        double dr = max_dist2(p, &t->nodes[n->right]);
-        uint32_t first = dl >= dr ? n->left : n->right;
-        uint32_t second = dl >= dr ? n->right : n->left;
-        search(t, first, p, best2);
-        search(t, second, p, best2);
+    /* Split the larger box (or the only inner one); try the more promising
+     * child first so that best2 grows early and prunes more. */
+    if (!b->left || (a->left && box_extent(a) >= box_extent(b))) {
+        double d1 = box_max_dist2(&t->nodes[a->left], b), d2 = box_max_dist2(&t->nodes[a->right], b);
+        uint32_t first = d1 >= d2 ? a->left : a->right, second = d1 >= d2 ? a->right : a->left;
+        search_pair(t, first, ib, best2);
+        search_pair(t, second, ib, best2);
+    } else {
+        double d1 = box_max_dist2(a, &t->nodes[b->left]), d2 = box_max_dist2(a, &t->nodes[b->right]);
+        uint32_t first = d1 >= d2 ? b->left : b->right, second = d1 >= d2 ? b->right : b->left;
+        search_pair(t, ia, first, best2);
+        search_pair(t, ia, second, best2);
     }
 }
 
@@ -203,8 +223,7 @@ dmc_status dmc_point_diameter(const double *points, uint32_t n, const dmc_alloca
     build(&t, 0, n);
 
     best2 = sweep_bound(points, n);
-    for (i = 0; i < n; i++)
-        search(&t, 0, points + 3 * (size_t)i, &best2);
+    search_pair(&t, 0, 0, &best2);
     *diameter = sqrt(best2);
     dmc_free(&alloc, t.perm);
     dmc_free(&alloc, t.nodes);

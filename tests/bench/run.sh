@@ -1,0 +1,28 @@
+#!/bin/sh
+# make bench: speed figures on the shared sequences. Needs ../shared/data.
+set -eu
+OUT=${OUT:-build/release}
+SHARED=${DMC_SHARED_DATA:-../shared/data}
+if [ ! -r "$SHARED/seq/pdance.pc2" ]; then
+    echo "bench: $SHARED/seq not found; the benchmarks need ../shared/data" >&2
+    exit 1
+fi
+TMP=$(mktemp -d /tmp/dmc-bench-XXXXXX)
+trap 'rm -rf "$TMP"' EXIT
+
+echo "== library: metric and diameter (best of 5) =="
+"$OUT/bench/bench_metric" "$SHARED"
+
+echo "== dmcmetric end to end (reading both files included), best of 5 =="
+for seq in chickenCrossing pdance; do
+    "$OUT/tests/distort" "$SHARED/seq/$seq.pc2" "$TMP/$seq.pc2" --sine 1e-3
+    best=
+    for i in 1 2 3 4 5; do
+        t0=$(date +%s%N)
+        "$OUT/bin/dmcmetric" "$SHARED/seq/$seq.pc2" "$TMP/$seq.pc2" --mesh "$SHARED/seq/$seq.obj" > "$TMP/out"
+        t1=$(date +%s%N)
+        ms=$(( (t1 - t0) / 1000000 ))
+        if [ -z "$best" ] || [ "$ms" -lt "$best" ]; then best=$ms; fi
+    done
+    printf 'dmcmetric %-16s %5d ms   (%s)\n' "$seq" "$best" "$(head -n 1 "$TMP/out" | tr -s ' ')"
+done
