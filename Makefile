@@ -65,7 +65,7 @@ DEB_PACKAGES := build-essential pkg-config libcmocka-dev libsuitesparse-dev libl
 ## all: static and shared libdmc and the command-line tools
 all: lib cli
 
-## lib: build/$(BUILD)/lib/libdmc.a and libdmc.so
+## lib: build/FLAVOUR/lib/libdmc.a and libdmc.so
 lib: $(OUT)/lib/libdmc.a $(OUT)/lib/libdmc.so
 
 ## cli: dmcmetric (and, as they land, dmcenc and dmcdec)

@@ -462,7 +462,8 @@ static dmc_status list_directory(const char *dir, name_list *list, dmc_error *er
         }
     }
     closedir(d);
-    qsort(list->names, list->count, sizeof *list->names, compare_names);
+    if (list->count > 1)
+        qsort(list->names, list->count, sizeof *list->names, compare_names);
     for (i = 0; i < list->count; i++) {
         char *full = join_path(dir, list->names[i]);
         if (!full)
