@@ -37,21 +37,29 @@ ifeq ($(SANITIZE),1)
 endif
 ALL_CFLAGS  := $(CSTD) $(WARN) $(FPFLAGS) $(OPT) -fPIC -Iinclude $(CFLAGS)
 ALL_LDFLAGS := $(SANLDFLAGS) $(LDFLAGS)
-LIBS        := -lm -lpthread
+# LAPACK/BLAS for the encoder's PCA; the decoder needs only libm.
+LIBS        := -llapack -lblas -lm -lpthread
 
 VERSION := 0.1.0
 
-# Library sources, one file per concern (see docs/ARCHITECTURE.md).
-LIB_SRC := c/common.c c/animation.c c/io_file.c c/io_pc2.c c/io_mdd.c c/io_obj.c \
-           c/metric.c c/diameter.c
+# Library sources, one file per concern (see docs/ARCHITECTURE.md). The
+# decoder's files (DEC_SRC) need nothing from the encoder's: the WebAssembly
+# build compiles DEC_SRC alone.
+DEC_SRC := c/common.c c/buffer.c c/rangecoder.c c/container.c c/connectivity.c \
+           c/laplacian.c c/basis.c c/feature_coding.c c/decoder.c
+ENC_SRC := c/animation.c c/io_file.c c/io_pc2.c c/io_mdd.c c/io_obj.c \
+           c/metric.c c/diameter.c c/pca.c c/encoder.c
+LIB_SRC := $(DEC_SRC) $(ENC_SRC)
+LIB_SRC += c/cholesky.c
 CLI_COMMON := c/cli/cliutil.c
-CLIS := dmcmetric
+CLIS := dmcmetric dmcenc dmcdec
 
 LIB_OBJ := $(LIB_SRC:%.c=$(OUT)/obj/%.o)
 CLI_BIN := $(CLIS:%=$(OUT)/bin/%)
 
 UNIT_TESTS := $(patsubst tests/unit/%.c,$(OUT)/tests/%,$(wildcard tests/unit/test_*.c))
 BENCH_BIN  := $(OUT)/bench/bench_metric
+BENCH_BIN  += $(OUT)/bench/bench_cholesky
 
 # Debian packages the project builds and tests with (README: "Dependencies").
 DEB_PACKAGES := build-essential pkg-config libcmocka-dev libsuitesparse-dev liblapack-dev \
@@ -71,7 +79,7 @@ lib: $(OUT)/lib/libdmc.a $(OUT)/lib/libdmc.so
 ## cli: dmcmetric (and, as they land, dmcenc and dmcdec)
 cli: $(CLI_BIN)
 
-$(OUT)/obj/%.o: %.c include/dmc.h c/internal.h c/io.h
+$(OUT)/obj/%.o: %.c include/dmc.h $(wildcard c/*.h)
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  CC      $<")
 	$(Q)$(CC) $(ALL_CFLAGS) -c $< -o $@
@@ -110,6 +118,12 @@ $(OUT)/bench/%: tests/bench/%.c $(OUT)/lib/libdmc.a
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  CC      $<")
 	$(Q)$(CC) $(ALL_CFLAGS) -Ic $(ALL_LDFLAGS) -o $@ $< $(OUT)/lib/libdmc.a $(LIBS)
+
+# bench_cholesky compares the library's sparse Cholesky with CHOLMOD's
+$(OUT)/bench/bench_cholesky: tests/bench/bench_cholesky.c c/cholesky.h $(OUT)/lib/libdmc.a
+	@mkdir -p $(dir $@)
+	@$(if $(Q),echo "  CC      $<")
+	$(Q)$(CC) $(ALL_CFLAGS) -Ic $(ALL_LDFLAGS) -o $@ $< $(OUT)/lib/libdmc.a -lcholmod $(LIBS)
 
 ## test: install missing dependencies, build, run every test; ends with "N passed, N failed"
 test: deps

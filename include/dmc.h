@@ -295,6 +295,148 @@ dmc_status dmc_point_diameter(const double *points, uint32_t point_count,
                               const dmc_allocator *allocator, double *diameter,
                               dmc_error *err);
 
+/* ------------------------------------------------------------------------ */
+/* Encoding                                                                 */
+/* ------------------------------------------------------------------------ */
+
+/* Encoder parameters (docs/FORMAT.md and README "Choosing parameters"). */
+typedef struct dmc_encoder_params {
+    uint32_t basis_count;    /* B: PCA basis vectors per segment, >= 0; default 48 */
+    double qr;               /* k: feature quantisation, step = l / 2^k with l the
+                                average edge length; may be negative; default 4 */
+    double qb;               /* QB: basis quantisation, step = 2^-QB; default 12 */
+    uint32_t anchor_count;   /* N: Laplacian anchors (raised to one per connected
+                                component); 0 = automatic (about V / 100) */
+    uint32_t segment_frames; /* frames per segment; 0 = automatic (at most 400, equal lengths) */
+    uint64_t seed;           /* anchor placement seed; default 1 */
+    int keep_order;          /* non-zero: store the vertex permutation so the
+                                decoder restores the input's vertex order */
+} dmc_encoder_params;
+
+void dmc_encoder_params_default(dmc_encoder_params *params);
+
+/* What an encoding produced, in bytes. */
+typedef struct dmc_encode_stats {
+    uint64_t total_bytes;
+    uint64_t header_bytes;        /* signature and HEAD chunk */
+    uint64_t connectivity_bytes;  /* CONN chunk */
+    uint64_t permutation_bytes;   /* PERM chunk (0 without keep_order) */
+    uint64_t segment_bytes;       /* all SEGM chunks */
+    uint64_t mean_basis_bytes;    /* of which mean and basis, estimated from the coder */
+    uint32_t segment_count;
+    uint32_t anchor_count;        /* after raising to the component count */
+    uint32_t basis_count;         /* of the first segment (after clamping) */
+    double average_edge_length;   /* l */
+} dmc_encode_stats;
+
+/* Encodes an animation with triangles into a .dmc byte stream allocated
+ * with `allocator` (free it with dmc_buffer_free and the same allocator).
+ * Deterministic: the same input and parameters give the same bytes.
+ * Errors: DMC_ERROR_INVALID_ARGUMENT (NULL, bad parameters),
+ * DMC_ERROR_BAD_DATA (NaN/Inf positions, no triangles), DMC_ERROR_TOO_LARGE,
+ * DMC_ERROR_OUT_OF_MEMORY. stats may be NULL. Thread-safe on distinct
+ * inputs; the BLAS it calls may use several threads. */
+dmc_status dmc_encode(const dmc_animation *animation, const dmc_encoder_params *params,
+                      const dmc_allocator *allocator, uint8_t **out, size_t *out_size,
+                      dmc_encode_stats *stats, dmc_error *err);
+
+/* The decoder's vertex order for this animation: new_to_old[i] is the
+ * input index of the vertex the decoder outputs at index i (files without
+ * the stored order decode in this order). new_to_old has vertex_count
+ * entries. Cheap: runs only the connectivity coder.
+ * Errors: DMC_ERROR_INVALID_ARGUMENT, DMC_ERROR_OUT_OF_MEMORY. */
+dmc_status dmc_vertex_order(const dmc_animation *animation, const dmc_allocator *allocator,
+                            uint32_t *new_to_old, dmc_error *err);
+
+/* Frees a buffer returned by dmc_encode. Accepts NULL. */
+void dmc_buffer_free(const dmc_allocator *allocator, void *buffer);
+
+/* ------------------------------------------------------------------------ */
+/* Decoding                                                                 */
+/* ------------------------------------------------------------------------ */
+
+/* The decoder is safe to use on untrusted input: every read is bounds-
+ * checked, every chunk's CRC-32 verified, every count checked before it is
+ * used to allocate (docs/FORMAT.md, "Limits"). Malformed input gives
+ * DMC_ERROR_FORMAT (or _TRUNCATED, _UNSUPPORTED, _TOO_LARGE), never a crash
+ * or a hang. It is portable C99 and decodes bit-identically on every
+ * platform, WebAssembly included. */
+typedef struct dmc_decoder dmc_decoder;
+
+typedef enum dmc_event_type {
+    DMC_EVENT_NEED_DATA = 0, /* push more bytes (or finish) */
+    DMC_EVENT_HEADER = 1,    /* counts and triangles are known */
+    DMC_EVENT_SEGMENT = 2,   /* segment `segment` is decoded */
+    DMC_EVENT_END = 3        /* the whole file is decoded */
+} dmc_event_type;
+
+typedef struct dmc_event {
+    dmc_event_type type;
+    uint32_t segment;
+} dmc_event;
+
+typedef struct dmc_stream_info {
+    uint32_t vertex_count, triangle_count, frame_count, segment_count;
+    uint32_t anchor_count;
+    double fps, start_frame, sampling;
+    int has_original_order; /* the file carries the input's vertex order */
+} dmc_stream_info;
+
+/* A decoded segment, in decoder vertex order. Positions of frame f
+ * (first_frame <= f < first_frame + frame_count), local t = f - first_frame:
+ *   p[v][a] = mean[a F + t] + sum_j features[j V + v] * basis[(a F + t) B + j]
+ * (F = frame_count, B = basis_count, V = vertex count; the sum in ascending
+ * j, in float), which is what dmc_decoder_frame_positions computes and what
+ * a GPU can compute in a vertex shader. Arrays borrowed from the decoder. */
+typedef struct dmc_segment_view {
+    uint32_t first_frame, frame_count, basis_count;
+    const float *mean;     /* 3F */
+    const float *basis;    /* 3F x B */
+    const float *features; /* B x V */
+} dmc_segment_view;
+
+dmc_status dmc_decoder_create(const dmc_allocator *allocator, dmc_decoder **out, dmc_error *err);
+void dmc_decoder_destroy(dmc_decoder *decoder);
+
+/* Appends `size` bytes of the file (any split). Bytes are copied; nothing
+ * is decoded until dmc_decoder_next. Errors: DMC_ERROR_OUT_OF_MEMORY, and
+ * any error an earlier call reported (the first error sticks). */
+dmc_status dmc_decoder_push(dmc_decoder *decoder, const uint8_t *data, size_t size,
+                            dmc_error *err);
+/* Says that no more bytes will come. */
+void dmc_decoder_finish(dmc_decoder *decoder);
+
+/* Decodes what the pushed bytes allow and reports the next event. Returns
+ * DMC_ERROR_TRUNCATED if finished before the end of the file, and the
+ * format errors above; the first error sticks. */
+dmc_status dmc_decoder_next(dmc_decoder *decoder, dmc_event *event, dmc_error *err);
+
+/* After DMC_EVENT_HEADER: the counts, and the triangles in decoder vertex
+ * order (triangle_count * 3 indices). */
+dmc_status dmc_decoder_info(const dmc_decoder *decoder, dmc_stream_info *info);
+const uint32_t *dmc_decoder_triangles(const dmc_decoder *decoder);
+/* The input index of each decoder-order vertex, or NULL when the file does
+ * not carry the original order. */
+const uint32_t *dmc_decoder_original_index(const dmc_decoder *decoder);
+
+/* A decoded segment (DMC_ERROR_INVALID_ARGUMENT if not decoded or released). */
+dmc_status dmc_decoder_segment(const dmc_decoder *decoder, uint32_t segment,
+                               dmc_segment_view *view);
+/* Drops a decoded segment's arrays, so long files decode in bounded memory. */
+void dmc_decoder_release_segment(dmc_decoder *decoder, uint32_t segment);
+
+/* Writes frame `frame` (vertex_count * 3 floats) into out, in decoder
+ * order or, with original_order and a file that carries it, in the input's
+ * vertex order. The frame's segment must be decoded and not released.
+ * Read-only on the decoder: several threads may call it at once. */
+dmc_status dmc_decoder_frame_positions(const dmc_decoder *decoder, uint32_t frame,
+                                       int original_order, float *out, dmc_error *err);
+
+/* One-shot: decodes a whole file into an animation (input vertex order when
+ * the file carries it). */
+dmc_status dmc_decode(const uint8_t *data, size_t size, const dmc_allocator *allocator,
+                      dmc_animation **out, dmc_error *err);
+
 #ifdef __cplusplus
 }
 #endif

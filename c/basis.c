@@ -1,0 +1,184 @@
+/*
+ * basis.c - mean and basis coding (see basis.h).
+ *
+ * Basis vectors are smooth in time, so each is coded as residuals of a
+ * polynomial prediction along each axis' run of F samples: order 0 (none),
+ * 1 (previous sample) or 2 (linear extrapolation from the two previous), the
+ * order chosen per vector by the encoder as the one with the smallest sum of
+ * residual magnitudes, and sent in 2 bits. Predictions restart at each axis.
+ */
+#include "basis.h"
+
+#include <math.h>
+
+int32_t dmc_quantise(double x, double step)
+{
+    double q = x / step;
+    q = q < 0 ? -floor(-q + 0.5) : floor(q + 0.5);
+    if (q > (double)DMC_RC_MAX_MAGNITUDE)
+        q = (double)DMC_RC_MAX_MAGNITUDE;
+    if (q < -(double)DMC_RC_MAX_MAGNITUDE)
+        q = -(double)DMC_RC_MAX_MAGNITUDE;
+    return (int32_t)q;
+}
+
+/* Prediction of sample t of a run from the samples before it. Integer
+ * arithmetic in 64 bits; the result is clamped like any coded value. */
+static int64_t predict(const int32_t *run, uint32_t t, unsigned order)
+{
+    if (order == 0 || t == 0)
+        return 0;
+    if (order == 1 || t == 1)
+        return run[t - 1];
+    return 2 * (int64_t)run[t - 1] - run[t - 2];
+}
+
+static int32_t residual_of(int32_t value, int64_t pred)
+{
+    int64_t r = (int64_t)value - pred;
+    /* residuals of clamped values stay within 2^31 - 1 in magnitude */
+    if (r > (int64_t)DMC_RC_MAX_MAGNITUDE)
+        r = DMC_RC_MAX_MAGNITUDE;
+    if (r < -(int64_t)DMC_RC_MAX_MAGNITUDE)
+        r = -(int64_t)DMC_RC_MAX_MAGNITUDE;
+    return (int32_t)r;
+}
+
+static unsigned best_order(const int32_t *q, uint32_t frames)
+{
+    unsigned order, best = 0;
+    double best_cost = HUGE_VAL;
+    for (order = 0; order < 3; order++) {
+        double cost = 0;
+        uint32_t a, t;
+        for (a = 0; a < 3; a++)
+            for (t = 0; t < frames; t++)
+                cost += log2(1.0 + fabs((double)q[a * frames + t] - (double)predict(q + a * frames, t, order)));
+        if (cost < best_cost) {
+            best_cost = cost;
+            best = order;
+        }
+    }
+    return best;
+}
+
+/* Codes 3 runs of `frames` integers with the given prediction order. The
+ * encoder's values are exactly representable after clamping, so the decoder
+ * sees the same runs. */
+static void encode_runs(dmc_rc_encoder *rc, dmc_int_model *m, int32_t *q, uint32_t frames,
+                        unsigned order)
+{
+    uint32_t a, t;
+    for (a = 0; a < 3; a++) {
+        int32_t *run = q + (size_t)a * frames;
+        for (t = 0; t < frames; t++) {
+            int32_t r = residual_of(run[t], predict(run, t, order));
+            dmc_rc_encode_int(rc, m, r);
+            /* keep the value the decoder will rebuild */
+            run[t] = (int32_t)(predict(run, t, order) + r);
+        }
+    }
+}
+
+static int decode_runs(dmc_rc_decoder *rc, dmc_int_model *m, int32_t *q, uint32_t frames,
+                       unsigned order)
+{
+    uint32_t a, t;
+    for (a = 0; a < 3; a++) {
+        int32_t *run = q + (size_t)a * frames;
+        for (t = 0; t < frames; t++) {
+            int64_t v = predict(run, t, order) + dmc_rc_decode_int(rc, m);
+            if (v > (int64_t)DMC_RC_MAX_MAGNITUDE || v < -(int64_t)DMC_RC_MAX_MAGNITUDE) {
+                rc->error = 1; /* the encoder never writes such a value */
+                return 0;
+            }
+            run[t] = (int32_t)v;
+        }
+    }
+    return 1;
+}
+
+void dmc_mean_encode(const dmc_alloc *alloc, dmc_rc_encoder *rc, const double *mean, uint32_t frames, double step,
+                     double *mean_out)
+{
+    dmc_int_model m;
+    uint32_t i, n = 3 * frames;
+    int32_t *q = dmc_alloc_array(alloc, (size_t)n, sizeof *q);
+    dmc_int_model_init(&m);
+    if (!q) {
+        rc->out->failed = 1;
+        return;
+    }
+    for (i = 0; i < n; i++)
+        q[i] = dmc_quantise(mean[i], step);
+    encode_runs(rc, &m, q, frames, 1);
+    for (i = 0; i < n; i++)
+        mean_out[i] = q[i] * step;
+    dmc_free(alloc, q);
+}
+
+void dmc_basis_encode(const dmc_alloc *alloc, dmc_rc_encoder *rc, const double *basis, uint32_t frames, uint32_t count,
+                      double step, double *basis_out)
+{
+    uint32_t n = 3 * frames, i, j;
+    int32_t *q = dmc_alloc_array(alloc, (size_t)n, sizeof *q);
+    if (!q) {
+        rc->out->failed = 1;
+        return;
+    }
+    for (j = 0; j < count; j++) {
+        dmc_int_model m;
+        unsigned order;
+        const double *col = basis + (size_t)j * n;
+        for (i = 0; i < n; i++)
+            q[i] = dmc_quantise(col[i], step);
+        order = best_order(q, frames);
+        dmc_rc_encode_direct(rc, order, 2);
+        dmc_int_model_init(&m);
+        encode_runs(rc, &m, q, frames, order);
+        for (i = 0; i < n; i++)
+            basis_out[(size_t)j * n + i] = q[i] * step;
+    }
+    dmc_free(alloc, q);
+}
+
+void dmc_mean_decode(const dmc_alloc *alloc, dmc_rc_decoder *rc, uint32_t frames, double step, float *mean_out)
+{
+    dmc_int_model m;
+    uint32_t i, n = 3 * frames;
+    int32_t *q = dmc_alloc_array(alloc, (size_t)n, sizeof *q);
+    if (!q) {
+        rc->error = 2;
+        return;
+    }
+    dmc_int_model_init(&m);
+    if (decode_runs(rc, &m, q, frames, 1))
+        for (i = 0; i < n; i++)
+            mean_out[i] = (float)(q[i] * step);
+    dmc_free(alloc, q);
+}
+
+void dmc_basis_decode(const dmc_alloc *alloc, dmc_rc_decoder *rc, uint32_t frames, uint32_t count, double step,
+                      float *basis_out)
+{
+    uint32_t n = 3 * frames, i, j;
+    int32_t *q = dmc_alloc_array(alloc, (size_t)n, sizeof *q);
+    if (!q) {
+        rc->error = 2;
+        return;
+    }
+    for (j = 0; j < count && !rc->error; j++) {
+        dmc_int_model m;
+        unsigned order = dmc_rc_decode_direct(rc, 2);
+        if (order > 2) {
+            rc->error = 1;
+            break;
+        }
+        dmc_int_model_init(&m);
+        if (!decode_runs(rc, &m, q, frames, order))
+            break;
+        for (i = 0; i < n; i++)
+            basis_out[(size_t)i * count + j] = (float)(q[i] * step);
+    }
+    dmc_free(alloc, q);
+}

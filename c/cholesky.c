@@ -1,0 +1,1708 @@
+/*
+ * cholesky.c - sparse Cholesky factorisation P A P^T = L L^T (see
+ * cholesky.h for the contract).
+ *
+ * Pipeline:
+ *   1. check the lower-triangular CSC pattern, build the symmetric
+ *      adjacency graph G (both triangles, no diagonal);
+ *   2. approximate minimum degree ordering on G (rows of degree above
+ *      max(16, 10 sqrt n) are "dense": left out and ordered last);
+ *   3. elimination tree, postorder, column counts (Gilbert, Ng, Peyton),
+ *      a second postorder that visits children by increasing column count
+ *      (so that the heaviest child comes last and can join its parent);
+ *   4. fundamental supernodes, relaxed amalgamation (CHOLMOD's rule: merge
+ *      a supernode into its parent when the result is small or has few
+ *      explicit zeros), the row structure of every supernode;
+ *   5. left-looking supernodal numeric factorisation: each supernode is
+ *      assembled from A, updated by the supernodes below it that touch it
+ *      (C = L_d L_d^T computed by a register-blocked kernel, scattered with
+ *      a relative map), then factored in place (blocked left-looking dense
+ *      Cholesky of its m x w panel);
+ *   6. solves with row-major right-hand sides: every inner loop runs over
+ *      the right-hand sides, four at a time.
+ *
+ * Determinism: everything is integer and sequential except the numeric
+ * kernels, whose every output is a fixed sequence of IEEE operations
+ * (x -= a * b in ascending k, no FMA: the build uses -ffp-contract=off),
+ * whatever the compiler vectorises. No randomness, no qsort, no hashing
+ * whose iteration order depends on addresses.
+ */
+#include "cholesky.h"
+
+#include <float.h>
+#include <math.h>
+#include <string.h>
+
+struct dmc_cholesky {
+    dmc_alloc alloc;
+    int32_t n;
+    uint32_t nnz_a;
+    int32_t ndense;
+    uint32_t *perm;      /* perm[k]: original index of pivot k */
+    uint32_t *pinv;      /* pinv[perm[k]] = k */
+    /* lower triangle of P A P^T by columns: column j holds rows >= j */
+    uint32_t *cp;        /* n + 1 */
+    int32_t *ci;         /* nnz_a */
+    uint32_t *src;       /* nnz_a: position of the entry in the caller's arrays */
+    /* supernodes */
+    int32_t nsuper;
+    int32_t *super;      /* nsuper + 1: first column of each supernode */
+    int32_t *col2super;  /* n */
+    size_t *rowptr;      /* nsuper + 1: offsets into rows */
+    int32_t *rows;       /* row indices of each supernode, its own columns first */
+    size_t *valptr;      /* nsuper + 1: offsets into lx */
+    double *lx;          /* column-major m x w block of each supernode */
+    size_t maxcsize;     /* largest update block */
+    size_t maxrows;      /* largest supernode row count */
+    uint64_t nnz_l, flops;
+    int factored;
+};
+
+#define ALLOC(ptr, count)                                                    \
+    do {                                                                     \
+        (ptr) = dmc_alloc_array(al, (size_t)(count), sizeof *(ptr));         \
+        if (!(ptr))                                                          \
+            goto oom;                                                        \
+    } while (0)
+
+/* ------------------------------------------------------------------------ */
+/* Small sorts (distinct keys, so the result is unique)                     */
+/* ------------------------------------------------------------------------ */
+
+static void sort_i32(int32_t *a, size_t n)
+{
+    size_t i, start, end, root, child;
+    int32_t t;
+    if (n < 2)
+        return;
+    if (n <= 24) {
+        for (i = 1; i < n; i++) {
+            size_t k = i;
+            t = a[i];
+            while (k > 0 && a[k - 1] > t) {
+                a[k] = a[k - 1];
+                k--;
+            }
+            a[k] = t;
+        }
+        return;
+    }
+    /* heapsort */
+    for (start = n / 2; start-- > 0;) {
+        root = start;
+        while ((child = 2 * root + 1) < n) {
+            if (child + 1 < n && a[child] < a[child + 1])
+                child++;
+            if (a[root] >= a[child])
+                break;
+            t = a[root]; a[root] = a[child]; a[child] = t;
+            root = child;
+        }
+    }
+    for (end = n - 1; end > 0; end--) {
+        t = a[0]; a[0] = a[end]; a[end] = t;
+        root = 0;
+        while ((child = 2 * root + 1) < end) {
+            if (child + 1 < end && a[child] < a[child + 1])
+                child++;
+            if (a[root] >= a[child])
+                break;
+            t = a[root]; a[root] = a[child]; a[child] = t;
+            root = child;
+        }
+    }
+}
+
+/* ------------------------------------------------------------------------ */
+/* Approximate minimum degree                                               */
+/* ------------------------------------------------------------------------ */
+
+/* The quotient graph of Amestoy, Davis and Duff (SIAM J. Matrix Anal. Appl.
+ * 17(4), 1996), with element absorption, aggressive absorption, mass
+ * elimination, supervariable detection by hashing and the approximate
+ * external degree. Lists live in iw: a variable's list holds its elements
+ * (elen of them) then its variables; an element's list holds its
+ * variables. */
+
+enum { AMD_VAR = 0, AMD_ELEM = 1, AMD_DEAD = 2, AMD_NONPRINC = 3, AMD_DENSE = 4 };
+
+typedef struct amd_state {
+    int32_t n;
+    size_t *pe;
+    int32_t *len, *elen, *nv, *degree, *head, *next, *last, *parent;
+    int32_t *hhead, *hnext, *step;
+    uint32_t *hashv;
+    uint8_t *state;
+    int64_t *w;
+    int32_t *iw;
+    size_t iwlen, pfree;
+} amd_state;
+
+static void amd_dlist_remove(amd_state *s, int32_t i)
+{
+    int32_t nx = s->next[i], ls = s->last[i];
+    if (nx != -1)
+        s->last[nx] = ls;
+    if (ls != -1)
+        s->next[ls] = nx;
+    else
+        s->head[s->degree[i]] = nx;
+}
+
+static void amd_dlist_insert(amd_state *s, int32_t i, int32_t deg)
+{
+    int32_t h = s->head[deg];
+    s->next[i] = h;
+    s->last[i] = -1;
+    if (h != -1)
+        s->last[h] = i;
+    s->head[deg] = i;
+}
+
+/* Garbage collection: moves every live list to the front of iw. The first
+ * entry of each list is replaced by a marker -(node + 1), its value kept in
+ * hnext (unused outside supervariable detection). */
+static void amd_compress(amd_state *s)
+{
+    int32_t j, n = s->n;
+    size_t src = 0, dst = 0;
+    for (j = 0; j < n; j++)
+        if ((s->state[j] == AMD_VAR || s->state[j] == AMD_ELEM) && s->len[j] > 0) {
+            s->hnext[j] = s->iw[s->pe[j]];
+            s->iw[s->pe[j]] = -j - 1;
+        }
+    while (src < s->pfree) {
+        int32_t v = s->iw[src++];
+        if (v < 0) {
+            int32_t t, l;
+            j = -v - 1;
+            l = s->len[j];
+            s->pe[j] = dst;
+            s->iw[dst++] = s->hnext[j];
+            for (t = 1; t < l; t++)
+                s->iw[dst++] = s->iw[src++];
+        }
+    }
+    s->pfree = dst;
+}
+
+/* Orders the graph (gp, gi) (symmetric, no self loops): perm[k] is the k-th
+ * pivot. Returns DMC_OK or DMC_ERROR_OUT_OF_MEMORY. */
+static dmc_status amd_order(const dmc_alloc *al, int32_t n, const size_t *gp, const int32_t *gi,
+                            int32_t *perm, int32_t *ndense_out)
+{
+    amd_state S, *s = &S;
+    dmc_status status = DMC_ERROR_OUT_OF_MEMORY;
+    int32_t i, nn, ndense = 0, dense, mindeg, nel, kstep;
+    int64_t wflg;
+    uint64_t want;
+    size_t nz = gp[n];
+
+    memset(s, 0, sizeof *s);
+    s->n = n;
+    *ndense_out = 0;
+    if (n == 0)
+        return DMC_OK;
+    {
+        double d = 10.0 * sqrt((double)n);
+        dense = d < 16.0 ? 16 : (d >= (double)n ? n : (int32_t)d);
+    }
+    want = (uint64_t)nz + (uint64_t)nz / 5 + 2 * (uint64_t)n + 1;
+    if (want > SIZE_MAX / sizeof(int32_t))
+        return DMC_ERROR_OUT_OF_MEMORY;
+    s->iwlen = (size_t)want;
+    ALLOC(s->pe, n);
+    ALLOC(s->len, n);
+    ALLOC(s->elen, n);
+    ALLOC(s->nv, n);
+    ALLOC(s->degree, n);
+    ALLOC(s->head, (size_t)n + 1);
+    ALLOC(s->next, n);
+    ALLOC(s->last, n);
+    ALLOC(s->parent, n);
+    ALLOC(s->hhead, n);
+    ALLOC(s->hnext, n);
+    ALLOC(s->step, n);
+    ALLOC(s->hashv, n);
+    ALLOC(s->state, n);
+    ALLOC(s->w, n);
+    ALLOC(s->iw, s->iwlen);
+
+    for (i = 0; i < n; i++) {
+        s->state[i] = (gp[i + 1] - gp[i] > (size_t)dense) ? AMD_DENSE : AMD_VAR;
+        if (s->state[i] == AMD_DENSE)
+            ndense++;
+    }
+    s->pfree = 0;
+    for (i = 0; i < n; i++) {
+        size_t p;
+        s->pe[i] = s->pfree;
+        if (s->state[i] == AMD_VAR)
+            for (p = gp[i]; p < gp[i + 1]; p++)
+                if (s->state[gi[p]] != AMD_DENSE)
+                    s->iw[s->pfree++] = gi[p];
+        s->len[i] = (int32_t)(s->pfree - s->pe[i]);
+        s->elen[i] = 0;
+        s->nv[i] = 1;
+        s->parent[i] = -1;
+        s->w[i] = 1;
+        s->hhead[i] = -1;
+        s->step[i] = -1;
+        s->degree[i] = s->len[i];
+    }
+    for (i = 0; i <= n; i++)
+        s->head[i] = -1;
+    for (i = 0; i < n; i++)
+        if (s->state[i] == AMD_VAR)
+            amd_dlist_insert(s, i, s->degree[i]);
+
+    nn = n - ndense;
+    nel = 0;
+    mindeg = 0;
+    wflg = 2;
+    kstep = 0;
+    while (nel < nn) {
+        int32_t me, elenme, nvpiv, degme, nleft, k;
+        size_t pme1, pme2, p, p2;
+
+        /* 1. the pivot: a variable of least approximate degree */
+        while (s->head[mindeg] == -1)
+            mindeg++;
+        me = s->head[mindeg];
+        amd_dlist_remove(s, me);
+        elenme = s->elen[me];
+        nvpiv = s->nv[me];
+        nel += nvpiv;
+        s->nv[me] = -nvpiv;
+        degme = 0;
+
+        /* 2. the new element Lme: me's variables and those of its elements */
+        if (elenme == 0) {
+            pme1 = s->pe[me];
+            pme2 = pme1;
+            for (p = s->pe[me]; p < s->pe[me] + (size_t)s->len[me]; p++) {
+                i = s->iw[p];
+                if (s->state[i] == AMD_VAR && s->nv[i] > 0) {
+                    degme += s->nv[i];
+                    s->nv[i] = -s->nv[i];
+                    s->iw[pme2++] = i;
+                    amd_dlist_remove(s, i);
+                }
+            }
+        } else {
+            size_t need = (size_t)(s->len[me] - elenme);
+            for (k = 0; k < elenme; k++) {
+                int32_t e = s->iw[s->pe[me] + (size_t)k];
+                if (s->state[e] == AMD_ELEM)
+                    need += (size_t)s->len[e];
+            }
+            if (need > (size_t)n)
+                need = (size_t)n;
+            if (s->pfree + need > s->iwlen) {
+                amd_compress(s);
+                if (s->pfree + need > s->iwlen) {
+                    /* cannot happen (live lists never outgrow G), but be safe */
+                    size_t newlen = s->pfree + need + (size_t)n;
+                    int32_t *niw = dmc_alloc_array(al, newlen, sizeof *niw);
+                    if (!niw)
+                        goto oom;
+                    memcpy(niw, s->iw, s->pfree * sizeof *niw);
+                    dmc_free(al, s->iw);
+                    s->iw = niw;
+                    s->iwlen = newlen;
+                }
+            }
+            pme1 = s->pfree;
+            for (k = 0; k <= elenme; k++) {
+                int32_t e;
+                size_t q, qe;
+                if (k < elenme) {
+                    e = s->iw[s->pe[me] + (size_t)k];
+                    if (s->state[e] != AMD_ELEM)
+                        continue;
+                    q = s->pe[e];
+                    qe = q + (size_t)s->len[e];
+                } else {
+                    e = me;
+                    q = s->pe[me] + (size_t)elenme;
+                    qe = s->pe[me] + (size_t)s->len[me];
+                }
+                for (; q < qe; q++) {
+                    i = s->iw[q];
+                    if (s->state[i] == AMD_VAR && s->nv[i] > 0) {
+                        degme += s->nv[i];
+                        s->nv[i] = -s->nv[i];
+                        s->iw[s->pfree++] = i;
+                        amd_dlist_remove(s, i);
+                    }
+                }
+                if (e != me) {
+                    s->state[e] = AMD_DEAD;
+                    s->parent[e] = me;
+                }
+            }
+            pme2 = s->pfree;
+        }
+        s->state[me] = AMD_ELEM;
+        s->pe[me] = pme1;
+        s->len[me] = (int32_t)(pme2 - pme1);
+        s->elen[me] = 0;
+        s->step[me] = kstep++;
+
+        /* 3. |Le \ Lme| = w[e] - wflg for every element e next to Lme */
+        for (p = pme1; p < pme2; p++) {
+            int32_t eln, nvi;
+            size_t q;
+            i = s->iw[p];
+            eln = s->elen[i];
+            if (eln <= 0)
+                continue;
+            nvi = -s->nv[i];
+            for (q = s->pe[i]; q < s->pe[i] + (size_t)eln; q++) {
+                int32_t e = s->iw[q];
+                if (s->state[e] != AMD_ELEM)
+                    continue;
+                if (s->w[e] >= wflg)
+                    s->w[e] -= nvi;
+                else
+                    s->w[e] = s->degree[e] + wflg - nvi;
+            }
+        }
+
+        /* 4. degree update, element absorption, mass elimination, hashing */
+        for (p = pme1; p < pme2; p++) {
+            size_t p1, p3, pn, q, qe;
+            uint32_t hash = 0;
+            int32_t deg = 0, oldelen;
+            i = s->iw[p];
+            p1 = s->pe[i];
+            pn = p1;
+            oldelen = s->elen[i];
+            qe = p1 + (size_t)oldelen;
+            for (q = p1; q < qe; q++) {
+                int32_t e = s->iw[q];
+                int64_t dext;
+                if (s->state[e] != AMD_ELEM)
+                    continue;
+                dext = s->w[e] - wflg;
+                if (dext > 0) {
+                    deg += (int32_t)dext;
+                    s->iw[pn++] = e;
+                    hash += (uint32_t)e;
+                } else {
+                    /* aggressive absorption: Le is inside Lme */
+                    s->state[e] = AMD_DEAD;
+                    s->parent[e] = me;
+                }
+            }
+            s->elen[i] = (int32_t)(pn - p1) + 1;
+            p3 = pn;
+            qe = p1 + (size_t)s->len[i];
+            for (q = p1 + (size_t)oldelen; q < qe; q++) {
+                int32_t j = s->iw[q];
+                if (s->state[j] == AMD_VAR && s->nv[j] > 0) {
+                    deg += s->nv[j];
+                    s->iw[pn++] = j;
+                    hash += (uint32_t)j;
+                }
+            }
+            if (s->elen[i] == 1 && p3 == pn) {
+                /* mass elimination: i is adjacent to me only */
+                int32_t nvi = -s->nv[i];
+                s->parent[i] = me;
+                degme -= nvi;
+                nvpiv += nvi;
+                nel += nvi;
+                s->nv[i] = 0;
+                s->elen[i] = 0;
+                s->len[i] = 0;
+                s->state[i] = AMD_NONPRINC;
+            } else {
+                uint32_t h;
+                if (deg < s->degree[i])
+                    s->degree[i] = deg;
+                /* me to the front: first variable to the end, first element
+                 * to the start of the variables (a slot was freed: me, or an
+                 * element absorbed into me, was in the list) */
+                s->iw[pn] = s->iw[p3];
+                s->iw[p3] = s->iw[p1];
+                s->iw[p1] = me;
+                s->len[i] = (int32_t)(pn - p1 + 1);
+                h = hash % (uint32_t)n;
+                s->hashv[i] = h;
+                s->hnext[i] = s->hhead[h];
+                s->hhead[h] = i;
+            }
+        }
+        s->degree[me] = degme;
+        wflg += (int64_t)n + 1;
+
+        /* 5. supervariable detection: identical lists merge */
+        for (p = pme1; p < pme2; p++) {
+            int32_t j;
+            i = s->iw[p];
+            if (s->state[i] != AMD_VAR)
+                continue;
+            j = s->hhead[s->hashv[i]];
+            if (j == -1)
+                continue;
+            s->hhead[s->hashv[i]] = -1;
+            for (; j != -1; j = s->hnext[j]) {
+                int32_t ln = s->len[j], eln = s->elen[j], jl = j, k2;
+                size_t q;
+                for (q = s->pe[j] + 1; q < s->pe[j] + (size_t)ln; q++)
+                    s->w[s->iw[q]] = wflg;
+                for (k2 = s->hnext[j]; k2 != -1;) {
+                    int ok = s->len[k2] == ln && s->elen[k2] == eln;
+                    for (q = s->pe[k2] + 1; ok && q < s->pe[k2] + (size_t)ln; q++)
+                        if (s->w[s->iw[q]] != wflg)
+                            ok = 0;
+                    if (ok) {
+                        s->parent[k2] = j;
+                        s->nv[j] += s->nv[k2];
+                        s->nv[k2] = 0;
+                        s->elen[k2] = 0;
+                        s->len[k2] = 0;
+                        s->state[k2] = AMD_NONPRINC;
+                        k2 = s->hnext[k2];
+                        s->hnext[jl] = k2;
+                    } else {
+                        jl = k2;
+                        k2 = s->hnext[k2];
+                    }
+                }
+                wflg++;
+            }
+        }
+
+        /* 6. final degrees, back into the degree lists; compact Lme */
+        nleft = nn - nel;
+        p2 = pme1;
+        for (p = pme1; p < pme2; p++) {
+            int32_t nvi, deg;
+            i = s->iw[p];
+            if (s->state[i] != AMD_VAR)
+                continue;
+            nvi = -s->nv[i];
+            s->nv[i] = nvi;
+            deg = s->degree[i] + degme - nvi;
+            if (deg > nleft - nvi)
+                deg = nleft - nvi;
+            s->degree[i] = deg;
+            amd_dlist_insert(s, i, deg);
+            if (deg < mindeg)
+                mindeg = deg;
+            s->iw[p2++] = i;
+        }
+        s->nv[me] = nvpiv;
+        s->len[me] = (int32_t)(p2 - pme1);
+        if (elenme != 0)
+            s->pfree = p2;
+    }
+
+    /* The order: pivots by step, each followed by the variables it absorbed
+     * (indistinguishable or mass-eliminated ones, in index order), dense rows
+     * last. */
+    {
+        int32_t *count = s->head, *root = s->last, *pos = s->next, k;
+        for (k = 0; k <= kstep; k++)
+            count[k] = 0;
+        for (i = 0; i < n; i++) {
+            int32_t r = i, t;
+            if (s->state[i] == AMD_DENSE) {
+                root[i] = -1;
+                continue;
+            }
+            while (s->state[r] == AMD_NONPRINC)
+                r = s->parent[r];
+            for (t = i; s->state[t] == AMD_NONPRINC;) {
+                int32_t nx = s->parent[t];
+                s->parent[t] = r;
+                t = nx;
+            }
+            root[i] = r;
+            count[s->step[r]]++;
+        }
+        {
+            int32_t sum = 0;
+            for (k = 0; k < kstep; k++) {
+                int32_t c = count[k];
+                pos[k] = sum + 1; /* the pivot takes slot sum */
+                count[k] = sum;
+                sum += c;
+            }
+        }
+        for (i = 0; i < n; i++) {
+            int32_t r = root[i];
+            if (r < 0)
+                continue;
+            if (r == i)
+                perm[count[s->step[i]]] = i;
+            else
+                perm[pos[s->step[r]]++] = i;
+        }
+        k = nn;
+        for (i = 0; i < n; i++)
+            if (s->state[i] == AMD_DENSE)
+                perm[k++] = i;
+    }
+    *ndense_out = ndense;
+    status = DMC_OK;
+oom:
+    dmc_free(al, s->pe);
+    dmc_free(al, s->len);
+    dmc_free(al, s->elen);
+    dmc_free(al, s->nv);
+    dmc_free(al, s->degree);
+    dmc_free(al, s->head);
+    dmc_free(al, s->next);
+    dmc_free(al, s->last);
+    dmc_free(al, s->parent);
+    dmc_free(al, s->hhead);
+    dmc_free(al, s->hnext);
+    dmc_free(al, s->step);
+    dmc_free(al, s->hashv);
+    dmc_free(al, s->state);
+    dmc_free(al, s->w);
+    dmc_free(al, s->iw);
+    return status;
+}
+
+/* ------------------------------------------------------------------------ */
+/* Trees                                                                    */
+/* ------------------------------------------------------------------------ */
+
+/* Elimination tree of P A P^T (Liu's algorithm with path compression),
+ * from the graph and the permutation. */
+static void etree(int32_t n, const size_t *gp, const int32_t *gi, const int32_t *perm,
+                  const int32_t *pinv, int32_t *parent, int32_t *ancestor)
+{
+    int32_t k;
+    for (k = 0; k < n; k++) {
+        int32_t v = perm[k];
+        size_t p;
+        parent[k] = -1;
+        ancestor[k] = -1;
+        for (p = gp[v]; p < gp[v + 1]; p++) {
+            int32_t i = pinv[gi[p]];
+            while (i != -1 && i < k) {
+                int32_t inext = ancestor[i];
+                ancestor[i] = k;
+                if (inext == -1)
+                    parent[i] = k;
+                i = inext;
+            }
+        }
+    }
+}
+
+/* Postorder of a forest: roots in index order, children in the order of
+ * prio (a list of all nodes; NULL: index order). */
+static void postorder(int32_t n, const int32_t *parent, const int32_t *prio, int32_t *post,
+                      int32_t *head, int32_t *next, int32_t *stack)
+{
+    int32_t j, t, k = 0;
+    for (j = 0; j < n; j++)
+        head[j] = -1;
+    for (t = n - 1; t >= 0; t--) {
+        j = prio ? prio[t] : t;
+        if (parent[j] != -1) {
+            next[j] = head[parent[j]];
+            head[parent[j]] = j;
+        }
+    }
+    for (j = 0; j < n; j++) {
+        int32_t top = 0;
+        if (parent[j] != -1)
+            continue;
+        stack[0] = j;
+        while (top >= 0) {
+            int32_t p = stack[top], i = head[p];
+            if (i == -1) {
+                top--;
+                post[k++] = p;
+            } else {
+                head[p] = next[i];
+                stack[++top] = i;
+            }
+        }
+    }
+}
+
+/* Relabels perm, parent (and counts, if given) by the postorder post;
+ * inv and tmp are workspaces of n. */
+static void apply_postorder(int32_t n, const int32_t *post, int32_t *perm, int32_t *parent,
+                            int32_t *counts, int32_t *inv, int32_t *tmp)
+{
+    int32_t k;
+    for (k = 0; k < n; k++)
+        inv[post[k]] = k;
+    for (k = 0; k < n; k++)
+        tmp[k] = perm[post[k]];
+    memcpy(perm, tmp, (size_t)n * sizeof *perm);
+    for (k = 0; k < n; k++) {
+        int32_t p = parent[post[k]];
+        tmp[k] = p == -1 ? -1 : inv[p];
+    }
+    memcpy(parent, tmp, (size_t)n * sizeof *parent);
+    if (counts) {
+        for (k = 0; k < n; k++)
+            tmp[k] = counts[post[k]];
+        memcpy(counts, tmp, (size_t)n * sizeof *counts);
+    }
+}
+
+/* Column counts of L (diagonal included) for a postordered tree, by the
+ * row-subtree skeleton method of Gilbert, Ng and Peyton. */
+static void col_counts(int32_t n, const int32_t *parent, const size_t *gp, const int32_t *gi,
+                       const int32_t *perm, const int32_t *pinv, int32_t *colcount,
+                       int32_t *first, int32_t *maxfirst, int32_t *prevleaf, int32_t *ancestor)
+{
+    int32_t j, k;
+    for (k = 0; k < n; k++) {
+        first[k] = -1;
+        maxfirst[k] = -1;
+        prevleaf[k] = -1;
+        ancestor[k] = k;
+    }
+    for (k = 0; k < n; k++) {
+        j = k;
+        colcount[j] = first[j] == -1 ? 1 : 0;
+        for (; j != -1 && first[j] == -1; j = parent[j])
+            first[j] = k;
+    }
+    for (j = 0; j < n; j++) {
+        int32_t v = perm[j];
+        size_t p;
+        if (parent[j] != -1)
+            colcount[parent[j]]--;
+        for (p = gp[v]; p < gp[v + 1]; p++) {
+            int32_t i = pinv[gi[p]], jprev;
+            if (i <= j || first[j] <= maxfirst[i])
+                continue;
+            maxfirst[i] = first[j];
+            jprev = prevleaf[i];
+            prevleaf[i] = j;
+            colcount[j]++;
+            if (jprev != -1) {
+                int32_t q, sn, sp;
+                for (q = jprev; q != ancestor[q]; q = ancestor[q])
+                    ;
+                for (sn = jprev; sn != q; sn = sp) {
+                    sp = ancestor[sn];
+                    ancestor[sn] = q;
+                }
+                colcount[q]--;
+            }
+        }
+        if (parent[j] != -1)
+            ancestor[j] = parent[j];
+    }
+    for (j = 0; j < n; j++)
+        if (parent[j] != -1)
+            colcount[parent[j]] += colcount[j];
+}
+
+/* ------------------------------------------------------------------------ */
+/* Analysis                                                                 */
+/* ------------------------------------------------------------------------ */
+
+static dmc_status check_pattern(uint32_t n, const uint32_t *colptr, const uint32_t *rowind,
+                                dmc_error *err)
+{
+    uint32_t j;
+    if (colptr[0] != 0)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT,
+                        "cholesky: colptr[0] is %u, must be 0", colptr[0]);
+    for (j = 0; j < n; j++)
+        if (colptr[j + 1] < colptr[j])
+            return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT,
+                            "cholesky: colptr decreases: colptr[%u] = %u > colptr[%u] = %u", j,
+                            colptr[j], j + 1, colptr[j + 1]);
+    if (colptr[n] > DMC_CHOLESKY_MAX_NNZ_A)
+        return dmc_fail(err, DMC_ERROR_TOO_LARGE,
+                        "cholesky: %u entries in the lower triangle, more than the limit %u",
+                        colptr[n], DMC_CHOLESKY_MAX_NNZ_A);
+    for (j = 0; j < n; j++) {
+        uint32_t p, b = colptr[j], e = colptr[j + 1];
+        for (p = b; p < e; p++)
+            if (rowind[p] >= n)
+                return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT,
+                                "cholesky: row index %u out of range (n = %u) in column %u, entry %u",
+                                rowind[p], n, j, p);
+        if (b == e || rowind[b] > j)
+            return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT,
+                            "cholesky: column %u has no diagonal entry", j);
+        if (rowind[b] < j)
+            return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT,
+                            "cholesky: entry %u of column %u is in row %u, above the diagonal "
+                            "(give the lower triangle only)",
+                            b, j, rowind[b]);
+        for (p = b + 1; p < e; p++)
+            if (rowind[p] <= rowind[p - 1])
+                return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT,
+                                "cholesky: rows of column %u are not strictly ascending "
+                                "(entry %u: row %u after row %u)",
+                                j, p, rowind[p], rowind[p - 1]);
+    }
+    return DMC_OK;
+}
+
+void dmc_cholesky_destroy(dmc_cholesky *chol)
+{
+    const dmc_alloc *al;
+    if (!chol)
+        return;
+    al = &chol->alloc;
+    dmc_free(al, chol->perm);
+    dmc_free(al, chol->pinv);
+    dmc_free(al, chol->cp);
+    dmc_free(al, chol->ci);
+    dmc_free(al, chol->src);
+    dmc_free(al, chol->super);
+    dmc_free(al, chol->col2super);
+    dmc_free(al, chol->rowptr);
+    dmc_free(al, chol->rows);
+    dmc_free(al, chol->valptr);
+    dmc_free(al, chol->lx);
+    {
+        dmc_alloc copy = chol->alloc;
+        dmc_free(&copy, chol);
+    }
+}
+
+/* Fundamental supernodes, relaxed amalgamation, the row structure of every
+ * supernode and the sizes the numeric phase needs. parent and colcount are
+ * in the final (postordered) labels. */
+static dmc_status build_supernodes(dmc_cholesky *ch, const int32_t *parent, const int32_t *colcount,
+                                   dmc_error *err)
+{
+    const dmc_alloc *al = &ch->alloc;
+    int32_t n = ch->n, j, s, nfs = 0, ns;
+    int32_t *nchild = NULL, *fs_first = NULL, *fs_parent = NULL, *nscol = NULL, *snz = NULL;
+    int32_t *fmap = NULL, *nrows = NULL, *sparent = NULL, *shead = NULL, *snext = NULL;
+    int32_t *mark = NULL;
+    uint64_t *zeros = NULL, total_rows = 0, total_vals = 0;
+    uint8_t *merged = NULL;
+    dmc_status status = DMC_ERROR_OUT_OF_MEMORY;
+
+    ALLOC(nchild, n);
+    ALLOC(fs_first, (size_t)n + 1);
+    ALLOC(fmap, n);
+    for (j = 0; j < n; j++)
+        nchild[j] = 0;
+    for (j = 0; j < n; j++)
+        if (parent[j] != -1)
+            nchild[parent[j]]++;
+    for (j = 0; j < n; j++) {
+        if (!(j > 0 && parent[j - 1] == j && colcount[j - 1] == colcount[j] + 1 && nchild[j] == 1))
+            fs_first[nfs++] = j;
+        fmap[j] = nfs - 1;
+    }
+    fs_first[nfs] = n;
+
+    ALLOC(fs_parent, nfs);
+    ALLOC(nscol, nfs);
+    ALLOC(snz, nfs);
+    ALLOC(zeros, nfs);
+    ALLOC(merged, nfs);
+    for (s = 0; s < nfs; s++) {
+        int32_t last = fs_first[s + 1] - 1;
+        fs_parent[s] = parent[last] == -1 ? -1 : fmap[parent[last]];
+        nscol[s] = fs_first[s + 1] - fs_first[s];
+        snz[s] = colcount[fs_first[s]];
+        zeros[s] = 0;
+        merged[s] = 0;
+    }
+    /* relaxed amalgamation (CHOLMOD's default rule: nrelax = 4, 16, 48 and
+     * zrelax = 0.8, 0.1, 0.05), in exact integer arithmetic */
+    for (s = nfs - 2; s >= 0; s--) {
+        uint64_t ncol0, ncol1, nsc, lnz0, lnz1, newzeros, totzeros, totsize;
+        int merge;
+        if (fs_parent[s] != s + 1)
+            continue;
+        ncol0 = (uint64_t)nscol[s];
+        ncol1 = (uint64_t)nscol[s + 1];
+        nsc = ncol0 + ncol1;
+        lnz0 = (uint64_t)snz[s];
+        lnz1 = (uint64_t)snz[s + 1];
+        newzeros = ncol0 * (lnz1 + ncol0 - lnz0);
+        totzeros = zeros[s + 1] + newzeros;
+        if (nsc <= 4 || newzeros == 0) {
+            merge = 1;
+        } else {
+            totsize = nsc * (nsc + 1) / 2 + nsc * (lnz1 - ncol1);
+            merge = (nsc <= 16 && 10 * totzeros < 8 * totsize) ||
+                    (nsc <= 48 && 10 * totzeros < totsize) || (20 * totzeros < totsize);
+        }
+        if (merge) {
+            zeros[s] = totzeros;
+            merged[s + 1] = 1;
+            snz[s] = (int32_t)(lnz1 + ncol0);
+            nscol[s] = (int32_t)nsc;
+        }
+    }
+    ns = 0;
+    for (s = 0; s < nfs; s++)
+        if (!merged[s])
+            ns++;
+    ch->nsuper = ns;
+    ALLOC(ch->super, (size_t)ns + 1);
+    ALLOC(ch->col2super, n);
+    ALLOC(ch->rowptr, (size_t)ns + 1);
+    ALLOC(ch->valptr, (size_t)ns + 1);
+    ALLOC(nrows, ns);
+    {
+        int32_t t = 0;
+        for (s = 0; s < nfs; s++)
+            if (!merged[s]) {
+                ch->super[t] = fs_first[s];
+                nrows[t] = snz[s];
+                t++;
+            }
+        ch->super[ns] = n;
+    }
+    ch->rowptr[0] = 0;
+    ch->valptr[0] = 0;
+    ch->maxrows = 0;
+    for (s = 0; s < ns; s++) {
+        int32_t w = ch->super[s + 1] - ch->super[s];
+        for (j = ch->super[s]; j < ch->super[s + 1]; j++)
+            ch->col2super[j] = s;
+        total_rows += (uint64_t)nrows[s];
+        total_vals += (uint64_t)nrows[s] * (uint64_t)w;
+        if (total_vals > DMC_CHOLESKY_MAX_FACTOR_ENTRIES) {
+            status = dmc_fail(err, DMC_ERROR_TOO_LARGE,
+                              "cholesky: the factor needs more than %llu entries (n = %d)",
+                              (unsigned long long)DMC_CHOLESKY_MAX_FACTOR_ENTRIES, n);
+            goto done;
+        }
+        ch->rowptr[s + 1] = (size_t)total_rows;
+        ch->valptr[s + 1] = (size_t)total_vals;
+        if ((size_t)nrows[s] > ch->maxrows)
+            ch->maxrows = (size_t)nrows[s];
+    }
+    ALLOC(ch->rows, total_rows);
+
+    /* row structure: own columns, entries of A below them, rows of the
+     * children below them */
+    ALLOC(sparent, ns);
+    ALLOC(shead, ns);
+    ALLOC(snext, ns);
+    ALLOC(mark, n);
+    for (s = 0; s < ns; s++) {
+        int32_t last = ch->super[s + 1] - 1;
+        sparent[s] = parent[last] == -1 ? -1 : ch->col2super[parent[last]];
+        shead[s] = -1;
+    }
+    for (s = ns - 1; s >= 0; s--)
+        if (sparent[s] != -1) {
+            snext[s] = shead[sparent[s]];
+            shead[sparent[s]] = s;
+        }
+    for (j = 0; j < n; j++)
+        mark[j] = -1;
+    for (s = 0; s < ns; s++) {
+        int32_t f = ch->super[s], l = ch->super[s + 1], c;
+        int32_t *r = ch->rows + ch->rowptr[s];
+        size_t cnt = 0, m = (size_t)nrows[s];
+        for (j = f; j < l; j++) {
+            r[cnt++] = j;
+            mark[j] = s;
+        }
+        for (j = f; j < l; j++) {
+            uint32_t p;
+            for (p = ch->cp[j]; p < ch->cp[j + 1]; p++) {
+                int32_t i = ch->ci[p];
+                if (i >= l && mark[i] != s) {
+                    if (cnt >= m)
+                        goto internal;
+                    mark[i] = s;
+                    r[cnt++] = i;
+                }
+            }
+        }
+        for (c = shead[s]; c != -1; c = snext[c]) {
+            size_t q, qb = ch->rowptr[c] + (size_t)(ch->super[c + 1] - ch->super[c]);
+            for (q = qb; q < ch->rowptr[c + 1]; q++) {
+                int32_t i = ch->rows[q];
+                if (i >= l && mark[i] != s) {
+                    if (cnt >= m)
+                        goto internal;
+                    mark[i] = s;
+                    r[cnt++] = i;
+                }
+            }
+        }
+        if (cnt != m)
+            goto internal;
+        sort_i32(r + (l - f), m - (size_t)(l - f));
+    }
+    /* the largest update block C = L_d(rows >= f_s) L_d(rows in s)^T */
+    ch->maxcsize = 0;
+    for (s = 0; s < ns; s++) {
+        const int32_t *r = ch->rows + ch->rowptr[s];
+        size_t m = ch->rowptr[s + 1] - ch->rowptr[s], p = (size_t)(ch->super[s + 1] - ch->super[s]);
+        while (p < m) {
+            int32_t t = ch->col2super[r[p]], lt = ch->super[t + 1];
+            size_t p2 = p;
+            while (p2 < m && r[p2] < lt)
+                p2++;
+            if ((p2 - p) * (m - p) > ch->maxcsize)
+                ch->maxcsize = (p2 - p) * (m - p);
+            p = p2;
+        }
+    }
+    status = DMC_OK;
+    goto done;
+internal:
+    status = dmc_fail(err, DMC_ERROR_BAD_DATA, "cholesky: internal error in the supernode structure");
+    goto done;
+oom:
+    status = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "cholesky: out of memory (n = %d)", n);
+done:
+    dmc_free(al, nchild);
+    dmc_free(al, fs_first);
+    dmc_free(al, fs_parent);
+    dmc_free(al, nscol);
+    dmc_free(al, snz);
+    dmc_free(al, fmap);
+    dmc_free(al, nrows);
+    dmc_free(al, sparent);
+    dmc_free(al, shead);
+    dmc_free(al, snext);
+    dmc_free(al, mark);
+    dmc_free(al, zeros);
+    dmc_free(al, merged);
+    return status;
+}
+
+dmc_status dmc_cholesky_analyze(const dmc_alloc *alloc, uint32_t n, const uint32_t *colptr,
+                                const uint32_t *rowind, dmc_cholesky **out, dmc_error *err)
+{
+    dmc_alloc local;
+    const dmc_alloc *al;
+    dmc_cholesky *ch = NULL;
+    dmc_status status;
+    size_t *gp = NULL;
+    int32_t *gi = NULL, *perm = NULL, *pinv = NULL, *parent = NULL, *colcount = NULL;
+    int32_t *w1 = NULL, *w2 = NULL, *w3 = NULL, *w4 = NULL, *w5 = NULL;
+    uint32_t *cpos = NULL;
+    int32_t nn, k;
+
+    if (!out)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "cholesky: out is NULL");
+    *out = NULL;
+    if (!colptr)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "cholesky: colptr is NULL");
+    if (n > DMC_CHOLESKY_MAX_N)
+        return dmc_fail(err, DMC_ERROR_TOO_LARGE, "cholesky: n = %u exceeds the limit %u", n,
+                        DMC_CHOLESKY_MAX_N);
+    if (!rowind && colptr[n] > 0)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "cholesky: rowind is NULL");
+    status = check_pattern(n, colptr, rowind, err);
+    if (status != DMC_OK)
+        return status;
+    if (alloc) {
+        local = *alloc;
+    } else {
+        dmc_alloc_init(&local, NULL);
+    }
+    ch = dmc_alloc_zeroed(&local, 1, sizeof *ch);
+    if (!ch)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "cholesky: out of memory (n = %u)", n);
+    ch->alloc = local;
+    al = &ch->alloc;
+    nn = (int32_t)n;
+    ch->n = nn;
+    ch->nnz_a = colptr[n];
+
+    ALLOC(ch->perm, (size_t)n + 1);
+    ALLOC(ch->pinv, (size_t)n + 1);
+    ALLOC(ch->cp, (size_t)n + 1);
+    ALLOC(ch->ci, ch->nnz_a);
+    ALLOC(ch->src, ch->nnz_a);
+
+    /* 1. the adjacency graph of A (both triangles, no diagonal) */
+    ALLOC(gp, (size_t)n + 1);
+    {
+        uint32_t j, p;
+        size_t total;
+        for (j = 0; j <= n; j++)
+            gp[j] = 0;
+        for (j = 0; j < n; j++)
+            for (p = colptr[j] + 1; p < colptr[j + 1]; p++) {
+                gp[rowind[p] + 1]++;
+                gp[j + 1]++;
+            }
+        for (j = 0; j < n; j++)
+            gp[j + 1] += gp[j];
+        total = gp[n];
+        ALLOC(gi, total);
+        ALLOC(w1, (size_t)n + 1);
+        for (j = 0; j < n; j++)
+            w1[j] = 0;
+        for (j = 0; j < n; j++)
+            for (p = colptr[j] + 1; p < colptr[j + 1]; p++) {
+                uint32_t r = rowind[p];
+                gi[gp[r] + (size_t)w1[r]++] = (int32_t)j;
+                gi[gp[j] + (size_t)w1[j]++] = (int32_t)r;
+            }
+    }
+
+    /* 2. fill-reducing ordering */
+    ALLOC(perm, (size_t)n + 1);
+    ALLOC(pinv, (size_t)n + 1);
+    ALLOC(parent, (size_t)n + 1);
+    ALLOC(colcount, (size_t)n + 1);
+    ALLOC(w2, (size_t)n + 1);
+    ALLOC(w3, (size_t)n + 1);
+    ALLOC(w4, (size_t)n + 1);
+    ALLOC(w5, (size_t)n + 1);
+    status = amd_order(al, nn, gp, gi, perm, &ch->ndense);
+    if (status != DMC_OK)
+        goto oom;
+
+    /* 3. elimination tree, postorder, column counts, weighted postorder */
+    for (k = 0; k < nn; k++)
+        pinv[perm[k]] = k;
+    etree(nn, gp, gi, perm, pinv, parent, w1);
+    postorder(nn, parent, NULL, w1, w2, w3, w4);
+    apply_postorder(nn, w1, perm, parent, NULL, w2, w3);
+    for (k = 0; k < nn; k++)
+        pinv[perm[k]] = k;
+    col_counts(nn, parent, gp, gi, perm, pinv, colcount, w1, w2, w3, w4);
+    {
+        /* nodes by increasing column count (ties by index): counting sort */
+        int32_t *cnt = w1, *prio = w2, c;
+        for (c = 0; c <= nn; c++)
+            cnt[c] = 0;
+        for (k = 0; k < nn; k++)
+            cnt[colcount[k]]++;
+        {
+            int32_t sum = 0;
+            for (c = 0; c <= nn; c++) {
+                int32_t t = cnt[c];
+                cnt[c] = sum;
+                sum += t;
+            }
+        }
+        for (k = 0; k < nn; k++)
+            prio[cnt[colcount[k]]++] = k;
+        postorder(nn, parent, prio, w3, w1, w4, w5);
+        apply_postorder(nn, w3, perm, parent, colcount, w1, w2);
+    }
+    for (k = 0; k < nn; k++) {
+        ch->perm[k] = (uint32_t)perm[k];
+        ch->pinv[perm[k]] = (uint32_t)k;
+        ch->nnz_l += (uint64_t)colcount[k];
+        ch->flops += (uint64_t)colcount[k] * (uint64_t)colcount[k];
+    }
+
+    /* 4. the lower triangle of P A P^T by columns, with the source map */
+    ALLOC(cpos, (size_t)n + 1);
+    {
+        uint32_t j, p;
+        for (j = 0; j <= n; j++)
+            ch->cp[j] = 0;
+        for (j = 0; j < n; j++)
+            for (p = colptr[j]; p < colptr[j + 1]; p++) {
+                uint32_t a = ch->pinv[rowind[p]], b = ch->pinv[j];
+                ch->cp[(a < b ? a : b) + 1]++;
+            }
+        for (j = 0; j < n; j++)
+            ch->cp[j + 1] += ch->cp[j];
+        for (j = 0; j < n; j++)
+            cpos[j] = ch->cp[j];
+        for (j = 0; j < n; j++)
+            for (p = colptr[j]; p < colptr[j + 1]; p++) {
+                uint32_t a = ch->pinv[rowind[p]], b = ch->pinv[j];
+                uint32_t col = a < b ? a : b, row = a < b ? b : a, q = cpos[col]++;
+                ch->ci[q] = (int32_t)row;
+                ch->src[q] = p;
+            }
+    }
+
+    /* 5. supernodes */
+    status = build_supernodes(ch, parent, colcount, err);
+    if (status != DMC_OK)
+        goto fail;
+    status = DMC_OK;
+    *out = ch;
+    ch = NULL;
+    goto done;
+oom:
+    status = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "cholesky: out of memory (n = %u)", n);
+fail:
+    dmc_cholesky_destroy(ch);
+    ch = NULL;
+done:
+    if (ch == NULL) {
+        /* the temporaries were allocated with the object's allocator, which
+         * is `local` either way */
+    }
+    dmc_free(&local, gp);
+    dmc_free(&local, gi);
+    dmc_free(&local, perm);
+    dmc_free(&local, pinv);
+    dmc_free(&local, parent);
+    dmc_free(&local, colcount);
+    dmc_free(&local, w1);
+    dmc_free(&local, w2);
+    dmc_free(&local, w3);
+    dmc_free(&local, w4);
+    dmc_free(&local, w5);
+    dmc_free(&local, cpos);
+    return status;
+}
+
+/* ------------------------------------------------------------------------ */
+/* Dense kernels                                                            */
+/* ------------------------------------------------------------------------ */
+
+/* C[i + u*ldc] = (zero ? 0 : C[i + u*ldc]) - sum_k A[i + k*lda] * B[u + k*ldb]
+ * for i < m, u < nc (1 <= nc <= 4), each entry subtracting its products in
+ * ascending k. */
+static void kernel_sub(size_t m, int nc, size_t K, const double *restrict A, size_t lda,
+                       const double *restrict B, size_t ldb, double *restrict C, size_t ldc,
+                       int zero)
+{
+    size_t i, k;
+    if (nc == 4) {
+        double *c0 = C, *c1 = C + ldc, *c2 = C + 2 * ldc, *c3 = C + 3 * ldc;
+        for (i = 0; i + 4 <= m; i += 4) {
+            double x00, x01, x02, x03, x10, x11, x12, x13;
+            double x20, x21, x22, x23, x30, x31, x32, x33;
+            const double *a = A + i, *b = B;
+            if (zero) {
+                x00 = x01 = x02 = x03 = x10 = x11 = x12 = x13 = 0.0;
+                x20 = x21 = x22 = x23 = x30 = x31 = x32 = x33 = 0.0;
+            } else {
+                x00 = c0[i]; x01 = c0[i + 1]; x02 = c0[i + 2]; x03 = c0[i + 3];
+                x10 = c1[i]; x11 = c1[i + 1]; x12 = c1[i + 2]; x13 = c1[i + 3];
+                x20 = c2[i]; x21 = c2[i + 1]; x22 = c2[i + 2]; x23 = c2[i + 3];
+                x30 = c3[i]; x31 = c3[i + 1]; x32 = c3[i + 2]; x33 = c3[i + 3];
+            }
+            for (k = 0; k < K; k++, a += lda, b += ldb) {
+                double a0 = a[0], a1 = a[1], a2 = a[2], a3 = a[3];
+                double b0 = b[0], b1 = b[1], b2 = b[2], b3 = b[3];
+                x00 -= a0 * b0; x01 -= a1 * b0; x02 -= a2 * b0; x03 -= a3 * b0;
+                x10 -= a0 * b1; x11 -= a1 * b1; x12 -= a2 * b1; x13 -= a3 * b1;
+                x20 -= a0 * b2; x21 -= a1 * b2; x22 -= a2 * b2; x23 -= a3 * b2;
+                x30 -= a0 * b3; x31 -= a1 * b3; x32 -= a2 * b3; x33 -= a3 * b3;
+            }
+            c0[i] = x00; c0[i + 1] = x01; c0[i + 2] = x02; c0[i + 3] = x03;
+            c1[i] = x10; c1[i + 1] = x11; c1[i + 2] = x12; c1[i + 3] = x13;
+            c2[i] = x20; c2[i + 1] = x21; c2[i + 2] = x22; c2[i + 3] = x23;
+            c3[i] = x30; c3[i + 1] = x31; c3[i + 2] = x32; c3[i + 3] = x33;
+        }
+        for (; i < m; i++) {
+            double x0, x1, x2, x3;
+            const double *a = A + i, *b = B;
+            if (zero) {
+                x0 = x1 = x2 = x3 = 0.0;
+            } else {
+                x0 = c0[i]; x1 = c1[i]; x2 = c2[i]; x3 = c3[i];
+            }
+            for (k = 0; k < K; k++, a += lda, b += ldb) {
+                double a0 = a[0];
+                x0 -= a0 * b[0]; x1 -= a0 * b[1]; x2 -= a0 * b[2]; x3 -= a0 * b[3];
+            }
+            c0[i] = x0; c1[i] = x1; c2[i] = x2; c3[i] = x3;
+        }
+    } else {
+        int u;
+        for (u = 0; u < nc; u++) {
+            double *c = C + (size_t)u * ldc;
+            for (i = 0; i + 4 <= m; i += 4) {
+                double x0, x1, x2, x3;
+                const double *a = A + i, *b = B + u;
+                if (zero) {
+                    x0 = x1 = x2 = x3 = 0.0;
+                } else {
+                    x0 = c[i]; x1 = c[i + 1]; x2 = c[i + 2]; x3 = c[i + 3];
+                }
+                for (k = 0; k < K; k++, a += lda, b += ldb) {
+                    double bb = b[0];
+                    x0 -= a[0] * bb; x1 -= a[1] * bb; x2 -= a[2] * bb; x3 -= a[3] * bb;
+                }
+                c[i] = x0; c[i + 1] = x1; c[i + 2] = x2; c[i + 3] = x3;
+            }
+            for (; i < m; i++) {
+                double x0 = zero ? 0.0 : c[i];
+                const double *a = A + i, *b = B + u;
+                for (k = 0; k < K; k++, a += lda, b += ldb)
+                    x0 -= a[0] * b[0];
+                c[i] = x0;
+            }
+        }
+    }
+}
+
+/* y[r] -= x[r] * a for r < len */
+static void axpy_sub(double *restrict y, const double *restrict x, double a, size_t len)
+{
+    size_t r;
+    for (r = 0; r + 4 <= len; r += 4) {
+        y[r] -= x[r] * a; y[r + 1] -= x[r + 1] * a;
+        y[r + 2] -= x[r + 2] * a; y[r + 3] -= x[r + 3] * a;
+    }
+    for (; r < len; r++)
+        y[r] -= x[r] * a;
+}
+
+static void scale(double *y, double a, size_t len)
+{
+    size_t r;
+    for (r = 0; r + 4 <= len; r += 4) {
+        y[r] *= a; y[r + 1] *= a; y[r + 2] *= a; y[r + 3] *= a;
+    }
+    for (; r < len; r++)
+        y[r] *= a;
+}
+
+/* Dense Cholesky of an m x w panel (column-major, leading dimension m) whose
+ * top w x w block is the diagonal block: blocked left-looking, four columns
+ * at a time. Returns -1, or the local column whose pivot is not positive
+ * (then *pivot is its value). */
+static int32_t panel_factor(double *L, size_t m, int32_t w, double *pivot)
+{
+    int32_t cb;
+    for (cb = 0; cb < w; cb += 4) {
+        int32_t bw = w - cb < 4 ? w - cb : 4, u, u2;
+        size_t c0 = (size_t)cb;
+        if (cb > 0)
+            kernel_sub(m - c0, bw, c0, L + c0, m, L + c0, m, L + c0 + c0 * m, m, 0);
+        for (u = 0; u < bw; u++) {
+            size_t c = c0 + (size_t)u;
+            double *col = L + c * m, d;
+            for (u2 = 0; u2 < u; u2++) {
+                const double *col2 = L + (c0 + (size_t)u2) * m;
+                axpy_sub(col + c, col2 + c, col2[c], m - c);
+            }
+            d = col[c];
+            if (!(d > 0.0) || d > DBL_MAX) {
+                *pivot = d;
+                return (int32_t)c;
+            }
+            d = sqrt(d);
+            col[c] = d;
+            scale(col + c + 1, 1.0 / d, m - c - 1);
+        }
+    }
+    return -1;
+}
+
+/* ------------------------------------------------------------------------ */
+/* Numeric factorisation                                                    */
+/* ------------------------------------------------------------------------ */
+
+dmc_status dmc_cholesky_numeric(dmc_cholesky *ch, const double *values, dmc_error *err)
+{
+    const dmc_alloc *al;
+    int32_t *map = NULL, *head = NULL, *next = NULL, *rel = NULL;
+    size_t *pos = NULL;
+    double *cw = NULL;
+    dmc_status status;
+    int32_t s, ns;
+    uint32_t p;
+
+    if (!ch)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "cholesky: object is NULL");
+    ch->factored = 0;
+    if (!values && ch->nnz_a > 0)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "cholesky: values is NULL");
+    for (p = 0; p < ch->nnz_a; p++)
+        if (!(values[p] - values[p] == 0.0))
+            return dmc_fail(err, DMC_ERROR_BAD_DATA, "cholesky: value %u is not finite (%g)", p,
+                            values[p]);
+    al = &ch->alloc;
+    ns = ch->nsuper;
+    if (!ch->lx)
+        ALLOC(ch->lx, ch->valptr[ns]);
+    ALLOC(map, (size_t)ch->n + 1);
+    ALLOC(head, (size_t)ns + 1);
+    ALLOC(next, (size_t)ns + 1);
+    ALLOC(pos, (size_t)ns + 1);
+    ALLOC(rel, ch->maxrows + 1);
+    ALLOC(cw, ch->maxcsize + 1);
+    for (s = 0; s < ns; s++)
+        head[s] = -1;
+
+    for (s = 0; s < ns; s++) {
+        const int32_t f = ch->super[s], l = ch->super[s + 1];
+        const int32_t *rs = ch->rows + ch->rowptr[s];
+        const size_t ms = ch->rowptr[s + 1] - ch->rowptr[s];
+        double *Ls = ch->lx + ch->valptr[s], pivot = 0.0;
+        int32_t j, d, dnext, bad;
+        size_t k;
+
+        for (k = 0; k < ms; k++)
+            map[rs[k]] = (int32_t)k;
+        memset(Ls, 0, ms * (size_t)(l - f) * sizeof *Ls);
+        for (j = f; j < l; j++) {
+            double *col = Ls + (size_t)(j - f) * ms;
+            uint32_t q;
+            for (q = ch->cp[j]; q < ch->cp[j + 1]; q++)
+                col[map[ch->ci[q]]] = values[ch->src[q]];
+        }
+        /* updates from the descendants that touch s */
+        for (d = head[s]; d != -1; d = dnext) {
+            const int32_t *rd = ch->rows + ch->rowptr[d];
+            const size_t md = ch->rowptr[d + 1] - ch->rowptr[d];
+            const size_t wd = (size_t)(ch->super[d + 1] - ch->super[d]);
+            const double *Ld = ch->lx + ch->valptr[d];
+            size_t p1 = pos[d], p2 = p1, n1, n2, ii, jj;
+            dnext = next[d];
+            while (p2 < md && rd[p2] < l)
+                p2++;
+            n1 = p2 - p1;
+            n2 = md - p1;
+            for (ii = 0; ii < n2; ii++)
+                rel[ii] = map[rd[p1 + ii]];
+            for (jj = 0; jj < n1; jj += 4) {
+                int bw = n1 - jj < 4 ? (int)(n1 - jj) : 4;
+                kernel_sub(n2 - jj, bw, wd, Ld + p1 + jj, md, Ld + p1 + jj, md,
+                           cw + jj + jj * n2, n2, 1);
+            }
+            for (jj = 0; jj < n1; jj++) {
+                double *t = Ls + (size_t)(rd[p1 + jj] - f) * ms;
+                const double *c = cw + jj * n2;
+                for (ii = jj; ii < n2; ii++)
+                    t[rel[ii]] += c[ii];
+            }
+            pos[d] = p2;
+            if (p2 < md) {
+                int32_t t = ch->col2super[rd[p2]];
+                next[d] = head[t];
+                head[t] = d;
+            }
+        }
+        bad = panel_factor(Ls, ms, l - f, &pivot);
+        if (bad >= 0) {
+            status = dmc_fail(err, DMC_ERROR_BAD_DATA,
+                              "cholesky: the matrix is not positive definite: pivot %g at column "
+                              "%u (step %d of the elimination)",
+                              pivot, ch->perm[f + bad], f + bad);
+            goto done;
+        }
+        if (ms > (size_t)(l - f)) {
+            int32_t t = ch->col2super[rs[l - f]];
+            pos[s] = (size_t)(l - f);
+            next[s] = head[t];
+            head[t] = s;
+        }
+    }
+    ch->factored = 1;
+    status = DMC_OK;
+    goto done;
+oom:
+    status = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "cholesky: out of memory (n = %d)", ch->n);
+done:
+    dmc_free(al, map);
+    dmc_free(al, head);
+    dmc_free(al, next);
+    dmc_free(al, pos);
+    dmc_free(al, rel);
+    dmc_free(al, cw);
+    return status;
+}
+
+dmc_status dmc_cholesky_factor(const dmc_alloc *alloc, uint32_t n, const uint32_t *colptr,
+                               const uint32_t *rowind, const double *values,
+                               dmc_cholesky **out, dmc_error *err)
+{
+    dmc_cholesky *ch = NULL;
+    dmc_status status;
+    if (!out)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "cholesky: out is NULL");
+    *out = NULL;
+    if (!values && colptr && colptr[n] > 0)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "cholesky: values is NULL");
+    status = dmc_cholesky_analyze(alloc, n, colptr, rowind, &ch, err);
+    if (status != DMC_OK)
+        return status;
+    status = dmc_cholesky_numeric(ch, values, err);
+    if (status != DMC_OK) {
+        dmc_cholesky_destroy(ch);
+        return status;
+    }
+    *out = ch;
+    return DMC_OK;
+}
+
+/* ------------------------------------------------------------------------ */
+/* Solves                                                                   */
+/* ------------------------------------------------------------------------ */
+
+/* x_t[j] -= sum_{k<K} l[t + k*ldl] * y[k*R + j] for four rows x_t, j < R */
+static void rows_sub4(size_t R, size_t K, const double *restrict l, size_t ldl,
+                      const double *restrict y, double *restrict x0, double *restrict x1,
+                      double *restrict x2, double *restrict x3)
+{
+    size_t j, k;
+    for (j = 0; j + 4 <= R; j += 4) {
+        double a00 = x0[j], a01 = x0[j + 1], a02 = x0[j + 2], a03 = x0[j + 3];
+        double a10 = x1[j], a11 = x1[j + 1], a12 = x1[j + 2], a13 = x1[j + 3];
+        double a20 = x2[j], a21 = x2[j + 1], a22 = x2[j + 2], a23 = x2[j + 3];
+        double a30 = x3[j], a31 = x3[j + 1], a32 = x3[j + 2], a33 = x3[j + 3];
+        const double *lk = l, *yk = y + j;
+        for (k = 0; k < K; k++, lk += ldl, yk += R) {
+            double l0 = lk[0], l1 = lk[1], l2 = lk[2], l3 = lk[3];
+            double y0 = yk[0], y1 = yk[1], y2 = yk[2], y3 = yk[3];
+            a00 -= l0 * y0; a01 -= l0 * y1; a02 -= l0 * y2; a03 -= l0 * y3;
+            a10 -= l1 * y0; a11 -= l1 * y1; a12 -= l1 * y2; a13 -= l1 * y3;
+            a20 -= l2 * y0; a21 -= l2 * y1; a22 -= l2 * y2; a23 -= l2 * y3;
+            a30 -= l3 * y0; a31 -= l3 * y1; a32 -= l3 * y2; a33 -= l3 * y3;
+        }
+        x0[j] = a00; x0[j + 1] = a01; x0[j + 2] = a02; x0[j + 3] = a03;
+        x1[j] = a10; x1[j + 1] = a11; x1[j + 2] = a12; x1[j + 3] = a13;
+        x2[j] = a20; x2[j + 1] = a21; x2[j + 2] = a22; x2[j + 3] = a23;
+        x3[j] = a30; x3[j + 1] = a31; x3[j + 2] = a32; x3[j + 3] = a33;
+    }
+    for (; j < R; j++) {
+        double a0 = x0[j], a1 = x1[j], a2 = x2[j], a3 = x3[j];
+        const double *lk = l, *yk = y + j;
+        for (k = 0; k < K; k++, lk += ldl, yk += R) {
+            a0 -= lk[0] * yk[0]; a1 -= lk[1] * yk[0]; a2 -= lk[2] * yk[0]; a3 -= lk[3] * yk[0];
+        }
+        x0[j] = a0; x1[j] = a1; x2[j] = a2; x3[j] = a3;
+    }
+}
+
+/* x[j] -= sum_{k<K} l[k*ldl] * y[k*R + j] for one row x */
+static void row_sub1(size_t R, size_t K, const double *restrict l, size_t ldl,
+                     const double *restrict y, double *restrict x)
+{
+    size_t j, k;
+    for (j = 0; j + 4 <= R; j += 4) {
+        double a0 = x[j], a1 = x[j + 1], a2 = x[j + 2], a3 = x[j + 3];
+        const double *lk = l, *yk = y + j;
+        for (k = 0; k < K; k++, lk += ldl, yk += R) {
+            double l0 = lk[0];
+            a0 -= l0 * yk[0]; a1 -= l0 * yk[1]; a2 -= l0 * yk[2]; a3 -= l0 * yk[3];
+        }
+        x[j] = a0; x[j + 1] = a1; x[j + 2] = a2; x[j + 3] = a3;
+    }
+    for (; j < R; j++) {
+        double a0 = x[j];
+        const double *lk = l, *yk = y + j;
+        for (k = 0; k < K; k++, lk += ldl, yk += R)
+            a0 -= lk[0] * yk[0];
+        x[j] = a0;
+    }
+}
+
+/* x_t[j] -= sum_{k in [k0, m)} l_t[k] * X[rows[k]*R + j] for four rows x_t
+ * (columns l_t of L), j < R: the backward solve's gathers */
+static void gather_sub4(size_t R, size_t k0, size_t m, const int32_t *rows, const double *l0,
+                        const double *l1, const double *l2, const double *l3,
+                        const double *X, double *x0, double *x1, double *x2, double *x3)
+{
+    size_t j, k;
+    for (j = 0; j + 4 <= R; j += 4) {
+        double a00 = x0[j], a01 = x0[j + 1], a02 = x0[j + 2], a03 = x0[j + 3];
+        double a10 = x1[j], a11 = x1[j + 1], a12 = x1[j + 2], a13 = x1[j + 3];
+        double a20 = x2[j], a21 = x2[j + 1], a22 = x2[j + 2], a23 = x2[j + 3];
+        double a30 = x3[j], a31 = x3[j + 1], a32 = x3[j + 2], a33 = x3[j + 3];
+        for (k = k0; k < m; k++) {
+            const double *yk = X + (size_t)rows[k] * R + j;
+            double y0 = yk[0], y1 = yk[1], y2 = yk[2], y3 = yk[3];
+            double c0 = l0[k], c1 = l1[k], c2 = l2[k], c3 = l3[k];
+            a00 -= c0 * y0; a01 -= c0 * y1; a02 -= c0 * y2; a03 -= c0 * y3;
+            a10 -= c1 * y0; a11 -= c1 * y1; a12 -= c1 * y2; a13 -= c1 * y3;
+            a20 -= c2 * y0; a21 -= c2 * y1; a22 -= c2 * y2; a23 -= c2 * y3;
+            a30 -= c3 * y0; a31 -= c3 * y1; a32 -= c3 * y2; a33 -= c3 * y3;
+        }
+        x0[j] = a00; x0[j + 1] = a01; x0[j + 2] = a02; x0[j + 3] = a03;
+        x1[j] = a10; x1[j + 1] = a11; x1[j + 2] = a12; x1[j + 3] = a13;
+        x2[j] = a20; x2[j + 1] = a21; x2[j + 2] = a22; x2[j + 3] = a23;
+        x3[j] = a30; x3[j + 1] = a31; x3[j + 2] = a32; x3[j + 3] = a33;
+    }
+    for (; j < R; j++) {
+        double a0 = x0[j], a1 = x1[j], a2 = x2[j], a3 = x3[j];
+        for (k = k0; k < m; k++) {
+            double y0 = X[(size_t)rows[k] * R + j];
+            a0 -= l0[k] * y0; a1 -= l1[k] * y0; a2 -= l2[k] * y0; a3 -= l3[k] * y0;
+        }
+        x0[j] = a0; x1[j] = a1; x2[j] = a2; x3[j] = a3;
+    }
+}
+
+static void gather_sub1(size_t R, size_t k0, size_t m, const int32_t *rows, const double *l0,
+                        const double *X, double *x0)
+{
+    size_t j, k;
+    for (j = 0; j + 4 <= R; j += 4) {
+        double a0 = x0[j], a1 = x0[j + 1], a2 = x0[j + 2], a3 = x0[j + 3];
+        for (k = k0; k < m; k++) {
+            const double *yk = X + (size_t)rows[k] * R + j;
+            double c0 = l0[k];
+            a0 -= c0 * yk[0]; a1 -= c0 * yk[1]; a2 -= c0 * yk[2]; a3 -= c0 * yk[3];
+        }
+        x0[j] = a0; x0[j + 1] = a1; x0[j + 2] = a2; x0[j + 3] = a3;
+    }
+    for (; j < R; j++) {
+        double a0 = x0[j];
+        for (k = k0; k < m; k++)
+            a0 -= l0[k] * X[(size_t)rows[k] * R + j];
+        x0[j] = a0;
+    }
+}
+
+/* L Y = B, supernode by supernode */
+static void solve_forward(const dmc_cholesky *ch, double *X, size_t R)
+{
+    int32_t s;
+    for (s = 0; s < ch->nsuper; s++) {
+        const size_t f = (size_t)ch->super[s], w = (size_t)ch->super[s + 1] - f;
+        const size_t m = ch->rowptr[s + 1] - ch->rowptr[s];
+        const int32_t *rows = ch->rows + ch->rowptr[s];
+        const double *L = ch->lx + ch->valptr[s];
+        double *Y = X + f * R;
+        size_t c, k;
+        /* the diagonal block, row by row: y_c = (b_c - sum_{k<c} L_ck y_k) / L_cc */
+        for (c = 0; c < w; c++) {
+            double *yc = Y + c * R;
+            row_sub1(R, c, L + c, m, Y, yc);
+            scale(yc, 1.0 / L[c + c * m], R);
+        }
+        /* the rows below, four at a time */
+        for (k = w; k + 4 <= m; k += 4)
+            rows_sub4(R, w, L + k, m, Y, X + (size_t)rows[k] * R, X + (size_t)rows[k + 1] * R,
+                      X + (size_t)rows[k + 2] * R, X + (size_t)rows[k + 3] * R);
+        for (; k < m; k++)
+            row_sub1(R, w, L + k, m, Y, X + (size_t)rows[k] * R);
+    }
+}
+
+/* L^T X = Y, supernode by supernode from the last */
+static void solve_backward(const dmc_cholesky *ch, double *X, size_t R)
+{
+    int32_t s;
+    for (s = ch->nsuper - 1; s >= 0; s--) {
+        const size_t f = (size_t)ch->super[s], w = (size_t)ch->super[s + 1] - f;
+        const size_t m = ch->rowptr[s + 1] - ch->rowptr[s];
+        const int32_t *rows = ch->rows + ch->rowptr[s];
+        const double *L = ch->lx + ch->valptr[s];
+        double *Y = X + f * R;
+        size_t c = w;
+        /* four columns at a time from the last: x_c -= sum_{k > c} L_kc x_k */
+        while (c >= 4) {
+            size_t c0 = c - 4, t, t2;
+            const double *l[4];
+            double *x[4];
+            for (t = 0; t < 4; t++) {
+                l[t] = L + (c0 + t) * m;
+                x[t] = Y + (c0 + t) * R;
+            }
+            gather_sub4(R, c0 + 4, m, rows, l[0], l[1], l[2], l[3], X, x[0], x[1], x[2], x[3]);
+            for (t = 4; t-- > 0;) {
+                for (t2 = t + 1; t2 < 4; t2++)
+                    axpy_sub(x[t], x[t2], l[t][c0 + t2], R);
+                scale(x[t], 1.0 / l[t][c0 + t], R);
+            }
+            c = c0;
+        }
+        while (c > 0) {
+            const double *l0;
+            c--;
+            l0 = L + c * m;
+            gather_sub1(R, c + 1, m, rows, l0, X, Y + c * R);
+            scale(Y + c * R, 1.0 / l0[c], R);
+        }
+    }
+}
+
+/* x_new[k] = x_old[q[k]] for rows of R doubles, in place by cycles */
+static void permute_rows(double *x, size_t R, const uint32_t *q, int32_t n, uint8_t *mark,
+                         double *tmp)
+{
+    int32_t s;
+    memset(mark, 0, (size_t)n);
+    for (s = 0; s < n; s++) {
+        int32_t k = s;
+        if (mark[s])
+            continue;
+        if ((int32_t)q[s] == s) {
+            mark[s] = 1;
+            continue;
+        }
+        memcpy(tmp, x + (size_t)s * R, R * sizeof *tmp);
+        for (;;) {
+            int32_t from = (int32_t)q[k];
+            mark[k] = 1;
+            if (from == s) {
+                memcpy(x + (size_t)k * R, tmp, R * sizeof *tmp);
+                break;
+            }
+            memcpy(x + (size_t)k * R, x + (size_t)from * R, R * sizeof *tmp);
+            k = from;
+        }
+    }
+}
+
+dmc_status dmc_cholesky_solve(dmc_cholesky *ch, double *x, uint32_t nrhs, dmc_error *err)
+{
+    const dmc_alloc *al;
+    uint8_t *mark = NULL;
+    double *tmp = NULL;
+    size_t total;
+    if (!ch)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "cholesky: object is NULL");
+    if (!ch->factored)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "cholesky: the matrix is not factored");
+    if (ch->n == 0 || nrhs == 0)
+        return DMC_OK;
+    if (!x)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "cholesky: x is NULL");
+    if (!dmc_mul_size((size_t)ch->n, (size_t)nrhs, &total) ||
+        !dmc_mul_size(total, sizeof(double), &total))
+        return dmc_fail(err, DMC_ERROR_TOO_LARGE, "cholesky: n = %d times nrhs = %u overflows",
+                        ch->n, nrhs);
+    al = &ch->alloc;
+    mark = dmc_alloc_array(al, (size_t)ch->n, 1);
+    tmp = dmc_alloc_array(al, nrhs, sizeof *tmp);
+    if (!mark || !tmp) {
+        dmc_free(al, mark);
+        dmc_free(al, tmp);
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "cholesky: out of memory (nrhs = %u)", nrhs);
+    }
+    permute_rows(x, nrhs, ch->perm, ch->n, mark, tmp);
+    solve_forward(ch, x, nrhs);
+    solve_backward(ch, x, nrhs);
+    permute_rows(x, nrhs, ch->pinv, ch->n, mark, tmp);
+    dmc_free(al, mark);
+    dmc_free(al, tmp);
+    return DMC_OK;
+}
+
+/* ------------------------------------------------------------------------ */
+/* Accessors                                                                */
+/* ------------------------------------------------------------------------ */
+
+uint64_t dmc_cholesky_factor_nnz(const dmc_cholesky *chol)
+{
+    return chol ? chol->nnz_l : 0;
+}
+
+void dmc_cholesky_get_info(const dmc_cholesky *chol, dmc_cholesky_info *info)
+{
+    if (!info)
+        return;
+    memset(info, 0, sizeof *info);
+    if (!chol)
+        return;
+    info->n = (uint32_t)chol->n;
+    info->supernodes = (uint32_t)chol->nsuper;
+    info->nnz_a = chol->nnz_a;
+    info->nnz_l = chol->nnz_l;
+    info->stored = chol->valptr ? (uint64_t)chol->valptr[chol->nsuper] : 0;
+    info->flops = chol->flops;
+    info->dense = (uint32_t)chol->ndense;
+}
+
+const uint32_t *dmc_cholesky_permutation(const dmc_cholesky *chol)
+{
+    return chol ? chol->perm : NULL;
+}

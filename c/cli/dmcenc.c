@@ -1,0 +1,286 @@
+/*
+ * dmcenc - encodes an animation (PC2, MDD, OBJ sequence) into a .dmc file.
+ */
+#include "cliutil.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+static void usage(FILE *to)
+{
+    fputs("usage: dmcenc IN [--mesh M.obj] -o OUT.dmc [options]\n"
+          "\n"
+          "Encodes an animated mesh of fixed connectivity. IN is a .pc2, .mdd, .obj, a\n"
+          "directory of OBJ frames, a pattern such as frame_%04d.obj, or - (standard\n"
+          "input: PC2, MDD or OBJ, told apart by content). OUT may be - (standard output).\n"
+          "\n"
+          "  --mesh M.obj      triangles for point caches (same vertex count)\n"
+          "  -b, --basis B     PCA basis vectors per segment (default 48)\n"
+          "  -k, --qr K        feature quantisation: step = average edge length / 2^K\n"
+          "                    (default 4; may be negative or fractional)\n"
+          "  --qb QB           basis quantisation: step = 2^-QB (default 12)\n"
+          "  --anchors N       Laplacian anchors (default: about 1% of the vertices)\n"
+          "  --segment F       frames per segment (default: at most 400)\n"
+          "  --seed S          anchor placement seed (default 1)\n"
+          "  --keep-order      store the vertex order so dmcdec restores the input's\n"
+          "  -v, --verbose     also decode and print STED and KG against the input\n"
+          "  -q, --quiet       print nothing but errors\n"
+          "  --json            print the report as one JSON object\n"
+          "\n"
+          "Exit codes: 0 ok, 1 bad data, 2 bad usage.\n",
+          to);
+}
+
+static int bad_usage(const char *what, const char *arg)
+{
+    fprintf(stderr, "dmcenc: %s%s%s\n", what, arg ? ": " : "", arg ? arg : "");
+    usage(stderr);
+    return EXIT_USAGE;
+}
+
+static double seconds(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+static dmc_status load_stdin(const char *mesh, dmc_animation **out)
+{
+    dmc_error err = {0};
+    size_t size = 0, cap = 1 << 16, n;
+    uint8_t *data = malloc(cap);
+    dmc_status st;
+    *out = NULL;
+    if (!data)
+        return DMC_ERROR_OUT_OF_MEMORY;
+    while ((n = fread(data + size, 1, cap - size, stdin)) > 0) {
+        size += n;
+        if (size == cap) {
+            uint8_t *grown = realloc(data, cap * 2);
+            if (!grown) {
+                free(data);
+                fprintf(stderr, "dmcenc: out of memory reading standard input\n");
+                return DMC_ERROR_OUT_OF_MEMORY;
+            }
+            data = grown;
+            cap *= 2;
+        }
+    }
+    if (size >= 12 && !memcmp(data, "POINTCACHE2", 12))
+        st = dmc_read_pc2_memory(data, size, "<stdin>", NULL, out, &err);
+    else if (size > 0 && (data[0] == 'v' || data[0] == '#' || data[0] == 'o' || data[0] == 'g' || data[0] == 'm'))
+        st = dmc_read_obj_memory(data, size, "<stdin>", NULL, out, &err);
+    else
+        st = dmc_read_mdd_memory(data, size, "<stdin>", NULL, out, &err);
+    free(data);
+    if (st != DMC_OK) {
+        fprintf(stderr, "dmcenc: %s\n", err.message);
+        return st;
+    }
+    if (mesh) {
+        dmc_animation *m = NULL;
+        st = dmc_read_animation(mesh, DMC_FORMAT_OBJ, NULL, &m, &err);
+        if (st == DMC_OK)
+            st = dmc_animation_take_connectivity(*out, m, &err);
+        dmc_animation_destroy(m);
+        if (st != DMC_OK) {
+            fprintf(stderr, "dmcenc: %s: %s\n", mesh, err.message);
+            dmc_animation_destroy(*out);
+            *out = NULL;
+        }
+    }
+    return st;
+}
+
+static int write_output(const char *path, const uint8_t *data, size_t size)
+{
+    FILE *f;
+    char *tmp;
+    int ok;
+    if (!strcmp(path, "-"))
+        return fwrite(data, 1, size, stdout) == size && fflush(stdout) == 0;
+    tmp = malloc(strlen(path) + 16);
+    if (!tmp)
+        return 0;
+    sprintf(tmp, "%s.dmc-partial", path);
+    f = fopen(tmp, "wb");
+    ok = f && fwrite(data, 1, size, f) == size;
+    if (f && fclose(f) != 0)
+        ok = 0;
+    ok = ok && rename(tmp, path) == 0;
+    if (!ok) {
+        perror(path);
+        remove(tmp);
+    }
+    free(tmp);
+    return ok;
+}
+
+int main(int argc, char **argv)
+{
+    const char *in = NULL, *out = NULL, *mesh = NULL;
+    int verbose = 0, quiet = 0, json = 0, i, rc = EXIT_BAD_DATA;
+    dmc_encoder_params p;
+    dmc_animation *anim = NULL, *decoded = NULL;
+    dmc_encode_stats stats;
+    dmc_error err = {0};
+    uint8_t *bytes = NULL;
+    size_t size = 0;
+    double t0, t_enc, t_dec = 0, V, F;
+    dmc_metric_result m;
+    int have_metric = 0;
+    FILE *report;
+
+    dmc_encoder_params_default(&p);
+    for (i = 1; i < argc; i++) {
+        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+        uint32_t u;
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+            usage(stdout);
+            return EXIT_OK;
+        } else if (!strcmp(a, "-o")) {
+            if (!v) return bad_usage("-o needs a file", NULL);
+            out = v; i++;
+        } else if (!strcmp(a, "--mesh")) {
+            if (!v) return bad_usage("--mesh needs a file", NULL);
+            mesh = v; i++;
+        } else if (!strcmp(a, "-b") || !strcmp(a, "--basis")) {
+            if (!cli_parse_u32(v, 0, 65535, &p.basis_count)) return bad_usage("-b needs an integer 0..65535", v);
+            i++;
+        } else if (!strcmp(a, "-k") || !strcmp(a, "--qr")) {
+            if (!cli_parse_double(v, &p.qr) || p.qr < -30 || p.qr > 30) return bad_usage("-k needs a number -30..30", v);
+            i++;
+        } else if (!strcmp(a, "--qb")) {
+            if (!cli_parse_double(v, &p.qb) || p.qb < 2 || p.qb > 28) return bad_usage("--qb needs a number 2..28", v);
+            i++;
+        } else if (!strcmp(a, "--anchors")) {
+            if (!cli_parse_u32(v, 1, DMC_MAX_VERTICES, &p.anchor_count)) return bad_usage("--anchors needs a positive integer", v);
+            i++;
+        } else if (!strcmp(a, "--segment")) {
+            if (!cli_parse_u32(v, 1, DMC_MAX_FRAMES, &p.segment_frames)) return bad_usage("--segment needs a positive integer", v);
+            i++;
+        } else if (!strcmp(a, "--seed")) {
+            if (!cli_parse_u32(v, 0, UINT32_MAX, &u)) return bad_usage("--seed needs an integer", v);
+            p.seed = u; i++;
+        } else if (!strcmp(a, "--keep-order")) {
+            p.keep_order = 1;
+        } else if (!strcmp(a, "-v") || !strcmp(a, "--verbose")) {
+            verbose = 1;
+        } else if (!strcmp(a, "-q") || !strcmp(a, "--quiet")) {
+            quiet = 1;
+        } else if (!strcmp(a, "--json")) {
+            json = 1;
+        } else if (a[0] == '-' && a[1]) {
+            return bad_usage("unknown option", a);
+        } else if (!in) {
+            in = a;
+        } else {
+            return bad_usage("more than one input", a);
+        }
+    }
+    if (!in)
+        return bad_usage("no input", NULL);
+    if (!out)
+        return bad_usage("no output: give -o OUT.dmc (or -o - for standard output)", NULL);
+
+    if ((!strcmp(in, "-") ? load_stdin(mesh, &anim) : cli_load("dmcenc", in, mesh, &anim)) != DMC_OK)
+        goto done;
+    if (!dmc_animation_triangle_count(anim)) {
+        fprintf(stderr, "dmcenc: %s has no triangles; give them with --mesh M.obj\n", in);
+        rc = EXIT_USAGE;
+        goto done;
+    }
+    t0 = seconds();
+    if (dmc_encode(anim, &p, NULL, &bytes, &size, &stats, &err) != DMC_OK) {
+        fprintf(stderr, "dmcenc: %s: %s\n", in, err.message);
+        goto done;
+    }
+    t_enc = seconds() - t0;
+    if (verbose) {
+        dmc_metric *metric = NULL;
+        t0 = seconds();
+        if (dmc_decode(bytes, size, NULL, &decoded, &err) != DMC_OK) {
+            fprintf(stderr, "dmcenc: decoding the result failed: %s\n", err.message);
+            goto done;
+        }
+        t_dec = seconds() - t0;
+        /* measure in the input's vertex order (files without it decode in
+         * the coder's order, which dmc_vertex_order tells) */
+        if (!p.keep_order) {
+            uint32_t n = dmc_animation_vertex_count(anim), nf = dmc_animation_frame_count(anim), f, v;
+            uint32_t *order = malloc((size_t)n * sizeof *order);
+            float *tmp = malloc((size_t)n * 3 * sizeof *tmp);
+            float *pos = dmc_animation_positions(decoded);
+            if (!order || !tmp || dmc_vertex_order(anim, NULL, order, &err) != DMC_OK) {
+                free(order);
+                free(tmp);
+                fprintf(stderr, "dmcenc: cannot measure: %s\n", err.message);
+                goto done;
+            }
+            for (f = 0; f < nf; f++) {
+                float *frame = pos + (size_t)f * n * 3;
+                memcpy(tmp, frame, (size_t)n * 3 * sizeof *tmp);
+                for (v = 0; v < n; v++)
+                    memcpy(frame + 3 * (size_t)order[v], tmp + 3 * (size_t)v, 3 * sizeof *tmp);
+            }
+            free(order);
+            free(tmp);
+        }
+        {
+            dmc_sted_params sp;
+            dmc_sted_params_default(&sp);
+            sp.threads = 2;
+            if (dmc_metric_create(&sp, dmc_animation_vertex_count(anim), dmc_animation_frame_count(anim),
+                                  dmc_animation_positions_const(anim), DMC_FLOAT32,
+                                  dmc_animation_triangles(anim), dmc_animation_triangle_count(anim), NULL,
+                                  &metric, &err) == DMC_OK &&
+                dmc_metric_evaluate(metric, dmc_animation_positions_const(decoded), DMC_FLOAT32, &m, &err) == DMC_OK)
+                have_metric = 1;
+            else
+                fprintf(stderr, "dmcenc: cannot measure: %s\n", err.message);
+        }
+        dmc_metric_destroy(metric);
+    }
+    if (!write_output(out, bytes, size))
+        goto done;
+    rc = EXIT_OK;
+    V = dmc_animation_vertex_count(anim);
+    F = dmc_animation_frame_count(anim);
+    report = strcmp(out, "-") ? stdout : stderr;
+    if (json) {
+        fprintf(report,
+                "{\"bytes\": %llu, \"bpfv\": %.6f, \"bpfv_without_connectivity\": %.6f, "
+                "\"connectivity_bytes\": %llu, \"permutation_bytes\": %llu, \"segment_bytes\": %llu, "
+                "\"mean_basis_bytes\": %llu, \"vertices\": %.0f, \"frames\": %.0f, \"segments\": %u, "
+                "\"basis\": %u, \"anchors\": %u, \"qr\": %g, \"qb\": %g, \"encode_ms\": %.1f",
+                (unsigned long long)stats.total_bytes, stats.total_bytes * 8.0 / (V * F),
+                (stats.total_bytes - stats.connectivity_bytes) * 8.0 / (V * F),
+                (unsigned long long)stats.connectivity_bytes, (unsigned long long)stats.permutation_bytes,
+                (unsigned long long)stats.segment_bytes, (unsigned long long)stats.mean_basis_bytes, V, F,
+                stats.segment_count, stats.basis_count, stats.anchor_count, p.qr, p.qb, t_enc * 1e3);
+        if (have_metric)
+            fprintf(report, ", \"sted\": %.8g, \"kg\": %.8g, \"decode_ms\": %.1f", m.sted, m.kg, t_dec * 1e3);
+        fprintf(report, "}\n");
+    } else if (!quiet) {
+        fprintf(report, "%s: %llu bytes, %.4f bpfv (%.4f without connectivity), %.0f vertices x %.0f frames\n",
+                out, (unsigned long long)stats.total_bytes, stats.total_bytes * 8.0 / (V * F),
+                (stats.total_bytes - stats.connectivity_bytes) * 8.0 / (V * F), V, F);
+        fprintf(report, "  connectivity %llu B (%.2f bits/vertex), permutation %llu B, segments %llu B (mean+basis %llu B)\n",
+                (unsigned long long)stats.connectivity_bytes, stats.connectivity_bytes * 8.0 / V,
+                (unsigned long long)stats.permutation_bytes, (unsigned long long)stats.segment_bytes,
+                (unsigned long long)stats.mean_basis_bytes);
+        fprintf(report, "  %u segment(s), B=%u, k=%g, QB=%g, %u anchors; encoded in %.0f ms\n", stats.segment_count,
+                stats.basis_count, p.qr, p.qb, stats.anchor_count, t_enc * 1e3);
+        if (have_metric)
+            fprintf(report, "  STED %.6f, KG %.6f (decoded in %.0f ms)\n", m.sted, m.kg, t_dec * 1e3);
+    }
+done:
+    dmc_buffer_free(NULL, bytes);
+    dmc_animation_destroy(anim);
+    dmc_animation_destroy(decoded);
+    return rc;
+}

@@ -1,0 +1,28 @@
+/*
+ * connectivity.h - the first connectivity coder: a depth-first traversal of
+ * the triangles across shared edges (docs/FORMAT.md, "CONN chunk").
+ *
+ * The coder renumbers vertices in order of first appearance; that order is
+ * the decoder's vertex order.
+ */
+#ifndef DMC_CONNECTIVITY_H
+#define DMC_CONNECTIVITY_H
+
+#include "buffer.h"
+
+/* Encodes triangle_count triangles over vertex_count vertices into out
+ * (range-coded bytes). Writes new_to_old[vertex_count]: the original index
+ * of each decoder-order vertex (vertices no triangle uses come last, in
+ * original order). Errors: DMC_ERROR_OUT_OF_MEMORY. */
+dmc_status dmc_connectivity_encode(const dmc_alloc *alloc, uint32_t vertex_count,
+                                   const uint32_t *triangles, uint32_t triangle_count,
+                                   dmc_buf *out, uint32_t *new_to_old, dmc_error *err);
+
+/* Decodes triangle_count triangles (decoder vertex order) from data into
+ * triangles_out[3 * triangle_count]. Hostile input gives DMC_ERROR_FORMAT,
+ * never a read outside data or a loop longer than triangle_count steps. */
+dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, size_t size,
+                                   uint32_t vertex_count, uint32_t triangle_count,
+                                   uint32_t *triangles_out, dmc_error *err);
+
+#endif

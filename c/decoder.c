@@ -1,0 +1,614 @@
+/*
+ * decoder.c - the streaming .dmc decoder (docs/FORMAT.md).
+ *
+ * Bytes are pushed in any split; dmc_decoder_next() decodes each chunk once
+ * all of it has arrived and its CRC matches. The Laplacian normal matrix is
+ * factored once, when the first segment with basis vectors arrives, and
+ * reused by every segment.
+ */
+#include "basis.h"
+#include "cholesky.h"
+#include "connectivity.h"
+#include "container.h"
+#include "feature_coding.h"
+#include "laplacian.h"
+
+#include <math.h>
+#include <stdio.h>
+
+/* Decoding a value costs at least one binary decision, and a decision at
+ * least -log2(1 - 31/4096) > 1/92 bit, so a chunk of n bytes cannot hold
+ * more than about 736 n values: counts beyond DMC_VALUES_PER_BYTE n are
+ * refused before anything is allocated for them. */
+#define DMC_VALUES_PER_BYTE 1024u
+
+typedef enum stage {
+    STAGE_SIGNATURE, STAGE_HEAD, STAGE_CONN, STAGE_PERM, STAGE_SEGMENTS, STAGE_END
+} stage;
+
+typedef struct segment {
+    uint32_t first_frame, frame_count, basis_count;
+    int decoded;
+    float *mean, *basis, *features;
+} segment;
+
+struct dmc_decoder {
+    dmc_alloc alloc;
+    /* input */
+    uint8_t *buffer;
+    size_t start, size, capacity;
+    int finished;
+    dmc_status error;
+    char error_message[512];
+    /* state */
+    stage stage;
+    dmc_header header;
+    uint32_t *triangles;
+    uint32_t *original_index;
+    uint32_t next_segment, next_frame;
+    segment *segments;
+    int header_reported;
+    /* the shared solver, built on first use */
+    int have_solver;
+    dmc_laplacian lap;
+    dmc_cholesky *chol;
+};
+
+static dmc_status stick(dmc_decoder *d, dmc_status st, dmc_error *err)
+{
+    if (st != DMC_OK && d->error == DMC_OK) {
+        d->error = st;
+        snprintf(d->error_message, sizeof d->error_message, "%s", err && err->message[0] ? err->message : dmc_status_string(st));
+    }
+    return st;
+}
+
+static dmc_status report_stuck(const dmc_decoder *d, dmc_error *err)
+{
+    return dmc_fail(err, d->error, "%s", d->error_message);
+}
+
+dmc_status dmc_decoder_create(const dmc_allocator *allocator, dmc_decoder **out, dmc_error *err)
+{
+    dmc_alloc alloc;
+    dmc_decoder *d;
+    if (!out)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_decoder_create: out is NULL");
+    dmc_alloc_init(&alloc, allocator);
+    d = dmc_alloc_zeroed(&alloc, 1, sizeof *d);
+    *out = d;
+    if (!d)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for a decoder");
+    d->alloc = alloc;
+    return DMC_OK;
+}
+
+static void free_segment(dmc_decoder *d, segment *s)
+{
+    dmc_free(&d->alloc, s->mean);
+    dmc_free(&d->alloc, s->basis);
+    dmc_free(&d->alloc, s->features);
+    s->mean = s->basis = s->features = NULL;
+}
+
+void dmc_decoder_destroy(dmc_decoder *d)
+{
+    uint32_t i;
+    dmc_alloc alloc;
+    if (!d)
+        return;
+    alloc = d->alloc;
+    if (d->segments)
+        for (i = 0; i < d->header.segment_count; i++)
+            free_segment(d, &d->segments[i]);
+    dmc_free(&alloc, d->segments);
+    dmc_free(&alloc, d->buffer);
+    dmc_free(&alloc, d->triangles);
+    dmc_free(&alloc, d->original_index);
+    dmc_laplacian_free(&alloc, &d->lap);
+    dmc_cholesky_destroy(d->chol);
+    dmc_free(&alloc, d);
+}
+
+dmc_status dmc_decoder_push(dmc_decoder *d, const uint8_t *data, size_t size, dmc_error *err)
+{
+    dmc_error local = {0};
+    if (!err)
+        err = &local;
+    if (!d || (size && !data))
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_decoder_push: NULL argument");
+    if (d->error)
+        return report_stuck(d, err);
+    if (d->finished)
+        return stick(d, dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_decoder_push after finish"), err);
+    if (size > d->capacity - d->size) {
+        /* compact, then grow by doubling: memory follows the bytes received */
+        size_t live = d->size - d->start, cap = d->capacity ? d->capacity : 4096;
+        uint8_t *grown;
+        if (size > SIZE_MAX / 2 - live)
+            return stick(d, dmc_fail(err, DMC_ERROR_TOO_LARGE, "input too large"), err);
+        while (cap < live + size)
+            cap *= 2;
+        if (cap <= d->capacity) {
+            memmove(d->buffer, d->buffer + d->start, live);
+        } else {
+            grown = dmc_alloc_array(&d->alloc, cap, 1);
+            if (!grown)
+                return stick(d, dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %zu input bytes", live + size), err);
+            if (live)
+                memcpy(grown, d->buffer + d->start, live);
+            dmc_free(&d->alloc, d->buffer);
+            d->buffer = grown;
+            d->capacity = cap;
+        }
+        d->start = 0;
+        d->size = live;
+    }
+    memcpy(d->buffer + d->size, data, size);
+    d->size += size;
+    return DMC_OK;
+}
+
+void dmc_decoder_finish(dmc_decoder *d)
+{
+    if (d)
+        d->finished = 1;
+}
+
+/* ---- chunks ---------------------------------------------------------------- */
+
+static dmc_status decode_head(dmc_decoder *d, const uint8_t *p, size_t n, dmc_error *err)
+{
+    dmc_header *h = &d->header;
+    dmc_status st = dmc_header_parse(p, n, h, err);
+    if (st != DMC_OK)
+        return st;
+    d->segments = dmc_alloc_zeroed(&d->alloc, h->segment_count, sizeof *d->segments);
+    if (!d->segments)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u segments", h->segment_count);
+    d->stage = STAGE_CONN;
+    return DMC_OK;
+}
+
+static dmc_status decode_conn(dmc_decoder *d, const uint8_t *p, size_t n, dmc_error *err)
+{
+    uint32_t T = d->header.triangle_count;
+    if ((uint64_t)T > (uint64_t)DMC_VALUES_PER_BYTE * (n + 16))
+        return dmc_fail(err, DMC_ERROR_FORMAT, "CONN: %u triangles cannot fit in %zu bytes", T, n);
+    d->triangles = dmc_alloc_array(&d->alloc, (size_t)T * 3 + 1, sizeof(uint32_t));
+    if (!d->triangles)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u triangles", T);
+    d->stage = (d->header.flags & DMC_FLAG_PERMUTATION) ? STAGE_PERM : STAGE_SEGMENTS;
+    return dmc_connectivity_decode(&d->alloc, p, n, d->header.vertex_count, T, d->triangles, err);
+}
+
+/* PERM: the input index of each decoder-order vertex, as signed
+ * differences from the previous one (the first from -1), exp-Golomb coded. */
+static dmc_status decode_perm(dmc_decoder *d, const uint8_t *p, size_t n, dmc_error *err)
+{
+    uint32_t V = d->header.vertex_count, i;
+    unsigned char *seen;
+    dmc_rc_decoder rc;
+    dmc_int_model m;
+    int64_t prev = -1;
+    if ((uint64_t)V > (uint64_t)DMC_VALUES_PER_BYTE * (n + 16))
+        return dmc_fail(err, DMC_ERROR_FORMAT, "PERM: %u vertices cannot fit in %zu bytes", V, n);
+    d->original_index = dmc_alloc_array(&d->alloc, V, sizeof(uint32_t));
+    seen = dmc_alloc_zeroed(&d->alloc, V, 1);
+    if (!d->original_index || !seen) {
+        dmc_free(&d->alloc, seen);
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the vertex order");
+    }
+    dmc_rc_decoder_init(&rc, p, n);
+    dmc_int_model_init(&m);
+    for (i = 0; i < V && !rc.error; i++) {
+        int64_t v = prev + dmc_rc_decode_int(&rc, &m);
+        if (v < 0 || v >= (int64_t)V || seen[v]) {
+            rc.error = 1;
+            break;
+        }
+        seen[v] = 1;
+        d->original_index[i] = (uint32_t)v;
+        prev = v;
+    }
+    dmc_free(&d->alloc, seen);
+    if (rc.error)
+        return dmc_fail(err, DMC_ERROR_FORMAT, "PERM: not a permutation of the %u vertices", V);
+    d->stage = STAGE_SEGMENTS;
+    return DMC_OK;
+}
+
+static dmc_status build_solver(dmc_decoder *d, dmc_error *err)
+{
+    uint32_t *colptr = NULL, *rowind = NULL;
+    double *values = NULL;
+    dmc_status st = dmc_laplacian_build(&d->alloc, d->header.vertex_count, d->triangles,
+                                        d->header.triangle_count, d->header.anchor_count,
+                                        d->header.anchor_seed, &d->lap, err);
+    if (st != DMC_OK)
+        return st;
+    if (d->lap.anchor_count != d->header.anchor_count)
+        return dmc_fail(err, DMC_ERROR_FORMAT, "HEAD: %u anchors, but the mesh has %u components",
+                        d->header.anchor_count, d->lap.component_count);
+    st = dmc_laplacian_normal_matrix(&d->alloc, &d->lap, &colptr, &rowind, &values, err);
+    if (st == DMC_OK)
+        st = dmc_cholesky_factor(&d->alloc, d->header.vertex_count, colptr, rowind, values, &d->chol, err);
+    dmc_free(&d->alloc, colptr);
+    dmc_free(&d->alloc, rowind);
+    dmc_free(&d->alloc, values);
+    if (st == DMC_OK)
+        d->have_solver = 1;
+    return st;
+}
+
+/* Solves for the feature matrix and stores it transposed as floats. */
+static dmc_status solve_features(dmc_decoder *d, const int32_t *q, double step, uint32_t B,
+                                 float *features, dmc_error *err)
+{
+    uint32_t V = d->header.vertex_count, N = d->lap.anchor_count, i, j;
+    double *y = dmc_alloc_array(&d->alloc, ((size_t)V + N) * B, sizeof *y);
+    double *x = dmc_alloc_array(&d->alloc, (size_t)V * B, sizeof *x);
+    dmc_status st = DMC_OK;
+    if (!y || !x) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the feature solve");
+        goto done;
+    }
+    for (i = 0; i < (V + N) * (size_t)B; i++)
+        y[i] = q[i] * step;
+    dmc_laplacian_apply_transpose(&d->lap, y, B, x);
+    st = dmc_cholesky_solve(d->chol, x, B, err);
+    if (st != DMC_OK)
+        goto done;
+    for (i = 0; i < V; i++)
+        for (j = 0; j < B; j++)
+            features[(size_t)j * V + i] = (float)x[(size_t)i * B + j];
+done:
+    dmc_free(&d->alloc, y);
+    dmc_free(&d->alloc, x);
+    return st;
+}
+
+static int valid_step(double s)
+{
+    return isfinite(s) && s > 0.0;
+}
+
+static dmc_status decode_segm(dmc_decoder *d, const uint8_t *p, size_t n, dmc_error *err)
+{
+    const dmc_header *h = &d->header;
+    segment *s = &d->segments[d->next_segment];
+    uint32_t V = h->vertex_count, N = h->anchor_count, F, B, reserved;
+    double mean_step, basis_step, feature_step;
+    size_t coded;
+    dmc_reader r;
+    dmc_rc_decoder rc;
+    int32_t *q = NULL;
+    dmc_status st = DMC_OK;
+
+    if (n < DMC_SEGM_FIXED_SIZE)
+        return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: %zu bytes, shorter than its fixed part",
+                        d->next_segment, n);
+    dmc_reader_init(&r, p, n);
+    s->first_frame = dmc_read_u32(&r);
+    s->frame_count = F = dmc_read_u32(&r);
+    s->basis_count = B = dmc_read_u32(&r);
+    reserved = dmc_read_u32(&r);
+    mean_step = dmc_read_f64(&r);
+    basis_step = dmc_read_f64(&r);
+    feature_step = dmc_read_f64(&r);
+    coded = n - DMC_SEGM_FIXED_SIZE;
+    if (s->first_frame != d->next_frame || F == 0 || F > h->frame_count - d->next_frame)
+        return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: frames %u..+%u do not continue at frame %u of %u",
+                        d->next_segment, s->first_frame, F, d->next_frame, h->frame_count);
+    if (d->next_segment + 1 == h->segment_count && d->next_frame + F != h->frame_count)
+        return dmc_fail(err, DMC_ERROR_FORMAT, "the last segment ends at frame %u of %u",
+                        d->next_frame + F, h->frame_count);
+    if (reserved != 0)
+        return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: reserved field is %u, must be 0", d->next_segment, reserved);
+    if (B > 3 * F || B > V)
+        return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: %u basis vectors for %u frames of %u vertices",
+                        d->next_segment, B, F, V);
+    if (!valid_step(mean_step) || !valid_step(basis_step) || !valid_step(feature_step))
+        return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: quantisation steps must be finite and positive", d->next_segment);
+    if ((uint64_t)3 * F * (B + 1) + ((uint64_t)V + N) * B > (uint64_t)DMC_VALUES_PER_BYTE * (coded + 16))
+        return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: %u frames x %u basis vectors cannot fit in %zu bytes",
+                        d->next_segment, F, B, coded);
+
+    if (B > 0 && !d->have_solver) {
+        st = build_solver(d, err);
+        if (st != DMC_OK)
+            return st;
+    }
+    s->mean = dmc_alloc_array(&d->alloc, (size_t)3 * F, sizeof(float));
+    s->basis = dmc_alloc_array(&d->alloc, (size_t)3 * F * B + 1, sizeof(float));
+    s->features = dmc_alloc_array(&d->alloc, (size_t)V * B + 1, sizeof(float));
+    q = dmc_alloc_array(&d->alloc, ((size_t)V + N) * B + 1, sizeof *q);
+    if (!s->mean || !s->basis || !s->features || !q) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for segment %u", d->next_segment);
+        goto done;
+    }
+    dmc_rc_decoder_init(&rc, p + DMC_SEGM_FIXED_SIZE, coded);
+    dmc_mean_decode(&d->alloc, &rc, F, mean_step, s->mean);
+    if (!rc.error)
+        dmc_basis_decode(&d->alloc, &rc, F, B, basis_step, s->basis);
+    if (!rc.error)
+        dmc_features_decode(&d->alloc, &rc, q, V, N, B);
+    if (rc.error == 2) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for segment %u", d->next_segment);
+        goto done;
+    }
+    if (rc.error) {
+        st = dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: the coded data is corrupt", d->next_segment);
+        goto done;
+    }
+    if (B > 0)
+        st = solve_features(d, q, feature_step, B, s->features, err);
+done:
+    dmc_free(&d->alloc, q);
+    if (st != DMC_OK) {
+        free_segment(d, s);
+        return st;
+    }
+    s->decoded = 1;
+    d->next_frame += F;
+    d->next_segment++;
+    if (d->next_segment == h->segment_count)
+        d->stage = STAGE_END;
+    return DMC_OK;
+}
+
+/* ---- the event loop --------------------------------------------------------------- */
+
+static int is_optional_tag(uint32_t tag)
+{
+    /* lower-case first letter: a chunk a decoder may skip (FORMAT.md) */
+    return (tag & 0xFFu) >= 'a' && (tag & 0xFFu) <= 'z';
+}
+
+dmc_status dmc_decoder_next(dmc_decoder *d, dmc_event *ev, dmc_error *err)
+{
+    dmc_error local = {0};
+    if (!err)
+        err = &local; /* the message is kept for later calls even so */
+    if (!d || !ev)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_decoder_next: NULL argument");
+    ev->type = DMC_EVENT_NEED_DATA;
+    ev->segment = 0;
+    if (d->error)
+        return report_stuck(d, err);
+    for (;;) {
+        const uint8_t *p = d->buffer + d->start;
+        size_t avail = d->size - d->start;
+        uint32_t tag, len, crc;
+        dmc_status st = DMC_OK;
+
+        if (d->stage == STAGE_SEGMENTS && !d->header_reported) {
+            d->header_reported = 1;
+            ev->type = DMC_EVENT_HEADER;
+            return DMC_OK;
+        }
+        if (d->stage == STAGE_END) {
+            if (avail > 0)
+                return stick(d, dmc_fail(err, DMC_ERROR_FORMAT, "%zu bytes after the last segment", avail), err);
+            if (!d->finished)
+                return DMC_OK; /* NEED_DATA until the caller finishes, then END */
+            ev->type = DMC_EVENT_END;
+            return DMC_OK;
+        }
+        if (d->stage == STAGE_SIGNATURE) {
+            if (avail < DMC_SIGNATURE_SIZE)
+                goto need;
+            if (memcmp(p, dmc_signature, sizeof dmc_signature) != 0)
+                return stick(d, dmc_fail(err, DMC_ERROR_FORMAT, "not a .dmc file (no signature)"), err);
+            if (p[4] != DMC_FORMAT_MAJOR || p[5] != 0)
+                return stick(d, dmc_fail(err, DMC_ERROR_UNSUPPORTED, "format version %u.%u is not supported (this decoder reads %d.x)",
+                                         p[4] | (p[5] << 8), p[6] | (p[7] << 8), DMC_FORMAT_MAJOR), err);
+            d->start += DMC_SIGNATURE_SIZE;
+            d->stage = STAGE_HEAD;
+            continue;
+        }
+        if (avail < 8)
+            goto need;
+        tag = dmc_load_le32(p);
+        len = dmc_load_le32(p + 4);
+        if (len > DMC_MAX_CHUNK_PAYLOAD)
+            return stick(d, dmc_fail(err, DMC_ERROR_FORMAT, "chunk of %u bytes is larger than the limit", len), err);
+        if (avail < (size_t)len + DMC_CHUNK_OVERHEAD)
+            goto need;
+        crc = dmc_load_le32(p + 8 + len);
+        if (dmc_crc32(0, p, 8 + (size_t)len) != crc)
+            return stick(d, dmc_fail(err, DMC_ERROR_FORMAT, "CRC mismatch in chunk %.4s at byte %zu",
+                                     (const char *)p, d->start), err);
+        d->start += (size_t)len + DMC_CHUNK_OVERHEAD;
+        if (is_optional_tag(tag))
+            continue;
+        if (d->stage == STAGE_HEAD && tag == DMC_TAG_HEAD)
+            st = decode_head(d, p + 8, len, err);
+        else if (d->stage == STAGE_CONN && tag == DMC_TAG_CONN)
+            st = decode_conn(d, p + 8, len, err);
+        else if (d->stage == STAGE_PERM && tag == DMC_TAG_PERM)
+            st = decode_perm(d, p + 8, len, err);
+        else if (d->stage == STAGE_SEGMENTS && tag == DMC_TAG_SEGM) {
+            uint32_t index = d->next_segment;
+            st = decode_segm(d, p + 8, len, err);
+            if (st == DMC_OK) {
+                ev->type = DMC_EVENT_SEGMENT;
+                ev->segment = index;
+                return DMC_OK;
+            }
+        } else
+            st = dmc_fail(err, DMC_ERROR_FORMAT, "unexpected chunk '%.4s' at byte %zu", (const char *)p,
+                          d->start - len - DMC_CHUNK_OVERHEAD);
+        if (st != DMC_OK)
+            return stick(d, st, err);
+    }
+need:
+    if (d->finished)
+        return stick(d, dmc_fail(err, DMC_ERROR_TRUNCATED, "the file ends early (%zu bytes into a chunk or signature)",
+                                 d->size - d->start), err);
+    return DMC_OK;
+}
+
+/* ---- access ----------------------------------------------------------------------- */
+
+dmc_status dmc_decoder_info(const dmc_decoder *d, dmc_stream_info *info)
+{
+    if (!d || !info || !d->header_reported)
+        return DMC_ERROR_INVALID_ARGUMENT;
+    info->vertex_count = d->header.vertex_count;
+    info->triangle_count = d->header.triangle_count;
+    info->frame_count = d->header.frame_count;
+    info->segment_count = d->header.segment_count;
+    info->anchor_count = d->header.anchor_count;
+    info->fps = d->header.fps;
+    info->start_frame = d->header.start_frame;
+    info->sampling = d->header.sampling;
+    info->has_original_order = d->original_index != NULL;
+    return DMC_OK;
+}
+
+const uint32_t *dmc_decoder_triangles(const dmc_decoder *d)
+{
+    return d && d->header_reported ? d->triangles : NULL;
+}
+
+const uint32_t *dmc_decoder_original_index(const dmc_decoder *d)
+{
+    return d ? d->original_index : NULL;
+}
+
+dmc_status dmc_decoder_segment(const dmc_decoder *d, uint32_t i, dmc_segment_view *view)
+{
+    const segment *s;
+    if (!d || !view || !d->segments || i >= d->header.segment_count || !d->segments[i].decoded ||
+        !d->segments[i].mean)
+        return DMC_ERROR_INVALID_ARGUMENT;
+    s = &d->segments[i];
+    view->first_frame = s->first_frame;
+    view->frame_count = s->frame_count;
+    view->basis_count = s->basis_count;
+    view->mean = s->mean;
+    view->basis = s->basis;
+    view->features = s->features;
+    return DMC_OK;
+}
+
+void dmc_decoder_release_segment(dmc_decoder *d, uint32_t i)
+{
+    if (d && d->segments && i < d->header.segment_count)
+        free_segment(d, &d->segments[i]);
+}
+
+#define BLOCK 256
+
+dmc_status dmc_decoder_frame_positions(const dmc_decoder *d, uint32_t frame, int original_order,
+                                       float *out, dmc_error *err)
+{
+    const segment *s = NULL;
+    uint32_t V, B, F, t, i, a, j, v0;
+    const uint32_t *map;
+    if (!d || !out || !d->segments)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_decoder_frame_positions: no decoded header");
+    for (i = 0; i < d->header.segment_count; i++)
+        if (d->segments[i].decoded && frame >= d->segments[i].first_frame &&
+            frame - d->segments[i].first_frame < d->segments[i].frame_count)
+            s = &d->segments[i];
+    if (!s || !s->mean)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "frame %u: its segment is not decoded (or released)", frame);
+    V = d->header.vertex_count;
+    B = s->basis_count;
+    F = s->frame_count;
+    t = frame - s->first_frame;
+    map = original_order ? d->original_index : NULL;
+    /* blocks of vertices keep the running sums in cache; each output is the
+     * mean plus the products in ascending j, the order FORMAT.md specifies */
+    for (v0 = 0; v0 < V; v0 += BLOCK) {
+        float acc[3][BLOCK];
+        uint32_t n = V - v0 < BLOCK ? V - v0 : BLOCK, k;
+        for (a = 0; a < 3; a++) {
+            const float *row = s->basis + ((size_t)a * F + t) * B;
+            float m = s->mean[(size_t)a * F + t];
+            for (k = 0; k < n; k++)
+                acc[a][k] = m;
+            for (j = 0; j < B; j++) {
+                const float *fj = s->features + (size_t)j * V + v0;
+                float w = row[j];
+                for (k = 0; k < n; k++)
+                    acc[a][k] += fj[k] * w;
+            }
+        }
+        for (k = 0; k < n; k++) {
+            uint32_t dst = map ? map[v0 + k] : v0 + k;
+            out[3 * (size_t)dst] = acc[0][k];
+            out[3 * (size_t)dst + 1] = acc[1][k];
+            out[3 * (size_t)dst + 2] = acc[2][k];
+        }
+    }
+    return DMC_OK;
+}
+
+dmc_status dmc_decode(const uint8_t *data, size_t size, const dmc_allocator *allocator,
+                      dmc_animation **out, dmc_error *err)
+{
+    dmc_decoder *d = NULL;
+    dmc_animation *anim = NULL;
+    dmc_event ev;
+    dmc_status st;
+    if (!out)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_decode: out is NULL");
+    *out = NULL;
+    st = dmc_decoder_create(allocator, &d, err);
+    if (st == DMC_OK)
+        st = dmc_decoder_push(d, data, size, err);
+    dmc_decoder_finish(d);
+    while (st == DMC_OK) {
+        st = dmc_decoder_next(d, &ev, err);
+        if (st != DMC_OK || ev.type == DMC_EVENT_END)
+            break;
+        if (ev.type == DMC_EVENT_NEED_DATA) {
+            st = dmc_fail(err, DMC_ERROR_TRUNCATED, "the file ends early");
+            break;
+        }
+        if (ev.type == DMC_EVENT_HEADER) {
+            const dmc_header *h = &d->header;
+            dmc_timing timing;
+            st = dmc_animation_create(h->vertex_count, h->frame_count, allocator, &anim, err);
+            if (st == DMC_OK) {
+                /* triangles in the order the positions will be written */
+                size_t i, n = (size_t)h->triangle_count * 3;
+                uint32_t *tris = d->triangles;
+                if (d->original_index) {
+                    tris = dmc_alloc_array(&d->alloc, n + 1, sizeof *tris);
+                    if (!tris)
+                        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the triangles");
+                    else
+                        for (i = 0; i < n; i++)
+                            tris[i] = d->original_index[d->triangles[i]];
+                }
+                if (st == DMC_OK)
+                    st = dmc_animation_set_triangles(anim, tris, h->triangle_count, err);
+                if (tris != d->triangles)
+                    dmc_free(&d->alloc, tris);
+            }
+            timing.fps = h->fps;
+            timing.start_frame = h->start_frame;
+            timing.sampling = h->sampling;
+            if (st == DMC_OK)
+                st = dmc_animation_set_timing(anim, timing, err);
+        } else if (ev.type == DMC_EVENT_SEGMENT) {
+            const segment *s = &d->segments[ev.segment];
+            uint32_t f;
+            for (f = 0; f < s->frame_count && st == DMC_OK; f++)
+                st = dmc_decoder_frame_positions(d, s->first_frame + f, 1,
+                                                 anim->positions + (size_t)(s->first_frame + f) * anim->vertex_count * 3, err);
+            dmc_decoder_release_segment(d, ev.segment);
+        }
+    }
+    dmc_decoder_destroy(d);
+    if (st != DMC_OK) {
+        dmc_animation_destroy(anim);
+        return st;
+    }
+    *out = anim;
+    return DMC_OK;
+}

@@ -1,0 +1,351 @@
+/*
+ * laplacian.c - see laplacian.h.
+ */
+#include "laplacian.h"
+
+#include <stdlib.h>
+
+uint64_t dmc_splitmix64(uint64_t *state)
+{
+    uint64_t z = (*state += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+}
+
+static int compare_u64(const void *a, const void *b)
+{
+    uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* Neighbour CSR from the unique undirected edges. */
+static dmc_status build_neighbours(const dmc_alloc *alloc, dmc_laplacian *lap, const uint32_t *tris,
+                                   uint32_t T, dmc_error *err)
+{
+    uint32_t V = lap->vertex_count;
+    size_t n = 0, i, u;
+    uint64_t *keys = dmc_alloc_array(alloc, (size_t)T * 6 + 1, sizeof *keys);
+    uint32_t *fill;
+    if (!keys)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the Laplacian");
+    for (i = 0; i < T; i++) {
+        int k;
+        for (k = 0; k < 3; k++) {
+            uint32_t a = tris[3 * i + k], b = tris[3 * i + (k + 1) % 3];
+            if (a == b)
+                continue;
+            keys[n++] = ((uint64_t)a << 32) | b;
+            keys[n++] = ((uint64_t)b << 32) | a;
+        }
+    }
+    qsort(keys, n, sizeof *keys, compare_u64);
+    for (i = 0, u = 0; i < n; i++)
+        if (u == 0 || keys[i] != keys[u - 1])
+            keys[u++] = keys[i];
+    lap->offsets = dmc_alloc_zeroed(alloc, (size_t)V + 1, sizeof(uint32_t));
+    lap->neighbours = dmc_alloc_array(alloc, u + 1, sizeof(uint32_t));
+    fill = lap->offsets;
+    if (!lap->offsets || !lap->neighbours) {
+        dmc_free(alloc, keys);
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the Laplacian");
+    }
+    /* keys are sorted by (from, to): the CSR falls out in order */
+    for (i = 0; i < u; i++) {
+        fill[(keys[i] >> 32) + 1]++;
+        lap->neighbours[i] = (uint32_t)keys[i];
+    }
+    for (i = 0; i < V; i++)
+        lap->offsets[i + 1] += lap->offsets[i];
+    dmc_free(alloc, keys);
+    return DMC_OK;
+}
+
+/* Labels components in order of their lowest vertex; picks one anchor per
+ * component, then the rest by a partial Fisher-Yates shuffle of the other
+ * vertices (ascending), so the time is O(V) whatever the seed. */
+static dmc_status place_anchors(const dmc_alloc *alloc, dmc_laplacian *lap, uint32_t requested,
+                                uint64_t seed, dmc_error *err)
+{
+    uint32_t V = lap->vertex_count, v, c = 0, i, count = 0;
+    uint32_t *label = dmc_alloc_array(alloc, V, sizeof *label);
+    uint32_t *queue = dmc_alloc_array(alloc, V, sizeof *queue);
+    uint32_t *rest = NULL;
+    unsigned char *is_anchor = dmc_alloc_zeroed(alloc, V, 1);
+    uint64_t state = seed;
+    dmc_status st = DMC_OK;
+
+    if (!label || !queue || !is_anchor) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the anchors");
+        goto done;
+    }
+    for (v = 0; v < V; v++)
+        label[v] = UINT32_MAX;
+    /* first pass: count the components */
+    for (v = 0; v < V; v++) {
+        uint32_t head = 0, tail = 0;
+        if (label[v] != UINT32_MAX)
+            continue;
+        label[v] = c;
+        queue[tail++] = v;
+        while (head < tail) {
+            uint32_t x = queue[head++], j;
+            for (j = lap->offsets[x]; j < lap->offsets[x + 1]; j++) {
+                uint32_t y = lap->neighbours[j];
+                if (label[y] == UINT32_MAX) {
+                    label[y] = c;
+                    queue[tail++] = y;
+                }
+            }
+        }
+        c++;
+    }
+    lap->component_count = c;
+    if (requested < c)
+        requested = c;
+    if (requested > V) {
+        st = dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "%u anchors for %u vertices", requested, V);
+        goto done;
+    }
+    lap->anchor_count = requested;
+    lap->anchors = dmc_alloc_array(alloc, requested, sizeof(uint32_t));
+    if (!lap->anchors) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the anchors");
+        goto done;
+    }
+    /* one anchor per component: member number r % size in ascending order
+     * (members of component k, ascending, are gathered through a counting pass) */
+    {
+        uint32_t *start = queue; /* reuse: component sizes, then offsets */
+        uint32_t *members = dmc_alloc_array(alloc, V, sizeof *members);
+        if (!members) {
+            st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the anchors");
+            goto done;
+        }
+        memset(start, 0, (size_t)V * sizeof *start);
+        for (v = 0; v < V; v++)
+            start[label[v]]++;
+        {
+            uint32_t sum = 0, k;
+            for (k = 0; k < c; k++) {
+                uint32_t size = start[k];
+                start[k] = sum;
+                sum += size;
+            }
+        }
+        for (v = 0; v < V; v++)
+            members[start[label[v]]++] = v; /* start[k] ends at component k's end */
+        {
+            uint32_t k, begin = 0;
+            for (k = 0; k < c; k++) {
+                uint32_t end = start[k], size = end - begin;
+                uint32_t pick = members[begin + (uint32_t)(dmc_splitmix64(&state) % size)];
+                lap->anchors[count++] = pick;
+                is_anchor[pick] = 1;
+                begin = end;
+            }
+        }
+        dmc_free(alloc, members);
+    }
+    if (count < requested) {
+        uint32_t n = 0;
+        rest = dmc_alloc_array(alloc, V - count + 1, sizeof *rest);
+        if (!rest) {
+            st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the anchors");
+            goto done;
+        }
+        for (v = 0; v < V; v++)
+            if (!is_anchor[v])
+                rest[n++] = v;
+        for (i = 0; count < requested; i++) {
+            uint32_t j = i + (uint32_t)(dmc_splitmix64(&state) % (n - i)), t = rest[i];
+            rest[i] = rest[j];
+            rest[j] = t;
+            lap->anchors[count++] = rest[i];
+        }
+    }
+done:
+    dmc_free(alloc, label);
+    dmc_free(alloc, queue);
+    dmc_free(alloc, rest);
+    dmc_free(alloc, is_anchor);
+    return st;
+}
+
+void dmc_laplacian_free(const dmc_alloc *alloc, dmc_laplacian *lap)
+{
+    dmc_free(alloc, lap->offsets);
+    dmc_free(alloc, lap->neighbours);
+    dmc_free(alloc, lap->anchors);
+    memset(lap, 0, sizeof *lap);
+}
+
+dmc_status dmc_laplacian_build(const dmc_alloc *alloc, uint32_t V, const uint32_t *tris, uint32_t T,
+                               uint32_t anchor_count, uint64_t seed, dmc_laplacian *lap,
+                               dmc_error *err)
+{
+    dmc_status st;
+    memset(lap, 0, sizeof *lap);
+    lap->vertex_count = V;
+    st = build_neighbours(alloc, lap, tris, T, err);
+    if (st == DMC_OK)
+        st = place_anchors(alloc, lap, anchor_count, seed, err);
+    if (st != DMC_OK)
+        dmc_laplacian_free(alloc, lap);
+    return st;
+}
+
+void dmc_laplacian_apply(const dmc_laplacian *lap, const double *x, uint32_t cols, double *y)
+{
+    uint32_t V = lap->vertex_count, i, j, k;
+    for (i = 0; i < V; i++) {
+        uint32_t begin = lap->offsets[i], end = lap->offsets[i + 1];
+        double *out = y + (size_t)i * cols;
+        const double *xi = x + (size_t)i * cols;
+        double w = end > begin ? 1.0 / (double)(end - begin) : 0.0;
+        for (k = 0; k < cols; k++)
+            out[k] = 0.0;
+        for (j = begin; j < end; j++) {
+            const double *xn = x + (size_t)lap->neighbours[j] * cols;
+            for (k = 0; k < cols; k++)
+                out[k] += xn[k];
+        }
+        for (k = 0; k < cols; k++)
+            out[k] = xi[k] - w * out[k];
+    }
+    for (i = 0; i < lap->anchor_count; i++)
+        memcpy(y + ((size_t)V + i) * cols, x + (size_t)lap->anchors[i] * cols, cols * sizeof(double));
+}
+
+void dmc_laplacian_apply_transpose(const dmc_laplacian *lap, const double *y, uint32_t cols,
+                                   double *x)
+{
+    /* (L^T y)_v = y_v - sum over rows i with v in n(i) of y_i / deg(i),
+     * accumulated row by row in ascending i: a fixed order. */
+    uint32_t V = lap->vertex_count, i, j, k;
+    memcpy(x, y, (size_t)V * cols * sizeof(double));
+    for (i = 0; i < V; i++) {
+        uint32_t begin = lap->offsets[i], end = lap->offsets[i + 1];
+        double w;
+        const double *yi = y + (size_t)i * cols;
+        if (end == begin)
+            continue;
+        w = 1.0 / (double)(end - begin);
+        for (j = begin; j < end; j++) {
+            double *xn = x + (size_t)lap->neighbours[j] * cols;
+            for (k = 0; k < cols; k++)
+                xn[k] -= w * yi[k];
+        }
+    }
+    for (i = 0; i < lap->anchor_count; i++) {
+        double *xa = x + (size_t)lap->anchors[i] * cols;
+        const double *ya = y + ((size_t)V + i) * cols;
+        for (k = 0; k < cols; k++)
+            xa[k] += ya[k];
+    }
+}
+
+/* Column v of L^T L has entries at v's 2-ring: M[u][v] = sum over rows i of
+ * L[i][u] L[i][v], where row i has 1 at i and -1/deg(i) at each neighbour. */
+dmc_status dmc_laplacian_normal_matrix(const dmc_alloc *alloc, const dmc_laplacian *lap,
+                                       uint32_t **colptr_out, uint32_t **rowind_out,
+                                       double **values_out, dmc_error *err)
+{
+    uint32_t V = lap->vertex_count, v, i, j, k;
+    uint32_t *colptr = NULL, *rowind = NULL, *mark = NULL, *list = NULL;
+    double *values = NULL, *acc = NULL;
+    unsigned char *anchored = NULL;
+    uint64_t nnz = 0;
+    int pass;
+
+    colptr = dmc_alloc_zeroed(alloc, (size_t)V + 1, sizeof *colptr);
+    mark = dmc_alloc_array(alloc, V, sizeof *mark);
+    list = dmc_alloc_array(alloc, V, sizeof *list);
+    acc = dmc_alloc_zeroed(alloc, V, sizeof *acc);
+    anchored = dmc_alloc_zeroed(alloc, V, 1);
+    if (!colptr || !mark || !list || !acc || !anchored)
+        goto oom;
+    for (i = 0; i < lap->anchor_count; i++)
+        anchored[lap->anchors[i]]++;
+    /* pass 0 counts, pass 1 fills */
+    for (pass = 0; pass < 2; pass++) {
+        for (v = 0; v < V; v++)
+            mark[v] = UINT32_MAX;
+        for (v = 0; v < V; v++) {
+            /* rows i with L[i][v] != 0: v itself and v's neighbours */
+            uint32_t n = 0, r;
+            uint32_t rows_begin = lap->offsets[v], rows_end = lap->offsets[v + 1];
+            for (r = 0; r <= rows_end - rows_begin; r++) {
+                uint32_t row = r == 0 ? v : lap->neighbours[rows_begin + r - 1];
+                uint32_t b = lap->offsets[row], e = lap->offsets[row + 1];
+                double deg = (double)(e - b);
+                double lv = row == v ? 1.0 : -1.0 / deg;
+                /* entries of row `row`: (row, 1) and (neighbours, -1/deg) */
+                for (j = 0; j <= e - b; j++) {
+                    uint32_t u = j == 0 ? row : lap->neighbours[b + j - 1];
+                    double lu = j == 0 ? 1.0 : -1.0 / deg;
+                    if (u < v)
+                        continue; /* lower triangle only */
+                    if (mark[u] != v) {
+                        mark[u] = v;
+                        list[n++] = u;
+                        acc[u] = 0.0;
+                    }
+                    if (pass == 1)
+                        acc[u] += lv * lu;
+                }
+            }
+            if (pass == 0) {
+                colptr[v + 1] = n;
+                continue;
+            }
+            /* sort the column's rows (insertion sort: columns are short) */
+            for (i = 1; i < n; i++) {
+                uint32_t x = list[i];
+                k = i;
+                while (k > 0 && list[k - 1] > x) {
+                    list[k] = list[k - 1];
+                    k--;
+                }
+                list[k] = x;
+            }
+            for (i = 0; i < n; i++) {
+                uint32_t u = list[i];
+                rowind[colptr[v] + i] = u;
+                values[colptr[v] + i] = acc[u] + (u == v ? (double)anchored[v] : 0.0);
+            }
+        }
+        if (pass == 0) {
+            for (v = 0; v < V; v++) {
+                nnz += colptr[v + 1];
+                if (nnz > UINT32_MAX) {
+                    dmc_free(alloc, colptr); dmc_free(alloc, mark); dmc_free(alloc, list);
+                    dmc_free(alloc, acc); dmc_free(alloc, anchored);
+                    return dmc_fail(err, DMC_ERROR_TOO_LARGE, "the normal matrix has more than 2^32 entries");
+                }
+                colptr[v + 1] = (uint32_t)nnz;
+            }
+            rowind = dmc_alloc_array(alloc, nnz + 1, sizeof *rowind);
+            values = dmc_alloc_array(alloc, nnz + 1, sizeof *values);
+            if (!rowind || !values)
+                goto oom;
+        }
+    }
+    dmc_free(alloc, mark);
+    dmc_free(alloc, list);
+    dmc_free(alloc, acc);
+    dmc_free(alloc, anchored);
+    *colptr_out = colptr;
+    *rowind_out = rowind;
+    *values_out = values;
+    return DMC_OK;
+oom:
+    dmc_free(alloc, colptr);
+    dmc_free(alloc, rowind);
+    dmc_free(alloc, values);
+    dmc_free(alloc, mark);
+    dmc_free(alloc, list);
+    dmc_free(alloc, acc);
+    dmc_free(alloc, anchored);
+    return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the normal matrix");
+}

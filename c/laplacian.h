@@ -1,0 +1,50 @@
+/*
+ * laplacian.h - the rectangular Tutte Laplacian L~ = [L; A] of a mesh
+ * (paper eq. 14-16) and its normal matrix L~^T L~, shared by the encoder and
+ * the decoder (docs/FORMAT.md, "Laplacian and anchors").
+ */
+#ifndef DMC_LAPLACIAN_H
+#define DMC_LAPLACIAN_H
+
+#include "internal.h"
+
+typedef struct dmc_laplacian {
+    uint32_t vertex_count;
+    uint32_t *offsets;    /* CSR of the distinct neighbours of each vertex, ascending */
+    uint32_t *neighbours;
+    uint32_t anchor_count;
+    uint32_t *anchors;    /* anchor vertices, in the order of their rows */
+    uint32_t component_count;
+} dmc_laplacian;
+
+/* Builds the neighbour lists from the triangles (self-loops of degenerate
+ * triangles dropped) and places the anchors: one per connected component,
+ * then anchor_count - components more, all from the seed (FORMAT.md).
+ * anchor_count is raised to the component count if smaller; it must be
+ * <= vertex_count. */
+dmc_status dmc_laplacian_build(const dmc_alloc *alloc, uint32_t vertex_count,
+                               const uint32_t *triangles, uint32_t triangle_count,
+                               uint32_t anchor_count, uint64_t seed, dmc_laplacian *out,
+                               dmc_error *err);
+
+/* Counts the components (and so the minimum anchor count) without placing
+ * anchors: for validating a header before the heavier build. */
+void dmc_laplacian_free(const dmc_alloc *alloc, dmc_laplacian *lap);
+
+/* y (V + N rows) = L~ x (V rows); both row-major with `cols` columns. */
+void dmc_laplacian_apply(const dmc_laplacian *lap, const double *x, uint32_t cols, double *y);
+
+/* x (V rows) = L~^T y (V + N rows); row-major with `cols` columns. */
+void dmc_laplacian_apply_transpose(const dmc_laplacian *lap, const double *y, uint32_t cols,
+                                   double *x);
+
+/* The lower triangle of L~^T L~ in compressed sparse column form, rows
+ * ascending in each column, diagonal included. Arrays from alloc. */
+dmc_status dmc_laplacian_normal_matrix(const dmc_alloc *alloc, const dmc_laplacian *lap,
+                                       uint32_t **colptr, uint32_t **rowind, double **values,
+                                       dmc_error *err);
+
+/* splitmix64: the generator the anchor placement draws from. */
+uint64_t dmc_splitmix64(uint64_t *state);
+
+#endif

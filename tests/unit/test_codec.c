@@ -1,0 +1,502 @@
+/*
+ * test_codec.c - range coder, connectivity coder, and whole-file encode /
+ * decode: round trips, determinism, streaming, hostile bytes.
+ */
+#include "testutil.h"
+
+#include "connectivity.h"
+#include "rangecoder.h"
+
+static uint64_t rng = 0x1234567887654321ull;
+static uint32_t next_random(void)
+{
+    rng ^= rng << 13;
+    rng ^= rng >> 7;
+    rng ^= rng << 17;
+    return (uint32_t)(rng >> 16);
+}
+
+/* ---- range coder ---------------------------------------------------------------- */
+
+static void test_range_coder_round_trip(void **state)
+{
+    enum { N = 20000 };
+    static int32_t values[N];
+    static unsigned bits[N];
+    dmc_alloc alloc;
+    dmc_buf buf;
+    dmc_rc_encoder e;
+    dmc_rc_decoder d;
+    dmc_int_model m_enc, m_dec;
+    dmc_prob p_enc = DMC_PROB_INIT, p_dec = DMC_PROB_INIT;
+    int i;
+    (void)state;
+    for (i = 0; i < N; i++) {
+        uint32_t r = next_random();
+        int shift = (int)(r % 31);
+        int32_t mag = (int32_t)((next_random() & DMC_RC_MAX_MAGNITUDE) >> shift);
+        values[i] = (r & 0x80000000u) ? -mag : mag;
+        bits[i] = (next_random() % 10) < 2; /* skewed */
+    }
+    values[0] = (int32_t)DMC_RC_MAX_MAGNITUDE;
+    values[1] = -(int32_t)DMC_RC_MAX_MAGNITUDE;
+    values[2] = 0;
+    dmc_alloc_init(&alloc, NULL);
+    dmc_buf_init(&buf, &alloc);
+    dmc_rc_encoder_init(&e, &buf);
+    dmc_int_model_init(&m_enc);
+    for (i = 0; i < N; i++) {
+        dmc_rc_encode_int(&e, &m_enc, values[i]);
+        dmc_rc_encode_bit(&e, &p_enc, bits[i]);
+        dmc_rc_encode_direct(&e, (uint32_t)i & 0x3FF, 10);
+        dmc_rc_encode_uint(&e, &m_enc, (uint32_t)(i % 7));
+    }
+    dmc_rc_encoder_finish(&e);
+    assert_false(buf.failed);
+    dmc_rc_decoder_init(&d, buf.data, buf.size);
+    dmc_int_model_init(&m_dec);
+    for (i = 0; i < N; i++) {
+        assert_int_equal(dmc_rc_decode_int(&d, &m_dec), values[i]);
+        assert_int_equal(dmc_rc_decode_bit(&d, &p_dec), bits[i]);
+        assert_int_equal(dmc_rc_decode_direct(&d, 10), (uint32_t)i & 0x3FF);
+        assert_int_equal(dmc_rc_decode_uint(&d, &m_dec), (uint32_t)(i % 7));
+    }
+    assert_int_equal(d.error, 0);
+    /* the same stream cut short is noticed */
+    dmc_rc_decoder_init(&d, buf.data, buf.size / 2);
+    dmc_int_model_init(&m_dec);
+    p_dec = DMC_PROB_INIT;
+    for (i = 0; i < N; i++) {
+        dmc_rc_decode_int(&d, &m_dec);
+        dmc_rc_decode_bit(&d, &p_dec);
+        dmc_rc_decode_direct(&d, 10);
+        dmc_rc_decode_uint(&d, &m_dec);
+    }
+    assert_int_equal(d.error, 1);
+    dmc_buf_free(&buf);
+}
+
+/* ---- connectivity ----------------------------------------------------------------- */
+
+/* Canonical form of a triangle: rotated so the smallest index is first
+ * (orientation kept). */
+static uint64_t canonical(const uint32_t *t)
+{
+    int k = 0;
+    if (t[1] < t[k]) k = 1;
+    if (t[2] < t[k]) k = 2;
+    return ((uint64_t)t[k] << 42) | ((uint64_t)t[(k + 1) % 3] << 21) | t[(k + 2) % 3];
+}
+
+static int compare_u64(const void *a, const void *b)
+{
+    uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
+    return x < y ? -1 : x > y;
+}
+
+static void round_trip_connectivity(uint32_t V, const uint32_t *tris, uint32_t T)
+{
+    dmc_alloc alloc;
+    dmc_buf buf;
+    dmc_error err = {0};
+    uint32_t *order = malloc((V + 1) * sizeof *order), *old_to_new = malloc((V + 1) * sizeof *old_to_new);
+    uint32_t *decoded = malloc((3 * (size_t)T + 1) * sizeof *decoded);
+    uint64_t *a = malloc((T + 1) * sizeof *a), *b = malloc((T + 1) * sizeof *b);
+    uint32_t i;
+    unsigned char *seen = calloc(V + 1, 1);
+    dmc_alloc_init(&alloc, NULL);
+    dmc_buf_init(&buf, &alloc);
+    assert_int_equal(dmc_connectivity_encode(&alloc, V, tris, T, &buf, order, &err), DMC_OK);
+    for (i = 0; i < V; i++) { /* a permutation */
+        assert_true(order[i] < V);
+        assert_false(seen[order[i]]);
+        seen[order[i]] = 1;
+        old_to_new[order[i]] = i;
+    }
+    assert_int_equal(dmc_connectivity_decode(&alloc, buf.data, buf.size, V, T, decoded, &err), DMC_OK);
+    for (i = 0; i < T; i++) {
+        uint32_t t[3] = {old_to_new[tris[3 * i]], old_to_new[tris[3 * i + 1]], old_to_new[tris[3 * i + 2]]};
+        a[i] = canonical(t);
+        b[i] = canonical(decoded + 3 * i);
+    }
+    qsort(a, T, sizeof *a, compare_u64);
+    qsort(b, T, sizeof *b, compare_u64);
+    assert_memory_equal(a, b, T * sizeof *a);
+    /* every truncation of the stream fails cleanly or decodes T triangles */
+    for (i = 0; i < buf.size; i++) {
+        dmc_status st = dmc_connectivity_decode(&alloc, buf.data, i, V, T, decoded, &err);
+        assert_true(st == DMC_OK || st == DMC_ERROR_FORMAT);
+    }
+    dmc_buf_free(&buf);
+    free(order);
+    free(old_to_new);
+    free(decoded);
+    free(a);
+    free(b);
+    free(seen);
+}
+
+static void test_connectivity_cases(void **state)
+{
+    const uint32_t one[] = {0, 1, 2};
+    const uint32_t quad[] = {0, 1, 2, 0, 2, 3};
+    const uint32_t tetra[] = {0, 1, 2, 0, 3, 1, 1, 3, 2, 2, 3, 0};
+    /* three triangles on edge 0-1 (non-manifold), one flipped triangle,
+     * a degenerate one, a duplicate, two components, isolated vertex 11 */
+    const uint32_t messy[] = {0, 1, 2, 1, 0, 3, 0, 1, 4, 2, 1, 5, 1, 2, 5, 6, 6, 7,
+                              0, 1, 2, 8, 9, 10, 10, 9, 7};
+    (void)state;
+    round_trip_connectivity(3, one, 1);
+    round_trip_connectivity(4, quad, 2);
+    round_trip_connectivity(4, tetra, 4);
+    round_trip_connectivity(12, messy, 9);
+    round_trip_connectivity(5, one, 0); /* no triangles: all vertices isolated */
+    {
+        /* a 30 x 20 grid */
+        uint32_t nx = 30, ny = 20, i, j, t = 0, *g = malloc((nx - 1) * (ny - 1) * 6 * sizeof *g);
+        for (j = 0; j + 1 < ny; j++)
+            for (i = 0; i + 1 < nx; i++) {
+                uint32_t a = j * nx + i;
+                uint32_t tri[6] = {a, a + 1, a + nx + 1, a, a + nx + 1, a + nx};
+                memcpy(g + 6 * t++, tri, sizeof tri);
+            }
+        round_trip_connectivity(nx * ny, g, 2 * t);
+        free(g);
+    }
+}
+
+static void test_connectivity_shared_meshes(void **state)
+{
+    const char *names[] = {"seq/chickenCrossing.obj", "seq/pcow.obj", "seq/pdance.obj", "seq/horse-gallop.obj"};
+    size_t k;
+    (void)state;
+    for (k = 0; k < 4; k++) {
+        char path[4096];
+        dmc_animation *a = NULL;
+        dmc_error err = {0};
+        shared_path(path, sizeof path, names[k]);
+        assert_int_equal(dmc_read_animation(path, DMC_FORMAT_OBJ, NULL, &a, &err), DMC_OK);
+        round_trip_connectivity(dmc_animation_vertex_count(a), dmc_animation_triangles(a),
+                                dmc_animation_triangle_count(a));
+        dmc_animation_destroy(a);
+    }
+}
+
+/* ---- whole files --------------------------------------------------------------------- */
+
+/* A waving grid of nx * ny vertices over F frames, plus isolated vertex. */
+static dmc_animation *make_wave(uint32_t nx, uint32_t ny, uint32_t F, int isolated)
+{
+    uint32_t V = nx * ny + (isolated ? 1 : 0), i, j, f, t = 0;
+    uint32_t *tris = malloc((nx - 1) * (ny - 1) * 6 * sizeof *tris);
+    dmc_animation *a = NULL;
+    dmc_error err = {0};
+    float *p;
+    assert_int_equal(dmc_animation_create(V, F, NULL, &a, &err), DMC_OK);
+    p = dmc_animation_positions(a);
+    for (f = 0; f < F; f++) {
+        for (j = 0; j < ny; j++)
+            for (i = 0; i < nx; i++) {
+                float *q = p + ((size_t)f * V + j * nx + i) * 3;
+                q[0] = (float)i * 0.1f;
+                q[1] = (float)j * 0.1f;
+                q[2] = 0.2f * (float)sin(0.5 * i + 0.15 * f) * (float)cos(0.3 * j - 0.1 * f);
+            }
+        if (isolated) {
+            float *q = p + ((size_t)f * V + nx * ny) * 3;
+            q[0] = 5.0f;
+            q[1] = (float)f * 0.01f;
+            q[2] = 0.0f;
+        }
+    }
+    for (j = 0; j + 1 < ny; j++)
+        for (i = 0; i + 1 < nx; i++) {
+            uint32_t v = j * nx + i;
+            uint32_t tri[6] = {v, v + 1, v + nx + 1, v, v + nx + 1, v + nx};
+            memcpy(tris + 6 * t++, tri, sizeof tri);
+        }
+    assert_int_equal(dmc_animation_set_triangles(a, tris, 2 * t, &err), DMC_OK);
+    free(tris);
+    return a;
+}
+
+static double max_abs_error(const dmc_animation *a, const dmc_animation *b)
+{
+    size_t i, n = (size_t)dmc_animation_vertex_count(a) * dmc_animation_frame_count(a) * 3;
+    double worst = 0;
+    for (i = 0; i < n; i++) {
+        double d = fabs((double)dmc_animation_positions_const(a)[i] - dmc_animation_positions_const(b)[i]);
+        if (d > worst)
+            worst = d;
+    }
+    return worst;
+}
+
+static void test_round_trip_keep_order(void **state)
+{
+    dmc_animation *a = make_wave(24, 17, 37, 1), *b = NULL;
+    dmc_encoder_params p;
+    dmc_encode_stats s;
+    dmc_error err = {0};
+    uint8_t *bytes = NULL, *again = NULL;
+    size_t size = 0, size2 = 0;
+    (void)state;
+    dmc_encoder_params_default(&p);
+    p.keep_order = 1;
+    p.basis_count = 12;
+    p.qr = 12;
+    p.qb = 20;
+    p.segment_frames = 16; /* three segments */
+    assert_int_equal(dmc_encode(a, &p, NULL, &bytes, &size, &s, &err), DMC_OK);
+    assert_int_equal(s.segment_count, 3);
+    assert_int_equal(s.total_bytes, size);
+    assert_true(s.permutation_bytes > 0);
+    /* deterministic */
+    assert_int_equal(dmc_encode(a, &p, NULL, &again, &size2, NULL, &err), DMC_OK);
+    assert_int_equal(size, size2);
+    assert_memory_equal(bytes, again, size);
+    assert_int_equal(dmc_decode(bytes, size, NULL, &b, &err), DMC_OK);
+    assert_int_equal(dmc_animation_vertex_count(b), dmc_animation_vertex_count(a));
+    assert_int_equal(dmc_animation_frame_count(b), 37);
+    /* input order restored: the same triangles (in coder order, corners
+     * possibly rotated, orientation kept) on the same vertices */
+    {
+        uint32_t T = dmc_animation_triangle_count(a), i;
+        uint64_t *x = malloc(T * sizeof *x), *y = malloc(T * sizeof *y);
+        assert_int_equal(dmc_animation_triangle_count(b), T);
+        for (i = 0; i < T; i++) {
+            x[i] = canonical(dmc_animation_triangles(a) + 3 * i);
+            y[i] = canonical(dmc_animation_triangles(b) + 3 * i);
+        }
+        qsort(x, T, sizeof *x, compare_u64);
+        qsort(y, T, sizeof *y, compare_u64);
+        assert_memory_equal(x, y, T * sizeof *x);
+        free(x);
+        free(y);
+    }
+    print_message("max error %g with %zu bytes\n", max_abs_error(a, b), size);
+    assert_true(max_abs_error(a, b) < 5e-4); /* 0.5% of an edge */
+    dmc_animation_destroy(b);
+    dmc_buffer_free(NULL, bytes);
+    dmc_buffer_free(NULL, again);
+    dmc_animation_destroy(a);
+}
+
+static void test_round_trip_edge_cases(void **state)
+{
+    dmc_animation *a = make_wave(6, 5, 1, 0), *b = NULL;
+    dmc_encoder_params p;
+    dmc_error err = {0};
+    uint8_t *bytes = NULL;
+    size_t size = 0;
+    uint32_t basis[] = {0, 1, 3, 200};
+    size_t k;
+    (void)state;
+    /* one frame; B = 0 (mean only), B clamped to 3F */
+    for (k = 0; k < 4; k++) {
+        dmc_encoder_params_default(&p);
+        p.keep_order = 1;
+        p.basis_count = basis[k];
+        p.qr = 10;
+        assert_int_equal(dmc_encode(a, &p, NULL, &bytes, &size, NULL, &err), DMC_OK);
+        assert_int_equal(dmc_decode(bytes, size, NULL, &b, &err), DMC_OK);
+        if (basis[k] >= 3)
+            assert_true(max_abs_error(a, b) < 1e-3);
+        dmc_animation_destroy(b);
+        dmc_buffer_free(NULL, bytes);
+    }
+    /* refused inputs */
+    dmc_encoder_params_default(&p);
+    p.qr = NAN;
+    assert_int_equal(dmc_encode(a, &p, NULL, &bytes, &size, NULL, &err), DMC_ERROR_INVALID_ARGUMENT);
+    assert_null(bytes);
+    dmc_animation_positions(a)[7] = INFINITY;
+    assert_int_equal(dmc_encode(a, NULL, NULL, &bytes, &size, NULL, &err), DMC_ERROR_BAD_DATA);
+    assert_non_null(strstr(err.message, "vertex 2"));
+    assert_int_equal(dmc_animation_set_triangles(a, NULL, 0, &err), DMC_OK);
+    assert_int_equal(dmc_encode(a, NULL, NULL, &bytes, &size, NULL, &err), DMC_ERROR_BAD_DATA);
+    assert_non_null(strstr(err.message, "no triangles"));
+    dmc_animation_destroy(a);
+}
+
+static void test_streaming_any_split(void **state)
+{
+    dmc_animation *a = make_wave(20, 14, 30, 0), *ref = NULL;
+    dmc_encoder_params p;
+    dmc_error err = {0};
+    uint8_t *bytes = NULL;
+    size_t size = 0, pos = 0;
+    dmc_decoder *d = NULL;
+    dmc_event ev;
+    uint32_t V, segments_seen = 0, header_seen = 0, f;
+    float *frame;
+    (void)state;
+    dmc_encoder_params_default(&p);
+    p.segment_frames = 7;
+    assert_int_equal(dmc_encode(a, &p, NULL, &bytes, &size, NULL, &err), DMC_OK);
+    assert_int_equal(dmc_decode(bytes, size, NULL, &ref, &err), DMC_OK);
+    V = dmc_animation_vertex_count(a);
+    frame = malloc(V * 3 * sizeof *frame);
+    assert_int_equal(dmc_decoder_create(NULL, &d, &err), DMC_OK);
+    while (pos < size || !header_seen || segments_seen < 5) {
+        size_t n = 1 + next_random() % 97;
+        if (n > size - pos)
+            n = size - pos;
+        assert_int_equal(dmc_decoder_push(d, bytes + pos, n, &err), DMC_OK);
+        pos += n;
+        if (pos == size)
+            dmc_decoder_finish(d);
+        for (;;) {
+            assert_int_equal(dmc_decoder_next(d, &ev, &err), DMC_OK);
+            if (ev.type == DMC_EVENT_NEED_DATA)
+                break;
+            if (ev.type == DMC_EVENT_HEADER) {
+                dmc_stream_info info;
+                assert_int_equal(segments_seen, 0);
+                header_seen = 1;
+                assert_int_equal(dmc_decoder_info(d, &info), DMC_OK);
+                assert_int_equal(info.segment_count, 5);
+                assert_int_equal(info.frame_count, 30);
+            } else if (ev.type == DMC_EVENT_SEGMENT) {
+                dmc_segment_view view;
+                assert_true(header_seen);
+                assert_int_equal(ev.segment, segments_seen);
+                assert_int_equal(dmc_decoder_segment(d, ev.segment, &view), DMC_OK);
+                for (f = view.first_frame; f < view.first_frame + view.frame_count; f++) {
+                    assert_int_equal(dmc_decoder_frame_positions(d, f, 1, frame, &err), DMC_OK);
+                    /* bit-identical to the one-shot decode */
+                    assert_memory_equal(frame, dmc_animation_positions_const(ref) + (size_t)f * V * 3,
+                                        V * 3 * sizeof *frame);
+                }
+                dmc_decoder_release_segment(d, ev.segment);
+                assert_int_not_equal(dmc_decoder_frame_positions(d, view.first_frame, 0, frame, &err), DMC_OK);
+                segments_seen++;
+            } else {
+                assert_int_equal(ev.type, DMC_EVENT_END);
+                assert_int_equal(segments_seen, 5);
+                goto out;
+            }
+        }
+    }
+out:
+    dmc_decoder_destroy(d);
+    free(frame);
+    dmc_animation_destroy(ref);
+    dmc_animation_destroy(a);
+    dmc_buffer_free(NULL, bytes);
+}
+
+static void test_hostile_bytes(void **state)
+{
+    dmc_animation *a = make_wave(12, 9, 20, 1), *b = NULL;
+    dmc_encoder_params p;
+    dmc_error err = {0};
+    uint8_t *bytes = NULL, *copy;
+    size_t size = 0, i;
+    int k;
+    (void)state;
+    dmc_encoder_params_default(&p);
+    p.keep_order = 1;
+    p.segment_frames = 8;
+    assert_int_equal(dmc_encode(a, &p, NULL, &bytes, &size, NULL, &err), DMC_OK);
+    copy = malloc(size);
+    /* every truncation is an error (and never a crash) */
+    for (i = 0; i < size; i++) {
+        dmc_status st = dmc_decode(bytes, i, NULL, &b, &err);
+        assert_true(st == DMC_ERROR_TRUNCATED || st == DMC_ERROR_FORMAT);
+        assert_null(b);
+    }
+    /* extra bytes, bad signature, another major version */
+    memcpy(copy, bytes, size);
+    assert_int_equal(dmc_decode(copy, size - 1, NULL, &b, &err), DMC_ERROR_TRUNCATED);
+    copy[0] = 'X';
+    assert_int_equal(dmc_decode(copy, size, NULL, &b, &err), DMC_ERROR_FORMAT);
+    memcpy(copy, bytes, size);
+    copy[4] = 2;
+    assert_int_equal(dmc_decode(copy, size, NULL, &b, &err), DMC_ERROR_UNSUPPORTED);
+    /* single-bit flips and byte overwrites: CRC or validation catches them */
+    for (k = 0; k < 2000; k++) {
+        dmc_status st;
+        memcpy(copy, bytes, size);
+        i = next_random() % size;
+        if (k & 1)
+            copy[i] ^= (uint8_t)(1u << (next_random() % 8));
+        else
+            copy[i] = (uint8_t)next_random();
+        st = dmc_decode(copy, size, NULL, &b, &err);
+        if (st == DMC_OK) {
+            /* only an unchanged file decodes, or one whose minor version
+             * (bytes 6 and 7) changed: decoders accept every minor version */
+            assert_true(i == 6 || i == 7 || copy[i] == bytes[i]);
+            dmc_animation_destroy(b);
+        } else {
+            assert_true(st == DMC_ERROR_FORMAT || st == DMC_ERROR_TRUNCATED || st == DMC_ERROR_UNSUPPORTED);
+        }
+    }
+    free(copy);
+    dmc_buffer_free(NULL, bytes);
+    dmc_animation_destroy(a);
+}
+
+static void test_shared_quality(void **state)
+{
+    /* the figures docs/BENCHMARKS.md reports, as regression bounds */
+    struct { const char *name; double max_bpfv, max_sted; } seqs[] = {
+        {"chickenCrossing", 1.10, 0.022},
+        {"pdance", 0.85, 0.015},
+    };
+    size_t k;
+    (void)state;
+    for (k = 0; k < 2; k++) {
+        char pc2[4096], obj[4096], rel[64];
+        dmc_animation *a = NULL, *mesh = NULL, *b = NULL;
+        dmc_encoder_params p;
+        dmc_error err = {0};
+        dmc_metric *m = NULL;
+        dmc_metric_result r;
+        uint8_t *bytes = NULL;
+        size_t size = 0;
+        double bpfv;
+        snprintf(rel, sizeof rel, "seq/%s.pc2", seqs[k].name);
+        shared_path(pc2, sizeof pc2, rel);
+        snprintf(rel, sizeof rel, "seq/%s.obj", seqs[k].name);
+        shared_path(obj, sizeof obj, rel);
+        assert_int_equal(dmc_read_animation(pc2, DMC_FORMAT_UNKNOWN, NULL, &a, &err), DMC_OK);
+        assert_int_equal(dmc_read_animation(obj, DMC_FORMAT_UNKNOWN, NULL, &mesh, &err), DMC_OK);
+        assert_int_equal(dmc_animation_take_connectivity(a, mesh, &err), DMC_OK);
+        dmc_encoder_params_default(&p);
+        p.keep_order = 1;
+        assert_int_equal(dmc_encode(a, &p, NULL, &bytes, &size, NULL, &err), DMC_OK);
+        assert_int_equal(dmc_decode(bytes, size, NULL, &b, &err), DMC_OK);
+        assert_int_equal(dmc_metric_create(NULL, dmc_animation_vertex_count(a), dmc_animation_frame_count(a),
+                                           dmc_animation_positions_const(a), DMC_FLOAT32,
+                                           dmc_animation_triangles(a), dmc_animation_triangle_count(a), NULL, &m,
+                                           &err),
+                         DMC_OK);
+        assert_int_equal(dmc_metric_evaluate(m, dmc_animation_positions_const(b), DMC_FLOAT32, &r, &err), DMC_OK);
+        bpfv = size * 8.0 / ((double)dmc_animation_vertex_count(a) * dmc_animation_frame_count(a));
+        print_message("%s: %.4f bpfv, STED %.5f, KG %.4f\n", seqs[k].name, bpfv, r.sted, r.kg);
+        assert_true(bpfv < seqs[k].max_bpfv);
+        assert_true(r.sted < seqs[k].max_sted);
+        dmc_metric_destroy(m);
+        dmc_buffer_free(NULL, bytes);
+        dmc_animation_destroy(a);
+        dmc_animation_destroy(b);
+        dmc_animation_destroy(mesh);
+    }
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_range_coder_round_trip),
+        cmocka_unit_test(test_connectivity_cases),
+        cmocka_unit_test(test_connectivity_shared_meshes),
+        cmocka_unit_test(test_round_trip_keep_order),
+        cmocka_unit_test(test_round_trip_edge_cases),
+        cmocka_unit_test(test_streaming_any_split),
+        cmocka_unit_test(test_hostile_bytes),
+        cmocka_unit_test(test_shared_quality),
+    };
+    return cmocka_run_group_tests_name("codec", tests, NULL, NULL);
+}
