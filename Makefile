@@ -37,8 +37,9 @@ ifeq ($(SANITIZE),1)
 endif
 ALL_CFLAGS  := $(CSTD) $(WARN) $(FPFLAGS) $(OPT) -fPIC -Iinclude $(CFLAGS)
 ALL_LDFLAGS := $(SANLDFLAGS) $(LDFLAGS)
-# LAPACK/BLAS for the encoder's PCA; the decoder needs only libm.
-LIBS        := -llapack -lblas -lm -lpthread
+# LAPACK/BLAS for the encoder's PCA, CHOLMOD for its solves; the decoder
+# needs only libm.
+LIBS        := -lcholmod -llapack -lblas -lm -lpthread
 
 VERSION := 0.1.0
 
@@ -48,7 +49,7 @@ VERSION := 0.1.0
 DEC_SRC := c/common.c c/buffer.c c/rangecoder.c c/container.c c/connectivity.c \
            c/laplacian.c c/basis.c c/feature_coding.c c/decoder.c
 ENC_SRC := c/animation.c c/io_file.c c/io_pc2.c c/io_mdd.c c/io_obj.c \
-           c/metric.c c/diameter.c c/pca.c c/encoder.c
+           c/metric.c c/diameter.c c/pca.c c/solver.c c/encoder.c
 LIB_SRC := $(DEC_SRC) $(ENC_SRC)
 LIB_SRC += c/cholesky.c
 CLI_COMMON := c/cli/cliutil.c

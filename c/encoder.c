@@ -9,6 +9,7 @@
 #include "feature_coding.h"
 #include "laplacian.h"
 #include "pca.h"
+#include "solver.h"
 
 #include <math.h>
 
@@ -25,6 +26,7 @@ void dmc_encoder_params_default(dmc_encoder_params *p)
     p->segment_frames = 0;
     p->seed = 1;
     p->keep_order = 0;
+    p->anchor_trials = 4;
 }
 
 void dmc_buffer_free(const dmc_allocator *allocator, void *buffer)
@@ -129,71 +131,204 @@ typedef struct encoder_state {
     double edge_length;
 } encoder_state;
 
-static dmc_status encode_segment(const encoder_state *e, uint32_t first, uint32_t frames,
-                                 dmc_buf *payload, uint32_t *basis_used, uint64_t *mean_basis_bytes,
-                                 dmc_error *err)
+/* One segment's PCA and the features in its dequantised basis: everything
+ * that does not depend on the anchors. */
+typedef struct segment_work {
+    uint32_t first, frames, basis_count;
+    double feature_step, mean_step, basis_step;
+    dmc_pca pca;
+    double *centred;   /* V x 3F column-major */
+    double *features;  /* V x B row-major, against the dequantised basis */
+} segment_work;
+
+static void segment_free(const dmc_alloc *alloc, segment_work *w)
+{
+    dmc_pca_free(alloc, &w->pca);
+    dmc_free(alloc, w->centred);
+    dmc_free(alloc, w->features);
+    memset(w, 0, sizeof *w);
+}
+
+static dmc_status segment_prepare(const encoder_state *e, uint32_t first, uint32_t frames,
+                                  segment_work *w, dmc_error *err)
 {
     const dmc_alloc *alloc = e->alloc;
-    uint32_t V = e->anim->vertex_count, N = e->lap->anchor_count, B, i;
-    double feature_step = e->edge_length / pow(2.0, e->params->qr);
-    double mean_step = feature_step / 8.0, basis_step = pow(2.0, -e->params->qb);
-    dmc_pca pca;
-    double *centred = NULL, *basis_q = NULL, *mean_q = NULL, *features = NULL, *lapc = NULL;
+    uint32_t V = e->anim->vertex_count, B;
+    double *basis_q = NULL, *mean_q = NULL;
+    dmc_buf scratch;
+    dmc_rc_encoder rc;
+    dmc_status st;
+
+    memset(w, 0, sizeof *w);
+    w->first = first;
+    w->frames = frames;
+    w->feature_step = e->edge_length / pow(2.0, e->params->qr);
+    /* The mean moves every vertex of a frame together, which STED's spatial
+     * part does not see; it is cheap (3F values), so it gets a finer step. */
+    w->mean_step = w->feature_step / 8.0;
+    w->basis_step = pow(2.0, -e->params->qb);
+    st = dmc_pca_compute(alloc, e->anim->positions, V, first, frames, e->new_to_old,
+                         e->params->basis_count, &w->pca, &w->centred, err);
+    if (st != DMC_OK)
+        return st;
+    B = w->basis_count = w->pca.basis_count;
+    basis_q = dmc_alloc_array(alloc, (size_t)3 * frames * B + 1, sizeof *basis_q);
+    mean_q = dmc_alloc_array(alloc, (size_t)3 * frames, sizeof *mean_q);
+    w->features = dmc_alloc_array(alloc, (size_t)V * B + 1, sizeof *w->features);
+    if (!basis_q || !mean_q || !w->features) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for a segment of %u frames", frames);
+        goto done;
+    }
+    /* the dequantised basis, exactly as segment_write will code it */
+    dmc_buf_init(&scratch, alloc);
+    dmc_rc_encoder_init(&rc, &scratch);
+    dmc_basis_encode(alloc, &rc, w->pca.basis, frames, B, w->basis_step, basis_q);
+    dmc_buf_free(&scratch);
+    if (B > 0)
+        /* features against the dequantised basis, so its error is not paid twice */
+        st = dmc_pca_project(alloc, w->centred, V, frames, basis_q, B, w->features, err);
+done:
+    dmc_free(alloc, basis_q);
+    dmc_free(alloc, mean_q);
+    if (st != DMC_OK)
+        segment_free(alloc, w);
+    return st;
+}
+
+/* The quantised Laplacian coordinates of the features: (V + N) x B. */
+static dmc_status segment_quantise(const encoder_state *e, const dmc_laplacian *lap,
+                                   const segment_work *w, int32_t **q_out, dmc_error *err)
+{
+    uint32_t V = e->anim->vertex_count, N = lap->anchor_count, B = w->basis_count;
+    size_t i, n = ((size_t)V + N) * B;
+    double *y = dmc_alloc_array(e->alloc, n + 1, sizeof *y);
+    int32_t *q = dmc_alloc_array(e->alloc, n + 1, sizeof *q);
+    if (!y || !q) {
+        dmc_free(e->alloc, y);
+        dmc_free(e->alloc, q);
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the Laplacian coordinates");
+    }
+    if (B > 0)
+        dmc_laplacian_apply(lap, w->features, B, y);
+    for (i = 0; i < n; i++)
+        q[i] = dmc_quantise(y[i], w->feature_step);
+    dmc_free(e->alloc, y);
+    *q_out = q;
+    return DMC_OK;
+}
+
+static dmc_status segment_write(const encoder_state *e, const segment_work *w, dmc_buf *payload,
+                                uint64_t *mean_basis_bytes, dmc_error *err)
+{
+    const dmc_alloc *alloc = e->alloc;
+    uint32_t V = e->anim->vertex_count, N = e->lap->anchor_count, B = w->basis_count;
+    double *basis_q = dmc_alloc_array(alloc, (size_t)3 * w->frames * B + 1, sizeof *basis_q);
+    double *mean_q = dmc_alloc_array(alloc, (size_t)3 * w->frames, sizeof *mean_q);
     int32_t *q = NULL;
     dmc_rc_encoder rc;
     dmc_status st;
     size_t start;
 
-    st = dmc_pca_compute(alloc, e->anim->positions, V, first, frames, e->new_to_old,
-                         e->params->basis_count, &pca, &centred, err);
-    if (st != DMC_OK)
-        return st;
-    B = pca.basis_count;
-    *basis_used = B;
-    basis_q = dmc_alloc_array(alloc, (size_t)3 * frames * B + 1, sizeof *basis_q);
-    mean_q = dmc_alloc_array(alloc, (size_t)3 * frames, sizeof *mean_q);
-    features = dmc_alloc_array(alloc, (size_t)V * B + 1, sizeof *features);
-    lapc = dmc_alloc_array(alloc, ((size_t)V + N) * B + 1, sizeof *lapc);
-    q = dmc_alloc_array(alloc, ((size_t)V + N) * B + 1, sizeof *q);
-    if (!basis_q || !mean_q || !features || !lapc || !q) {
-        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for segment of %u frames", frames);
+    if (!basis_q || !mean_q) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for a segment");
         goto done;
     }
-    /* fixed part */
-    dmc_buf_u32(payload, first);
-    dmc_buf_u32(payload, frames);
+    st = segment_quantise(e, e->lap, w, &q, err);
+    if (st != DMC_OK)
+        goto done;
+    dmc_buf_u32(payload, w->first);
+    dmc_buf_u32(payload, w->frames);
     dmc_buf_u32(payload, B);
     dmc_buf_u32(payload, 0);
-    dmc_buf_f64(payload, mean_step);
-    dmc_buf_f64(payload, basis_step);
-    dmc_buf_f64(payload, feature_step);
+    dmc_buf_f64(payload, w->mean_step);
+    dmc_buf_f64(payload, w->basis_step);
+    dmc_buf_f64(payload, w->feature_step);
     start = payload->size;
     dmc_rc_encoder_init(&rc, payload);
-    dmc_mean_encode(alloc, &rc, pca.mean, frames, mean_step, mean_q);
-    dmc_basis_encode(alloc, &rc, pca.basis, frames, B, basis_step, basis_q);
+    dmc_mean_encode(alloc, &rc, w->pca.mean, w->frames, w->mean_step, mean_q);
+    dmc_basis_encode(alloc, &rc, w->pca.basis, w->frames, B, w->basis_step, basis_q);
     *mean_basis_bytes += payload->size - start;
-    if (B > 0) {
-        /* features against the dequantised basis, so its error is not paid twice */
-        st = dmc_pca_project(alloc, centred, V, frames, basis_q, B, features, err);
-        if (st != DMC_OK)
-            goto done;
-        dmc_laplacian_apply(e->lap, features, B, lapc);
-        for (i = 0; i < (V + N) * (size_t)B; i++)
-            q[i] = dmc_quantise(lapc[i], feature_step);
-    }
     dmc_features_encode(alloc, &rc, q, V, N, B);
     dmc_rc_encoder_finish(&rc);
     if (payload->failed)
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the output");
 done:
-    dmc_pca_free(alloc, &pca);
-    dmc_free(alloc, centred);
     dmc_free(alloc, basis_q);
     dmc_free(alloc, mean_q);
-    dmc_free(alloc, features);
-    dmc_free(alloc, lapc);
     dmc_free(alloc, q);
     return st;
+}
+
+/* Squared error of the features as the decoder would rebuild them with this
+ * anchor placement (CHOLMOD solve; the decoder's own solver agrees to
+ * rounding). Lower is better; it is what the position error follows, since
+ * the basis is nearly orthonormal. */
+static dmc_status placement_error(const encoder_state *e, const dmc_laplacian *lap,
+                                  const segment_work *w, double *error, dmc_error *err)
+{
+    uint32_t V = e->anim->vertex_count, N = lap->anchor_count, B = w->basis_count;
+    size_t i, n = ((size_t)V + N) * B;
+    int32_t *q = NULL;
+    double *y = NULL, *x = NULL, sum = 0.0;
+    dmc_solver *solver = NULL;
+    dmc_status st = segment_quantise(e, lap, w, &q, err);
+    if (st != DMC_OK)
+        return st;
+    y = dmc_alloc_array(e->alloc, n + 1, sizeof *y);
+    x = dmc_alloc_array(e->alloc, (size_t)V * B + 1, sizeof *x);
+    if (!y || !x) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for anchor placement");
+        goto done;
+    }
+    for (i = 0; i < n; i++)
+        y[i] = q[i] * w->feature_step;
+    st = dmc_solver_create(e->alloc, lap, &solver, err);
+    if (st == DMC_OK)
+        st = dmc_solver_reconstruct(solver, y, B, x, err);
+    if (st == DMC_OK)
+        for (i = 0; i < (size_t)V * B; i++) {
+            double d = x[i] - w->features[i];
+            sum += d * d;
+        }
+    *error = sum;
+done:
+    dmc_solver_destroy(solver);
+    dmc_free(e->alloc, q);
+    dmc_free(e->alloc, y);
+    dmc_free(e->alloc, x);
+    return st;
+}
+
+/* Tries anchor_trials seeds (seed, seed + 1, ...) on the first segment and
+ * keeps the placement whose reconstruction is closest; the seed is all the
+ * file needs to reproduce it. */
+static dmc_status choose_anchors(encoder_state *e, const uint32_t *tris, uint32_t T, uint32_t anchors,
+                                 const segment_work *w, dmc_laplacian *lap, uint64_t *seed_out,
+                                 dmc_error *err)
+{
+    uint32_t trials = e->params->anchor_trials ? e->params->anchor_trials : 1, t;
+    uint64_t best_seed = e->params->seed;
+    double best = HUGE_VAL;
+    dmc_status st;
+    if (w->basis_count == 0)
+        trials = 1;
+    for (t = 0; t < trials && trials > 1; t++) {
+        dmc_laplacian trial;
+        double error = 0.0;
+        st = dmc_laplacian_build(e->alloc, e->anim->vertex_count, tris, T, anchors, e->params->seed + t,
+                                 &trial, err);
+        if (st == DMC_OK)
+            st = placement_error(e, &trial, w, &error, err);
+        dmc_laplacian_free(e->alloc, &trial);
+        if (st != DMC_OK)
+            return st;
+        if (error < best) {
+            best = error;
+            best_seed = e->params->seed + t;
+        }
+    }
+    *seed_out = best_seed;
+    return dmc_laplacian_build(e->alloc, e->anim->vertex_count, tris, T, anchors, best_seed, lap, err);
 }
 
 dmc_status dmc_encode(const dmc_animation *anim, const dmc_encoder_params *params,
@@ -207,6 +342,8 @@ dmc_status dmc_encode(const dmc_animation *anim, const dmc_encoder_params *param
     dmc_header h;
     dmc_laplacian lap;
     encoder_state e = {0};
+    segment_work work;
+    uint64_t seed = 0;
     uint32_t *new_to_old = NULL, *old_to_new = NULL, *tris = NULL;
     uint32_t V, T, F, segs = 0, seg_len, i, first, anchors;
     uint8_t head[DMC_HEAD_SIZE];
@@ -237,6 +374,7 @@ dmc_status dmc_encode(const dmc_animation *anim, const dmc_encoder_params *param
     dmc_alloc_init(&alloc, allocator);
     memset(&s, 0, sizeof s);
     memset(&lap, 0, sizeof lap);
+    memset(&work, 0, sizeof work);
     dmc_buf_init(&file, &alloc);
     dmc_buf_init(&chunk, &alloc);
     new_to_old = dmc_alloc_array(&alloc, V, sizeof *new_to_old);
@@ -258,25 +396,34 @@ dmc_status dmc_encode(const dmc_animation *anim, const dmc_encoder_params *param
     anchors = params->anchor_count ? params->anchor_count : (V + 50) / 100;
     if (anchors > V)
         anchors = V;
+    /* the neighbours (not the anchors) give the edge length */
     st = dmc_laplacian_build(&alloc, V, tris, T, anchors, params->seed, &lap, err);
     if (st != DMC_OK)
         goto done;
-
     e.alloc = &alloc;
     e.anim = anim;
     e.params = params;
     e.new_to_old = new_to_old;
-    e.lap = &lap;
     e.edge_length = average_edge_length(anim, &lap, new_to_old);
     if (!(e.edge_length > 0.0))
         e.edge_length = bounding_diagonal(anim);
     if (!(e.edge_length > 0.0))
         e.edge_length = 1.0;
+    dmc_laplacian_free(&alloc, &lap);
 
     seg_len = params->segment_frames ? params->segment_frames : DEFAULT_SEGMENT_FRAMES;
     if (seg_len > F)
         seg_len = F;
     segs = (F + seg_len - 1) / seg_len;
+    seg_len = (F + segs - 1) / segs; /* equal lengths within one frame */
+
+    st = segment_prepare(&e, 0, (uint32_t)((uint64_t)F / segs), &work, err);
+    if (st != DMC_OK)
+        goto done;
+    st = choose_anchors(&e, tris, T, anchors, &work, &lap, &seed, err);
+    if (st != DMC_OK)
+        goto done;
+    e.lap = &lap;
 
     memset(&h, 0, sizeof h);
     h.vertex_count = V;
@@ -287,7 +434,7 @@ dmc_status dmc_encode(const dmc_animation *anim, const dmc_encoder_params *param
     h.anchor_count = lap.anchor_count;
     h.flags = params->keep_order ? DMC_FLAG_PERMUTATION : 0;
     h.mode = 0;
-    h.anchor_seed = params->seed;
+    h.anchor_seed = seed;
     h.fps = anim->timing.fps;
     h.start_frame = anim->timing.start_frame;
     h.sampling = anim->timing.sampling;
@@ -307,10 +454,17 @@ dmc_status dmc_encode(const dmc_animation *anim, const dmc_encoder_params *param
     }
     /* segments of equal length (within one frame) */
     for (i = 0, first = 0; i < segs && st == DMC_OK; i++) {
-        uint32_t frames = (uint32_t)((uint64_t)F * (i + 1) / segs) - first, used = 0;
+        uint32_t frames = (uint32_t)((uint64_t)F * (i + 1) / segs) - first, used;
         size_t before = file.size;
         chunk.size = 0;
-        st = encode_segment(&e, first, frames, &chunk, &used, &s.mean_basis_bytes, err);
+        if (i > 0) { /* segment 0 was prepared for the anchor placement */
+            segment_free(&alloc, &work);
+            st = segment_prepare(&e, first, frames, &work, err);
+            if (st != DMC_OK)
+                break;
+        }
+        used = work.basis_count;
+        st = segment_write(&e, &work, &chunk, &s.mean_basis_bytes, err);
         if (st != DMC_OK)
             break;
         if (chunk.size > DMC_MAX_CHUNK_PAYLOAD) {
@@ -326,6 +480,7 @@ dmc_status dmc_encode(const dmc_animation *anim, const dmc_encoder_params *param
     if (st == DMC_OK && (file.failed || chunk.failed))
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the output");
 done:
+    segment_free(&alloc, &work);
     dmc_free(&alloc, new_to_old);
     dmc_free(&alloc, old_to_new);
     dmc_free(&alloc, tris);

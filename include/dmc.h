@@ -309,6 +309,9 @@ typedef struct dmc_encoder_params {
                                 component); 0 = automatic (about V / 100) */
     uint32_t segment_frames; /* frames per segment; 0 = automatic (at most 400, equal lengths) */
     uint64_t seed;           /* anchor placement seed; default 1 */
+    uint32_t anchor_trials;  /* seeds tried (seed, seed + 1, ...): the one whose
+                                reconstruction of the first segment is closest
+                                is kept; default 4, 1 = just `seed` */
     int keep_order;          /* non-zero: store the vertex permutation so the
                                 decoder restores the input's vertex order */
 } dmc_encoder_params;

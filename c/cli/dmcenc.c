@@ -25,6 +25,7 @@ static void usage(FILE *to)
           "  --anchors N       Laplacian anchors (default: about 1% of the vertices)\n"
           "  --segment F       frames per segment (default: at most 400)\n"
           "  --seed S          anchor placement seed (default 1)\n"
+          "  --anchor-trials N seeds tried from S; the best placement is kept (default 4)\n"
           "  --keep-order      store the vertex order so dmcdec restores the input's\n"
           "  -v, --verbose     also decode and print STED and KG against the input\n"
           "  -q, --quiet       print nothing but errors\n"
@@ -166,6 +167,9 @@ int main(int argc, char **argv)
         } else if (!strcmp(a, "--seed")) {
             if (!cli_parse_u32(v, 0, UINT32_MAX, &u)) return bad_usage("--seed needs an integer", v);
             p.seed = u; i++;
+        } else if (!strcmp(a, "--anchor-trials")) {
+            if (!cli_parse_u32(v, 1, 64, &p.anchor_trials)) return bad_usage("--anchor-trials needs an integer 1..64", v);
+            i++;
         } else if (!strcmp(a, "--keep-order")) {
             p.keep_order = 1;
         } else if (!strcmp(a, "-v") || !strcmp(a, "--verbose")) {
