@@ -137,7 +137,7 @@ unit-tests: all $(UNIT_TESTS) $(OUT)/tests/distort
 bench: all $(BENCH_BIN) $(OUT)/tests/distort
 	$(Q)OUT=$(OUT) sh tests/bench/run.sh
 
-## demo: measure a coarsely quantised copy of a shared sequence (the web player demo comes with the codec)
+## demo: encode a shared sequence at three settings and measure each (the web player comes later)
 demo: deps
 	$(Q)$(MAKE) -s --no-print-directory all $(OUT)/tests/distort
 	$(Q)OUT=$(OUT) sh examples/demo.sh $(INPUT)

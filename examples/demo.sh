@@ -1,10 +1,9 @@
 #!/bin/sh
-# make demo [INPUT=file.pc2]: what dmc can show today. Until the codec and the
-# web player land (issues "The codec" and "Web player"), the demo quantises a
-# sequence uniformly at a few bit depths and measures each copy with
-# dmcmetric, which is the measurement every later rate-distortion decision
-# uses. Needs ../shared/data unless INPUT (with a matching OBJ beside it) is
-# given.
+# make demo [INPUT=file.pc2]: encodes a sequence with dmc at three settings
+# and, beside it, quantises its positions uniformly (the naive way, without
+# entropy coding), measuring each with STED and KG.
+# The web player replaces this text demo when it lands. Needs
+# ../shared/data unless INPUT (with a matching OBJ beside it) is given.
 set -eu
 OUT=${OUT:-build/release}
 SHARED=${DMC_SHARED_DATA:-../shared/data}
@@ -19,11 +18,20 @@ trap 'rm -rf "$TMP"' EXIT
 MESHOPT=
 [ -r "$MESH" ] && MESHOPT="--mesh $MESH"
 echo "dmc demo: $IN"
-echo "bits per coordinate -> STED, KG (uniform quantisation over the bounding box, no entropy coding)"
-for bits in 8 10 12 14; do
+echo
+echo "dmc (trajectory PCA + Laplacian coding), connectivity included:"
+for setting in "-b 32 -k 3" "" "-b 64 -k 5 --qb 13"; do
+    # shellcheck disable=SC2086
+    "$OUT/bin/dmcenc" "$IN" $MESHOPT -o "$TMP/x.dmc" -v --json $setting |
+        python3 -c 'import json,sys; d=json.load(sys.stdin); print("  %-22s %7d bytes  %.3f bpfv  STED %.4f  KG %.3f  (encode %.0f ms, decode %.0f ms)" % (sys.argv[1], d["bytes"], d["bpfv"], d["sted"], d["kg"], d["encode_ms"], d["decode_ms"]))' "${setting:-defaults}"
+done
+echo
+echo "for comparison, positions quantised uniformly over the bounding box (no entropy coding):"
+for bits in 10 12 14; do
     "$OUT/tests/distort" "$IN" "$TMP/q.pc2" --quantise $bits
     # shellcheck disable=SC2086
     "$OUT/bin/dmcmetric" "$IN" "$TMP/q.pc2" $MESHOPT --json |
-        python3 -c 'import json,sys; d=json.load(sys.stdin); print("  %2s bits: STED %.5f  KG %.4f  max error %.2e D" % (sys.argv[1], d["sted"], d["kg"], d["max_error"]))' $bits
+        python3 -c 'import json,sys; d=json.load(sys.stdin); print("  %2s bits per coordinate   %2d bpfv  STED %.4f  KG %.3f" % (sys.argv[1], 3 * int(sys.argv[1]), d["sted"], d["kg"]))' $bits
 done
-echo "A STED around 0.02 is visually lossless; dmc's codec aims to reach it at about 1 bit per frame and vertex."
+echo
+echo "STED about 0.02 is visually lossless."

@@ -319,6 +319,51 @@ static void test_round_trip_edge_cases(void **state)
     dmc_animation_destroy(a);
 }
 
+/* Meshes real files contain: degenerate and duplicated triangles, a
+ * non-manifold edge, a flipped triangle, vertices at the same position
+ * (zero-length edges), unreferenced vertices, several components. All are
+ * encoded, and decode close to the input. */
+static void test_messy_meshes(void **state)
+{
+    const uint32_t tris[] = {0, 1, 2, 1, 3, 2, 2, 3, 4, /* a strip */
+                             0, 1, 2,                   /* duplicate */
+                             1, 1, 3,                   /* degenerate */
+                             1, 2, 5,                   /* third triangle on edge 1-2 */
+                             3, 2, 4,                   /* flipped duplicate */
+                             6, 7, 8, 7, 9, 8,          /* second component */
+                             10, 11, 12};               /* 10 and 11 coincide */
+    const uint32_t T = sizeof tris / sizeof tris[0] / 3, V = 15, F = 9; /* 13, 14 unused */
+    dmc_animation *a = NULL, *b = NULL;
+    dmc_encoder_params p;
+    dmc_error err = {0};
+    uint8_t *bytes = NULL;
+    size_t size = 0;
+    uint32_t f, v;
+    (void)state;
+    assert_int_equal(dmc_animation_create(V, F, NULL, &a, &err), DMC_OK);
+    for (f = 0; f < F; f++)
+        for (v = 0; v < V; v++) {
+            float *q = dmc_animation_positions(a) + ((size_t)f * V + v) * 3;
+            uint32_t w = v == 11 ? 10 : v;
+            q[0] = (float)(w % 4) + 0.05f * (float)f;
+            q[1] = (float)(w / 4) + 0.02f * (float)(f * w % 3);
+            q[2] = 0.1f * (float)sin(0.3 * f + w);
+        }
+    assert_int_equal(dmc_animation_set_triangles(a, tris, T, &err), DMC_OK);
+    dmc_encoder_params_default(&p);
+    p.keep_order = 1;
+    p.qr = 14;
+    p.qb = 20;
+    assert_int_equal(dmc_encode(a, &p, NULL, &bytes, &size, NULL, &err), DMC_OK);
+    assert_int_equal(dmc_decode(bytes, size, NULL, &b, &err), DMC_OK);
+    assert_int_equal(dmc_animation_triangle_count(b), T);
+    print_message("messy mesh: max error %g in %zu bytes\n", max_abs_error(a, b), size);
+    assert_true(max_abs_error(a, b) < 1e-3);
+    dmc_animation_destroy(b);
+    dmc_buffer_free(NULL, bytes);
+    dmc_animation_destroy(a);
+}
+
 static void test_streaming_any_split(void **state)
 {
     dmc_animation *a = make_wave(20, 14, 30, 0), *ref = NULL;
@@ -494,6 +539,7 @@ int main(void)
         cmocka_unit_test(test_connectivity_shared_meshes),
         cmocka_unit_test(test_round_trip_keep_order),
         cmocka_unit_test(test_round_trip_edge_cases),
+        cmocka_unit_test(test_messy_meshes),
         cmocka_unit_test(test_streaming_any_split),
         cmocka_unit_test(test_hostile_bytes),
         cmocka_unit_test(test_shared_quality),
