@@ -144,8 +144,10 @@ dmc_status dmc_decoder_push(dmc_decoder *d, const uint8_t *data, size_t size, dm
         d->start = 0;
         d->size = live;
     }
-    memcpy(d->buffer + d->size, data, size);
-    d->size += size;
+    if (size) {
+        memcpy(d->buffer + d->size, data, size);
+        d->size += size;
+    }
     return DMC_OK;
 }
 
