@@ -1,15 +1,26 @@
 /*
- * connectivity.c - first connectivity coder (see connectivity.h).
+ * connectivity.c - the connectivity coder (see connectivity.h and
+ * docs/FORMAT.md, "CONN chunk").
  *
  * Triangles are visited depth first across edges shared by exactly two
- * consistently oriented triangles. For each triangle, two adaptive bits say
- * whether the traversal continues across its "right" edge and its "left"
- * edge; a triangle reached across an edge (a, b) only needs its third vertex.
- * A vertex is coded as "new" (the next number) or as the distance back from
- * the newest number. When the traversal runs out, the next unvisited
- * triangle in input order starts a new tree with all three vertices coded.
- * Degenerate triangles and non-manifold or inconsistently oriented edges are
- * never crossed, so every triangle list is accepted.
+ * consistently oriented triangles, as in Edgebreaker: each triangle entered
+ * across an edge (a, b) only needs its third vertex, the apex, and two bits
+ * saying whether the traversal leaves across its other two edges. What
+ * makes it cheap is that encoder and decoder both keep the set of
+ * *unmatched* half-edges of the triangles decoded so far (a half-edge whose
+ * reverse no decoded triangle has yet) - the boundary of the decoded region:
+ *
+ * - an apex that is not new is nearly always the far end of an unmatched
+ *   half-edge leaving b ("right") or entering a ("left"): it is coded as
+ *   that choice, not as a vertex number;
+ * - a traversal bit across an edge whose reverse is already decoded must be
+ *   0, and is not coded at all.
+ *
+ * Everything else (new vertices, split cases, where a new tree starts) is
+ * coded with adaptive binary contexts. Degenerate triangles and
+ * non-manifold or inconsistently oriented edges are never crossed, so every
+ * triangle list is accepted. Lists are scanned at most LIST_LIMIT deep, so
+ * a hostile mesh costs linear time.
  */
 #include "connectivity.h"
 
@@ -17,31 +28,193 @@
 
 #include <stdlib.h>
 
+#define NONE UINT32_MAX
+#define LIST_LIMIT 16
+#define DEG_CONTEXTS 8
+
+enum apex_kind { APEX_NEW = 0, APEX_RIGHT = 1, APEX_LEFT = 2, APEX_OTHER = 3 };
+
 typedef struct conn_models {
-    dmc_prob child[4][2];  /* [previous triangle's children][which child] */
-    dmc_prob root_third;   /* a tree's root continues across its third edge */
-    dmc_prob is_new[2];    /* [vertex is an entry-triangle apex] */
-    dmc_int_model back[2]; /* distance back from the newest vertex */
+    dmc_prob child[4][2][2];   /* [apex kind][which child][right child is 0] */
+    dmc_prob root_third[2];    /* [third edge's reverse seen] */
+    /* [degree of a][degree of b]: how many decoded triangles already touch
+     * the entry edge's ends tells how close their fans are to closing, the
+     * way a valence coder knows it */
+    dmc_prob is_new[DEG_CONTEXTS][DEG_CONTEXTS];
+    dmc_prob is_new_root;
+    dmc_prob is_right[DEG_CONTEXTS][DEG_CONTEXTS];
+    dmc_prob is_left[DEG_CONTEXTS][DEG_CONTEXTS];
+    dmc_int_model right_index, left_index;
+    dmc_int_model back[2];     /* distance back from the newest vertex [root corner] */
 } conn_models;
+
+static void init_prob_array(dmc_prob *p, size_t n)
+{
+    size_t i;
+    for (i = 0; i < n; i++)
+        p[i] = DMC_PROB_INIT;
+}
 
 static void init_models(conn_models *m)
 {
-    int i, j;
-    for (i = 0; i < 4; i++)
-        for (j = 0; j < 2; j++)
-            m->child[i][j] = DMC_PROB_INIT;
-    m->root_third = DMC_PROB_INIT;
-    for (i = 0; i < 2; i++) {
-        m->is_new[i] = DMC_PROB_INIT;
-        dmc_int_model_init(&m->back[i]);
+    init_prob_array(&m->child[0][0][0], sizeof m->child / sizeof(dmc_prob));
+    init_prob_array(m->root_third, 2);
+    init_prob_array(&m->is_new[0][0], DEG_CONTEXTS * DEG_CONTEXTS);
+    m->is_new_root = DMC_PROB_INIT;
+    init_prob_array(&m->is_right[0][0], DEG_CONTEXTS * DEG_CONTEXTS);
+    init_prob_array(&m->is_left[0][0], DEG_CONTEXTS * DEG_CONTEXTS);
+    dmc_int_model_init(&m->right_index);
+    dmc_int_model_init(&m->left_index);
+    dmc_int_model_init(&m->back[0]);
+    dmc_int_model_init(&m->back[1]);
+}
+
+/* ---- the decoded region's unmatched half-edges --------------------------------- */
+
+/* Corner c of triangle c / 3 stands for its half-edge from tri[c] to the
+ * next corner's vertex. Unmatched corners sit in two lists, by the vertex
+ * they leave and by the vertex they enter, newest first. */
+typedef struct boundary {
+    const uint32_t *tri;      /* corners' vertices (either numbering) */
+    uint32_t *out_head, *in_head;   /* per vertex */
+    uint32_t *out_next, *out_prev, *in_next, *in_prev; /* per corner */
+    unsigned char *matched;   /* per corner */
+    uint32_t *degree;         /* per vertex: decoded triangles touching it */
+} boundary;
+
+static uint32_t next_corner(uint32_t c) { return c - c % 3 + (c % 3 + 1) % 3; }
+static uint32_t corner_from(const boundary *b, uint32_t c) { return b->tri[c]; }
+static uint32_t corner_to(const boundary *b, uint32_t c) { return b->tri[next_corner(c)]; }
+
+static int is_degenerate(const uint32_t *t)
+{
+    return t[0] == t[1] || t[1] == t[2] || t[2] == t[0];
+}
+
+static dmc_status boundary_init(boundary *b, const dmc_alloc *alloc, const uint32_t *tri,
+                                uint32_t V, uint32_t T, dmc_error *err)
+{
+    size_t n = (size_t)T * 3 + 1, i;
+    b->tri = tri;
+    b->out_head = dmc_alloc_array(alloc, (size_t)V + 1, sizeof(uint32_t));
+    b->in_head = dmc_alloc_array(alloc, (size_t)V + 1, sizeof(uint32_t));
+    b->out_next = dmc_alloc_array(alloc, n, sizeof(uint32_t));
+    b->out_prev = dmc_alloc_array(alloc, n, sizeof(uint32_t));
+    b->in_next = dmc_alloc_array(alloc, n, sizeof(uint32_t));
+    b->in_prev = dmc_alloc_array(alloc, n, sizeof(uint32_t));
+    b->matched = dmc_alloc_zeroed(alloc, n, 1);
+    b->degree = dmc_alloc_zeroed(alloc, (size_t)V + 1, sizeof(uint32_t));
+    if (!b->degree || !b->out_head || !b->in_head || !b->out_next || !b->out_prev || !b->in_next || !b->in_prev ||
+        !b->matched)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the connectivity coder");
+    for (i = 0; i <= V; i++)
+        b->out_head[i] = b->in_head[i] = NONE;
+    return DMC_OK;
+}
+
+static void boundary_free(boundary *b, const dmc_alloc *alloc)
+{
+    dmc_free(alloc, b->out_head);
+    dmc_free(alloc, b->in_head);
+    dmc_free(alloc, b->out_next);
+    dmc_free(alloc, b->out_prev);
+    dmc_free(alloc, b->in_next);
+    dmc_free(alloc, b->in_prev);
+    dmc_free(alloc, b->matched);
+    dmc_free(alloc, b->degree);
+}
+
+static void list_insert(uint32_t *head, uint32_t *next, uint32_t *prev, uint32_t key, uint32_t c)
+{
+    next[c] = head[key];
+    prev[c] = NONE;
+    if (head[key] != NONE)
+        prev[head[key]] = c;
+    head[key] = c;
+}
+
+static void list_remove(uint32_t *head, uint32_t *next, uint32_t *prev, uint32_t key, uint32_t c)
+{
+    if (prev[c] != NONE)
+        next[prev[c]] = next[c];
+    else
+        head[key] = next[c];
+    if (next[c] != NONE)
+        prev[next[c]] = prev[c];
+}
+
+/* Adds triangle t (its corners already in tri): each half-edge either
+ * matches an unmatched reverse (both become matched) or joins the lists. */
+static void boundary_add(boundary *b, uint32_t t)
+{
+    int k;
+    if (is_degenerate(b->tri + 3 * (size_t)t))
+        return; /* never crossed, so never part of the boundary either */
+    for (k = 0; k < 3; k++) {
+        uint32_t c = 3 * t + (uint32_t)k, u = corner_from(b, c), v = corner_to(b, c);
+        uint32_t d = b->out_head[v], steps = 0;
+        b->degree[u]++;
+        while (d != NONE && steps++ < LIST_LIMIT && corner_to(b, d) != u)
+            d = b->out_next[d];
+        if (d != NONE && steps <= LIST_LIMIT && corner_to(b, d) == u) {
+            list_remove(b->out_head, b->out_next, b->out_prev, v, d);
+            list_remove(b->in_head, b->in_next, b->in_prev, u, d);
+            b->matched[c] = b->matched[d] = 1;
+        } else {
+            list_insert(b->out_head, b->out_next, b->out_prev, u, c);
+            list_insert(b->in_head, b->in_next, b->in_prev, v, c);
+        }
     }
+}
+
+/* Apex candidates for a new triangle (a, b, x) entered across its edge
+ * a -> b, whose parent (with third vertex c) has the gate b -> a: x closes
+ * the triangle against the boundary either through an unmatched half-edge
+ * a -> x ("right" list) or x -> b ("left" list). Newest first; c is left out
+ * (that apex would double the parent). */
+typedef struct candidates {
+    uint32_t right[LIST_LIMIT], left[LIST_LIMIT];
+    uint32_t n_right, n_left;
+    unsigned deg_a, deg_b; /* capped degrees of the entry edge's ends */
+} candidates;
+
+static unsigned capped(uint32_t d)
+{
+    return d < DEG_CONTEXTS - 1 ? d : DEG_CONTEXTS - 1;
+}
+
+static void find_candidates(const boundary *b, uint32_t a, uint32_t bb, uint32_t c, candidates *out)
+{
+    uint32_t d, steps;
+    out->n_right = out->n_left = 0;
+    out->deg_a = capped(b->degree[a]);
+    out->deg_b = capped(b->degree[bb]);
+    for (d = b->out_head[a], steps = 0; d != NONE && steps < LIST_LIMIT; d = b->out_next[d], steps++) {
+        uint32_t w = corner_to(b, d);
+        if (w != c && w != bb)
+            out->right[out->n_right++] = w;
+    }
+    for (d = b->in_head[bb], steps = 0; d != NONE && steps < LIST_LIMIT; d = b->in_next[d], steps++) {
+        uint32_t w = corner_from(b, d);
+        if (w != c && w != a)
+            out->left[out->n_left++] = w;
+    }
+}
+
+static unsigned find_in(const uint32_t *list, uint32_t n, uint32_t v)
+{
+    uint32_t i;
+    for (i = 0; i < n; i++)
+        if (list[i] == v)
+            return i;
+    return NONE;
 }
 
 /* ---- encoder ------------------------------------------------------------------ */
 
 typedef struct half_edge_key {
     uint64_t key; /* (from << 32) | to */
-    uint32_t corner; /* 3 * triangle + k: the edge from corner k to k + 1 */
+    uint32_t corner;
 } half_edge_key;
 
 static int compare_keys(const void *a, const void *b)
@@ -52,13 +225,10 @@ static int compare_keys(const void *a, const void *b)
     return x->corner < y->corner ? -1 : x->corner > y->corner;
 }
 
-static int is_degenerate(const uint32_t *t)
-{
-    return t[0] == t[1] || t[1] == t[2] || t[2] == t[0];
-}
-
 /* opposite[c] = corner of the neighbouring triangle's edge that runs back
- * along corner c's edge, or UINT32_MAX where the edge is not crossable. */
+ * along corner c's edge, or NONE where the edge is not crossable (a
+ * boundary, a non-manifold or inconsistently oriented edge, a degenerate
+ * triangle). */
 static dmc_status build_opposites(const dmc_alloc *alloc, const uint32_t *tris, uint32_t T,
                                   uint32_t *opposite, dmc_error *err)
 {
@@ -67,7 +237,7 @@ static dmc_status build_opposites(const dmc_alloc *alloc, const uint32_t *tris, 
     if (!keys)
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the connectivity coder");
     for (i = 0; i < n; i++)
-        opposite[i] = UINT32_MAX;
+        opposite[i] = NONE;
     for (i = 0; i < T; i++) {
         int k;
         if (is_degenerate(tris + 3 * i))
@@ -85,7 +255,7 @@ static dmc_status build_opposites(const dmc_alloc *alloc, const uint32_t *tris, 
         int unique = (i == 0 || keys[i - 1].key != k) && (i + 1 == count || keys[i + 1].key != k);
         if (!unique)
             continue;
-        while (lo < hi) { /* first key >= rev */
+        while (lo < hi) {
             size_t mid = lo + (hi - lo) / 2;
             if (keys[mid].key < rev)
                 lo = mid + 1;
@@ -99,30 +269,77 @@ static dmc_status build_opposites(const dmc_alloc *alloc, const uint32_t *tris, 
     return DMC_OK;
 }
 
+/* The traversal works on the decoder's picture: triangles in creation
+ * order with rotated corners, in original vertex numbers. */
 typedef struct conn_encoder {
     dmc_rc_encoder rc;
     conn_models m;
-    uint32_t *old_to_new; /* UINT32_MAX until seen */
-    uint32_t *new_to_old;
-    uint32_t next;        /* next new number */
+    const uint32_t *input;   /* input triangles */
+    uint32_t *tri;           /* created triangles (rotated), original numbers */
+    uint32_t *source;        /* created triangle -> input triangle */
+    uint32_t count;
+    boundary b;
+    uint32_t *old_to_new, *new_to_old, next;
 } conn_encoder;
 
-static void encode_vertex(conn_encoder *e, uint32_t v, int ctx)
+static void code_vertex(conn_encoder *e, uint32_t v, int root, const candidates *cand, int *kind)
 {
-    if (e->old_to_new[v] == UINT32_MAX) {
-        dmc_rc_encode_bit(&e->rc, &e->m.is_new[ctx], 1);
+    dmc_prob *p_new = root ? &e->m.is_new_root : &e->m.is_new[cand->deg_a][cand->deg_b];
+    unsigned r, l;
+    if (e->old_to_new[v] == NONE) {
+        dmc_rc_encode_bit(&e->rc, p_new, 1);
         e->new_to_old[e->next] = v;
         e->old_to_new[v] = e->next++;
-    } else {
-        dmc_rc_encode_bit(&e->rc, &e->m.is_new[ctx], 0);
-        dmc_rc_encode_uint(&e->rc, &e->m.back[ctx], e->next - 1 - e->old_to_new[v]);
+        *kind = APEX_NEW;
+        return;
     }
+    dmc_rc_encode_bit(&e->rc, p_new, 0);
+    r = find_in(cand->right, cand->n_right, v);
+    l = find_in(cand->left, cand->n_left, v);
+    if (cand->n_right) {
+        dmc_rc_encode_bit(&e->rc, &e->m.is_right[cand->deg_a][cand->deg_b], r != NONE);
+        if (r != NONE) {
+            dmc_rc_encode_uint(&e->rc, &e->m.right_index, r);
+            *kind = APEX_RIGHT;
+            return;
+        }
+    }
+    if (cand->n_left) {
+        dmc_rc_encode_bit(&e->rc, &e->m.is_left[cand->deg_a][cand->deg_b], l != NONE);
+        if (l != NONE) {
+            dmc_rc_encode_uint(&e->rc, &e->m.left_index, l);
+            *kind = APEX_LEFT;
+            return;
+        }
+    }
+    dmc_rc_encode_uint(&e->rc, &e->m.back[root], e->next - 1 - e->old_to_new[v]);
+    *kind = APEX_OTHER;
 }
 
-/* Traversal entry: a triangle and the corner whose edge it was entered by. */
 typedef struct gate {
     uint32_t triangle, corner;
+    int kind;
 } gate;
+
+/* Creates the triangle across input corner `opp` (entered from its edge),
+ * rotated so that corner 0 is the entry; codes its apex. */
+static void create_child(conn_encoder *e, uint32_t opp, uint32_t parent_third, gate *g)
+{
+    uint32_t src = opp / 3, k = opp % 3, t = e->count++;
+    uint32_t a = e->input[3 * src + k], bb = e->input[3 * src + (k + 1) % 3];
+    uint32_t apex = e->input[3 * src + (k + 2) % 3];
+    candidates cand;
+    /* the child's entry edge runs a -> bb; the parent's gate ran bb -> a */
+    find_candidates(&e->b, a, bb, parent_third, &cand);
+    code_vertex(e, apex, 0, &cand, &g->kind);
+    e->tri[3 * t] = a;
+    e->tri[3 * t + 1] = bb;
+    e->tri[3 * t + 2] = apex;
+    e->source[t] = src;
+    boundary_add(&e->b, t);
+    g->triangle = t;
+    g->corner = 0;
+}
 
 dmc_status dmc_connectivity_encode(const dmc_alloc *alloc, uint32_t V, const uint32_t *tris,
                                    uint32_t T, dmc_buf *out, uint32_t *new_to_old, dmc_error *err)
@@ -131,98 +348,120 @@ dmc_status dmc_connectivity_encode(const dmc_alloc *alloc, uint32_t V, const uin
     uint32_t *opposite = dmc_alloc_array(alloc, (size_t)T * 3 + 1, sizeof *opposite);
     unsigned char *visited = dmc_alloc_zeroed(alloc, (size_t)T + 1, 1);
     gate *stack = dmc_alloc_array(alloc, (size_t)T + 1, sizeof *stack);
-    uint32_t root = 0, v, prev_children = 0;
+    uint32_t root = 0, v;
     dmc_status st;
 
-    e.old_to_new = dmc_alloc_array(alloc, (size_t)V, sizeof *e.old_to_new);
-    if (!opposite || !visited || !stack || !e.old_to_new) {
+    memset(&e, 0, sizeof e);
+    e.input = tris;
+    e.tri = dmc_alloc_array(alloc, (size_t)T * 3 + 1, sizeof *e.tri);
+    e.source = dmc_alloc_array(alloc, (size_t)T + 1, sizeof *e.source);
+    e.old_to_new = dmc_alloc_array(alloc, (size_t)V + 1, sizeof *e.old_to_new);
+    e.new_to_old = new_to_old;
+    if (!opposite || !visited || !stack || !e.tri || !e.source || !e.old_to_new) {
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the connectivity coder");
         goto done;
     }
+    st = boundary_init(&e.b, alloc, e.tri, V, T, err);
+    if (st != DMC_OK)
+        goto done;
     st = build_opposites(alloc, tris, T, opposite, err);
     if (st != DMC_OK)
         goto done;
     for (v = 0; v < V; v++)
-        e.old_to_new[v] = UINT32_MAX;
-    e.new_to_old = new_to_old;
-    e.next = 0;
+        e.old_to_new[v] = NONE;
     init_models(&e.m);
     dmc_rc_encoder_init(&e.rc, out);
 
     for (;;) {
         size_t depth = 0;
+        uint32_t t, k, third_opp;
+        candidates none;
+        int kind;
         while (root < T && visited[root])
             root++;
         if (root == T)
             break;
-        /* a new tree: all three corners, then whether the traversal also
-         * leaves across the third edge (corner 2's; the others are the
-         * root's right and left edges) */
+        /* a new tree: its three corners, then whether the traversal also
+         * leaves across its third edge (corner 2: t2 -> t0) */
         visited[root] = 1;
-        encode_vertex(&e, tris[3 * root], 0);
-        encode_vertex(&e, tris[3 * root + 1], 0);
-        encode_vertex(&e, tris[3 * root + 2], 0);
-        {
-            uint32_t opp = opposite[3 * root + 2];
-            unsigned has = opp != UINT32_MAX && !visited[opp / 3];
-            dmc_rc_encode_bit(&e.rc, &e.m.root_third, has);
+        none.n_right = none.n_left = 0;
+        none.deg_a = none.deg_b = 0;
+        t = e.count++;
+        for (k = 0; k < 3; k++) {
+            code_vertex(&e, tris[3 * root + k], 1, &none, &kind);
+            e.tri[3 * t + k] = tris[3 * root + k];
+        }
+        e.source[t] = root;
+        boundary_add(&e.b, t);
+        third_opp = opposite[3 * root + 2];
+        if (!e.b.matched[3 * t + 2]) {
+            unsigned has = third_opp != NONE && !visited[third_opp / 3];
+            dmc_rc_encode_bit(&e.rc, &e.m.root_third[0], has);
             if (has) {
-                visited[opp / 3] = 1;
-                encode_vertex(&e, tris[3 * (opp / 3) + (opp % 3 + 2) % 3], 1);
-                stack[depth].triangle = opp / 3;
-                stack[depth].corner = opp;
-                depth++;
+                visited[third_opp / 3] = 1;
+                create_child(&e, third_opp, e.tri[3 * t + 1], &stack[depth++]);
             }
         }
-        stack[depth].triangle = root;
-        stack[depth].corner = 3 * root + 2; /* right, left: corners 0 and 1 */
+        stack[depth].triangle = t;
+        stack[depth].corner = 2;
+        stack[depth].kind = APEX_NEW;
         depth++;
         while (depth) {
             gate g = stack[--depth];
-            /* Entered across the edge of corner g.corner; the two other edges
-             * start at the next two corners (right, then left). */
-            uint32_t t = g.triangle, base = 3 * t;
-            uint32_t right = base + (g.corner - base + 1) % 3, left = base + (g.corner - base + 2) % 3;
-            uint32_t r_opp = opposite[right], l_opp = opposite[left];
-            unsigned has_r = r_opp != UINT32_MAX && !visited[r_opp / 3];
-            unsigned has_l = l_opp != UINT32_MAX && !visited[l_opp / 3] && (!has_r || l_opp / 3 != r_opp / 3);
-            dmc_rc_encode_bit(&e.rc, &e.m.child[prev_children][0], has_r);
-            dmc_rc_encode_bit(&e.rc, &e.m.child[prev_children][1], has_l);
-            prev_children = has_r | (has_l << 1);
-            /* visit order: the left subtree waits on the stack */
-            if (has_l) {
-                visited[l_opp / 3] = 1;
-                stack[depth].triangle = l_opp / 3;
-                stack[depth].corner = l_opp;
-                depth++;
+            uint32_t base = 3 * g.triangle;
+            uint32_t right = base + (g.corner + 1) % 3, left = base + (g.corner + 2) % 3;
+            /* the input corners of the same edges */
+            uint32_t src = e.source[g.triangle];
+            uint32_t in_right = NONE, in_left = NONE, r_opp, l_opp, j;
+            unsigned has_r = 0, has_l = 0, known_r = e.b.matched[right], known_l = e.b.matched[left];
+            gate child_l, child_r;
+            for (j = 0; j < 3; j++) {
+                if (tris[3 * src + j] == e.tri[right])
+                    in_right = 3 * src + j;
+                if (tris[3 * src + j] == e.tri[left])
+                    in_left = 3 * src + j;
             }
-            if (has_r) {
-                visited[r_opp / 3] = 1;
-                stack[depth].triangle = r_opp / 3;
-                stack[depth].corner = r_opp;
-                depth++;
+            r_opp = opposite[in_right];
+            l_opp = opposite[in_left];
+            if (!known_r) {
+                has_r = r_opp != NONE && !visited[r_opp / 3];
+                dmc_rc_encode_bit(&e.rc, &e.m.child[g.kind][0][0], has_r);
             }
-            /* the apex of each child is coded when the child is pushed:
-             * the decoder needs it to build the child's edges */
+            if (!known_l) {
+                has_l = l_opp != NONE && !visited[l_opp / 3] && (!has_r || l_opp / 3 != r_opp / 3);
+                dmc_rc_encode_bit(&e.rc, &e.m.child[g.kind][1][!has_r], has_l);
+            }
             if (has_l)
-                encode_vertex(&e, tris[3 * (l_opp / 3) + (l_opp % 3 + 2) % 3], 1);
+                visited[l_opp / 3] = 1;
             if (has_r)
-                encode_vertex(&e, tris[3 * (r_opp / 3) + (r_opp % 3 + 2) % 3], 1);
+                visited[r_opp / 3] = 1;
+            /* apexes in the order left, right; the right child is visited first */
+            if (has_l)
+                create_child(&e, l_opp, e.tri[right], &child_l);
+            if (has_r)
+                create_child(&e, r_opp, e.tri[base + g.corner], &child_r);
+            if (has_l)
+                stack[depth++] = child_l;
+            if (has_r)
+                stack[depth++] = child_r;
         }
     }
     dmc_rc_encoder_finish(&e.rc);
     /* vertices no triangle uses keep their relative order at the end */
     for (v = 0; v < V; v++)
-        if (e.old_to_new[v] == UINT32_MAX) {
+        if (e.old_to_new[v] == NONE) {
             new_to_old[e.next] = v;
             e.old_to_new[v] = e.next++;
         }
     if (out->failed)
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the connectivity stream");
 done:
+    boundary_free(&e.b, alloc);
     dmc_free(alloc, opposite);
     dmc_free(alloc, visited);
     dmc_free(alloc, stack);
+    dmc_free(alloc, e.tri);
+    dmc_free(alloc, e.source);
     dmc_free(alloc, e.old_to_new);
     return st;
 }
@@ -236,34 +475,79 @@ typedef struct conn_decoder {
     int bad;
 } conn_decoder;
 
-static uint32_t decode_vertex(conn_decoder *d, int ctx)
+static uint32_t decode_vertex(conn_decoder *d, int root, const candidates *cand, int *kind)
 {
-    if (dmc_rc_decode_bit(&d->rc, &d->m.is_new[ctx])) {
+    dmc_prob *p_new = root ? &d->m.is_new_root : &d->m.is_new[cand->deg_a][cand->deg_b];
+    uint32_t back;
+    if (dmc_rc_decode_bit(&d->rc, p_new)) {
+        *kind = APEX_NEW;
         if (d->next >= d->vertex_count) {
             d->bad = 1;
             return 0;
         }
         return d->next++;
-    } else {
-        uint32_t back = dmc_rc_decode_uint(&d->rc, &d->m.back[ctx]);
-        if (d->next == 0 || back > d->next - 1) {
+    }
+    if (cand->n_right && dmc_rc_decode_bit(&d->rc, &d->m.is_right[cand->deg_a][cand->deg_b])) {
+        uint32_t i = dmc_rc_decode_uint(&d->rc, &d->m.right_index);
+        *kind = APEX_RIGHT;
+        if (i >= cand->n_right) {
             d->bad = 1;
             return 0;
         }
-        return d->next - 1 - back;
+        return cand->right[i];
     }
+    if (cand->n_left && dmc_rc_decode_bit(&d->rc, &d->m.is_left[cand->deg_a][cand->deg_b])) {
+        uint32_t i = dmc_rc_decode_uint(&d->rc, &d->m.left_index);
+        *kind = APEX_LEFT;
+        if (i >= cand->n_left) {
+            d->bad = 1;
+            return 0;
+        }
+        return cand->left[i];
+    }
+    *kind = APEX_OTHER;
+    back = dmc_rc_decode_uint(&d->rc, &d->m.back[root]);
+    if (d->next == 0 || back > d->next - 1) {
+        d->bad = 1;
+        return 0;
+    }
+    return d->next - 1 - back;
+}
+
+/* Appends the triangle (a, bb, apex) entered across a -> bb. */
+static void decode_child(conn_decoder *d, boundary *b, uint32_t *tris, uint32_t *count, uint32_t a,
+                         uint32_t bb, uint32_t parent_third, gate *g)
+{
+    candidates cand;
+    uint32_t t = (*count)++;
+    find_candidates(b, a, bb, parent_third, &cand);
+    tris[3 * (size_t)t] = a;
+    tris[3 * (size_t)t + 1] = bb;
+    tris[3 * (size_t)t + 2] = decode_vertex(d, 0, &cand, &g->kind);
+    boundary_add(b, t);
+    g->triangle = t;
+    g->corner = 0;
 }
 
 dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, size_t size,
                                    uint32_t V, uint32_t T, uint32_t *tris, dmc_error *err)
 {
     conn_decoder d;
+    boundary b;
     gate *stack = dmc_alloc_array(alloc, (size_t)T + 1, sizeof *stack);
-    uint32_t count = 0, prev_children = 0;
+    uint32_t count = 0;
     size_t depth = 0;
+    dmc_status st;
 
+    memset(&b, 0, sizeof b);
     if (!stack)
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u triangles", T);
+    st = boundary_init(&b, alloc, tris, V, T, err);
+    if (st != DMC_OK) {
+        boundary_free(&b, alloc);
+        dmc_free(alloc, stack);
+        return st;
+    }
     d.vertex_count = V;
     d.next = 0;
     d.bad = 0;
@@ -274,60 +558,53 @@ dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, 
      * only with a new triangle, so this ends after at most 2T passes. */
     while ((count < T || depth) && !d.bad && !d.rc.error) {
         if (depth == 0) {
-            uint32_t *t = tris + 3 * (size_t)count;
-            t[0] = decode_vertex(&d, 0);
-            t[1] = decode_vertex(&d, 0);
-            t[2] = decode_vertex(&d, 0);
-            count++;
-            if (dmc_rc_decode_bit(&d.rc, &d.m.root_third)) {
-                uint32_t *c = tris + 3 * (size_t)count;
+            candidates none;
+            uint32_t t = count++, k;
+            int kind;
+            none.n_right = none.n_left = 0;
+            none.deg_a = none.deg_b = 0;
+            for (k = 0; k < 3; k++)
+                tris[3 * (size_t)t + k] = decode_vertex(&d, 1, &none, &kind);
+            boundary_add(&b, t);
+            if (!b.matched[3 * t + 2] && dmc_rc_decode_bit(&d.rc, &d.m.root_third[0])) {
                 if (count == T) {
                     d.bad = 1;
                     break;
                 }
-                c[0] = t[0];
-                c[1] = t[2];
-                c[2] = decode_vertex(&d, 1);
-                stack[depth].triangle = count++;
-                stack[depth].corner = 0;
-                depth++;
+                decode_child(&d, &b, tris, &count, tris[3 * (size_t)t], tris[3 * (size_t)t + 2],
+                             tris[3 * (size_t)t + 1], &stack[depth++]);
             }
-            stack[depth].triangle = (uint32_t)((t - tris) / 3);
+            stack[depth].triangle = t;
             stack[depth].corner = 2;
+            stack[depth].kind = APEX_NEW;
             depth++;
         } else {
-            gate g = stack[--depth];
-            const uint32_t *p = tris + 3 * (size_t)g.triangle;
-            /* right edge: corners g+1 -> g+2; left edge: g+2 -> g */
-            uint32_t a = p[(g.corner + 1) % 3], b = p[(g.corner + 2) % 3], c = p[g.corner];
-            unsigned has_r = dmc_rc_decode_bit(&d.rc, &d.m.child[prev_children][0]);
-            unsigned has_l = dmc_rc_decode_bit(&d.rc, &d.m.child[prev_children][1]);
-            uint32_t apex_l = 0, apex_r = 0;
-            prev_children = has_r | (has_l << 1);
+            gate g = stack[--depth], child_l, child_r;
+            uint32_t base = 3 * g.triangle;
+            uint32_t right = base + (g.corner + 1) % 3, left = base + (g.corner + 2) % 3;
+            uint32_t pg = tris[base + g.corner], pr = tris[right], pl = tris[left];
+            unsigned has_r = 0, has_l = 0;
+            if (!b.matched[right])
+                has_r = dmc_rc_decode_bit(&d.rc, &d.m.child[g.kind][0][0]);
+            if (!b.matched[left])
+                has_l = dmc_rc_decode_bit(&d.rc, &d.m.child[g.kind][1][!has_r]);
             if ((uint64_t)count + has_r + has_l > T) {
                 d.bad = 1;
                 break;
             }
+            /* right edge pr -> pl, entered as pl -> pr; left edge pl -> pg,
+             * entered as pg -> pl */
             if (has_l)
-                apex_l = decode_vertex(&d, 1);
+                decode_child(&d, &b, tris, &count, pg, pl, pr, &child_l);
             if (has_r)
-                apex_r = decode_vertex(&d, 1);
-            if (has_l) { /* across b -> c, entered as c -> b */
-                uint32_t *n = tris + 3 * (size_t)count;
-                n[0] = c; n[1] = b; n[2] = apex_l;
-                stack[depth].triangle = count++;
-                stack[depth].corner = 0;
-                depth++;
-            }
-            if (has_r) { /* across a -> b, entered as b -> a */
-                uint32_t *n = tris + 3 * (size_t)count;
-                n[0] = b; n[1] = a; n[2] = apex_r;
-                stack[depth].triangle = count++;
-                stack[depth].corner = 0;
-                depth++;
-            }
+                decode_child(&d, &b, tris, &count, pl, pr, pg, &child_r);
+            if (has_l)
+                stack[depth++] = child_l;
+            if (has_r)
+                stack[depth++] = child_r;
         }
     }
+    boundary_free(&b, alloc);
     dmc_free(alloc, stack);
     if (d.bad || d.rc.error)
         return dmc_fail(err, DMC_ERROR_FORMAT,
