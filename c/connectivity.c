@@ -428,7 +428,7 @@ dmc_status dmc_connectivity_encode(const dmc_alloc *alloc, uint32_t V, const uin
                 dmc_rc_encode_bit(&e.rc, &e.m.child[g.kind][0][0], has_r);
             }
             if (!known_l) {
-                has_l = l_opp != NONE && !visited[l_opp / 3] && (!has_r || l_opp / 3 != r_opp / 3);
+                has_l = l_opp != NONE && !visited[l_opp / 3] && (!has_r || (l_opp / 3 != r_opp / 3 && g.kind != APEX_NEW));
                 dmc_rc_encode_bit(&e.rc, &e.m.child[g.kind][1][!has_r], has_l);
             }
             if (has_l)
