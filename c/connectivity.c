@@ -40,7 +40,7 @@ typedef struct conn_models {
     /* [degree of a][degree of b]: how many decoded triangles already touch
      * the entry edge's ends tells how close their fans are to closing, the
      * way a valence coder knows it */
-    dmc_prob is_new[DEG_CONTEXTS][DEG_CONTEXTS];
+    dmc_prob is_new[4][DEG_CONTEXTS][DEG_CONTEXTS]; /* [parent's apex kind][..][..] */
     dmc_prob is_new_root;
     dmc_prob is_right[DEG_CONTEXTS][DEG_CONTEXTS];
     dmc_prob is_left[DEG_CONTEXTS][DEG_CONTEXTS];
@@ -59,7 +59,7 @@ static void init_models(conn_models *m)
 {
     init_prob_array(&m->child[0][0][0], sizeof m->child / sizeof(dmc_prob));
     init_prob_array(m->root_third, 2);
-    init_prob_array(&m->is_new[0][0], DEG_CONTEXTS * DEG_CONTEXTS);
+    init_prob_array(&m->is_new[0][0][0], 4 * DEG_CONTEXTS * DEG_CONTEXTS);
     m->is_new_root = DMC_PROB_INIT;
     init_prob_array(&m->is_right[0][0], DEG_CONTEXTS * DEG_CONTEXTS);
     init_prob_array(&m->is_left[0][0], DEG_CONTEXTS * DEG_CONTEXTS);
@@ -176,6 +176,7 @@ typedef struct candidates {
     uint32_t right[LIST_LIMIT], left[LIST_LIMIT];
     uint32_t n_right, n_left;
     unsigned deg_a, deg_b; /* capped degrees of the entry edge's ends */
+    int parent_kind;       /* how the parent's apex was coded */
 } candidates;
 
 static unsigned capped(uint32_t d)
@@ -284,7 +285,7 @@ typedef struct conn_encoder {
 
 static void code_vertex(conn_encoder *e, uint32_t v, int root, const candidates *cand, int *kind)
 {
-    dmc_prob *p_new = root ? &e->m.is_new_root : &e->m.is_new[cand->deg_a][cand->deg_b];
+    dmc_prob *p_new = root ? &e->m.is_new_root : &e->m.is_new[cand->parent_kind][cand->deg_a][cand->deg_b];
     unsigned r, l;
     if (e->old_to_new[v] == NONE) {
         dmc_rc_encode_bit(&e->rc, p_new, 1);
@@ -323,7 +324,8 @@ typedef struct gate {
 
 /* Creates the triangle across input corner `opp` (entered from its edge),
  * rotated so that corner 0 is the entry; codes its apex. */
-static void create_child(conn_encoder *e, uint32_t opp, uint32_t parent_third, gate *g)
+static void create_child(conn_encoder *e, uint32_t opp, uint32_t parent_third, int parent_kind,
+                         gate *g)
 {
     uint32_t src = opp / 3, k = opp % 3, t = e->count++;
     uint32_t a = e->input[3 * src + k], bb = e->input[3 * src + (k + 1) % 3];
@@ -331,6 +333,7 @@ static void create_child(conn_encoder *e, uint32_t opp, uint32_t parent_third, g
     candidates cand;
     /* the child's entry edge runs a -> bb; the parent's gate ran bb -> a */
     find_candidates(&e->b, a, bb, parent_third, &cand);
+    cand.parent_kind = parent_kind;
     code_vertex(e, apex, 0, &cand, &g->kind);
     e->tri[3 * t] = a;
     e->tri[3 * t + 1] = bb;
@@ -399,7 +402,7 @@ dmc_status dmc_connectivity_encode(const dmc_alloc *alloc, uint32_t V, const uin
             dmc_rc_encode_bit(&e.rc, &e.m.root_third[0], has);
             if (has) {
                 visited[third_opp / 3] = 1;
-                create_child(&e, third_opp, e.tri[3 * t + 1], &stack[depth++]);
+                create_child(&e, third_opp, e.tri[3 * t + 1], APEX_OTHER, &stack[depth++]);
             }
         }
         stack[depth].triangle = t;
@@ -437,9 +440,9 @@ dmc_status dmc_connectivity_encode(const dmc_alloc *alloc, uint32_t V, const uin
                 visited[r_opp / 3] = 1;
             /* apexes in the order left, right; the right child is visited first */
             if (has_l)
-                create_child(&e, l_opp, e.tri[right], &child_l);
+                create_child(&e, l_opp, e.tri[right], g.kind, &child_l);
             if (has_r)
-                create_child(&e, r_opp, e.tri[base + g.corner], &child_r);
+                create_child(&e, r_opp, e.tri[base + g.corner], g.kind, &child_r);
             if (has_l)
                 stack[depth++] = child_l;
             if (has_r)
@@ -477,7 +480,7 @@ typedef struct conn_decoder {
 
 static uint32_t decode_vertex(conn_decoder *d, int root, const candidates *cand, int *kind)
 {
-    dmc_prob *p_new = root ? &d->m.is_new_root : &d->m.is_new[cand->deg_a][cand->deg_b];
+    dmc_prob *p_new = root ? &d->m.is_new_root : &d->m.is_new[cand->parent_kind][cand->deg_a][cand->deg_b];
     uint32_t back;
     if (dmc_rc_decode_bit(&d->rc, p_new)) {
         *kind = APEX_NEW;
@@ -516,11 +519,12 @@ static uint32_t decode_vertex(conn_decoder *d, int root, const candidates *cand,
 
 /* Appends the triangle (a, bb, apex) entered across a -> bb. */
 static void decode_child(conn_decoder *d, boundary *b, uint32_t *tris, uint32_t *count, uint32_t a,
-                         uint32_t bb, uint32_t parent_third, gate *g)
+                         uint32_t bb, uint32_t parent_third, int parent_kind, gate *g)
 {
     candidates cand;
     uint32_t t = (*count)++;
     find_candidates(b, a, bb, parent_third, &cand);
+    cand.parent_kind = parent_kind;
     tris[3 * (size_t)t] = a;
     tris[3 * (size_t)t + 1] = bb;
     tris[3 * (size_t)t + 2] = decode_vertex(d, 0, &cand, &g->kind);
@@ -572,7 +576,7 @@ dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, 
                     break;
                 }
                 decode_child(&d, &b, tris, &count, tris[3 * (size_t)t], tris[3 * (size_t)t + 2],
-                             tris[3 * (size_t)t + 1], &stack[depth++]);
+                             tris[3 * (size_t)t + 1], APEX_OTHER, &stack[depth++]);
             }
             stack[depth].triangle = t;
             stack[depth].corner = 2;
@@ -595,9 +599,9 @@ dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, 
             /* right edge pr -> pl, entered as pl -> pr; left edge pl -> pg,
              * entered as pg -> pl */
             if (has_l)
-                decode_child(&d, &b, tris, &count, pg, pl, pr, &child_l);
+                decode_child(&d, &b, tris, &count, pg, pl, pr, g.kind, &child_l);
             if (has_r)
-                decode_child(&d, &b, tris, &count, pl, pr, pg, &child_r);
+                decode_child(&d, &b, tris, &count, pl, pr, pg, g.kind, &child_r);
             if (has_l)
                 stack[depth++] = child_l;
             if (has_r)
