@@ -45,6 +45,8 @@ typedef struct conn_models {
     dmc_prob is_right[DEG_CONTEXTS][DEG_CONTEXTS];
     dmc_prob is_left[DEG_CONTEXTS][DEG_CONTEXTS];
     dmc_int_model right_index, left_index;
+    dmc_prob on_boundary[2];   /* [root corner]: an other apex still has unmatched edges */
+    dmc_int_model rank[2];     /* its rank among such vertices, newest first */
     dmc_int_model back[2];     /* distance back from the newest vertex [root corner] */
 } conn_models;
 
@@ -65,6 +67,9 @@ static void init_models(conn_models *m)
     init_prob_array(&m->is_left[0][0], DEG_CONTEXTS * DEG_CONTEXTS);
     dmc_int_model_init(&m->right_index);
     dmc_int_model_init(&m->left_index);
+    init_prob_array(m->on_boundary, 2);
+    dmc_int_model_init(&m->rank[0]);
+    dmc_int_model_init(&m->rank[1]);
     dmc_int_model_init(&m->back[0]);
     dmc_int_model_init(&m->back[1]);
 }
@@ -165,6 +170,73 @@ static void boundary_add(boundary *b, uint32_t t)
             list_insert(b->in_head, b->in_next, b->in_prev, v, c);
         }
     }
+}
+
+/* The boundary vertices (those with an unmatched half-edge), by decoder
+ * number, in a Fenwick tree: an apex that is neither new nor a candidate is
+ * nearly always one of them, and its rank among them is much smaller than
+ * its distance among all vertices. */
+typedef struct active_set {
+    uint32_t n;
+    uint32_t *tree;          /* 1-based Fenwick tree of 0/1 flags */
+    unsigned char *flag;
+    uint32_t total;
+} active_set;
+
+static dmc_status active_init(active_set *s, const dmc_alloc *alloc, uint32_t n, dmc_error *err)
+{
+    s->n = n;
+    s->total = 0;
+    s->tree = dmc_alloc_zeroed(alloc, (size_t)n + 1, sizeof *s->tree);
+    s->flag = dmc_alloc_zeroed(alloc, (size_t)n + 1, 1);
+    if (!s->tree || !s->flag)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the connectivity coder");
+    return DMC_OK;
+}
+
+static void active_free(active_set *s, const dmc_alloc *alloc)
+{
+    dmc_free(alloc, s->tree);
+    dmc_free(alloc, s->flag);
+}
+
+static void active_set_flag(active_set *s, uint32_t i, unsigned on)
+{
+    uint32_t k;
+    if (s->flag[i] == on)
+        return;
+    s->flag[i] = (unsigned char)on;
+    s->total += on ? 1u : (uint32_t)-1;
+    for (k = i + 1; k <= s->n; k += k & (0u - k))
+        s->tree[k] += on ? 1u : (uint32_t)-1;
+}
+
+/* Flags set among indices [0, i). */
+static uint32_t active_prefix(const active_set *s, uint32_t i)
+{
+    uint32_t sum = 0;
+    for (; i > 0; i -= i & (0u - i))
+        sum += s->tree[i];
+    return sum;
+}
+
+/* The index of the flag with `before` set flags before it (before < total). */
+static uint32_t active_select(const active_set *s, uint32_t before)
+{
+    uint32_t pos = 0, step = 1;
+    while (step * 2 <= s->n)
+        step *= 2;
+    for (; step; step /= 2)
+        if (pos + step <= s->n && s->tree[pos + step] <= before) {
+            pos += step;
+            before -= s->tree[pos];
+        }
+    return pos; /* 0-based index of the selected flag */
+}
+
+static unsigned on_boundary(const boundary *b, uint32_t v)
+{
+    return b->out_head[v] != NONE || b->in_head[v] != NONE;
 }
 
 /* Apex candidates for a new triangle (a, b, x) entered across its edge
@@ -280,8 +352,19 @@ typedef struct conn_encoder {
     uint32_t *source;        /* created triangle -> input triangle */
     uint32_t count;
     boundary b;
+    active_set active;
     uint32_t *old_to_new, *new_to_old, next;
 } conn_encoder;
+
+/* After triangle t joined the boundary: its vertices' boundary flags. */
+static void encoder_update_active(conn_encoder *e, uint32_t t)
+{
+    int k;
+    for (k = 0; k < 3; k++) {
+        uint32_t v = e->tri[3 * (size_t)t + k];
+        active_set_flag(&e->active, e->old_to_new[v], on_boundary(&e->b, v));
+    }
+}
 
 static void code_vertex(conn_encoder *e, uint32_t v, int root, const candidates *cand, int *kind)
 {
@@ -313,7 +396,15 @@ static void code_vertex(conn_encoder *e, uint32_t v, int root, const candidates 
             return;
         }
     }
-    dmc_rc_encode_uint(&e->rc, &e->m.back[root], e->next - 1 - e->old_to_new[v]);
+    {
+        uint32_t x = e->old_to_new[v];
+        unsigned active = e->active.flag[x];
+        dmc_rc_encode_bit(&e->rc, &e->m.on_boundary[root], active);
+        if (active) /* rank among boundary vertices, from the newest */
+            dmc_rc_encode_uint(&e->rc, &e->m.rank[root], e->active.total - 1 - active_prefix(&e->active, x));
+        else
+            dmc_rc_encode_uint(&e->rc, &e->m.back[root], e->next - 1 - x);
+    }
     *kind = APEX_OTHER;
 }
 
@@ -340,6 +431,7 @@ static void create_child(conn_encoder *e, uint32_t opp, uint32_t parent_third, i
     e->tri[3 * t + 2] = apex;
     e->source[t] = src;
     boundary_add(&e->b, t);
+    encoder_update_active(e, t);
     g->triangle = t;
     g->corner = 0;
 }
@@ -365,6 +457,8 @@ dmc_status dmc_connectivity_encode(const dmc_alloc *alloc, uint32_t V, const uin
         goto done;
     }
     st = boundary_init(&e.b, alloc, e.tri, V, T, err);
+    if (st == DMC_OK)
+        st = active_init(&e.active, alloc, V, err);
     if (st != DMC_OK)
         goto done;
     st = build_opposites(alloc, tris, T, opposite, err);
@@ -396,6 +490,7 @@ dmc_status dmc_connectivity_encode(const dmc_alloc *alloc, uint32_t V, const uin
         }
         e.source[t] = root;
         boundary_add(&e.b, t);
+        encoder_update_active(&e, t);
         third_opp = opposite[3 * root + 2];
         if (!e.b.matched[3 * t + 2]) {
             unsigned has = third_opp != NONE && !visited[third_opp / 3];
@@ -460,6 +555,7 @@ dmc_status dmc_connectivity_encode(const dmc_alloc *alloc, uint32_t V, const uin
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the connectivity stream");
 done:
     boundary_free(&e.b, alloc);
+    active_free(&e.active, alloc);
     dmc_free(alloc, opposite);
     dmc_free(alloc, visited);
     dmc_free(alloc, stack);
@@ -474,9 +570,19 @@ done:
 typedef struct conn_decoder {
     dmc_rc_decoder rc;
     conn_models m;
+    active_set active;
     uint32_t vertex_count, next;
     int bad;
 } conn_decoder;
+
+static void decoder_update_active(conn_decoder *d, const boundary *b, const uint32_t *tris, uint32_t t)
+{
+    int k;
+    for (k = 0; k < 3; k++) {
+        uint32_t v = tris[3 * (size_t)t + k];
+        active_set_flag(&d->active, v, on_boundary(b, v));
+    }
+}
 
 static uint32_t decode_vertex(conn_decoder *d, int root, const candidates *cand, int *kind)
 {
@@ -509,6 +615,14 @@ static uint32_t decode_vertex(conn_decoder *d, int root, const candidates *cand,
         return cand->left[i];
     }
     *kind = APEX_OTHER;
+    if (dmc_rc_decode_bit(&d->rc, &d->m.on_boundary[root])) {
+        uint32_t r = dmc_rc_decode_uint(&d->rc, &d->m.rank[root]);
+        if (r >= d->active.total) {
+            d->bad = 1;
+            return 0;
+        }
+        return active_select(&d->active, d->active.total - 1 - r);
+    }
     back = dmc_rc_decode_uint(&d->rc, &d->m.back[root]);
     if (d->next == 0 || back > d->next - 1) {
         d->bad = 1;
@@ -529,6 +643,7 @@ static void decode_child(conn_decoder *d, boundary *b, uint32_t *tris, uint32_t 
     tris[3 * (size_t)t + 1] = bb;
     tris[3 * (size_t)t + 2] = decode_vertex(d, 0, &cand, &g->kind);
     boundary_add(b, t);
+    decoder_update_active(d, b, tris, t);
     g->triangle = t;
     g->corner = 0;
 }
@@ -546,9 +661,13 @@ dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, 
     memset(&b, 0, sizeof b);
     if (!stack)
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u triangles", T);
+    memset(&d, 0, sizeof d);
     st = boundary_init(&b, alloc, tris, V, T, err);
+    if (st == DMC_OK)
+        st = active_init(&d.active, alloc, V, err);
     if (st != DMC_OK) {
         boundary_free(&b, alloc);
+        active_free(&d.active, alloc);
         dmc_free(alloc, stack);
         return st;
     }
@@ -570,6 +689,7 @@ dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, 
             for (k = 0; k < 3; k++)
                 tris[3 * (size_t)t + k] = decode_vertex(&d, 1, &none, &kind);
             boundary_add(&b, t);
+            decoder_update_active(&d, &b, tris, t);
             if (!b.matched[3 * t + 2] && dmc_rc_decode_bit(&d.rc, &d.m.root_third[0])) {
                 if (count == T) {
                     d.bad = 1;
@@ -609,6 +729,7 @@ dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, 
         }
     }
     boundary_free(&b, alloc);
+    active_free(&d.active, alloc);
     dmc_free(alloc, stack);
     if (d.bad || d.rc.error)
         return dmc_fail(err, DMC_ERROR_FORMAT,

@@ -165,6 +165,76 @@ static void test_connectivity_cases(void **state)
     }
 }
 
+/* Topologies a traversal coder can trip on: a handle (torus), a
+ * non-orientable strip, a non-manifold vertex, a vertex with more unmatched
+ * half-edges than the coder's lists scan, and random triangle soups. */
+static void test_connectivity_topologies(void **state)
+{
+    uint32_t n = 12, m = 8, i, j, t = 0;
+    uint32_t *tri = malloc(6 * n * m * sizeof *tri);
+    (void)state;
+    /* torus: an n x m grid with both directions wrapped */
+    for (j = 0; j < m; j++)
+        for (i = 0; i < n; i++) {
+            uint32_t a = j * n + i, b = j * n + (i + 1) % n, c = ((j + 1) % m) * n + i, d = ((j + 1) % m) * n + (i + 1) % n;
+            uint32_t q[6] = {a, b, d, a, d, c};
+            memcpy(tri + 6 * t++, q, sizeof q);
+        }
+    round_trip_connectivity(n * m, tri, 2 * t);
+    /* Moebius strip: a strip of 10 quads whose ends meet flipped */
+    t = 0;
+    for (i = 0; i < 10; i++) {
+        uint32_t a = i, b = i + 1, c = 11 + i, d = 12 + i;
+        if (i == 9) { b = 11; d = 0; }
+        {
+            uint32_t q[6] = {a, b, d, a, d, c};
+            memcpy(tri + 6 * t++, q, sizeof q);
+        }
+    }
+    round_trip_connectivity(21, tri, 2 * t);
+    {
+        /* two fans sharing only vertex 0 (a bowtie), and a star of 40
+         * separate triangles around vertex 0 of another mesh */
+        const uint32_t bowtie[] = {0, 1, 2, 0, 2, 3, 0, 4, 5, 0, 5, 6};
+        uint32_t star[120];
+        round_trip_connectivity(7, bowtie, 4);
+        for (i = 0; i < 40; i++) {
+            star[3 * i] = 0;
+            star[3 * i + 1] = 1 + 2 * i;
+            star[3 * i + 2] = 2 + 2 * i;
+        }
+        round_trip_connectivity(81, star, 40);
+    }
+    /* random soups: any index triples at all */
+    for (j = 0; j < 20; j++) {
+        uint32_t V = 3 + next_random() % 60, T = next_random() % 150;
+        for (i = 0; i < 3 * T; i++)
+            tri[i] = next_random() % V;
+        round_trip_connectivity(V, tri, T);
+    }
+    free(tri);
+}
+
+static void test_connectivity_random_bytes(void **state)
+{
+    uint8_t bytes[256];
+    uint32_t tri[3 * 200];
+    dmc_alloc alloc;
+    dmc_error err = {0};
+    int k;
+    size_t i;
+    (void)state;
+    dmc_alloc_init(&alloc, NULL);
+    for (k = 0; k < 3000; k++) {
+        dmc_status st;
+        for (i = 0; i < sizeof bytes; i++)
+            bytes[i] = (uint8_t)next_random();
+        st = dmc_connectivity_decode(&alloc, bytes, 1 + next_random() % sizeof bytes, 1 + next_random() % 300,
+                                     next_random() % 200, tri, &err);
+        assert_true(st == DMC_OK || st == DMC_ERROR_FORMAT);
+    }
+}
+
 static void test_connectivity_shared_meshes(void **state)
 {
     const char *names[] = {"seq/chickenCrossing.obj", "seq/pcow.obj", "seq/pdance.obj", "seq/horse-gallop.obj"};
@@ -536,6 +606,8 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_range_coder_round_trip),
         cmocka_unit_test(test_connectivity_cases),
+        cmocka_unit_test(test_connectivity_topologies),
+        cmocka_unit_test(test_connectivity_random_bytes),
         cmocka_unit_test(test_connectivity_shared_meshes),
         cmocka_unit_test(test_round_trip_keep_order),
         cmocka_unit_test(test_round_trip_edge_cases),
