@@ -54,6 +54,7 @@ struct dmc_cholesky {
     double *lx;          /* column-major m x w block of each supernode */
     size_t maxcsize;     /* largest update block */
     size_t maxrows;      /* largest supernode row count */
+    size_t maxpack;      /* largest packed panel: max (m + 3) / 4 * 4 * w */
     uint64_t nnz_l, flops;
     int factored;
 };
@@ -771,6 +772,12 @@ void dmc_cholesky_destroy(dmc_cholesky *chol)
     }
 }
 
+/* relaxed amalgamation limits (CHOLMOD's nrelax); fixed, as the results
+ * depend on them */
+#define RELAX_N0 4
+#define RELAX_N1 16
+#define RELAX_N2 48
+
 /* Fundamental supernodes, relaxed amalgamation, the row structure of every
  * supernode and the sizes the numeric phase needs. parent and colcount are
  * in the final (postordered) labels. */
@@ -781,7 +788,7 @@ static dmc_status build_supernodes(dmc_cholesky *ch, const int32_t *parent, cons
     int32_t n = ch->n, j, s, nfs = 0, ns;
     int32_t *nchild = NULL, *fs_first = NULL, *fs_parent = NULL, *nscol = NULL, *snz = NULL;
     int32_t *fmap = NULL, *nrows = NULL, *sparent = NULL, *shead = NULL, *snext = NULL;
-    int32_t *mark = NULL;
+    int32_t *mark = NULL, *runs = NULL;
     uint64_t *zeros = NULL, total_rows = 0, total_vals = 0;
     uint8_t *merged = NULL;
     dmc_status status = DMC_ERROR_OUT_OF_MEMORY;
@@ -815,7 +822,9 @@ static dmc_status build_supernodes(dmc_cholesky *ch, const int32_t *parent, cons
         merged[s] = 0;
     }
     /* relaxed amalgamation (CHOLMOD's default rule: nrelax = 4, 16, 48 and
-     * zrelax = 0.8, 0.1, 0.05), in exact integer arithmetic */
+     * zrelax = 0.8, 0.1, 0.05), in exact integer arithmetic: zeros <= size,
+     * so 20 * zeros cannot overflow while size < 2^59 (larger supernodes are
+     * far beyond DMC_CHOLESKY_MAX_FACTOR_ENTRIES anyway: left unmerged) */
     for (s = nfs - 2; s >= 0; s--) {
         uint64_t ncol0, ncol1, nsc, lnz0, lnz1, newzeros, totzeros, totsize;
         int merge;
@@ -828,12 +837,13 @@ static dmc_status build_supernodes(dmc_cholesky *ch, const int32_t *parent, cons
         lnz1 = (uint64_t)snz[s + 1];
         newzeros = ncol0 * (lnz1 + ncol0 - lnz0);
         totzeros = zeros[s + 1] + newzeros;
-        if (nsc <= 4 || newzeros == 0) {
+        if (nsc <= RELAX_N0 || newzeros == 0) {
             merge = 1;
         } else {
             totsize = nsc * (nsc + 1) / 2 + nsc * (lnz1 - ncol1);
-            merge = (nsc <= 16 && 10 * totzeros < 8 * totsize) ||
-                    (nsc <= 48 && 10 * totzeros < totsize) || (20 * totzeros < totsize);
+            merge = totsize < ((uint64_t)1 << 59) &&
+                    ((nsc <= RELAX_N1 && 10 * totzeros < 8 * totsize) ||
+                     (nsc <= RELAX_N2 && 10 * totzeros < totsize) || (20 * totzeros < totsize));
         }
         if (merge) {
             zeros[s] = totzeros;
@@ -881,6 +891,8 @@ static dmc_status build_supernodes(dmc_cholesky *ch, const int32_t *parent, cons
         ch->valptr[s + 1] = (size_t)total_vals;
         if ((size_t)nrows[s] > ch->maxrows)
             ch->maxrows = (size_t)nrows[s];
+        if (((size_t)nrows[s] + 3) / 4 * 4 * (size_t)w > ch->maxpack)
+            ch->maxpack = ((size_t)nrows[s] + 3) / 4 * 4 * (size_t)w;
     }
     ALLOC(ch->rows, total_rows);
 
@@ -890,6 +902,7 @@ static dmc_status build_supernodes(dmc_cholesky *ch, const int32_t *parent, cons
     ALLOC(shead, ns);
     ALLOC(snext, ns);
     ALLOC(mark, n);
+    ALLOC(runs, ch->maxrows + 1);
     for (s = 0; s < ns; s++) {
         int32_t last = ch->super[s + 1] - 1;
         sparent[s] = parent[last] == -1 ? -1 : ch->col2super[parent[last]];
@@ -903,12 +916,48 @@ static dmc_status build_supernodes(dmc_cholesky *ch, const int32_t *parent, cons
     for (j = 0; j < n; j++)
         mark[j] = -1;
     for (s = 0; s < ns; s++) {
-        int32_t f = ch->super[s], l = ch->super[s + 1], c;
+        int32_t f = ch->super[s], l = ch->super[s + 1], c, big = -1;
         int32_t *r = ch->rows + ch->rowptr[s];
-        size_t cnt = 0, m = (size_t)nrows[s];
+        size_t cnt = 0, m = (size_t)nrows[s], run1, bigsize = 0, a, b, o;
         for (j = f; j < l; j++) {
             r[cnt++] = j;
             mark[j] = s;
+        }
+        /* the largest child's rows below s, already sorted, come first */
+        for (c = shead[s]; c != -1; c = snext[c]) {
+            size_t sz = ch->rowptr[c + 1] - ch->rowptr[c] - (size_t)(ch->super[c + 1] - ch->super[c]);
+            if (sz > bigsize) {
+                bigsize = sz;
+                big = c;
+            }
+        }
+        if (big != -1) {
+            size_t q = ch->rowptr[big] + (size_t)(ch->super[big + 1] - ch->super[big]);
+            for (; q < ch->rowptr[big + 1]; q++) {
+                int32_t i = ch->rows[q];
+                if (i >= l) {
+                    if (cnt >= m)
+                        goto internal;
+                    mark[i] = s;
+                    r[cnt++] = i;
+                }
+            }
+        }
+        run1 = cnt;
+        /* then whatever the other children and A add, unsorted */
+        for (c = shead[s]; c != -1; c = snext[c]) {
+            size_t q, qb = ch->rowptr[c] + (size_t)(ch->super[c + 1] - ch->super[c]);
+            if (c == big)
+                continue;
+            for (q = qb; q < ch->rowptr[c + 1]; q++) {
+                int32_t i = ch->rows[q];
+                if (i >= l && mark[i] != s) {
+                    if (cnt >= m)
+                        goto internal;
+                    mark[i] = s;
+                    r[cnt++] = i;
+                }
+            }
         }
         for (j = f; j < l; j++) {
             uint32_t p;
@@ -922,21 +971,22 @@ static dmc_status build_supernodes(dmc_cholesky *ch, const int32_t *parent, cons
                 }
             }
         }
-        for (c = shead[s]; c != -1; c = snext[c]) {
-            size_t q, qb = ch->rowptr[c] + (size_t)(ch->super[c + 1] - ch->super[c]);
-            for (q = qb; q < ch->rowptr[c + 1]; q++) {
-                int32_t i = ch->rows[q];
-                if (i >= l && mark[i] != s) {
-                    if (cnt >= m)
-                        goto internal;
-                    mark[i] = s;
-                    r[cnt++] = i;
-                }
-            }
-        }
         if (cnt != m)
             goto internal;
-        sort_i32(r + (l - f), m - (size_t)(l - f));
+        /* sort the additions, merge them with the first run */
+        if (cnt > run1) {
+            sort_i32(r + run1, cnt - run1);
+            memcpy(runs, r + (l - f), (cnt - (size_t)(l - f)) * sizeof *runs);
+            a = 0;
+            b = run1 - (size_t)(l - f);
+            o = (size_t)(l - f);
+            while (a < run1 - (size_t)(l - f) && b < cnt - (size_t)(l - f))
+                r[o++] = runs[a] < runs[b] ? runs[a++] : runs[b++];
+            while (a < run1 - (size_t)(l - f))
+                r[o++] = runs[a++];
+            while (b < cnt - (size_t)(l - f))
+                r[o++] = runs[b++];
+        }
     }
     /* the largest update block C = L_d(rows >= f_s) L_d(rows in s)^T */
     ch->maxcsize = 0;
@@ -972,6 +1022,7 @@ done:
     dmc_free(al, shead);
     dmc_free(al, snext);
     dmc_free(al, mark);
+    dmc_free(al, runs);
     dmc_free(al, zeros);
     dmc_free(al, merged);
     return status;
@@ -1137,10 +1188,7 @@ fail:
     dmc_cholesky_destroy(ch);
     ch = NULL;
 done:
-    if (ch == NULL) {
-        /* the temporaries were allocated with the object's allocator, which
-         * is `local` either way */
-    }
+    /* the temporaries came from the object's allocator, a copy of `local` */
     dmc_free(&local, gp);
     dmc_free(&local, gi);
     dmc_free(&local, perm);
@@ -1160,82 +1208,198 @@ done:
 /* Dense kernels                                                            */
 /* ------------------------------------------------------------------------ */
 
-/* C[i + u*ldc] = (zero ? 0 : C[i + u*ldc]) - sum_k A[i + k*lda] * B[u + k*ldb]
- * for i < m, u < nc (1 <= nc <= 4), each entry subtracting its products in
- * ascending k. */
-static void kernel_sub(size_t m, int nc, size_t K, const double *restrict A, size_t lda,
-                       const double *restrict B, size_t ldb, double *restrict C, size_t ldc,
-                       int zero)
+/* The micro-kernels below compute C[i + u*ldc] = (zero ? 0 : C[i + u*ldc])
+ * - sum_k A[i + k*lda] * B[u + k*ldb] for a block of rows i and columns u,
+ * each entry subtracting its products one by one in ascending k. Any
+ * blocking of the loops around them therefore gives the same bits. */
+
+static void micro_4x4(size_t K, const double *restrict a, size_t lda, const double *restrict b,
+                      size_t ldb, double *restrict c, size_t ldc, int zero)
 {
-    size_t i, k;
-    if (nc == 4) {
-        double *c0 = C, *c1 = C + ldc, *c2 = C + 2 * ldc, *c3 = C + 3 * ldc;
-        for (i = 0; i + 4 <= m; i += 4) {
-            double x00, x01, x02, x03, x10, x11, x12, x13;
-            double x20, x21, x22, x23, x30, x31, x32, x33;
-            const double *a = A + i, *b = B;
-            if (zero) {
-                x00 = x01 = x02 = x03 = x10 = x11 = x12 = x13 = 0.0;
-                x20 = x21 = x22 = x23 = x30 = x31 = x32 = x33 = 0.0;
-            } else {
-                x00 = c0[i]; x01 = c0[i + 1]; x02 = c0[i + 2]; x03 = c0[i + 3];
-                x10 = c1[i]; x11 = c1[i + 1]; x12 = c1[i + 2]; x13 = c1[i + 3];
-                x20 = c2[i]; x21 = c2[i + 1]; x22 = c2[i + 2]; x23 = c2[i + 3];
-                x30 = c3[i]; x31 = c3[i + 1]; x32 = c3[i + 2]; x33 = c3[i + 3];
-            }
-            for (k = 0; k < K; k++, a += lda, b += ldb) {
-                double a0 = a[0], a1 = a[1], a2 = a[2], a3 = a[3];
-                double b0 = b[0], b1 = b[1], b2 = b[2], b3 = b[3];
-                x00 -= a0 * b0; x01 -= a1 * b0; x02 -= a2 * b0; x03 -= a3 * b0;
-                x10 -= a0 * b1; x11 -= a1 * b1; x12 -= a2 * b1; x13 -= a3 * b1;
-                x20 -= a0 * b2; x21 -= a1 * b2; x22 -= a2 * b2; x23 -= a3 * b2;
-                x30 -= a0 * b3; x31 -= a1 * b3; x32 -= a2 * b3; x33 -= a3 * b3;
-            }
-            c0[i] = x00; c0[i + 1] = x01; c0[i + 2] = x02; c0[i + 3] = x03;
-            c1[i] = x10; c1[i + 1] = x11; c1[i + 2] = x12; c1[i + 3] = x13;
-            c2[i] = x20; c2[i + 1] = x21; c2[i + 2] = x22; c2[i + 3] = x23;
-            c3[i] = x30; c3[i + 1] = x31; c3[i + 2] = x32; c3[i + 3] = x33;
-        }
-        for (; i < m; i++) {
-            double x0, x1, x2, x3;
-            const double *a = A + i, *b = B;
-            if (zero) {
-                x0 = x1 = x2 = x3 = 0.0;
-            } else {
-                x0 = c0[i]; x1 = c1[i]; x2 = c2[i]; x3 = c3[i];
-            }
-            for (k = 0; k < K; k++, a += lda, b += ldb) {
-                double a0 = a[0];
-                x0 -= a0 * b[0]; x1 -= a0 * b[1]; x2 -= a0 * b[2]; x3 -= a0 * b[3];
-            }
-            c0[i] = x0; c1[i] = x1; c2[i] = x2; c3[i] = x3;
-        }
+    double *c0 = c, *c1 = c + ldc, *c2 = c + 2 * ldc, *c3 = c + 3 * ldc;
+    double x00, x01, x02, x03, x10, x11, x12, x13;
+    double x20, x21, x22, x23, x30, x31, x32, x33;
+    size_t k;
+    if (zero) {
+        x00 = x01 = x02 = x03 = x10 = x11 = x12 = x13 = 0.0;
+        x20 = x21 = x22 = x23 = x30 = x31 = x32 = x33 = 0.0;
     } else {
-        int u;
-        for (u = 0; u < nc; u++) {
-            double *c = C + (size_t)u * ldc;
-            for (i = 0; i + 4 <= m; i += 4) {
-                double x0, x1, x2, x3;
-                const double *a = A + i, *b = B + u;
-                if (zero) {
-                    x0 = x1 = x2 = x3 = 0.0;
-                } else {
-                    x0 = c[i]; x1 = c[i + 1]; x2 = c[i + 2]; x3 = c[i + 3];
-                }
-                for (k = 0; k < K; k++, a += lda, b += ldb) {
-                    double bb = b[0];
-                    x0 -= a[0] * bb; x1 -= a[1] * bb; x2 -= a[2] * bb; x3 -= a[3] * bb;
-                }
-                c[i] = x0; c[i + 1] = x1; c[i + 2] = x2; c[i + 3] = x3;
+        x00 = c0[0]; x01 = c0[1]; x02 = c0[2]; x03 = c0[3];
+        x10 = c1[0]; x11 = c1[1]; x12 = c1[2]; x13 = c1[3];
+        x20 = c2[0]; x21 = c2[1]; x22 = c2[2]; x23 = c2[3];
+        x30 = c3[0]; x31 = c3[1]; x32 = c3[2]; x33 = c3[3];
+    }
+    for (k = 0; k < K; k++, a += lda, b += ldb) {
+        double a0 = a[0], a1 = a[1], a2 = a[2], a3 = a[3];
+        double b0 = b[0], b1 = b[1], b2 = b[2], b3 = b[3];
+        x00 -= a0 * b0; x01 -= a1 * b0; x02 -= a2 * b0; x03 -= a3 * b0;
+        x10 -= a0 * b1; x11 -= a1 * b1; x12 -= a2 * b1; x13 -= a3 * b1;
+        x20 -= a0 * b2; x21 -= a1 * b2; x22 -= a2 * b2; x23 -= a3 * b2;
+        x30 -= a0 * b3; x31 -= a1 * b3; x32 -= a2 * b3; x33 -= a3 * b3;
+    }
+    c0[0] = x00; c0[1] = x01; c0[2] = x02; c0[3] = x03;
+    c1[0] = x10; c1[1] = x11; c1[2] = x12; c1[3] = x13;
+    c2[0] = x20; c2[1] = x21; c2[2] = x22; c2[3] = x23;
+    c3[0] = x30; c3[1] = x31; c3[2] = x32; c3[3] = x33;
+}
+
+/* four rows, one column */
+static void micro_4x1(size_t K, const double *restrict a, size_t lda, const double *restrict b,
+                      size_t ldb, double *restrict c, int zero)
+{
+    double x0, x1, x2, x3;
+    size_t k;
+    if (zero) {
+        x0 = x1 = x2 = x3 = 0.0;
+    } else {
+        x0 = c[0]; x1 = c[1]; x2 = c[2]; x3 = c[3];
+    }
+    for (k = 0; k < K; k++, a += lda, b += ldb) {
+        double bb = b[0];
+        x0 -= a[0] * bb; x1 -= a[1] * bb; x2 -= a[2] * bb; x3 -= a[3] * bb;
+    }
+    c[0] = x0; c[1] = x1; c[2] = x2; c[3] = x3;
+}
+
+/* one row, four columns */
+static void micro_1x4(size_t K, const double *restrict a, size_t lda, const double *restrict b,
+                      size_t ldb, double *restrict c, size_t ldc, int zero)
+{
+    double x0, x1, x2, x3;
+    size_t k;
+    if (zero) {
+        x0 = x1 = x2 = x3 = 0.0;
+    } else {
+        x0 = c[0]; x1 = c[ldc]; x2 = c[2 * ldc]; x3 = c[3 * ldc];
+    }
+    for (k = 0; k < K; k++, a += lda, b += ldb) {
+        double a0 = a[0];
+        x0 -= a0 * b[0]; x1 -= a0 * b[1]; x2 -= a0 * b[2]; x3 -= a0 * b[3];
+    }
+    c[0] = x0; c[ldc] = x1; c[2 * ldc] = x2; c[3 * ldc] = x3;
+}
+
+static void micro_1x1(size_t K, const double *restrict a, size_t lda, const double *restrict b,
+                      size_t ldb, double *restrict c, int zero)
+{
+    double x0 = zero ? 0.0 : c[0];
+    size_t k;
+    for (k = 0; k < K; k++, a += lda, b += ldb)
+        x0 -= a[0] * b[0];
+    c[0] = x0;
+}
+
+/* C -= A B^T (C = -A B^T when zero) for the lower block trapezoid of the
+ * m x n matrix C: the 4 x 4 blocks (i, j) with j < i + 4 (entries above the
+ * diagonal of the diagonal blocks are computed too, and never read). A is
+ * m x K, B is n x K, both column-major. Row strips outside, column blocks
+ * inside, so that a strip of A is read from memory once. */
+static void gemm_lower(size_t m, size_t n, size_t K, const double *A, size_t lda,
+                       const double *B, size_t ldb, double *C, size_t ldc, int zero)
+{
+    size_t i, j;
+    for (i = 0; i + 4 <= m; i += 4) {
+        size_t jend = i + 4 < n ? i + 4 : n;
+        for (j = 0; j + 4 <= jend; j += 4)
+            micro_4x4(K, A + i, lda, B + j, ldb, C + i + j * ldc, ldc, zero);
+        for (; j < jend; j++)
+            micro_4x1(K, A + i, lda, B + j, ldb, C + i + j * ldc, zero);
+    }
+    for (; i < m; i++) {
+        size_t jend = i + 1 < n ? i + 1 : n;
+        for (j = 0; j + 4 <= jend; j += 4)
+            micro_1x4(K, A + i, lda, B + j, ldb, C + i + j * ldc, ldc, zero);
+        for (; j < jend; j++)
+            micro_1x1(K, A + i, lda, B + j, ldb, C + i + j * ldc, zero);
+    }
+}
+
+/* Packed operands: strip s of a packed m x K matrix holds rows 4s..4s+3 as
+ * P[(s*K + k)*4 + t] (rows past m are zero), so that the micro-kernel reads
+ * both operands contiguously. */
+static void pack_strips(size_t m, size_t K, const double *A, size_t lda, double *P)
+{
+    size_t s, k, t, ns = (m + 3) / 4;
+    for (s = 0; s < ns; s++) {
+        size_t rows = m - 4 * s < 4 ? m - 4 * s : 4;
+        const double *a = A + 4 * s;
+        double *p = P + s * K * 4;
+        if (rows == 4) {
+            for (k = 0; k < K; k++, a += lda, p += 4) {
+                p[0] = a[0]; p[1] = a[1]; p[2] = a[2]; p[3] = a[3];
             }
-            for (; i < m; i++) {
-                double x0 = zero ? 0.0 : c[i];
-                const double *a = A + i, *b = B + u;
-                for (k = 0; k < K; k++, a += lda, b += ldb)
-                    x0 -= a[0] * b[0];
-                c[i] = x0;
-            }
+        } else {
+            for (k = 0; k < K; k++, a += lda, p += 4)
+                for (t = 0; t < 4; t++)
+                    p[t] = t < rows ? a[t] : 0.0;
         }
+    }
+}
+
+/* The 4 x 4 micro-kernel on packed strips a and b; stores the mr x nc
+ * top-left part of the block (the rest is padding). */
+static void micro_packed(size_t K, const double *restrict a, const double *restrict b,
+                         double *restrict c, size_t ldc, size_t mr, size_t nc, int zero)
+{
+    double x00, x01, x02, x03, x10, x11, x12, x13;
+    double x20, x21, x22, x23, x30, x31, x32, x33;
+    double t[16];
+    size_t k, i, u;
+    if (zero) {
+        x00 = x01 = x02 = x03 = x10 = x11 = x12 = x13 = 0.0;
+        x20 = x21 = x22 = x23 = x30 = x31 = x32 = x33 = 0.0;
+    } else if (mr == 4 && nc == 4) {
+        const double *c0 = c, *c1 = c + ldc, *c2 = c + 2 * ldc, *c3 = c + 3 * ldc;
+        x00 = c0[0]; x01 = c0[1]; x02 = c0[2]; x03 = c0[3];
+        x10 = c1[0]; x11 = c1[1]; x12 = c1[2]; x13 = c1[3];
+        x20 = c2[0]; x21 = c2[1]; x22 = c2[2]; x23 = c2[3];
+        x30 = c3[0]; x31 = c3[1]; x32 = c3[2]; x33 = c3[3];
+    } else {
+        for (u = 0; u < 4; u++)
+            for (i = 0; i < 4; i++)
+                t[u * 4 + i] = (i < mr && u < nc) ? c[i + u * ldc] : 0.0;
+        x00 = t[0]; x01 = t[1]; x02 = t[2]; x03 = t[3];
+        x10 = t[4]; x11 = t[5]; x12 = t[6]; x13 = t[7];
+        x20 = t[8]; x21 = t[9]; x22 = t[10]; x23 = t[11];
+        x30 = t[12]; x31 = t[13]; x32 = t[14]; x33 = t[15];
+    }
+    for (k = 0; k < K; k++, a += 4, b += 4) {
+        double a0 = a[0], a1 = a[1], a2 = a[2], a3 = a[3];
+        double b0 = b[0], b1 = b[1], b2 = b[2], b3 = b[3];
+        x00 -= a0 * b0; x01 -= a1 * b0; x02 -= a2 * b0; x03 -= a3 * b0;
+        x10 -= a0 * b1; x11 -= a1 * b1; x12 -= a2 * b1; x13 -= a3 * b1;
+        x20 -= a0 * b2; x21 -= a1 * b2; x22 -= a2 * b2; x23 -= a3 * b2;
+        x30 -= a0 * b3; x31 -= a1 * b3; x32 -= a2 * b3; x33 -= a3 * b3;
+    }
+    if (mr == 4 && nc == 4) {
+        double *c0 = c, *c1 = c + ldc, *c2 = c + 2 * ldc, *c3 = c + 3 * ldc;
+        c0[0] = x00; c0[1] = x01; c0[2] = x02; c0[3] = x03;
+        c1[0] = x10; c1[1] = x11; c1[2] = x12; c1[3] = x13;
+        c2[0] = x20; c2[1] = x21; c2[2] = x22; c2[3] = x23;
+        c3[0] = x30; c3[1] = x31; c3[2] = x32; c3[3] = x33;
+    } else {
+        t[0] = x00; t[1] = x01; t[2] = x02; t[3] = x03;
+        t[4] = x10; t[5] = x11; t[6] = x12; t[7] = x13;
+        t[8] = x20; t[9] = x21; t[10] = x22; t[11] = x23;
+        t[12] = x30; t[13] = x31; t[14] = x32; t[15] = x33;
+        for (u = 0; u < nc; u++)
+            for (i = 0; i < mr; i++)
+                c[i + u * ldc] = t[u * 4 + i];
+    }
+}
+
+/* gemm_lower with A packed (P, m rows) and B = its first n rows: the common
+ * case C = -L_d L_d^T of a descendant, and the panel update. */
+static void gemm_lower_packed(size_t m, size_t n, size_t K, const double *P, double *C,
+                              size_t ldc, int zero)
+{
+    size_t i, j;
+    for (i = 0; i < m; i += 4) {
+        size_t mr = m - i < 4 ? m - i : 4, jend = i + 4 < n ? i + 4 : n;
+        const double *a = P + i * K;
+        for (j = 0; j < jend; j += 4)
+            micro_packed(K, a, P + j * K, C + i + j * ldc, ldc, mr, jend - j < 4 ? jend - j : 4,
+                         zero);
     }
 }
 
@@ -1262,32 +1426,43 @@ static void scale(double *y, double a, size_t len)
 }
 
 /* Dense Cholesky of an m x w panel (column-major, leading dimension m) whose
- * top w x w block is the diagonal block: blocked left-looking, four columns
- * at a time. Returns -1, or the local column whose pivot is not positive
- * (then *pivot is its value). */
-static int32_t panel_factor(double *L, size_t m, int32_t w, double *pivot)
+ * top w x w block is the diagonal block: left-looking by blocks of PANEL_NB
+ * columns, each factored by blocks of four. Every entry receives its
+ * updates in ascending column order. pack holds (m + 3) / 4 * 4 * w doubles.
+ * Returns -1, or the local column whose pivot is not positive (then *pivot
+ * is its value). */
+#define PANEL_NB 32
+#define PACK_MIN 8 /* descendant updates touching fewer columns are not packed */
+static int32_t panel_factor(double *L, size_t m, int32_t w, double *pack, double *pivot)
 {
-    int32_t cb;
-    for (cb = 0; cb < w; cb += 4) {
-        int32_t bw = w - cb < 4 ? w - cb : 4, u, u2;
-        size_t c0 = (size_t)cb;
-        if (cb > 0)
-            kernel_sub(m - c0, bw, c0, L + c0, m, L + c0, m, L + c0 + c0 * m, m, 0);
-        for (u = 0; u < bw; u++) {
-            size_t c = c0 + (size_t)u;
-            double *col = L + c * m, d;
-            for (u2 = 0; u2 < u; u2++) {
-                const double *col2 = L + (c0 + (size_t)u2) * m;
-                axpy_sub(col + c, col2 + c, col2[c], m - c);
+    size_t cb, W = (size_t)w;
+    for (cb = 0; cb < W; cb += PANEL_NB) {
+        size_t bw = W - cb < PANEL_NB ? W - cb : PANEL_NB, sb;
+        if (cb > 0) {
+            pack_strips(m - cb, cb, L + cb, m, pack);
+            gemm_lower_packed(m - cb, bw, cb, pack, L + cb + cb * m, m, 0);
+        }
+        for (sb = cb; sb < cb + bw; sb += 4) {
+            size_t sw = cb + bw - sb < 4 ? cb + bw - sb : 4, u, u2;
+            if (sb > cb)
+                gemm_lower(m - sb, sw, sb - cb, L + sb + cb * m, m, L + sb + cb * m, m,
+                           L + sb + sb * m, m, 0);
+            for (u = 0; u < sw; u++) {
+                size_t c = sb + u;
+                double *col = L + c * m, d;
+                for (u2 = 0; u2 < u; u2++) {
+                    const double *col2 = L + (sb + u2) * m;
+                    axpy_sub(col + c, col2 + c, col2[c], m - c);
+                }
+                d = col[c];
+                if (!(d > 0.0) || d > DBL_MAX) {
+                    *pivot = d;
+                    return (int32_t)c;
+                }
+                d = sqrt(d);
+                col[c] = d;
+                scale(col + c + 1, 1.0 / d, m - c - 1);
             }
-            d = col[c];
-            if (!(d > 0.0) || d > DBL_MAX) {
-                *pivot = d;
-                return (int32_t)c;
-            }
-            d = sqrt(d);
-            col[c] = d;
-            scale(col + c + 1, 1.0 / d, m - c - 1);
         }
     }
     return -1;
@@ -1302,7 +1477,7 @@ dmc_status dmc_cholesky_numeric(dmc_cholesky *ch, const double *values, dmc_erro
     const dmc_alloc *al;
     int32_t *map = NULL, *head = NULL, *next = NULL, *rel = NULL;
     size_t *pos = NULL;
-    double *cw = NULL;
+    double *cw = NULL, *pack = NULL;
     dmc_status status;
     int32_t s, ns;
     uint32_t p;
@@ -1313,7 +1488,7 @@ dmc_status dmc_cholesky_numeric(dmc_cholesky *ch, const double *values, dmc_erro
     if (!values && ch->nnz_a > 0)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "cholesky: values is NULL");
     for (p = 0; p < ch->nnz_a; p++)
-        if (!(values[p] - values[p] == 0.0))
+        if (!isfinite(values[p]))
             return dmc_fail(err, DMC_ERROR_BAD_DATA, "cholesky: value %u is not finite (%g)", p,
                             values[p]);
     al = &ch->alloc;
@@ -1326,6 +1501,7 @@ dmc_status dmc_cholesky_numeric(dmc_cholesky *ch, const double *values, dmc_erro
     ALLOC(pos, (size_t)ns + 1);
     ALLOC(rel, ch->maxrows + 1);
     ALLOC(cw, ch->maxcsize + 1);
+    ALLOC(pack, ch->maxpack + 1);
     for (s = 0; s < ns; s++)
         head[s] = -1;
 
@@ -1360,10 +1536,11 @@ dmc_status dmc_cholesky_numeric(dmc_cholesky *ch, const double *values, dmc_erro
             n2 = md - p1;
             for (ii = 0; ii < n2; ii++)
                 rel[ii] = map[rd[p1 + ii]];
-            for (jj = 0; jj < n1; jj += 4) {
-                int bw = n1 - jj < 4 ? (int)(n1 - jj) : 4;
-                kernel_sub(n2 - jj, bw, wd, Ld + p1 + jj, md, Ld + p1 + jj, md,
-                           cw + jj + jj * n2, n2, 1);
+            if (n1 >= PACK_MIN) {
+                pack_strips(n2, wd, Ld + p1, md, pack);
+                gemm_lower_packed(n2, n1, wd, pack, cw, n2, 1);
+            } else {
+                gemm_lower(n2, n1, wd, Ld + p1, md, Ld + p1, md, cw, n2, 1);
             }
             for (jj = 0; jj < n1; jj++) {
                 double *t = Ls + (size_t)(rd[p1 + jj] - f) * ms;
@@ -1378,7 +1555,7 @@ dmc_status dmc_cholesky_numeric(dmc_cholesky *ch, const double *values, dmc_erro
                 head[t] = d;
             }
         }
-        bad = panel_factor(Ls, ms, l - f, &pivot);
+        bad = panel_factor(Ls, ms, l - f, pack, &pivot);
         if (bad >= 0) {
             status = dmc_fail(err, DMC_ERROR_BAD_DATA,
                               "cholesky: the matrix is not positive definite: pivot %g at column "
@@ -1405,6 +1582,7 @@ done:
     dmc_free(al, pos);
     dmc_free(al, rel);
     dmc_free(al, cw);
+    dmc_free(al, pack);
     return status;
 }
 
@@ -1561,8 +1739,24 @@ static void solve_forward(const dmc_cholesky *ch, double *X, size_t R)
         const double *L = ch->lx + ch->valptr[s];
         double *Y = X + f * R;
         size_t c, k;
-        /* the diagonal block, row by row: y_c = (b_c - sum_{k<c} L_ck y_k) / L_cc */
-        for (c = 0; c < w; c++) {
+        /* the diagonal block, four rows at a time:
+         * y_c = (b_c - sum_{k<c} L_ck y_k) / L_cc, k ascending */
+        for (c = 0; c + 4 <= w; c += 4) {
+            double *y0 = Y + c * R, *y1 = y0 + R, *y2 = y1 + R, *y3 = y2 + R;
+            const double *l = L + c + c * m;
+            rows_sub4(R, c, L + c, m, Y, y0, y1, y2, y3);
+            scale(y0, 1.0 / l[0], R);
+            axpy_sub(y1, y0, l[1], R);
+            scale(y1, 1.0 / l[1 + m], R);
+            axpy_sub(y2, y0, l[2], R);
+            axpy_sub(y2, y1, l[2 + m], R);
+            scale(y2, 1.0 / l[2 + 2 * m], R);
+            axpy_sub(y3, y0, l[3], R);
+            axpy_sub(y3, y1, l[3 + m], R);
+            axpy_sub(y3, y2, l[3 + 2 * m], R);
+            scale(y3, 1.0 / l[3 + 3 * m], R);
+        }
+        for (; c < w; c++) {
             double *yc = Y + c * R;
             row_sub1(R, c, L + c, m, Y, yc);
             scale(yc, 1.0 / L[c + c * m], R);

@@ -26,3 +26,4 @@ for seq in chickenCrossing pdance; do
     done
     printf 'dmcmetric %-16s %5d ms   (%s)\n' "$seq" "$best" "$(head -n 1 "$TMP/out" | tr -s ' ')"
 done
+"$OUT/bench/bench_cholesky" "$SHARED"
