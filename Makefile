@@ -59,7 +59,7 @@ CLI_BIN := $(CLIS:%=$(OUT)/bin/%)
 
 UNIT_TESTS := $(patsubst tests/unit/%.c,$(OUT)/tests/%,$(wildcard tests/unit/test_*.c))
 BENCH_BIN  := $(OUT)/bench/bench_metric
-BENCH_BIN  += $(OUT)/bench/bench_cholesky
+BENCH_BIN  += $(OUT)/bench/bench_cholesky $(OUT)/bench/bench_connectivity
 
 # Debian packages the project builds and tests with (README: "Dependencies").
 DEB_PACKAGES := build-essential pkg-config libcmocka-dev libsuitesparse-dev liblapack-dev \

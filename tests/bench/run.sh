@@ -27,3 +27,9 @@ for seq in chickenCrossing pdance; do
     printf 'dmcmetric %-16s %5d ms   (%s)\n' "$seq" "$best" "$(head -n 1 "$TMP/out" | tr -s ' ')"
 done
 "$OUT/bench/bench_cholesky" "$SHARED"
+
+echo "== connectivity coder (best of 5) =="
+"$OUT/bench/bench_connectivity" "$SHARED"
+
+echo "== codec: every sequence at three settings (best of 3) =="
+OUT=$OUT sh tests/bench/bench_codec.sh
