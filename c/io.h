@@ -43,11 +43,14 @@ dmc_status dmc_decode_positions(float *dst, const uint8_t *src, size_t count,
                                 uint32_t (*load)(const uint8_t *), uint32_t vertex_count,
                                 const char *name, dmc_error *err);
 
-/* Format-specific parts (io_pc2.c, io_mdd.c, io_obj.c). */
-dmc_status dmc_write_pc2(const char *path, const dmc_animation *anim, dmc_error *err);
-dmc_status dmc_write_mdd(const char *path, const dmc_animation *anim, dmc_error *err);
-dmc_status dmc_write_obj(const char *path, const dmc_animation *anim, uint32_t frame, dmc_error *err);
-dmc_status dmc_write_obj_sequence(const char *pattern, const dmc_animation *anim, dmc_error *err);
+/* Format-specific parts (io_pc2.c, io_mdd.c, io_obj.c), used by the
+ * streaming writer (io_writer.c). */
+void dmc_pc2_write_header(dmc_out *out, uint32_t vertex_count, uint32_t frame_count, dmc_timing timing);
+void dmc_mdd_write_header(dmc_out *out, uint32_t vertex_count, uint32_t frame_count, dmc_timing timing);
+void dmc_obj_write_frame(dmc_out *out, uint32_t vertex_count, const float *positions,
+                         const uint32_t *triangles, uint32_t triangle_count);
+/* The path of frame `frame` of a (validated) printf pattern; malloc'd. */
+char *dmc_format_frame_path(const char *pattern, long frame);
 dmc_status dmc_read_obj_sequence(const char *path, const dmc_alloc *alloc, dmc_animation **out,
                                  dmc_error *err);
 

@@ -230,25 +230,6 @@ dmc_status dmc_read_animation(const char *path, dmc_file_format format,
                     path);
 }
 
-dmc_status dmc_write_animation(const char *path, dmc_file_format format,
-                               const dmc_animation *anim, dmc_error *err)
-{
-    if (!path || !anim)
-        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_write_animation: NULL argument");
-    if (format == DMC_FORMAT_UNKNOWN)
-        format = strchr(path, '%') ? DMC_FORMAT_OBJ_SEQUENCE : dmc_guess_format(path);
-    switch (format) {
-    case DMC_FORMAT_PC2: return dmc_write_pc2(path, anim, err);
-    case DMC_FORMAT_MDD: return dmc_write_mdd(path, anim, err);
-    case DMC_FORMAT_OBJ: return dmc_write_obj(path, anim, 0, err);
-    case DMC_FORMAT_OBJ_SEQUENCE: return dmc_write_obj_sequence(path, anim, err);
-    case DMC_FORMAT_UNKNOWN:
-        break;
-    }
-    return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT,
-                    "%s: cannot tell the output format (use .pc2, .mdd, .obj or a %%04d pattern)", path);
-}
-
 dmc_status dmc_decode_positions(float *dst, const uint8_t *src, size_t count,
                                 uint32_t (*load)(const uint8_t *), uint32_t vertex_count,
                                 const char *name, dmc_error *err)

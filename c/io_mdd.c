@@ -77,30 +77,17 @@ dmc_status dmc_read_mdd_memory(const uint8_t *data, size_t size, const char *nam
     return DMC_OK;
 }
 
-dmc_status dmc_write_mdd(const char *path, const dmc_animation *anim, dmc_error *err)
+void dmc_mdd_write_header(dmc_out *out, uint32_t vertex_count, uint32_t frame_count, dmc_timing timing)
 {
     uint8_t word[4];
-    dmc_out out;
-    dmc_status st;
     uint32_t f;
-
-    st = dmc_out_open(&out, path, err);
-    if (st != DMC_OK)
-        return st;
-    dmc_store_be32(word, anim->frame_count);
-    dmc_out_write(&out, word, 4);
-    dmc_store_be32(word, anim->vertex_count);
-    dmc_out_write(&out, word, 4);
-    for (f = 0; f < anim->frame_count; f++) {
-        double t = (anim->timing.start_frame + f * anim->timing.sampling) / anim->timing.fps;
+    dmc_store_be32(word, frame_count);
+    dmc_out_write(out, word, 4);
+    dmc_store_be32(word, vertex_count);
+    dmc_out_write(out, word, 4);
+    for (f = 0; f < frame_count; f++) {
+        double t = (timing.start_frame + f * timing.sampling) / timing.fps;
         dmc_store_be32(word, dmc_float_to_bits((float)t));
-        dmc_out_write(&out, word, 4);
+        dmc_out_write(out, word, 4);
     }
-    dmc_out_write_floats(&out, anim->positions, (size_t)anim->vertex_count * anim->frame_count * 3,
-                         dmc_store_be32);
-    st = dmc_out_close(&out, err);
-    if (st == DMC_OK)
-        st = dmc_out_publish(&out, err);
-    dmc_out_discard(&out);
-    return st;
 }

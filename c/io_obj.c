@@ -236,36 +236,22 @@ done:
 
 /* ---- writing ------------------------------------------------------------ */
 
-static void write_obj_body(dmc_out *out, const dmc_animation *anim, uint32_t frame)
+void dmc_obj_write_frame(dmc_out *out, uint32_t vertex_count, const float *pos, const uint32_t *tris,
+                         uint32_t triangle_count)
 {
     char line[160];
-    const float *pos = anim->positions + (size_t)frame * anim->vertex_count * 3;
     uint32_t v, t;
-    for (v = 0; v < anim->vertex_count; v++) {
+    for (v = 0; v < vertex_count; v++) {
         /* %.9g round-trips every float exactly. */
         int n = snprintf(line, sizeof line, "v %.9g %.9g %.9g\n", pos[3 * v], pos[3 * v + 1],
                          pos[3 * v + 2]);
         dmc_out_write(out, line, (size_t)n);
     }
-    for (t = 0; t < anim->triangle_count; t++) {
-        const uint32_t *tri = anim->triangles + 3 * t;
+    for (t = 0; t < triangle_count; t++) {
+        const uint32_t *tri = tris + 3 * (size_t)t;
         int n = snprintf(line, sizeof line, "f %u %u %u\n", tri[0] + 1, tri[1] + 1, tri[2] + 1);
         dmc_out_write(out, line, (size_t)n);
     }
-}
-
-dmc_status dmc_write_obj(const char *path, const dmc_animation *anim, uint32_t frame, dmc_error *err)
-{
-    dmc_out out;
-    dmc_status st = dmc_out_open(&out, path, err);
-    if (st != DMC_OK)
-        return st;
-    write_obj_body(&out, anim, frame);
-    st = dmc_out_close(&out, err);
-    if (st == DMC_OK)
-        st = dmc_out_publish(&out, err);
-    dmc_out_discard(&out);
-    return st;
 }
 
 static char *format_frame_path(const char *pattern, long frame)
@@ -279,7 +265,6 @@ static char *format_frame_path(const char *pattern, long frame)
         snprintf(s, (size_t)n + 1, pattern, frame);
     return s;
 }
-
 /* The pattern's conversion takes an int; this copy makes it take a long. */
 static char *widen_pattern(const char *pattern)
 {
@@ -305,46 +290,14 @@ static char *widen_pattern(const char *pattern)
     return w;
 }
 
-dmc_status dmc_write_obj_sequence(const char *pattern, const dmc_animation *anim, dmc_error *err)
+char *dmc_format_frame_path(const char *pattern, long frame)
 {
-    dmc_out *outs;
-    char *wide;
-    uint32_t f, opened = 0;
-    dmc_status st = DMC_OK;
-
-    if (!dmc_pattern_is_valid(pattern))
-        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT,
-                        "%s: an OBJ sequence pattern needs exactly one %%d conversion", pattern);
-    wide = widen_pattern(pattern);
-    outs = calloc(anim->frame_count, sizeof *outs);
-    if (!wide || !outs) {
-        free(wide);
-        free(outs);
-        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory");
-    }
-    /* Every frame is finished under a temporary name before any is renamed,
-     * so a failure midway leaves no partial sequence behind. */
-    for (f = 0; f < anim->frame_count && st == DMC_OK; f++) {
-        char *path = format_frame_path(wide, (long)f);
-        if (!path) {
-            st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory");
-            break;
-        }
-        st = dmc_out_open(&outs[f], path, err);
-        free(path);
-        if (st != DMC_OK)
-            break;
-        opened++;
-        write_obj_body(&outs[f], anim, f);
-        st = dmc_out_close(&outs[f], err);
-    }
-    for (f = 0; f < opened && st == DMC_OK; f++)
-        st = dmc_out_publish(&outs[f], err);
-    for (f = 0; f < opened; f++)
-        dmc_out_discard(&outs[f]);
-    free(outs);
+    char *wide = widen_pattern(pattern), *path;
+    if (!wide)
+        return NULL;
+    path = format_frame_path(wide, frame);
     free(wide);
-    return st;
+    return path;
 }
 
 /* ---- sequences ------------------------------------------------------------ */

@@ -79,28 +79,14 @@ dmc_status dmc_read_pc2_memory(const uint8_t *data, size_t size, const char *nam
     return DMC_OK;
 }
 
-dmc_status dmc_write_pc2(const char *path, const dmc_animation *anim, dmc_error *err)
+void dmc_pc2_write_header(dmc_out *out, uint32_t vertex_count, uint32_t frame_count, dmc_timing timing)
 {
     uint8_t header[PC2_HEADER_SIZE];
-    dmc_out out;
-    dmc_status st;
-
     memcpy(header, pc2_magic, sizeof pc2_magic);
     dmc_store_le32(header + 12, 1);
-    dmc_store_le32(header + 16, anim->vertex_count);
-    dmc_store_le32(header + 20, dmc_float_to_bits((float)anim->timing.start_frame));
-    dmc_store_le32(header + 24, dmc_float_to_bits((float)anim->timing.sampling));
-    dmc_store_le32(header + 28, anim->frame_count);
-
-    st = dmc_out_open(&out, path, err);
-    if (st != DMC_OK)
-        return st;
-    dmc_out_write(&out, header, sizeof header);
-    dmc_out_write_floats(&out, anim->positions, (size_t)anim->vertex_count * anim->frame_count * 3,
-                         dmc_store_le32);
-    st = dmc_out_close(&out, err);
-    if (st == DMC_OK)
-        st = dmc_out_publish(&out, err);
-    dmc_out_discard(&out);
-    return st;
+    dmc_store_le32(header + 16, vertex_count);
+    dmc_store_le32(header + 20, dmc_float_to_bits((float)timing.start_frame));
+    dmc_store_le32(header + 24, dmc_float_to_bits((float)timing.sampling));
+    dmc_store_le32(header + 28, frame_count);
+    dmc_out_write(out, header, sizeof header);
 }

@@ -227,6 +227,27 @@ dmc_status dmc_animation_take_connectivity(dmc_animation *animation,
 dmc_status dmc_write_animation(const char *path, dmc_file_format format,
                                const dmc_animation *animation, dmc_error *err);
 
+/* A writer that takes one frame at a time, so that long animations are
+ * written (by dmcdec, for example) without holding every frame in memory.
+ * Formats as dmc_write_animation; the file (every file, for an OBJ
+ * sequence) appears under its name only when dmc_writer_close succeeds
+ * after all frame_count frames; otherwise nothing is left behind.
+ * triangles (copied) are needed for OBJ output only and may be NULL.
+ * Errors: DMC_ERROR_INVALID_ARGUMENT (unknown format, bad pattern, zero
+ * counts, bad timing), DMC_ERROR_IO, DMC_ERROR_OUT_OF_MEMORY. */
+typedef struct dmc_writer dmc_writer;
+dmc_status dmc_writer_open(const char *path, dmc_file_format format, uint32_t vertex_count,
+                           uint32_t frame_count, dmc_timing timing, const uint32_t *triangles,
+                           uint32_t triangle_count, dmc_writer **out, dmc_error *err);
+/* Appends the next frame: vertex_count * 3 floats. Errors: DMC_ERROR_IO,
+ * DMC_ERROR_INVALID_ARGUMENT (more frames than announced). */
+dmc_status dmc_writer_frame(dmc_writer *writer, const float *positions, dmc_error *err);
+/* Finishes and publishes the file(s); DMC_ERROR_INVALID_ARGUMENT if frames
+ * are missing (then nothing is published). Frees the writer either way. */
+dmc_status dmc_writer_close(dmc_writer *writer, dmc_error *err);
+/* Drops everything written so far. Accepts NULL. */
+void dmc_writer_abort(dmc_writer *writer);
+
 /* ------------------------------------------------------------------------ */
 /* Metrics: STED, KG, vertex errors                                         */
 /* ------------------------------------------------------------------------ */
