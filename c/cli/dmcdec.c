@@ -14,7 +14,8 @@ static void usage(FILE *to)
           "Decodes a .dmc file (IN may be - for standard input). OUT is a .pc2, an .mdd,\n"
           "an .obj (the first decoded frame) or a pattern such as out_%04d.obj (one OBJ\n"
           "per frame, numbered from 0). Vertices come out in the input's order when the\n"
-          "file was encoded with --keep-order, else in the decoder's order.\n"
+          "file was encoded with --keep-order, else in the decoder's order. Frames are\n"
+          "written as their segment arrives, so memory does not grow with the length.\n"
           "\n"
           "  --frames A:B   only frames A to B-1 (either end may be left out: 10:, :50)\n"
           "  -q, --quiet    print nothing but errors\n"
@@ -48,46 +49,114 @@ static int parse_range(const char *s, uint32_t *a, uint32_t *b)
     return *a < *b;
 }
 
-static uint8_t *read_all(const char *path, size_t *size)
+/* Decodes IN into OUT as the bytes arrive: memory holds one segment and
+ * one frame, whatever the length of the animation. Returns the exit code. */
+static int decode_stream(const char *in, const char *out, uint32_t first, uint32_t last, int quiet)
 {
-    FILE *f = strcmp(path, "-") ? fopen(path, "rb") : stdin;
-    size_t cap = 1 << 16, n;
-    uint8_t *data;
-    *size = 0;
+    FILE *f = strcmp(in, "-") ? fopen(in, "rb") : stdin;
+    dmc_decoder *d = NULL;
+    dmc_writer *w = NULL;
+    dmc_error err = {0};
+    dmc_stream_info info;
+    uint8_t chunk[1 << 16];
+    float *frame = NULL;
+    uint32_t *tris = NULL;
+    int rc = EXIT_BAD_DATA, done = 0;
+
     if (!f) {
-        perror(path);
-        return NULL;
+        perror(in);
+        return EXIT_BAD_DATA;
     }
-    data = malloc(cap);
-    while (data && (n = fread(data + *size, 1, cap - *size, f)) > 0) {
-        *size += n;
-        if (*size == cap) {
-            uint8_t *grown = realloc(data, cap * 2);
-            if (!grown) {
-                free(data);
-                data = NULL;
-                break;
+    if (dmc_decoder_create(NULL, &d, &err) != DMC_OK)
+        goto fail;
+    while (!done) {
+        dmc_event ev;
+        if (dmc_decoder_next(d, &ev, &err) != DMC_OK)
+            goto fail;
+        if (ev.type == DMC_EVENT_NEED_DATA) {
+            size_t n = fread(chunk, 1, sizeof chunk, f);
+            if (n == 0) {
+                if (ferror(f)) {
+                    fprintf(stderr, "dmcdec: %s: read error\n", in);
+                    goto out;
+                }
+                dmc_decoder_finish(d);
+            } else if (dmc_decoder_push(d, chunk, n, &err) != DMC_OK) {
+                goto fail;
             }
-            data = grown;
-            cap *= 2;
+        } else if (ev.type == DMC_EVENT_HEADER) {
+            const uint32_t *orig;
+            dmc_timing t;
+            size_t i, n;
+            dmc_decoder_info(d, &info);
+            if (last > info.frame_count)
+                last = info.frame_count;
+            if (first >= last) {
+                fprintf(stderr, "dmcdec: --frames selects nothing of %u frames\n", info.frame_count);
+                rc = EXIT_USAGE;
+                goto out;
+            }
+            /* triangles in the order the positions are written */
+            n = (size_t)info.triangle_count * 3;
+            orig = dmc_decoder_original_index(d);
+            tris = malloc((n + 1) * sizeof *tris);
+            frame = malloc((size_t)info.vertex_count * 3 * sizeof *frame);
+            if (!tris || !frame) {
+                fprintf(stderr, "dmcdec: out of memory\n");
+                goto out;
+            }
+            for (i = 0; i < n; i++)
+                tris[i] = orig ? orig[dmc_decoder_triangles(d)[i]] : dmc_decoder_triangles(d)[i];
+            t.fps = info.fps;
+            t.sampling = info.sampling;
+            t.start_frame = info.start_frame + first * info.sampling;
+            if (dmc_writer_open(out, DMC_FORMAT_UNKNOWN, info.vertex_count, last - first, t, tris,
+                                info.triangle_count, &w, &err) != DMC_OK)
+                goto fail;
+        } else if (ev.type == DMC_EVENT_SEGMENT) {
+            dmc_segment_view view;
+            uint32_t k;
+            dmc_decoder_segment(d, ev.segment, &view);
+            for (k = view.first_frame; k < view.first_frame + view.frame_count; k++) {
+                if (k < first || k >= last)
+                    continue;
+                if (dmc_decoder_frame_positions(d, k, 1, frame, &err) != DMC_OK ||
+                    dmc_writer_frame(w, frame, &err) != DMC_OK)
+                    goto fail;
+            }
+            dmc_decoder_release_segment(d, ev.segment);
+        } else {
+            done = 1;
         }
     }
+    {
+        dmc_writer *closing = w;
+        w = NULL;
+        if (dmc_writer_close(closing, &err) != DMC_OK)
+            goto fail;
+    }
+    if (!quiet)
+        printf("%s: %u vertices x %u frames, %u triangles\n", out, info.vertex_count, last - first,
+               info.triangle_count);
+    rc = EXIT_OK;
+    goto out;
+fail:
+    fprintf(stderr, "dmcdec: %s: %s\n", in, err.message);
+out:
+    dmc_writer_abort(w);
+    dmc_decoder_destroy(d);
+    free(frame);
+    free(tris);
     if (f != stdin)
         fclose(f);
-    if (!data)
-        fprintf(stderr, "dmcdec: %s: out of memory\n", path);
-    return data;
+    return rc;
 }
 
 int main(int argc, char **argv)
 {
     const char *in = NULL, *out = NULL;
     uint32_t first = 0, last = UINT32_MAX;
-    int quiet = 0, i, rc = EXIT_BAD_DATA;
-    uint8_t *data = NULL;
-    size_t size = 0;
-    dmc_animation *anim = NULL, *part = NULL;
-    dmc_error err = {0};
+    int quiet = 0, i;
 
     for (i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -116,48 +185,5 @@ int main(int argc, char **argv)
         return bad_usage("no output: give -o OUT.pc2, OUT.mdd or OUT_%04d.obj", NULL);
     if (dmc_guess_format(out) == DMC_FORMAT_UNKNOWN)
         return bad_usage("cannot tell the output format from the name (.pc2, .mdd, .obj, %04d)", out);
-    data = read_all(in, &size);
-    if (!data)
-        goto done;
-    if (dmc_decode(data, size, NULL, &anim, &err) != DMC_OK) {
-        fprintf(stderr, "dmcdec: %s: %s\n", in, err.message);
-        goto done;
-    }
-    {
-        uint32_t F = dmc_animation_frame_count(anim), V = dmc_animation_vertex_count(anim);
-        if (last > F)
-            last = F;
-        if (first >= last) {
-            fprintf(stderr, "dmcdec: --frames %u:%u selects nothing of %u frames\n", first, last, F);
-            rc = EXIT_USAGE;
-            goto done;
-        }
-        if (first > 0 || last < F) {
-            dmc_timing t = dmc_animation_timing(anim);
-            if (dmc_animation_create(V, last - first, NULL, &part, &err) != DMC_OK ||
-                dmc_animation_set_triangles(part, dmc_animation_triangles(anim),
-                                            dmc_animation_triangle_count(anim), &err) != DMC_OK) {
-                fprintf(stderr, "dmcdec: %s\n", err.message);
-                goto done;
-            }
-            memcpy(dmc_animation_positions(part), dmc_animation_positions_const(anim) + (size_t)first * V * 3,
-                   (size_t)(last - first) * V * 3 * sizeof(float));
-            t.start_frame += first * t.sampling;
-            dmc_animation_set_timing(part, t, NULL);
-        }
-    }
-    if (dmc_write_animation(out, DMC_FORMAT_UNKNOWN, part ? part : anim, &err) != DMC_OK) {
-        fprintf(stderr, "dmcdec: %s\n", err.message);
-        goto done;
-    }
-    if (!quiet)
-        printf("%s: %u vertices x %u frames, %u triangles\n", out,
-               dmc_animation_vertex_count(part ? part : anim), dmc_animation_frame_count(part ? part : anim),
-               dmc_animation_triangle_count(anim));
-    rc = EXIT_OK;
-done:
-    free(data);
-    dmc_animation_destroy(anim);
-    dmc_animation_destroy(part);
-    return rc;
+    return decode_stream(in, out, first, last, quiet);
 }

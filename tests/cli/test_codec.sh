@@ -5,7 +5,7 @@ E=$BIN/dmcenc
 D=$BIN/dmcdec
 M=$BIN/dmcmetric
 C=$SHARED/seq/chickenCrossing
-plan 24
+plan 25
 
 # a small OBJ sequence: a 6 x 5 grid bending over 12 frames
 mkdir -p "$TMP/seq"
@@ -34,6 +34,8 @@ expect "dmcenc an OBJ sequence" 0 "bpfv" $E "$TMP/seq" -o "$TMP/s.dmc" -b 8 -k 8
 expect "-v reports STED and KG" 0 "STED [0-9.]+, KG" $E "$TMP/seq" -o "$TMP/s.dmc" -b 8 -k 8 --keep-order -v
 expect "dmcdec to PC2" 0 "30 vertices x 12 frames" $D "$TMP/s.dmc" -o "$TMP/s.pc2"
 expect "the round trip measures small" 0 "^STED +0\.00" $M "$TMP/seq" "$TMP/s.pc2"
+cat "$TMP/s.dmc" | $D - -o "$TMP/s2.pc2" -q
+if cmp -s "$TMP/s.pc2" "$TMP/s2.pc2"; then ok "dmcdec from standard input gives the same file"; else not_ok "dmcdec from standard input gives the same file"; fi
 expect "dmcdec --frames to an OBJ pattern" 0 "x 4 frames" $D "$TMP/s.dmc" -o "$TMP/out_%02d.obj" --frames 3:7
 if [ -f "$TMP/out_00.obj" ] && [ -f "$TMP/out_03.obj" ] && [ ! -f "$TMP/out_04.obj" ]; then ok "four OBJ frames written"; else not_ok "four OBJ frames written" "$(ls "$TMP")"; fi
 expect "dmcdec bad --frames" 2 "--frames needs A:B" $D "$TMP/s.dmc" -o "$TMP/y.pc2" --frames 5:5
