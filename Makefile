@@ -58,13 +58,15 @@ LIB_OBJ := $(LIB_SRC:%.c=$(OUT)/obj/%.o)
 CLI_BIN := $(CLIS:%=$(OUT)/bin/%)
 
 UNIT_TESTS := $(patsubst tests/unit/%.c,$(OUT)/tests/%,$(wildcard tests/unit/test_*.c))
+FUZZ_TARGETS := $(patsubst tests/fuzz/%.c,%,$(wildcard tests/fuzz/fuzz_*.c))
+FUZZ_REPLAY  := $(FUZZ_TARGETS:%=$(OUT)/fuzz/replay_%)
 BENCH_BIN  := $(OUT)/bench/bench_metric
 BENCH_BIN  += $(OUT)/bench/bench_cholesky $(OUT)/bench/bench_connectivity
 
 # Debian packages the project builds and tests with (README: "Dependencies").
 DEB_PACKAGES := build-essential pkg-config libcmocka-dev libsuitesparse-dev liblapack-dev \
                 libopenblas-dev libtinygltf-dev nlohmann-json3-dev libstb-dev clang \
-                emscripten nodejs
+                libclang-rt-14-dev emscripten nodejs
 
 .SECONDARY:
 
@@ -130,7 +132,7 @@ test: deps
 	$(Q)$(MAKE) --no-print-directory unit-tests
 	$(Q)OUT=$(OUT) sh tests/run.sh
 
-unit-tests: all $(UNIT_TESTS) $(OUT)/tests/distort
+unit-tests: all $(UNIT_TESTS) $(OUT)/tests/distort $(FUZZ_REPLAY)
 
 ## bench: speed figures (metric on pdance, diameter on a 100k-vertex mesh); needs ../shared/data
 bench: all $(BENCH_BIN) $(OUT)/tests/distort
@@ -179,3 +181,42 @@ clean:
 help:
 	@echo "dmc - make targets (BUILD=release|debug, SANITIZE=1, V=1, PREFIX=, DESTDIR=):"
 	@sed -n 's/^## \([a-z-]*\): \(.*\)/  \1\t\2/p' $(MAKEFILE_LIST) | expand -t 12
+
+# ---- fuzzing --------------------------------------------------------------
+# tests/fuzz/fuzz_*.c: one libFuzzer target per file. `make test` replays
+# their corpora (tests/fuzz/corpus/TARGET) with the ordinary build;
+# `make fuzz FUZZ_SECONDS=N` runs each target under libFuzzer with ASan and
+# UBSan (clang), starting from a copy of its corpus in build/fuzz/.
+FUZZ_SECONDS ?= 60
+FUZZ_CFLAGS  := $(CSTD) $(FPFLAGS) -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
+                -DFUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION -Iinclude -Ic -Itests/fuzz
+
+$(OUT)/fuzz/replay_%: tests/fuzz/%.c tests/fuzz/replay.c tests/fuzz/fuzz.h $(OUT)/lib/libdmc.a
+	@mkdir -p $(dir $@)
+	@$(if $(Q),echo "  CC      $@")
+	$(Q)$(CC) $(ALL_CFLAGS) -Ic -Itests/fuzz $(ALL_LDFLAGS) -o $@ $< tests/fuzz/replay.c $(OUT)/lib/libdmc.a $(LIBS)
+
+$(OUT)/fuzz/make_corpus: tests/fuzz/make_corpus.c $(OUT)/lib/libdmc.a
+	@mkdir -p $(dir $@)
+	$(Q)$(CC) $(ALL_CFLAGS) -Ic $(ALL_LDFLAGS) -o $@ $< $(OUT)/lib/libdmc.a $(LIBS)
+
+build/fuzz/%: tests/fuzz/%.c tests/fuzz/fuzz.h $(LIB_SRC) include/dmc.h $(wildcard c/*.h)
+	@mkdir -p $(dir $@)
+	@$(if $(Q),echo "  CLANG   $@")
+	$(Q)clang $(FUZZ_CFLAGS) -o $@ $< $(LIB_SRC) $(LIBS)
+
+.PHONY: fuzz fuzz-corpus
+## fuzz: run every fuzz target for FUZZ_SECONDS (default 60) under libFuzzer, ASan and UBSan
+fuzz: deps $(FUZZ_TARGETS:%=build/fuzz/%)
+	$(Q)for t in $(FUZZ_TARGETS); do \
+	  mkdir -p build/fuzz/corpus-$$t && cp tests/fuzz/corpus/$$t/* build/fuzz/corpus-$$t/ && \
+	  echo "== $$t ($(FUZZ_SECONDS) s)" && \
+	  build/fuzz/$$t -max_total_time=$(FUZZ_SECONDS) -rss_limit_mb=2048 -artifact_prefix=build/fuzz/$$t- \
+	    build/fuzz/corpus-$$t > build/fuzz/$$t.log 2>&1; rc=$$?; \
+	  grep -E "DONE|SUMMARY|ERROR" build/fuzz/$$t.log | tail -n 3; \
+	  [ $$rc -eq 0 ] || { echo "fuzz: $$t failed, see build/fuzz/$$t.log"; exit 1; }; \
+	done
+
+## fuzz-corpus: regenerate the committed seed corpora in tests/fuzz/corpus
+fuzz-corpus: $(OUT)/fuzz/make_corpus
+	$(Q)$(OUT)/fuzz/make_corpus tests/fuzz/corpus

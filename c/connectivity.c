@@ -654,7 +654,7 @@ dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, 
     conn_decoder d;
     boundary b;
     gate *stack = dmc_alloc_array(alloc, (size_t)T + 1, sizeof *stack);
-    uint32_t count = 0;
+    uint32_t count = 0, used_max;
     size_t depth = 0;
     dmc_status st;
 
@@ -662,16 +662,19 @@ dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, 
     if (!stack)
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u triangles", T);
     memset(&d, 0, sizeof d);
-    st = boundary_init(&b, alloc, tris, V, T, err);
+    /* vertices are numbered as they appear, so triangles reach at most
+     * 3T of them: per-vertex tables need no more, whatever V claims */
+    used_max = (uint64_t)V < 3 * (uint64_t)T ? V : 3 * T;
+    st = boundary_init(&b, alloc, tris, used_max, T, err);
     if (st == DMC_OK)
-        st = active_init(&d.active, alloc, V, err);
+        st = active_init(&d.active, alloc, used_max, err);
     if (st != DMC_OK) {
         boundary_free(&b, alloc);
         active_free(&d.active, alloc);
         dmc_free(alloc, stack);
         return st;
     }
-    d.vertex_count = V;
+    d.vertex_count = used_max; /* a new vertex beyond 3T is an error anyway */
     d.next = 0;
     d.bad = 0;
     init_models(&d.m);

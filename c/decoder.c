@@ -46,7 +46,8 @@ struct dmc_decoder {
     uint32_t *triangles;
     uint32_t *original_index;
     uint32_t next_segment, next_frame;
-    segment *segments;
+    segment *segments;          /* the segments received so far (grows with them) */
+    uint32_t segment_capacity;
     int header_reported;
     /* the shared solver, built on first use */
     int have_solver;
@@ -99,7 +100,7 @@ void dmc_decoder_destroy(dmc_decoder *d)
         return;
     alloc = d->alloc;
     if (d->segments)
-        for (i = 0; i < d->header.segment_count; i++)
+        for (i = 0; i < d->next_segment; i++)
             free_segment(d, &d->segments[i]);
     dmc_free(&alloc, d->segments);
     dmc_free(&alloc, d->buffer);
@@ -165,9 +166,6 @@ static dmc_status decode_head(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
     dmc_status st = dmc_header_parse(p, n, h, err);
     if (st != DMC_OK)
         return st;
-    d->segments = dmc_alloc_zeroed(&d->alloc, h->segment_count, sizeof *d->segments);
-    if (!d->segments)
-        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u segments", h->segment_count);
     d->stage = STAGE_CONN;
     return DMC_OK;
 }
@@ -278,7 +276,7 @@ static int valid_step(double s)
 static dmc_status decode_segm(dmc_decoder *d, const uint8_t *p, size_t n, dmc_error *err)
 {
     const dmc_header *h = &d->header;
-    segment *s = &d->segments[d->next_segment];
+    segment *s;
     uint32_t V = h->vertex_count, N = h->anchor_count, F, B, reserved;
     double mean_step, basis_step, feature_step;
     size_t coded;
@@ -290,6 +288,20 @@ static dmc_status decode_segm(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
     if (n < DMC_SEGM_FIXED_SIZE)
         return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: %zu bytes, shorter than its fixed part",
                         d->next_segment, n);
+    /* the table grows with the segments that arrive, not with the count
+     * the header claims */
+    if (d->next_segment == d->segment_capacity) {
+        uint32_t cap = d->segment_capacity ? 2 * d->segment_capacity : 8;
+        segment *grown = dmc_alloc_zeroed(&d->alloc, cap, sizeof *grown);
+        if (!grown)
+            return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the segment table");
+        if (d->segments)
+            memcpy(grown, d->segments, d->next_segment * sizeof *grown);
+        dmc_free(&d->alloc, d->segments);
+        d->segments = grown;
+        d->segment_capacity = cap;
+    }
+    s = &d->segments[d->next_segment];
     dmc_reader_init(&r, p, n);
     s->first_frame = dmc_read_u32(&r);
     s->frame_count = F = dmc_read_u32(&r);
@@ -379,7 +391,7 @@ dmc_status dmc_decoder_next(dmc_decoder *d, dmc_event *ev, dmc_error *err)
     if (d->error)
         return report_stuck(d, err);
     for (;;) {
-        const uint8_t *p = d->buffer + d->start;
+        const uint8_t *p = d->buffer ? d->buffer + d->start : NULL; /* no arithmetic on NULL */
         size_t avail = d->size - d->start;
         uint32_t tag, len, crc;
         dmc_status st = DMC_OK;
@@ -418,6 +430,10 @@ dmc_status dmc_decoder_next(dmc_decoder *d, dmc_event *ev, dmc_error *err)
         if (avail < (size_t)len + DMC_CHUNK_OVERHEAD)
             goto need;
         crc = dmc_load_le32(p + 8 + len);
+#ifdef FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION
+        /* fuzz builds accept any CRC, so that mutations reach the chunks */
+        crc = dmc_crc32(0, p, 8 + (size_t)len);
+#endif
         if (dmc_crc32(0, p, 8 + (size_t)len) != crc)
             return stick(d, dmc_fail(err, DMC_ERROR_FORMAT, "CRC mismatch in chunk %.4s at byte %zu",
                                      (const char *)p, d->start), err);
@@ -482,7 +498,7 @@ const uint32_t *dmc_decoder_original_index(const dmc_decoder *d)
 dmc_status dmc_decoder_segment(const dmc_decoder *d, uint32_t i, dmc_segment_view *view)
 {
     const segment *s;
-    if (!d || !view || !d->segments || i >= d->header.segment_count || !d->segments[i].decoded ||
+    if (!d || !view || !d->segments || i >= d->next_segment || !d->segments[i].decoded ||
         !d->segments[i].mean)
         return DMC_ERROR_INVALID_ARGUMENT;
     s = &d->segments[i];
@@ -497,7 +513,7 @@ dmc_status dmc_decoder_segment(const dmc_decoder *d, uint32_t i, dmc_segment_vie
 
 void dmc_decoder_release_segment(dmc_decoder *d, uint32_t i)
 {
-    if (d && d->segments && i < d->header.segment_count)
+    if (d && d->segments && i < d->next_segment)
         free_segment(d, &d->segments[i]);
 }
 
@@ -510,8 +526,8 @@ dmc_status dmc_decoder_frame_positions(const dmc_decoder *d, uint32_t frame, int
     uint32_t V, B, F, t, i, a, j, v0;
     const uint32_t *map;
     if (!d || !out || !d->segments)
-        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_decoder_frame_positions: no decoded header");
-    for (i = 0; i < d->header.segment_count; i++)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_decoder_frame_positions: no decoded segment");
+    for (i = 0; i < d->next_segment; i++)
         if (d->segments[i].decoded && frame >= d->segments[i].first_frame &&
             frame - d->segments[i].first_frame < d->segments[i].frame_count)
             s = &d->segments[i];

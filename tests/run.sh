@@ -36,6 +36,12 @@ for t in "$OUT"/tests/test_*; do
     CMOCKA_MESSAGE_OUTPUT=TAP "$t" > "$log" 2>&1
     count "$(basename "$t")"
 done
+for t in "$OUT"/fuzz/replay_*; do
+    [ -x "$t" ] || continue
+    target=${t##*/replay_}
+    "$t" "tests/fuzz/corpus/$target" > "$log" 2>&1
+    count "fuzz/$target"
+done
 for s in tests/cli/test_*.sh; do
     OUT=$OUT sh "$s" > "$log" 2>&1
     count "cli/$(basename "$s" .sh | sed s/^test_//)"

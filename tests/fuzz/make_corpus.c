@@ -1,0 +1,163 @@
+/*
+ * make_corpus - writes the seed corpus of every fuzz target into
+ * tests/fuzz/corpus/TARGET/ (run by `make fuzz-corpus`; the result is
+ * committed). Seeds are small valid inputs and a few broken ones.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include "dmc.h"
+#include "connectivity.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+static const char *root;
+
+static void put(const char *target, const char *name, const void *data, size_t size)
+{
+    char path[1024];
+    FILE *f;
+    snprintf(path, sizeof path, "%s/%s", root, target);
+    mkdir(path, 0755);
+    snprintf(path, sizeof path, "%s/%s/%s", root, target, name);
+    f = fopen(path, "wb");
+    if (!f || fwrite(data, 1, size, f) != size) {
+        perror(path);
+        exit(1);
+    }
+    fclose(f);
+}
+
+static dmc_animation *wave(uint32_t nx, uint32_t ny, uint32_t F)
+{
+    uint32_t V = nx * ny, i, j, f, t = 0;
+    uint32_t *tris = malloc((nx - 1) * (ny - 1) * 6 * sizeof *tris);
+    dmc_animation *a = NULL;
+    dmc_animation_create(V, F, NULL, &a, NULL);
+    for (f = 0; f < F; f++)
+        for (j = 0; j < ny; j++)
+            for (i = 0; i < nx; i++) {
+                float *q = dmc_animation_positions(a) + ((size_t)f * V + j * nx + i) * 3;
+                q[0] = (float)i * 0.1f;
+                q[1] = (float)j * 0.1f;
+                q[2] = 0.2f * (float)sin(0.5 * i + 0.2 * f + 0.3 * j);
+            }
+    for (j = 0; j + 1 < ny; j++)
+        for (i = 0; i + 1 < nx; i++) {
+            uint32_t v = j * nx + i, q[6] = {v, v + 1, v + nx + 1, v, v + nx + 1, v + nx};
+            memcpy(tris + 6 * t++, q, sizeof q);
+        }
+    dmc_animation_set_triangles(a, tris, 2 * t, NULL);
+    free(tris);
+    return a;
+}
+
+static uint8_t *read_back(const char *path, size_t *n)
+{
+    FILE *f = fopen(path, "rb");
+    uint8_t *d;
+    long len;
+    fseek(f, 0, SEEK_END);
+    len = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    d = malloc((size_t)len);
+    *n = fread(d, 1, (size_t)len, f);
+    fclose(f);
+    return d;
+}
+
+int main(int argc, char **argv)
+{
+    struct { uint32_t nx, ny, F, B, seg; int keep; } files[] = {
+        {4, 3, 5, 3, 0, 0}, {6, 5, 12, 6, 5, 1}, {5, 4, 1, 0, 0, 0}, {8, 6, 20, 8, 7, 1},
+    };
+    size_t k;
+    root = argc > 1 ? argv[1] : "tests/fuzz/corpus";
+    mkdir(root, 0755);
+    for (k = 0; k < sizeof files / sizeof *files; k++) {
+        dmc_animation *a = wave(files[k].nx, files[k].ny, files[k].F);
+        dmc_encoder_params p;
+        uint8_t *bytes = NULL, *pre;
+        size_t size = 0;
+        char name[64];
+        dmc_encoder_params_default(&p);
+        p.basis_count = files[k].B;
+        p.segment_frames = files[k].seg;
+        p.keep_order = files[k].keep;
+        p.qr = 6;
+        if (dmc_encode(a, &p, NULL, &bytes, &size, NULL, NULL) != DMC_OK)
+            return 1;
+        snprintf(name, sizeof name, "valid_%zu.dmc", k);
+        put("fuzz_decode", name, bytes, size);
+        snprintf(name, sizeof name, "truncated_%zu.dmc", k);
+        put("fuzz_decode", name, bytes, size / 2);
+        pre = malloc(size + 4);
+        memcpy(pre, "\x07\x1f\x03\x2a", 4); /* chunk sizes for the stream target */
+        memcpy(pre + 4, bytes, size);
+        snprintf(name, sizeof name, "valid_%zu.bin", k);
+        put("fuzz_stream", name, pre, size + 4);
+        free(pre);
+        /* the readers' seeds, through the library's writers */
+        {
+            const char *ext[3] = {"pc2", "mdd", "obj"};
+            int e;
+            for (e = 0; e < 3; e++) {
+                char tmp[64], target[32];
+                uint8_t *d;
+                size_t n;
+                snprintf(tmp, sizeof tmp, "/tmp/dmc-corpus-%zu.%s", k, ext[e]);
+                dmc_write_animation(tmp, DMC_FORMAT_UNKNOWN, a, NULL);
+                d = read_back(tmp, &n);
+                snprintf(target, sizeof target, "fuzz_%s", ext[e]);
+                snprintf(name, sizeof name, "valid_%zu.%s", k, ext[e]);
+                put(target, name, d, n);
+                snprintf(name, sizeof name, "cut_%zu.%s", k, ext[e]);
+                put(target, name, d, n > 40 ? n - 7 : n / 2);
+                free(d);
+                remove(tmp);
+            }
+        }
+        /* the connectivity target: counts, then a CONN stream */
+        {
+            dmc_alloc alloc;
+            dmc_buf buf;
+            uint32_t V = dmc_animation_vertex_count(a), T = dmc_animation_triangle_count(a);
+            uint32_t *order = malloc(V * sizeof *order);
+            uint8_t *c;
+            dmc_alloc_init(&alloc, NULL);
+            dmc_buf_init(&buf, &alloc);
+            dmc_connectivity_encode(&alloc, V, dmc_animation_triangles(a), T, &buf, order, NULL);
+            c = malloc(buf.size + 4);
+            /* the target reads V = 1 + (b0 b1) % 4096, T = (b2 b3) % 8192 */
+            c[0] = (uint8_t)((V - 1) >> 8);
+            c[1] = (uint8_t)(V - 1);
+            c[2] = (uint8_t)(T >> 8);
+            c[3] = (uint8_t)T;
+            memcpy(c + 4, buf.data, buf.size);
+            snprintf(name, sizeof name, "grid_%zu.bin", k);
+            put("fuzz_connectivity", name, c, buf.size + 4);
+            free(c);
+            free(order);
+            dmc_buf_free(&buf);
+        }
+        dmc_buffer_free(NULL, bytes);
+        dmc_animation_destroy(a);
+    }
+    {
+        const char obj[] = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt 0 0\nf 1/1 2/1 4/1 3/1\nf -1 -2 -3\n";
+        const uint8_t seeds[4][12] = {{0x10, 0x05, 0x20, 0x06, 0x01, 0x41, 0x99, 0x12, 0x7f, 0x80, 0x33, 0x44},
+                                      {0x02, 0x01, 0x00, 0x81, 0x07, 0x03, 0xaa, 0x55, 0x00, 0xff, 0x10, 0x20},
+                                      {0x25, 0x0b, 0x3b, 0x04, 0x09, 0x66, 0x81, 0x7e, 0x02, 0x30, 0xc0, 0x11},
+                                      {0x07, 0x02, 0x05, 0x00, 0x00, 0x00, 0x80, 0x80, 0x80, 0x81, 0x82, 0x83}};
+        int s;
+        put("fuzz_obj", "quad.obj", obj, sizeof obj - 1);
+        for (s = 0; s < 4; s++) {
+            char name[32];
+            snprintf(name, sizeof name, "seed_%d.bin", s);
+            put("fuzz_roundtrip", name, seeds[s], sizeof seeds[s]);
+        }
+    }
+    return 0;
+}
