@@ -179,7 +179,25 @@ static dmc_status decode_conn(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
     if (!d->triangles)
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u triangles", T);
     d->stage = (d->header.flags & DMC_FLAG_PERMUTATION) ? STAGE_PERM : STAGE_SEGMENTS;
-    return dmc_connectivity_decode(&d->alloc, p, n, d->header.vertex_count, T, d->triangles, err);
+    {
+        dmc_status st = dmc_connectivity_decode(&d->alloc, p, n, d->header.vertex_count, T, d->triangles, err);
+        uint32_t used = 0;
+        size_t i;
+        if (st != DMC_OK)
+            return st;
+        /* vertices are numbered as they appear: the largest index + 1 is
+         * the count the triangles use; the others must be paid for by the
+         * chunk's length too (FORMAT.md, "Limits") */
+        for (i = 0; i < (size_t)T * 3; i++)
+            if (d->triangles[i] + 1 > used)
+                used = d->triangles[i] + 1;
+        if ((uint64_t)(d->header.vertex_count - used) > (uint64_t)DMC_VALUES_PER_BYTE * (n + 16))
+            return dmc_fail(err, DMC_ERROR_FORMAT,
+                            "CONN: %u vertices that no triangle uses need at least %llu bytes, the chunk has %zu",
+                            d->header.vertex_count - used,
+                            (unsigned long long)((d->header.vertex_count - used) / DMC_VALUES_PER_BYTE), n);
+        return DMC_OK;
+    }
 }
 
 /* PERM: the input index of each decoder-order vertex, as signed
@@ -220,8 +238,6 @@ static dmc_status decode_perm(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
 
 static dmc_status build_solver(dmc_decoder *d, dmc_error *err)
 {
-    uint32_t *colptr = NULL, *rowind = NULL;
-    double *values = NULL;
     dmc_status st = dmc_laplacian_build(&d->alloc, d->header.vertex_count, d->triangles,
                                         d->header.triangle_count, d->header.anchor_count,
                                         d->header.anchor_seed, &d->lap, err);
@@ -230,12 +246,7 @@ static dmc_status build_solver(dmc_decoder *d, dmc_error *err)
     if (d->lap.anchor_count != d->header.anchor_count)
         return dmc_fail(err, DMC_ERROR_FORMAT, "HEAD: %u anchors, but the mesh has %u components",
                         d->header.anchor_count, d->lap.component_count);
-    st = dmc_laplacian_normal_matrix(&d->alloc, &d->lap, &colptr, &rowind, &values, err);
-    if (st == DMC_OK)
-        st = dmc_cholesky_factor(&d->alloc, d->header.vertex_count, colptr, rowind, values, &d->chol, err);
-    dmc_free(&d->alloc, colptr);
-    dmc_free(&d->alloc, rowind);
-    dmc_free(&d->alloc, values);
+    st = dmc_laplacian_factor(&d->alloc, &d->lap, 0, &d->chol, err);
     if (st == DMC_OK)
         d->have_solver = 1;
     return st;
@@ -579,47 +590,44 @@ dmc_status dmc_decode(const uint8_t *data, size_t size, const dmc_allocator *all
     if (st == DMC_OK)
         st = dmc_decoder_push(d, data, size, err);
     dmc_decoder_finish(d);
+    /* Decode every segment first: the output (12 V F bytes) is allocated
+     * only once the whole file has shown that its counts are real. */
     while (st == DMC_OK) {
         st = dmc_decoder_next(d, &ev, err);
         if (st != DMC_OK || ev.type == DMC_EVENT_END)
             break;
-        if (ev.type == DMC_EVENT_NEED_DATA) {
+        if (ev.type == DMC_EVENT_NEED_DATA)
             st = dmc_fail(err, DMC_ERROR_TRUNCATED, "the file ends early");
-            break;
+    }
+    if (st == DMC_OK) {
+        const dmc_header *h = &d->header;
+        dmc_timing timing;
+        size_t i, n = (size_t)h->triangle_count * 3;
+        uint32_t *tris = d->triangles, s, f;
+        st = dmc_animation_create(h->vertex_count, h->frame_count, allocator, &anim, err);
+        /* triangles in the order the positions are written */
+        if (st == DMC_OK && d->original_index) {
+            tris = dmc_alloc_array(&d->alloc, n + 1, sizeof *tris);
+            if (!tris)
+                st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the triangles");
+            else
+                for (i = 0; i < n; i++)
+                    tris[i] = d->original_index[d->triangles[i]];
         }
-        if (ev.type == DMC_EVENT_HEADER) {
-            const dmc_header *h = &d->header;
-            dmc_timing timing;
-            st = dmc_animation_create(h->vertex_count, h->frame_count, allocator, &anim, err);
-            if (st == DMC_OK) {
-                /* triangles in the order the positions will be written */
-                size_t i, n = (size_t)h->triangle_count * 3;
-                uint32_t *tris = d->triangles;
-                if (d->original_index) {
-                    tris = dmc_alloc_array(&d->alloc, n + 1, sizeof *tris);
-                    if (!tris)
-                        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the triangles");
-                    else
-                        for (i = 0; i < n; i++)
-                            tris[i] = d->original_index[d->triangles[i]];
-                }
-                if (st == DMC_OK)
-                    st = dmc_animation_set_triangles(anim, tris, h->triangle_count, err);
-                if (tris != d->triangles)
-                    dmc_free(&d->alloc, tris);
-            }
-            timing.fps = h->fps;
-            timing.start_frame = h->start_frame;
-            timing.sampling = h->sampling;
-            if (st == DMC_OK)
-                st = dmc_animation_set_timing(anim, timing, err);
-        } else if (ev.type == DMC_EVENT_SEGMENT) {
-            const segment *s = &d->segments[ev.segment];
-            uint32_t f;
-            for (f = 0; f < s->frame_count && st == DMC_OK; f++)
-                st = dmc_decoder_frame_positions(d, s->first_frame + f, 1,
-                                                 anim->positions + (size_t)(s->first_frame + f) * anim->vertex_count * 3, err);
-            dmc_decoder_release_segment(d, ev.segment);
+        if (st == DMC_OK)
+            st = dmc_animation_set_triangles(anim, tris, h->triangle_count, err);
+        if (tris != d->triangles)
+            dmc_free(&d->alloc, tris);
+        timing.fps = h->fps;
+        timing.start_frame = h->start_frame;
+        timing.sampling = h->sampling;
+        if (st == DMC_OK)
+            st = dmc_animation_set_timing(anim, timing, err);
+        for (s = 0; s < d->next_segment && st == DMC_OK; s++) {
+            const segment *seg = &d->segments[s];
+            for (f = seg->first_frame; f < seg->first_frame + seg->frame_count && st == DMC_OK; f++)
+                st = dmc_decoder_frame_positions(d, f, 1, anim->positions + (size_t)f * anim->vertex_count * 3, err);
+            dmc_decoder_release_segment(d, s);
         }
     }
     dmc_decoder_destroy(d);

@@ -183,6 +183,11 @@ static dmc_status segment_prepare(const encoder_state *e, uint32_t first, uint32
     dmc_buf_init(&scratch, alloc);
     dmc_rc_encoder_init(&rc, &scratch);
     dmc_basis_encode(alloc, &rc, w->pca.basis, frames, B, w->basis_step, basis_q);
+    if (scratch.failed) {
+        dmc_buf_free(&scratch);
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the basis");
+        goto done;
+    }
     dmc_buf_free(&scratch);
     if (B > 0)
         /* features against the dequantised basis, so its error is not paid twice */
@@ -424,6 +429,14 @@ dmc_status dmc_encode(const dmc_animation *anim, const dmc_encoder_params *param
     if (st != DMC_OK)
         goto done;
     e.lap = &lap;
+    {
+        /* refuse what the decoder would refuse: the same limits, checked
+         * with the decoder's own symbolic factorisation */
+        struct dmc_cholesky *none = NULL;
+        st = dmc_laplacian_factor(&alloc, &lap, 1, &none, err);
+        if (st != DMC_OK)
+            goto done;
+    }
 
     memset(&h, 0, sizeof h);
     h.vertex_count = V;
@@ -443,6 +456,20 @@ dmc_status dmc_encode(const dmc_animation *anim, const dmc_encoder_params *param
     dmc_write_signature(&file);
     dmc_write_chunk(&file, DMC_TAG_HEAD, head, sizeof head);
     s.header_bytes = file.size;
+    {
+        /* Vertices that no triangle uses cost the range coder nothing, so
+         * the chunk is padded (the decoder ignores bytes after the coded
+         * stream) until its length pays for them: a decoder checks that
+         * before it allocates anything per vertex (FORMAT.md, "Limits"). */
+        uint32_t used = 0;
+        uint64_t need;
+        for (i = 0; i < 3 * T; i++)
+            if (tris[i] + 1 > used)
+                used = tris[i] + 1;
+        need = ((uint64_t)(V - used) + 1023) / 1024;
+        while ((uint64_t)chunk.size + 16 < need)
+            dmc_buf_byte(&chunk, 0);
+    }
     dmc_write_chunk(&file, DMC_TAG_CONN, chunk.data, chunk.size);
     s.connectivity_bytes = file.size - s.header_bytes;
     if (params->keep_order) {

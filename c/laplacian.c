@@ -3,6 +3,8 @@
  */
 #include "laplacian.h"
 
+#include "cholesky.h"
+
 #include <stdlib.h>
 
 uint64_t dmc_splitmix64(uint64_t *state)
@@ -316,12 +318,15 @@ dmc_status dmc_laplacian_normal_matrix(const dmc_alloc *alloc, const dmc_laplaci
             }
         }
         if (pass == 0) {
+            uint64_t limit = DMC_NORMAL_MAX_ENTRIES(V, lap->offsets[V]);
             for (v = 0; v < V; v++) {
                 nnz += colptr[v + 1];
-                if (nnz > UINT32_MAX) {
+                if (nnz > UINT32_MAX || nnz > limit) {
                     dmc_free(alloc, colptr); dmc_free(alloc, mark); dmc_free(alloc, list);
                     dmc_free(alloc, acc); dmc_free(alloc, anchored);
-                    return dmc_fail(err, DMC_ERROR_TOO_LARGE, "the normal matrix has more than 2^32 entries");
+                    return dmc_fail(err, DMC_ERROR_TOO_LARGE,
+                                    "the Laplacian's normal matrix would have more than %llu entries "
+                                    "(vertices of very high valence)", (unsigned long long)limit);
                 }
                 colptr[v + 1] = (uint32_t)nnz;
             }
@@ -348,4 +353,38 @@ oom:
     dmc_free(alloc, acc);
     dmc_free(alloc, anchored);
     return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the normal matrix");
+}
+
+dmc_status dmc_laplacian_factor(const dmc_alloc *alloc, const dmc_laplacian *lap, int check_only,
+                                struct dmc_cholesky **out, dmc_error *err)
+{
+    uint32_t *colptr = NULL, *rowind = NULL;
+    double *values = NULL;
+    dmc_cholesky *chol = NULL;
+    dmc_cholesky_info info;
+    dmc_status st;
+
+    *out = NULL;
+    st = dmc_laplacian_normal_matrix(alloc, lap, &colptr, &rowind, &values, err);
+    if (st == DMC_OK)
+        st = dmc_cholesky_analyze(alloc, lap->vertex_count, colptr, rowind, &chol, err);
+    if (st == DMC_OK) {
+        dmc_cholesky_get_info(chol, &info);
+        if (info.stored > DMC_FACTOR_MAX_ENTRIES(info.nnz_a))
+            st = dmc_fail(err, DMC_ERROR_TOO_LARGE,
+                          "the Laplacian's factor would need %llu entries, more than 64 times its "
+                          "%llu (the mesh is not mesh-like enough to code)",
+                          (unsigned long long)info.stored, (unsigned long long)info.nnz_a);
+    }
+    if (st == DMC_OK && !check_only)
+        st = dmc_cholesky_numeric(chol, values, err);
+    dmc_free(alloc, colptr);
+    dmc_free(alloc, rowind);
+    dmc_free(alloc, values);
+    if (st != DMC_OK || check_only) {
+        dmc_cholesky_destroy(chol);
+        return st;
+    }
+    *out = chol;
+    return DMC_OK;
 }

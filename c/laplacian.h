@@ -44,6 +44,20 @@ dmc_status dmc_laplacian_normal_matrix(const dmc_alloc *alloc, const dmc_laplaci
                                        uint32_t **colptr, uint32_t **rowind, double **values,
                                        dmc_error *err);
 
+/* Limits that keep hostile meshes from costing unbounded memory (FORMAT.md,
+ * "Limits"); the encoder refuses meshes beyond them, so every file it writes
+ * decodes. E2 is the number of directed neighbour entries (offsets[V]). */
+#define DMC_NORMAL_MAX_ENTRIES(V, E2) (16 * ((uint64_t)(V) + (uint64_t)(E2)) + ((uint64_t)1 << 20))
+#define DMC_FACTOR_MAX_ENTRIES(nnz) (64 * (uint64_t)(nnz) + ((uint64_t)1 << 22))
+
+/* Builds the normal matrix and factors it with the portable Cholesky,
+ * refusing meshes whose normal matrix or factor would exceed the limits
+ * above (DMC_ERROR_TOO_LARGE, with the message saying which). With
+ * check_only, stops after the symbolic analysis and returns no factor. */
+struct dmc_cholesky;
+dmc_status dmc_laplacian_factor(const dmc_alloc *alloc, const dmc_laplacian *lap, int check_only,
+                                struct dmc_cholesky **out, dmc_error *err);
+
 /* splitmix64: the generator the anchor placement draws from. */
 uint64_t dmc_splitmix64(uint64_t *state);
 

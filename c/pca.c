@@ -180,8 +180,16 @@ dmc_status dmc_pca_compute(const dmc_alloc *alloc, const float *positions, uint3
         }
         dmc_free(alloc, u);
     }
-    if (st == DMC_OK)
+    if (st == DMC_OK) {
+        /* directions without variance carry nothing (and would make the
+         * quantised basis singular): keep those with eigenvalue above
+         * rounding level only */
+        double top = pca->eigenvalues[0];
+        while (B > 0 && !(pca->eigenvalues[B - 1] > 1e-14 * top && pca->eigenvalues[B - 1] > 0.0))
+            B--;
+        pca->basis_count = B;
         normalise_signs(pca->basis, (size_t)n3, B);
+    }
 done:
     dmc_free(alloc, g);
     if (st != DMC_OK) {

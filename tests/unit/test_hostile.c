@@ -1,0 +1,370 @@
+/*
+ * test_hostile.c - the decoder against hostile bytes, with an allocator
+ * that counts: every truncation and thousands of bit flips and byte
+ * overwrites of several valid files, crafted headers whose counts the bytes
+ * cannot justify, allocation failures injected one by one; and the encoder
+ * against odd inputs.
+ */
+#include "testutil.h"
+
+#include "container.h"
+
+/* ---- a counting allocator ------------------------------------------------------------ */
+
+typedef struct counter {
+    size_t current, peak;
+    long allocs, frees, fail_at; /* fail the fail_at-th allocation (1-based), 0 never */
+} counter;
+
+static void *count_alloc(void *op, size_t n)
+{
+    counter *c = op;
+    size_t *p;
+    if (c->fail_at && c->allocs + 1 == c->fail_at) {
+        c->fail_at = -1; /* fail once */
+        return NULL;
+    }
+    p = malloc(n + 16);
+    if (!p)
+        return NULL;
+    p[0] = n;
+    c->allocs++;
+    c->current += n;
+    if (c->current > c->peak)
+        c->peak = c->current;
+    return (char *)p + 16;
+}
+
+static void count_free(void *op, void *ptr)
+{
+    counter *c = op;
+    size_t *p;
+    if (!ptr)
+        return;
+    p = (size_t *)((char *)ptr - 16);
+    c->current -= p[0];
+    c->frees++;
+    free(p);
+}
+
+static dmc_status decode_counted(const uint8_t *data, size_t n, counter *c)
+{
+    dmc_allocator al = {count_alloc, count_free, c};
+    dmc_animation *a = NULL;
+    dmc_error err = {0};
+    dmc_status st = dmc_decode(data, n, &al, &a, &err);
+    dmc_animation_destroy(a);
+    return st;
+}
+
+/* ---- inputs ------------------------------------------------------------------------------- */
+
+static uint64_t rng = 0x9e3779b97f4a7c15ull;
+static uint32_t next_random(void)
+{
+    rng ^= rng << 13;
+    rng ^= rng >> 7;
+    rng ^= rng << 17;
+    return (uint32_t)(rng >> 20);
+}
+
+static dmc_animation *wave(uint32_t nx, uint32_t ny, uint32_t F)
+{
+    uint32_t V = nx * ny, i, j, f, t = 0;
+    uint32_t *tris = malloc((nx - 1) * (ny - 1) * 6 * sizeof *tris);
+    dmc_animation *a = NULL;
+    dmc_error err = {0};
+    assert_int_equal(dmc_animation_create(V, F, NULL, &a, &err), DMC_OK);
+    for (f = 0; f < F; f++)
+        for (j = 0; j < ny; j++)
+            for (i = 0; i < nx; i++) {
+                float *q = dmc_animation_positions(a) + ((size_t)f * V + j * nx + i) * 3;
+                q[0] = (float)i * 0.1f;
+                q[1] = (float)j * 0.1f;
+                q[2] = 0.2f * (float)sin(0.5 * i + 0.2 * f + 0.3 * j);
+            }
+    for (j = 0; j + 1 < ny; j++)
+        for (i = 0; i + 1 < nx; i++) {
+            uint32_t v = j * nx + i, q[6] = {v, v + 1, v + nx + 1, v, v + nx + 1, v + nx};
+            memcpy(tris + 6 * t++, q, sizeof q);
+        }
+    assert_int_equal(dmc_animation_set_triangles(a, tris, 2 * t, &err), DMC_OK);
+    free(tris);
+    return a;
+}
+
+static uint8_t *encode(const dmc_animation *a, uint32_t B, uint32_t seg, int keep, size_t *n)
+{
+    dmc_encoder_params p;
+    dmc_error err = {0};
+    uint8_t *bytes = NULL;
+    dmc_encoder_params_default(&p);
+    p.basis_count = B;
+    p.segment_frames = seg;
+    p.keep_order = keep;
+    assert_int_equal(dmc_encode(a, &p, NULL, &bytes, n, NULL, &err), DMC_OK);
+    return bytes;
+}
+
+static int allowed(dmc_status st)
+{
+    return st == DMC_ERROR_FORMAT || st == DMC_ERROR_TRUNCATED || st == DMC_ERROR_UNSUPPORTED ||
+           st == DMC_ERROR_TOO_LARGE;
+}
+
+/* Every truncation (or an even sample of 3000 on large files), 1000 bit
+ * flips, 1000 byte overwrites: each is an error or, where only the minor
+ * version changed, a decode; no leak; never more memory than the file. */
+static void sweep(const uint8_t *bytes, size_t n, const char *what)
+{
+    counter valid = {0};
+    uint8_t *copy = malloc(n);
+    size_t i, step = n > 3000 ? n / 3000 : 1;
+    int k;
+    assert_int_equal(decode_counted(bytes, n, &valid), DMC_OK);
+    assert_int_equal(valid.current, 0);
+    for (i = 0; i < n; i += step) {
+        counter c = {0};
+        dmc_status st = decode_counted(bytes, i, &c);
+        assert_true(allowed(st));
+        assert_int_equal(c.current, 0);
+        assert_true(c.peak <= valid.peak + 2 * n);
+    }
+    for (k = 0; k < 2000; k++) {
+        counter c = {0};
+        dmc_status st;
+        memcpy(copy, bytes, n);
+        i = next_random() % n;
+        if (k & 1)
+            copy[i] ^= (uint8_t)(1u << (next_random() % 8));
+        else
+            copy[i] = (uint8_t)next_random();
+        st = decode_counted(copy, n, &c);
+        assert_true(allowed(st) || (st == DMC_OK && (i == 6 || i == 7 || copy[i] == bytes[i])));
+        assert_int_equal(c.current, 0);
+        assert_true(c.peak <= valid.peak + 2 * n);
+    }
+    print_message("%s: %zu bytes, valid decode peaks at %zu bytes; %zu truncations and 2000 mutations refused\n",
+                  what, n, valid.peak, (n + step - 1) / step);
+    free(copy);
+}
+
+static void test_corruption_sweep(void **state)
+{
+    dmc_animation *a = wave(12, 9, 20), *one = wave(6, 5, 1);
+    uint8_t *f1, *f2, *f3;
+    size_t n1, n2, n3;
+    (void)state;
+    f1 = encode(a, 8, 7, 1, &n1);   /* three segments, vertex order kept */
+    f2 = encode(a, 0, 0, 0, &n2);   /* mean only */
+    f3 = encode(one, 2, 0, 0, &n3); /* one frame */
+    sweep(f1, n1, "3 segments + PERM");
+    sweep(f2, n2, "B = 0");
+    sweep(f3, n3, "one frame");
+    dmc_buffer_free(NULL, f1);
+    dmc_buffer_free(NULL, f2);
+    dmc_buffer_free(NULL, f3);
+    dmc_animation_destroy(a);
+    dmc_animation_destroy(one);
+}
+
+static void test_corruption_sweep_real(void **state)
+{
+    char pc2[4096], obj[4096];
+    dmc_animation *a = NULL, *mesh = NULL, *cut = NULL;
+    dmc_error err = {0};
+    uint8_t *bytes;
+    size_t n;
+    uint32_t V;
+    (void)state;
+    shared_path(pc2, sizeof pc2, "seq/chickenCrossing.pc2");
+    shared_path(obj, sizeof obj, "seq/chickenCrossing.obj");
+    assert_int_equal(dmc_read_animation(pc2, DMC_FORMAT_UNKNOWN, NULL, &a, &err), DMC_OK);
+    assert_int_equal(dmc_read_animation(obj, DMC_FORMAT_UNKNOWN, NULL, &mesh, &err), DMC_OK);
+    V = dmc_animation_vertex_count(a);
+    assert_int_equal(dmc_animation_create(V, 30, NULL, &cut, &err), DMC_OK);
+    memcpy(dmc_animation_positions(cut), dmc_animation_positions_const(a), (size_t)V * 30 * 3 * sizeof(float));
+    assert_int_equal(dmc_animation_take_connectivity(cut, mesh, &err), DMC_OK);
+    bytes = encode(cut, 16, 15, 1, &n);
+    sweep(bytes, n, "chickenCrossing, 30 frames");
+    dmc_buffer_free(NULL, bytes);
+    dmc_animation_destroy(a);
+    dmc_animation_destroy(mesh);
+    dmc_animation_destroy(cut);
+}
+
+/* ---- headers that claim more than their bytes hold -------------------------------------------- */
+
+/* Rewrites a HEAD field (u32 at `offset` of the payload) and its CRC. */
+static void set_head_u32(uint8_t *file, size_t offset, uint32_t value)
+{
+    uint8_t *chunk = file + DMC_SIGNATURE_SIZE; /* HEAD is the first chunk */
+    uint32_t len = dmc_load_le32(chunk + 4);
+    dmc_store_le32(chunk + 8 + offset, value);
+    dmc_store_le32(chunk + 8 + len, dmc_crc32(0, chunk, 8 + (size_t)len));
+}
+
+static void test_claims_refused_before_allocating(void **state)
+{
+    dmc_animation *a = wave(10, 8, 12);
+    struct { size_t offset; uint32_t value; const char *what; } claims[] = {
+        {4, 1u << 27, "2^27 triangles"},
+        {0, 1u << 26, "2^26 vertices"},
+        {12, 12, "12 segments"},
+        {8, 1u << 24, "2^24 frames"},
+        {20, 80, "80 anchors"},
+    };
+    uint8_t *bytes, *copy;
+    size_t n, k;
+    (void)state;
+    bytes = encode(a, 6, 0, 0, &n);
+    copy = malloc(n);
+    for (k = 0; k < sizeof claims / sizeof *claims; k++) {
+        counter c = {0};
+        dmc_status st;
+        memcpy(copy, bytes, n);
+        set_head_u32(copy, claims[k].offset, claims[k].value);
+        st = decode_counted(copy, n, &c);
+        print_message("%s: %s, peak %zu bytes\n", claims[k].what, dmc_status_string(st), c.peak);
+        assert_true(allowed(st));
+        assert_int_equal(c.current, 0);
+        assert_true(c.peak < ((size_t)1 << 20)); /* a megabyte at most for a 1 KB file */
+    }
+    free(copy);
+    dmc_buffer_free(NULL, bytes);
+    dmc_animation_destroy(a);
+}
+
+/* ---- allocation failures ----------------------------------------------------------------------- */
+
+static void test_out_of_memory_everywhere(void **state)
+{
+    dmc_animation *a = wave(9, 7, 14);
+    uint8_t *bytes;
+    size_t n;
+    long k, total;
+    counter probe = {0};
+    (void)state;
+    bytes = encode(a, 5, 6, 1, &n);
+    assert_int_equal(decode_counted(bytes, n, &probe), DMC_OK);
+    total = probe.allocs;
+    for (k = 1; k <= total; k++) {
+        counter c = {0};
+        c.fail_at = k;
+        assert_int_equal(decode_counted(bytes, n, &c), DMC_ERROR_OUT_OF_MEMORY);
+        assert_int_equal(c.current, 0);
+        assert_int_equal(c.allocs, c.frees);
+    }
+    /* the encoder too (LAPACK's and CHOLMOD's own workspace aside) */
+    probe.allocs = 0;
+    {
+        dmc_allocator al = {count_alloc, count_free, &probe};
+        uint8_t *out = NULL;
+        size_t size = 0;
+        dmc_encoder_params p;
+        dmc_encoder_params_default(&p);
+        p.basis_count = 5;
+        p.keep_order = 1;
+        assert_int_equal(dmc_encode(a, &p, &al, &out, &size, NULL, NULL), DMC_OK);
+        dmc_buffer_free(&al, out);
+        total = probe.allocs;
+        for (k = 1; k <= total; k++) {
+            counter c = {0};
+            dmc_allocator al2 = {count_alloc, count_free, &c};
+            dmc_status st;
+            c.fail_at = k;
+            out = NULL;
+            st = dmc_encode(a, &p, &al2, &out, &size, NULL, NULL);
+            assert_int_equal(st, DMC_ERROR_OUT_OF_MEMORY);
+            assert_null(out);
+            assert_int_equal(c.current, 0);
+        }
+        print_message("decoder and encoder: every one of their allocations failed in turn, no leak\n");
+    }
+    dmc_buffer_free(NULL, bytes);
+    dmc_animation_destroy(a);
+}
+
+/* ---- odd encoder inputs ----------------------------------------------------------------------- */
+
+static void round_trip(dmc_animation *a, double tolerance)
+{
+    dmc_animation *b = NULL;
+    dmc_error err = {0};
+    uint8_t *bytes;
+    size_t n, i, count;
+    {
+        dmc_encoder_params p;
+        dmc_encoder_params_default(&p);
+        p.basis_count = 4;
+        p.keep_order = 1;
+        p.qr = 14; /* fine steps: the tolerance below is about the coding, not the step */
+        assert_int_equal(dmc_encode(a, &p, NULL, &bytes, &n, NULL, &err), DMC_OK);
+    }
+    assert_int_equal(dmc_decode(bytes, n, NULL, &b, &err), DMC_OK);
+    count = (size_t)dmc_animation_vertex_count(a) * dmc_animation_frame_count(a) * 3;
+    for (i = 0; i < count; i++)
+        assert_true(fabs((double)dmc_animation_positions_const(a)[i] - dmc_animation_positions_const(b)[i]) <= tolerance);
+    dmc_animation_destroy(b);
+    dmc_buffer_free(NULL, bytes);
+}
+
+static void test_odd_encoder_inputs(void **state)
+{
+    dmc_animation *a = NULL;
+    dmc_error err = {0};
+    const uint32_t degenerate[3] = {0, 0, 0}, tri[3] = {0, 1, 2};
+    uint32_t i;
+    (void)state;
+    /* one vertex, one degenerate triangle, three frames */
+    assert_int_equal(dmc_animation_create(1, 3, NULL, &a, &err), DMC_OK);
+    for (i = 0; i < 9; i++)
+        dmc_animation_positions(a)[i] = (float)i;
+    assert_int_equal(dmc_animation_set_triangles(a, degenerate, 1, &err), DMC_OK);
+    round_trip(a, 1e-3);
+    dmc_animation_destroy(a);
+    /* every vertex at the same point, moving: edge length 0 */
+    assert_int_equal(dmc_animation_create(3, 4, NULL, &a, &err), DMC_OK);
+    for (i = 0; i < 36; i++)
+        dmc_animation_positions(a)[i] = (float)(i / 9);
+    assert_int_equal(dmc_animation_set_triangles(a, tri, 1, &err), DMC_OK);
+    round_trip(a, 1e-3);
+    dmc_animation_destroy(a);
+    /* zero frames cannot be made */
+    assert_int_equal(dmc_animation_create(3, 0, NULL, &a, &err), DMC_ERROR_INVALID_ARGUMENT);
+    /* a vertex of very high valence is refused with a message, not a huge factor */
+    {
+        uint32_t fan = 3000, *t = malloc(3 * (size_t)fan * sizeof *t);
+        uint8_t *bytes = NULL;
+        size_t n = 0;
+        dmc_encoder_params p;
+        assert_int_equal(dmc_animation_create(fan + 2, 2, NULL, &a, &err), DMC_OK);
+        for (i = 0; i < (fan + 2) * 6; i++)
+            dmc_animation_positions(a)[i] = (float)sin(0.37 * i);
+        for (i = 0; i < fan; i++) {
+            t[3 * i] = 0;
+            t[3 * i + 1] = 1 + i;
+            t[3 * i + 2] = 2 + i;
+        }
+        assert_int_equal(dmc_animation_set_triangles(a, t, fan, &err), DMC_OK);
+        dmc_encoder_params_default(&p);
+        p.basis_count = 2;
+        assert_int_equal(dmc_encode(a, &p, NULL, &bytes, &n, NULL, &err), DMC_ERROR_TOO_LARGE);
+        print_message("valence 3000: %s\n", err.message);
+        assert_non_null(strstr(err.message, "valence"));
+        free(t);
+        dmc_animation_destroy(a);
+    }
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_corruption_sweep),
+        cmocka_unit_test(test_corruption_sweep_real),
+        cmocka_unit_test(test_claims_refused_before_allocating),
+        cmocka_unit_test(test_out_of_memory_everywhere),
+        cmocka_unit_test(test_odd_encoder_inputs),
+    };
+    return cmocka_run_group_tests_name("hostile", tests, NULL, NULL);
+}
