@@ -220,3 +220,88 @@ fuzz: deps $(FUZZ_TARGETS:%=build/fuzz/%)
 ## fuzz-corpus: regenerate the committed seed corpora in tests/fuzz/corpus
 fuzz-corpus: $(OUT)/fuzz/make_corpus
 	$(Q)$(OUT)/fuzz/make_corpus tests/fuzz/corpus
+
+# ---- wasm and js (begin)
+# The WebAssembly decoder (wasm/), the npm package dmc-decoder (js/) and the
+# test vectors (tests/vectors/); docs/WASM.md explains the choices. js/dist/
+# is generated here (and by `npm pack`), never committed, so the embedded
+# wasm cannot drift from c/.
+EMCC ?= emcc
+NODE ?= node
+# Debian's emcc runs its JS passes with node and needs Debian's node modules (acorn)
+WASM_ENV := NODE_PATH=/usr/share/nodejs
+WASM_OUT := build/wasm
+WASM_SRC := $(sort $(DEC_SRC) c/cholesky.c)
+# the exports, one by one (js/src/decoder.js calls nothing else)
+WASM_EXPORTS := malloc free dmc_status_string dmc_decoder_create dmc_decoder_destroy \
+                dmc_decoder_push dmc_decoder_finish dmc_decoder_next dmc_decoder_info \
+                dmc_decoder_triangles dmc_decoder_original_index dmc_decoder_segment \
+                dmc_decoder_release_segment dmc_decoder_frame_positions
+WASM_COMMA := ,
+WASM_EMPTY :=
+WASM_SPACE := $(WASM_EMPTY) $(WASM_EMPTY)
+# the same determinism flags as the native build: native and wasm decode to the same bits
+WASM_CFLAGS := -std=c99 $(WARN) $(FPFLAGS) -DNDEBUG -Iinclude
+WASM_LDFLAGS := --no-entry -sSTANDALONE_WASM -sALLOW_MEMORY_GROWTH -sTOTAL_STACK=1MB \
+                -sINITIAL_MEMORY=4MB -sEXPORTED_FUNCTIONS=$(subst $(WASM_SPACE),$(WASM_COMMA),$(strip $(WASM_EXPORTS:%=_%)))
+# WASM_SIMD=1: also build with -msimd128 and embed it; WASM_SIMD_DEFAULT=true:
+# createDecoder() picks it where the engine validates it (set from the
+# measurements in docs/WASM.md; `make wasm-bench` repeats them)
+WASM_SIMD ?= 1
+WASM_SIMD_DEFAULT ?= true
+WASM_BIN := $(WASM_OUT)/dmc_decoder.wasm $(if $(filter 1,$(WASM_SIMD)),$(WASM_OUT)/dmc_decoder_simd.wasm)
+JS_DIST := $(addprefix js/dist/,index.mjs index.cjs dmc_decoder.js index.d.mts index.d.cts)
+
+.PHONY: wasm js vectors wasm-bench js-clean
+
+## wasm: the decoder as standalone WebAssembly, scalar and SIMD (build/wasm/)
+wasm: $(WASM_BIN)
+
+# -Os is both smaller and faster for the scalar build; the SIMD build needs
+# -O2 for clang's loop vectorizer (docs/WASM.md has the figures)
+$(WASM_OUT)/dmc_decoder.wasm: WASM_ARCH := -Os
+$(WASM_OUT)/dmc_decoder_simd.wasm: WASM_ARCH := -O2 -msimd128
+$(WASM_OUT)/%.wasm: $(WASM_SRC) include/dmc.h $(wildcard c/*.h) wasm/layout_check.c
+	@mkdir -p $(dir $@)
+	@$(if $(Q),echo "  EMCC    $@")
+	$(Q)$(WASM_ENV) $(EMCC) $(WASM_CFLAGS) $(WASM_ARCH) -fsyntax-only wasm/layout_check.c
+	$(Q)$(WASM_ENV) $(EMCC) $(WASM_CFLAGS) $(WASM_ARCH) $(WASM_SRC) $(WASM_LDFLAGS) -o $@.tmp.wasm
+	$(Q)mv $@.tmp.wasm $@
+
+## js: the npm package dmc-decoder in js/ (js/dist/: ESM, CommonJS, classic script, types)
+js: $(JS_DIST)
+
+$(JS_DIST) &: $(WASM_BIN) wasm/pack.mjs js/src/decoder.js js/src/index.d.ts
+	@$(if $(Q),echo "  PACK    js/dist")
+	$(Q)$(NODE) wasm/pack.mjs --wasm $(WASM_OUT)/dmc_decoder.wasm \
+	  $(if $(filter 1,$(WASM_SIMD)),--simd $(WASM_OUT)/dmc_decoder_simd.wasm --simd-default $(WASM_SIMD_DEFAULT)) \
+	  --version $(VERSION) --src js/src --out js/dist $(if $(Q),> /dev/null)
+
+## vectors: regenerate tests/vectors/ (only when the decoder's output changes on purpose)
+vectors: $(OUT)/vectors/make_vectors
+	$(Q)$(OUT)/vectors/make_vectors tests/vectors
+
+$(OUT)/vectors/make_vectors: tests/vectors/make_vectors.c tests/vectors/vectors.h $(OUT)/lib/libdmc.a
+	@mkdir -p $(dir $@)
+	@$(if $(Q),echo "  CC      $<")
+	$(Q)$(CC) $(ALL_CFLAGS) -Itests/vectors $(ALL_LDFLAGS) -o $@ $< $(OUT)/lib/libdmc.a $(LIBS)
+
+$(OUT)/tests/test_vectors: tests/vectors/vectors.h
+
+$(OUT)/vectors/decode_time: wasm/bench/decode_time.c tests/vectors/vectors.h $(OUT)/lib/libdmc.a
+	@mkdir -p $(dir $@)
+	@$(if $(Q),echo "  CC      $<")
+	$(Q)$(CC) $(ALL_CFLAGS) $(ALL_LDFLAGS) -o $@ $< $(OUT)/lib/libdmc.a $(LIBS)
+
+## wasm-bench: decode times native vs wasm (scalar, SIMD); sizes; pdance from ../shared/data
+wasm-bench: js $(OUT)/bin/dmcenc $(OUT)/vectors/decode_time
+	$(Q)OUT=$(OUT) sh wasm/bench/run.sh
+
+js-clean:
+	rm -rf js/dist
+
+# the tests need js/dist; the vector generator and the bench tool are built
+# (not run) so that they cannot rot
+test: js $(OUT)/vectors/make_vectors $(OUT)/vectors/decode_time
+clean: js-clean
+# ---- wasm and js (end)

@@ -46,6 +46,12 @@ for s in tests/cli/test_*.sh; do
     OUT=$OUT sh "$s" > "$log" 2>&1
     count "cli/$(basename "$s" .sh | sed s/^test_//)"
 done
+# The JS suites (tests/js: the wasm decoder, the npm package), node's runner in
+# TAP, less the YAML of passing tests and the runner's own comment lines.
+OUT=$OUT node --test --test-reporter=tap tests/js/*.test.mjs 2>&1 |
+    awk '/^ *ok /{y=1; print; next} y && /^ *---$/{s=1; next} s{if (/^ *\.\.\.$/) {s=0; y=0}; next}
+         /^# (Subtest:|tests|suites|pass|fail|cancelled|skipped|todo|duration_ms)( |$)/{next} {y=0; print}' > "$log"
+count js
 
 if [ "$skipped" -gt 0 ]; then
     echo "$skipped test(s) skipped: ../shared/data is missing or incomplete"

@@ -1,0 +1,564 @@
+// dmc-decoder: the body shared by dist/index.mjs (ESM), dist/index.cjs
+// (CommonJS) and dist/dmc_decoder.js (classic script, global `DMC`).
+// wasm/pack.mjs wraps it in a function, fills in the @...@ placeholders with
+// the wasm builds (base64) and returns the API object this file ends with.
+//
+// It uses nothing but ECMAScript and WebAssembly (no fetch, no TextDecoder
+// required, no Node or DOM API), so it runs unchanged in browsers, Web
+// Workers, Node 18+ and bare JS contexts.
+'use strict';
+
+var WASM_BASE64 = '@WASM_BASE64@';
+var WASM_SIMD_BASE64 = '@WASM_SIMD_BASE64@'; // '' when the package has no SIMD build
+var SIMD_BY_DEFAULT = '@SIMD_BY_DEFAULT@' === 'true';
+var VERSION = '@VERSION@';
+var BUILD = '@BUILD@'; // JSON: sizes and SHA-256 of the embedded wasm builds
+
+// ---- status codes (include/dmc.h) ---------------------------------------------------
+
+var STATUS_NAMES = [
+  'DMC_OK', 'DMC_ERROR_INVALID_ARGUMENT', 'DMC_ERROR_OUT_OF_MEMORY', 'DMC_ERROR_IO',
+  'DMC_ERROR_FORMAT', 'DMC_ERROR_TRUNCATED', 'DMC_ERROR_BAD_DATA', 'DMC_ERROR_MISMATCH',
+  'DMC_ERROR_TOO_LARGE', 'DMC_ERROR_UNSUPPORTED'
+];
+var STATUS = {};
+for (var i = 0; i < STATUS_NAMES.length; i++) STATUS[STATUS_NAMES[i]] = i;
+
+// An error of the decoder or of its use. `status` is the decoder's status
+// name (e.g. 'DMC_ERROR_TRUNCATED'), `code` its number, `detail` the
+// decoder's sentence; `message` is 'STATUS: detail'.
+class DMCError extends Error {
+  constructor(status, detail) {
+    super(status + ': ' + detail);
+    this.name = 'DMCError';
+    this.status = status;
+    this.code = STATUS[status] === undefined ? -1 : STATUS[status];
+    this.detail = detail;
+  }
+}
+
+function invalid(detail) {
+  return new DMCError('DMC_ERROR_INVALID_ARGUMENT', detail);
+}
+
+// ---- bytes -----------------------------------------------------------------------------
+
+function base64Bytes(s) {
+  var alphabet = 'ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/';
+  var table = new Uint8Array(128), n = s.length, i, j = 0;
+  for (i = 0; i < 64; i++) table[alphabet.charCodeAt(i)] = i;
+  var pad = n > 0 && s.charCodeAt(n - 1) === 61 ? (s.charCodeAt(n - 2) === 61 ? 2 : 1) : 0;
+  var out = new Uint8Array((n >> 2) * 3 - pad);
+  for (i = 0; i < n; i += 4) {
+    var v = table[s.charCodeAt(i)] << 18 | table[s.charCodeAt(i + 1)] << 12 |
+            table[s.charCodeAt(i + 2)] << 6 | table[s.charCodeAt(i + 3)];
+    out[j++] = v >> 16;
+    if (j < out.length) out[j++] = v >> 8 & 255;
+    if (j < out.length) out[j++] = v & 255;
+  }
+  return out;
+}
+
+function tag(x) {
+  return Object.prototype.toString.call(x);
+}
+
+// Uint8Array view of an ArrayBuffer, a typed array, a DataView or a Node
+// Buffer (checked without instanceof, so values from other realms work).
+function asBytes(chunk, what) {
+  if (ArrayBuffer.isView(chunk)) return new Uint8Array(chunk.buffer, chunk.byteOffset, chunk.byteLength);
+  var t = tag(chunk);
+  if (t === '[object ArrayBuffer]' || t === '[object SharedArrayBuffer]') return new Uint8Array(chunk);
+  throw new TypeError((what || 'dmc-decoder') + ': expected bytes (Uint8Array, ArrayBuffer or a view), got ' +
+                      (chunk === null ? 'null' : typeof chunk));
+}
+
+// UTF-8 (lenient) from wasm memory, up to the first NUL.
+function cString(u8, ptr) {
+  var end = ptr, s = '', i;
+  while (u8[end] !== 0) end++;
+  if (typeof TextDecoder !== 'undefined') return new TextDecoder().decode(u8.subarray(ptr, end));
+  for (i = ptr; i < end; i++) s += String.fromCharCode(u8[i] < 128 ? u8[i] : 0xFFFD);
+  return s;
+}
+
+// ---- the wasm instance -------------------------------------------------------------------
+
+// One malloc'd scratch block per instance holds the structs the C functions
+// write: dmc_error at 0 (516 bytes), dmc_event at 520, dmc_stream_info at
+// 528, dmc_segment_view at 584. wasm/layout_check.c fails the wasm build if
+// the wasm32 layout of those structs differs from these offsets.
+var EVENT_OFF = 520, INFO_OFF = 528, VIEW_OFF = 584, SCRATCH_SIZE = 608;
+var PIECE = 1 << 20; // bytes copied into wasm per dmc_decoder_push
+
+var compiled = {};
+function compile(simd) {
+  var key = simd ? 'simd' : 'scalar';
+  if (!compiled[key]) {
+    compiled[key] = WebAssembly.compile(base64Bytes(simd ? WASM_SIMD_BASE64 : WASM_BASE64));
+    compiled[key].catch(function () { compiled[key] = null; });
+  }
+  return compiled[key];
+}
+
+var simdValid = null;
+function simdSupported() {
+  if (!WASM_SIMD_BASE64) return false;
+  if (simdValid === null) {
+    try { simdValid = WebAssembly.validate(base64Bytes(WASM_SIMD_BASE64)); } catch (e) { simdValid = false; }
+  }
+  return simdValid;
+}
+
+class Wasm {
+  constructor(instance) {
+    var e = instance.exports;
+    this.e = e;
+    this.memory = e.memory;
+    this.buffer = null;
+    if (e._initialize) e._initialize();
+    this.scratch = this.malloc(SCRATCH_SIZE);
+    this.clearError();
+    this.input = 0;
+    this.inputSize = 0;
+  }
+  u8() {
+    if (this.buffer !== this.memory.buffer) {
+      this.buffer = this.memory.buffer;
+      this.U8 = new Uint8Array(this.buffer);
+      this.U32 = new Uint32Array(this.buffer);
+      this.I32 = new Int32Array(this.buffer);
+      this.F32 = new Float32Array(this.buffer);
+      this.F64 = new Float64Array(this.buffer);
+    }
+    return this.U8;
+  }
+  malloc(n) {
+    var p = this.e.malloc(n) >>> 0;
+    if (!p) throw new DMCError('DMC_ERROR_OUT_OF_MEMORY', 'out of WebAssembly memory for ' + n + ' bytes');
+    return p;
+  }
+  free(p) {
+    if (p) this.e.free(p);
+  }
+  // The DMCError for a failed call: its status, and the sentence it wrote
+  // into the dmc_error at scratch (cleared again for the next call).
+  fail(status) {
+    var u8 = this.u8();
+    var name = cString(u8, this.e.dmc_status_string(status) >>> 0);
+    var detail = cString(u8, this.scratch + 4) || name;
+    this.clearError();
+    return new DMCError(name, detail);
+  }
+  clearError() {
+    this.u8();
+    this.I32[this.scratch >> 2] = 0;
+    this.U8[this.scratch + 4] = 0;
+  }
+  // copies bytes into the reusable input area and returns its address
+  stage(bytes) {
+    if (bytes.length > this.inputSize) {
+      this.free(this.input);
+      this.input = 0;
+      this.inputSize = 0;
+      this.input = this.malloc(bytes.length);
+      this.inputSize = bytes.length;
+    }
+    this.u8().set(bytes, this.input);
+    return this.input;
+  }
+}
+
+var registry = typeof FinalizationRegistry === 'function'
+  ? new FinalizationRegistry(function (held) { held.release(); })
+  : null;
+
+// ---- one file being decoded -------------------------------------------------------------
+
+// Owns one C dmc_decoder; what it decodes is published on its Animation.
+class Session {
+  constructor(wasm, options) {
+    var w = wasm;
+    this.w = w;
+    this.finished = false;
+    this.error = null;
+    this.seen = false; // an event (and so the animation) has been handed out
+    var st = w.e.dmc_decoder_create(0, w.scratch + EVENT_OFF, w.scratch);
+    if (st !== 0) throw w.fail(st);
+    w.u8();
+    this.ptr = w.U32[(w.scratch + EVENT_OFF) >> 2];
+    this.framePtr = 0;
+    var held = { ptr: this.ptr, frame: 0, w: w, release: function () {
+      if (this.ptr) { w.e.dmc_decoder_destroy(this.ptr); this.ptr = 0; }
+      if (this.frame) { w.free(this.frame); this.frame = 0; }
+    } };
+    this.held = held;
+    this.animation = new Animation(this, options || {});
+    if (registry) registry.register(this.animation, held, held);
+  }
+
+  alive() {
+    if (!this.held.ptr) throw invalid('the animation was disposed');
+  }
+
+  // before decoding more: alive, and no error so far (the first one sticks)
+  check() {
+    this.alive();
+    if (this.error) throw this.error;
+  }
+
+  // Copies at most PIECE bytes into the C decoder (nothing is decoded yet).
+  feed(bytes) {
+    var w = this.w;
+    this.check();
+    if (this.finished) throw invalid('push after the end of the stream');
+    var p = w.stage(bytes);
+    var st = w.e.dmc_decoder_push(this.ptr, p, bytes.length, w.scratch);
+    if (st !== 0) this.raise(st);
+  }
+
+  end() {
+    this.check();
+    if (this.finished) throw invalid('the stream has already ended');
+    this.finished = true;
+    this.w.e.dmc_decoder_finish(this.ptr);
+  }
+
+  // Decodes up to the next event: returns it, or null when more bytes are needed.
+  next() {
+    var w = this.w, ev = w.scratch + EVENT_OFF, a = this.animation;
+    if (a.complete) return null; // after 'end' (the caller may have disposed it already)
+    this.check();
+    var st = w.e.dmc_decoder_next(this.ptr, ev, w.scratch);
+    if (st !== 0) this.raise(st);
+    w.u8();
+    var type = w.U32[ev >> 2], index = w.U32[(ev >> 2) + 1];
+    if (type === 0) return null; // NEED_DATA
+    this.seen = true;
+    if (type === 1) {
+      a._header();
+      return { type: 'header', animation: a };
+    }
+    if (type === 2) return { type: 'segment', index: index, segment: a._segment(index), animation: a };
+    a.complete = true;
+    return { type: 'end', animation: a };
+  }
+
+  // push(): all the events the chunk completes. Pieces of at most PIECE
+  // bytes, each decoded before the next is copied: the decoder's input
+  // buffer stays small whatever the chunk size.
+  push(chunk) {
+    var bytes = asBytes(chunk, 'push'), events = [], at, e;
+    this.check();
+    if (this.finished) throw invalid('push after the end of the stream');
+    try {
+      for (at = 0; at < bytes.length; at += PIECE) {
+        this.feed(bytes.subarray(at, at + PIECE));
+        while ((e = this.next())) events.push(e);
+      }
+    } catch (err) {
+      err.events = events; // what this call completed before the error
+      throw err;
+    }
+    return events;
+  }
+
+  finish() {
+    var events = [], e;
+    try {
+      this.end();
+      while ((e = this.next())) events.push(e);
+    } catch (err) {
+      err.events = events;
+      throw err;
+    }
+    return events;
+  }
+
+  raise(st) {
+    this.error = this.w.fail(st);
+    throw this.error;
+  }
+
+  // after an error or an early stop: an animation the caller never saw is
+  // freed now; one it saw is its to dispose (decoded frames stay usable)
+  abandon() {
+    if (!this.seen) this.animation.dispose();
+  }
+}
+
+// ---- the decoded animation ----------------------------------------------------------------
+
+class Animation {
+  constructor(session, options) {
+    this._s = session;
+    this._originalOrder = !!options.originalOrder;
+    this.vertexCount = 0;
+    this.triangleCount = 0;
+    this.frameCount = 0;
+    this.segmentCount = 0;
+    this.anchorCount = 0;
+    this.fps = 0;
+    this.startFrame = 0;
+    this.sampling = 1;
+    this.duration = 0;
+    this.hasOriginalOrder = false;
+    this.originalOrder = false;
+    this.indices = null;
+    this.originalIndex = null;
+    this.segments = [];
+    this.framesDecoded = 0;
+    this.complete = false;
+  }
+
+  _header() {
+    var s = this._s, w = s.w, info = w.scratch + INFO_OFF;
+    if (w.e.dmc_decoder_info(s.ptr, info) !== 0) throw invalid('no header');
+    w.u8();
+    var u = info >> 2;
+    this.vertexCount = w.U32[u];
+    this.triangleCount = w.U32[u + 1];
+    this.frameCount = w.U32[u + 2];
+    this.segmentCount = w.U32[u + 3];
+    this.anchorCount = w.U32[u + 4];
+    this.fps = w.F64[(info + 24) >> 3];
+    this.startFrame = w.F64[(info + 32) >> 3];
+    this.sampling = w.F64[(info + 40) >> 3];
+    this.hasOriginalOrder = w.I32[(info + 48) >> 2] !== 0;
+    this.originalOrder = this._originalOrder && this.hasOriginalOrder;
+    this.duration = this.frameCount / this.fps;
+    var n = this.triangleCount * 3, t = w.e.dmc_decoder_triangles(s.ptr) >>> 0;
+    this.indices = w.U32.slice(t >> 2, (t >> 2) + n);
+    if (this.hasOriginalOrder) {
+      var o = w.e.dmc_decoder_original_index(s.ptr) >>> 0;
+      this.originalIndex = w.U32.slice(o >> 2, (o >> 2) + this.vertexCount);
+      if (this.originalOrder)
+        for (var i = 0; i < n; i++) this.indices[i] = this.originalIndex[this.indices[i]];
+    }
+    s.framePtr = s.held.frame = w.malloc(this.vertexCount * 12);
+  }
+
+  _segment(index) {
+    var s = this._s, w = s.w, view = w.scratch + VIEW_OFF;
+    if (w.e.dmc_decoder_segment(s.ptr, index, view) !== 0) throw invalid('segment ' + index + ' is not decoded');
+    w.u8();
+    var u = view >> 2, F = w.U32[u + 1], B = w.U32[u + 2], V = this.vertexCount;
+    var mean = w.U32[u + 3] >>> 2, basis = w.U32[u + 4] >>> 2, features = w.U32[u + 5] >>> 2;
+    var seg = {
+      index: index,
+      firstFrame: w.U32[u],
+      frameCount: F,
+      basisCount: B,
+      mean: w.F32.slice(mean, mean + 3 * F),
+      basis: w.F32.slice(basis, basis + 3 * F * B),
+      features: w.F32.slice(features, features + B * V),
+      released: false
+    };
+    this.segments[index] = seg;
+    this.framesDecoded = seg.firstFrame + F;
+    return seg;
+  }
+
+  // The segment holding `frame`, or null while it has not arrived.
+  segmentAt(frame) {
+    for (var i = 0; i < this.segments.length; i++) {
+      var s = this.segments[i];
+      if (s && frame >= s.firstFrame && frame < s.firstFrame + s.frameCount) return s;
+    }
+    return null;
+  }
+
+  // Positions of one frame (vertexCount * 3 floats, x y z per vertex) into
+  // `out` (a Float32Array of at least that length; allocated when omitted).
+  positionsAt(frame, out) {
+    var s = this._s, w = s.w, n = this.vertexCount * 3;
+    s.alive(); // frames decoded before an error stay available
+    if (!this.indices) throw invalid('positionsAt before the header has been decoded');
+    if (!(frame >= 0 && frame < this.frameCount && Math.floor(frame) === frame))
+      throw invalid('frame ' + frame + ' is not an integer in 0..' + (this.frameCount - 1));
+    if (out === undefined || out === null) out = new Float32Array(n);
+    else if (tag(out) !== '[object Float32Array]' || out.length < n)
+      throw invalid('positionsAt: out must be a Float32Array of at least ' + n + ' floats');
+    var st = w.e.dmc_decoder_frame_positions(s.ptr, frame, this.originalOrder ? 1 : 0, s.framePtr, w.scratch);
+    if (st !== 0) throw w.fail(st);
+    w.u8();
+    out.set(w.F32.subarray(s.framePtr >> 2, (s.framePtr >> 2) + n));
+    return out;
+  }
+
+  // All frames, frame-major (frameCount * vertexCount * 3 floats).
+  allPositions(out) {
+    var n = this.vertexCount * 3, total = n * this.frameCount;
+    if (out === undefined || out === null) out = new Float32Array(total);
+    else if (tag(out) !== '[object Float32Array]' || out.length < total)
+      throw invalid('allPositions: out must be a Float32Array of at least ' + total + ' floats');
+    for (var f = 0; f < this.frameCount; f++) this.positionsAt(f, out.subarray(f * n, (f + 1) * n));
+    return out;
+  }
+
+  // Frees the decoder's copy of a segment (the JS arrays stay); positionsAt
+  // then refuses its frames. For long files played in bounded memory.
+  releaseSegment(index) {
+    var s = this._s;
+    if (!s.held.ptr) return;
+    s.w.e.dmc_decoder_release_segment(s.ptr, index);
+    if (this.segments[index]) this.segments[index].released = true;
+  }
+
+  // Frees everything this animation holds in wasm memory. Idempotent.
+  dispose() {
+    var s = this._s;
+    if (registry) registry.unregister(s.held);
+    s.held.release();
+  }
+}
+
+// ---- sources for stream() ------------------------------------------------------------------
+
+async function* chunksOf(source) {
+  if (source && typeof source === 'object' && !ArrayBuffer.isView(source) && source.body !== undefined &&
+      typeof source.arrayBuffer === 'function') {
+    // a fetch Response
+    if (!source.ok && source.status) throw new DMCError('DMC_ERROR_IO', 'HTTP ' + source.status + ' ' + (source.statusText || ''));
+    if (source.body === null) { yield await source.arrayBuffer(); return; }
+    source = source.body;
+  }
+  if (source && typeof source.getReader !== 'function' && typeof source.stream === 'function' &&
+      typeof source.arrayBuffer === 'function') source = source.stream(); // a Blob or File
+  if (source && typeof source.getReader === 'function') {
+    var reader = source.getReader(), done = false;
+    try {
+      for (;;) {
+        var r = await reader.read();
+        if (r.done) { done = true; return; }
+        yield r.value;
+      }
+    } finally {
+      if (!done) { try { await reader.cancel(); } catch (e) { /* already errored */ } }
+      try { reader.releaseLock(); } catch (e) { /* pending read */ }
+    }
+  }
+  if (source && (ArrayBuffer.isView(source) || tag(source) === '[object ArrayBuffer]')) {
+    yield source;
+    return;
+  }
+  if (source && typeof source[Symbol.asyncIterator] === 'function') {
+    for await (var c of source) yield c;
+    return;
+  }
+  if (source && typeof source[Symbol.iterator] === 'function' && typeof source !== 'string') {
+    for (var d of source) yield d;
+    return;
+  }
+  throw new TypeError('stream: expected a ReadableStream, a Response, a Blob, an (async) iterable of chunks, or bytes');
+}
+
+// ---- the decoder ------------------------------------------------------------------------------
+
+class Decoder {
+  constructor(instance, simd) {
+    this._w = new Wasm(instance);
+    this._session = null;
+    this.simd = simd;
+    this.version = VERSION;
+  }
+
+  // Decodes a whole file. Throws DMCError on invalid or truncated input.
+  decode(bytes, options) {
+    var s = new Session(this._w, options);
+    try {
+      s.push(bytes);
+      s.finish();
+    } catch (e) {
+      s.animation.dispose();
+      throw e;
+    }
+    return s.animation;
+  }
+
+  // Decodes as bytes arrive: yields {type: 'header'} first (counts and
+  // indices known), then {type: 'segment', index, segment} as soon as each
+  // segment's bytes are in, then {type: 'end'}. Every event carries
+  // `animation`. Breaking out of the loop cancels a ReadableStream source.
+  async *stream(source, options) {
+    var s = new Session(this._w, options), e;
+    try {
+      for await (var chunk of chunksOf(source)) {
+        var bytes = asBytes(chunk, 'stream');
+        // one event at a time: each segment is yielded before the next is decoded
+        for (var at = 0; at < bytes.length; at += PIECE) {
+          s.feed(bytes.subarray(at, at + PIECE));
+          while ((e = s.next())) yield e;
+        }
+      }
+      s.end();
+      while ((e = s.next())) yield e;
+    } finally {
+      s.abandon();
+    }
+  }
+
+  // For callers with their own transport: push() chunks as they come, then
+  // end(). Each returns the events that became available. One push stream
+  // at a time per decoder; end() (or an error) closes it.
+  push(chunk) {
+    asBytes(chunk, 'push');
+    if (!this._session) this._open();
+    try {
+      return this._session.push(chunk);
+    } catch (e) {
+      this._session.abandon();
+      this._session = null;
+      throw e;
+    }
+  }
+
+  end() {
+    if (!this._session) this._open();
+    var s = this._session;
+    this._session = null;
+    try {
+      return s.finish();
+    } catch (e) {
+      s.abandon();
+      throw e;
+    }
+  }
+
+  // Options (originalOrder) for the next push stream; optional.
+  begin(options) {
+    if (this._session) throw invalid('begin: a push stream is open; end() it first');
+    this._pushOptions = options;
+    return this;
+  }
+
+  _open() {
+    this._session = new Session(this._w, this._pushOptions);
+    this._pushOptions = undefined;
+  }
+}
+
+// Instantiates a decoder (its own wasm instance and memory; the compiled
+// module is shared). options.simd: 'auto' (default), true or false.
+async function createDecoder(options) {
+  var want = options && options.simd !== undefined ? options.simd : 'auto';
+  if (want !== 'auto' && want !== true && want !== false)
+    throw invalid("createDecoder: simd must be 'auto', true or false");
+  var simd = want === true ? true : want === 'auto' ? SIMD_BY_DEFAULT && simdSupported() : false;
+  if (simd && !simdSupported())
+    throw new DMCError('DMC_ERROR_UNSUPPORTED', 'this engine has no WebAssembly SIMD (or the package has no SIMD build)');
+  var module = await compile(simd);
+  var instance = await WebAssembly.instantiate(module, {
+    env: { emscripten_notify_memory_growth: function () {} }
+  });
+  return new Decoder(instance, simd);
+}
+
+return {
+  createDecoder: createDecoder,
+  DMCError: DMCError,
+  STATUS: STATUS,
+  version: VERSION,
+  simdSupported: simdSupported,
+  build: JSON.parse(BUILD)
+};

@@ -1,0 +1,158 @@
+// Types of dmc-decoder (the same for the ES module, CommonJS and, as the
+// global DMC, the classic script).
+
+/** Status names of include/dmc.h. */
+export type DMCStatus =
+  | 'DMC_OK'
+  | 'DMC_ERROR_INVALID_ARGUMENT'
+  | 'DMC_ERROR_OUT_OF_MEMORY'
+  | 'DMC_ERROR_IO'
+  | 'DMC_ERROR_FORMAT'
+  | 'DMC_ERROR_TRUNCATED'
+  | 'DMC_ERROR_BAD_DATA'
+  | 'DMC_ERROR_MISMATCH'
+  | 'DMC_ERROR_TOO_LARGE'
+  | 'DMC_ERROR_UNSUPPORTED';
+
+/** Status name -> number, as in include/dmc.h. */
+export declare const STATUS: { readonly [K in DMCStatus]: number };
+
+/** What the decoder (or a wrong call) reports. `message` is `${status}: ${detail}`. */
+export declare class DMCError extends Error {
+  readonly name: 'DMCError';
+  /** e.g. 'DMC_ERROR_TRUNCATED' */
+  readonly status: DMCStatus;
+  /** the status number (5 for DMC_ERROR_TRUNCATED) */
+  readonly code: number;
+  /** the decoder's sentence: which chunk, field and value was wrong */
+  readonly detail: string;
+  /** thrown by Decoder.push() or end(): the events that call completed before the error */
+  readonly events?: DecodeEvent[];
+}
+
+/** One segment: frames firstFrame .. firstFrame + frameCount - 1 as a PCA.
+ * With F = frameCount, B = basisCount, V = vertexCount, local frame
+ * t = frame - firstFrame and axis a (0 x, 1 y, 2 z), vertex v (decoder order):
+ *   p = mean[a*F + t] + sum over j = 0..B-1 of features[j*V + v] * basis[(a*F + t)*B + j]
+ * (in float32, ascending j, no fused multiply-add: what positionsAt computes,
+ * and what a vertex shader can compute from these arrays). */
+export interface Segment {
+  readonly index: number;
+  readonly firstFrame: number;
+  readonly frameCount: number;
+  readonly basisCount: number;
+  /** 3F floats: x over the frames, then y, then z */
+  readonly mean: Float32Array;
+  /** 3F x B floats, row (a*F + t) holds the B coefficients of that frame and axis */
+  readonly basis: Float32Array;
+  /** B x V floats, basis vector j's feature of vertex v at j*V + v */
+  readonly features: Float32Array;
+  /** true after Animation.releaseSegment: the arrays stay, positionsAt refuses its frames */
+  readonly released: boolean;
+}
+
+/** A decoded (or decoding) file. Filled in as the stream arrives: counts and
+ * indices with the header, `segments[i]` with segment i. */
+export interface Animation {
+  readonly vertexCount: number;
+  readonly triangleCount: number;
+  readonly frameCount: number;
+  readonly segmentCount: number;
+  readonly anchorCount: number;
+  /** frames per second */
+  readonly fps: number;
+  /** frameCount / fps, seconds */
+  readonly duration: number;
+  /** PC2 metadata carried through (informative) */
+  readonly startFrame: number;
+  readonly sampling: number;
+  /** the file stores the input's vertex order (PERM chunk, `dmcenc --keep-order`) */
+  readonly hasOriginalOrder: boolean;
+  /** indices and positions are in the input's order (decode option originalOrder, and the file has it) */
+  readonly originalOrder: boolean;
+  /** triangleCount * 3 vertex indices, counter-clockwise, matching positionsAt's order */
+  readonly indices: Uint32Array;
+  /** input index of each decoder-order vertex, or null without a PERM chunk */
+  readonly originalIndex: Uint32Array | null;
+  /** by index; during a stream, entries appear as segments arrive */
+  readonly segments: Segment[];
+  /** frames 0 .. framesDecoded - 1 can be shown */
+  readonly framesDecoded: number;
+  /** the whole file has been decoded */
+  readonly complete: boolean;
+  /** The segment holding `frame`, or null if it has not arrived. */
+  segmentAt(frame: number): Segment | null;
+  /** Positions of one frame, vertexCount * 3 floats (x, y, z per vertex),
+   * written into `out` (e.g. a three.js position attribute's array) or a new
+   * array. Throws DMCError for a frame whose segment is not decoded or was released. */
+  positionsAt(frame: number, out?: Float32Array): Float32Array;
+  /** All frames, frame-major: frameCount * vertexCount * 3 floats. */
+  allPositions(out?: Float32Array): Float32Array;
+  /** Frees the decoder's copy of segment `index` (the JS arrays stay). */
+  releaseSegment(index: number): void;
+  /** Frees the wasm memory this animation holds. Idempotent. */
+  dispose(): void;
+}
+
+export interface DecodeOptions {
+  /** Give indices and positions in the input's vertex order when the file
+   * stores it (`dmcenc --keep-order`). Default false: decoder order (always a
+   * consistent mesh; segment features are in decoder order either way). */
+  originalOrder?: boolean;
+}
+
+export type DecodeEvent =
+  | { type: 'header'; animation: Animation }
+  | { type: 'segment'; index: number; segment: Segment; animation: Animation }
+  | { type: 'end'; animation: Animation };
+
+/** Bytes the decoder accepts. */
+export type Bytes = ArrayBuffer | ArrayBufferView;
+
+/** What stream() reads: a fetch Response or its body, a Blob or File, any
+ * async or sync iterable of chunks (a Node stream, an async generator), or bytes. */
+export type Source =
+  | ReadableStream<Uint8Array>
+  | Blob
+  | { body: ReadableStream<Uint8Array> | null; arrayBuffer(): Promise<ArrayBuffer>; ok?: boolean; status?: number }
+  | AsyncIterable<Bytes>
+  | Iterable<Bytes>
+  | Bytes;
+
+export interface Decoder {
+  /** true when this instance runs the SIMD build */
+  readonly simd: boolean;
+  readonly version: string;
+  /** Decodes a whole file. Throws DMCError (status DMC_ERROR_FORMAT, _TRUNCATED, _UNSUPPORTED, ...). */
+  decode(bytes: Bytes, options?: DecodeOptions): Animation;
+  /** Yields the header first, then each segment as soon as its bytes have
+   * arrived, then 'end'. Throws DMCError. Breaking out cancels a ReadableStream. */
+  stream(source: Source, options?: DecodeOptions): AsyncGenerator<DecodeEvent, void, undefined>;
+  /** Own transport: feed chunks as they come; returns the events they completed. */
+  push(chunk: Bytes): DecodeEvent[];
+  /** No more chunks: returns the last events ('end'); throws DMC_ERROR_TRUNCATED if the file is incomplete. */
+  end(): DecodeEvent[];
+  /** Options of the next push() stream (before its first push). */
+  begin(options?: DecodeOptions): this;
+}
+
+export interface CreateOptions {
+  /** 'auto' (default): the SIMD build where the engine supports it and the
+   * package marks it faster; true: require it; false: the scalar build. */
+  simd?: 'auto' | boolean;
+}
+
+/** Compiles (once) and instantiates the decoder; each decoder has its own wasm memory. */
+export declare function createDecoder(options?: CreateOptions): Promise<Decoder>;
+
+/** Whether this engine can run the package's SIMD build. */
+export declare function simdSupported(): boolean;
+
+export declare const version: string;
+
+/** The embedded wasm builds. */
+export declare const build: {
+  readonly wasm: { readonly bytes: number; readonly sha256: string };
+  readonly simd: { readonly bytes: number; readonly sha256: string } | null;
+  readonly simdByDefault: boolean;
+};

@@ -1,0 +1,93 @@
+// Shared by the JS suites (node:test, run by tests/run.sh through
+// `node --test --test-reporter=tap`). Paths are relative to this file, so
+// the suites run from any directory.
+import { createHash } from 'node:crypto';
+import { existsSync, readFileSync } from 'node:fs';
+import { dirname, join, resolve } from 'node:path';
+import { fileURLToPath } from 'node:url';
+
+export const ROOT = join(dirname(fileURLToPath(import.meta.url)), '..', '..');
+export const VECTORS = join(ROOT, 'tests', 'vectors');
+export const DIST = join(ROOT, 'js', 'dist');
+export const OUT = resolve(ROOT, process.env.OUT || 'build/release');
+export const SHARED = process.env.DMC_SHARED_DATA || join(ROOT, '..', 'shared', 'data');
+
+export const manifest = JSON.parse(readFileSync(join(VECTORS, 'manifest.json'), 'utf8'));
+
+export function vector(name) {
+  return new Uint8Array(readFileSync(join(VECTORS, name)));
+}
+
+export function haveShared(rel) {
+  return existsSync(join(SHARED, rel));
+}
+
+// SHA-256 of a typed array's bytes (little-endian on every host this runs on)
+export function sha256(...arrays) {
+  const h = createHash('sha256');
+  for (const a of arrays) h.update(new Uint8Array(a.buffer, a.byteOffset, a.byteLength));
+  return h.digest('hex');
+}
+
+// A small deterministic generator (xorshift32), so failures reproduce.
+export function random(seed = 0x9e3779b9) {
+  let s = seed >>> 0 || 1;
+  return (n) => {
+    s ^= s << 13; s >>>= 0;
+    s ^= s >>> 17;
+    s ^= s << 5; s >>>= 0;
+    return s % n;
+  };
+}
+
+// Splits bytes into pieces of 1..max bytes.
+export function split(bytes, max, rnd) {
+  const out = [];
+  for (let at = 0; at < bytes.length;) {
+    const n = Math.min(bytes.length - at, 1 + rnd(max));
+    out.push(bytes.subarray(at, at + n));
+    at += n;
+  }
+  return out;
+}
+
+// The chunks of a .dmc file: [{tag, start, end}] (docs/FORMAT.md: 8-byte
+// signature, then tag, u32 length, payload, u32 CRC).
+export function chunks(bytes) {
+  const dv = new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength), out = [];
+  for (let at = 8; at + 12 <= bytes.length;) {
+    const tag = String.fromCharCode(...bytes.subarray(at, at + 4));
+    const end = at + 12 + dv.getUint32(at + 4, true);
+    out.push({ tag, start: at, end });
+    at = end;
+  }
+  return out;
+}
+
+// Everything the manifest records about one decoded file.
+export function describe(animation) {
+  const segments = animation.segments.map((s) => ({
+    first_frame: s.firstFrame, frame_count: s.frameCount, basis_count: s.basisCount,
+    sha256: sha256(s.mean, s.basis, s.features),
+  }));
+  return {
+    vertex_count: animation.vertexCount,
+    triangle_count: animation.triangleCount,
+    frame_count: animation.frameCount,
+    segment_count: animation.segmentCount,
+    anchor_count: animation.anchorCount,
+    fps: animation.fps,
+    start_frame: animation.startFrame,
+    sampling: animation.sampling,
+    has_original_order: animation.hasOriginalOrder,
+    triangles_sha256: sha256(animation.indices),
+    original_index_sha256: animation.originalIndex ? sha256(animation.originalIndex) : null,
+    segments,
+  };
+}
+
+// The manifest entry without the fields describe() does not produce.
+export function expected(entry) {
+  const { file, description, size, positions_sha256, positions_original_order_sha256, ...rest } = entry;
+  return rest;
+}
