@@ -17,10 +17,11 @@
 #include <stdio.h>
 
 /* Decoding a value costs at least one binary decision, and a decision at
- * least -log2(1 - 31/4096) > 1/92 bit, so a chunk of n bytes cannot hold
- * more than about 736 n values: counts beyond DMC_VALUES_PER_BYTE n are
- * refused before anything is allocated for them. */
-#define DMC_VALUES_PER_BYTE 1024u
+ * least -log2(4081/4096) > 1/190 bit (probabilities adapted by 1/16 never
+ * pass 4081/4096), so a chunk of n bytes cannot hold more than about 1520 n
+ * values: counts beyond DMC_VALUES_PER_BYTE n are refused before anything
+ * is allocated for them. */
+#define DMC_VALUES_PER_BYTE 2048u
 
 typedef enum stage {
     STAGE_SIGNATURE, STAGE_HEAD, STAGE_CONN, STAGE_PERM, STAGE_SEGMENTS, STAGE_END

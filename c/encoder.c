@@ -466,7 +466,7 @@ dmc_status dmc_encode(const dmc_animation *anim, const dmc_encoder_params *param
         for (i = 0; i < 3 * T; i++)
             if (tris[i] + 1 > used)
                 used = tris[i] + 1;
-        need = ((uint64_t)(V - used) + 1023) / 1024;
+        need = ((uint64_t)(V - used) + 2047) / 2048;
         while ((uint64_t)chunk.size + 16 < need)
             dmc_buf_byte(&chunk, 0);
     }

@@ -2,7 +2,7 @@
  * rangecoder.h - adaptive binary range coder with exp-Golomb binarisation.
  *
  * The coder is the carry-propagating range coder of LZMA (32-bit range,
- * 64-bit low, byte-wise output) with 12-bit probabilities adapted by 1/32 of
+ * 64-bit low, byte-wise output) with 12-bit probabilities adapted by 1/16 of
  * the error after every bit. Integers are binarised as exp-Golomb codes whose
  * bits each have their own adaptive context (docs/FORMAT.md, "Entropy
  * coding"). Everything is integer arithmetic, so the WebAssembly decoder
@@ -15,7 +15,7 @@
 
 #define DMC_PROB_BITS 12
 #define DMC_PROB_INIT (1u << (DMC_PROB_BITS - 1))
-#define DMC_PROB_SHIFT 5
+#define DMC_PROB_SHIFT 4
 #define DMC_EG_MAX_PREFIX 32
 
 typedef uint16_t dmc_prob;
