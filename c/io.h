@@ -54,6 +54,9 @@ char *dmc_format_frame_path(const char *pattern, long frame);
 dmc_status dmc_read_obj_sequence(const char *path, const dmc_alloc *alloc, dmc_animation **out,
                                  dmc_error *err);
 
+/* A malloc'd copy of s (POSIX strdup is not C99), NULL when out of memory. */
+char *dmc_strdup(const char *s);
+
 /* Checks that a printf pattern has exactly one integer conversion
  * (%d, %i, %u with optional flags 0/- and a width) and no other
  * conversion than %%. */

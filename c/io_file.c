@@ -10,7 +10,7 @@
 #include <string.h>
 #include <sys/stat.h>
 
-static char *dup_string(const char *s)
+char *dmc_strdup(const char *s)
 {
     size_t n = strlen(s) + 1;
     char *d = malloc(n);
@@ -62,7 +62,7 @@ dmc_status dmc_out_open(dmc_out *out, const char *path, dmc_error *err)
 {
     size_t n = strlen(path);
     memset(out, 0, sizeof *out);
-    out->final_path = dup_string(path);
+    out->final_path = dmc_strdup(path);
     out->temp_path = malloc(n + 16);
     if (!out->final_path || !out->temp_path) {
         dmc_out_discard(out);

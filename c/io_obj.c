@@ -404,11 +404,7 @@ static dmc_status list_directory(const char *dir, name_list *list, dmc_error *er
         if (n > 4 && tolower((unsigned char)e->d_name[n - 1]) == 'j' &&
             tolower((unsigned char)e->d_name[n - 2]) == 'b' &&
             tolower((unsigned char)e->d_name[n - 3]) == 'o' && e->d_name[n - 4] == '.') {
-            size_t len = strlen(e->d_name) + 1;
-            char *copy = malloc(len);
-            if (copy)
-                memcpy(copy, e->d_name, len);
-            if (!push_name(list, copy)) {
+            if (!push_name(list, dmc_strdup(e->d_name))) {
                 closedir(d);
                 return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory");
             }

@@ -15,17 +15,7 @@ struct dmc_writer {
     char *pattern;
     dmc_out *outs;   /* one per frame for OBJ sequences, else one */
     uint32_t out_count;
-    int failed;
 };
-
-static char *copy_string(const char *s)
-{
-    size_t n = strlen(s) + 1;
-    char *d = malloc(n);
-    if (d)
-        memcpy(d, s, n);
-    return d;
-}
 
 void dmc_writer_abort(dmc_writer *w)
 {
@@ -78,7 +68,7 @@ dmc_status dmc_writer_open(const char *path, dmc_file_format format, uint32_t V,
         memcpy(w->triangles, triangles, (size_t)T * 3 * sizeof *w->triangles);
     }
     if (format == DMC_FORMAT_OBJ_SEQUENCE) {
-        w->pattern = copy_string(path);
+        w->pattern = dmc_strdup(path);
         w->outs = calloc(F, sizeof *w->outs);
         if (!w->pattern || !w->outs) {
             dmc_writer_abort(w);
