@@ -37,6 +37,7 @@ enum apex_kind { APEX_NEW = 0, APEX_RIGHT = 1, APEX_LEFT = 2, APEX_OTHER = 3 };
 typedef struct conn_models {
     dmc_prob child[4][2][2];   /* [apex kind][which child][right child is 0] */
     dmc_prob root_third[2];    /* [third edge's reverse seen] */
+    dmc_prob resume;           /* a deferred left edge still leads somewhere */
     /* [degree of a][degree of b]: how many decoded triangles already touch
      * the entry edge's ends tells how close their fans are to closing, the
      * way a valence coder knows it */
@@ -61,6 +62,7 @@ static void init_models(conn_models *m)
 {
     init_prob_array(&m->child[0][0][0], sizeof m->child / sizeof(dmc_prob));
     init_prob_array(m->root_third, 2);
+    m->resume = DMC_PROB_INIT;
     init_prob_array(&m->is_new[0][0][0], 4 * DEG_CONTEXTS * DEG_CONTEXTS);
     m->is_new_root = DMC_PROB_INIT;
     init_prob_array(&m->is_right[0][0], DEG_CONTEXTS * DEG_CONTEXTS);
@@ -443,6 +445,8 @@ dmc_status dmc_connectivity_encode(const dmc_alloc *alloc, uint32_t V, const uin
     uint32_t *opposite = dmc_alloc_array(alloc, (size_t)T * 3 + 1, sizeof *opposite);
     unsigned char *visited = dmc_alloc_zeroed(alloc, (size_t)T + 1, 1);
     gate *stack = dmc_alloc_array(alloc, (size_t)T + 1, sizeof *stack);
+    gate *deferred = dmc_alloc_array(alloc, (size_t)T + 1, sizeof *deferred);
+    size_t n_deferred = 0;
     uint32_t root = 0, v;
     dmc_status st;
 
@@ -452,7 +456,7 @@ dmc_status dmc_connectivity_encode(const dmc_alloc *alloc, uint32_t V, const uin
     e.source = dmc_alloc_array(alloc, (size_t)T + 1, sizeof *e.source);
     e.old_to_new = dmc_alloc_array(alloc, (size_t)V + 1, sizeof *e.old_to_new);
     e.new_to_old = new_to_old;
-    if (!opposite || !visited || !stack || !e.tri || !e.source || !e.old_to_new) {
+    if (!opposite || !visited || !stack || !deferred || !e.tri || !e.source || !e.old_to_new) {
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the connectivity coder");
         goto done;
     }
@@ -474,10 +478,32 @@ dmc_status dmc_connectivity_encode(const dmc_alloc *alloc, uint32_t V, const uin
         uint32_t t, k, third_opp;
         candidates none;
         int kind;
-        while (root < T && visited[root])
-            root++;
-        if (root == T)
-            break;
+        /* Before a new tree, the left edges the spiral passed by (newest
+         * first): one bit each says whether one still leads to an
+         * unvisited triangle; the first that does resumes the traversal. */
+        while (n_deferred && depth == 0 && e.count < T) {
+            gate g = deferred[--n_deferred];
+            uint32_t left = 3 * g.triangle + (g.corner + 2) % 3, right = 3 * g.triangle + (g.corner + 1) % 3;
+            uint32_t src = e.source[g.triangle], in_left = NONE, l_opp, j;
+            unsigned has;
+            if (e.b.matched[left])
+                continue;
+            for (j = 0; j < 3; j++)
+                if (tris[3 * src + j] == e.tri[left])
+                    in_left = 3 * src + j;
+            l_opp = opposite[in_left];
+            has = l_opp != NONE && !visited[l_opp / 3];
+            dmc_rc_encode_bit(&e.rc, &e.m.resume, has);
+            if (has) {
+                visited[l_opp / 3] = 1;
+                create_child(&e, l_opp, e.tri[right], g.kind, &stack[depth++]);
+            }
+        }
+        if (depth == 0) {
+            while (root < T && visited[root])
+                root++;
+            if (root == T)
+                break;
         /* a new tree: its three corners, then whether the traversal also
          * leaves across its third edge (corner 2: t2 -> t0) */
         visited[root] = 1;
@@ -504,6 +530,7 @@ dmc_status dmc_connectivity_encode(const dmc_alloc *alloc, uint32_t V, const uin
         stack[depth].corner = 2;
         stack[depth].kind = APEX_NEW;
         depth++;
+        }
         while (depth) {
             gate g = stack[--depth];
             uint32_t base = 3 * g.triangle;
@@ -529,6 +556,8 @@ dmc_status dmc_connectivity_encode(const dmc_alloc *alloc, uint32_t V, const uin
                 has_l = l_opp != NONE && !visited[l_opp / 3] && (!has_r || (l_opp / 3 != r_opp / 3 && g.kind != APEX_NEW));
                 dmc_rc_encode_bit(&e.rc, &e.m.child[g.kind][1][!has_r], has_l);
             }
+            if (!known_l && !has_l && has_r && g.kind == APEX_NEW)
+                deferred[n_deferred++] = g; /* the spiral's rule may have passed a triangle by */
             if (has_l)
                 visited[l_opp / 3] = 1;
             if (has_r)
@@ -559,6 +588,7 @@ done:
     dmc_free(alloc, opposite);
     dmc_free(alloc, visited);
     dmc_free(alloc, stack);
+    dmc_free(alloc, deferred);
     dmc_free(alloc, e.tri);
     dmc_free(alloc, e.source);
     dmc_free(alloc, e.old_to_new);
@@ -654,13 +684,17 @@ dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, 
     conn_decoder d;
     boundary b;
     gate *stack = dmc_alloc_array(alloc, (size_t)T + 1, sizeof *stack);
+    gate *deferred = dmc_alloc_array(alloc, (size_t)T + 1, sizeof *deferred);
     uint32_t count = 0, used_max;
-    size_t depth = 0;
+    size_t depth = 0, n_deferred = 0;
     dmc_status st;
 
     memset(&b, 0, sizeof b);
-    if (!stack)
+    if (!stack || !deferred) {
+        dmc_free(alloc, stack);
+        dmc_free(alloc, deferred);
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u triangles", T);
+    }
     memset(&d, 0, sizeof d);
     /* vertices are numbered as they appear, so triangles reach at most
      * 3T of them: per-vertex tables need no more, whatever V claims */
@@ -672,6 +706,7 @@ dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, 
         boundary_free(&b, alloc);
         active_free(&d.active, alloc);
         dmc_free(alloc, stack);
+        dmc_free(alloc, deferred);
         return st;
     }
     d.vertex_count = used_max; /* a new vertex beyond 3T is an error anyway */
@@ -683,6 +718,21 @@ dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, 
     /* Every pass creates a triangle or pops a gate, and a gate is pushed
      * only with a new triangle, so this ends after at most 2T passes. */
     while ((count < T || depth) && !d.bad && !d.rc.error) {
+        while (depth == 0 && n_deferred && !d.bad && !d.rc.error) {
+            gate g = deferred[--n_deferred];
+            uint32_t base = 3 * g.triangle;
+            uint32_t right = base + (g.corner + 1) % 3, left = base + (g.corner + 2) % 3;
+            if (b.matched[left] || !dmc_rc_decode_bit(&d.rc, &d.m.resume))
+                continue;
+            if (count == T) {
+                d.bad = 1;
+                break;
+            }
+            decode_child(&d, &b, tris, &count, tris[base + g.corner], tris[left], tris[right], g.kind,
+                         &stack[depth++]);
+        }
+        if (d.bad || d.rc.error)
+            break;
         if (depth == 0) {
             candidates none;
             uint32_t t = count++, k;
@@ -713,8 +763,11 @@ dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, 
             unsigned has_r = 0, has_l = 0;
             if (!b.matched[right])
                 has_r = dmc_rc_decode_bit(&d.rc, &d.m.child[g.kind][0][0]);
-            if (!b.matched[left])
+            if (!b.matched[left]) {
                 has_l = dmc_rc_decode_bit(&d.rc, &d.m.child[g.kind][1][!has_r]);
+                if (!has_l && has_r && g.kind == APEX_NEW)
+                    deferred[n_deferred++] = g;
+            }
             if ((uint64_t)count + has_r + has_l > T) {
                 d.bad = 1;
                 break;
@@ -734,6 +787,7 @@ dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, 
     boundary_free(&b, alloc);
     active_free(&d.active, alloc);
     dmc_free(alloc, stack);
+    dmc_free(alloc, deferred);
     if (d.bad || d.rc.error)
         return dmc_fail(err, DMC_ERROR_FORMAT,
                         "connectivity chunk is corrupt (after %u of %u triangles)", count, T);
