@@ -1,7 +1,8 @@
 /*
- * feature_coding.h - coding of the quantised Laplacian feature matrix: one
- * adaptive model per basis vector for the V differential rows, one shared
- * model for the N anchor rows (paper figure 4; docs/FORMAT.md).
+ * feature_coding.h - coding of the quantised Laplacian feature matrix:
+ * models per basis vector for the V differential rows and shared models for
+ * the N anchor rows (paper figure 4), each split in four by the magnitude
+ * of already-coded neighbouring values (docs/FORMAT.md).
  */
 #ifndef DMC_FEATURE_CODING_H
 #define DMC_FEATURE_CODING_H
