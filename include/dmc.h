@@ -372,6 +372,45 @@ dmc_status dmc_encode(const dmc_animation *animation, const dmc_encoder_params *
 dmc_status dmc_vertex_order(const dmc_animation *animation, const dmc_allocator *allocator,
                             uint32_t *new_to_old, dmc_error *err);
 
+/* ---- rate-distortion optimisation (principle of equal slopes) ---- */
+
+typedef enum dmc_rd_metric { DMC_RD_STED = 0, DMC_RD_KG = 1 } dmc_rd_metric;
+typedef enum dmc_rd_constraint {
+    DMC_RD_DISTORTION = 0, /* value: the target STED or KG */
+    DMC_RD_RATE = 1,       /* value: the target bits per frame and vertex */
+    DMC_RD_SLOPE = 2       /* value: the target |d distortion / d rate| */
+} dmc_rd_constraint;
+
+typedef struct dmc_rd_target {
+    dmc_rd_metric metric;
+    dmc_rd_constraint constraint;
+    double value;
+    uint32_t max_iterations; /* default 8 */
+    double tolerance;        /* relative; default 0.02 */
+    /* called after each iteration's centre point (may be NULL) */
+    void (*progress)(void *opaque, uint32_t iteration, double rate, double distortion, double k,
+                     double qb, uint32_t basis_count);
+    void *progress_opaque;
+} dmc_rd_target;
+
+typedef struct dmc_rd_result {
+    double rate, distortion;  /* of the configuration returned */
+    uint32_t invocations;     /* encode + decode + metric runs */
+    int met;                  /* the constraint is met within the tolerance */
+} dmc_rd_result;
+
+void dmc_rd_target_default(dmc_rd_target *target);
+
+/* Finds k, QB and B (the other fields of params are kept) by the principle
+ * of equal slopes: the cheapest configuration whose distortion (or rate)
+ * meets the target, or the one at the given slope. params holds the
+ * starting point on entry and the configuration found on return. Each
+ * invocation encodes, decodes and measures the whole animation.
+ * Errors: DMC_ERROR_INVALID_ARGUMENT, DMC_ERROR_BAD_DATA, and those of
+ * dmc_encode, dmc_decode and the metric. */
+dmc_status dmc_optimise(const dmc_animation *animation, const dmc_rd_target *target,
+                        dmc_encoder_params *params, dmc_rd_result *result, dmc_error *err);
+
 /* Frees a buffer returned by dmc_encode. Accepts NULL. */
 void dmc_buffer_free(const dmc_allocator *allocator, void *buffer);
 

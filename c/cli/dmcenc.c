@@ -8,6 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 static void usage(FILE *to)
 {
@@ -27,6 +28,9 @@ static void usage(FILE *to)
           "  --seed S          anchor placement seed (default 1)\n"
           "  --anchor-trials N seeds tried from S; the best placement is kept (default 4)\n"
           "  --keep-order      store the vertex order so dmcdec restores the input's\n"
+          "  --sted X | --kg X | --bpfv X\n"
+          "                    choose k, QB and B for this target by the principle of\n"
+          "                    equal slopes (starting from -k, --qb, -b), then encode\n"
           "  -v, --verbose     also decode and print STED and KG against the input\n"
           "  -q, --quiet       print nothing but errors\n"
           "  --json            print the report as one JSON object\n"
@@ -47,6 +51,15 @@ static double seconds(void)
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+static void show_progress(void *opaque, uint32_t it, double rate, double distortion, double k, double qb,
+                          uint32_t basis)
+{
+    (void)opaque;
+    fprintf(stderr, "\r  iteration %u: %.4f bpfv, distortion %.5f at -b %u -k %.2f --qb %.2f   ", it, rate,
+            distortion, basis, k, qb);
+    fflush(stderr);
 }
 
 static dmc_status load_stdin(const char *mesh, dmc_animation **out)
@@ -133,10 +146,13 @@ int main(int argc, char **argv)
     size_t size = 0;
     double t0, t_enc, t_dec = 0, V, F;
     dmc_metric_result m;
-    int have_metric = 0;
+    int have_metric = 0, optimise = 0;
+    dmc_rd_target rd;
+    dmc_rd_result rdr;
     FILE *report;
 
     dmc_encoder_params_default(&p);
+    dmc_rd_target_default(&rd);
     for (i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         uint32_t u;
@@ -170,6 +186,12 @@ int main(int argc, char **argv)
         } else if (!strcmp(a, "--anchor-trials")) {
             if (!cli_parse_u32(v, 1, 64, &p.anchor_trials)) return bad_usage("--anchor-trials needs an integer 1..64", v);
             i++;
+        } else if (!strcmp(a, "--sted") || !strcmp(a, "--kg") || !strcmp(a, "--bpfv")) {
+            if (!cli_parse_double(v, &rd.value) || !(rd.value > 0)) return bad_usage("the target needs a positive number", v);
+            rd.metric = !strcmp(a, "--kg") ? DMC_RD_KG : DMC_RD_STED;
+            rd.constraint = !strcmp(a, "--bpfv") ? DMC_RD_RATE : DMC_RD_DISTORTION;
+            optimise = 1;
+            i++;
         } else if (!strcmp(a, "--keep-order")) {
             p.keep_order = 1;
         } else if (!strcmp(a, "-v") || !strcmp(a, "--verbose")) {
@@ -197,6 +219,21 @@ int main(int argc, char **argv)
         fprintf(stderr, "dmcenc: %s has no triangles; give them with --mesh M.obj\n", in);
         rc = EXIT_USAGE;
         goto done;
+    }
+    if (optimise) {
+        t0 = seconds();
+        if (!quiet && (isatty(2) || getenv("DMC_PROGRESS")))
+            rd.progress = show_progress;
+        if (dmc_optimise(anim, &rd, &p, &rdr, &err) != DMC_OK) {
+            fprintf(stderr, "dmcenc: %s: %s\n", in, err.message);
+            goto done;
+        }
+        if (!quiet)
+            fprintf(strcmp(out, "-") ? stdout : stderr,
+                    "optimised for %s %s %g: -b %u -k %.3f --qb %.3f -> %.4f bpfv, %s %.5f (%u invocations, %.1f s)%s\n",
+                    rd.metric == DMC_RD_KG ? "KG" : "STED", rd.constraint == DMC_RD_RATE ? "at bpfv" : "=",
+                    rd.value, p.basis_count, p.qr, p.qb, rdr.rate, rd.metric == DMC_RD_KG ? "KG" : "STED",
+                    rdr.distortion, rdr.invocations, seconds() - t0, rdr.met ? "" : " (target not met)");
     }
     t0 = seconds();
     if (dmc_encode(anim, &p, NULL, &bytes, &size, &stats, &err) != DMC_OK) {

@@ -1,0 +1,136 @@
+/*
+ * test_rdopt.c - the equal-slopes optimiser meets STED, KG and rate targets,
+ * and the configuration it returns encodes to the rate and distortion it
+ * reports.
+ */
+#include "testutil.h"
+
+static dmc_animation *chicken_cut(uint32_t frames)
+{
+    char pc2[4096], obj[4096];
+    dmc_animation *a = NULL, *mesh = NULL, *cut = NULL;
+    dmc_error err = {0};
+    uint32_t V;
+    shared_path(pc2, sizeof pc2, "seq/chickenCrossing.pc2");
+    shared_path(obj, sizeof obj, "seq/chickenCrossing.obj");
+    assert_int_equal(dmc_read_animation(pc2, DMC_FORMAT_UNKNOWN, NULL, &a, &err), DMC_OK);
+    assert_int_equal(dmc_read_animation(obj, DMC_FORMAT_UNKNOWN, NULL, &mesh, &err), DMC_OK);
+    V = dmc_animation_vertex_count(a);
+    assert_int_equal(dmc_animation_create(V, frames, NULL, &cut, &err), DMC_OK);
+    memcpy(dmc_animation_positions(cut), dmc_animation_positions_const(a), (size_t)V * frames * 3 * sizeof(float));
+    assert_int_equal(dmc_animation_take_connectivity(cut, mesh, &err), DMC_OK);
+    dmc_animation_destroy(a);
+    dmc_animation_destroy(mesh);
+    return cut;
+}
+
+/* Encodes with params, decodes, measures: rate and STED / KG. */
+static void measure(const dmc_animation *a, const dmc_encoder_params *params, double *rate, double *sted,
+                    double *kg)
+{
+    dmc_encoder_params p = *params;
+    dmc_animation *b = NULL;
+    dmc_metric *m = NULL;
+    dmc_metric_result r;
+    dmc_error err = {0};
+    uint8_t *bytes = NULL;
+    size_t n = 0;
+    p.keep_order = 0;
+    assert_int_equal(dmc_encode(a, &p, NULL, &bytes, &n, NULL, &err), DMC_OK);
+    p.keep_order = 1; /* the same coded data plus the order, to measure */
+    {
+        uint8_t *kept = NULL;
+        size_t nk = 0;
+        assert_int_equal(dmc_encode(a, &p, NULL, &kept, &nk, NULL, &err), DMC_OK);
+        assert_int_equal(dmc_decode(kept, nk, NULL, &b, &err), DMC_OK);
+        dmc_buffer_free(NULL, kept);
+    }
+    assert_int_equal(dmc_metric_create(NULL, dmc_animation_vertex_count(a), dmc_animation_frame_count(a),
+                                       dmc_animation_positions_const(a), DMC_FLOAT32, dmc_animation_triangles(a),
+                                       dmc_animation_triangle_count(a), NULL, &m, &err),
+                     DMC_OK);
+    assert_int_equal(dmc_metric_evaluate(m, dmc_animation_positions_const(b), DMC_FLOAT32, &r, &err), DMC_OK);
+    *rate = n * 8.0 / ((double)dmc_animation_vertex_count(a) * dmc_animation_frame_count(a));
+    *sted = r.sted;
+    *kg = r.kg;
+    dmc_metric_destroy(m);
+    dmc_animation_destroy(b);
+    dmc_buffer_free(NULL, bytes);
+}
+
+static void run(dmc_rd_metric metric, dmc_rd_constraint constraint, double value)
+{
+    dmc_animation *a = chicken_cut(40);
+    dmc_encoder_params p;
+    dmc_rd_target t;
+    dmc_rd_result r;
+    dmc_error err = {0};
+    double rate, sted, kg;
+    dmc_encoder_params_default(&p);
+    dmc_rd_target_default(&t);
+    t.metric = metric;
+    t.constraint = constraint;
+    t.value = value;
+    assert_int_equal(dmc_optimise(a, &t, &p, &r, &err), DMC_OK);
+    print_message("%s %s %g: -b %u -k %.3f --qb %.3f -> %.4f bpfv, distortion %.5f, %u invocations\n",
+                  metric == DMC_RD_KG ? "KG" : "STED", constraint == DMC_RD_RATE ? "bpfv" : "=", value,
+                  p.basis_count, p.qr, p.qb, r.rate, r.distortion, r.invocations);
+    assert_true(r.met);
+    assert_true(r.invocations >= 7);
+    if (constraint == DMC_RD_RATE)
+        assert_true(r.rate <= value * (1 + t.tolerance));
+    else
+        assert_true(r.distortion <= value * (1 + t.tolerance));
+    /* what it reports is what the configuration gives */
+    measure(a, &p, &rate, &sted, &kg);
+    assert_true(rate == r.rate);
+    assert_rel_close(metric == DMC_RD_KG ? kg : sted, r.distortion, 1e-9);
+    dmc_animation_destroy(a);
+}
+
+static void test_sted_target(void **state)
+{
+    (void)state;
+    run(DMC_RD_STED, DMC_RD_DISTORTION, 0.03);
+}
+
+static void test_kg_target(void **state)
+{
+    (void)state;
+    run(DMC_RD_KG, DMC_RD_DISTORTION, 0.5);
+}
+
+static void test_rate_target(void **state)
+{
+    (void)state;
+    run(DMC_RD_STED, DMC_RD_RATE, 1.5);
+}
+
+static void test_bad_targets(void **state)
+{
+    dmc_animation *a = NULL;
+    dmc_encoder_params p;
+    dmc_rd_target t;
+    dmc_rd_result r;
+    dmc_error err = {0};
+    (void)state;
+    assert_int_equal(dmc_animation_create(3, 2, NULL, &a, &err), DMC_OK);
+    dmc_encoder_params_default(&p);
+    dmc_rd_target_default(&t);
+    t.value = -1;
+    assert_int_equal(dmc_optimise(a, &t, &p, &r, &err), DMC_ERROR_INVALID_ARGUMENT);
+    t.value = 0.02;
+    assert_int_equal(dmc_optimise(a, &t, &p, &r, &err), DMC_ERROR_BAD_DATA); /* no triangles */
+    dmc_animation_destroy(a);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_sted_target),
+        cmocka_unit_test(test_kg_target),
+        cmocka_unit_test(test_rate_target),
+        cmocka_unit_test(test_bad_targets),
+    };
+    return cmocka_run_group_tests_name("rdopt", tests, NULL, NULL);
+}
