@@ -438,6 +438,40 @@ static void create_child(conn_encoder *e, uint32_t opp, uint32_t parent_third, i
     g->corner = 0;
 }
 
+/* A new tree: the root's three corners, then whether the traversal also
+ * leaves across its third edge (corner 2: t2 -> t0); pushes the root's gate
+ * (and that child's, under it). */
+static void start_tree(conn_encoder *e, const uint32_t *tris, const uint32_t *opposite,
+                       unsigned char *visited, uint32_t root, gate *stack, size_t *depth)
+{
+    candidates none;
+    uint32_t t = e->count++, k, third_opp;
+    int kind;
+    visited[root] = 1;
+    none.n_right = none.n_left = 0;
+    none.deg_a = none.deg_b = 0;
+    for (k = 0; k < 3; k++) {
+        code_vertex(e, tris[3 * root + k], 1, &none, &kind);
+        e->tri[3 * t + k] = tris[3 * root + k];
+    }
+    e->source[t] = root;
+    boundary_add(&e->b, t);
+    encoder_update_active(e, t);
+    third_opp = opposite[3 * root + 2];
+    if (!e->b.matched[3 * t + 2]) {
+        unsigned has = third_opp != NONE && !visited[third_opp / 3];
+        dmc_rc_encode_bit(&e->rc, &e->m.root_third[0], has);
+        if (has) {
+            visited[third_opp / 3] = 1;
+            create_child(e, third_opp, e->tri[3 * t + 1], APEX_OTHER, &stack[(*depth)++]);
+        }
+    }
+    stack[*depth].triangle = t;
+    stack[*depth].corner = 2;
+    stack[*depth].kind = APEX_NEW;
+    (*depth)++;
+}
+
 dmc_status dmc_connectivity_encode(const dmc_alloc *alloc, uint32_t V, const uint32_t *tris,
                                    uint32_t T, dmc_buf *out, uint32_t *new_to_old, dmc_error *err)
 {
@@ -475,9 +509,6 @@ dmc_status dmc_connectivity_encode(const dmc_alloc *alloc, uint32_t V, const uin
 
     for (;;) {
         size_t depth = 0;
-        uint32_t t, k, third_opp;
-        candidates none;
-        int kind;
         /* Before a new tree, the left edges the spiral passed by (newest
          * first): one bit each says whether one still leads to an
          * unvisited triangle; the first that does resumes the traversal. */
@@ -504,32 +535,7 @@ dmc_status dmc_connectivity_encode(const dmc_alloc *alloc, uint32_t V, const uin
                 root++;
             if (root == T)
                 break;
-        /* a new tree: its three corners, then whether the traversal also
-         * leaves across its third edge (corner 2: t2 -> t0) */
-        visited[root] = 1;
-        none.n_right = none.n_left = 0;
-        none.deg_a = none.deg_b = 0;
-        t = e.count++;
-        for (k = 0; k < 3; k++) {
-            code_vertex(&e, tris[3 * root + k], 1, &none, &kind);
-            e.tri[3 * t + k] = tris[3 * root + k];
-        }
-        e.source[t] = root;
-        boundary_add(&e.b, t);
-        encoder_update_active(&e, t);
-        third_opp = opposite[3 * root + 2];
-        if (!e.b.matched[3 * t + 2]) {
-            unsigned has = third_opp != NONE && !visited[third_opp / 3];
-            dmc_rc_encode_bit(&e.rc, &e.m.root_third[0], has);
-            if (has) {
-                visited[third_opp / 3] = 1;
-                create_child(&e, third_opp, e.tri[3 * t + 1], APEX_OTHER, &stack[depth++]);
-            }
-        }
-        stack[depth].triangle = t;
-        stack[depth].corner = 2;
-        stack[depth].kind = APEX_NEW;
-        depth++;
+            start_tree(&e, tris, opposite, visited, root, stack, &depth);
         }
         while (depth) {
             gate g = stack[--depth];
