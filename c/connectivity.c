@@ -356,6 +356,8 @@ typedef struct conn_encoder {
     boundary b;
     active_set active;
     uint32_t *old_to_new, *new_to_old, next;
+    uint32_t *predictors;    /* 3 per vertex, or NULL */
+    uint32_t pred[3];        /* the parallelogram of the vertex being coded */
 } conn_encoder;
 
 /* After triangle t joined the boundary: its vertices' boundary flags. */
@@ -375,6 +377,12 @@ static void code_vertex(conn_encoder *e, uint32_t v, int root, const candidates 
     if (e->old_to_new[v] == NONE) {
         dmc_rc_encode_bit(&e->rc, p_new, 1);
         e->new_to_old[e->next] = v;
+        if (e->predictors) {
+            uint32_t *p = e->predictors + 3 * (size_t)e->next;
+            int k;
+            for (k = 0; k < 3; k++) /* pred[] is in original numbers; all seen already */
+                p[k] = root ? DMC_NO_VERTEX : e->old_to_new[e->pred[k]];
+        }
         e->old_to_new[v] = e->next++;
         *kind = APEX_NEW;
         return;
@@ -427,6 +435,9 @@ static void create_child(conn_encoder *e, uint32_t opp, uint32_t parent_third, i
     /* the child's entry edge runs a -> bb; the parent's gate ran bb -> a */
     find_candidates(&e->b, a, bb, parent_third, &cand);
     cand.parent_kind = parent_kind;
+    e->pred[0] = a;
+    e->pred[1] = bb;
+    e->pred[2] = parent_third;
     code_vertex(e, apex, 0, &cand, &g->kind);
     e->tri[3 * t] = a;
     e->tri[3 * t + 1] = bb;
@@ -473,7 +484,8 @@ static void start_tree(conn_encoder *e, const uint32_t *tris, const uint32_t *op
 }
 
 dmc_status dmc_connectivity_encode(const dmc_alloc *alloc, uint32_t V, const uint32_t *tris,
-                                   uint32_t T, dmc_buf *out, uint32_t *new_to_old, dmc_error *err)
+                                   uint32_t T, dmc_buf *out, uint32_t *new_to_old, uint32_t *predictors,
+                                   dmc_error *err)
 {
     conn_encoder e;
     uint32_t *opposite = dmc_alloc_array(alloc, (size_t)T * 3 + 1, sizeof *opposite);
@@ -490,6 +502,7 @@ dmc_status dmc_connectivity_encode(const dmc_alloc *alloc, uint32_t V, const uin
     e.source = dmc_alloc_array(alloc, (size_t)T + 1, sizeof *e.source);
     e.old_to_new = dmc_alloc_array(alloc, (size_t)V + 1, sizeof *e.old_to_new);
     e.new_to_old = new_to_old;
+    e.predictors = predictors;
     if (!opposite || !visited || !stack || !deferred || !e.tri || !e.source || !e.old_to_new) {
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the connectivity coder");
         goto done;
@@ -583,6 +596,9 @@ dmc_status dmc_connectivity_encode(const dmc_alloc *alloc, uint32_t V, const uin
     /* vertices no triangle uses keep their relative order at the end */
     for (v = 0; v < V; v++)
         if (e.old_to_new[v] == NONE) {
+            if (predictors)
+                predictors[3 * (size_t)e.next] = predictors[3 * (size_t)e.next + 1] =
+                    predictors[3 * (size_t)e.next + 2] = DMC_NO_VERTEX;
             new_to_old[e.next] = v;
             e.old_to_new[v] = e.next++;
         }
@@ -609,6 +625,7 @@ typedef struct conn_decoder {
     active_set active;
     uint32_t vertex_count, next;
     int bad;
+    uint32_t *predictors; /* 3 per vertex, or NULL */
 } conn_decoder;
 
 static void decoder_update_active(conn_decoder *d, const boundary *b, const uint32_t *tris, uint32_t t)
@@ -678,6 +695,12 @@ static void decode_child(conn_decoder *d, boundary *b, uint32_t *tris, uint32_t 
     tris[3 * (size_t)t] = a;
     tris[3 * (size_t)t + 1] = bb;
     tris[3 * (size_t)t + 2] = decode_vertex(d, 0, &cand, &g->kind);
+    if (d->predictors && g->kind == APEX_NEW && !d->bad) {
+        uint32_t *p = d->predictors + 3 * (size_t)tris[3 * (size_t)t + 2];
+        p[0] = a;
+        p[1] = bb;
+        p[2] = parent_third;
+    }
     boundary_add(b, t);
     decoder_update_active(d, b, tris, t);
     g->triangle = t;
@@ -685,7 +708,8 @@ static void decode_child(conn_decoder *d, boundary *b, uint32_t *tris, uint32_t 
 }
 
 dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, size_t size,
-                                   uint32_t V, uint32_t T, uint32_t *tris, dmc_error *err)
+                                   uint32_t V, uint32_t T, uint32_t *tris, uint32_t *predictors,
+                                   dmc_error *err)
 {
     conn_decoder d;
     boundary b;
@@ -716,6 +740,12 @@ dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, 
         return st;
     }
     d.vertex_count = used_max; /* a new vertex beyond 3T is an error anyway */
+    d.predictors = predictors;
+    if (predictors) {
+        size_t i;
+        for (i = 0; i < 3 * (size_t)V; i++)
+            predictors[i] = DMC_NO_VERTEX;
+    }
     d.next = 0;
     d.bad = 0;
     init_models(&d.m);

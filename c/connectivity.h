@@ -10,19 +10,28 @@
 
 #include "buffer.h"
 
+/* The traversal's parallelogram for each vertex, in decoder numbering:
+ * vertex v entered as the apex of a triangle (a, b, v) whose parent has the
+ * third vertex c gets (a, b, c); other vertices (tree roots, vertices no
+ * triangle uses) get (NONE, NONE, NONE). Coddyc mode predicts from it. */
+#define DMC_NO_VERTEX UINT32_MAX
+
 /* Encodes triangle_count triangles over vertex_count vertices into out
  * (range-coded bytes). Writes new_to_old[vertex_count]: the original index
  * of each decoder-order vertex (vertices no triangle uses come last, in
- * original order). Errors: DMC_ERROR_OUT_OF_MEMORY. */
+ * original order), and, if predictors is not NULL, 3 * vertex_count
+ * parallelogram vertices (above). Errors: DMC_ERROR_OUT_OF_MEMORY. */
 dmc_status dmc_connectivity_encode(const dmc_alloc *alloc, uint32_t vertex_count,
                                    const uint32_t *triangles, uint32_t triangle_count,
-                                   dmc_buf *out, uint32_t *new_to_old, dmc_error *err);
+                                   dmc_buf *out, uint32_t *new_to_old, uint32_t *predictors,
+                                   dmc_error *err);
 
 /* Decodes triangle_count triangles (decoder vertex order) from data into
- * triangles_out[3 * triangle_count]. Hostile input gives DMC_ERROR_FORMAT,
+ * triangles_out[3 * triangle_count], and, if predictors is not NULL, the
+ * parallelograms (3 * vertex_count). Hostile input gives DMC_ERROR_FORMAT,
  * never a read outside data or a loop longer than triangle_count steps. */
 dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, size_t size,
                                    uint32_t vertex_count, uint32_t triangle_count,
-                                   uint32_t *triangles_out, dmc_error *err);
+                                   uint32_t *triangles_out, uint32_t *predictors, dmc_error *err);
 
 #endif

@@ -149,8 +149,10 @@ dmc_status dmc_header_parse(const uint8_t *payload, size_t size, dmc_header *h, 
         return dmc_fail(err, DMC_ERROR_FORMAT, "HEAD: anchor count %u outside 1..%u", h->anchor_count, h->vertex_count);
     if (h->flags & ~DMC_FLAG_PERMUTATION)
         return dmc_fail(err, DMC_ERROR_FORMAT, "HEAD: reserved flag bits set (0x%x)", h->flags);
-    if (h->mode != 0)
+    if (h->mode > 1)
         return dmc_fail(err, DMC_ERROR_UNSUPPORTED, "HEAD: coding mode %u is not supported", h->mode);
+    if (h->mode == 1 && h->anchor_count != 1)
+        return dmc_fail(err, DMC_ERROR_FORMAT, "HEAD: coding mode 1 has no anchors (anchor count must be 1)");
     if (!isfinite(h->fps) || !(h->fps > 0) || !isfinite(h->start_frame) || !isfinite(h->sampling) ||
         !(h->sampling > 0) || !isfinite(h->average_edge_length) || !(h->average_edge_length > 0))
         return dmc_fail(err, DMC_ERROR_FORMAT, "HEAD: timing or edge length not finite and positive");

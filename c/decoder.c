@@ -46,6 +46,7 @@ struct dmc_decoder {
     dmc_header header;
     uint32_t *triangles;
     uint32_t *original_index;
+    uint32_t *predictors;       /* mode 1: the traversal's parallelograms, 3 per vertex */
     uint32_t next_segment, next_frame;
     segment *segments;          /* the segments received so far (grows with them) */
     uint32_t segment_capacity;
@@ -107,6 +108,7 @@ void dmc_decoder_destroy(dmc_decoder *d)
     dmc_free(&alloc, d->buffer);
     dmc_free(&alloc, d->triangles);
     dmc_free(&alloc, d->original_index);
+    dmc_free(&alloc, d->predictors);
     dmc_laplacian_free(&alloc, &d->lap);
     dmc_cholesky_destroy(d->chol);
     dmc_free(&alloc, d);
@@ -181,9 +183,20 @@ static dmc_status decode_conn(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u triangles", T);
     d->stage = (d->header.flags & DMC_FLAG_PERMUTATION) ? STAGE_PERM : STAGE_SEGMENTS;
     {
-        dmc_status st = dmc_connectivity_decode(&d->alloc, p, n, d->header.vertex_count, T, d->triangles, err);
+        dmc_status st;
         uint32_t used = 0;
         size_t i;
+        if (d->header.mode == 1) {
+            /* V is checked against the chunk first, so this is justified */
+            uint32_t V = d->header.vertex_count;
+            if ((uint64_t)V > 3 * (uint64_t)T + (uint64_t)DMC_VALUES_PER_BYTE * (n + 16))
+                return dmc_fail(err, DMC_ERROR_FORMAT, "CONN: %u vertices cannot fit in %zu bytes", V, n);
+            d->predictors = dmc_alloc_array(&d->alloc, (size_t)V * 3, sizeof(uint32_t));
+            if (!d->predictors)
+                return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u vertices", V);
+        }
+        st = dmc_connectivity_decode(&d->alloc, p, n, d->header.vertex_count, T, d->triangles,
+                                     d->predictors, err);
         if (st != DMC_OK)
             return st;
         /* vertices are numbered as they appear: the largest index + 1 is
@@ -280,6 +293,31 @@ done:
     return st;
 }
 
+/* Mode 1: each vertex's features are its parallelogram's prediction (from
+ * decoded vertices) plus the decoded residual; roots and unused vertices
+ * are predicted by the vertex before them. */
+static dmc_status coddyc_features(dmc_decoder *d, const int32_t *q, double step, uint32_t B,
+                                  float *features, dmc_error *err)
+{
+    uint32_t V = d->header.vertex_count, v, j;
+    double *rec = dmc_alloc_array(&d->alloc, (size_t)V * B, sizeof *rec);
+    if (!rec)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the features");
+    for (v = 0; v < V; v++) {
+        const uint32_t *p = d->predictors + 3 * (size_t)v;
+        for (j = 0; j < B; j++) {
+            /* the parallelogram's vertices are older than v (numbered first) */
+            double pred = p[0] != UINT32_MAX ? rec[(size_t)p[0] * B + j] + rec[(size_t)p[1] * B + j] - rec[(size_t)p[2] * B + j]
+                        : v > 0 ? rec[(size_t)(v - 1) * B + j] : 0.0;
+            double x = pred + q[(size_t)v * B + j] * step;
+            rec[(size_t)v * B + j] = x;
+            features[(size_t)j * V + v] = (float)x;
+        }
+    }
+    dmc_free(&d->alloc, rec);
+    return DMC_OK;
+}
+
 static int valid_step(double s)
 {
     return isfinite(s) && s > 0.0;
@@ -289,7 +327,7 @@ static dmc_status decode_segm(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
 {
     const dmc_header *h = &d->header;
     segment *s;
-    uint32_t V = h->vertex_count, N = h->anchor_count, F, B, reserved;
+    uint32_t V = h->vertex_count, N = h->mode == 1 ? 0 : h->anchor_count, F, B, reserved;
     double mean_step, basis_step, feature_step;
     size_t coded;
     dmc_reader r;
@@ -340,7 +378,7 @@ static dmc_status decode_segm(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
         return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: %u frames x %u basis vectors cannot fit in %zu bytes",
                         d->next_segment, F, B, coded);
 
-    if (B > 0 && !d->have_solver) {
+    if (B > 0 && h->mode == 0 && !d->have_solver) {
         st = build_solver(d, err);
         if (st != DMC_OK)
             return st;
@@ -368,7 +406,8 @@ static dmc_status decode_segm(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
         goto done;
     }
     if (B > 0)
-        st = solve_features(d, q, feature_step, B, s->features, err);
+        st = h->mode == 1 ? coddyc_features(d, q, feature_step, B, s->features, err)
+                          : solve_features(d, q, feature_step, B, s->features, err);
 done:
     dmc_free(&d->alloc, q);
     if (st != DMC_OK) {

@@ -27,6 +27,7 @@ void dmc_encoder_params_default(dmc_encoder_params *p)
     p->seed = 1;
     p->keep_order = 0;
     p->anchor_trials = 4;
+    p->mode = DMC_MODE_LAPLACIAN;
 }
 
 void dmc_buffer_free(const dmc_allocator *allocator, void *buffer)
@@ -47,7 +48,7 @@ dmc_status dmc_vertex_order(const dmc_animation *anim, const dmc_allocator *allo
     dmc_alloc_init(&alloc, allocator);
     dmc_buf_init(&scratch, &alloc);
     st = dmc_connectivity_encode(&alloc, anim->vertex_count, anim->triangles, anim->triangle_count,
-                                 &scratch, new_to_old, err);
+                                 &scratch, new_to_old, NULL, err);
     dmc_buf_free(&scratch);
     return st;
 }
@@ -58,6 +59,8 @@ static dmc_status check_params(const dmc_encoder_params *p, dmc_error *err)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "feature quantisation k = %g: must be within -30..30", p->qr);
     if (!isfinite(p->qb) || p->qb < 2.0 || p->qb > 28.0)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "basis quantisation QB = %g: must be within 2..28", p->qb);
+    if (p->mode != DMC_MODE_LAPLACIAN && p->mode != DMC_MODE_CODDYC)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "coding mode %d: must be 0 (Laplacian) or 1 (Coddyc)", (int)p->mode);
     if (p->basis_count > 65535)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "%u basis vectors: at most 65535", p->basis_count);
     return DMC_OK;
@@ -129,6 +132,7 @@ typedef struct encoder_state {
     const uint32_t *new_to_old;
     const dmc_laplacian *lap;
     double edge_length;
+    const uint32_t *predictors; /* Coddyc: the traversal's parallelograms */
 } encoder_state;
 
 /* One segment's PCA and the features in its dequantised basis: everything
@@ -200,6 +204,36 @@ done:
     return st;
 }
 
+/* Coddyc: each vertex's features predicted by the parallelogram rule from
+ * already decoded ones (paper eq. 7), the residual quantised and the
+ * decoder's value used for later predictions (closed loop). Tree roots and
+ * unused vertices are predicted by the vertex before them. */
+static dmc_status coddyc_quantise(const encoder_state *e, const segment_work *w, int32_t **q_out,
+                                  dmc_error *err)
+{
+    uint32_t V = e->anim->vertex_count, B = w->basis_count, v, j;
+    double *rec = dmc_alloc_array(e->alloc, (size_t)V * B + 1, sizeof *rec);
+    int32_t *q = dmc_alloc_array(e->alloc, (size_t)V * B + 1, sizeof *q);
+    if (!rec || !q) {
+        dmc_free(e->alloc, rec);
+        dmc_free(e->alloc, q);
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the Coddyc residuals");
+    }
+    for (v = 0; v < V; v++) {
+        const uint32_t *p = e->predictors + 3 * (size_t)v;
+        for (j = 0; j < B; j++) {
+            double pred = p[0] != UINT32_MAX ? rec[(size_t)p[0] * B + j] + rec[(size_t)p[1] * B + j] - rec[(size_t)p[2] * B + j]
+                        : v > 0 ? rec[(size_t)(v - 1) * B + j] : 0.0;
+            int32_t k = dmc_quantise(w->features[(size_t)v * B + j] - pred, w->feature_step);
+            q[(size_t)v * B + j] = k;
+            rec[(size_t)v * B + j] = pred + k * w->feature_step;
+        }
+    }
+    dmc_free(e->alloc, rec);
+    *q_out = q;
+    return DMC_OK;
+}
+
 /* The quantised Laplacian coordinates of the features: (V + N) x B. */
 static dmc_status segment_quantise(const encoder_state *e, const dmc_laplacian *lap,
                                    const segment_work *w, int32_t **q_out, dmc_error *err)
@@ -226,7 +260,7 @@ static dmc_status segment_write(const encoder_state *e, const segment_work *w, d
                                 uint64_t *mean_basis_bytes, dmc_error *err)
 {
     const dmc_alloc *alloc = e->alloc;
-    uint32_t V = e->anim->vertex_count, N = e->lap->anchor_count, B = w->basis_count;
+    uint32_t V = e->anim->vertex_count, N = e->lap ? e->lap->anchor_count : 0, B = w->basis_count;
     double *basis_q = dmc_alloc_array(alloc, (size_t)3 * w->frames * B + 1, sizeof *basis_q);
     double *mean_q = dmc_alloc_array(alloc, (size_t)3 * w->frames, sizeof *mean_q);
     int32_t *q = NULL;
@@ -238,9 +272,11 @@ static dmc_status segment_write(const encoder_state *e, const segment_work *w, d
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for a segment");
         goto done;
     }
-    st = segment_quantise(e, e->lap, w, &q, err);
+    st = e->predictors ? coddyc_quantise(e, w, &q, err) : segment_quantise(e, e->lap, w, &q, err);
     if (st != DMC_OK)
         goto done;
+    if (e->predictors)
+        N = 0; /* no anchor rows */
     dmc_buf_u32(payload, w->first);
     dmc_buf_u32(payload, w->frames);
     dmc_buf_u32(payload, B);
@@ -349,7 +385,7 @@ dmc_status dmc_encode(const dmc_animation *anim, const dmc_encoder_params *param
     encoder_state e = {0};
     segment_work work;
     uint64_t seed = 0;
-    uint32_t *new_to_old = NULL, *old_to_new = NULL, *tris = NULL;
+    uint32_t *new_to_old = NULL, *old_to_new = NULL, *tris = NULL, *predictors = NULL;
     uint32_t V, T, F, segs = 0, seg_len, i, first, anchors;
     uint8_t head[DMC_HEAD_SIZE];
     dmc_status st;
@@ -391,7 +427,14 @@ dmc_status dmc_encode(const dmc_animation *anim, const dmc_encoder_params *param
     }
 
     /* connectivity first: it fixes the decoder's vertex order */
-    st = dmc_connectivity_encode(&alloc, V, anim->triangles, T, &chunk, new_to_old, err);
+    if (params->mode == DMC_MODE_CODDYC) {
+        predictors = dmc_alloc_array(&alloc, (size_t)V * 3, sizeof *predictors);
+        if (!predictors) {
+            st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u vertices", V);
+            goto done;
+        }
+    }
+    st = dmc_connectivity_encode(&alloc, V, anim->triangles, T, &chunk, new_to_old, predictors, err);
     if (st != DMC_OK)
         goto done;
     for (i = 0; i < V; i++)
@@ -425,6 +468,10 @@ dmc_status dmc_encode(const dmc_animation *anim, const dmc_encoder_params *param
     st = segment_prepare(&e, 0, (uint32_t)((uint64_t)F / segs), &work, err);
     if (st != DMC_OK)
         goto done;
+    if (params->mode == DMC_MODE_CODDYC) {
+        e.predictors = predictors; /* no Laplacian, no anchors, no solve */
+        seed = 0;
+    } else {
     st = choose_anchors(&e, tris, T, anchors, &work, &lap, &seed, err);
     if (st != DMC_OK)
         goto done;
@@ -437,6 +484,7 @@ dmc_status dmc_encode(const dmc_animation *anim, const dmc_encoder_params *param
         if (st != DMC_OK)
             goto done;
     }
+    }
 
     memset(&h, 0, sizeof h);
     h.vertex_count = V;
@@ -444,9 +492,9 @@ dmc_status dmc_encode(const dmc_animation *anim, const dmc_encoder_params *param
     h.frame_count = F;
     h.segment_count = segs;
     h.segment_frames = seg_len;
-    h.anchor_count = lap.anchor_count;
+    h.anchor_count = params->mode == DMC_MODE_CODDYC ? 1 : lap.anchor_count;
     h.flags = params->keep_order ? DMC_FLAG_PERMUTATION : 0;
-    h.mode = 0;
+    h.mode = (uint32_t)params->mode;
     h.anchor_seed = seed;
     h.fps = anim->timing.fps;
     h.start_frame = anim->timing.start_frame;
@@ -508,6 +556,7 @@ dmc_status dmc_encode(const dmc_animation *anim, const dmc_encoder_params *param
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the output");
 done:
     segment_free(&alloc, &work);
+    dmc_free(&alloc, predictors);
     dmc_free(&alloc, new_to_old);
     dmc_free(&alloc, old_to_new);
     dmc_free(&alloc, tris);
@@ -519,7 +568,7 @@ done:
     }
     s.total_bytes = file.size;
     s.segment_count = segs;
-    s.anchor_count = lap.anchor_count;
+    s.anchor_count = params->mode == DMC_MODE_CODDYC ? 0 : lap.anchor_count;
     s.average_edge_length = e.edge_length;
     dmc_laplacian_free(&alloc, &lap);
     if (stats)

@@ -320,6 +320,12 @@ dmc_status dmc_point_diameter(const double *points, uint32_t point_count,
 /* Encoding                                                                 */
 /* ------------------------------------------------------------------------ */
 
+/* How the per-vertex feature vectors are coded (docs/FORMAT.md, "SEGM"). */
+typedef enum dmc_mode {
+    DMC_MODE_LAPLACIAN = 0, /* Tutte-Laplacian coordinates, anchors, a sparse solve (the paper's method) */
+    DMC_MODE_CODDYC = 1     /* parallelogram prediction along the traversal, closed loop (the baseline) */
+} dmc_mode;
+
 /* Encoder parameters (docs/FORMAT.md and README "Choosing parameters"). */
 typedef struct dmc_encoder_params {
     uint32_t basis_count;    /* B: PCA basis vectors per segment, >= 0; default 48 */
@@ -335,6 +341,7 @@ typedef struct dmc_encoder_params {
                                 is kept; default 4, 1 = just `seed` */
     int keep_order;          /* non-zero: store the vertex permutation so the
                                 decoder restores the input's vertex order */
+    dmc_mode mode;           /* default DMC_MODE_LAPLACIAN */
 } dmc_encoder_params;
 
 void dmc_encoder_params_default(dmc_encoder_params *params);

@@ -27,6 +27,7 @@ static void usage(FILE *to)
           "  --segment F       frames per segment (default: at most 400)\n"
           "  --seed S          anchor placement seed (default 1)\n"
           "  --anchor-trials N seeds tried from S; the best placement is kept (default 4)\n"
+          "  --mode M          laplacian (default) or coddyc (parallelogram prediction)\n"
           "  --keep-order      store the vertex order so dmcdec restores the input's\n"
           "  --sted X | --kg X | --bpfv X\n"
           "                    choose k, QB and B for this target by the principle of\n"
@@ -191,6 +192,14 @@ int main(int argc, char **argv)
             rd.metric = !strcmp(a, "--kg") ? DMC_RD_KG : DMC_RD_STED;
             rd.constraint = !strcmp(a, "--bpfv") ? DMC_RD_RATE : DMC_RD_DISTORTION;
             optimise = 1;
+            i++;
+        } else if (!strcmp(a, "--mode")) {
+            if (v && !strcmp(v, "laplacian"))
+                p.mode = DMC_MODE_LAPLACIAN;
+            else if (v && !strcmp(v, "coddyc"))
+                p.mode = DMC_MODE_CODDYC;
+            else
+                return bad_usage("--mode needs laplacian or coddyc", v);
             i++;
         } else if (!strcmp(a, "--keep-order")) {
             p.keep_order = 1;

@@ -53,9 +53,9 @@ int main(int argc, char **argv)
             double t0, t1, t2;
             dmc_buf_init(&buf, &alloc);
             t0 = now();
-            dmc_connectivity_encode(&alloc, V, dmc_animation_triangles(a), T, &buf, order, &err);
+            dmc_connectivity_encode(&alloc, V, dmc_animation_triangles(a), T, &buf, order, NULL, &err);
             t1 = now();
-            if (dmc_connectivity_decode(&alloc, buf.data, buf.size, V, T, tris, &err) != DMC_OK) {
+            if (dmc_connectivity_decode(&alloc, buf.data, buf.size, V, T, tris, NULL, &err) != DMC_OK) {
                 fprintf(stderr, "bench_connectivity: %s\n", err.message);
                 return 1;
             }

@@ -128,7 +128,7 @@ int main(int argc, char **argv)
             uint8_t *c;
             dmc_alloc_init(&alloc, NULL);
             dmc_buf_init(&buf, &alloc);
-            dmc_connectivity_encode(&alloc, V, dmc_animation_triangles(a), T, &buf, order, NULL);
+            dmc_connectivity_encode(&alloc, V, dmc_animation_triangles(a), T, &buf, order, NULL, NULL);
             c = malloc(buf.size + 4);
             /* the target reads V = 1 + (b0 b1) % 4096, T = (b2 b3) % 8192 */
             c[0] = (uint8_t)((V - 1) >> 8);

@@ -106,14 +106,14 @@ static void round_trip_connectivity(uint32_t V, const uint32_t *tris, uint32_t T
     unsigned char *seen = calloc(V + 1, 1);
     dmc_alloc_init(&alloc, NULL);
     dmc_buf_init(&buf, &alloc);
-    assert_int_equal(dmc_connectivity_encode(&alloc, V, tris, T, &buf, order, &err), DMC_OK);
+    assert_int_equal(dmc_connectivity_encode(&alloc, V, tris, T, &buf, order, NULL, &err), DMC_OK);
     for (i = 0; i < V; i++) { /* a permutation */
         assert_true(order[i] < V);
         assert_false(seen[order[i]]);
         seen[order[i]] = 1;
         old_to_new[order[i]] = i;
     }
-    assert_int_equal(dmc_connectivity_decode(&alloc, buf.data, buf.size, V, T, decoded, &err), DMC_OK);
+    assert_int_equal(dmc_connectivity_decode(&alloc, buf.data, buf.size, V, T, decoded, NULL, &err), DMC_OK);
     for (i = 0; i < T; i++) {
         uint32_t t[3] = {old_to_new[tris[3 * i]], old_to_new[tris[3 * i + 1]], old_to_new[tris[3 * i + 2]]};
         a[i] = canonical(t);
@@ -124,7 +124,7 @@ static void round_trip_connectivity(uint32_t V, const uint32_t *tris, uint32_t T
     assert_memory_equal(a, b, T * sizeof *a);
     /* every truncation of the stream fails cleanly or decodes T triangles */
     for (i = 0; i < buf.size; i++) {
-        dmc_status st = dmc_connectivity_decode(&alloc, buf.data, i, V, T, decoded, &err);
+        dmc_status st = dmc_connectivity_decode(&alloc, buf.data, i, V, T, decoded, NULL, &err);
         assert_true(st == DMC_OK || st == DMC_ERROR_FORMAT);
     }
     dmc_buf_free(&buf);
@@ -230,7 +230,7 @@ static void test_connectivity_random_bytes(void **state)
         for (i = 0; i < sizeof bytes; i++)
             bytes[i] = (uint8_t)next_random();
         st = dmc_connectivity_decode(&alloc, bytes, 1 + next_random() % sizeof bytes, 1 + next_random() % 300,
-                                     next_random() % 200, tri, &err);
+                                     next_random() % 200, tri, NULL, &err);
         assert_true(st == DMC_OK || st == DMC_ERROR_FORMAT);
     }
 }
@@ -352,6 +352,39 @@ static void test_round_trip_keep_order(void **state)
     dmc_animation_destroy(a);
 }
 
+/* Coddyc mode: the same round trip, features predicted along the traversal. */
+static void test_round_trip_coddyc(void **state)
+{
+    dmc_animation *a = make_wave(24, 17, 37, 1), *b = NULL;
+    dmc_encoder_params p;
+    dmc_encode_stats s;
+    dmc_error err = {0};
+    uint8_t *bytes = NULL, *again = NULL;
+    size_t size = 0, size2 = 0;
+    (void)state;
+    dmc_encoder_params_default(&p);
+    p.mode = DMC_MODE_CODDYC;
+    p.keep_order = 1;
+    p.basis_count = 12;
+    p.qr = 12;
+    p.qb = 20;
+    p.segment_frames = 16;
+    assert_int_equal(dmc_encode(a, &p, NULL, &bytes, &size, &s, &err), DMC_OK);
+    assert_int_equal(s.anchor_count, 0);
+    assert_int_equal(dmc_encode(a, &p, NULL, &again, &size2, NULL, &err), DMC_OK);
+    assert_int_equal(size, size2);
+    assert_memory_equal(bytes, again, size);
+    assert_int_equal(dmc_decode(bytes, size, NULL, &b, &err), DMC_OK);
+    print_message("coddyc: max error %g with %zu bytes\n", max_abs_error(a, b), size);
+    assert_true(max_abs_error(a, b) < 5e-4);
+    dmc_animation_destroy(b);
+    dmc_buffer_free(NULL, bytes);
+    dmc_buffer_free(NULL, again);
+    p.mode = (dmc_mode)7;
+    assert_int_equal(dmc_encode(a, &p, NULL, &bytes, &size, NULL, &err), DMC_ERROR_INVALID_ARGUMENT);
+    dmc_animation_destroy(a);
+}
+
 static void test_round_trip_edge_cases(void **state)
 {
     dmc_animation *a = make_wave(6, 5, 1, 0), *b = NULL;
@@ -420,17 +453,23 @@ static void test_messy_meshes(void **state)
             q[2] = 0.1f * (float)sin(0.3 * f + w);
         }
     assert_int_equal(dmc_animation_set_triangles(a, tris, T, &err), DMC_OK);
-    dmc_encoder_params_default(&p);
-    p.keep_order = 1;
-    p.qr = 14;
-    p.qb = 20;
-    assert_int_equal(dmc_encode(a, &p, NULL, &bytes, &size, NULL, &err), DMC_OK);
-    assert_int_equal(dmc_decode(bytes, size, NULL, &b, &err), DMC_OK);
-    assert_int_equal(dmc_animation_triangle_count(b), T);
-    print_message("messy mesh: max error %g in %zu bytes\n", max_abs_error(a, b), size);
-    assert_true(max_abs_error(a, b) < 1e-3);
-    dmc_animation_destroy(b);
-    dmc_buffer_free(NULL, bytes);
+    {
+        int mode;
+        for (mode = 0; mode < 2; mode++) {
+            dmc_encoder_params_default(&p);
+            p.keep_order = 1;
+            p.qr = 14;
+            p.qb = 20;
+            p.mode = (dmc_mode)mode;
+            assert_int_equal(dmc_encode(a, &p, NULL, &bytes, &size, NULL, &err), DMC_OK);
+            assert_int_equal(dmc_decode(bytes, size, NULL, &b, &err), DMC_OK);
+            assert_int_equal(dmc_animation_triangle_count(b), T);
+            print_message("messy mesh, mode %d: max error %g in %zu bytes\n", mode, max_abs_error(a, b), size);
+            assert_true(max_abs_error(a, b) < 1e-3);
+            dmc_animation_destroy(b);
+            dmc_buffer_free(NULL, bytes);
+        }
+    }
     dmc_animation_destroy(a);
 }
 
@@ -610,6 +649,7 @@ int main(void)
         cmocka_unit_test(test_connectivity_random_bytes),
         cmocka_unit_test(test_connectivity_shared_meshes),
         cmocka_unit_test(test_round_trip_keep_order),
+        cmocka_unit_test(test_round_trip_coddyc),
         cmocka_unit_test(test_round_trip_edge_cases),
         cmocka_unit_test(test_messy_meshes),
         cmocka_unit_test(test_streaming_any_split),

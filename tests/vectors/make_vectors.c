@@ -168,6 +168,8 @@ static dmc_animation *components_animation(uint32_t F)
     return a;
 }
 
+static int coding_mode = 0; /* DMC_MODE_LAPLACIAN unless a vector says otherwise */
+
 static uint8_t *encode(dmc_animation *a, uint32_t B, double qr, uint32_t segment_frames,
                        uint32_t anchors, int keep_order, size_t *size)
 {
@@ -183,6 +185,7 @@ static uint8_t *encode(dmc_animation *a, uint32_t B, double qr, uint32_t segment
     p.keep_order = keep_order;
     p.seed = 1;
     p.anchor_trials = 1;
+    p.mode = (dmc_mode)coding_mode;
     check(dmc_encode(a, &p, NULL, &out, size, NULL, &err), &err, "encode");
     copy = copy_bytes(out, *size);
     dmc_buffer_free(NULL, out);
@@ -328,6 +331,10 @@ int main(int argc, char **argv)
     add_valid("single_frame.dmc", "7 x 5 grid, a single frame (B clamped to 3)", b, n);
     b = encode(components_animation(30), 5, 6, 0, 6, 0, &n);
     add_valid("components.dmc", "three connected components, 6 anchors, fps 24, start frame 10, sampling 0.5, B = 5", b, n);
+    coding_mode = 1;
+    b = encode(grid_animation(9, 7, 30, 1), 6, 7, 12, 0, 1, &n);
+    add_valid("coddyc.dmc", "mode 1 (Coddyc: parallelogram prediction), 9 x 7 grid plus an unused vertex, 3 segments, --keep-order, B = 6", b, n);
+    coding_mode = 0;
     {
         /* optional chunks and a later minor version: must decode as multi_segment */
         size_t n1, n2;
@@ -363,9 +370,9 @@ int main(int argc, char **argv)
     add_invalid("reserved_flag.dmc", "HEAD flags bit 1 (reserved) set, CRC valid", b, ms,
                 "DMC_ERROR_FORMAT", "reserved flag");
     b = copy_bytes(m, ms);
-    b[at + 8 + 28] = 1;
+    b[at + 8 + 28] = 2;
     fix_crc(b, at);
-    add_invalid("coding_mode.dmc", "HEAD mode 1 (reserved), CRC valid", b, ms, "DMC_ERROR_UNSUPPORTED", "coding mode 1");
+    add_invalid("coding_mode.dmc", "HEAD mode 2 (reserved), CRC valid", b, ms, "DMC_ERROR_UNSUPPORTED", "coding mode 2");
     b = copy_bytes(m, ms);
     at = chunk_offset(b, ms, "SEGM", 0);
     b[at + 8 + 12] = 1;
