@@ -49,7 +49,7 @@ VERSION := 0.1.0
 DEC_SRC := c/common.c c/buffer.c c/rangecoder.c c/container.c c/connectivity.c \
            c/laplacian.c c/cholesky.c c/basis.c c/feature_coding.c c/decoder.c
 ENC_SRC := c/animation.c c/io_file.c c/io_pc2.c c/io_mdd.c c/io_obj.c \
-           c/io_writer.c c/metric.c c/diameter.c c/pca.c c/solver.c c/encoder.c
+           c/io_writer.c c/metric.c c/diameter.c c/pca.c c/solver.c c/encoder.c c/rdopt.c
 LIB_SRC := $(DEC_SRC) $(ENC_SRC)
 CLI_COMMON := c/cli/cliutil.c
 CLIS := dmcmetric dmcenc dmcdec
