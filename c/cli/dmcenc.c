@@ -31,7 +31,9 @@ static void usage(FILE *to)
           "  --keep-order      store the vertex order so dmcdec restores the input's\n"
           "  --sted X | --kg X | --bpfv X\n"
           "                    choose k, QB and B for this target by the principle of\n"
-          "                    equal slopes (starting from -k, --qb, -b), then encode\n"
+          "                    equal slopes (starting from -k, --qb, -b), then encode;\n"
+          "                    progress on standard error when it is a terminal\n"
+          "  --no-progress     no progress display\n"
           "  -v, --verbose     also decode and print STED and KG against the input\n"
           "  -q, --quiet       print nothing but errors\n"
           "  --json            print the report as one JSON object\n"
@@ -147,7 +149,7 @@ int main(int argc, char **argv)
     size_t size = 0;
     double t0, t_enc, t_dec = 0, V, F;
     dmc_metric_result m;
-    int have_metric = 0, optimise = 0;
+    int have_metric = 0, optimise = 0, no_progress = 0;
     dmc_rd_target rd;
     dmc_rd_result rdr;
     FILE *report;
@@ -201,6 +203,8 @@ int main(int argc, char **argv)
             else
                 return bad_usage("--mode needs laplacian or coddyc", v);
             i++;
+        } else if (!strcmp(a, "--no-progress")) {
+            no_progress = 1;
         } else if (!strcmp(a, "--keep-order")) {
             p.keep_order = 1;
         } else if (!strcmp(a, "-v") || !strcmp(a, "--verbose")) {
@@ -231,12 +235,16 @@ int main(int argc, char **argv)
     }
     if (optimise) {
         t0 = seconds();
-        if (!quiet && (isatty(2) || getenv("DMC_PROGRESS")))
+        if (!quiet && !no_progress && isatty(2))
             rd.progress = show_progress;
         if (dmc_optimise(anim, &rd, &p, &rdr, &err) != DMC_OK) {
+            if (rd.progress)
+                fputc('\n', stderr);
             fprintf(stderr, "dmcenc: %s: %s\n", in, err.message);
             goto done;
         }
+        if (rd.progress)
+            fputc('\n', stderr); /* end the progress line */
         if (!quiet)
             fprintf(strcmp(out, "-") ? stdout : stderr,
                     "optimised for %s %s %g: -b %u -k %.3f --qb %.3f -> %.4f bpfv, %s %.5f (%u invocations, %.1f s)%s\n",

@@ -5,7 +5,7 @@ E=$BIN/dmcenc
 D=$BIN/dmcdec
 M=$BIN/dmcmetric
 C=$SHARED/seq/chickenCrossing
-plan 25
+plan 28
 
 # a small OBJ sequence: a 6 x 5 grid bending over 12 frames
 mkdir -p "$TMP/seq"
@@ -38,6 +38,9 @@ cat "$TMP/s.dmc" | $D - -o "$TMP/s2.pc2" -q
 if cmp -s "$TMP/s.pc2" "$TMP/s2.pc2"; then ok "dmcdec from standard input gives the same file"; else not_ok "dmcdec from standard input gives the same file"; fi
 expect "dmcdec --frames to an OBJ pattern" 0 "x 4 frames" $D "$TMP/s.dmc" -o "$TMP/out_%02d.obj" --frames 3:7
 if [ -f "$TMP/out_00.obj" ] && [ -f "$TMP/out_03.obj" ] && [ ! -f "$TMP/out_04.obj" ]; then ok "four OBJ frames written"; else not_ok "four OBJ frames written" "$(ls "$TMP")"; fi
+expect "--sted finds a configuration for the target" 0 "optimised for STED = 0.01: .* STED 0\.0(0|1)" $E "$TMP/seq" -o "$TMP/o.dmc" --sted 0.01 --no-progress
+expect "--mode coddyc round trip" 0 "STED [0-9.]+, KG" $E "$TMP/seq" -o "$TMP/c.dmc" --mode coddyc -b 8 -k 8 --keep-order -v
+expect "--mode needs a known mode" 2 "--mode needs laplacian or coddyc" $E "$TMP/seq" -o "$TMP/c.dmc" --mode fast
 expect "dmcdec bad --frames" 2 "--frames needs A:B" $D "$TMP/s.dmc" -o "$TMP/y.pc2" --frames 5:5
 expect "dmcdec unknown output format" 2 "cannot tell the output format" $D "$TMP/s.dmc" -o "$TMP/y.xyz"
 head -c 200 "$TMP/s.dmc" > "$TMP/cut.dmc"

@@ -87,6 +87,7 @@ int main(int argc, char **argv)
         p.segment_frames = files[k].seg;
         p.keep_order = files[k].keep;
         p.qr = 6;
+        p.mode = k == 1 ? DMC_MODE_CODDYC : DMC_MODE_LAPLACIAN; /* one seed in each mode at least */
         if (dmc_encode(a, &p, NULL, &bytes, &size, NULL, NULL) != DMC_OK)
             return 1;
         snprintf(name, sizeof name, "valid_%zu.dmc", k);
