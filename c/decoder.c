@@ -307,9 +307,7 @@ static dmc_status coddyc_features(dmc_decoder *d, const int32_t *q, double step,
         const uint32_t *p = d->predictors + 3 * (size_t)v;
         for (j = 0; j < B; j++) {
             /* the parallelogram's vertices are older than v (numbered first) */
-            double pred = p[0] != UINT32_MAX ? rec[(size_t)p[0] * B + j] + rec[(size_t)p[1] * B + j] - rec[(size_t)p[2] * B + j]
-                        : v > 0 ? rec[(size_t)(v - 1) * B + j] : 0.0;
-            double x = pred + q[(size_t)v * B + j] * step;
+            double x = dmc_parallelogram_prediction(rec, p, v, j, B) + q[(size_t)v * B + j] * step;
             rec[(size_t)v * B + j] = x;
             features[(size_t)j * V + v] = (float)x;
         }

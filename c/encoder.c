@@ -222,8 +222,7 @@ static dmc_status coddyc_quantise(const encoder_state *e, const segment_work *w,
     for (v = 0; v < V; v++) {
         const uint32_t *p = e->predictors + 3 * (size_t)v;
         for (j = 0; j < B; j++) {
-            double pred = p[0] != UINT32_MAX ? rec[(size_t)p[0] * B + j] + rec[(size_t)p[1] * B + j] - rec[(size_t)p[2] * B + j]
-                        : v > 0 ? rec[(size_t)(v - 1) * B + j] : 0.0;
+            double pred = dmc_parallelogram_prediction(rec, p, v, j, B);
             int32_t k = dmc_quantise(w->features[(size_t)v * B + j] - pred, w->feature_step);
             q[(size_t)v * B + j] = k;
             rec[(size_t)v * B + j] = pred + k * w->feature_step;

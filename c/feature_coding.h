@@ -16,4 +16,16 @@ dmc_status dmc_features_encode(const dmc_alloc *alloc, dmc_rc_encoder *rc, const
 void dmc_features_decode(const dmc_alloc *alloc, dmc_rc_decoder *rc, int32_t *q,
                          uint32_t vertex_count, uint32_t anchor_count, uint32_t basis_count);
 
+/* Coddyc's prediction of feature j of vertex v (FORMAT.md, "mode 1") from
+ * the reconstructed features rec (row-major, B columns): the parallelogram
+ * p = (a, b, c) if v has one, else the vertex before it, else 0. Shared by
+ * the encoder and the decoder so that both predict the same bits. */
+static inline double dmc_parallelogram_prediction(const double *rec, const uint32_t *p, uint32_t v,
+                                                  uint32_t j, uint32_t B)
+{
+    if (p[0] != UINT32_MAX)
+        return rec[(size_t)p[0] * B + j] + rec[(size_t)p[1] * B + j] - rec[(size_t)p[2] * B + j];
+    return v > 0 ? rec[(size_t)(v - 1) * B + j] : 0.0;
+}
+
 #endif
