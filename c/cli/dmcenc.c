@@ -34,6 +34,10 @@ static void usage(FILE *to)
           "                    equal slopes (starting from -k, --qb, -b), then encode;\n"
           "                    progress on standard error when it is a terminal\n"
           "  --no-progress     no progress display\n"
+          "  --rd-curve A:B:S  instead of one file, optimised rate-distortion points at\n"
+          "                    A, A+S, ..., B bpfv, written as CSV to --csv FILE (or\n"
+          "                    standard output); --metric sted|kg (default sted) and\n"
+          "                    --modes laplacian,coddyc choose what is optimised\n"
           "  -v, --verbose     also decode and print STED and KG against the input\n"
           "  -q, --quiet       print nothing but errors\n"
           "  --json            print the report as one JSON object\n"
@@ -63,6 +67,51 @@ static void show_progress(void *opaque, uint32_t it, double rate, double distort
     fprintf(stderr, "\r  iteration %u: %.4f bpfv, distortion %.5f at -b %u -k %.2f --qb %.2f   ", it, rate,
             distortion, basis, k, qb);
     fflush(stderr);
+}
+
+/* --rd-curve: one optimised point per target rate and mode, as CSV. */
+static int write_rd_curve(const dmc_animation *anim, const dmc_encoder_params *start, dmc_rd_target *rd,
+                          const double *curve, int modes, const char *csv_path, int silent)
+{
+    FILE *csv = csv_path ? fopen(csv_path, "w") : stdout;
+    int m, k, steps = (int)floor((curve[1] - curve[0]) / curve[2] + 1e-9);
+    if (!csv) {
+        perror(csv_path);
+        return EXIT_BAD_DATA;
+    }
+    fprintf(csv, "mode,metric,target_bpfv,bpfv,distortion,basis,k,qb,invocations,met\n");
+    for (m = 0; m < 2; m++) {
+        if (!(modes & (1 << m)))
+            continue;
+        for (k = 0; k <= steps; k++) {
+            dmc_encoder_params p = *start;
+            dmc_rd_result r;
+            dmc_error err = {0};
+            p.mode = m ? DMC_MODE_CODDYC : DMC_MODE_LAPLACIAN;
+            rd->constraint = DMC_RD_RATE;
+            rd->value = curve[0] + k * curve[2];
+            rd->progress = NULL;
+            if (dmc_optimise(anim, rd, &p, &r, &err) != DMC_OK) {
+                fprintf(stderr, "dmcenc: %s\n", err.message);
+                if (csv != stdout)
+                    fclose(csv);
+                return EXIT_BAD_DATA;
+            }
+            fprintf(csv, "%s,%s,%g,%.6f,%.8g,%u,%.4f,%.4f,%u,%d\n", m ? "coddyc" : "laplacian",
+                    rd->metric == DMC_RD_KG ? "kg" : "sted", rd->value, r.rate, r.distortion, p.basis_count,
+                    p.qr, p.qb, r.invocations, r.met);
+            fflush(csv);
+            if (!silent && isatty(2))
+                fprintf(stderr, "\r  %s %g bpfv: %.5f   ", m ? "coddyc" : "laplacian", rd->value, r.distortion);
+        }
+    }
+    if (!silent && isatty(2))
+        fputc('\n', stderr);
+    if (csv != stdout && fclose(csv) != 0) {
+        perror(csv_path);
+        return EXIT_BAD_DATA;
+    }
+    return EXIT_OK;
 }
 
 static dmc_status load_stdin(const char *mesh, dmc_animation **out)
@@ -149,7 +198,9 @@ int main(int argc, char **argv)
     size_t size = 0;
     double t0, t_enc, t_dec = 0, V, F;
     dmc_metric_result m;
-    int have_metric = 0, optimise = 0, no_progress = 0;
+    int have_metric = 0, optimise = 0, no_progress = 0, rd_curve = 0, curve_modes = 1;
+    double curve[3] = {0, 0, 0};
+    const char *csv_path = NULL;
     dmc_rd_target rd;
     dmc_rd_result rdr;
     FILE *report;
@@ -203,6 +254,28 @@ int main(int argc, char **argv)
             else
                 return bad_usage("--mode needs laplacian or coddyc", v);
             i++;
+        } else if (!strcmp(a, "--rd-curve")) {
+            if (!v || sscanf(v, "%lf:%lf:%lf", &curve[0], &curve[1], &curve[2]) != 3 || !(curve[0] > 0) ||
+                !(curve[1] >= curve[0]) || !(curve[2] > 0) || (curve[1] - curve[0]) / curve[2] > 1000)
+                return bad_usage("--rd-curve needs A:B:STEP with 0 < A <= B and STEP > 0", v);
+            rd_curve = 1;
+            i++;
+        } else if (!strcmp(a, "--csv")) {
+            if (!v) return bad_usage("--csv needs a file", NULL);
+            csv_path = v;
+            i++;
+        } else if (!strcmp(a, "--metric")) {
+            if (v && !strcmp(v, "sted")) rd.metric = DMC_RD_STED;
+            else if (v && !strcmp(v, "kg")) rd.metric = DMC_RD_KG;
+            else return bad_usage("--metric needs sted or kg", v);
+            i++;
+        } else if (!strcmp(a, "--modes")) {
+            if (!v) return bad_usage("--modes needs laplacian, coddyc or both", NULL);
+            curve_modes = 0;
+            if (strstr(v, "laplacian")) curve_modes |= 1;
+            if (strstr(v, "coddyc")) curve_modes |= 2;
+            if (!curve_modes) return bad_usage("--modes needs laplacian, coddyc or both", v);
+            i++;
         } else if (!strcmp(a, "--no-progress")) {
             no_progress = 1;
         } else if (!strcmp(a, "--keep-order")) {
@@ -223,7 +296,7 @@ int main(int argc, char **argv)
     }
     if (!in)
         return bad_usage("no input", NULL);
-    if (!out)
+    if (!out && !rd_curve)
         return bad_usage("no output: give -o OUT.dmc (or -o - for standard output)", NULL);
 
     if ((!strcmp(in, "-") ? load_stdin(mesh, &anim) : cli_load("dmcenc", in, mesh, &anim)) != DMC_OK)
@@ -231,6 +304,10 @@ int main(int argc, char **argv)
     if (!dmc_animation_triangle_count(anim)) {
         fprintf(stderr, "dmcenc: %s has no triangles; give them with --mesh M.obj\n", in);
         rc = EXIT_USAGE;
+        goto done;
+    }
+    if (rd_curve) {
+        rc = write_rd_curve(anim, &p, &rd, curve, curve_modes, csv_path, quiet || no_progress);
         goto done;
     }
     if (optimise) {

@@ -5,7 +5,7 @@ E=$BIN/dmcenc
 D=$BIN/dmcdec
 M=$BIN/dmcmetric
 C=$SHARED/seq/chickenCrossing
-plan 28
+plan 30
 
 # a small OBJ sequence: a 6 x 5 grid bending over 12 frames
 mkdir -p "$TMP/seq"
@@ -40,6 +40,13 @@ expect "dmcdec --frames to an OBJ pattern" 0 "x 4 frames" $D "$TMP/s.dmc" -o "$T
 if [ -f "$TMP/out_00.obj" ] && [ -f "$TMP/out_03.obj" ] && [ ! -f "$TMP/out_04.obj" ]; then ok "four OBJ frames written"; else not_ok "four OBJ frames written" "$(ls "$TMP")"; fi
 expect "--sted finds a configuration for the target" 0 "optimised for STED = 0.01: .* STED 0\.0(0|1)" $E "$TMP/seq" -o "$TMP/o.dmc" --sted 0.01 --no-progress
 expect "--mode coddyc round trip" 0 "STED [0-9.]+, KG" $E "$TMP/seq" -o "$TMP/c.dmc" --mode coddyc -b 8 -k 8 --keep-order -v
+$E "$TMP/seq" --rd-curve 8:12:4 --modes laplacian,coddyc --csv "$TMP/rd.csv" --no-progress > /dev/null 2>&1
+if [ "$(wc -l < "$TMP/rd.csv")" -eq 5 ] && grep -q "^coddyc,sted,12," "$TMP/rd.csv" && head -n 1 "$TMP/rd.csv" | grep -q "^mode,metric,target_bpfv,bpfv,distortion"; then
+    ok "--rd-curve writes one optimised point per rate and mode"
+else
+    not_ok "--rd-curve writes one optimised point per rate and mode" "$(cat "$TMP/rd.csv" 2>&1)"
+fi
+expect "--rd-curve needs A:B:STEP" 2 "--rd-curve needs A:B:STEP" $E "$TMP/seq" --rd-curve 3:1:1
 expect "--mode needs a known mode" 2 "--mode needs laplacian or coddyc" $E "$TMP/seq" -o "$TMP/c.dmc" --mode fast
 expect "dmcdec bad --frames" 2 "--frames needs A:B" $D "$TMP/s.dmc" -o "$TMP/y.pc2" --frames 5:5
 expect "dmcdec unknown output format" 2 "cannot tell the output format" $D "$TMP/s.dmc" -o "$TMP/y.xyz"
