@@ -244,3 +244,77 @@ done:
     free(c.reordered);
     return st;
 }
+
+dmc_status dmc_optimise_exhaustive(const dmc_animation *anim, const dmc_rd_target *target,
+                                   dmc_encoder_params *params, dmc_rd_result *result, dmc_error *err)
+{
+    /* the grid: k around the start in steps of 0.5, QB and B on fixed
+     * ladders; the cheapest point meeting the constraint wins (for a slope
+     * constraint the grid answers nothing better than the optimiser) */
+    static const double qbs[] = {8, 10, 12, 14};
+    static const uint32_t bs[] = {16, 24, 32, 48, 64, 96};
+    rd_context c;
+    dmc_status st;
+    dmc_sted_params sp;
+    double p[PARAMS], best_p[PARAMS] = {0, 0, 0};
+    rd_point pt, best = {0, 0};
+    int have_best = 0, ik, iq, ib;
+
+    if (!anim || !target || !params || !result)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_optimise_exhaustive: NULL argument");
+    if (!(target->value > 0) || !isfinite(target->value) || target->constraint == DMC_RD_SLOPE)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT,
+                        "dmc_optimise_exhaustive: needs a positive distortion or rate target");
+    if (anim->triangle_count == 0)
+        return dmc_fail(err, DMC_ERROR_BAD_DATA, "the animation has no triangles");
+    memset(&c, 0, sizeof c);
+    memset(result, 0, sizeof *result);
+    c.anim = anim;
+    c.target = *target;
+    c.base = *params;
+    c.order = malloc((size_t)anim->vertex_count * sizeof *c.order);
+    c.reordered = malloc((size_t)anim->vertex_count * anim->frame_count * 3 * sizeof *c.reordered);
+    if (!c.order || !c.reordered) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the search");
+        goto done;
+    }
+    st = dmc_vertex_order(anim, NULL, c.order, err);
+    if (st != DMC_OK)
+        goto done;
+    dmc_sted_params_default(&sp);
+    sp.threads = 2;
+    st = dmc_metric_create(&sp, anim->vertex_count, anim->frame_count, anim->positions, DMC_FLOAT32,
+                           anim->triangles, anim->triangle_count, NULL, &c.metric, err);
+    if (st != DMC_OK)
+        goto done;
+    for (ik = -4; ik <= 4; ik++)
+        for (iq = 0; iq < (int)(sizeof qbs / sizeof *qbs); iq++)
+            for (ib = 0; ib < (int)(sizeof bs / sizeof *bs); ib++) {
+                int meets;
+                p[0] = params->qr + 0.5 * ik;
+                p[1] = qbs[iq];
+                p[2] = bs[ib];
+                st = invoke(&c, p, &pt, err);
+                if (st != DMC_OK)
+                    goto done;
+                meets = target->constraint == DMC_RD_RATE ? pt.rate <= target->value * (1 + target->tolerance)
+                                                         : pt.distortion <= target->value * (1 + target->tolerance);
+                if (meets && (!have_best || (target->constraint == DMC_RD_RATE ? pt.distortion < best.distortion
+                                                                                  : pt.rate < best.rate))) {
+                    best = pt;
+                    memcpy(best_p, p, sizeof p);
+                    have_best = 1;
+                }
+            }
+    if (have_best)
+        to_params(best_p, &c.base, params);
+    result->rate = best.rate;
+    result->distortion = best.distortion;
+    result->invocations = c.invocations;
+    result->met = have_best;
+done:
+    dmc_metric_destroy(c.metric);
+    free(c.order);
+    free(c.reordered);
+    return st;
+}

@@ -418,6 +418,14 @@ void dmc_rd_target_default(dmc_rd_target *target);
 dmc_status dmc_optimise(const dmc_animation *animation, const dmc_rd_target *target,
                         dmc_encoder_params *params, dmc_rd_result *result, dmc_error *err);
 
+/* The same targets by exhaustive search, to check dmc_optimise against: k
+ * from params->qr - 2 to + 2 in steps of 0.5, QB in {8, 10, 12, 14}, B in
+ * {16, 24, 32, 48, 64, 96} (216 invocations); the cheapest point meeting the
+ * constraint is returned (params unchanged and result->met 0 if none does).
+ * Slope constraints are refused (DMC_ERROR_INVALID_ARGUMENT). */
+dmc_status dmc_optimise_exhaustive(const dmc_animation *animation, const dmc_rd_target *target,
+                                   dmc_encoder_params *params, dmc_rd_result *result, dmc_error *err);
+
 /* Frees a buffer returned by dmc_encode. Accepts NULL. */
 void dmc_buffer_free(const dmc_allocator *allocator, void *buffer);
 

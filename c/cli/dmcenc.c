@@ -33,6 +33,7 @@ static void usage(FILE *to)
           "                    choose k, QB and B for this target by the principle of\n"
           "                    equal slopes (starting from -k, --qb, -b), then encode;\n"
           "                    progress on standard error when it is a terminal\n"
+          "  --exhaustive      with a target: search a grid (216 encodes) instead\n"
           "  --no-progress     no progress display\n"
           "  --rd-curve A:B:S  instead of one file, optimised rate-distortion points at\n"
           "                    A, A+S, ..., B bpfv, written as CSV to --csv FILE (or\n"
@@ -198,7 +199,7 @@ int main(int argc, char **argv)
     size_t size = 0;
     double t0, t_enc, t_dec = 0, V, F;
     dmc_metric_result m;
-    int have_metric = 0, optimise = 0, no_progress = 0, rd_curve = 0, curve_modes = 1;
+    int have_metric = 0, optimise = 0, no_progress = 0, rd_curve = 0, curve_modes = 1, exhaustive = 0;
     double curve[3] = {0, 0, 0};
     const char *csv_path = NULL;
     dmc_rd_target rd;
@@ -276,6 +277,8 @@ int main(int argc, char **argv)
             if (strstr(v, "coddyc")) curve_modes |= 2;
             if (!curve_modes) return bad_usage("--modes needs laplacian, coddyc or both", v);
             i++;
+        } else if (!strcmp(a, "--exhaustive")) {
+            exhaustive = 1;
         } else if (!strcmp(a, "--no-progress")) {
             no_progress = 1;
         } else if (!strcmp(a, "--keep-order")) {
@@ -314,7 +317,8 @@ int main(int argc, char **argv)
         t0 = seconds();
         if (!quiet && !no_progress && isatty(2))
             rd.progress = show_progress;
-        if (dmc_optimise(anim, &rd, &p, &rdr, &err) != DMC_OK) {
+        if ((exhaustive ? dmc_optimise_exhaustive(anim, &rd, &p, &rdr, &err)
+                        : dmc_optimise(anim, &rd, &p, &rdr, &err)) != DMC_OK) {
             if (rd.progress)
                 fputc('\n', stderr);
             fprintf(stderr, "dmcenc: %s: %s\n", in, err.message);

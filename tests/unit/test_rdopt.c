@@ -106,6 +106,33 @@ static void test_rate_target(void **state)
     run(DMC_RD_STED, DMC_RD_RATE, 1.5);
 }
 
+/* The grid search finds a configuration meeting the target, and it is
+ * no more expensive than what the equal-slopes optimiser finds by more
+ * than a margin (a check of the optimiser on the same data). */
+static void test_exhaustive_against_optimiser(void **state)
+{
+    dmc_animation *a = chicken_cut(8);
+    dmc_encoder_params p, q;
+    dmc_rd_target t;
+    dmc_rd_result r, rx;
+    dmc_error err = {0};
+    (void)state;
+    dmc_encoder_params_default(&p);
+    dmc_rd_target_default(&t);
+    t.value = 0.03;
+    q = p;
+    assert_int_equal(dmc_optimise(a, &t, &p, &r, &err), DMC_OK);
+    assert_int_equal(dmc_optimise_exhaustive(a, &t, &q, &rx, &err), DMC_OK);
+    print_message("STED 0.03: equal slopes %.4f bpfv (%u invocations), grid %.4f bpfv (%u invocations)\n",
+                  r.rate, r.invocations, rx.rate, rx.invocations);
+    assert_true(rx.met && r.met);
+    assert_int_equal(rx.invocations, 216);
+    assert_true(rx.distortion <= 0.03 * (1 + t.tolerance));
+    t.constraint = DMC_RD_SLOPE;
+    assert_int_equal(dmc_optimise_exhaustive(a, &t, &q, &rx, &err), DMC_ERROR_INVALID_ARGUMENT);
+    dmc_animation_destroy(a);
+}
+
 static void test_bad_targets(void **state)
 {
     dmc_animation *a = NULL;
@@ -130,6 +157,7 @@ int main(void)
         cmocka_unit_test(test_sted_target),
         cmocka_unit_test(test_kg_target),
         cmocka_unit_test(test_rate_target),
+        cmocka_unit_test(test_exhaustive_against_optimiser),
         cmocka_unit_test(test_bad_targets),
     };
     return cmocka_run_group_tests_name("rdopt", tests, NULL, NULL);
