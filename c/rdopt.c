@@ -86,6 +86,37 @@ static void clamp(double *p)
     if (p[2] > 400) p[2] = 400;
 }
 
+/* Prepares what every invocation needs once: the decoder's vertex order
+ * and the metric of the original. */
+static dmc_status context_open(rd_context *c, const dmc_animation *anim, const dmc_rd_target *target,
+                               const dmc_encoder_params *params, dmc_error *err)
+{
+    dmc_sted_params sp;
+    dmc_status st;
+    memset(c, 0, sizeof *c);
+    c->anim = anim;
+    c->target = *target;
+    c->base = *params;
+    c->order = malloc((size_t)anim->vertex_count * sizeof *c->order);
+    c->reordered = malloc((size_t)anim->vertex_count * anim->frame_count * 3 * sizeof *c->reordered);
+    if (!c->order || !c->reordered)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the optimiser");
+    st = dmc_vertex_order(anim, NULL, c->order, err);
+    if (st != DMC_OK)
+        return st;
+    dmc_sted_params_default(&sp);
+    sp.threads = 2;
+    return dmc_metric_create(&sp, anim->vertex_count, anim->frame_count, anim->positions, DMC_FLOAT32,
+                             anim->triangles, anim->triangle_count, NULL, &c->metric, err);
+}
+
+static void context_close(rd_context *c)
+{
+    dmc_metric_destroy(c->metric);
+    free(c->order);
+    free(c->reordered);
+}
+
 void dmc_rd_target_default(dmc_rd_target *t)
 {
     t->metric = DMC_RD_STED;
@@ -107,7 +138,6 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
     double best_p[PARAMS] = {0, 0, 0};
     int have_best = 0;
     uint32_t it;
-    dmc_sted_params sp;
 
     if (!anim || !target || !params || !result)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_optimise: NULL argument");
@@ -115,24 +145,8 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_optimise: target %g must be positive", target->value);
     if (anim->triangle_count == 0)
         return dmc_fail(err, DMC_ERROR_BAD_DATA, "the animation has no triangles");
-    memset(&c, 0, sizeof c);
     memset(result, 0, sizeof *result);
-    c.anim = anim;
-    c.target = *target;
-    c.base = *params;
-    c.order = malloc((size_t)anim->vertex_count * sizeof *c.order);
-    c.reordered = malloc((size_t)anim->vertex_count * anim->frame_count * 3 * sizeof *c.reordered);
-    if (!c.order || !c.reordered) {
-        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the optimiser");
-        goto done;
-    }
-    st = dmc_vertex_order(anim, NULL, c.order, err);
-    if (st != DMC_OK)
-        goto done;
-    dmc_sted_params_default(&sp);
-    sp.threads = 2;
-    st = dmc_metric_create(&sp, anim->vertex_count, anim->frame_count, anim->positions, DMC_FLOAT32,
-                           anim->triangles, anim->triangle_count, NULL, &c.metric, err);
+    st = context_open(&c, anim, target, params, err);
     if (st != DMC_OK)
         goto done;
 
@@ -239,9 +253,7 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
     result->invocations = c.invocations;
     result->met = have_best;
 done:
-    dmc_metric_destroy(c.metric);
-    free(c.order);
-    free(c.reordered);
+    context_close(&c);
     return st;
 }
 
@@ -255,7 +267,6 @@ dmc_status dmc_optimise_exhaustive(const dmc_animation *anim, const dmc_rd_targe
     static const uint32_t bs[] = {16, 24, 32, 48, 64, 96};
     rd_context c;
     dmc_status st;
-    dmc_sted_params sp;
     double p[PARAMS], best_p[PARAMS] = {0, 0, 0};
     rd_point pt, best = {0, 0};
     int have_best = 0, ik, iq, ib;
@@ -267,24 +278,8 @@ dmc_status dmc_optimise_exhaustive(const dmc_animation *anim, const dmc_rd_targe
                         "dmc_optimise_exhaustive: needs a positive distortion or rate target");
     if (anim->triangle_count == 0)
         return dmc_fail(err, DMC_ERROR_BAD_DATA, "the animation has no triangles");
-    memset(&c, 0, sizeof c);
     memset(result, 0, sizeof *result);
-    c.anim = anim;
-    c.target = *target;
-    c.base = *params;
-    c.order = malloc((size_t)anim->vertex_count * sizeof *c.order);
-    c.reordered = malloc((size_t)anim->vertex_count * anim->frame_count * 3 * sizeof *c.reordered);
-    if (!c.order || !c.reordered) {
-        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the search");
-        goto done;
-    }
-    st = dmc_vertex_order(anim, NULL, c.order, err);
-    if (st != DMC_OK)
-        goto done;
-    dmc_sted_params_default(&sp);
-    sp.threads = 2;
-    st = dmc_metric_create(&sp, anim->vertex_count, anim->frame_count, anim->positions, DMC_FLOAT32,
-                           anim->triangles, anim->triangle_count, NULL, &c.metric, err);
+    st = context_open(&c, anim, target, params, err);
     if (st != DMC_OK)
         goto done;
     for (ik = -4; ik <= 4; ik++)
@@ -313,8 +308,6 @@ dmc_status dmc_optimise_exhaustive(const dmc_animation *anim, const dmc_rd_targe
     result->invocations = c.invocations;
     result->met = have_best;
 done:
-    dmc_metric_destroy(c.metric);
-    free(c.order);
-    free(c.reordered);
+    context_close(&c);
     return st;
 }
