@@ -117,6 +117,22 @@ static void context_close(rd_context *c)
     free(c->reordered);
 }
 
+/* The rule both searches keep their answer by: the point meets the
+ * constraint (within the tolerance) and is cheaper than the best so far
+ * (lower rate, or lower distortion under a rate constraint). */
+static void keep_if_better(const rd_context *c, const rd_point *pt, const double *p, rd_point *best,
+                          double *best_p, int *have_best)
+{
+    const dmc_rd_target *t = &c->target;
+    int rate = t->constraint == DMC_RD_RATE;
+    int meets = (rate ? pt->rate : pt->distortion) <= t->value * (1 + t->tolerance);
+    if (!meets || (*have_best && (rate ? pt->distortion >= best->distortion : pt->rate >= best->rate)))
+        return;
+    *best = *pt;
+    memcpy(best_p, p, PARAMS * sizeof *p);
+    *have_best = 1;
+}
+
 void dmc_rd_target_default(dmc_rd_target *t)
 {
     t->metric = DMC_RD_STED;
@@ -168,12 +184,7 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
                                                  : cur.distortion / target->value - 1.0;
         if (target->progress)
             target->progress(target->progress_opaque, it, cur.rate, cur.distortion, p[0], p[1], (uint32_t)floor(p[2] + 0.5));
-        if (miss <= target->tolerance &&
-            (!have_best || (target->constraint == DMC_RD_RATE ? cur.distortion < best.distortion : cur.rate < best.rate))) {
-            best = cur;
-            memcpy(best_p, p, sizeof p);
-            have_best = 1;
-        }
+        keep_if_better(&c, &cur, p, &best, best_p, &have_best);
         /* done when the target is met here and nothing cheaper was seen */
         if (fabs(miss) <= target->tolerance && it > 0 && have_best && best.rate == cur.rate &&
             best.distortion == cur.distortion)
@@ -285,21 +296,13 @@ dmc_status dmc_optimise_exhaustive(const dmc_animation *anim, const dmc_rd_targe
     for (ik = -4; ik <= 4; ik++)
         for (iq = 0; iq < (int)(sizeof qbs / sizeof *qbs); iq++)
             for (ib = 0; ib < (int)(sizeof bs / sizeof *bs); ib++) {
-                int meets;
                 p[0] = params->qr + 0.5 * ik;
                 p[1] = qbs[iq];
                 p[2] = bs[ib];
                 st = invoke(&c, p, &pt, err);
                 if (st != DMC_OK)
                     goto done;
-                meets = target->constraint == DMC_RD_RATE ? pt.rate <= target->value * (1 + target->tolerance)
-                                                         : pt.distortion <= target->value * (1 + target->tolerance);
-                if (meets && (!have_best || (target->constraint == DMC_RD_RATE ? pt.distortion < best.distortion
-                                                                                  : pt.rate < best.rate))) {
-                    best = pt;
-                    memcpy(best_p, p, sizeof p);
-                    have_best = 1;
-                }
+                keep_if_better(&c, &pt, p, &best, best_p, &have_best);
             }
     if (have_best)
         to_params(best_p, &c.base, params);
