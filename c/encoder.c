@@ -132,11 +132,14 @@ typedef struct encoder_state {
     const uint32_t *new_to_old;
     const dmc_laplacian *lap;
     double edge_length;
+    double qr, qb;              /* the quantisers in force (the optimiser varies them) */
+    uint32_t basis_count;       /* the basis vectors in force */
     const uint32_t *predictors; /* Coddyc: the traversal's parallelograms */
 } encoder_state;
 
 /* One segment's PCA and the features in its dequantised basis: everything
- * that does not depend on the anchors. */
+ * that does not depend on the anchors. The PCA may hold more vectors than
+ * are coded (the optimiser computes it once for its largest B). */
 typedef struct segment_work {
     uint32_t first, frames, basis_count;
     double feature_step, mean_step, basis_step;
@@ -144,6 +147,24 @@ typedef struct segment_work {
     double *centred;   /* V x 3F column-major */
     double *features;  /* V x B row-major, against the dequantised basis */
 } segment_work;
+
+/* What segment_write leaves for a caller that rebuilds the decoder's
+ * result (the optimiser); NULL members are not wanted. */
+typedef struct segment_coded {
+    int32_t *q;        /* Laplacian: (V + N) x B quantised coordinates */
+    double *rec;       /* Coddyc: V x B decoded features */
+    double *mean_q;    /* 3F dequantised mean */
+    double *basis_q;   /* 3F x B dequantised basis, column-major */
+} segment_coded;
+
+static void segment_coded_free(const dmc_alloc *alloc, segment_coded *c)
+{
+    dmc_free(alloc, c->q);
+    dmc_free(alloc, c->rec);
+    dmc_free(alloc, c->mean_q);
+    dmc_free(alloc, c->basis_q);
+    memset(c, 0, sizeof *c);
+}
 
 static void segment_free(const dmc_alloc *alloc, segment_work *w)
 {
@@ -153,33 +174,38 @@ static void segment_free(const dmc_alloc *alloc, segment_work *w)
     memset(w, 0, sizeof *w);
 }
 
-static dmc_status segment_prepare(const encoder_state *e, uint32_t first, uint32_t frames,
-                                  segment_work *w, dmc_error *err)
+/* The segment's PCA with up to `basis_count` vectors. */
+static dmc_status segment_pca(const encoder_state *e, uint32_t first, uint32_t frames, uint32_t basis_count,
+                              segment_work *w, dmc_error *err)
 {
-    const dmc_alloc *alloc = e->alloc;
-    uint32_t V = e->anim->vertex_count, B;
-    double *basis_q = NULL, *mean_q = NULL;
-    dmc_buf scratch;
-    dmc_rc_encoder rc;
-    dmc_status st;
-
     memset(w, 0, sizeof *w);
     w->first = first;
     w->frames = frames;
-    w->feature_step = e->edge_length / pow(2.0, e->params->qr);
+    return dmc_pca_compute(e->alloc, e->anim->positions, e->anim->vertex_count, first, frames, e->new_to_old,
+                           basis_count, &w->pca, &w->centred, err);
+}
+
+/* The steps and the features for e's quantisers and basis count (at most
+ * the PCA's), from the segment's PCA. */
+static dmc_status segment_project(const encoder_state *e, segment_work *w, dmc_error *err)
+{
+    const dmc_alloc *alloc = e->alloc;
+    uint32_t V = e->anim->vertex_count, B, frames = w->frames;
+    double *basis_q = NULL;
+    dmc_buf scratch;
+    dmc_rc_encoder rc;
+    dmc_status st = DMC_OK;
+
+    w->feature_step = e->edge_length / pow(2.0, e->qr);
     /* The mean moves every vertex of a frame together, which STED's spatial
      * part does not see; it is cheap (3F values), so it gets a finer step. */
     w->mean_step = w->feature_step / 8.0;
-    w->basis_step = pow(2.0, -e->params->qb);
-    st = dmc_pca_compute(alloc, e->anim->positions, V, first, frames, e->new_to_old,
-                         e->params->basis_count, &w->pca, &w->centred, err);
-    if (st != DMC_OK)
-        return st;
-    B = w->basis_count = w->pca.basis_count;
+    w->basis_step = pow(2.0, -e->qb);
+    B = w->basis_count = e->basis_count < w->pca.basis_count ? e->basis_count : w->pca.basis_count;
+    dmc_free(alloc, w->features);
     basis_q = dmc_alloc_array(alloc, (size_t)3 * frames * B + 1, sizeof *basis_q);
-    mean_q = dmc_alloc_array(alloc, (size_t)3 * frames, sizeof *mean_q);
     w->features = dmc_alloc_array(alloc, (size_t)V * B + 1, sizeof *w->features);
-    if (!basis_q || !mean_q || !w->features) {
+    if (!basis_q || !w->features) {
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for a segment of %u frames", frames);
         goto done;
     }
@@ -198,9 +224,17 @@ static dmc_status segment_prepare(const encoder_state *e, uint32_t first, uint32
         st = dmc_pca_project(alloc, w->centred, V, frames, basis_q, B, w->features, err);
 done:
     dmc_free(alloc, basis_q);
-    dmc_free(alloc, mean_q);
+    return st;
+}
+
+static dmc_status segment_prepare(const encoder_state *e, uint32_t first, uint32_t frames,
+                                  segment_work *w, dmc_error *err)
+{
+    dmc_status st = segment_pca(e, first, frames, e->basis_count, w, err);
+    if (st == DMC_OK)
+        st = segment_project(e, w, err);
     if (st != DMC_OK)
-        segment_free(alloc, w);
+        segment_free(e->alloc, w);
     return st;
 }
 
@@ -209,7 +243,7 @@ done:
  * decoder's value used for later predictions (closed loop). Tree roots and
  * unused vertices are predicted by the vertex before them. */
 static dmc_status coddyc_quantise(const encoder_state *e, const segment_work *w, int32_t **q_out,
-                                  dmc_error *err)
+                                  double **rec_out, dmc_error *err)
 {
     uint32_t V = e->anim->vertex_count, B = w->basis_count, v, j;
     double *rec = dmc_alloc_array(e->alloc, (size_t)V * B + 1, sizeof *rec);
@@ -228,7 +262,10 @@ static dmc_status coddyc_quantise(const encoder_state *e, const segment_work *w,
             rec[(size_t)v * B + j] = pred + k * w->feature_step;
         }
     }
-    dmc_free(e->alloc, rec);
+    if (rec_out)
+        *rec_out = rec;
+    else
+        dmc_free(e->alloc, rec);
     *q_out = q;
     return DMC_OK;
 }
@@ -255,23 +292,26 @@ static dmc_status segment_quantise(const encoder_state *e, const dmc_laplacian *
     return DMC_OK;
 }
 
+/* Appends the segment's SEGM payload; with `coded`, also hands back what
+ * the decoder will rebuild from (see segment_coded). */
 static dmc_status segment_write(const encoder_state *e, const segment_work *w, dmc_buf *payload,
-                                uint64_t *mean_basis_bytes, dmc_error *err)
+                                uint64_t *mean_basis_bytes, segment_coded *coded, dmc_error *err)
 {
     const dmc_alloc *alloc = e->alloc;
     uint32_t V = e->anim->vertex_count, N = e->lap ? e->lap->anchor_count : 0, B = w->basis_count;
-    double *basis_q = dmc_alloc_array(alloc, (size_t)3 * w->frames * B + 1, sizeof *basis_q);
-    double *mean_q = dmc_alloc_array(alloc, (size_t)3 * w->frames, sizeof *mean_q);
-    int32_t *q = NULL;
+    segment_coded c = {0};
     dmc_rc_encoder rc;
     dmc_status st;
     size_t start;
 
-    if (!basis_q || !mean_q) {
+    c.basis_q = dmc_alloc_array(alloc, (size_t)3 * w->frames * B + 1, sizeof *c.basis_q);
+    c.mean_q = dmc_alloc_array(alloc, (size_t)3 * w->frames, sizeof *c.mean_q);
+    if (!c.basis_q || !c.mean_q) {
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for a segment");
         goto done;
     }
-    st = e->predictors ? coddyc_quantise(e, w, &q, err) : segment_quantise(e, e->lap, w, &q, err);
+    st = e->predictors ? coddyc_quantise(e, w, &c.q, coded ? &c.rec : NULL, err)
+                       : segment_quantise(e, e->lap, w, &c.q, err);
     if (st != DMC_OK)
         goto done;
     if (e->predictors)
@@ -285,17 +325,19 @@ static dmc_status segment_write(const encoder_state *e, const segment_work *w, d
     dmc_buf_f64(payload, w->feature_step);
     start = payload->size;
     dmc_rc_encoder_init(&rc, payload);
-    dmc_mean_encode(alloc, &rc, w->pca.mean, w->frames, w->mean_step, mean_q);
-    dmc_basis_encode(alloc, &rc, w->pca.basis, w->frames, B, w->basis_step, basis_q);
+    dmc_mean_encode(alloc, &rc, w->pca.mean, w->frames, w->mean_step, c.mean_q);
+    dmc_basis_encode(alloc, &rc, w->pca.basis, w->frames, B, w->basis_step, c.basis_q);
     *mean_basis_bytes += payload->size - start;
-    dmc_features_encode(alloc, &rc, q, V, N, B);
+    dmc_features_encode(alloc, &rc, c.q, V, N, B);
     dmc_rc_encoder_finish(&rc);
     if (payload->failed)
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the output");
 done:
-    dmc_free(alloc, basis_q);
-    dmc_free(alloc, mean_q);
-    dmc_free(alloc, q);
+    if (st == DMC_OK && coded) {
+        *coded = c;
+        return DMC_OK;
+    }
+    segment_coded_free(alloc, &c);
     return st;
 }
 
@@ -371,22 +413,216 @@ static dmc_status choose_anchors(encoder_state *e, const uint32_t *tris, uint32_
     return dmc_laplacian_build(e->alloc, e->anim->vertex_count, tris, T, anchors, best_seed, lap, err);
 }
 
+/* Everything of an encode that k, QB and B do not change: the connectivity
+ * (and so the vertex order), the Laplacian with its anchors, the edge
+ * length, the segmentation, and the first segment's PCA. dmc_encode opens
+ * one per call; the optimiser's evaluator keeps one for all its runs. */
+typedef struct encoder_plan {
+    dmc_alloc alloc;
+    encoder_state e;
+    dmc_laplacian lap;
+    uint32_t *new_to_old, *tris, *predictors;
+    uint64_t seed;
+    uint32_t segment_count, segment_frames;
+    dmc_buf conn;      /* the CONN payload, padded */
+    segment_work first; /* segment 0, projected with the plan's parameters */
+} encoder_plan;
+
+static void plan_close(encoder_plan *p)
+{
+    segment_free(&p->alloc, &p->first);
+    dmc_laplacian_free(&p->alloc, &p->lap);
+    dmc_free(&p->alloc, p->new_to_old);
+    dmc_free(&p->alloc, p->tris);
+    dmc_free(&p->alloc, p->predictors);
+    dmc_buf_free(&p->conn);
+}
+
+/* Vertices that no triangle uses cost the range coder nothing, so the
+ * chunk is padded (the decoder ignores bytes after the coded stream) until
+ * its length pays for them: a decoder checks that before it allocates
+ * anything per vertex (FORMAT.md, "Limits"). */
+static void pad_connectivity(dmc_buf *conn, const uint32_t *tris, uint32_t T, uint32_t V)
+{
+    uint32_t used = 0, i;
+    uint64_t need;
+    for (i = 0; i < 3 * T; i++)
+        if (tris[i] + 1 > used)
+            used = tris[i] + 1;
+    need = ((uint64_t)(V - used) + 2047) / 2048;
+    while ((uint64_t)conn->size + 16 < need)
+        dmc_buf_byte(conn, 0);
+}
+
+/* pca_basis: how many PCA vectors segment 0 keeps (at least params'). */
+static dmc_status plan_open(encoder_plan *p, const dmc_animation *anim, const dmc_encoder_params *params,
+                            const dmc_allocator *allocator, uint32_t pca_basis, dmc_error *err)
+{
+    uint32_t V = anim->vertex_count, T = anim->triangle_count, F = anim->frame_count, i, anchors;
+    uint32_t *old_to_new = NULL;
+    encoder_state *e = &p->e;
+    dmc_status st;
+
+    memset(p, 0, sizeof *p);
+    dmc_alloc_init(&p->alloc, allocator);
+    dmc_buf_init(&p->conn, &p->alloc);
+    p->new_to_old = dmc_alloc_array(&p->alloc, V, sizeof *p->new_to_old);
+    old_to_new = dmc_alloc_array(&p->alloc, V, sizeof *old_to_new);
+    p->tris = dmc_alloc_array(&p->alloc, (size_t)T * 3, sizeof *p->tris);
+    if (params->mode == DMC_MODE_CODDYC)
+        p->predictors = dmc_alloc_array(&p->alloc, (size_t)V * 3, sizeof *p->predictors);
+    if (!p->new_to_old || !old_to_new || !p->tris || (params->mode == DMC_MODE_CODDYC && !p->predictors)) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u vertices", V);
+        goto done;
+    }
+
+    /* connectivity first: it fixes the decoder's vertex order */
+    st = dmc_connectivity_encode(&p->alloc, V, anim->triangles, T, &p->conn, p->new_to_old, p->predictors, err);
+    if (st != DMC_OK)
+        goto done;
+    for (i = 0; i < V; i++)
+        old_to_new[p->new_to_old[i]] = i;
+    for (i = 0; i < 3 * T; i++)
+        p->tris[i] = old_to_new[anim->triangles[i]];
+    pad_connectivity(&p->conn, p->tris, T, V);
+    if (p->conn.failed) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the connectivity");
+        goto done;
+    }
+    anchors = params->anchor_count ? params->anchor_count : (V + 50) / 100;
+    if (anchors > V)
+        anchors = V;
+    /* the neighbours (not the anchors) give the edge length */
+    st = dmc_laplacian_build(&p->alloc, V, p->tris, T, anchors, params->seed, &p->lap, err);
+    if (st != DMC_OK)
+        goto done;
+    e->alloc = &p->alloc;
+    e->anim = anim;
+    e->params = params;
+    e->new_to_old = p->new_to_old;
+    e->qr = params->qr;
+    e->qb = params->qb;
+    e->basis_count = params->basis_count;
+    e->edge_length = average_edge_length(anim, &p->lap, p->new_to_old);
+    if (!(e->edge_length > 0.0))
+        e->edge_length = bounding_diagonal(anim);
+    if (!(e->edge_length > 0.0))
+        e->edge_length = 1.0;
+    dmc_laplacian_free(&p->alloc, &p->lap);
+
+    p->segment_frames = params->segment_frames ? params->segment_frames : DEFAULT_SEGMENT_FRAMES;
+    if (p->segment_frames > F)
+        p->segment_frames = F;
+    p->segment_count = (F + p->segment_frames - 1) / p->segment_frames;
+    p->segment_frames = (F + p->segment_count - 1) / p->segment_count; /* equal lengths within one frame */
+
+    st = segment_pca(e, 0, (uint32_t)((uint64_t)F / p->segment_count),
+                     pca_basis > params->basis_count ? pca_basis : params->basis_count, &p->first, err);
+    if (st == DMC_OK)
+        st = segment_project(e, &p->first, err);
+    if (st != DMC_OK)
+        goto done;
+    if (params->mode == DMC_MODE_CODDYC) {
+        e->predictors = p->predictors; /* no Laplacian, no anchors, no solve */
+        p->seed = 0;
+    } else {
+        /* refuse what the decoder would refuse: the same limits, checked
+         * with the decoder's own symbolic factorisation */
+        struct dmc_cholesky *none = NULL;
+        st = choose_anchors(e, p->tris, T, anchors, &p->first, &p->lap, &p->seed, err);
+        if (st != DMC_OK)
+            goto done;
+        e->lap = &p->lap;
+        st = dmc_laplacian_factor(&p->alloc, &p->lap, 1, &none, err);
+    }
+done:
+    dmc_free(&p->alloc, old_to_new);
+    if (st != DMC_OK)
+        plan_close(p);
+    return st;
+}
+
+/* Frames of segment i: equal lengths within one frame. */
+static void plan_segment(const encoder_plan *p, uint32_t i, uint32_t *first, uint32_t *frames)
+{
+    uint32_t F = p->e.anim->frame_count;
+    *first = (uint32_t)((uint64_t)F * i / p->segment_count);
+    *frames = (uint32_t)((uint64_t)F * (i + 1) / p->segment_count) - *first;
+}
+
+/* The signature, HEAD, CONN and (with keep_order) PERM chunks. */
+static void plan_write_prefix(const encoder_plan *p, int keep_order, dmc_buf *file, dmc_encode_stats *s)
+{
+    const dmc_animation *anim = p->e.anim;
+    uint8_t head[DMC_HEAD_SIZE];
+    dmc_header h;
+    dmc_buf perm;
+
+    memset(&h, 0, sizeof h);
+    h.vertex_count = anim->vertex_count;
+    h.triangle_count = anim->triangle_count;
+    h.frame_count = anim->frame_count;
+    h.segment_count = p->segment_count;
+    h.segment_frames = p->segment_frames;
+    h.anchor_count = p->predictors ? 1 : p->lap.anchor_count;
+    h.flags = keep_order ? DMC_FLAG_PERMUTATION : 0;
+    h.mode = p->predictors ? (uint32_t)DMC_MODE_CODDYC : (uint32_t)DMC_MODE_LAPLACIAN;
+    h.anchor_seed = p->seed;
+    h.fps = anim->timing.fps;
+    h.start_frame = anim->timing.start_frame;
+    h.sampling = anim->timing.sampling;
+    h.average_edge_length = p->e.edge_length;
+    dmc_header_serialise(&h, head);
+    dmc_write_signature(file);
+    dmc_write_chunk(file, DMC_TAG_HEAD, head, sizeof head);
+    s->header_bytes = file->size;
+    dmc_write_chunk(file, DMC_TAG_CONN, p->conn.data, p->conn.size);
+    s->connectivity_bytes = file->size - s->header_bytes;
+    if (keep_order) {
+        size_t before = file->size;
+        dmc_buf_init(&perm, &p->alloc);
+        encode_permutation(p->new_to_old, anim->vertex_count, &perm);
+        dmc_write_chunk(file, DMC_TAG_PERM, perm.data, perm.size);
+        if (perm.failed)
+            file->failed = 1;
+        dmc_buf_free(&perm);
+        s->permutation_bytes = file->size - before;
+    }
+}
+
+/* Appends segment w as a SEGM chunk. */
+static dmc_status plan_write_segment(const encoder_plan *p, const segment_work *w, uint32_t index,
+                                     dmc_buf *file, dmc_buf *chunk, dmc_encode_stats *s,
+                                     segment_coded *coded, dmc_error *err)
+{
+    size_t before = file->size;
+    dmc_status st;
+    chunk->size = 0;
+    st = segment_write(&p->e, w, chunk, &s->mean_basis_bytes, coded, err);
+    if (st != DMC_OK)
+        return st;
+    if (chunk->size > DMC_MAX_CHUNK_PAYLOAD) {
+        if (coded)
+            segment_coded_free(&p->alloc, coded);
+        return dmc_fail(err, DMC_ERROR_TOO_LARGE, "segment %u codes to more than 1 GiB: use shorter segments", index);
+    }
+    dmc_write_chunk(file, DMC_TAG_SEGM, chunk->data, chunk->size);
+    s->segment_bytes += file->size - before;
+    if (index == 0)
+        s->basis_count = w->basis_count;
+    return DMC_OK;
+}
+
 dmc_status dmc_encode(const dmc_animation *anim, const dmc_encoder_params *params,
                       const dmc_allocator *allocator, uint8_t **out, size_t *out_size,
                       dmc_encode_stats *stats, dmc_error *err)
 {
-    dmc_alloc alloc;
     dmc_encoder_params defaults;
     dmc_encode_stats s;
     dmc_buf file, chunk;
-    dmc_header h;
-    dmc_laplacian lap;
-    encoder_state e = {0};
+    encoder_plan plan;
     segment_work work;
-    uint64_t seed = 0;
-    uint32_t *new_to_old = NULL, *old_to_new = NULL, *tris = NULL, *predictors = NULL;
-    uint32_t V, T, F, segs = 0, seg_len, i, first, anchors;
-    uint8_t head[DMC_HEAD_SIZE];
+    uint32_t i, first, frames;
     dmc_status st;
 
     if (!out || !out_size)
@@ -402,174 +638,43 @@ dmc_status dmc_encode(const dmc_animation *anim, const dmc_encoder_params *param
     st = check_params(params, err);
     if (st != DMC_OK)
         return st;
-    V = anim->vertex_count;
-    T = anim->triangle_count;
-    F = anim->frame_count;
-    if (T == 0)
+    if (anim->triangle_count == 0)
         return dmc_fail(err, DMC_ERROR_BAD_DATA, "the animation has no triangles (a point cache needs --mesh)");
     st = dmc_animation_check_finite(anim, err);
     if (st != DMC_OK)
         return st;
 
-    dmc_alloc_init(&alloc, allocator);
+    st = plan_open(&plan, anim, params, allocator, params->basis_count, err);
+    if (st != DMC_OK)
+        return st;
     memset(&s, 0, sizeof s);
-    memset(&lap, 0, sizeof lap);
     memset(&work, 0, sizeof work);
-    dmc_buf_init(&file, &alloc);
-    dmc_buf_init(&chunk, &alloc);
-    new_to_old = dmc_alloc_array(&alloc, V, sizeof *new_to_old);
-    old_to_new = dmc_alloc_array(&alloc, V, sizeof *old_to_new);
-    tris = dmc_alloc_array(&alloc, (size_t)T * 3, sizeof *tris);
-    if (!new_to_old || !old_to_new || !tris) {
-        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u vertices", V);
-        goto done;
-    }
-
-    /* connectivity first: it fixes the decoder's vertex order */
-    if (params->mode == DMC_MODE_CODDYC) {
-        predictors = dmc_alloc_array(&alloc, (size_t)V * 3, sizeof *predictors);
-        if (!predictors) {
-            st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u vertices", V);
-            goto done;
-        }
-    }
-    st = dmc_connectivity_encode(&alloc, V, anim->triangles, T, &chunk, new_to_old, predictors, err);
-    if (st != DMC_OK)
-        goto done;
-    for (i = 0; i < V; i++)
-        old_to_new[new_to_old[i]] = i;
-    for (i = 0; i < 3 * T; i++)
-        tris[i] = old_to_new[anim->triangles[i]];
-    anchors = params->anchor_count ? params->anchor_count : (V + 50) / 100;
-    if (anchors > V)
-        anchors = V;
-    /* the neighbours (not the anchors) give the edge length */
-    st = dmc_laplacian_build(&alloc, V, tris, T, anchors, params->seed, &lap, err);
-    if (st != DMC_OK)
-        goto done;
-    e.alloc = &alloc;
-    e.anim = anim;
-    e.params = params;
-    e.new_to_old = new_to_old;
-    e.edge_length = average_edge_length(anim, &lap, new_to_old);
-    if (!(e.edge_length > 0.0))
-        e.edge_length = bounding_diagonal(anim);
-    if (!(e.edge_length > 0.0))
-        e.edge_length = 1.0;
-    dmc_laplacian_free(&alloc, &lap);
-
-    seg_len = params->segment_frames ? params->segment_frames : DEFAULT_SEGMENT_FRAMES;
-    if (seg_len > F)
-        seg_len = F;
-    segs = (F + seg_len - 1) / seg_len;
-    seg_len = (F + segs - 1) / segs; /* equal lengths within one frame */
-
-    st = segment_prepare(&e, 0, (uint32_t)((uint64_t)F / segs), &work, err);
-    if (st != DMC_OK)
-        goto done;
-    if (params->mode == DMC_MODE_CODDYC) {
-        e.predictors = predictors; /* no Laplacian, no anchors, no solve */
-        seed = 0;
-    } else {
-    st = choose_anchors(&e, tris, T, anchors, &work, &lap, &seed, err);
-    if (st != DMC_OK)
-        goto done;
-    e.lap = &lap;
-    {
-        /* refuse what the decoder would refuse: the same limits, checked
-         * with the decoder's own symbolic factorisation */
-        struct dmc_cholesky *none = NULL;
-        st = dmc_laplacian_factor(&alloc, &lap, 1, &none, err);
-        if (st != DMC_OK)
-            goto done;
-    }
-    }
-
-    memset(&h, 0, sizeof h);
-    h.vertex_count = V;
-    h.triangle_count = T;
-    h.frame_count = F;
-    h.segment_count = segs;
-    h.segment_frames = seg_len;
-    h.anchor_count = params->mode == DMC_MODE_CODDYC ? 1 : lap.anchor_count;
-    h.flags = params->keep_order ? DMC_FLAG_PERMUTATION : 0;
-    h.mode = (uint32_t)params->mode;
-    h.anchor_seed = seed;
-    h.fps = anim->timing.fps;
-    h.start_frame = anim->timing.start_frame;
-    h.sampling = anim->timing.sampling;
-    h.average_edge_length = e.edge_length;
-    dmc_header_serialise(&h, head);
-    dmc_write_signature(&file);
-    dmc_write_chunk(&file, DMC_TAG_HEAD, head, sizeof head);
-    s.header_bytes = file.size;
-    {
-        /* Vertices that no triangle uses cost the range coder nothing, so
-         * the chunk is padded (the decoder ignores bytes after the coded
-         * stream) until its length pays for them: a decoder checks that
-         * before it allocates anything per vertex (FORMAT.md, "Limits"). */
-        uint32_t used = 0;
-        uint64_t need;
-        for (i = 0; i < 3 * T; i++)
-            if (tris[i] + 1 > used)
-                used = tris[i] + 1;
-        need = ((uint64_t)(V - used) + 2047) / 2048;
-        while ((uint64_t)chunk.size + 16 < need)
-            dmc_buf_byte(&chunk, 0);
-    }
-    dmc_write_chunk(&file, DMC_TAG_CONN, chunk.data, chunk.size);
-    s.connectivity_bytes = file.size - s.header_bytes;
-    if (params->keep_order) {
-        size_t before = file.size;
-        chunk.size = 0;
-        encode_permutation(new_to_old, V, &chunk);
-        dmc_write_chunk(&file, DMC_TAG_PERM, chunk.data, chunk.size);
-        s.permutation_bytes = file.size - before;
-    }
-    /* segments of equal length (within one frame) */
-    for (i = 0, first = 0; i < segs && st == DMC_OK; i++) {
-        uint32_t frames = (uint32_t)((uint64_t)F * (i + 1) / segs) - first, used;
-        size_t before = file.size;
-        chunk.size = 0;
-        if (i > 0) { /* segment 0 was prepared for the anchor placement */
-            segment_free(&alloc, &work);
-            st = segment_prepare(&e, first, frames, &work, err);
-            if (st != DMC_OK)
-                break;
-        }
-        used = work.basis_count;
-        st = segment_write(&e, &work, &chunk, &s.mean_basis_bytes, err);
-        if (st != DMC_OK)
-            break;
-        if (chunk.size > DMC_MAX_CHUNK_PAYLOAD) {
-            st = dmc_fail(err, DMC_ERROR_TOO_LARGE, "segment %u codes to more than 1 GiB: use shorter segments", i);
-            break;
-        }
-        dmc_write_chunk(&file, DMC_TAG_SEGM, chunk.data, chunk.size);
-        s.segment_bytes += file.size - before;
-        if (i == 0)
-            s.basis_count = used;
-        first += frames;
+    dmc_buf_init(&file, &plan.alloc);
+    dmc_buf_init(&chunk, &plan.alloc);
+    plan_write_prefix(&plan, params->keep_order, &file, &s);
+    /* segment 0 was prepared by the plan, for the anchor placement */
+    st = plan_write_segment(&plan, &plan.first, 0, &file, &chunk, &s, NULL, err);
+    for (i = 1; i < plan.segment_count && st == DMC_OK; i++) {
+        plan_segment(&plan, i, &first, &frames);
+        segment_free(&plan.alloc, &work);
+        st = segment_prepare(&plan.e, first, frames, &work, err);
+        if (st == DMC_OK)
+            st = plan_write_segment(&plan, &work, i, &file, &chunk, &s, NULL, err);
     }
     if (st == DMC_OK && (file.failed || chunk.failed))
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the output");
-done:
-    segment_free(&alloc, &work);
-    dmc_free(&alloc, predictors);
-    dmc_free(&alloc, new_to_old);
-    dmc_free(&alloc, old_to_new);
-    dmc_free(&alloc, tris);
+    segment_free(&plan.alloc, &work);
     dmc_buf_free(&chunk);
     if (st != DMC_OK) {
-        dmc_laplacian_free(&alloc, &lap);
         dmc_buf_free(&file);
+        plan_close(&plan);
         return st;
     }
     s.total_bytes = file.size;
-    s.segment_count = segs;
-    s.anchor_count = params->mode == DMC_MODE_CODDYC ? 0 : lap.anchor_count;
-    s.average_edge_length = e.edge_length;
-    dmc_laplacian_free(&alloc, &lap);
+    s.segment_count = plan.segment_count;
+    s.anchor_count = plan.predictors ? 0 : plan.lap.anchor_count;
+    s.average_edge_length = plan.e.edge_length;
+    plan_close(&plan);
     if (stats)
         *stats = s;
     *out = file.data;
