@@ -5,6 +5,7 @@
  */
 #include "basis.h"
 #include "connectivity.h"
+#include "encoder.h"
 #include "container.h"
 #include "feature_coding.h"
 #include "laplacian.h"
@@ -680,4 +681,202 @@ dmc_status dmc_encode(const dmc_animation *anim, const dmc_encoder_params *param
     *out = file.data;
     *out_size = file.size;
     return DMC_OK;
+}
+
+/* ---- the optimiser's evaluator (encoder.h) ------------------------------ */
+
+struct dmc_encoder_evaluator {
+    dmc_encoder_params params; /* the plan's e.params points here */
+    encoder_plan plan;
+    segment_work *segments;    /* every segment's PCA, kept */
+    dmc_solver *solver;        /* the normal matrix, factored once */
+    uint64_t prefix_bytes;
+    dmc_buf file, chunk;       /* scratch, reused */
+    float *features;           /* V x B, the decoder's features of one segment */
+};
+
+void dmc_encoder_evaluator_destroy(dmc_encoder_evaluator *ev)
+{
+    uint32_t i;
+    dmc_alloc alloc;
+    if (!ev)
+        return;
+    alloc = ev->plan.alloc;
+    if (ev->segments) {
+        for (i = 0; i < ev->plan.segment_count; i++)
+            segment_free(&alloc, &ev->segments[i]);
+        dmc_free(&alloc, ev->segments);
+    }
+    dmc_solver_destroy(ev->solver);
+    dmc_buf_free(&ev->file);
+    dmc_buf_free(&ev->chunk);
+    dmc_free(&alloc, ev->features);
+    plan_close(&ev->plan);
+    dmc_free(&alloc, ev);
+}
+
+dmc_status dmc_encoder_evaluator_create(const dmc_animation *anim, const dmc_encoder_params *params,
+                                        uint32_t max_basis, dmc_encoder_evaluator **out, dmc_error *err)
+{
+    dmc_alloc alloc;
+    dmc_encoder_evaluator *ev;
+    dmc_encode_stats s;
+    dmc_status st;
+    uint32_t i, first, frames;
+
+    *out = NULL;
+    st = check_params(params, err);
+    if (st != DMC_OK)
+        return st;
+    if (anim->triangle_count == 0)
+        return dmc_fail(err, DMC_ERROR_BAD_DATA, "the animation has no triangles (a point cache needs --mesh)");
+    st = dmc_animation_check_finite(anim, err);
+    if (st != DMC_OK)
+        return st;
+    dmc_alloc_init(&alloc, NULL);
+    ev = dmc_alloc_zeroed(&alloc, 1, sizeof *ev);
+    if (!ev)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the evaluator");
+    ev->params = *params;
+    ev->params.keep_order = 0;
+    st = plan_open(&ev->plan, anim, &ev->params, NULL, max_basis, err);
+    if (st != DMC_OK) {
+        dmc_free(&alloc, ev);
+        return st;
+    }
+    dmc_buf_init(&ev->file, &ev->plan.alloc);
+    dmc_buf_init(&ev->chunk, &ev->plan.alloc);
+    ev->segments = dmc_alloc_zeroed(&ev->plan.alloc, ev->plan.segment_count, sizeof *ev->segments);
+    if (!ev->segments) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the evaluator");
+        goto fail;
+    }
+    ev->segments[0] = ev->plan.first; /* moved: the evaluator owns it now */
+    memset(&ev->plan.first, 0, sizeof ev->plan.first);
+    for (i = 1; i < ev->plan.segment_count; i++) {
+        plan_segment(&ev->plan, i, &first, &frames);
+        st = segment_pca(&ev->plan.e, first, frames, max_basis, &ev->segments[i], err);
+        if (st != DMC_OK)
+            goto fail;
+    }
+    if (!ev->plan.predictors) {
+        st = dmc_solver_create(&ev->plan.alloc, &ev->plan.lap, &ev->solver, err);
+        if (st != DMC_OK)
+            goto fail;
+    }
+    memset(&s, 0, sizeof s);
+    plan_write_prefix(&ev->plan, 0, &ev->file, &s);
+    if (ev->file.failed) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the evaluator");
+        goto fail;
+    }
+    ev->prefix_bytes = ev->file.size;
+    *out = ev;
+    return DMC_OK;
+fail:
+    dmc_encoder_evaluator_destroy(ev);
+    return st;
+}
+
+uint64_t dmc_encoder_evaluator_seed(const dmc_encoder_evaluator *ev)
+{
+    return ev->plan.seed;
+}
+
+/* The decoder's features of one coded segment, as floats, V x B with
+ * basis vector j's column at j * V (the decoder's layout). */
+static dmc_status evaluator_features(dmc_encoder_evaluator *ev, const segment_work *w,
+                                     const segment_coded *c, dmc_error *err)
+{
+    uint32_t V = ev->plan.e.anim->vertex_count, N = ev->plan.lap.anchor_count, B = w->basis_count, i, j;
+    size_t n = ((size_t)V + N) * B;
+    double *y = NULL, *x = c->rec;
+    dmc_status st = DMC_OK;
+    if (!ev->plan.predictors) {
+        y = dmc_alloc_array(&ev->plan.alloc, n + 1, sizeof *y);
+        x = dmc_alloc_array(&ev->plan.alloc, (size_t)V * B + 1, sizeof *x);
+        if (!y || !x) {
+            st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the evaluator's solve");
+            goto done;
+        }
+        for (i = 0; i < n; i++)
+            y[i] = c->q[i] * w->feature_step;
+        if (B > 0)
+            st = dmc_solver_reconstruct(ev->solver, y, B, x, err);
+        if (st != DMC_OK)
+            goto done;
+    }
+    for (i = 0; i < V; i++)
+        for (j = 0; j < B; j++)
+            ev->features[(size_t)j * V + i] = (float)x[(size_t)i * B + j];
+done:
+    dmc_free(&ev->plan.alloc, y);
+    if (x != c->rec)
+        dmc_free(&ev->plan.alloc, x);
+    return st;
+}
+
+/* Positions of the segment's frames, in input vertex order, summed as the
+ * decoder sums them (float, the mean first, then ascending j). */
+static void evaluator_positions(const dmc_encoder_evaluator *ev, const segment_work *w,
+                                const segment_coded *c, float *positions)
+{
+    uint32_t V = ev->plan.e.anim->vertex_count, B = w->basis_count, F = w->frames, t, v, a, j;
+    for (t = 0; t < F; t++)
+        for (a = 0; a < 3; a++) {
+            float m = (float)c->mean_q[(size_t)a * F + t];
+            for (v = 0; v < V; v++) {
+                float acc = m;
+                for (j = 0; j < B; j++)
+                    acc += ev->features[(size_t)j * V + v] * (float)c->basis_q[(size_t)j * 3 * F + (size_t)a * F + t];
+                positions[((size_t)(w->first + t) * V + ev->plan.new_to_old[v]) * 3 + a] = acc;
+            }
+        }
+}
+
+dmc_status dmc_encoder_evaluator_run(dmc_encoder_evaluator *ev, double qr, double qb, uint32_t basis_count,
+                                     uint64_t *bytes, float *positions, dmc_error *err)
+{
+    encoder_state *e = &ev->plan.e;
+    uint32_t V = e->anim->vertex_count, i;
+    dmc_encode_stats s;
+    dmc_status st = DMC_OK;
+
+    e->qr = qr;
+    e->qb = qb;
+    e->basis_count = basis_count;
+    ev->params.qr = qr;
+    ev->params.qb = qb;
+    ev->params.basis_count = basis_count;
+    st = check_params(&ev->params, err);
+    if (st != DMC_OK)
+        return st;
+    memset(&s, 0, sizeof s);
+    *bytes = ev->prefix_bytes;
+    for (i = 0; i < ev->plan.segment_count && st == DMC_OK; i++) {
+        segment_work *w = &ev->segments[i];
+        segment_coded c = {0};
+        st = segment_project(e, w, err);
+        if (st != DMC_OK)
+            break;
+        ev->file.size = 0;
+        st = plan_write_segment(&ev->plan, w, i, &ev->file, &ev->chunk, &s, &c, err);
+        if (st != DMC_OK)
+            break;
+        if (ev->file.failed || ev->chunk.failed) {
+            segment_coded_free(&ev->plan.alloc, &c);
+            return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the evaluator");
+        }
+        *bytes += ev->file.size;
+        if (positions) {
+            dmc_free(&ev->plan.alloc, ev->features);
+            ev->features = dmc_alloc_array(&ev->plan.alloc, (size_t)V * w->basis_count + 1, sizeof *ev->features);
+            st = ev->features ? evaluator_features(ev, w, &c, err)
+                              : dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the evaluator");
+            if (st == DMC_OK)
+                evaluator_positions(ev, w, &c, positions);
+        }
+        segment_coded_free(&ev->plan.alloc, &c);
+    }
+    return st;
 }

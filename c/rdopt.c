@@ -12,13 +12,14 @@
  * then fixes every parameter (eqs. 11-12). One "invocation" is an encode, a
  * decode and a metric evaluation; the metric is prepared once.
  */
-#include "internal.h"
+#include "encoder.h"
 
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 
 #define PARAMS 3 /* k, QB, B */
+#define MAX_BASIS 400 /* the largest B searched */
 
 typedef struct rd_point {
     double rate, distortion; /* bpfv, STED or KG */
@@ -27,11 +28,11 @@ typedef struct rd_point {
 typedef struct rd_context {
     const dmc_animation *anim;
     dmc_metric *metric;
-    uint32_t *order;           /* decoder order -> input order */
+    dmc_encoder_evaluator *evaluator;
     dmc_rd_target target;
     dmc_encoder_params base;
     uint32_t invocations;
-    float *reordered;
+    float *positions;          /* the decoded result of the last invocation */
 } rd_context;
 
 static void to_params(const double *p, const dmc_encoder_params *base, dmc_encoder_params *out)
@@ -45,33 +46,20 @@ static void to_params(const double *p, const dmc_encoder_params *base, dmc_encod
 static dmc_status invoke(rd_context *c, const double *p, rd_point *out, dmc_error *err)
 {
     dmc_encoder_params params;
-    dmc_animation *decoded = NULL;
-    uint8_t *bytes = NULL;
-    size_t size = 0;
     dmc_metric_result r;
+    uint64_t bytes = 0;
     dmc_status st;
-    uint32_t V = c->anim->vertex_count, F = c->anim->frame_count, f, v;
+    uint32_t V = c->anim->vertex_count, F = c->anim->frame_count;
 
     to_params(p, &c->base, &params);
-    params.keep_order = 0;
-    st = dmc_encode(c->anim, &params, NULL, &bytes, &size, NULL, err);
+    st = dmc_encoder_evaluator_run(c->evaluator, params.qr, params.qb, params.basis_count, &bytes, c->positions,
+                                   err);
     if (st == DMC_OK)
-        st = dmc_decode(bytes, size, NULL, &decoded, err);
+        st = dmc_metric_evaluate(c->metric, c->positions, DMC_FLOAT32, &r, err);
     if (st == DMC_OK) {
-        /* decoder order back to the input's, for the metric */
-        const float *pos = dmc_animation_positions_const(decoded);
-        for (f = 0; f < F; f++)
-            for (v = 0; v < V; v++)
-                memcpy(c->reordered + ((size_t)f * V + c->order[v]) * 3, pos + ((size_t)f * V + v) * 3,
-                       3 * sizeof(float));
-        st = dmc_metric_evaluate(c->metric, c->reordered, DMC_FLOAT32, &r, err);
-    }
-    if (st == DMC_OK) {
-        out->rate = size * 8.0 / ((double)V * F);
+        out->rate = bytes * 8.0 / ((double)V * F);
         out->distortion = c->target.metric == DMC_RD_KG ? r.kg : r.sted;
     }
-    dmc_animation_destroy(decoded);
-    dmc_buffer_free(NULL, bytes);
     c->invocations++;
     return st;
 }
@@ -83,11 +71,12 @@ static void clamp(double *p)
     if (p[1] < 6) p[1] = 6;
     if (p[1] > 22) p[1] = 22;
     if (p[2] < 1) p[2] = 1;
-    if (p[2] > 400) p[2] = 400;
+    if (p[2] > MAX_BASIS) p[2] = MAX_BASIS;
 }
 
-/* Prepares what every invocation needs once: the decoder's vertex order
- * and the metric of the original. */
+/* Prepares what every invocation needs once: the evaluator (connectivity,
+ * anchors, PCA up to MAX_BASIS vectors, the factored normal matrix) and the
+ * metric of the original. */
 static dmc_status context_open(rd_context *c, const dmc_animation *anim, const dmc_rd_target *target,
                                const dmc_encoder_params *params, dmc_error *err)
 {
@@ -97,13 +86,14 @@ static dmc_status context_open(rd_context *c, const dmc_animation *anim, const d
     c->anim = anim;
     c->target = *target;
     c->base = *params;
-    c->order = malloc((size_t)anim->vertex_count * sizeof *c->order);
-    c->reordered = malloc((size_t)anim->vertex_count * anim->frame_count * 3 * sizeof *c->reordered);
-    if (!c->order || !c->reordered)
+    c->positions = malloc((size_t)anim->vertex_count * anim->frame_count * 3 * sizeof *c->positions);
+    if (!c->positions)
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the optimiser");
-    st = dmc_vertex_order(anim, NULL, c->order, err);
+    st = dmc_encoder_evaluator_create(anim, params, MAX_BASIS, &c->evaluator, err);
     if (st != DMC_OK)
         return st;
+    c->base.seed = dmc_encoder_evaluator_seed(c->evaluator);
+    c->base.anchor_trials = 1; /* the evaluated anchors, reproduced by dmc_encode */
     dmc_sted_params_default(&sp);
     sp.threads = 2;
     return dmc_metric_create(&sp, anim->vertex_count, anim->frame_count, anim->positions, DMC_FLOAT32,
@@ -113,8 +103,8 @@ static dmc_status context_open(rd_context *c, const dmc_animation *anim, const d
 static void context_close(rd_context *c)
 {
     dmc_metric_destroy(c->metric);
-    free(c->order);
-    free(c->reordered);
+    dmc_encoder_evaluator_destroy(c->evaluator);
+    free(c->positions);
 }
 
 /* The rule both searches keep their answer by: the point meets the
@@ -138,10 +128,26 @@ void dmc_rd_target_default(dmc_rd_target *t)
     t->metric = DMC_RD_STED;
     t->constraint = DMC_RD_DISTORTION;
     t->value = 0.02;
+    t->fixed = 0;
     t->max_iterations = 8;
     t->tolerance = 0.02;
     t->progress = NULL;
     t->progress_opaque = NULL;
+}
+
+/* Slope and parameter constraints have no target to meet: they are met
+ * when the configuration stops moving. */
+static int settled(const double *from, const double *to)
+{
+    return fabs(to[0] - from[0]) < 0.05 && fabs(to[1] - from[1]) < 0.1 && fabs(to[2] - from[2]) < 1.5;
+}
+
+static int count_bits(uint32_t x)
+{
+    int n = 0;
+    for (; x; x &= x - 1)
+        n++;
+    return n;
 }
 
 dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
@@ -152,15 +158,32 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
     double p[PARAMS], step[PARAMS] = {0.5, 1.0, 0};
     rd_point cur = {0, 0}, best = {0, 0};
     double best_p[PARAMS] = {0, 0, 0};
-    int have_best = 0;
-    uint32_t it;
+    int have_best = 0, free_count = 0, i, fixed_index = -1, open_ended;
+    uint32_t it, fixed;
 
     if (!anim || !target || !params || !result)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_optimise: NULL argument");
-    if (!(target->value > 0) || !isfinite(target->value))
+    fixed = target->fixed;
+    if (fixed & ~(uint32_t)(DMC_RD_FIX_QR | DMC_RD_FIX_QB | DMC_RD_FIX_BASIS))
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_optimise: unknown bits 0x%x in fixed", (unsigned)fixed);
+    if (target->constraint == DMC_RD_PARAMETER) {
+        if (count_bits(fixed) != 1)
+            return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT,
+                            "dmc_optimise: a parameter constraint needs exactly one fixed parameter, not %d",
+                            count_bits(fixed));
+        fixed_index = fixed == DMC_RD_FIX_QR ? 0 : fixed == DMC_RD_FIX_QB ? 1 : 2;
+    } else if (target->constraint > DMC_RD_PARAMETER) {
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_optimise: unknown constraint %d", (int)target->constraint);
+    } else if (!(target->value > 0) || !isfinite(target->value)) {
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_optimise: target %g must be positive", target->value);
+    }
+    for (i = 0; i < PARAMS; i++)
+        free_count += !(fixed & (1u << i));
+    if (free_count == 0)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_optimise: every parameter is fixed");
     if (anim->triangle_count == 0)
         return dmc_fail(err, DMC_ERROR_BAD_DATA, "the animation has no triangles");
+    open_ended = target->constraint == DMC_RD_SLOPE || target->constraint == DMC_RD_PARAMETER;
     memset(result, 0, sizeof *result);
     st = context_open(&c, anim, target, params, err);
     if (st != DMC_OK)
@@ -172,25 +195,35 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
     clamp(p);
     for (it = 0; it < target->max_iterations; it++) {
         rd_point lo[PARAMS], hi[PARAMS];
-        double a[PARAMS], b[PARAMS], dr[PARAMS], dd[PARAMS], lo_p[PARAMS], hi_p[PARAMS];
+        double a[PARAMS], b[PARAMS], dr[PARAMS], dd[PARAMS], lo_p[PARAMS], hi_p[PARAMS], before[PARAMS];
         double num, den, s, miss;
-        int i;
         step[2] = p[2] * 0.15 > 2 ? floor(p[2] * 0.15 + 0.5) : 2;
         st = invoke(&c, p, &cur, err);
         if (st != DMC_OK)
             goto done;
-        /* the best configuration that meets the constraint so far */
-        miss = target->constraint == DMC_RD_RATE ? cur.rate / target->value - 1.0
-                                                 : cur.distortion / target->value - 1.0;
         if (target->progress)
             target->progress(target->progress_opaque, it, cur.rate, cur.distortion, p[0], p[1], (uint32_t)floor(p[2] + 0.5));
-        keep_if_better(&c, &cur, p, &best, best_p, &have_best);
-        /* done when the target is met here and nothing cheaper was seen */
-        if (fabs(miss) <= target->tolerance && it > 0 && have_best && best.rate == cur.rate &&
-            best.distortion == cur.distortion)
-            break;
+        if (open_ended) {
+            best = cur;
+            memcpy(best_p, p, sizeof p);
+        } else {
+            /* the best configuration that meets the constraint so far */
+            miss = target->constraint == DMC_RD_RATE ? cur.rate / target->value - 1.0
+                                                     : cur.distortion / target->value - 1.0;
+            keep_if_better(&c, &cur, p, &best, best_p, &have_best);
+            /* done when the target is met here and nothing cheaper was seen */
+            if (fabs(miss) <= target->tolerance && it > 0 && have_best && best.rate == cur.rate &&
+                best.distortion == cur.distortion)
+                break;
+        }
         for (i = 0; i < PARAMS; i++) {
             double q[PARAMS];
+            /* a held parameter is not sampled, unless its slope is the target */
+            if ((fixed & (1u << i)) && i != fixed_index) {
+                lo_p[i] = hi_p[i] = p[i];
+                lo[i] = hi[i] = cur;
+                continue;
+            }
             memcpy(q, p, sizeof q);
             q[i] = p[i] - step[i];
             clamp(q);
@@ -221,6 +254,13 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
                 a[i] = lo_p[i] - sl * b[i];
             }
         }
+        /* the fixed parameters stay where they are */
+        for (i = 0; i < PARAMS; i++)
+            if ((fixed & (1u << i)) && i != fixed_index) {
+                a[i] = p[i];
+                b[i] = 0;
+                dr[i] = dd[i] = 0;
+            }
         /* eq. 11-12: the common slope s meeting the constraint */
         num = 0;
         den = 0;
@@ -231,20 +271,35 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
         }
         if (target->constraint == DMC_RD_SLOPE) {
             s = target->value > 0 ? -target->value : target->value;
+        } else if (target->constraint == DMC_RD_PARAMETER) {
+            /* the slope of the fixed parameter's own curve at its value,
+             * measured across its two samples */
+            int f = fixed_index;
+            s = dr[f] != 0 ? dd[f] / dr[f] : 0;
+            if (!(s < 0) || !isfinite(s)) {
+                for (i = 0; i < PARAMS; i++) { /* no descending curve to align to: stay */
+                    a[i] = p[i];
+                    b[i] = 0;
+                }
+            }
         } else {
             double want = target->constraint == DMC_RD_RATE ? target->value - cur.rate
                                                             : target->value - cur.distortion;
             s = fabs(den) > 1e-15 ? (want - num) / den : 0;
-            if (fabs(den) <= 1e-15) { /* flat: move k alone along its curve */
-                double w = target->constraint == DMC_RD_RATE ? dr[0] : dd[0];
+            if (fabs(den) <= 1e-15) { /* flat: move the first free parameter alone along its curve */
+                int f = !(fixed & DMC_RD_FIX_QR) ? 0 : !(fixed & DMC_RD_FIX_QB) ? 1 : 2;
+                double w = target->constraint == DMC_RD_RATE ? dr[f] : dd[f];
                 if (fabs(w) > 1e-15) {
-                    a[0] = p[0] + want / w;
-                    b[0] = 0;
+                    a[f] = p[f] + want / w;
+                    b[f] = 0;
                 }
             }
         }
+        memcpy(before, p, sizeof p);
         for (i = 0; i < PARAMS; i++) {
             double np = a[i] + b[i] * s, lim = 1.5 * step[i];
+            if ((fixed & (1u << i)))
+                continue; /* held (a parameter constraint holds its own too) */
             /* a trust region: the linear models hold near the samples only */
             if (np > p[i] + lim) np = p[i] + lim;
             if (np < p[i] - lim) np = p[i] - lim;
@@ -252,8 +307,15 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
             p[i] = np;
         }
         clamp(p);
+        if (open_ended && settled(before, p)) {
+            have_best = 1;
+            break;
+        }
     }
-    if (!have_best) {
+    if (open_ended && !have_best) {
+        /* not settled within the iterations: the last centre point */
+        have_best = 0;
+    } else if (!have_best) {
         /* nothing met the target within the iterations: report the last */
         best = cur;
         memcpy(best_p, p, sizeof p);

@@ -385,13 +385,21 @@ typedef enum dmc_rd_metric { DMC_RD_STED = 0, DMC_RD_KG = 1 } dmc_rd_metric;
 typedef enum dmc_rd_constraint {
     DMC_RD_DISTORTION = 0, /* value: the target STED or KG */
     DMC_RD_RATE = 1,       /* value: the target bits per frame and vertex */
-    DMC_RD_SLOPE = 2       /* value: the target |d distortion / d rate| */
+    DMC_RD_SLOPE = 2,      /* value: the target |d distortion / d rate| */
+    DMC_RD_PARAMETER = 3   /* the one parameter in `fixed` keeps its starting
+                              value; the others take its curve's slope there */
 } dmc_rd_constraint;
+
+/* Bits of dmc_rd_target.fixed: parameters the optimiser must not change. */
+#define DMC_RD_FIX_QR 1u    /* k (dmc_encoder_params.qr) */
+#define DMC_RD_FIX_QB 2u    /* QB */
+#define DMC_RD_FIX_BASIS 4u /* B (basis_count) */
 
 typedef struct dmc_rd_target {
     dmc_rd_metric metric;
     dmc_rd_constraint constraint;
-    double value;
+    double value;            /* unused by DMC_RD_PARAMETER */
+    uint32_t fixed;          /* DMC_RD_FIX_* bits held at params' values; default 0 */
     uint32_t max_iterations; /* default 8 */
     double tolerance;        /* relative; default 0.02 */
     /* called after each iteration's centre point (may be NULL) */
@@ -409,12 +417,24 @@ typedef struct dmc_rd_result {
 void dmc_rd_target_default(dmc_rd_target *target);
 
 /* Finds k, QB and B (the other fields of params are kept) by the principle
- * of equal slopes: the cheapest configuration whose distortion (or rate)
- * meets the target, or the one at the given slope. params holds the
- * starting point on entry and the configuration found on return. Each
- * invocation encodes, decodes and measures the whole animation.
- * Errors: DMC_ERROR_INVALID_ARGUMENT, DMC_ERROR_BAD_DATA, and those of
- * dmc_encode, dmc_decode and the metric. */
+ * of equal slopes (paper eqs. 8-12): the cheapest configuration whose
+ * distortion (or rate) meets the target, the one at the given slope, or,
+ * with DMC_RD_PARAMETER, the one whose fixed parameter keeps its value.
+ * Parameters in target->fixed are held at their starting values (and not
+ * sampled). params holds the starting point on entry and the configuration
+ * found on return, with seed set to the anchor seed the search used and
+ * anchor_trials to 1, so that dmc_encode(params) writes exactly the file
+ * whose rate and distortion result reports. An invocation does not encode
+ * a file: connectivity, anchors, the PCA (up to 400 vectors) and the
+ * normal matrix's factor are computed once, and each run codes in memory,
+ * counts the bytes and rebuilds the decoder's positions for the metric.
+ * Memory: about 40 bytes per vertex and frame beyond the animation's own.
+ * result->met: the target was met (distortion, rate) or the configuration
+ * settled (slope, parameter) within max_iterations.
+ * Errors: DMC_ERROR_INVALID_ARGUMENT (bad target, every parameter fixed, a
+ * parameter constraint without exactly one fixed bit), DMC_ERROR_BAD_DATA,
+ * and those of dmc_encode and the metric. Thread safety: calls on
+ * different animations may run in parallel. */
 dmc_status dmc_optimise(const dmc_animation *animation, const dmc_rd_target *target,
                         dmc_encoder_params *params, dmc_rd_result *result, dmc_error *err);
 

@@ -33,6 +33,10 @@ static void usage(FILE *to)
           "                    choose k, QB and B for this target by the principle of\n"
           "                    equal slopes (starting from -k, --qb, -b), then encode;\n"
           "                    progress on standard error when it is a terminal\n"
+          "  --slope S         choose them for the slope |dD/dR| = S (metric: --metric)\n"
+          "  --fix P[,P]       hold b, k or qb at its given value while optimising; with\n"
+          "                    no target, one fixed P sets the slope (the paper's fourth\n"
+          "                    constraint): the others move to equal slopes with it\n"
           "  --exhaustive      with a target: search a grid (216 encodes) instead\n"
           "  --no-progress     no progress display\n"
           "  --rd-curve A:B:S  instead of one file, optimised rate-distortion points at\n"
@@ -247,6 +251,23 @@ int main(int argc, char **argv)
             rd.constraint = !strcmp(a, "--bpfv") ? DMC_RD_RATE : DMC_RD_DISTORTION;
             optimise = 1;
             i++;
+        } else if (!strcmp(a, "--slope")) {
+            if (!cli_parse_double(v, &rd.value) || !(rd.value > 0)) return bad_usage("--slope needs a positive number", v);
+            rd.constraint = DMC_RD_SLOPE;
+            optimise = 1;
+            i++;
+        } else if (!strcmp(a, "--fix")) {
+            const char *t = v;
+            if (!v) return bad_usage("--fix needs b, k or qb", NULL);
+            while (*t) {
+                size_t n = strcspn(t, ",");
+                if (n == 1 && t[0] == 'b') rd.fixed |= DMC_RD_FIX_BASIS;
+                else if (n == 1 && t[0] == 'k') rd.fixed |= DMC_RD_FIX_QR;
+                else if (n == 2 && !strncmp(t, "qb", 2)) rd.fixed |= DMC_RD_FIX_QB;
+                else return bad_usage("--fix needs b, k or qb (comma-separated)", v);
+                t += n + (t[n] == ',');
+            }
+            i++;
         } else if (!strcmp(a, "--mode")) {
             if (v && !strcmp(v, "laplacian"))
                 p.mode = DMC_MODE_LAPLACIAN;
@@ -299,6 +320,12 @@ int main(int argc, char **argv)
     }
     if (!in)
         return bad_usage("no input", NULL);
+    if (rd.fixed && !optimise && !rd_curve) {
+        if (rd.fixed != DMC_RD_FIX_BASIS && rd.fixed != DMC_RD_FIX_QR && rd.fixed != DMC_RD_FIX_QB)
+            return bad_usage("--fix without a target holds exactly one parameter", NULL);
+        rd.constraint = DMC_RD_PARAMETER;
+        optimise = 1;
+    }
     if (!out && !rd_curve)
         return bad_usage("no output: give -o OUT.dmc (or -o - for standard output)", NULL);
 
@@ -329,8 +356,11 @@ int main(int argc, char **argv)
         if (!quiet)
             fprintf(strcmp(out, "-") ? stdout : stderr,
                     "optimised for %s %s %g: -b %u -k %.3f --qb %.3f -> %.4f bpfv, %s %.5f (%u invocations, %.1f s)%s\n",
-                    rd.metric == DMC_RD_KG ? "KG" : "STED", rd.constraint == DMC_RD_RATE ? "at bpfv" : "=",
-                    rd.value, p.basis_count, p.qr, p.qb, rdr.rate, rd.metric == DMC_RD_KG ? "KG" : "STED",
+                    rd.metric == DMC_RD_KG ? "KG" : "STED",
+                    rd.constraint == DMC_RD_RATE ? "at bpfv" : rd.constraint == DMC_RD_SLOPE ? "at slope"
+                    : rd.constraint == DMC_RD_PARAMETER ? "at the slope of fixed" : "=",
+                    rd.constraint == DMC_RD_PARAMETER ? (rd.fixed == DMC_RD_FIX_BASIS ? p.basis_count
+                                                         : rd.fixed == DMC_RD_FIX_QR ? p.qr : p.qb) : rd.value, p.basis_count, p.qr, p.qb, rdr.rate, rd.metric == DMC_RD_KG ? "KG" : "STED",
                     rdr.distortion, rdr.invocations, seconds() - t0, rdr.met ? "" : " (target not met)");
     }
     t0 = seconds();

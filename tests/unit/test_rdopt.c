@@ -133,6 +133,94 @@ static void test_exhaustive_against_optimiser(void **state)
     dmc_animation_destroy(a);
 }
 
+/* A held parameter keeps its value; the others still meet the target. */
+static void test_fixed_with_target(void **state)
+{
+    dmc_animation *a = chicken_cut(40);
+    dmc_encoder_params p;
+    dmc_rd_target t;
+    dmc_rd_result r;
+    dmc_error err = {0};
+    double rate, sted, kg;
+    (void)state;
+    dmc_encoder_params_default(&p);
+    dmc_rd_target_default(&t);
+    t.value = 0.03;
+    t.fixed = DMC_RD_FIX_QB;
+    p.qb = 11.0;
+    assert_int_equal(dmc_optimise(a, &t, &p, &r, &err), DMC_OK);
+    print_message("STED 0.03, QB held at 11: -b %u -k %.3f -> %.4f bpfv, STED %.5f, %u invocations\n",
+                  p.basis_count, p.qr, r.rate, r.distortion, r.invocations);
+    assert_true(p.qb == 11.0);
+    assert_true(r.met);
+    assert_true(r.distortion <= 0.03 * (1 + t.tolerance));
+    measure(a, &p, &rate, &sted, &kg);
+    assert_true(rate == r.rate);
+    assert_rel_close(sted, r.distortion, 1e-9);
+    dmc_animation_destroy(a);
+}
+
+/* Local slope of the k curve at the configuration: (D(k+h) - D(k-h)) /
+ * (R(k+h) - R(k-h)), by real encodes. */
+static double k_slope(const dmc_animation *a, const dmc_encoder_params *p)
+{
+    dmc_encoder_params q = *p;
+    double r0, d0, r1, d1, kg;
+    q.qr = p->qr - 0.25;
+    measure(a, &q, &r0, &d0, &kg);
+    q.qr = p->qr + 0.25;
+    measure(a, &q, &r1, &d1, &kg);
+    return (d1 - d0) / (r1 - r0);
+}
+
+/* The paper's fourth constraint: B held at 24, k and QB move to the slope
+ * of B's curve there; and a slope target gives a configuration whose k
+ * curve has about that slope. */
+static void test_parameter_and_slope(void **state)
+{
+    dmc_animation *a = chicken_cut(40);
+    dmc_encoder_params p;
+    dmc_rd_target t;
+    dmc_rd_result r;
+    dmc_error err = {0};
+    double s;
+    (void)state;
+    dmc_encoder_params_default(&p);
+    dmc_rd_target_default(&t);
+    t.constraint = DMC_RD_PARAMETER;
+    t.fixed = DMC_RD_FIX_BASIS;
+    p.basis_count = 16;
+    assert_int_equal(dmc_optimise(a, &t, &p, &r, &err), DMC_OK);
+    {
+        dmc_encoder_params q = p;
+        double r0, d0, r1, d1, kg, sb;
+        q.basis_count = 12;
+        measure(a, &q, &r0, &d0, &kg);
+        q.basis_count = 20;
+        measure(a, &q, &r1, &d1, &kg);
+        sb = (d1 - d0) / (r1 - r0);
+        s = k_slope(a, &p);
+        print_message("B held at 16: -k %.3f --qb %.3f -> %.4f bpfv, STED %.5f, %u invocations, settled %d; "
+                      "slopes: B curve %.4f, k curve %.4f\n",
+                      p.qr, p.qb, r.rate, r.distortion, r.invocations, r.met, sb, s);
+        assert_int_equal(p.basis_count, 16);
+        /* equal slopes: k's curve has the slope of B's, within a factor 2 */
+        assert_true(sb < 0 && s < 0 && s / sb > 0.5 && s / sb < 2);
+    }
+
+    dmc_encoder_params_default(&p);
+    t.constraint = DMC_RD_SLOPE;
+    t.fixed = 0;
+    t.value = 0.03;
+    assert_int_equal(dmc_optimise(a, &t, &p, &r, &err), DMC_OK);
+    s = k_slope(a, &p);
+    print_message("slope 0.03: -b %u -k %.3f --qb %.3f -> %.4f bpfv, STED %.5f, k-curve slope %.4f, settled %d\n",
+                  p.basis_count, p.qr, p.qb, r.rate, r.distortion, s, r.met);
+    /* the k curve's slope there is the target's, within a factor 2 */
+    assert_true(-s > 0.03 / 2 && -s < 0.03 * 2);
+    dmc_animation_destroy(a);
+}
+
 static void test_bad_targets(void **state)
 {
     dmc_animation *a = NULL;
@@ -148,6 +236,13 @@ static void test_bad_targets(void **state)
     assert_int_equal(dmc_optimise(a, &t, &p, &r, &err), DMC_ERROR_INVALID_ARGUMENT);
     t.value = 0.02;
     assert_int_equal(dmc_optimise(a, &t, &p, &r, &err), DMC_ERROR_BAD_DATA); /* no triangles */
+    t.fixed = DMC_RD_FIX_QR | DMC_RD_FIX_QB | DMC_RD_FIX_BASIS;
+    assert_int_equal(dmc_optimise(a, &t, &p, &r, &err), DMC_ERROR_INVALID_ARGUMENT); /* nothing to move */
+    t.fixed = DMC_RD_FIX_QR | DMC_RD_FIX_QB;
+    t.constraint = DMC_RD_PARAMETER;
+    assert_int_equal(dmc_optimise(a, &t, &p, &r, &err), DMC_ERROR_INVALID_ARGUMENT); /* two for one */
+    t.fixed = 8;
+    assert_int_equal(dmc_optimise(a, &t, &p, &r, &err), DMC_ERROR_INVALID_ARGUMENT);
     dmc_animation_destroy(a);
 }
 
@@ -158,6 +253,8 @@ int main(void)
         cmocka_unit_test(test_kg_target),
         cmocka_unit_test(test_rate_target),
         cmocka_unit_test(test_exhaustive_against_optimiser),
+        cmocka_unit_test(test_fixed_with_target),
+        cmocka_unit_test(test_parameter_and_slope),
         cmocka_unit_test(test_bad_targets),
     };
     return cmocka_run_group_tests_name("rdopt", tests, NULL, NULL);
