@@ -20,9 +20,11 @@
 
 #define PARAMS 3 /* k, QB, B */
 #define MAX_BASIS 400 /* the largest B searched */
+#define SLOPE_TOLERANCE 0.3 /* equal slopes: within 30% of each other */
 
 typedef struct rd_point {
     double rate, distortion; /* bpfv, STED or KG */
+    double sted, kg;         /* both metrics, for reports */
 } rd_point;
 
 typedef struct rd_context {
@@ -59,6 +61,8 @@ static dmc_status invoke(rd_context *c, const double *p, rd_point *out, dmc_erro
     if (st == DMC_OK) {
         out->rate = bytes * 8.0 / ((double)V * F);
         out->distortion = c->target.metric == DMC_RD_KG ? r.kg : r.sted;
+        out->sted = r.sted;
+        out->kg = r.kg;
     }
     c->invocations++;
     return st;
@@ -142,6 +146,25 @@ static int settled(const double *from, const double *to)
     return fabs(to[0] - from[0]) < 0.05 && fabs(to[1] - from[1]) < 0.1 && fabs(to[2] - from[2]) < 1.5;
 }
 
+/* The free parameters' central slopes dd/dr agree within SLOPE_TOLERANCE
+ * (relative), and all descend. */
+static int slopes_agree(const double *dr, const double *dd, uint32_t fixed)
+{
+    double lo = HUGE_VAL, hi = -HUGE_VAL;
+    int i;
+    for (i = 0; i < PARAMS; i++) {
+        double sl;
+        if (fixed & (1u << i))
+            continue;
+        if (!(dr[i] > 0) || !(dd[i] < 0))
+            return 0;
+        sl = -dd[i] / dr[i];
+        if (sl < lo) lo = sl;
+        if (sl > hi) hi = sl;
+    }
+    return hi <= lo * (1.0 + SLOPE_TOLERANCE);
+}
+
 static int count_bits(uint32_t x)
 {
     int n = 0;
@@ -156,7 +179,7 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
     rd_context c;
     dmc_status st;
     double p[PARAMS], step[PARAMS] = {0.5, 1.0, 0};
-    rd_point cur = {0, 0}, best = {0, 0};
+    rd_point cur = {0, 0, 0, 0}, best = {0, 0, 0, 0};
     double best_p[PARAMS] = {0, 0, 0};
     int have_best = 0, free_count = 0, i, fixed_index = -1, open_ended;
     uint32_t it, fixed;
@@ -196,7 +219,7 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
     for (it = 0; it < target->max_iterations; it++) {
         rd_point lo[PARAMS], hi[PARAMS];
         double a[PARAMS], b[PARAMS], dr[PARAMS], dd[PARAMS], lo_p[PARAMS], hi_p[PARAMS], before[PARAMS];
-        double num, den, s, miss;
+        double num, den, s, miss = 0;
         step[2] = p[2] * 0.15 > 2 ? floor(p[2] * 0.15 + 0.5) : 2;
         st = invoke(&c, p, &cur, err);
         if (st != DMC_OK)
@@ -211,7 +234,8 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
             miss = target->constraint == DMC_RD_RATE ? cur.rate / target->value - 1.0
                                                      : cur.distortion / target->value - 1.0;
             keep_if_better(&c, &cur, p, &best, best_p, &have_best);
-            /* done when the target is met here and nothing cheaper was seen */
+            /* done when the models' proposal met the target and nothing
+             * cheaper was seen */
             if (fabs(miss) <= target->tolerance && it > 0 && have_best && best.rate == cur.rate &&
                 best.distortion == cur.distortion)
                 break;
@@ -311,6 +335,12 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
             have_best = 1;
             break;
         }
+        /* also done, at the first iteration too, when the target is met here
+         * and the free parameters' curves already have equal slopes (the
+         * optimality the principle asks for) */
+        if (!open_ended && fabs(miss) <= target->tolerance && have_best && best.rate == cur.rate &&
+            best.distortion == cur.distortion && slopes_agree(dr, dd, fixed))
+            break;
     }
     if (open_ended && !have_best) {
         /* not settled within the iterations: the last centre point */
@@ -323,6 +353,8 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
     to_params(best_p, &c.base, params);
     result->rate = best.rate;
     result->distortion = best.distortion;
+    result->sted = best.sted;
+    result->kg = best.kg;
     result->invocations = c.invocations;
     result->met = have_best;
 done:
@@ -341,7 +373,7 @@ dmc_status dmc_optimise_exhaustive(const dmc_animation *anim, const dmc_rd_targe
     rd_context c;
     dmc_status st;
     double p[PARAMS], best_p[PARAMS] = {0, 0, 0};
-    rd_point pt, best = {0, 0};
+    rd_point pt, best = {0, 0, 0, 0};
     int have_best = 0, ik, iq, ib;
 
     if (!anim || !target || !params || !result)
@@ -370,6 +402,8 @@ dmc_status dmc_optimise_exhaustive(const dmc_animation *anim, const dmc_rd_targe
         to_params(best_p, &c.base, params);
     result->rate = best.rate;
     result->distortion = best.distortion;
+    result->sted = best.sted;
+    result->kg = best.kg;
     result->invocations = c.invocations;
     result->met = have_best;
 done:

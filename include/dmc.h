@@ -410,6 +410,7 @@ typedef struct dmc_rd_target {
 
 typedef struct dmc_rd_result {
     double rate, distortion;  /* of the configuration returned */
+    double sted, kg;          /* its STED and KG (distortion is one of them) */
     uint32_t invocations;     /* encode + decode + metric runs */
     int met;                  /* the constraint is met within the tolerance */
 } dmc_rd_result;

@@ -84,12 +84,15 @@ static int write_rd_curve(const dmc_animation *anim, const dmc_encoder_params *s
         perror(csv_path);
         return EXIT_BAD_DATA;
     }
-    fprintf(csv, "mode,metric,target_bpfv,bpfv,distortion,basis,k,qb,invocations,met\n");
+    fprintf(csv, "mode,metric,target_bpfv,bpfv,distortion,basis,k,qb,invocations,met,sted,kg\n");
     for (m = 0; m < 2; m++) {
+        dmc_encoder_params next = *start;
         if (!(modes & (1 << m)))
             continue;
         for (k = 0; k <= steps; k++) {
-            dmc_encoder_params p = *start;
+            /* each point starts from the one before: fewer invocations, and
+             * the anchor seed is chosen once */
+            dmc_encoder_params p = next;
             dmc_rd_result r;
             dmc_error err = {0};
             p.mode = m ? DMC_MODE_CODDYC : DMC_MODE_LAPLACIAN;
@@ -102,10 +105,11 @@ static int write_rd_curve(const dmc_animation *anim, const dmc_encoder_params *s
                     fclose(csv);
                 return EXIT_BAD_DATA;
             }
-            fprintf(csv, "%s,%s,%g,%.6f,%.8g,%u,%.4f,%.4f,%u,%d\n", m ? "coddyc" : "laplacian",
+            fprintf(csv, "%s,%s,%g,%.6f,%.8g,%u,%.4f,%.4f,%u,%d,%.8g,%.8g\n", m ? "coddyc" : "laplacian",
                     rd->metric == DMC_RD_KG ? "kg" : "sted", rd->value, r.rate, r.distortion, p.basis_count,
-                    p.qr, p.qb, r.invocations, r.met);
+                    p.qr, p.qb, r.invocations, r.met, r.sted, r.kg);
             fflush(csv);
+            next = p;
             if (!silent && isatty(2))
                 fprintf(stderr, "\r  %s %g bpfv: %.5f   ", m ? "coddyc" : "laplacian", rd->value, r.distortion);
         }
