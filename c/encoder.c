@@ -818,20 +818,30 @@ done:
 
 /* Positions of the segment's frames, in input vertex order, summed as the
  * decoder sums them (float, the mean first, then ascending j). */
-static void evaluator_positions(const dmc_encoder_evaluator *ev, const segment_work *w,
-                                const segment_coded *c, float *positions)
+static dmc_status evaluator_positions(dmc_encoder_evaluator *ev, const segment_work *w,
+                                      const segment_coded *c, float *positions, dmc_error *err)
 {
     uint32_t V = ev->plan.e.anim->vertex_count, B = w->basis_count, F = w->frames, t, v, a, j;
+    float *restrict acc = dmc_alloc_array(&ev->plan.alloc, V, sizeof *acc);
+    if (!acc)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the evaluator");
+    /* a row of V sums at a time, contiguous like the decoder's blocks */
     for (t = 0; t < F; t++)
         for (a = 0; a < 3; a++) {
             float m = (float)c->mean_q[(size_t)a * F + t];
-            for (v = 0; v < V; v++) {
-                float acc = m;
-                for (j = 0; j < B; j++)
-                    acc += ev->features[(size_t)j * V + v] * (float)c->basis_q[(size_t)j * 3 * F + (size_t)a * F + t];
-                positions[((size_t)(w->first + t) * V + ev->plan.new_to_old[v]) * 3 + a] = acc;
+            for (v = 0; v < V; v++)
+                acc[v] = m;
+            for (j = 0; j < B; j++) {
+                const float *restrict fj = ev->features + (size_t)j * V;
+                float b = (float)c->basis_q[(size_t)j * 3 * F + (size_t)a * F + t];
+                for (v = 0; v < V; v++)
+                    acc[v] += fj[v] * b;
             }
+            for (v = 0; v < V; v++)
+                positions[((size_t)(w->first + t) * V + ev->plan.new_to_old[v]) * 3 + a] = acc[v];
         }
+    dmc_free(&ev->plan.alloc, acc);
+    return DMC_OK;
 }
 
 dmc_status dmc_encoder_evaluator_run(dmc_encoder_evaluator *ev, double qr, double qb, uint32_t basis_count,
@@ -874,7 +884,7 @@ dmc_status dmc_encoder_evaluator_run(dmc_encoder_evaluator *ev, double qr, doubl
             st = ev->features ? evaluator_features(ev, w, &c, err)
                               : dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the evaluator");
             if (st == DMC_OK)
-                evaluator_positions(ev, w, &c, positions);
+                st = evaluator_positions(ev, w, &c, positions, err);
         }
         segment_coded_free(&ev->plan.alloc, &c);
     }
