@@ -205,7 +205,7 @@ int main(int argc, char **argv)
     dmc_error err = {0};
     uint8_t *bytes = NULL;
     size_t size = 0;
-    double t0, t_enc, t_dec = 0, V, F;
+    double t0, t_enc, t_dec = 0, t_opt = 0, V, F;
     dmc_metric_result m;
     int have_metric = 0, optimise = 0, no_progress = 0, rd_curve = 0, curve_modes = 1, exhaustive = 0;
     double curve[3] = {0, 0, 0};
@@ -357,7 +357,8 @@ int main(int argc, char **argv)
         }
         if (rd.progress)
             fputc('\n', stderr); /* end the progress line */
-        if (!quiet)
+        t_opt = seconds() - t0;
+        if (!quiet && !json)
             fprintf(strcmp(out, "-") ? stdout : stderr,
                     "optimised for %s %s %g: -b %u -k %.3f --qb %.3f -> %.4f bpfv, %s %.5f (%u invocations, %.1f s)%s\n",
                     rd.metric == DMC_RD_KG ? "KG" : "STED",
@@ -437,6 +438,9 @@ int main(int argc, char **argv)
                 stats.segment_count, stats.basis_count, stats.anchor_count, p.qr, p.qb, t_enc * 1e3);
         if (have_metric)
             fprintf(report, ", \"sted\": %.8g, \"kg\": %.8g, \"decode_ms\": %.1f", m.sted, m.kg, t_dec * 1e3);
+        if (optimise)
+            fprintf(report, ", \"invocations\": %u, \"optimise_ms\": %.1f, \"target_met\": %s", rdr.invocations,
+                    t_opt * 1e3, rdr.met ? "true" : "false");
         fprintf(report, "}\n");
     } else if (!quiet) {
         fprintf(report, "%s: %llu bytes, %.4f bpfv (%.4f without connectivity), %.0f vertices x %.0f frames\n",
