@@ -22,6 +22,19 @@ int32_t dmc_quantise(double x, double step)
     return (int32_t)q;
 }
 
+double dmc_step_scale(int32_t e)
+{
+    /* 2^(r / 4) for r = 0..3, correctly rounded */
+    static const double quarter[4] = {1.0, 1.189207115002721, 1.4142135623730951, 1.681792830507429};
+    int32_t octaves = e >= 0 ? e / 4 : -((-e + 3) / 4);
+    double s = quarter[e - 4 * octaves];
+    for (; octaves > 0; octaves--)
+        s *= 2.0;
+    for (; octaves < 0; octaves++)
+        s *= 0.5;
+    return s;
+}
+
 /* Prediction of sample t of a run from the samples before it. Integer
  * arithmetic in 64 bits; the result is clamped like any coded value. */
 static int64_t predict(const int32_t *run, uint32_t t, unsigned order)

@@ -26,4 +26,11 @@ void dmc_basis_decode(const dmc_alloc *alloc, dmc_rc_decoder *rc, uint32_t frame
  * range the entropy coder accepts. */
 int32_t dmc_quantise(double x, double step);
 
+/* Per-vertex step exponents (FORMAT.md, "SEGM chunk"): a vertex's feature
+ * step is the segment's step times 2^(e / 4), |e| <= DMC_STEP_EXP_MAX. */
+#define DMC_STEP_EXP_MAX 24
+/* 2^(e / 4), exactly the same double on every platform (a table and
+ * multiplications by 2 or 1/2; no libm). */
+double dmc_step_scale(int32_t e);
+
 #endif

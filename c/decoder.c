@@ -267,7 +267,17 @@ static dmc_status build_solver(dmc_decoder *d, dmc_error *err)
 }
 
 /* Solves for the feature matrix and stores it transposed as floats. */
-static dmc_status solve_features(dmc_decoder *d, const int32_t *q, double step, uint32_t B,
+/* Row i's step: the segment's, scaled by its vertex's exponent (anchor row
+ * k belongs to anchor vertex k) when the segment has them. */
+static double row_step(const dmc_decoder *d, const int32_t *exps, double step, size_t row)
+{
+    uint32_t V = d->header.vertex_count;
+    if (!exps)
+        return step;
+    return step * dmc_step_scale(exps[row < V ? row : d->lap.anchors[row - V]]);
+}
+
+static dmc_status solve_features(dmc_decoder *d, const int32_t *q, double step, const int32_t *exps, uint32_t B,
                                  float *features, dmc_error *err)
 {
     uint32_t V = d->header.vertex_count, N = d->lap.anchor_count, i, j;
@@ -278,8 +288,11 @@ static dmc_status solve_features(dmc_decoder *d, const int32_t *q, double step, 
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the feature solve");
         goto done;
     }
-    for (i = 0; i < (V + N) * (size_t)B; i++)
-        y[i] = q[i] * step;
+    for (i = 0; i < V + N; i++) {
+        double st_i = row_step(d, exps, step, i);
+        for (j = 0; j < B; j++)
+            y[i * (size_t)B + j] = q[i * (size_t)B + j] * st_i;
+    }
     dmc_laplacian_apply_transpose(&d->lap, y, B, x);
     st = dmc_cholesky_solve(d->chol, x, B, err);
     if (st != DMC_OK)
@@ -296,7 +309,7 @@ done:
 /* Mode 1: each vertex's features are its parallelogram's prediction (from
  * decoded vertices) plus the decoded residual; roots and unused vertices
  * are predicted by the vertex before them. */
-static dmc_status coddyc_features(dmc_decoder *d, const int32_t *q, double step, uint32_t B,
+static dmc_status coddyc_features(dmc_decoder *d, const int32_t *q, double step, const int32_t *exps, uint32_t B,
                                   float *features, dmc_error *err)
 {
     uint32_t V = d->header.vertex_count, v, j;
@@ -305,9 +318,10 @@ static dmc_status coddyc_features(dmc_decoder *d, const int32_t *q, double step,
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the features");
     for (v = 0; v < V; v++) {
         const uint32_t *p = d->predictors + 3 * (size_t)v;
+        double sv = row_step(d, exps, step, v);
         for (j = 0; j < B; j++) {
             /* the parallelogram's vertices are older than v (numbered first) */
-            double x = dmc_parallelogram_prediction(rec, p, v, j, B) + q[(size_t)v * B + j] * step;
+            double x = dmc_parallelogram_prediction(rec, p, v, j, B) + q[(size_t)v * B + j] * sv;
             rec[(size_t)v * B + j] = x;
             features[(size_t)j * V + v] = (float)x;
         }
@@ -325,12 +339,12 @@ static dmc_status decode_segm(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
 {
     const dmc_header *h = &d->header;
     segment *s;
-    uint32_t V = h->vertex_count, N = h->mode == 1 ? 0 : h->anchor_count, F, B, reserved;
+    uint32_t V = h->vertex_count, N = h->mode == 1 ? 0 : h->anchor_count, F, B, flags;
     double mean_step, basis_step, feature_step;
     size_t coded;
     dmc_reader r;
     dmc_rc_decoder rc;
-    int32_t *q = NULL;
+    int32_t *q = NULL, *exps = NULL;
     dmc_status st = DMC_OK;
 
     if (n < DMC_SEGM_FIXED_SIZE)
@@ -354,7 +368,7 @@ static dmc_status decode_segm(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
     s->first_frame = dmc_read_u32(&r);
     s->frame_count = F = dmc_read_u32(&r);
     s->basis_count = B = dmc_read_u32(&r);
-    reserved = dmc_read_u32(&r);
+    flags = dmc_read_u32(&r);
     mean_step = dmc_read_f64(&r);
     basis_step = dmc_read_f64(&r);
     feature_step = dmc_read_f64(&r);
@@ -365,14 +379,15 @@ static dmc_status decode_segm(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
     if (d->next_segment + 1 == h->segment_count && d->next_frame + F != h->frame_count)
         return dmc_fail(err, DMC_ERROR_FORMAT, "the last segment ends at frame %u of %u",
                         d->next_frame + F, h->frame_count);
-    if (reserved != 0)
-        return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: reserved field is %u, must be 0", d->next_segment, reserved);
+    if (flags & ~(uint32_t)DMC_SEGM_VERTEX_STEPS)
+        return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: unknown flags 0x%x", d->next_segment, (unsigned)flags);
     if (B > 3 * F || B > V)
         return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: %u basis vectors for %u frames of %u vertices",
                         d->next_segment, B, F, V);
     if (!valid_step(mean_step) || !valid_step(basis_step) || !valid_step(feature_step))
         return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: quantisation steps must be finite and positive", d->next_segment);
-    if ((uint64_t)3 * F * (B + 1) + ((uint64_t)V + N) * B > (uint64_t)DMC_VALUES_PER_BYTE * (coded + 16))
+    if ((uint64_t)3 * F * (B + 1) + ((uint64_t)V + N) * B + (flags ? V : 0) >
+        (uint64_t)DMC_VALUES_PER_BYTE * (coded + 16))
         return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: %u frames x %u basis vectors cannot fit in %zu bytes",
                         d->next_segment, F, B, coded);
 
@@ -385,7 +400,9 @@ static dmc_status decode_segm(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
     s->basis = dmc_alloc_array(&d->alloc, (size_t)3 * F * B + 1, sizeof(float));
     s->features = dmc_alloc_array(&d->alloc, (size_t)V * B + 1, sizeof(float));
     q = dmc_alloc_array(&d->alloc, ((size_t)V + N) * B + 1, sizeof *q);
-    if (!s->mean || !s->basis || !s->features || !q) {
+    if (flags & DMC_SEGM_VERTEX_STEPS)
+        exps = dmc_alloc_array(&d->alloc, (size_t)V + 1, sizeof *exps);
+    if (!s->mean || !s->basis || !s->features || !q || ((flags & DMC_SEGM_VERTEX_STEPS) && !exps)) {
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for segment %u", d->next_segment);
         goto done;
     }
@@ -393,6 +410,8 @@ static dmc_status decode_segm(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
     dmc_mean_decode(&d->alloc, &rc, F, mean_step, s->mean);
     if (!rc.error)
         dmc_basis_decode(&d->alloc, &rc, F, B, basis_step, s->basis);
+    if (!rc.error && exps)
+        dmc_step_exponents_decode(&rc, exps, V);
     if (!rc.error)
         dmc_features_decode(&d->alloc, &rc, q, V, N, B);
     if (rc.error == 2) {
@@ -404,10 +423,11 @@ static dmc_status decode_segm(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
         goto done;
     }
     if (B > 0)
-        st = h->mode == 1 ? coddyc_features(d, q, feature_step, B, s->features, err)
-                          : solve_features(d, q, feature_step, B, s->features, err);
+        st = h->mode == 1 ? coddyc_features(d, q, feature_step, exps, B, s->features, err)
+                          : solve_features(d, q, feature_step, exps, B, s->features, err);
 done:
     dmc_free(&d->alloc, q);
+    dmc_free(&d->alloc, exps);
     if (st != DMC_OK) {
         free_segment(d, s);
         return st;

@@ -29,6 +29,7 @@ void dmc_encoder_params_default(dmc_encoder_params *p)
     p->keep_order = 0;
     p->anchor_trials = 4;
     p->mode = DMC_MODE_LAPLACIAN;
+    p->step_adapt = 1.0;
 }
 
 void dmc_buffer_free(const dmc_allocator *allocator, void *buffer)
@@ -62,6 +63,8 @@ static dmc_status check_params(const dmc_encoder_params *p, dmc_error *err)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "basis quantisation QB = %g: must be within 2..28", p->qb);
     if (p->mode != DMC_MODE_LAPLACIAN && p->mode != DMC_MODE_CODDYC)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "coding mode %d: must be 0 (Laplacian) or 1 (Coddyc)", (int)p->mode);
+    if (!isfinite(p->step_adapt) || p->step_adapt < 0.0 || p->step_adapt > 2.0)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "step adaptation %g: must be within 0..2", p->step_adapt);
     if (p->basis_count > 65535)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "%u basis vectors: at most 65535", p->basis_count);
     return DMC_OK;
@@ -132,6 +135,7 @@ typedef struct encoder_state {
     const dmc_encoder_params *params;
     const uint32_t *new_to_old;
     const dmc_laplacian *lap;
+    const dmc_laplacian *neighbours; /* the mesh's neighbour lists, coder order */
     double edge_length;
     double qr, qb;              /* the quantisers in force (the optimiser varies them) */
     uint32_t basis_count;       /* the basis vectors in force */
@@ -147,6 +151,7 @@ typedef struct segment_work {
     dmc_pca pca;
     double *centred;   /* V x 3F column-major */
     double *features;  /* V x B row-major, against the dequantised basis */
+    int32_t *step_exp; /* V per-vertex step exponents, or NULL (one step) */
 } segment_work;
 
 /* What segment_write leaves for a caller that rebuilds the decoder's
@@ -172,18 +177,67 @@ static void segment_free(const dmc_alloc *alloc, segment_work *w)
     dmc_pca_free(alloc, &w->pca);
     dmc_free(alloc, w->centred);
     dmc_free(alloc, w->features);
+    dmc_free(alloc, w->step_exp);
     memset(w, 0, sizeof *w);
 }
 
-/* The segment's PCA with up to `basis_count` vectors. */
+/* Per-vertex step exponents: STED's spatial part measures each edge's
+ * change relative to its length, so a vertex whose edges are short needs a
+ * proportionally finer step, and one with long edges can take a coarser one
+ * (the error that minimises the sum of relative errors at a given rate is
+ * proportional to the length). e = round(4 gamma log2(l_v / l)), l_v the
+ * vertex's mean incident edge length over the segment's frames. */
+static dmc_status segment_step_exponents(const encoder_state *e, segment_work *w, dmc_error *err)
+{
+    const dmc_laplacian *nb = e->neighbours;
+    uint32_t V = e->anim->vertex_count, v, f, k;
+    double gamma = e->params->step_adapt;
+    w->step_exp = dmc_alloc_array(e->alloc, (size_t)V + 1, sizeof *w->step_exp);
+    if (!w->step_exp)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the step exponents");
+    for (v = 0; v < V; v++) {
+        uint32_t deg = nb->offsets[v + 1] - nb->offsets[v];
+        double sum = 0.0, x;
+        for (f = w->first; f < w->first + w->frames && deg > 0; f++) {
+            const float *pos = e->anim->positions + (size_t)f * V * 3;
+            const float *a = pos + (size_t)e->new_to_old[v] * 3;
+            for (k = nb->offsets[v]; k < nb->offsets[v + 1]; k++) {
+                const float *b = pos + (size_t)e->new_to_old[nb->neighbours[k]] * 3;
+                double dx = (double)a[0] - b[0], dy = (double)a[1] - b[1], dz = (double)a[2] - b[2];
+                sum += sqrt(dx * dx + dy * dy + dz * dz);
+            }
+        }
+        x = deg > 0 && sum > 0.0 ? 4.0 * gamma * log2(sum / ((double)deg * w->frames) / e->edge_length) : 0.0;
+        if (x > DMC_STEP_EXP_MAX) x = DMC_STEP_EXP_MAX;
+        if (x < -DMC_STEP_EXP_MAX) x = -DMC_STEP_EXP_MAX;
+        w->step_exp[v] = (int32_t)floor(x + 0.5);
+    }
+    return DMC_OK;
+}
+
+/* The segment's PCA with up to `basis_count` vectors, and its step
+ * exponents. */
 static dmc_status segment_pca(const encoder_state *e, uint32_t first, uint32_t frames, uint32_t basis_count,
                               segment_work *w, dmc_error *err)
 {
+    dmc_status st;
     memset(w, 0, sizeof *w);
     w->first = first;
     w->frames = frames;
-    return dmc_pca_compute(e->alloc, e->anim->positions, e->anim->vertex_count, first, frames, e->new_to_old,
-                           basis_count, &w->pca, &w->centred, err);
+    st = dmc_pca_compute(e->alloc, e->anim->positions, e->anim->vertex_count, first, frames, e->new_to_old,
+                         basis_count, &w->pca, &w->centred, err);
+    if (st == DMC_OK && e->params->step_adapt > 0.0)
+        st = segment_step_exponents(e, w, err);
+    return st;
+}
+
+/* The step of row `row` of the coded matrix: vertex rows first, then the
+ * anchors' rows (anchor k is vertex lap->anchors[k]). */
+static double row_step(const dmc_laplacian *lap, const segment_work *w, uint32_t V, size_t row)
+{
+    if (!w->step_exp)
+        return w->feature_step;
+    return w->feature_step * dmc_step_scale(w->step_exp[row < V ? row : lap->anchors[row - V]]);
 }
 
 /* The steps and the features for e's quantisers and basis count (at most
@@ -256,11 +310,12 @@ static dmc_status coddyc_quantise(const encoder_state *e, const segment_work *w,
     }
     for (v = 0; v < V; v++) {
         const uint32_t *p = e->predictors + 3 * (size_t)v;
+        double step = row_step(NULL, w, V, v);
         for (j = 0; j < B; j++) {
             double pred = dmc_parallelogram_prediction(rec, p, v, j, B);
-            int32_t k = dmc_quantise(w->features[(size_t)v * B + j] - pred, w->feature_step);
+            int32_t k = dmc_quantise(w->features[(size_t)v * B + j] - pred, step);
             q[(size_t)v * B + j] = k;
-            rec[(size_t)v * B + j] = pred + k * w->feature_step;
+            rec[(size_t)v * B + j] = pred + k * step;
         }
     }
     if (rec_out)
@@ -287,7 +342,7 @@ static dmc_status segment_quantise(const encoder_state *e, const dmc_laplacian *
     if (B > 0)
         dmc_laplacian_apply(lap, w->features, B, y);
     for (i = 0; i < n; i++)
-        q[i] = dmc_quantise(y[i], w->feature_step);
+        q[i] = dmc_quantise(y[i], row_step(lap, w, V, i / B));
     dmc_free(e->alloc, y);
     *q_out = q;
     return DMC_OK;
@@ -320,7 +375,7 @@ static dmc_status segment_write(const encoder_state *e, const segment_work *w, d
     dmc_buf_u32(payload, w->first);
     dmc_buf_u32(payload, w->frames);
     dmc_buf_u32(payload, B);
-    dmc_buf_u32(payload, 0);
+    dmc_buf_u32(payload, w->step_exp ? DMC_SEGM_VERTEX_STEPS : 0);
     dmc_buf_f64(payload, w->mean_step);
     dmc_buf_f64(payload, w->basis_step);
     dmc_buf_f64(payload, w->feature_step);
@@ -329,6 +384,8 @@ static dmc_status segment_write(const encoder_state *e, const segment_work *w, d
     dmc_mean_encode(alloc, &rc, w->pca.mean, w->frames, w->mean_step, c.mean_q);
     dmc_basis_encode(alloc, &rc, w->pca.basis, w->frames, B, w->basis_step, c.basis_q);
     *mean_basis_bytes += payload->size - start;
+    if (w->step_exp)
+        dmc_step_exponents_encode(&rc, w->step_exp, V);
     dmc_features_encode(alloc, &rc, c.q, V, N, B);
     dmc_rc_encoder_finish(&rc);
     if (payload->failed)
@@ -364,7 +421,7 @@ static dmc_status placement_error(const encoder_state *e, const dmc_laplacian *l
         goto done;
     }
     for (i = 0; i < n; i++)
-        y[i] = q[i] * w->feature_step;
+        y[i] = q[i] * row_step(lap, w, V, i / B);
     st = dmc_solver_create(e->alloc, lap, &solver, err);
     if (st == DMC_OK)
         st = dmc_solver_reconstruct(solver, y, B, x, err);
@@ -422,6 +479,7 @@ typedef struct encoder_plan {
     dmc_alloc alloc;
     encoder_state e;
     dmc_laplacian lap;
+    dmc_laplacian neighbours; /* built once, for the edge lengths */
     uint32_t *new_to_old, *tris, *predictors;
     uint64_t seed;
     uint32_t segment_count, segment_frames;
@@ -433,6 +491,7 @@ static void plan_close(encoder_plan *p)
 {
     segment_free(&p->alloc, &p->first);
     dmc_laplacian_free(&p->alloc, &p->lap);
+    dmc_laplacian_free(&p->alloc, &p->neighbours);
     dmc_free(&p->alloc, p->new_to_old);
     dmc_free(&p->alloc, p->tris);
     dmc_free(&p->alloc, p->predictors);
@@ -494,7 +553,7 @@ static dmc_status plan_open(encoder_plan *p, const dmc_animation *anim, const dm
     if (anchors > V)
         anchors = V;
     /* the neighbours (not the anchors) give the edge length */
-    st = dmc_laplacian_build(&p->alloc, V, p->tris, T, anchors, params->seed, &p->lap, err);
+    st = dmc_laplacian_build(&p->alloc, V, p->tris, T, anchors, params->seed, &p->neighbours, err);
     if (st != DMC_OK)
         goto done;
     e->alloc = &p->alloc;
@@ -504,12 +563,12 @@ static dmc_status plan_open(encoder_plan *p, const dmc_animation *anim, const dm
     e->qr = params->qr;
     e->qb = params->qb;
     e->basis_count = params->basis_count;
-    e->edge_length = average_edge_length(anim, &p->lap, p->new_to_old);
+    e->neighbours = &p->neighbours;
+    e->edge_length = average_edge_length(anim, &p->neighbours, p->new_to_old);
     if (!(e->edge_length > 0.0))
         e->edge_length = bounding_diagonal(anim);
     if (!(e->edge_length > 0.0))
         e->edge_length = 1.0;
-    dmc_laplacian_free(&p->alloc, &p->lap);
 
     p->segment_frames = params->segment_frames ? params->segment_frames : DEFAULT_SEGMENT_FRAMES;
     if (p->segment_frames > F)
@@ -800,7 +859,7 @@ static dmc_status evaluator_features(dmc_encoder_evaluator *ev, const segment_wo
             goto done;
         }
         for (i = 0; i < n; i++)
-            y[i] = c->q[i] * w->feature_step;
+            y[i] = c->q[i] * row_step(&ev->plan.lap, w, V, i / B);
         if (B > 0)
             st = dmc_solver_reconstruct(ev->solver, y, B, x, err);
         if (st != DMC_OK)

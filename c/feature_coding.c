@@ -9,6 +9,7 @@
  * tends to need one in the next).
  */
 #include "feature_coding.h"
+#include "basis.h"
 
 #define FEATURE_CONTEXTS 4
 
@@ -68,4 +69,33 @@ void dmc_features_decode(const dmc_alloc *alloc, dmc_rc_decoder *rc, int32_t *q,
     for (j = 0; j < B && !rc->error; j++)
         for (i = V; i < V + N; i++)
             q[(size_t)i * B + j] = dmc_rc_decode_int(rc, &anchors[context_of(q, B, V, i, j)]);
+}
+
+void dmc_step_exponents_encode(dmc_rc_encoder *rc, const int32_t *e, uint32_t V)
+{
+    dmc_int_model m;
+    int32_t prev = 0;
+    uint32_t v;
+    dmc_int_model_init(&m);
+    for (v = 0; v < V; v++) {
+        dmc_rc_encode_int(rc, &m, e[v] - prev);
+        prev = e[v];
+    }
+}
+
+void dmc_step_exponents_decode(dmc_rc_decoder *rc, int32_t *e, uint32_t V)
+{
+    dmc_int_model m;
+    int32_t prev = 0;
+    uint32_t v;
+    dmc_int_model_init(&m);
+    for (v = 0; v < V && !rc->error; v++) {
+        int32_t d = dmc_rc_decode_int(rc, &m);
+        if (d > 2 * DMC_STEP_EXP_MAX || d < -2 * DMC_STEP_EXP_MAX || prev + d > DMC_STEP_EXP_MAX ||
+            prev + d < -DMC_STEP_EXP_MAX) {
+            rc->error = 1;
+            return;
+        }
+        e[v] = prev = prev + d;
+    }
 }

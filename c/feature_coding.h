@@ -16,6 +16,13 @@ dmc_status dmc_features_encode(const dmc_alloc *alloc, dmc_rc_encoder *rc, const
 void dmc_features_decode(const dmc_alloc *alloc, dmc_rc_decoder *rc, int32_t *q,
                          uint32_t vertex_count, uint32_t anchor_count, uint32_t basis_count);
 
+/* The per-vertex step exponents e[V] (|e| <= DMC_STEP_EXP_MAX), each coded
+ * as the difference from the previous vertex's (traversal neighbours have
+ * similar edge lengths). The decoder flags out-of-range values through
+ * rc->error = 1. */
+void dmc_step_exponents_encode(dmc_rc_encoder *rc, const int32_t *e, uint32_t vertex_count);
+void dmc_step_exponents_decode(dmc_rc_decoder *rc, int32_t *e, uint32_t vertex_count);
+
 /* Coddyc's prediction of feature j of vertex v (FORMAT.md, "mode 1") from
  * the reconstructed features rec (row-major, B columns): the parallelogram
  * p = (a, b, c) if v has one, else the vertex before it, else 0. Shared by

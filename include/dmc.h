@@ -342,6 +342,11 @@ typedef struct dmc_encoder_params {
     int keep_order;          /* non-zero: store the vertex permutation so the
                                 decoder restores the input's vertex order */
     dmc_mode mode;           /* default DMC_MODE_LAPLACIAN */
+    double step_adapt;       /* gamma: each vertex's feature step is scaled by
+                                (its mean edge length / l)^gamma, in quarter
+                                octaves (STED's spatial part measures edge
+                                changes relative to the edge's length); 0 =
+                                one step for every vertex; 0..2, default 1 */
 } dmc_encoder_params;
 
 void dmc_encoder_params_default(dmc_encoder_params *params);

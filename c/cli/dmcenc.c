@@ -28,6 +28,8 @@ static void usage(FILE *to)
           "  --seed S          anchor placement seed (default 1)\n"
           "  --anchor-trials N seeds tried from S; the best placement is kept (default 4)\n"
           "  --mode M          laplacian (default) or coddyc (parallelogram prediction)\n"
+          "  --step-adapt G    scale each vertex's feature step by (its edge length /\n"
+          "                    the average)^G, as STED weighs errors (default 1; 0 off)\n"
           "  --keep-order      store the vertex order so dmcdec restores the input's\n"
           "  --sted X | --kg X | --bpfv X\n"
           "                    choose k, QB and B for this target by the principle of\n"
@@ -271,6 +273,10 @@ int main(int argc, char **argv)
                 else return bad_usage("--fix needs b, k or qb (comma-separated)", v);
                 t += n + (t[n] == ',');
             }
+            i++;
+        } else if (!strcmp(a, "--step-adapt")) {
+            if (!cli_parse_double(v, &p.step_adapt) || p.step_adapt < 0 || p.step_adapt > 2)
+                return bad_usage("--step-adapt needs a number 0..2", v);
             i++;
         } else if (!strcmp(a, "--mode")) {
             if (v && !strcmp(v, "laplacian"))

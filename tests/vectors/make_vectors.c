@@ -169,6 +169,22 @@ static dmc_animation *components_animation(uint32_t F)
 }
 
 static int coding_mode = 0; /* DMC_MODE_LAPLACIAN unless a vector says otherwise */
+static double step_adapt = 1.0; /* the encoder's default unless a vector says otherwise */
+
+/* Squeezes a grid towards x = 0 (x -> x |x| / max): edge lengths then vary
+ * across the mesh and so do the per-vertex steps. */
+static dmc_animation *graded(dmc_animation *a)
+{
+    float *p = dmc_animation_positions(a);
+    size_t i, n = (size_t)dmc_animation_vertex_count(a) * dmc_animation_frame_count(a);
+    float mx = 0;
+    for (i = 0; i < n; i++)
+        if (p[3 * i] > mx || -p[3 * i] > mx)
+            mx = p[3 * i] > 0 ? p[3 * i] : -p[3 * i];
+    for (i = 0; i < n && mx > 0; i++)
+        p[3 * i] = p[3 * i] * (p[3 * i] > 0 ? p[3 * i] : -p[3 * i]) / mx;
+    return a;
+}
 
 static uint8_t *encode(dmc_animation *a, uint32_t B, double qr, uint32_t segment_frames,
                        uint32_t anchors, int keep_order, size_t *size)
@@ -186,6 +202,7 @@ static uint8_t *encode(dmc_animation *a, uint32_t B, double qr, uint32_t segment
     p.seed = 1;
     p.anchor_trials = 1;
     p.mode = (dmc_mode)coding_mode;
+    p.step_adapt = step_adapt;
     check(dmc_encode(a, &p, NULL, &out, size, NULL, &err), &err, "encode");
     copy = copy_bytes(out, *size);
     dmc_buffer_free(NULL, out);
@@ -335,6 +352,12 @@ int main(int argc, char **argv)
     b = encode(grid_animation(9, 7, 30, 1), 6, 7, 12, 0, 1, &n);
     add_valid("coddyc.dmc", "mode 1 (Coddyc: parallelogram prediction), 9 x 7 grid plus an unused vertex, 3 segments, --keep-order, B = 6", b, n);
     coding_mode = 0;
+    b = encode(graded(grid_animation(10, 8, 16, 0)), 5, 6, 0, 0, 0, &n);
+    add_valid("graded_steps.dmc", "10 x 8 grid squeezed towards x = 0, 16 frames, B = 5: per-vertex steps vary", b, n);
+    step_adapt = 0.0;
+    b = encode(graded(grid_animation(10, 8, 16, 0)), 5, 6, 0, 0, 0, &n);
+    add_valid("uniform_step.dmc", "graded_steps.dmc's animation with one feature step (SEGM flags 0)", b, n);
+    step_adapt = 1.0;
     {
         /* optional chunks and a later minor version: must decode as multi_segment */
         size_t n1, n2;
@@ -375,10 +398,10 @@ int main(int argc, char **argv)
     add_invalid("coding_mode.dmc", "HEAD mode 2 (reserved), CRC valid", b, ms, "DMC_ERROR_UNSUPPORTED", "coding mode 2");
     b = copy_bytes(m, ms);
     at = chunk_offset(b, ms, "SEGM", 0);
-    b[at + 8 + 12] = 1;
+    b[at + 8 + 12] |= 2;
     fix_crc(b, at);
-    add_invalid("segment_reserved.dmc", "first SEGM reserved field 1, CRC valid", b, ms,
-                "DMC_ERROR_FORMAT", "reserved field");
+    add_invalid("segment_reserved.dmc", "first SEGM flags bit 1 (reserved) set, CRC valid", b, ms,
+                "DMC_ERROR_FORMAT", "unknown flags");
     b = copy_bytes(m, ms);
     at = chunk_offset(b, ms, "SEGM", 1);
     b[at + 8] += 1;
