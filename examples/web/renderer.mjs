@@ -1,0 +1,289 @@
+// renderer.mjs - draws a dmc animation with WebGL2, reconstructing every
+// vertex position on the GPU from the decoded segment (js/src/index.d.ts,
+// "Segment"):
+//
+//   p[a] = mean[a F + t] + sum_j features[j V + v] * basis[(a F + t) B + j]
+//
+// Per segment, two RGBA32F textures (read with texelFetch only, so no
+// filtering and no OES_texture_float_linear are needed; SwiftShader and
+// every WebGL2 implementation can sample them in a vertex shader):
+//
+//   features: vertex v's B features as T = ceil(B / 4) texels at v T .. v T + T - 1,
+//             laid out row-major in a texture of width TEX_WIDTH;
+//   basis:    one row per frame t of the segment: T texels of x coefficients,
+//             T of y, T of z, then one texel (mean x, mean y, mean z, 0).
+//
+// A frame costs one integer uniform (the row); the vertex shader needs no
+// vertex attribute at all: gl_VertexID is the vertex index. The same shader
+// with transform feedback reads the reconstructed positions back
+// (readPositions), which is how tests/browser compares the GPU with the CPU.
+
+const TEX_WIDTH = 2048; // texels per row of the features texture (WebGL2 guarantees 2048)
+
+const RECONSTRUCT_GLSL = `
+uniform highp sampler2D uFeatures;
+uniform highp sampler2D uBasis;
+uniform int uTexels;   // T = ceil(B / 4)
+uniform int uRow;      // frame within the segment
+uniform int uWidth;    // width of the features texture
+
+vec3 reconstruct(int v) {
+  vec3 p = texelFetch(uBasis, ivec2(3 * uTexels, uRow), 0).xyz;
+  int base = v * uTexels;
+  for (int k = 0; k < uTexels; k++) {
+    int i = base + k;
+    vec4 f = texelFetch(uFeatures, ivec2(i % uWidth, i / uWidth), 0);
+    p.x += dot(f, texelFetch(uBasis, ivec2(k, uRow), 0));
+    p.y += dot(f, texelFetch(uBasis, ivec2(uTexels + k, uRow), 0));
+    p.z += dot(f, texelFetch(uBasis, ivec2(2 * uTexels + k, uRow), 0));
+  }
+  return p;
+}
+`;
+
+const DRAW_VS = `#version 300 es
+precision highp float;
+precision highp int;
+${RECONSTRUCT_GLSL}
+uniform mat4 uView;
+uniform mat4 uProj;
+out vec3 vViewPos;
+void main() {
+  vec4 q = uView * vec4(reconstruct(gl_VertexID), 1.0);
+  vViewPos = q.xyz;
+  gl_Position = uProj * q;
+}
+`;
+
+// Normals from the screen-space derivatives of the view-space position:
+// exact face normals, nothing to recompute per frame on the CPU.
+const DRAW_FS = `#version 300 es
+precision highp float;
+in vec3 vViewPos;
+uniform vec3 uColor;
+out vec4 outColor;
+void main() {
+  vec3 n = normalize(cross(dFdx(vViewPos), dFdy(vViewPos)));
+  vec3 toEye = normalize(-vViewPos);
+  if (dot(n, toEye) < 0.0) n = -n; // both sides lit
+  vec3 key = normalize(vec3(0.4, 0.7, 0.6));
+  float diffuse = max(dot(n, key), 0.0);
+  float fill = 0.2 * max(dot(n, toEye), 0.0);
+  float sky = 0.5 + 0.5 * n.y;
+  vec3 h = normalize(key + toEye);
+  float spec = pow(max(dot(n, h), 0.0), 40.0) * 0.2;
+  vec3 c = uColor * (0.08 + 0.1 * sky + 0.6 * diffuse + fill) + vec3(spec);
+  outColor = vec4(pow(c, vec3(1.0 / 2.2)), 1.0);
+}
+`;
+
+const FEEDBACK_VS = `#version 300 es
+precision highp float;
+precision highp int;
+${RECONSTRUCT_GLSL}
+out vec3 vPosition;
+void main() {
+  vPosition = reconstruct(gl_VertexID);
+  gl_Position = vec4(0.0);
+}
+`;
+
+const FEEDBACK_FS = `#version 300 es
+precision highp float;
+out vec4 outColor;
+void main() { outColor = vec4(0.0); }
+`;
+
+function compile(gl, type, source) {
+  const s = gl.createShader(type);
+  gl.shaderSource(s, source);
+  gl.compileShader(s);
+  if (!gl.getShaderParameter(s, gl.COMPILE_STATUS))
+    throw new Error('WebGL2 shader does not compile: ' + gl.getShaderInfoLog(s));
+  return s;
+}
+
+function program(gl, vs, fs, feedback) {
+  const p = gl.createProgram();
+  gl.attachShader(p, compile(gl, gl.VERTEX_SHADER, vs));
+  gl.attachShader(p, compile(gl, gl.FRAGMENT_SHADER, fs));
+  if (feedback) gl.transformFeedbackVaryings(p, feedback, gl.SEPARATE_ATTRIBS);
+  gl.linkProgram(p);
+  if (!gl.getProgramParameter(p, gl.LINK_STATUS))
+    throw new Error('WebGL2 program does not link: ' + gl.getProgramInfoLog(p));
+  const u = {};
+  for (const name of ['uFeatures', 'uBasis', 'uTexels', 'uRow', 'uWidth', 'uView', 'uProj', 'uColor'])
+    u[name] = gl.getUniformLocation(p, name);
+  return { p, u };
+}
+
+function floatTexture(gl, width, height, data) {
+  const t = gl.createTexture();
+  gl.bindTexture(gl.TEXTURE_2D, t);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.NEAREST);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_S, gl.CLAMP_TO_EDGE);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_T, gl.CLAMP_TO_EDGE);
+  gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
+  gl.texImage2D(gl.TEXTURE_2D, 0, gl.RGBA32F, width, height, 0, gl.RGBA, gl.FLOAT, data);
+  return t;
+}
+
+// The two textures' contents for one segment (see the top of this file).
+export function packSegment(segment, vertexCount) {
+  const F = segment.frameCount, B = segment.basisCount, V = vertexCount;
+  const T = Math.max(1, Math.ceil(B / 4));
+  const texels = V * T;
+  const height = Math.max(1, Math.ceil(texels / TEX_WIDTH));
+  const features = new Float32Array(TEX_WIDTH * height * 4);
+  for (let j = 0; j < B; j++) {
+    const src = segment.features.subarray(j * V, (j + 1) * V);
+    const k = j >> 2, c = j & 3;
+    for (let v = 0; v < V; v++) features[(v * T + k) * 4 + c] = src[v];
+  }
+  const width = 3 * T + 1;
+  const basis = new Float32Array(width * F * 4);
+  for (let t = 0; t < F; t++) {
+    const row = t * width * 4;
+    for (let a = 0; a < 3; a++) {
+      const src = (a * F + t) * B;
+      for (let j = 0; j < B; j++) basis[row + (a * T + (j >> 2)) * 4 + (j & 3)] = segment.basis[src + j];
+      basis[row + 3 * T * 4 + a] = segment.mean[a * F + t];
+    }
+  }
+  return { T, features, featureHeight: height, basis, basisWidth: width, frames: F };
+}
+
+export class Renderer {
+  constructor(canvas) {
+    const gl = canvas.getContext('webgl2', { antialias: true, preserveDrawingBuffer: true });
+    if (!gl) throw new Error('this browser has no WebGL2');
+    this.gl = gl;
+    this.canvas = canvas;
+    this.draw = program(gl, DRAW_VS, DRAW_FS, null);
+    this.feedback = program(gl, FEEDBACK_VS, FEEDBACK_FS, ['vPosition']);
+    this.vao = gl.createVertexArray();
+    this.indexBuffer = null;
+    this.indexCount = 0;
+    this.vertexCount = 0;
+    this.segments = [];
+    this.color = [0.75, 0.45, 0.25];
+    this.maxTextureSize = gl.getParameter(gl.MAX_TEXTURE_SIZE);
+    this.info = {
+      renderer: gl.getParameter(gl.RENDERER),
+      vendor: gl.getParameter(gl.VENDOR),
+      colorBufferFloat: !!gl.getExtension('EXT_color_buffer_float'),
+    };
+    const dbg = gl.getExtension('WEBGL_debug_renderer_info');
+    if (dbg) this.info.unmasked = gl.getParameter(dbg.UNMASKED_RENDERER_WEBGL);
+  }
+
+  // after the header: the triangles (decoder order, as the features are)
+  setMesh(indices, vertexCount) {
+    const gl = this.gl;
+    this.dispose();
+    this.vertexCount = vertexCount;
+    this.indexCount = indices.length;
+    gl.bindVertexArray(this.vao);
+    this.indexBuffer = gl.createBuffer();
+    gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, this.indexBuffer);
+    gl.bufferData(gl.ELEMENT_ARRAY_BUFFER, indices, gl.STATIC_DRAW);
+    gl.bindVertexArray(null);
+  }
+
+  // uploads one decoded segment; its JS arrays may be dropped afterwards
+  addSegment(segment) {
+    const gl = this.gl, s = packSegment(segment, this.vertexCount);
+    if (s.featureHeight > this.maxTextureSize || s.frames > this.maxTextureSize)
+      throw new Error('segment ' + segment.index + ' is too large for this GPU\'s textures (' +
+                      this.maxTextureSize + ' texels a side)');
+    this.segments[segment.index] = {
+      firstFrame: segment.firstFrame,
+      frameCount: segment.frameCount,
+      T: s.T,
+      features: floatTexture(gl, TEX_WIDTH, s.featureHeight, s.features),
+      basis: floatTexture(gl, s.basisWidth, s.frames, s.basis),
+    };
+  }
+
+  segmentOf(frame) {
+    for (const s of this.segments)
+      if (s && frame >= s.firstFrame && frame < s.firstFrame + s.frameCount) return s;
+    return null;
+  }
+
+  bind(prog, frame) {
+    const gl = this.gl, s = this.segmentOf(frame);
+    if (!s) return false;
+    gl.useProgram(prog.p);
+    gl.activeTexture(gl.TEXTURE0);
+    gl.bindTexture(gl.TEXTURE_2D, s.features);
+    gl.activeTexture(gl.TEXTURE1);
+    gl.bindTexture(gl.TEXTURE_2D, s.basis);
+    gl.uniform1i(prog.u.uFeatures, 0);
+    gl.uniform1i(prog.u.uBasis, 1);
+    gl.uniform1i(prog.u.uTexels, s.T);
+    gl.uniform1i(prog.u.uRow, frame - s.firstFrame);
+    gl.uniform1i(prog.u.uWidth, TEX_WIDTH);
+    return true;
+  }
+
+  // Draws `frame` with the camera's view and projection (column-major
+  // Float32Array(16) each). Returns false when the frame has not arrived.
+  render(frame, view, proj) {
+    const gl = this.gl, c = this.canvas;
+    const w = c.clientWidth * (window.devicePixelRatio || 1) | 0;
+    const h = c.clientHeight * (window.devicePixelRatio || 1) | 0;
+    if (w > 0 && h > 0 && (c.width !== w || c.height !== h)) { c.width = w; c.height = h; }
+    gl.viewport(0, 0, c.width, c.height);
+    gl.clearColor(0.11, 0.12, 0.14, 1);
+    gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT);
+    if (!this.indexCount || !this.bind(this.draw, frame)) return false;
+    gl.enable(gl.DEPTH_TEST);
+    gl.uniformMatrix4fv(this.draw.u.uView, false, view);
+    gl.uniformMatrix4fv(this.draw.u.uProj, false, proj);
+    gl.uniform3fv(this.draw.u.uColor, this.color);
+    gl.bindVertexArray(this.vao);
+    gl.drawElements(gl.TRIANGLES, this.indexCount, gl.UNSIGNED_INT, 0);
+    gl.bindVertexArray(null);
+    return true;
+  }
+
+  // The GPU's positions of `frame` (vertexCount * 3 floats, decoder order),
+  // by transform feedback of the same reconstruction the drawing uses.
+  readPositions(frame) {
+    const gl = this.gl, n = this.vertexCount * 3;
+    if (!this.bind(this.feedback, frame)) throw new Error('frame ' + frame + ' has not arrived');
+    const buf = gl.createBuffer();
+    gl.bindBuffer(gl.TRANSFORM_FEEDBACK_BUFFER, buf);
+    gl.bufferData(gl.TRANSFORM_FEEDBACK_BUFFER, n * 4, gl.STREAM_READ);
+    const tf = gl.createTransformFeedback();
+    gl.bindTransformFeedback(gl.TRANSFORM_FEEDBACK, tf);
+    gl.bindBufferBase(gl.TRANSFORM_FEEDBACK_BUFFER, 0, buf);
+    gl.enable(gl.RASTERIZER_DISCARD);
+    gl.bindVertexArray(this.vao);
+    gl.beginTransformFeedback(gl.POINTS);
+    gl.drawArrays(gl.POINTS, 0, this.vertexCount);
+    gl.endTransformFeedback();
+    gl.bindVertexArray(null);
+    gl.disable(gl.RASTERIZER_DISCARD);
+    gl.bindBufferBase(gl.TRANSFORM_FEEDBACK_BUFFER, 0, null);
+    gl.bindTransformFeedback(gl.TRANSFORM_FEEDBACK, null);
+    const out = new Float32Array(n);
+    gl.bindBuffer(gl.TRANSFORM_FEEDBACK_BUFFER, buf);
+    gl.getBufferSubData(gl.TRANSFORM_FEEDBACK_BUFFER, 0, out);
+    gl.bindBuffer(gl.TRANSFORM_FEEDBACK_BUFFER, null);
+    gl.deleteTransformFeedback(tf);
+    gl.deleteBuffer(buf);
+    return out;
+  }
+
+  dispose() {
+    const gl = this.gl;
+    for (const s of this.segments) if (s) { gl.deleteTexture(s.features); gl.deleteTexture(s.basis); }
+    this.segments = [];
+    if (this.indexBuffer) gl.deleteBuffer(this.indexBuffer);
+    this.indexBuffer = null;
+    this.indexCount = 0;
+  }
+}
