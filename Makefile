@@ -66,7 +66,7 @@ BENCH_BIN  += $(OUT)/bench/bench_cholesky $(OUT)/bench/bench_connectivity
 # Debian packages the project builds and tests with (README: "Dependencies").
 DEB_PACKAGES := build-essential pkg-config libcmocka-dev libsuitesparse-dev liblapack-dev \
                 libopenblas-dev libtinygltf-dev nlohmann-json3-dev libstb-dev clang \
-                libclang-rt-14-dev emscripten nodejs
+                libclang-rt-14-dev emscripten nodejs chromium
 
 .SECONDARY:
 
@@ -138,10 +138,10 @@ unit-tests: all $(UNIT_TESTS) $(OUT)/tests/distort $(FUZZ_REPLAY)
 bench: all $(BENCH_BIN) $(OUT)/tests/distort
 	$(Q)OUT=$(OUT) sh tests/bench/run.sh
 
-## demo: encode a shared sequence at three settings and measure each (the web player comes later)
+## demo: the web player: encode pdance (or INPUT=, or a generated sample), serve it, print the URL (examples/demo.sh)
 demo: deps
-	$(Q)$(MAKE) -s --no-print-directory all $(OUT)/tests/distort
-	$(Q)OUT=$(OUT) sh examples/demo.sh $(INPUT)
+	$(Q)$(MAKE) -s --no-print-directory all js $(OUT)/tests/distort
+	$(Q)OUT=$(OUT) PORT=$(PORT) THROTTLE=$(THROTTLE) SEGMENT=$(SEGMENT) MEASURE=$(MEASURE) sh examples/demo.sh $(INPUT)
 
 ## deps: install missing Debian packages (as root), else print the apt-get line and fail
 deps:
@@ -305,3 +305,36 @@ js-clean:
 test: js $(OUT)/vectors/make_vectors $(OUT)/vectors/decode_time
 clean: js-clean
 # ---- wasm and js (end)
+
+# ---- web (begin)
+# The web player (examples/web), its browser tests (tests/browser) and its
+# benchmark (tests/bench/web_first_frame.mjs). npm packages, pinned, go into
+# build/node (never global): playwright-core drives Debian's chromium (no
+# downloaded browser); three, meshoptimizer and gltfpack are for the
+# glTF comparison of the benchmark and the three.js example.
+NPM ?= npm
+WEB_NPM_DIR := build/node
+WEB_NPM_PKGS := playwright-core@1.66.0 three@0.187.0 meshoptimizer@1.3.0 gltfpack@1.3.0
+
+.PHONY: web-npm web-test web-bench
+
+## web-npm: install the pinned npm packages of the browser tests and benchmark into build/node
+web-npm:
+	@mkdir -p $(WEB_NPM_DIR)
+	$(Q)if [ "$$(cat $(WEB_NPM_DIR)/.installed 2>/dev/null)" != "$(WEB_NPM_PKGS)" ]; then \
+	  command -v $(NPM) > /dev/null || { echo "web-npm: npm is missing (it comes with nodejs)"; exit 1; }; \
+	  echo "  NPM     $(WEB_NPM_PKGS)"; \
+	  $(NPM) install --prefix $(WEB_NPM_DIR) --no-save --no-audit --no-fund --loglevel=error $(WEB_NPM_PKGS) > /dev/null && \
+	  echo "$(WEB_NPM_PKGS)" > $(WEB_NPM_DIR)/.installed; \
+	fi
+
+## web-test: only the browser tests (headless chromium, build/browser/ has the screenshots)
+web-test: all js web-npm
+	$(Q)OUT=$(OUT) $(NODE) --test --test-reporter=spec tests/browser/*.test.mjs
+
+## web-bench: time to first frame at 10 Mbit/s, dmc against gltfpack'd morph targets; playback fps
+web-bench: all js web-npm
+	$(Q)OUT=$(OUT) $(NODE) tests/bench/web_first_frame.mjs
+
+test: web-npm
+# ---- web (end)

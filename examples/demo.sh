@@ -1,37 +1,69 @@
 #!/bin/sh
-# make demo [INPUT=file.pc2]: encodes a sequence with dmc at three settings
-# and, beside it, quantises its positions uniformly (the naive way, without
-# entropy coding), measuring each with STED and KG.
-# The web player replaces this text demo when it lands. Needs
-# ../shared/data unless INPUT (with a matching OBJ beside it) is given.
+# make demo [INPUT=file.pc2] [PORT=8080] [THROTTLE=KBITS] [SEGMENT=F] [MEASURE=1]
+#
+# Encodes an animation with dmcenc into build/web/, starts the web player's
+# static server (examples/web/server.mjs) on localhost and prints the URL to
+# open; Ctrl-C stops it. The animation is INPUT (a .pc2 or .mdd with a
+# matching .obj beside it), else pdance from ../shared/data, else the
+# project's own generated sample (examples/sample/make_sample.mjs), so the
+# demo runs on a fresh clone.
+#
+# SEGMENT (default 50) frames per segment: the player starts once the first
+# segment is in, so shorter segments start sooner. THROTTLE limits the
+# server to KBITS kilobits per second (10000 = 10 Mbit/s) to watch the
+# animation start while it downloads. MEASURE=1 also prints, first, the
+# rate and error of three encoder settings against naive uniform quantisation.
 set -eu
 OUT=${OUT:-build/release}
+NODE=${NODE:-node}
 SHARED=${DMC_SHARED_DATA:-../shared/data}
-IN=${1:-$SHARED/seq/chickenCrossing.pc2}
-MESH=${IN%.*}.obj
+WEB=build/web
+PORT=${PORT:-8080}
+SEGMENT=${SEGMENT:-50}
+mkdir -p "$WEB"
+
+IN=${1:-}
+if [ -z "$IN" ]; then
+    if [ -r "$SHARED/seq/pdance.pc2" ]; then
+        IN=$SHARED/seq/pdance.pc2
+    else
+        echo "demo: no ../shared/data; generating the project's sample animation"
+        "$NODE" examples/sample/make_sample.mjs "$WEB/sample"
+        IN=$WEB/sample.pc2
+    fi
+fi
 if [ ! -r "$IN" ]; then
-    echo "demo: $IN not found. Give INPUT=some.pc2 (with some.obj beside it), or provide ../shared/data." >&2
+    echo "demo: $IN not found. Give INPUT=some.pc2 (with some.obj beside it)." >&2
     exit 1
 fi
-TMP=$(mktemp -d /tmp/dmc-demo-XXXXXX)
-trap 'rm -rf "$TMP"' EXIT
+MESH=${IN%.*}.obj
 MESHOPT=
 [ -r "$MESH" ] && MESHOPT="--mesh $MESH"
-echo "dmc demo: $IN"
+NAME=$(basename "${IN%.*}")
+
+if [ "${MEASURE:-0}" = 1 ]; then
+    TMP=$(mktemp -d /tmp/dmc-demo-XXXXXX)
+    trap 'rm -rf "$TMP"' EXIT
+    echo "dmc (trajectory PCA + Laplacian coding), connectivity included:"
+    for setting in "-b 32 -k 3" "" "-b 64 -k 5 --qb 13"; do
+        # shellcheck disable=SC2086
+        "$OUT/bin/dmcenc" "$IN" $MESHOPT -o "$TMP/x.dmc" -v --json $setting |
+            python3 -c 'import json,sys; d=json.load(sys.stdin); print("  %-22s %7d bytes  %.3f bpfv  STED %.4f  KG %.3f  (encode %.0f ms, decode %.0f ms)" % (sys.argv[1], d["bytes"], d["bpfv"], d["sted"], d["kg"], d["encode_ms"], d["decode_ms"]))' "${setting:-defaults}"
+    done
+    echo "positions quantised uniformly over the bounding box (no entropy coding):"
+    for bits in 10 12 14; do
+        "$OUT/tests/distort" "$IN" "$TMP/q.pc2" --quantise $bits
+        # shellcheck disable=SC2086
+        "$OUT/bin/dmcmetric" "$IN" "$TMP/q.pc2" $MESHOPT --json |
+            python3 -c 'import json,sys; d=json.load(sys.stdin); print("  %2s bits per coordinate   %2d bpfv  STED %.4f  KG %.3f" % (sys.argv[1], 3 * int(sys.argv[1]), d["sted"], d["kg"]))' $bits
+    done
+    echo "(STED about 0.02 is visually lossless)"
+    echo
+fi
+
+echo "demo: encoding $IN ($SEGMENT frames per segment)"
+# shellcheck disable=SC2086
+"$OUT/bin/dmcenc" "$IN" $MESHOPT --segment "$SEGMENT" -o "$WEB/$NAME.dmc" -v
 echo
-echo "dmc (trajectory PCA + Laplacian coding), connectivity included:"
-for setting in "-b 32 -k 3" "" "-b 64 -k 5 --qb 13"; do
-    # shellcheck disable=SC2086
-    "$OUT/bin/dmcenc" "$IN" $MESHOPT -o "$TMP/x.dmc" -v --json $setting |
-        python3 -c 'import json,sys; d=json.load(sys.stdin); print("  %-22s %7d bytes  %.3f bpfv  STED %.4f  KG %.3f  (encode %.0f ms, decode %.0f ms)" % (sys.argv[1], d["bytes"], d["bpfv"], d["sted"], d["kg"], d["encode_ms"], d["decode_ms"]))' "${setting:-defaults}"
-done
-echo
-echo "for comparison, positions quantised uniformly over the bounding box (no entropy coding):"
-for bits in 10 12 14; do
-    "$OUT/tests/distort" "$IN" "$TMP/q.pc2" --quantise $bits
-    # shellcheck disable=SC2086
-    "$OUT/bin/dmcmetric" "$IN" "$TMP/q.pc2" $MESHOPT --json |
-        python3 -c 'import json,sys; d=json.load(sys.stdin); print("  %2s bits per coordinate   %2d bpfv  STED %.4f  KG %.3f" % (sys.argv[1], 3 * int(sys.argv[1]), d["sted"], d["kg"]))' $bits
-done
-echo
-echo "STED about 0.02 is visually lossless."
+exec "$NODE" examples/web/server.mjs --port "$PORT" --mount "/data/=$WEB" \
+    --open "?src=data/$NAME.dmc" ${THROTTLE:+--throttle "$THROTTLE"}

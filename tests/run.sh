@@ -52,6 +52,11 @@ OUT=$OUT node --test --test-reporter=tap tests/js/*.test.mjs 2>&1 |
     awk '/^ *ok /{y=1; print; next} y && /^ *---$/{s=1; next} s{if (/^ *\.\.\.$/) {s=0; y=0}; next}
          /^# (Subtest:|tests|suites|pass|fail|cancelled|skipped|todo|duration_ms)( |$)/{next} {y=0; print}' > "$log"
 count js
+# The browser suite (tests/browser: the web player in headless chromium)
+OUT=$OUT node --test --test-reporter=tap tests/browser/*.test.mjs 2>&1 |
+    awk '/^ *ok /{y=1; print; next} y && /^ *---$/{s=1; next} s{if (/^ *\.\.\.$/) {s=0; y=0}; next}
+         /^# (Subtest:|tests|suites|pass|fail|cancelled|skipped|todo|duration_ms)( |$)/{next} {y=0; print}' > "$log"
+count browser
 
 if [ "$skipped" -gt 0 ]; then
     echo "$skipped test(s) skipped: ../shared/data is missing or incomplete"

@@ -178,14 +178,17 @@ requestAnimationFrame(tick);
 
 // ---- loading -----------------------------------------------------------------------------
 
-// the bounding box of one frame, from the CPU decoder (once, to aim the camera)
+// the bounding box of the first segment's first, middle and last frames,
+// from the CPU decoder (once, to aim the camera at where the mesh moves)
 function frameCamera(a, seg) {
-  const p = a.positionsAt(seg.firstFrame);
   const min = [Infinity, Infinity, Infinity], max = [-Infinity, -Infinity, -Infinity];
-  for (let i = 0; i < p.length; i += 3)
-    for (let k = 0; k < 3; k++) { min[k] = Math.min(min[k], p[i + k]); max[k] = Math.max(max[k], p[i + k]); }
-  const up = params.get('up') === 'z' ? 2 : 1;
-  camera.fit(min, max, up);
+  const last = seg.firstFrame + seg.frameCount - 1;
+  for (const f of new Set([seg.firstFrame, (seg.firstFrame + last) >> 1, last])) {
+    const p = a.positionsAt(f);
+    for (let i = 0; i < p.length; i += 3)
+      for (let k = 0; k < 3; k++) { min[k] = Math.min(min[k], p[i + k]); max[k] = Math.max(max[k], p[i + k]); }
+  }
+  camera.fit(min, max, params.get('up') === 'z' ? 2 : 1);
 }
 
 function onEvent(ev, gen) {

@@ -2,7 +2,7 @@
 // Node only, no npm dependencies.
 //
 //   node examples/web/server.mjs [--port N] [--host H] [--throttle KBITS]
-//        [--mount /prefix=DIR]... [--open PATH]
+//        [--throttle-prefix /data/] [--mount /prefix=DIR]... [--open PATH]
 //
 // Serves examples/web/ at /, js/dist/ at /dist/ (the npm package the page
 // imports) and every --mount DIR at its prefix (the encoded files). Port 0
@@ -11,7 +11,8 @@
 //
 // --throttle KBITS limits each response body to KBITS kilobits per second
 // (10000 is a 10 Mbit/s link), sent in slices every 10 ms, so a page sees
-// a file arrive the way it would over that link.
+// a file arrive the way it would over that link. With --throttle-prefix P
+// only paths under P are throttled (the data, not the page and its code).
 //
 // As a module: startServer(options) resolves to {url, port, close(), events};
 // events is an EventEmitter with 'served' {path, bytes, startMs, endMs}
@@ -106,6 +107,7 @@ function send(stream, res, kbits, onDone) {
 
 export function startServer(options = {}) {
   const kbits = Number(options.throttle || 0);
+  const throttled = (path) => !options.throttlePrefix || path.startsWith(options.throttlePrefix);
   const mounts = [['/dist/', resolve(ROOT, 'js', 'dist')]];
   for (const [prefix, dir] of options.mounts || []) mounts.push([prefix.endsWith('/') ? prefix : prefix + '/', resolve(dir)]);
   mounts.push(['/', resolve(options.root || HERE)]);
@@ -134,7 +136,7 @@ export function startServer(options = {}) {
     });
     if (req.method === 'HEAD') { res.end(); return; }
     const startMs = performance.now();
-    send(createReadStream(file), res, kbits, (bytes) => {
+    send(createReadStream(file), res, throttled(url.pathname) ? kbits : 0, (bytes) => {
       events.emit('served', { path: url.pathname, bytes, size: st.size, startMs, endMs: performance.now() });
     });
   });
@@ -154,7 +156,7 @@ export function startServer(options = {}) {
 }
 
 function usage() {
-  console.error('usage: node examples/web/server.mjs [--port N] [--host H] [--throttle KBITS] [--mount /prefix=DIR]... [--open PATH]');
+  console.error('usage: node examples/web/server.mjs [--port N] [--host H] [--throttle KBITS] [--throttle-prefix P] [--mount /prefix=DIR]... [--open PATH]');
   process.exit(2);
 }
 
@@ -166,6 +168,7 @@ async function main(argv) {
     if (a === '--port' && v !== undefined) { o.port = Number(v); i++; }
     else if (a === '--host' && v !== undefined) { o.host = v; i++; }
     else if (a === '--throttle' && v !== undefined) { o.throttle = Number(v); i++; }
+    else if (a === '--throttle-prefix' && v !== undefined) { o.throttlePrefix = v; i++; }
     else if (a === '--mount' && v && v.includes('=')) { o.mounts.push(v.split(/=(.*)/s).slice(0, 2)); i++; }
     else if (a === '--open' && v !== undefined) { open = v.replace(/^\//, ''); i++; }
     else usage();

@@ -1,0 +1,184 @@
+// The web player (examples/web) in Debian's headless Chromium (WebGL2 on
+// SwiftShader), loading from the throttled demo server (examples/web/server.mjs):
+//   - the first frame is drawn before the server has sent the file's last byte;
+//   - the GPU's reconstruction (read back by transform feedback) equals the
+//     CPU decoder's positions (js/dist, in Node) within 1e-5 of the bounding
+//     box diagonal, 1000x below the codec's error at its defaults;
+//   - the canvas is not blank, and differs between frames;
+//   - a corrupted, a truncated and a missing file each show an error on the
+//     page, within a timeout, and the page stays responsive;
+//   - a dropped file plays (drag and drop).
+// Screenshots go to build/browser/ (test artefacts).
+import assert from 'node:assert/strict';
+import { after, before, test } from 'node:test';
+import { mkdirSync, writeFileSync } from 'node:fs';
+import { join } from 'node:path';
+import { performance } from 'node:perf_hooks';
+import { ARTEFACTS, chunks, launch, missing, read, testAnimation } from './helpers.mjs';
+import { startServer } from '../../examples/web/server.mjs';
+import { createDecoder } from '../../js/dist/index.mjs';
+
+const skip = missing() || false;
+const DATA = join(ARTEFACTS, 'data');
+const TIMEOUT = 60000;
+let browser = null, server = null, anim = null, bytes = null, kbits = 0;
+
+before(async () => {
+  if (skip) return;
+  mkdirSync(DATA, { recursive: true });
+  anim = testAnimation(DATA);
+  bytes = read(anim.file);
+  // damaged copies: one byte flipped in the second segment's payload (its
+  // CRC no longer matches), and the file cut in the middle of a segment
+  const segs = chunks(bytes).filter((c) => c.tag === 'SEGM');
+  assert.ok(segs.length >= 3, 'the test animation has several segments');
+  const bad = bytes.slice();
+  bad[(segs[1].start + segs[1].end) >> 1] ^= 0x5a;
+  writeFileSync(join(DATA, 'corrupted.dmc'), bad);
+  writeFileSync(join(DATA, 'truncated.dmc'), bytes.subarray(0, (segs[2].start + segs[2].end) >> 1));
+  // the data arrives in about 3 s; the page and the package are not throttled
+  kbits = Math.ceil(bytes.length * 8 / 3000);
+  server = await startServer({ mounts: [['/data/', DATA]], throttle: kbits, throttlePrefix: '/data/' });
+  browser = await launch();
+});
+
+after(async () => {
+  if (browser) await browser.close();
+  if (server) await server.close();
+});
+
+async function open(query) {
+  const page = await browser.newPage({ viewport: { width: 960, height: 640 } });
+  const log = [];
+  page.on('console', (m) => log.push({ at: performance.now(), text: m.text() }));
+  page.on('pageerror', (e) => log.push({ at: performance.now(), text: 'pageerror ' + e.message }));
+  await page.goto(server.url + query, { timeout: 20000 });
+  return { page, log };
+}
+
+function served(path) {
+  return new Promise((resolve) => {
+    const on = (e) => { if (e.path === path) { server.events.off('served', on); resolve(e); } };
+    server.events.on('served', on);
+  });
+}
+
+// The canvas now: the fraction of its pixels unlike the background, and the
+// fraction that differs from the previous call's (kept in the page)
+async function canvasPixels(page) {
+  return page.evaluate(() => {
+    const c = document.getElementById('view');
+    const ctx = Object.assign(document.createElement('canvas'), { width: c.width, height: c.height }).getContext('2d');
+    ctx.drawImage(c, 0, 0);
+    const d = ctx.getImageData(0, 0, c.width, c.height).data, prev = window.testShot;
+    let lit = 0, changed = 0;
+    for (let i = 0; i < d.length; i += 4) {
+      if (Math.abs(d[i] - 28) + Math.abs(d[i + 1] - 31) + Math.abs(d[i + 2] - 36) > 24) lit++;
+      if (prev && prev.length === d.length && Math.abs(d[i] - prev[i]) + Math.abs(d[i + 1] - prev[i + 1]) > 16) changed++;
+    }
+    window.testShot = d;
+    return { lit: lit / (d.length / 4), changed: prev ? changed / (d.length / 4) : null };
+  });
+}
+
+test('the first frame is drawn before the last byte has been served', { skip, timeout: TIMEOUT }, async (t) => {
+  const lastByte = served('/data/' + anim.name + '.dmc');
+  const { page, log } = await open('?src=data/' + anim.name + '.dmc');
+  const last = await lastByte;
+  await page.waitForFunction(() => window.dmcPlayer && window.dmcPlayer.state.complete, null, { timeout: 20000 });
+  const first = log.find((l) => l.text.startsWith('dmc:first-frame'));
+  assert.ok(first, 'the page reported its first frame');
+  const state = await page.evaluate(() => ({ ...window.dmcPlayer.state, animation: null }));
+  t.diagnostic(`${anim.name}: ${bytes.length} bytes at ${kbits} kbit/s; first frame ${state.firstFrame.ms.toFixed(0)} ms ` +
+               `after ${state.firstFrame.bytes} bytes; last byte sent ${(last.endMs - first.at).toFixed(0)} ms after it`);
+  assert.equal(last.bytes, bytes.length);
+  assert.ok(first.at < last.endMs, 'first frame (seen by the test) before the server wrote the last byte');
+  assert.ok(state.firstFrame.bytes < bytes.length, 'the page had part of the file only when it drew');
+  assert.equal(state.error, null);
+  await page.screenshot({ path: join(ARTEFACTS, 'player.png') });
+  await page.close();
+});
+
+test('the GPU reconstruction equals the CPU decode', { skip, timeout: TIMEOUT }, async (t) => {
+  const { page } = await open('?src=data/' + anim.name + '.dmc&autoplay=0');
+  await page.waitForFunction(() => window.dmcPlayer && window.dmcPlayer.state.complete, null, { timeout: 20000 });
+  const cpu = (await createDecoder()).decode(bytes);
+  const frames = new Set([0, cpu.frameCount >> 1, cpu.frameCount - 1]);
+  for (const s of cpu.segments) frames.add(s.firstFrame).add(s.firstFrame + s.frameCount - 1);
+  let worst = 0, diag = 0;
+  for (const f of frames) {
+    const want = cpu.positionsAt(f);
+    const got = await page.evaluate((frame) => window.dmcPlayer.readPositions(frame), f);
+    assert.equal(got.length, want.length, 'frame ' + f + ': one position per vertex');
+    const min = [Infinity, Infinity, Infinity], max = [-Infinity, -Infinity, -Infinity];
+    let err = 0;
+    for (let i = 0; i < want.length; i++) {
+      const a = i % 3;
+      min[a] = Math.min(min[a], want[i]);
+      max[a] = Math.max(max[a], want[i]);
+      err = Math.max(err, Math.abs(got[i] - want[i]));
+    }
+    const d = Math.hypot(max[0] - min[0], max[1] - min[1], max[2] - min[2]);
+    assert.ok(d > 0, 'frame ' + f + ' is not degenerate');
+    assert.ok(err <= 1e-5 * d, `frame ${f}: GPU and CPU differ by ${err} (diagonal ${d})`);
+    if (err / d > worst) { worst = err / d; diag = d; }
+  }
+  t.diagnostic(`${frames.size} frames of ${cpu.vertexCount} vertices: largest difference ${(worst * diag).toExponential(2)} = ` +
+               `${worst.toExponential(2)} of the diagonal`);
+  cpu.dispose();
+  await page.close();
+});
+
+test('the canvas is not blank and changes from frame to frame', { skip, timeout: TIMEOUT }, async () => {
+  const { page } = await open('?src=data/' + anim.name + '.dmc&autoplay=0');
+  await page.waitForFunction(() => window.dmcPlayer && window.dmcPlayer.state.complete, null, { timeout: 20000 });
+  const n = await page.evaluate(() => window.dmcPlayer.state.animation.frameCount);
+  for (const f of [0, n >> 2, n >> 1]) {
+    await page.evaluate((frame) => window.dmcPlayer.seek(frame), f);
+    await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+    assert.equal(await page.evaluate(() => window.dmcPlayer.state.frame), f);
+    const px = await canvasPixels(page);
+    assert.ok(px.lit > 0.01, `frame ${f}: ${(100 * px.lit).toFixed(2)} % of the canvas shows the mesh`);
+    if (f > 0) assert.ok(px.changed > 0.002, `frame ${f} differs from the previous shot in ${(100 * px.changed).toFixed(2)} % of the pixels`);
+    await page.screenshot({ path: join(ARTEFACTS, `frame-${f}.png`) });
+  }
+  // playing moves it on by itself
+  const before = await page.evaluate(() => window.dmcPlayer.state.frame);
+  await page.evaluate(() => window.dmcPlayer.play());
+  await page.waitForFunction((f0) => window.dmcPlayer.state.frame !== f0, before, { timeout: 10000 });
+  await page.close();
+});
+
+for (const [file, want] of [['corrupted.dmc', /DMC_ERROR_\w+/], ['truncated.dmc', /DMC_ERROR_TRUNCATED/],
+                            ['missing.dmc', /HTTP 404/]]) {
+  test(`${file}: an error on the page, nothing hangs`, { skip, timeout: TIMEOUT }, async (t) => {
+    const { page, log } = await open('?src=data/' + file);
+    await page.waitForSelector('#error:not([hidden])', { timeout: 20000 });
+    const text = await page.textContent('#error');
+    t.diagnostic(text.replace(/\n/g, ' | '));
+    assert.match(text, want);
+    assert.ok(text.includes(file), 'names the file');
+    assert.ok(!log.some((l) => l.text.startsWith('pageerror')), 'no uncaught exception');
+    // still responsive: the UI answers and the state says what happened
+    const state = await page.evaluate(() => ({ error: window.dmcPlayer.state.error, complete: window.dmcPlayer.state.complete }));
+    assert.equal(state.complete, false);
+    assert.match(state.error, want);
+    await page.screenshot({ path: join(ARTEFACTS, 'error-' + file.replace('.dmc', '') + '.png') });
+    await page.close();
+  });
+}
+
+test('a dropped file plays', { skip, timeout: TIMEOUT }, async () => {
+  const { page } = await open('');
+  assert.equal(await page.isVisible('#drop'), true, 'without ?src the page asks for a file');
+  await page.evaluate(async (url) => {
+    const blob = await (await fetch(url)).blob();
+    const dt = new DataTransfer();
+    dt.items.add(new File([blob], 'dropped.dmc'));
+    document.dispatchEvent(new DragEvent('drop', { dataTransfer: dt, bubbles: true, cancelable: true }));
+  }, 'data/' + anim.name + '.dmc');
+  await page.waitForFunction(() => window.dmcPlayer.state.complete && window.dmcPlayer.state.framesDrawn > 0, null, { timeout: 20000 });
+  assert.equal(await page.textContent('#source'), 'dropped.dmc');
+  assert.equal(await page.evaluate(() => window.dmcPlayer.state.totalBytes), bytes.length);
+  await page.close();
+});
