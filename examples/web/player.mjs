@@ -135,6 +135,7 @@ function draw(frame) {
   $('frame-label').textContent = frame + ' / ' + (state.animation.frameCount - 1);
   if (document.activeElement !== $('scrubber')) $('scrubber').value = String(frame);
   if (!state.firstFrame) {
+    renderer.gl.finish(); // the first frame's time includes the GPU's work
     state.firstFrame = { ms: performance.now() - state.loadStart, bytes: state.receivedBytes };
     console.log('dmc:first-frame ' + JSON.stringify(state.firstFrame));
     updateStats();
@@ -242,8 +243,8 @@ async function load(src) {
   updateStats();
   let reader = null;
   try {
-    const decoder = await createDecoder();
-    const { body, size, name } = await open(src, controller.signal);
+    // compiling the wasm and the request's round trip overlap
+    const [decoder, { body, size, name }] = await Promise.all([createDecoder(), open(src, controller.signal)]);
     $('source').textContent = name;
     state.totalBytes = size;
     reader = body.getReader();

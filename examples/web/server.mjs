@@ -5,7 +5,9 @@
 //        [--throttle-prefix /data/] [--mount /prefix=DIR]... [--open PATH]
 //
 // Serves examples/web/ at /, js/dist/ at /dist/ (the npm package the page
-// imports) and every --mount DIR at its prefix (the encoded files). Port 0
+// imports), build/node/node_modules/{three,meshoptimizer} at /vendor/ (for
+// three.html and gltf.html) and every --mount DIR at its prefix (the
+// encoded files). Port 0
 // picks a free port. It prints one line "dmc demo: http://HOST:PORT/PATH"
 // (PATH from --open) and serves until stopped.
 //
@@ -109,6 +111,8 @@ export function startServer(options = {}) {
   const kbits = Number(options.throttle || 0);
   const throttled = (path) => !options.throttlePrefix || path.startsWith(options.throttlePrefix);
   const mounts = [['/dist/', resolve(ROOT, 'js', 'dist')]];
+  // three.js and meshoptimizer from `make web-npm`, for three.html and gltf.html
+  for (const pkg of ['three', 'meshoptimizer']) mounts.push(['/vendor/' + pkg + '/', resolve(ROOT, 'build', 'node', 'node_modules', pkg)]);
   for (const [prefix, dir] of options.mounts || []) mounts.push([prefix.endsWith('/') ? prefix : prefix + '/', resolve(dir)]);
   mounts.push(['/', resolve(options.root || HERE)]);
   mounts.sort((a, b) => b[0].length - a[0].length);
