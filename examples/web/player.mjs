@@ -136,7 +136,7 @@ function draw(frame) {
   if (document.activeElement !== $('scrubber')) $('scrubber').value = String(frame);
   if (!state.firstFrame) {
     renderer.gl.finish(); // the first frame's time includes the GPU's work
-    state.firstFrame = { ms: performance.now() - state.loadStart, bytes: state.receivedBytes };
+    state.firstFrame = { ms: performance.now() - state.loadStart, bytes: state.receivedBytes, decodeMs: state.decodeMs, uploadMs: state.uploadMs };
     console.log('dmc:first-frame ' + JSON.stringify(state.firstFrame));
     updateStats();
   }

@@ -18,9 +18,9 @@
 // with transform feedback reads the reconstructed positions back
 // (readPositions), which is how tests/browser compares the GPU with the CPU.
 
-const TEX_WIDTH = 2048; // texels per row of the features texture (WebGL2 guarantees 2048)
+export const TEX_WIDTH = 2048; // texels per row of the features texture (WebGL2 guarantees 2048)
 
-const RECONSTRUCT_GLSL = `
+export const RECONSTRUCT_GLSL = `
 uniform highp sampler2D uFeatures;
 uniform highp sampler2D uBasis;
 uniform int uTexels;   // T = ceil(B / 4)

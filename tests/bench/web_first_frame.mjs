@@ -14,7 +14,7 @@ import { execFileSync } from 'node:child_process';
 import { existsSync, mkdirSync, statSync, writeFileSync, readFileSync } from 'node:fs';
 import { gzipSync } from 'node:zlib';
 import { join } from 'node:path';
-import { ROOT, SHARED, NODE_MODULES, encode, launch, missing } from '../browser/helpers.mjs';
+import { CHROMIUM, ROOT, SHARED, NODE_MODULES, encode, launch, missing } from '../browser/helpers.mjs';
 import { startServer } from '../../examples/web/server.mjs';
 
 const args = process.argv.slice(2);
@@ -62,7 +62,7 @@ async function run(f) {
       if (s.error) throw new Error(s.error);
       await page.waitForTimeout(4000); // playing: the render rate over the last full second
       const fps = await page.evaluate(() => window.dmcPlayer.state.renderFps);
-      return { first: s.firstFrame.ms, firstBytes: s.firstFrame.bytes, decodeMs: s.decodeMs, fps };
+      return { first: s.firstFrame.ms, firstBytes: s.firstFrame.bytes, firstDecode: s.firstFrame.decodeMs, decodeMs: s.decodeMs, fps };
     }
     await page.goto(server.url + 'gltf.html?src=data/' + f.name);
     await page.waitForFunction(() => window.gltfTiming && (window.gltfTiming.firstFrame || window.gltfTiming.error), null, { timeout: 120000 });
@@ -81,7 +81,7 @@ for (const f of files) {
   const r = [];
   for (let i = 0; i < runs; i++) r.push(await run(f));
   const m = (k) => median(r.map((x) => x[k]));
-  rows.push({ ...f, first: m('first'), fps: m('fps'), firstBytes: r[0].firstBytes, decodeMs: m('decodeMs'),
+  rows.push({ ...f, first: m('first'), fps: m('fps'), firstBytes: r[0].firstBytes, decodeMs: m('decodeMs'), firstDecode: m('firstDecode'),
               minimal: m('minimal'), meshoptMs: m('meshoptMs'), parseMs: m('parseMs'), downloaded: m('downloaded') });
 }
 await browser.close();
@@ -93,14 +93,14 @@ const code = {
                                      statSync(join(NODE_MODULES, 'three', 'build', 'three.core.js')).size,
 };
 const lines = [];
-lines.push(`${seq}, link ${kbits / 1000} Mbit/s (data only), median of ${runs}, headless Chromium ${execFileSync('/usr/bin/chromium', ['--version']).toString().trim().replace(/^Chromium /, '').replace(/ .*/, '')}, WebGL2 on SwiftShader, 960x640`);
+lines.push(`${seq}, link ${kbits / 1000} Mbit/s (data only), median of ${runs}, headless Chromium ${execFileSync(CHROMIUM, ['--version'], { stdio: ['ignore', 'pipe', 'ignore'] }).toString().trim().replace(/^Chromium /, '').replace(/ .*/, '')}, WebGL2 on SwiftShader, 960x640`);
 lines.push('');
 lines.push('| file | bytes | gzip -9 | download at link rate | first frame | all frames in | playback fps |');
 lines.push('|---|---:|---:|---:|---:|---:|---:|');
 for (const r of rows) {
   const dl = r.bytes * 8 / kbits;
   if (r.kind === 'dmc')
-    lines.push(`| ${r.label} | ${r.bytes} | ${r.gzip} | ${dl.toFixed(0)} ms | **${r.first.toFixed(0)} ms** (after ${kib(r.firstBytes)}) | ${dl.toFixed(0)} ms + decode ${r.decodeMs.toFixed(0)} ms | ${r.fps.toFixed(1)} |`);
+    lines.push(`| ${r.label} | ${r.bytes} | ${r.gzip} | ${dl.toFixed(0)} ms | **${r.first.toFixed(0)} ms** (after ${kib(r.firstBytes)}; decoding ${r.firstDecode.toFixed(0)} ms of it) | ${dl.toFixed(0)} ms + decode ${r.decodeMs.toFixed(0)} ms | ${r.fps.toFixed(1)} |`);
   else
     lines.push(`| ${r.label} | ${r.bytes} | ${r.gzip} | ${dl.toFixed(0)} ms | **${r.first.toFixed(0)} ms** three.js (minimal loader: download ${r.downloaded.toFixed(0)} + meshopt ${r.meshoptMs.toFixed(1)} = ${r.minimal.toFixed(0)} ms; parse ${r.parseMs.toFixed(0)} ms) | same | ${r.fps.toFixed(1)} |`);
 }

@@ -7,14 +7,16 @@
 //   - the canvas is not blank, and differs between frames;
 //   - a corrupted, a truncated and a missing file each show an error on the
 //     page, within a timeout, and the page stays responsive;
-//   - a dropped file plays (drag and drop).
+//   - a dropped file plays (drag and drop);
+//   - the three.js example (patched MeshStandardMaterial) plays the file.
 // Screenshots go to build/browser/ (test artefacts).
 import assert from 'node:assert/strict';
 import { after, before, test } from 'node:test';
 import { mkdirSync, writeFileSync } from 'node:fs';
 import { join } from 'node:path';
 import { performance } from 'node:perf_hooks';
-import { ARTEFACTS, chunks, launch, missing, read, testAnimation } from './helpers.mjs';
+import { existsSync } from 'node:fs';
+import { ARTEFACTS, NODE_MODULES, chunks, launch, missing, read, testAnimation } from './helpers.mjs';
 import { startServer } from '../../examples/web/server.mjs';
 import { createDecoder } from '../../js/dist/index.mjs';
 
@@ -180,5 +182,35 @@ test('a dropped file plays', { skip, timeout: TIMEOUT }, async () => {
   await page.waitForFunction(() => window.dmcPlayer.state.complete && window.dmcPlayer.state.framesDrawn > 0, null, { timeout: 20000 });
   assert.equal(await page.textContent('#source'), 'dropped.dmc');
   assert.equal(await page.evaluate(() => window.dmcPlayer.state.totalBytes), bytes.length);
+  await page.close();
+});
+
+test('the three.js example plays it with its patched material', { skip: skip || (!existsSync(join(NODE_MODULES, 'three')) && 'three is not in build/node'), timeout: TIMEOUT }, async () => {
+  const { page, log } = await open('three.html?src=data/' + anim.name + '.dmc');
+  await page.waitForFunction(() => window.dmcThree && (window.dmcThree.error || (window.dmcThree.complete && window.dmcThree.framesDrawn > 2)),
+                             null, { timeout: 30000 });
+  assert.equal(await page.evaluate(() => window.dmcThree.error), null);
+  assert.ok(!log.some((l) => /pageerror|THREE\.WebGLProgram|ERROR/.test(l.text)), 'no shader or page error: ' + log.map((l) => l.text).join(' | '));
+  const shots = [];
+  for (let k = 0; k < 2; k++) {
+    const f0 = await page.evaluate(() => window.dmcThree.frame);
+    await page.waitForFunction((f) => window.dmcThree.frame !== f, f0, { timeout: 10000 });
+    const px = await page.evaluate(() => {
+      const c = document.querySelector('canvas');
+      const ctx = Object.assign(document.createElement('canvas'), { width: c.width, height: c.height }).getContext('2d');
+      ctx.drawImage(c, 0, 0);
+      const d = ctx.getImageData(0, 0, c.width, c.height).data;
+      let lit = 0, sum = 0;
+      for (let i = 0; i < d.length; i += 4) {
+        if (Math.abs(d[i] - 28) + Math.abs(d[i + 1] - 31) + Math.abs(d[i + 2] - 36) > 24) lit++;
+        sum = (sum * 31 + d[i] + d[i + 1]) >>> 0;
+      }
+      return { lit: lit / (d.length / 4), sum };
+    });
+    assert.ok(px.lit > 0.01, `${(100 * px.lit).toFixed(2)} % of the canvas shows the mesh`);
+    shots.push(px.sum);
+  }
+  assert.notEqual(shots[0], shots[1], 'the picture changes as it plays');
+  await page.screenshot({ path: join(ARTEFACTS, 'three.png') });
   await page.close();
 });
