@@ -44,6 +44,7 @@ NAME=$(basename "${IN%.*}")
 if [ "${MEASURE:-0}" = 1 ]; then
     TMP=$(mktemp -d /tmp/dmc-demo-XXXXXX)
     trap 'rm -rf "$TMP"' EXIT
+    trap 'exit 1' INT TERM
     echo "dmc (trajectory PCA + Laplacian coding), connectivity included:"
     for setting in "-b 32 -k 3" "" "-b 64 -k 5 --qb 13"; do
         # shellcheck disable=SC2086
@@ -59,6 +60,7 @@ if [ "${MEASURE:-0}" = 1 ]; then
     done
     echo "(STED about 0.02 is visually lossless)"
     echo
+    rm -rf "$TMP"
 fi
 
 echo "demo: encoding $IN ($SEGMENT frames per segment)"

@@ -128,6 +128,7 @@ function seek(frame) {
 function draw(frame) {
   if (!renderer) return false;
   const aspect = canvas.clientWidth / Math.max(1, canvas.clientHeight);
+  const t0 = performance.now();
   const ok = renderer.render(frame, camera.view(), camera.projection(aspect));
   if (!ok) return false;
   state.frame = frame;
@@ -136,7 +137,10 @@ function draw(frame) {
   if (document.activeElement !== $('scrubber')) $('scrubber').value = String(frame);
   if (!state.firstFrame) {
     renderer.gl.finish(); // the first frame's time includes the GPU's work
-    state.firstFrame = { ms: performance.now() - state.loadStart, bytes: state.receivedBytes, decodeMs: state.decodeMs, uploadMs: state.uploadMs };
+    const now = performance.now();
+    state.firstFrame = { ms: now - state.loadStart, bytes: state.receivedBytes, decodeMs: state.decodeMs,
+                         uploadMs: state.uploadMs, drawMs: now - t0, decoderReadyMs: state.decoderReadyMs,
+                         headersMs: state.headersMs };
     console.log('dmc:first-frame ' + JSON.stringify(state.firstFrame));
     updateStats();
   }
@@ -244,7 +248,9 @@ async function load(src) {
   let reader = null;
   try {
     // compiling the wasm and the request's round trip overlap
-    const [decoder, { body, size, name }] = await Promise.all([createDecoder(), open(src, controller.signal)]);
+    const [decoder, { body, size, name }] = await Promise.all([
+      createDecoder().then((d) => { state.decoderReadyMs = performance.now() - state.loadStart; return d; }),
+      open(src, controller.signal).then((o) => { state.headersMs = performance.now() - state.loadStart; return o; })]);
     $('source').textContent = name;
     state.totalBytes = size;
     reader = body.getReader();

@@ -176,6 +176,31 @@ export class Renderer {
     };
     const dbg = gl.getExtension('WEBGL_debug_renderer_info');
     if (dbg) this.info.unmasked = gl.getParameter(dbg.UNMASKED_RENDERER_WEBGL);
+    this.warmUp();
+  }
+
+  // One draw with a dummy segment while the file is still downloading:
+  // drivers (SwiftShader among them) finish compiling a program at its
+  // first use, which would otherwise delay the first frame.
+  warmUp() {
+    const gl = this.gl, zero = new Float32Array(4);
+    const tex = [floatTexture(gl, 1, 1, zero), floatTexture(gl, 1, 1, zero)];
+    gl.useProgram(this.draw.p);
+    gl.activeTexture(gl.TEXTURE0);
+    gl.bindTexture(gl.TEXTURE_2D, tex[0]);
+    gl.activeTexture(gl.TEXTURE1);
+    gl.bindTexture(gl.TEXTURE_2D, tex[1]);
+    gl.uniform1i(this.draw.u.uFeatures, 0);
+    gl.uniform1i(this.draw.u.uBasis, 1);
+    gl.uniform1i(this.draw.u.uTexels, 0);
+    gl.uniform1i(this.draw.u.uRow, 0);
+    gl.uniform1i(this.draw.u.uWidth, 1);
+    gl.bindVertexArray(this.vao);
+    gl.drawArrays(gl.TRIANGLES, 0, 3);
+    gl.bindVertexArray(null);
+    gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT);
+    gl.deleteTexture(tex[0]);
+    gl.deleteTexture(tex[1]);
   }
 
   // after the header: the triangles (decoder order, as the features are)
