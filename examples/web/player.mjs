@@ -235,6 +235,7 @@ async function load(src) {
   if (controller) controller.abort();
   controller = new AbortController();
   const gen = ++state.generation;
+  if (state.animation) state.animation.dispose(); // the previous file's wasm memory
   Object.assign(state, {
     source: src, loadStart: performance.now(), totalBytes: 0, receivedBytes: 0, decodeMs: 0, uploadMs: 0,
     animation: null, firstFrame: null, complete: false, downloaded: false, error: null, frame: 0, time: 0,
