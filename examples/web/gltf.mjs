@@ -66,7 +66,22 @@ async function main() {
   const gltf = await loader.parseAsync(glb, '');
   timing.parseMs = performance.now() - t;
   scene.add(gltf.scene);
-  const box = new THREE.Box3().setFromObject(gltf.scene);
+  // framed like the dmc player (the bounds of frames 0, 20 and 40, not of
+  // every morph target), so that both fill the screen alike
+  gltf.scene.updateMatrixWorld(true);
+  const box = new THREE.Box3(), v = new THREE.Vector3(), d = new THREE.Vector3();
+  gltf.scene.traverse((o) => {
+    if (!o.isMesh) return;
+    const pos = o.geometry.attributes.position, morphs = o.geometry.morphAttributes.position || [];
+    for (const f of [0, 20, 40]) {
+      const m = f > 0 ? morphs[f - 1] : null;
+      for (let i = 0; i < pos.count; i++) {
+        v.fromBufferAttribute(pos, i);
+        if (m) v.add(d.fromBufferAttribute(m, i));
+        box.expandByPoint(v.applyMatrix4(o.matrixWorld));
+      }
+    }
+  });
   const size = box.getSize(new THREE.Vector3()).length(), center = box.getCenter(new THREE.Vector3());
   camera.position.copy(center).add(new THREE.Vector3(0.3, 0.15, 1).normalize().multiplyScalar(size * 1.3));
   camera.near = size / 100;

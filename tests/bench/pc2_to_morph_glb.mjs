@@ -11,6 +11,7 @@
 // No dependencies. OBJ: `v` and `f` lines (polygons fanned into triangles,
 // v/vt/vn and negative indices understood); its vertices are the PC2's.
 import { readFileSync, writeFileSync } from 'node:fs';
+import { pathToFileURL } from 'node:url';
 
 function fail(msg) {
   console.error('pc2_to_morph_glb: ' + msg);
@@ -142,4 +143,4 @@ function main(argv) {
   console.log(out + ': ' + pc2.vertices + ' vertices, ' + (pc2.frames - 1) + ' morph targets, ' + glb.length + ' bytes');
 }
 
-if (process.argv[1] && import.meta.url.endsWith(process.argv[1].replace(/^.*\//, '/'))) main(process.argv.slice(2));
+if (import.meta.url === pathToFileURL(process.argv[1] || '').href) main(process.argv.slice(2));
