@@ -131,7 +131,7 @@ test('the GPU reconstruction equals the CPU decode', { skip, timeout: TIMEOUT },
   await page.close();
 });
 
-test('the canvas is not blank and changes from frame to frame', { skip, timeout: TIMEOUT }, async () => {
+test('the canvas is not blank, changes from frame to frame, follows the scrubber and the camera', { skip, timeout: TIMEOUT }, async () => {
   const { page } = await open('?src=data/' + anim.name + '.dmc&autoplay=0');
   await page.waitForFunction(() => window.dmcPlayer && window.dmcPlayer.state.complete, null, { timeout: 20000 });
   const n = await page.evaluate(() => window.dmcPlayer.state.animation.frameCount);
@@ -144,6 +144,19 @@ test('the canvas is not blank and changes from frame to frame', { skip, timeout:
     if (f > 0) assert.ok(px.changed > 0.002, `frame ${f} differs from the previous shot in ${(100 * px.changed).toFixed(2)} % of the pixels`);
     await page.screenshot({ path: join(ARTEFACTS, `frame-${f}.png`) });
   }
+  // the scrubber seeks, a drag on the canvas turns the camera
+  await page.locator('#scrubber').fill(String(n >> 3));
+  await page.waitForFunction((f) => window.dmcPlayer.state.frame === f, n >> 3, { timeout: 10000 });
+  await canvasPixels(page);
+  const box = await page.locator('#view').boundingBox();
+  await page.mouse.move(box.x + box.width / 2, box.y + box.height / 2);
+  await page.mouse.down();
+  await page.mouse.move(box.x + box.width / 2 + 150, box.y + box.height / 2 + 30, { steps: 5 });
+  await page.mouse.up();
+  await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+  const turned = await canvasPixels(page);
+  assert.equal(await page.evaluate(() => window.dmcPlayer.state.frame), n >> 3, 'dragging does not move the frame');
+  assert.ok(turned.changed > 0.002, `the drag changed ${(100 * turned.changed).toFixed(2)} % of the pixels`);
   // playing moves it on by itself
   const before = await page.evaluate(() => window.dmcPlayer.state.frame);
   await page.evaluate(() => window.dmcPlayer.play());
