@@ -7,6 +7,7 @@
 //   - the canvas is not blank, and differs between frames;
 //   - a corrupted, a truncated and a missing file each show an error on the
 //     page, within a timeout, and the page stays responsive;
+//   - speed and loop work (without loop it stops on the last frame);
 //   - a dropped file plays (drag and drop);
 //   - the three.js example (patched MeshStandardMaterial) plays the file.
 // Screenshots go to build/browser/ (test artefacts).
@@ -161,6 +162,24 @@ test('the canvas is not blank, changes from frame to frame, follows the scrubber
   const before = await page.evaluate(() => window.dmcPlayer.state.frame);
   await page.evaluate(() => window.dmcPlayer.play());
   await page.waitForFunction((f0) => window.dmcPlayer.state.frame !== f0, before, { timeout: 10000 });
+  await page.close();
+});
+
+test('speed and loop: without loop playback stops at the last frame, Play starts over', { skip, timeout: TIMEOUT }, async () => {
+  const { page } = await open('?src=data/' + anim.name + '.dmc&autoplay=0');
+  await page.waitForFunction(() => window.dmcPlayer && window.dmcPlayer.state.complete, null, { timeout: 20000 });
+  const n = await page.evaluate(() => window.dmcPlayer.state.animation.frameCount);
+  await page.selectOption('#speed', '4');
+  await page.uncheck('#loop');
+  assert.deepEqual(await page.evaluate(() => [window.dmcPlayer.state.speed, window.dmcPlayer.state.loop]), [4, false]);
+  await page.evaluate((f) => window.dmcPlayer.seek(f), n - 30);
+  await page.click('#play');
+  await page.waitForFunction(() => !window.dmcPlayer.state.playing, null, { timeout: 15000 });
+  assert.equal(await page.evaluate(() => window.dmcPlayer.state.frame), n - 1, 'stopped on the last frame');
+  assert.equal(await page.textContent('#play'), 'Play');
+  // Play again from the end starts over (no timing asserted: the machine's load decides it)
+  await page.click('#play');
+  await page.waitForFunction((last) => window.dmcPlayer.state.frame < last, n - 1, { timeout: 15000 });
   await page.close();
 });
 
