@@ -336,5 +336,10 @@ web-test: all js web-npm
 web-bench: all js web-npm
 	$(Q)OUT=$(OUT) $(NODE) tests/bench/web_first_frame.mjs
 
-test: web-npm
+# for `make test` a failed npm install (no network) is not fatal: the
+# browser suite then reports its tests as skipped, saying why
+.PHONY: web-npm-for-test
+web-npm-for-test:
+	$(Q)$(MAKE) --no-print-directory web-npm || echo "web-npm: npm install failed; the browser tests will be skipped"
+test: web-npm-for-test
 # ---- web (end)
