@@ -38,6 +38,7 @@ struct dmc_decoder {
     /* input */
     uint8_t *buffer;
     size_t start, size, capacity;
+    uint64_t dropped; /* input bytes compacted out of the buffer: file offset = dropped + start */
     int finished;
     dmc_status error;
     char error_message[512];
@@ -145,6 +146,7 @@ dmc_status dmc_decoder_push(dmc_decoder *d, const uint8_t *data, size_t size, dm
             d->buffer = grown;
             d->capacity = cap;
         }
+        d->dropped += d->start;
         d->start = 0;
         d->size = live;
     }
@@ -504,8 +506,8 @@ dmc_status dmc_decoder_next(dmc_decoder *d, dmc_event *ev, dmc_error *err)
         crc = dmc_crc32(0, p, 8 + (size_t)len);
 #endif
         if (dmc_crc32(0, p, 8 + (size_t)len) != crc)
-            return stick(d, dmc_fail(err, DMC_ERROR_FORMAT, "CRC mismatch in chunk %.4s at byte %zu",
-                                     (const char *)p, d->start), err);
+            return stick(d, dmc_fail(err, DMC_ERROR_FORMAT, "CRC mismatch in chunk %.4s at byte %llu",
+                                     (const char *)p, (unsigned long long)(d->dropped + d->start)), err);
         d->start += (size_t)len + DMC_CHUNK_OVERHEAD;
         if (is_optional_tag(tag))
             continue;
@@ -524,8 +526,8 @@ dmc_status dmc_decoder_next(dmc_decoder *d, dmc_event *ev, dmc_error *err)
                 return DMC_OK;
             }
         } else
-            st = dmc_fail(err, DMC_ERROR_FORMAT, "unexpected chunk '%.4s' at byte %zu", (const char *)p,
-                          d->start - len - DMC_CHUNK_OVERHEAD);
+            st = dmc_fail(err, DMC_ERROR_FORMAT, "unexpected chunk '%.4s' at byte %llu", (const char *)p,
+                          (unsigned long long)(d->dropped + d->start - len - DMC_CHUNK_OVERHEAD));
         if (st != DMC_OK)
             return stick(d, st, err);
     }

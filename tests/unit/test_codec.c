@@ -540,6 +540,48 @@ out:
     dmc_buffer_free(NULL, bytes);
 }
 
+/* A corrupt chunk met while streaming in small pieces is reported at its
+ * offset in the file, not in the decoder's compacted buffer. */
+static void test_streaming_error_offset(void **state)
+{
+    dmc_animation *a = make_wave(60, 50, 60, 0);
+    dmc_encoder_params p;
+    dmc_error err = {0};
+    uint8_t *bytes = NULL;
+    size_t size = 0, pos = 8, chunk = 0, k;
+    dmc_decoder *d = NULL;
+    dmc_event ev;
+    dmc_status st = DMC_OK;
+    char want[64];
+    (void)state;
+    dmc_encoder_params_default(&p);
+    p.segment_frames = 12;
+    assert_int_equal(dmc_encode(a, &p, NULL, &bytes, &size, NULL, &err), DMC_OK);
+    /* the last chunk: HEAD, CONN, SEGM 0 .. 4; the decoder's buffer
+     * (4 KiB at first) has been compacted by then */
+    print_message("%zu bytes\n", size);
+    assert_true(size > 2 * 4096);
+    for (k = 0; k < 7; k++) {
+        chunk = pos;
+        pos += 12 + (bytes[pos + 4] | bytes[pos + 5] << 8 | bytes[pos + 6] << 16 | (size_t)bytes[pos + 7] << 24);
+    }
+    bytes[chunk + 20] ^= 0x10;
+    snprintf(want, sizeof want, "CRC mismatch in chunk SEGM at byte %zu", chunk);
+    assert_int_equal(dmc_decoder_create(NULL, &d, &err), DMC_OK);
+    for (pos = 0; pos < size && st == DMC_OK; pos += 64) {
+        assert_int_equal(dmc_decoder_push(d, bytes + pos, size - pos < 64 ? size - pos : 64, &err), DMC_OK);
+        do
+            st = dmc_decoder_next(d, &ev, &err);
+        while (st == DMC_OK && ev.type != DMC_EVENT_NEED_DATA);
+    }
+    assert_int_equal(st, DMC_ERROR_FORMAT);
+    print_message("%s\n", err.message);
+    assert_string_equal(err.message, want);
+    dmc_decoder_destroy(d);
+    dmc_animation_destroy(a);
+    dmc_buffer_free(NULL, bytes);
+}
+
 static void test_hostile_bytes(void **state)
 {
     dmc_animation *a = make_wave(12, 9, 20, 1), *b = NULL;
@@ -653,6 +695,7 @@ int main(void)
         cmocka_unit_test(test_round_trip_edge_cases),
         cmocka_unit_test(test_messy_meshes),
         cmocka_unit_test(test_streaming_any_split),
+        cmocka_unit_test(test_streaming_error_offset),
         cmocka_unit_test(test_hostile_bytes),
         cmocka_unit_test(test_shared_quality),
     };
