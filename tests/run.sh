@@ -59,7 +59,7 @@ OUT=$OUT node --test --test-reporter=tap tests/browser/*.test.mjs 2>&1 |
 count browser
 
 if [ "$skipped" -gt 0 ]; then
-    echo "$skipped test(s) skipped: ../shared/data is missing or incomplete"
+    echo "$skipped test(s) skipped: ../shared/data is missing or incomplete, or (browser tests) chromium or the npm packages are unavailable; the suite logs say which"
 fi
 echo "$passed passed, $failed failed"
 [ "$failed" -eq 0 ]

@@ -29,7 +29,8 @@ static void usage(FILE *to)
           "  --anchor-trials N seeds tried from S; the best placement is kept (default 4)\n"
           "  --mode M          laplacian (default) or coddyc (parallelogram prediction)\n"
           "  --step-adapt G    scale each vertex's feature step by (its edge length /\n"
-          "                    the average)^G, as STED weighs errors (default 1; 0 off)\n"
+          "                    the average)^G, as STED weighs errors (default 1, and 0\n"
+          "                    when optimising for KG; 0 off)\n"
           "  --keep-order      store the vertex order so dmcdec restores the input's\n"
           "  --sted X | --kg X | --bpfv X\n"
           "                    choose k, QB and B for this target by the principle of\n"
@@ -209,7 +210,7 @@ int main(int argc, char **argv)
     size_t size = 0;
     double t0, t_enc, t_dec = 0, t_opt = 0, V, F;
     dmc_metric_result m;
-    int have_metric = 0, optimise = 0, no_progress = 0, rd_curve = 0, curve_modes = 1, exhaustive = 0;
+    int have_metric = 0, optimise = 0, step_adapt_given = 0, no_progress = 0, rd_curve = 0, curve_modes = 1, exhaustive = 0;
     double curve[3] = {0, 0, 0};
     const char *csv_path = NULL;
     dmc_rd_target rd;
@@ -277,6 +278,7 @@ int main(int argc, char **argv)
         } else if (!strcmp(a, "--step-adapt")) {
             if (!cli_parse_double(v, &p.step_adapt) || p.step_adapt < 0 || p.step_adapt > 2)
                 return bad_usage("--step-adapt needs a number 0..2", v);
+            step_adapt_given = 1;
             i++;
         } else if (!strcmp(a, "--mode")) {
             if (v && !strcmp(v, "laplacian"))
@@ -330,6 +332,10 @@ int main(int argc, char **argv)
     }
     if (!in)
         return bad_usage("no input", NULL);
+    /* per-vertex steps serve STED; KG is a plain L2 error, for which one
+     * step for every vertex is the better choice */
+    if ((optimise || rd_curve) && rd.metric == DMC_RD_KG && !step_adapt_given)
+        p.step_adapt = 0.0;
     if (rd.fixed && !optimise && !rd_curve) {
         if (rd.fixed != DMC_RD_FIX_BASIS && rd.fixed != DMC_RD_FIX_QR && rd.fixed != DMC_RD_FIX_QB)
             return bad_usage("--fix without a target holds exactly one parameter", NULL);
