@@ -131,22 +131,29 @@ void dmc_mean_encode(const dmc_alloc *alloc, dmc_rc_encoder *rc, const double *m
 }
 
 void dmc_basis_encode(const dmc_alloc *alloc, dmc_rc_encoder *rc, const double *basis, uint32_t frames, uint32_t count,
-                      double step, double *basis_out)
+                      double base_step, const int32_t *exps, double *basis_out)
 {
     uint32_t n = 3 * frames, i, j;
-    int32_t *q = dmc_alloc_array(alloc, (size_t)n, sizeof *q);
+    int32_t *q = dmc_alloc_array(alloc, (size_t)n, sizeof *q), prev = 0;
+    dmc_int_model em;
     if (!q) {
         rc->out->failed = 1;
         return;
     }
+    dmc_int_model_init(&em);
     for (j = 0; j < count; j++) {
         dmc_int_model m;
         unsigned order;
         const double *col = basis + (size_t)j * n;
+        double step = exps ? base_step * dmc_step_scale(exps[j]) : base_step;
         for (i = 0; i < n; i++)
             q[i] = dmc_quantise(col[i], step);
         order = best_order(q, frames);
         dmc_rc_encode_direct(rc, order, 2);
+        if (exps) {
+            dmc_rc_encode_int(rc, &em, exps[j] - prev);
+            prev = exps[j];
+        }
         dmc_int_model_init(&m);
         encode_runs(rc, &m, q, frames, order);
         for (i = 0; i < n; i++)
@@ -171,21 +178,34 @@ void dmc_mean_decode(const dmc_alloc *alloc, dmc_rc_decoder *rc, uint32_t frames
     dmc_free(alloc, q);
 }
 
-void dmc_basis_decode(const dmc_alloc *alloc, dmc_rc_decoder *rc, uint32_t frames, uint32_t count, double step,
-                      float *basis_out)
+void dmc_basis_decode(const dmc_alloc *alloc, dmc_rc_decoder *rc, uint32_t frames, uint32_t count, double base_step,
+                      int has_exps, float *basis_out)
 {
     uint32_t n = 3 * frames, i, j;
-    int32_t *q = dmc_alloc_array(alloc, (size_t)n, sizeof *q);
+    int32_t *q = dmc_alloc_array(alloc, (size_t)n, sizeof *q), e = 0;
+    dmc_int_model em;
     if (!q) {
         rc->error = 2;
         return;
     }
+    dmc_int_model_init(&em);
     for (j = 0; j < count && !rc->error; j++) {
         dmc_int_model m;
         unsigned order = dmc_rc_decode_direct(rc, 2);
+        double step = base_step;
         if (order > 2) {
             rc->error = 1;
             break;
+        }
+        if (has_exps) {
+            int32_t d = dmc_rc_decode_int(rc, &em);
+            if (d > 2 * DMC_STEP_EXP_MAX || d < -2 * DMC_STEP_EXP_MAX || e + d > DMC_STEP_EXP_MAX ||
+                e + d < -DMC_STEP_EXP_MAX) {
+                rc->error = 1;
+                break;
+            }
+            e += d;
+            step = base_step * dmc_step_scale(e);
         }
         dmc_int_model_init(&m);
         if (!decode_runs(rc, &m, q, frames, order))

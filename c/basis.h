@@ -10,17 +10,18 @@
 /* Encoder. mean: 3F values; writes the dequantised mean to mean_out. */
 void dmc_mean_encode(const dmc_alloc *alloc, dmc_rc_encoder *rc, const double *mean, uint32_t frames, double step,
                      double *mean_out);
-/* basis: 3F x B column-major (column j = basis vector j); writes the
- * dequantised basis, same layout, to basis_out. */
+/* basis: 3F x B column-major (column j = basis vector j); vector j's step
+ * is step x 2^(exps[j] / 4) (exps NULL: step for all, no exponents coded).
+ * Writes the dequantised basis, same layout, to basis_out. */
 void dmc_basis_encode(const dmc_alloc *alloc, dmc_rc_encoder *rc, const double *basis, uint32_t frames, uint32_t count,
-                      double step, double *basis_out);
+                      double step, const int32_t *exps, double *basis_out);
 
 /* Decoder. mean_out: 3F floats; basis_out: 3F x B row-major floats (row
  * a F + f holds the B basis values of axis a at frame f). Errors are
  * reported through rc->error (1: corrupt, 2: out of memory). */
 void dmc_mean_decode(const dmc_alloc *alloc, dmc_rc_decoder *rc, uint32_t frames, double step, float *mean_out);
 void dmc_basis_decode(const dmc_alloc *alloc, dmc_rc_decoder *rc, uint32_t frames, uint32_t count, double step,
-                      float *basis_out);
+                      int has_exps, float *basis_out);
 
 /* Quantises x with the step, rounding half away from zero, clamped to the
  * range the entropy coder accepts. */

@@ -16,6 +16,8 @@
 #define DMC_SEGM_FIXED_SIZE 40
 /* SEGM flags: per-vertex step exponents precede the features */
 #define DMC_SEGM_VERTEX_STEPS 1u
+/* SEGM flags: each basis vector has a step exponent */
+#define DMC_SEGM_BASIS_STEPS 2u
 
 #define DMC_TAG(a, b, c, d) ((uint32_t)(a) | ((uint32_t)(b) << 8) | ((uint32_t)(c) << 16) | ((uint32_t)(d) << 24))
 #define DMC_TAG_HEAD DMC_TAG('H', 'E', 'A', 'D')

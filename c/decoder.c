@@ -381,14 +381,14 @@ static dmc_status decode_segm(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
     if (d->next_segment + 1 == h->segment_count && d->next_frame + F != h->frame_count)
         return dmc_fail(err, DMC_ERROR_FORMAT, "the last segment ends at frame %u of %u",
                         d->next_frame + F, h->frame_count);
-    if (flags & ~(uint32_t)DMC_SEGM_VERTEX_STEPS)
+    if (flags & ~(uint32_t)(DMC_SEGM_VERTEX_STEPS | DMC_SEGM_BASIS_STEPS))
         return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: unknown flags 0x%x", d->next_segment, (unsigned)flags);
     if (B > 3 * F || B > V)
         return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: %u basis vectors for %u frames of %u vertices",
                         d->next_segment, B, F, V);
     if (!valid_step(mean_step) || !valid_step(basis_step) || !valid_step(feature_step))
         return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: quantisation steps must be finite and positive", d->next_segment);
-    if ((uint64_t)3 * F * (B + 1) + ((uint64_t)V + N) * B + (flags ? V : 0) >
+    if ((uint64_t)3 * F * (B + 1) + ((uint64_t)V + N) * B + ((flags & DMC_SEGM_VERTEX_STEPS) ? V : 0) >
         (uint64_t)DMC_VALUES_PER_BYTE * (coded + 16))
         return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: %u frames x %u basis vectors cannot fit in %zu bytes",
                         d->next_segment, F, B, coded);
@@ -411,7 +411,7 @@ static dmc_status decode_segm(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
     dmc_rc_decoder_init(&rc, p + DMC_SEGM_FIXED_SIZE, coded);
     dmc_mean_decode(&d->alloc, &rc, F, mean_step, s->mean);
     if (!rc.error)
-        dmc_basis_decode(&d->alloc, &rc, F, B, basis_step, s->basis);
+        dmc_basis_decode(&d->alloc, &rc, F, B, basis_step, (flags & DMC_SEGM_BASIS_STEPS) != 0, s->basis);
     if (!rc.error && exps)
         dmc_step_exponents_decode(&rc, exps, V);
     if (!rc.error)

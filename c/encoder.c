@@ -30,6 +30,7 @@ void dmc_encoder_params_default(dmc_encoder_params *p)
     p->anchor_trials = 4;
     p->mode = DMC_MODE_LAPLACIAN;
     p->step_adapt = 1.0;
+    p->basis_adapt = 0.5;
 }
 
 void dmc_buffer_free(const dmc_allocator *allocator, void *buffer)
@@ -63,6 +64,8 @@ static dmc_status check_params(const dmc_encoder_params *p, dmc_error *err)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "basis quantisation QB = %g: must be within 2..28", p->qb);
     if (p->mode != DMC_MODE_LAPLACIAN && p->mode != DMC_MODE_CODDYC)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "coding mode %d: must be 0 (Laplacian) or 1 (Coddyc)", (int)p->mode);
+    if (!isfinite(p->basis_adapt) || p->basis_adapt < 0.0 || p->basis_adapt > 2.0)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "basis step adaptation %g: must be within 0..2", p->basis_adapt);
     if (!isfinite(p->step_adapt) || p->step_adapt < 0.0 || p->step_adapt > 2.0)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "step adaptation %g: must be within 0..2", p->step_adapt);
     if (p->basis_count > 65535)
@@ -152,6 +155,8 @@ typedef struct segment_work {
     double *centred;   /* V x 3F column-major */
     double *features;  /* V x B row-major, against the dequantised basis */
     int32_t *step_exp; /* V per-vertex step exponents, or NULL (one step) */
+    int32_t *basis_lambda_exp; /* per-basis-vector exponents from the eigenvalues (PCA's count), or NULL */
+    int32_t *basis_exp; /* the exponents coded: those, capped for the step in force */
 } segment_work;
 
 /* What segment_write leaves for a caller that rebuilds the decoder's
@@ -178,6 +183,8 @@ static void segment_free(const dmc_alloc *alloc, segment_work *w)
     dmc_free(alloc, w->centred);
     dmc_free(alloc, w->features);
     dmc_free(alloc, w->step_exp);
+    dmc_free(alloc, w->basis_exp);
+    dmc_free(alloc, w->basis_lambda_exp);
     memset(w, 0, sizeof *w);
 }
 
@@ -215,6 +222,41 @@ static dmc_status segment_step_exponents(const encoder_state *e, segment_work *w
     return DMC_OK;
 }
 
+/* Per-basis-vector step exponents: basis vector j's quantisation error
+ * reaches the positions multiplied by the features of j, whose size goes
+ * as sqrt(lambda_j); the steps that minimise the position error for the
+ * bits spent grow as 1 / sqrt(lambda_j), so later (weaker) vectors take
+ * coarser steps: e_j = round(4 beta log2 sqrt(lambda_0 / lambda_j)). */
+static dmc_status segment_basis_exponents(const encoder_state *e, segment_work *w, dmc_error *err)
+{
+    uint32_t B = w->pca.basis_count, j;
+    double beta = e->params->basis_adapt, l0 = B ? w->pca.eigenvalues[0] : 0.0;
+    w->basis_lambda_exp = dmc_alloc_array(e->alloc, (size_t)B + 1, sizeof *w->basis_lambda_exp);
+    w->basis_exp = dmc_alloc_array(e->alloc, (size_t)B + 1, sizeof *w->basis_exp);
+    if (!w->basis_lambda_exp || !w->basis_exp)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the basis step exponents");
+    for (j = 0; j < B; j++) {
+        double lj = w->pca.eigenvalues[j];
+        double x = l0 > 0.0 && lj > 0.0 ? 2.0 * beta * log2(l0 / lj) : DMC_STEP_EXP_MAX;
+        if (x > DMC_STEP_EXP_MAX) x = DMC_STEP_EXP_MAX;
+        if (x < 0.0) x = 0.0;
+        w->basis_lambda_exp[j] = (int32_t)floor(x + 0.5);
+    }
+    return DMC_OK;
+}
+
+/* The coded exponents: no vector's step may pass half the RMS size of its
+ * entries (a unit vector of 3F entries: 1 / (2 sqrt(3F))), or it would be
+ * quantised away and the basis become singular. */
+static void cap_basis_exponents(segment_work *w)
+{
+    uint32_t j;
+    double limit = 0.5 / sqrt(3.0 * w->frames), x = 4.0 * log2(limit / w->basis_step);
+    int32_t cap = x < 0.0 ? 0 : x > DMC_STEP_EXP_MAX ? DMC_STEP_EXP_MAX : (int32_t)floor(x);
+    for (j = 0; j < w->pca.basis_count; j++)
+        w->basis_exp[j] = w->basis_lambda_exp[j] < cap ? w->basis_lambda_exp[j] : cap;
+}
+
 /* The segment's PCA with up to `basis_count` vectors, and its step
  * exponents. */
 static dmc_status segment_pca(const encoder_state *e, uint32_t first, uint32_t frames, uint32_t basis_count,
@@ -228,6 +270,8 @@ static dmc_status segment_pca(const encoder_state *e, uint32_t first, uint32_t f
                          basis_count, &w->pca, &w->centred, err);
     if (st == DMC_OK && e->params->step_adapt > 0.0)
         st = segment_step_exponents(e, w, err);
+    if (st == DMC_OK && e->params->basis_adapt > 0.0)
+        st = segment_basis_exponents(e, w, err);
     return st;
 }
 
@@ -257,6 +301,8 @@ static dmc_status segment_project(const encoder_state *e, segment_work *w, dmc_e
     w->mean_step = w->feature_step / 8.0;
     w->basis_step = pow(2.0, -e->qb);
     B = w->basis_count = e->basis_count < w->pca.basis_count ? e->basis_count : w->pca.basis_count;
+    if (w->basis_exp)
+        cap_basis_exponents(w);
     dmc_free(alloc, w->features);
     basis_q = dmc_alloc_array(alloc, (size_t)3 * frames * B + 1, sizeof *basis_q);
     w->features = dmc_alloc_array(alloc, (size_t)V * B + 1, sizeof *w->features);
@@ -267,7 +313,7 @@ static dmc_status segment_project(const encoder_state *e, segment_work *w, dmc_e
     /* the dequantised basis, exactly as segment_write will code it */
     dmc_buf_init(&scratch, alloc);
     dmc_rc_encoder_init(&rc, &scratch);
-    dmc_basis_encode(alloc, &rc, w->pca.basis, frames, B, w->basis_step, basis_q);
+    dmc_basis_encode(alloc, &rc, w->pca.basis, frames, B, w->basis_step, w->basis_exp, basis_q);
     if (scratch.failed) {
         dmc_buf_free(&scratch);
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the basis");
@@ -375,14 +421,14 @@ static dmc_status segment_write(const encoder_state *e, const segment_work *w, d
     dmc_buf_u32(payload, w->first);
     dmc_buf_u32(payload, w->frames);
     dmc_buf_u32(payload, B);
-    dmc_buf_u32(payload, w->step_exp ? DMC_SEGM_VERTEX_STEPS : 0);
+    dmc_buf_u32(payload, (w->step_exp ? DMC_SEGM_VERTEX_STEPS : 0) | (w->basis_exp ? DMC_SEGM_BASIS_STEPS : 0));
     dmc_buf_f64(payload, w->mean_step);
     dmc_buf_f64(payload, w->basis_step);
     dmc_buf_f64(payload, w->feature_step);
     start = payload->size;
     dmc_rc_encoder_init(&rc, payload);
     dmc_mean_encode(alloc, &rc, w->pca.mean, w->frames, w->mean_step, c.mean_q);
-    dmc_basis_encode(alloc, &rc, w->pca.basis, w->frames, B, w->basis_step, c.basis_q);
+    dmc_basis_encode(alloc, &rc, w->pca.basis, w->frames, B, w->basis_step, w->basis_exp, c.basis_q);
     *mean_basis_bytes += payload->size - start;
     if (w->step_exp)
         dmc_step_exponents_encode(&rc, w->step_exp, V);

@@ -347,6 +347,12 @@ typedef struct dmc_encoder_params {
                                 octaves (STED's spatial part measures edge
                                 changes relative to the edge's length); 0 =
                                 one step for every vertex; 0..2, default 1 */
+    double basis_adapt;      /* beta: basis vector j's step is scaled by
+                                (lambda_0 / lambda_j)^(beta / 2), lambda the PCA
+                                eigenvalues, in quarter octaves (its error
+                                reaches the positions through features of
+                                size sqrt(lambda_j)); 0 = one step (2^-QB) for
+                                all; 0..2, default 0.5 */
 } dmc_encoder_params;
 
 void dmc_encoder_params_default(dmc_encoder_params *params);

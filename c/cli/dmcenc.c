@@ -31,6 +31,8 @@ static void usage(FILE *to)
           "  --step-adapt G    scale each vertex's feature step by (its edge length /\n"
           "                    the average)^G, as STED weighs errors (default 1, and 0\n"
           "                    when optimising for KG; 0 off)\n"
+          "  --basis-adapt B   scale basis vector j's step by (lambda_0/lambda_j)^(B/2),\n"
+          "                    lambda the PCA eigenvalues (default 0.5; 0: one step)\n"
           "  --keep-order      store the vertex order so dmcdec restores the input's\n"
           "  --sted X | --kg X | --bpfv X\n"
           "                    choose k, QB and B for this target by the principle of\n"
@@ -274,6 +276,10 @@ int main(int argc, char **argv)
                 else return bad_usage("--fix needs b, k or qb (comma-separated)", v);
                 t += n + (t[n] == ',');
             }
+            i++;
+        } else if (!strcmp(a, "--basis-adapt")) {
+            if (!cli_parse_double(v, &p.basis_adapt) || p.basis_adapt < 0 || p.basis_adapt > 2)
+                return bad_usage("--basis-adapt needs a number 0..2", v);
             i++;
         } else if (!strcmp(a, "--step-adapt")) {
             if (!cli_parse_double(v, &p.step_adapt) || p.step_adapt < 0 || p.step_adapt > 2)

@@ -71,7 +71,8 @@ static void run(dmc_rd_metric metric, dmc_rd_constraint constraint, double value
     t.metric = metric;
     t.constraint = constraint;
     t.value = value;
-    assert_int_equal(dmc_optimise(a, &t, &p, &r, &err), DMC_OK);
+    if (dmc_optimise(a, &t, &p, &r, &err) != DMC_OK)
+        fail_msg("dmc_optimise: %s", err.message);
     print_message("%s %s %g: -b %u -k %.3f --qb %.3f -> %.4f bpfv, distortion %.5f, %u invocations\n",
                   metric == DMC_RD_KG ? "KG" : "STED", constraint == DMC_RD_RATE ? "bpfv" : "=", value,
                   p.basis_count, p.qr, p.qb, r.rate, r.distortion, r.invocations);

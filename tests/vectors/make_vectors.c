@@ -169,7 +169,8 @@ static dmc_animation *components_animation(uint32_t F)
 }
 
 static int coding_mode = 0; /* DMC_MODE_LAPLACIAN unless a vector says otherwise */
-static double step_adapt = 1.0; /* the encoder's default unless a vector says otherwise */
+static double step_adapt = 1.0; /* the encoder's defaults unless a vector says otherwise */
+static double basis_adapt = 0.5;
 
 /* Squeezes a grid towards x = 0 (x -> x |x| / max): edge lengths then vary
  * across the mesh and so do the per-vertex steps. */
@@ -203,6 +204,7 @@ static uint8_t *encode(dmc_animation *a, uint32_t B, double qr, uint32_t segment
     p.anchor_trials = 1;
     p.mode = (dmc_mode)coding_mode;
     p.step_adapt = step_adapt;
+    p.basis_adapt = basis_adapt;
     check(dmc_encode(a, &p, NULL, &out, size, NULL, &err), &err, "encode");
     copy = copy_bytes(out, *size);
     dmc_buffer_free(NULL, out);
@@ -355,9 +357,11 @@ int main(int argc, char **argv)
     b = encode(graded(grid_animation(10, 8, 16, 0)), 5, 6, 0, 0, 0, &n);
     add_valid("graded_steps.dmc", "10 x 8 grid squeezed towards x = 0, 16 frames, B = 5: per-vertex steps vary", b, n);
     step_adapt = 0.0;
+    basis_adapt = 0.0;
     b = encode(graded(grid_animation(10, 8, 16, 0)), 5, 6, 0, 0, 0, &n);
-    add_valid("uniform_step.dmc", "graded_steps.dmc's animation with one feature step (SEGM flags 0)", b, n);
+    add_valid("uniform_step.dmc", "graded_steps.dmc's animation with one feature step and one basis step (SEGM flags 0)", b, n);
     step_adapt = 1.0;
+    basis_adapt = 0.5;
     {
         /* optional chunks and a later minor version: must decode as multi_segment */
         size_t n1, n2;
@@ -398,9 +402,9 @@ int main(int argc, char **argv)
     add_invalid("coding_mode.dmc", "HEAD mode 2 (reserved), CRC valid", b, ms, "DMC_ERROR_UNSUPPORTED", "coding mode 2");
     b = copy_bytes(m, ms);
     at = chunk_offset(b, ms, "SEGM", 0);
-    b[at + 8 + 12] |= 2;
+    b[at + 8 + 12] |= 4;
     fix_crc(b, at);
-    add_invalid("segment_reserved.dmc", "first SEGM flags bit 1 (reserved) set, CRC valid", b, ms,
+    add_invalid("segment_reserved.dmc", "first SEGM flags bit 2 (reserved) set, CRC valid", b, ms,
                 "DMC_ERROR_FORMAT", "unknown flags");
     b = copy_bytes(m, ms);
     at = chunk_offset(b, ms, "SEGM", 1);
