@@ -39,7 +39,7 @@ ALL_CFLAGS  := $(CSTD) $(WARN) $(FPFLAGS) $(OPT) -fPIC -Iinclude $(CFLAGS)
 ALL_LDFLAGS := $(SANLDFLAGS) $(LDFLAGS)
 # LAPACK/BLAS for the encoder's PCA, CHOLMOD for its solves; the decoder
 # needs only libm.
-LIBS        := -lcholmod -llapack -lblas -lm -lpthread
+LIBS        := -lcholmod -llapack -lblas -lm -lpthread -ltinygltf -lstdc++
 
 VERSION := 0.1.0
 
@@ -47,9 +47,10 @@ VERSION := 0.1.0
 # decoder's files (DEC_SRC) need nothing from the encoder's: the WebAssembly
 # build compiles DEC_SRC alone.
 DEC_SRC := c/common.c c/buffer.c c/rangecoder.c c/container.c c/connectivity.c \
-           c/laplacian.c c/cholesky.c c/basis.c c/feature_coding.c c/decoder.c
+           c/laplacian.c c/cholesky.c c/basis.c c/feature_coding.c c/decoder.c c/vmap.c
 ENC_SRC := c/animation.c c/io_file.c c/io_pc2.c c/io_mdd.c c/io_obj.c \
-           c/io_writer.c c/metric.c c/diameter.c c/pca.c c/solver.c c/encoder.c c/rdopt.c
+           c/io_writer.c c/metric.c c/diameter.c c/pca.c c/solver.c c/encoder.c c/rdopt.c \
+           c/gltf_bake.c c/weld.c c/vmap_encode.c
 LIB_SRC := $(DEC_SRC) $(ENC_SRC)
 CLI_COMMON := c/cli/cliutil.c
 CLIS := dmcmetric dmcenc dmcdec
@@ -305,3 +306,26 @@ js-clean:
 test: js $(OUT)/vectors/make_vectors $(OUT)/vectors/decode_time
 clean: js-clean
 # ---- wasm and js (end)
+
+# ---- gltf (begin)
+# glTF in and out (c/io_gltf.cpp, the only C++: the bridge to Debian's
+# libtinygltf behind the C interface c/io_gltf.h; encoder side, never in the
+# wasm build). LIBS above links -ltinygltf -lstdc++ for it.
+CXX ?= g++
+GLTF_CXXFLAGS := -std=c++14 $(WARN) $(FPFLAGS) $(OPT) -fPIC -Iinclude -I/usr/include/stb $(CXXFLAGS)
+GLTF_OBJ := $(OUT)/obj/c/io_gltf.o
+
+$(GLTF_OBJ): c/io_gltf.cpp c/io_gltf.h c/gltf_bake.h c/internal.h include/dmc.h
+	@mkdir -p $(dir $@)
+	@$(if $(Q),echo "  CXX     $<")
+	$(Q)$(CXX) $(GLTF_CXXFLAGS) -c $< -o $@
+
+$(OUT)/lib/libdmc.a $(OUT)/lib/libdmc.so: $(GLTF_OBJ)
+
+# the fuzz targets compile LIB_SRC themselves; the bridge comes as an object
+build/fuzz/io_gltf.o: c/io_gltf.cpp c/io_gltf.h c/gltf_bake.h c/internal.h include/dmc.h
+	@mkdir -p $(dir $@)
+	$(Q)clang++ -std=c++14 -O1 -g -fsanitize=address,undefined -Iinclude -I/usr/include/stb -c $< -o $@
+build/fuzz/fuzz_%: build/fuzz/io_gltf.o
+build/fuzz/fuzz_%: LIBS += build/fuzz/io_gltf.o
+# ---- gltf (end)

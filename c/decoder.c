@@ -12,6 +12,7 @@
 #include "container.h"
 #include "feature_coding.h"
 #include "laplacian.h"
+#include "vmap.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -47,6 +48,7 @@ struct dmc_decoder {
     uint32_t *triangles;
     uint32_t *original_index;
     uint32_t *predictors;       /* mode 1: the traversal's parallelograms, 3 per vertex */
+    dmc_vmap vmap;              /* the optional vmap chunk (count 0 when absent) */
     uint32_t next_segment, next_frame;
     segment *segments;          /* the segments received so far (grows with them) */
     uint32_t segment_capacity;
@@ -109,6 +111,7 @@ void dmc_decoder_destroy(dmc_decoder *d)
     dmc_free(&alloc, d->triangles);
     dmc_free(&alloc, d->original_index);
     dmc_free(&alloc, d->predictors);
+    dmc_vmap_free(&alloc, &d->vmap);
     dmc_laplacian_free(&alloc, &d->lap);
     dmc_cholesky_destroy(d->chol);
     dmc_free(&alloc, d);
@@ -446,9 +449,15 @@ dmc_status dmc_decoder_next(dmc_decoder *d, dmc_event *ev, dmc_error *err)
         dmc_status st = DMC_OK;
 
         if (d->stage == STAGE_SEGMENTS && !d->header_reported) {
-            d->header_reported = 1;
-            ev->type = DMC_EVENT_HEADER;
-            return DMC_OK;
+            /* a vmap chunk right after CONN (or PERM) belongs to the
+             * header: the event waits for the next chunk's tag */
+            if (avail < 8 && !d->finished)
+                goto need;
+            if (avail < 8 || dmc_load_le32(p) != DMC_TAG_VMAP || d->vmap.count) {
+                d->header_reported = 1;
+                ev->type = DMC_EVENT_HEADER;
+                return DMC_OK;
+            }
         }
         if (d->stage == STAGE_END) {
             if (avail > 0)
@@ -487,6 +496,13 @@ dmc_status dmc_decoder_next(dmc_decoder *d, dmc_event *ev, dmc_error *err)
             return stick(d, dmc_fail(err, DMC_ERROR_FORMAT, "CRC mismatch in chunk %.4s at byte %zu",
                                      (const char *)p, d->start), err);
         d->start += (size_t)len + DMC_CHUNK_OVERHEAD;
+        if (tag == DMC_TAG_VMAP && d->stage == STAGE_SEGMENTS && !d->header_reported) {
+            st = dmc_vmap_decode(&d->alloc, p + 8, len, d->header.vertex_count, d->triangles,
+                                 d->header.triangle_count, &d->vmap, err);
+            if (st != DMC_OK)
+                return stick(d, st, err);
+            continue;
+        }
         if (is_optional_tag(tag))
             continue;
         if (d->stage == STAGE_HEAD && tag == DMC_TAG_HEAD)
@@ -542,6 +558,19 @@ const uint32_t *dmc_decoder_triangles(const dmc_decoder *d)
 const uint32_t *dmc_decoder_original_index(const dmc_decoder *d)
 {
     return d ? d->original_index : NULL;
+}
+
+dmc_status dmc_decoder_vertex_map(const dmc_decoder *d, dmc_vertex_map *map)
+{
+    if (map)
+        memset(map, 0, sizeof *map);
+    if (!d || !map || !d->header_reported || !d->vmap.count)
+        return DMC_ERROR_INVALID_ARGUMENT;
+    map->vertex_count = d->vmap.count;
+    map->source = d->vmap.source;
+    map->triangles = d->vmap.triangles;
+    map->texcoords = d->vmap.texcoords;
+    return DMC_OK;
 }
 
 dmc_status dmc_decoder_segment(const dmc_decoder *d, uint32_t i, dmc_segment_view *view)

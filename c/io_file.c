@@ -180,6 +180,8 @@ dmc_file_format dmc_guess_format(const char *path)
         return DMC_FORMAT_MDD;
     if (has_extension(path, ".obj"))
         return DMC_FORMAT_OBJ;
+    if (has_extension(path, ".gltf") || has_extension(path, ".glb"))
+        return DMC_FORMAT_GLTF;
     return DMC_FORMAT_UNKNOWN;
 }
 
@@ -222,11 +224,20 @@ dmc_status dmc_read_animation(const char *path, dmc_file_format format,
     case DMC_FORMAT_OBJ_SEQUENCE:
         dmc_alloc_init(&alloc, allocator);
         return dmc_read_obj_sequence(path, &alloc, out, err);
+    case DMC_FORMAT_GLTF: {
+        /* the first clip at 30 fps, glTF vertex order */
+        dmc_gltf *g = NULL;
+        dmc_status st = dmc_gltf_open(path, allocator, &g, err);
+        if (st == DMC_OK)
+            st = dmc_gltf_bake(g, 0, 30.0, allocator, out, err);
+        dmc_gltf_close(g);
+        return st;
+    }
     case DMC_FORMAT_UNKNOWN:
         break;
     }
     return dmc_fail(err, DMC_ERROR_UNSUPPORTED,
-                    "%s: unknown format (expected .pc2, .mdd, .obj, a directory of OBJs or a %%d pattern)",
+                    "%s: unknown format (expected .pc2, .mdd, .obj, .gltf, .glb, a directory of OBJs or a %%d pattern)",
                     path);
 }
 

@@ -4,6 +4,7 @@
  * is renamed only when complete.
  */
 #include "io.h"
+#include "io_gltf.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -15,6 +16,11 @@ struct dmc_writer {
     char *pattern;
     dmc_out *outs;   /* one per frame for OBJ sequences, else one */
     uint32_t out_count;
+    /* glTF: every frame is kept and the file written at close (its morph
+     * targets and animation come after the mesh) */
+    char *path;
+    float *frames, *texcoords;
+    double fps;
 };
 
 void dmc_writer_abort(dmc_writer *w)
@@ -27,6 +33,9 @@ void dmc_writer_abort(dmc_writer *w)
     free(w->outs);
     free(w->triangles);
     free(w->pattern);
+    free(w->path);
+    free(w->frames);
+    free(w->texcoords);
     free(w);
 }
 
@@ -73,6 +82,18 @@ dmc_status dmc_writer_open(const char *path, dmc_file_format format, uint32_t V,
         if (!w->pattern || !w->outs) {
             dmc_writer_abort(w);
             return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory");
+        }
+        *out = w;
+        return DMC_OK;
+    }
+    if (format == DMC_FORMAT_GLTF) {
+        size_t n;
+        w->fps = timing.fps;
+        w->path = dmc_strdup(path);
+        if (!dmc_mul_size((size_t)V * F, 3 * sizeof(float), &n) || !w->path ||
+            !(w->frames = malloc(n))) {
+            dmc_writer_abort(w);
+            return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u frames of %u vertices", F, V);
         }
         *out = w;
         return DMC_OK;
@@ -135,6 +156,9 @@ dmc_status dmc_writer_frame(dmc_writer *w, const float *pos, dmc_error *err)
             return st;
         break;
     }
+    case DMC_FORMAT_GLTF:
+        memcpy(w->frames + (size_t)w->frames_written * n, pos, n * sizeof *pos);
+        break;
     case DMC_FORMAT_UNKNOWN:
         break;
     }
@@ -151,12 +175,33 @@ dmc_status dmc_writer_close(dmc_writer *w, dmc_error *err)
     if (w->frames_written != w->frame_count)
         st = dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "only %u of %u frames were written; nothing kept",
                       w->frames_written, w->frame_count);
+    if (st == DMC_OK && w->format == DMC_FORMAT_GLTF) {
+        size_t n = strlen(w->path);
+        int text = n >= 5 && (!strcmp(w->path + n - 5, ".gltf") || !strcmp(w->path + n - 5, ".GLTF"));
+        st = dmc_gltf_write_file(w->path, !text, w->vertex_count, w->frame_count, w->fps, w->frames,
+                                 w->triangles, w->triangle_count, w->texcoords, err);
+    }
     for (i = 0; i < w->out_count && st == DMC_OK; i++)
         st = dmc_out_close(&w->outs[i], err);
     for (i = 0; i < w->out_count && st == DMC_OK; i++)
         st = dmc_out_publish(&w->outs[i], err);
     dmc_writer_abort(w); /* discards what was not published */
     return st;
+}
+
+dmc_status dmc_writer_set_texcoords(dmc_writer *w, const float *uv, dmc_error *err)
+{
+    size_t n;
+    if (!w || !uv || w->format != DMC_FORMAT_GLTF || w->frames_written)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT,
+                        "dmc_writer_set_texcoords: only for glTF output, before the first frame");
+    n = (size_t)w->vertex_count * 2;
+    free(w->texcoords);
+    w->texcoords = malloc(n * sizeof *uv);
+    if (!w->texcoords)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for texture coordinates");
+    memcpy(w->texcoords, uv, n * sizeof *uv);
+    return DMC_OK;
 }
 
 dmc_status dmc_write_animation(const char *path, dmc_file_format format, const dmc_animation *anim,

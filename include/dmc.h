@@ -169,12 +169,13 @@ typedef enum dmc_file_format {
     DMC_FORMAT_PC2 = 1,
     DMC_FORMAT_MDD = 2,
     DMC_FORMAT_OBJ = 3,          /* one OBJ file: one frame with triangles */
-    DMC_FORMAT_OBJ_SEQUENCE = 4  /* a directory of OBJs or a printf pattern */
+    DMC_FORMAT_OBJ_SEQUENCE = 4, /* a directory of OBJs or a printf pattern */
+    DMC_FORMAT_GLTF = 5          /* glTF 2.0, .gltf or .glb (see "glTF" below) */
 } dmc_file_format;
 
 /* Guesses the format from a path: a directory or a name containing a printf
  * conversion (%d, %04d) is an OBJ sequence, else the extension decides
- * (.pc2, .mdd, .obj, case-insensitive). Returns DMC_FORMAT_UNKNOWN otherwise.
+ * (.pc2, .mdd, .obj, .gltf, .glb, case-insensitive). Returns DMC_FORMAT_UNKNOWN otherwise.
  * Touches the file system only to test whether path is a directory. */
 dmc_file_format dmc_guess_format(const char *path);
 
@@ -203,8 +204,9 @@ dmc_status dmc_read_obj_memory(const uint8_t *data, size_t size, const char *nam
  * names: 1.obj, 2.obj, ..., 10.obj) or a printf pattern such as
  * "frame_%04d.obj" (frames from the first number that exists, 0 or 1, up to
  * the first missing one). The faces come from the first frame; every frame
- * must have the same vertex count. Errors as the memory readers, plus
- * DMC_ERROR_IO; messages name the file. */
+ * must have the same vertex count. A glTF gives its first clip baked at 30
+ * fps in glTF vertex order (dmc_gltf_bake; no welding). Errors as the
+ * memory readers, plus DMC_ERROR_IO; messages name the file. */
 dmc_status dmc_read_animation(const char *path, dmc_file_format format,
                               const dmc_allocator *allocator,
                               dmc_animation **out, dmc_error *err);
@@ -218,7 +220,9 @@ dmc_status dmc_animation_take_connectivity(dmc_animation *animation,
                                            dmc_error *err);
 
 /* Writes the animation. PC2 and MDD carry positions and timing; OBJ writes
- * frame 0 with triangles; an OBJ sequence writes one OBJ per frame through
+ * frame 0 with triangles; glTF (.glb binary, .gltf with the buffer embedded
+ * as a data URI) writes frame 0 as the mesh and every frame as a morph
+ * target played by a STEP weights animation (docs/BENCHMARKS.md says why); an OBJ sequence writes one OBJ per frame through
  * the printf pattern `path` (one integer conversion, frames numbered from
  * 0). Each file is written to a temporary name beside it and renamed when
  * complete, so a failure leaves no half-written file.
@@ -247,6 +251,112 @@ dmc_status dmc_writer_frame(dmc_writer *writer, const float *positions, dmc_erro
 dmc_status dmc_writer_close(dmc_writer *writer, dmc_error *err);
 /* Drops everything written so far. Accepts NULL. */
 void dmc_writer_abort(dmc_writer *writer);
+/* glTF output only: TEXCOORD_0 for every vertex (vertex_count * 2 floats,
+ * copied), written with the mesh. Call before the first frame.
+ * Errors: DMC_ERROR_INVALID_ARGUMENT (not glTF, NULL), _OUT_OF_MEMORY. */
+dmc_status dmc_writer_set_texcoords(dmc_writer *writer, const float *texcoords, dmc_error *err);
+
+/* ------------------------------------------------------------------------ */
+/* glTF input (encoder side; libdmc links libtinygltf)                      */
+/* ------------------------------------------------------------------------ */
+
+/* A glTF 2.0 scene read for baking: .gltf with external, embedded (data
+ * URI) or .glb buffers. Its "glTF vertices" are the vertices of every
+ * triangle primitive of every mesh node of the default scene (or the first),
+ * in depth-first node order from the scene's roots, primitives in order:
+ * the index space of dmc_gltf_bake's output, the --convert PC2 and the
+ * vertex map. Images are not decoded.
+ * Errors: DMC_ERROR_IO, DMC_ERROR_FORMAT (not glTF, broken JSON or GLB,
+ * an accessor that points outside its buffer or has the wrong type),
+ * DMC_ERROR_BAD_DATA (no mesh node, a skinned mesh on a node without a skin
+ * or a skin on a mesh without JOINTS_0, indices out of range, key times not
+ * increasing), DMC_ERROR_UNSUPPORTED (Draco or meshopt compressed buffers,
+ * sparse accessors, primitives other than triangles), DMC_ERROR_TOO_LARGE,
+ * DMC_ERROR_OUT_OF_MEMORY. A file with no animation opens (so it can be
+ * listed); baking it fails. */
+typedef struct dmc_gltf dmc_gltf;
+dmc_status dmc_gltf_open(const char *path, const dmc_allocator *allocator, dmc_gltf **out,
+                         dmc_error *err);
+/* The same from memory: GLB or glTF JSON (told apart by the GLB magic).
+ * External buffers are looked up relative to base_dir (NULL: refused).
+ * name is used in messages (may be NULL). */
+dmc_status dmc_gltf_open_memory(const uint8_t *data, size_t size, const char *base_dir,
+                                const char *name, const dmc_allocator *allocator,
+                                dmc_gltf **out, dmc_error *err);
+void dmc_gltf_close(dmc_gltf *gltf);
+
+/* glTF vertices and triangles (over all mesh nodes). Read-only. */
+uint32_t dmc_gltf_vertex_count(const dmc_gltf *gltf);
+uint32_t dmc_gltf_triangle_count(const dmc_gltf *gltf);
+/* TEXCOORD_0 of every glTF vertex (vertex_count * 2 floats, borrowed), or
+ * NULL when some primitive has none. */
+const float *dmc_gltf_texcoords(const dmc_gltf *gltf);
+
+/* Animation clips: count, name ("" when unnamed; NULL past the count),
+ * first and last key time in seconds. */
+uint32_t dmc_gltf_clip_count(const dmc_gltf *gltf);
+const char *dmc_gltf_clip_name(const dmc_gltf *gltf, uint32_t clip);
+double dmc_gltf_clip_start(const dmc_gltf *gltf, uint32_t clip);
+double dmc_gltf_clip_end(const dmc_gltf *gltf, uint32_t clip);
+/* Finds a clip by exact name, else by decimal index. Errors:
+ * DMC_ERROR_BAD_DATA (the file has no animation), DMC_ERROR_INVALID_ARGUMENT
+ * (no such clip; the message lists the names). */
+dmc_status dmc_gltf_find_clip(const dmc_gltf *gltf, const char *name_or_index, uint32_t *clip,
+                              dmc_error *err);
+
+/* Bakes clip `clip` into world-space positions of the glTF vertices (units
+ * of the file, metres by convention) with the glTF triangles (counter-
+ * clockwise). fps > 0: frames at start + i / fps up to the clip's end;
+ * fps == 0: one frame at every distinct key time (the timing's fps is then
+ * (frames - 1) / duration, or 30 for one frame). Per frame: node TRS from
+ * the channels (LINEAR, STEP, CUBICSPLINE; rotations by slerp), morph
+ * weights (animated, else the node's, else the mesh's, else 0), skinning
+ * by the skin's joint matrices times inverse bind matrices with weights
+ * normalised to sum 1 (a skinned node's own transform is ignored, as the
+ * glTF specification says), else the node's world matrix.
+ * Errors: DMC_ERROR_INVALID_ARGUMENT (clip out of range, fps < 0),
+ * DMC_ERROR_BAD_DATA (no animation, NaN result), DMC_ERROR_TOO_LARGE,
+ * DMC_ERROR_OUT_OF_MEMORY. Read-only on gltf. */
+dmc_status dmc_gltf_bake(const dmc_gltf *gltf, uint32_t clip, double fps,
+                         const dmc_allocator *allocator, dmc_animation **out, dmc_error *err);
+
+/* Welding: vertices whose positions are equal (bit for bit) in every frame
+ * become one. glTF splits vertices at UV and normal seams; the codec wants
+ * the mesh they belong to. map[v] (animation's vertex_count entries) gets
+ * the welded index of input vertex v; welded vertices are numbered in order
+ * of their first input vertex. The welded animation has the input's
+ * triangles through map (same order and count, some maybe degenerate) and
+ * timing. Errors: DMC_ERROR_INVALID_ARGUMENT, DMC_ERROR_OUT_OF_MEMORY. */
+dmc_status dmc_weld(const dmc_animation *animation, const dmc_allocator *allocator,
+                    dmc_animation **welded, uint32_t *map, dmc_error *err);
+
+/* The vertex map of a .dmc file (docs/FORMAT.md, "vmap"): how to go from
+ * the decoded (welded) vertices back to an original layout of
+ * vertex_count "output" vertices, such as the glTF vertices. */
+typedef struct dmc_vertex_map {
+    uint32_t vertex_count;      /* output vertices G */
+    const uint32_t *source;     /* G: the decoder-order vertex whose position output vertex g takes */
+    const uint32_t *triangles;  /* triangle_count * 3 output-vertex indices; triangle t is
+                                   decoder triangle t (dmc_decoder_triangles) with its corners
+                                   on output vertices */
+    const float *texcoords;     /* G * 2 (u, v), dequantised, or NULL */
+} dmc_vertex_map;
+
+/* Adds a vmap chunk to an encoded file: `welded` is the animation that was
+ * encoded (dmc_weld's output), map (map_count entries) its input-to-welded
+ * map, out_triangles the triangles in output-vertex indices (welded's
+ * triangle count, in welded's order: welded's triangles are map of them),
+ * texcoords (map_count * 2, or NULL) are quantised to uv_bits (1..24) bits
+ * over their range. The result (free with dmc_buffer_free) is the file with
+ * the chunk before its first SEGM. Errors: DMC_ERROR_INVALID_ARGUMENT,
+ * DMC_ERROR_MISMATCH (map or triangles disagree with welded or the file),
+ * DMC_ERROR_BAD_DATA (NaN texcoords), errors of dmc_decoder on `data`,
+ * DMC_ERROR_OUT_OF_MEMORY. */
+dmc_status dmc_add_vertex_map(const uint8_t *data, size_t size, const dmc_animation *welded,
+                              const uint32_t *map, uint32_t map_count,
+                              const uint32_t *out_triangles, const float *texcoords,
+                              uint32_t uv_bits, const dmc_allocator *allocator, uint8_t **out,
+                              size_t *out_size, dmc_error *err);
 
 /* ------------------------------------------------------------------------ */
 /* Metrics: STED, KG, vertex errors                                         */
@@ -496,6 +606,13 @@ const uint32_t *dmc_decoder_triangles(const dmc_decoder *decoder);
 /* The input index of each decoder-order vertex, or NULL when the file does
  * not carry the original order. */
 const uint32_t *dmc_decoder_original_index(const dmc_decoder *decoder);
+/* After DMC_EVENT_HEADER: the file's vertex map (arrays borrowed from the
+ * decoder), e.g. glTF vertices with UVs; positions of output vertex g are
+ * those of decoder-order vertex map->source[g] (dmc_decoder_frame_positions
+ * with original_order 0). Returns DMC_ERROR_INVALID_ARGUMENT (and zeroes
+ * *map) when the file has no vmap chunk or the header is not decoded yet.
+ * dmc_decode ignores the map (it outputs the coded vertices). */
+dmc_status dmc_decoder_vertex_map(const dmc_decoder *decoder, dmc_vertex_map *map);
 
 /* A decoded segment (DMC_ERROR_INVALID_ARGUMENT if not decoded or released). */
 dmc_status dmc_decoder_segment(const dmc_decoder *decoder, uint32_t segment,

@@ -1,5 +1,5 @@
 /*
- * dmcenc - encodes an animation (PC2, MDD, OBJ sequence) into a .dmc file.
+ * dmcenc - encodes an animation (PC2, MDD, OBJ sequence, glTF) into a .dmc file.
  */
 #include "cliutil.h"
 
@@ -15,8 +15,20 @@ static void usage(FILE *to)
     fputs("usage: dmcenc IN [--mesh M.obj] -o OUT.dmc [options]\n"
           "\n"
           "Encodes an animated mesh of fixed connectivity. IN is a .pc2, .mdd, .obj, a\n"
-          "directory of OBJ frames, a pattern such as frame_%04d.obj, or - (standard\n"
-          "input: PC2, MDD or OBJ, told apart by content). OUT may be - (standard output).\n"
+          "directory of OBJ frames, a pattern such as frame_%04d.obj, a .gltf or .glb,\n"
+          "or - (standard input: PC2, MDD or OBJ, told apart by content). OUT may be -\n"
+          "(standard output).\n"
+          "\n"
+          "glTF input: the clip is baked (skinning, morph targets, node animation) into\n"
+          "world-space frames, vertices equal in every frame are welded, and the file\n"
+          "keeps the map back to the glTF vertices (with TEXCOORD_0) for dmcdec and players.\n"
+          "  --list-clips      print the clips (index, name, duration) and exit\n"
+          "  --clip C          clip by name or index (default 0, the first)\n"
+          "  --fps N|keys      bake N frames per second (default 30), or one frame at\n"
+          "                    every key time\n"
+          "  --convert         write the baked frames (not welded, glTF vertex order)\n"
+          "                    to OUT (.pc2, .mdd, .obj pattern, .glb) instead of encoding\n"
+          "  --uv-bits N       quantise TEXCOORD_0 to N bits (1..24, default 12); 0 drops them\n"
           "\n"
           "  --mesh M.obj      triangles for point caches (same vertex count)\n"
           "  -b, --basis B     PCA basis vectors per segment (default 48)\n"
@@ -163,6 +175,65 @@ static dmc_status load_stdin(const char *mesh, dmc_animation **out)
     return st;
 }
 
+/* A glTF input: the baked clip (glTF vertex order) and its welding. */
+typedef struct gltf_input {
+    dmc_gltf *gltf;
+    dmc_animation *baked;
+    uint32_t *map;
+    double bake_seconds;
+} gltf_input;
+
+static void list_clips(const char *in, const dmc_gltf *g)
+{
+    uint32_t i, n = dmc_gltf_clip_count(g);
+    printf("%s: %u glTF vertices, %u triangles, %u clip(s)\n", in, dmc_gltf_vertex_count(g),
+           dmc_gltf_triangle_count(g), n);
+    for (i = 0; i < n; i++)
+        printf("  %u \"%s\": %.4f s to %.4f s (%.4f s)\n", i, dmc_gltf_clip_name(g, i), dmc_gltf_clip_start(g, i),
+               dmc_gltf_clip_end(g, i), dmc_gltf_clip_end(g, i) - dmc_gltf_clip_start(g, i));
+}
+
+/* Opens and bakes; with `list` prints the clips instead (returns -1 then).
+ * *welded gets the animation to encode (NULL with convert). */
+static int load_gltf(const char *in, const char *clip_arg, double fps, int list, int convert, gltf_input *gi,
+                     dmc_animation **welded)
+{
+    dmc_error err = {0};
+    uint32_t clip = 0;
+    double t0;
+    *welded = NULL;
+    if (dmc_gltf_open(in, NULL, &gi->gltf, &err) != DMC_OK) {
+        fprintf(stderr, "dmcenc: %s\n", err.message);
+        return EXIT_BAD_DATA;
+    }
+    if (list) {
+        list_clips(in, gi->gltf);
+        return -1;
+    }
+    if (dmc_gltf_clip_count(gi->gltf) == 0) {
+        fprintf(stderr, "dmcenc: %s: the file has no animation to bake\n", in);
+        return EXIT_BAD_DATA;
+    }
+    if (clip_arg && dmc_gltf_find_clip(gi->gltf, clip_arg, &clip, &err) != DMC_OK) {
+        fprintf(stderr, "dmcenc: %s: %s\n", in, err.message);
+        return EXIT_USAGE;
+    }
+    t0 = seconds();
+    if (dmc_gltf_bake(gi->gltf, clip, fps, NULL, &gi->baked, &err) != DMC_OK) {
+        fprintf(stderr, "dmcenc: %s: %s\n", in, err.message);
+        return EXIT_BAD_DATA;
+    }
+    gi->bake_seconds = seconds() - t0;
+    if (convert)
+        return EXIT_OK;
+    gi->map = malloc((size_t)dmc_animation_vertex_count(gi->baked) * sizeof *gi->map);
+    if (!gi->map || dmc_weld(gi->baked, NULL, welded, gi->map, &err) != DMC_OK) {
+        fprintf(stderr, "dmcenc: %s: %s\n", in, gi->map ? err.message : "out of memory");
+        return EXIT_BAD_DATA;
+    }
+    return EXIT_OK;
+}
+
 static int write_output(const char *path, const uint8_t *data, size_t size)
 {
     FILE *f;
@@ -205,6 +276,12 @@ int main(int argc, char **argv)
     dmc_rd_target rd;
     dmc_rd_result rdr;
     FILE *report;
+    gltf_input gi = {NULL, NULL, NULL, 0};
+    const char *clip_arg = NULL;
+    double fps = 30.0;
+    uint32_t uv_bits = 12;
+    int list_clips_only = 0, convert = 0, is_gltf;
+    uint64_t vmap_bytes = 0;
 
     dmc_encoder_params_default(&p);
     dmc_rd_target_default(&rd);
@@ -281,6 +358,22 @@ int main(int argc, char **argv)
             exhaustive = 1;
         } else if (!strcmp(a, "--no-progress")) {
             no_progress = 1;
+        } else if (!strcmp(a, "--list-clips")) {
+            list_clips_only = 1;
+        } else if (!strcmp(a, "--clip")) {
+            if (!v) return bad_usage("--clip needs a name or an index", NULL);
+            clip_arg = v; i++;
+        } else if (!strcmp(a, "--fps")) {
+            if (v && !strcmp(v, "keys"))
+                fps = 0;
+            else if (!cli_parse_double(v, &fps) || !(fps > 0) || fps > 10000)
+                return bad_usage("--fps needs a number of frames per second (0..10000] or keys", v);
+            i++;
+        } else if (!strcmp(a, "--convert")) {
+            convert = 1;
+        } else if (!strcmp(a, "--uv-bits")) {
+            if (!cli_parse_u32(v, 0, 24, &uv_bits)) return bad_usage("--uv-bits needs an integer 0..24", v);
+            i++;
         } else if (!strcmp(a, "--keep-order")) {
             p.keep_order = 1;
         } else if (!strcmp(a, "-v") || !strcmp(a, "--verbose")) {
@@ -299,11 +392,34 @@ int main(int argc, char **argv)
     }
     if (!in)
         return bad_usage("no input", NULL);
-    if (!out && !rd_curve)
+    is_gltf = strcmp(in, "-") && dmc_guess_format(in) == DMC_FORMAT_GLTF;
+    if ((list_clips_only || convert || clip_arg) && !is_gltf)
+        return bad_usage("--list-clips, --clip and --convert need a .gltf or .glb input", in);
+    if (!out && !rd_curve && !list_clips_only)
         return bad_usage("no output: give -o OUT.dmc (or -o - for standard output)", NULL);
 
-    if ((!strcmp(in, "-") ? load_stdin(mesh, &anim) : cli_load("dmcenc", in, mesh, &anim)) != DMC_OK)
+    if (is_gltf) {
+        rc = load_gltf(in, clip_arg, fps, list_clips_only, convert, &gi, &anim);
+        if (rc == -1)
+            rc = EXIT_OK;
+        if (rc != EXIT_OK || list_clips_only)
+            goto done;
+        rc = EXIT_BAD_DATA;
+        if (convert) {
+            if (dmc_write_animation(out, DMC_FORMAT_UNKNOWN, gi.baked, &err) != DMC_OK) {
+                fprintf(stderr, "dmcenc: %s\n", err.message);
+                goto done;
+            }
+            if (!quiet)
+                printf("%s: %u glTF vertices x %u frames at %g fps, baked in %.0f ms\n", out,
+                       dmc_animation_vertex_count(gi.baked), dmc_animation_frame_count(gi.baked),
+                       dmc_animation_timing(gi.baked).fps, gi.bake_seconds * 1e3);
+            rc = EXIT_OK;
+            goto done;
+        }
+    } else if ((!strcmp(in, "-") ? load_stdin(mesh, &anim) : cli_load("dmcenc", in, mesh, &anim)) != DMC_OK) {
         goto done;
+    }
     if (!dmc_animation_triangle_count(anim)) {
         fprintf(stderr, "dmcenc: %s has no triangles; give them with --mesh M.obj\n", in);
         rc = EXIT_USAGE;
@@ -339,6 +455,23 @@ int main(int argc, char **argv)
         goto done;
     }
     t_enc = seconds() - t0;
+    if (is_gltf) {
+        /* the map back to the glTF vertices (and their UVs) */
+        uint8_t *with_map = NULL;
+        size_t with_size = 0;
+        const float *uv = uv_bits ? dmc_gltf_texcoords(gi.gltf) : NULL;
+        if (dmc_add_vertex_map(bytes, size, anim, gi.map, dmc_animation_vertex_count(gi.baked),
+                               dmc_animation_triangles(gi.baked), uv, uv_bits, NULL, &with_map, &with_size,
+                               &err) != DMC_OK) {
+            fprintf(stderr, "dmcenc: %s: %s\n", in, err.message);
+            goto done;
+        }
+        vmap_bytes = with_size - size;
+        dmc_buffer_free(NULL, bytes);
+        bytes = with_map;
+        size = with_size;
+        stats.total_bytes = size;
+    }
     if (verbose) {
         dmc_metric *metric = NULL;
         t0 = seconds();
@@ -403,6 +536,9 @@ int main(int argc, char **argv)
                 stats.segment_count, stats.basis_count, stats.anchor_count, p.qr, p.qb, t_enc * 1e3);
         if (have_metric)
             fprintf(report, ", \"sted\": %.8g, \"kg\": %.8g, \"decode_ms\": %.1f", m.sted, m.kg, t_dec * 1e3);
+        if (is_gltf)
+            fprintf(report, ", \"gltf_vertices\": %u, \"vertex_map_bytes\": %llu, \"bake_ms\": %.1f",
+                    dmc_animation_vertex_count(gi.baked), (unsigned long long)vmap_bytes, gi.bake_seconds * 1e3);
         fprintf(report, "}\n");
     } else if (!quiet) {
         fprintf(report, "%s: %llu bytes, %.4f bpfv (%.4f without connectivity), %.0f vertices x %.0f frames\n",
@@ -416,8 +552,16 @@ int main(int argc, char **argv)
                 stats.basis_count, p.qr, p.qb, stats.anchor_count, t_enc * 1e3);
         if (have_metric)
             fprintf(report, "  STED %.6f, KG %.6f (decoded in %.0f ms)\n", m.sted, m.kg, t_dec * 1e3);
+        if (is_gltf)
+            fprintf(report, "  glTF: %u vertices welded to %.0f, %.0f frames baked at %g fps in %.0f ms; vertex map %llu B%s\n",
+                    dmc_animation_vertex_count(gi.baked), V, F, dmc_animation_timing(gi.baked).fps,
+                    gi.bake_seconds * 1e3, (unsigned long long)vmap_bytes,
+                    uv_bits && dmc_gltf_texcoords(gi.gltf) ? " (with UVs)" : "");
     }
 done:
+    dmc_gltf_close(gi.gltf);
+    dmc_animation_destroy(gi.baked);
+    free(gi.map);
     dmc_buffer_free(NULL, bytes);
     dmc_animation_destroy(anim);
     dmc_animation_destroy(decoded);

@@ -1,0 +1,34 @@
+/*
+ * io_gltf.h - the C interface of the C++ bridge to tinygltf (io_gltf.cpp),
+ * the project's only C++. No exception crosses it: every failure comes back
+ * as a dmc_status with a message. Encoder side only (not in DEC_SRC).
+ */
+#ifndef DMC_IO_GLTF_H
+#define DMC_IO_GLTF_H
+
+#include "gltf_bake.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Parses GLB or glTF JSON bytes and fills *scene (allocated with alloc,
+ * freed with dmc_gltf_scene_free, also on error) after checking every
+ * accessor and cross reference. base_dir: where external buffers are read
+ * from (NULL: external buffers are refused). */
+dmc_status dmc_gltf_scene_load(const uint8_t *data, size_t size, const char *base_dir, const char *name,
+                               const dmc_alloc *alloc, dmc_gltf_scene *scene, dmc_error *err);
+
+/* Writes F frames of V vertices as glTF 2.0 (binary: GLB, else .gltf with
+ * an embedded buffer) to path, atomically: frame 0 is the mesh, frame f > 0
+ * is morph target f - 1, and an animation "dmc" of STEP weights shows
+ * frame f from time f / fps. texcoords (V * 2) may be NULL. */
+dmc_status dmc_gltf_write_file(const char *path, int binary, uint32_t V, uint32_t F, double fps,
+                               const float *positions, const uint32_t *triangles, uint32_t T,
+                               const float *texcoords, dmc_error *err);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

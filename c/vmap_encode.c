@@ -1,0 +1,314 @@
+/*
+ * vmap_encode.c - dmc_add_vertex_map: writes the vmap chunk (vmap.h,
+ * docs/FORMAT.md) into an encoded file.
+ *
+ * The chunk is expressed in the decoder's terms (its vertex order, its
+ * triangle order), so it works with or without PERM: the decoder's vertex
+ * order comes from dmc_vertex_order, its triangles from decoding the file's
+ * CONN chunk, and each decoded triangle is matched to the input triangle it
+ * came from (the connectivity coder keeps every triangle, possibly rotated).
+ */
+#include "container.h"
+#include "vmap.h"
+
+#include <math.h>
+#include <stdlib.h>
+
+typedef struct tri_key {
+    uint32_t v[3];
+    uint32_t index, rotation; /* input triangle, corner the key starts at */
+} tri_key;
+
+/* The rotation of (a, b, c) that is smallest lexicographically: equal for
+ * the three rotations of one triangle. */
+static tri_key canonical(const uint32_t *t, uint32_t index)
+{
+    tri_key k, best;
+    uint32_t r;
+    for (r = 0; r < 3; r++) {
+        k.v[0] = t[r];
+        k.v[1] = t[(r + 1) % 3];
+        k.v[2] = t[(r + 2) % 3];
+        k.index = index;
+        k.rotation = r;
+        if (r == 0 || k.v[0] < best.v[0] || (k.v[0] == best.v[0] && (k.v[1] < best.v[1] ||
+                                                                   (k.v[1] == best.v[1] && k.v[2] < best.v[2]))))
+            best = k;
+    }
+    return best;
+}
+
+static int compare_keys(const void *a, const void *b)
+{
+    const tri_key *x = a, *y = b;
+    int i;
+    for (i = 0; i < 3; i++)
+        if (x->v[i] != y->v[i])
+            return x->v[i] < y->v[i] ? -1 : 1;
+    return x->index < y->index ? -1 : x->index > y->index;
+}
+
+static int same_vertices(const tri_key *x, const tri_key *y)
+{
+    return x->v[0] == y->v[0] && x->v[1] == y->v[1] && x->v[2] == y->v[2];
+}
+
+/* The byte offset of the first SEGM chunk (the file was just decoded, so
+ * its framing is sound). */
+static size_t first_segment_offset(const uint8_t *data, size_t size)
+{
+    size_t off = DMC_SIGNATURE_SIZE;
+    while (off + 8 <= size && dmc_load_le32(data + off) != DMC_TAG_SEGM)
+        off += (size_t)dmc_load_le32(data + off + 4) + DMC_CHUNK_OVERHEAD;
+    return off;
+}
+
+/* Reads the file up to its header: the decoder's triangles (copied). */
+static dmc_status decoder_triangles(const dmc_alloc *alloc, const uint8_t *data, size_t size, uint32_t V,
+                                    uint32_t T, uint32_t **out, dmc_error *err)
+{
+    dmc_decoder *d = NULL;
+    dmc_event ev = {DMC_EVENT_NEED_DATA, 0};
+    dmc_stream_info info;
+    dmc_vertex_map existing;
+    dmc_status st = dmc_decoder_create(&alloc->a, &d, err);
+    *out = NULL;
+    if (st == DMC_OK)
+        st = dmc_decoder_push(d, data, size, err);
+    dmc_decoder_finish(d);
+    while (st == DMC_OK && ev.type != DMC_EVENT_HEADER) {
+        st = dmc_decoder_next(d, &ev, err);
+        if (st == DMC_OK && (ev.type == DMC_EVENT_END || ev.type == DMC_EVENT_NEED_DATA))
+            st = dmc_fail(err, DMC_ERROR_FORMAT, "dmc_add_vertex_map: the file has no header");
+    }
+    if (st == DMC_OK) {
+        dmc_decoder_info(d, &info);
+        if (info.vertex_count != V || info.triangle_count != T)
+            st = dmc_fail(err, DMC_ERROR_MISMATCH,
+                          "dmc_add_vertex_map: the file has %u vertices and %u triangles, the welded animation %u and %u",
+                          info.vertex_count, info.triangle_count, V, T);
+        else if (dmc_decoder_vertex_map(d, &existing) == DMC_OK)
+            st = dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_add_vertex_map: the file already has a vertex map");
+    }
+    if (st == DMC_OK) {
+        *out = dmc_alloc_array(alloc, (size_t)T * 3 + 1, sizeof(uint32_t));
+        if (!*out)
+            st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u triangles", T);
+        else
+            memcpy(*out, dmc_decoder_triangles(d), (size_t)T * 3 * sizeof(uint32_t));
+    }
+    dmc_decoder_destroy(d);
+    return st;
+}
+
+static dmc_status check_inputs(const dmc_animation *welded, const uint32_t *map, uint32_t G,
+                               const uint32_t *out_tris, const float *uv, dmc_error *err)
+{
+    uint32_t V = welded->vertex_count, g;
+    size_t i;
+    for (g = 0; g < G; g++)
+        if (map[g] >= V)
+            return dmc_fail(err, DMC_ERROR_MISMATCH, "vertex map: output vertex %u maps to %u of %u", g, map[g], V);
+    for (i = 0; i < (size_t)welded->triangle_count * 3; i++)
+        if (out_tris[i] >= G || map[out_tris[i]] != welded->triangles[i])
+            return dmc_fail(err, DMC_ERROR_MISMATCH,
+                            "vertex map: corner %zu of the output triangles is not the welded triangles' corner", i);
+    for (i = 0; uv && i < (size_t)G * 2; i++)
+        if (!isfinite(uv[i]))
+            return dmc_fail(err, DMC_ERROR_BAD_DATA, "vertex map: texture coordinate of vertex %zu is not finite", i / 2);
+    return DMC_OK;
+}
+
+/* The output vertex at each decoder corner, by matching decoded triangles
+ * to input triangles (both in decoder vertex numbering). */
+static dmc_status match_corners(const dmc_alloc *alloc, const dmc_animation *welded, const uint32_t *old_to_new,
+                                const uint32_t *dec, const uint32_t *out_tris, uint32_t *corner_out, dmc_error *err)
+{
+    uint32_t T = welded->triangle_count, t, j;
+    tri_key *keys = dmc_alloc_array(alloc, (size_t)T + 1, sizeof *keys);
+    unsigned char *used = dmc_alloc_zeroed(alloc, (size_t)T + 1, 1);
+    dmc_status st = DMC_OK;
+    if (!keys || !used) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for matching %u triangles", T);
+        goto done;
+    }
+    for (t = 0; t < T; t++) {
+        uint32_t v[3];
+        for (j = 0; j < 3; j++)
+            v[j] = old_to_new[welded->triangles[3 * (size_t)t + j]];
+        keys[t] = canonical(v, t);
+    }
+    qsort(keys, T, sizeof *keys, compare_keys);
+    for (t = 0; t < T; t++) {
+        tri_key k = canonical(dec + 3 * (size_t)t, t);
+        size_t lo = 0, hi = T;
+        while (lo < hi) {
+            size_t mid = lo + (hi - lo) / 2;
+            if (compare_keys(&keys[mid], &k) < 0 && !same_vertices(&keys[mid], &k))
+                lo = mid + 1;
+            else
+                hi = mid;
+        }
+        while (lo < T && same_vertices(&keys[lo], &k) && used[lo])
+            lo++;
+        if (lo == T || !same_vertices(&keys[lo], &k)) {
+            st = dmc_fail(err, DMC_ERROR_MISMATCH, "vertex map: decoded triangle %u matches no input triangle", t);
+            goto done;
+        }
+        used[lo] = 1;
+        for (j = 0; j < 3; j++)
+            corner_out[3 * (size_t)t + (k.rotation + j) % 3] =
+                out_tris[3 * (size_t)keys[lo].index + (keys[lo].rotation + j) % 3];
+    }
+done:
+    dmc_free(alloc, keys);
+    dmc_free(alloc, used);
+    return st;
+}
+
+static void encode_payload(dmc_buf *b, uint32_t G, uint32_t V, uint32_t T, const uint32_t *source,
+                           const uint32_t *dec, const uint32_t *corner_out, const uint32_t *offsets,
+                           const uint32_t *rank, const float *uv, uint32_t bits)
+{
+    dmc_rc_encoder rc;
+    dmc_int_model ms, mc, mu, mv;
+    double lo[2] = {0, 0}, step[2] = {0, 0};
+    uint32_t g, a;
+    int64_t prev = 0, pu = 0, pv = 0;
+    size_t c;
+    if (uv) {
+        double hi[2];
+        for (a = 0; a < 2; a++) {
+            lo[a] = hi[a] = uv[a];
+            for (g = 0; g < G; g++) {
+                lo[a] = fmin(lo[a], uv[2 * (size_t)g + a]);
+                hi[a] = fmax(hi[a], uv[2 * (size_t)g + a]);
+            }
+            step[a] = hi[a] > lo[a] ? (hi[a] - lo[a]) / (double)((1u << bits) - 1) : 1.0;
+        }
+    }
+    dmc_buf_u32(b, G);
+    dmc_buf_u32(b, uv ? DMC_VMAP_TEXCOORDS : 0);
+    dmc_buf_u32(b, uv ? bits : 0);
+    dmc_buf_u32(b, 0);
+    dmc_buf_f64(b, lo[0]);
+    dmc_buf_f64(b, lo[1]);
+    dmc_buf_f64(b, step[0]);
+    dmc_buf_f64(b, step[1]);
+    dmc_rc_encoder_init(&rc, b);
+    dmc_int_model_init(&ms);
+    dmc_int_model_init(&mc);
+    dmc_int_model_init(&mu);
+    dmc_int_model_init(&mv);
+    for (g = 0; g < G; g++) {
+        dmc_rc_encode_int(&rc, &ms, (int32_t)((int64_t)source[g] - prev));
+        prev = source[g];
+    }
+    for (c = 0; c < (size_t)T * 3; c++)
+        if (offsets[dec[c] + 1] - offsets[dec[c]] > 1)
+            dmc_rc_encode_uint(&rc, &mc, rank[corner_out[c]]);
+    for (g = 0; uv && g < G; g++) {
+        int64_t q[2];
+        uint32_t max = (1u << bits) - 1;
+        for (a = 0; a < 2; a++) {
+            double x = floor((uv[2 * (size_t)g + a] - lo[a]) / step[a] + 0.5);
+            q[a] = x < 0 ? 0 : x > max ? max : (int64_t)x;
+        }
+        dmc_rc_encode_int(&rc, &mu, (int32_t)(q[0] - pu));
+        dmc_rc_encode_int(&rc, &mv, (int32_t)(q[1] - pv));
+        pu = q[0];
+        pv = q[1];
+    }
+    dmc_rc_encoder_finish(&rc);
+    (void)V;
+}
+
+dmc_status dmc_add_vertex_map(const uint8_t *data, size_t size, const dmc_animation *welded, const uint32_t *map,
+                              uint32_t G, const uint32_t *out_tris, const float *uv, uint32_t bits,
+                              const dmc_allocator *allocator, uint8_t **out, size_t *out_size, dmc_error *err)
+{
+    dmc_alloc alloc;
+    uint32_t V, T, g, *new_to_old = NULL, *old_to_new = NULL, *source = NULL, *dec = NULL, *corner_out = NULL;
+    uint32_t *offsets = NULL, *members = NULL, *rank = NULL;
+    dmc_buf payload, file;
+    dmc_status st;
+    size_t off;
+    if (!out || !out_size)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_add_vertex_map: out is NULL");
+    *out = NULL;
+    *out_size = 0;
+    if (!data || !welded || !map || !out_tris || !welded->triangle_count ||
+        G < welded->vertex_count || G > DMC_MAX_VERTICES || (uv && (bits < 1 || bits > DMC_VMAP_MAX_UV_BITS)))
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT,
+                        "dmc_add_vertex_map: NULL argument, %u output vertices for %u welded, or uv_bits %u not 1..%d",
+                        G, welded ? welded->vertex_count : 0, bits, DMC_VMAP_MAX_UV_BITS);
+    dmc_alloc_init(&alloc, allocator);
+    V = welded->vertex_count;
+    T = welded->triangle_count;
+    dmc_buf_init(&payload, &alloc);
+    dmc_buf_init(&file, &alloc);
+    st = check_inputs(welded, map, G, out_tris, uv, err);
+    if (st == DMC_OK)
+        st = decoder_triangles(&alloc, data, size, V, T, &dec, err);
+    if (st != DMC_OK)
+        goto done;
+    new_to_old = dmc_alloc_array(&alloc, V, sizeof *new_to_old);
+    old_to_new = dmc_alloc_array(&alloc, V, sizeof *old_to_new);
+    source = dmc_alloc_array(&alloc, G, sizeof *source);
+    corner_out = dmc_alloc_array(&alloc, (size_t)T * 3, sizeof *corner_out);
+    offsets = dmc_alloc_array(&alloc, (size_t)V + 1, sizeof *offsets);
+    members = dmc_alloc_array(&alloc, G, sizeof *members);
+    rank = dmc_alloc_array(&alloc, G, sizeof *rank);
+    if (!new_to_old || !old_to_new || !source || !corner_out || !offsets || !members || !rank) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for a vertex map of %u vertices", G);
+        goto done;
+    }
+    st = dmc_vertex_order(welded, allocator, new_to_old, err);
+    if (st != DMC_OK)
+        goto done;
+    for (g = 0; g < V; g++)
+        old_to_new[new_to_old[g]] = g;
+    for (g = 0; g < G; g++)
+        source[g] = old_to_new[map[g]];
+    dmc_vmap_members(source, G, V, offsets, members);
+    for (g = 0; g < V; g++) {
+        uint32_t i;
+        if (offsets[g + 1] == offsets[g]) {
+            st = dmc_fail(err, DMC_ERROR_MISMATCH, "vertex map: welded vertex %u has no output vertex", new_to_old[g]);
+            goto done;
+        }
+        for (i = offsets[g]; i < offsets[g + 1]; i++)
+            rank[members[i]] = i - offsets[g];
+    }
+    st = match_corners(&alloc, welded, old_to_new, dec, out_tris, corner_out, err);
+    if (st != DMC_OK)
+        goto done;
+    encode_payload(&payload, G, V, T, source, dec, corner_out, offsets, rank, uv, bits);
+    off = first_segment_offset(data, size);
+    if (payload.failed || !dmc_buf_reserve(&file, size + payload.size + DMC_CHUNK_OVERHEAD)) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the file with its vertex map");
+        goto done;
+    }
+    dmc_buf_put(&file, data, off);
+    dmc_write_chunk(&file, DMC_TAG_VMAP, payload.data, payload.size);
+    dmc_buf_put(&file, data + off, size - off);
+    if (file.failed) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the file with its vertex map");
+        goto done;
+    }
+    *out = file.data;
+    *out_size = file.size;
+    file.data = NULL;
+done:
+    dmc_buf_free(&payload);
+    dmc_buf_free(&file);
+    dmc_free(&alloc, new_to_old);
+    dmc_free(&alloc, old_to_new);
+    dmc_free(&alloc, source);
+    dmc_free(&alloc, dec);
+    dmc_free(&alloc, corner_out);
+    dmc_free(&alloc, offsets);
+    dmc_free(&alloc, members);
+    dmc_free(&alloc, rank);
+    return st;
+}
