@@ -567,6 +567,7 @@ dmc_status dmc_decoder_vertex_map(const dmc_decoder *d, dmc_vertex_map *map)
     if (!d || !map || !d->header_reported || !d->vmap.count)
         return DMC_ERROR_INVALID_ARGUMENT;
     map->vertex_count = d->vmap.count;
+    map->original_order = d->vmap.ordered;
     map->source = d->vmap.source;
     map->triangles = d->vmap.triangles;
     map->texcoords = d->vmap.texcoords;

@@ -11,21 +11,34 @@
 
 #define VALUES_PER_BYTE 2048u /* as decoder.c: a decision costs more than 1/190 bit */
 
-void dmc_vmap_members(const uint32_t *source, uint32_t G, uint32_t V, uint32_t *offsets, uint32_t *members)
+void dmc_vmap_models_init(dmc_vmap_models *m)
 {
-    uint32_t g, v;
-    for (v = 0; v <= V; v++)
-        offsets[v] = 0;
-    for (g = 0; g < G; g++)
-        offsets[source[g] + 1]++;
-    for (v = 0; v < V; v++)
-        offsets[v + 1] += offsets[v];
-    /* offsets[v] is used as a cursor, then restored */
-    for (g = 0; g < G; g++)
-        members[offsets[source[g]]++] = g;
-    for (v = V; v > 0; v--)
-        offsets[v] = offsets[v - 1];
-    offsets[0] = 0;
+    int i;
+    for (i = 0; i < 4; i++)
+        m->is_new[i] = DMC_PROB_INIT;
+    dmc_int_model_init(&m->which);
+}
+
+uint32_t dmc_vmap_take(dmc_vmap_lists *l, uint32_t w, uint32_t i)
+{
+    uint32_t g = l->head[w], prev = DMC_VMAP_NONE;
+    while (i--) {
+        prev = g;
+        g = l->next[g];
+    }
+    if (prev != DMC_VMAP_NONE) { /* move to front */
+        l->next[prev] = l->next[g];
+        l->next[g] = l->head[w];
+        l->head[w] = g;
+    }
+    return g;
+}
+
+void dmc_vmap_push(dmc_vmap_lists *l, uint32_t w, uint32_t g)
+{
+    l->next[g] = l->head[w];
+    l->head[w] = g;
+    l->count[w]++;
 }
 
 void dmc_vmap_free(const dmc_alloc *alloc, dmc_vmap *m)
@@ -36,113 +49,194 @@ void dmc_vmap_free(const dmc_alloc *alloc, dmc_vmap *m)
     memset(m, 0, sizeof *m);
 }
 
-static dmc_status corrupt(dmc_error *err, const char *what)
+typedef struct vmap_header {
+    uint32_t G, flags, bits;
+    double origin[2], step[2];
+} vmap_header;
+
+static dmc_status parse_header(const uint8_t *p, size_t n, uint32_t V, vmap_header *h, dmc_error *err)
 {
-    return dmc_fail(err, DMC_ERROR_FORMAT, "vmap: %s", what);
+    dmc_reader r;
+    uint32_t reserved;
+    size_t coded;
+    if (n < DMC_VMAP_FIXED_SIZE)
+        return dmc_fail(err, DMC_ERROR_FORMAT, "vmap: %zu bytes, shorter than its fixed part", n);
+    dmc_reader_init(&r, p, n);
+    h->G = dmc_read_u32(&r);
+    h->flags = dmc_read_u32(&r);
+    h->bits = dmc_read_u32(&r);
+    reserved = dmc_read_u32(&r);
+    h->origin[0] = dmc_read_f64(&r);
+    h->origin[1] = dmc_read_f64(&r);
+    h->step[0] = dmc_read_f64(&r);
+    h->step[1] = dmc_read_f64(&r);
+    coded = n - DMC_VMAP_FIXED_SIZE;
+    if ((h->flags & ~(DMC_VMAP_TEXCOORDS | DMC_VMAP_ORDER)) || reserved)
+        return dmc_fail(err, DMC_ERROR_FORMAT, "vmap: reserved flags or field set");
+    if (h->G < V || h->G > DMC_MAX_VERTICES)
+        return dmc_fail(err, DMC_ERROR_FORMAT, "vmap: %u output vertices for %u coded ones (must be %u..%u)", h->G,
+                        V, V, DMC_MAX_VERTICES);
+    if (h->flags & DMC_VMAP_TEXCOORDS) {
+        if (h->bits < 1 || h->bits > DMC_VMAP_MAX_UV_BITS || !isfinite(h->origin[0]) || !isfinite(h->origin[1]) ||
+            !isfinite(h->step[0]) || !isfinite(h->step[1]) || !(h->step[0] > 0) || !(h->step[1] > 0))
+            return dmc_fail(err, DMC_ERROR_FORMAT,
+                            "vmap: texture coordinate quantisation (%u bits, steps %g %g) is invalid", h->bits,
+                            h->step[0], h->step[1]);
+    } else if (h->bits || h->origin[0] != 0 || h->origin[1] != 0 || h->step[0] != 0 || h->step[1] != 0) {
+        return dmc_fail(err, DMC_ERROR_FORMAT, "vmap: quantisation fields set without texture coordinates");
+    }
+    /* output vertices beyond the coded ones each cost at least a decision */
+    if ((uint64_t)(h->G - V) > (uint64_t)VALUES_PER_BYTE * (coded + 16))
+        return dmc_fail(err, DMC_ERROR_FORMAT, "vmap: %u output vertices cannot fit in %zu bytes", h->G, coded);
+    return DMC_OK;
+}
+
+/* Steps 1-3 of FORMAT.md: corners, vertices no corner uses, extra ones. */
+static dmc_status decode_vertices(dmc_rc_decoder *rc, uint32_t V, const uint32_t *tris, uint32_t T,
+                                  dmc_vmap_lists *l, dmc_vmap *out, dmc_error *err)
+{
+    dmc_vmap_models m;
+    dmc_int_model ms;
+    uint32_t G = out->count, created = 0, w;
+    int64_t prev = 0;
+    size_t c;
+    dmc_vmap_models_init(&m);
+    dmc_int_model_init(&ms);
+    for (c = 0; c < (size_t)T * 3 && !rc->error; c++) {
+        uint32_t k;
+        w = tris[c];
+        k = l->count[w];
+        if (k == 0 || dmc_rc_decode_bit(rc, &m.is_new[k < 4 ? k - 1 : 3])) {
+            if (created == G)
+                return dmc_fail(err, DMC_ERROR_FORMAT, "vmap: the corners create more than %u output vertices", G);
+            out->source[created] = w;
+            dmc_vmap_push(l, w, created);
+            out->triangles[c] = created++;
+        } else {
+            uint32_t i = k > 1 ? dmc_rc_decode_uint(rc, &m.which) : 0;
+            if (i >= k)
+                return dmc_fail(err, DMC_ERROR_FORMAT, "vmap: corner %zu chooses output vertex %u of %u", c, i, k);
+            out->triangles[c] = dmc_vmap_take(l, w, i);
+        }
+    }
+    for (w = 0; w < V && !rc->error; w++)
+        if (l->count[w] == 0) {
+            /* a vertex no triangle uses: its one output vertex */
+            if (created == G)
+                return dmc_fail(err, DMC_ERROR_FORMAT, "vmap: %u output vertices cannot cover the %u coded ones", G, V);
+            out->source[created] = w;
+            dmc_vmap_push(l, w, created++);
+        }
+    for (; created < G && !rc->error; created++) {
+        int64_t s = prev + dmc_rc_decode_int(rc, &ms);
+        if (s < 0 || s >= (int64_t)V)
+            return dmc_fail(err, DMC_ERROR_FORMAT, "vmap: extra output vertex %u maps to vertex %lld of %u", created,
+                            (long long)s, V);
+        out->source[created] = (uint32_t)s;
+        prev = s;
+    }
+    return rc->error ? dmc_fail(err, DMC_ERROR_FORMAT, "vmap: the coded data ends early") : DMC_OK;
+}
+
+/* Step 4: the input order, then everything is moved into it. */
+static dmc_status decode_order(const dmc_alloc *alloc, dmc_rc_decoder *rc, uint32_t T, dmc_vmap *out,
+                               uint32_t *orig, dmc_error *err)
+{
+    dmc_int_model m;
+    uint32_t G = out->count, g;
+    int64_t prev = -1;
+    unsigned char *seen = dmc_alloc_zeroed(alloc, G, 1);
+    uint32_t *moved = dmc_alloc_array(alloc, G, sizeof *moved);
+    size_t c;
+    dmc_status st = DMC_OK;
+    if (!seen || !moved) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the vertex map's order");
+        goto done;
+    }
+    dmc_int_model_init(&m);
+    for (g = 0; g < G && !rc->error; g++) {
+        int64_t v = prev + dmc_rc_decode_int(rc, &m);
+        if (v < 0 || v >= (int64_t)G || seen[v]) {
+            st = dmc_fail(err, DMC_ERROR_FORMAT, "vmap: the order is not a permutation of the %u output vertices", G);
+            goto done;
+        }
+        seen[v] = 1;
+        orig[g] = (uint32_t)v;
+        prev = v;
+    }
+    if (rc->error) {
+        st = dmc_fail(err, DMC_ERROR_FORMAT, "vmap: the coded data ends early");
+        goto done;
+    }
+    for (g = 0; g < G; g++)
+        moved[orig[g]] = out->source[g];
+    memcpy(out->source, moved, (size_t)G * sizeof *moved);
+    for (c = 0; c < (size_t)T * 3; c++)
+        out->triangles[c] = orig[out->triangles[c]];
+    out->ordered = 1;
+done:
+    dmc_free(alloc, seen);
+    dmc_free(alloc, moved);
+    return st;
 }
 
 dmc_status dmc_vmap_decode(const dmc_alloc *alloc, const uint8_t *p, size_t n, uint32_t V, const uint32_t *tris,
                            uint32_t T, dmc_vmap *out, dmc_error *err)
 {
-    dmc_reader r;
+    vmap_header h = {0, 0, 0, {0, 0}, {0, 0}};
     dmc_rc_decoder rc;
-    dmc_int_model ms, mc, mu, mv;
-    uint32_t G, flags, bits, reserved, g, *offsets = NULL, *members = NULL;
-    double origin[2], step[2];
-    size_t coded, c;
-    int64_t prev = 0, qu = 0, qv = 0;
-    dmc_status st = DMC_OK;
+    dmc_vmap_lists l = {NULL, NULL, NULL};
+    uint32_t g, *orig = NULL;
+    int64_t q[2] = {0, 0};
+    dmc_int_model mu[2];
+    dmc_status st;
     memset(out, 0, sizeof *out);
-    if (n < DMC_VMAP_FIXED_SIZE)
-        return dmc_fail(err, DMC_ERROR_FORMAT, "vmap: %zu bytes, shorter than its fixed part", n);
-    dmc_reader_init(&r, p, n);
-    G = dmc_read_u32(&r);
-    flags = dmc_read_u32(&r);
-    bits = dmc_read_u32(&r);
-    reserved = dmc_read_u32(&r);
-    origin[0] = dmc_read_f64(&r);
-    origin[1] = dmc_read_f64(&r);
-    step[0] = dmc_read_f64(&r);
-    step[1] = dmc_read_f64(&r);
-    coded = n - DMC_VMAP_FIXED_SIZE;
-    if ((flags & ~DMC_VMAP_TEXCOORDS) || reserved)
-        return corrupt(err, "reserved flags or field set");
-    if (G < V || G > DMC_MAX_VERTICES)
-        return dmc_fail(err, DMC_ERROR_FORMAT, "vmap: %u output vertices for %u coded ones (must be %u..%u)", G, V,
-                        V, DMC_MAX_VERTICES);
-    if (flags & DMC_VMAP_TEXCOORDS) {
-        if (bits < 1 || bits > DMC_VMAP_MAX_UV_BITS || !isfinite(origin[0]) || !isfinite(origin[1]) ||
-            !isfinite(step[0]) || !isfinite(step[1]) || !(step[0] > 0) || !(step[1] > 0))
-            return dmc_fail(err, DMC_ERROR_FORMAT, "vmap: texture coordinate quantisation (%u bits, steps %g %g) is invalid",
-                            bits, step[0], step[1]);
-    } else if (bits || origin[0] != 0 || origin[1] != 0 || step[0] != 0 || step[1] != 0) {
-        return corrupt(err, "quantisation fields set without texture coordinates");
-    }
-    if ((uint64_t)G * ((flags & DMC_VMAP_TEXCOORDS) ? 3 : 1) > (uint64_t)VALUES_PER_BYTE * (coded + 16))
-        return dmc_fail(err, DMC_ERROR_FORMAT, "vmap: %u output vertices cannot fit in %zu bytes", G, coded);
-    out->count = G;
-    out->source = dmc_alloc_array(alloc, G, sizeof(uint32_t));
+    st = parse_header(p, n, V, &h, err);
+    if (st != DMC_OK)
+        return st;
+    out->count = h.G;
+    out->source = dmc_alloc_array(alloc, h.G, sizeof(uint32_t));
     out->triangles = dmc_alloc_array(alloc, (size_t)T * 3 + 1, sizeof(uint32_t));
-    offsets = dmc_alloc_array(alloc, (size_t)V + 1, sizeof *offsets);
-    members = dmc_alloc_array(alloc, G, sizeof *members);
-    if (flags & DMC_VMAP_TEXCOORDS)
-        out->texcoords = dmc_alloc_array(alloc, (size_t)G * 2, sizeof(float));
-    if (!out->source || !out->triangles || !offsets || !members || ((flags & DMC_VMAP_TEXCOORDS) && !out->texcoords)) {
-        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for a vertex map of %u vertices", G);
+    l.head = dmc_alloc_array(alloc, V, sizeof(uint32_t));
+    l.count = dmc_alloc_zeroed(alloc, V, sizeof(uint32_t));
+    l.next = dmc_alloc_array(alloc, h.G, sizeof(uint32_t));
+    if (h.flags & DMC_VMAP_TEXCOORDS)
+        out->texcoords = dmc_alloc_array(alloc, (size_t)h.G * 2, sizeof(float));
+    if (h.flags & DMC_VMAP_ORDER)
+        orig = dmc_alloc_array(alloc, h.G, sizeof *orig);
+    if (!out->source || !out->triangles || !l.head || !l.count || !l.next ||
+        ((h.flags & DMC_VMAP_TEXCOORDS) && !out->texcoords) || ((h.flags & DMC_VMAP_ORDER) && !orig)) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for a vertex map of %u vertices", h.G);
         goto done;
     }
-    dmc_rc_decoder_init(&rc, p + DMC_VMAP_FIXED_SIZE, coded);
-    dmc_int_model_init(&ms);
-    dmc_int_model_init(&mc);
-    dmc_int_model_init(&mu);
-    dmc_int_model_init(&mv);
-    /* 1. the source of each output vertex, as differences */
-    for (g = 0; g < G && !rc.error; g++) {
-        int64_t s = prev + dmc_rc_decode_int(&rc, &ms);
-        if (s < 0 || s >= (int64_t)V) {
-            st = dmc_fail(err, DMC_ERROR_FORMAT, "vmap: output vertex %u maps to vertex %lld of %u", g, (long long)s, V);
-            goto done;
-        }
-        out->source[g] = (uint32_t)s;
-        prev = s;
-    }
-    if (rc.error) {
-        st = corrupt(err, "the coded data ends early");
-        goto done;
-    }
-    dmc_vmap_members(out->source, G, V, offsets, members);
     for (g = 0; g < V; g++)
-        if (offsets[g + 1] == offsets[g]) {
-            st = dmc_fail(err, DMC_ERROR_FORMAT, "vmap: coded vertex %u has no output vertex", g);
-            goto done;
+        l.head[g] = DMC_VMAP_NONE;
+    dmc_rc_decoder_init(&rc, p + DMC_VMAP_FIXED_SIZE, n - DMC_VMAP_FIXED_SIZE);
+    st = decode_vertices(&rc, V, tris, T, &l, out, err);
+    if (st == DMC_OK && orig)
+        st = decode_order(alloc, &rc, T, out, orig, err);
+    /* step 5: texture coordinates (in the final order), as differences */
+    dmc_int_model_init(&mu[0]);
+    dmc_int_model_init(&mu[1]);
+    for (g = 0; st == DMC_OK && out->texcoords && g < h.G; g++) {
+        int a;
+        for (a = 0; a < 2; a++) {
+            q[a] += dmc_rc_decode_int(&rc, &mu[a]);
+            if (q[a] < 0 || q[a] >> h.bits) {
+                st = dmc_fail(err, DMC_ERROR_FORMAT, "vmap: texture coordinate %u is outside its %u-bit range", g,
+                              h.bits);
+                break;
+            }
+            out->texcoords[2 * (size_t)g + a] = (float)(h.origin[a] + (double)q[a] * h.step[a]);
         }
-    /* 2. each triangle corner: which of its vertex's output vertices */
-    for (c = 0; c < (size_t)T * 3 && !rc.error; c++) {
-        uint32_t w = tris[c], count = offsets[w + 1] - offsets[w], i = 0;
-        if (count > 1)
-            i = dmc_rc_decode_uint(&rc, &mc);
-        if (i >= count) {
-            st = dmc_fail(err, DMC_ERROR_FORMAT, "vmap: corner %zu chooses output vertex %u of %u", c, i, count);
-            goto done;
-        }
-        out->triangles[c] = members[offsets[w] + i];
+        if (rc.error)
+            st = dmc_fail(err, DMC_ERROR_FORMAT, "vmap: the coded data ends early");
     }
-    /* 3. texture coordinates, quantised, as differences */
-    for (g = 0; (flags & DMC_VMAP_TEXCOORDS) && g < G && !rc.error; g++) {
-        qu += dmc_rc_decode_int(&rc, &mu);
-        qv += dmc_rc_decode_int(&rc, &mv);
-        if (qu < 0 || qv < 0 || qu >> bits || qv >> bits) {
-            st = dmc_fail(err, DMC_ERROR_FORMAT, "vmap: texture coordinate %u is outside its %u-bit range", g, bits);
-            goto done;
-        }
-        out->texcoords[2 * (size_t)g] = (float)(origin[0] + (double)qu * step[0]);
-        out->texcoords[2 * (size_t)g + 1] = (float)(origin[1] + (double)qv * step[1]);
-    }
-    if (rc.error)
-        st = corrupt(err, "the coded data ends early");
 done:
-    dmc_free(alloc, offsets);
-    dmc_free(alloc, members);
+    dmc_free(alloc, l.head);
+    dmc_free(alloc, l.count);
+    dmc_free(alloc, l.next);
+    dmc_free(alloc, orig);
     if (st != DMC_OK)
         dmc_vmap_free(alloc, out);
     return st;

@@ -1,9 +1,10 @@
 /*
  * vmap.h - the optional vmap chunk (docs/FORMAT.md, "vmap"): the map from
  * the coded (welded) vertices back to an original vertex layout, such as
- * glTF's, with that layout's triangles and, optionally, quantised
- * TEXCOORD_0. Decoding is in the decoder's files (vmap.c); writing is
- * vmap_encode.c (encoder side).
+ * glTF's, with that layout's triangles and, optionally, its input order and
+ * quantised TEXCOORD_0. Decoding is in the decoder's files (vmap.c);
+ * writing is vmap_encode.c (encoder side). Both share the corner model
+ * (dmc_vmap_corners) so they cannot drift apart.
  */
 #ifndef DMC_VMAP_H
 #define DMC_VMAP_H
@@ -13,10 +14,12 @@
 #define DMC_TAG_VMAP DMC_TAG('v', 'm', 'a', 'p')
 #define DMC_VMAP_FIXED_SIZE 48
 #define DMC_VMAP_TEXCOORDS 1u
+#define DMC_VMAP_ORDER 2u
 #define DMC_VMAP_MAX_UV_BITS 24
 
 typedef struct dmc_vmap {
     uint32_t count;        /* output vertices G */
+    int ordered;           /* in input order (DMC_VMAP_ORDER) */
     uint32_t *source;      /* G decoder-order vertices */
     uint32_t *triangles;   /* 3 T output vertices */
     float *texcoords;      /* 2 G, or NULL */
@@ -28,10 +31,23 @@ dmc_status dmc_vmap_decode(const dmc_alloc *alloc, const uint8_t *payload, size_
                            const uint32_t *triangles, uint32_t T, dmc_vmap *out, dmc_error *err);
 void dmc_vmap_free(const dmc_alloc *alloc, dmc_vmap *map);
 
-/* For each output vertex g, its rank among the output vertices with the
- * same source (in increasing g), and for each decoder vertex the first
- * index of its output vertices in `members` (offsets: V + 1 entries,
- * members: G entries sorted by source then g). Shared by both directions. */
-void dmc_vmap_members(const uint32_t *source, uint32_t G, uint32_t V, uint32_t *offsets, uint32_t *members);
+/* The corner models: per corner whose vertex already has output vertices,
+ * "a new one?" by how many it has (1, 2, 3, more), then which existing one,
+ * counted from the most recently used. */
+typedef struct dmc_vmap_models {
+    dmc_prob is_new[4];
+    dmc_int_model which;
+} dmc_vmap_models;
+void dmc_vmap_models_init(dmc_vmap_models *m);
+
+/* The per-vertex lists of output vertices, most recently used first:
+ * head[w] (V entries, NONE = empty), next[g] (G entries), count[w]. */
+typedef struct dmc_vmap_lists {
+    uint32_t *head, *next, *count;
+} dmc_vmap_lists;
+#define DMC_VMAP_NONE UINT32_MAX
+/* Returns the i-th output vertex of w's list and moves it to the front. */
+uint32_t dmc_vmap_take(dmc_vmap_lists *l, uint32_t w, uint32_t i);
+void dmc_vmap_push(dmc_vmap_lists *l, uint32_t w, uint32_t g);
 
 #endif

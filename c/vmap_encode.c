@@ -166,70 +166,179 @@ done:
     return st;
 }
 
-static void encode_payload(dmc_buf *b, uint32_t G, uint32_t V, uint32_t T, const uint32_t *source,
-                           const uint32_t *dec, const uint32_t *corner_out, const uint32_t *offsets,
-                           const uint32_t *rank, const float *uv, uint32_t bits)
+/* Without the input order, input vertices equal in welded vertex and
+ * TEXCOORD_0 (bit for bit) are one output vertex: exporters that write
+ * unindexed triangles (Fox.glb: 1728 vertices, 434 distinct) repeat them. */
+typedef struct dup_key {
+    uint32_t w, u, v, g;
+} dup_key;
+
+static int compare_dups(const void *a, const void *b)
+{
+    const dup_key *x = a, *y = b;
+    if (x->w != y->w)
+        return x->w < y->w ? -1 : 1;
+    if (x->u != y->u)
+        return x->u < y->u ? -1 : 1;
+    if (x->v != y->v)
+        return x->v < y->v ? -1 : 1;
+    return x->g < y->g ? -1 : x->g > y->g;
+}
+
+static dmc_status merge_duplicates(const dmc_alloc *alloc, const uint32_t *map, uint32_t G, const float *uv,
+                                   uint32_t *corner_in, uint32_t T, dmc_error *err)
+{
+    dup_key *k = dmc_alloc_array(alloc, G, sizeof *k);
+    uint32_t *rep = dmc_alloc_array(alloc, G, sizeof *rep), g;
+    size_t c;
+    if (!k || !rep) {
+        dmc_free(alloc, k);
+        dmc_free(alloc, rep);
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for merging %u vertices", G);
+    }
+    for (g = 0; g < G; g++) {
+        k[g].w = map[g];
+        k[g].u = uv ? dmc_float_to_bits(uv[2 * (size_t)g] + 0.0f) : 0;
+        k[g].v = uv ? dmc_float_to_bits(uv[2 * (size_t)g + 1] + 0.0f) : 0;
+        k[g].g = g;
+    }
+    qsort(k, G, sizeof *k, compare_dups);
+    for (g = 0; g < G; g++)
+        rep[k[g].g] = g && k[g].w == k[g - 1].w && k[g].u == k[g - 1].u && k[g].v == k[g - 1].v ? rep[k[g - 1].g]
+                                                                                               : k[g].g;
+    for (c = 0; c < (size_t)T * 3; c++)
+        corner_in[c] = rep[corner_in[c]];
+    dmc_free(alloc, k);
+    dmc_free(alloc, rep);
+    return DMC_OK;
+}
+
+/* Quantisation of the texture coordinates: origin and step per axis. */
+static void uv_range(const float *uv, uint32_t G, uint32_t bits, double *lo, double *step)
+{
+    uint32_t g, a;
+    for (a = 0; a < 2; a++) {
+        double hi = uv[a];
+        lo[a] = uv[a];
+        for (g = 0; g < G; g++) {
+            lo[a] = fmin(lo[a], uv[2 * (size_t)g + a]);
+            hi = fmax(hi, uv[2 * (size_t)g + a]);
+        }
+        step[a] = hi > lo[a] ? (hi - lo[a]) / (double)((1u << bits) - 1) : 1.0;
+    }
+}
+
+typedef struct vmap_input {
+    uint32_t V, T, G;            /* welded vertices, triangles, input vertices */
+    const uint32_t *source;      /* G: decoder-order vertex of each input vertex */
+    const uint32_t *dec;         /* the decoder's triangles */
+    const uint32_t *corner_in;   /* the input vertex at each decoder corner */
+    const float *uv;             /* 2 G or NULL */
+    uint32_t bits;
+    int keep_order;
+} vmap_input;
+
+/* Writes the payload (FORMAT.md, "vmap") in the order the decoder reads
+ * it; out_of (G) and order (G) are scratch. Returns the output count. */
+static uint32_t encode_payload(dmc_buf *b, const vmap_input *in, dmc_vmap_lists *l, uint32_t *out_of, uint32_t *order)
 {
     dmc_rc_encoder rc;
-    dmc_int_model ms, mc, mu, mv;
+    dmc_vmap_models m;
+    dmc_int_model ms, mo, mu[2];
     double lo[2] = {0, 0}, step[2] = {0, 0};
-    uint32_t g, a;
-    int64_t prev = 0, pu = 0, pv = 0;
-    size_t c;
-    if (uv) {
-        double hi[2];
-        for (a = 0; a < 2; a++) {
-            lo[a] = hi[a] = uv[a];
-            for (g = 0; g < G; g++) {
-                lo[a] = fmin(lo[a], uv[2 * (size_t)g + a]);
-                hi[a] = fmax(hi[a], uv[2 * (size_t)g + a]);
-            }
-            step[a] = hi[a] > lo[a] ? (hi[a] - lo[a]) / (double)((1u << bits) - 1) : 1.0;
-        }
-    }
-    dmc_buf_u32(b, G);
-    dmc_buf_u32(b, uv ? DMC_VMAP_TEXCOORDS : 0);
-    dmc_buf_u32(b, uv ? bits : 0);
+    uint32_t g, w, created = 0, count;
+    int64_t prev = 0, q[2] = {0, 0};
+    size_t c, head;
+    if (in->uv)
+        uv_range(in->uv, in->G, in->bits, lo, step);
+    head = b->size;
+    dmc_buf_u32(b, 0); /* the output count, patched below */
+    dmc_buf_u32(b, (in->uv ? DMC_VMAP_TEXCOORDS : 0) | (in->keep_order ? DMC_VMAP_ORDER : 0));
+    dmc_buf_u32(b, in->uv ? in->bits : 0);
     dmc_buf_u32(b, 0);
     dmc_buf_f64(b, lo[0]);
     dmc_buf_f64(b, lo[1]);
     dmc_buf_f64(b, step[0]);
     dmc_buf_f64(b, step[1]);
     dmc_rc_encoder_init(&rc, b);
+    dmc_vmap_models_init(&m);
     dmc_int_model_init(&ms);
-    dmc_int_model_init(&mc);
-    dmc_int_model_init(&mu);
-    dmc_int_model_init(&mv);
-    for (g = 0; g < G; g++) {
-        dmc_rc_encode_int(&rc, &ms, (int32_t)((int64_t)source[g] - prev));
-        prev = source[g];
-    }
-    for (c = 0; c < (size_t)T * 3; c++)
-        if (offsets[dec[c] + 1] - offsets[dec[c]] > 1)
-            dmc_rc_encode_uint(&rc, &mc, rank[corner_out[c]]);
-    for (g = 0; uv && g < G; g++) {
-        int64_t q[2];
-        uint32_t max = (1u << bits) - 1;
-        for (a = 0; a < 2; a++) {
-            double x = floor((uv[2 * (size_t)g + a] - lo[a]) / step[a] + 0.5);
-            q[a] = x < 0 ? 0 : x > max ? max : (int64_t)x;
+    dmc_int_model_init(&mo);
+    dmc_int_model_init(&mu[0]);
+    dmc_int_model_init(&mu[1]);
+    for (g = 0; g < in->G; g++)
+        out_of[g] = DMC_VMAP_NONE;
+    /* 1. corners: a new output vertex, or which of the vertex's ones */
+    for (c = 0; c < (size_t)in->T * 3; c++) {
+        uint32_t k, gi = in->corner_in[c];
+        w = in->dec[c];
+        k = l->count[w];
+        if (out_of[gi] == DMC_VMAP_NONE) {
+            if (k)
+                dmc_rc_encode_bit(&rc, &m.is_new[k < 4 ? k - 1 : 3], 1);
+            out_of[gi] = created;
+            order[created] = gi;
+            dmc_vmap_push(l, w, created++);
+        } else {
+            uint32_t i = 0, o = l->head[w];
+            dmc_rc_encode_bit(&rc, &m.is_new[k < 4 ? k - 1 : 3], 0);
+            while (o != out_of[gi]) {
+                o = l->next[o];
+                i++;
+            }
+            if (k > 1)
+                dmc_rc_encode_uint(&rc, &m.which, i);
+            dmc_vmap_take(l, w, i);
         }
-        dmc_rc_encode_int(&rc, &mu, (int32_t)(q[0] - pu));
-        dmc_rc_encode_int(&rc, &mv, (int32_t)(q[1] - pv));
-        pu = q[0];
-        pv = q[1];
+    }
+    /* 2. coded vertices no corner uses: their first input vertex, no bits */
+    for (g = 0; g < in->G; g++) {
+        w = in->source[g];
+        if (l->count[w] == 0) {
+            out_of[g] = created;
+            order[created] = g;
+            dmc_vmap_push(l, w, created++);
+        }
+    }
+    /* 3. with the order kept, the input vertices still missing */
+    for (g = 0; in->keep_order && g < in->G; g++)
+        if (out_of[g] == DMC_VMAP_NONE) {
+            dmc_rc_encode_int(&rc, &ms, (int32_t)((int64_t)in->source[g] - prev));
+            prev = in->source[g];
+            out_of[g] = created;
+            order[created++] = g;
+        }
+    count = created;
+    /* 4. the input order, as differences */
+    for (g = 0, prev = -1; in->keep_order && g < count; g++) {
+        dmc_rc_encode_int(&rc, &mo, (int32_t)((int64_t)order[g] - prev));
+        prev = order[g];
+    }
+    /* 5. texture coordinates in the final order */
+    for (g = 0; in->uv && g < count; g++) {
+        uint32_t src = in->keep_order ? g : order[g], a, max = (1u << in->bits) - 1;
+        for (a = 0; a < 2; a++) {
+            double x = floor((in->uv[2 * (size_t)src + a] - lo[a]) / step[a] + 0.5);
+            int64_t v = x < 0 ? 0 : x > max ? (int64_t)max : (int64_t)x;
+            dmc_rc_encode_int(&rc, &mu[a], (int32_t)(v - q[a]));
+            q[a] = v;
+        }
     }
     dmc_rc_encoder_finish(&rc);
-    (void)V;
+    if (!b->failed)
+        dmc_store_le32(b->data + head, count);
+    return count;
 }
 
 dmc_status dmc_add_vertex_map(const uint8_t *data, size_t size, const dmc_animation *welded, const uint32_t *map,
-                              uint32_t G, const uint32_t *out_tris, const float *uv, uint32_t bits,
+                              uint32_t G, const uint32_t *out_tris, const float *uv, uint32_t bits, int keep_order,
                               const dmc_allocator *allocator, uint8_t **out, size_t *out_size, dmc_error *err)
 {
     dmc_alloc alloc;
     uint32_t V, T, g, *new_to_old = NULL, *old_to_new = NULL, *source = NULL, *dec = NULL, *corner_out = NULL;
-    uint32_t *offsets = NULL, *members = NULL, *rank = NULL;
+    uint32_t *out_of = NULL, *order = NULL;
+    dmc_vmap_lists l = {NULL, NULL, NULL};
+    vmap_input in;
     dmc_buf payload, file;
     dmc_status st;
     size_t off;
@@ -256,10 +365,12 @@ dmc_status dmc_add_vertex_map(const uint8_t *data, size_t size, const dmc_animat
     old_to_new = dmc_alloc_array(&alloc, V, sizeof *old_to_new);
     source = dmc_alloc_array(&alloc, G, sizeof *source);
     corner_out = dmc_alloc_array(&alloc, (size_t)T * 3, sizeof *corner_out);
-    offsets = dmc_alloc_array(&alloc, (size_t)V + 1, sizeof *offsets);
-    members = dmc_alloc_array(&alloc, G, sizeof *members);
-    rank = dmc_alloc_array(&alloc, G, sizeof *rank);
-    if (!new_to_old || !old_to_new || !source || !corner_out || !offsets || !members || !rank) {
+    out_of = dmc_alloc_array(&alloc, G, sizeof *out_of);
+    order = dmc_alloc_array(&alloc, G, sizeof *order);
+    l.head = dmc_alloc_array(&alloc, V, sizeof *l.head);
+    l.count = dmc_alloc_zeroed(&alloc, V, sizeof *l.count);
+    l.next = dmc_alloc_array(&alloc, G, sizeof *l.next);
+    if (!new_to_old || !old_to_new || !source || !corner_out || !out_of || !order || !l.head || !l.count || !l.next) {
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for a vertex map of %u vertices", G);
         goto done;
     }
@@ -270,20 +381,23 @@ dmc_status dmc_add_vertex_map(const uint8_t *data, size_t size, const dmc_animat
         old_to_new[new_to_old[g]] = g;
     for (g = 0; g < G; g++)
         source[g] = old_to_new[map[g]];
-    dmc_vmap_members(source, G, V, offsets, members);
-    for (g = 0; g < V; g++) {
-        uint32_t i;
-        if (offsets[g + 1] == offsets[g]) {
-            st = dmc_fail(err, DMC_ERROR_MISMATCH, "vertex map: welded vertex %u has no output vertex", new_to_old[g]);
-            goto done;
-        }
-        for (i = offsets[g]; i < offsets[g + 1]; i++)
-            rank[members[i]] = i - offsets[g];
-    }
+    for (g = 0; g < V; g++)
+        l.head[g] = DMC_VMAP_NONE;
     st = match_corners(&alloc, welded, old_to_new, dec, out_tris, corner_out, err);
+    if (st == DMC_OK && !keep_order)
+        st = merge_duplicates(&alloc, map, G, uv, corner_out, T, err);
     if (st != DMC_OK)
         goto done;
-    encode_payload(&payload, G, V, T, source, dec, corner_out, offsets, rank, uv, bits);
+    in.V = V;
+    in.T = T;
+    in.G = G;
+    in.source = source;
+    in.dec = dec;
+    in.corner_in = corner_out;
+    in.uv = uv;
+    in.bits = bits;
+    in.keep_order = keep_order;
+    encode_payload(&payload, &in, &l, out_of, order);
     off = first_segment_offset(data, size);
     if (payload.failed || !dmc_buf_reserve(&file, size + payload.size + DMC_CHUNK_OVERHEAD)) {
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the file with its vertex map");
@@ -307,8 +421,10 @@ done:
     dmc_free(&alloc, source);
     dmc_free(&alloc, dec);
     dmc_free(&alloc, corner_out);
-    dmc_free(&alloc, offsets);
-    dmc_free(&alloc, members);
-    dmc_free(&alloc, rank);
+    dmc_free(&alloc, out_of);
+    dmc_free(&alloc, order);
+    dmc_free(&alloc, l.head);
+    dmc_free(&alloc, l.count);
+    dmc_free(&alloc, l.next);
     return st;
 }

@@ -332,9 +332,13 @@ dmc_status dmc_weld(const dmc_animation *animation, const dmc_allocator *allocat
 
 /* The vertex map of a .dmc file (docs/FORMAT.md, "vmap"): how to go from
  * the decoded (welded) vertices back to an original layout of
- * vertex_count "output" vertices, such as the glTF vertices. */
+ * vertex_count "output" vertices, such as the glTF vertices: the vertices
+ * split at UV seams, with their triangles and UVs. */
 typedef struct dmc_vertex_map {
     uint32_t vertex_count;      /* output vertices G */
+    int original_order;         /* 1: output vertex g is input (glTF) vertex g; 0: the
+                                   vertices are in the map's own order (first use by
+                                   the decoder's triangles), the input order was not kept */
     const uint32_t *source;     /* G: the decoder-order vertex whose position output vertex g takes */
     const uint32_t *triangles;  /* triangle_count * 3 output-vertex indices; triangle t is
                                    decoder triangle t (dmc_decoder_triangles) with its corners
@@ -344,19 +348,23 @@ typedef struct dmc_vertex_map {
 
 /* Adds a vmap chunk to an encoded file: `welded` is the animation that was
  * encoded (dmc_weld's output), map (map_count entries) its input-to-welded
- * map, out_triangles the triangles in output-vertex indices (welded's
- * triangle count, in welded's order: welded's triangles are map of them),
+ * map, out_triangles the triangles in input-vertex indices (welded's
+ * triangle count, in welded's order: welded's triangles are map of them).
  * texcoords (map_count * 2, or NULL) are quantised to uv_bits (1..24) bits
- * over their range. The result (free with dmc_buffer_free) is the file with
- * the chunk before its first SEGM. Errors: DMC_ERROR_INVALID_ARGUMENT,
- * DMC_ERROR_MISMATCH (map or triangles disagree with welded or the file),
- * DMC_ERROR_BAD_DATA (NaN texcoords), errors of dmc_decoder on `data`,
- * DMC_ERROR_OUT_OF_MEMORY. */
+ * over their range. keep_order stores the input vertex order too (about
+ * log2(map_count) bits per vertex more); without it, input vertices equal
+ * to another in welded vertex and texcoords (bit for bit; in welded vertex
+ * alone without texcoords) become one, and input vertices that no triangle
+ * uses and that share their position with another are dropped.
+ * The result (free with dmc_buffer_free) is the file with the chunk before
+ * its first SEGM. Errors: DMC_ERROR_INVALID_ARGUMENT, DMC_ERROR_MISMATCH
+ * (map or triangles disagree with welded or the file), DMC_ERROR_BAD_DATA
+ * (NaN texcoords), errors of dmc_decoder on `data`, DMC_ERROR_OUT_OF_MEMORY. */
 dmc_status dmc_add_vertex_map(const uint8_t *data, size_t size, const dmc_animation *welded,
                               const uint32_t *map, uint32_t map_count,
                               const uint32_t *out_triangles, const float *texcoords,
-                              uint32_t uv_bits, const dmc_allocator *allocator, uint8_t **out,
-                              size_t *out_size, dmc_error *err);
+                              uint32_t uv_bits, int keep_order, const dmc_allocator *allocator,
+                              uint8_t **out, size_t *out_size, dmc_error *err);
 
 /* ------------------------------------------------------------------------ */
 /* Metrics: STED, KG, vertex errors                                         */

@@ -29,6 +29,9 @@ static void usage(FILE *to)
           "  --convert         write the baked frames (not welded, glTF vertex order)\n"
           "                    to OUT (.pc2, .mdd, .obj pattern, .glb) instead of encoding\n"
           "  --uv-bits N       quantise TEXCOORD_0 to N bits (1..24, default 12); 0 drops them\n"
+          "  --gltf-order      also keep the glTF vertex order (dmcdec then writes the\n"
+          "                    vertices as --convert does; costs about log2 of the glTF\n"
+          "                    vertex count bits per vertex)\n"
           "\n"
           "  --mesh M.obj      triangles for point caches (same vertex count)\n"
           "  -b, --basis B     PCA basis vectors per segment (default 48)\n"
@@ -280,7 +283,7 @@ int main(int argc, char **argv)
     const char *clip_arg = NULL;
     double fps = 30.0;
     uint32_t uv_bits = 12;
-    int list_clips_only = 0, convert = 0, is_gltf;
+    int list_clips_only = 0, convert = 0, is_gltf, gltf_order = 0;
     uint64_t vmap_bytes = 0;
 
     dmc_encoder_params_default(&p);
@@ -369,6 +372,8 @@ int main(int argc, char **argv)
             else if (!cli_parse_double(v, &fps) || !(fps > 0) || fps > 10000)
                 return bad_usage("--fps needs a number of frames per second (0..10000] or keys", v);
             i++;
+        } else if (!strcmp(a, "--gltf-order")) {
+            gltf_order = 1;
         } else if (!strcmp(a, "--convert")) {
             convert = 1;
         } else if (!strcmp(a, "--uv-bits")) {
@@ -461,7 +466,7 @@ int main(int argc, char **argv)
         size_t with_size = 0;
         const float *uv = uv_bits ? dmc_gltf_texcoords(gi.gltf) : NULL;
         if (dmc_add_vertex_map(bytes, size, anim, gi.map, dmc_animation_vertex_count(gi.baked),
-                               dmc_animation_triangles(gi.baked), uv, uv_bits, NULL, &with_map, &with_size,
+                               dmc_animation_triangles(gi.baked), uv, uv_bits, gltf_order, NULL, &with_map, &with_size,
                                &err) != DMC_OK) {
             fprintf(stderr, "dmcenc: %s: %s\n", in, err.message);
             goto done;
