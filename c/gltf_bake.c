@@ -328,6 +328,10 @@ void dmc_gltf_sample(const dmc_gltf_sampler *s, double time, int rot, double *ou
                 qa[i] = a[i];
                 qb[i] = b[i];
             }
+            /* keys are rotations even when not quite unit length (0.383,
+             * 0.924 is 1.0002): interpolate the rotations they stand for */
+            quat_normalise(qa);
+            quat_normalise(qb);
             dmc_quat_slerp(qa, qb, u, out);
             return;
         }
@@ -368,7 +372,8 @@ dmc_status dmc_gltf_frame_times(const dmc_gltf_scene *sc, uint32_t clip, double 
                         clip);
     c = &sc->clips[clip];
     if (fps > 0) {
-        double frames = floor((c->end - c->start) * fps + 1e-6) + 1;
+        /* 1e-4 frame of slack: key times are floats (3.4 s is 3.3999999 s) */
+        double frames = floor((c->end - c->start) * fps + 1e-4) + 1;
         if (!(frames <= DMC_MAX_FRAMES))
             return dmc_fail(err, DMC_ERROR_TOO_LARGE, "clip %u: %.0f frames at %g fps exceed the limit", clip,
                             frames, fps);

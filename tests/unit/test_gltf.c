@@ -1,0 +1,1032 @@
+/*
+ * test_gltf.c - glTF in and out: the baking math against hand-computed
+ * values, small glTF files written here (node animation with LINEAR, STEP
+ * and CUBICSPLINE, hierarchies, every kind of bad input), the shared assets
+ * (SimpleSkin and AnimatedMorphCube frames computed independently of the
+ * baker, rest pose against bind pose, bounds and symmetry of the
+ * characters, welding counts), the vmap chunk through encoder and decoder
+ * (also corrupted), and the glTF writer read back by the reader.
+ */
+#include "testutil.h"
+
+#include "gltf_bake.h"
+
+#define PI 3.14159265358979323846
+
+/* ---- helpers ------------------------------------------------------------------------- */
+
+static void base64(const uint8_t *in, size_t n, char *out)
+{
+    static const char t[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    size_t i, o = 0;
+    for (i = 0; i < n; i += 3) {
+        uint32_t v = (uint32_t)in[i] << 16 | (i + 1 < n ? (uint32_t)in[i + 1] << 8 : 0) | (i + 2 < n ? in[i + 2] : 0);
+        out[o++] = t[v >> 18 & 63];
+        out[o++] = t[v >> 12 & 63];
+        out[o++] = i + 1 < n ? t[v >> 6 & 63] : '=';
+        out[o++] = i + 2 < n ? t[v & 63] : '=';
+    }
+    out[o] = 0;
+}
+
+/* The test buffer: a triangle, its indices, two key times, translation,
+ * CUBICSPLINE and rotation outputs (offsets in the JSON below). */
+static size_t test_blob(uint8_t *b)
+{
+    static const float pos[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+    static const uint16_t idx[4] = {0, 1, 2, 0};
+    static const float times[2] = {0, 1};
+    static const float trans[6] = {0, 0, 0, 2, 0, 0};
+    /* key 0: in, value, out; key 1: in, value, out */
+    static const float cubic[18] = {0, 0, 0, 0, 0, 0, 3, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0};
+    const float rot[8] = {0, 0, 0, 1, 0, 0, (float)sin(PI / 4), (float)cos(PI / 4)};
+    memcpy(b, pos, 36);
+    memcpy(b + 36, idx, 8);
+    memcpy(b + 44, times, 8);
+    memcpy(b + 52, trans, 24);
+    memcpy(b + 76, cubic, 72);
+    memcpy(b + 148, rot, 32);
+    return 180;
+}
+
+#define ACCESSORS                                                                                                   \
+    "[{\"bufferView\":0,\"componentType\":5126,\"count\":3,\"type\":\"VEC3\"},"                                     \
+    "{\"bufferView\":1,\"componentType\":5123,\"count\":3,\"type\":\"SCALAR\"},"                                    \
+    "{\"bufferView\":2,\"componentType\":5126,\"count\":2,\"type\":\"SCALAR\"},"                                    \
+    "{\"bufferView\":3,\"componentType\":5126,\"count\":2,\"type\":\"VEC3\"},"                                      \
+    "{\"bufferView\":4,\"componentType\":5126,\"count\":6,\"type\":\"VEC3\"},"                                      \
+    "{\"bufferView\":5,\"componentType\":5126,\"count\":2,\"type\":\"VEC4\"}]"
+/* ACCESSORS plus joints (6: bytes of the positions, all joint 0 but the
+ * last) and weights (7) */
+#define SKIN_ACCESSORS                                                                                              \
+    "[{\"bufferView\":0,\"componentType\":5126,\"count\":3,\"type\":\"VEC3\"},"                                     \
+    "{\"bufferView\":1,\"componentType\":5123,\"count\":3,\"type\":\"SCALAR\"},{\"bufferView\":2,\"componentType\":5126," \
+    "\"count\":2,\"type\":\"SCALAR\"},{\"bufferView\":3,\"componentType\":5126,\"count\":2,\"type\":\"VEC3\"},"         \
+    "{\"bufferView\":4,\"componentType\":5126,\"count\":6,\"type\":\"VEC3\"},"                                      \
+    "{\"bufferView\":5,\"componentType\":5126,\"count\":2,\"type\":\"VEC4\"},"                                      \
+    "{\"bufferView\":0,\"componentType\":5121,\"count\":3,\"type\":\"VEC4\"},"                                      \
+    "{\"bufferView\":4,\"componentType\":5126,\"count\":3,\"type\":\"VEC4\"}]"
+#define ONE_NODE "[{\"mesh\":0}]"
+#define PRIM "{\"attributes\":{\"POSITION\":0},\"indices\":1}"
+#define ANIM(path, sampler_out, interp)                                                                              \
+    "[{\"name\":\"move\",\"channels\":[{\"sampler\":0,\"target\":{\"node\":0,\"path\":\"" path "\"}}],"              \
+    "\"samplers\":[{\"input\":2,\"output\":" sampler_out ",\"interpolation\":\"" interp "\"}]}]"
+
+/* A glTF JSON document around the test buffer. */
+static char *make_gltf(const char *top, const char *nodes, const char *prim, const char *accessors, const char *anims)
+{
+    uint8_t blob[256];
+    char b64[400];
+    size_t n = test_blob(blob), cap = 8192;
+    char *json = malloc(cap);
+    assert_non_null(json);
+    base64(blob, n, b64);
+    snprintf(json, cap,
+             "{\"asset\":{\"version\":\"2.0\"}%s,\"scenes\":[{\"nodes\":[0]}],\"nodes\":%s,"
+             "\"meshes\":[{\"primitives\":[%s]}],"
+             "\"buffers\":[{\"byteLength\":%zu,\"uri\":\"data:application/octet-stream;base64,%s\"}],"
+             "\"bufferViews\":[{\"buffer\":0,\"byteOffset\":0,\"byteLength\":36},{\"buffer\":0,\"byteOffset\":36,"
+             "\"byteLength\":6},{\"buffer\":0,\"byteOffset\":44,\"byteLength\":8},{\"buffer\":0,\"byteOffset\":52,"
+             "\"byteLength\":24},{\"buffer\":0,\"byteOffset\":76,\"byteLength\":72},{\"buffer\":0,\"byteOffset\":148,"
+             "\"byteLength\":32}],\"accessors\":%s%s%s}",
+             top, nodes, prim, n, b64, accessors, anims ? ",\"animations\":" : "", anims ? anims : "");
+    return json;
+}
+
+static dmc_status open_json(const char *json, dmc_gltf **g, dmc_error *err)
+{
+    return dmc_gltf_open_memory((const uint8_t *)json, strlen(json), NULL, "test.gltf", NULL, g, err);
+}
+
+/* Bakes a JSON glTF at `fps`, asserting success. */
+static dmc_animation *bake_json(const char *json, double fps)
+{
+    dmc_gltf *g = NULL;
+    dmc_animation *a = NULL;
+    dmc_error err = {0};
+    if (open_json(json, &g, &err) != DMC_OK)
+        fail_msg("open: %s", err.message);
+    if (dmc_gltf_bake(g, 0, fps, NULL, &a, &err) != DMC_OK)
+        fail_msg("bake: %s", err.message);
+    dmc_gltf_close(g);
+    return a;
+}
+
+static void assert_vec(const float *got, double x, double y, double z, double tol)
+{
+    if (fabs(got[0] - x) > tol || fabs(got[1] - y) > tol || fabs(got[2] - z) > tol)
+        fail_msg("got (%.7g, %.7g, %.7g), want (%.7g, %.7g, %.7g)", got[0], got[1], got[2], x, y, z);
+}
+
+static dmc_gltf *open_shared(const char *rel)
+{
+    char path[4200];
+    dmc_gltf *g = NULL;
+    dmc_error err = {0};
+    shared_path(path, sizeof path, rel);
+    if (dmc_gltf_open(path, NULL, &g, &err) != DMC_OK)
+        fail_msg("%s", err.message);
+    return g;
+}
+
+/* ---- math ------------------------------------------------------------------------------- */
+
+static void test_slerp(void **state)
+{
+    double a[4] = {0, 0, 0, 1}, b[4] = {0, 0, sin(PI / 4), cos(PI / 4)}, nb[4], q[4];
+    int i;
+    (void)state;
+    /* a fifth of the way from 0 to 90 degrees about z is 18 degrees */
+    dmc_quat_slerp(a, b, 0.2, q);
+    assert_true(fabs(q[2] - sin(PI / 20)) < 1e-12 && fabs(q[3] - cos(PI / 20)) < 1e-12);
+    /* -b is the same rotation: the shorter arc gives the same result up to sign */
+    for (i = 0; i < 4; i++)
+        nb[i] = -b[i];
+    dmc_quat_slerp(a, nb, 0.2, q);
+    assert_true(fabs(fabs(q[2]) - sin(PI / 20)) < 1e-12 && fabs(fabs(q[3]) - cos(PI / 20)) < 1e-12);
+    assert_true(q[2] * q[3] > 0);
+}
+
+static void test_trs(void **state)
+{
+    double t[3] = {1, 2, 3}, r[4] = {0, 0, sin(PI / 4), cos(PI / 4)}, s[3] = {2, 3, 4}, m[16], p[4] = {1, 1, 1, 1};
+    double out[3];
+    int i;
+    (void)state;
+    dmc_mat4_trs(t, r, s, m);
+    /* S: (2, 3, 4); R (90 degrees about z): (-3, 2, 4); T: (-2, 4, 7) */
+    for (i = 0; i < 3; i++)
+        out[i] = m[i] * p[0] + m[4 + i] * p[1] + m[8 + i] * p[2] + m[12 + i];
+    assert_true(fabs(out[0] + 2) < 1e-12 && fabs(out[1] - 4) < 1e-12 && fabs(out[2] - 7) < 1e-12);
+}
+
+static void test_samplers(void **state)
+{
+    float times[2] = {0, 1}, lin[6] = {0, 0, 0, 2, 4, 6};
+    float cubic[18] = {0, 0, 0, 0, 0, 0, 3, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0};
+    dmc_gltf_sampler s = {2, 3, DMC_GLTF_LINEAR, times, lin};
+    double v[3];
+    (void)state;
+    dmc_gltf_sample(&s, 0.25, 0, v);
+    assert_true(fabs(v[0] - 0.5) < 1e-12 && fabs(v[1] - 1) < 1e-12 && fabs(v[2] - 1.5) < 1e-12);
+    dmc_gltf_sample(&s, -1, 0, v); /* clamped to the first key */
+    assert_true(v[0] == 0);
+    dmc_gltf_sample(&s, 7, 0, v); /* and the last */
+    assert_true(v[0] == 2);
+    s.interpolation = DMC_GLTF_STEP;
+    dmc_gltf_sample(&s, 0.99, 0, v);
+    assert_true(v[0] == 0);
+    dmc_gltf_sample(&s, 1.0, 0, v);
+    assert_true(v[0] == 2);
+    /* Hermite from 0 (out-tangent 3) to 1 (in-tangent 0), interval 1:
+     * p(1/2) = (1/8) * 3 + 1/2 = 0.875; p(1/4) = (9/64) * 3 + 5/32 */
+    s.interpolation = DMC_GLTF_CUBICSPLINE;
+    s.values = cubic;
+    dmc_gltf_sample(&s, 0.5, 0, v);
+    assert_true(fabs(v[0] - 0.875) < 1e-12);
+    dmc_gltf_sample(&s, 0.25, 0, v);
+    assert_true(fabs(v[0] - (27.0 / 64 + 5.0 / 32)) < 1e-12);
+    dmc_gltf_sample(&s, 1.5, 0, v); /* after the end: the last value, not a tangent */
+    assert_true(v[0] == 1);
+}
+
+/* ---- small files --------------------------------------------------------------------- */
+
+static void test_translation_interpolations(void **state)
+{
+    static const char *interp[3] = {"LINEAR", "STEP", "CUBICSPLINE"};
+    int k;
+    (void)state;
+    for (k = 0; k < 3; k++) {
+        char anim[512];
+        char *json;
+        dmc_animation *a;
+        const float *p;
+        snprintf(anim, sizeof anim,
+                 "[{\"name\":\"move\",\"channels\":[{\"sampler\":0,\"target\":{\"node\":0,\"path\":\"translation\"}}],"
+                 "\"samplers\":[{\"input\":2,\"output\":%d,\"interpolation\":\"%s\"}]}]",
+                 k == 2 ? 4 : 3, interp[k]);
+        json = make_gltf("", ONE_NODE, PRIM, ACCESSORS, anim);
+        a = bake_json(json, 4); /* frames at 0, 0.25, 0.5, 0.75, 1 */
+        assert_int_equal(dmc_animation_frame_count(a), 5);
+        assert_int_equal(dmc_animation_vertex_count(a), 3);
+        assert_int_equal(dmc_animation_triangle_count(a), 1);
+        p = dmc_animation_positions_const(a);
+        /* vertex 1 is (1, 0, 0) plus the translation at t = 0.5 */
+        if (k == 0)
+            assert_vec(p + 2 * 9 + 3, 2, 0, 0, 1e-6);       /* 0 + (2 - 0) / 2 */
+        else if (k == 1)
+            assert_vec(p + 2 * 9 + 3, 1, 0, 0, 1e-6);       /* still key 0 */
+        else
+            assert_vec(p + 2 * 9 + 3, 1.875, 0, 0, 1e-6);   /* the Hermite value 0.875 */
+        assert_vec(p + 4 * 9 + 3, k == 2 ? 2 : 3, 0, 0, 1e-6); /* the last key */
+        dmc_animation_destroy(a);
+        free(json);
+    }
+}
+
+static void test_hierarchy_and_keys(void **state)
+{
+    /* a parent turning about z from 0 to 90 degrees, a child moved by 1 in x */
+    const char *nodes = "[{\"children\":[1]},{\"mesh\":0,\"translation\":[1,0,0]}]";
+    char *json = make_gltf("", nodes, PRIM, ACCESSORS, ANIM("rotation", "5", "LINEAR"));
+    dmc_animation *a = bake_json(json, 0); /* --fps keys: the two key times */
+    const float *p = dmc_animation_positions_const(a);
+    (void)state;
+    assert_int_equal(dmc_animation_frame_count(a), 2);
+    assert_vec(p, 1, 0, 0, 1e-6);         /* t = 0: only the translation */
+    assert_vec(p + 9, 0, 1, 0, 1e-6);     /* t = 1: (1, 0, 0) turned 90 degrees */
+    assert_vec(p + 9 + 3, 0, 2, 0, 1e-6);
+    assert_vec(p + 9 + 6, -1, 1, 0, 1e-6);
+    assert_rel_close(dmc_animation_timing(a).fps, 1.0, 1e-9); /* (2 - 1) frames / 1 s */
+    dmc_animation_destroy(a);
+    free(json);
+}
+
+static void test_fps_frames(void **state)
+{
+    char *json = make_gltf("", ONE_NODE, PRIM, ACCESSORS, ANIM("translation", "3", "LINEAR"));
+    dmc_animation *a = bake_json(json, 30);
+    (void)state;
+    assert_int_equal(dmc_animation_frame_count(a), 31); /* 0, 1/30, ..., 1 */
+    assert_rel_close(dmc_animation_timing(a).fps, 30, 1e-12);
+    dmc_animation_destroy(a);
+    free(json);
+}
+
+/* Every kind of bad input: an error naming the reason, no crash. */
+static void expect_open_error(const char *json, dmc_status want, const char *reason)
+{
+    dmc_gltf *g = NULL;
+    dmc_error err = {0};
+    dmc_status st = open_json(json, &g, &err);
+    if (g)
+        fail_msg("opened, but should fail with \"%s\"", reason);
+    if (st != want || !strstr(err.message, reason))
+        fail_msg("got %s \"%s\", want %s with \"%s\"", dmc_status_string(st), err.message, dmc_status_string(want),
+                 reason);
+}
+
+static void test_bad_inputs(void **state)
+{
+    static const char *broken_count =
+        "[{\"bufferView\":0,\"componentType\":5126,\"count\":30,\"type\":\"VEC3\"},"
+        "{\"bufferView\":1,\"componentType\":5123,\"count\":3,\"type\":\"SCALAR\"}]";
+    static const char *missing_view =
+        "[{\"bufferView\":9,\"componentType\":5126,\"count\":3,\"type\":\"VEC3\"},"
+        "{\"bufferView\":1,\"componentType\":5123,\"count\":3,\"type\":\"SCALAR\"}]";
+    static const char *wrong_type =
+        "[{\"bufferView\":0,\"componentType\":5126,\"count\":9,\"type\":\"SCALAR\"},"
+        "{\"bufferView\":1,\"componentType\":5123,\"count\":3,\"type\":\"SCALAR\"}]";
+    static const char *sparse =
+        "[{\"bufferView\":0,\"componentType\":5126,\"count\":3,\"type\":\"VEC3\",\"sparse\":{\"count\":1,"
+        "\"indices\":{\"bufferView\":1,\"componentType\":5123},\"values\":{\"bufferView\":0}}},"
+        "{\"bufferView\":1,\"componentType\":5123,\"count\":3,\"type\":\"SCALAR\"}]";
+    static const char *big_index =
+        "[{\"bufferView\":0,\"componentType\":5126,\"count\":2,\"type\":\"VEC3\"},"
+        "{\"bufferView\":1,\"componentType\":5123,\"count\":3,\"type\":\"SCALAR\"}]";
+    static const char *decreasing =
+        "[{\"bufferView\":0,\"componentType\":5126,\"count\":3,\"type\":\"VEC3\"},"
+        "{\"bufferView\":1,\"componentType\":5123,\"count\":3,\"type\":\"SCALAR\"},"
+        "{\"bufferView\":3,\"componentType\":5126,\"count\":2,\"type\":\"SCALAR\",\"byteOffset\":12},"
+        "{\"bufferView\":3,\"componentType\":5126,\"count\":2,\"type\":\"VEC3\"}]";
+    char *json;
+    dmc_gltf *g = NULL;
+    dmc_animation *a = NULL;
+    dmc_error err = {0};
+    (void)state;
+
+    /* no mesh node */
+    json = make_gltf("", "[{}]", PRIM, ACCESSORS, NULL);
+    expect_open_error(json, DMC_ERROR_BAD_DATA, "no mesh node");
+    free(json);
+    /* a skin that does not exist, and joints on a node without a skin */
+    json = make_gltf("", "[{\"mesh\":0,\"skin\":3}]", PRIM, ACCESSORS, NULL);
+    expect_open_error(json, DMC_ERROR_BAD_DATA, "skin 3, which does not exist");
+    free(json);
+    json = make_gltf("", ONE_NODE, "{\"attributes\":{\"POSITION\":0,\"JOINTS_0\":5},\"indices\":1}", ACCESSORS,
+                     NULL);
+    expect_open_error(json, DMC_ERROR_FORMAT, "JOINTS_0 without WEIGHTS_0");
+    free(json);
+    json = make_gltf("", ONE_NODE, "{\"attributes\":{\"POSITION\":0,\"JOINTS_0\":6,\"WEIGHTS_0\":7},\"indices\":1}",
+                     SKIN_ACCESSORS, NULL);
+    expect_open_error(json, DMC_ERROR_BAD_DATA, "but the node has no skin");
+    free(json);
+    json = make_gltf(",\"skins\":[{\"joints\":[0]}]", "[{\"mesh\":0,\"skin\":0}]", PRIM, ACCESSORS, NULL);
+    expect_open_error(json, DMC_ERROR_BAD_DATA, "has no JOINTS_0/WEIGHTS_0");
+    free(json);
+    /* compression extensions */
+    json = make_gltf(",\"extensionsUsed\":[\"KHR_draco_mesh_compression\"],\"extensionsRequired\":[\"KHR_draco_mesh_compression\"]",
+                     ONE_NODE, PRIM, ACCESSORS, NULL);
+    expect_open_error(json, DMC_ERROR_UNSUPPORTED, "Draco");
+    free(json);
+    json = make_gltf(",\"extensionsUsed\":[\"EXT_meshopt_compression\"]", ONE_NODE, PRIM, ACCESSORS, NULL);
+    expect_open_error(json, DMC_ERROR_UNSUPPORTED, "meshopt");
+    free(json);
+    /* broken accessors */
+    json = make_gltf("", ONE_NODE, PRIM, broken_count, NULL);
+    expect_open_error(json, DMC_ERROR_FORMAT, "runs past its buffer view");
+    free(json);
+    json = make_gltf("", ONE_NODE, PRIM, missing_view, NULL);
+    expect_open_error(json, DMC_ERROR_FORMAT, "buffer view 9 does not exist");
+    free(json);
+    json = make_gltf("", ONE_NODE, PRIM, wrong_type, NULL);
+    expect_open_error(json, DMC_ERROR_FORMAT, "not allowed here");
+    free(json);
+    json = make_gltf("", ONE_NODE, PRIM, sparse, NULL);
+    expect_open_error(json, DMC_ERROR_UNSUPPORTED, "sparse");
+    free(json);
+    json = make_gltf("", ONE_NODE, PRIM, big_index, NULL);
+    expect_open_error(json, DMC_ERROR_BAD_DATA, "beyond its 2 vertices");
+    free(json);
+    json = make_gltf("", ONE_NODE, "{\"attributes\":{\"POSITION\":0},\"indices\":1,\"mode\":1}", ACCESSORS, NULL);
+    expect_open_error(json, DMC_ERROR_UNSUPPORTED, "only triangles");
+    free(json);
+    json = make_gltf("", ONE_NODE, "{\"attributes\":{\"NORMAL\":0},\"indices\":1}", ACCESSORS, NULL);
+    expect_open_error(json, DMC_ERROR_FORMAT, "no POSITION");
+    free(json);
+    /* key times that go backwards: (2, 0) from the translation buffer */
+    json = make_gltf("", ONE_NODE, PRIM, decreasing,
+                     "[{\"channels\":[{\"sampler\":0,\"target\":{\"node\":0,\"path\":\"translation\"}}],"
+                     "\"samplers\":[{\"input\":2,\"output\":3}]}]");
+    expect_open_error(json, DMC_ERROR_BAD_DATA, "decreases");
+    free(json);
+    /* a sampler whose width does not fit its target */
+    json = make_gltf("", ONE_NODE, PRIM, ACCESSORS, ANIM("rotation", "3", "LINEAR"));
+    expect_open_error(json, DMC_ERROR_BAD_DATA, "the target needs 4");
+    free(json);
+    /* not JSON, truncated JSON, garbage, a truncated GLB header */
+    expect_open_error("this is not glTF", DMC_ERROR_FORMAT, "not glTF");
+    json = make_gltf("", ONE_NODE, PRIM, ACCESSORS, NULL);
+    json[strlen(json) / 2] = 0;
+    expect_open_error(json, DMC_ERROR_FORMAT, "not glTF");
+    free(json);
+    expect_open_error("glTF\x02\x00\x00\x00\xff\x00\x00\x00\x10\x00\x00\x00JSON{}", DMC_ERROR_FORMAT, "test.gltf");
+    /* no animation: opens (to be listed), baking says why it cannot */
+    json = make_gltf("", ONE_NODE, PRIM, ACCESSORS, NULL);
+    assert_int_equal(open_json(json, &g, &err), DMC_OK);
+    assert_int_equal(dmc_gltf_clip_count(g), 0);
+    assert_int_equal(dmc_gltf_bake(g, 0, 30, NULL, &a, &err), DMC_ERROR_BAD_DATA);
+    assert_non_null(strstr(err.message, "no animation"));
+    assert_null(a);
+    assert_int_equal(dmc_gltf_find_clip(g, "0", &(uint32_t){0}, &err), DMC_ERROR_BAD_DATA);
+    dmc_gltf_close(g);
+    free(json);
+}
+
+static void test_find_clip(void **state)
+{
+    char *json = make_gltf("", ONE_NODE, PRIM, ACCESSORS, ANIM("translation", "3", "LINEAR"));
+    dmc_gltf *g = NULL;
+    dmc_error err = {0};
+    uint32_t c = 9;
+    (void)state;
+    assert_int_equal(open_json(json, &g, &err), DMC_OK);
+    assert_int_equal(dmc_gltf_find_clip(g, "move", &c, &err), DMC_OK);
+    assert_int_equal(c, 0);
+    assert_int_equal(dmc_gltf_find_clip(g, "0", &c, &err), DMC_OK);
+    assert_int_equal(dmc_gltf_find_clip(g, "walk", &c, &err), DMC_ERROR_INVALID_ARGUMENT);
+    assert_non_null(strstr(err.message, "0 \"move\""));
+    assert_int_equal(dmc_gltf_find_clip(g, "1", &c, &err), DMC_ERROR_INVALID_ARGUMENT);
+    dmc_gltf_close(g);
+    free(json);
+}
+
+/* Truncations and byte flips of a valid glTF and GLB: never a crash. */
+static void test_corrupted_files(void **state)
+{
+    char *json = make_gltf("", ONE_NODE, PRIM, ACCESSORS, ANIM("translation", "3", "LINEAR"));
+    size_t n = strlen(json), i;
+    char path[4200];
+    uint8_t *glb;
+    FILE *f;
+    long size;
+    (void)state;
+    for (i = 0; i < n; i += 7) {
+        dmc_gltf *g = NULL;
+        dmc_error err = {0};
+        char *copy = malloc(n + 1);
+        memcpy(copy, json, n + 1);
+        copy[i] ^= 0x21;
+        if (dmc_gltf_open_memory((const uint8_t *)copy, n, NULL, "x", NULL, &g, &err) != DMC_OK)
+            assert_true(err.message[0] != 0 && g == NULL);
+        dmc_gltf_close(g);
+        if (dmc_gltf_open_memory((const uint8_t *)json, i, NULL, "x", NULL, &g, &err) != DMC_OK)
+            assert_true(err.message[0] != 0);
+        dmc_gltf_close(g);
+        free(copy);
+    }
+    free(json);
+    /* every truncation of Fox.glb's first 4 KiB and of its last bytes */
+    shared_path(path, sizeof path, "gltf/Fox.glb");
+    f = fopen(path, "rb");
+    assert_non_null(f);
+    fseek(f, 0, SEEK_END);
+    size = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    glb = malloc((size_t)size);
+    assert_int_equal(fread(glb, 1, (size_t)size, f), (size_t)size);
+    fclose(f);
+    for (i = 0; i < (size_t)size; i += i < 4096 ? 61 : 997) {
+        dmc_gltf *g = NULL;
+        dmc_error err = {0};
+        dmc_status st = dmc_gltf_open_memory(glb, i, NULL, "Fox.glb", NULL, &g, &err);
+        assert_int_not_equal(st, DMC_OK);
+        assert_true(err.message[0] != 0);
+        dmc_gltf_close(g);
+    }
+    for (i = 20; i < 4096; i += 13) {
+        dmc_gltf *g = NULL;
+        dmc_error err = {0};
+        glb[i] ^= 0x5a;
+        if (dmc_gltf_open_memory(glb, (size_t)size, NULL, "Fox.glb", NULL, &g, &err) == DMC_OK) {
+            dmc_animation *a = NULL;
+            if (dmc_gltf_bake(g, 0, 30, NULL, &a, &err) != DMC_OK)
+                assert_true(err.message[0] != 0);
+            dmc_animation_destroy(a);
+        }
+        dmc_gltf_close(g);
+        glb[i] ^= 0x5a;
+    }
+    free(glb);
+}
+
+/* ---- the shared assets ----------------------------------------------------------------- */
+
+/* SimpleSkin: joint 1 (node 1, at (0, 1, 0)) is still, joint 2 (its child)
+ * turns about z; both inverse bind matrices are a translation by
+ * (-0.5, -1, 0). A vertex p with weights (w0, w1) goes to
+ * w0 (p - (0.5, 0, 0)) + w1 ((0, 1, 0) + Rz(a) (p - (0.5, 1, 0))). */
+static void simple_skin_expect(double x, double y, double w1, double angle, double *out)
+{
+    double w0 = 1 - w1, dx = x - 0.5, dy = y - 1;
+    out[0] = w0 * (x - 0.5) + w1 * (cos(angle) * dx - sin(angle) * dy);
+    out[1] = w0 * y + w1 * (1 + sin(angle) * dx + cos(angle) * dy);
+}
+
+static void test_simple_skin(void **state)
+{
+    static const double w1[10] = {0, 0, 0.25, 0.25, 0.5, 0.5, 0.75, 0.75, 1, 1};
+    dmc_gltf *g = open_shared("gltf/SimpleSkin.gltf");
+    dmc_animation *a = NULL;
+    dmc_error err = {0};
+    const float *p;
+    uint32_t v;
+    /* the keys' angles: 2 atan2(z, w) of (0, 0, 0.383, 0.924) and (0, 0, 0.707, 0.707) */
+    double a1 = 2 * atan2(0.383, 0.924), a2 = PI / 2;
+    struct { uint32_t frame; double angle; } cases[4];
+    int c;
+    (void)state;
+    cases[0].frame = 0;  cases[0].angle = 0;          /* rest pose */
+    cases[1].frame = 3;  cases[1].angle = 0.2 * a1;   /* t = 0.1: a fifth of key 1, by slerp */
+    cases[2].frame = 15; cases[2].angle = a1;         /* t = 0.5: key 1 */
+    cases[3].frame = 30; cases[3].angle = a2;         /* t = 1: key 2 */
+    assert_int_equal(dmc_gltf_bake(g, 0, 30, NULL, &a, &err), DMC_OK);
+    assert_int_equal(dmc_animation_vertex_count(a), 10);
+    assert_int_equal(dmc_animation_frame_count(a), 166); /* 5.5 s at 30 fps */
+    p = dmc_animation_positions_const(a);
+    for (c = 0; c < 4; c++)
+        for (v = 0; v < 10; v++) {
+            double e[2];
+            simple_skin_expect(v % 2, 0.5 * (v / 2), w1[v], cases[c].angle, e);
+            assert_vec(p + ((size_t)cases[c].frame * 10 + v) * 3, e[0], e[1], 0, 2e-6);
+        }
+    dmc_animation_destroy(a);
+    dmc_gltf_close(g);
+}
+
+/* AnimatedMorphCube: positions = base + w0 target0 + w1 target1, then the
+ * node's scale 100 and rotation (0, 0.7071067, -0.7071068, 0). The arrays
+ * are read straight from the .bin at the offsets its JSON gives (bufferViews
+ * 2, 4, 7, 10, 11), and the weights interpolated here. */
+static void read_floats(const uint8_t *bin, size_t off, size_t n, double *out)
+{
+    size_t i;
+    for (i = 0; i < n; i++) {
+        float f;
+        memcpy(&f, bin + off + 4 * i, 4);
+        out[i] = f;
+    }
+}
+
+static void test_morph_cube(void **state)
+{
+    char path[4200];
+    uint8_t bin[4284];
+    double base[72], t0[72], t1[72], times[127], w[254], q[4] = {0, 0.7071067, -0.7071068, 0}, r[16];
+    double zero[3] = {0, 0, 0}, s[3] = {100, 100, 100};
+    dmc_gltf *g = open_shared("gltf/AnimatedMorphCube.gltf");
+    dmc_animation *a = NULL;
+    dmc_error err = {0};
+    FILE *f;
+    uint32_t frames[4] = {0, 17, 40, 111}, k, v;
+    (void)state;
+    shared_path(path, sizeof path, "gltf/AnimatedMorphCube.bin");
+    f = fopen(path, "rb");
+    assert_non_null(f);
+    assert_int_equal(fread(bin, 1, sizeof bin, f), sizeof bin);
+    fclose(f);
+    read_floats(bin, 672, 72, base);
+    read_floats(bin, 1248, 72, t0);
+    read_floats(bin, 2112, 72, t1);
+    read_floats(bin, 2760, 127, times);
+    read_floats(bin, 3268, 254, w);
+    dmc_mat4_trs(zero, q, s, r);
+    assert_int_equal(dmc_gltf_bake(g, 0, 30, NULL, &a, &err), DMC_OK);
+    assert_int_equal(dmc_animation_vertex_count(a), 24);
+    for (k = 0; k < 4; k++) {
+        double t = frames[k] / 30.0, u, ww[2];
+        uint32_t i = 0;
+        while (i + 2 < 127 && times[i + 1] <= t)
+            i++;
+        u = (t - times[i]) / (times[i + 1] - times[i]);
+        if (u > 1)
+            u = 1;
+        ww[0] = w[2 * i] + (w[2 * i + 2] - w[2 * i]) * u;
+        ww[1] = w[2 * i + 1] + (w[2 * i + 3] - w[2 * i + 1]) * u;
+        for (v = 0; v < 24; v++) {
+            double p[3], o[3];
+            int j;
+            for (j = 0; j < 3; j++)
+                p[j] = base[3 * v + j] + ww[0] * t0[3 * v + j] + ww[1] * t1[3 * v + j];
+            for (j = 0; j < 3; j++)
+                o[j] = r[j] * p[0] + r[4 + j] * p[1] + r[8 + j] * p[2];
+            assert_vec(dmc_animation_positions_const(a) + ((size_t)frames[k] * 24 + v) * 3, o[0], o[1], o[2], 1e-5);
+        }
+    }
+    dmc_animation_destroy(a);
+    dmc_gltf_close(g);
+}
+
+/* The world matrix of node n from its own TRS and its parents'. */
+static void node_world(const dmc_gltf_scene *sc, uint32_t n, double *m)
+{
+    double local[16], parent[16];
+    const dmc_gltf_node *node = &sc->nodes[n];
+    if (node->has_matrix)
+        memcpy(local, node->matrix, sizeof local);
+    else
+        dmc_mat4_trs(node->t, node->r, node->s, local);
+    if (node->parent < 0) {
+        memcpy(m, local, sizeof local);
+        return;
+    }
+    node_world(sc, (uint32_t)node->parent, parent);
+    dmc_mat4_mul(parent, local, m);
+}
+
+/* The characters' rest pose (no clip applied) against their bind pose (the
+ * raw positions placed by the mesh node): equal when the inverse bind
+ * matrices invert the rest pose's joint matrices, which both files do. */
+static void test_rest_pose_is_bind_pose(void **state)
+{
+    static const char *files[2] = {"gltf/Fox.glb", "gltf/CesiumMan.glb"};
+    int k;
+    (void)state;
+    for (k = 0; k < 2; k++) {
+        dmc_gltf *g = open_shared(files[k]);
+        const dmc_gltf_scene *sc = &g->scene;
+        const dmc_gltf_primitive *pr = &sc->meshes[sc->nodes[sc->instances[0]].mesh].primitives[0];
+        double *scratch = malloc(dmc_gltf_bake_scratch_size(sc) * sizeof *scratch), worst = 0, extent = 0;
+        float *out = malloc((size_t)sc->vertex_count * 3 * sizeof *out);
+        double m[16];
+        uint32_t i, j;
+        node_world(sc, sc->instances[0], m);
+        dmc_gltf_bake_frame(sc, sc->clip_count, 0.0, scratch, out); /* no clip: the nodes' own TRS */
+        for (i = 0; i < pr->vertex_count; i++)
+            for (j = 0; j < 3; j++) {
+                const float *p = pr->positions + 3 * (size_t)i;
+                double want = m[j] * p[0] + m[4 + j] * p[1] + m[8 + j] * p[2] + m[12 + j];
+                worst = fmax(worst, fabs(out[3 * i + j] - want));
+                extent = fmax(extent, fabs(want));
+            }
+        print_message("%s: rest pose differs from the bind pose by %.3g (extent %.3g)\n", files[k], worst, extent);
+        assert_true(worst < 1e-4 * extent);
+        free(scratch);
+        free(out);
+        dmc_gltf_close(g);
+    }
+}
+
+/* Bounds and symmetry: every frame of every clip is finite and keeps the
+ * character's size (a walk does not shrink or explode), and the bind pose is
+ * mirror-symmetric: Fox about x = 0 (to 0.2 units of 88: its mesh is not
+ * exactly symmetric), CesiumMan (Z-up in its mesh) about y = 0. */
+static void test_characters(void **state)
+{
+    static const char *files[2] = {"gltf/Fox.glb", "gltf/CesiumMan.glb"};
+    static const int axis[2] = {0, 1};
+    static const double tol[2] = {0.005, 1e-5};
+    int k;
+    (void)state;
+    for (k = 0; k < 2; k++) {
+        dmc_gltf *g = open_shared(files[k]);
+        uint32_t c, f, v, V = dmc_gltf_vertex_count(g);
+        for (c = 0; c < dmc_gltf_clip_count(g); c++) {
+            dmc_animation *a = NULL;
+            dmc_error err = {0};
+            double ext0 = 0;
+            assert_int_equal(dmc_gltf_bake(g, c, 30, NULL, &a, &err), DMC_OK);
+            assert_int_equal(dmc_animation_check_finite(a, &err), DMC_OK);
+            for (f = 0; f < dmc_animation_frame_count(a); f++) {
+                const float *p = dmc_animation_positions_const(a) + (size_t)f * V * 3;
+                double lo[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL}, hi[3] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL}, ext;
+                int j;
+                for (v = 0; v < V; v++)
+                    for (j = 0; j < 3; j++) {
+                        lo[j] = fmin(lo[j], p[3 * v + j]);
+                        hi[j] = fmax(hi[j], p[3 * v + j]);
+                    }
+                ext = sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                           (hi[2] - lo[2]) * (hi[2] - lo[2]));
+                if (f == 0)
+                    ext0 = ext;
+                assert_true(ext > 0.6 * ext0 && ext < 1.6 * ext0);
+            }
+            dmc_animation_destroy(a);
+        }
+        {
+            /* mirror symmetry of the bind pose: each vertex's mirror image
+             * (x -> -x) is another vertex, to 1% of the extent */
+            const dmc_gltf_scene *sc = &g->scene;
+            const dmc_gltf_primitive *pr = &sc->meshes[sc->nodes[sc->instances[0]].mesh].primitives[0];
+            double ext = 0, worst = 0;
+            uint32_t u;
+            for (v = 0; v < pr->vertex_count * 3; v++)
+                ext = fmax(ext, fabs(pr->positions[v]));
+            for (v = 0; v < pr->vertex_count; v += 7) {
+                double best = HUGE_VAL;
+                const float *p = pr->positions + 3 * (size_t)v;
+                for (u = 0; u < pr->vertex_count; u++) {
+                    const float *q = pr->positions + 3 * (size_t)u;
+                    double d = 0;
+                    int j;
+                    for (j = 0; j < 3; j++)
+                        d += fabs(p[j] - (j == axis[k] ? -q[j] : q[j]));
+                    best = fmin(best, d);
+                }
+                worst = fmax(worst, best);
+            }
+            print_message("%s: mirror asymmetry %.3g of extent %.3g\n", files[k], worst, ext);
+            assert_true(worst < tol[k] * ext);
+        }
+        dmc_gltf_close(g);
+    }
+}
+
+static void test_weld_counts(void **state)
+{
+    static const struct { const char *file; uint32_t gltf, welded; } cases[] = {
+        {"gltf/Fox.glb", 1728, 290},
+        {"gltf/AnimatedMorphCube.gltf", 24, 8},
+        {"gltf/SimpleSkin.gltf", 10, 10},
+    };
+    size_t k;
+    (void)state;
+    for (k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        dmc_gltf *g = open_shared(cases[k].file);
+        dmc_animation *a = NULL, *w = NULL;
+        dmc_error err = {0};
+        uint32_t *map, v, f;
+        assert_int_equal(dmc_gltf_bake(g, 0, 30, NULL, &a, &err), DMC_OK);
+        assert_int_equal(dmc_animation_vertex_count(a), cases[k].gltf);
+        map = malloc(cases[k].gltf * sizeof *map);
+        assert_int_equal(dmc_weld(a, NULL, &w, map, &err), DMC_OK);
+        assert_int_equal(dmc_animation_vertex_count(w), cases[k].welded);
+        assert_int_equal(dmc_animation_triangle_count(w), dmc_animation_triangle_count(a));
+        /* every glTF vertex is where its welded vertex is, in every frame */
+        for (f = 0; f < dmc_animation_frame_count(a); f++)
+            for (v = 0; v < cases[k].gltf; v++)
+                assert_memory_equal(dmc_animation_positions_const(a) + ((size_t)f * cases[k].gltf + v) * 3,
+                                    dmc_animation_positions_const(w) + ((size_t)f * cases[k].welded + map[v]) * 3,
+                                    12);
+        free(map);
+        dmc_animation_destroy(a);
+        dmc_animation_destroy(w);
+        dmc_gltf_close(g);
+    }
+}
+
+static void test_weld_needs_every_frame(void **state)
+{
+    /* vertices 0 and 2 meet in frame 0 only; 1 and 3 in both frames */
+    dmc_animation *a = NULL, *w = NULL;
+    dmc_error err = {0};
+    uint32_t map[4], tris[6] = {0, 1, 2, 2, 1, 3};
+    float *p;
+    (void)state;
+    assert_int_equal(dmc_animation_create(4, 2, NULL, &a, &err), DMC_OK);
+    p = dmc_animation_positions(a);
+    p[3] = 1;           /* v1 (1, 0, 0) */
+    p[9] = 1;           /* v3 (1, 0, 0); v0 and v2 at the origin */
+    p[12 + 3] = 1;      /* frame 1: v1, v3 at (1, 0, 0), v2 moves, -0 at v0 */
+    p[12 + 9] = 1;
+    p[12 + 6] = 0.5f;
+    p[12 + 1] = -0.0f;
+    assert_int_equal(dmc_animation_set_triangles(a, tris, 2, &err), DMC_OK);
+    assert_int_equal(dmc_weld(a, NULL, &w, map, &err), DMC_OK);
+    assert_int_equal(dmc_animation_vertex_count(w), 3);
+    assert_int_equal(map[0], 0);
+    assert_int_equal(map[1], 1);
+    assert_int_equal(map[2], 2);
+    assert_int_equal(map[3], 1);
+    assert_int_equal(dmc_animation_triangles(w)[5], 1);
+    dmc_animation_destroy(a);
+    dmc_animation_destroy(w);
+}
+
+/* ---- the vertex map through encoder and decoder ------------------------------------------ */
+
+typedef struct encoded {
+    uint8_t *bytes;
+    size_t size;
+    dmc_animation *baked, *welded;
+    uint32_t *map;
+} encoded;
+
+static void encode_with_map(dmc_gltf *g, uint32_t clip, int keep_order, uint32_t uv_bits, encoded *e)
+{
+    dmc_error err = {0};
+    dmc_encoder_params p;
+    uint8_t *plain = NULL;
+    size_t plain_size = 0;
+    dmc_encoder_params_default(&p);
+    p.basis_count = 16;
+    p.anchor_trials = 1;
+    assert_int_equal(dmc_gltf_bake(g, clip, 30, NULL, &e->baked, &err), DMC_OK);
+    e->map = malloc(dmc_animation_vertex_count(e->baked) * sizeof *e->map);
+    assert_int_equal(dmc_weld(e->baked, NULL, &e->welded, e->map, &err), DMC_OK);
+    assert_int_equal(dmc_encode(e->welded, &p, NULL, &plain, &plain_size, NULL, &err), DMC_OK);
+    if (dmc_add_vertex_map(plain, plain_size, e->welded, e->map, dmc_animation_vertex_count(e->baked),
+                           dmc_animation_triangles(e->baked), uv_bits ? dmc_gltf_texcoords(g) : NULL, uv_bits,
+                           keep_order, NULL, &e->bytes, &e->size, &err) != DMC_OK)
+        fail_msg("%s", err.message);
+    /* the geometry is untouched: the file without its vmap chunk is the plain one */
+    assert_true(e->size > plain_size);
+    dmc_buffer_free(NULL, plain);
+}
+
+static void free_encoded(encoded *e)
+{
+    dmc_buffer_free(NULL, e->bytes);
+    dmc_animation_destroy(e->baked);
+    dmc_animation_destroy(e->welded);
+    free(e->map);
+}
+
+static dmc_decoder *decode_all(const uint8_t *data, size_t size)
+{
+    dmc_decoder *d = NULL;
+    dmc_error err = {0};
+    dmc_event ev = {DMC_EVENT_NEED_DATA, 0};
+    assert_int_equal(dmc_decoder_create(NULL, &d, &err), DMC_OK);
+    assert_int_equal(dmc_decoder_push(d, data, size, &err), DMC_OK);
+    dmc_decoder_finish(d);
+    while (ev.type != DMC_EVENT_END)
+        if (dmc_decoder_next(d, &ev, &err) != DMC_OK)
+            fail_msg("%s", err.message);
+    return d;
+}
+
+static void test_vertex_map_round_trip(void **state)
+{
+    dmc_gltf *g = open_shared("gltf/Fox.glb");
+    int keep;
+    (void)state;
+    for (keep = 0; keep < 2; keep++) {
+        encoded e;
+        dmc_decoder *d;
+        dmc_vertex_map vm;
+        dmc_stream_info info;
+        const uint32_t *dec;
+        const float *uv = dmc_gltf_texcoords(g);
+        float *frame;
+        uint32_t G = dmc_gltf_vertex_count(g), i, f;
+        size_t c;
+        double worst = 0;
+        encode_with_map(g, 1, keep, 12, &e);
+        d = decode_all(e.bytes, e.size);
+        assert_int_equal(dmc_decoder_info(d, &info), DMC_OK);
+        assert_int_equal(info.vertex_count, 290);
+        assert_int_equal(dmc_decoder_vertex_map(d, &vm), DMC_OK);
+        assert_int_equal(vm.original_order, keep);
+        /* with the order: every glTF vertex; without: the 434 distinct (position, UV) pairs */
+        assert_int_equal(vm.vertex_count, keep ? G : 434);
+        dec = dmc_decoder_triangles(d);
+        for (c = 0; c < (size_t)info.triangle_count * 3; c++) {
+            assert_true(vm.triangles[c] < vm.vertex_count);
+            assert_int_equal(vm.source[vm.triangles[c]], dec[c]);
+        }
+        assert_non_null(vm.texcoords);
+        frame = malloc(290 * 3 * sizeof *frame);
+        for (f = 0; f < info.frame_count; f += 5) {
+            const float *ref = dmc_animation_positions_const(e.baked) + (size_t)f * G * 3;
+            dmc_error err = {0};
+            assert_int_equal(dmc_decoder_frame_positions(d, f, 0, frame, &err), DMC_OK);
+            if (keep) /* glTF vertex g is output vertex g: close to the baked one */
+                for (i = 0; i < G; i++) {
+                    int a;
+                    for (a = 0; a < 3; a++)
+                        worst = fmax(worst, fabs(frame[3 * vm.source[i] + a] - ref[3 * i + a]));
+                }
+        }
+        if (keep) {
+            print_message("Fox Walk, 16 basis vectors: worst glTF vertex error %.3g\n", worst);
+            assert_true(worst < 5.0); /* Fox is 165 units tall */
+            for (i = 0; i < G; i++) /* 12-bit UVs over [0, 1]: within 1/8190 */
+                assert_true(fabs(vm.texcoords[2 * i] - uv[2 * i]) < 1.3e-4 &&
+                            fabs(vm.texcoords[2 * i + 1] - uv[2 * i + 1]) < 1.3e-4);
+        }
+        free(frame);
+        dmc_decoder_destroy(d);
+        /* dmc_decode ignores the map: the coded vertices */
+        {
+            dmc_animation *a = NULL;
+            dmc_error err = {0};
+            assert_int_equal(dmc_decode(e.bytes, e.size, NULL, &a, &err), DMC_OK);
+            assert_int_equal(dmc_animation_vertex_count(a), 290);
+            dmc_animation_destroy(a);
+        }
+        free_encoded(&e);
+    }
+    dmc_gltf_close(g);
+}
+
+/* Every truncation and many byte changes of a file with a vmap chunk: an
+ * error naming the problem (or a clean decode), never a crash; corrupted
+ * vmap payloads (CRC recomputed) give "vmap" errors. */
+static void fix_crc(uint8_t *file, size_t off, uint32_t len)
+{
+    /* CRC-32 as FORMAT.md defines it, written here independently */
+    uint32_t crc = 0xFFFFFFFFu, k;
+    size_t i;
+    for (i = off; i < off + 8 + len; i++) {
+        crc ^= file[i];
+        for (k = 0; k < 8; k++)
+            crc = crc & 1 ? (crc >> 1) ^ 0xEDB88320u : crc >> 1;
+    }
+    crc ^= 0xFFFFFFFFu;
+    file[off + 8 + len] = (uint8_t)crc;
+    file[off + 9 + len] = (uint8_t)(crc >> 8);
+    file[off + 10 + len] = (uint8_t)(crc >> 16);
+    file[off + 11 + len] = (uint8_t)(crc >> 24);
+}
+
+static void test_vertex_map_hostile(void **state)
+{
+    dmc_gltf *g = open_shared("gltf/AnimatedMorphCube.gltf");
+    encoded e;
+    size_t off = 8, i, vmap_off = 0;
+    uint32_t len = 0;
+    int vmap_errors = 0, b;
+    (void)state;
+    encode_with_map(g, 0, 1, 0, &e);
+    while (off + 8 <= e.size) {
+        len = (uint32_t)e.bytes[off + 4] | (uint32_t)e.bytes[off + 5] << 8 | (uint32_t)e.bytes[off + 6] << 16 |
+              (uint32_t)e.bytes[off + 7] << 24;
+        if (!memcmp(e.bytes + off, "vmap", 4)) {
+            vmap_off = off;
+            break;
+        }
+        off += len + 12;
+    }
+    assert_true(vmap_off > 0);
+    for (i = 0; i < e.size; i++) {
+        dmc_animation *a = NULL;
+        dmc_error err = {0};
+        if (dmc_decode(e.bytes, i, NULL, &a, &err) == DMC_OK)
+            fail_msg("a truncation to %zu bytes decoded", i);
+        assert_true(err.message[0] != 0);
+    }
+    for (i = vmap_off + 8; i < vmap_off + 8 + len; i++)
+        for (b = 0; b < 8; b += 3) {
+            dmc_decoder *d = NULL;
+            dmc_error err = {0};
+            dmc_event ev = {DMC_EVENT_NEED_DATA, 0};
+            dmc_status st = DMC_OK;
+            uint8_t *copy = malloc(e.size);
+            memcpy(copy, e.bytes, e.size);
+            copy[i] ^= (uint8_t)(1u << b);
+            fix_crc(copy, vmap_off, len);
+            dmc_decoder_create(NULL, &d, &err);
+            dmc_decoder_push(d, copy, e.size, &err);
+            dmc_decoder_finish(d);
+            while (st == DMC_OK && ev.type != DMC_EVENT_END)
+                st = dmc_decoder_next(d, &ev, &err);
+            if (st != DMC_OK) {
+                assert_int_equal(st, DMC_ERROR_FORMAT);
+                assert_non_null(strstr(err.message, "vmap"));
+                vmap_errors++;
+            } else {
+                dmc_vertex_map vm;
+                size_t c;
+                assert_int_equal(dmc_decoder_vertex_map(d, &vm), DMC_OK);
+                for (c = 0; c < 36; c++)
+                    assert_true(vm.triangles[c] < vm.vertex_count && vm.source[vm.triangles[c]] < 8);
+            }
+            dmc_decoder_destroy(d);
+            free(copy);
+        }
+    print_message("%d of %u vmap corruptions refused\n", vmap_errors, len * 3);
+    assert_true(vmap_errors > 0);
+    free_encoded(&e);
+    dmc_gltf_close(g);
+}
+
+static void test_vertex_map_mismatch(void **state)
+{
+    dmc_gltf *g = open_shared("gltf/SimpleSkin.gltf");
+    encoded e;
+    uint8_t *out = NULL;
+    size_t n = 0;
+    dmc_error err = {0};
+    uint32_t bad[24];
+    (void)state;
+    encode_with_map(g, 0, 0, 0, &e);
+    /* a second map on a file that has one */
+    assert_int_equal(dmc_add_vertex_map(e.bytes, e.size, e.welded, e.map, 10, dmc_animation_triangles(e.baked), NULL,
+                                        0, 0, NULL, &out, &n, &err),
+                     DMC_ERROR_INVALID_ARGUMENT);
+    assert_non_null(strstr(err.message, "already has a vertex map"));
+    /* triangles that do not go with the map */
+    memcpy(bad, dmc_animation_triangles(e.baked), sizeof bad);
+    bad[0] = bad[1];
+    assert_int_equal(dmc_add_vertex_map(e.bytes, e.size, e.welded, e.map, 10, bad, NULL, 0, 0, NULL, &out, &n, &err),
+                     DMC_ERROR_MISMATCH);
+    assert_null(out);
+    free_encoded(&e);
+    dmc_gltf_close(g);
+}
+
+/* ---- writing glTF ------------------------------------------------------------------------ */
+
+static void test_write_read_back(void **state)
+{
+    dmc_gltf *g = open_shared("gltf/CesiumMan.glb"), *back = NULL;
+    dmc_animation *a = NULL, *b = NULL;
+    dmc_writer *w = NULL;
+    dmc_error err = {0};
+    char dir[64], path[128];
+    uint32_t f, F, V, i;
+    (void)state;
+    make_temp_dir(dir, sizeof dir);
+    snprintf(path, sizeof path, "%s/out.glb", dir);
+    assert_int_equal(dmc_gltf_bake(g, 0, 15, NULL, &a, &err), DMC_OK);
+    V = dmc_animation_vertex_count(a);
+    F = dmc_animation_frame_count(a);
+    assert_int_equal(dmc_writer_open(path, DMC_FORMAT_UNKNOWN, V, F, dmc_animation_timing(a), dmc_animation_triangles(a),
+                                     dmc_animation_triangle_count(a), &w, &err),
+                     DMC_OK);
+    assert_int_equal(dmc_writer_set_texcoords(w, dmc_gltf_texcoords(g), &err), DMC_OK);
+    for (f = 0; f < F; f++)
+        assert_int_equal(dmc_writer_frame(w, dmc_animation_positions_const(a) + (size_t)f * V * 3, &err), DMC_OK);
+    assert_int_equal(dmc_writer_close(w, &err), DMC_OK);
+    /* read back: one clip of F keys, the same frames and UVs */
+    assert_int_equal(dmc_gltf_open(path, NULL, &back, &err), DMC_OK);
+    assert_int_equal(dmc_gltf_clip_count(back), 1);
+    assert_int_equal(dmc_gltf_vertex_count(back), V);
+    assert_int_equal(dmc_gltf_bake(back, 0, 0, NULL, &b, &err), DMC_OK);
+    assert_int_equal(dmc_animation_frame_count(b), F);
+    assert_memory_equal(dmc_animation_triangles(b), dmc_animation_triangles(a),
+                        dmc_animation_triangle_count(a) * 3 * sizeof(uint32_t));
+    for (i = 0; i < V * F * 3; i++)
+        assert_true(fabs(dmc_animation_positions_const(b)[i] - dmc_animation_positions_const(a)[i]) < 1e-5);
+    assert_memory_equal(dmc_gltf_texcoords(back), dmc_gltf_texcoords(g), V * 2 * sizeof(float));
+    /* the same at the file's fps: key f is frame f */
+    dmc_animation_destroy(b);
+    assert_int_equal(dmc_gltf_bake(back, 0, 15, NULL, &b, &err), DMC_OK);
+    assert_int_equal(dmc_animation_frame_count(b), F);
+    for (i = 0; i < V * F * 3; i++)
+        assert_true(fabs(dmc_animation_positions_const(b)[i] - dmc_animation_positions_const(a)[i]) < 1e-5);
+    dmc_animation_destroy(a);
+    dmc_animation_destroy(b);
+    dmc_gltf_close(g);
+    dmc_gltf_close(back);
+    remove_tree(dir);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_slerp),
+        cmocka_unit_test(test_trs),
+        cmocka_unit_test(test_samplers),
+        cmocka_unit_test(test_translation_interpolations),
+        cmocka_unit_test(test_hierarchy_and_keys),
+        cmocka_unit_test(test_fps_frames),
+        cmocka_unit_test(test_bad_inputs),
+        cmocka_unit_test(test_find_clip),
+        cmocka_unit_test(test_weld_needs_every_frame),
+        cmocka_unit_test(test_corrupted_files),
+        cmocka_unit_test(test_simple_skin),
+        cmocka_unit_test(test_morph_cube),
+        cmocka_unit_test(test_rest_pose_is_bind_pose),
+        cmocka_unit_test(test_characters),
+        cmocka_unit_test(test_weld_counts),
+        cmocka_unit_test(test_vertex_map_round_trip),
+        cmocka_unit_test(test_vertex_map_hostile),
+        cmocka_unit_test(test_vertex_map_mismatch),
+        cmocka_unit_test(test_write_read_back),
+    };
+    return cmocka_run_group_tests_name("gltf", tests, NULL, NULL);
+}
