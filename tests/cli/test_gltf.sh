@@ -1,0 +1,87 @@
+# dmcenc and dmcdec with glTF: clips, baking options, --convert, the vertex
+# map through dmcdec, glTF output read back, and bad glTF input (messages
+# naming the reason, exit 1, no crash).
+. tests/cli/lib.sh
+E=$BIN/dmcenc
+D=$BIN/dmcdec
+G=$SHARED/gltf
+plan 31
+
+# pc2 header: vertex and frame counts
+pc2_counts() { python3 -c 'import struct,sys; b=open(sys.argv[1],"rb").read(16+16); print(*struct.unpack_from("<i",b,16), struct.unpack_from("<i",b,28)[0])' "$1"; }
+# largest coordinate difference of two PC2 files, relative to the extent of the first
+pc2_diff() {
+    python3 - "$1" "$2" <<'PY'
+import struct, sys
+def rd(p):
+    b = open(p, "rb").read(); V, = struct.unpack_from("<i", b, 16); F, = struct.unpack_from("<i", b, 28)
+    return V, F, struct.unpack_from("<%df" % (V * F * 3), b, 32)
+a, b = rd(sys.argv[1]), rd(sys.argv[2])
+if a[:2] != b[:2]: print("counts differ", a[:2], b[:2]); sys.exit(0)
+print("%.6f" % (max(abs(x - y) for x, y in zip(a[2], b[2])) / (max(a[2]) - min(a[2]))))
+PY
+}
+
+# small hand-made files: no animation, Draco, garbage, an OBJ sequence
+python3 - "$TMP" <<'PY'
+import base64, json, struct, sys
+d = sys.argv[1]
+blob = struct.pack("<9f", 0, 0, 0, 1, 0, 0, 0, 1, 0) + struct.pack("<4H", 0, 1, 2, 0)
+doc = {"asset": {"version": "2.0"}, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+       "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+       "buffers": [{"byteLength": len(blob), "uri": "data:application/octet-stream;base64," + base64.b64encode(blob).decode()}],
+       "bufferViews": [{"buffer": 0, "byteLength": 36}, {"buffer": 0, "byteOffset": 36, "byteLength": 6}],
+       "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3"},
+                     {"bufferView": 1, "componentType": 5123, "count": 3, "type": "SCALAR"}]}
+json.dump(doc, open(d + "/still.gltf", "w"))
+doc["extensionsUsed"] = doc["extensionsRequired"] = ["KHR_draco_mesh_compression"]
+json.dump(doc, open(d + "/draco.gltf", "w"))
+del doc["extensionsUsed"], doc["extensionsRequired"]
+doc["nodes"] = [{"mesh": 0, "skin": 0}]
+json.dump(doc, open(d + "/noskin.gltf", "w"))
+open(d + "/garbage.glb", "wb").write(b"glTF\x02\x00\x00\x00" + bytes(range(256)) * 4)
+PY
+
+expect "--list-clips needs glTF" 2 "need a .gltf or .glb" $E "$TMP/still.gltf.pc2" --list-clips
+expect "--fps needs a rate" 2 "--fps needs" $E "$TMP/still.gltf" -o "$TMP/x.dmc" --fps fast
+expect "a glTF without animation is listed" 0 "0 clip" $E "$TMP/still.gltf" --list-clips
+expect "a glTF without animation is not encoded" 1 "no animation" $E "$TMP/still.gltf" -o "$TMP/x.dmc"
+expect "Draco is refused, by name" 1 "KHR_draco_mesh_compression.*does not read" $E "$TMP/draco.gltf" -o "$TMP/x.dmc"
+expect "a missing skin is named" 1 "skin 0, which does not exist" $E "$TMP/noskin.gltf" -o "$TMP/x.dmc"
+expect "a garbage GLB" 1 "garbage.glb: " $E "$TMP/garbage.glb" -o "$TMP/x.dmc"
+expect "a missing file" 1 "cannot open" $E "$TMP/none.glb" -o "$TMP/x.dmc"
+if [ -f "$TMP/x.dmc" ]; then not_ok "nothing written on failure"; else ok "nothing written on failure"; fi
+
+if [ ! -r "$G/Fox.glb" ] || [ ! -r "$G/SimpleSkin.gltf" ]; then
+    for c in $(seq 10 31); do skip_case "case $c" "no ../shared/data/gltf"; done
+    exit 0
+fi
+expect "Fox has three clips" 0 '2 "Run": 0\.0000 s to 1\.1583 s' $E "$G/Fox.glb" --list-clips
+expect "an unknown clip lists the clips" 2 'no clip "Jump"; the clips are 0 "Survey", 1 "Walk", 2 "Run"' $E "$G/Fox.glb" --clip Jump -o "$TMP/x.dmc"
+expect "Fox Walk welds 1728 glTF vertices to 290" 0 "glTF: 1728 vertices welded to 290, 22 frames baked at 30 fps" \
+    $E "$G/Fox.glb" --clip Walk -o "$TMP/walk.dmc" -b 16
+expect "--clip by index" 0 "35 frames baked" $E "$G/Fox.glb" --clip 2 -o "$TMP/run.dmc" -b 16
+expect "--fps keys" 0 "glTF: 1728 vertices welded to 290, 18 frames" $E "$G/Fox.glb" --clip Walk --fps keys -o "$TMP/k.dmc" -b 16
+expect "--convert writes the baked glTF vertices" 0 "1728 glTF vertices x 22 frames at 30 fps" \
+    $E "$G/Fox.glb" --clip Walk --convert -o "$TMP/walk_ref.pc2"
+if [ "$(pc2_counts "$TMP/walk_ref.pc2")" = "1728 22" ]; then ok "the PC2 has 1728 vertices x 22 frames"; else not_ok "the PC2 has 1728 vertices x 22 frames" "$(pc2_counts "$TMP/walk_ref.pc2")"; fi
+expect "--fps 60" 0 "x 43 frames at 60 fps" $E "$G/Fox.glb" --clip Walk --convert --fps 60 -o "$TMP/w60.pc2"
+expect "dmcdec gives the glTF vertices back" 0 "434 vertices x 22 frames, 576 triangles \(glTF vertices\)" $D "$TMP/walk.dmc" -o "$TMP/walk.pc2"
+expect "dmcdec --welded gives the coded vertices" 0 "290 vertices x 22 frames" $D "$TMP/walk.dmc" -o "$TMP/welded.pc2" --welded
+expect "--gltf-order keeps the glTF order" 0 "vertex map" $E "$G/Fox.glb" --clip Walk -o "$TMP/walko.dmc" -b 24 --gltf-order
+expect "dmcdec in glTF order" 0 "1728 vertices x 22 frames, 576 triangles \(glTF vertex order\)" $D "$TMP/walko.dmc" -o "$TMP/walko.pc2"
+diff=$(pc2_diff "$TMP/walk_ref.pc2" "$TMP/walko.pc2")
+if awk -v d="$diff" 'BEGIN { exit !(d + 0 > 0 && d + 0 < 0.02) }'; then ok "decoded glTF-order frames match --convert (max error $diff of the extent)"; else not_ok "decoded glTF-order frames match --convert" "$diff"; fi
+expect "dmcdec writes a GLB" 0 "1728 vertices x 22 frames" $D "$TMP/walko.dmc" -o "$TMP/walk.glb"
+expect "the GLB reads back: one clip" 0 '0 "dmc": 0\.0000 s to 0\.7000 s' $E "$TMP/walk.glb" --list-clips
+$E "$TMP/walk.glb" --convert -o "$TMP/back.pc2" -q
+diff=$(pc2_diff "$TMP/walko.pc2" "$TMP/back.pc2")
+if awk -v d="$diff" 'BEGIN { exit !(d + 0 < 1e-6) }'; then ok "the GLB's frames are the decoded frames ($diff)"; else not_ok "the GLB's frames are the decoded frames" "$diff"; fi
+expect "dmcdec writes a .gltf" 0 "434 vertices" $D "$TMP/walk.dmc" -o "$TMP/walk.gltf"
+if grep -q '"TEXCOORD_0"' "$TMP/walk.gltf" && grep -q 'data:application/octet-stream;base64' "$TMP/walk.gltf"; then ok "the .gltf has UVs and an embedded buffer"; else not_ok "the .gltf has UVs and an embedded buffer"; fi
+expect "SimpleSkin at STED 0.02" 0 "STED 0\.0[0-2]" $E "$G/SimpleSkin.gltf" -o "$TMP/ss.dmc" --sted 0.02 --no-progress -v
+expect "a file without a vertex map to GLB" 0 "290 vertices" $D "$TMP/walk.dmc" -o "$TMP/w.glb" --welded
+head -c 3000 "$G/Fox.glb" > "$TMP/cut.glb"
+expect "a truncated GLB" 1 "cut.glb: " $E "$TMP/cut.glb" -o "$TMP/x.dmc"
+python3 -c 'import sys; b=bytearray(open(sys.argv[1],"rb").read()); b[12:16]=(10**9).to_bytes(4,"little"); open(sys.argv[2],"wb").write(b)' "$G/Fox.glb" "$TMP/badlen.glb"
+expect "a GLB whose JSON chunk claims 1 GB" 1 "badlen.glb: " $E "$TMP/badlen.glb" -o "$TMP/x.dmc"
