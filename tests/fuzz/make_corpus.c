@@ -54,6 +54,91 @@ static dmc_animation *wave(uint32_t nx, uint32_t ny, uint32_t F)
     return a;
 }
 
+static void base64(const uint8_t *in, size_t n, char *out)
+{
+    static const char t[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    size_t i, o = 0;
+    for (i = 0; i < n; i += 3) {
+        uint32_t v = (uint32_t)in[i] << 16 | (i + 1 < n ? (uint32_t)in[i + 1] << 8 : 0) | (i + 2 < n ? in[i + 2] : 0);
+        out[o++] = t[v >> 18 & 63];
+        out[o++] = t[v >> 12 & 63];
+        out[o++] = i + 1 < n ? t[v >> 6 & 63] : '=';
+        out[o++] = i + 2 < n ? t[v & 63] : '=';
+    }
+    out[o] = 0;
+}
+
+/* Files with a vmap chunk for fuzz_decode: a grid as its own "glTF
+ * layout" (identity map) with texture coordinates, or with the order. */
+static void vmap_seeds(void)
+{
+    int keep;
+    for (keep = 0; keep < 2; keep++) {
+        dmc_animation *a = wave(5, 4, 6);
+        uint32_t V = dmc_animation_vertex_count(a), i, *map = malloc(V * sizeof *map);
+        float *uv = malloc((size_t)V * 2 * sizeof *uv);
+        dmc_encoder_params p;
+        uint8_t *bytes = NULL, *with = NULL;
+        size_t size = 0, n = 0;
+        char name[32];
+        for (i = 0; i < V; i++) {
+            map[i] = i;
+            uv[2 * i] = dmc_animation_positions(a)[3 * i];
+            uv[2 * i + 1] = dmc_animation_positions(a)[3 * i + 1];
+        }
+        dmc_encoder_params_default(&p);
+        p.basis_count = 3;
+        p.qr = 6;
+        if (dmc_encode(a, &p, NULL, &bytes, &size, NULL, NULL) != DMC_OK ||
+            dmc_add_vertex_map(bytes, size, a, map, V, dmc_animation_triangles(a), keep ? NULL : uv, 8, keep, NULL,
+                               &with, &n, NULL) != DMC_OK)
+            exit(1);
+        snprintf(name, sizeof name, "vmap_%d.dmc", keep);
+        put("fuzz_decode", name, with, n);
+        dmc_buffer_free(NULL, bytes);
+        dmc_buffer_free(NULL, with);
+        free(map);
+        free(uv);
+        dmc_animation_destroy(a);
+    }
+}
+
+/* glTF seeds for fuzz_gltf: a triangle moved by a LINEAR translation, and
+ * turned by a CUBICSPLINE-free rotation under a parent. */
+static void gltf_seeds(void)
+{
+    float blob[9 + 2 + 2 + 6 + 8];
+    uint16_t idx[4] = {0, 1, 2, 0};
+    uint8_t bytes[sizeof blob + 8];
+    char b64[400], json[4096];
+    const float data[] = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 1, 0, 0, 0, 2, 0, 0, 0, 0, 0, 1, 0, 0, 0.7071068f, 0.7071068f};
+    int n;
+    memcpy(blob, data, sizeof data);
+    memcpy(bytes, blob, 36);
+    memcpy(bytes + 36, idx, 8);
+    memcpy(bytes + 44, blob + 9, sizeof data - 36);
+    base64(bytes, 44 + sizeof data - 36, b64);
+    n = snprintf(json, sizeof json,
+                 "{\"asset\":{\"version\":\"2.0\"},\"scenes\":[{\"nodes\":[0]}],"
+                 "\"nodes\":[{\"children\":[1]},{\"mesh\":0,\"translation\":[1,0,0]}],"
+                 "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0},\"indices\":1}]}],"
+                 "\"buffers\":[{\"byteLength\":%zu,\"uri\":\"data:application/octet-stream;base64,%s\"}],"
+                 "\"bufferViews\":[{\"buffer\":0,\"byteLength\":36},{\"buffer\":0,\"byteOffset\":36,\"byteLength\":6},"
+                 "{\"buffer\":0,\"byteOffset\":44,\"byteLength\":8},{\"buffer\":0,\"byteOffset\":52,\"byteLength\":24},"
+                 "{\"buffer\":0,\"byteOffset\":76,\"byteLength\":32}],"
+                 "\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":3,\"type\":\"VEC3\"},"
+                 "{\"bufferView\":1,\"componentType\":5123,\"count\":3,\"type\":\"SCALAR\"},"
+                 "{\"bufferView\":2,\"componentType\":5126,\"count\":2,\"type\":\"SCALAR\"},"
+                 "{\"bufferView\":3,\"componentType\":5126,\"count\":2,\"type\":\"VEC3\"},"
+                 "{\"bufferView\":4,\"componentType\":5126,\"count\":2,\"type\":\"VEC4\"}],"
+                 "\"animations\":[{\"channels\":[{\"sampler\":0,\"target\":{\"node\":1,\"path\":\"translation\"}},"
+                 "{\"sampler\":1,\"target\":{\"node\":0,\"path\":\"rotation\"}}],"
+                 "\"samplers\":[{\"input\":2,\"output\":3},{\"input\":2,\"output\":4,\"interpolation\":\"STEP\"}]}]}",
+                 44 + sizeof data - 36, b64);
+    put("fuzz_gltf", "triangle.gltf", json, (size_t)n);
+    put("fuzz_gltf", "cut.gltf", json, (size_t)n / 2);
+}
+
 static uint8_t *read_back(const char *path, size_t *n)
 {
     FILE *f = fopen(path, "rb");
@@ -160,5 +245,7 @@ int main(int argc, char **argv)
             put("fuzz_roundtrip", name, seeds[s], sizeof seeds[s]);
         }
     }
+    vmap_seeds();
+    gltf_seeds();
     return 0;
 }

@@ -285,6 +285,15 @@ static void check_valid(const jval *v, const vec_result *r)
     check_hex(r->positions_original, j_str(v, "positions_original_order_sha256"), file, "positions (input order)");
     check_hex(r->triangles, j_str(v, "triangles_sha256"), file, "triangles");
     check_hex(r->original_index, oi ? oi : "", file, "original index");
+    {
+        /* older manifests may lack the field: then the file has no vmap */
+        size_t k;
+        const char *vm = NULL;
+        for (k = 0; k < v->count; k++)
+            if (!strcmp(v->keys[k], "vertex_map_sha256"))
+                vm = j_str(v, "vertex_map_sha256");
+        check_hex(r->vertex_map, vm ? vm : "", file, "vertex map");
+    }
     assert_int_equal(segs->count, r->info.segment_count);
     assert_int_equal(r->segments_decoded, r->info.segment_count);
     for (i = 0; i < r->info.segment_count; i++) {

@@ -193,6 +193,67 @@ static uint8_t *encode(dmc_animation *a, uint32_t B, double qr, uint32_t segment
     return copy;
 }
 
+/* A grid split along its middle column as glTF splits at a UV seam: the
+ * triangles right of column nx / 2 use copies of that column's vertices
+ * (u shifted by 1), each with its own texture coordinates. Welded, encoded
+ * and given a vmap chunk (with UVs or with the input order). */
+static uint8_t *vertex_map_file(uint32_t nx, uint32_t ny, uint32_t F, int with_uv, int keep_order, size_t *size)
+{
+    uint32_t G = nx * ny + ny, T, i, j, f, c = nx / 2;
+    dmc_animation *grid = grid_animation(nx, ny, F, 0), *split = NULL, *welded = NULL;
+    dmc_error err = {0};
+    uint32_t *tris, *map = malloc(G * sizeof *map);
+    float *uv = malloc((size_t)G * 2 * sizeof *uv);
+    uint8_t *plain, *out = NULL, *copy;
+    size_t plain_size;
+    check(dmc_animation_create(G, F, NULL, &split, &err), &err, "split animation");
+    T = dmc_animation_triangle_count(grid);
+    tris = malloc((size_t)T * 3 * sizeof *tris);
+    for (f = 0; f < F; f++) {
+        const float *src = dmc_animation_positions_const(grid) + (size_t)f * nx * ny * 3;
+        float *dst = dmc_animation_positions(split) + (size_t)f * G * 3;
+        memcpy(dst, src, (size_t)nx * ny * 3 * sizeof *dst);
+        for (j = 0; j < ny; j++) /* the copies of the seam column */
+            memcpy(dst + (size_t)(nx * ny + j) * 3, src + (size_t)(j * nx + c) * 3, 3 * sizeof *dst);
+    }
+    for (j = 0; j < ny; j++)
+        for (i = 0; i < nx; i++) {
+            uv[2 * (j * nx + i)] = (float)i / (float)(nx - 1);
+            uv[2 * (j * nx + i) + 1] = (float)j / (float)(ny - 1);
+        }
+    for (j = 0; j < ny; j++) {
+        uv[2 * (nx * ny + j)] = 1.0f + (float)c / (float)(nx - 1);
+        uv[2 * (nx * ny + j) + 1] = (float)j / (float)(ny - 1);
+    }
+    for (i = 0; i < T * 3; i++) {
+        uint32_t v = dmc_animation_triangles(grid)[i], t = i / 3, k;
+        int right = 1;
+        /* a triangle is right of the seam when none of its corners is left of it */
+        for (k = 0; k < 3; k++)
+            right = right && dmc_animation_triangles(grid)[3 * t + k] % nx >= c;
+        tris[i] = right && v % nx == c ? nx * ny + v / nx : v;
+    }
+    check(dmc_animation_set_triangles(split, tris, T, &err), &err, "split triangles");
+    check(dmc_weld(split, NULL, &welded, map, &err), &err, "weld");
+    if (dmc_animation_vertex_count(welded) != nx * ny)
+        die("vertex_map: welding gave %u vertices, not %u", dmc_animation_vertex_count(welded), nx * ny);
+    plain = encode(welded, 4, 6, 0, 0, 0, &plain_size); /* destroys welded */
+    check(dmc_weld(split, NULL, &welded, map, &err), &err, "weld");
+    check(dmc_add_vertex_map(plain, plain_size, welded, map, G, tris, with_uv ? uv : NULL, 10, keep_order, NULL, &out,
+                             size, &err),
+          &err, "vertex map");
+    copy = copy_bytes(out, *size);
+    dmc_buffer_free(NULL, out);
+    free(plain);
+    free(tris);
+    free(map);
+    free(uv);
+    dmc_animation_destroy(grid);
+    dmc_animation_destroy(split);
+    dmc_animation_destroy(welded);
+    return copy;
+}
+
 /* ---- byte surgery ------------------------------------------------------------------ */
 
 static uint32_t crc32(const uint8_t *p, size_t n)
@@ -345,6 +406,11 @@ int main(int argc, char **argv)
         add_valid("future_minor.dmc", "multi_segment.dmc with minor version 1.7 and two optional (lower-case) chunks: decodes to the same output", t2, n2);
     }
 
+    b = vertex_map_file(7, 5, 16, 1, 0, &n);
+    add_valid("vertex_map.dmc", "7 x 5 grid split at a UV seam (40 input vertices, 35 coded): vmap chunk with 10-bit texture coordinates", b, n);
+    b = vertex_map_file(6, 4, 12, 0, 1, &n);
+    add_valid("vertex_map_ordered.dmc", "6 x 4 grid split at a seam (28 input vertices, 24 coded): vmap chunk with the input order, no texture coordinates", b, n);
+
     /* ---- invalid files, all derived from multi_segment.dmc ---- */
     at = chunk_offset(m, ms, "SEGM", 1);
     add_invalid("truncated.dmc", "multi_segment.dmc cut in the middle of its second segment",
@@ -404,6 +470,22 @@ int main(int argc, char **argv)
                     b, c->size, "DMC_ERROR_FORMAT", "components");
     }
 
+    {
+        /* vertex_map.dmc with a vmap output count below its 35 vertices, and a reserved flag */
+        vector *c = &valid[n_valid - 2];
+        b = copy_bytes(c->bytes, c->size);
+        at = chunk_offset(b, c->size, "vmap", 0);
+        put_le32(b + at + 8, 20);
+        fix_crc(b, at);
+        add_invalid("vmap_count.dmc", "vertex_map.dmc with vmap output_count 20 < its 35 vertices, CRC valid", b, c->size,
+                    "DMC_ERROR_FORMAT", "vmap: 20 output vertices");
+        b = copy_bytes(c->bytes, c->size);
+        b[at + 8 + 4] |= 4;
+        fix_crc(b, at);
+        add_invalid("vmap_reserved.dmc", "vertex_map.dmc with vmap flags bit 2 (reserved) set, CRC valid", b, c->size,
+                    "DMC_ERROR_FORMAT", "vmap: reserved");
+    }
+
     /* ---- decode, check, write ---- */
     snprintf(path, sizeof path, "%s/manifest.json", dir);
     f = fopen(path, "w");
@@ -441,6 +523,10 @@ int main(int argc, char **argv)
             fprintf(f, "      \"original_index_sha256\": \"%s\",\n", r.original_index);
         else
             fprintf(f, "      \"original_index_sha256\": null,\n");
+        if (r.vertex_map[0])
+            fprintf(f, "      \"vertex_map_sha256\": \"%s\",\n", r.vertex_map);
+        else
+            fprintf(f, "      \"vertex_map_sha256\": null,\n");
         fprintf(f, "      \"segments\": [\n");
         for (s = 0; s < r.info.segment_count; s++)
             fprintf(f, "        {\"first_frame\": %u, \"frame_count\": %u, \"basis_count\": %u, \"sha256\": \"%s\"}%s\n",

@@ -13,6 +13,9 @@
  *                      positions for files without a PERM chunk)
  *   triangles          the triangle indices in decoder order, u32 LE
  *   original_index     the PERM permutation, u32 LE (files with PERM only)
+ *   vertex_map         files with a vmap chunk only: u32 LE G, u32 LE 1 or 0
+ *                      (input order), then source (G u32), triangles
+ *                      (3T u32), texcoords (2G float32, when present)
  *   segment i          mean (3F floats), then basis (3F x B), then
  *                      features (B x V), float32 LE, as dmc_segment_view
  *
@@ -160,6 +163,7 @@ typedef struct vec_result {
     dmc_stream_info info;        /* valid when header_seen */
     vec_segment *segments;       /* info.segment_count entries, the first segments_decoded filled */
     char positions[65], positions_original[65], triangles[65], original_index[65]; /* "" when absent */
+    char vertex_map[65];
 } vec_result;
 
 static inline void vec_result_free(vec_result *r)
@@ -210,6 +214,21 @@ static inline int vec_decode(const uint8_t *bytes, size_t size, size_t chunk, ve
                 vec_sha256_init(&s);
                 vec_sha256_u32le(&s, dmc_decoder_triangles(d), (size_t)r->info.triangle_count * 3);
                 vec_sha256_hex(&s, r->triangles);
+                {
+                    dmc_vertex_map vm;
+                    if (dmc_decoder_vertex_map(d, &vm) == DMC_OK) {
+                        uint32_t head[2];
+                        head[0] = vm.vertex_count;
+                        head[1] = (uint32_t)vm.original_order;
+                        vec_sha256_init(&s);
+                        vec_sha256_u32le(&s, head, 2);
+                        vec_sha256_u32le(&s, vm.source, vm.vertex_count);
+                        vec_sha256_u32le(&s, vm.triangles, (size_t)r->info.triangle_count * 3);
+                        if (vm.texcoords)
+                            vec_sha256_f32le(&s, vm.texcoords, (size_t)vm.vertex_count * 2);
+                        vec_sha256_hex(&s, r->vertex_map);
+                    }
+                }
                 oi = dmc_decoder_original_index(d);
                 if (oi) {
                     vec_sha256_init(&s);

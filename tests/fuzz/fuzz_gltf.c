@@ -1,0 +1,25 @@
+/* The glTF reader (tinygltf plus the bridge's accessor checks) and the
+ * baker on arbitrary bytes: an error status or a finite animation. */
+#include "fuzz.h"
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    dmc_gltf *g = NULL;
+    dmc_error err = {0};
+    dmc_status st = dmc_gltf_open_memory(data, size, NULL, "fuzz.gltf", &fuzz_allocator, &g, &err);
+    FUZZ_REQUIRE(fuzz_status_ok(st));
+    FUZZ_REQUIRE((st == DMC_OK) == (g != NULL));
+    if (g && dmc_gltf_clip_count(g) > 0 &&
+        (dmc_gltf_clip_end(g, 0) - dmc_gltf_clip_start(g, 0)) * 10.0 < 200.0) {
+        dmc_animation *a = NULL;
+        st = dmc_gltf_bake(g, 0, 10.0, &fuzz_allocator, &a, &err);
+        FUZZ_REQUIRE(fuzz_status_ok(st));
+        if (a) {
+            FUZZ_REQUIRE(dmc_animation_vertex_count(a) == dmc_gltf_vertex_count(g));
+            FUZZ_REQUIRE(dmc_animation_check_finite(a, &err) == DMC_OK);
+            dmc_animation_destroy(a);
+        }
+    }
+    dmc_gltf_close(g);
+    return 0;
+}
