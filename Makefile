@@ -237,7 +237,7 @@ WASM_SRC := $(sort $(DEC_SRC) c/cholesky.c)
 WASM_EXPORTS := malloc free dmc_status_string dmc_decoder_create dmc_decoder_destroy \
                 dmc_decoder_push dmc_decoder_finish dmc_decoder_next dmc_decoder_info \
                 dmc_decoder_triangles dmc_decoder_original_index dmc_decoder_segment \
-                dmc_decoder_release_segment dmc_decoder_frame_positions
+                dmc_decoder_release_segment dmc_decoder_frame_positions dmc_decoder_vertex_map
 WASM_COMMA := ,
 WASM_EMPTY :=
 WASM_SPACE := $(WASM_EMPTY) $(WASM_EMPTY)

@@ -49,6 +49,9 @@ struct dmc_decoder {
     uint32_t *original_index;
     uint32_t *predictors;       /* mode 1: the traversal's parallelograms, 3 per vertex */
     dmc_vmap vmap;              /* the optional vmap chunk (count 0 when absent) */
+    uint8_t *vmap_raw;          /* its payload, kept from before CONN until CONN is decoded */
+    size_t vmap_raw_size;
+    int vmap_seen;
     uint32_t next_segment, next_frame;
     segment *segments;          /* the segments received so far (grows with them) */
     uint32_t segment_capacity;
@@ -112,6 +115,7 @@ void dmc_decoder_destroy(dmc_decoder *d)
     dmc_free(&alloc, d->original_index);
     dmc_free(&alloc, d->predictors);
     dmc_vmap_free(&alloc, &d->vmap);
+    dmc_free(&alloc, d->vmap_raw);
     dmc_laplacian_free(&alloc, &d->lap);
     dmc_cholesky_destroy(d->chol);
     dmc_free(&alloc, d);
@@ -449,15 +453,18 @@ dmc_status dmc_decoder_next(dmc_decoder *d, dmc_event *ev, dmc_error *err)
         dmc_status st = DMC_OK;
 
         if (d->stage == STAGE_SEGMENTS && !d->header_reported) {
-            /* a vmap chunk right after CONN (or PERM) belongs to the
-             * header: the event waits for the next chunk's tag */
-            if (avail < 8 && !d->finished)
-                goto need;
-            if (avail < 8 || dmc_load_le32(p) != DMC_TAG_VMAP || d->vmap.count) {
-                d->header_reported = 1;
-                ev->type = DMC_EVENT_HEADER;
-                return DMC_OK;
+            /* the vertex map came before CONN; it needs CONN's triangles */
+            if (d->vmap_raw) {
+                dmc_status st = dmc_vmap_decode(&d->alloc, d->vmap_raw, d->vmap_raw_size, d->header.vertex_count,
+                                                d->triangles, d->header.triangle_count, &d->vmap, err);
+                dmc_free(&d->alloc, d->vmap_raw);
+                d->vmap_raw = NULL;
+                if (st != DMC_OK)
+                    return stick(d, st, err);
             }
+            d->header_reported = 1;
+            ev->type = DMC_EVENT_HEADER;
+            return DMC_OK;
         }
         if (d->stage == STAGE_END) {
             if (avail > 0)
@@ -496,11 +503,15 @@ dmc_status dmc_decoder_next(dmc_decoder *d, dmc_event *ev, dmc_error *err)
             return stick(d, dmc_fail(err, DMC_ERROR_FORMAT, "CRC mismatch in chunk %.4s at byte %zu",
                                      (const char *)p, d->start), err);
         d->start += (size_t)len + DMC_CHUNK_OVERHEAD;
-        if (tag == DMC_TAG_VMAP && d->stage == STAGE_SEGMENTS && !d->header_reported) {
-            st = dmc_vmap_decode(&d->alloc, p + 8, len, d->header.vertex_count, d->triangles,
-                                 d->header.triangle_count, &d->vmap, err);
-            if (st != DMC_OK)
-                return stick(d, st, err);
+        if (tag == DMC_TAG_VMAP && d->stage == STAGE_CONN && !d->vmap_seen) {
+            /* kept (its bytes are received, so the copy is bounded by them)
+             * and decoded once CONN has given the triangles */
+            d->vmap_seen = 1;
+            d->vmap_raw = dmc_alloc_array(&d->alloc, (size_t)len + 1, 1);
+            if (!d->vmap_raw)
+                return stick(d, dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the vmap chunk"), err);
+            memcpy(d->vmap_raw, p + 8, len);
+            d->vmap_raw_size = len;
             continue;
         }
         if (is_optional_tag(tag))

@@ -634,7 +634,12 @@ void write(const char *path, bool binary, uint32_t V, uint32_t F, double fps, co
         /* STEP weights: at key f, weight 1 on target f - 1 and 0 elsewhere */
         std::vector<float> times(F), w(static_cast<size_t>(F) * (F - 1), 0.0f);
         for (uint32_t f = 0; f < F; f++) {
-            times[f] = static_cast<float>(f / fps);
+            /* rounded down, so that a player sampling at exactly f / fps
+             * (in double) sees key f, not key f - 1 */
+            double exact = f / fps;
+            times[f] = static_cast<float>(exact);
+            if (static_cast<double>(times[f]) > exact)
+                times[f] = std::nextafter(times[f], -1.0f);
             if (f)
                 w[static_cast<size_t>(f) * (F - 1) + f - 1] = 1.0f;
         }

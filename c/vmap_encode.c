@@ -53,14 +53,12 @@ static int same_vertices(const tri_key *x, const tri_key *y)
     return x->v[0] == y->v[0] && x->v[1] == y->v[1] && x->v[2] == y->v[2];
 }
 
-/* The byte offset of the first SEGM chunk (the file was just decoded, so
- * its framing is sound). */
-static size_t first_segment_offset(const uint8_t *data, size_t size)
+/* The byte offset of the chunk after HEAD (the file was just decoded, so
+ * its framing is sound): the vmap chunk goes there, so that a streaming
+ * decoder has it when CONN completes the header. */
+static size_t after_head_offset(const uint8_t *data)
 {
-    size_t off = DMC_SIGNATURE_SIZE;
-    while (off + 8 <= size && dmc_load_le32(data + off) != DMC_TAG_SEGM)
-        off += (size_t)dmc_load_le32(data + off + 4) + DMC_CHUNK_OVERHEAD;
-    return off;
+    return DMC_SIGNATURE_SIZE + (size_t)dmc_load_le32(data + DMC_SIGNATURE_SIZE + 4) + DMC_CHUNK_OVERHEAD;
 }
 
 /* Reads the file up to its header: the decoder's triangles (copied). */
@@ -398,7 +396,7 @@ dmc_status dmc_add_vertex_map(const uint8_t *data, size_t size, const dmc_animat
     in.bits = bits;
     in.keep_order = keep_order;
     encode_payload(&payload, &in, &l, out_of, order);
-    off = first_segment_offset(data, size);
+    off = after_head_offset(data);
     if (payload.failed || !dmc_buf_reserve(&file, size + payload.size + DMC_CHUNK_OVERHEAD)) {
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the file with its vertex map");
         goto done;

@@ -356,8 +356,8 @@ typedef struct dmc_vertex_map {
  * to another in welded vertex and texcoords (bit for bit; in welded vertex
  * alone without texcoords) become one, and input vertices that no triangle
  * uses and that share their position with another are dropped.
- * The result (free with dmc_buffer_free) is the file with the chunk before
- * its first SEGM. Errors: DMC_ERROR_INVALID_ARGUMENT, DMC_ERROR_MISMATCH
+ * The result (free with dmc_buffer_free) is the file with the chunk right
+ * after HEAD. Errors: DMC_ERROR_INVALID_ARGUMENT, DMC_ERROR_MISMATCH
  * (map or triangles disagree with welded or the file), DMC_ERROR_BAD_DATA
  * (NaN texcoords), errors of dmc_decoder on `data`, DMC_ERROR_OUT_OF_MEMORY. */
 dmc_status dmc_add_vertex_map(const uint8_t *data, size_t size, const dmc_animation *welded,

@@ -86,9 +86,10 @@ function cString(u8, ptr) {
 
 // One malloc'd scratch block per instance holds the structs the C functions
 // write: dmc_error at 0 (516 bytes), dmc_event at 520, dmc_stream_info at
-// 528, dmc_segment_view at 584. wasm/layout_check.c fails the wasm build if
-// the wasm32 layout of those structs differs from these offsets.
-var EVENT_OFF = 520, INFO_OFF = 528, VIEW_OFF = 584, SCRATCH_SIZE = 608;
+// 528, dmc_segment_view at 584, dmc_vertex_map at 608. wasm/layout_check.c
+// fails the wasm build if the wasm32 layout of those structs differs from
+// these offsets.
+var EVENT_OFF = 520, INFO_OFF = 528, VIEW_OFF = 584, VMAP_OFF = 608, SCRATCH_SIZE = 632;
 var PIECE = 1 << 20; // bytes copied into wasm per dmc_decoder_push
 
 var compiled = {};
@@ -289,6 +290,28 @@ class Session {
 
 // ---- the decoded animation ----------------------------------------------------------------
 
+class VertexMap {
+  constructor(vertexCount, originalOrder, source, indices, uvs) {
+    this.vertexCount = vertexCount;
+    this.originalOrder = originalOrder;
+    this.source = source;
+    this.indices = indices;
+    this.uvs = uvs;
+  }
+
+  // Positions of the map's vertices from a frame of the animation's.
+  gather(positions, out) {
+    var G = this.vertexCount, src = this.source;
+    if (!out) out = new Float32Array(G * 3);
+    else if (!(out instanceof Float32Array) || out.length < G * 3) throw invalid('out must be a Float32Array of ' + G * 3);
+    for (var g = 0; g < G; g++) {
+      var k = src[g] * 3;
+      out[3 * g] = positions[k]; out[3 * g + 1] = positions[k + 1]; out[3 * g + 2] = positions[k + 2];
+    }
+    return out;
+  }
+}
+
 class Animation {
   constructor(session, options) {
     this._s = session;
@@ -306,6 +329,7 @@ class Animation {
     this.originalOrder = false;
     this.indices = null;
     this.originalIndex = null;
+    this.vertexMap = null;
     this.segments = [];
     this.framesDecoded = 0;
     this.complete = false;
@@ -335,7 +359,24 @@ class Animation {
       if (this.originalOrder)
         for (var i = 0; i < n; i++) this.indices[i] = this.originalIndex[this.indices[i]];
     }
+    this._vertexMap();
     s.framePtr = s.held.frame = w.malloc(this.vertexCount * 12);
+  }
+
+  // The file's vmap chunk (files made from glTF): the glTF vertex layout,
+  // split at UV seams, with its triangles and UVs. source[] is mapped into
+  // the order positionsAt uses.
+  _vertexMap() {
+    var s = this._s, w = s.w, m = w.scratch + VMAP_OFF;
+    if (w.e.dmc_decoder_vertex_map(s.ptr, m) !== 0) return;
+    w.u8();
+    var u = m >> 2, G = w.U32[u], src = w.U32[u + 2] >>> 0, tri = w.U32[u + 3] >>> 0, uv = w.U32[u + 4] >>> 0;
+    var source = w.U32.slice(src >> 2, (src >> 2) + G);
+    if (this.originalOrder)
+      for (var g = 0; g < G; g++) source[g] = this.originalIndex[source[g]];
+    this.vertexMap = new VertexMap(G, w.U32[u + 1] !== 0, source,
+      w.U32.slice(tri >> 2, (tri >> 2) + this.triangleCount * 3),
+      uv ? w.F32.slice(uv >> 2, (uv >> 2) + 2 * G) : null);
   }
 
   _segment(index) {

@@ -51,6 +51,23 @@ export interface Segment {
   readonly released: boolean;
 }
 
+/** The vertex map of a file made from glTF (the vmap chunk, docs/FORMAT.md):
+ * the glTF vertex layout, split at UV seams, to texture the model. */
+export interface VertexMap {
+  /** vertices of the glTF layout (more than Animation.vertexCount at seams) */
+  readonly vertexCount: number;
+  /** vertex g is glTF vertex g (`dmcenc --gltf-order`); else the map's own order */
+  readonly originalOrder: boolean;
+  /** for each map vertex, the Animation vertex (in positionsAt's order) whose position it takes */
+  readonly source: Uint32Array;
+  /** triangleCount * 3 map-vertex indices, counter-clockwise: triangle t of Animation.indices */
+  readonly indices: Uint32Array;
+  /** 2 floats (u, v) per map vertex, glTF convention (v down), or null */
+  readonly uvs: Float32Array | null;
+  /** The map vertices' positions from one frame of positionsAt, into `out` or a new array. */
+  gather(positions: Float32Array, out?: Float32Array): Float32Array;
+}
+
 /** A decoded (or decoding) file. Filled in as the stream arrives: counts and
  * indices with the header, `segments[i]` with segment i. */
 export interface Animation {
@@ -74,6 +91,8 @@ export interface Animation {
   readonly indices: Uint32Array;
   /** input index of each decoder-order vertex, or null without a PERM chunk */
   readonly originalIndex: Uint32Array | null;
+  /** the glTF vertex layout with UVs (files made from glTF), or null; set with the header */
+  readonly vertexMap: VertexMap | null;
   /** by index; during a stream, entries appear as segments arrive */
   readonly segments: Segment[];
   /** frames 0 .. framesDecoded - 1 can be shown */

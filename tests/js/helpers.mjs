@@ -82,8 +82,15 @@ export function describe(animation) {
     has_original_order: animation.hasOriginalOrder,
     triangles_sha256: sha256(animation.indices),
     original_index_sha256: animation.originalIndex ? sha256(animation.originalIndex) : null,
+    vertex_map_sha256: animation.vertexMap ? vertexMapHash(animation.vertexMap) : null,
     segments,
   };
+}
+
+// The vmap chunk's decoded map, hashed as tests/vectors/vectors.h does.
+export function vertexMapHash(m) {
+  const head = new Uint32Array([m.vertexCount, m.originalOrder ? 1 : 0]);
+  return m.uvs ? sha256(head, m.source, m.indices, m.uvs) : sha256(head, m.source, m.indices);
 }
 
 // The manifest entry without the fields describe() does not produce.
