@@ -124,6 +124,41 @@ struct reader {
         }
     }
 
+    double value(const uint8_t *p, const tinygltf::Accessor &a, const char *what, int index, size_t i) const
+    {
+        double v = component(p, a.componentType, a.normalized);
+        if (!std::isfinite(v))
+            fail(DMC_ERROR_BAD_DATA, "%s: %s: accessor %d element %zu is not finite", name.c_str(), what, index, i);
+        return v;
+    }
+
+    /* The bytes of `count` elements of `elem` bytes at `offset` in buffer
+     * view `bv` (its stride when strided, else packed), after checking
+     * that every one lies inside the view and the view inside its buffer. */
+    const uint8_t *view(int bvi, size_t offset, size_t count, size_t elem, bool strided, const char *what, int index,
+                        size_t *stride_out) const
+    {
+        if (bvi < 0 || static_cast<size_t>(bvi) >= m.bufferViews.size())
+            fail(DMC_ERROR_FORMAT, "%s: %s: accessor %d: buffer view %d does not exist", name.c_str(), what, index, bvi);
+        const tinygltf::BufferView &bv = m.bufferViews[bvi];
+        if (bv.buffer < 0 || static_cast<size_t>(bv.buffer) >= m.buffers.size())
+            fail(DMC_ERROR_FORMAT, "%s: %s: buffer view %d: buffer %d does not exist", name.c_str(), what, bvi, bv.buffer);
+        const std::vector<unsigned char> &buf = m.buffers[bv.buffer].data;
+        if (bv.byteOffset > buf.size() || bv.byteLength > buf.size() - bv.byteOffset)
+            fail(DMC_ERROR_FORMAT, "%s: %s: buffer view %d (%zu bytes at %zu) lies outside its buffer of %zu bytes",
+                 name.c_str(), what, bvi, bv.byteLength, bv.byteOffset, buf.size());
+        size_t stride = strided && bv.byteStride ? bv.byteStride : elem;
+        if (stride < elem)
+            fail(DMC_ERROR_FORMAT, "%s: %s: buffer view %d: stride %zu is smaller than an element (%zu bytes)",
+                 name.c_str(), what, bvi, stride, elem);
+        if (count && (offset > bv.byteLength || (count - 1) > (bv.byteLength - offset) / stride ||
+                      (count - 1) * stride + elem > bv.byteLength - offset))
+            fail(DMC_ERROR_FORMAT, "%s: %s: accessor %d (%zu elements at byte %zu) runs past its buffer view of %zu bytes",
+                 name.c_str(), what, index, count, offset, bv.byteLength);
+        *stride_out = stride;
+        return buf.data() + bv.byteOffset + offset;
+    }
+
     /* Reads accessor `index` as doubles, checking that its type is one of
      * `types` (TINYGLTF_TYPE_*, 0-terminated), its component type one of
      * `components`, and that every byte it names lies inside its buffer. */
@@ -141,9 +176,6 @@ struct reader {
         if (!type_ok || !comp_ok)
             fail(DMC_ERROR_FORMAT, "%s: %s: accessor %d has type %d / component type %d, which is not allowed here",
                  name.c_str(), what, index, a.type, a.componentType);
-        if (a.sparse.isSparse)
-            fail(DMC_ERROR_UNSUPPORTED, "%s: %s: accessor %d is sparse; sparse accessors are not supported",
-                 name.c_str(), what, index);
         int ncomp = tinygltf::GetNumComponentsInType(static_cast<uint32_t>(a.type));
         size_t csize = component_size(a.componentType), elem = csize * static_cast<size_t>(ncomp);
         if (ncomp <= 0 || csize == 0)
@@ -154,36 +186,43 @@ struct reader {
         *count_out = a.count;
         if (type_out)
             *type_out = a.type;
-        if (a.bufferView < 0)
-            return out; /* no buffer view: all zeros (glTF 3.6.2.1) */
-        if (static_cast<size_t>(a.bufferView) >= m.bufferViews.size())
-            fail(DMC_ERROR_FORMAT, "%s: %s: accessor %d: buffer view %d does not exist", name.c_str(), what, index,
-                 a.bufferView);
-        const tinygltf::BufferView &bv = m.bufferViews[a.bufferView];
-        if (bv.buffer < 0 || static_cast<size_t>(bv.buffer) >= m.buffers.size())
-            fail(DMC_ERROR_FORMAT, "%s: %s: buffer view %d: buffer %d does not exist", name.c_str(), what,
-                 a.bufferView, bv.buffer);
-        const std::vector<unsigned char> &buf = m.buffers[bv.buffer].data;
-        if (bv.byteOffset > buf.size() || bv.byteLength > buf.size() - bv.byteOffset)
-            fail(DMC_ERROR_FORMAT, "%s: %s: buffer view %d (%zu bytes at %zu) lies outside its buffer of %zu bytes",
-                 name.c_str(), what, a.bufferView, bv.byteLength, bv.byteOffset, buf.size());
-        size_t stride = bv.byteStride ? bv.byteStride : elem;
-        if (stride < elem)
-            fail(DMC_ERROR_FORMAT, "%s: %s: buffer view %d: stride %zu is smaller than an element (%zu bytes)",
-                 name.c_str(), what, a.bufferView, stride, elem);
-        if (a.count && (a.byteOffset > bv.byteLength || (a.count - 1) > (bv.byteLength - a.byteOffset) / stride ||
-                        (a.count - 1) * stride + elem > bv.byteLength - a.byteOffset))
-            fail(DMC_ERROR_FORMAT, "%s: %s: accessor %d (%zu elements at byte %zu) runs past its buffer view of %zu bytes",
-                 name.c_str(), what, index, a.count, a.byteOffset, bv.byteLength);
-        const uint8_t *base = buf.data() + bv.byteOffset + a.byteOffset;
-        for (size_t i = 0; i < a.count; i++)
-            for (int c = 0; c < ncomp; c++) {
-                double v = component(base + i * stride + static_cast<size_t>(c) * csize, a.componentType, a.normalized);
-                if (!std::isfinite(v))
-                    fail(DMC_ERROR_BAD_DATA, "%s: %s: accessor %d element %zu is not finite", name.c_str(), what,
-                         index, i);
-                out[i * static_cast<size_t>(ncomp) + static_cast<size_t>(c)] = v;
+        /* no buffer view: all zeros (glTF 3.6.2.1), unless sparse values follow */
+        if (a.bufferView >= 0) {
+            size_t stride = 0;
+            const uint8_t *base = view(a.bufferView, a.byteOffset, a.count, elem, true, what, index, &stride);
+            for (size_t i = 0; i < a.count; i++)
+                for (int c = 0; c < ncomp; c++)
+                    out[i * static_cast<size_t>(ncomp) + static_cast<size_t>(c)] =
+                        value(base + i * stride + static_cast<size_t>(c) * csize, a, what, index, i);
+        }
+        if (a.sparse.isSparse) {
+            /* sparse substitution (glTF 3.6.2.3): count increasing indices
+             * and as many elements, tightly packed */
+            size_t n = a.sparse.count > 0 ? static_cast<size_t>(a.sparse.count) : 0, isize = 0, stride = 0;
+            int it = a.sparse.indices.componentType;
+            isize = it == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE    ? 1
+                    : it == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT ? 2
+                    : it == TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT   ? 4
+                                                                   : 0;
+            if (n == 0 || n > a.count || isize == 0 || a.sparse.indices.byteOffset < 0 || a.sparse.values.byteOffset < 0)
+                fail(DMC_ERROR_FORMAT, "%s: %s: accessor %d: sparse count %d or index type %d is invalid", name.c_str(),
+                     what, index, a.sparse.count, it);
+            const uint8_t *ip = view(a.sparse.indices.bufferView, static_cast<size_t>(a.sparse.indices.byteOffset), n,
+                                     isize, false, what, index, &stride);
+            const uint8_t *vp = view(a.sparse.values.bufferView, static_cast<size_t>(a.sparse.values.byteOffset), n,
+                                     elem, false, what, index, &stride);
+            double prev = -1;
+            for (size_t i = 0; i < n; i++) {
+                double k = isize == 1 ? ip[i] : isize == 2 ? (ip[2 * i] | (ip[2 * i + 1] << 8)) : dmc_load_le32(ip + 4 * i);
+                if (k <= prev || k >= static_cast<double>(a.count))
+                    fail(DMC_ERROR_FORMAT, "%s: %s: accessor %d: sparse index %zu (%.0f) is out of order or range",
+                         name.c_str(), what, index, i, k);
+                prev = k;
+                for (int c = 0; c < ncomp; c++)
+                    out[static_cast<size_t>(k) * static_cast<size_t>(ncomp) + static_cast<size_t>(c)] =
+                        value(vp + i * elem + static_cast<size_t>(c) * csize, a, what, index, i);
             }
+        }
         return out;
     }
 };
@@ -631,8 +670,11 @@ void write(const char *path, bool binary, uint32_t V, uint32_t F, double fps, co
     m.scenes.push_back(scene);
     m.defaultScene = 0;
     if (F > 1) {
-        /* STEP weights: at key f, weight 1 on target f - 1 and 0 elsewhere */
-        std::vector<float> times(F), w(static_cast<size_t>(F) * (F - 1), 0.0f);
+        /* STEP weights: at key f, weight 1 on target f - 1 and 0 elsewhere,
+         * as a sparse accessor (F - 1 ones over F (F - 1) zeros), so the
+         * animation costs 8 bytes per frame instead of 4 (F - 1) */
+        std::vector<float> times(F), ones(F - 1, 1.0f);
+        std::vector<uint32_t> where(F - 1);
         for (uint32_t f = 0; f < F; f++) {
             /* rounded down, so that a player sampling at exactly f / fps
              * (in double) sees key f, not key f - 1 */
@@ -641,14 +683,20 @@ void write(const char *path, bool binary, uint32_t V, uint32_t F, double fps, co
             if (static_cast<double>(times[f]) > exact)
                 times[f] = std::nextafter(times[f], -1.0f);
             if (f)
-                w[static_cast<size_t>(f) * (F - 1) + f - 1] = 1.0f;
+                where[f - 1] = f * (F - 1) + f - 1;
         }
         int in = add_accessor(m, add_view(m, bin, times.data(), times.size() * 4, 0), TINYGLTF_COMPONENT_TYPE_FLOAT, F,
                               TINYGLTF_TYPE_SCALAR);
         m.accessors[in].minValues = {times.front()};
         m.accessors[in].maxValues = {times.back()};
-        int out = add_accessor(m, add_view(m, bin, w.data(), w.size() * 4, 0), TINYGLTF_COMPONENT_TYPE_FLOAT, w.size(),
-                               TINYGLTF_TYPE_SCALAR);
+        int out = add_accessor(m, -1, TINYGLTF_COMPONENT_TYPE_FLOAT, static_cast<size_t>(F) * (F - 1), TINYGLTF_TYPE_SCALAR);
+        m.accessors[out].sparse.isSparse = true;
+        m.accessors[out].sparse.count = static_cast<int>(F - 1);
+        m.accessors[out].sparse.indices.bufferView = add_view(m, bin, where.data(), where.size() * 4, 0);
+        m.accessors[out].sparse.indices.byteOffset = 0;
+        m.accessors[out].sparse.indices.componentType = TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
+        m.accessors[out].sparse.values.bufferView = add_view(m, bin, ones.data(), ones.size() * 4, 0);
+        m.accessors[out].sparse.values.byteOffset = 0;
         tinygltf::Animation an;
         tinygltf::AnimationSampler s;
         s.input = in;

@@ -271,7 +271,7 @@ dmc_status dmc_writer_set_texcoords(dmc_writer *writer, const float *texcoords, 
  * DMC_ERROR_BAD_DATA (no mesh node, a skinned mesh on a node without a skin
  * or a skin on a mesh without JOINTS_0, indices out of range, key times not
  * increasing), DMC_ERROR_UNSUPPORTED (Draco or meshopt compressed buffers,
- * sparse accessors, primitives other than triangles), DMC_ERROR_TOO_LARGE,
+ * primitives other than triangles; sparse accessors are read), DMC_ERROR_TOO_LARGE,
  * DMC_ERROR_OUT_OF_MEMORY. A file with no animation opens (so it can be
  * listed); baking it fails. */
 typedef struct dmc_gltf dmc_gltf;

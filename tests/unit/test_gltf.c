@@ -279,8 +279,12 @@ static void test_bad_inputs(void **state)
         "[{\"bufferView\":0,\"componentType\":5126,\"count\":9,\"type\":\"SCALAR\"},"
         "{\"bufferView\":1,\"componentType\":5123,\"count\":3,\"type\":\"SCALAR\"}]";
     static const char *sparse =
-        "[{\"bufferView\":0,\"componentType\":5126,\"count\":3,\"type\":\"VEC3\",\"sparse\":{\"count\":1,"
+        "[{\"bufferView\":0,\"componentType\":5126,\"count\":3,\"type\":\"VEC3\",\"sparse\":{\"count\":5,"
         "\"indices\":{\"bufferView\":1,\"componentType\":5123},\"values\":{\"bufferView\":0}}},"
+        "{\"bufferView\":1,\"componentType\":5123,\"count\":3,\"type\":\"SCALAR\"}]";
+    static const char *sparse_order =
+        "[{\"bufferView\":0,\"componentType\":5126,\"count\":3,\"type\":\"VEC3\",\"sparse\":{\"count\":2,"
+        "\"indices\":{\"bufferView\":5,\"byteOffset\":14,\"componentType\":5121},\"values\":{\"bufferView\":0}}},"
         "{\"bufferView\":1,\"componentType\":5123,\"count\":3,\"type\":\"SCALAR\"}]";
     static const char *big_index =
         "[{\"bufferView\":0,\"componentType\":5126,\"count\":2,\"type\":\"VEC3\"},"
@@ -334,7 +338,10 @@ static void test_bad_inputs(void **state)
     expect_open_error(json, DMC_ERROR_FORMAT, "not allowed here");
     free(json);
     json = make_gltf("", ONE_NODE, PRIM, sparse, NULL);
-    expect_open_error(json, DMC_ERROR_UNSUPPORTED, "sparse");
+    expect_open_error(json, DMC_ERROR_FORMAT, "sparse count 5");
+    free(json);
+    json = make_gltf("", ONE_NODE, PRIM, sparse_order, NULL); /* indices (128, 63): not increasing */
+    expect_open_error(json, DMC_ERROR_FORMAT, "out of order");
     free(json);
     json = make_gltf("", ONE_NODE, PRIM, big_index, NULL);
     expect_open_error(json, DMC_ERROR_BAD_DATA, "beyond its 2 vertices");
@@ -371,6 +378,29 @@ static void test_bad_inputs(void **state)
     assert_null(a);
     assert_int_equal(dmc_gltf_find_clip(g, "0", &(uint32_t){0}, &err), DMC_ERROR_BAD_DATA);
     dmc_gltf_close(g);
+    free(json);
+}
+
+/* A sparse POSITION accessor without a buffer view: zeros, then the
+ * triangle's positions substituted at indices 1 and 2 (from the index
+ * buffer's 1, 2) from position offsets 0 and 12. */
+static void test_sparse_accessor(void **state)
+{
+    static const char *acc =
+        "[{\"componentType\":5126,\"count\":3,\"type\":\"VEC3\",\"sparse\":{\"count\":2,"
+        "\"indices\":{\"bufferView\":1,\"byteOffset\":2,\"componentType\":5123},\"values\":{\"bufferView\":0,"
+        "\"byteOffset\":12}}},"
+        "{\"bufferView\":1,\"componentType\":5123,\"count\":3,\"type\":\"SCALAR\"},"
+        "{\"bufferView\":2,\"componentType\":5126,\"count\":2,\"type\":\"SCALAR\"},"
+        "{\"bufferView\":3,\"componentType\":5126,\"count\":2,\"type\":\"VEC3\"}]";
+    char *json = make_gltf("", ONE_NODE, PRIM, acc, ANIM("translation", "3", "LINEAR"));
+    dmc_animation *a = bake_json(json, 0);
+    const float *p = dmc_animation_positions_const(a);
+    (void)state;
+    assert_vec(p, 0, 0, 0, 0);
+    assert_vec(p + 3, 1, 0, 0, 0);
+    assert_vec(p + 6, 0, 1, 0, 0);
+    dmc_animation_destroy(a);
     free(json);
 }
 
@@ -1016,6 +1046,7 @@ int main(void)
         cmocka_unit_test(test_fps_frames),
         cmocka_unit_test(test_bad_inputs),
         cmocka_unit_test(test_find_clip),
+        cmocka_unit_test(test_sparse_accessor),
         cmocka_unit_test(test_weld_needs_every_frame),
         cmocka_unit_test(test_corrupted_files),
         cmocka_unit_test(test_simple_skin),
