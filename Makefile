@@ -328,4 +328,20 @@ build/fuzz/io_gltf.o: c/io_gltf.cpp c/io_gltf.h c/gltf_bake.h c/internal.h inclu
 	$(Q)clang++ -std=c++14 -O1 -g -fsanitize=address,undefined -Iinclude -I/usr/include/stb -c $< -o $@
 build/fuzz/fuzz_%: build/fuzz/io_gltf.o
 build/fuzz/fuzz_%: LIBS += build/fuzz/io_gltf.o
+
+# dmcdec's glTF output checked by others' code (tests/js/gltf_output.test.mjs):
+# Khronos' glTF-Validator and three.js's GLTFLoader, from npm into build/; the
+# test skips itself when they could not be installed (no network)
+GLTF_NODE := build/node-gltf
+GLTF_NPM  := gltf-validator@2.0.0-dev.3.10 three@0.160.1
+.PHONY: gltf-node gltf-check
+## gltf-node: install glTF-Validator and three.js into build/node-gltf (for the glTF output test)
+gltf-node:
+	$(Q)[ -f $(GLTF_NODE)/node_modules/three/package.json ] && [ -d $(GLTF_NODE)/node_modules/gltf-validator ] || \
+	  npm install --no-audit --no-fund --no-save --prefix $(GLTF_NODE) $(GLTF_NPM) > /dev/null 2>&1 || \
+	  echo "gltf-node: npm install failed; the glTF output checks will be skipped"
+## gltf-check: validate and play dmcdec's GLB output (glTF-Validator, three.js); needs ../shared/data/gltf
+gltf-check: all js gltf-node
+	$(Q)OUT=$(OUT) node --test tests/js/gltf_output.test.mjs
+test: gltf-node
 # ---- gltf (end)

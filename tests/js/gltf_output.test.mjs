@@ -1,0 +1,77 @@
+// The GLB that dmcdec writes, checked by others' code: Khronos' glTF-Validator
+// (no errors, no warnings) and three.js's GLTFLoader + AnimationMixer (the
+// frame three.js shows at time f / fps is the frame dmcdec decodes). The npm
+// packages come from build/node-gltf (`make gltf-node`); without them, or
+// without ../shared/data/gltf, the tests are skipped.
+import assert from 'node:assert/strict';
+import { execFileSync } from 'node:child_process';
+import { existsSync, mkdtempSync, readFileSync, rmSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { join } from 'node:path';
+import { pathToFileURL } from 'node:url';
+import { test } from 'node:test';
+import { ROOT, OUT, SHARED, haveShared } from './helpers.mjs';
+
+const NODE = join(ROOT, process.env.GLTF_NODE || 'build/node-gltf', 'node_modules');
+const haveModules = existsSync(join(NODE, 'three', 'package.json')) && existsSync(join(NODE, 'gltf-validator'));
+const skip = !haveModules ? 'no build/node-gltf (make gltf-node)' : !haveShared('gltf/Fox.glb') ? 'no ../shared/data/gltf' : false;
+
+function pc2(path) {
+  const b = readFileSync(path);
+  const V = b.readInt32LE(16), F = b.readInt32LE(28);
+  return { V, F, p: new Float32Array(b.buffer.slice(b.byteOffset + 32, b.byteOffset + 32 + V * F * 12)) };
+}
+
+const cases = [
+  ['Fox.glb', ['--clip', 'Walk', '-b', '16']],
+  ['CesiumMan.glb', ['-b', '24']],
+  ['AnimatedMorphCube.gltf', []],
+  ['SimpleSkin.gltf', ['--gltf-order']],
+];
+
+test('dmcdec GLB: glTF-Validator finds nothing, three.js plays the decoded frames', { skip }, async () => {
+  const validator = (await import(pathToFileURL(join(NODE, 'gltf-validator', 'index.js')).href)).default;
+  const THREE = await import(pathToFileURL(join(NODE, 'three', 'build', 'three.module.js')).href);
+  const { GLTFLoader } = await import(pathToFileURL(join(NODE, 'three', 'examples', 'jsm', 'loaders', 'GLTFLoader.js')).href);
+  const dir = mkdtempSync(join(tmpdir(), 'dmc-gltf-'));
+  try {
+    for (const [file, opts] of cases) {
+      const dmc = join(dir, 'x.dmc'), glb = join(dir, 'x.glb'), ref = join(dir, 'x.pc2');
+      execFileSync(join(OUT, 'bin', 'dmcenc'), [join(SHARED, 'gltf', file), '-o', dmc, '-q', ...opts]);
+      execFileSync(join(OUT, 'bin', 'dmcdec'), [dmc, '-o', glb, '-q']);
+      execFileSync(join(OUT, 'bin', 'dmcdec'), [dmc, '-o', ref, '-q']);
+      const bytes = new Uint8Array(readFileSync(glb));
+      const report = await validator.validateBytes(bytes);
+      assert.equal(report.issues.numErrors, 0, file + ': ' + JSON.stringify(report.issues.messages.slice(0, 3)));
+      assert.equal(report.issues.numWarnings, 0, file + ': ' + JSON.stringify(report.issues.messages.slice(0, 3)));
+      const gltf = await new GLTFLoader().parseAsync(bytes.buffer.slice(bytes.byteOffset, bytes.byteOffset + bytes.byteLength), '');
+      const mesh = gltf.scene.getObjectByProperty('type', 'Mesh');
+      const clip = gltf.animations[0];
+      const mixer = new THREE.AnimationMixer(gltf.scene);
+      const action = mixer.clipAction(clip);
+      action.setLoop(THREE.LoopOnce, 1); /* so that the last frame is not the first one again */
+      action.clampWhenFinished = true;
+      action.play();
+      const { V, F, p } = pc2(ref);
+      const pos = mesh.geometry.attributes.position, morph = mesh.geometry.morphAttributes.position;
+      assert.equal(pos.count, V, file);
+      assert.equal(clip.tracks[0].times.length, F, file);
+      const fps = (F - 1) / clip.duration;
+      for (const f of [0, 1, Math.floor(F / 2), F - 1]) {
+        mixer.setTime(Math.min(f / fps + 1e-4, clip.duration));
+        const w = mesh.morphTargetInfluences;
+        let worst = 0;
+        for (let v = 0; v < V; v++) {
+          const q = [pos.getX(v), pos.getY(v), pos.getZ(v)];
+          for (let i = 0; i < w.length; i++)
+            if (w[i]) { q[0] += w[i] * morph[i].getX(v); q[1] += w[i] * morph[i].getY(v); q[2] += w[i] * morph[i].getZ(v); }
+          for (let k = 0; k < 3; k++) worst = Math.max(worst, Math.abs(q[k] - p[(f * V + v) * 3 + k]));
+        }
+        assert.ok(worst < 1e-4, `${file} frame ${f}: three.js shows ${worst} away from the decoded frame`);
+      }
+      if (file.endsWith('.glb')) assert.ok(mesh.geometry.attributes.uv, file + ' has UVs');
+    }
+  } finally {
+    rmSync(dir, { recursive: true, force: true });
+  }
+});
