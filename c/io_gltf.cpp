@@ -646,17 +646,26 @@ void write(const char *path, bool binary, uint32_t V, uint32_t F, double fps, co
         prim.attributes["TEXCOORD_0"] = add_accessor(m, add_view(m, bin, uv, static_cast<size_t>(V) * 8, TINYGLTF_TARGET_ARRAY_BUFFER),
                                                      TINYGLTF_COMPONENT_TYPE_FLOAT, V, TINYGLTF_TYPE_VEC2);
     tinygltf::Mesh mesh;
-    /* frame f > 0 is a morph target: its displacement from frame 0 */
-    std::vector<float> d(static_cast<size_t>(V) * 3);
-    for (uint32_t f = 1; f < F; f++) {
-        const float *p = pos + static_cast<size_t>(f) * V * 3;
-        for (size_t i = 0; i < d.size(); i++)
-            d[i] = p[i] - pos[i];
-        std::map<std::string, int> target;
-        target["POSITION"] = add_accessor(m, add_view(m, bin, d.data(), d.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER),
-                                          TINYGLTF_COMPONENT_TYPE_FLOAT, V, TINYGLTF_TYPE_VEC3, d.data());
-        prim.targets.push_back(target);
-        mesh.weights.push_back(0.0);
+    /* frame f > 0 is a morph target: its displacement from frame 0; all
+     * targets in one buffer view (one JSON entry instead of F - 1) */
+    if (F > 1) {
+        size_t n = static_cast<size_t>(V) * 3;
+        std::vector<float> d(n * (F - 1));
+        for (uint32_t f = 1; f < F; f++) {
+            const float *p = pos + static_cast<size_t>(f) * n;
+            for (size_t i = 0; i < n; i++)
+                d[(f - 1) * n + i] = p[i] - pos[i];
+        }
+        int view = add_view(m, bin, d.data(), d.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER);
+        m.bufferViews[view].byteStride = 12; /* required when accessors share a view */
+        for (uint32_t f = 1; f < F; f++) {
+            std::map<std::string, int> target;
+            int acc = add_accessor(m, view, TINYGLTF_COMPONENT_TYPE_FLOAT, V, TINYGLTF_TYPE_VEC3, d.data() + (f - 1) * n);
+            m.accessors[acc].byteOffset = (f - 1) * n * 4;
+            target["POSITION"] = acc;
+            prim.targets.push_back(target);
+            mesh.weights.push_back(0.0);
+        }
     }
     mesh.primitives.push_back(prim);
     mesh.name = "dmc";
