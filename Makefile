@@ -326,8 +326,8 @@ $(OUT)/lib/libdmc.a $(OUT)/lib/libdmc.so: $(GLTF_OBJ)
 build/fuzz/io_gltf.o: c/io_gltf.cpp c/io_gltf.h c/gltf_bake.h c/internal.h include/dmc.h
 	@mkdir -p $(dir $@)
 	$(Q)clang++ -std=c++14 -O1 -g -fsanitize=address,undefined -Iinclude -I/usr/include/stb -c $< -o $@
-build/fuzz/fuzz_%: build/fuzz/io_gltf.o
-build/fuzz/fuzz_%: LIBS += build/fuzz/io_gltf.o
+$(FUZZ_TARGETS:%=build/fuzz/%): build/fuzz/io_gltf.o
+$(FUZZ_TARGETS:%=build/fuzz/%): LIBS += build/fuzz/io_gltf.o
 
 # dmcdec's glTF output checked by others' code (tests/js/gltf_output.test.mjs):
 # Khronos' glTF-Validator and three.js's GLTFLoader, from npm into build/; the

@@ -33,3 +33,8 @@ echo "== connectivity coder (best of 5) =="
 
 echo "== codec: every sequence at three settings (best of 3) =="
 OUT=$OUT sh tests/bench/bench_codec.sh
+
+if [ -r "$SHARED/gltf/Fox.glb" ]; then
+    echo "== glTF: bake, weld, encode at STED 0.02, GLB size (docs/BENCHMARKS.md) =="
+    OUT=$OUT sh tests/bench/bench_gltf.sh
+fi
