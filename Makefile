@@ -323,9 +323,10 @@ $(GLTF_OBJ): c/io_gltf.cpp c/io_gltf.h c/gltf_bake.h c/internal.h include/dmc.h
 $(OUT)/lib/libdmc.a $(OUT)/lib/libdmc.so: $(GLTF_OBJ)
 
 # the fuzz targets compile LIB_SRC themselves; the bridge comes as an object
+# (linked by the C driver: no C++ UBSan runtime, so no vptr/function checks)
 build/fuzz/io_gltf.o: c/io_gltf.cpp c/io_gltf.h c/gltf_bake.h c/internal.h include/dmc.h
 	@mkdir -p $(dir $@)
-	$(Q)clang++ -std=c++14 -O1 -g -fsanitize=address,undefined -Iinclude -I/usr/include/stb -c $< -o $@
+	$(Q)clang++ -std=c++14 -O1 -g -fsanitize=address,undefined -fno-sanitize=vptr,function -Iinclude -I/usr/include/stb -c $< -o $@
 $(FUZZ_TARGETS:%=build/fuzz/%): build/fuzz/io_gltf.o
 $(FUZZ_TARGETS:%=build/fuzz/%): LIBS += build/fuzz/io_gltf.o
 
