@@ -8,6 +8,7 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 
 #define VALUES_PER_BYTE 2048u /* as decoder.c: a decision costs more than 1/190 bit */
 
@@ -47,6 +48,96 @@ void dmc_vmap_free(const dmc_alloc *alloc, dmc_vmap *m)
     dmc_free(alloc, m->triangles);
     dmc_free(alloc, m->texcoords);
     memset(m, 0, sizeof *m);
+}
+
+/* ---- texture coordinate prediction (shared with the encoder) ---- */
+
+typedef struct dir_edge {
+    uint32_t from, to, tri, third;
+} dir_edge;
+
+static int compare_edges(const void *x, const void *y)
+{
+    const dir_edge *a = x, *b = y;
+    if (a->from != b->from)
+        return a->from < b->from ? -1 : 1;
+    if (a->to != b->to)
+        return a->to < b->to ? -1 : 1;
+    return a->tri < b->tri ? -1 : a->tri > b->tri;
+}
+
+#define UV_EDGE_LIMIT 16 /* triangles looked at per edge, so that hostile meshes stay linear */
+
+dmc_status dmc_vmap_uv_recipes(const dmc_alloc *alloc, const uint32_t *tris, uint32_t T, uint32_t G,
+                               dmc_uv_recipe *out, dmc_error *err)
+{
+    size_t n = (size_t)T * 3, c;
+    dir_edge *e = dmc_alloc_array(alloc, n + 1, sizeof *e);
+    uint32_t g;
+    if (!e)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u triangles' edges", T);
+    for (g = 0; g < G; g++)
+        out[g].kind = UINT32_MAX; /* no creating corner yet */
+    for (c = 0; c < n; c++) {
+        uint32_t t = (uint32_t)(c / 3), k = (uint32_t)(c % 3);
+        e[c].from = tris[c];
+        e[c].to = tris[3 * (size_t)t + (k + 1) % 3];
+        e[c].third = tris[3 * (size_t)t + (k + 2) % 3];
+        e[c].tri = t;
+    }
+    qsort(e, n, sizeof *e, compare_edges);
+    for (c = 0; c < n; c++) {
+        uint32_t v = tris[c], t = (uint32_t)(c / 3), k = (uint32_t)(c % 3), u, w;
+        dmc_uv_recipe *r = &out[v];
+        if (r->kind != UINT32_MAX)
+            continue; /* not the vertex's first corner */
+        u = tris[3 * (size_t)t + (k + 1) % 3];
+        w = tris[3 * (size_t)t + (k + 2) % 3];
+        r->a = r->b = r->c = 0;
+        if (u < v && w < v) {
+            /* the triangle across edge u -> w runs w -> u */
+            size_t lo = 0, hi = n, i, seen = 0;
+            while (lo < hi) {
+                size_t mid = lo + (hi - lo) / 2;
+                if (e[mid].from < w || (e[mid].from == w && e[mid].to < u))
+                    lo = mid + 1;
+                else
+                    hi = mid;
+            }
+            r->kind = DMC_UV_MIDPOINT;
+            r->a = u;
+            r->b = w;
+            for (i = lo; i < n && e[i].from == w && e[i].to == u && seen < UV_EDGE_LIMIT; i++, seen++)
+                if (e[i].tri != t && e[i].third < v) {
+                    r->kind = DMC_UV_PARALLELOGRAM;
+                    r->c = e[i].third;
+                    break;
+                }
+        } else if (u < v || w < v) {
+            r->kind = DMC_UV_COPY;
+            r->a = u < v ? u : w;
+        } else {
+            r->kind = DMC_UV_PREVIOUS;
+        }
+    }
+    for (g = 0; g < G; g++)
+        if (out[g].kind == UINT32_MAX)
+            out[g].kind = DMC_UV_PREVIOUS; /* no triangle uses it */
+    dmc_free(alloc, e);
+    return DMC_OK;
+}
+
+int64_t dmc_vmap_uv_predict(const dmc_uv_recipe *r, const int64_t *q, uint32_t g, int axis, int64_t max)
+{
+    int64_t p;
+    switch (r[g].kind) {
+    case DMC_UV_COPY: return q[2 * (size_t)r[g].a + axis];
+    case DMC_UV_MIDPOINT: return (q[2 * (size_t)r[g].a + axis] + q[2 * (size_t)r[g].b + axis]) / 2;
+    case DMC_UV_PARALLELOGRAM:
+        p = q[2 * (size_t)r[g].a + axis] + q[2 * (size_t)r[g].b + axis] - q[2 * (size_t)r[g].c + axis];
+        return p < 0 ? 0 : p > max ? max : p; /* clamped to the range */
+    default: return g ? q[2 * (size_t)(g - 1) + axis] : 0;
+    }
 }
 
 typedef struct vmap_header {
@@ -187,7 +278,8 @@ dmc_status dmc_vmap_decode(const dmc_alloc *alloc, const uint8_t *p, size_t n, u
     dmc_rc_decoder rc;
     dmc_vmap_lists l = {NULL, NULL, NULL};
     uint32_t g, *orig = NULL;
-    int64_t q[2] = {0, 0};
+    int64_t *q = NULL;
+    dmc_uv_recipe *recipes = NULL;
     dmc_int_model mu[2];
     dmc_status st;
     memset(out, 0, sizeof *out);
@@ -215,19 +307,29 @@ dmc_status dmc_vmap_decode(const dmc_alloc *alloc, const uint8_t *p, size_t n, u
     st = decode_vertices(&rc, V, tris, T, &l, out, err);
     if (st == DMC_OK && orig)
         st = decode_order(alloc, &rc, T, out, orig, err);
-    /* step 5: texture coordinates (in the final order), as differences */
+    /* step 5: texture coordinates (in the final order), predicted */
+    if (st == DMC_OK && out->texcoords) {
+        recipes = dmc_alloc_array(alloc, h.G, sizeof *recipes);
+        q = dmc_alloc_array(alloc, (size_t)h.G * 2, sizeof *q);
+        if (!recipes || !q)
+            st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u texture coordinates", h.G);
+        else
+            st = dmc_vmap_uv_recipes(alloc, out->triangles, T, h.G, recipes, err);
+    }
     dmc_int_model_init(&mu[0]);
     dmc_int_model_init(&mu[1]);
     for (g = 0; st == DMC_OK && out->texcoords && g < h.G; g++) {
         int a;
+        int64_t max = ((int64_t)1 << h.bits) - 1;
         for (a = 0; a < 2; a++) {
-            q[a] += dmc_rc_decode_int(&rc, &mu[a]);
-            if (q[a] < 0 || q[a] >> h.bits) {
+            int64_t v = dmc_vmap_uv_predict(recipes, q, g, a, max) + dmc_rc_decode_int(&rc, &mu[a]);
+            if (v < 0 || v > max) {
                 st = dmc_fail(err, DMC_ERROR_FORMAT, "vmap: texture coordinate %u is outside its %u-bit range", g,
                               h.bits);
                 break;
             }
-            out->texcoords[2 * (size_t)g + a] = (float)(h.origin[a] + (double)q[a] * h.step[a]);
+            q[2 * (size_t)g + a] = v;
+            out->texcoords[2 * (size_t)g + a] = (float)(h.origin[a] + (double)v * h.step[a]);
         }
         if (rc.error)
             st = dmc_fail(err, DMC_ERROR_FORMAT, "vmap: the coded data ends early");
@@ -237,6 +339,8 @@ done:
     dmc_free(alloc, l.count);
     dmc_free(alloc, l.next);
     dmc_free(alloc, orig);
+    dmc_free(alloc, q);
+    dmc_free(alloc, recipes);
     if (st != DMC_OK)
         dmc_vmap_free(alloc, out);
     return st;

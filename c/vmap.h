@@ -50,4 +50,20 @@ typedef struct dmc_vmap_lists {
 uint32_t dmc_vmap_take(dmc_vmap_lists *l, uint32_t w, uint32_t i);
 void dmc_vmap_push(dmc_vmap_lists *l, uint32_t w, uint32_t g);
 
+/* Texture coordinate prediction (FORMAT.md, vmap step 5): for each output
+ * vertex, from the output triangles alone, how its quantised UV is
+ * predicted from earlier vertices': the previous vertex, a corner of its
+ * first triangle, the midpoint of that triangle's other two corners, or the
+ * parallelogram with the triangle across their edge. */
+enum { DMC_UV_PREVIOUS = 0, DMC_UV_COPY = 1, DMC_UV_MIDPOINT = 2, DMC_UV_PARALLELOGRAM = 3 };
+typedef struct dmc_uv_recipe {
+    uint32_t a, b, c;
+    uint32_t kind;
+} dmc_uv_recipe;
+dmc_status dmc_vmap_uv_recipes(const dmc_alloc *alloc, const uint32_t *triangles, uint32_t T, uint32_t G,
+                               dmc_uv_recipe *out, dmc_error *err);
+/* The prediction of vertex g's coordinate on axis (q: 2 per vertex, the
+ * earlier ones filled); always within the range of the earlier values. */
+int64_t dmc_vmap_uv_predict(const dmc_uv_recipe *r, const int64_t *q, uint32_t g, int axis, int64_t max);
+
 #endif

@@ -234,18 +234,23 @@ typedef struct vmap_input {
     const float *uv;             /* 2 G or NULL */
     uint32_t bits;
     int keep_order;
+    /* scratch for step 5 */
+    const dmc_alloc *alloc;
+    uint32_t *final_tris;        /* 3 T */
+    dmc_uv_recipe *recipes;      /* G */
+    int64_t *q;                  /* 2 G */
 } vmap_input;
 
 /* Writes the payload (FORMAT.md, "vmap") in the order the decoder reads
  * it; out_of (G) and order (G) are scratch. Returns the output count. */
-static uint32_t encode_payload(dmc_buf *b, const vmap_input *in, dmc_vmap_lists *l, uint32_t *out_of, uint32_t *order)
+static uint32_t encode_payload(dmc_buf *b, vmap_input *in, dmc_vmap_lists *l, uint32_t *out_of, uint32_t *order)
 {
     dmc_rc_encoder rc;
     dmc_vmap_models m;
     dmc_int_model ms, mo, mu[2];
     double lo[2] = {0, 0}, step[2] = {0, 0};
     uint32_t g, w, created = 0, count;
-    int64_t prev = 0, q[2] = {0, 0};
+    int64_t prev = 0;
     size_t c, head;
     if (in->uv)
         uv_range(in->uv, in->G, in->bits, lo, step);
@@ -312,14 +317,20 @@ static uint32_t encode_payload(dmc_buf *b, const vmap_input *in, dmc_vmap_lists 
         dmc_rc_encode_int(&rc, &mo, (int32_t)((int64_t)order[g] - prev));
         prev = order[g];
     }
-    /* 5. texture coordinates in the final order */
-    for (g = 0; in->uv && g < count; g++) {
+    /* 5. texture coordinates in the final order, predicted from the
+     * final triangles as the decoder will */
+    for (c = 0; in->uv && c < (size_t)in->T * 3; c++)
+        in->final_tris[c] = in->keep_order ? in->corner_in[c] : out_of[in->corner_in[c]];
+    if (in->uv && dmc_vmap_uv_recipes(in->alloc, in->final_tris, in->T, count, in->recipes, NULL) != DMC_OK)
+        b->failed = 1;
+    for (g = 0; in->uv && !b->failed && g < count; g++) {
         uint32_t src = in->keep_order ? g : order[g], a, max = (1u << in->bits) - 1;
         for (a = 0; a < 2; a++) {
             double x = floor((in->uv[2 * (size_t)src + a] - lo[a]) / step[a] + 0.5);
             int64_t v = x < 0 ? 0 : x > max ? (int64_t)max : (int64_t)x;
-            dmc_rc_encode_int(&rc, &mu[a], (int32_t)(v - q[a]));
-            q[a] = v;
+            int64_t pred = dmc_vmap_uv_predict(in->recipes, in->q, g, (int)a, max);
+            dmc_rc_encode_int(&rc, &mu[a], (int32_t)(v - pred));
+            in->q[2 * (size_t)g + a] = v;
         }
     }
     dmc_rc_encoder_finish(&rc);
@@ -336,7 +347,7 @@ dmc_status dmc_add_vertex_map(const uint8_t *data, size_t size, const dmc_animat
     uint32_t V, T, g, *new_to_old = NULL, *old_to_new = NULL, *source = NULL, *dec = NULL, *corner_out = NULL;
     uint32_t *out_of = NULL, *order = NULL;
     dmc_vmap_lists l = {NULL, NULL, NULL};
-    vmap_input in;
+    vmap_input in = {0, 0, 0, NULL, NULL, NULL, NULL, 0, 0, NULL, NULL, NULL, NULL};
     dmc_buf payload, file;
     dmc_status st;
     size_t off;
@@ -368,7 +379,11 @@ dmc_status dmc_add_vertex_map(const uint8_t *data, size_t size, const dmc_animat
     l.head = dmc_alloc_array(&alloc, V, sizeof *l.head);
     l.count = dmc_alloc_zeroed(&alloc, V, sizeof *l.count);
     l.next = dmc_alloc_array(&alloc, G, sizeof *l.next);
-    if (!new_to_old || !old_to_new || !source || !corner_out || !out_of || !order || !l.head || !l.count || !l.next) {
+    in.final_tris = dmc_alloc_array(&alloc, (size_t)T * 3, sizeof *in.final_tris);
+    in.recipes = dmc_alloc_array(&alloc, G, sizeof *in.recipes);
+    in.q = dmc_alloc_array(&alloc, (size_t)G * 2, sizeof *in.q);
+    if (!new_to_old || !old_to_new || !source || !corner_out || !out_of || !order || !l.head || !l.count || !l.next ||
+        !in.final_tris || !in.recipes || !in.q) {
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for a vertex map of %u vertices", G);
         goto done;
     }
@@ -395,6 +410,7 @@ dmc_status dmc_add_vertex_map(const uint8_t *data, size_t size, const dmc_animat
     in.uv = uv;
     in.bits = bits;
     in.keep_order = keep_order;
+    in.alloc = &alloc;
     encode_payload(&payload, &in, &l, out_of, order);
     off = after_head_offset(data);
     if (payload.failed || !dmc_buf_reserve(&file, size + payload.size + DMC_CHUNK_OVERHEAD)) {
@@ -424,5 +440,8 @@ done:
     dmc_free(&alloc, l.head);
     dmc_free(&alloc, l.count);
     dmc_free(&alloc, l.next);
+    dmc_free(&alloc, in.final_tris);
+    dmc_free(&alloc, in.recipes);
+    dmc_free(&alloc, in.q);
     return st;
 }

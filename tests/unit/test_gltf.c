@@ -860,6 +860,24 @@ static void test_vertex_map_round_trip(void **state)
                         worst = fmax(worst, fabs(frame[3 * vm.source[i] + a] - ref[3 * i + a]));
                 }
         }
+        if (!keep) {
+            /* each merged output vertex is a glTF vertex: one welded to its
+             * source, with its UV (12 bits: within 1/8190) */
+            uint32_t *new_to_old = malloc(290 * sizeof *new_to_old);
+            dmc_error err = {0};
+            assert_int_equal(dmc_vertex_order(e.welded, NULL, new_to_old, &err), DMC_OK);
+            for (i = 0; i < vm.vertex_count; i++) {
+                uint32_t g2;
+                int found = 0;
+                for (g2 = 0; g2 < G && !found; g2++)
+                    found = e.map[g2] == new_to_old[vm.source[i]] && fabs(vm.texcoords[2 * i] - uv[2 * g2]) < 1.3e-4 &&
+                            fabs(vm.texcoords[2 * i + 1] - uv[2 * g2 + 1]) < 1.3e-4;
+                if (!found)
+                    fail_msg("output vertex %u (source %u, uv %g %g) is no glTF vertex", i, vm.source[i],
+                             vm.texcoords[2 * i], vm.texcoords[2 * i + 1]);
+            }
+            free(new_to_old);
+        }
         if (keep) {
             print_message("Fox Walk, 16 basis vectors: worst glTF vertex error %.3g\n", worst);
             assert_true(worst < 5.0); /* Fox is 165 units tall */
