@@ -232,7 +232,8 @@ dmc_status dmc_write_animation(const char *path, dmc_file_format format,
                                const dmc_animation *animation, dmc_error *err);
 
 /* A writer that takes one frame at a time, so that long animations are
- * written (by dmcdec, for example) without holding every frame in memory.
+ * written (by dmcdec, for example) without holding every frame in memory
+ * (except glTF output, whose frames are kept until dmc_writer_close).
  * Formats as dmc_write_animation; the file (every file, for an OBJ
  * sequence) appears under its name only when dmc_writer_close succeeds
  * after all frame_count frames; otherwise nothing is left behind.
