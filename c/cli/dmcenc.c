@@ -43,11 +43,18 @@ static void usage(FILE *to)
           "  --seed S          anchor placement seed (default 1)\n"
           "  --anchor-trials N seeds tried from S; the best placement is kept (default 4)\n"
           "  --mode M          laplacian (default) or coddyc (parallelogram prediction)\n"
+          "  --step-adapt G    scale each vertex's feature step by (its edge length /\n"
+          "                    the average)^G, as STED weighs errors (default 1, and 0\n"
+          "                    when optimising for KG; 0 off)\n"
           "  --keep-order      store the vertex order so dmcdec restores the input's\n"
           "  --sted X | --kg X | --bpfv X\n"
           "                    choose k, QB and B for this target by the principle of\n"
           "                    equal slopes (starting from -k, --qb, -b), then encode;\n"
           "                    progress on standard error when it is a terminal\n"
+          "  --slope S         choose them for the slope |dD/dR| = S (metric: --metric)\n"
+          "  --fix P[,P]       hold b, k or qb at its given value while optimising; with\n"
+          "                    no target, one fixed P sets the slope (the paper's fourth\n"
+          "                    constraint): the others move to equal slopes with it\n"
           "  --exhaustive      with a target: search a grid (216 encodes) instead\n"
           "  --no-progress     no progress display\n"
           "  --rd-curve A:B:S  instead of one file, optimised rate-distortion points at\n"
@@ -95,12 +102,15 @@ static int write_rd_curve(const dmc_animation *anim, const dmc_encoder_params *s
         perror(csv_path);
         return EXIT_BAD_DATA;
     }
-    fprintf(csv, "mode,metric,target_bpfv,bpfv,distortion,basis,k,qb,invocations,met\n");
+    fprintf(csv, "mode,metric,target_bpfv,bpfv,distortion,basis,k,qb,invocations,met,sted,kg\n");
     for (m = 0; m < 2; m++) {
+        dmc_encoder_params next = *start;
         if (!(modes & (1 << m)))
             continue;
         for (k = 0; k <= steps; k++) {
-            dmc_encoder_params p = *start;
+            /* each point starts from the one before: fewer invocations, and
+             * the anchor seed is chosen once */
+            dmc_encoder_params p = next;
             dmc_rd_result r;
             dmc_error err = {0};
             p.mode = m ? DMC_MODE_CODDYC : DMC_MODE_LAPLACIAN;
@@ -113,10 +123,11 @@ static int write_rd_curve(const dmc_animation *anim, const dmc_encoder_params *s
                     fclose(csv);
                 return EXIT_BAD_DATA;
             }
-            fprintf(csv, "%s,%s,%g,%.6f,%.8g,%u,%.4f,%.4f,%u,%d\n", m ? "coddyc" : "laplacian",
+            fprintf(csv, "%s,%s,%g,%.6f,%.8g,%u,%.4f,%.4f,%u,%d,%.8g,%.8g\n", m ? "coddyc" : "laplacian",
                     rd->metric == DMC_RD_KG ? "kg" : "sted", rd->value, r.rate, r.distortion, p.basis_count,
-                    p.qr, p.qb, r.invocations, r.met);
+                    p.qr, p.qb, r.invocations, r.met, r.sted, r.kg);
             fflush(csv);
+            next = p;
             if (!silent && isatty(2))
                 fprintf(stderr, "\r  %s %g bpfv: %.5f   ", m ? "coddyc" : "laplacian", rd->value, r.distortion);
         }
@@ -271,9 +282,9 @@ int main(int argc, char **argv)
     dmc_error err = {0};
     uint8_t *bytes = NULL;
     size_t size = 0;
-    double t0, t_enc, t_dec = 0, V, F;
+    double t0, t_enc, t_dec = 0, t_opt = 0, V, F;
     dmc_metric_result m;
-    int have_metric = 0, optimise = 0, no_progress = 0, rd_curve = 0, curve_modes = 1, exhaustive = 0;
+    int have_metric = 0, optimise = 0, step_adapt_given = 0, no_progress = 0, rd_curve = 0, curve_modes = 1, exhaustive = 0;
     double curve[3] = {0, 0, 0};
     const char *csv_path = NULL;
     dmc_rd_target rd;
@@ -326,6 +337,28 @@ int main(int argc, char **argv)
             rd.metric = !strcmp(a, "--kg") ? DMC_RD_KG : DMC_RD_STED;
             rd.constraint = !strcmp(a, "--bpfv") ? DMC_RD_RATE : DMC_RD_DISTORTION;
             optimise = 1;
+            i++;
+        } else if (!strcmp(a, "--slope")) {
+            if (!cli_parse_double(v, &rd.value) || !(rd.value > 0)) return bad_usage("--slope needs a positive number", v);
+            rd.constraint = DMC_RD_SLOPE;
+            optimise = 1;
+            i++;
+        } else if (!strcmp(a, "--fix")) {
+            const char *t = v;
+            if (!v) return bad_usage("--fix needs b, k or qb", NULL);
+            while (*t) {
+                size_t n = strcspn(t, ",");
+                if (n == 1 && t[0] == 'b') rd.fixed |= DMC_RD_FIX_BASIS;
+                else if (n == 1 && t[0] == 'k') rd.fixed |= DMC_RD_FIX_QR;
+                else if (n == 2 && !strncmp(t, "qb", 2)) rd.fixed |= DMC_RD_FIX_QB;
+                else return bad_usage("--fix needs b, k or qb (comma-separated)", v);
+                t += n + (t[n] == ',');
+            }
+            i++;
+        } else if (!strcmp(a, "--step-adapt")) {
+            if (!cli_parse_double(v, &p.step_adapt) || p.step_adapt < 0 || p.step_adapt > 2)
+                return bad_usage("--step-adapt needs a number 0..2", v);
+            step_adapt_given = 1;
             i++;
         } else if (!strcmp(a, "--mode")) {
             if (v && !strcmp(v, "laplacian"))
@@ -397,6 +430,16 @@ int main(int argc, char **argv)
     }
     if (!in)
         return bad_usage("no input", NULL);
+    /* per-vertex steps serve STED; KG is a plain L2 error, for which one
+     * step for every vertex is the better choice */
+    if ((optimise || rd_curve) && rd.metric == DMC_RD_KG && !step_adapt_given)
+        p.step_adapt = 0.0;
+    if (rd.fixed && !optimise && !rd_curve) {
+        if (rd.fixed != DMC_RD_FIX_BASIS && rd.fixed != DMC_RD_FIX_QR && rd.fixed != DMC_RD_FIX_QB)
+            return bad_usage("--fix without a target holds exactly one parameter", NULL);
+        rd.constraint = DMC_RD_PARAMETER;
+        optimise = 1;
+    }
     is_gltf = strcmp(in, "-") && dmc_guess_format(in) == DMC_FORMAT_GLTF;
     if ((list_clips_only || convert || clip_arg) && !is_gltf)
         return bad_usage("--list-clips, --clip and --convert need a .gltf or .glb input", in);
@@ -447,11 +490,15 @@ int main(int argc, char **argv)
         }
         if (rd.progress)
             fputc('\n', stderr); /* end the progress line */
-        if (!quiet)
+        t_opt = seconds() - t0;
+        if (!quiet && !json)
             fprintf(strcmp(out, "-") ? stdout : stderr,
                     "optimised for %s %s %g: -b %u -k %.3f --qb %.3f -> %.4f bpfv, %s %.5f (%u invocations, %.1f s)%s\n",
-                    rd.metric == DMC_RD_KG ? "KG" : "STED", rd.constraint == DMC_RD_RATE ? "at bpfv" : "=",
-                    rd.value, p.basis_count, p.qr, p.qb, rdr.rate, rd.metric == DMC_RD_KG ? "KG" : "STED",
+                    rd.metric == DMC_RD_KG ? "KG" : "STED",
+                    rd.constraint == DMC_RD_RATE ? "at bpfv" : rd.constraint == DMC_RD_SLOPE ? "at slope"
+                    : rd.constraint == DMC_RD_PARAMETER ? "at the slope of fixed" : "=",
+                    rd.constraint == DMC_RD_PARAMETER ? (rd.fixed == DMC_RD_FIX_BASIS ? p.basis_count
+                                                         : rd.fixed == DMC_RD_FIX_QR ? p.qr : p.qb) : rd.value, p.basis_count, p.qr, p.qb, rdr.rate, rd.metric == DMC_RD_KG ? "KG" : "STED",
                     rdr.distortion, rdr.invocations, seconds() - t0, rdr.met ? "" : " (target not met)");
     }
     t0 = seconds();
@@ -541,6 +588,9 @@ int main(int argc, char **argv)
                 stats.segment_count, stats.basis_count, stats.anchor_count, p.qr, p.qb, t_enc * 1e3);
         if (have_metric)
             fprintf(report, ", \"sted\": %.8g, \"kg\": %.8g, \"decode_ms\": %.1f", m.sted, m.kg, t_dec * 1e3);
+        if (optimise)
+            fprintf(report, ", \"invocations\": %u, \"optimise_ms\": %.1f, \"target_met\": %s", rdr.invocations,
+                    t_opt * 1e3, rdr.met ? "true" : "false");
         if (is_gltf)
             fprintf(report, ", \"gltf_vertices\": %u, \"vertex_map_bytes\": %llu, \"bake_ms\": %.1f",
                     dmc_animation_vertex_count(gi.baked), (unsigned long long)vmap_bytes, gi.bake_seconds * 1e3);
