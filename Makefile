@@ -39,7 +39,7 @@ ALL_CFLAGS  := $(CSTD) $(WARN) $(FPFLAGS) $(OPT) -fPIC -Iinclude $(CFLAGS)
 ALL_LDFLAGS := $(SANLDFLAGS) $(LDFLAGS)
 # LAPACK/BLAS for the encoder's PCA, CHOLMOD for its solves; the decoder
 # needs only libm.
-LIBS        := -lcholmod -llapack -lblas -lm -lpthread
+LIBS        := -lcholmod -llapack -lblas -lm -lpthread -ltinygltf -lstdc++
 
 VERSION := 0.1.0
 
@@ -47,9 +47,10 @@ VERSION := 0.1.0
 # decoder's files (DEC_SRC) need nothing from the encoder's: the WebAssembly
 # build compiles DEC_SRC alone.
 DEC_SRC := c/common.c c/buffer.c c/rangecoder.c c/container.c c/connectivity.c \
-           c/laplacian.c c/cholesky.c c/basis.c c/feature_coding.c c/decoder.c
+           c/laplacian.c c/cholesky.c c/basis.c c/feature_coding.c c/decoder.c c/vmap.c
 ENC_SRC := c/animation.c c/io_file.c c/io_pc2.c c/io_mdd.c c/io_obj.c \
-           c/io_writer.c c/metric.c c/diameter.c c/pca.c c/solver.c c/encoder.c c/rdopt.c
+           c/io_writer.c c/metric.c c/diameter.c c/pca.c c/solver.c c/encoder.c c/rdopt.c \
+           c/gltf_bake.c c/weld.c c/vmap_encode.c
 LIB_SRC := $(DEC_SRC) $(ENC_SRC)
 CLI_COMMON := c/cli/cliutil.c
 CLIS := dmcmetric dmcenc dmcdec
@@ -236,7 +237,7 @@ WASM_SRC := $(sort $(DEC_SRC) c/cholesky.c)
 WASM_EXPORTS := malloc free dmc_status_string dmc_decoder_create dmc_decoder_destroy \
                 dmc_decoder_push dmc_decoder_finish dmc_decoder_next dmc_decoder_info \
                 dmc_decoder_triangles dmc_decoder_original_index dmc_decoder_segment \
-                dmc_decoder_release_segment dmc_decoder_frame_positions
+                dmc_decoder_release_segment dmc_decoder_frame_positions dmc_decoder_vertex_map
 WASM_COMMA := ,
 WASM_EMPTY :=
 WASM_SPACE := $(WASM_EMPTY) $(WASM_EMPTY)
@@ -306,6 +307,45 @@ test: js $(OUT)/vectors/make_vectors $(OUT)/vectors/decode_time
 clean: js-clean
 # ---- wasm and js (end)
 
+# ---- gltf (begin)
+# glTF in and out (c/io_gltf.cpp, the only C++: the bridge to Debian's
+# libtinygltf behind the C interface c/io_gltf.h; encoder side, never in the
+# wasm build). LIBS above links -ltinygltf -lstdc++ for it.
+CXX ?= g++
+GLTF_CXXFLAGS := -std=c++14 $(WARN) $(FPFLAGS) $(OPT) -fPIC -Iinclude -I/usr/include/stb $(CXXFLAGS)
+GLTF_OBJ := $(OUT)/obj/c/io_gltf.o
+
+$(GLTF_OBJ): c/io_gltf.cpp c/io_gltf.h c/gltf_bake.h c/internal.h include/dmc.h
+	@mkdir -p $(dir $@)
+	@$(if $(Q),echo "  CXX     $<")
+	$(Q)$(CXX) $(GLTF_CXXFLAGS) -c $< -o $@
+
+$(OUT)/lib/libdmc.a $(OUT)/lib/libdmc.so: $(GLTF_OBJ)
+
+# the fuzz targets compile LIB_SRC themselves; the bridge comes as an object
+# (linked by the C driver: no C++ UBSan runtime, so no vptr/function checks)
+build/fuzz/io_gltf.o: c/io_gltf.cpp c/io_gltf.h c/gltf_bake.h c/internal.h include/dmc.h
+	@mkdir -p $(dir $@)
+	$(Q)clang++ -std=c++14 -O1 -g -fsanitize=address,undefined -fno-sanitize=vptr,function -Iinclude -I/usr/include/stb -c $< -o $@
+$(FUZZ_TARGETS:%=build/fuzz/%): build/fuzz/io_gltf.o
+$(FUZZ_TARGETS:%=build/fuzz/%): LIBS += build/fuzz/io_gltf.o
+
+# dmcdec's glTF output checked by others' code (tests/js/gltf_output.test.mjs):
+# Khronos' glTF-Validator and three.js's GLTFLoader, from npm into build/; the
+# test skips itself when they could not be installed (no network)
+GLTF_NODE := build/node-gltf
+GLTF_NPM  := gltf-validator@2.0.0-dev.3.10 three@0.160.1
+.PHONY: gltf-node gltf-check
+## gltf-node: install glTF-Validator and three.js into build/node-gltf (for the glTF output test)
+gltf-node:
+	$(Q)[ -f $(GLTF_NODE)/node_modules/three/package.json ] && [ -d $(GLTF_NODE)/node_modules/gltf-validator ] || \
+	  npm install --no-audit --no-fund --no-save --prefix $(GLTF_NODE) $(GLTF_NPM) > /dev/null 2>&1 || \
+	  echo "gltf-node: npm install failed; the glTF output checks will be skipped"
+## gltf-check: validate and play dmcdec's GLB output (glTF-Validator, three.js); needs ../shared/data/gltf
+gltf-check: all js gltf-node
+	$(Q)OUT=$(OUT) node --test tests/js/gltf_output.test.mjs
+test: gltf-node
+# ---- gltf (end)
 # ---- web (begin)
 # The web player (examples/web), its browser tests (tests/browser) and its
 # benchmark (tests/bench/web_first_frame.mjs). npm packages, pinned, go into

@@ -12,6 +12,7 @@
 #include "container.h"
 #include "feature_coding.h"
 #include "laplacian.h"
+#include "vmap.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -48,6 +49,10 @@ struct dmc_decoder {
     uint32_t *triangles;
     uint32_t *original_index;
     uint32_t *predictors;       /* mode 1: the traversal's parallelograms, 3 per vertex */
+    dmc_vmap vmap;              /* the optional vmap chunk (count 0 when absent) */
+    uint8_t *vmap_raw;          /* its payload, kept from before CONN until CONN is decoded */
+    size_t vmap_raw_size;
+    int vmap_seen;
     uint32_t next_segment, next_frame;
     segment *segments;          /* the segments received so far (grows with them) */
     uint32_t segment_capacity;
@@ -110,6 +115,8 @@ void dmc_decoder_destroy(dmc_decoder *d)
     dmc_free(&alloc, d->triangles);
     dmc_free(&alloc, d->original_index);
     dmc_free(&alloc, d->predictors);
+    dmc_vmap_free(&alloc, &d->vmap);
+    dmc_free(&alloc, d->vmap_raw);
     dmc_laplacian_free(&alloc, &d->lap);
     dmc_cholesky_destroy(d->chol);
     dmc_free(&alloc, d);
@@ -468,6 +475,15 @@ dmc_status dmc_decoder_next(dmc_decoder *d, dmc_event *ev, dmc_error *err)
         dmc_status st = DMC_OK;
 
         if (d->stage == STAGE_SEGMENTS && !d->header_reported) {
+            /* the vertex map came before CONN; it needs CONN's triangles */
+            if (d->vmap_raw) {
+                dmc_status st = dmc_vmap_decode(&d->alloc, d->vmap_raw, d->vmap_raw_size, d->header.vertex_count,
+                                                d->triangles, d->header.triangle_count, &d->vmap, err);
+                dmc_free(&d->alloc, d->vmap_raw);
+                d->vmap_raw = NULL;
+                if (st != DMC_OK)
+                    return stick(d, st, err);
+            }
             d->header_reported = 1;
             ev->type = DMC_EVENT_HEADER;
             return DMC_OK;
@@ -509,6 +525,17 @@ dmc_status dmc_decoder_next(dmc_decoder *d, dmc_event *ev, dmc_error *err)
             return stick(d, dmc_fail(err, DMC_ERROR_FORMAT, "CRC mismatch in chunk %.4s at byte %llu",
                                      (const char *)p, (unsigned long long)(d->dropped + d->start)), err);
         d->start += (size_t)len + DMC_CHUNK_OVERHEAD;
+        if (tag == DMC_TAG_VMAP && d->stage == STAGE_CONN && !d->vmap_seen) {
+            /* kept (its bytes are received, so the copy is bounded by them)
+             * and decoded once CONN has given the triangles */
+            d->vmap_seen = 1;
+            d->vmap_raw = dmc_alloc_array(&d->alloc, (size_t)len + 1, 1);
+            if (!d->vmap_raw)
+                return stick(d, dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the vmap chunk"), err);
+            memcpy(d->vmap_raw, p + 8, len);
+            d->vmap_raw_size = len;
+            continue;
+        }
         if (is_optional_tag(tag))
             continue;
         if (d->stage == STAGE_HEAD && tag == DMC_TAG_HEAD)
@@ -564,6 +591,20 @@ const uint32_t *dmc_decoder_triangles(const dmc_decoder *d)
 const uint32_t *dmc_decoder_original_index(const dmc_decoder *d)
 {
     return d ? d->original_index : NULL;
+}
+
+dmc_status dmc_decoder_vertex_map(const dmc_decoder *d, dmc_vertex_map *map)
+{
+    if (map)
+        memset(map, 0, sizeof *map);
+    if (!d || !map || !d->header_reported || !d->vmap.count)
+        return DMC_ERROR_INVALID_ARGUMENT;
+    map->vertex_count = d->vmap.count;
+    map->original_order = d->vmap.ordered;
+    map->source = d->vmap.source;
+    map->triangles = d->vmap.triangles;
+    map->texcoords = d->vmap.texcoords;
+    return DMC_OK;
 }
 
 dmc_status dmc_decoder_segment(const dmc_decoder *d, uint32_t i, dmc_segment_view *view)
