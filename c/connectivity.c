@@ -31,11 +31,12 @@
 #define NONE UINT32_MAX
 #define LIST_LIMIT 16
 #define DEG_CONTEXTS 8
+#define WALK_LIMIT 32 /* steps along the boundary an other apex is looked for */
 
 enum apex_kind { APEX_NEW = 0, APEX_RIGHT = 1, APEX_LEFT = 2, APEX_OTHER = 3 };
 
 typedef struct conn_models {
-    dmc_prob child[4][2][2];   /* [apex kind][which child][right child is 0] */
+    dmc_prob child[4][2][2][3]; /* [apex kind][which child][right child is 0][ends on a hole] */
     dmc_prob root_third[2];    /* [third edge's reverse seen] */
     dmc_prob resume;           /* a deferred left edge still leads somewhere */
     /* [degree of a][degree of b]: how many decoded triangles already touch
@@ -47,6 +48,9 @@ typedef struct conn_models {
     dmc_prob is_left[DEG_CONTEXTS][DEG_CONTEXTS];
     dmc_int_model right_index, left_index;
     dmc_prob on_boundary[2];   /* [root corner]: an other apex still has unmatched edges */
+    dmc_prob near;             /* an other apex is a few steps along the boundary */
+    dmc_prob near_forward;     /* ... forward from a, not back from b */
+    dmc_int_model near_steps[2]; /* [forward]: steps - 2 */
     dmc_int_model rank[2];     /* its rank among such vertices, newest first */
     dmc_int_model back[2];     /* distance back from the newest vertex [root corner] */
 } conn_models;
@@ -60,7 +64,7 @@ static void init_prob_array(dmc_prob *p, size_t n)
 
 static void init_models(conn_models *m)
 {
-    init_prob_array(&m->child[0][0][0], sizeof m->child / sizeof(dmc_prob));
+    init_prob_array(&m->child[0][0][0][0], sizeof m->child / sizeof(dmc_prob));
     init_prob_array(m->root_third, 2);
     m->resume = DMC_PROB_INIT;
     init_prob_array(&m->is_new[0][0][0], 4 * DEG_CONTEXTS * DEG_CONTEXTS);
@@ -70,6 +74,9 @@ static void init_models(conn_models *m)
     dmc_int_model_init(&m->right_index);
     dmc_int_model_init(&m->left_index);
     init_prob_array(m->on_boundary, 2);
+    m->near = m->near_forward = DMC_PROB_INIT;
+    dmc_int_model_init(&m->near_steps[0]);
+    dmc_int_model_init(&m->near_steps[1]);
     dmc_int_model_init(&m->rank[0]);
     dmc_int_model_init(&m->rank[1]);
     dmc_int_model_init(&m->back[0]);
@@ -87,6 +94,7 @@ typedef struct boundary {
     uint32_t *out_next, *out_prev, *in_next, *in_prev; /* per corner */
     unsigned char *matched;   /* per corner */
     uint32_t *degree;         /* per vertex: decoded triangles touching it */
+    unsigned char *hole;      /* per vertex: it has a closed edge */
 } boundary;
 
 static uint32_t next_corner(uint32_t c) { return c - c % 3 + (c % 3 + 1) % 3; }
@@ -111,7 +119,8 @@ static dmc_status boundary_init(boundary *b, const dmc_alloc *alloc, const uint3
     b->in_prev = dmc_alloc_array(alloc, n, sizeof(uint32_t));
     b->matched = dmc_alloc_zeroed(alloc, n, 1);
     b->degree = dmc_alloc_zeroed(alloc, (size_t)V + 1, sizeof(uint32_t));
-    if (!b->degree || !b->out_head || !b->in_head || !b->out_next || !b->out_prev || !b->in_next || !b->in_prev ||
+    b->hole = dmc_alloc_zeroed(alloc, (size_t)V + 1, 1);
+    if (!b->degree || !b->hole || !b->out_head || !b->in_head || !b->out_next || !b->out_prev || !b->in_next || !b->in_prev ||
         !b->matched)
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the connectivity coder");
     for (i = 0; i <= V; i++)
@@ -129,6 +138,7 @@ static void boundary_free(boundary *b, const dmc_alloc *alloc)
     dmc_free(alloc, b->in_prev);
     dmc_free(alloc, b->matched);
     dmc_free(alloc, b->degree);
+    dmc_free(alloc, b->hole);
 }
 
 static void list_insert(uint32_t *head, uint32_t *next, uint32_t *prev, uint32_t key, uint32_t c)
@@ -155,8 +165,12 @@ static void list_remove(uint32_t *head, uint32_t *next, uint32_t *prev, uint32_t
 static void boundary_add(boundary *b, uint32_t t)
 {
     int k;
-    if (is_degenerate(b->tri + 3 * (size_t)t))
-        return; /* never crossed, so never part of the boundary either */
+    if (is_degenerate(b->tri + 3 * (size_t)t)) {
+        /* never crossed, so never part of the boundary either: its edges
+         * count as matched, and no traversal bit is spent on them */
+        b->matched[3 * t] = b->matched[3 * t + 1] = b->matched[3 * t + 2] = 1;
+        return;
+    }
     for (k = 0; k < 3; k++) {
         uint32_t c = 3 * t + (uint32_t)k, u = corner_from(b, c), v = corner_to(b, c);
         uint32_t d = b->out_head[v], steps = 0;
@@ -172,6 +186,26 @@ static void boundary_add(boundary *b, uint32_t t)
             list_insert(b->in_head, b->in_next, b->in_prev, v, c);
         }
     }
+}
+
+/* Closes unmatched corner c: the traversal said it never crosses it, so it
+ * is a hole's edge (or one it cannot cross) and leaves the lists, where it
+ * would only stand in the way of candidates and ranks. Its ends are marked
+ * as on a hole: the next edges there likely are too. */
+static void boundary_close(boundary *b, uint32_t c)
+{
+    uint32_t u = corner_from(b, c), v = corner_to(b, c);
+    if (b->matched[c])
+        return;
+    list_remove(b->out_head, b->out_next, b->out_prev, u, c);
+    list_remove(b->in_head, b->in_next, b->in_prev, v, c);
+    b->matched[c] = 1;
+    b->hole[u] = b->hole[v] = 1;
+}
+
+static unsigned hole_context(const boundary *b, uint32_t c)
+{
+    return (unsigned)b->hole[corner_from(b, c)] + b->hole[corner_to(b, c)];
 }
 
 /* The boundary vertices (those with an unmatched half-edge), by decoder
@@ -247,6 +281,7 @@ static unsigned on_boundary(const boundary *b, uint32_t v)
  * a -> x ("right" list) or x -> b ("left" list). Newest first; c is left out
  * (that apex would double the parent). */
 typedef struct candidates {
+    uint32_t a, b;         /* the entry edge */
     uint32_t right[LIST_LIMIT], left[LIST_LIMIT];
     uint32_t n_right, n_left;
     unsigned deg_a, deg_b; /* capped degrees of the entry edge's ends */
@@ -262,6 +297,8 @@ static void find_candidates(const boundary *b, uint32_t a, uint32_t bb, uint32_t
 {
     uint32_t d, steps;
     out->n_right = out->n_left = 0;
+    out->a = a;
+    out->b = bb;
     out->deg_a = capped(b->degree[a]);
     out->deg_b = capped(b->degree[bb]);
     for (d = b->out_head[a], steps = 0; d != NONE && steps < LIST_LIMIT; d = b->out_next[d], steps++) {
@@ -274,6 +311,20 @@ static void find_candidates(const boundary *b, uint32_t a, uint32_t bb, uint32_t
         if (w != c && w != a)
             out->left[out->n_left++] = w;
     }
+}
+
+/* The vertex `steps` steps along the boundary from v, forward (through the
+ * newest unmatched half-edge leaving each vertex) or backward (entering),
+ * or NONE where the boundary ends. An apex that closes a notch of the
+ * boundary a few triangles wide is found this way: Edgebreaker's split
+ * (S) cases are mostly two steps back from b. */
+static uint32_t boundary_walk(const boundary *b, uint32_t v, int forward, uint32_t steps)
+{
+    while (steps-- && v != NONE) {
+        uint32_t c = forward ? b->out_head[v] : b->in_head[v];
+        v = c == NONE ? NONE : forward ? corner_to(b, c) : corner_from(b, c);
+    }
+    return v;
 }
 
 static unsigned find_in(const uint32_t *list, uint32_t n, uint32_t v)
@@ -346,6 +397,8 @@ static dmc_status build_opposites(const dmc_alloc *alloc, const uint32_t *tris, 
 
 /* The traversal works on the decoder's picture: triangles in creation
  * order with rotated corners, in original vertex numbers. */
+enum stat_kind { ST_NEW, ST_RL, ST_IDX, ST_OTHER, ST_CHILD, ST_ROOT, ST_RESUME, ST_COUNT };
+
 typedef struct conn_encoder {
     dmc_rc_encoder rc;
     conn_models m;
@@ -358,7 +411,33 @@ typedef struct conn_encoder {
     uint32_t *old_to_new, *new_to_old, next;
     uint32_t *predictors;    /* 3 per vertex, or NULL */
     uint32_t pred[3];        /* the parallelogram of the vertex being coded */
+#ifdef DMC_CONN_STATS
+    double stat_bits[ST_COUNT];
+    uint32_t stat_n[ST_COUNT];
+#endif
 } conn_encoder;
+
+/* DMC_CONN_STATS (measurement builds only): the bits each kind of decision
+ * costs, from the range coder's state before and after it. */
+#ifdef DMC_CONN_STATS
+#include <math.h>
+#include <stdio.h>
+static double rc_position(const dmc_rc_encoder *rc)
+{
+    return 8.0 * ((double)rc->out->size + (double)rc->cache_size) - log2((double)rc->range);
+}
+#define ENC_STAT(e, cat, call)                                                                     \
+    do {                                                                                           \
+        double before_ = rc_position(&(e)->rc);                                                    \
+        call;                                                                                      \
+        (e)->stat_bits[cat] += rc_position(&(e)->rc) - before_;                                    \
+        (e)->stat_n[cat]++;                                                                        \
+    } while (0)
+#else
+#define ENC_STAT(e, cat, call) call
+#endif
+#define ENC_BIT(e, cat, p, bit) ENC_STAT(e, cat, dmc_rc_encode_bit(&(e)->rc, p, bit))
+#define ENC_UINT(e, cat, m, v) ENC_STAT(e, cat, dmc_rc_encode_uint(&(e)->rc, m, v))
 
 /* After triangle t joined the boundary: its vertices' boundary flags. */
 static void encoder_update_active(conn_encoder *e, uint32_t t)
@@ -370,12 +449,20 @@ static void encoder_update_active(conn_encoder *e, uint32_t t)
     }
 }
 
+static void encoder_close(conn_encoder *e, uint32_t c)
+{
+    uint32_t u = corner_from(&e->b, c), v = corner_to(&e->b, c);
+    boundary_close(&e->b, c);
+    active_set_flag(&e->active, e->old_to_new[u], on_boundary(&e->b, u));
+    active_set_flag(&e->active, e->old_to_new[v], on_boundary(&e->b, v));
+}
+
 static void code_vertex(conn_encoder *e, uint32_t v, int root, const candidates *cand, int *kind)
 {
     dmc_prob *p_new = root ? &e->m.is_new_root : &e->m.is_new[cand->parent_kind][cand->deg_a][cand->deg_b];
     unsigned r, l;
     if (e->old_to_new[v] == NONE) {
-        dmc_rc_encode_bit(&e->rc, p_new, 1);
+        ENC_BIT(e, root ? ST_ROOT : ST_NEW, p_new, 1);
         e->new_to_old[e->next] = v;
         if (e->predictors) {
             uint32_t *p = e->predictors + 3 * (size_t)e->next;
@@ -387,33 +474,53 @@ static void code_vertex(conn_encoder *e, uint32_t v, int root, const candidates 
         *kind = APEX_NEW;
         return;
     }
-    dmc_rc_encode_bit(&e->rc, p_new, 0);
+    ENC_BIT(e, root ? ST_ROOT : ST_NEW, p_new, 0);
     r = find_in(cand->right, cand->n_right, v);
     l = find_in(cand->left, cand->n_left, v);
     if (cand->n_right) {
-        dmc_rc_encode_bit(&e->rc, &e->m.is_right[cand->deg_a][cand->deg_b], r != NONE);
+        ENC_BIT(e, ST_RL, &e->m.is_right[cand->deg_a][cand->deg_b], r != NONE);
         if (r != NONE) {
-            dmc_rc_encode_uint(&e->rc, &e->m.right_index, r);
+            ENC_UINT(e, ST_IDX, &e->m.right_index, r);
             *kind = APEX_RIGHT;
             return;
         }
     }
     if (cand->n_left) {
-        dmc_rc_encode_bit(&e->rc, &e->m.is_left[cand->deg_a][cand->deg_b], l != NONE);
+        ENC_BIT(e, ST_RL, &e->m.is_left[cand->deg_a][cand->deg_b], l != NONE);
         if (l != NONE) {
-            dmc_rc_encode_uint(&e->rc, &e->m.left_index, l);
+            ENC_UINT(e, ST_IDX, &e->m.left_index, l);
             *kind = APEX_LEFT;
             return;
         }
     }
+    if (!root) {
+        /* back from b first, then forward from a; step 1 is a candidate */
+        int fwd;
+        for (fwd = 0; fwd < 2; fwd++) {
+            uint32_t w = boundary_walk(&e->b, fwd ? cand->a : cand->b, fwd, 1), k;
+            for (k = 2; k <= WALK_LIMIT && w != NONE; k++) {
+                w = boundary_walk(&e->b, w, fwd, 1);
+                if (w == v)
+                    break;
+            }
+            if (w == v && k <= WALK_LIMIT) {
+                ENC_BIT(e, ST_OTHER, &e->m.near, 1);
+                ENC_BIT(e, ST_OTHER, &e->m.near_forward, (unsigned)fwd);
+                ENC_UINT(e, ST_OTHER, &e->m.near_steps[fwd], k - 2);
+                *kind = APEX_OTHER;
+                return;
+            }
+        }
+        ENC_BIT(e, ST_OTHER, &e->m.near, 0);
+    }
     {
         uint32_t x = e->old_to_new[v];
         unsigned active = e->active.flag[x];
-        dmc_rc_encode_bit(&e->rc, &e->m.on_boundary[root], active);
+        ENC_BIT(e, root ? ST_ROOT : ST_OTHER, &e->m.on_boundary[root], active);
         if (active) /* rank among boundary vertices, from the newest */
-            dmc_rc_encode_uint(&e->rc, &e->m.rank[root], e->active.total - 1 - active_prefix(&e->active, x));
+            ENC_UINT(e, root ? ST_ROOT : ST_OTHER, &e->m.rank[root], e->active.total - 1 - active_prefix(&e->active, x));
         else
-            dmc_rc_encode_uint(&e->rc, &e->m.back[root], e->next - 1 - x);
+            ENC_UINT(e, root ? ST_ROOT : ST_OTHER, &e->m.back[root], e->next - 1 - x);
     }
     *kind = APEX_OTHER;
 }
@@ -471,10 +578,12 @@ static void start_tree(conn_encoder *e, const uint32_t *tris, const uint32_t *op
     third_opp = opposite[3 * root + 2];
     if (!e->b.matched[3 * t + 2]) {
         unsigned has = third_opp != NONE && !visited[third_opp / 3];
-        dmc_rc_encode_bit(&e->rc, &e->m.root_third[0], has);
+        ENC_BIT(e, ST_ROOT, &e->m.root_third[0], has);
         if (has) {
             visited[third_opp / 3] = 1;
             create_child(e, third_opp, e->tri[3 * t + 1], APEX_OTHER, &stack[(*depth)++]);
+        } else {
+            encoder_close(e, 3 * t + 2);
         }
     }
     stack[*depth].triangle = t;
@@ -537,10 +646,12 @@ dmc_status dmc_connectivity_encode(const dmc_alloc *alloc, uint32_t V, const uin
                     in_left = 3 * src + j;
             l_opp = opposite[in_left];
             has = l_opp != NONE && !visited[l_opp / 3];
-            dmc_rc_encode_bit(&e.rc, &e.m.resume, has);
+            ENC_BIT((&e), ST_RESUME, &e.m.resume, has);
             if (has) {
                 visited[l_opp / 3] = 1;
                 create_child(&e, l_opp, e.tri[right], g.kind, &stack[depth++]);
+            } else {
+                encoder_close(&e, left);
             }
         }
         if (depth == 0) {
@@ -558,6 +669,7 @@ dmc_status dmc_connectivity_encode(const dmc_alloc *alloc, uint32_t V, const uin
             uint32_t src = e.source[g.triangle];
             uint32_t in_right = NONE, in_left = NONE, r_opp, l_opp, j;
             unsigned has_r = 0, has_l = 0, known_r = e.b.matched[right], known_l = e.b.matched[left];
+            unsigned deferred_l;
             gate child_l, child_r;
             for (j = 0; j < 3; j++) {
                 if (tris[3 * src + j] == e.tri[right])
@@ -569,13 +681,14 @@ dmc_status dmc_connectivity_encode(const dmc_alloc *alloc, uint32_t V, const uin
             l_opp = opposite[in_left];
             if (!known_r) {
                 has_r = r_opp != NONE && !visited[r_opp / 3];
-                dmc_rc_encode_bit(&e.rc, &e.m.child[g.kind][0][0], has_r);
+                ENC_BIT((&e), ST_CHILD, &e.m.child[g.kind][0][0][hole_context(&e.b, right)], has_r);
             }
             if (!known_l) {
                 has_l = l_opp != NONE && !visited[l_opp / 3] && (!has_r || (l_opp / 3 != r_opp / 3 && g.kind != APEX_NEW));
-                dmc_rc_encode_bit(&e.rc, &e.m.child[g.kind][1][!has_r], has_l);
+                ENC_BIT((&e), ST_CHILD, &e.m.child[g.kind][1][!has_r][hole_context(&e.b, left)], has_l);
             }
-            if (!known_l && !has_l && has_r && g.kind == APEX_NEW)
+            deferred_l = !known_l && !has_l && has_r && g.kind == APEX_NEW;
+            if (deferred_l)
                 deferred[n_deferred++] = g; /* the spiral's rule may have passed a triangle by */
             if (has_l)
                 visited[l_opp / 3] = 1;
@@ -590,9 +703,24 @@ dmc_status dmc_connectivity_encode(const dmc_alloc *alloc, uint32_t V, const uin
                 stack[depth++] = child_l;
             if (has_r)
                 stack[depth++] = child_r;
+            /* an edge the traversal does not cross now it never crosses
+             * (but a deferred one), unless a child just matched it */
+            if (!known_r && !has_r)
+                encoder_close(&e, right);
+            if (!known_l && !has_l && !deferred_l)
+                encoder_close(&e, left);
         }
     }
     dmc_rc_encoder_finish(&e.rc);
+#ifdef DMC_CONN_STATS
+    {
+        static const char *names[ST_COUNT] = {"new", "right/left", "index", "other", "child", "root", "resume"};
+        int k;
+        for (k = 0; k < ST_COUNT; k++)
+            fprintf(stderr, "  %-10s n=%6u bits=%8.1f (%.3f bits/V)\n", names[k], e.stat_n[k], e.stat_bits[k],
+                    V ? e.stat_bits[k] / V : 0.0);
+    }
+#endif
     /* vertices no triangle uses keep their relative order at the end */
     for (v = 0; v < V; v++)
         if (e.old_to_new[v] == NONE) {
@@ -637,7 +765,15 @@ static void decoder_update_active(conn_decoder *d, const boundary *b, const uint
     }
 }
 
-static uint32_t decode_vertex(conn_decoder *d, int root, const candidates *cand, int *kind)
+static void decoder_close(conn_decoder *d, boundary *b, uint32_t c)
+{
+    uint32_t u = corner_from(b, c), v = corner_to(b, c);
+    boundary_close(b, c);
+    active_set_flag(&d->active, u, on_boundary(b, u));
+    active_set_flag(&d->active, v, on_boundary(b, v));
+}
+
+static uint32_t decode_vertex(conn_decoder *d, const boundary *b, int root, const candidates *cand, int *kind)
 {
     dmc_prob *p_new = root ? &d->m.is_new_root : &d->m.is_new[cand->parent_kind][cand->deg_a][cand->deg_b];
     uint32_t back;
@@ -668,6 +804,16 @@ static uint32_t decode_vertex(conn_decoder *d, int root, const candidates *cand,
         return cand->left[i];
     }
     *kind = APEX_OTHER;
+    if (!root && dmc_rc_decode_bit(&d->rc, &d->m.near)) {
+        unsigned fwd = dmc_rc_decode_bit(&d->rc, &d->m.near_forward);
+        uint32_t k = dmc_rc_decode_uint(&d->rc, &d->m.near_steps[fwd]);
+        uint32_t w = k <= WALK_LIMIT - 2 ? boundary_walk(b, fwd ? cand->a : cand->b, (int)fwd, k + 2) : NONE;
+        if (w == NONE) {
+            d->bad = 1;
+            return 0;
+        }
+        return w;
+    }
     if (dmc_rc_decode_bit(&d->rc, &d->m.on_boundary[root])) {
         uint32_t r = dmc_rc_decode_uint(&d->rc, &d->m.rank[root]);
         if (r >= d->active.total) {
@@ -694,7 +840,7 @@ static void decode_child(conn_decoder *d, boundary *b, uint32_t *tris, uint32_t 
     cand.parent_kind = parent_kind;
     tris[3 * (size_t)t] = a;
     tris[3 * (size_t)t + 1] = bb;
-    tris[3 * (size_t)t + 2] = decode_vertex(d, 0, &cand, &g->kind);
+    tris[3 * (size_t)t + 2] = decode_vertex(d, b, 0, &cand, &g->kind);
     if (d->predictors && g->kind == APEX_NEW && !d->bad) {
         uint32_t *p = d->predictors + 3 * (size_t)tris[3 * (size_t)t + 2];
         p[0] = a;
@@ -758,8 +904,12 @@ dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, 
             gate g = deferred[--n_deferred];
             uint32_t base = 3 * g.triangle;
             uint32_t right = base + (g.corner + 1) % 3, left = base + (g.corner + 2) % 3;
-            if (b.matched[left] || !dmc_rc_decode_bit(&d.rc, &d.m.resume))
+            if (b.matched[left])
                 continue;
+            if (!dmc_rc_decode_bit(&d.rc, &d.m.resume)) {
+                decoder_close(&d, &b, left);
+                continue;
+            }
             if (count == T) {
                 d.bad = 1;
                 break;
@@ -776,16 +926,20 @@ dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, 
             none.n_right = none.n_left = 0;
             none.deg_a = none.deg_b = 0;
             for (k = 0; k < 3; k++)
-                tris[3 * (size_t)t + k] = decode_vertex(&d, 1, &none, &kind);
+                tris[3 * (size_t)t + k] = decode_vertex(&d, &b, 1, &none, &kind);
             boundary_add(&b, t);
             decoder_update_active(&d, &b, tris, t);
-            if (!b.matched[3 * t + 2] && dmc_rc_decode_bit(&d.rc, &d.m.root_third[0])) {
-                if (count == T) {
-                    d.bad = 1;
-                    break;
+            if (!b.matched[3 * t + 2]) {
+                if (dmc_rc_decode_bit(&d.rc, &d.m.root_third[0])) {
+                    if (count == T) {
+                        d.bad = 1;
+                        break;
+                    }
+                    decode_child(&d, &b, tris, &count, tris[3 * (size_t)t], tris[3 * (size_t)t + 2],
+                                 tris[3 * (size_t)t + 1], APEX_OTHER, &stack[depth++]);
+                } else {
+                    decoder_close(&d, &b, 3 * t + 2);
                 }
-                decode_child(&d, &b, tris, &count, tris[3 * (size_t)t], tris[3 * (size_t)t + 2],
-                             tris[3 * (size_t)t + 1], APEX_OTHER, &stack[depth++]);
             }
             stack[depth].triangle = t;
             stack[depth].corner = 2;
@@ -796,12 +950,14 @@ dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, 
             uint32_t base = 3 * g.triangle;
             uint32_t right = base + (g.corner + 1) % 3, left = base + (g.corner + 2) % 3;
             uint32_t pg = tris[base + g.corner], pr = tris[right], pl = tris[left];
-            unsigned has_r = 0, has_l = 0;
-            if (!b.matched[right])
-                has_r = dmc_rc_decode_bit(&d.rc, &d.m.child[g.kind][0][0]);
-            if (!b.matched[left]) {
-                has_l = dmc_rc_decode_bit(&d.rc, &d.m.child[g.kind][1][!has_r]);
-                if (!has_l && has_r && g.kind == APEX_NEW)
+            unsigned has_r = 0, has_l = 0, known_r = b.matched[right], known_l = b.matched[left];
+            unsigned deferred_l = 0;
+            if (!known_r)
+                has_r = dmc_rc_decode_bit(&d.rc, &d.m.child[g.kind][0][0][hole_context(&b, right)]);
+            if (!known_l) {
+                has_l = dmc_rc_decode_bit(&d.rc, &d.m.child[g.kind][1][!has_r][hole_context(&b, left)]);
+                deferred_l = !has_l && has_r && g.kind == APEX_NEW;
+                if (deferred_l)
                     deferred[n_deferred++] = g;
             }
             if ((uint64_t)count + has_r + has_l > T) {
@@ -818,6 +974,10 @@ dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, 
                 stack[depth++] = child_l;
             if (has_r)
                 stack[depth++] = child_r;
+            if (!known_r && !has_r)
+                decoder_close(&d, &b, right);
+            if (!known_l && !has_l && !deferred_l)
+                decoder_close(&d, &b, left);
         }
     }
     boundary_free(&b, alloc);
