@@ -31,50 +31,96 @@
 #define NONE UINT32_MAX
 #define LIST_LIMIT 16
 #define DEG_CONTEXTS 8
+#define RATE_LIMIT 32
+#define NEW_CONTEXTS (4 * DEG_CONTEXTS * DEG_CONTEXTS)
+#define RL_CONTEXTS (DEG_CONTEXTS * DEG_CONTEXTS)
 #define WALK_LIMIT 32 /* steps along the boundary an other apex is looked for */
 
 enum apex_kind { APEX_NEW = 0, APEX_RIGHT = 1, APEX_LEFT = 2, APEX_OTHER = 3 };
 
+/* A binary context whose adaptation slows down as it sees more bits: 1/2,
+ * 1/3, ... of the error, down to 1/RATE_LIMIT, so that the many sparse
+ * contexts learn fast and the busy ones settle (FORMAT.md, "CONN"). */
+typedef struct conn_prob {
+    uint16_t p;     /* probability of a 0, in 1/65536 */
+    uint16_t seen;  /* bits seen, up to RATE_LIMIT - 2 */
+} conn_prob;
+
+static unsigned conn_prob_12(const conn_prob *c)
+{
+    unsigned q = c->p >> 4;
+    return q < 32 ? 32 : q > 4064 ? 4064 : q;
+}
+
+static void conn_prob_update(conn_prob *c, unsigned bit)
+{
+    unsigned d = c->seen + 2u;
+    if (bit)
+        c->p = (uint16_t)(c->p - c->p / d);
+    else
+        c->p = (uint16_t)(c->p + (65535u - c->p) / d);
+    if (c->seen < RATE_LIMIT - 2)
+        c->seen++;
+}
+
+static void conn_encode_bit(dmc_rc_encoder *rc, conn_prob *c, unsigned bit)
+{
+    dmc_prob q = (dmc_prob)conn_prob_12(c);
+    dmc_rc_encode_bit(rc, &q, bit);
+    conn_prob_update(c, bit);
+}
+
+static unsigned conn_decode_bit(dmc_rc_decoder *rc, conn_prob *c)
+{
+    dmc_prob q = (dmc_prob)conn_prob_12(c);
+    unsigned bit = dmc_rc_decode_bit(rc, &q);
+    conn_prob_update(c, bit);
+    return bit;
+}
+
 typedef struct conn_models {
-    dmc_prob child[4][2][2][3]; /* [apex kind][which child][right child is 0][ends on a hole] */
-    dmc_prob root_third[2];    /* [third edge's reverse seen] */
-    dmc_prob resume;           /* a deferred left edge still leads somewhere */
+    conn_prob child[4][2][2][3]; /* [apex kind][which child][right child is 0][ends on a hole] */
+    conn_prob root_third[2];    /* [third edge's reverse seen] */
+    conn_prob resume;           /* a deferred left edge still leads somewhere */
     /* [degree of a][degree of b]: how many decoded triangles already touch
      * the entry edge's ends tells how close their fans are to closing, the
      * way a valence coder knows it */
-    dmc_prob is_new[4][DEG_CONTEXTS][DEG_CONTEXTS]; /* [parent's apex kind][..][..] */
-    dmc_prob is_new_root;
-    dmc_prob is_right[DEG_CONTEXTS][DEG_CONTEXTS];
-    dmc_prob is_left[DEG_CONTEXTS][DEG_CONTEXTS];
+    conn_prob is_new[NEW_CONTEXTS]; /* new_context() */
+    conn_prob is_new_root;
+    conn_prob is_right[RL_CONTEXTS]; /* rl_context() */
+    conn_prob is_left[RL_CONTEXTS];
     dmc_int_model right_index, left_index;
-    dmc_prob on_boundary[2];   /* [root corner]: an other apex still has unmatched edges */
-    dmc_prob near;             /* an other apex is a few steps along the boundary */
-    dmc_prob near_forward;     /* ... forward from a, not back from b */
+    conn_prob on_boundary[2];   /* [root corner]: an other apex still has unmatched edges */
+    conn_prob near;             /* an other apex is a few steps along the boundary */
+    conn_prob near_forward;     /* ... forward from a, not back from b */
     dmc_int_model near_steps[2]; /* [forward]: steps - 2 */
     dmc_int_model rank[2];     /* its rank among such vertices, newest first */
     dmc_int_model back[2];     /* distance back from the newest vertex [root corner] */
 } conn_models;
 
-static void init_prob_array(dmc_prob *p, size_t n)
+static void init_prob_array(conn_prob *p, size_t n)
 {
     size_t i;
-    for (i = 0; i < n; i++)
-        p[i] = DMC_PROB_INIT;
+    for (i = 0; i < n; i++) {
+        p[i].p = 32768;
+        p[i].seen = 0;
+    }
 }
 
 static void init_models(conn_models *m)
 {
-    init_prob_array(&m->child[0][0][0][0], sizeof m->child / sizeof(dmc_prob));
+    init_prob_array(&m->child[0][0][0][0], sizeof m->child / sizeof(conn_prob));
     init_prob_array(m->root_third, 2);
-    m->resume = DMC_PROB_INIT;
-    init_prob_array(&m->is_new[0][0][0], 4 * DEG_CONTEXTS * DEG_CONTEXTS);
-    m->is_new_root = DMC_PROB_INIT;
-    init_prob_array(&m->is_right[0][0], DEG_CONTEXTS * DEG_CONTEXTS);
-    init_prob_array(&m->is_left[0][0], DEG_CONTEXTS * DEG_CONTEXTS);
+    init_prob_array(&m->resume, 1);
+    init_prob_array(m->is_new, NEW_CONTEXTS);
+    init_prob_array(&m->is_new_root, 1);
+    init_prob_array(m->is_right, RL_CONTEXTS);
+    init_prob_array(m->is_left, RL_CONTEXTS);
     dmc_int_model_init(&m->right_index);
     dmc_int_model_init(&m->left_index);
     init_prob_array(m->on_boundary, 2);
-    m->near = m->near_forward = DMC_PROB_INIT;
+    init_prob_array(&m->near, 1);
+    init_prob_array(&m->near_forward, 1);
     dmc_int_model_init(&m->near_steps[0]);
     dmc_int_model_init(&m->near_steps[1]);
     dmc_int_model_init(&m->rank[0]);
@@ -327,6 +373,17 @@ static uint32_t boundary_walk(const boundary *b, uint32_t v, int forward, uint32
     return v;
 }
 
+/* Contexts of the apex decisions (FORMAT.md, "CONN"). */
+static unsigned new_context(const candidates *c)
+{
+    return ((unsigned)c->parent_kind * DEG_CONTEXTS + c->deg_a) * DEG_CONTEXTS + c->deg_b;
+}
+
+static unsigned rl_context(const candidates *c)
+{
+    return c->deg_a * DEG_CONTEXTS + c->deg_b;
+}
+
 static unsigned find_in(const uint32_t *list, uint32_t n, uint32_t v)
 {
     uint32_t i;
@@ -436,7 +493,7 @@ static double rc_position(const dmc_rc_encoder *rc)
 #else
 #define ENC_STAT(e, cat, call) call
 #endif
-#define ENC_BIT(e, cat, p, bit) ENC_STAT(e, cat, dmc_rc_encode_bit(&(e)->rc, p, bit))
+#define ENC_BIT(e, cat, p, bit) ENC_STAT(e, cat, conn_encode_bit(&(e)->rc, p, bit))
 #define ENC_UINT(e, cat, m, v) ENC_STAT(e, cat, dmc_rc_encode_uint(&(e)->rc, m, v))
 
 /* After triangle t joined the boundary: its vertices' boundary flags. */
@@ -459,7 +516,7 @@ static void encoder_close(conn_encoder *e, uint32_t c)
 
 static void code_vertex(conn_encoder *e, uint32_t v, int root, const candidates *cand, int *kind)
 {
-    dmc_prob *p_new = root ? &e->m.is_new_root : &e->m.is_new[cand->parent_kind][cand->deg_a][cand->deg_b];
+    conn_prob *p_new = root ? &e->m.is_new_root : &e->m.is_new[new_context(cand)];
     unsigned r, l;
     if (e->old_to_new[v] == NONE) {
         ENC_BIT(e, root ? ST_ROOT : ST_NEW, p_new, 1);
@@ -478,7 +535,7 @@ static void code_vertex(conn_encoder *e, uint32_t v, int root, const candidates 
     r = find_in(cand->right, cand->n_right, v);
     l = find_in(cand->left, cand->n_left, v);
     if (cand->n_right) {
-        ENC_BIT(e, ST_RL, &e->m.is_right[cand->deg_a][cand->deg_b], r != NONE);
+        ENC_BIT(e, ST_RL, &e->m.is_right[rl_context(cand)], r != NONE);
         if (r != NONE) {
             ENC_UINT(e, ST_IDX, &e->m.right_index, r);
             *kind = APEX_RIGHT;
@@ -486,7 +543,7 @@ static void code_vertex(conn_encoder *e, uint32_t v, int root, const candidates 
         }
     }
     if (cand->n_left) {
-        ENC_BIT(e, ST_RL, &e->m.is_left[cand->deg_a][cand->deg_b], l != NONE);
+        ENC_BIT(e, ST_RL, &e->m.is_left[rl_context(cand)], l != NONE);
         if (l != NONE) {
             ENC_UINT(e, ST_IDX, &e->m.left_index, l);
             *kind = APEX_LEFT;
@@ -775,9 +832,9 @@ static void decoder_close(conn_decoder *d, boundary *b, uint32_t c)
 
 static uint32_t decode_vertex(conn_decoder *d, const boundary *b, int root, const candidates *cand, int *kind)
 {
-    dmc_prob *p_new = root ? &d->m.is_new_root : &d->m.is_new[cand->parent_kind][cand->deg_a][cand->deg_b];
+    conn_prob *p_new = root ? &d->m.is_new_root : &d->m.is_new[new_context(cand)];
     uint32_t back;
-    if (dmc_rc_decode_bit(&d->rc, p_new)) {
+    if (conn_decode_bit(&d->rc, p_new)) {
         *kind = APEX_NEW;
         if (d->next >= d->vertex_count) {
             d->bad = 1;
@@ -785,7 +842,7 @@ static uint32_t decode_vertex(conn_decoder *d, const boundary *b, int root, cons
         }
         return d->next++;
     }
-    if (cand->n_right && dmc_rc_decode_bit(&d->rc, &d->m.is_right[cand->deg_a][cand->deg_b])) {
+    if (cand->n_right && conn_decode_bit(&d->rc, &d->m.is_right[rl_context(cand)])) {
         uint32_t i = dmc_rc_decode_uint(&d->rc, &d->m.right_index);
         *kind = APEX_RIGHT;
         if (i >= cand->n_right) {
@@ -794,7 +851,7 @@ static uint32_t decode_vertex(conn_decoder *d, const boundary *b, int root, cons
         }
         return cand->right[i];
     }
-    if (cand->n_left && dmc_rc_decode_bit(&d->rc, &d->m.is_left[cand->deg_a][cand->deg_b])) {
+    if (cand->n_left && conn_decode_bit(&d->rc, &d->m.is_left[rl_context(cand)])) {
         uint32_t i = dmc_rc_decode_uint(&d->rc, &d->m.left_index);
         *kind = APEX_LEFT;
         if (i >= cand->n_left) {
@@ -804,8 +861,8 @@ static uint32_t decode_vertex(conn_decoder *d, const boundary *b, int root, cons
         return cand->left[i];
     }
     *kind = APEX_OTHER;
-    if (!root && dmc_rc_decode_bit(&d->rc, &d->m.near)) {
-        unsigned fwd = dmc_rc_decode_bit(&d->rc, &d->m.near_forward);
+    if (!root && conn_decode_bit(&d->rc, &d->m.near)) {
+        unsigned fwd = conn_decode_bit(&d->rc, &d->m.near_forward);
         uint32_t k = dmc_rc_decode_uint(&d->rc, &d->m.near_steps[fwd]);
         uint32_t w = k <= WALK_LIMIT - 2 ? boundary_walk(b, fwd ? cand->a : cand->b, (int)fwd, k + 2) : NONE;
         if (w == NONE) {
@@ -814,7 +871,7 @@ static uint32_t decode_vertex(conn_decoder *d, const boundary *b, int root, cons
         }
         return w;
     }
-    if (dmc_rc_decode_bit(&d->rc, &d->m.on_boundary[root])) {
+    if (conn_decode_bit(&d->rc, &d->m.on_boundary[root])) {
         uint32_t r = dmc_rc_decode_uint(&d->rc, &d->m.rank[root]);
         if (r >= d->active.total) {
             d->bad = 1;
@@ -906,7 +963,7 @@ dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, 
             uint32_t right = base + (g.corner + 1) % 3, left = base + (g.corner + 2) % 3;
             if (b.matched[left])
                 continue;
-            if (!dmc_rc_decode_bit(&d.rc, &d.m.resume)) {
+            if (!conn_decode_bit(&d.rc, &d.m.resume)) {
                 decoder_close(&d, &b, left);
                 continue;
             }
@@ -930,7 +987,7 @@ dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, 
             boundary_add(&b, t);
             decoder_update_active(&d, &b, tris, t);
             if (!b.matched[3 * t + 2]) {
-                if (dmc_rc_decode_bit(&d.rc, &d.m.root_third[0])) {
+                if (conn_decode_bit(&d.rc, &d.m.root_third[0])) {
                     if (count == T) {
                         d.bad = 1;
                         break;
@@ -953,9 +1010,9 @@ dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, 
             unsigned has_r = 0, has_l = 0, known_r = b.matched[right], known_l = b.matched[left];
             unsigned deferred_l = 0;
             if (!known_r)
-                has_r = dmc_rc_decode_bit(&d.rc, &d.m.child[g.kind][0][0][hole_context(&b, right)]);
+                has_r = conn_decode_bit(&d.rc, &d.m.child[g.kind][0][0][hole_context(&b, right)]);
             if (!known_l) {
-                has_l = dmc_rc_decode_bit(&d.rc, &d.m.child[g.kind][1][!has_r][hole_context(&b, left)]);
+                has_l = conn_decode_bit(&d.rc, &d.m.child[g.kind][1][!has_r][hole_context(&b, left)]);
                 deferred_l = !has_l && has_r && g.kind == APEX_NEW;
                 if (deferred_l)
                     deferred[n_deferred++] = g;
