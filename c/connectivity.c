@@ -34,6 +34,7 @@
 #define RATE_LIMIT 32
 #define NEW_CONTEXTS (4 * DEG_CONTEXTS * DEG_CONTEXTS)
 #define RL_CONTEXTS (DEG_CONTEXTS * DEG_CONTEXTS)
+#define REPEAT_MIN 4   /* triangles a tree needs for the encoder to copy it */
 #define WALK_LIMIT 32 /* steps along the boundary an other apex is looked for */
 
 enum apex_kind { APEX_NEW = 0, APEX_RIGHT = 1, APEX_LEFT = 2, APEX_OTHER = 3 };
@@ -95,6 +96,8 @@ typedef struct conn_models {
     conn_prob near_forward;     /* ... forward from a, not back from b */
     dmc_int_model near_steps[2]; /* [forward]: steps - 2 */
     dmc_int_model rank[2];     /* its rank among such vertices, newest first */
+    conn_prob repeat;          /* a tree repeats an earlier one */
+    dmc_int_model repeat_back; /* trees back to it, less one */
     dmc_int_model back[2];     /* distance back from the newest vertex [root corner] */
 } conn_models;
 
@@ -119,6 +122,8 @@ static void init_models(conn_models *m)
     dmc_int_model_init(&m->right_index);
     dmc_int_model_init(&m->left_index);
     init_prob_array(m->on_boundary, 2);
+    init_prob_array(&m->repeat, 1);
+    dmc_int_model_init(&m->repeat_back);
     init_prob_array(&m->near, 1);
     init_prob_array(&m->near_forward, 1);
     dmc_int_model_init(&m->near_steps[0]);
@@ -393,6 +398,52 @@ static unsigned find_in(const uint32_t *list, uint32_t n, uint32_t v)
     return NONE;
 }
 
+/* ---- trees -------------------------------------------------------------------- */
+
+/* A tree: the triangles from one root to the next. It is self-contained when
+ * all its vertices are its own (numbered from first_vertex on): a later tree
+ * may then repeat it, as the many copies of a part in a model do (the 28-vertex
+ * spheres of chickenCrossing). */
+typedef struct tree_info {
+    uint32_t first_triangle, triangles, first_vertex, vertices;
+    uint32_t copy_of;             /* encoder's plan: the earlier tree it repeats, or NONE */
+    unsigned char self_contained;
+    unsigned char closed;         /* encoder: every corner matched at its end */
+} tree_info;
+
+/* Completes tree t's record once the next tree starts; tri holds the
+ * triangles, in decoder numbers through map (NULL: they already are). */
+static void finish_tree(tree_info *t, const uint32_t *tri, const uint32_t *map, const boundary *b,
+                        uint32_t count, uint32_t next)
+{
+    size_t i;
+    t->triangles = count - t->first_triangle;
+    t->vertices = next - t->first_vertex;
+    t->self_contained = t->closed = 1;
+    for (i = 3 * (size_t)t->first_triangle; i < 3 * (size_t)count; i++) {
+        uint32_t v = map ? map[tri[i]] : tri[i];
+        if (v < t->first_vertex)
+            t->self_contained = 0;
+        if (!b->matched[i])
+            t->closed = 0;
+    }
+}
+
+/* Vertex v of a copy takes its original's parallelogram, moved by offset. */
+static void copy_predictor(uint32_t *p, uint32_t v, uint32_t offset)
+{
+    int k;
+    for (k = 0; k < 3; k++) {
+        uint32_t q = p[3 * (size_t)(v - offset) + k];
+        p[3 * (size_t)v + k] = q == DMC_NO_VERTEX ? q : q + offset;
+    }
+}
+
+static void predictors_none(uint32_t *p, uint32_t v)
+{
+    p[3 * (size_t)v] = p[3 * (size_t)v + 1] = p[3 * (size_t)v + 2] = DMC_NO_VERTEX;
+}
+
 /* ---- encoder ------------------------------------------------------------------ */
 
 typedef struct half_edge_key {
@@ -468,6 +519,9 @@ typedef struct conn_encoder {
     uint32_t *old_to_new, *new_to_old, next;
     uint32_t *predictors;    /* 3 per vertex, or NULL */
     uint32_t pred[3];        /* the parallelogram of the vertex being coded */
+    dmc_buf *out;
+    tree_info *trees;        /* T + 2 */
+    uint32_t n_trees, n_contained;
 #ifdef DMC_CONN_STATS
     double stat_bits[ST_COUNT];
     uint32_t stat_n[ST_COUNT];
@@ -649,66 +703,168 @@ static void start_tree(conn_encoder *e, const uint32_t *tris, const uint32_t *op
     (*depth)++;
 }
 
-dmc_status dmc_connectivity_encode(const dmc_alloc *alloc, uint32_t V, const uint32_t *tris,
-                                   uint32_t T, dmc_buf *out, uint32_t *new_to_old, uint32_t *predictors,
-                                   dmc_error *err)
+/* Closes the current tree's record (if any) and opens the next one's. */
+static void begin_tree(conn_encoder *e)
 {
-    conn_encoder e;
-    uint32_t *opposite = dmc_alloc_array(alloc, (size_t)T * 3 + 1, sizeof *opposite);
-    unsigned char *visited = dmc_alloc_zeroed(alloc, (size_t)T + 1, 1);
-    gate *stack = dmc_alloc_array(alloc, (size_t)T + 1, sizeof *stack);
-    gate *deferred = dmc_alloc_array(alloc, (size_t)T + 1, sizeof *deferred);
+    tree_info *t;
+    if (e->n_trees) {
+        t = &e->trees[e->n_trees - 1];
+        finish_tree(t, e->tri, e->old_to_new, &e->b, e->count, e->next);
+        e->n_contained += t->self_contained;
+    }
+    t = &e->trees[e->n_trees++];
+    t->first_triangle = e->count;
+    t->first_vertex = e->next;
+    t->copy_of = NONE;
+    t->self_contained = t->closed = 0;
+}
+
+typedef struct tree_key {
+    uint64_t hash;
+    uint32_t triangles, vertices, index;
+} tree_key;
+
+static int compare_tree_keys(const void *a, const void *b)
+{
+    const tree_key *x = a, *y = b;
+    if (x->hash != y->hash)
+        return x->hash < y->hash ? -1 : 1;
+    if (x->triangles != y->triangles)
+        return x->triangles < y->triangles ? -1 : 1;
+    if (x->vertices != y->vertices)
+        return x->vertices < y->vertices ? -1 : 1;
+    return x->index < y->index ? -1 : x->index > y->index;
+}
+
+/* Tree k's corner i, relative to its first vertex. */
+static uint32_t tree_corner(const conn_encoder *e, uint32_t k, size_t i)
+{
+    return e->old_to_new[e->tri[3 * (size_t)e->trees[k].first_triangle + i]] - e->trees[k].first_vertex;
+}
+
+/* After pass 1: each self-contained, closed tree of REPEAT_MIN triangles or
+ * more that has the same triangles (relative to its first vertex) as an
+ * earlier one gets copy_of = the latest such; *planned says how many do.
+ * Trees are found by sorting hashes, in n log n. */
+static dmc_status plan_repeats(conn_encoder *e, const dmc_alloc *alloc, uint32_t *planned, dmc_error *err)
+{
+    tree_key *keys = dmc_alloc_array(alloc, (size_t)e->n_trees + 1, sizeof *keys);
+    uint32_t k, n = 0;
+    *planned = 0;
+    if (!keys)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the connectivity coder");
+    for (k = 0; k < e->n_trees; k++) {
+        const tree_info *t = &e->trees[k];
+        uint64_t h = 1469598103934665603u;
+        size_t i;
+        if (!t->self_contained || !t->closed || t->triangles < REPEAT_MIN)
+            continue;
+        for (i = 0; i < 3 * (size_t)t->triangles; i++)
+            h = (h ^ tree_corner(e, k, i)) * 1099511628211u;
+        keys[n].hash = h;
+        keys[n].triangles = t->triangles;
+        keys[n].vertices = t->vertices;
+        keys[n++].index = k;
+    }
+    qsort(keys, n, sizeof *keys, compare_tree_keys);
+    for (k = 1; k < n; k++) {
+        const tree_key *x = &keys[k - 1], *y = &keys[k];
+        size_t i;
+        int same = x->hash == y->hash && x->triangles == y->triangles && x->vertices == y->vertices;
+        for (i = 0; same && i < 3 * (size_t)x->triangles; i++)
+            same = tree_corner(e, x->index, i) == tree_corner(e, y->index, i);
+        if (same) {
+            e->trees[y->index].copy_of = x->index;
+            (*planned)++;
+        }
+    }
+    dmc_free(alloc, keys);
+    return DMC_OK;
+}
+
+/* Pass 2's replay of a tree that repeats an earlier one (pass 1 found it):
+ * the same triangles as pass 1 made, without a bit of traversal. */
+static int try_repeat(conn_encoder *e, const conn_encoder *plan, unsigned char *visited)
+{
+    uint32_t k = e->n_trees - 1, j, i, nt, t0, offset;
+    size_t c3;
+    int ok;
+    if (e->n_contained == 0)
+        return 0;
+    j = plan ? plan->trees[k].copy_of : NONE;
+    ok = j != NONE && e->trees[j].self_contained && e->count == plan->trees[k].first_triangle &&
+         e->next == plan->trees[k].first_vertex;
+    /* the copy must give what the decoder makes of tree j */
+    for (c3 = 0; ok && c3 < 3 * (size_t)e->trees[j].triangles; c3++)
+        ok = plan->old_to_new[plan->tri[3 * (size_t)e->count + c3]] - e->next == tree_corner(e, j, c3);
+    ENC_BIT(e, ST_ROOT, &e->m.repeat, (unsigned)ok);
+    if (!ok)
+        return 0;
+    ENC_UINT(e, ST_ROOT, &e->m.repeat_back, k - 1 - j);
+    nt = e->trees[j].triangles;
+    t0 = e->count;
+    offset = e->next - e->trees[j].first_vertex;
+    for (i = 0; i < nt; i++) {
+        uint32_t t = e->count++, c;
+        e->source[t] = plan->source[t];
+        visited[e->source[t]] = 1;
+        for (c = 0; c < 3; c++) {
+            uint32_t v = plan->tri[3 * (size_t)t + c];
+            e->tri[3 * (size_t)t + c] = v;
+            if (e->old_to_new[v] == NONE) {
+                if (e->predictors)
+                    copy_predictor(e->predictors, e->next, offset);
+                e->new_to_old[e->next] = v;
+                e->old_to_new[v] = e->next++;
+            }
+        }
+        boundary_add(&e->b, t);
+        encoder_update_active(e, t);
+    }
+    for (c3 = 3 * (size_t)t0; c3 < 3 * (size_t)e->count; c3++)
+        encoder_close(e, (uint32_t)c3);
+    return 1;
+}
+
+/* One encoding of the whole mesh into out; with a plan (pass 1's encoder,
+ * its trees' copy_of filled in), trees that repeat earlier ones are
+ * copied. */
+static dmc_status encode_pass(conn_encoder *e, const uint32_t *tris, uint32_t T, uint32_t V,
+                              const uint32_t *opposite, unsigned char *visited, gate *stack, gate *deferred,
+                              const conn_encoder *plan)
+{
     size_t n_deferred = 0;
     uint32_t root = 0, v;
-    dmc_status st;
 
-    memset(&e, 0, sizeof e);
-    e.input = tris;
-    e.tri = dmc_alloc_array(alloc, (size_t)T * 3 + 1, sizeof *e.tri);
-    e.source = dmc_alloc_array(alloc, (size_t)T + 1, sizeof *e.source);
-    e.old_to_new = dmc_alloc_array(alloc, (size_t)V + 1, sizeof *e.old_to_new);
-    e.new_to_old = new_to_old;
-    e.predictors = predictors;
-    if (!opposite || !visited || !stack || !deferred || !e.tri || !e.source || !e.old_to_new) {
-        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the connectivity coder");
-        goto done;
-    }
-    st = boundary_init(&e.b, alloc, e.tri, V, T, err);
-    if (st == DMC_OK)
-        st = active_init(&e.active, alloc, V, err);
-    if (st != DMC_OK)
-        goto done;
-    st = build_opposites(alloc, tris, T, opposite, err);
-    if (st != DMC_OK)
-        goto done;
+    memset(visited, 0, (size_t)T + 1);
     for (v = 0; v < V; v++)
-        e.old_to_new[v] = NONE;
-    init_models(&e.m);
-    dmc_rc_encoder_init(&e.rc, out);
+        e->old_to_new[v] = NONE;
+    init_models(&e->m);
+    dmc_rc_encoder_init(&e->rc, e->out);
 
     for (;;) {
         size_t depth = 0;
         /* Before a new tree, the left edges the spiral passed by (newest
          * first): one bit each says whether one still leads to an
          * unvisited triangle; the first that does resumes the traversal. */
-        while (n_deferred && depth == 0 && e.count < T) {
+        while (n_deferred && depth == 0 && e->count < T) {
             gate g = deferred[--n_deferred];
             uint32_t left = 3 * g.triangle + (g.corner + 2) % 3, right = 3 * g.triangle + (g.corner + 1) % 3;
-            uint32_t src = e.source[g.triangle], in_left = NONE, l_opp, j;
+            uint32_t src = e->source[g.triangle], in_left = NONE, l_opp, j;
             unsigned has;
-            if (e.b.matched[left])
+            if (e->b.matched[left])
                 continue;
             for (j = 0; j < 3; j++)
-                if (tris[3 * src + j] == e.tri[left])
+                if (tris[3 * src + j] == e->tri[left])
                     in_left = 3 * src + j;
             l_opp = opposite[in_left];
             has = l_opp != NONE && !visited[l_opp / 3];
-            ENC_BIT((&e), ST_RESUME, &e.m.resume, has);
+            ENC_BIT(e, ST_RESUME, &e->m.resume, has);
             if (has) {
                 visited[l_opp / 3] = 1;
-                create_child(&e, l_opp, e.tri[right], g.kind, &stack[depth++]);
+                create_child(e, l_opp, e->tri[right], g.kind, &stack[depth++]);
             } else {
-                encoder_close(&e, left);
+                encoder_close(e, left);
             }
         }
         if (depth == 0) {
@@ -716,33 +872,36 @@ dmc_status dmc_connectivity_encode(const dmc_alloc *alloc, uint32_t V, const uin
                 root++;
             if (root == T)
                 break;
-            start_tree(&e, tris, opposite, visited, root, stack, &depth);
+            begin_tree(e);
+            if (try_repeat(e, plan, visited))
+                continue;
+            start_tree(e, tris, opposite, visited, root, stack, &depth);
         }
         while (depth) {
             gate g = stack[--depth];
             uint32_t base = 3 * g.triangle;
             uint32_t right = base + (g.corner + 1) % 3, left = base + (g.corner + 2) % 3;
             /* the input corners of the same edges */
-            uint32_t src = e.source[g.triangle];
+            uint32_t src = e->source[g.triangle];
             uint32_t in_right = NONE, in_left = NONE, r_opp, l_opp, j;
-            unsigned has_r = 0, has_l = 0, known_r = e.b.matched[right], known_l = e.b.matched[left];
+            unsigned has_r = 0, has_l = 0, known_r = e->b.matched[right], known_l = e->b.matched[left];
             unsigned deferred_l;
             gate child_l, child_r;
             for (j = 0; j < 3; j++) {
-                if (tris[3 * src + j] == e.tri[right])
+                if (tris[3 * src + j] == e->tri[right])
                     in_right = 3 * src + j;
-                if (tris[3 * src + j] == e.tri[left])
+                if (tris[3 * src + j] == e->tri[left])
                     in_left = 3 * src + j;
             }
             r_opp = opposite[in_right];
             l_opp = opposite[in_left];
             if (!known_r) {
                 has_r = r_opp != NONE && !visited[r_opp / 3];
-                ENC_BIT((&e), ST_CHILD, &e.m.child[g.kind][0][0][hole_context(&e.b, right)], has_r);
+                ENC_BIT(e, ST_CHILD, &e->m.child[g.kind][0][0][hole_context(&e->b, right)], has_r);
             }
             if (!known_l) {
                 has_l = l_opp != NONE && !visited[l_opp / 3] && (!has_r || (l_opp / 3 != r_opp / 3 && g.kind != APEX_NEW));
-                ENC_BIT((&e), ST_CHILD, &e.m.child[g.kind][1][!has_r][hole_context(&e.b, left)], has_l);
+                ENC_BIT(e, ST_CHILD, &e->m.child[g.kind][1][!has_r][hole_context(&e->b, left)], has_l);
             }
             deferred_l = !known_l && !has_l && has_r && g.kind == APEX_NEW;
             if (deferred_l)
@@ -753,9 +912,9 @@ dmc_status dmc_connectivity_encode(const dmc_alloc *alloc, uint32_t V, const uin
                 visited[r_opp / 3] = 1;
             /* apexes in the order left, right; the right child is visited first */
             if (has_l)
-                create_child(&e, l_opp, e.tri[right], g.kind, &child_l);
+                create_child(e, l_opp, e->tri[right], g.kind, &child_l);
             if (has_r)
-                create_child(&e, r_opp, e.tri[base + g.corner], g.kind, &child_r);
+                create_child(e, r_opp, e->tri[base + g.corner], g.kind, &child_r);
             if (has_l)
                 stack[depth++] = child_l;
             if (has_r)
@@ -763,42 +922,112 @@ dmc_status dmc_connectivity_encode(const dmc_alloc *alloc, uint32_t V, const uin
             /* an edge the traversal does not cross now it never crosses
              * (but a deferred one), unless a child just matched it */
             if (!known_r && !has_r)
-                encoder_close(&e, right);
+                encoder_close(e, right);
             if (!known_l && !has_l && !deferred_l)
-                encoder_close(&e, left);
+                encoder_close(e, left);
         }
     }
-    dmc_rc_encoder_finish(&e.rc);
+    begin_tree(e); /* closes the last tree's record */
+    e->n_trees--;
+    dmc_rc_encoder_finish(&e->rc);
 #ifdef DMC_CONN_STATS
     {
         static const char *names[ST_COUNT] = {"new", "right/left", "index", "other", "child", "root", "resume"};
         int k;
         for (k = 0; k < ST_COUNT; k++)
-            fprintf(stderr, "  %-10s n=%6u bits=%8.1f (%.3f bits/V)\n", names[k], e.stat_n[k], e.stat_bits[k],
-                    V ? e.stat_bits[k] / V : 0.0);
+            fprintf(stderr, "  %-10s n=%6u bits=%8.1f (%.3f bits/V)\n", names[k], e->stat_n[k], e->stat_bits[k],
+                    V ? e->stat_bits[k] / V : 0.0);
     }
 #endif
     /* vertices no triangle uses keep their relative order at the end */
     for (v = 0; v < V; v++)
-        if (e.old_to_new[v] == NONE) {
-            if (predictors)
-                predictors[3 * (size_t)e.next] = predictors[3 * (size_t)e.next + 1] =
-                    predictors[3 * (size_t)e.next + 2] = DMC_NO_VERTEX;
-            new_to_old[e.next] = v;
-            e.old_to_new[v] = e.next++;
+        if (e->old_to_new[v] == NONE) {
+            if (e->predictors)
+                predictors_none(e->predictors, e->next);
+            e->new_to_old[e->next] = v;
+            e->old_to_new[v] = e->next++;
         }
-    if (out->failed)
-        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the connectivity stream");
+    return e->out->failed ? DMC_ERROR_OUT_OF_MEMORY : DMC_OK;
+}
+
+static dmc_status encoder_alloc(conn_encoder *e, const dmc_alloc *alloc, const uint32_t *tris, uint32_t V,
+                                uint32_t T, dmc_buf *out, uint32_t *new_to_old, uint32_t *predictors,
+                                dmc_error *err)
+{
+    dmc_status st;
+    memset(e, 0, sizeof *e);
+    e->input = tris;
+    e->out = out;
+    e->tri = dmc_alloc_array(alloc, (size_t)T * 3 + 1, sizeof *e->tri);
+    e->source = dmc_alloc_array(alloc, (size_t)T + 1, sizeof *e->source);
+    e->old_to_new = dmc_alloc_array(alloc, (size_t)V + 1, sizeof *e->old_to_new);
+    e->trees = dmc_alloc_array(alloc, (size_t)T + 2, sizeof *e->trees);
+    e->new_to_old = new_to_old;
+    e->predictors = predictors;
+    if (!e->tri || !e->source || !e->old_to_new || !e->trees)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the connectivity coder");
+    st = boundary_init(&e->b, alloc, e->tri, V, T, err);
+    if (st == DMC_OK)
+        st = active_init(&e->active, alloc, V, err);
+    return st;
+}
+
+static void encoder_free(conn_encoder *e, const dmc_alloc *alloc)
+{
+    boundary_free(&e->b, alloc);
+    active_free(&e->active, alloc);
+    dmc_free(alloc, e->tri);
+    dmc_free(alloc, e->source);
+    dmc_free(alloc, e->old_to_new);
+    dmc_free(alloc, e->trees);
+}
+
+dmc_status dmc_connectivity_encode(const dmc_alloc *alloc, uint32_t V, const uint32_t *tris,
+                                   uint32_t T, dmc_buf *out, uint32_t *new_to_old, uint32_t *predictors,
+                                   dmc_error *err)
+{
+    conn_encoder first, second;
+    uint32_t *opposite = dmc_alloc_array(alloc, (size_t)T * 3 + 1, sizeof *opposite);
+    unsigned char *visited = dmc_alloc_array(alloc, (size_t)T + 1, 1);
+    gate *stack = dmc_alloc_array(alloc, (size_t)T + 1, sizeof *stack);
+    gate *deferred = dmc_alloc_array(alloc, (size_t)T + 1, sizeof *deferred);
+    size_t start = out->size;
+    uint32_t planned = 0;
+    dmc_status st;
+
+    memset(&second, 0, sizeof second);
+    st = encoder_alloc(&first, alloc, tris, V, T, out, new_to_old, predictors, err);
+    if (st == DMC_OK && (!opposite || !visited || !stack || !deferred))
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the connectivity coder");
+    if (st == DMC_OK)
+        st = build_opposites(alloc, tris, T, opposite, err);
+    if (st != DMC_OK)
+        goto done;
+    /* pass 1 codes every tree; if some repeat earlier ones, pass 2 codes
+     * the mesh again, copying those */
+    st = encode_pass(&first, tris, T, V, opposite, visited, stack, deferred, NULL);
+    if (st == DMC_OK)
+        st = plan_repeats(&first, alloc, &planned, err);
+    if (st == DMC_OK && planned > 0) {
+        st = encoder_alloc(&second, alloc, tris, V, T, out, new_to_old, predictors, err);
+        if (st == DMC_OK) {
+            out->size = start;
+            st = encode_pass(&second, tris, T, V, opposite, visited, stack, deferred, &first);
+        }
+    }
+    /* a copy costs a few bits however many triangles it makes: the stream
+     * is padded until its length pays for them (FORMAT.md, "Limits") */
+    while (st == DMC_OK && !out->failed && out->size - start + 16 < ((uint64_t)T + 2047) / 2048)
+        dmc_buf_byte(out, 0);
+    if (st == DMC_ERROR_OUT_OF_MEMORY || out->failed)
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the connectivity coder");
 done:
-    boundary_free(&e.b, alloc);
-    active_free(&e.active, alloc);
+    encoder_free(&first, alloc);
+    encoder_free(&second, alloc);
     dmc_free(alloc, opposite);
     dmc_free(alloc, visited);
     dmc_free(alloc, stack);
     dmc_free(alloc, deferred);
-    dmc_free(alloc, e.tri);
-    dmc_free(alloc, e.source);
-    dmc_free(alloc, e.old_to_new);
     return st;
 }
 
@@ -887,6 +1116,39 @@ static uint32_t decode_vertex(conn_decoder *d, const boundary *b, int root, cons
     return d->next - 1 - back;
 }
 
+/* A tree that repeats an earlier, self-contained one: its triangles again,
+ * with vertices numbered from next on. */
+static void decode_repeat(conn_decoder *d, boundary *b, uint32_t *tris, uint32_t *count,
+                          const tree_info *trees, uint32_t n_trees, uint32_t T)
+{
+    uint32_t back = dmc_rc_decode_uint(&d->rc, &d->m.repeat_back), offset, i, t0 = *count;
+    size_t c;
+    const tree_info *src;
+    if (back >= n_trees - 1) {
+        d->bad = 1;
+        return;
+    }
+    src = &trees[n_trees - 2 - back];
+    if (!src->self_contained || src->triangles > T - *count || src->vertices > d->vertex_count - d->next) {
+        d->bad = 1;
+        return;
+    }
+    offset = d->next - src->first_vertex;
+    for (c = 0; c < 3 * (size_t)src->triangles; c++)
+        tris[3 * (size_t)t0 + c] = tris[3 * (size_t)src->first_triangle + c] + offset;
+    if (d->predictors)
+        for (i = 0; i < src->vertices; i++)
+            copy_predictor(d->predictors, d->next + i, offset);
+    d->next += src->vertices;
+    for (i = 0; i < src->triangles; i++) {
+        boundary_add(b, t0 + i);
+        decoder_update_active(d, b, tris, t0 + i);
+    }
+    *count += src->triangles;
+    for (c = 3 * (size_t)t0; c < 3 * (size_t)*count; c++)
+        decoder_close(d, b, (uint32_t)c);
+}
+
 /* Appends the triangle (a, bb, apex) entered across a -> bb. */
 static void decode_child(conn_decoder *d, boundary *b, uint32_t *tris, uint32_t *count, uint32_t a,
                          uint32_t bb, uint32_t parent_third, int parent_kind, gate *g)
@@ -918,14 +1180,16 @@ dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, 
     boundary b;
     gate *stack = dmc_alloc_array(alloc, (size_t)T + 1, sizeof *stack);
     gate *deferred = dmc_alloc_array(alloc, (size_t)T + 1, sizeof *deferred);
-    uint32_t count = 0, used_max;
+    tree_info *trees = dmc_alloc_array(alloc, (size_t)T + 2, sizeof *trees);
+    uint32_t count = 0, used_max, n_trees = 0, n_contained = 0;
     size_t depth = 0, n_deferred = 0;
     dmc_status st;
 
     memset(&b, 0, sizeof b);
-    if (!stack || !deferred) {
+    if (!stack || !deferred || !trees) {
         dmc_free(alloc, stack);
         dmc_free(alloc, deferred);
+        dmc_free(alloc, trees);
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u triangles", T);
     }
     memset(&d, 0, sizeof d);
@@ -940,6 +1204,7 @@ dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, 
         active_free(&d.active, alloc);
         dmc_free(alloc, stack);
         dmc_free(alloc, deferred);
+        dmc_free(alloc, trees);
         return st;
     }
     d.vertex_count = used_max; /* a new vertex beyond 3T is an error anyway */
@@ -978,8 +1243,20 @@ dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, 
             break;
         if (depth == 0) {
             candidates none;
-            uint32_t t = count++, k;
+            uint32_t t, k;
             int kind;
+            if (n_trees) {
+                finish_tree(&trees[n_trees - 1], tris, NULL, &b, count, d.next);
+                n_contained += trees[n_trees - 1].self_contained;
+            }
+            trees[n_trees].first_triangle = count;
+            trees[n_trees].first_vertex = d.next;
+            n_trees++;
+            if (n_contained && conn_decode_bit(&d.rc, &d.m.repeat)) {
+                decode_repeat(&d, &b, tris, &count, trees, n_trees, T);
+                continue;
+            }
+            t = count++;
             none.n_right = none.n_left = 0;
             none.deg_a = none.deg_b = 0;
             for (k = 0; k < 3; k++)
@@ -1041,6 +1318,7 @@ dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, 
     active_free(&d.active, alloc);
     dmc_free(alloc, stack);
     dmc_free(alloc, deferred);
+    dmc_free(alloc, trees);
     if (d.bad || d.rc.error)
         return dmc_fail(err, DMC_ERROR_FORMAT,
                         "connectivity chunk is corrupt (after %u of %u triangles)", count, T);

@@ -94,8 +94,14 @@ static int compare_u64(const void *a, const void *b)
     return x < y ? -1 : x > y;
 }
 
-static void round_trip_connectivity(uint32_t V, const uint32_t *tris, uint32_t T)
+/* Round trip of a triangle list through the connectivity coder: the same
+ * triangles (renumbered, rotated), the same parallelograms on both sides,
+ * and every truncation refused cleanly. Returns the stream's size. */
+static size_t round_trip_connectivity(uint32_t V, const uint32_t *tris, uint32_t T)
 {
+    uint32_t *pred_enc = malloc((3 * (size_t)V + 1) * sizeof *pred_enc);
+    uint32_t *pred_dec = malloc((3 * (size_t)V + 1) * sizeof *pred_dec);
+    size_t size;
     dmc_alloc alloc;
     dmc_buf buf;
     dmc_error err = {0};
@@ -106,14 +112,15 @@ static void round_trip_connectivity(uint32_t V, const uint32_t *tris, uint32_t T
     unsigned char *seen = calloc(V + 1, 1);
     dmc_alloc_init(&alloc, NULL);
     dmc_buf_init(&buf, &alloc);
-    assert_int_equal(dmc_connectivity_encode(&alloc, V, tris, T, &buf, order, NULL, &err), DMC_OK);
+    assert_int_equal(dmc_connectivity_encode(&alloc, V, tris, T, &buf, order, pred_enc, &err), DMC_OK);
     for (i = 0; i < V; i++) { /* a permutation */
         assert_true(order[i] < V);
         assert_false(seen[order[i]]);
         seen[order[i]] = 1;
         old_to_new[order[i]] = i;
     }
-    assert_int_equal(dmc_connectivity_decode(&alloc, buf.data, buf.size, V, T, decoded, NULL, &err), DMC_OK);
+    assert_int_equal(dmc_connectivity_decode(&alloc, buf.data, buf.size, V, T, decoded, pred_dec, &err), DMC_OK);
+    assert_memory_equal(pred_enc, pred_dec, 3 * (size_t)V * sizeof *pred_enc);
     for (i = 0; i < T; i++) {
         uint32_t t[3] = {old_to_new[tris[3 * i]], old_to_new[tris[3 * i + 1]], old_to_new[tris[3 * i + 2]]};
         a[i] = canonical(t);
@@ -127,13 +134,17 @@ static void round_trip_connectivity(uint32_t V, const uint32_t *tris, uint32_t T
         dmc_status st = dmc_connectivity_decode(&alloc, buf.data, i, V, T, decoded, NULL, &err);
         assert_true(st == DMC_OK || st == DMC_ERROR_FORMAT);
     }
+    size = buf.size;
     dmc_buf_free(&buf);
+    free(pred_enc);
+    free(pred_dec);
     free(order);
     free(old_to_new);
     free(decoded);
     free(a);
     free(b);
     free(seen);
+    return size;
 }
 
 static void test_connectivity_cases(void **state)
@@ -213,6 +224,101 @@ static void test_connectivity_topologies(void **state)
         round_trip_connectivity(V, tri, T);
     }
     free(tri);
+}
+
+/* Appends copy `k` of triangles tris[0 .. 3T) over V vertices, its vertices
+ * moved by k V, to out (at triangle *t). */
+static void append_copy(uint32_t *out, uint32_t *t, const uint32_t *tris, uint32_t T, uint32_t V, uint32_t k)
+{
+    uint32_t i;
+    for (i = 0; i < 3 * T; i++)
+        out[3 * *t + i] = tris[i] + k * V;
+    *t += T;
+}
+
+/* More topologies: a grid with several holes, a fan of four triangles on
+ * one edge, a closed surface with two handles. */
+static void test_connectivity_more_topologies(void **state)
+{
+    uint32_t n = 10, i, j, t = 0, *tri = malloc(6 * n * n * sizeof *tri);
+    (void)state;
+    /* a 10 x 10 grid of quads with three quads and one 2 x 2 block removed */
+    for (j = 0; j + 1 < n; j++)
+        for (i = 0; i + 1 < n; i++) {
+            uint32_t a = j * n + i, q[6] = {a, a + 1, a + n + 1, a, a + n + 1, a + n};
+            if ((i == 2 && j == 2) || (i == 6 && j == 1) || (i == 2 && j == 7) || ((i == 5 || i == 6) && (j == 5 || j == 6)))
+                continue;
+            memcpy(tri + 3 * t, q, sizeof q);
+            t += 2;
+        }
+    round_trip_connectivity(n * n, tri, t);
+    {
+        /* four triangles on edge 0-1, two of each orientation, and a fan
+         * around each of their apexes */
+        const uint32_t fan[] = {0, 1, 2, 1, 0, 3, 0, 1, 4, 1, 0, 5, 2, 1, 6, 3, 0, 7, 1, 4, 8, 0, 5, 9};
+        round_trip_connectivity(10, fan, 8);
+    }
+    {
+        /* genus 2: two tori (6 x 4 grids, wrapped) glued where a quad of
+         * each is removed, the holes' four vertices merged */
+        uint32_t m = 6, k, T = 0, *two = malloc(2 * 6 * 24 * sizeof *two);
+        for (k = 0; k < 2; k++)
+            for (j = 0; j < 4; j++)
+                for (i = 0; i < m; i++) {
+                    uint32_t a = j * m + i, b = j * m + (i + 1) % m, c = ((j + 1) % 4) * m + i,
+                             d = ((j + 1) % 4) * m + (i + 1) % m;
+                    uint32_t q[6] = {a, b, d, a, d, c}, w;
+                    if (i == 0 && j == 0)
+                        continue; /* the hole: vertices 0, 1, 6, 7 */
+                    for (w = 0; w < 6; w++)
+                        /* the second torus is mirrored so that the glued
+                         * holes match in orientation; its hole vertices are
+                         * the first one's */
+                        two[3 * T + w] = k == 0 ? q[w] : q[5 - w] < 2 || q[5 - w] == 6 || q[5 - w] == 7
+                                                                ? q[5 - w]
+                                                                : q[5 - w] + 24;
+                    T += 2;
+                }
+        round_trip_connectivity(48, two, T);
+        free(two);
+    }
+    free(tri);
+}
+
+/* Trees that repeat earlier ones are copied: twenty copies of a closed
+ * octahedron and ten of an open strip cost less than a quarter of coding each
+ * (the parallelograms and the truncations are checked as everywhere). */
+static void test_connectivity_repeats(void **state)
+{
+    const uint32_t octa[] = {0, 1, 2, 0, 2, 3, 0, 3, 4, 0, 4, 1, 5, 2, 1, 5, 3, 2, 5, 4, 3, 5, 1, 4};
+    const uint32_t strip[] = {0, 1, 5, 1, 6, 5, 1, 2, 6, 2, 7, 6, 2, 3, 7, 3, 8, 7, 3, 4, 8, 4, 9, 8};
+    uint32_t tri[3 * (20 * 8 + 10 * 8)], t = 0, k;
+    size_t octa_bytes, strip_bytes, many;
+    (void)state;
+    octa_bytes = round_trip_connectivity(6, octa, 8);
+    strip_bytes = round_trip_connectivity(10, strip, 8);
+    for (k = 0; k < 20; k++)
+        append_copy(tri, &t, octa, 8, 6, k);
+    for (k = 0; k < 10; k++) {
+        uint32_t i;
+        for (i = 0; i < 24; i++)
+            tri[3 * t + i] = strip[i] + 120 + 10 * k;
+        t += 8;
+    }
+    many = round_trip_connectivity(220, tri, t);
+    print_message("20 octahedra and 10 strips: %zu bytes (one octahedron %zu, one strip %zu)\n", many, octa_bytes,
+                  strip_bytes);
+    assert_true(4 * many < 20 * octa_bytes + 10 * strip_bytes);
+    /* a copy that shares a vertex with its original is no copy: a bowtie
+     * of two octahedra, and a third one after it */
+    t = 0;
+    append_copy(tri, &t, octa, 8, 6, 0);
+    append_copy(tri, &t, octa, 8, 6, 1);
+    for (k = 0; k < 3 * 8; k++)
+        if (tri[3 * 8 + k] == 6)
+            tri[3 * 8 + k] = 5; /* vertex 5 of the first is vertex 0 of the second */
+    append_copy(tri, &t, octa, 8, 6, 2);
+    round_trip_connectivity(18, tri, t);
 }
 
 static void test_connectivity_random_bytes(void **state)
@@ -646,6 +752,8 @@ int main(void)
         cmocka_unit_test(test_range_coder_round_trip),
         cmocka_unit_test(test_connectivity_cases),
         cmocka_unit_test(test_connectivity_topologies),
+        cmocka_unit_test(test_connectivity_more_topologies),
+        cmocka_unit_test(test_connectivity_repeats),
         cmocka_unit_test(test_connectivity_random_bytes),
         cmocka_unit_test(test_connectivity_shared_meshes),
         cmocka_unit_test(test_round_trip_keep_order),
