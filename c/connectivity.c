@@ -251,12 +251,15 @@ static void boundary_close(boundary *b, uint32_t c)
     list_remove(b->out_head, b->out_next, b->out_prev, u, c);
     list_remove(b->in_head, b->in_next, b->in_prev, v, c);
     b->matched[c] = 1;
-    b->hole[u] = b->hole[v] = 1;
+    if (b->hole[u] < 2)
+        b->hole[u]++;
+    if (b->hole[v] < 2)
+        b->hole[v]++;
 }
 
 static unsigned hole_context(const boundary *b, uint32_t c)
 {
-    return (unsigned)b->hole[corner_from(b, c)] + b->hole[corner_to(b, c)];
+    return (unsigned)(b->hole[corner_from(b, c)] == 1) + (b->hole[corner_to(b, c)] == 1);
 }
 
 /* The boundary vertices (those with an unmatched half-edge), by decoder
@@ -568,6 +571,14 @@ static void encoder_close(conn_encoder *e, uint32_t c)
     active_set_flag(&e->active, e->old_to_new[v], on_boundary(&e->b, v));
 }
 
+/* The encoder's choice for an other apex k steps along the boundary: the
+ * walk, unless its rank among the boundary vertices is smaller. */
+static int walk_is_shorter(const conn_encoder *e, uint32_t v, uint32_t k)
+{
+    uint32_t x = e->old_to_new[v];
+    return !e->active.flag[x] || k - 2 <= e->active.total - 1 - active_prefix(&e->active, x);
+}
+
 static void code_vertex(conn_encoder *e, uint32_t v, int root, const candidates *cand, int *kind)
 {
     conn_prob *p_new = root ? &e->m.is_new_root : &e->m.is_new[new_context(cand)];
@@ -591,7 +602,8 @@ static void code_vertex(conn_encoder *e, uint32_t v, int root, const candidates 
     if (cand->n_right) {
         ENC_BIT(e, ST_RL, &e->m.is_right[rl_context(cand)], r != NONE);
         if (r != NONE) {
-            ENC_UINT(e, ST_IDX, &e->m.right_index, r);
+            if (cand->n_right > 1)
+                ENC_UINT(e, ST_IDX, &e->m.right_index, r);
             *kind = APEX_RIGHT;
             return;
         }
@@ -599,7 +611,8 @@ static void code_vertex(conn_encoder *e, uint32_t v, int root, const candidates 
     if (cand->n_left) {
         ENC_BIT(e, ST_RL, &e->m.is_left[rl_context(cand)], l != NONE);
         if (l != NONE) {
-            ENC_UINT(e, ST_IDX, &e->m.left_index, l);
+            if (cand->n_left > 1)
+                ENC_UINT(e, ST_IDX, &e->m.left_index, l);
             *kind = APEX_LEFT;
             return;
         }
@@ -614,7 +627,7 @@ static void code_vertex(conn_encoder *e, uint32_t v, int root, const candidates 
                 if (w == v)
                     break;
             }
-            if (w == v && k <= WALK_LIMIT) {
+            if (w == v && k <= WALK_LIMIT && walk_is_shorter(e, v, k)) {
                 ENC_BIT(e, ST_OTHER, &e->m.near, 1);
                 ENC_BIT(e, ST_OTHER, &e->m.near_forward, (unsigned)fwd);
                 ENC_UINT(e, ST_OTHER, &e->m.near_steps[fwd], k - 2);
@@ -1072,7 +1085,7 @@ static uint32_t decode_vertex(conn_decoder *d, const boundary *b, int root, cons
         return d->next++;
     }
     if (cand->n_right && conn_decode_bit(&d->rc, &d->m.is_right[rl_context(cand)])) {
-        uint32_t i = dmc_rc_decode_uint(&d->rc, &d->m.right_index);
+        uint32_t i = cand->n_right > 1 ? dmc_rc_decode_uint(&d->rc, &d->m.right_index) : 0;
         *kind = APEX_RIGHT;
         if (i >= cand->n_right) {
             d->bad = 1;
@@ -1081,7 +1094,7 @@ static uint32_t decode_vertex(conn_decoder *d, const boundary *b, int root, cons
         return cand->right[i];
     }
     if (cand->n_left && conn_decode_bit(&d->rc, &d->m.is_left[rl_context(cand)])) {
-        uint32_t i = dmc_rc_decode_uint(&d->rc, &d->m.left_index);
+        uint32_t i = cand->n_left > 1 ? dmc_rc_decode_uint(&d->rc, &d->m.left_index) : 0;
         *kind = APEX_LEFT;
         if (i >= cand->n_left) {
             d->bad = 1;
