@@ -68,6 +68,28 @@ static uint8_t *read_back(const char *path, size_t *n)
     return d;
 }
 
+/* A seed of the connectivity target from a triangle list. */
+static void connectivity_seed(const char *name, uint32_t V, const uint32_t *tris, uint32_t T)
+{
+    dmc_alloc alloc;
+    dmc_buf buf;
+    uint32_t *order = malloc(V * sizeof *order);
+    uint8_t *c;
+    dmc_alloc_init(&alloc, NULL);
+    dmc_buf_init(&buf, &alloc);
+    dmc_connectivity_encode(&alloc, V, tris, T, &buf, order, NULL, NULL);
+    c = malloc(buf.size + 4);
+    c[0] = (uint8_t)((V - 1) >> 8);
+    c[1] = (uint8_t)(V - 1);
+    c[2] = (uint8_t)(T >> 8);
+    c[3] = (uint8_t)T;
+    memcpy(c + 4, buf.data, buf.size);
+    put("fuzz_connectivity", name, c, buf.size + 4);
+    free(c);
+    free(order);
+    dmc_buf_free(&buf);
+}
+
 int main(int argc, char **argv)
 {
     struct { uint32_t nx, ny, F, B, seg; int keep; } files[] = {
@@ -145,6 +167,14 @@ int main(int argc, char **argv)
         }
         dmc_buffer_free(NULL, bytes);
         dmc_animation_destroy(a);
+    }
+    {
+        /* six octahedra, the last five coded as copies of the first */
+        const uint32_t octa[] = {0, 1, 2, 0, 2, 3, 0, 3, 4, 0, 4, 1, 5, 2, 1, 5, 3, 2, 5, 4, 3, 5, 1, 4};
+        uint32_t tris[6 * 24], i;
+        for (i = 0; i < 6 * 24; i++)
+            tris[i] = octa[i % 24] + 6 * (i / 24);
+        connectivity_seed("copies.bin", 36, tris, 48);
     }
     {
         const char obj[] = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt 0 0\nf 1/1 2/1 4/1 3/1\nf -1 -2 -3\n";

@@ -168,6 +168,21 @@ static dmc_animation *components_animation(uint32_t F)
     return a;
 }
 
+/* Three equal 4 x 4 grids in different places and motions: CONN codes the
+ * second and third as copies of the first. */
+static dmc_animation *repeated_animation(uint32_t F)
+{
+    uint32_t V = 3 * 16, T = 0, k;
+    uint32_t tris[3 * 3 * 3 * 3 * 2];
+    dmc_animation *a = NULL;
+    dmc_error err = {0};
+    check(dmc_animation_create(V, F, NULL, &a, &err), &err, "animation");
+    for (k = 0; k < 3; k++)
+        add_grid(dmc_animation_positions(a), V, F, 16 * k, 4, 4, 1.5f * (float)k, 0.25f * (float)k, 0.7 * k, tris, &T);
+    check(dmc_animation_set_triangles(a, tris, T, &err), &err, "triangles");
+    return a;
+}
+
 static int coding_mode = 0; /* DMC_MODE_LAPLACIAN unless a vector says otherwise */
 
 static uint8_t *encode(dmc_animation *a, uint32_t B, double qr, uint32_t segment_frames,
@@ -334,6 +349,8 @@ int main(int argc, char **argv)
     coding_mode = 1;
     b = encode(grid_animation(9, 7, 30, 1), 6, 7, 12, 0, 1, &n);
     add_valid("coddyc.dmc", "mode 1 (Coddyc: parallelogram prediction), 9 x 7 grid plus an unused vertex, 3 segments, --keep-order, B = 6", b, n);
+    b = encode(repeated_animation(20), 4, 6, 0, 6, 0, &n);
+    add_valid("repeated.dmc", "mode 1 (Coddyc), three equal 4 x 4 grids (CONN copies the second and third), 6 anchors, B = 4", b, n);
     coding_mode = 0;
     {
         /* optional chunks and a later minor version: must decode as multi_segment */
