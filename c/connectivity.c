@@ -16,8 +16,18 @@
  * - a traversal bit across an edge whose reverse is already decoded must be
  *   0, and is not coded at all.
  *
- * Everything else (new vertices, split cases, where a new tree starts) is
- * coded with adaptive binary contexts. Degenerate triangles and
+ * - an edge the traversal decides not to cross is *closed*: it leaves the
+ *   lists for good, so a hole's edges do not crowd the candidates, and the
+ *   next edges of that hole are predicted from it;
+ * - an apex a few steps further along the boundary (Edgebreaker's split
+ *   cases, mostly two steps back from b) is coded as that walk;
+ * - a tree (the triangles from one root to the next) that repeats an
+ *   earlier self-contained one, as the many copies of a part in a model do,
+ *   is coded as a copy: the encoder makes two passes, the first to find them.
+ *
+ * Everything else (new vertices, far split cases, where a new tree starts)
+ * is coded with adaptive binary contexts that slow down as they learn
+ * (conn_prob). Degenerate triangles and
  * non-manifold or inconsistently oriented edges are never crossed, so every
  * triangle list is accepted. Lists are scanned at most LIST_LIMIT deep, so
  * a hostile mesh costs linear time.
@@ -508,8 +518,6 @@ static dmc_status build_opposites(const dmc_alloc *alloc, const uint32_t *tris, 
 
 /* The traversal works on the decoder's picture: triangles in creation
  * order with rotated corners, in original vertex numbers. */
-enum stat_kind { ST_NEW, ST_RL, ST_IDX, ST_OTHER, ST_CHILD, ST_ROOT, ST_RESUME, ST_COUNT };
-
 typedef struct conn_encoder {
     dmc_rc_encoder rc;
     conn_models m;
@@ -525,33 +533,7 @@ typedef struct conn_encoder {
     dmc_buf *out;
     tree_info *trees;        /* T + 2 */
     uint32_t n_trees, n_contained;
-#ifdef DMC_CONN_STATS
-    double stat_bits[ST_COUNT];
-    uint32_t stat_n[ST_COUNT];
-#endif
 } conn_encoder;
-
-/* DMC_CONN_STATS (measurement builds only): the bits each kind of decision
- * costs, from the range coder's state before and after it. */
-#ifdef DMC_CONN_STATS
-#include <math.h>
-#include <stdio.h>
-static double rc_position(const dmc_rc_encoder *rc)
-{
-    return 8.0 * ((double)rc->out->size + (double)rc->cache_size) - log2((double)rc->range);
-}
-#define ENC_STAT(e, cat, call)                                                                     \
-    do {                                                                                           \
-        double before_ = rc_position(&(e)->rc);                                                    \
-        call;                                                                                      \
-        (e)->stat_bits[cat] += rc_position(&(e)->rc) - before_;                                    \
-        (e)->stat_n[cat]++;                                                                        \
-    } while (0)
-#else
-#define ENC_STAT(e, cat, call) call
-#endif
-#define ENC_BIT(e, cat, p, bit) ENC_STAT(e, cat, conn_encode_bit(&(e)->rc, p, bit))
-#define ENC_UINT(e, cat, m, v) ENC_STAT(e, cat, dmc_rc_encode_uint(&(e)->rc, m, v))
 
 /* After triangle t joined the boundary: its vertices' boundary flags. */
 static void encoder_update_active(conn_encoder *e, uint32_t t)
@@ -584,7 +566,7 @@ static void code_vertex(conn_encoder *e, uint32_t v, int root, const candidates 
     conn_prob *p_new = root ? &e->m.is_new_root : &e->m.is_new[new_context(cand)];
     unsigned r, l;
     if (e->old_to_new[v] == NONE) {
-        ENC_BIT(e, root ? ST_ROOT : ST_NEW, p_new, 1);
+        conn_encode_bit(&e->rc, p_new, 1);
         e->new_to_old[e->next] = v;
         if (e->predictors) {
             uint32_t *p = e->predictors + 3 * (size_t)e->next;
@@ -596,23 +578,23 @@ static void code_vertex(conn_encoder *e, uint32_t v, int root, const candidates 
         *kind = APEX_NEW;
         return;
     }
-    ENC_BIT(e, root ? ST_ROOT : ST_NEW, p_new, 0);
+    conn_encode_bit(&e->rc, p_new, 0);
     r = find_in(cand->right, cand->n_right, v);
     l = find_in(cand->left, cand->n_left, v);
     if (cand->n_right) {
-        ENC_BIT(e, ST_RL, &e->m.is_right[rl_context(cand)], r != NONE);
+        conn_encode_bit(&e->rc, &e->m.is_right[rl_context(cand)], r != NONE);
         if (r != NONE) {
             if (cand->n_right > 1)
-                ENC_UINT(e, ST_IDX, &e->m.right_index, r);
+                dmc_rc_encode_uint(&e->rc, &e->m.right_index, r);
             *kind = APEX_RIGHT;
             return;
         }
     }
     if (cand->n_left) {
-        ENC_BIT(e, ST_RL, &e->m.is_left[rl_context(cand)], l != NONE);
+        conn_encode_bit(&e->rc, &e->m.is_left[rl_context(cand)], l != NONE);
         if (l != NONE) {
             if (cand->n_left > 1)
-                ENC_UINT(e, ST_IDX, &e->m.left_index, l);
+                dmc_rc_encode_uint(&e->rc, &e->m.left_index, l);
             *kind = APEX_LEFT;
             return;
         }
@@ -628,23 +610,23 @@ static void code_vertex(conn_encoder *e, uint32_t v, int root, const candidates 
                     break;
             }
             if (w == v && k <= WALK_LIMIT && walk_is_shorter(e, v, k)) {
-                ENC_BIT(e, ST_OTHER, &e->m.near, 1);
-                ENC_BIT(e, ST_OTHER, &e->m.near_forward, (unsigned)fwd);
-                ENC_UINT(e, ST_OTHER, &e->m.near_steps[fwd], k - 2);
+                conn_encode_bit(&e->rc, &e->m.near, 1);
+                conn_encode_bit(&e->rc, &e->m.near_forward, (unsigned)fwd);
+                dmc_rc_encode_uint(&e->rc, &e->m.near_steps[fwd], k - 2);
                 *kind = APEX_OTHER;
                 return;
             }
         }
-        ENC_BIT(e, ST_OTHER, &e->m.near, 0);
+        conn_encode_bit(&e->rc, &e->m.near, 0);
     }
     {
         uint32_t x = e->old_to_new[v];
         unsigned active = e->active.flag[x];
-        ENC_BIT(e, root ? ST_ROOT : ST_OTHER, &e->m.on_boundary[root], active);
+        conn_encode_bit(&e->rc, &e->m.on_boundary[root], active);
         if (active) /* rank among boundary vertices, from the newest */
-            ENC_UINT(e, root ? ST_ROOT : ST_OTHER, &e->m.rank[root], e->active.total - 1 - active_prefix(&e->active, x));
+            dmc_rc_encode_uint(&e->rc, &e->m.rank[root], e->active.total - 1 - active_prefix(&e->active, x));
         else
-            ENC_UINT(e, root ? ST_ROOT : ST_OTHER, &e->m.back[root], e->next - 1 - x);
+            dmc_rc_encode_uint(&e->rc, &e->m.back[root], e->next - 1 - x);
     }
     *kind = APEX_OTHER;
 }
@@ -702,7 +684,7 @@ static void start_tree(conn_encoder *e, const uint32_t *tris, const uint32_t *op
     third_opp = opposite[3 * root + 2];
     if (!e->b.matched[3 * t + 2]) {
         unsigned has = third_opp != NONE && !visited[third_opp / 3];
-        ENC_BIT(e, ST_ROOT, &e->m.root_third[0], has);
+        conn_encode_bit(&e->rc, &e->m.root_third[0], has);
         if (has) {
             visited[third_opp / 3] = 1;
             create_child(e, third_opp, e->tri[3 * t + 1], APEX_OTHER, &stack[(*depth)++]);
@@ -810,10 +792,10 @@ static int try_repeat(conn_encoder *e, const conn_encoder *plan, unsigned char *
     /* the copy must give what the decoder makes of tree j */
     for (c3 = 0; ok && c3 < 3 * (size_t)e->trees[j].triangles; c3++)
         ok = plan->old_to_new[plan->tri[3 * (size_t)e->count + c3]] - e->next == tree_corner(e, j, c3);
-    ENC_BIT(e, ST_ROOT, &e->m.repeat, (unsigned)ok);
+    conn_encode_bit(&e->rc, &e->m.repeat, (unsigned)ok);
     if (!ok)
         return 0;
-    ENC_UINT(e, ST_ROOT, &e->m.repeat_back, k - 1 - j);
+    dmc_rc_encode_uint(&e->rc, &e->m.repeat_back, k - 1 - j);
     nt = e->trees[j].triangles;
     t0 = e->count;
     offset = e->next - e->trees[j].first_vertex;
@@ -872,7 +854,7 @@ static dmc_status encode_pass(conn_encoder *e, const uint32_t *tris, uint32_t T,
                     in_left = 3 * src + j;
             l_opp = opposite[in_left];
             has = l_opp != NONE && !visited[l_opp / 3];
-            ENC_BIT(e, ST_RESUME, &e->m.resume, has);
+            conn_encode_bit(&e->rc, &e->m.resume, has);
             if (has) {
                 visited[l_opp / 3] = 1;
                 create_child(e, l_opp, e->tri[right], g.kind, &stack[depth++]);
@@ -910,11 +892,11 @@ static dmc_status encode_pass(conn_encoder *e, const uint32_t *tris, uint32_t T,
             l_opp = opposite[in_left];
             if (!known_r) {
                 has_r = r_opp != NONE && !visited[r_opp / 3];
-                ENC_BIT(e, ST_CHILD, &e->m.child[g.kind][0][0][hole_context(&e->b, right)], has_r);
+                conn_encode_bit(&e->rc, &e->m.child[g.kind][0][0][hole_context(&e->b, right)], has_r);
             }
             if (!known_l) {
                 has_l = l_opp != NONE && !visited[l_opp / 3] && (!has_r || (l_opp / 3 != r_opp / 3 && g.kind != APEX_NEW));
-                ENC_BIT(e, ST_CHILD, &e->m.child[g.kind][1][!has_r][hole_context(&e->b, left)], has_l);
+                conn_encode_bit(&e->rc, &e->m.child[g.kind][1][!has_r][hole_context(&e->b, left)], has_l);
             }
             deferred_l = !known_l && !has_l && has_r && g.kind == APEX_NEW;
             if (deferred_l)
@@ -943,15 +925,6 @@ static dmc_status encode_pass(conn_encoder *e, const uint32_t *tris, uint32_t T,
     begin_tree(e); /* closes the last tree's record */
     e->n_trees--;
     dmc_rc_encoder_finish(&e->rc);
-#ifdef DMC_CONN_STATS
-    {
-        static const char *names[ST_COUNT] = {"new", "right/left", "index", "other", "child", "root", "resume"};
-        int k;
-        for (k = 0; k < ST_COUNT; k++)
-            fprintf(stderr, "  %-10s n=%6u bits=%8.1f (%.3f bits/V)\n", names[k], e->stat_n[k], e->stat_bits[k],
-                    V ? e->stat_bits[k] / V : 0.0);
-    }
-#endif
     /* vertices no triangle uses keep their relative order at the end */
     for (v = 0; v < V; v++)
         if (e->old_to_new[v] == NONE) {

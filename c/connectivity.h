@@ -1,6 +1,7 @@
 /*
- * connectivity.h - the first connectivity coder: a depth-first traversal of
- * the triangles across shared edges (docs/FORMAT.md, "CONN chunk").
+ * connectivity.h - the connectivity coder: an Edgebreaker-like traversal of
+ * the triangles across shared edges, with copies of repeated parts
+ * (docs/FORMAT.md, "CONN chunk").
  *
  * The coder renumbers vertices in order of first appearance; that order is
  * the decoder's vertex order.
@@ -12,12 +13,14 @@
 
 /* The traversal's parallelogram for each vertex, in decoder numbering:
  * vertex v entered as the apex of a triangle (a, b, v) whose parent has the
- * third vertex c gets (a, b, c); other vertices (tree roots, vertices no
- * triangle uses) get (NONE, NONE, NONE). Coddyc mode predicts from it. */
+ * third vertex c gets (a, b, c), a vertex of a copied tree its original's,
+ * moved; other vertices (tree roots, vertices no triangle uses) get (NONE,
+ * NONE, NONE). Coddyc mode predicts from it. */
 #define DMC_NO_VERTEX UINT32_MAX
 
-/* Encodes triangle_count triangles over vertex_count vertices into out
- * (range-coded bytes). Writes new_to_old[vertex_count]: the original index
+/* Encodes triangle_count triangles over vertex_count vertices, appended
+ * to out (range-coded bytes, then zero bytes if a stream of copies is too
+ * short to pay for its triangles: docs/FORMAT.md, "Limits"). Writes new_to_old[vertex_count]: the original index
  * of each decoder-order vertex (vertices no triangle uses come last, in
  * original order), and, if predictors is not NULL, 3 * vertex_count
  * parallelogram vertices (above). Errors: DMC_ERROR_OUT_OF_MEMORY. */
