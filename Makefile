@@ -305,3 +305,15 @@ js-clean:
 test: js $(OUT)/vectors/make_vectors $(OUT)/vectors/decode_time
 clean: js-clean
 # ---- wasm and js (end)
+
+# ---- conn (begin)
+# Draco's Edgebreaker on the shared meshes, for docs/BENCHMARKS.md
+# ("Connectivity"); draco3d (npm) goes into build/draco and serves only this.
+DRACO_DIR := build/draco
+.PHONY: draco-bench
+## draco-bench: Draco Edgebreaker bits per vertex on ../shared/data/seq (installs draco3d into build/draco)
+draco-bench:
+	$(Q)mkdir -p $(DRACO_DIR) && [ -d $(DRACO_DIR)/node_modules/draco3d ] || \
+	  (cd $(DRACO_DIR) && npm install --no-audit --no-fund draco3d@1.5.7 > npm.log)
+	$(Q)NODE_PATH=$(DRACO_DIR)/node_modules node tests/bench/draco_connectivity.js ../shared/data/seq
+# ---- conn (end)
