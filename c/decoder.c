@@ -9,6 +9,7 @@
 #include "basis.h"
 #include "cholesky.h"
 #include "connectivity.h"
+#include "permutation.h"
 #include "container.h"
 #include "feature_coding.h"
 #include "laplacian.h"
@@ -214,38 +215,19 @@ static dmc_status decode_conn(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
     }
 }
 
-/* PERM: the input index of each decoder-order vertex, as signed
- * differences from the previous one (the first from -1), exp-Golomb coded. */
+/* PERM: the input index of each decoder-order vertex (permutation.c). */
 static dmc_status decode_perm(dmc_decoder *d, const uint8_t *p, size_t n, dmc_error *err)
 {
-    uint32_t V = d->header.vertex_count, i;
-    unsigned char *seen;
-    dmc_rc_decoder rc;
-    dmc_int_model m;
-    int64_t prev = -1;
+    uint32_t V = d->header.vertex_count;
+    dmc_status st;
     if ((uint64_t)V > (uint64_t)DMC_VALUES_PER_BYTE * (n + 16))
         return dmc_fail(err, DMC_ERROR_FORMAT, "PERM: %u vertices cannot fit in %zu bytes", V, n);
-    d->original_index = dmc_alloc_array(&d->alloc, V, sizeof(uint32_t));
-    seen = dmc_alloc_zeroed(&d->alloc, V, 1);
-    if (!d->original_index || !seen) {
-        dmc_free(&d->alloc, seen);
+    d->original_index = dmc_alloc_array(&d->alloc, (size_t)V + 1, sizeof(uint32_t));
+    if (!d->original_index)
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the vertex order");
-    }
-    dmc_rc_decoder_init(&rc, p, n);
-    dmc_int_model_init(&m);
-    for (i = 0; i < V && !rc.error; i++) {
-        int64_t v = prev + dmc_rc_decode_int(&rc, &m);
-        if (v < 0 || v >= (int64_t)V || seen[v]) {
-            rc.error = 1;
-            break;
-        }
-        seen[v] = 1;
-        d->original_index[i] = (uint32_t)v;
-        prev = v;
-    }
-    dmc_free(&d->alloc, seen);
-    if (rc.error)
-        return dmc_fail(err, DMC_ERROR_FORMAT, "PERM: not a permutation of the %u vertices", V);
+    st = dmc_permutation_decode(&d->alloc, p, n, V, d->original_index, err);
+    if (st != DMC_OK)
+        return st;
     d->stage = STAGE_SEGMENTS;
     return DMC_OK;
 }

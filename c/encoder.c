@@ -5,6 +5,7 @@
  */
 #include "basis.h"
 #include "connectivity.h"
+#include "permutation.h"
 #include "container.h"
 #include "feature_coding.h"
 #include "laplacian.h"
@@ -107,22 +108,6 @@ static double bounding_diagonal(const dmc_animation *anim)
     for (i = 0; i < 3; i++)
         s += (hi[i] - lo[i]) * (hi[i] - lo[i]);
     return sqrt(s);
-}
-
-static void encode_permutation(const uint32_t *new_to_old, uint32_t V, dmc_buf *payload)
-{
-    dmc_rc_encoder rc;
-    dmc_int_model m;
-    int64_t prev = -1;
-    uint32_t i;
-    dmc_int_model_init(&m);
-    dmc_rc_encoder_init(&rc, payload);
-    for (i = 0; i < V; i++) {
-        int64_t d = (int64_t)new_to_old[i] - prev;
-        dmc_rc_encode_int(&rc, &m, (int32_t)d);
-        prev = new_to_old[i];
-    }
-    dmc_rc_encoder_finish(&rc);
 }
 
 typedef struct encoder_state {
@@ -522,8 +507,9 @@ dmc_status dmc_encode(const dmc_animation *anim, const dmc_encoder_params *param
     if (params->keep_order) {
         size_t before = file.size;
         chunk.size = 0;
-        encode_permutation(new_to_old, V, &chunk);
-        dmc_write_chunk(&file, DMC_TAG_PERM, chunk.data, chunk.size);
+        st = dmc_permutation_encode(&alloc, new_to_old, V, &chunk, err);
+        if (st == DMC_OK)
+            dmc_write_chunk(&file, DMC_TAG_PERM, chunk.data, chunk.size);
         s.permutation_bytes = file.size - before;
     }
     /* segments of equal length (within one frame) */

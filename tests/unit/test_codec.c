@@ -5,6 +5,7 @@
 #include "testutil.h"
 
 #include "connectivity.h"
+#include "permutation.h"
 #include "rangecoder.h"
 
 static uint64_t rng = 0x1234567887654321ull;
@@ -319,6 +320,59 @@ static void test_connectivity_repeats(void **state)
             tri[3 * 8 + k] = 5; /* vertex 5 of the first is vertex 0 of the second */
     append_copy(tri, &t, octa, 8, 6, 2);
     round_trip_connectivity(18, tri, t);
+}
+
+/* PERM's coder: permutations come back; an order that runs on costs almost
+ * nothing, a shuffled one less than a plain difference code's ~log2 V
+ * bits; random bytes give a permutation or a format error. */
+static void test_permutation(void **state)
+{
+    uint32_t V = 5000, i, *perm = malloc(V * sizeof *perm), *back = malloc(V * sizeof *back);
+    unsigned char *seen = malloc(V);
+    dmc_alloc alloc;
+    dmc_error err = {0};
+    int k;
+    (void)state;
+    dmc_alloc_init(&alloc, NULL);
+    for (k = 0; k < 4; k++) {
+        dmc_buf buf;
+        for (i = 0; i < V; i++)
+            perm[i] = k == 0 ? i : k == 1 ? V - 1 - i : i;
+        if (k >= 2) /* shuffled; k == 3 only within blocks of 8 */
+            for (i = V - 1; i > 0; i--) {
+                uint32_t lo = k == 3 ? i - i % 8 : 0, j = lo + next_random() % (i - lo + 1), t = perm[i];
+                perm[i] = perm[j];
+                perm[j] = t;
+            }
+        dmc_buf_init(&buf, &alloc);
+        assert_int_equal(dmc_permutation_encode(&alloc, perm, V, &buf, &err), DMC_OK);
+        assert_int_equal(dmc_permutation_decode(&alloc, buf.data, buf.size, V, back, &err), DMC_OK);
+        assert_memory_equal(perm, back, V * sizeof *perm);
+        if (k == 0)
+            assert_true(buf.size < 64);
+        if (k == 2)
+            assert_true(buf.size * 8 < 12 * V); /* log2 5000 = 12.3 */
+        dmc_buf_free(&buf);
+    }
+    for (k = 0; k < 500; k++) {
+        uint8_t bytes[64];
+        uint32_t n = 1 + next_random() % 300;
+        dmc_status st;
+        for (i = 0; i < sizeof bytes; i++)
+            bytes[i] = (uint8_t)next_random();
+        st = dmc_permutation_decode(&alloc, bytes, 1 + next_random() % sizeof bytes, n, back, &err);
+        assert_true(st == DMC_OK || st == DMC_ERROR_FORMAT);
+        if (st == DMC_OK) {
+            memset(seen, 0, n);
+            for (i = 0; i < n; i++) {
+                assert_true(back[i] < n && !seen[back[i]]);
+                seen[back[i]] = 1;
+            }
+        }
+    }
+    free(perm);
+    free(back);
+    free(seen);
 }
 
 static void test_connectivity_random_bytes(void **state)
@@ -755,6 +809,7 @@ int main(void)
         cmocka_unit_test(test_connectivity_more_topologies),
         cmocka_unit_test(test_connectivity_repeats),
         cmocka_unit_test(test_connectivity_random_bytes),
+        cmocka_unit_test(test_permutation),
         cmocka_unit_test(test_connectivity_shared_meshes),
         cmocka_unit_test(test_round_trip_keep_order),
         cmocka_unit_test(test_round_trip_coddyc),
