@@ -43,7 +43,7 @@
 #define DEG_CONTEXTS 8
 #define RATE_LIMIT 32
 #define NEW_CONTEXTS (4 * DEG_CONTEXTS * DEG_CONTEXTS)
-#define RL_CONTEXTS (DEG_CONTEXTS * DEG_CONTEXTS)
+#define RL_CONTEXTS (2 * DEG_CONTEXTS * DEG_CONTEXTS)
 #define REPEAT_MIN 4   /* triangles a tree needs for the encoder to copy it */
 #define WALK_LIMIT 32 /* steps along the boundary an other apex is looked for */
 
@@ -98,7 +98,7 @@ typedef struct conn_models {
      * way a valence coder knows it */
     conn_prob is_new[NEW_CONTEXTS]; /* new_context() */
     conn_prob is_new_root;
-    conn_prob is_right[RL_CONTEXTS]; /* rl_context() */
+    conn_prob is_right[RL_CONTEXTS]; /* rl_context(): [e][da][db] */
     conn_prob is_left[RL_CONTEXTS];
     dmc_int_model right_index, left_index;
     conn_prob on_boundary[2];   /* [root corner]: an other apex still has unmatched edges */
@@ -397,9 +397,12 @@ static unsigned new_context(const candidates *c)
     return ((unsigned)c->parent_kind * DEG_CONTEXTS + c->deg_a) * DEG_CONTEXTS + c->deg_b;
 }
 
+/* e: the first right and left candidates are one vertex, the boundary
+ * there a triangle that only it closes (Edgebreaker's E) */
 static unsigned rl_context(const candidates *c)
 {
-    return c->deg_a * DEG_CONTEXTS + c->deg_b;
+    unsigned e = c->n_right && c->n_left && c->right[0] == c->left[0];
+    return (e * DEG_CONTEXTS + c->deg_a) * DEG_CONTEXTS + c->deg_b;
 }
 
 static unsigned find_in(const uint32_t *list, uint32_t n, uint32_t v)
