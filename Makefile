@@ -46,7 +46,7 @@ VERSION := 0.1.0
 # Library sources, one file per concern (see docs/ARCHITECTURE.md). The
 # decoder's files (DEC_SRC) need nothing from the encoder's: the WebAssembly
 # build compiles DEC_SRC alone.
-DEC_SRC := c/common.c c/buffer.c c/rangecoder.c c/container.c c/connectivity.c \
+DEC_SRC := c/common.c c/buffer.c c/rangecoder.c c/container.c c/connectivity.c c/permutation.c \
            c/laplacian.c c/cholesky.c c/basis.c c/feature_coding.c c/decoder.c c/vmap.c
 ENC_SRC := c/animation.c c/io_file.c c/io_pc2.c c/io_mdd.c c/io_obj.c \
            c/io_writer.c c/metric.c c/diameter.c c/pca.c c/solver.c c/encoder.c c/rdopt.c \
@@ -383,3 +383,14 @@ web-npm-for-test:
 	$(Q)$(MAKE) --no-print-directory web-npm || echo "web-npm: npm install failed; the browser tests will be skipped"
 test: web-npm-for-test
 # ---- web (end)
+# ---- conn (begin)
+# Draco's Edgebreaker on the shared meshes, for docs/BENCHMARKS.md
+# ("Connectivity"); draco3d (npm) goes into build/draco and serves only this.
+DRACO_DIR := build/draco
+.PHONY: draco-bench
+## draco-bench: Draco Edgebreaker bits per vertex on ../shared/data/seq (installs draco3d into build/draco)
+draco-bench:
+	$(Q)mkdir -p $(DRACO_DIR) && [ -d $(DRACO_DIR)/node_modules/draco3d ] || \
+	  (cd $(DRACO_DIR) && npm install --no-audit --no-fund draco3d@1.5.7 > npm.log)
+	$(Q)NODE_PATH=$(DRACO_DIR)/node_modules node tests/bench/draco_connectivity.js ../shared/data/seq
+# ---- conn (end)

@@ -6,6 +6,7 @@
 #include "basis.h"
 #include "connectivity.h"
 #include "encoder.h"
+#include "permutation.h"
 #include "container.h"
 #include "feature_coding.h"
 #include "laplacian.h"
@@ -114,22 +115,6 @@ static double bounding_diagonal(const dmc_animation *anim)
     for (i = 0; i < 3; i++)
         s += (hi[i] - lo[i]) * (hi[i] - lo[i]);
     return sqrt(s);
-}
-
-static void encode_permutation(const uint32_t *new_to_old, uint32_t V, dmc_buf *payload)
-{
-    dmc_rc_encoder rc;
-    dmc_int_model m;
-    int64_t prev = -1;
-    uint32_t i;
-    dmc_int_model_init(&m);
-    dmc_rc_encoder_init(&rc, payload);
-    for (i = 0; i < V; i++) {
-        int64_t d = (int64_t)new_to_old[i] - prev;
-        dmc_rc_encode_int(&rc, &m, (int32_t)d);
-        prev = new_to_old[i];
-    }
-    dmc_rc_encoder_finish(&rc);
 }
 
 typedef struct encoder_state {
@@ -657,7 +642,8 @@ static void plan_segment(const encoder_plan *p, uint32_t i, uint32_t *first, uin
 }
 
 /* The signature, HEAD, CONN and (with keep_order) PERM chunks. */
-static void plan_write_prefix(const encoder_plan *p, int keep_order, dmc_buf *file, dmc_encode_stats *s)
+static dmc_status plan_write_prefix(const encoder_plan *p, int keep_order, dmc_buf *file, dmc_encode_stats *s,
+                                    dmc_error *err)
 {
     const dmc_animation *anim = p->e.anim;
     uint8_t head[DMC_HEAD_SIZE];
@@ -686,14 +672,18 @@ static void plan_write_prefix(const encoder_plan *p, int keep_order, dmc_buf *fi
     s->connectivity_bytes = file->size - s->header_bytes;
     if (keep_order) {
         size_t before = file->size;
+        dmc_status st;
         dmc_buf_init(&perm, &p->alloc);
-        encode_permutation(p->new_to_old, anim->vertex_count, &perm);
-        dmc_write_chunk(file, DMC_TAG_PERM, perm.data, perm.size);
+        st = dmc_permutation_encode(&p->alloc, p->new_to_old, anim->vertex_count, &perm, err);
+        if (st == DMC_OK)
+            dmc_write_chunk(file, DMC_TAG_PERM, perm.data, perm.size);
         if (perm.failed)
             file->failed = 1;
         dmc_buf_free(&perm);
         s->permutation_bytes = file->size - before;
+        return st;
     }
+    return DMC_OK;
 }
 
 /* Appends segment w as a SEGM chunk. */
@@ -757,9 +747,10 @@ dmc_status dmc_encode(const dmc_animation *anim, const dmc_encoder_params *param
     memset(&work, 0, sizeof work);
     dmc_buf_init(&file, &plan.alloc);
     dmc_buf_init(&chunk, &plan.alloc);
-    plan_write_prefix(&plan, params->keep_order, &file, &s);
+    st = plan_write_prefix(&plan, params->keep_order, &file, &s, err);
     /* segment 0 was prepared by the plan, for the anchor placement */
-    st = plan_write_segment(&plan, &plan.first, 0, &file, &chunk, &s, NULL, err);
+    if (st == DMC_OK)
+        st = plan_write_segment(&plan, &plan.first, 0, &file, &chunk, &s, NULL, err);
     for (i = 1; i < plan.segment_count && st == DMC_OK; i++) {
         plan_segment(&plan, i, &first, &frames);
         segment_free(&plan.alloc, &work);
@@ -870,7 +861,9 @@ dmc_status dmc_encoder_evaluator_create(const dmc_animation *anim, const dmc_enc
             goto fail;
     }
     memset(&s, 0, sizeof s);
-    plan_write_prefix(&ev->plan, 0, &ev->file, &s);
+    st = plan_write_prefix(&ev->plan, 0, &ev->file, &s, err);
+    if (st != DMC_OK)
+        goto fail;
     if (ev->file.failed) {
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the evaluator");
         goto fail;
