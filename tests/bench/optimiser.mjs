@@ -9,7 +9,7 @@
 //   node tests/bench/optimiser.mjs [--bin build/release/bin] [--data ../shared/data/seq]
 //        [--only compare|tables|grid] [--quick]
 //
-// --quick: pdance only, STED 0.02 only, rates 0.5 and 2 only.
+// --quick: pdance only, STED 0.02 only, rates 0.5 and 1 only.
 import { execFileSync } from 'node:child_process';
 import { existsSync, mkdtempSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
@@ -70,7 +70,9 @@ function compare() {
 }
 
 function tables() {
-    const rates = quick ? ['0.5:0.5:1', '2:2:1'] : ['0.5:2:0.5', '3:4:1'];
+    // one chained curve (each point starts from the one before): far
+    // targets from the defaults need more iterations than the search allows
+    const rates = quick ? ['0.5:1:0.5'] : ['0.5:4:0.5'];
     for (const s of quick ? ['pdance'] : ['chickenCrossing', 'pdance']) {
         const rows = {};
         for (const metric of ['kg', 'sted']) {
