@@ -74,6 +74,17 @@ static dmc_status check_params(const dmc_encoder_params *p, dmc_error *err)
     return DMC_OK;
 }
 
+/* What dmc_encode and the evaluator refuse before any work. */
+static dmc_status check_input(const dmc_animation *anim, const dmc_encoder_params *params, dmc_error *err)
+{
+    dmc_status st = check_params(params, err);
+    if (st != DMC_OK)
+        return st;
+    if (anim->triangle_count == 0)
+        return dmc_fail(err, DMC_ERROR_BAD_DATA, "the animation has no triangles (a point cache needs --mesh)");
+    return dmc_animation_check_finite(anim, err);
+}
+
 /* Average length of the mesh's distinct edges over all frames (the l of the
  * quantisation step), in input vertex numbering. */
 static double average_edge_length(const dmc_animation *anim, const dmc_laplacian *lap,
@@ -731,12 +742,7 @@ dmc_status dmc_encode(const dmc_animation *anim, const dmc_encoder_params *param
         dmc_encoder_params_default(&defaults);
         params = &defaults;
     }
-    st = check_params(params, err);
-    if (st != DMC_OK)
-        return st;
-    if (anim->triangle_count == 0)
-        return dmc_fail(err, DMC_ERROR_BAD_DATA, "the animation has no triangles (a point cache needs --mesh)");
-    st = dmc_animation_check_finite(anim, err);
+    st = check_input(anim, params, err);
     if (st != DMC_OK)
         return st;
 
@@ -821,12 +827,7 @@ dmc_status dmc_encoder_evaluator_create(const dmc_animation *anim, const dmc_enc
     uint32_t i, first, frames;
 
     *out = NULL;
-    st = check_params(params, err);
-    if (st != DMC_OK)
-        return st;
-    if (anim->triangle_count == 0)
-        return dmc_fail(err, DMC_ERROR_BAD_DATA, "the animation has no triangles (a point cache needs --mesh)");
-    st = dmc_animation_check_finite(anim, err);
+    st = check_input(anim, params, err);
     if (st != DMC_OK)
         return st;
     dmc_alloc_init(&alloc, NULL);

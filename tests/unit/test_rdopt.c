@@ -174,7 +174,7 @@ static double k_slope(const dmc_animation *a, const dmc_encoder_params *p)
     return (d1 - d0) / (r1 - r0);
 }
 
-/* The paper's fourth constraint: B held at 24, k and QB move to the slope
+/* The paper's fourth constraint: B held at 16, k and QB move to the slope
  * of B's curve there; and a slope target gives a configuration whose k
  * curve has about that slope. */
 static void test_parameter_and_slope(void **state)
