@@ -134,7 +134,7 @@ test: deps
 
 unit-tests: all $(UNIT_TESTS) $(OUT)/tests/distort $(FUZZ_REPLAY)
 
-## bench: speed figures (metric on pdance, diameter on a 100k-vertex mesh); needs ../shared/data
+## bench: speed figures, then dmc against gltfpack, Draco, naive into docs/BENCHMARKS.md (QUICK=1: a few minutes); needs ../shared/data
 bench: all $(BENCH_BIN) $(OUT)/tests/distort
 	$(Q)OUT=$(OUT) sh tests/bench/run.sh
 
@@ -305,3 +305,21 @@ js-clean:
 test: js $(OUT)/vectors/make_vectors $(OUT)/vectors/decode_time
 clean: js-clean
 # ---- wasm and js (end)
+
+# ---- bench (begin)
+# `make bench` also compares dmc with gltfpack, Draco and naive coding
+# (tests/bench/compare.mjs; docs/BENCHMARKS.md says how). The peers are npm
+# packages pinned in tests/bench/package.json, installed into build/bench/node
+# (never globally); the wasm timings need js/dist, the native ones
+# decode_time. QUICK=1: only the comparison, on pcow, in a few minutes.
+BENCH_NODE := build/bench/node
+
+$(BENCH_NODE)/node_modules/.dmc-installed: tests/bench/package.json
+	@mkdir -p $(BENCH_NODE)
+	@$(if $(Q),echo "  NPM     $(BENCH_NODE) (gltfpack, meshoptimizer, draco3d)")
+	$(Q)cp tests/bench/package.json $(BENCH_NODE)/package.json
+	$(Q)cd $(BENCH_NODE) && npm install --no-audit --no-fund --no-package-lock --loglevel=error $(if $(Q),> /dev/null)
+	$(Q)touch $@
+
+bench: js $(OUT)/vectors/decode_time $(BENCH_NODE)/node_modules/.dmc-installed
+# ---- bench (end)

@@ -37,10 +37,13 @@ mkdirSync(PLOTS, { recursive: true });
 
 // The settings: dmc target rates over 0.25-4 bpfv, the peers' quantisations.
 const S = quick
-  ? { dmc: [0.5, 1, 2], gltfpack: [10, 12, 14], draco: [8, 10, 12, 14], naive: [8, 10, 12, 14, 16], encRuns: 1, decRuns: 2, t3Runs: 1 }
-  : { dmc: [0.25, 0.35, 0.5, 0.7, 1, 1.4, 2, 2.8, 4], gltfpack: [10, 12, 14, 16], draco: [8, 9, 10, 11, 12, 13, 14],
+  ? { dmc: [0.5, 1], gltfpack: [10, 12, 14], draco: [8, 10, 12, 14], naive: [8, 10, 12, 14, 16], encRuns: 1, decRuns: 2, t3Runs: 1 }
+  : { dmc: [0.25, 0.5, 1, 1.5, 2, 3, 4], gltfpack: [10, 12, 14, 16], draco: [8, 9, 10, 11, 12, 13, 14],
       naive: [8, 9, 10, 11, 12, 13, 14, 15, 16], encRuns: 2, decRuns: 5, t3Runs: 3 };
 const STED_TARGETS = [0.01, 0.02, 0.04];
+// dmc is also optimised for these STED targets directly (dmcenc --sted X), so
+// its curves reach them; the STED 0.02 points give the paper's table 3
+const DMC_STED = quick ? [0.02] : STED_TARGETS;
 
 // inputs.txt: "name animation mesh" per line ('#' comments); paths relative
 // to the shared data folder unless absolute. The peers read PC2 + OBJ.
@@ -74,13 +77,13 @@ function dmcParams(j) {
 // again at those (printed, so reproducible) parameters, once as is (size,
 // decode times) and once with --keep-order (the same coding plus the PERM
 // chunk, so that dmcdec writes the input's vertex order for dmcmetric)
-function dmcPoint(input, mode, target) {
-  const tag = `${input.name}-${mode}-${target}`;
+function dmcPoint(input, mode, kind, target) {
+  const tag = `${input.name}-${mode}-${kind}${target}`;
   const t0 = performance.now();
-  const opt = lastJson(run(bin('dmcenc'), [input.anim, '--mesh', input.mesh, '--bpfv', String(target), '--mode', mode,
+  const opt = lastJson(run(bin('dmcenc'), [input.anim, '--mesh', input.mesh, `--${kind}`, String(target), '--mode', mode,
     '-o', `${WORK}/${tag}-opt.dmc`, '--json', '-q', '--no-progress']));
   const searchS = (performance.now() - t0) / 1e3;
-  return dmcFixed(input, mode, opt, tag, searchS, S.encRuns, `${target} bpfv`);
+  return dmcFixed(input, mode, opt, tag, searchS, kind === 'sted' ? S.t3Runs : S.encRuns, kind === 'sted' ? `STED ${target}` : `${target} bpfv`);
 }
 
 function dmcFixed(input, mode, opt, tag, searchS, runs, setting) {
@@ -94,6 +97,10 @@ function dmcFixed(input, mode, opt, tag, searchS, runs, setting) {
   run(bin('dmcenc'), [input.anim, '--mesh', input.mesh, ...dmcParams(opt), '--mode', mode, '--keep-order', '-o', `${WORK}/${tag}-ko.dmc`, '-q']);
   run(bin('dmcdec'), [`${WORK}/${tag}-ko.dmc`, '-o', `${WORK}/${tag}.pc2`, '-q']);
   const m = metric(input, `${WORK}/${tag}.pc2`);
+  // dmcmetric on the --keep-order file must agree with dmcenc's own
+  // measurement of the file without it: same coding, only the PERM chunk added
+  if (Math.abs(m.sted - j.sted) > 1e-6 * j.sted)
+    throw new Error(`${tag}: dmcmetric says STED ${m.sted}, dmcenc -v ${j.sted}: the --keep-order file decodes differently`);
   return {
     sequence: input.name, V: j.vertices, F: j.frames, codec: `dmc ${mode}`, setting, params: dmcParams(opt).join(' '),
     bytes: j.bytes, bpfv: (j.bytes * 8) / (j.vertices * j.frames), sted: m.sted, kg: m.kg, encode_ms: encodeMs,
@@ -175,19 +182,22 @@ function front(points, key = 'sted') {
 }
 
 // rate at a target distortion: linear interpolation of log(bpfv) against
-// log(distortion) between the two envelope points that bracket it; null
-// outside the measured range (no extrapolation)
+// log(distortion) between the two envelope points that bracket it; no
+// extrapolation, except within 5% of an end of the curve (an optimiser
+// asked for STED 0.02 may stop at 0.0203), along the last segment
 function rateAt(points, target, key = 'sted') {
   const f = front(points, key);
-  for (let i = 0; i + 1 < f.length; i++) {
-    const a = f[i], b = f[i + 1];
-    if (a[key] >= target && b[key] <= target) {
-      const t = (Math.log(target) - Math.log(a[key])) / (Math.log(b[key]) - Math.log(a[key]));
-      return Math.exp(Math.log(a.bpfv) + t * (Math.log(b.bpfv) - Math.log(a.bpfv)));
-    }
-  }
-  const exact = f.find((q) => q[key] === target);
-  return exact ? exact.bpfv : null;
+  const along = (a, b) => {
+    const t = (Math.log(target) - Math.log(a[key])) / (Math.log(b[key]) - Math.log(a[key]));
+    return Math.exp(Math.log(a.bpfv) + t * (Math.log(b.bpfv) - Math.log(a.bpfv)));
+  };
+  if (f.length === 1) return Math.abs(Math.log(f[0][key] / target)) < Math.log(1.05) ? f[0].bpfv : null;
+  for (let i = 0; i + 1 < f.length; i++)
+    if (f[i][key] >= target && f[i + 1][key] <= target) return along(f[i], f[i + 1]);
+  const n = f.length;
+  if (f[n - 1][key] > target && f[n - 1][key] < target * 1.05) return along(f[n - 2], f[n - 1]);
+  if (f[0][key] < target && f[0][key] > target / 1.05) return along(f[0], f[1]);
+  return null;
 }
 
 // the point of a curve closest to STED 0.02 in log distance (for the decode speeds)
@@ -228,9 +238,9 @@ function markdown({ seqs, points, t3, refs, wasmBuild, env, wallS }) {
   const o = [];
   o.push(`_Generated by \`make bench${quick ? ' QUICK=1' : ''}\` (tests/bench/compare.mjs) on ${env.date}: ${env.cpu}, ${env.node}; ` +
     `dmc ${env.commit}, gltfpack ${env.gltfpack}, draco3d ${env.draco}, meshoptimizer ${env.meshopt}; ${wallS.toFixed(0)} s. ` +
-    `Every figure below is from this one run; CSV in \`build/bench/peers.csv\`._`, '');
+    `Every figure below is from this one run; CSV in \`build/bench/peers.csv\`${writeDocs ? ' and docs/bench/peers.csv' : ''}._`, '');
   o.push('How each codec is run (bpfv: the whole file, connectivity included, 8 x bytes / (frames x vertices)):', '');
-  o.push(`- **dmc Laplacian / Coddyc**: \`dmcenc --bpfv X --mode M\` (the STED optimiser, as \`--rd-curve\`) at ${S.dmc.join(', ')} bpfv, then encoded again at the parameters it found; encode ms = \`dmc_encode\` at those parameters (library, best of ${S.encRuns}), search s = the optimiser's wall time.`);
+  o.push(`- **dmc Laplacian / Coddyc**: \`dmcenc --bpfv X --mode M\` (the STED optimiser, as \`--rd-curve\`) at ${S.dmc.join(', ')} bpfv and \`dmcenc --sted X\` at STED ${DMC_STED.join(', ')}, then encoded again at the parameters it found; encode ms = \`dmc_encode\` at those parameters (library, best of ${S.encRuns}), search s = the optimiser's wall time.`);
   o.push(`- **gltfpack** ${env.gltfpack}: the animation as a GLB with frame 0 as base mesh and one morph target per frame, STEP weights (\`tests/bench/pc2_to_morph_glb.mjs\`), packed with \`-cc -vp N\`, N = ${S.gltfpack.join(', ')}; decoded with meshoptimizer's \`MeshoptDecoder\` and dequantised (integer positions, node transform) to base + target f.`);
   o.push(`- **Draco** (draco3d ${env.draco}): every frame a Draco mesh (Edgebreaker, speed 0, positions at ${S.draco[0]}-${S.draco[S.draco.length - 1]} bits over the frame's box). Connectivity counted once: total = size(frame 0) + sum over the other frames of (size(frame) - size(the mesh with positions that all quantise to zero)).`);
   o.push(`- **naive**: positions quantised to ${S.naive[0]}-${S.naive[S.naive.length - 1]} bits over the animation's box, frame-to-frame integer differences as zigzag varints, triangles as uint32, gzip -9 (Node zlib).`);
@@ -238,7 +248,7 @@ function markdown({ seqs, points, t3, refs, wasmBuild, env, wallS }) {
   o.push(`- Decode ms: compressed bytes to float positions of every frame in memory, best of ${S.decRuns}: dmc native (\`decode_time\`, C) and dmc ${wasmBuild} in Node (js/dist), the peers' decoders in Node (meshoptimizer wasm, draco3d wasm, zlib + JS). Encode ms of the peers: in-process in Node (gltfpack's wasm \`pack\`, draco3d's encoder, JS + zlib), best of ${S.encRuns}.`, '');
 
   o.push('### Rate at equal STED', '');
-  o.push('bpfv each codec needs for the STED in the first column, interpolated on each curve (linear in log-rate against log-STED between the two points that bracket the target; "-" where the curve does not reach it), and in brackets the ratio to dmc Laplacian\'s rate (how many times more the codec needs).', '');
+  o.push('bpfv each codec needs for the STED in the first column, interpolated on each curve (linear in log-rate against log-STED between the two points that bracket the target; "-" where the curve does not reach it; within 5% beyond its end, its last segment is extended), and in brackets the ratio to dmc Laplacian\'s rate (how many times more the codec needs).', '');
   o.push('| sequence | STED | dmc Laplacian | dmc Coddyc | gltfpack | Draco | naive |', '|---|---|---|---|---|---|---|');
   for (const s of seqs)
     for (const t of STED_TARGETS) {
@@ -281,10 +291,11 @@ function markdown({ seqs, points, t3, refs, wasmBuild, env, wallS }) {
   const rel = (f) => (writeDocs ? f.replace(/^docs\//, '') : f);
   for (const s of seqs) o.push(`![${s.name}, bpfv against STED](${rel(refs.find((r) => r.seq === s.name && r.key === 'sted').file)}) ![${s.name}, bpfv against KG](${rel(refs.find((r) => r.seq === s.name && r.key === 'kg').file)})`, '');
 
-  o.push('### Every point', '');
+  o.push('### Every point', '', '<details><summary>all points of this run</summary>', '');
   o.push('| sequence | codec | setting | bytes | bpfv | STED | KG | encode ms | decode ms native | decode ms Node |', '|---|---|---|---|---|---|---|---|---|---|');
   for (const p of points)
-    o.push(`| ${p.sequence} | ${LABEL[p.codec]} | ${p.params ? `\`${p.params}\`` : p.setting} | ${p.bytes} | ${f3(p.bpfv)} | ${p.sted.toFixed(4)} | ${p.kg.toFixed(3)} | ${ms(p.encode_ms)} | ${ms(p.decode_native_ms)} | ${ms(p.decode_node_ms)} |`);
+    o.push(`| ${p.sequence} | ${LABEL[p.codec]} | ${p.params ? `${p.setting}: \`${p.params}\`` : p.setting} | ${p.bytes} | ${f3(p.bpfv)} | ${p.sted.toFixed(4)} | ${p.kg.toFixed(3)} | ${ms(p.encode_ms)} | ${ms(p.decode_native_ms)} | ${ms(p.decode_node_ms)} |`);
+  o.push('', '</details>');
   return o.join('\n') + '\n';
 }
 
@@ -309,24 +320,20 @@ async function main() {
     s.V = a.vertices;
     s.F = a.frames;
     log(`== ${s.name} (${s.V} x ${s.F})`);
-    for (const mode of ['laplacian', 'coddyc']) {
-      for (const target of S.dmc) {
-        const p = dmcPoint(s, mode, target);
-        log(`  dmc ${mode} ${target} bpfv: ${p.bytes} bytes, ${p.bpfv.toFixed(3)} bpfv, STED ${p.sted.toFixed(5)} (${p.search_s.toFixed(0)} s)`);
-        points.push(p);
-      }
-      // table 3: at STED 0.02
-      const tag = `${s.name}-${mode}-sted0.02`;
-      const t1 = performance.now();
-      const opt = lastJson(run(bin('dmcenc'), [s.anim, '--mesh', s.mesh, '--sted', '0.02', '--mode', mode, '-o', `${WORK}/${tag}-opt.dmc`, '--json', '-q', '--no-progress']));
-      const r = dmcFixed(s, mode, opt, tag, (performance.now() - t1) / 1e3, S.t3Runs, 'STED 0.02');
-      log(`  dmc ${mode} STED 0.02: ${r.bpfv.toFixed(3)} bpfv, encode ${r.encode_ms} ms, decode ${r.lib_decode_ms} ms`);
-      t3.push(r);
-    }
+    for (const mode of ['laplacian', 'coddyc'])
+      for (const [kind, targets] of [['bpfv', S.dmc], ['sted', DMC_STED]])
+        for (const target of targets) {
+          const p = dmcPoint(s, mode, kind, target);
+          log(`  dmc ${mode} ${p.setting}: ${p.bytes} bytes, ${p.bpfv.toFixed(3)} bpfv, STED ${p.sted.toFixed(5)}, ` +
+              `encode ${p.encode_ms} ms (search ${p.search_s.toFixed(0)} s)`);
+          points.push(p);
+          if (kind === 'sted' && target === 0.02) t3.push(p);
+        }
     points.push(...(await peerPoints(s)));
   }
   const wasmBuild = await dmcDecodeTimes(points.filter((p) => p.file));
   writeFileSync(`${BENCH}/peers.csv`, csv(points));
+  if (writeDocs) writeFileSync(`${PLOTS}/peers.csv`, csv(points));
   const refs = plots(seqs, points);
   const env = {
     date: new Date().toISOString().slice(0, 16).replace('T', ' ') + ' UTC',

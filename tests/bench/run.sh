@@ -1,7 +1,18 @@
 #!/bin/sh
-# make bench: speed figures on the shared sequences. Needs ../shared/data.
+# make bench: speed figures on the shared sequences, then dmc against
+# gltfpack, Draco and naive coding (tests/bench/compare.mjs), which writes its
+# results into docs/BENCHMARKS.md and docs/bench/. Needs ../shared/data.
+#   make bench QUICK=1 (or run.sh --quick): only the peer comparison, on
+#   pcow with fewer points, in a few minutes; written to build/bench/quick/.
 set -eu
 OUT=${OUT:-build/release}
+QUICK=${QUICK:-0}
+for a in "$@"; do
+    case $a in
+        --quick) QUICK=1 ;;
+        *) echo "usage: run.sh [--quick]" >&2; exit 2 ;;
+    esac
+done
 SHARED=${DMC_SHARED_DATA:-../shared/data}
 if [ ! -r "$SHARED/seq/pdance.pc2" ]; then
     echo "bench: $SHARED/seq not found; the benchmarks need ../shared/data" >&2
@@ -9,6 +20,12 @@ if [ ! -r "$SHARED/seq/pdance.pc2" ]; then
 fi
 TMP=$(mktemp -d /tmp/dmc-bench-XXXXXX)
 trap 'rm -rf "$TMP"' EXIT
+
+if [ "$QUICK" = 1 ]; then
+    echo "== dmc against gltfpack, Draco and naive coding (quick: pcow, fewer points) =="
+    OUT=$OUT node tests/bench/compare.mjs --quick
+    exit 0
+fi
 
 echo "== library: metric and diameter (best of 5) =="
 "$OUT/bench/bench_metric" "$SHARED"
@@ -33,3 +50,6 @@ echo "== connectivity coder (best of 5) =="
 
 echo "== codec: every sequence at three settings (best of 3) =="
 OUT=$OUT sh tests/bench/bench_codec.sh
+
+echo "== dmc against gltfpack, Draco and naive coding (docs/BENCHMARKS.md, docs/bench/) =="
+OUT=$OUT node tests/bench/compare.mjs
