@@ -2,8 +2,10 @@
 // in one run, on every input of tests/bench/inputs.txt; the peer comparison
 // of `make bench` (tests/bench/run.sh calls it).
 //
-//   node tests/bench/compare.mjs [--quick] [--write-docs] [--inputs FILE]
+//   node tests/bench/compare.mjs [--quick] [--write-docs] [--inputs FILE] [--render]
 //
+// --render: no measuring; tables, plots and docs again from the last run's
+// build/bench/{full,quick}/results.json.
 // For every input: dmc Laplacian and Coddyc optimised for STED at target
 // rates (dmcenc --bpfv X --mode M, the optimiser of --rd-curve), gltfpack,
 // Draco and naive at their settings; for every point bytes, bpfv, STED and KG
@@ -308,7 +310,9 @@ function writeSection(md) {
   writeFileSync(DOC, doc);
 }
 
-async function main() {
+// measure everything; the results go to WORK/results.json, so that
+// `--render` can rewrite the tables and plots without measuring again
+async function measure() {
   const t0 = performance.now();
   const seqs = inputs();
   if (!seqs.length) throw new Error('no inputs');
@@ -332,9 +336,6 @@ async function main() {
     points.push(...(await peerPoints(s)));
   }
   const wasmBuild = await dmcDecodeTimes(points.filter((p) => p.file));
-  writeFileSync(`${BENCH}/peers.csv`, csv(points));
-  if (writeDocs) writeFileSync(`${PLOTS}/peers.csv`, csv(points));
-  const refs = plots(seqs, points);
   const env = {
     date: new Date().toISOString().slice(0, 16).replace('T', ' ') + ' UTC',
     cpu: `${osCpus()[0].model.replace(/\s+/g, ' ')} x ${osCpus().length}`,
@@ -343,7 +344,17 @@ async function main() {
     gltfpack: peers.gltfpackVersion(), draco: peers.dracoVersion(),
     meshopt: JSON.parse(readFileSync(`${process.env.BENCH_NODE_MODULES || 'build/bench/node/node_modules'}/meshoptimizer/package.json`, 'utf8')).version,
   };
-  const md = markdown({ seqs, points, t3, refs, wasmBuild, env, wallS: (performance.now() - t0) / 1e3 });
+  const results = { seqs, points, t3, wasmBuild, env, wallS: (performance.now() - t0) / 1e3 };
+  writeFileSync(`${WORK}/results.json`, JSON.stringify(results, null, 1));
+  return results;
+}
+
+async function main() {
+  const results = args.includes('--render') ? JSON.parse(readFileSync(`${WORK}/results.json`, 'utf8')) : await measure();
+  writeFileSync(`${BENCH}/peers.csv`, csv(results.points));
+  if (writeDocs) writeFileSync(`${PLOTS}/peers.csv`, csv(results.points));
+  const refs = plots(results.seqs, results.points);
+  const md = markdown({ ...results, refs });
   writeFileSync(`${BENCH}/peers.md`, md);
   if (writeDocs) writeSection(md);
   process.stdout.write(md);
