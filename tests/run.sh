@@ -52,6 +52,12 @@ OUT=$OUT node --test --test-reporter=tap tests/js/*.test.mjs 2>&1 |
     awk '/^ *ok /{y=1; print; next} y && /^ *---$/{s=1; next} s{if (/^ *\.\.\.$/) {s=0; y=0}; next}
          /^# (Subtest:|tests|suites|pass|fail|cancelled|skipped|todo|duration_ms)( |$)/{next} {y=0; print}' > "$log"
 count js
+# the benchmark's tools (tests/bench/*.test.mjs: GLB generator, naive codec,
+# vertex matching, RD interpolation, plots; gltfpack/Draco once make bench installed them)
+node --test --test-reporter=tap tests/bench/*.test.mjs 2>&1 |
+    awk '/^ *ok /{y=1; print; next} y && /^ *---$/{s=1; next} s{if (/^ *\.\.\.$/) {s=0; y=0}; next}
+         /^# (Subtest:|tests|suites|pass|fail|cancelled|skipped|todo|duration_ms)( |$)/{next} {y=0; print}' > "$log"
+count bench-tools
 
 if [ "$skipped" -gt 0 ]; then
     echo "$skipped test(s) skipped: ../shared/data is missing or incomplete"
