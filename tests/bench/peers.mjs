@@ -23,8 +23,10 @@
 //             varints), triangles as uint32, all gzip -9 (Node zlib).
 //
 // gltfpack and Draco renumber vertices; decoded vertices are matched back to
-// the input's by matchVertices (nearest trajectory), see there.
+// the input's by matchVertices (nearest trajectory), see there and at
+// dracoDecode.
 import { gzipSync, gunzipSync } from 'node:zlib';
+import { createHash } from 'node:crypto';
 import { performance } from 'node:perf_hooks';
 import { createRequire } from 'node:module';
 import { morphGlb } from './pc2_to_morph_glb.mjs';
@@ -308,42 +310,68 @@ export async function dracoEncode(anim, triangles, bits, runs = 1) {
   return { bytes: total, frameBytes: r.result, connBytes: conn, encodeMs: r.ms };
 }
 
+// Draco renumbers vertices, and the order can differ between frames (it
+// merges vertices whose positions are equal in that frame): frames are
+// grouped by their decoded triangle list, and each group matched back on its
+// own frames' trajectories
 export async function dracoDecode(anim, frameBytes, runs = 1) {
   const { dec } = await dracoModules();
-  const F = anim.frames;
-  const decodeAll = () => {
-    const decoder = new dec.Decoder();
-    let out = null, n = 0, faces0 = null;
-    for (let f = 0; f < F; f++) {
-      const b = frameBytes[f], buf = new dec.DecoderBuffer();
-      buf.Init(new Int8Array(b.buffer, b.byteOffset, b.length), b.length);
-      const mesh = new dec.Mesh();
-      const st = decoder.DecodeBufferToMesh(buf, mesh);
-      if (!st.ok()) throw new Error(`draco: frame ${f}: ${st.error_msg()}`);
-      const np = mesh.num_points();
-      if (!out) (n = np), (out = new Float32Array(F * n * 3));
-      const attr = decoder.GetAttribute(mesh, decoder.GetAttributeId(mesh, dec.POSITION));
-      const ptr = dec._malloc(np * 12);
-      decoder.GetAttributeDataArrayForAllPoints(mesh, attr, dec.DT_FLOAT32, np * 12, ptr);
-      out.set(new Float32Array(dec.HEAPF32.buffer, ptr, np * 3), f * n * 3);
-      dec._free(ptr);
-      if (f === 0 || f === F - 1) { // the matching assumes one vertex order for all frames: check it
-        const fp = dec._malloc(mesh.num_faces() * 12);
-        decoder.GetTrianglesUInt32Array(mesh, mesh.num_faces() * 12, fp);
-        const faces = Uint32Array.from(new Uint32Array(dec.HEAPU32.buffer, fp, mesh.num_faces() * 3));
-        dec._free(fp);
-        if (f === 0) faces0 = faces;
-        else if (np !== n || faces.length !== faces0.length || faces.some((v, i) => v !== faces0[i]))
-          throw new Error('draco: frames decoded with different vertex orders');
-      }
-      dec.destroy(mesh);
-      dec.destroy(buf);
+  const { vertices: V, frames: F } = anim;
+  const decodeFrame = (decoder, f, withFaces) => {
+    const b = frameBytes[f], buf = new dec.DecoderBuffer();
+    buf.Init(new Int8Array(b.buffer, b.byteOffset, b.length), b.length);
+    const mesh = new dec.Mesh();
+    const st = decoder.DecodeBufferToMesh(buf, mesh);
+    if (!st.ok()) throw new Error(`draco: frame ${f}: ${st.error_msg()}`);
+    const np = mesh.num_points();
+    const attr = decoder.GetAttribute(mesh, decoder.GetAttributeId(mesh, dec.POSITION));
+    const ptr = dec._malloc(np * 12);
+    decoder.GetAttributeDataArrayForAllPoints(mesh, attr, dec.DT_FLOAT32, np * 12, ptr);
+    const pos = Float32Array.from(new Float32Array(dec.HEAPF32.buffer, ptr, np * 3));
+    dec._free(ptr);
+    let faces = null;
+    if (withFaces) {
+      const fp = dec._malloc(mesh.num_faces() * 12);
+      decoder.GetTrianglesUInt32Array(mesh, mesh.num_faces() * 12, fp);
+      faces = Uint32Array.from(new Uint32Array(dec.HEAPU32.buffer, fp, mesh.num_faces() * 3));
+      dec._free(fp);
     }
-    dec.destroy(decoder);
-    return { out, n };
+    dec.destroy(mesh);
+    dec.destroy(buf);
+    return { pos, np, faces };
   };
-  const r = best(runs, decodeAll);
-  return { positions: reorder(anim, r.result.out, r.result.n), decodeMs: r.ms, decodedVertices: r.result.n };
+  // timed: bytes to every frame's float positions (and frame 0's triangles, which a player needs once)
+  const r = best(runs, () => {
+    const decoder = new dec.Decoder();
+    const frames = [];
+    for (let f = 0; f < F; f++) frames.push(decodeFrame(decoder, f, f === 0).pos);
+    dec.destroy(decoder);
+    return frames;
+  });
+  // untimed: group the frames by vertex order and match each group back
+  const decoder = new dec.Decoder(), groups = new Map();
+  for (let f = 0; f < F; f++) {
+    const { np, faces } = decodeFrame(decoder, f, true);
+    const key = `${np}:${createHash('sha1').update(faces).digest('hex')}`;
+    if (!groups.has(key)) groups.set(key, { np, frames: [] });
+    groups.get(key).frames.push(f);
+  }
+  dec.destroy(decoder);
+  const out = new Float32Array(F * V * 3);
+  for (const { np, frames } of groups.values()) {
+    const sub = { vertices: V, frames: frames.length, positions: new Float32Array(frames.length * V * 3) };
+    const dsub = new Float32Array(frames.length * np * 3);
+    frames.forEach((f, k) => {
+      sub.positions.set(anim.positions.subarray(f * V * 3, (f + 1) * V * 3), k * V * 3);
+      dsub.set(r.result[f], k * np * 3);
+    });
+    const map = matchVertices(sub, dsub, np);
+    frames.forEach((f, k) => {
+      for (let i = 0; i < V; i++)
+        for (let c = 0; c < 3; c++) out[(f * V + i) * 3 + c] = dsub[(k * np + map[i]) * 3 + c];
+    });
+  }
+  return { positions: out, decodeMs: r.ms, decodedVertices: r.result[0].length / 3, vertexOrders: groups.size };
 }
 
 // ---- naive ----------------------------------------------------------------
