@@ -5,7 +5,9 @@
 //   node tests/bench/compare.mjs [--quick] [--write-docs] [--inputs FILE] [--render] [--resume]
 //
 // --resume: keep the points an interrupted run measured (decode times are
-// measured again at the end in any case).
+// measured again at the end in any case). --only A,B: those inputs only;
+// --points-only: measure and keep the points, no report (then several
+// processes can share the inputs, and one --resume run reports).
 // --render: no measuring; tables, plots and docs again from the last run's
 // build/bench/{full,quick}/results.json.
 // For every input: dmc Laplacian and Coddyc optimised for STED at target
@@ -60,7 +62,8 @@ function inputs() {
       const p = (x) => (x.startsWith('/') ? x : `${SHARED}/${x}`);
       return { name, anim: p(anim), mesh: p(mesh), quick: flag === 'quick' };
     });
-  return quick ? list.filter((i) => i.quick) : list;
+  const only = arg('--only', null);
+  return only ? list.filter((i) => only.split(',').includes(i.name)) : quick ? list.filter((i) => i.quick) : list;
 }
 
 const run = (cmd, a, opts = {}) => execFileSync(cmd, a, { encoding: 'utf8', maxBuffer: 1 << 28, ...opts });
@@ -345,6 +348,7 @@ async function measure() {
         }
     points.push(...(await peerPoints(s)));
   }
+  if (args.includes('--points-only')) return null;
   const wasmBuild = await dmcDecodeTimes(points.filter((p) => p.file));
   const env = {
     date: new Date().toISOString().slice(0, 16).replace('T', ' ') + ' UTC',
@@ -361,6 +365,7 @@ async function measure() {
 
 async function main() {
   const results = args.includes('--render') ? JSON.parse(readFileSync(`${WORK}/results.json`, 'utf8')) : await measure();
+  if (!results) return;
   writeFileSync(`${BENCH}/peers.csv`, csv(results.points));
   if (writeDocs) writeFileSync(`${PLOTS}/peers.csv`, csv(results.points));
   if (!results.dracoConn) results.dracoConn = await dracoConnectivity(results.seqs);
