@@ -6,7 +6,8 @@
 //
 // --resume: keep the points an interrupted run measured (decode times are
 // measured again at the end in any case). --only A,B: those inputs only;
-// --points-only: measure and keep the points, no report (then several
+// --modes M,M and --no-peers: only those dmc modes (none: --modes ''),
+// no peers; --points-only: measure and keep the points, no report (then several
 // processes can share the inputs, and one --resume run reports).
 // --render: no measuring; tables, plots and docs again from the last run's
 // build/bench/{full,quick}/results.json.
@@ -337,7 +338,7 @@ async function measure() {
     s.V = a.vertices;
     s.F = a.frames;
     log(`== ${s.name} (${s.V} x ${s.F})`);
-    for (const mode of ['laplacian', 'coddyc'])
+    for (const mode of arg('--modes', 'laplacian,coddyc').split(',').filter(Boolean))
       for (const [kind, targets] of [['bpfv', S.dmc], ['sted', DMC_STED]])
         for (const target of targets) {
           const p = dmcPoint(s, mode, kind, target);
@@ -346,7 +347,7 @@ async function measure() {
           points.push(p);
           if (kind === 'sted' && target === 0.02) t3.push(p);
         }
-    points.push(...(await peerPoints(s)));
+    if (!args.includes('--no-peers')) points.push(...(await peerPoints(s)));
   }
   if (args.includes('--points-only')) return null;
   const wasmBuild = await dmcDecodeTimes(points.filter((p) => p.file));
