@@ -196,6 +196,49 @@ async function peerPoints(input) {
   return toCache(`${input.name}-peers`, out);
 }
 
+// The report run times everything again, one thing at a time, so that all
+// times in the report come from one run even when the points were measured
+// by several processes (--points-only): dmc encode at the points'
+// parameters, the peers' encode and decode (their bytes must not change).
+async function retime(seqs, points) {
+  for (const s of seqs) {
+    log(`  timing ${s.name}`);
+    for (const p of points.filter((q) => q.sequence === s.name && q.file)) {
+      const runs = p.setting.startsWith('STED') ? S.t3Runs : S.encRuns;
+      let enc = Infinity, dec = Infinity;
+      for (let r = 0; r < runs; r++) {
+        const j = lastJson(run(bin('dmcenc'), [s.anim, '--mesh', s.mesh, ...p.params.split(' '), '--mode', p.codec.split(' ')[1], '-o', `${WORK}/retime.dmc`, '--json', '-v']));
+        if (j.bytes !== p.bytes) throw new Error(`${p.file}: encoded again to ${j.bytes} bytes, not ${p.bytes}`);
+        enc = Math.min(enc, j.encode_ms);
+        dec = Math.min(dec, j.decode_ms);
+      }
+      p.encode_ms = enc;
+      p.lib_decode_ms = dec;
+    }
+    const anim = readPC2(s.anim), tri = readObjTriangles(s.mesh);
+    for (const p of points.filter((q) => q.sequence === s.name && !q.file)) {
+      const n = Number(p.setting.match(/\d+/)[0]);
+      let e, d, bytes;
+      if (p.codec === 'gltfpack') {
+        e = await peers.gltfpackEncode(anim, tri, n, S.encRuns);
+        d = await peers.gltfpackDecode(anim, e.bytes, S.decRuns);
+        bytes = e.bytes.length;
+      } else if (p.codec === 'draco') {
+        e = await peers.dracoEncode(anim, tri, n, S.encRuns);
+        d = await peers.dracoDecode(anim, e.frameBytes, S.decRuns);
+        bytes = e.bytes;
+      } else {
+        e = peers.naiveEncode(anim, tri, n, S.encRuns);
+        d = peers.naiveDecode(anim, e.bytes, S.decRuns);
+        bytes = e.bytes.length;
+      }
+      if (bytes !== p.bytes) throw new Error(`${s.name} ${p.codec} ${p.setting}: ${bytes} bytes now, ${p.bytes} before`);
+      p.encode_ms = e.encodeMs;
+      p.decode_node_ms = d.decodeMs;
+    }
+  }
+}
+
 // ---- analysis -------------------------------------------------------------
 
 // the point of a curve closest to STED 0.02 in log distance (for the decode speeds)
@@ -350,6 +393,7 @@ async function measure() {
     if (!args.includes('--no-peers')) points.push(...(await peerPoints(s)));
   }
   if (args.includes('--points-only')) return null;
+  if (args.includes('--resume')) await retime(seqs, points);
   const wasmBuild = await dmcDecodeTimes(points.filter((p) => p.file));
   const env = {
     date: new Date().toISOString().slice(0, 16).replace('T', ' ') + ' UTC',
