@@ -28,6 +28,7 @@ static void usage(FILE *to)
           "                    every key time\n"
           "  --convert         write the baked frames (not welded, glTF vertex order)\n"
           "                    to OUT (.pc2, .mdd, .obj pattern, .glb) instead of encoding\n"
+          "  --weld            with --convert: the welded vertices the codec codes\n"
           "  --uv-bits N       quantise TEXCOORD_0 to N bits (1..24, default 12); 0 drops them\n"
           "  --gltf-order      also keep the glTF vertex order (dmcdec then writes the\n"
           "                    vertices as --convert does; costs about log2 of the glTF\n"
@@ -240,8 +241,8 @@ static int load_gltf(const char *in, const char *clip_arg, double fps, int list,
         return EXIT_BAD_DATA;
     }
     gi->bake_seconds = seconds() - t0;
-    if (convert)
-        return EXIT_OK;
+    if (convert == 1)
+        return EXIT_OK; /* 2: --convert --weld */
     gi->map = malloc((size_t)dmc_animation_vertex_count(gi->baked) * sizeof *gi->map);
     if (!gi->map || dmc_weld(gi->baked, NULL, welded, gi->map, &err) != DMC_OK) {
         fprintf(stderr, "dmcenc: %s: %s\n", in, gi->map ? err.message : "out of memory");
@@ -296,7 +297,7 @@ int main(int argc, char **argv)
     const char *clip_arg = NULL;
     double fps = 30.0;
     uint32_t uv_bits = 12;
-    int list_clips_only = 0, convert = 0, is_gltf, gltf_order = 0;
+    int list_clips_only = 0, convert = 0, weld = 0, is_gltf, gltf_order = 0;
     uint64_t vmap_bytes = 0;
 
     dmc_encoder_params_default(&p);
@@ -414,7 +415,9 @@ int main(int argc, char **argv)
         } else if (!strcmp(a, "--gltf-order")) {
             gltf_order = 1;
         } else if (!strcmp(a, "--convert")) {
-            convert = 1;
+            convert = convert ? convert : 1;
+        } else if (!strcmp(a, "--weld")) {
+            weld = 1;
         } else if (!strcmp(a, "--uv-bits")) {
             if (!cli_parse_u32(v, 0, 24, &uv_bits)) return bad_usage("--uv-bits needs an integer 0..24", v);
             i++;
@@ -447,6 +450,10 @@ int main(int argc, char **argv)
         optimise = 1;
     }
     is_gltf = strcmp(in, "-") && dmc_guess_format(in) == DMC_FORMAT_GLTF;
+    if (weld && !convert)
+        return bad_usage("--weld goes with --convert", NULL);
+    if (weld)
+        convert = 2;
     if ((list_clips_only || convert || clip_arg) && !is_gltf)
         return bad_usage("--list-clips, --clip and --convert need a .gltf or .glb input", in);
     if (!out && !rd_curve && !list_clips_only)
@@ -460,14 +467,15 @@ int main(int argc, char **argv)
             goto done;
         rc = EXIT_BAD_DATA;
         if (convert) {
-            if (dmc_write_animation(out, DMC_FORMAT_UNKNOWN, gi.baked, &err) != DMC_OK) {
+            const dmc_animation *w = convert == 2 ? anim : gi.baked;
+            if (dmc_write_animation(out, DMC_FORMAT_UNKNOWN, w, &err) != DMC_OK) {
                 fprintf(stderr, "dmcenc: %s\n", err.message);
                 goto done;
             }
             if (!quiet)
-                printf("%s: %u glTF vertices x %u frames at %g fps, baked in %.0f ms\n", out,
-                       dmc_animation_vertex_count(gi.baked), dmc_animation_frame_count(gi.baked),
-                       dmc_animation_timing(gi.baked).fps, gi.bake_seconds * 1e3);
+                printf("%s: %u %s vertices x %u frames at %g fps, baked in %.0f ms\n", out,
+                       dmc_animation_vertex_count(w), convert == 2 ? "welded" : "glTF", dmc_animation_frame_count(w),
+                       dmc_animation_timing(w).fps, gi.bake_seconds * 1e3);
             rc = EXIT_OK;
             goto done;
         }

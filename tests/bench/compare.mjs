@@ -53,6 +53,19 @@ const STED_TARGETS = [0.01, 0.02, 0.04];
 // its curves reach them; the STED 0.02 points give the paper's table 3
 const DMC_STED = quick ? [0.02] : STED_TARGETS;
 
+// A glTF animation (inputs.txt: "name file.glb [clip]") is baked and welded
+// by dmcenc --convert --weld into WORK/name.pc2 and an OBJ of its first
+// frame: every codec then gets the vertices dmc codes.
+function gltfInput(name, file, clip) {
+  const pc2 = `${WORK}/${name}.pc2`, dir = `${WORK}/${name}-obj`;
+  const c = clip && clip !== 'quick' ? ['--clip', clip] : [];
+  mkdirSync(dir, { recursive: true });
+  if (!existsSync(pc2)) execFileSync(`${OUT}/bin/dmcenc`, [file, ...c, '--convert', '--weld', '-o', pc2, '-q']);
+  if (!existsSync(`${dir}/f_0000.obj`))
+    execFileSync(`${OUT}/bin/dmcenc`, [file, ...c, '--convert', '--weld', '-o', `${dir}/f_%04d.obj`, '-q']);
+  return { anim: pc2, mesh: `${dir}/f_0000.obj` };
+}
+
 // inputs.txt: "name animation mesh" per line ('#' comments); paths relative
 // to the shared data folder unless absolute. The peers read PC2 + OBJ.
 function inputs() {
@@ -61,6 +74,7 @@ function inputs() {
     .map((l) => {
       const [name, anim, mesh, flag] = l.split(/\s+/);
       const p = (x) => (x.startsWith('/') ? x : `${SHARED}/${x}`);
+      if (/\.(glb|gltf)$/.test(anim)) return { name, ...gltfInput(name, p(anim), mesh), quick: flag === 'quick', gltf: p(anim) };
       return { name, anim: p(anim), mesh: p(mesh), quick: flag === 'quick' };
     });
   const only = arg('--only', null);

@@ -65,6 +65,10 @@ expect "--fps keys" 0 "glTF: 1728 vertices welded to 290, 18 frames" $E "$G/Fox.
 expect "--convert writes the baked glTF vertices" 0 "1728 glTF vertices x 22 frames at 30 fps" \
     $E "$G/Fox.glb" --clip Walk --convert -o "$TMP/walk_ref.pc2"
 if [ "$(pc2_counts "$TMP/walk_ref.pc2")" = "1728 22" ]; then ok "the PC2 has 1728 vertices x 22 frames"; else not_ok "the PC2 has 1728 vertices x 22 frames" "$(pc2_counts "$TMP/walk_ref.pc2")"; fi
+expect "--convert --weld writes the welded vertices" 0 "290 welded vertices x 22 frames" \
+    $E "$G/Fox.glb" --clip Walk --convert --weld -o "$TMP/walk_welded.pc2"
+expect "--weld without --convert is refused" 2 "--weld goes with --convert" \
+    $E "$G/Fox.glb" --weld -o "$TMP/x.dmc"
 expect "--fps 60" 0 "x 43 frames at 60 fps" $E "$G/Fox.glb" --clip Walk --convert --fps 60 -o "$TMP/w60.pc2"
 expect "dmcdec gives the glTF vertices back" 0 "434 vertices x 22 frames, 576 triangles \(glTF vertices\)" $D "$TMP/walk.dmc" -o "$TMP/walk.pc2"
 expect "dmcdec --welded gives the coded vertices" 0 "290 vertices x 22 frames" $D "$TMP/walk.dmc" -o "$TMP/welded.pc2" --welded
