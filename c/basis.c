@@ -198,13 +198,10 @@ void dmc_basis_decode(const dmc_alloc *alloc, dmc_rc_decoder *rc, uint32_t frame
             break;
         }
         if (has_exps) {
-            int32_t d = dmc_rc_decode_int(rc, &em);
-            if (d > 2 * DMC_STEP_EXP_MAX || d < -2 * DMC_STEP_EXP_MAX || e + d > DMC_STEP_EXP_MAX ||
-                e + d < -DMC_STEP_EXP_MAX) {
+            if (!dmc_step_exponent_next(e, dmc_rc_decode_int(rc, &em), &e)) {
                 rc->error = 1;
                 break;
             }
-            e += d;
             step = base_step * dmc_step_scale(e);
         }
         dmc_int_model_init(&m);

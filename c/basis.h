@@ -34,4 +34,16 @@ int32_t dmc_quantise(double x, double step);
  * multiplications by 2 or 1/2; no libm). */
 double dmc_step_scale(int32_t e);
 
+/* Step exponents are coded as differences from the previous one. The
+ * decoder's next exponent from prev and a decoded difference d; 0 when d or
+ * the result breaks the bounds above (|d| <= 2 max, |e| <= max). */
+static inline int dmc_step_exponent_next(int32_t prev, int32_t d, int32_t *next)
+{
+    if (d > 2 * DMC_STEP_EXP_MAX || d < -2 * DMC_STEP_EXP_MAX || prev + d > DMC_STEP_EXP_MAX ||
+        prev + d < -DMC_STEP_EXP_MAX)
+        return 0;
+    *next = prev + d;
+    return 1;
+}
+
 #endif

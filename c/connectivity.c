@@ -33,6 +33,7 @@
  * a hostile mesh costs linear time.
  */
 #include "connectivity.h"
+#include "fenwick.h"
 
 #include "rangecoder.h"
 
@@ -277,61 +278,46 @@ static unsigned hole_context(const boundary *b, uint32_t c)
  * nearly always one of them, and its rank among them is much smaller than
  * its distance among all vertices. */
 typedef struct active_set {
-    uint32_t n;
-    uint32_t *tree;          /* 1-based Fenwick tree of 0/1 flags */
+    dmc_fenwick counts;
     unsigned char *flag;
     uint32_t total;
 } active_set;
 
 static dmc_status active_init(active_set *s, const dmc_alloc *alloc, uint32_t n, dmc_error *err)
 {
-    s->n = n;
+    dmc_status st = dmc_fenwick_init(&s->counts, alloc, n, 0, "the connectivity coder", err);
     s->total = 0;
-    s->tree = dmc_alloc_zeroed(alloc, (size_t)n + 1, sizeof *s->tree);
     s->flag = dmc_alloc_zeroed(alloc, (size_t)n + 1, 1);
-    if (!s->tree || !s->flag)
-        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the connectivity coder");
-    return DMC_OK;
+    if (st == DMC_OK && !s->flag)
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the connectivity coder");
+    return st;
 }
 
 static void active_free(active_set *s, const dmc_alloc *alloc)
 {
-    dmc_free(alloc, s->tree);
+    dmc_fenwick_free(&s->counts, alloc);
     dmc_free(alloc, s->flag);
 }
 
 static void active_set_flag(active_set *s, uint32_t i, unsigned on)
 {
-    uint32_t k;
     if (s->flag[i] == on)
         return;
     s->flag[i] = (unsigned char)on;
     s->total += on ? 1u : (uint32_t)-1;
-    for (k = i + 1; k <= s->n; k += k & (0u - k))
-        s->tree[k] += on ? 1u : (uint32_t)-1;
+    dmc_fenwick_add(&s->counts, i, (int)on);
 }
 
 /* Flags set among indices [0, i). */
 static uint32_t active_prefix(const active_set *s, uint32_t i)
 {
-    uint32_t sum = 0;
-    for (; i > 0; i -= i & (0u - i))
-        sum += s->tree[i];
-    return sum;
+    return dmc_fenwick_prefix(&s->counts, i);
 }
 
 /* The index of the flag with `before` set flags before it (before < total). */
 static uint32_t active_select(const active_set *s, uint32_t before)
 {
-    uint32_t pos = 0, step = 1;
-    while (step * 2 <= s->n)
-        step *= 2;
-    for (; step; step /= 2)
-        if (pos + step <= s->n && s->tree[pos + step] <= before) {
-            pos += step;
-            before -= s->tree[pos];
-        }
-    return pos; /* 0-based index of the selected flag */
+    return dmc_fenwick_select(&s->counts, before);
 }
 
 static unsigned on_boundary(const boundary *b, uint32_t v)

@@ -90,12 +90,10 @@ void dmc_step_exponents_decode(dmc_rc_decoder *rc, int32_t *e, uint32_t V)
     uint32_t v;
     dmc_int_model_init(&m);
     for (v = 0; v < V && !rc->error; v++) {
-        int32_t d = dmc_rc_decode_int(rc, &m);
-        if (d > 2 * DMC_STEP_EXP_MAX || d < -2 * DMC_STEP_EXP_MAX || prev + d > DMC_STEP_EXP_MAX ||
-            prev + d < -DMC_STEP_EXP_MAX) {
+        if (!dmc_step_exponent_next(prev, dmc_rc_decode_int(rc, &m), &prev)) {
             rc->error = 1;
             return;
         }
-        e[v] = prev = prev + d;
+        e[v] = prev;
     }
 }

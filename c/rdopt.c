@@ -127,6 +127,16 @@ static void keep_if_better(const rd_context *c, const rd_point *pt, const double
     *have_best = 1;
 }
 
+static void fill_result(dmc_rd_result *result, const rd_point *best, uint32_t invocations, int met)
+{
+    result->rate = best->rate;
+    result->distortion = best->distortion;
+    result->sted = best->sted;
+    result->kg = best->kg;
+    result->invocations = invocations;
+    result->met = met;
+}
+
 void dmc_rd_target_default(dmc_rd_target *t)
 {
     t->metric = DMC_RD_STED;
@@ -342,21 +352,14 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
             best.distortion == cur.distortion && slopes_agree(dr, dd, fixed))
             break;
     }
-    if (open_ended && !have_best) {
-        /* not settled within the iterations: the last centre point */
-        have_best = 0;
-    } else if (!have_best) {
-        /* nothing met the target within the iterations: report the last */
+    if (!open_ended && !have_best) {
+        /* nothing met the target within the iterations: report the last
+         * (an open-ended search that did not settle already holds it) */
         best = cur;
         memcpy(best_p, p, sizeof p);
     }
     to_params(best_p, &c.base, params);
-    result->rate = best.rate;
-    result->distortion = best.distortion;
-    result->sted = best.sted;
-    result->kg = best.kg;
-    result->invocations = c.invocations;
-    result->met = have_best;
+    fill_result(result, &best, c.invocations, have_best);
 done:
     context_close(&c);
     return st;
@@ -400,12 +403,7 @@ dmc_status dmc_optimise_exhaustive(const dmc_animation *anim, const dmc_rd_targe
             }
     if (have_best)
         to_params(best_p, &c.base, params);
-    result->rate = best.rate;
-    result->distortion = best.distortion;
-    result->sted = best.sted;
-    result->kg = best.kg;
-    result->invocations = c.invocations;
-    result->met = have_best;
+    fill_result(result, &best, c.invocations, have_best);
 done:
     context_close(&c);
     return st;

@@ -53,17 +53,8 @@ export function testAnimation(dir) {
   return { name: 'sample', file: encode(join(dir, 'sample.pc2'), dir, 'sample', ['--segment', '20']) };
 }
 
-// The chunks of a .dmc file (docs/FORMAT.md): [{tag, start, end}]
-export function chunks(bytes) {
-  const dv = new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength), out = [];
-  for (let at = 8; at + 12 <= bytes.length;) {
-    const tag = String.fromCharCode(...bytes.subarray(at, at + 4));
-    const end = at + 12 + dv.getUint32(at + 4, true);
-    out.push({ tag, start: at, end });
-    at = end;
-  }
-  return out;
-}
+// The chunks of a .dmc file, as the JS suites read them
+export { chunks } from '../js/helpers.mjs';
 
 export function read(path) {
   return new Uint8Array(readFileSync(path));
