@@ -381,7 +381,8 @@ dmc_status dmc_optimise_exhaustive(const dmc_animation *anim, const dmc_rd_targe
 
     if (!anim || !target || !params || !result)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_optimise_exhaustive: NULL argument");
-    if (!(target->value > 0) || !isfinite(target->value) || target->constraint == DMC_RD_SLOPE)
+    if (!(target->value > 0) || !isfinite(target->value) ||
+        (target->constraint != DMC_RD_DISTORTION && target->constraint != DMC_RD_RATE))
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT,
                         "dmc_optimise_exhaustive: needs a positive distortion or rate target");
     if (anim->triangle_count == 0)

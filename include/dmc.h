@@ -573,7 +573,8 @@ dmc_status dmc_optimise(const dmc_animation *animation, const dmc_rd_target *tar
  * from params->qr - 2 to + 2 in steps of 0.5, QB in {8, 10, 12, 14}, B in
  * {16, 24, 32, 48, 64, 96} (216 invocations); the cheapest point meeting the
  * constraint is returned (params unchanged and result->met 0 if none does).
- * Slope constraints are refused (DMC_ERROR_INVALID_ARGUMENT). */
+ * Slope and parameter constraints are refused (DMC_ERROR_INVALID_ARGUMENT);
+ * target->fixed is not used. */
 dmc_status dmc_optimise_exhaustive(const dmc_animation *animation, const dmc_rd_target *target,
                                    dmc_encoder_params *params, dmc_rd_result *result, dmc_error *err);
 

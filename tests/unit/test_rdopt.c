@@ -131,6 +131,9 @@ static void test_exhaustive_against_optimiser(void **state)
     assert_true(rx.distortion <= 0.03 * (1 + t.tolerance));
     t.constraint = DMC_RD_SLOPE;
     assert_int_equal(dmc_optimise_exhaustive(a, &t, &q, &rx, &err), DMC_ERROR_INVALID_ARGUMENT);
+    t.constraint = DMC_RD_PARAMETER; /* the grid has no slope to align to either */
+    t.fixed = DMC_RD_FIX_BASIS;
+    assert_int_equal(dmc_optimise_exhaustive(a, &t, &q, &rx, &err), DMC_ERROR_INVALID_ARGUMENT);
     dmc_animation_destroy(a);
 }
 
