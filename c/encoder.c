@@ -32,6 +32,7 @@ void dmc_encoder_params_default(dmc_encoder_params *p)
     p->mode = DMC_MODE_LAPLACIAN;
     p->step_adapt = 1.0;
     p->basis_adapt = 0.5;
+    p->noise_shaping = 0.5;
 }
 
 void dmc_buffer_free(const dmc_allocator *allocator, void *buffer)
@@ -67,6 +68,8 @@ static dmc_status check_params(const dmc_encoder_params *p, dmc_error *err)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "coding mode %d: must be 0 (Laplacian) or 1 (Coddyc)", (int)p->mode);
     if (!isfinite(p->basis_adapt) || p->basis_adapt < 0.0 || p->basis_adapt > 2.0)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "basis step adaptation %g: must be within 0..2", p->basis_adapt);
+    if (!isfinite(p->noise_shaping) || p->noise_shaping < 0.0 || p->noise_shaping > 1.0)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "noise shaping %g: must be within 0..1", p->noise_shaping);
     if (!isfinite(p->step_adapt) || p->step_adapt < 0.0 || p->step_adapt > 2.0)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "step adaptation %g: must be within 0..2", p->step_adapt);
     if (p->basis_count > 65535)
@@ -368,6 +371,43 @@ static dmc_status coddyc_quantise(const encoder_state *e, const segment_work *w,
     return DMC_OK;
 }
 
+/* Rounds the Laplacian coordinates y (overwritten) with error diffusion:
+ * vertex by vertex in coder order, a fraction (noise_shaping) of each
+ * value's rounding error is taken off its not yet rounded neighbours'
+ * values, shared equally. Plain rounding leaves independent errors that the
+ * decoder's solve turns into a smooth error field whose strain varies from
+ * vertex to vertex; with the errors of neighbouring rows partly cancelling,
+ * less of that variation is left, which is what STED's spatial part (edge
+ * changes against their neighbourhood's mean) and KG measure. Encoder
+ * only: the decoder is unchanged. Anchor rows are rounded plainly. */
+static void quantise_shaped(const encoder_state *e, const dmc_laplacian *lap, const segment_work *w,
+                            double *y, int32_t *q)
+{
+    const dmc_laplacian *nb = lap;
+    uint32_t V = e->anim->vertex_count, N = lap->anchor_count, B = w->basis_count, v, j, k;
+    double share = e->params->noise_shaping;
+    size_t i;
+    for (v = 0; v < V; v++) {
+        double step = row_step(lap, w, V, v), part;
+        uint32_t later = 0;
+        for (k = nb->offsets[v]; k < nb->offsets[v + 1]; k++)
+            later += nb->neighbours[k] > v;
+        part = later ? share / later : 0.0;
+        for (j = 0; j < B; j++) {
+            size_t at = (size_t)v * B + j;
+            double error;
+            q[at] = dmc_quantise(y[at], step);
+            error = q[at] * step - y[at];
+            if (part != 0.0)
+                for (k = nb->offsets[v]; k < nb->offsets[v + 1]; k++)
+                    if (nb->neighbours[k] > v)
+                        y[(size_t)nb->neighbours[k] * B + j] -= part * error;
+        }
+    }
+    for (i = (size_t)V * B; i < ((size_t)V + N) * B; i++)
+        q[i] = dmc_quantise(y[i], row_step(lap, w, V, i / B));
+}
+
 /* The quantised Laplacian coordinates of the features: (V + N) x B. */
 static dmc_status segment_quantise(const encoder_state *e, const dmc_laplacian *lap,
                                    const segment_work *w, int32_t **q_out, dmc_error *err)
@@ -383,8 +423,11 @@ static dmc_status segment_quantise(const encoder_state *e, const dmc_laplacian *
     }
     if (B > 0)
         dmc_laplacian_apply(lap, w->features, B, y);
-    for (i = 0; i < n; i++)
-        q[i] = dmc_quantise(y[i], row_step(lap, w, V, i / B));
+    if (B > 0 && e->params->noise_shaping > 0.0)
+        quantise_shaped(e, lap, w, y, q);
+    else
+        for (i = 0; i < n; i++)
+            q[i] = dmc_quantise(y[i], row_step(lap, w, V, i / B));
     dmc_free(e->alloc, y);
     *q_out = q;
     return DMC_OK;

@@ -472,6 +472,13 @@ typedef struct dmc_encoder_params {
                                 reaches the positions through features of
                                 size sqrt(lambda_j)); 0 = one step (2^-QB) for
                                 all; 0..2, default 0.5 */
+    double noise_shaping;    /* Laplacian mode: the fraction of each Laplacian
+                                coordinate's rounding error taken off its
+                                neighbours coded after it (error diffusion:
+                                about 10% lower STED and KG for 2-3% more
+                                rate, a better trade than a finer k; the
+                                decoder does not see it); 0 = plain
+                                rounding; 0..1, default 0.5 */
 } dmc_encoder_params;
 
 void dmc_encoder_params_default(dmc_encoder_params *params);

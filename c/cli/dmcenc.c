@@ -49,6 +49,10 @@ static void usage(FILE *to)
           "                    when optimising for KG; 0 off)\n"
           "  --basis-adapt B   scale basis vector j's step by (lambda_0/lambda_j)^(B/2),\n"
           "                    lambda the PCA eigenvalues (default 0.5; 0: one step)\n"
+          "  --noise-shaping S Laplacian mode: pass the fraction S of each coordinate's\n"
+          "                    rounding error on to its neighbours coded after it\n"
+          "                    (about 10% lower STED and KG for 2-3% more rate;\n"
+          "                    default 0.5; 0 off)\n"
           "  --keep-order      store the vertex order so dmcdec restores the input's\n"
           "  --sted X | --kg X | --bpfv X\n"
           "                    choose k, QB and B for this target by the principle of\n"
@@ -361,6 +365,10 @@ int main(int argc, char **argv)
         } else if (!strcmp(a, "--basis-adapt")) {
             if (!cli_parse_double(v, &p.basis_adapt) || p.basis_adapt < 0 || p.basis_adapt > 2)
                 return bad_usage("--basis-adapt needs a number 0..2", v);
+            i++;
+        } else if (!strcmp(a, "--noise-shaping")) {
+            if (!cli_parse_double(v, &p.noise_shaping) || p.noise_shaping < 0 || p.noise_shaping > 1)
+                return bad_usage("--noise-shaping needs a number 0..1", v);
             i++;
         } else if (!strcmp(a, "--step-adapt")) {
             if (!cli_parse_double(v, &p.step_adapt) || p.step_adapt < 0 || p.step_adapt > 2)

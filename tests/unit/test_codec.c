@@ -794,6 +794,45 @@ static void test_hostile_bytes(void **state)
     dmc_animation_destroy(a);
 }
 
+/* A shared sequence with its triangles (the test fails without ../shared). */
+static dmc_animation *load_shared_sequence(const char *name)
+{
+    char pc2[4096], obj[4096], rel[64];
+    dmc_animation *a = NULL, *mesh = NULL;
+    dmc_error err = {0};
+    snprintf(rel, sizeof rel, "seq/%s.pc2", name);
+    shared_path(pc2, sizeof pc2, rel);
+    snprintf(rel, sizeof rel, "seq/%s.obj", name);
+    shared_path(obj, sizeof obj, rel);
+    assert_int_equal(dmc_read_animation(pc2, DMC_FORMAT_UNKNOWN, NULL, &a, &err), DMC_OK);
+    assert_int_equal(dmc_read_animation(obj, DMC_FORMAT_UNKNOWN, NULL, &mesh, &err), DMC_OK);
+    assert_int_equal(dmc_animation_take_connectivity(a, mesh, &err), DMC_OK);
+    dmc_animation_destroy(mesh);
+    return a;
+}
+
+/* Encodes and decodes a with p; returns the bpfv and fills r. */
+static double encode_measure(const dmc_animation *a, const dmc_encoder_params *p, dmc_metric_result *r)
+{
+    dmc_animation *b = NULL;
+    dmc_error err = {0};
+    dmc_metric *m = NULL;
+    uint8_t *bytes = NULL;
+    size_t size = 0;
+    assert_int_equal(dmc_encode(a, p, NULL, &bytes, &size, NULL, &err), DMC_OK);
+    assert_int_equal(dmc_decode(bytes, size, NULL, &b, &err), DMC_OK);
+    assert_int_equal(dmc_metric_create(NULL, dmc_animation_vertex_count(a), dmc_animation_frame_count(a),
+                                       dmc_animation_positions_const(a), DMC_FLOAT32,
+                                       dmc_animation_triangles(a), dmc_animation_triangle_count(a), NULL, &m,
+                                       &err),
+                     DMC_OK);
+    assert_int_equal(dmc_metric_evaluate(m, dmc_animation_positions_const(b), DMC_FLOAT32, r, &err), DMC_OK);
+    dmc_metric_destroy(m);
+    dmc_buffer_free(NULL, bytes);
+    dmc_animation_destroy(b);
+    return size * 8.0 / ((double)dmc_animation_vertex_count(a) * dmc_animation_frame_count(a));
+}
+
 static void test_shared_quality(void **state)
 {
     /* the figures docs/BENCHMARKS.md reports, as regression bounds */
@@ -804,42 +843,52 @@ static void test_shared_quality(void **state)
     size_t k;
     (void)state;
     for (k = 0; k < 2; k++) {
-        char pc2[4096], obj[4096], rel[64];
-        dmc_animation *a = NULL, *mesh = NULL, *b = NULL;
+        dmc_animation *a = load_shared_sequence(seqs[k].name);
         dmc_encoder_params p;
-        dmc_error err = {0};
-        dmc_metric *m = NULL;
         dmc_metric_result r;
-        uint8_t *bytes = NULL;
-        size_t size = 0;
         double bpfv;
-        snprintf(rel, sizeof rel, "seq/%s.pc2", seqs[k].name);
-        shared_path(pc2, sizeof pc2, rel);
-        snprintf(rel, sizeof rel, "seq/%s.obj", seqs[k].name);
-        shared_path(obj, sizeof obj, rel);
-        assert_int_equal(dmc_read_animation(pc2, DMC_FORMAT_UNKNOWN, NULL, &a, &err), DMC_OK);
-        assert_int_equal(dmc_read_animation(obj, DMC_FORMAT_UNKNOWN, NULL, &mesh, &err), DMC_OK);
-        assert_int_equal(dmc_animation_take_connectivity(a, mesh, &err), DMC_OK);
         dmc_encoder_params_default(&p);
         p.keep_order = 1;
-        assert_int_equal(dmc_encode(a, &p, NULL, &bytes, &size, NULL, &err), DMC_OK);
-        assert_int_equal(dmc_decode(bytes, size, NULL, &b, &err), DMC_OK);
-        assert_int_equal(dmc_metric_create(NULL, dmc_animation_vertex_count(a), dmc_animation_frame_count(a),
-                                           dmc_animation_positions_const(a), DMC_FLOAT32,
-                                           dmc_animation_triangles(a), dmc_animation_triangle_count(a), NULL, &m,
-                                           &err),
-                         DMC_OK);
-        assert_int_equal(dmc_metric_evaluate(m, dmc_animation_positions_const(b), DMC_FLOAT32, &r, &err), DMC_OK);
-        bpfv = size * 8.0 / ((double)dmc_animation_vertex_count(a) * dmc_animation_frame_count(a));
+        bpfv = encode_measure(a, &p, &r);
         print_message("%s: %.4f bpfv, STED %.5f, KG %.4f\n", seqs[k].name, bpfv, r.sted, r.kg);
         assert_true(bpfv < seqs[k].max_bpfv);
         assert_true(r.sted < seqs[k].max_sted);
-        dmc_metric_destroy(m);
-        dmc_buffer_free(NULL, bytes);
         dmc_animation_destroy(a);
-        dmc_animation_destroy(b);
-        dmc_animation_destroy(mesh);
     }
+}
+
+/* Error diffusion in the Laplacian quantiser: at the same parameters it
+ * lowers STED (about 10% on pdance) and KG for a few percent more rate, a
+ * better trade than a finer k (docs/BENCHMARKS.md); out-of-range fractions
+ * are refused. */
+static void test_noise_shaping(void **state)
+{
+    dmc_animation *a = load_shared_sequence("pdance");
+    dmc_encoder_params p;
+    dmc_metric_result plain, shaped;
+    dmc_error err = {0};
+    uint8_t *bytes = NULL;
+    size_t size = 0;
+    double plain_bpfv, shaped_bpfv;
+    (void)state;
+    dmc_encoder_params_default(&p);
+    p.qr = 2.8;
+    p.qb = 10.5;
+    p.basis_count = 37;
+    p.keep_order = 1;
+    p.noise_shaping = 0.0;
+    plain_bpfv = encode_measure(a, &p, &plain);
+    p.noise_shaping = 0.5;
+    shaped_bpfv = encode_measure(a, &p, &shaped);
+    print_message("plain %.4f bpfv STED %.5f KG %.4f; shaped %.4f bpfv STED %.5f KG %.4f\n", plain_bpfv,
+                  plain.sted, plain.kg, shaped_bpfv, shaped.sted, shaped.kg);
+    assert_true(shaped.sted < 0.95 * plain.sted);
+    assert_true(shaped.kg < plain.kg);
+    assert_true(shaped_bpfv < 1.04 * plain_bpfv);
+    p.noise_shaping = 1.5;
+    assert_int_equal(dmc_encode(a, &p, NULL, &bytes, &size, NULL, &err), DMC_ERROR_INVALID_ARGUMENT);
+    assert_non_null(strstr(err.message, "noise shaping"));
+    dmc_animation_destroy(a);
 }
 
 int main(void)
@@ -861,6 +910,7 @@ int main(void)
         cmocka_unit_test(test_streaming_error_offset),
         cmocka_unit_test(test_hostile_bytes),
         cmocka_unit_test(test_shared_quality),
+        cmocka_unit_test(test_noise_shaping),
     };
     return cmocka_run_group_tests_name("codec", tests, NULL, NULL);
 }
