@@ -59,6 +59,7 @@ struct dmc_decoder {
     uint32_t segment_capacity;
     int header_reported;
     /* the shared solver, built on first use */
+    int have_neighbours;        /* lap built */
     int have_solver;
     dmc_laplacian lap;
     dmc_cholesky *chol;
@@ -241,11 +242,21 @@ static dmc_status decode_perm(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
     return DMC_OK;
 }
 
-static dmc_status build_solver(dmc_decoder *d, dmc_error *err)
+/* The neighbour lists (and, in mode 0, the anchors): the feature contexts
+ * use them in both modes. */
+static dmc_status build_neighbours(dmc_decoder *d, dmc_error *err)
 {
     dmc_status st = dmc_laplacian_build(&d->alloc, d->header.vertex_count, d->triangles,
-                                        d->header.triangle_count, d->header.anchor_count,
+                                        d->header.triangle_count, d->header.mode == 0 ? d->header.anchor_count : 0,
                                         d->header.anchor_seed, &d->lap, err);
+    if (st == DMC_OK)
+        d->have_neighbours = 1;
+    return st;
+}
+
+static dmc_status build_solver(dmc_decoder *d, dmc_error *err)
+{
+    dmc_status st = d->have_neighbours ? DMC_OK : build_neighbours(d, err);
     if (st != DMC_OK)
         return st;
     if (d->lap.anchor_count != d->header.anchor_count)
@@ -387,6 +398,11 @@ static dmc_status decode_segm(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
         if (st != DMC_OK)
             return st;
     }
+    if (B > 0 && !d->have_neighbours) {
+        st = build_neighbours(d, err);
+        if (st != DMC_OK)
+            return st;
+    }
     s->mean = dmc_alloc_array(&d->alloc, (size_t)3 * F, sizeof(float));
     s->basis = dmc_alloc_array(&d->alloc, (size_t)3 * F * B + 1, sizeof(float));
     s->features = dmc_alloc_array(&d->alloc, (size_t)V * B + 1, sizeof(float));
@@ -403,8 +419,12 @@ static dmc_status decode_segm(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
         dmc_basis_decode(&d->alloc, &rc, F, B, basis_step, (flags & DMC_SEGM_BASIS_STEPS) != 0, s->basis);
     if (!rc.error && exps)
         dmc_step_exponents_decode(&rc, exps, V);
-    if (!rc.error)
-        dmc_features_decode(&d->alloc, &rc, q, V, N, B);
+    if (!rc.error) {
+        dmc_neighbours nb;
+        nb.offsets = d->lap.offsets;
+        nb.neighbours = d->lap.neighbours;
+        dmc_features_decode(&d->alloc, &rc, q, V, N, B, &nb);
+    }
     if (rc.error == 2) {
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for segment %u", d->next_segment);
         goto done;

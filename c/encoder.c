@@ -471,7 +471,12 @@ static dmc_status segment_write(const encoder_state *e, const segment_work *w, d
     *mean_basis_bytes += payload->size - start;
     if (w->step_exp)
         dmc_step_exponents_encode(&rc, w->step_exp, V);
-    dmc_features_encode(alloc, &rc, c.q, V, N, B);
+    {
+        dmc_neighbours nb;
+        nb.offsets = e->neighbours->offsets;
+        nb.neighbours = e->neighbours->neighbours;
+        dmc_features_encode(alloc, &rc, c.q, V, N, B, &nb);
+    }
     dmc_rc_encoder_finish(&rc);
     if (payload->failed)
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the output");

@@ -1,20 +1,30 @@
 /*
- * feature_coding.h - coding of the quantised Laplacian feature matrix:
- * models per basis vector for the V differential rows and shared models for
- * the N anchor rows (paper figure 4), each split in four by the magnitude
- * of already-coded neighbouring values (docs/FORMAT.md).
+ * feature_coding.h - coding of the quantised feature matrix (Laplacian
+ * coordinates or Coddyc residuals): models per basis vector for the V
+ * vertex rows, split by the magnitude of the mesh neighbours' values
+ * already coded, and shared models for the N anchor rows (paper figure 4;
+ * docs/FORMAT.md, "Features").
  */
 #ifndef DMC_FEATURE_CODING_H
 #define DMC_FEATURE_CODING_H
 
 #include "rangecoder.h"
 
+/* The mesh's distinct neighbours of each vertex (CSR, coder order), which
+ * choose the contexts: the Laplacian's own lists (dmc_laplacian). */
+typedef struct dmc_neighbours {
+    const uint32_t *offsets;    /* V + 1 */
+    const uint32_t *neighbours; /* offsets[V] */
+} dmc_neighbours;
+
 /* q: (V + N) x B integers, row-major. */
 dmc_status dmc_features_encode(const dmc_alloc *alloc, dmc_rc_encoder *rc, const int32_t *q,
-                               uint32_t vertex_count, uint32_t anchor_count, uint32_t basis_count);
+                               uint32_t vertex_count, uint32_t anchor_count, uint32_t basis_count,
+                               const dmc_neighbours *neighbours);
 /* Errors through rc->error. */
 void dmc_features_decode(const dmc_alloc *alloc, dmc_rc_decoder *rc, int32_t *q,
-                         uint32_t vertex_count, uint32_t anchor_count, uint32_t basis_count);
+                         uint32_t vertex_count, uint32_t anchor_count, uint32_t basis_count,
+                         const dmc_neighbours *neighbours);
 
 /* The per-vertex step exponents e[V] (|e| <= DMC_STEP_EXP_MAX), each coded
  * as the difference from the previous vertex's (traversal neighbours have
