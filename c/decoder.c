@@ -13,6 +13,7 @@
 #include "container.h"
 #include "feature_coding.h"
 #include "laplacian.h"
+#include "geometric.h"
 #include "vmap.h"
 
 #include <math.h>
@@ -279,12 +280,15 @@ static double row_step(const dmc_decoder *d, const int32_t *exps, double step, s
     return step * dmc_step_scale(exps[row < V ? row : d->lap.anchors[row - V]]);
 }
 
-static dmc_status solve_features(dmc_decoder *d, const int32_t *q, double step, const int32_t *exps, uint32_t B,
-                                 float *features, dmc_error *err)
+/* Solves columns [c0, c1) of Q with the factor chol of lap's normal
+ * matrix into features (column j at j * V, floats). */
+static dmc_status solve_columns(dmc_decoder *d, const dmc_laplacian *lap, dmc_cholesky *chol, const int32_t *q,
+                                double step, const int32_t *exps, uint32_t B, uint32_t c0, uint32_t c1,
+                                float *features, dmc_error *err)
 {
-    uint32_t V = d->header.vertex_count, N = d->lap.anchor_count, i, j;
-    double *y = dmc_alloc_array(&d->alloc, ((size_t)V + N) * B, sizeof *y);
-    double *x = dmc_alloc_array(&d->alloc, (size_t)V * B, sizeof *x);
+    uint32_t V = d->header.vertex_count, N = lap->anchor_count, n = c1 - c0, i, j;
+    double *y = dmc_alloc_array(&d->alloc, ((size_t)V + N) * n + 1, sizeof *y);
+    double *x = dmc_alloc_array(&d->alloc, (size_t)V * n + 1, sizeof *x);
     dmc_status st = DMC_OK;
     if (!y || !x) {
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the feature solve");
@@ -292,19 +296,55 @@ static dmc_status solve_features(dmc_decoder *d, const int32_t *q, double step, 
     }
     for (i = 0; i < V + N; i++) {
         double st_i = row_step(d, exps, step, i);
-        for (j = 0; j < B; j++)
-            y[i * (size_t)B + j] = q[i * (size_t)B + j] * st_i;
+        for (j = 0; j < n; j++)
+            y[i * (size_t)n + j] = q[i * (size_t)B + c0 + j] * st_i;
     }
-    dmc_laplacian_apply_transpose(&d->lap, y, B, x);
-    st = dmc_cholesky_solve(d->chol, x, B, err);
+    dmc_laplacian_apply_transpose(lap, y, n, x);
+    st = dmc_cholesky_solve(chol, x, n, err);
     if (st != DMC_OK)
         goto done;
     for (i = 0; i < V; i++)
-        for (j = 0; j < B; j++)
-            features[(size_t)j * V + i] = (float)x[(size_t)i * B + j];
+        for (j = 0; j < n; j++)
+            features[(size_t)(c0 + j) * V + i] = (float)x[i * (size_t)n + j];
 done:
     dmc_free(&d->alloc, y);
     dmc_free(&d->alloc, x);
+    return st;
+}
+
+/* Mode 0. With geometry columns C, the first C basis vectors are solved
+ * with the Tutte Laplacian, the segment's first frame is rebuilt from them
+ * (dmc_stage_frame), and the rest are solved with the geometric weights of
+ * that frame (FORMAT.md, "Geometric weights"). */
+static dmc_status solve_features(dmc_decoder *d, const segment *s, const int32_t *q, double step,
+                                 const int32_t *exps, uint32_t C, uint32_t blend, float *features, dmc_error *err)
+{
+    uint32_t V = d->header.vertex_count, B = s->basis_count;
+    dmc_laplacian geo;
+    dmc_cholesky *chol = NULL;
+    double *weights = NULL;
+    float *frame = NULL;
+    dmc_status st;
+    if (C == 0)
+        return solve_columns(d, &d->lap, d->chol, q, step, exps, B, 0, B, features, err);
+    st = solve_columns(d, &d->lap, d->chol, q, step, exps, B, 0, C, features, err);
+    if (st != DMC_OK)
+        return st;
+    frame = dmc_alloc_array(&d->alloc, (size_t)V * 3 + 1, sizeof *frame);
+    if (!frame)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the geometry frame");
+    dmc_stage_frame(s->mean, s->basis, features, V, s->frame_count, B, C, frame);
+    st = dmc_geometric_weights(&d->alloc, &d->lap, d->triangles, d->header.triangle_count, frame, blend,
+                               &weights, err);
+    geo = d->lap;
+    geo.weights = weights;
+    if (st == DMC_OK)
+        st = dmc_laplacian_factor(&d->alloc, &geo, 0, &chol, err);
+    if (st == DMC_OK)
+        st = solve_columns(d, &geo, chol, q, step, exps, B, C, B, features, err);
+    dmc_cholesky_destroy(chol);
+    dmc_free(&d->alloc, weights);
+    dmc_free(&d->alloc, frame);
     return st;
 }
 
@@ -341,7 +381,7 @@ static dmc_status decode_segm(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
 {
     const dmc_header *h = &d->header;
     segment *s;
-    uint32_t V = h->vertex_count, N = h->mode == 1 ? 0 : h->anchor_count, F, B, flags;
+    uint32_t V = h->vertex_count, N = h->mode == 1 ? 0 : h->anchor_count, F, B, flags, geometry_columns, blend;
     double mean_step, basis_step, feature_step;
     size_t coded;
     dmc_reader r;
@@ -381,8 +421,16 @@ static dmc_status decode_segm(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
     if (d->next_segment + 1 == h->segment_count && d->next_frame + F != h->frame_count)
         return dmc_fail(err, DMC_ERROR_FORMAT, "the last segment ends at frame %u of %u",
                         d->next_frame + F, h->frame_count);
-    if (flags & ~(uint32_t)(DMC_SEGM_VERTEX_STEPS | DMC_SEGM_BASIS_STEPS))
+    if (flags & ~(uint32_t)DMC_SEGM_KNOWN_FLAGS)
         return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: unknown flags 0x%x", d->next_segment, (unsigned)flags);
+    geometry_columns = (flags >> DMC_SEGM_GEOMETRY_SHIFT) & DMC_SEGM_GEOMETRY_MASK;
+    blend = (flags >> DMC_SEGM_BLEND_SHIFT) & DMC_SEGM_BLEND_MASK;
+    if (geometry_columns > 0 && (h->mode != 0 || geometry_columns >= B))
+        return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: %u geometry columns for %u basis vectors in mode %u "
+                        "(mode 0 only, fewer than the basis vectors)", d->next_segment, geometry_columns, B,
+                        h->mode);
+    if (geometry_columns == 0 && blend != 0)
+        return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: a blend without geometry columns", d->next_segment);
     if (B > 3 * F || B > V)
         return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: %u basis vectors for %u frames of %u vertices",
                         d->next_segment, B, F, V);
@@ -435,7 +483,7 @@ static dmc_status decode_segm(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
     }
     if (B > 0)
         st = h->mode == 1 ? coddyc_features(d, q, feature_step, exps, B, s->features, err)
-                          : solve_features(d, q, feature_step, exps, B, s->features, err);
+                          : solve_features(d, s, q, feature_step, exps, geometry_columns, blend, s->features, err);
 done:
     dmc_free(&d->alloc, q);
     dmc_free(&d->alloc, exps);

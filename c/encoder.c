@@ -10,12 +10,16 @@
 #include "container.h"
 #include "feature_coding.h"
 #include "laplacian.h"
+#include "geometric.h"
+#include "cholesky.h"
 #include "pca.h"
 #include "solver.h"
 
 #include <math.h>
 
 #define DEFAULT_SEGMENT_FRAMES 400
+/* the geometric weights' blend with Tutte's, in sixteenths (geometric.h) */
+#define GEOMETRY_BLEND 2u
 
 void dmc_encoder_params_default(dmc_encoder_params *p)
 {
@@ -33,6 +37,7 @@ void dmc_encoder_params_default(dmc_encoder_params *p)
     p->step_adapt = 1.0;
     p->basis_adapt = 0.5;
     p->noise_shaping = 0.5;
+    p->geometry_columns = 3;
 }
 
 void dmc_buffer_free(const dmc_allocator *allocator, void *buffer)
@@ -68,6 +73,9 @@ static dmc_status check_params(const dmc_encoder_params *p, dmc_error *err)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "coding mode %d: must be 0 (Laplacian) or 1 (Coddyc)", (int)p->mode);
     if (!isfinite(p->basis_adapt) || p->basis_adapt < 0.0 || p->basis_adapt > 2.0)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "basis step adaptation %g: must be within 0..2", p->basis_adapt);
+    if (p->geometry_columns > DMC_SEGM_GEOMETRY_MASK)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "geometry columns %u: must be within 0..%u",
+                        p->geometry_columns, DMC_SEGM_GEOMETRY_MASK);
     if (!isfinite(p->noise_shaping) || p->noise_shaping < 0.0 || p->noise_shaping > 1.0)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "noise shaping %g: must be within 0..1", p->noise_shaping);
     if (!isfinite(p->step_adapt) || p->step_adapt < 0.0 || p->step_adapt > 2.0)
@@ -142,6 +150,9 @@ typedef struct encoder_state {
     double qr, qb;              /* the quantisers in force (the optimiser varies them) */
     uint32_t basis_count;       /* the basis vectors in force */
     const uint32_t *predictors; /* Coddyc: the traversal's parallelograms */
+    const uint32_t *tris;       /* the triangles in coder numbering */
+    dmc_cholesky *tutte;        /* the decoder's factor of the Tutte normal matrix
+                                   (Laplacian mode with geometry columns) */
 } encoder_state;
 
 /* One segment's PCA and the features in its dequantised basis: everything
@@ -163,6 +174,7 @@ typedef struct segment_work {
 typedef struct segment_coded {
     int32_t *q;        /* Laplacian: (V + N) x B quantised coordinates */
     double *rec;       /* Coddyc: V x B decoded features */
+    float *features;   /* geometric stage: the decoder's features, V x B, column j at j * V */
     double *mean_q;    /* 3F dequantised mean */
     double *basis_q;   /* 3F x B dequantised basis, column-major */
 } segment_coded;
@@ -171,6 +183,7 @@ static void segment_coded_free(const dmc_alloc *alloc, segment_coded *c)
 {
     dmc_free(alloc, c->q);
     dmc_free(alloc, c->rec);
+    dmc_free(alloc, c->features);
     dmc_free(alloc, c->mean_q);
     dmc_free(alloc, c->basis_q);
     memset(c, 0, sizeof *c);
@@ -381,19 +394,18 @@ static dmc_status coddyc_quantise(const encoder_state *e, const segment_work *w,
  * changes against their neighbourhood's mean) and KG measure. Encoder
  * only: the decoder is unchanged. Anchor rows are rounded plainly. */
 static void quantise_shaped(const encoder_state *e, const dmc_laplacian *lap, const segment_work *w,
-                            double *y, int32_t *q)
+                            double *y, int32_t *q, uint32_t c0, uint32_t c1)
 {
     const dmc_laplacian *nb = lap;
     uint32_t V = e->anim->vertex_count, N = lap->anchor_count, B = w->basis_count, v, j, k;
     double share = e->params->noise_shaping;
-    size_t i;
     for (v = 0; v < V; v++) {
         double step = row_step(lap, w, V, v), part;
         uint32_t later = 0;
         for (k = nb->offsets[v]; k < nb->offsets[v + 1]; k++)
             later += nb->neighbours[k] > v;
         part = later ? share / later : 0.0;
-        for (j = 0; j < B; j++) {
+        for (j = c0; j < c1; j++) {
             size_t at = (size_t)v * B + j;
             double error;
             q[at] = dmc_quantise(y[at], step);
@@ -404,8 +416,24 @@ static void quantise_shaped(const encoder_state *e, const dmc_laplacian *lap, co
                         y[(size_t)nb->neighbours[k] * B + j] -= part * error;
         }
     }
-    for (i = (size_t)V * B; i < ((size_t)V + N) * B; i++)
-        q[i] = dmc_quantise(y[i], row_step(lap, w, V, i / B));
+    for (v = V; v < V + N; v++)
+        for (j = c0; j < c1; j++)
+            q[(size_t)v * B + j] = dmc_quantise(y[(size_t)v * B + j], row_step(lap, w, V, v));
+}
+
+/* Rounds columns [c0, c1) of the Laplacian coordinates y (V + N rows of B;
+ * overwritten) into q. */
+static void quantise_columns(const encoder_state *e, const dmc_laplacian *lap, const segment_work *w,
+                             double *y, int32_t *q, uint32_t c0, uint32_t c1)
+{
+    uint32_t V = e->anim->vertex_count, N = lap->anchor_count, B = w->basis_count, v, j;
+    if (e->params->noise_shaping > 0.0) {
+        quantise_shaped(e, lap, w, y, q, c0, c1);
+        return;
+    }
+    for (v = 0; v < V + N; v++)
+        for (j = c0; j < c1; j++)
+            q[(size_t)v * B + j] = dmc_quantise(y[(size_t)v * B + j], row_step(lap, w, V, v));
 }
 
 /* The quantised Laplacian coordinates of the features: (V + N) x B. */
@@ -413,7 +441,7 @@ static dmc_status segment_quantise(const encoder_state *e, const dmc_laplacian *
                                    const segment_work *w, int32_t **q_out, dmc_error *err)
 {
     uint32_t V = e->anim->vertex_count, N = lap->anchor_count, B = w->basis_count;
-    size_t i, n = ((size_t)V + N) * B;
+    size_t n = ((size_t)V + N) * B;
     double *y = dmc_alloc_array(e->alloc, n + 1, sizeof *y);
     int32_t *q = dmc_alloc_array(e->alloc, n + 1, sizeof *q);
     if (!y || !q) {
@@ -421,16 +449,112 @@ static dmc_status segment_quantise(const encoder_state *e, const dmc_laplacian *
         dmc_free(e->alloc, q);
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the Laplacian coordinates");
     }
-    if (B > 0)
+    if (B > 0) {
         dmc_laplacian_apply(lap, w->features, B, y);
-    if (B > 0 && e->params->noise_shaping > 0.0)
-        quantise_shaped(e, lap, w, y, q);
-    else
-        for (i = 0; i < n; i++)
-            q[i] = dmc_quantise(y[i], row_step(lap, w, V, i / B));
+        quantise_columns(e, lap, w, y, q, 0, B);
+    }
     dmc_free(e->alloc, y);
     *q_out = q;
     return DMC_OK;
+}
+
+/* Columns [c0, c1) of q solved exactly as the decoder solves them (its
+ * portable factor chol of lap's normal matrix) into features (column j at
+ * j * V, floats). */
+static dmc_status decoder_solve(const encoder_state *e, const dmc_laplacian *lap, dmc_cholesky *chol,
+                                const segment_work *w, const int32_t *q, uint32_t c0, uint32_t c1,
+                                float *features, dmc_error *err)
+{
+    uint32_t V = e->anim->vertex_count, N = lap->anchor_count, B = w->basis_count, n = c1 - c0, i, j;
+    double *y = dmc_alloc_array(e->alloc, ((size_t)V + N) * n + 1, sizeof *y);
+    double *x = dmc_alloc_array(e->alloc, (size_t)V * n + 1, sizeof *x);
+    dmc_status st = DMC_OK;
+    if (!y || !x) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for a feature solve");
+        goto done;
+    }
+    for (i = 0; i < V + N; i++) {
+        double step = row_step(lap, w, V, i);
+        for (j = 0; j < n; j++)
+            y[(size_t)i * n + j] = q[(size_t)i * B + c0 + j] * step;
+    }
+    dmc_laplacian_apply_transpose(lap, y, n, x);
+    st = dmc_cholesky_solve(chol, x, n, err);
+    if (st == DMC_OK)
+        for (i = 0; i < V; i++)
+            for (j = 0; j < n; j++)
+                features[(size_t)(c0 + j) * V + i] = (float)x[(size_t)i * n + j];
+done:
+    dmc_free(e->alloc, y);
+    dmc_free(e->alloc, x);
+    return st;
+}
+
+/* Two-stage Laplacian coding (FORMAT.md, "Geometric weights"): the first C
+ * basis vectors with the Tutte Laplacian; the segment's first frame rebuilt
+ * from them as the decoder will; the rest with weights of linear precision
+ * on that frame. Fills q ((V + N) x B) and, when `features` is not NULL,
+ * the decoder's features (V x B floats, column j at j * V). Returns
+ * DMC_ERROR_BAD_DATA when the geometric normal matrix does not factor (the
+ * caller codes the segment with Tutte weights alone). */
+static dmc_status geometric_quantise(const encoder_state *e, const segment_work *w, const segment_coded *c,
+                                     uint32_t C, int32_t *q, float *features, dmc_error *err)
+{
+    const dmc_alloc *alloc = e->alloc;
+    uint32_t V = e->anim->vertex_count, N = e->lap->anchor_count, B = w->basis_count, F = w->frames, a, j;
+    size_t n = ((size_t)V + N) * B;
+    double *y = dmc_alloc_array(alloc, n + 1, sizeof *y), *weights = NULL;
+    float *own = features ? NULL : dmc_alloc_array(alloc, (size_t)V * B + 1, sizeof *own);
+    float *feat = features ? features : own, *frame = dmc_alloc_array(alloc, (size_t)V * 3 + 1, sizeof *frame);
+    float *basis0 = dmc_alloc_array(alloc, (size_t)3 * B + 1, sizeof *basis0), mean0[3];
+    dmc_laplacian geo;
+    dmc_cholesky *chol = NULL;
+    dmc_status st;
+    if (!y || !feat || !frame || !basis0) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the geometric stage");
+        goto done;
+    }
+    dmc_laplacian_apply(e->lap, w->features, B, y);
+    quantise_columns(e, e->lap, w, y, q, 0, C);
+    st = decoder_solve(e, e->lap, e->tutte, w, q, 0, C, feat, err);
+    if (st != DMC_OK)
+        goto done;
+    /* the decoder's floats of frame 0: mean[a F] and basis[(a F) B + j] */
+    for (a = 0; a < 3; a++) {
+        mean0[a] = (float)c->mean_q[(size_t)a * F];
+        for (j = 0; j < B; j++)
+            basis0[(size_t)a * B + j] = (float)c->basis_q[(size_t)j * 3 * F + (size_t)a * F];
+    }
+    dmc_stage_frame(mean0, basis0, feat, V, 1, B, C, frame);
+    st = dmc_geometric_weights(alloc, e->lap, e->tris, e->anim->triangle_count, frame, GEOMETRY_BLEND, &weights,
+                               err);
+    if (st != DMC_OK)
+        goto done;
+    geo = *e->lap;
+    geo.weights = weights;
+    /* the decoder factors this matrix: it must be positive definite */
+    st = dmc_laplacian_factor(alloc, &geo, 0, &chol, err);
+    if (st != DMC_OK)
+        goto done;
+    dmc_laplacian_apply(&geo, w->features, B, y);
+    quantise_columns(e, &geo, w, y, q, C, B);
+    if (features)
+        st = decoder_solve(e, &geo, chol, w, q, C, B, features, err);
+done:
+    dmc_cholesky_destroy(chol);
+    dmc_free(alloc, weights);
+    dmc_free(alloc, y);
+    dmc_free(alloc, own);
+    dmc_free(alloc, frame);
+    dmc_free(alloc, basis0);
+    return st;
+}
+
+/* The geometry columns of a segment of B basis vectors (0: Tutte alone). */
+static uint32_t geometry_columns(const encoder_state *e, uint32_t B)
+{
+    uint32_t C = e->params->geometry_columns;
+    return e->predictors || !e->tutte || C >= B ? 0 : C;
 }
 
 /* Appends the segment's SEGM payload; with `coded`, also hands back what
@@ -440,27 +564,30 @@ static dmc_status segment_write(const encoder_state *e, const segment_work *w, d
 {
     const dmc_alloc *alloc = e->alloc;
     uint32_t V = e->anim->vertex_count, N = e->lap ? e->lap->anchor_count : 0, B = w->basis_count;
+    uint32_t C = geometry_columns(e, B), flags;
     segment_coded c = {0};
     dmc_rc_encoder rc;
-    dmc_status st;
-    size_t start;
+    dmc_status st = DMC_OK;
+    size_t start, flags_at;
 
     c.basis_q = dmc_alloc_array(alloc, (size_t)3 * w->frames * B + 1, sizeof *c.basis_q);
     c.mean_q = dmc_alloc_array(alloc, (size_t)3 * w->frames, sizeof *c.mean_q);
-    if (!c.basis_q || !c.mean_q) {
+    if (C > 0) {
+        c.q = dmc_alloc_array(alloc, ((size_t)V + N) * B + 1, sizeof *c.q);
+        if (coded)
+            c.features = dmc_alloc_array(alloc, (size_t)V * B + 1, sizeof *c.features);
+    }
+    if (!c.basis_q || !c.mean_q || (C > 0 && (!c.q || (coded && !c.features)))) {
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for a segment");
         goto done;
     }
-    st = e->predictors ? coddyc_quantise(e, w, &c.q, coded ? &c.rec : NULL, err)
-                       : segment_quantise(e, e->lap, w, &c.q, err);
-    if (st != DMC_OK)
-        goto done;
     if (e->predictors)
         N = 0; /* no anchor rows */
     dmc_buf_u32(payload, w->first);
     dmc_buf_u32(payload, w->frames);
     dmc_buf_u32(payload, B);
-    dmc_buf_u32(payload, (w->step_exp ? DMC_SEGM_VERTEX_STEPS : 0) | (w->basis_exp ? DMC_SEGM_BASIS_STEPS : 0));
+    flags_at = payload->size;
+    dmc_buf_u32(payload, 0); /* the flags, once the coding is known */
     dmc_buf_f64(payload, w->mean_step);
     dmc_buf_f64(payload, w->basis_step);
     dmc_buf_f64(payload, w->feature_step);
@@ -469,6 +596,28 @@ static dmc_status segment_write(const encoder_state *e, const segment_work *w, d
     dmc_mean_encode(alloc, &rc, w->pca.mean, w->frames, w->mean_step, c.mean_q);
     dmc_basis_encode(alloc, &rc, w->pca.basis, w->frames, B, w->basis_step, w->basis_exp, c.basis_q);
     *mean_basis_bytes += payload->size - start;
+    /* the geometric stage needs the decoder's mean and basis, so the
+     * features are quantised after those are coded */
+    if (C > 0) {
+        st = geometric_quantise(e, w, &c, C, c.q, c.features, err);
+        if (st == DMC_ERROR_BAD_DATA) { /* not positive definite: Tutte alone */
+            C = 0;
+            dmc_free(alloc, c.q);
+            dmc_free(alloc, c.features);
+            c.q = NULL;
+            c.features = NULL;
+            st = DMC_OK;
+        }
+    }
+    if (st == DMC_OK && !c.q)
+        st = e->predictors ? coddyc_quantise(e, w, &c.q, coded ? &c.rec : NULL, err)
+                           : segment_quantise(e, e->lap, w, &c.q, err);
+    if (st != DMC_OK)
+        goto done;
+    flags = (w->step_exp ? DMC_SEGM_VERTEX_STEPS : 0) | (w->basis_exp ? DMC_SEGM_BASIS_STEPS : 0) |
+            (C > 0 ? (C << DMC_SEGM_GEOMETRY_SHIFT) | (GEOMETRY_BLEND << DMC_SEGM_BLEND_SHIFT) : 0);
+    if (!payload->failed)
+        dmc_store_le32(payload->data + flags_at, flags);
     if (w->step_exp)
         dmc_step_exponents_encode(&rc, w->step_exp, V);
     {
@@ -575,11 +724,13 @@ typedef struct encoder_plan {
     uint32_t segment_count, segment_frames;
     dmc_buf conn;      /* the CONN payload, padded */
     segment_work first; /* segment 0, projected with the plan's parameters */
+    dmc_cholesky *tutte; /* the decoder's factor (geometry columns only) */
 } encoder_plan;
 
 static void plan_close(encoder_plan *p)
 {
     segment_free(&p->alloc, &p->first);
+    dmc_cholesky_destroy(p->tutte);
     dmc_laplacian_free(&p->alloc, &p->lap);
     dmc_laplacian_free(&p->alloc, &p->neighbours);
     dmc_free(&p->alloc, p->new_to_old);
@@ -654,6 +805,7 @@ static dmc_status plan_open(encoder_plan *p, const dmc_animation *anim, const dm
     e->qb = params->qb;
     e->basis_count = params->basis_count;
     e->neighbours = &p->neighbours;
+    e->tris = p->tris;
     e->edge_length = average_edge_length(anim, &p->neighbours, p->new_to_old);
     if (!(e->edge_length > 0.0))
         e->edge_length = bounding_diagonal(anim);
@@ -683,7 +835,15 @@ static dmc_status plan_open(encoder_plan *p, const dmc_animation *anim, const dm
         if (st != DMC_OK)
             goto done;
         e->lap = &p->lap;
-        st = dmc_laplacian_factor(&p->alloc, &p->lap, 1, &none, err);
+        /* the geometric stage solves its first columns as the decoder does,
+         * so it needs the decoder's factor; without it, the same symbolic
+         * check */
+        if (params->geometry_columns > 0) {
+            st = dmc_laplacian_factor(&p->alloc, &p->lap, 0, &p->tutte, err);
+            e->tutte = p->tutte;
+        } else {
+            st = dmc_laplacian_factor(&p->alloc, &p->lap, 1, &none, err);
+        }
     }
 done:
     dmc_free(&p->alloc, old_to_new);
@@ -939,6 +1099,10 @@ static dmc_status evaluator_features(dmc_encoder_evaluator *ev, const segment_wo
     size_t n = ((size_t)V + N) * B;
     double *y = NULL, *x = c->rec;
     dmc_status st = DMC_OK;
+    if (c->features) { /* the geometric stage solved them as the decoder does */
+        memcpy(ev->features, c->features, (size_t)V * B * sizeof *ev->features);
+        return DMC_OK;
+    }
     if (!ev->plan.predictors) {
         y = dmc_alloc_array(&ev->plan.alloc, n + 1, sizeof *y);
         x = dmc_alloc_array(&ev->plan.alloc, (size_t)V * B + 1, sizeof *x);

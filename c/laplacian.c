@@ -207,6 +207,16 @@ void dmc_laplacian_apply(const dmc_laplacian *lap, const double *x, uint32_t col
         double w = end > begin ? 1.0 / (double)(end - begin) : 0.0;
         for (k = 0; k < cols; k++)
             out[k] = 0.0;
+        if (lap->weights) {
+            for (j = begin; j < end; j++) {
+                const double *xn = x + (size_t)lap->neighbours[j] * cols;
+                for (k = 0; k < cols; k++)
+                    out[k] += lap->weights[j] * xn[k];
+            }
+            for (k = 0; k < cols; k++)
+                out[k] = xi[k] - out[k];
+            continue;
+        }
         for (j = begin; j < end; j++) {
             const double *xn = x + (size_t)lap->neighbours[j] * cols;
             for (k = 0; k < cols; k++)
@@ -235,8 +245,9 @@ void dmc_laplacian_apply_transpose(const dmc_laplacian *lap, const double *y, ui
         w = 1.0 / (double)(end - begin);
         for (j = begin; j < end; j++) {
             double *xn = x + (size_t)lap->neighbours[j] * cols;
+            double wj = lap->weights ? lap->weights[j] : w;
             for (k = 0; k < cols; k++)
-                xn[k] -= w * yi[k];
+                xn[k] -= wj * yi[k];
         }
     }
     for (i = 0; i < lap->anchor_count; i++) {
@@ -282,10 +293,16 @@ dmc_status dmc_laplacian_normal_matrix(const dmc_alloc *alloc, const dmc_laplaci
                 uint32_t b = lap->offsets[row], e = lap->offsets[row + 1];
                 double deg = (double)(e - b);
                 double lv = row == v ? 1.0 : -1.0 / deg;
-                /* entries of row `row`: (row, 1) and (neighbours, -1/deg) */
+                if (row != v && lap->weights) { /* L[row][v]: v's entry in row's list (symmetric lists) */
+                    uint32_t at = b;
+                    while (at < e && lap->neighbours[at] != v)
+                        at++;
+                    lv = at < e ? -lap->weights[at] : 0.0;
+                }
+                /* entries of row `row`: (row, 1) and (neighbours, -weight) */
                 for (j = 0; j <= e - b; j++) {
                     uint32_t u = j == 0 ? row : lap->neighbours[b + j - 1];
-                    double lu = j == 0 ? 1.0 : -1.0 / deg;
+                    double lu = j == 0 ? 1.0 : lap->weights ? -lap->weights[b + j - 1] : -1.0 / deg;
                     if (u < v)
                         continue; /* lower triangle only */
                     if (mark[u] != v) {

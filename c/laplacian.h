@@ -15,6 +15,8 @@ typedef struct dmc_laplacian {
     uint32_t anchor_count;
     uint32_t *anchors;    /* anchor vertices, in the order of their rows */
     uint32_t component_count;
+    const double *weights; /* per neighbour entry, rows summing to 1 (geometric.h);
+                              NULL: Tutte's 1/deg. Not owned. */
 } dmc_laplacian;
 
 /* Builds the neighbour lists from the triangles (self-loops of degenerate

@@ -479,6 +479,14 @@ typedef struct dmc_encoder_params {
                                 rate, a better trade than a finer k; the
                                 decoder does not see it); 0 = plain
                                 rounding; 0..1, default 0.5 */
+    uint32_t geometry_columns; /* Laplacian mode: the first C basis vectors'
+                                coordinates use the Tutte Laplacian; the
+                                decoder rebuilds each segment's first frame
+                                from them and codes the others with weights
+                                of linear precision on that frame (smaller
+                                coordinates on irregular meshes; one more
+                                factorisation per segment when decoding);
+                                0 = Tutte for all; 0..255, default 3 */
 } dmc_encoder_params;
 
 void dmc_encoder_params_default(dmc_encoder_params *params);

@@ -33,8 +33,9 @@ static void usage(FILE *to)
           "  --gltf-order      also keep the glTF vertex order (dmcdec then writes the\n"
           "                    vertices as --convert does; costs about log2 of the glTF\n"
           "                    vertex count bits per vertex)\n"
-          "\n"
-          "  --mesh M.obj      triangles for point caches (same vertex count)\n"
+          "\n",
+          to);
+    fputs("  --mesh M.obj      triangles for point caches (same vertex count)\n"
           "  -b, --basis B     PCA basis vectors per segment (default 48)\n"
           "  -k, --qr K        feature quantisation: step = average edge length / 2^K\n"
           "                    (default 4; may be negative or fractional)\n"
@@ -53,6 +54,10 @@ static void usage(FILE *to)
           "                    rounding error on to its neighbours coded after it\n"
           "                    (about 10% lower STED and KG for 2-3% more rate;\n"
           "                    default 0.5; 0 off)\n"
+          "  --geometry-columns C  Laplacian mode: the first C basis vectors use Tutte\n"
+          "                    weights; the rest use weights of linear precision on\n"
+          "                    the first frame the decoder rebuilds from those\n"
+          "                    (default 3; 0: Tutte for all)\n"
           "  --keep-order      store the vertex order so dmcdec restores the input's\n"
           "  --sted X | --kg X | --bpfv X\n"
           "                    choose k, QB and B for this target by the principle of\n"
@@ -365,6 +370,10 @@ int main(int argc, char **argv)
         } else if (!strcmp(a, "--basis-adapt")) {
             if (!cli_parse_double(v, &p.basis_adapt) || p.basis_adapt < 0 || p.basis_adapt > 2)
                 return bad_usage("--basis-adapt needs a number 0..2", v);
+            i++;
+        } else if (!strcmp(a, "--geometry-columns")) {
+            if (!cli_parse_u32(v, 0, 255, &p.geometry_columns))
+                return bad_usage("--geometry-columns needs an integer 0..255", v);
             i++;
         } else if (!strcmp(a, "--noise-shaping")) {
             if (!cli_parse_double(v, &p.noise_shaping) || p.noise_shaping < 0 || p.noise_shaping > 1)

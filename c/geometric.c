@@ -1,0 +1,165 @@
+/*
+ * geometric.c - see geometric.h. The weights of vertex i are the ones
+ * closest to Tutte's (1/deg each) that sum to 1 and reproduce i's position
+ * from its neighbours' within the tangent plane (linear precision): for a
+ * smooth field sampled on an irregular mesh the Tutte Laplacian keeps a
+ * first-order term (the field's gradient times the tangential offset of i
+ * from its neighbours' centroid) that these weights cancel, so the
+ * Laplacian coordinates of smooth feature vectors shrink. Every operation
+ * is a double add, multiply or divide in a fixed order (no sqrt, no libm),
+ * so every decoder computes the same bits.
+ */
+#include "geometric.h"
+
+/* Tutte's weights for row i (the fallback). */
+static void tutte_row(double *w, uint32_t d)
+{
+    uint32_t k;
+    for (k = 0; k < d; k++)
+        w[k] = 1.0 / (double)d;
+}
+
+static void cross(const double *a, const double *b, double *out)
+{
+    out[0] = a[1] * b[2] - a[2] * b[1];
+    out[1] = a[2] * b[0] - a[0] * b[2];
+    out[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+/* Area-weighted normals: the sum over the triangles of each vertex (in
+ * triangle order) of (p_b - p_a) x (p_c - p_a). */
+static void vertex_normals(const uint32_t *tris, uint32_t T, const float *pos, double *normals, uint32_t V)
+{
+    uint32_t t, k, a;
+    for (k = 0; k < 3 * V; k++)
+        normals[k] = 0.0;
+    for (t = 0; t < T; t++) {
+        const uint32_t *tri = tris + 3 * (size_t)t;
+        double e1[3], e2[3], n[3];
+        for (a = 0; a < 3; a++) {
+            e1[a] = (double)pos[3 * (size_t)tri[1] + a] - (double)pos[3 * (size_t)tri[0] + a];
+            e2[a] = (double)pos[3 * (size_t)tri[2] + a] - (double)pos[3 * (size_t)tri[0] + a];
+        }
+        cross(e1, e2, n);
+        for (k = 0; k < 3; k++)
+            for (a = 0; a < 3; a++)
+                normals[3 * (size_t)tri[k] + a] += n[a];
+    }
+}
+
+static double magnitude(double x)
+{
+    return x < 0 ? -x : x;
+}
+
+/* Row i's linear-precision weights into w (d entries); 0 when the tangent
+ * frame is degenerate or the weights leave [WEIGHT_MIN, WEIGHT_MAX]. */
+#define WEIGHT_MIN (-0.5)
+#define WEIGHT_MAX 1.5
+static int linear_precision_row(const dmc_laplacian *lap, const float *pos, const double *normal, uint32_t i,
+                                double *w)
+{
+    uint32_t b = lap->offsets[i], d = lap->offsets[i + 1] - b, k, a, axis = 0;
+    double t1[3], t2[3], unit[3] = {0.0, 0.0, 0.0};
+    double sa = 0, sb = 0, saa = 0, sab = 0, sbb = 0, w0 = 1.0 / (double)d;
+    double m00, m01, m02, m11, m12, m22, r1, r2, c00, c01, c02, c11, c12, c22, det, l0, l1, l2;
+    /* the axis least aligned with the normal spans the frame with it */
+    for (a = 1; a < 3; a++)
+        if (magnitude(normal[a]) < magnitude(normal[axis]))
+            axis = a;
+    unit[axis] = 1.0;
+    cross(normal, unit, t1);
+    cross(normal, t1, t2);
+    for (k = 0; k < d; k++) {
+        uint32_t u = lap->neighbours[b + k];
+        double off[3], pa = 0, pb = 0;
+        for (a = 0; a < 3; a++)
+            off[a] = (double)pos[3 * (size_t)u + a] - (double)pos[3 * (size_t)i + a];
+        for (a = 0; a < 3; a++) {
+            pa += t1[a] * off[a];
+            pb += t2[a] * off[a];
+        }
+        w[k] = pa; /* kept for the weights below */
+        sa += pa;
+        sb += pb;
+        saa += pa * pa;
+        sab += pa * pb;
+        sbb += pb * pb;
+    }
+    /* min |w - w0|^2 subject to sum w = 1, sum w a = 0, sum w b = 0:
+     * w = w0 + l0 + l1 a + l2 b with M l = (0, -w0 sum a, -w0 sum b) */
+    m00 = (double)d; m01 = sa; m02 = sb; m11 = saa; m12 = sab; m22 = sbb;
+    r1 = -w0 * sa;
+    r2 = -w0 * sb;
+    c00 = m11 * m22 - m12 * m12;
+    c01 = m02 * m12 - m01 * m22;
+    c02 = m01 * m12 - m02 * m11;
+    c11 = m00 * m22 - m02 * m02;
+    c12 = m01 * m02 - m00 * m12;
+    c22 = m00 * m11 - m01 * m01;
+    det = m00 * c00 + m01 * c01 + m02 * c02;
+    if (!(det > 1e-9 * m00 * m11 * m22))
+        return 0;
+    l0 = (c01 * r1 + c02 * r2) / det;
+    l1 = (c11 * r1 + c12 * r2) / det;
+    l2 = (c12 * r1 + c22 * r2) / det;
+    for (k = 0; k < d; k++) {
+        uint32_t u = lap->neighbours[b + k];
+        double off[3], pb = 0, x;
+        for (a = 0; a < 3; a++)
+            off[a] = (double)pos[3 * (size_t)u + a] - (double)pos[3 * (size_t)i + a];
+        for (a = 0; a < 3; a++)
+            pb += t2[a] * off[a];
+        x = w0 + l0 + l1 * w[k] + l2 * pb;
+        if (!(x >= WEIGHT_MIN && x <= WEIGHT_MAX))
+            return 0;
+        w[k] = x;
+    }
+    return 1;
+}
+
+dmc_status dmc_geometric_weights(const dmc_alloc *alloc, const dmc_laplacian *lap, const uint32_t *tris,
+                                 uint32_t T, const float *positions, uint32_t blend, double **out,
+                                 dmc_error *err)
+{
+    uint32_t V = lap->vertex_count, i, k;
+    double *w = dmc_alloc_array(alloc, (size_t)lap->offsets[V] + 1, sizeof *w);
+    double *normals = dmc_alloc_array(alloc, (size_t)3 * V + 1, sizeof *normals);
+    double mu = (double)blend / 16.0;
+    *out = NULL;
+    if (!w || !normals) {
+        dmc_free(alloc, w);
+        dmc_free(alloc, normals);
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the geometric weights");
+    }
+    vertex_normals(tris, T, positions, normals, V);
+    for (i = 0; i < V; i++) {
+        uint32_t b = lap->offsets[i], d = lap->offsets[i + 1] - b;
+        if (d == 0)
+            continue;
+        if (d < 3 || !linear_precision_row(lap, positions, normals + 3 * (size_t)i, i, w + b)) {
+            tutte_row(w + b, d);
+            continue;
+        }
+        /* blended towards Tutte's: keeps linear fields out of the
+         * Laplacian's null space, so the solve stays well conditioned */
+        for (k = 0; k < d; k++)
+            w[b + k] = (1.0 - mu) * w[b + k] + mu * (1.0 / (double)d);
+    }
+    dmc_free(alloc, normals);
+    *out = w;
+    return DMC_OK;
+}
+
+void dmc_stage_frame(const float *mean, const float *basis, const float *features, uint32_t V, uint32_t F,
+                     uint32_t B, uint32_t C, float *frame)
+{
+    uint32_t v, a, j;
+    for (v = 0; v < V; v++)
+        for (a = 0; a < 3; a++) {
+            float p = mean[(size_t)a * F];
+            for (j = 0; j < C; j++)
+                p = p + features[(size_t)j * V + v] * basis[(size_t)a * F * B + j];
+            frame[3 * (size_t)v + a] = p;
+        }
+}
