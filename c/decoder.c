@@ -338,8 +338,12 @@ static dmc_status solve_features(dmc_decoder *d, const segment *s, const int32_t
                                &weights, err);
     geo = d->lap;
     geo.weights = weights;
-    if (st == DMC_OK)
+    if (st == DMC_OK) {
         st = dmc_laplacian_factor(&d->alloc, &geo, 0, &chol, err);
+        if (st == DMC_ERROR_BAD_DATA) /* the encoder checks this, so the file is corrupt */
+            st = dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: the normal matrix of the geometric weights is not "
+                          "positive definite", d->next_segment);
+    }
     if (st == DMC_OK)
         st = solve_columns(d, &geo, chol, q, step, exps, B, C, B, features, err);
     dmc_cholesky_destroy(chol);

@@ -20,6 +20,9 @@
 #define DEFAULT_SEGMENT_FRAMES 400
 /* the geometric weights' blend with Tutte's, in sixteenths (geometric.h) */
 #define GEOMETRY_BLEND 2u
+/* the geometric stage is kept only if its feature error stays within this
+ * factor of the Tutte weights' (a weakly anchored component can drift) */
+#define GEOMETRY_GUARD 4.0
 
 void dmc_encoder_params_default(dmc_encoder_params *p)
 {
@@ -490,6 +493,20 @@ done:
     return st;
 }
 
+/* Squared error of the decoder's features (column j at j * V) against the
+ * segment's, over columns C .. B-1. */
+static double feature_error(const segment_work *w, const float *features, uint32_t V, uint32_t C)
+{
+    uint32_t B = w->basis_count, v, j;
+    double sum = 0.0;
+    for (j = C; j < B; j++)
+        for (v = 0; v < V; v++) {
+            double d = (double)features[(size_t)j * V + v] - w->features[(size_t)v * B + j];
+            sum += d * d;
+        }
+    return sum;
+}
+
 /* Two-stage Laplacian coding (FORMAT.md, "Geometric weights"): the first C
  * basis vectors with the Tutte Laplacian; the segment's first frame rebuilt
  * from them as the decoder will; the rest with weights of linear precision
@@ -538,8 +555,27 @@ static dmc_status geometric_quantise(const encoder_state *e, const segment_work 
         goto done;
     dmc_laplacian_apply(&geo, w->features, B, y);
     quantise_columns(e, &geo, w, y, q, C, B);
-    if (features)
-        st = decoder_solve(e, &geo, chol, w, q, C, B, features, err);
+    st = decoder_solve(e, &geo, chol, w, q, C, B, feat, err);
+    if (st == DMC_OK) {
+        /* the guard: the same columns with Tutte weights */
+        double geo_error = feature_error(w, feat, V, C), tutte_error;
+        int32_t *qt = dmc_alloc_array(alloc, n + 1, sizeof *qt);
+        float *ft = dmc_alloc_array(alloc, (size_t)V * B + 1, sizeof *ft);
+        if (!qt || !ft)
+            st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the geometric stage");
+        if (st == DMC_OK) {
+            dmc_laplacian_apply(e->lap, w->features, B, y);
+            quantise_columns(e, e->lap, w, y, qt, C, B);
+            st = decoder_solve(e, e->lap, e->tutte, w, qt, C, B, ft, err);
+        }
+        if (st == DMC_OK) {
+            tutte_error = feature_error(w, ft, V, C);
+            if (geo_error > GEOMETRY_GUARD * tutte_error)
+                st = DMC_ERROR_BAD_DATA;
+        }
+        dmc_free(alloc, qt);
+        dmc_free(alloc, ft);
+    }
 done:
     dmc_cholesky_destroy(chol);
     dmc_free(alloc, weights);

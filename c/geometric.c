@@ -11,6 +11,12 @@
  */
 #include "geometric.h"
 
+/* A component with fewer anchors than this takes three times the blend:
+ * with linear precision its linear motions are nearly free in the solve
+ * (only the curvature and the blend hold them), and with one anchor the
+ * coordinates' rounding can move the whole component. */
+#define GEOMETRY_MIN_ANCHORS 4u
+
 /* Tutte's weights for row i (the fallback). */
 static void tutte_row(double *w, uint32_t d)
 {
@@ -54,8 +60,8 @@ static double magnitude(double x)
 
 /* Row i's linear-precision weights into w (d entries); 0 when the tangent
  * frame is degenerate or the weights leave [WEIGHT_MIN, WEIGHT_MAX]. */
-#define WEIGHT_MIN (-0.5)
-#define WEIGHT_MAX 1.5
+#define WEIGHT_MIN (-0.25)
+#define WEIGHT_MAX 1.25
 static int linear_precision_row(const dmc_laplacian *lap, const float *pos, const double *normal, uint32_t i,
                                 double *w)
 {
@@ -118,6 +124,31 @@ static int linear_precision_row(const dmc_laplacian *lap, const float *pos, cons
     return 1;
 }
 
+/* label[v] = v's connected component; returns the component count. */
+static uint32_t component_labels(const dmc_laplacian *lap, uint32_t *label, uint32_t *queue)
+{
+    uint32_t V = lap->vertex_count, v, c = 0;
+    for (v = 0; v < V; v++)
+        label[v] = UINT32_MAX;
+    for (v = 0; v < V; v++) {
+        uint32_t head = 0, tail = 0;
+        if (label[v] != UINT32_MAX)
+            continue;
+        label[v] = c;
+        queue[tail++] = v;
+        while (head < tail) {
+            uint32_t x = queue[head++], j;
+            for (j = lap->offsets[x]; j < lap->offsets[x + 1]; j++)
+                if (label[lap->neighbours[j]] == UINT32_MAX) {
+                    label[lap->neighbours[j]] = c;
+                    queue[tail++] = lap->neighbours[j];
+                }
+        }
+        c++;
+    }
+    return c;
+}
+
 dmc_status dmc_geometric_weights(const dmc_alloc *alloc, const dmc_laplacian *lap, const uint32_t *tris,
                                  uint32_t T, const float *positions, uint32_t blend, double **out,
                                  dmc_error *err)
@@ -125,14 +156,26 @@ dmc_status dmc_geometric_weights(const dmc_alloc *alloc, const dmc_laplacian *la
     uint32_t V = lap->vertex_count, i, k;
     double *w = dmc_alloc_array(alloc, (size_t)lap->offsets[V] + 1, sizeof *w);
     double *normals = dmc_alloc_array(alloc, (size_t)3 * V + 1, sizeof *normals);
-    double mu = (double)blend / 16.0;
+    uint32_t *label = dmc_alloc_array(alloc, (size_t)V + 1, sizeof *label);
+    uint32_t *queue = dmc_alloc_array(alloc, (size_t)V + 1, sizeof *queue);
+    double m, mu = (double)blend / 16.0, mu_small = (double)(3 * blend < 16 ? 3 * blend : 16) / 16.0;
     *out = NULL;
-    if (!w || !normals) {
+    if (!w || !normals || !label || !queue) {
         dmc_free(alloc, w);
         dmc_free(alloc, normals);
+        dmc_free(alloc, label);
+        dmc_free(alloc, queue);
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the geometric weights");
     }
     vertex_normals(tris, T, positions, normals, V);
+    /* anchors per component (queue reused) */
+    {
+        uint32_t c, components = component_labels(lap, label, queue);
+        for (c = 0; c < components; c++)
+            queue[c] = 0;
+        for (k = 0; k < lap->anchor_count; k++)
+            queue[label[lap->anchors[k]]]++;
+    }
     for (i = 0; i < V; i++) {
         uint32_t b = lap->offsets[i], d = lap->offsets[i + 1] - b;
         if (d == 0)
@@ -143,10 +186,13 @@ dmc_status dmc_geometric_weights(const dmc_alloc *alloc, const dmc_laplacian *la
         }
         /* blended towards Tutte's: keeps linear fields out of the
          * Laplacian's null space, so the solve stays well conditioned */
+        m = queue[label[i]] < GEOMETRY_MIN_ANCHORS ? mu_small : mu;
         for (k = 0; k < d; k++)
-            w[b + k] = (1.0 - mu) * w[b + k] + mu * (1.0 / (double)d);
+            w[b + k] = (1.0 - m) * w[b + k] + m * (1.0 / (double)d);
     }
     dmc_free(alloc, normals);
+    dmc_free(alloc, label);
+    dmc_free(alloc, queue);
     *out = w;
     return DMC_OK;
 }

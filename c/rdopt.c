@@ -230,6 +230,8 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
         rd_point lo[PARAMS], hi[PARAMS];
         double a[PARAMS], b[PARAMS], dr[PARAMS], dd[PARAMS], lo_p[PARAMS], hi_p[PARAMS], before[PARAMS];
         double num, den, s, miss = 0;
+        double log_mid[PARAMS], log_at[PARAMS], log_rate[PARAMS];
+        int log_model[PARAMS];
         step[2] = p[2] * 0.15 > 2 ? floor(p[2] * 0.15 + 0.5) : 2;
         st = invoke(&c, p, &cur, err);
         if (st != DMC_OK)
@@ -280,12 +282,23 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
             double span = hi_p[i] - lo_p[i];
             dr[i] = span > 0 ? (hi[i].rate - lo[i].rate) / span : 0;
             dd[i] = span > 0 ? (hi[i].distortion - lo[i].distortion) / span : 0;
+            log_model[i] = 0;
             if (!isfinite(sl) || !isfinite(sr) || fabs(sr - sl) < 1e-12 || span <= 0) {
                 a[i] = p[i]; /* no usable curvature: hold this parameter */
                 b[i] = 0;
             } else {
                 b[i] = span / (2.0 * (sr - sl));
                 a[i] = lo_p[i] - sl * b[i];
+                /* for a given slope (open-ended constraints), log|slope|
+                 * linear in the parameter: slopes change by factors, and
+                 * the linear model overshoots where the curve flattens */
+                if (sl < 0 && sr < 0) {
+                    double ml = 0.5 * (lo_p[i] + p[i]), mr = 0.5 * (p[i] + hi_p[i]);
+                    log_mid[i] = ml;
+                    log_at[i] = log(-sl);
+                    log_rate[i] = (log(-sr) - log(-sl)) / (mr - ml);
+                    log_model[i] = isfinite(log_rate[i]) && fabs(log_rate[i]) > 1e-9;
+                }
             }
         }
         /* the fixed parameters stay where they are */
@@ -332,6 +345,8 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
         memcpy(before, p, sizeof p);
         for (i = 0; i < PARAMS; i++) {
             double np = a[i] + b[i] * s, lim = 1.5 * step[i];
+            if (open_ended && log_model[i] && s < 0)
+                np = log_mid[i] + (log(-s) - log_at[i]) / log_rate[i];
             if ((fixed & (1u << i)))
                 continue; /* held (a parameter constraint holds its own too) */
             /* a trust region: the linear models hold near the samples only */

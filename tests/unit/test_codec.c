@@ -876,6 +876,7 @@ static void test_noise_shaping(void **state)
     p.qb = 10.5;
     p.basis_count = 37;
     p.keep_order = 1;
+    p.geometry_columns = 0; /* the Tutte coordinates alone */
     p.noise_shaping = 0.0;
     plain_bpfv = encode_measure(a, &p, &plain);
     p.noise_shaping = 0.5;
@@ -888,6 +889,32 @@ static void test_noise_shaping(void **state)
     p.noise_shaping = 1.5;
     assert_int_equal(dmc_encode(a, &p, NULL, &bytes, &size, NULL, &err), DMC_ERROR_INVALID_ARGUMENT);
     assert_non_null(strstr(err.message, "noise shaping"));
+    dmc_animation_destroy(a);
+}
+
+/* The geometric stage on pdance: at the same parameters, against Tutte
+ * weights for every basis vector, a smaller file (about 12% on pdance) at
+ * about the same STED; decoded by the real decoder. */
+static void test_geometric_stage(void **state)
+{
+    dmc_animation *a = load_shared_sequence("pdance");
+    dmc_encoder_params p;
+    dmc_metric_result tutte, geo;
+    double tutte_bpfv, geo_bpfv;
+    (void)state;
+    dmc_encoder_params_default(&p);
+    p.qr = 2.8;
+    p.qb = 10.5;
+    p.basis_count = 37;
+    p.keep_order = 1;
+    p.geometry_columns = 0;
+    tutte_bpfv = encode_measure(a, &p, &tutte);
+    p.geometry_columns = 3;
+    geo_bpfv = encode_measure(a, &p, &geo);
+    print_message("Tutte %.4f bpfv STED %.5f KG %.4f; geometric %.4f bpfv STED %.5f KG %.4f\n", tutte_bpfv,
+                  tutte.sted, tutte.kg, geo_bpfv, geo.sted, geo.kg);
+    assert_true(geo_bpfv < 0.93 * tutte_bpfv);
+    assert_true(geo.sted < 1.05 * tutte.sted);
     dmc_animation_destroy(a);
 }
 
@@ -911,6 +938,7 @@ int main(void)
         cmocka_unit_test(test_hostile_bytes),
         cmocka_unit_test(test_shared_quality),
         cmocka_unit_test(test_noise_shaping),
+        cmocka_unit_test(test_geometric_stage),
     };
     return cmocka_run_group_tests_name("codec", tests, NULL, NULL);
 }

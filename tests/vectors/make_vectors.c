@@ -185,6 +185,7 @@ static dmc_animation *repeated_animation(uint32_t F)
 
 static int coding_mode = 0; /* DMC_MODE_LAPLACIAN unless a vector says otherwise */
 static double step_adapt = 1.0; /* the encoder's defaults unless a vector says otherwise */
+static uint32_t geometry_columns = 3;
 static double basis_adapt = 0.5;
 
 /* Squeezes a grid towards x = 0 (x -> x |x| / max): edge lengths then vary
@@ -220,6 +221,7 @@ static uint8_t *encode(dmc_animation *a, uint32_t B, double qr, uint32_t segment
     p.mode = (dmc_mode)coding_mode;
     p.step_adapt = step_adapt;
     p.basis_adapt = basis_adapt;
+    p.geometry_columns = geometry_columns;
     check(dmc_encode(a, &p, NULL, &out, size, NULL, &err), &err, "encode");
     copy = copy_bytes(out, *size);
     dmc_buffer_free(NULL, out);
@@ -440,6 +442,10 @@ int main(int argc, char **argv)
     add_valid("uniform_step.dmc", "graded_steps.dmc's animation with one feature step and one basis step (SEGM flags 0)", b, n);
     step_adapt = 1.0;
     basis_adapt = 0.5;
+    geometry_columns = 0;
+    b = encode(graded(grid_animation(10, 8, 16, 0)), 5, 6, 0, 0, 0, &n);
+    add_valid("tutte_weights.dmc", "graded_steps.dmc's animation with Tutte weights for every basis vector (no geometric stage: SEGM geometry columns 0)", b, n);
+    geometry_columns = 3;
     {
         /* optional chunks and a later minor version: must decode as multi_segment */
         size_t n1, n2;
@@ -503,6 +509,25 @@ int main(int argc, char **argv)
     b = insert_chunk(m, ms, chunk_offset(m, ms, "CONN", 0), "XTRA", "not optional", &n);
     add_invalid("unknown_chunk.dmc", "an upper-case (mandatory) unknown chunk XTRA before CONN", b, n,
                 "DMC_ERROR_FORMAT", "unexpected chunk");
+    {
+        /* graded_steps.dmc codes 3 of its 5 basis vectors' coordinates with
+         * Tutte weights; claim 5 (all), and a blend without the stage */
+        vector *c = &valid[7], *t = &valid[9];
+        if (strcmp(c->name, "graded_steps.dmc") || strcmp(t->name, "tutte_weights.dmc"))
+            die("the geometry vectors moved");
+        b = copy_bytes(c->bytes, c->size);
+        at = chunk_offset(b, c->size, "SEGM", 0);
+        b[at + 8 + 13] = 5;
+        fix_crc(b, at);
+        add_invalid("geometry_columns.dmc", "graded_steps.dmc with SEGM geometry columns 5 = B, CRC valid", b, c->size,
+                    "DMC_ERROR_FORMAT", "geometry columns");
+        b = copy_bytes(t->bytes, t->size);
+        at = chunk_offset(b, t->size, "SEGM", 0);
+        b[at + 8 + 14] = 2;
+        fix_crc(b, at);
+        add_invalid("geometry_blend.dmc", "tutte_weights.dmc with a SEGM blend but no geometry columns, CRC valid", b,
+                    t->size, "DMC_ERROR_FORMAT", "blend without");
+    }
     {
         /* components.dmc claims 6 anchors; 2 is fewer than its 3 components */
         vector *c = &valid[4];
