@@ -286,29 +286,15 @@ static dmc_status solve_columns(dmc_decoder *d, const dmc_laplacian *lap, dmc_ch
                                 double step, const int32_t *exps, uint32_t B, uint32_t c0, uint32_t c1,
                                 float *features, dmc_error *err)
 {
-    uint32_t V = d->header.vertex_count, N = lap->anchor_count, n = c1 - c0, i, j;
-    double *y = dmc_alloc_array(&d->alloc, ((size_t)V + N) * n + 1, sizeof *y);
-    double *x = dmc_alloc_array(&d->alloc, (size_t)V * n + 1, sizeof *x);
-    dmc_status st = DMC_OK;
-    if (!y || !x) {
-        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the feature solve");
-        goto done;
-    }
-    for (i = 0; i < V + N; i++) {
-        double st_i = row_step(d, exps, step, i);
-        for (j = 0; j < n; j++)
-            y[i * (size_t)n + j] = q[i * (size_t)B + c0 + j] * st_i;
-    }
-    dmc_laplacian_apply_transpose(lap, y, n, x);
-    st = dmc_cholesky_solve(chol, x, n, err);
-    if (st != DMC_OK)
-        goto done;
-    for (i = 0; i < V; i++)
-        for (j = 0; j < n; j++)
-            features[(size_t)(c0 + j) * V + i] = (float)x[i * (size_t)n + j];
-done:
-    dmc_free(&d->alloc, y);
-    dmc_free(&d->alloc, x);
+    uint32_t V = d->header.vertex_count, N = lap->anchor_count, i;
+    double *steps = dmc_alloc_array(&d->alloc, (size_t)V + N + 1, sizeof *steps);
+    dmc_status st;
+    if (!steps)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the feature solve");
+    for (i = 0; i < V + N; i++)
+        steps[i] = row_step(d, exps, step, i);
+    st = dmc_laplacian_solve_columns(&d->alloc, lap, chol, q, B, c0, c1, steps, features, err);
+    dmc_free(&d->alloc, steps);
     return st;
 }
 

@@ -468,28 +468,15 @@ static dmc_status decoder_solve(const encoder_state *e, const dmc_laplacian *lap
                                 const segment_work *w, const int32_t *q, uint32_t c0, uint32_t c1,
                                 float *features, dmc_error *err)
 {
-    uint32_t V = e->anim->vertex_count, N = lap->anchor_count, B = w->basis_count, n = c1 - c0, i, j;
-    double *y = dmc_alloc_array(e->alloc, ((size_t)V + N) * n + 1, sizeof *y);
-    double *x = dmc_alloc_array(e->alloc, (size_t)V * n + 1, sizeof *x);
-    dmc_status st = DMC_OK;
-    if (!y || !x) {
-        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for a feature solve");
-        goto done;
-    }
-    for (i = 0; i < V + N; i++) {
-        double step = row_step(lap, w, V, i);
-        for (j = 0; j < n; j++)
-            y[(size_t)i * n + j] = q[(size_t)i * B + c0 + j] * step;
-    }
-    dmc_laplacian_apply_transpose(lap, y, n, x);
-    st = dmc_cholesky_solve(chol, x, n, err);
-    if (st == DMC_OK)
-        for (i = 0; i < V; i++)
-            for (j = 0; j < n; j++)
-                features[(size_t)(c0 + j) * V + i] = (float)x[(size_t)i * n + j];
-done:
-    dmc_free(e->alloc, y);
-    dmc_free(e->alloc, x);
+    uint32_t V = e->anim->vertex_count, N = lap->anchor_count, i;
+    double *steps = dmc_alloc_array(e->alloc, (size_t)V + N + 1, sizeof *steps);
+    dmc_status st;
+    if (!steps)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for a feature solve");
+    for (i = 0; i < V + N; i++)
+        steps[i] = row_step(lap, w, V, i);
+    st = dmc_laplacian_solve_columns(e->alloc, lap, chol, q, w->basis_count, c0, c1, steps, features, err);
+    dmc_free(e->alloc, steps);
     return st;
 }
 

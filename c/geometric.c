@@ -124,31 +124,6 @@ static int linear_precision_row(const dmc_laplacian *lap, const float *pos, cons
     return 1;
 }
 
-/* label[v] = v's connected component; returns the component count. */
-static uint32_t component_labels(const dmc_laplacian *lap, uint32_t *label, uint32_t *queue)
-{
-    uint32_t V = lap->vertex_count, v, c = 0;
-    for (v = 0; v < V; v++)
-        label[v] = UINT32_MAX;
-    for (v = 0; v < V; v++) {
-        uint32_t head = 0, tail = 0;
-        if (label[v] != UINT32_MAX)
-            continue;
-        label[v] = c;
-        queue[tail++] = v;
-        while (head < tail) {
-            uint32_t x = queue[head++], j;
-            for (j = lap->offsets[x]; j < lap->offsets[x + 1]; j++)
-                if (label[lap->neighbours[j]] == UINT32_MAX) {
-                    label[lap->neighbours[j]] = c;
-                    queue[tail++] = lap->neighbours[j];
-                }
-        }
-        c++;
-    }
-    return c;
-}
-
 dmc_status dmc_geometric_weights(const dmc_alloc *alloc, const dmc_laplacian *lap, const uint32_t *tris,
                                  uint32_t T, const float *positions, uint32_t blend, double **out,
                                  dmc_error *err)
@@ -170,7 +145,7 @@ dmc_status dmc_geometric_weights(const dmc_alloc *alloc, const dmc_laplacian *la
     vertex_normals(tris, T, positions, normals, V);
     /* anchors per component (queue reused) */
     {
-        uint32_t c, components = component_labels(lap, label, queue);
+        uint32_t c, components = dmc_laplacian_components(lap, label, queue);
         for (c = 0; c < components; c++)
             queue[c] = 0;
         for (k = 0; k < lap->anchor_count; k++)

@@ -66,24 +66,11 @@ static dmc_status build_neighbours(const dmc_alloc *alloc, dmc_laplacian *lap, c
 /* Labels components in order of their lowest vertex; picks one anchor per
  * component, then the rest by a partial Fisher-Yates shuffle of the other
  * vertices (ascending), so the time is O(V) whatever the seed. */
-static dmc_status place_anchors(const dmc_alloc *alloc, dmc_laplacian *lap, uint32_t requested,
-                                uint64_t seed, dmc_error *err)
+uint32_t dmc_laplacian_components(const dmc_laplacian *lap, uint32_t *label, uint32_t *queue)
 {
-    uint32_t V = lap->vertex_count, v, c = 0, i, count = 0;
-    uint32_t *label = dmc_alloc_array(alloc, V, sizeof *label);
-    uint32_t *queue = dmc_alloc_array(alloc, V, sizeof *queue);
-    uint32_t *rest = NULL;
-    unsigned char *is_anchor = dmc_alloc_zeroed(alloc, V, 1);
-    uint64_t state = seed;
-    dmc_status st = DMC_OK;
-
-    if (!label || !queue || !is_anchor) {
-        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the anchors");
-        goto done;
-    }
+    uint32_t V = lap->vertex_count, v, c = 0;
     for (v = 0; v < V; v++)
         label[v] = UINT32_MAX;
-    /* first pass: count the components */
     for (v = 0; v < V; v++) {
         uint32_t head = 0, tail = 0;
         if (label[v] != UINT32_MAX)
@@ -102,6 +89,26 @@ static dmc_status place_anchors(const dmc_alloc *alloc, dmc_laplacian *lap, uint
         }
         c++;
     }
+    return c;
+}
+
+static dmc_status place_anchors(const dmc_alloc *alloc, dmc_laplacian *lap, uint32_t requested,
+                                uint64_t seed, dmc_error *err)
+{
+    uint32_t V = lap->vertex_count, v, c = 0, i, count = 0;
+    uint32_t *label = dmc_alloc_array(alloc, V, sizeof *label);
+    uint32_t *queue = dmc_alloc_array(alloc, V, sizeof *queue);
+    uint32_t *rest = NULL;
+    unsigned char *is_anchor = dmc_alloc_zeroed(alloc, V, 1);
+    uint64_t state = seed;
+    dmc_status st = DMC_OK;
+
+    if (!label || !queue || !is_anchor) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the anchors");
+        goto done;
+    }
+    /* first pass: count the components */
+    c = dmc_laplacian_components(lap, label, queue);
     lap->component_count = c;
     if (requested < c)
         requested = c;
@@ -404,4 +411,31 @@ dmc_status dmc_laplacian_factor(const dmc_alloc *alloc, const dmc_laplacian *lap
     }
     *out = chol;
     return DMC_OK;
+}
+
+dmc_status dmc_laplacian_solve_columns(const dmc_alloc *alloc, const dmc_laplacian *lap, dmc_cholesky *chol,
+                                       const int32_t *q, uint32_t B, uint32_t c0, uint32_t c1,
+                                       const double *steps, float *features, dmc_error *err)
+{
+    uint32_t V = lap->vertex_count, N = lap->anchor_count, n = c1 - c0, i, j;
+    double *y = dmc_alloc_array(alloc, ((size_t)V + N) * n + 1, sizeof *y);
+    double *x = dmc_alloc_array(alloc, (size_t)V * n + 1, sizeof *x);
+    dmc_status st = DMC_OK;
+    if (!y || !x) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the feature solve");
+        goto done;
+    }
+    for (i = 0; i < V + N; i++)
+        for (j = 0; j < n; j++)
+            y[(size_t)i * n + j] = q[(size_t)i * B + c0 + j] * steps[i];
+    dmc_laplacian_apply_transpose(lap, y, n, x);
+    st = dmc_cholesky_solve(chol, x, n, err);
+    if (st == DMC_OK)
+        for (i = 0; i < V; i++)
+            for (j = 0; j < n; j++)
+                features[(size_t)(c0 + j) * V + i] = (float)x[(size_t)i * n + j];
+done:
+    dmc_free(alloc, y);
+    dmc_free(alloc, x);
+    return st;
 }

@@ -46,6 +46,22 @@ dmc_status dmc_laplacian_normal_matrix(const dmc_alloc *alloc, const dmc_laplaci
                                        uint32_t **colptr, uint32_t **rowind, double **values,
                                        dmc_error *err);
 
+struct dmc_cholesky;
+
+/* Columns [c0, c1) of the coded matrix q ((V + N) x B integers), row i
+ * dequantised with steps[i], solved with chol (the portable factor of
+ * lap's normal matrix) into features (column j at j * V, floats): the
+ * decoder's solve, which the encoder replays where it needs the decoder's
+ * exact values (the geometric stage). Errors: DMC_ERROR_OUT_OF_MEMORY. */
+dmc_status dmc_laplacian_solve_columns(const dmc_alloc *alloc, const dmc_laplacian *lap,
+                                       struct dmc_cholesky *chol, const int32_t *q, uint32_t basis_count,
+                                       uint32_t c0, uint32_t c1, const double *steps, float *features,
+                                       dmc_error *err);
+
+/* label[v] = v's connected component (numbered in order of their lowest
+ * vertex); queue: V entries of scratch. Returns the component count. */
+uint32_t dmc_laplacian_components(const dmc_laplacian *lap, uint32_t *label, uint32_t *queue);
+
 /* Limits that keep hostile meshes from costing unbounded memory (FORMAT.md,
  * "Limits"); the encoder refuses meshes beyond them, so every file it writes
  * decodes. E2 is the number of directed neighbour entries (offsets[V]). */
@@ -56,7 +72,6 @@ dmc_status dmc_laplacian_normal_matrix(const dmc_alloc *alloc, const dmc_laplaci
  * refusing meshes whose normal matrix or factor would exceed the limits
  * above (DMC_ERROR_TOO_LARGE, with the message saying which). With
  * check_only, stops after the symbolic analysis and returns no factor. */
-struct dmc_cholesky;
 dmc_status dmc_laplacian_factor(const dmc_alloc *alloc, const dmc_laplacian *lap, int check_only,
                                 struct dmc_cholesky **out, dmc_error *err);
 

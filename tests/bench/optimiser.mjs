@@ -3,11 +3,12 @@
 // ("Encoding to a target"): Laplacian against Coddyc, both STED-optimised, at
 // STED 0.01, 0.02 and 0.04 on every shared sequence; the paper's tables 1
 // and 2 in form (KG- against STED-optimised configurations at fixed rates)
-// for chickenCrossing and pdance; the optimiser against the exhaustive grid.
+// for chickenCrossing and pdance; the optimiser against the exhaustive grid;
+// the Laplacian coding tools one by one at STED 0.02 (ablation).
 // Prints Markdown; every figure comes from dmcenc runs made here.
 //
 //   node tests/bench/optimiser.mjs [--bin build/release/bin] [--data ../shared/data/seq]
-//        [--only compare|tables|grid] [--quick]
+//        [--only compare|tables|grid|ablation] [--quick]
 //
 // --quick: pdance only, STED 0.02 only, rates 0.5 and 1 only.
 import { execFileSync } from 'node:child_process';
@@ -114,6 +115,57 @@ function grid() {
     console.log();
 }
 
+// One encode at fixed parameters: rate and STED from dmcenc -v --json.
+function fixed(seq, flags) {
+    return JSON.parse(dmcenc([...input(seq), '-o', join(work, 'x.dmc'), '-v', '--json', ...flags]));
+}
+
+// Each coding tool's effect at STED 0.02, without the optimiser's landing
+// noise: B and QB held at the configuration the full codec's search finds
+// (Coddyc: its own), k swept in steps of 0.2 and the rate interpolated in
+// log-rate against log-STED at exactly 0.02.
+function rateAtSted(seq, flags, B, QB, target) {
+    const points = [];
+    for (let k = 1.6; k <= 5.01; k += 0.2) {
+        const r = fixed(seq, ['-b', `${B}`, '--qb', `${QB}`, '-k', k.toFixed(2), ...flags]);
+        points.push(r);
+        if (r.sted < target * 0.9)
+            break;
+    }
+    points.sort((a, b) => a.sted - b.sted);
+    for (let i = 0; i + 1 < points.length; i++) {
+        const a = points[i], b = points[i + 1];
+        if (a.sted <= target && target <= b.sted) {
+            const t = (Math.log(target) - Math.log(a.sted)) / (Math.log(b.sted) - Math.log(a.sted));
+            return Math.exp(Math.log(a.bpfv) + t * (Math.log(b.bpfv) - Math.log(a.bpfv)));
+        }
+    }
+    return NaN;
+}
+
+function ablation() {
+    const variants = [
+        ['Tutte weights, plain rounding', ['--geometry-columns', '0', '--noise-shaping', '0']],
+        ['+ noise shaping 0.5', ['--geometry-columns', '0']],
+        ['+ geometric weights (the defaults)', []],
+    ];
+    const seqs = quick ? ['pdance'] : sequences;
+    console.log(`| change | ${seqs.join(' | ')} |`);
+    console.log(`|---|${seqs.map(() => '---|').join('')}`);
+    const rows = variants.map(() => []), coddyc = [];
+    for (const s of seqs) {
+        const l = optimised(s, ['--sted', '0.02']);
+        const c = optimised(s, ['--sted', '0.02', '--mode', 'coddyc']);
+        variants.forEach(([, flags], i) => rows[i].push(rateAtSted(s, flags, l.basis, l.qb, 0.02)));
+        coddyc.push(rateAtSted(s, ['--mode', 'coddyc'], c.basis, c.qb, 0.02));
+    }
+    variants.forEach(([name], i) => console.log(`| Laplacian: ${name} | ${rows[i].map((r, j) => `${f3(r)} (${pct(1 - r / coddyc[j])})`).join(' | ')} |`));
+    console.log(`| Coddyc | ${coddyc.map(f3).join(' | ')} |`);
+    console.log();
+    console.log('bpfv at STED 0.02 (in brackets: the saving against Coddyc).');
+    console.log();
+}
+
 try {
     if (!existsSync(join(data, 'pdance.pc2'))) {
         console.error(`optimiser.mjs: ${data} has no shared sequences`);
@@ -122,6 +174,7 @@ try {
     if (!only || only === 'compare') compare();
     if (!only || only === 'tables') tables();
     if (!only || only === 'grid') grid();
+    if (!only || only === 'ablation') ablation();
 } finally {
     rmSync(work, { recursive: true, force: true });
 }

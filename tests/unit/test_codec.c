@@ -857,6 +857,16 @@ static void test_shared_quality(void **state)
     }
 }
 
+/* pdance's parameters near its STED 0.02 point, fixed, in input order. */
+static void pdance_fixed_params(dmc_encoder_params *p)
+{
+    dmc_encoder_params_default(p);
+    p->qr = 2.8;
+    p->qb = 10.5;
+    p->basis_count = 37;
+    p->keep_order = 1;
+}
+
 /* Error diffusion in the Laplacian quantiser: at the same parameters it
  * lowers STED (about 10% on pdance) and KG for a few percent more rate, a
  * better trade than a finer k (docs/BENCHMARKS.md); out-of-range fractions
@@ -871,11 +881,7 @@ static void test_noise_shaping(void **state)
     size_t size = 0;
     double plain_bpfv, shaped_bpfv;
     (void)state;
-    dmc_encoder_params_default(&p);
-    p.qr = 2.8;
-    p.qb = 10.5;
-    p.basis_count = 37;
-    p.keep_order = 1;
+    pdance_fixed_params(&p);
     p.geometry_columns = 0; /* the Tutte coordinates alone */
     p.noise_shaping = 0.0;
     plain_bpfv = encode_measure(a, &p, &plain);
@@ -902,11 +908,7 @@ static void test_geometric_stage(void **state)
     dmc_metric_result tutte, geo;
     double tutte_bpfv, geo_bpfv;
     (void)state;
-    dmc_encoder_params_default(&p);
-    p.qr = 2.8;
-    p.qb = 10.5;
-    p.basis_count = 37;
-    p.keep_order = 1;
+    pdance_fixed_params(&p);
     p.geometry_columns = 0;
     tutte_bpfv = encode_measure(a, &p, &tutte);
     p.geometry_columns = 3;
