@@ -700,7 +700,21 @@ dmc_status dmc_decoder_frame_positions(const dmc_decoder *d, uint32_t frame, int
             float m = s->mean[(size_t)a * F + t];
             for (k = 0; k < n; k++)
                 acc[a][k] = m;
-            for (j = 0; j < B; j++) {
+            /* four basis vectors per pass: the same additions in the same
+             * order, with a quarter of the running sums' loads and stores */
+            for (j = 0; j + 4 <= B; j += 4) {
+                const float *f0 = s->features + (size_t)j * V + v0, *f1 = f0 + V, *f2 = f1 + V, *f3 = f2 + V;
+                float w0 = row[j], w1 = row[j + 1], w2 = row[j + 2], w3 = row[j + 3];
+                for (k = 0; k < n; k++) {
+                    float p = acc[a][k];
+                    p = p + f0[k] * w0;
+                    p = p + f1[k] * w1;
+                    p = p + f2[k] * w2;
+                    p = p + f3[k] * w3;
+                    acc[a][k] = p;
+                }
+            }
+            for (; j < B; j++) {
                 const float *fj = s->features + (size_t)j * V + v0;
                 float w = row[j];
                 for (k = 0; k < n; k++)
