@@ -917,6 +917,15 @@ static void test_geometric_stage(void **state)
                   tutte.sted, tutte.kg, geo_bpfv, geo.sted, geo.kg);
     assert_true(geo_bpfv < 0.93 * tutte_bpfv);
     assert_true(geo.sted < 1.05 * tutte.sted);
+    {
+        /* more geometry columns than the SEGM field holds */
+        dmc_error err = {0};
+        uint8_t *bytes = NULL;
+        size_t size = 0;
+        p.geometry_columns = 256;
+        assert_int_equal(dmc_encode(a, &p, NULL, &bytes, &size, NULL, &err), DMC_ERROR_INVALID_ARGUMENT);
+        assert_non_null(strstr(err.message, "geometry columns 256"));
+    }
     dmc_animation_destroy(a);
 }
 
