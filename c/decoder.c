@@ -64,6 +64,7 @@ struct dmc_decoder {
     int have_solver;
     dmc_laplacian lap;
     dmc_cholesky *chol;
+    dmc_cholesky *geo_chol;     /* the geometric stage's factor, refactored per segment */
 };
 
 static dmc_status stick(dmc_decoder *d, dmc_status st, dmc_error *err)
@@ -122,6 +123,7 @@ void dmc_decoder_destroy(dmc_decoder *d)
     dmc_free(&alloc, d->vmap_raw);
     dmc_laplacian_free(&alloc, &d->lap);
     dmc_cholesky_destroy(d->chol);
+    dmc_cholesky_destroy(d->geo_chol);
     dmc_free(&alloc, d);
 }
 
@@ -307,7 +309,6 @@ static dmc_status solve_features(dmc_decoder *d, const segment *s, const int32_t
 {
     uint32_t V = d->header.vertex_count, B = s->basis_count;
     dmc_laplacian geo;
-    dmc_cholesky *chol = NULL;
     double *weights = NULL;
     float *frame = NULL;
     dmc_status st;
@@ -325,14 +326,14 @@ static dmc_status solve_features(dmc_decoder *d, const segment *s, const int32_t
     geo = d->lap;
     geo.weights = weights;
     if (st == DMC_OK) {
-        st = dmc_laplacian_factor(&d->alloc, &geo, 0, &chol, err);
+        st = d->geo_chol ? dmc_laplacian_refactor(&d->alloc, &geo, d->geo_chol, err)
+                         : dmc_laplacian_factor(&d->alloc, &geo, 0, &d->geo_chol, err);
         if (st == DMC_ERROR_BAD_DATA) /* the encoder checks this, so the file is corrupt */
             st = dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: the normal matrix of the geometric weights is not "
                           "positive definite", d->next_segment);
     }
     if (st == DMC_OK)
-        st = solve_columns(d, &geo, chol, q, step, exps, B, C, B, features, err);
-    dmc_cholesky_destroy(chol);
+        st = solve_columns(d, &geo, d->geo_chol, q, step, exps, B, C, B, features, err);
     dmc_free(&d->alloc, weights);
     dmc_free(&d->alloc, frame);
     return st;

@@ -156,6 +156,8 @@ typedef struct encoder_state {
     const uint32_t *tris;       /* the triangles in coder numbering */
     dmc_cholesky *tutte;        /* the decoder's factor of the Tutte normal matrix
                                    (Laplacian mode with geometry columns) */
+    dmc_cholesky *geometric;    /* the same pattern, refactored with each segment's
+                                   geometric weights */
 } encoder_state;
 
 /* One segment's PCA and the features in its dequantised basis: everything
@@ -537,7 +539,8 @@ static dmc_status geometric_quantise(const encoder_state *e, const segment_work 
     geo = *e->lap;
     geo.weights = weights;
     /* the decoder factors this matrix: it must be positive definite */
-    st = dmc_laplacian_factor(alloc, &geo, 0, &chol, err);
+    chol = e->geometric;
+    st = dmc_laplacian_refactor(alloc, &geo, chol, err);
     if (st != DMC_OK)
         goto done;
     dmc_laplacian_apply(&geo, w->features, B, y);
@@ -564,7 +567,6 @@ static dmc_status geometric_quantise(const encoder_state *e, const segment_work 
         dmc_free(alloc, ft);
     }
 done:
-    dmc_cholesky_destroy(chol);
     dmc_free(alloc, weights);
     dmc_free(alloc, y);
     dmc_free(alloc, own);
@@ -748,12 +750,14 @@ typedef struct encoder_plan {
     dmc_buf conn;      /* the CONN payload, padded */
     segment_work first; /* segment 0, projected with the plan's parameters */
     dmc_cholesky *tutte; /* the decoder's factor (geometry columns only) */
+    dmc_cholesky *geometric; /* its pattern, for the geometric stage's factors */
 } encoder_plan;
 
 static void plan_close(encoder_plan *p)
 {
     segment_free(&p->alloc, &p->first);
     dmc_cholesky_destroy(p->tutte);
+    dmc_cholesky_destroy(p->geometric);
     dmc_laplacian_free(&p->alloc, &p->lap);
     dmc_laplacian_free(&p->alloc, &p->neighbours);
     dmc_free(&p->alloc, p->new_to_old);
@@ -863,7 +867,10 @@ static dmc_status plan_open(encoder_plan *p, const dmc_animation *anim, const dm
          * check */
         if (params->geometry_columns > 0) {
             st = dmc_laplacian_factor(&p->alloc, &p->lap, 0, &p->tutte, err);
+            if (st == DMC_OK)
+                st = dmc_laplacian_factor(&p->alloc, &p->lap, 0, &p->geometric, err);
             e->tutte = p->tutte;
+            e->geometric = p->geometric;
         } else {
             st = dmc_laplacian_factor(&p->alloc, &p->lap, 1, &none, err);
         }

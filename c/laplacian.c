@@ -439,3 +439,17 @@ done:
     dmc_free(alloc, x);
     return st;
 }
+
+dmc_status dmc_laplacian_refactor(const dmc_alloc *alloc, const dmc_laplacian *lap, dmc_cholesky *chol,
+                                  dmc_error *err)
+{
+    uint32_t *colptr = NULL, *rowind = NULL;
+    double *values = NULL;
+    dmc_status st = dmc_laplacian_normal_matrix(alloc, lap, &colptr, &rowind, &values, err);
+    if (st == DMC_OK)
+        st = dmc_cholesky_numeric(chol, values, err);
+    dmc_free(alloc, colptr);
+    dmc_free(alloc, rowind);
+    dmc_free(alloc, values);
+    return st;
+}

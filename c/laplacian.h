@@ -48,6 +48,14 @@ dmc_status dmc_laplacian_normal_matrix(const dmc_alloc *alloc, const dmc_laplaci
 
 struct dmc_cholesky;
 
+/* Numeric factorisation of lap's normal matrix into chol, an object that
+ * dmc_laplacian_factor made for a Laplacian of the same neighbours (the
+ * pattern depends on them alone, so the ordering and the symbolic analysis
+ * are reused: a weighted Laplacian per segment costs one numeric
+ * factorisation). Errors as dmc_cholesky_numeric. */
+dmc_status dmc_laplacian_refactor(const dmc_alloc *alloc, const dmc_laplacian *lap, struct dmc_cholesky *chol,
+                                  dmc_error *err);
+
 /* Columns [c0, c1) of the coded matrix q ((V + N) x B integers), row i
  * dequantised with steps[i], solved with chol (the portable factor of
  * lap's normal matrix) into features (column j at j * V, floats): the
