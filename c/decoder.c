@@ -265,7 +265,7 @@ static dmc_status build_solver(dmc_decoder *d, dmc_error *err)
     if (d->lap.anchor_count != d->header.anchor_count)
         return dmc_fail(err, DMC_ERROR_FORMAT, "HEAD: %u anchors, but the mesh has %u components",
                         d->header.anchor_count, d->lap.component_count);
-    st = dmc_laplacian_factor(&d->alloc, &d->lap, 0, &d->chol, err);
+    st = dmc_laplacian_factor(&d->alloc, &d->lap, DMC_FACTOR_NUMERIC, &d->chol, err);
     if (st == DMC_OK)
         d->have_solver = 1;
     return st;
@@ -327,7 +327,7 @@ static dmc_status solve_features(dmc_decoder *d, const segment *s, const int32_t
     geo.weights = weights;
     if (st == DMC_OK) {
         st = d->geo_chol ? dmc_laplacian_refactor(&d->alloc, &geo, d->geo_chol, err)
-                         : dmc_laplacian_factor(&d->alloc, &geo, 0, &d->geo_chol, err);
+                         : dmc_laplacian_factor(&d->alloc, &geo, DMC_FACTOR_NUMERIC, &d->geo_chol, err);
         if (st == DMC_ERROR_BAD_DATA) /* the encoder checks this, so the file is corrupt */
             st = dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: the normal matrix of the geometric weights is not "
                           "positive definite", d->next_segment);

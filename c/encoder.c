@@ -401,14 +401,13 @@ static dmc_status coddyc_quantise(const encoder_state *e, const segment_work *w,
 static void quantise_shaped(const encoder_state *e, const dmc_laplacian *lap, const segment_work *w,
                             double *y, int32_t *q, uint32_t c0, uint32_t c1)
 {
-    const dmc_laplacian *nb = lap;
     uint32_t V = e->anim->vertex_count, N = lap->anchor_count, B = w->basis_count, v, j, k;
     double share = e->params->noise_shaping;
     for (v = 0; v < V; v++) {
         double step = row_step(lap, w, V, v), part;
         uint32_t later = 0;
-        for (k = nb->offsets[v]; k < nb->offsets[v + 1]; k++)
-            later += nb->neighbours[k] > v;
+        for (k = lap->offsets[v]; k < lap->offsets[v + 1]; k++)
+            later += lap->neighbours[k] > v;
         part = later ? share / later : 0.0;
         for (j = c0; j < c1; j++) {
             size_t at = (size_t)v * B + j;
@@ -416,9 +415,9 @@ static void quantise_shaped(const encoder_state *e, const dmc_laplacian *lap, co
             q[at] = dmc_quantise(y[at], step);
             error = q[at] * step - y[at];
             if (part != 0.0)
-                for (k = nb->offsets[v]; k < nb->offsets[v + 1]; k++)
-                    if (nb->neighbours[k] > v)
-                        y[(size_t)nb->neighbours[k] * B + j] -= part * error;
+                for (k = lap->offsets[v]; k < lap->offsets[v + 1]; k++)
+                    if (lap->neighbours[k] > v)
+                        y[(size_t)lap->neighbours[k] * B + j] -= part * error;
         }
     }
     for (v = V; v < V + N; v++)
@@ -514,7 +513,6 @@ static dmc_status geometric_quantise(const encoder_state *e, const segment_work 
     float *feat = features ? features : own, *frame = dmc_alloc_array(alloc, (size_t)V * 3 + 1, sizeof *frame);
     float *basis0 = dmc_alloc_array(alloc, (size_t)3 * B + 1, sizeof *basis0), mean0[3];
     dmc_laplacian geo;
-    dmc_cholesky *chol = NULL;
     dmc_status st;
     if (!y || !feat || !frame || !basis0) {
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the geometric stage");
@@ -539,13 +537,12 @@ static dmc_status geometric_quantise(const encoder_state *e, const segment_work 
     geo = *e->lap;
     geo.weights = weights;
     /* the decoder factors this matrix: it must be positive definite */
-    chol = e->geometric;
-    st = dmc_laplacian_refactor(alloc, &geo, chol, err);
+    st = dmc_laplacian_refactor(alloc, &geo, e->geometric, err);
     if (st != DMC_OK)
         goto done;
     dmc_laplacian_apply(&geo, w->features, B, y);
     quantise_columns(e, &geo, w, y, q, C, B);
-    st = decoder_solve(e, &geo, chol, w, q, C, B, feat, err);
+    st = decoder_solve(e, &geo, e->geometric, w, q, C, B, feat, err);
     if (st == DMC_OK) {
         /* the guard: the same columns with Tutte weights */
         double geo_error = feature_error(w, feat, V, C), tutte_error;
@@ -866,13 +863,13 @@ static dmc_status plan_open(encoder_plan *p, const dmc_animation *anim, const dm
          * so it needs the decoder's factor; without it, the same symbolic
          * check */
         if (params->geometry_columns > 0) {
-            st = dmc_laplacian_factor(&p->alloc, &p->lap, 0, &p->tutte, err);
-            if (st == DMC_OK)
-                st = dmc_laplacian_factor(&p->alloc, &p->lap, 0, &p->geometric, err);
+            st = dmc_laplacian_factor(&p->alloc, &p->lap, DMC_FACTOR_NUMERIC, &p->tutte, err);
+            if (st == DMC_OK) /* each segment factors its own weights into it */
+                st = dmc_laplacian_factor(&p->alloc, &p->lap, DMC_FACTOR_SYMBOLIC, &p->geometric, err);
             e->tutte = p->tutte;
             e->geometric = p->geometric;
         } else {
-            st = dmc_laplacian_factor(&p->alloc, &p->lap, 1, &none, err);
+            st = dmc_laplacian_factor(&p->alloc, &p->lap, DMC_FACTOR_CHECK, &none, err);
         }
     }
 done:

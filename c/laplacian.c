@@ -379,7 +379,7 @@ oom:
     return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the normal matrix");
 }
 
-dmc_status dmc_laplacian_factor(const dmc_alloc *alloc, const dmc_laplacian *lap, int check_only,
+dmc_status dmc_laplacian_factor(const dmc_alloc *alloc, const dmc_laplacian *lap, dmc_factor_stage stage,
                                 struct dmc_cholesky **out, dmc_error *err)
 {
     uint32_t *colptr = NULL, *rowind = NULL;
@@ -400,12 +400,12 @@ dmc_status dmc_laplacian_factor(const dmc_alloc *alloc, const dmc_laplacian *lap
                           "%llu (the mesh is not mesh-like enough to code)",
                           (unsigned long long)info.stored, (unsigned long long)info.nnz_a);
     }
-    if (st == DMC_OK && !check_only)
+    if (st == DMC_OK && stage == DMC_FACTOR_NUMERIC)
         st = dmc_cholesky_numeric(chol, values, err);
     dmc_free(alloc, colptr);
     dmc_free(alloc, rowind);
     dmc_free(alloc, values);
-    if (st != DMC_OK || check_only) {
+    if (st != DMC_OK || stage == DMC_FACTOR_CHECK) {
         dmc_cholesky_destroy(chol);
         return st;
     }

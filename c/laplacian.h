@@ -49,7 +49,7 @@ dmc_status dmc_laplacian_normal_matrix(const dmc_alloc *alloc, const dmc_laplaci
 struct dmc_cholesky;
 
 /* Numeric factorisation of lap's normal matrix into chol, an object that
- * dmc_laplacian_factor made for a Laplacian of the same neighbours (the
+ * dmc_laplacian_factor made (DMC_FACTOR_SYMBOLIC or NUMERIC) for a Laplacian of the same neighbours (the
  * pattern depends on them alone, so the ordering and the symbolic analysis
  * are reused: a weighted Laplacian per segment costs one numeric
  * factorisation). Errors as dmc_cholesky_numeric. */
@@ -76,11 +76,18 @@ uint32_t dmc_laplacian_components(const dmc_laplacian *lap, uint32_t *label, uin
 #define DMC_NORMAL_MAX_ENTRIES(V, E2) (16 * ((uint64_t)(V) + (uint64_t)(E2)) + ((uint64_t)1 << 20))
 #define DMC_FACTOR_MAX_ENTRIES(nnz) (64 * (uint64_t)(nnz) + ((uint64_t)1 << 22))
 
+/* How far dmc_laplacian_factor goes. */
+typedef enum dmc_factor_stage {
+    DMC_FACTOR_CHECK,    /* the symbolic analysis's limits only: no object returned */
+    DMC_FACTOR_SYMBOLIC, /* an analysed object, not factored (for dmc_laplacian_refactor) */
+    DMC_FACTOR_NUMERIC   /* an analysed and factored object */
+} dmc_factor_stage;
+
 /* Builds the normal matrix and factors it with the portable Cholesky,
  * refusing meshes whose normal matrix or factor would exceed the limits
- * above (DMC_ERROR_TOO_LARGE, with the message saying which). With
- * check_only, stops after the symbolic analysis and returns no factor. */
-dmc_status dmc_laplacian_factor(const dmc_alloc *alloc, const dmc_laplacian *lap, int check_only,
+ * above (DMC_ERROR_TOO_LARGE, with the message saying which), as far as
+ * `stage` says. */
+dmc_status dmc_laplacian_factor(const dmc_alloc *alloc, const dmc_laplacian *lap, dmc_factor_stage stage,
                                 struct dmc_cholesky **out, dmc_error *err);
 
 /* splitmix64: the generator the anchor placement draws from. */
