@@ -1,9 +1,10 @@
 /*
  * feature_coding.h - coding of the quantised feature matrix (Laplacian
- * coordinates or Coddyc residuals): models per basis vector for the V
- * vertex rows, split by the magnitude of the mesh neighbours' values
- * already coded, and shared models for the N anchor rows (paper figure 4;
- * docs/FORMAT.md, "Features").
+ * coordinates or Coddyc residuals): the V vertex rows predicted from the
+ * mesh neighbours already coded, with a weight per basis vector, and coded
+ * with models per basis vector chosen by the magnitudes around them;
+ * shared models for the N anchor rows (paper figure 4; docs/FORMAT.md,
+ * "Features").
  */
 #ifndef DMC_FEATURE_CODING_H
 #define DMC_FEATURE_CODING_H
@@ -17,11 +18,14 @@ typedef struct dmc_neighbours {
     const uint32_t *neighbours; /* offsets[V] */
 } dmc_neighbours;
 
-/* q: (V + N) x B integers, row-major. */
+/* q: (V + N) x B integers, row-major, each |q| <= DMC_RC_MAX_MAGNITUDE.
+ * Out of memory: rc->out->failed is set (and DMC_ERROR_OUT_OF_MEMORY
+ * returned). */
 dmc_status dmc_features_encode(const dmc_alloc *alloc, dmc_rc_encoder *rc, const int32_t *q,
                                uint32_t vertex_count, uint32_t anchor_count, uint32_t basis_count,
                                const dmc_neighbours *neighbours);
-/* Errors through rc->error. */
+/* Errors through rc->error: 1 for a value beyond DMC_RC_MAX_MAGNITUDE
+ * (which no encoder writes), 2 for out of memory. */
 void dmc_features_decode(const dmc_alloc *alloc, dmc_rc_decoder *rc, int32_t *q,
                          uint32_t vertex_count, uint32_t anchor_count, uint32_t basis_count,
                          const dmc_neighbours *neighbours);
