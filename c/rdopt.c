@@ -157,7 +157,8 @@ static int settled(const double *from, const double *to)
 }
 
 /* The free parameters' central slopes dd/dr agree within SLOPE_TOLERANCE
- * (relative), and all descend. */
+ * (relative), and all descend; parameters that change nothing where they
+ * are do not count. */
 static int slopes_agree(const double *dr, const double *dd, uint32_t fixed)
 {
     double lo = HUGE_VAL, hi = -HUGE_VAL;
@@ -166,6 +167,8 @@ static int slopes_agree(const double *dr, const double *dd, uint32_t fixed)
         double sl;
         if (fixed & (1u << i))
             continue;
+        if (dr[i] == 0 && dd[i] == 0)
+            continue; /* no effect here (B at the frame count's limit, say) */
         if (!(dr[i] > 0) || !(dd[i] < 0))
             return 0;
         sl = -dd[i] / dr[i];
@@ -192,6 +195,8 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
     rd_point cur = {0, 0, 0, 0}, best = {0, 0, 0, 0};
     double best_p[PARAMS] = {0, 0, 0};
     int have_best = 0, free_count = 0, i, fixed_index = -1, open_ended;
+    int proposal_agreed = 0; /* the samples the current point came from had equal slopes */
+    int proposal_settled = 0; /* or it is within a small move of them */
     uint32_t it, fixed;
 
     if (!anim || !target || !params || !result)
@@ -231,7 +236,8 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
         double a[PARAMS], b[PARAMS], dr[PARAMS], dd[PARAMS], lo_p[PARAMS], hi_p[PARAMS], before[PARAMS];
         double num, den, s, miss = 0;
         double log_mid[PARAMS], log_at[PARAMS], log_rate[PARAMS];
-        int log_model[PARAMS];
+        int log_model[PARAMS], convex[PARAMS], use_halfstep[PARAMS];
+        double halfstep[PARAMS];
         step[2] = p[2] * 0.15 > 2 ? floor(p[2] * 0.15 + 0.5) : 2;
         st = invoke(&c, p, &cur, err);
         if (st != DMC_OK)
@@ -246,10 +252,13 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
             miss = target->constraint == DMC_RD_RATE ? cur.rate / target->value - 1.0
                                                      : cur.distortion / target->value - 1.0;
             keep_if_better(&c, &cur, p, &best, best_p, &have_best);
-            /* done when the models' proposal met the target and nothing
-             * cheaper was seen */
-            if (fabs(miss) <= target->tolerance && it > 0 && have_best && best.rate == cur.rate &&
-                best.distortion == cur.distortion)
+            /* done when the models' proposal met the target, came from
+             * samples with equal slopes and nothing cheaper was seen; or
+             * when the proposals have stopped moving (the best seen is then
+             * the answer) */
+            if (fabs(miss) <= target->tolerance && it > 0 && have_best &&
+                ((best.rate == cur.rate && best.distortion == cur.distortion && proposal_agreed) ||
+                 proposal_settled))
                 break;
         }
         for (i = 0; i < PARAMS; i++) {
@@ -283,6 +292,7 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
             dr[i] = span > 0 ? (hi[i].rate - lo[i].rate) / span : 0;
             dd[i] = span > 0 ? (hi[i].distortion - lo[i].distortion) / span : 0;
             log_model[i] = 0;
+            convex[i] = isfinite(sl) && isfinite(sr) && sl < 0 && sr < 0 && -sr < -sl;
             if (!isfinite(sl) || !isfinite(sr) || fabs(sr - sl) < 1e-12 || span <= 0) {
                 a[i] = p[i]; /* no usable curvature: hold this parameter */
                 b[i] = 0;
@@ -313,6 +323,8 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
         den = 0;
         for (i = 0; i < PARAMS; i++) {
             double w = target->constraint == DMC_RD_RATE ? dr[i] : dd[i];
+            if (!convex[i] && !(fixed & (1u << i)))
+                continue; /* no model (below) */
             num += w * (a[i] - p[i]);
             den += w * b[i];
         }
@@ -339,8 +351,35 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
                 if (fabs(w) > 1e-15) {
                     a[f] = p[f] + want / w;
                     b[f] = 0;
+                    convex[f] = 1; /* this move stands (see below) */
                 }
             }
+        }
+        proposal_agreed = slopes_agree(dr, dd, fixed);
+        /* samples without diminishing returns (noise, or a bend) give a
+         * parameter's slope model no meaning, and its answer may point the
+         * wrong way: such a parameter moves half a step towards equal
+         * slopes instead (more rate if its distortion falls faster per bit
+         * than the common slope, less if slower or not at all), and the
+         * others share what is left of the target; without a descending
+         * common slope it holds */
+        {
+            double want = target->constraint == DMC_RD_RATE ? target->value - cur.rate
+                                                            : target->value - cur.distortion;
+            int any = 0;
+            for (i = 0; i < PARAMS; i++) {
+                double w = target->constraint == DMC_RD_RATE ? dr[i] : dd[i];
+                halfstep[i] = 0;
+                use_halfstep[i] = !(fixed & (1u << i)) && !convex[i];
+                if (use_halfstep[i] && dr[i] > 0 && s < 0) {
+                    double own = dd[i] < 0 ? -dd[i] / dr[i] : 0.0;
+                    halfstep[i] = (own > -s ? 0.5 : -0.5) * step[i];
+                    want -= w * halfstep[i];
+                    any = 1;
+                }
+            }
+            if (any && !open_ended && fabs(den) > 1e-15)
+                s = (want - num) / den;
         }
         memcpy(before, p, sizeof p);
         for (i = 0; i < PARAMS; i++) {
@@ -349,6 +388,8 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
                 np = log_mid[i] + (log(-s) - log_at[i]) / log_rate[i];
             if ((fixed & (1u << i)))
                 continue; /* held (a parameter constraint holds its own too) */
+            if (use_halfstep[i])
+                np = p[i] + halfstep[i];
             /* a trust region: the linear models hold near the samples only */
             if (np > p[i] + lim) np = p[i] + lim;
             if (np < p[i] - lim) np = p[i] - lim;
@@ -356,7 +397,8 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
             p[i] = np;
         }
         clamp(p);
-        if (open_ended && settled(before, p)) {
+        proposal_settled = settled(before, p);
+        if (open_ended && proposal_settled) {
             have_best = 1;
             break;
         }
