@@ -23,6 +23,13 @@
 /* the geometric stage is kept only if its feature error stays within this
  * factor of the Tutte weights' (a weakly anchored component can drift) */
 #define GEOMETRY_GUARD 4.0
+/* The candidates of the automatic geometry columns (geometric_choose). */
+#define GEOMETRY_AUTO_FIRST 3u
+#define GEOMETRY_AUTO_LAST 4u
+/* Between candidates STED moved by a third of the feature error's relative
+ * change on the shared sequences (horse-gallop 1.8% for 5.4%, pcow 1.3% for
+ * 6.6%): the error's weight in their comparison. */
+#define GEOMETRY_AUTO_ERROR_WEIGHT (1.0 / 3.0)
 
 void dmc_encoder_params_default(dmc_encoder_params *p)
 {
@@ -40,7 +47,7 @@ void dmc_encoder_params_default(dmc_encoder_params *p)
     p->step_adapt = 1.0;
     p->basis_adapt = 0.5;
     p->noise_shaping = 0.5;
-    p->geometry_columns = 3;
+    p->geometry_columns = DMC_GEOMETRY_COLUMNS_AUTO;
 }
 
 void dmc_buffer_free(const dmc_allocator *allocator, void *buffer)
@@ -76,8 +83,9 @@ static dmc_status check_params(const dmc_encoder_params *p, dmc_error *err)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "coding mode %d: must be 0 (Laplacian) or 1 (Coddyc)", (int)p->mode);
     if (!isfinite(p->basis_adapt) || p->basis_adapt < 0.0 || p->basis_adapt > 2.0)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "basis step adaptation %g: must be within 0..2", p->basis_adapt);
-    if (p->geometry_columns > DMC_SEGM_GEOMETRY_MASK)
-        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "geometry columns %u: must be within 0..%u",
+    if (p->geometry_columns > DMC_SEGM_GEOMETRY_MASK && p->geometry_columns != DMC_GEOMETRY_COLUMNS_AUTO)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT,
+                        "geometry columns %u: must be within 0..%u or DMC_GEOMETRY_COLUMNS_AUTO",
                         p->geometry_columns, DMC_SEGM_GEOMETRY_MASK);
     if (!isfinite(p->noise_shaping) || p->noise_shaping < 0.0 || p->noise_shaping > 1.0)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "noise shaping %g: must be within 0..1", p->noise_shaping);
@@ -572,11 +580,88 @@ done:
     return st;
 }
 
-/* The geometry columns of a segment of B basis vectors (0: Tutte alone). */
+/* The geometry columns of a segment of B basis vectors (0: Tutte alone;
+ * DMC_GEOMETRY_COLUMNS_AUTO: chosen per segment). */
 static uint32_t geometry_columns(const encoder_state *e, uint32_t B)
 {
     uint32_t C = e->params->geometry_columns;
+    if (C == DMC_GEOMETRY_COLUMNS_AUTO)
+        return e->predictors || !e->tutte || GEOMETRY_AUTO_FIRST >= B ? 0 : C;
     return e->predictors || !e->tutte || C >= B ? 0 : C;
+}
+
+/* The bits the feature coder spends on q (a scratch encode). */
+static double feature_bits(const encoder_state *e, const segment_work *w, const int32_t *q, dmc_status *st,
+                           dmc_error *err)
+{
+    dmc_buf scratch;
+    dmc_rc_encoder rc;
+    dmc_neighbours nb;
+    double bits;
+    nb.offsets = e->neighbours->offsets;
+    nb.neighbours = e->neighbours->neighbours;
+    dmc_buf_init(&scratch, e->alloc);
+    dmc_rc_encoder_init(&rc, &scratch);
+    dmc_features_encode(e->alloc, &rc, q, e->anim->vertex_count, e->lap->anchor_count, w->basis_count, &nb);
+    dmc_rc_encoder_finish(&rc);
+    bits = 8.0 * (double)scratch.size;
+    if (scratch.failed)
+        *st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the geometry columns' trial");
+    dmc_buf_free(&scratch);
+    return bits;
+}
+
+/* The automatic geometry columns: the stage-1 frame's fidelity grows with
+ * every column it takes, but those columns lose the geometric weights.
+ * Each candidate C in GEOMETRY_AUTO_FIRST .. GEOMETRY_AUTO_LAST is coded in
+ * full and the one with the lowest bits + w n / (2 ln 2) ln(D) wins: D the
+ * squared error of the decoder's features, n the number of coded values
+ * (at a rate-distortion balance, a bit per value buys a factor of 4 in D)
+ * and w = GEOMETRY_AUTO_ERROR_WEIGHT, because STED follows only part of a
+ * change in D between candidates (its own measure of edges, and the basis
+ * and truncation errors that both share).
+ * Leaves the winner's q and features in c and returns its C; 0 when no
+ * candidate's geometric matrix factors (Tutte alone). */
+static dmc_status geometric_choose(const encoder_state *e, const segment_work *w, segment_coded *c, uint32_t *C_out,
+                                   dmc_error *err)
+{
+    const dmc_alloc *alloc = e->alloc;
+    uint32_t V = e->anim->vertex_count, N = e->lap->anchor_count, B = w->basis_count, C;
+    size_t n = ((size_t)V + N) * B;
+    double best = HUGE_VAL, values = (double)V * B;
+    int32_t *q = dmc_alloc_array(alloc, n + 1, sizeof *q);
+    float *features = dmc_alloc_array(alloc, (size_t)V * B + 1, sizeof *features);
+    dmc_status st = DMC_OK;
+    *C_out = 0;
+    if (!q || !features)
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the geometry columns' trial");
+    for (C = GEOMETRY_AUTO_FIRST; st == DMC_OK && C <= GEOMETRY_AUTO_LAST && C < B; C++) {
+        double J;
+        st = geometric_quantise(e, w, c, C, q, features, err);
+        if (st == DMC_ERROR_BAD_DATA) { /* this candidate falls back: try the next */
+            st = DMC_OK;
+            continue;
+        }
+        if (st != DMC_OK)
+            break;
+        J = feature_bits(e, w, q, &st, err) +
+            GEOMETRY_AUTO_ERROR_WEIGHT * values / (2.0 * log(2.0)) * log(feature_error(w, features, V, 0) + 1e-300);
+        if (st == DMC_OK && J < best) {
+            int32_t *tq = c->q;
+            float *tf = c->features;
+            best = J;
+            *C_out = C;
+            c->q = q; /* keep the winner; the loser's arrays take the next trial */
+            q = tq;
+            if (tf) {
+                c->features = features;
+                features = tf;
+            }
+        }
+    }
+    dmc_free(alloc, q);
+    dmc_free(alloc, features);
+    return st;
 }
 
 /* Appends the segment's SEGM payload; with `coded`, also hands back what
@@ -620,7 +705,15 @@ static dmc_status segment_write(const encoder_state *e, const segment_work *w, d
     *mean_basis_bytes += payload->size - start;
     /* the geometric stage needs the decoder's mean and basis, so the
      * features are quantised after those are coded */
-    if (C > 0) {
+    if (C == DMC_GEOMETRY_COLUMNS_AUTO) {
+        st = geometric_choose(e, w, &c, &C, err);
+        if (st == DMC_OK && C == 0) {
+            dmc_free(alloc, c.q);
+            dmc_free(alloc, c.features);
+            c.q = NULL;
+            c.features = NULL;
+        }
+    } else if (C > 0) {
         st = geometric_quantise(e, w, &c, C, c.q, c.features, err);
         if (st == DMC_ERROR_BAD_DATA) { /* not positive definite: Tutte alone */
             C = 0;

@@ -445,6 +445,9 @@ typedef enum dmc_mode {
     DMC_MODE_CODDYC = 1     /* parallelogram prediction along the traversal, closed loop (the baseline) */
 } dmc_mode;
 
+/* dmc_encoder_params.geometry_columns: chosen per segment (3 or 4). */
+#define DMC_GEOMETRY_COLUMNS_AUTO 0xFFFFFFFFu
+
 /* Encoder parameters (docs/FORMAT.md and README "Choosing parameters"). */
 typedef struct dmc_encoder_params {
     uint32_t basis_count;    /* B: PCA basis vectors per segment, >= 0; default 48 */
@@ -486,7 +489,11 @@ typedef struct dmc_encoder_params {
                                 of linear precision on that frame (smaller
                                 coordinates on irregular meshes; one more
                                 factorisation per segment when decoding);
-                                0 = Tutte for all; 0..255, default 3 */
+                                0 = Tutte for all; 0..255, or
+                                DMC_GEOMETRY_COLUMNS_AUTO (the default):
+                                each segment tries C = 3 and 4 and keeps
+                                the better trade of bits against feature
+                                error (about twice the quantisation work) */
 } dmc_encoder_params;
 
 void dmc_encoder_params_default(dmc_encoder_params *params);

@@ -57,7 +57,8 @@ static void usage(FILE *to)
           "  --geometry-columns C  Laplacian mode: the first C basis vectors use Tutte\n"
           "                    weights; the rest use weights of linear precision on\n"
           "                    the first frame the decoder rebuilds from those\n"
-          "                    (default 3; 0: Tutte for all)\n"
+          "                    (default auto: 3 or 4 per segment, the better trade\n"
+          "                    of bits against error; 0: Tutte for all)\n"
           "  --keep-order      store the vertex order so dmcdec restores the input's\n"
           "  --sted X | --kg X | --bpfv X\n"
           "                    choose k, QB and B for this target by the principle of\n"
@@ -372,8 +373,10 @@ int main(int argc, char **argv)
                 return bad_usage("--basis-adapt needs a number 0..2", v);
             i++;
         } else if (!strcmp(a, "--geometry-columns")) {
-            if (!cli_parse_u32(v, 0, 255, &p.geometry_columns))
-                return bad_usage("--geometry-columns needs an integer 0..255", v);
+            if (v && !strcmp(v, "auto"))
+                p.geometry_columns = DMC_GEOMETRY_COLUMNS_AUTO;
+            else if (!cli_parse_u32(v, 0, 255, &p.geometry_columns))
+                return bad_usage("--geometry-columns needs auto or an integer 0..255", v);
             i++;
         } else if (!strcmp(a, "--noise-shaping")) {
             if (!cli_parse_double(v, &p.noise_shaping) || p.noise_shaping < 0 || p.noise_shaping > 1)

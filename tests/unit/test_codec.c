@@ -929,6 +929,65 @@ static void test_geometric_stage(void **state)
     dmc_animation_destroy(a);
 }
 
+/* Encodes a with p into a buffer the caller frees (dmc_buffer_free). */
+static uint8_t *encode_bytes(const dmc_animation *a, const dmc_encoder_params *p, size_t *size)
+{
+    dmc_error err = {0};
+    uint8_t *bytes = NULL;
+    assert_int_equal(dmc_encode(a, p, NULL, &bytes, size, NULL, &err), DMC_OK);
+    return bytes;
+}
+
+/* The automatic geometry columns code each segment as one of the fixed
+ * choices, byte for byte, and take the fourth column into the first stage
+ * where it carries shape: on pcow its stage frame's edges are twice as
+ * accurate with four columns, and the file is smaller at a lower STED; on
+ * pdance, where the fourth column adds little, three stay. */
+static void test_geometry_columns_auto(void **state)
+{
+    static const char *names[2] = {"pcow", "pdance"};
+    static const uint32_t chosen[2] = {4, 3};
+    int k;
+    (void)state;
+    for (k = 0; k < 2; k++) {
+        dmc_animation *a = load_shared_sequence(names[k]);
+        dmc_encoder_params p;
+        uint8_t *fixed[2], *automatic;
+        size_t fixed_size[2], automatic_size;
+        dmc_metric_result r3, r4;
+        uint32_t c;
+        pdance_fixed_params(&p);
+        if (k == 0) {
+            p.basis_count = 64;
+            p.qr = 3.5;
+            p.qb = 11.0;
+        }
+        for (c = 3; c <= 4; c++) {
+            p.geometry_columns = c;
+            fixed[c - 3] = encode_bytes(a, &p, &fixed_size[c - 3]);
+        }
+        p.geometry_columns = DMC_GEOMETRY_COLUMNS_AUTO;
+        automatic = encode_bytes(a, &p, &automatic_size);
+        c = chosen[k];
+        print_message("%s: C = 3 %zu bytes, C = 4 %zu bytes, auto %zu bytes\n", names[k], fixed_size[0],
+                      fixed_size[1], automatic_size);
+        assert_true(automatic_size == fixed_size[c - 3]);
+        assert_memory_equal(automatic, fixed[c - 3], automatic_size);
+        if (k == 0) {
+            p.geometry_columns = 3;
+            encode_measure(a, &p, &r3);
+            p.geometry_columns = 4;
+            encode_measure(a, &p, &r4);
+            assert_true(fixed_size[1] < fixed_size[0]);
+            assert_true(r4.sted < r3.sted);
+        }
+        dmc_buffer_free(NULL, fixed[0]);
+        dmc_buffer_free(NULL, fixed[1]);
+        dmc_buffer_free(NULL, automatic);
+        dmc_animation_destroy(a);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -950,6 +1009,7 @@ int main(void)
         cmocka_unit_test(test_shared_quality),
         cmocka_unit_test(test_noise_shaping),
         cmocka_unit_test(test_geometric_stage),
+        cmocka_unit_test(test_geometry_columns_auto),
     };
     return cmocka_run_group_tests_name("codec", tests, NULL, NULL);
 }
