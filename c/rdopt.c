@@ -197,6 +197,7 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
     int have_best = 0, free_count = 0, i, fixed_index = -1, open_ended;
     int proposal_agreed = 0; /* the samples the current point came from had equal slopes */
     int proposal_settled = 0; /* or it is within a small move of them */
+    int last_dir[PARAMS] = {0, 0, 0}; /* the direction of each parameter's last half step */
     uint32_t it, fixed;
 
     if (!anim || !target || !params || !result)
@@ -360,9 +361,9 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
          * parameter's slope model no meaning, and its answer may point the
          * wrong way: such a parameter moves half a step towards equal
          * slopes instead (more rate if its distortion falls faster per bit
-         * than the common slope, less if slower or not at all), and the
-         * others share what is left of the target; without a descending
-         * common slope it holds */
+         * than the common slope, less if slower or not at all; further
+         * when it keeps going one way), and the others share what is left
+         * of the target; without a descending common slope it holds */
         {
             double want = target->constraint == DMC_RD_RATE ? target->value - cur.rate
                                                             : target->value - cur.distortion;
@@ -371,9 +372,16 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
                 double w = target->constraint == DMC_RD_RATE ? dr[i] : dd[i];
                 halfstep[i] = 0;
                 use_halfstep[i] = !(fixed & (1u << i)) && !convex[i];
+                if (!use_halfstep[i])
+                    last_dir[i] = 0;
                 if (use_halfstep[i] && dr[i] > 0 && s < 0) {
                     double own = dd[i] < 0 ? -dd[i] / dr[i] : 0.0;
-                    halfstep[i] = (own > -s ? 0.5 : -0.5) * step[i];
+                    int dir = own > -s ? 1 : -1;
+                    /* a parameter whose bits buy nothing, or that moved the
+                     * same way last time, takes the whole trust region */
+                    double size = own == 0.0 || dir == last_dir[i] ? 1.5 : 0.5;
+                    halfstep[i] = dir * size * step[i];
+                    last_dir[i] = dir;
                     want -= w * halfstep[i];
                     any = 1;
                 }
