@@ -147,7 +147,8 @@ function ablation() {
     const variants = [
         ['Tutte weights, plain rounding', ['--geometry-columns', '0', '--noise-shaping', '0']],
         ['+ noise shaping 0.5', ['--geometry-columns', '0']],
-        ['+ geometric weights (the defaults)', []],
+        ['+ geometric weights, C = 3', ['--geometry-columns', '3']],
+        ['+ C = 3 or 4 per segment (the defaults)', []],
     ];
     const seqs = quick ? ['pdance'] : sequences;
     console.log(`| change | ${seqs.join(' | ')} |`);

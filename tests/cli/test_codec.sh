@@ -48,6 +48,8 @@ else
 fi
 expect "--rd-curve needs A:B:STEP" 2 "--rd-curve needs A:B:STEP" $E "$TMP/seq" --rd-curve 3:1:1
 expect "--mode needs a known mode" 2 "--mode needs laplacian or coddyc" $E "$TMP/seq" -o "$TMP/c.dmc" --mode fast
+expect "--geometry-columns auto" 0 "bpfv" $E "$TMP/seq" -o "$TMP/g.dmc" -b 8 -k 8 --geometry-columns auto
+expect "--geometry-columns needs auto or a count" 2 "--geometry-columns needs auto or an integer" $E "$TMP/seq" -o "$TMP/g.dmc" --geometry-columns some
 expect "dmcdec bad --frames" 2 "--frames needs A:B" $D "$TMP/s.dmc" -o "$TMP/y.pc2" --frames 5:5
 expect "dmcdec unknown output format" 2 "cannot tell the output format" $D "$TMP/s.dmc" -o "$TMP/y.xyz"
 head -c 200 "$TMP/s.dmc" > "$TMP/cut.dmc"
