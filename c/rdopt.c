@@ -9,8 +9,12 @@
  * parameter, one step to either side; the slope of each parameter's RD curve
  * is taken as linear in the parameter (eq. 9) and rate and distortion as
  * linear in all of them (eq. 10); the common slope that meets the target
- * then fixes every parameter (eqs. 11-12). One "invocation" is an encode, a
- * decode and a metric evaluation; the metric is prepared once.
+ * then fixes every parameter (eqs. 11-12). A parameter whose samples show
+ * no diminishing returns (noise, a bend) has no usable slope model: it
+ * takes a fixed step towards equal slopes instead, and the others meet
+ * the target. The search ends when the target is met from samples with
+ * equal slopes, or when the proposals stop moving. One "invocation" is an
+ * encode, a decode and a metric evaluation; the metric is prepared once.
  */
 #include "encoder.h"
 
