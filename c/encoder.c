@@ -26,6 +26,9 @@
 /* The candidates of the automatic geometry columns (geometric_choose). */
 #define GEOMETRY_AUTO_FIRST 3u
 #define GEOMETRY_AUTO_LAST 4u
+/* The quantisers' dead zone towards the coder's prediction, in steps: a
+ * tenth of a step of extra error for a cheaper value (round_column). */
+#define DEAD_ZONE 0.1
 /* Between candidates STED moved by a third of the feature error's relative
  * change on the shared sequences (horse-gallop 1.8% for 5.4%, pcow 1.3% for
  * 6.6%): the error's weight in their comparison. */
@@ -364,30 +367,54 @@ static dmc_status segment_prepare(const encoder_state *e, uint32_t first, uint32
     return st;
 }
 
-/* Coddyc: each vertex's features predicted by the parallelogram rule from
- * already decoded ones (paper eq. 7), the residual quantised and the
- * decoder's value used for later predictions (closed loop). Tree roots and
- * unused vertices are predicted by the vertex before them. */
+/* One column of Coddyc's residuals: each vertex's feature predicted by the
+ * parallelogram rule from already decoded ones (paper eq. 7), the residual
+ * quantised and the decoder's value used for later predictions (closed
+ * loop); tree roots and unused vertices are predicted by the vertex before
+ * them. With a weight (>= 0), the same dead zone towards the feature
+ * coder's prediction of the residual as the Laplacian's (round_column). */
+static void coddyc_column(const encoder_state *e, const segment_work *w, int32_t *q, double *rec, uint32_t j,
+                          int weight)
+{
+    uint32_t V = e->anim->vertex_count, B = w->basis_count, v;
+    dmc_neighbours nb;
+    nb.offsets = e->neighbours->offsets;
+    nb.neighbours = e->neighbours->neighbours;
+    for (v = 0; v < V; v++) {
+        double step = row_step(NULL, w, V, v);
+        double pred = dmc_parallelogram_prediction(rec, e->predictors + 3 * (size_t)v, v, j, B);
+        double t = (w->features[(size_t)v * B + j] - pred) / step;
+        int32_t k = dmc_quantise(w->features[(size_t)v * B + j] - pred, step);
+        if (weight >= 0) {
+            int64_t coded = dmc_features_prediction(q, B, &nb, v, j, (unsigned)weight);
+            int32_t nearer = k > coded ? k - 1 : k < coded ? k + 1 : k;
+            if (nearer != k && fabs(t - nearer) < 0.5 + DEAD_ZONE)
+                k = nearer;
+        }
+        q[(size_t)v * B + j] = k;
+        rec[(size_t)v * B + j] = pred + k * step;
+    }
+}
+
+/* Coddyc's residuals, column by column: once plainly to learn the feature
+ * coder's prediction weight, then again with the dead zone (coddyc_column). */
 static dmc_status coddyc_quantise(const encoder_state *e, const segment_work *w, int32_t **q_out,
                                   double **rec_out, dmc_error *err)
 {
-    uint32_t V = e->anim->vertex_count, B = w->basis_count, v, j;
+    uint32_t V = e->anim->vertex_count, B = w->basis_count, j;
     double *rec = dmc_alloc_array(e->alloc, (size_t)V * B + 1, sizeof *rec);
     int32_t *q = dmc_alloc_array(e->alloc, (size_t)V * B + 1, sizeof *q);
+    dmc_neighbours nb;
     if (!rec || !q) {
         dmc_free(e->alloc, rec);
         dmc_free(e->alloc, q);
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the Coddyc residuals");
     }
-    for (v = 0; v < V; v++) {
-        const uint32_t *p = e->predictors + 3 * (size_t)v;
-        double step = row_step(NULL, w, V, v);
-        for (j = 0; j < B; j++) {
-            double pred = dmc_parallelogram_prediction(rec, p, v, j, B);
-            int32_t k = dmc_quantise(w->features[(size_t)v * B + j] - pred, step);
-            q[(size_t)v * B + j] = k;
-            rec[(size_t)v * B + j] = pred + k * step;
-        }
+    nb.offsets = e->neighbours->offsets;
+    nb.neighbours = e->neighbours->neighbours;
+    for (j = 0; j < B; j++) {
+        coddyc_column(e, w, q, rec, j, -1);
+        coddyc_column(e, w, q, rec, j, (int)dmc_features_weight(q, B, &nb, V, j));
     }
     if (rec_out)
         *rec_out = rec;
@@ -397,55 +424,74 @@ static dmc_status coddyc_quantise(const encoder_state *e, const segment_work *w,
     return DMC_OK;
 }
 
-/* Rounds the Laplacian coordinates y (overwritten) with error diffusion:
- * vertex by vertex in coder order, a fraction (noise_shaping) of each
- * value's rounding error is taken off its not yet rounded neighbours'
- * values, shared equally. Plain rounding leaves independent errors that the
- * decoder's solve turns into a smooth error field whose strain varies from
- * vertex to vertex; with the errors of neighbouring rows partly cancelling,
- * less of that variation is left, which is what STED's spatial part (edge
- * changes against their neighbourhood's mean) and KG measure. Encoder
- * only: the decoder is unchanged. Anchor rows are rounded plainly. */
-static void quantise_shaped(const encoder_state *e, const dmc_laplacian *lap, const segment_work *w,
-                            double *y, int32_t *q, uint32_t c0, uint32_t c1)
+/* One column's vertex rows of y rounded into q in coder order. With
+ * noise shaping, the share S of each rounding error is taken off the
+ * targets of the vertex's neighbours not yet rounded: plain rounding
+ * leaves independent errors that the solve turns into a smooth field whose
+ * strain varies from vertex to vertex; with neighbouring errors partly
+ * cancelling, STED falls about 12% for 3-4% more rate. With a weight
+ * (>= 0), a dead zone towards the feature coder's prediction: a value one
+ * step nearer to it is taken when its error stays within DEAD_ZONE of a
+ * step more than rounding's (the smaller difference costs fewer bits).
+ * Changes y's column. */
+static void round_column(const encoder_state *e, const dmc_laplacian *lap, const segment_work *w, double *y,
+                         int32_t *q, uint32_t j, int weight)
 {
-    uint32_t V = e->anim->vertex_count, N = lap->anchor_count, B = w->basis_count, v, j, k;
+    uint32_t V = e->anim->vertex_count, B = w->basis_count, v, k;
     double share = e->params->noise_shaping;
+    dmc_neighbours nb;
+    nb.offsets = e->neighbours->offsets;
+    nb.neighbours = e->neighbours->neighbours;
     for (v = 0; v < V; v++) {
-        double step = row_step(lap, w, V, v), part;
+        size_t at = (size_t)v * B + j;
+        double step = row_step(lap, w, V, v), error;
         uint32_t later = 0;
+        q[at] = dmc_quantise(y[at], step);
+        if (weight >= 0) {
+            int64_t pred = dmc_features_prediction(q, B, &nb, v, j, (unsigned)weight);
+            int32_t nearer = q[at] > pred ? q[at] - 1 : q[at] < pred ? q[at] + 1 : q[at];
+            if (nearer != q[at] && fabs(y[at] / step - nearer) < 0.5 + DEAD_ZONE)
+                q[at] = nearer;
+        }
+        if (share == 0.0)
+            continue;
+        error = q[at] * step - y[at];
         for (k = lap->offsets[v]; k < lap->offsets[v + 1]; k++)
             later += lap->neighbours[k] > v;
-        part = later ? share / later : 0.0;
-        for (j = c0; j < c1; j++) {
-            size_t at = (size_t)v * B + j;
-            double error;
-            q[at] = dmc_quantise(y[at], step);
-            error = q[at] * step - y[at];
-            if (part != 0.0)
-                for (k = lap->offsets[v]; k < lap->offsets[v + 1]; k++)
-                    if (lap->neighbours[k] > v)
-                        y[(size_t)lap->neighbours[k] * B + j] -= part * error;
-        }
+        for (k = lap->offsets[v]; k < lap->offsets[v + 1]; k++)
+            if (lap->neighbours[k] > v)
+                y[(size_t)lap->neighbours[k] * B + j] -= share / later * error;
+    }
+}
+
+/* Columns c0..c1 of the coordinates y ((V + N) x B) rounded into q: each
+ * column's vertex rows once plainly, to learn the prediction weight the
+ * feature coder will choose, then again from the same targets with the
+ * dead zone towards that prediction (round_column); anchor rows plainly.
+ * y's vertex rows are used as scratch. */
+static dmc_status quantise_columns(const encoder_state *e, const dmc_laplacian *lap, const segment_work *w,
+                                   double *y, int32_t *q, uint32_t c0, uint32_t c1, dmc_error *err)
+{
+    uint32_t V = e->anim->vertex_count, N = lap->anchor_count, B = w->basis_count, v, j;
+    double *target = dmc_alloc_array(e->alloc, (size_t)V + 1, sizeof *target);
+    dmc_neighbours nb;
+    if (!target)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the quantiser");
+    nb.offsets = e->neighbours->offsets;
+    nb.neighbours = e->neighbours->neighbours;
+    for (j = c0; j < c1; j++) {
+        for (v = 0; v < V; v++)
+            target[v] = y[(size_t)v * B + j];
+        round_column(e, lap, w, y, q, j, -1);
+        for (v = 0; v < V; v++)
+            y[(size_t)v * B + j] = target[v];
+        round_column(e, lap, w, y, q, j, (int)dmc_features_weight(q, B, &nb, V, j));
     }
     for (v = V; v < V + N; v++)
         for (j = c0; j < c1; j++)
             q[(size_t)v * B + j] = dmc_quantise(y[(size_t)v * B + j], row_step(lap, w, V, v));
-}
-
-/* Rounds columns [c0, c1) of the Laplacian coordinates y (V + N rows of B;
- * overwritten) into q. */
-static void quantise_columns(const encoder_state *e, const dmc_laplacian *lap, const segment_work *w,
-                             double *y, int32_t *q, uint32_t c0, uint32_t c1)
-{
-    uint32_t V = e->anim->vertex_count, N = lap->anchor_count, B = w->basis_count, v, j;
-    if (e->params->noise_shaping > 0.0) {
-        quantise_shaped(e, lap, w, y, q, c0, c1);
-        return;
-    }
-    for (v = 0; v < V + N; v++)
-        for (j = c0; j < c1; j++)
-            q[(size_t)v * B + j] = dmc_quantise(y[(size_t)v * B + j], row_step(lap, w, V, v));
+    dmc_free(e->alloc, target);
+    return DMC_OK;
 }
 
 /* The quantised Laplacian coordinates of the features: (V + N) x B. */
@@ -462,8 +508,14 @@ static dmc_status segment_quantise(const encoder_state *e, const dmc_laplacian *
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the Laplacian coordinates");
     }
     if (B > 0) {
+        dmc_status st;
         dmc_laplacian_apply(lap, w->features, B, y);
-        quantise_columns(e, lap, w, y, q, 0, B);
+        st = quantise_columns(e, lap, w, y, q, 0, B, err);
+        if (st != DMC_OK) {
+            dmc_free(e->alloc, y);
+            dmc_free(e->alloc, q);
+            return st;
+        }
     }
     dmc_free(e->alloc, y);
     *q_out = q;
@@ -527,8 +579,9 @@ static dmc_status geometric_quantise(const encoder_state *e, const segment_work 
         goto done;
     }
     dmc_laplacian_apply(e->lap, w->features, B, y);
-    quantise_columns(e, e->lap, w, y, q, 0, C);
-    st = decoder_solve(e, e->lap, e->tutte, w, q, 0, C, feat, err);
+    st = quantise_columns(e, e->lap, w, y, q, 0, C, err);
+    if (st == DMC_OK)
+        st = decoder_solve(e, e->lap, e->tutte, w, q, 0, C, feat, err);
     if (st != DMC_OK)
         goto done;
     /* the decoder's floats of frame 0: mean[a F] and basis[(a F) B + j] */
@@ -549,8 +602,9 @@ static dmc_status geometric_quantise(const encoder_state *e, const segment_work 
     if (st != DMC_OK)
         goto done;
     dmc_laplacian_apply(&geo, w->features, B, y);
-    quantise_columns(e, &geo, w, y, q, C, B);
-    st = decoder_solve(e, &geo, e->geometric, w, q, C, B, feat, err);
+    st = quantise_columns(e, &geo, w, y, q, C, B, err);
+    if (st == DMC_OK)
+        st = decoder_solve(e, &geo, e->geometric, w, q, C, B, feat, err);
     if (st == DMC_OK) {
         /* the guard: the same columns with Tutte weights */
         double geo_error = feature_error(w, feat, V, C), tutte_error;
@@ -560,8 +614,9 @@ static dmc_status geometric_quantise(const encoder_state *e, const segment_work 
             st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the geometric stage");
         if (st == DMC_OK) {
             dmc_laplacian_apply(e->lap, w->features, B, y);
-            quantise_columns(e, e->lap, w, y, qt, C, B);
-            st = decoder_solve(e, e->lap, e->tutte, w, qt, C, B, ft, err);
+            st = quantise_columns(e, e->lap, w, y, qt, C, B, err);
+            if (st == DMC_OK)
+                st = decoder_solve(e, e->lap, e->tutte, w, qt, C, B, ft, err);
         }
         if (st == DMC_OK) {
             tutte_error = feature_error(w, ft, V, C);

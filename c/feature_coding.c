@@ -133,6 +133,19 @@ static unsigned choose_weight(const int32_t *q, uint32_t B, const dmc_neighbours
     return best;
 }
 
+unsigned dmc_features_weight(const int32_t *q, uint32_t B, const dmc_neighbours *nb, uint32_t V, uint32_t j)
+{
+    return choose_weight(q, B, nb, V, j);
+}
+
+int64_t dmc_features_prediction(const int32_t *q, uint32_t B, const dmc_neighbours *nb, uint32_t i, uint32_t j,
+                                unsigned weight)
+{
+    neighbour_sums s;
+    gather(q, B, nb, i, j, &s);
+    return vertex_prediction(&s, weight);
+}
+
 /* Context of anchor row i (>= V), column j. */
 static unsigned anchor_context(const int32_t *q, uint32_t B, uint32_t V, uint32_t i, uint32_t j)
 {

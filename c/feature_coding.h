@@ -30,6 +30,15 @@ void dmc_features_decode(const dmc_alloc *alloc, dmc_rc_decoder *rc, int32_t *q,
                          uint32_t vertex_count, uint32_t anchor_count, uint32_t basis_count,
                          const dmc_neighbours *neighbours);
 
+/* What the coder does with vertex row values, for an encoder that wants to
+ * quantise towards them: the prediction weight it chooses for column j
+ * of q (rows 0..V-1 final), and its prediction of row i's value from the
+ * rows before it with that weight. */
+unsigned dmc_features_weight(const int32_t *q, uint32_t basis_count, const dmc_neighbours *neighbours,
+                             uint32_t vertex_count, uint32_t j);
+int64_t dmc_features_prediction(const int32_t *q, uint32_t basis_count, const dmc_neighbours *neighbours,
+                                uint32_t i, uint32_t j, unsigned weight);
+
 /* The per-vertex step exponents e[V] (|e| <= DMC_STEP_EXP_MAX), each coded
  * as the difference from the previous vertex's (traversal neighbours have
  * similar edge lengths). The decoder flags out-of-range values through

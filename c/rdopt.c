@@ -378,9 +378,11 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
                 use_halfstep[i] = !(fixed & (1u << i)) && !convex[i];
                 if (!use_halfstep[i])
                     last_dir[i] = 0;
-                if (use_halfstep[i] && dr[i] > 0 && s < 0) {
+                if (use_halfstep[i] && dr[i] > 0 && (s < 0 || !(dd[i] < 0))) {
+                    /* (a parameter whose bits buy nothing gives them back
+                     * whatever the common slope) */
                     double own = dd[i] < 0 ? -dd[i] / dr[i] : 0.0;
-                    int dir = own > -s ? 1 : -1;
+                    int dir = own > 0.0 && own > -s ? 1 : -1;
                     /* a parameter whose bits buy nothing, or that moved the
                      * same way last time, takes the whole trust region */
                     double size = own == 0.0 || dir == last_dir[i] ? 1.5 : 0.5;

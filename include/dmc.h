@@ -478,7 +478,7 @@ typedef struct dmc_encoder_params {
     double noise_shaping;    /* Laplacian mode: the fraction of each Laplacian
                                 coordinate's rounding error taken off its
                                 neighbours coded after it (error diffusion:
-                                about 10% lower STED and KG for 2-3% more
+                                about 12% lower STED and KG for 3-4% more
                                 rate, a better trade than a finer k; the
                                 decoder does not see it); 0 = plain
                                 rounding; 0..1, default 0.5 */

@@ -52,7 +52,7 @@ static void usage(FILE *to)
           "                    lambda the PCA eigenvalues (default 0.5; 0: one step)\n"
           "  --noise-shaping S Laplacian mode: pass the fraction S of each coordinate's\n"
           "                    rounding error on to its neighbours coded after it\n"
-          "                    (about 10% lower STED and KG for 2-3% more rate;\n"
+          "                    (about 12% lower STED and KG for 3-4% more rate;\n"
           "                    default 0.5; 0 off)\n"
           "  --geometry-columns C  Laplacian mode: the first C basis vectors use Tutte\n"
           "                    weights; the rest use weights of linear precision on\n"

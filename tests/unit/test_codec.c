@@ -889,9 +889,11 @@ static void test_noise_shaping(void **state)
     shaped_bpfv = encode_measure(a, &p, &shaped);
     print_message("plain %.4f bpfv STED %.5f KG %.4f; shaped %.4f bpfv STED %.5f KG %.4f\n", plain_bpfv,
                   plain.sted, plain.kg, shaped_bpfv, shaped.sted, shaped.kg);
-    assert_true(shaped.sted < 0.95 * plain.sted);
+    /* more STED saved than rate spent (at this slope 1% of STED is worth
+     * about 1% of rate) */
+    assert_true(shaped.sted < 0.9 * plain.sted);
     assert_true(shaped.kg < plain.kg);
-    assert_true(shaped_bpfv < 1.04 * plain_bpfv);
+    assert_true(shaped_bpfv < 1.06 * plain_bpfv);
     p.noise_shaping = 1.5;
     assert_int_equal(dmc_encode(a, &p, NULL, &bytes, &size, NULL, &err), DMC_ERROR_INVALID_ARGUMENT);
     assert_non_null(strstr(err.message, "noise shaping"));
