@@ -105,12 +105,24 @@ static int64_t vertex_prediction(const neighbour_sums *s, unsigned weight)
     return floor_div(2 * (int64_t)weight * s->value + 8 * (int64_t)s->count, 16 * (int64_t)s->count);
 }
 
+/* About the bits of |r| in the exp-Golomb code without its adaptation:
+ * 1 for zero, else 2 + 2 floor(log2 |r|) (zero flag, sign, prefix, suffix). */
+static unsigned code_length(uint64_t m)
+{
+    unsigned n = 0;
+    if (m == 0)
+        return 1;
+    while ((m >> n) > 1)
+        n++;
+    return 2 + 2 * n;
+}
+
 /* The encoder's choice of column j's prediction weight: the one whose
- * residuals have the smallest sum of log2(1 + |r|) (a cost close to the
- * exp-Golomb lengths), among those whose residuals all stay codable. */
+ * residuals have the smallest sum of code lengths, among those whose
+ * residuals all stay codable. */
 static unsigned choose_weight(const int32_t *q, uint32_t B, const dmc_neighbours *nb, uint32_t V, uint32_t j)
 {
-    double cost[PREDICTION_WEIGHTS] = {0};
+    uint64_t cost[PREDICTION_WEIGHTS] = {0};
     int usable[PREDICTION_WEIGHTS];
     unsigned w, best = 0;
     uint32_t i;
@@ -124,7 +136,7 @@ static unsigned choose_weight(const int32_t *q, uint32_t B, const dmc_neighbours
             int64_t r = x - vertex_prediction(&s, w);
             if (r > (int64_t)DMC_RC_MAX_MAGNITUDE || r < -(int64_t)DMC_RC_MAX_MAGNITUDE)
                 usable[w] = 0;
-            cost[w] += log2(1.0 + (double)(r < 0 ? -r : r));
+            cost[w] += code_length(r < 0 ? (uint64_t)-r : (uint64_t)r);
         }
     }
     for (w = 1; w < PREDICTION_WEIGHTS; w++)
