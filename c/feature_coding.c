@@ -23,7 +23,6 @@
 #include "feature_coding.h"
 #include "basis.h"
 
-#include <math.h>
 #include <string.h>
 
 #define VERTEX_CONTEXTS 9
