@@ -467,10 +467,10 @@ static void round_column(const encoder_state *e, const dmc_laplacian *lap, const
 /* Columns c0..c1 of the coordinates y ((V + N) x B) rounded into q: each
  * column's vertex rows once plainly, to learn the prediction weight the
  * feature coder will choose, then again from the same targets with the
- * dead zone towards that prediction (round_column); anchor rows plainly.
- * y's vertex rows are used as scratch. */
+ * dead zone towards that prediction (round_column), unless dead_zone is 0;
+ * anchor rows plainly. y's vertex rows are used as scratch. */
 static dmc_status quantise_columns(const encoder_state *e, const dmc_laplacian *lap, const segment_work *w,
-                                   double *y, int32_t *q, uint32_t c0, uint32_t c1, dmc_error *err)
+                                   double *y, int32_t *q, uint32_t c0, uint32_t c1, int dead_zone, dmc_error *err)
 {
     uint32_t V = e->anim->vertex_count, N = lap->anchor_count, B = w->basis_count, v, j;
     double *target = dmc_alloc_array(e->alloc, (size_t)V + 1, sizeof *target);
@@ -480,6 +480,10 @@ static dmc_status quantise_columns(const encoder_state *e, const dmc_laplacian *
     nb.offsets = e->neighbours->offsets;
     nb.neighbours = e->neighbours->neighbours;
     for (j = c0; j < c1; j++) {
+        if (!dead_zone) {
+            round_column(e, lap, w, y, q, j, -1);
+            continue;
+        }
         for (v = 0; v < V; v++)
             target[v] = y[(size_t)v * B + j];
         round_column(e, lap, w, y, q, j, -1);
@@ -510,7 +514,7 @@ static dmc_status segment_quantise(const encoder_state *e, const dmc_laplacian *
     if (B > 0) {
         dmc_status st;
         dmc_laplacian_apply(lap, w->features, B, y);
-        st = quantise_columns(e, lap, w, y, q, 0, B, err);
+        st = quantise_columns(e, lap, w, y, q, 0, B, 1, err);
         if (st != DMC_OK) {
             dmc_free(e->alloc, y);
             dmc_free(e->alloc, q);
@@ -555,6 +559,45 @@ static double feature_error(const segment_work *w, const float *features, uint32
     return sum;
 }
 
+/* The guard's reference: columns C .. B-1 with Tutte weights, rounded
+ * plainly (only errors are compared) and solved as the decoder would; the
+ * squared feature error of each column into column_error[j] (when not
+ * NULL) and their sum into *total. */
+static dmc_status tutte_errors(const encoder_state *e, const segment_work *w, uint32_t C, double *column_error,
+                               double *total, dmc_error *err)
+{
+    const dmc_alloc *alloc = e->alloc;
+    uint32_t V = e->anim->vertex_count, N = e->lap->anchor_count, B = w->basis_count, j, v;
+    size_t n = ((size_t)V + N) * B;
+    double *y = dmc_alloc_array(alloc, n + 1, sizeof *y);
+    int32_t *qt = dmc_alloc_array(alloc, n + 1, sizeof *qt);
+    float *ft = dmc_alloc_array(alloc, (size_t)V * B + 1, sizeof *ft);
+    dmc_status st = DMC_OK;
+    *total = 0.0;
+    if (!y || !qt || !ft)
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the geometric stage");
+    if (st == DMC_OK) {
+        dmc_laplacian_apply(e->lap, w->features, B, y);
+        st = quantise_columns(e, e->lap, w, y, qt, C, B, 0, err);
+    }
+    if (st == DMC_OK)
+        st = decoder_solve(e, e->lap, e->tutte, w, qt, C, B, ft, err);
+    for (j = C; st == DMC_OK && j < B; j++) {
+        double sum = 0.0;
+        for (v = 0; v < V; v++) {
+            double d = (double)ft[(size_t)j * V + v] - w->features[(size_t)v * B + j];
+            sum += d * d;
+        }
+        if (column_error)
+            column_error[j] = sum;
+        *total += sum;
+    }
+    dmc_free(alloc, y);
+    dmc_free(alloc, qt);
+    dmc_free(alloc, ft);
+    return st;
+}
+
 /* Two-stage Laplacian coding (FORMAT.md, "Geometric weights"): the first C
  * basis vectors with the Tutte Laplacian; the segment's first frame rebuilt
  * from them as the decoder will; the rest with weights of linear precision
@@ -563,7 +606,8 @@ static double feature_error(const segment_work *w, const float *features, uint32
  * DMC_ERROR_BAD_DATA when the geometric normal matrix does not factor (the
  * caller codes the segment with Tutte weights alone). */
 static dmc_status geometric_quantise(const encoder_state *e, const segment_work *w, const segment_coded *c,
-                                     uint32_t C, int32_t *q, float *features, dmc_error *err)
+                                     uint32_t C, const double *tutte_column_error, int32_t *q, float *features,
+                                     dmc_error *err)
 {
     const dmc_alloc *alloc = e->alloc;
     uint32_t V = e->anim->vertex_count, N = e->lap->anchor_count, B = w->basis_count, F = w->frames, a, j;
@@ -579,7 +623,7 @@ static dmc_status geometric_quantise(const encoder_state *e, const segment_work 
         goto done;
     }
     dmc_laplacian_apply(e->lap, w->features, B, y);
-    st = quantise_columns(e, e->lap, w, y, q, 0, C, err);
+    st = quantise_columns(e, e->lap, w, y, q, 0, C, 1, err);
     if (st == DMC_OK)
         st = decoder_solve(e, e->lap, e->tutte, w, q, 0, C, feat, err);
     if (st != DMC_OK)
@@ -602,29 +646,20 @@ static dmc_status geometric_quantise(const encoder_state *e, const segment_work 
     if (st != DMC_OK)
         goto done;
     dmc_laplacian_apply(&geo, w->features, B, y);
-    st = quantise_columns(e, &geo, w, y, q, C, B, err);
+    st = quantise_columns(e, &geo, w, y, q, C, B, 1, err);
     if (st == DMC_OK)
         st = decoder_solve(e, &geo, e->geometric, w, q, C, B, feat, err);
     if (st == DMC_OK) {
         /* the guard: the same columns with Tutte weights */
-        double geo_error = feature_error(w, feat, V, C), tutte_error;
-        int32_t *qt = dmc_alloc_array(alloc, n + 1, sizeof *qt);
-        float *ft = dmc_alloc_array(alloc, (size_t)V * B + 1, sizeof *ft);
-        if (!qt || !ft)
-            st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the geometric stage");
-        if (st == DMC_OK) {
-            dmc_laplacian_apply(e->lap, w->features, B, y);
-            st = quantise_columns(e, e->lap, w, y, qt, C, B, err);
-            if (st == DMC_OK)
-                st = decoder_solve(e, e->lap, e->tutte, w, qt, C, B, ft, err);
+        double geo_error = feature_error(w, feat, V, C), tutte_error = 0.0;
+        if (tutte_column_error) {
+            for (j = C; j < B; j++)
+                tutte_error += tutte_column_error[j];
+        } else {
+            st = tutte_errors(e, w, C, NULL, &tutte_error, err);
         }
-        if (st == DMC_OK) {
-            tutte_error = feature_error(w, ft, V, C);
-            if (geo_error > GEOMETRY_GUARD * tutte_error)
-                st = DMC_ERROR_BAD_DATA;
-        }
-        dmc_free(alloc, qt);
-        dmc_free(alloc, ft);
+        if (st == DMC_OK && geo_error > GEOMETRY_GUARD * tutte_error)
+            st = DMC_ERROR_BAD_DATA;
     }
 done:
     dmc_free(alloc, weights);
@@ -686,13 +721,16 @@ static dmc_status geometric_choose(const encoder_state *e, const segment_work *w
     double best = HUGE_VAL, values = (double)V * B;
     int32_t *q = dmc_alloc_array(alloc, n + 1, sizeof *q);
     float *features = dmc_alloc_array(alloc, (size_t)V * B + 1, sizeof *features);
+    double *tutte_column_error = dmc_alloc_array(alloc, (size_t)B + 1, sizeof *tutte_column_error), total;
     dmc_status st = DMC_OK;
     *C_out = 0;
-    if (!q || !features)
+    if (!q || !features || !tutte_column_error)
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the geometry columns' trial");
+    if (st == DMC_OK) /* the guard's reference, once for every candidate */
+        st = tutte_errors(e, w, GEOMETRY_AUTO_FIRST, tutte_column_error, &total, err);
     for (C = GEOMETRY_AUTO_FIRST; st == DMC_OK && C <= GEOMETRY_AUTO_LAST && C < B; C++) {
         double J;
-        st = geometric_quantise(e, w, c, C, q, features, err);
+        st = geometric_quantise(e, w, c, C, tutte_column_error, q, features, err);
         if (st == DMC_ERROR_BAD_DATA) { /* this candidate falls back: try the next */
             st = DMC_OK;
             continue;
@@ -716,6 +754,7 @@ static dmc_status geometric_choose(const encoder_state *e, const segment_work *w
     }
     dmc_free(alloc, q);
     dmc_free(alloc, features);
+    dmc_free(alloc, tutte_column_error);
     return st;
 }
 
@@ -769,7 +808,7 @@ static dmc_status segment_write(const encoder_state *e, const segment_work *w, d
             c.features = NULL;
         }
     } else if (C > 0) {
-        st = geometric_quantise(e, w, &c, C, c.q, c.features, err);
+        st = geometric_quantise(e, w, &c, C, NULL, c.q, c.features, err);
         if (st == DMC_ERROR_BAD_DATA) { /* not positive definite: Tutte alone */
             C = 0;
             dmc_free(alloc, c.q);

@@ -104,16 +104,15 @@ static int64_t vertex_prediction(const neighbour_sums *s, unsigned weight)
     return floor_div(2 * (int64_t)weight * s->value + 8 * (int64_t)s->count, 16 * (int64_t)s->count);
 }
 
-/* About the bits of |r| in the exp-Golomb code without its adaptation:
- * 1 for zero, else 2 + 2 floor(log2 |r|) (zero flag, sign, prefix, suffix). */
+/* 8 log2(1 + m), piecewise linear between powers of two (integers only):
+ * close to the residual's code length. */
 static unsigned code_length(uint64_t m)
 {
+    uint64_t x = m + 1;
     unsigned n = 0;
-    if (m == 0)
-        return 1;
-    while ((m >> n) > 1)
+    while ((x >> n) > 1)
         n++;
-    return 2 + 2 * n;
+    return 8 * n + (unsigned)((n >= 3 ? x >> (n - 3) : x << (3 - n)) & 7u);
 }
 
 /* The encoder's choice of column j's prediction weight: the one whose

@@ -145,7 +145,7 @@ function rateAtSted(seq, flags, B, QB, target) {
 
 function ablation() {
     const variants = [
-        ['Tutte weights, plain rounding', ['--geometry-columns', '0', '--noise-shaping', '0']],
+        ['Tutte weights, no noise shaping', ['--geometry-columns', '0', '--noise-shaping', '0']],
         ['+ noise shaping 0.5', ['--geometry-columns', '0']],
         ['+ geometric weights, C = 3', ['--geometry-columns', '3']],
         ['+ C = 3 or 4 per segment (the defaults)', []],
