@@ -373,15 +373,15 @@ static dmc_status segment_prepare(const encoder_state *e, uint32_t first, uint32
  * loop); tree roots and unused vertices are predicted by the vertex before
  * them. With a weight (>= 0), the same dead zone towards the feature
  * coder's prediction of the residual as the Laplacian's (round_column). */
-static void coddyc_column(const encoder_state *e, const segment_work *w, int32_t *q, double *rec, uint32_t j,
-                          int weight)
+static void coddyc_column(const encoder_state *e, const segment_work *w, const double *steps, int32_t *q,
+                          double *rec, uint32_t j, int weight)
 {
     uint32_t V = e->anim->vertex_count, B = w->basis_count, v;
     dmc_neighbours nb;
     nb.offsets = e->neighbours->offsets;
     nb.neighbours = e->neighbours->neighbours;
     for (v = 0; v < V; v++) {
-        double step = row_step(NULL, w, V, v);
+        double step = steps[v];
         double pred = dmc_parallelogram_prediction(rec, e->predictors + 3 * (size_t)v, v, j, B);
         double t = (w->features[(size_t)v * B + j] - pred) / step;
         int32_t k = dmc_quantise(w->features[(size_t)v * B + j] - pred, step);
@@ -401,21 +401,26 @@ static void coddyc_column(const encoder_state *e, const segment_work *w, int32_t
 static dmc_status coddyc_quantise(const encoder_state *e, const segment_work *w, int32_t **q_out,
                                   double **rec_out, dmc_error *err)
 {
-    uint32_t V = e->anim->vertex_count, B = w->basis_count, j;
+    uint32_t V = e->anim->vertex_count, B = w->basis_count, j, v;
     double *rec = dmc_alloc_array(e->alloc, (size_t)V * B + 1, sizeof *rec);
     int32_t *q = dmc_alloc_array(e->alloc, (size_t)V * B + 1, sizeof *q);
+    double *steps = dmc_alloc_array(e->alloc, (size_t)V + 1, sizeof *steps);
     dmc_neighbours nb;
-    if (!rec || !q) {
+    if (!rec || !q || !steps) {
         dmc_free(e->alloc, rec);
         dmc_free(e->alloc, q);
+        dmc_free(e->alloc, steps);
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the Coddyc residuals");
     }
+    for (v = 0; v < V; v++)
+        steps[v] = row_step(NULL, w, V, v);
     nb.offsets = e->neighbours->offsets;
     nb.neighbours = e->neighbours->neighbours;
     for (j = 0; j < B; j++) {
-        coddyc_column(e, w, q, rec, j, -1);
-        coddyc_column(e, w, q, rec, j, (int)dmc_features_weight(q, B, &nb, V, j));
+        coddyc_column(e, w, steps, q, rec, j, -1);
+        coddyc_column(e, w, steps, q, rec, j, (int)dmc_features_weight(q, B, &nb, V, j));
     }
+    dmc_free(e->alloc, steps);
     if (rec_out)
         *rec_out = rec;
     else
@@ -434,8 +439,8 @@ static dmc_status coddyc_quantise(const encoder_state *e, const segment_work *w,
  * step nearer to it is taken when its error stays within DEAD_ZONE of a
  * step more than rounding's (the smaller difference costs fewer bits).
  * Changes y's column. */
-static void round_column(const encoder_state *e, const dmc_laplacian *lap, const segment_work *w, double *y,
-                         int32_t *q, uint32_t j, int weight)
+static void round_column(const encoder_state *e, const dmc_laplacian *lap, const segment_work *w,
+                         const double *steps, double *y, int32_t *q, uint32_t j, int weight)
 {
     uint32_t V = e->anim->vertex_count, B = w->basis_count, v, k;
     double share = e->params->noise_shaping;
@@ -444,7 +449,7 @@ static void round_column(const encoder_state *e, const dmc_laplacian *lap, const
     nb.neighbours = e->neighbours->neighbours;
     for (v = 0; v < V; v++) {
         size_t at = (size_t)v * B + j;
-        double step = row_step(lap, w, V, v), error;
+        double step = steps[v], error;
         uint32_t later = 0;
         q[at] = dmc_quantise(y[at], step);
         if (weight >= 0) {
@@ -474,27 +479,34 @@ static dmc_status quantise_columns(const encoder_state *e, const dmc_laplacian *
 {
     uint32_t V = e->anim->vertex_count, N = lap->anchor_count, B = w->basis_count, v, j;
     double *target = dmc_alloc_array(e->alloc, (size_t)V + 1, sizeof *target);
+    double *steps = dmc_alloc_array(e->alloc, (size_t)V + N + 1, sizeof *steps);
     dmc_neighbours nb;
-    if (!target)
+    if (!target || !steps) {
+        dmc_free(e->alloc, target);
+        dmc_free(e->alloc, steps);
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the quantiser");
+    }
+    for (v = 0; v < V + N; v++)
+        steps[v] = row_step(lap, w, V, v);
     nb.offsets = e->neighbours->offsets;
     nb.neighbours = e->neighbours->neighbours;
     for (j = c0; j < c1; j++) {
         if (!dead_zone) {
-            round_column(e, lap, w, y, q, j, -1);
+            round_column(e, lap, w, steps, y, q, j, -1);
             continue;
         }
         for (v = 0; v < V; v++)
             target[v] = y[(size_t)v * B + j];
-        round_column(e, lap, w, y, q, j, -1);
+        round_column(e, lap, w, steps, y, q, j, -1);
         for (v = 0; v < V; v++)
             y[(size_t)v * B + j] = target[v];
-        round_column(e, lap, w, y, q, j, (int)dmc_features_weight(q, B, &nb, V, j));
+        round_column(e, lap, w, steps, y, q, j, (int)dmc_features_weight(q, B, &nb, V, j));
     }
     for (v = V; v < V + N; v++)
         for (j = c0; j < c1; j++)
-            q[(size_t)v * B + j] = dmc_quantise(y[(size_t)v * B + j], row_step(lap, w, V, v));
+            q[(size_t)v * B + j] = dmc_quantise(y[(size_t)v * B + j], steps[v]);
     dmc_free(e->alloc, target);
+    dmc_free(e->alloc, steps);
     return DMC_OK;
 }
 
