@@ -367,6 +367,25 @@ static dmc_status segment_prepare(const encoder_state *e, uint32_t first, uint32
     return st;
 }
 
+/* The mesh neighbours in coder order, as the feature coder takes them. */
+static dmc_neighbours coder_neighbours(const encoder_state *e)
+{
+    dmc_neighbours nb;
+    nb.offsets = e->neighbours->offsets;
+    nb.neighbours = e->neighbours->neighbours;
+    return nb;
+}
+
+/* The dead zone: k, or the value one step nearer to the coder's prediction
+ * pred when t (the unrounded value, in steps) is within DEAD_ZONE of a step
+ * beyond rounding's half step from it (the smaller difference costs fewer
+ * bits). */
+static int32_t towards_prediction(int32_t k, int64_t pred, double t)
+{
+    int32_t nearer = k > pred ? k - 1 : k < pred ? k + 1 : k;
+    return nearer != k && fabs(t - nearer) < 0.5 + DEAD_ZONE ? nearer : k;
+}
+
 /* One column of Coddyc's residuals: each vertex's feature predicted by the
  * parallelogram rule from already decoded ones (paper eq. 7), the residual
  * quantised and the decoder's value used for later predictions (closed
@@ -377,20 +396,14 @@ static void coddyc_column(const encoder_state *e, const segment_work *w, const d
                           double *rec, uint32_t j, int weight)
 {
     uint32_t V = e->anim->vertex_count, B = w->basis_count, v;
-    dmc_neighbours nb;
-    nb.offsets = e->neighbours->offsets;
-    nb.neighbours = e->neighbours->neighbours;
+    dmc_neighbours nb = coder_neighbours(e);
     for (v = 0; v < V; v++) {
         double step = steps[v];
         double pred = dmc_parallelogram_prediction(rec, e->predictors + 3 * (size_t)v, v, j, B);
         double t = (w->features[(size_t)v * B + j] - pred) / step;
         int32_t k = dmc_quantise(w->features[(size_t)v * B + j] - pred, step);
-        if (weight >= 0) {
-            int64_t coded = dmc_features_prediction(q, B, &nb, v, j, (unsigned)weight);
-            int32_t nearer = k > coded ? k - 1 : k < coded ? k + 1 : k;
-            if (nearer != k && fabs(t - nearer) < 0.5 + DEAD_ZONE)
-                k = nearer;
-        }
+        if (weight >= 0)
+            k = towards_prediction(k, dmc_features_prediction(q, B, &nb, v, j, (unsigned)weight), t);
         q[(size_t)v * B + j] = k;
         rec[(size_t)v * B + j] = pred + k * step;
     }
@@ -405,7 +418,7 @@ static dmc_status coddyc_quantise(const encoder_state *e, const segment_work *w,
     double *rec = dmc_alloc_array(e->alloc, (size_t)V * B + 1, sizeof *rec);
     int32_t *q = dmc_alloc_array(e->alloc, (size_t)V * B + 1, sizeof *q);
     double *steps = dmc_alloc_array(e->alloc, (size_t)V + 1, sizeof *steps);
-    dmc_neighbours nb;
+    dmc_neighbours nb = coder_neighbours(e);
     if (!rec || !q || !steps) {
         dmc_free(e->alloc, rec);
         dmc_free(e->alloc, q);
@@ -414,8 +427,6 @@ static dmc_status coddyc_quantise(const encoder_state *e, const segment_work *w,
     }
     for (v = 0; v < V; v++)
         steps[v] = row_step(NULL, w, V, v);
-    nb.offsets = e->neighbours->offsets;
-    nb.neighbours = e->neighbours->neighbours;
     for (j = 0; j < B; j++) {
         coddyc_column(e, w, steps, q, rec, j, -1);
         coddyc_column(e, w, steps, q, rec, j, (int)dmc_features_weight(q, B, &nb, V, j));
@@ -440,32 +451,41 @@ static dmc_status coddyc_quantise(const encoder_state *e, const segment_work *w,
  * step more than rounding's (the smaller difference costs fewer bits).
  * Changes y's column. */
 static void round_column(const encoder_state *e, const dmc_laplacian *lap, const segment_work *w,
-                         const double *steps, double *y, int32_t *q, uint32_t j, int weight)
+                         const double *steps, const double *parts, double *y, int32_t *q, uint32_t j, int weight)
 {
     uint32_t V = e->anim->vertex_count, B = w->basis_count, v, k;
-    double share = e->params->noise_shaping;
-    dmc_neighbours nb;
-    nb.offsets = e->neighbours->offsets;
-    nb.neighbours = e->neighbours->neighbours;
+    dmc_neighbours nb = coder_neighbours(e);
     for (v = 0; v < V; v++) {
         size_t at = (size_t)v * B + j;
-        double step = steps[v], error;
-        uint32_t later = 0;
-        q[at] = dmc_quantise(y[at], step);
-        if (weight >= 0) {
-            int64_t pred = dmc_features_prediction(q, B, &nb, v, j, (unsigned)weight);
-            int32_t nearer = q[at] > pred ? q[at] - 1 : q[at] < pred ? q[at] + 1 : q[at];
-            if (nearer != q[at] && fabs(y[at] / step - nearer) < 0.5 + DEAD_ZONE)
-                q[at] = nearer;
-        }
-        if (share == 0.0)
+        double error;
+        q[at] = dmc_quantise(y[at], steps[v]);
+        if (weight >= 0)
+            q[at] = towards_prediction(q[at], dmc_features_prediction(q, B, &nb, v, j, (unsigned)weight),
+                                       y[at] / steps[v]);
+        if (parts[v] == 0.0)
             continue;
-        error = q[at] * step - y[at];
-        for (k = lap->offsets[v]; k < lap->offsets[v + 1]; k++)
-            later += lap->neighbours[k] > v;
+        error = q[at] * steps[v] - y[at];
         for (k = lap->offsets[v]; k < lap->offsets[v + 1]; k++)
             if (lap->neighbours[k] > v)
-                y[(size_t)lap->neighbours[k] * B + j] -= share / later * error;
+                y[(size_t)lap->neighbours[k] * B + j] -= parts[v] * error;
+    }
+}
+
+/* Each vertex row's step, and the share of its rounding error that each
+ * of its later neighbours takes (noise_shaping / their count, 0 without
+ * any): the same for every column. steps has V + N entries, parts V. */
+static void row_quantisers(const encoder_state *e, const dmc_laplacian *lap, const segment_work *w, double *steps,
+                           double *parts)
+{
+    uint32_t V = e->anim->vertex_count, N = lap->anchor_count, v, k;
+    double share = e->params->noise_shaping;
+    for (v = 0; v < V + N; v++)
+        steps[v] = row_step(lap, w, V, v);
+    for (v = 0; v < V; v++) {
+        uint32_t later = 0;
+        for (k = lap->offsets[v]; k < lap->offsets[v + 1]; k++)
+            later += lap->neighbours[k] > v;
+        parts[v] = share != 0.0 && later ? share / later : 0.0;
     }
 }
 
@@ -480,33 +500,33 @@ static dmc_status quantise_columns(const encoder_state *e, const dmc_laplacian *
     uint32_t V = e->anim->vertex_count, N = lap->anchor_count, B = w->basis_count, v, j;
     double *target = dmc_alloc_array(e->alloc, (size_t)V + 1, sizeof *target);
     double *steps = dmc_alloc_array(e->alloc, (size_t)V + N + 1, sizeof *steps);
-    dmc_neighbours nb;
-    if (!target || !steps) {
+    double *parts = dmc_alloc_array(e->alloc, (size_t)V + 1, sizeof *parts);
+    dmc_neighbours nb = coder_neighbours(e);
+    if (!target || !steps || !parts) {
         dmc_free(e->alloc, target);
         dmc_free(e->alloc, steps);
+        dmc_free(e->alloc, parts);
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the quantiser");
     }
-    for (v = 0; v < V + N; v++)
-        steps[v] = row_step(lap, w, V, v);
-    nb.offsets = e->neighbours->offsets;
-    nb.neighbours = e->neighbours->neighbours;
+    row_quantisers(e, lap, w, steps, parts);
     for (j = c0; j < c1; j++) {
         if (!dead_zone) {
-            round_column(e, lap, w, steps, y, q, j, -1);
+            round_column(e, lap, w, steps, parts, y, q, j, -1);
             continue;
         }
         for (v = 0; v < V; v++)
             target[v] = y[(size_t)v * B + j];
-        round_column(e, lap, w, steps, y, q, j, -1);
+        round_column(e, lap, w, steps, parts, y, q, j, -1);
         for (v = 0; v < V; v++)
             y[(size_t)v * B + j] = target[v];
-        round_column(e, lap, w, steps, y, q, j, (int)dmc_features_weight(q, B, &nb, V, j));
+        round_column(e, lap, w, steps, parts, y, q, j, (int)dmc_features_weight(q, B, &nb, V, j));
     }
     for (v = V; v < V + N; v++)
         for (j = c0; j < c1; j++)
             q[(size_t)v * B + j] = dmc_quantise(y[(size_t)v * B + j], steps[v]);
     dmc_free(e->alloc, target);
     dmc_free(e->alloc, steps);
+    dmc_free(e->alloc, parts);
     return DMC_OK;
 }
 
@@ -557,29 +577,38 @@ static dmc_status decoder_solve(const encoder_state *e, const dmc_laplacian *lap
     return st;
 }
 
-/* Squared error of the decoder's features (column j at j * V) against the
- * segment's, over columns C .. B-1. */
+/* Squared error of column j of the decoder's features (column j at j * V)
+ * against the segment's. */
+static double column_error(const segment_work *w, const float *features, uint32_t V, uint32_t j)
+{
+    uint32_t B = w->basis_count, v;
+    double sum = 0.0;
+    for (v = 0; v < V; v++) {
+        double d = (double)features[(size_t)j * V + v] - w->features[(size_t)v * B + j];
+        sum += d * d;
+    }
+    return sum;
+}
+
+/* The same over columns C .. B-1. */
 static double feature_error(const segment_work *w, const float *features, uint32_t V, uint32_t C)
 {
-    uint32_t B = w->basis_count, v, j;
+    uint32_t j;
     double sum = 0.0;
-    for (j = C; j < B; j++)
-        for (v = 0; v < V; v++) {
-            double d = (double)features[(size_t)j * V + v] - w->features[(size_t)v * B + j];
-            sum += d * d;
-        }
+    for (j = C; j < w->basis_count; j++)
+        sum += column_error(w, features, V, j);
     return sum;
 }
 
 /* The guard's reference: columns C .. B-1 with Tutte weights, rounded
  * plainly (only errors are compared) and solved as the decoder would; the
- * squared feature error of each column into column_error[j] (when not
- * NULL) and their sum into *total. */
-static dmc_status tutte_errors(const encoder_state *e, const segment_work *w, uint32_t C, double *column_error,
+ * squared feature error of each column into errors[j] (when not NULL) and
+ * their sum into *total. */
+static dmc_status tutte_errors(const encoder_state *e, const segment_work *w, uint32_t C, double *errors,
                                double *total, dmc_error *err)
 {
     const dmc_alloc *alloc = e->alloc;
-    uint32_t V = e->anim->vertex_count, N = e->lap->anchor_count, B = w->basis_count, j, v;
+    uint32_t V = e->anim->vertex_count, N = e->lap->anchor_count, B = w->basis_count, j;
     size_t n = ((size_t)V + N) * B;
     double *y = dmc_alloc_array(alloc, n + 1, sizeof *y);
     int32_t *qt = dmc_alloc_array(alloc, n + 1, sizeof *qt);
@@ -595,13 +624,9 @@ static dmc_status tutte_errors(const encoder_state *e, const segment_work *w, ui
     if (st == DMC_OK)
         st = decoder_solve(e, e->lap, e->tutte, w, qt, C, B, ft, err);
     for (j = C; st == DMC_OK && j < B; j++) {
-        double sum = 0.0;
-        for (v = 0; v < V; v++) {
-            double d = (double)ft[(size_t)j * V + v] - w->features[(size_t)v * B + j];
-            sum += d * d;
-        }
-        if (column_error)
-            column_error[j] = sum;
+        double sum = column_error(w, ft, V, j);
+        if (errors)
+            errors[j] = sum;
         *total += sum;
     }
     dmc_free(alloc, y);
@@ -686,10 +711,8 @@ done:
  * DMC_GEOMETRY_COLUMNS_AUTO: chosen per segment). */
 static uint32_t geometry_columns(const encoder_state *e, uint32_t B)
 {
-    uint32_t C = e->params->geometry_columns;
-    if (C == DMC_GEOMETRY_COLUMNS_AUTO)
-        return e->predictors || !e->tutte || GEOMETRY_AUTO_FIRST >= B ? 0 : C;
-    return e->predictors || !e->tutte || C >= B ? 0 : C;
+    uint32_t C = e->params->geometry_columns, fewest = C == DMC_GEOMETRY_COLUMNS_AUTO ? GEOMETRY_AUTO_FIRST : C;
+    return e->predictors || !e->tutte || fewest >= B ? 0 : C;
 }
 
 /* The bits the feature coder spends on q (a scratch encode). */
@@ -698,10 +721,8 @@ static double feature_bits(const encoder_state *e, const segment_work *w, const 
 {
     dmc_buf scratch;
     dmc_rc_encoder rc;
-    dmc_neighbours nb;
+    dmc_neighbours nb = coder_neighbours(e);
     double bits;
-    nb.offsets = e->neighbours->offsets;
-    nb.neighbours = e->neighbours->neighbours;
     dmc_buf_init(&scratch, e->alloc);
     dmc_rc_encoder_init(&rc, &scratch);
     dmc_features_encode(e->alloc, &rc, q, e->anim->vertex_count, e->lap->anchor_count, w->basis_count, &nb);
@@ -842,9 +863,7 @@ static dmc_status segment_write(const encoder_state *e, const segment_work *w, d
     if (w->step_exp)
         dmc_step_exponents_encode(&rc, w->step_exp, V);
     {
-        dmc_neighbours nb;
-        nb.offsets = e->neighbours->offsets;
-        nb.neighbours = e->neighbours->neighbours;
+        dmc_neighbours nb = coder_neighbours(e);
         dmc_features_encode(alloc, &rc, c.q, V, N, B, &nb);
     }
     dmc_rc_encoder_finish(&rc);

@@ -92,7 +92,7 @@ static int64_t floor_div(int64_t n, int64_t d)
 }
 
 /* The prediction of a vertex row's value from its neighbours decoded
- * before it: weight/4 of their mean, both roundings exact in integers.
+ * before it: weight/8 of their mean, rounded once, exact in integers.
  * Laplacian coordinates of a smooth field follow its curvature, which
  * varies slowly over the surface; noise-like columns take weight 0. */
 static int64_t vertex_prediction(const neighbour_sums *s, unsigned weight)
@@ -118,7 +118,7 @@ static unsigned code_length(uint64_t m)
 /* The encoder's choice of column j's prediction weight: the one whose
  * residuals have the smallest sum of code lengths, among those whose
  * residuals all stay codable. */
-static unsigned choose_weight(const int32_t *q, uint32_t B, const dmc_neighbours *nb, uint32_t V, uint32_t j)
+unsigned dmc_features_weight(const int32_t *q, uint32_t B, const dmc_neighbours *nb, uint32_t V, uint32_t j)
 {
     uint64_t cost[PREDICTION_WEIGHTS] = {0};
     int usable[PREDICTION_WEIGHTS];
@@ -141,11 +141,6 @@ static unsigned choose_weight(const int32_t *q, uint32_t B, const dmc_neighbours
         if (usable[w] && cost[w] < cost[best])
             best = w;
     return best;
-}
-
-unsigned dmc_features_weight(const int32_t *q, uint32_t B, const dmc_neighbours *nb, uint32_t V, uint32_t j)
-{
-    return choose_weight(q, B, nb, V, j);
 }
 
 int64_t dmc_features_prediction(const int32_t *q, uint32_t B, const dmc_neighbours *nb, uint32_t i, uint32_t j,
@@ -186,7 +181,7 @@ dmc_status dmc_features_encode(const dmc_alloc *alloc, dmc_rc_encoder *rc, const
     memset(activity, 0, ((size_t)V + 1) * sizeof *activity);
     init_models(anchors, ANCHOR_CONTEXTS);
     for (j = 0; j < B; j++) {
-        unsigned weight = choose_weight(q, B, nb, V, j);
+        unsigned weight = dmc_features_weight(q, B, nb, V, j);
         init_models(m, VERTEX_CONTEXTS);
         dmc_rc_encode_direct(rc, weight, 3);
         for (i = 0; i < V; i++) {

@@ -811,15 +811,23 @@ static dmc_animation *load_shared_sequence(const char *name)
     return a;
 }
 
+/* Encodes a with p into a buffer the caller frees (dmc_buffer_free). */
+static uint8_t *encode_bytes(const dmc_animation *a, const dmc_encoder_params *p, size_t *size)
+{
+    dmc_error err = {0};
+    uint8_t *bytes = NULL;
+    assert_int_equal(dmc_encode(a, p, NULL, &bytes, size, NULL, &err), DMC_OK);
+    return bytes;
+}
+
 /* Encodes and decodes a with p; returns the bpfv and fills r. */
 static double encode_measure(const dmc_animation *a, const dmc_encoder_params *p, dmc_metric_result *r)
 {
     dmc_animation *b = NULL;
     dmc_error err = {0};
     dmc_metric *m = NULL;
-    uint8_t *bytes = NULL;
     size_t size = 0;
-    assert_int_equal(dmc_encode(a, p, NULL, &bytes, &size, NULL, &err), DMC_OK);
+    uint8_t *bytes = encode_bytes(a, p, &size);
     assert_int_equal(dmc_decode(bytes, size, NULL, &b, &err), DMC_OK);
     assert_int_equal(dmc_metric_create(NULL, dmc_animation_vertex_count(a), dmc_animation_frame_count(a),
                                        dmc_animation_positions_const(a), DMC_FLOAT32,
@@ -929,15 +937,6 @@ static void test_geometric_stage(void **state)
         assert_non_null(strstr(err.message, "geometry columns 256"));
     }
     dmc_animation_destroy(a);
-}
-
-/* Encodes a with p into a buffer the caller frees (dmc_buffer_free). */
-static uint8_t *encode_bytes(const dmc_animation *a, const dmc_encoder_params *p, size_t *size)
-{
-    dmc_error err = {0};
-    uint8_t *bytes = NULL;
-    assert_int_equal(dmc_encode(a, p, NULL, &bytes, size, NULL, &err), DMC_OK);
-    return bytes;
 }
 
 /* The automatic geometry columns code each segment as one of the fixed
