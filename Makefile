@@ -47,7 +47,7 @@ VERSION := 0.1.0
 # decoder's files (DEC_SRC) need nothing from the encoder's: the WebAssembly
 # build compiles DEC_SRC alone.
 DEC_SRC := c/common.c c/buffer.c c/rangecoder.c c/container.c c/connectivity.c c/permutation.c \
-           c/laplacian.c c/geometric.c c/cholesky.c c/basis.c c/feature_coding.c c/decoder.c c/vmap.c
+           c/laplacian.c c/anchors.c c/geometric.c c/cholesky.c c/basis.c c/feature_coding.c c/decoder.c c/vmap.c
 ENC_SRC := c/animation.c c/io_file.c c/io_pc2.c c/io_mdd.c c/io_obj.c \
            c/io_writer.c c/metric.c c/diameter.c c/pca.c c/solver.c c/encoder.c c/rdopt.c \
            c/gltf_bake.c c/weld.c c/vmap_encode.c

@@ -33,6 +33,7 @@
 #define DMC_TAG_HEAD DMC_TAG('H', 'E', 'A', 'D')
 #define DMC_TAG_CONN DMC_TAG('C', 'O', 'N', 'N')
 #define DMC_TAG_PERM DMC_TAG('P', 'E', 'R', 'M')
+#define DMC_TAG_ANCH DMC_TAG('A', 'N', 'C', 'H')
 #define DMC_TAG_SEGM DMC_TAG('S', 'E', 'G', 'M')
 
 #define DMC_FLAG_PERMUTATION 1u
@@ -44,7 +45,7 @@ uint32_t dmc_crc32(uint32_t crc, const uint8_t *data, size_t size);
 typedef struct dmc_header {
     uint32_t vertex_count, triangle_count, frame_count, segment_count;
     uint32_t segment_frames, anchor_count, flags, mode;
-    uint64_t anchor_seed;
+    uint64_t reserved; /* 0 (the anchors are listed in ANCH) */
     double fps, start_frame, sampling;
     double average_edge_length;
 } dmc_header;

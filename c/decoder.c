@@ -13,6 +13,7 @@
 #include "container.h"
 #include "feature_coding.h"
 #include "laplacian.h"
+#include "anchors.h"
 #include "geometric.h"
 #include "vmap.h"
 
@@ -27,7 +28,7 @@
 #define DMC_VALUES_PER_BYTE 2048u
 
 typedef enum stage {
-    STAGE_SIGNATURE, STAGE_HEAD, STAGE_CONN, STAGE_PERM, STAGE_SEGMENTS, STAGE_END
+    STAGE_SIGNATURE, STAGE_HEAD, STAGE_CONN, STAGE_PERM, STAGE_ANCH, STAGE_SEGMENTS, STAGE_END
 } stage;
 
 typedef struct segment {
@@ -50,6 +51,7 @@ struct dmc_decoder {
     dmc_header header;
     uint32_t *triangles;
     uint32_t *original_index;
+    uint32_t *anchors;          /* mode 0: the ANCH chunk's anchors, HEAD.anchor_count of them */
     uint32_t *predictors;       /* mode 1: the traversal's parallelograms, 3 per vertex */
     dmc_vmap vmap;              /* the optional vmap chunk (count 0 when absent) */
     uint8_t *vmap_raw;          /* its payload, kept from before CONN until CONN is decoded */
@@ -118,6 +120,7 @@ void dmc_decoder_destroy(dmc_decoder *d)
     dmc_free(&alloc, d->buffer);
     dmc_free(&alloc, d->triangles);
     dmc_free(&alloc, d->original_index);
+    dmc_free(&alloc, d->anchors);
     dmc_free(&alloc, d->predictors);
     dmc_vmap_free(&alloc, &d->vmap);
     dmc_free(&alloc, d->vmap_raw);
@@ -187,6 +190,13 @@ static dmc_status decode_head(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
     return DMC_OK;
 }
 
+/* What follows the connectivity and the vertex order: the anchors in mode
+ * 0, the segments in mode 1. */
+static stage after_vertex_order(const dmc_decoder *d)
+{
+    return d->header.mode == 0 ? STAGE_ANCH : STAGE_SEGMENTS;
+}
+
 static dmc_status decode_conn(dmc_decoder *d, const uint8_t *p, size_t n, dmc_error *err)
 {
     uint32_t T = d->header.triangle_count;
@@ -195,7 +205,7 @@ static dmc_status decode_conn(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
     d->triangles = dmc_alloc_array(&d->alloc, (size_t)T * 3 + 1, sizeof(uint32_t));
     if (!d->triangles)
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u triangles", T);
-    d->stage = (d->header.flags & DMC_FLAG_PERMUTATION) ? STAGE_PERM : STAGE_SEGMENTS;
+    d->stage = (d->header.flags & DMC_FLAG_PERMUTATION) ? STAGE_PERM : after_vertex_order(d);
     {
         dmc_status st;
         uint32_t used = 0;
@@ -241,17 +251,29 @@ static dmc_status decode_perm(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
     st = dmc_permutation_decode(&d->alloc, p, n, V, d->original_index, err);
     if (st != DMC_OK)
         return st;
-    d->stage = STAGE_SEGMENTS;
+    d->stage = after_vertex_order(d);
     return DMC_OK;
+}
+
+/* ANCH: the Laplacian's anchors (anchors.c); mode 0 only. */
+static dmc_status decode_anch(dmc_decoder *d, const uint8_t *p, size_t n, dmc_error *err)
+{
+    uint32_t N = d->header.anchor_count;
+    if ((uint64_t)N > (uint64_t)DMC_VALUES_PER_BYTE * (n + 16))
+        return dmc_fail(err, DMC_ERROR_FORMAT, "ANCH: %u anchors cannot fit in %zu bytes", N, n);
+    d->anchors = dmc_alloc_array(&d->alloc, (size_t)N + 1, sizeof(uint32_t));
+    if (!d->anchors)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u anchors", N);
+    d->stage = STAGE_SEGMENTS;
+    return dmc_anchors_decode(p, n, d->header.vertex_count, N, d->anchors, err);
 }
 
 /* The neighbour lists (and, in mode 0, the anchors): the feature contexts
  * use them in both modes. */
 static dmc_status build_neighbours(dmc_decoder *d, dmc_error *err)
 {
-    dmc_status st = dmc_laplacian_build(&d->alloc, d->header.vertex_count, d->triangles,
-                                        d->header.triangle_count, d->header.mode == 0 ? d->header.anchor_count : 0,
-                                        d->header.anchor_seed, &d->lap, err);
+    dmc_status st = dmc_laplacian_build(&d->alloc, d->header.vertex_count, d->triangles, d->header.triangle_count,
+                                        d->anchors, d->header.mode == 0 ? d->header.anchor_count : 0, &d->lap, err);
     if (st == DMC_OK)
         d->have_neighbours = 1;
     return st;
@@ -262,9 +284,6 @@ static dmc_status build_solver(dmc_decoder *d, dmc_error *err)
     dmc_status st = d->have_neighbours ? DMC_OK : build_neighbours(d, err);
     if (st != DMC_OK)
         return st;
-    if (d->lap.anchor_count != d->header.anchor_count)
-        return dmc_fail(err, DMC_ERROR_FORMAT, "HEAD: %u anchors, but the mesh has %u components",
-                        d->header.anchor_count, d->lap.component_count);
     st = dmc_laplacian_factor(&d->alloc, &d->lap, DMC_FACTOR_NUMERIC, &d->chol, err);
     if (st == DMC_OK)
         d->have_solver = 1;
@@ -585,6 +604,8 @@ dmc_status dmc_decoder_next(dmc_decoder *d, dmc_event *ev, dmc_error *err)
             st = decode_conn(d, p + 8, len, err);
         else if (d->stage == STAGE_PERM && tag == DMC_TAG_PERM)
             st = decode_perm(d, p + 8, len, err);
+        else if (d->stage == STAGE_ANCH && tag == DMC_TAG_ANCH)
+            st = decode_anch(d, p + 8, len, err);
         else if (d->stage == STAGE_SEGMENTS && tag == DMC_TAG_SEGM) {
             uint32_t index = d->next_segment;
             st = decode_segm(d, p + 8, len, err);

@@ -10,6 +10,7 @@
 #include "container.h"
 #include "feature_coding.h"
 #include "laplacian.h"
+#include "anchors.h"
 #include "geometric.h"
 #include "cholesky.h"
 #include "pca.h"
@@ -918,9 +919,23 @@ done:
     return st;
 }
 
-/* Tries anchor_trials seeds (seed, seed + 1, ...) on the first segment and
- * keeps the placement whose reconstruction is closest; the seed is all the
- * file needs to reproduce it. */
+/* Places anchors from a seed (anchors.c) and builds the Laplacian on them. */
+static dmc_status placed_laplacian(const encoder_state *e, const uint32_t *tris, uint32_t T, uint32_t anchors,
+                                   uint64_t seed, dmc_laplacian *lap, dmc_error *err)
+{
+    uint32_t *list = NULL, count = 0;
+    dmc_status st = dmc_anchors_place(e->alloc, e->neighbours, anchors, seed, &list, &count, err);
+    memset(lap, 0, sizeof *lap); /* freeable whatever fails */
+    if (st == DMC_OK)
+        st = dmc_laplacian_build(e->alloc, e->anim->vertex_count, tris, T, list, count, lap, err);
+    dmc_free(e->alloc, list);
+    return st;
+}
+
+/* Tries anchor_trials seeds (seed, seed + 1, ...; each picks the first
+ * anchor of every component, the farthest points follow) on the first
+ * segment and keeps the placement whose reconstruction is closest. The
+ * seed reproduces it (the optimiser's final encode). */
 static dmc_status choose_anchors(encoder_state *e, const uint32_t *tris, uint32_t T, uint32_t anchors,
                                  const segment_work *w, dmc_laplacian *lap, uint64_t *seed_out,
                                  dmc_error *err)
@@ -934,8 +949,7 @@ static dmc_status choose_anchors(encoder_state *e, const uint32_t *tris, uint32_
     for (t = 0; t < trials && trials > 1; t++) {
         dmc_laplacian trial;
         double error = 0.0;
-        st = dmc_laplacian_build(e->alloc, e->anim->vertex_count, tris, T, anchors, e->params->seed + t,
-                                 &trial, err);
+        st = placed_laplacian(e, tris, T, anchors, e->params->seed + t, &trial, err);
         if (st == DMC_OK)
             st = placement_error(e, &trial, w, &error, err);
         dmc_laplacian_free(e->alloc, &trial);
@@ -947,7 +961,7 @@ static dmc_status choose_anchors(encoder_state *e, const uint32_t *tris, uint32_
         }
     }
     *seed_out = best_seed;
-    return dmc_laplacian_build(e->alloc, e->anim->vertex_count, tris, T, anchors, best_seed, lap, err);
+    return placed_laplacian(e, tris, T, anchors, best_seed, lap, err);
 }
 
 /* Everything of an encode that k, QB and B do not change: the connectivity
@@ -1032,13 +1046,14 @@ static dmc_status plan_open(encoder_plan *p, const dmc_animation *anim, const dm
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the connectivity");
         goto done;
     }
-    anchors = params->anchor_count ? params->anchor_count : (V + 50) / 100;
-    if (anchors > V)
-        anchors = V;
     /* the neighbours (not the anchors) give the edge length */
-    st = dmc_laplacian_build(&p->alloc, V, p->tris, T, anchors, params->seed, &p->neighbours, err);
+    st = dmc_laplacian_build(&p->alloc, V, p->tris, T, NULL, 0, &p->neighbours, err);
     if (st != DMC_OK)
         goto done;
+    anchors = params->anchor_count ? params->anchor_count
+                                   : dmc_anchors_default_count(V, p->neighbours.component_count);
+    if (anchors > V)
+        anchors = V;
     e->alloc = &p->alloc;
     e->anim = anim;
     e->params = params;
@@ -1123,7 +1138,6 @@ static dmc_status plan_write_prefix(const encoder_plan *p, int keep_order, dmc_b
     h.anchor_count = p->predictors ? 1 : p->lap.anchor_count;
     h.flags = keep_order ? DMC_FLAG_PERMUTATION : 0;
     h.mode = p->predictors ? (uint32_t)DMC_MODE_CODDYC : (uint32_t)DMC_MODE_LAPLACIAN;
-    h.anchor_seed = p->seed;
     h.fps = anim->timing.fps;
     h.start_frame = anim->timing.start_frame;
     h.sampling = anim->timing.sampling;
@@ -1145,7 +1159,19 @@ static dmc_status plan_write_prefix(const encoder_plan *p, int keep_order, dmc_b
             file->failed = 1;
         dmc_buf_free(&perm);
         s->permutation_bytes = file->size - before;
-        return st;
+        if (st != DMC_OK)
+            return st;
+    }
+    if (!p->predictors) {
+        size_t before = file->size;
+        dmc_buf list;
+        dmc_buf_init(&list, &p->alloc);
+        dmc_anchors_encode(&list, p->lap.anchors, p->lap.anchor_count);
+        dmc_write_chunk(file, DMC_TAG_ANCH, list.data, list.size);
+        if (list.failed)
+            file->failed = 1;
+        dmc_buf_free(&list);
+        s->anchor_bytes = file->size - before;
     }
     return DMC_OK;
 }

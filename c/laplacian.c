@@ -63,9 +63,7 @@ static dmc_status build_neighbours(const dmc_alloc *alloc, dmc_laplacian *lap, c
     return DMC_OK;
 }
 
-/* Labels components in order of their lowest vertex; picks one anchor per
- * component, then the rest by a partial Fisher-Yates shuffle of the other
- * vertices (ascending), so the time is O(V) whatever the seed. */
+/* Labels components in order of their lowest vertex, breadth-first. */
 uint32_t dmc_laplacian_components(const dmc_laplacian *lap, uint32_t *label, uint32_t *queue)
 {
     uint32_t V = lap->vertex_count, v, c = 0;
@@ -92,92 +90,48 @@ uint32_t dmc_laplacian_components(const dmc_laplacian *lap, uint32_t *label, uin
     return c;
 }
 
-static dmc_status place_anchors(const dmc_alloc *alloc, dmc_laplacian *lap, uint32_t requested,
-                                uint64_t seed, dmc_error *err)
+/* Takes the anchors (ascending, each < V: dmc_anchors_decode and
+ * dmc_anchors_place give them so) after checking that every component
+ * holds one, which keeps the normal matrix positive definite. */
+static dmc_status set_anchors(const dmc_alloc *alloc, dmc_laplacian *lap, const uint32_t *anchors, uint32_t count,
+                              dmc_error *err)
 {
-    uint32_t V = lap->vertex_count, v, c = 0, i, count = 0;
-    uint32_t *label = dmc_alloc_array(alloc, V, sizeof *label);
-    uint32_t *queue = dmc_alloc_array(alloc, V, sizeof *queue);
-    uint32_t *rest = NULL;
-    unsigned char *is_anchor = dmc_alloc_zeroed(alloc, V, 1);
-    uint64_t state = seed;
+    uint32_t V = lap->vertex_count, c, i, missing = 0;
+    uint32_t *label = dmc_alloc_array(alloc, (size_t)V + 1, sizeof *label);
+    uint32_t *queue = dmc_alloc_array(alloc, (size_t)V + 1, sizeof *queue);
+    unsigned char *held = NULL;
     dmc_status st = DMC_OK;
-
-    if (!label || !queue || !is_anchor) {
+    if (!label || !queue) {
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the anchors");
         goto done;
     }
-    /* first pass: count the components */
     c = dmc_laplacian_components(lap, label, queue);
     lap->component_count = c;
-    if (requested < c)
-        requested = c;
-    if (requested > V) {
-        st = dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "%u anchors for %u vertices", requested, V);
-        goto done;
-    }
-    lap->anchor_count = requested;
-    lap->anchors = dmc_alloc_array(alloc, requested, sizeof(uint32_t));
-    if (!lap->anchors) {
+    if (count == 0)
+        goto done; /* neighbours only */
+    held = dmc_alloc_zeroed(alloc, (size_t)c + 1, 1);
+    lap->anchors = dmc_alloc_array(alloc, count, sizeof(uint32_t));
+    if (!held || !lap->anchors) {
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the anchors");
         goto done;
     }
-    /* one anchor per component: member number r % size in ascending order
-     * (members of component k, ascending, are gathered through a counting pass) */
-    {
-        uint32_t *start = queue; /* reuse: component sizes, then offsets */
-        uint32_t *members = dmc_alloc_array(alloc, V, sizeof *members);
-        if (!members) {
-            st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the anchors");
+    for (i = 0; i < count; i++) {
+        if (anchors[i] >= V || (i > 0 && anchors[i] <= anchors[i - 1])) {
+            st = dmc_fail(err, DMC_ERROR_FORMAT, "anchor %u (vertex %u) is not ascending below %u", i, anchors[i], V);
             goto done;
         }
-        memset(start, 0, (size_t)V * sizeof *start);
-        for (v = 0; v < V; v++)
-            start[label[v]]++;
-        {
-            uint32_t sum = 0, k;
-            for (k = 0; k < c; k++) {
-                uint32_t size = start[k];
-                start[k] = sum;
-                sum += size;
-            }
-        }
-        for (v = 0; v < V; v++)
-            members[start[label[v]]++] = v; /* start[k] ends at component k's end */
-        {
-            uint32_t k, begin = 0;
-            for (k = 0; k < c; k++) {
-                uint32_t end = start[k], size = end - begin;
-                uint32_t pick = members[begin + (uint32_t)(dmc_splitmix64(&state) % size)];
-                lap->anchors[count++] = pick;
-                is_anchor[pick] = 1;
-                begin = end;
-            }
-        }
-        dmc_free(alloc, members);
+        lap->anchors[i] = anchors[i];
+        held[label[anchors[i]]] = 1;
     }
-    if (count < requested) {
-        uint32_t n = 0;
-        rest = dmc_alloc_array(alloc, V - count + 1, sizeof *rest);
-        if (!rest) {
-            st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the anchors");
-            goto done;
-        }
-        for (v = 0; v < V; v++)
-            if (!is_anchor[v])
-                rest[n++] = v;
-        for (i = 0; count < requested; i++) {
-            uint32_t j = i + (uint32_t)(dmc_splitmix64(&state) % (n - i)), t = rest[i];
-            rest[i] = rest[j];
-            rest[j] = t;
-            lap->anchors[count++] = rest[i];
-        }
-    }
+    lap->anchor_count = count;
+    for (i = 0; i < c; i++)
+        missing += !held[i];
+    if (missing)
+        st = dmc_fail(err, DMC_ERROR_FORMAT, "%u of the mesh's %u components hold no anchor", missing, c);
 done:
     dmc_free(alloc, label);
     dmc_free(alloc, queue);
-    dmc_free(alloc, rest);
-    dmc_free(alloc, is_anchor);
+    dmc_free(alloc, held);
     return st;
 }
 
@@ -190,7 +144,7 @@ void dmc_laplacian_free(const dmc_alloc *alloc, dmc_laplacian *lap)
 }
 
 dmc_status dmc_laplacian_build(const dmc_alloc *alloc, uint32_t V, const uint32_t *tris, uint32_t T,
-                               uint32_t anchor_count, uint64_t seed, dmc_laplacian *lap,
+                               const uint32_t *anchors, uint32_t anchor_count, dmc_laplacian *lap,
                                dmc_error *err)
 {
     dmc_status st;
@@ -198,7 +152,7 @@ dmc_status dmc_laplacian_build(const dmc_alloc *alloc, uint32_t V, const uint32_
     lap->vertex_count = V;
     st = build_neighbours(alloc, lap, tris, T, err);
     if (st == DMC_OK)
-        st = place_anchors(alloc, lap, anchor_count, seed, err);
+        st = set_anchors(alloc, lap, anchors, anchor_count, err);
     if (st != DMC_OK)
         dmc_laplacian_free(alloc, lap);
     return st;

@@ -20,13 +20,14 @@ typedef struct dmc_laplacian {
 } dmc_laplacian;
 
 /* Builds the neighbour lists from the triangles (self-loops of degenerate
- * triangles dropped) and places the anchors: one per connected component,
- * then anchor_count - components more, all from the seed (FORMAT.md).
- * anchor_count is raised to the component count if smaller; it must be
- * <= vertex_count. */
+ * triangles dropped), counts the components and takes the anchor_count
+ * anchors (a copy; NULL with 0: the neighbours alone, for Coddyc's
+ * contexts and for placing anchors). The anchors must ascend below
+ * vertex_count and every component must hold one: DMC_ERROR_FORMAT
+ * otherwise (the decoder's check of the ANCH chunk). */
 dmc_status dmc_laplacian_build(const dmc_alloc *alloc, uint32_t vertex_count,
                                const uint32_t *triangles, uint32_t triangle_count,
-                               uint32_t anchor_count, uint64_t seed, dmc_laplacian *out,
+                               const uint32_t *anchors, uint32_t anchor_count, dmc_laplacian *out,
                                dmc_error *err);
 
 /* Counts the components (and so the minimum anchor count) without placing

@@ -504,6 +504,7 @@ typedef struct dmc_encode_stats {
     uint64_t header_bytes;        /* signature and HEAD chunk */
     uint64_t connectivity_bytes;  /* CONN chunk */
     uint64_t permutation_bytes;   /* PERM chunk (0 without keep_order) */
+    uint64_t anchor_bytes;        /* ANCH chunk, the anchor list (0 in Coddyc mode) */
     uint64_t segment_bytes;       /* all SEGM chunks */
     uint64_t mean_basis_bytes;    /* of which mean and basis, estimated from the coder */
     uint32_t segment_count;

@@ -612,13 +612,14 @@ int main(int argc, char **argv)
     if (json) {
         fprintf(report,
                 "{\"bytes\": %llu, \"bpfv\": %.6f, \"bpfv_without_connectivity\": %.6f, "
-                "\"connectivity_bytes\": %llu, \"permutation_bytes\": %llu, \"segment_bytes\": %llu, "
+                "\"connectivity_bytes\": %llu, \"permutation_bytes\": %llu, \"anchor_bytes\": %llu, \"segment_bytes\": %llu, "
                 "\"mean_basis_bytes\": %llu, \"vertices\": %.0f, \"frames\": %.0f, \"segments\": %u, "
                 "\"basis\": %u, \"anchors\": %u, \"qr\": %g, \"qb\": %g, \"encode_ms\": %.1f",
                 (unsigned long long)stats.total_bytes, stats.total_bytes * 8.0 / (V * F),
                 (stats.total_bytes - stats.connectivity_bytes) * 8.0 / (V * F),
                 (unsigned long long)stats.connectivity_bytes, (unsigned long long)stats.permutation_bytes,
-                (unsigned long long)stats.segment_bytes, (unsigned long long)stats.mean_basis_bytes, V, F,
+                (unsigned long long)stats.anchor_bytes, (unsigned long long)stats.segment_bytes,
+                (unsigned long long)stats.mean_basis_bytes, V, F,
                 stats.segment_count, stats.basis_count, stats.anchor_count, p.qr, p.qb, t_enc * 1e3);
         if (have_metric)
             fprintf(report, ", \"sted\": %.8g, \"kg\": %.8g, \"decode_ms\": %.1f", m.sted, m.kg, t_dec * 1e3);
@@ -633,9 +634,10 @@ int main(int argc, char **argv)
         fprintf(report, "%s: %llu bytes, %.4f bpfv (%.4f without connectivity), %.0f vertices x %.0f frames\n",
                 out, (unsigned long long)stats.total_bytes, stats.total_bytes * 8.0 / (V * F),
                 (stats.total_bytes - stats.connectivity_bytes) * 8.0 / (V * F), V, F);
-        fprintf(report, "  connectivity %llu B (%.2f bits/vertex), permutation %llu B, segments %llu B (mean+basis %llu B)\n",
+        fprintf(report, "  connectivity %llu B (%.2f bits/vertex), permutation %llu B, anchors %llu B, segments %llu B (mean+basis %llu B)\n",
                 (unsigned long long)stats.connectivity_bytes, stats.connectivity_bytes * 8.0 / V,
-                (unsigned long long)stats.permutation_bytes, (unsigned long long)stats.segment_bytes,
+                (unsigned long long)stats.permutation_bytes, (unsigned long long)stats.anchor_bytes,
+                (unsigned long long)stats.segment_bytes,
                 (unsigned long long)stats.mean_basis_bytes);
         fprintf(report, "  %u segment(s), B=%u, k=%g, QB=%g, %u anchors; encoded in %.0f ms\n", stats.segment_count,
                 stats.basis_count, p.qr, p.qb, stats.anchor_count, t_enc * 1e3);

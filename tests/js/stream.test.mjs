@@ -110,8 +110,8 @@ test('each event comes with the last byte of its chunk, not before', async () =>
   for (const v of manifest.valid) {
     const bytes = vector(v.file);
     const list = chunks(bytes);
-    // the header is complete with CONN (or PERM when present), segment i with the i-th SEGM
-    const headerEnd = list.filter((c) => c.tag === 'CONN' || c.tag === 'PERM').at(-1).end;
+    // the header is complete with CONN (or PERM, or ANCH, when present), segment i with the i-th SEGM
+    const headerEnd = list.filter((c) => ['CONN', 'PERM', 'ANCH'].includes(c.tag)).at(-1).end;
     const segmentEnds = list.filter((c) => c.tag === 'SEGM').map((c) => c.end);
     const cuts = [...new Set([headerEnd - 1, headerEnd, ...segmentEnds.flatMap((e) => [e - 1, e])])].sort((a, b) => a - b);
     let at = 0;

@@ -8,6 +8,7 @@
 #include "testutil.h"
 
 #include "geometric.h"
+#include "anchors.h"
 
 /* An nx x ny grid of triangles over [0, 1]^2, interior points jittered (so
  * Tutte's weights lose linear precision), lifted to z = curve (x^2 + y^2). */
@@ -71,6 +72,22 @@ static int interior(uint32_t i, uint32_t nx, uint32_t ny)
     return x > 0 && y > 0 && x + 1 < nx && y + 1 < ny;
 }
 
+/* The encoder's way to a Laplacian: neighbours, then placed anchors. */
+static dmc_status build_placed(uint32_t V, const uint32_t *tris, uint32_t T, uint32_t anchors, uint64_t seed,
+                               dmc_laplacian *lap, dmc_error *err)
+{
+    dmc_laplacian mesh;
+    uint32_t *list = NULL, count = 0;
+    dmc_status st = dmc_laplacian_build(&al, V, tris, T, NULL, 0, &mesh, err);
+    if (st == DMC_OK)
+        st = dmc_anchors_place(&al, &mesh, anchors, seed, &list, &count, err);
+    if (st == DMC_OK)
+        st = dmc_laplacian_build(&al, V, tris, T, list, count, lap, err);
+    dmc_free(&al, list);
+    dmc_laplacian_free(&al, &mesh);
+    return st;
+}
+
 static void test_linear_precision(void **state)
 {
     mesh m = jittered_grid(12, 10, 0.0);
@@ -79,7 +96,7 @@ static void test_linear_precision(void **state)
     double *w = NULL, *tutte;
     uint32_t i, k, checked = 0;
     (void)state;
-    assert_int_equal(dmc_laplacian_build(&al, m.V, m.tris, m.T, 8, 1, &lap, &err), DMC_OK);
+    assert_int_equal(build_placed(m.V, m.tris, m.T, 8, 1, &lap, &err), DMC_OK);
     assert_int_equal(dmc_geometric_weights(&al, &lap, m.tris, m.T, m.pos, 0, &w, &err), DMC_OK);
     tutte = malloc(lap.offsets[m.V] * sizeof *tutte);
     for (i = 0; i < m.V; i++)
@@ -115,7 +132,7 @@ static void test_curved_tangent_plane(void **state)
     double *w = NULL, geo = 0, tutte = 0;
     uint32_t i, k, a;
     (void)state;
-    assert_int_equal(dmc_laplacian_build(&al, m.V, m.tris, m.T, 8, 1, &lap, &err), DMC_OK);
+    assert_int_equal(build_placed(m.V, m.tris, m.T, 8, 1, &lap, &err), DMC_OK);
     assert_int_equal(dmc_geometric_weights(&al, &lap, m.tris, m.T, m.pos, 0, &w, &err), DMC_OK);
     for (i = 0; i < m.V; i++) {
         double rg[3] = {0, 0, 0}, rt[3] = {0, 0, 0};
@@ -159,8 +176,8 @@ static void test_blend(void **state)
     double *w1 = NULL, *w6 = NULL, *full = NULL;
     uint32_t i, k;
     (void)state;
-    assert_int_equal(dmc_laplacian_build(&al, m.V, m.tris, m.T, 1, 1, &one, &err), DMC_OK);
-    assert_int_equal(dmc_laplacian_build(&al, m.V, m.tris, m.T, 5, 1, &many, &err), DMC_OK);
+    assert_int_equal(build_placed(m.V, m.tris, m.T, 1, 1, &one, &err), DMC_OK);
+    assert_int_equal(build_placed(m.V, m.tris, m.T, 5, 1, &many, &err), DMC_OK);
     assert_int_equal(dmc_geometric_weights(&al, &one, m.tris, m.T, m.pos, 2, &w1, &err), DMC_OK);
     assert_int_equal(dmc_geometric_weights(&al, &many, m.tris, m.T, m.pos, 6, &w6, &err), DMC_OK);
     assert_int_equal(dmc_geometric_weights(&al, &many, m.tris, m.T, m.pos, 16, &full, &err), DMC_OK);
@@ -189,7 +206,7 @@ static void test_fallbacks(void **state)
     uint32_t i, k, centre = 2 * 6 + 2;
     float *flat = calloc((size_t)m.V * 3, sizeof *flat);
     (void)state;
-    assert_int_equal(dmc_laplacian_build(&al, m.V, m.tris, m.T, 4, 1, &lap, &err), DMC_OK);
+    assert_int_equal(build_placed(m.V, m.tris, m.T, 4, 1, &lap, &err), DMC_OK);
     assert_int_equal(dmc_geometric_weights(&al, &lap, m.tris, m.T, flat, 0, &w, &err), DMC_OK);
     for (i = 0; i < m.V; i++)
         for (k = lap.offsets[i]; k < lap.offsets[i + 1]; k++)
@@ -216,7 +233,7 @@ static void test_weighted_normal_matrix(void **state)
     uint32_t *cp = NULL, *ri = NULL, V = m.V, N, R, i, j, k;
     double *val = NULL;
     (void)state;
-    assert_int_equal(dmc_laplacian_build(&al, V, m.tris, m.T, 3, 1, &lap, &err), DMC_OK);
+    assert_int_equal(build_placed(V, m.tris, m.T, 3, 1, &lap, &err), DMC_OK);
     assert_int_equal(dmc_geometric_weights(&al, &lap, m.tris, m.T, m.pos, 2, &w, &err), DMC_OK);
     lap.weights = w;
     N = lap.anchor_count;

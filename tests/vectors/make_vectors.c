@@ -537,6 +537,27 @@ int main(int argc, char **argv)
         fix_crc(b, at);
         add_invalid("too_few_anchors.dmc", "components.dmc with HEAD anchor_count 2 < its 3 components, CRC valid",
                     b, c->size, "DMC_ERROR_FORMAT", "components");
+        /* more anchors than its ANCH chunk lists: the gaps read past the
+         * stream run beyond V or off its end */
+        b = copy_bytes(c->bytes, c->size);
+        put_le32(b + at + 8 + 20, 39);
+        fix_crc(b, at);
+        add_invalid("anchor_list.dmc", "components.dmc with HEAD anchor_count 39 (= V) for its ANCH chunk of 3, CRC valid",
+                    b, c->size, "DMC_ERROR_FORMAT", "ANCH: ");
+        /* the anchor seed's old place is reserved */
+        b = copy_bytes(c->bytes, c->size);
+        b[at + 8 + 32] = 1;
+        fix_crc(b, at);
+        add_invalid("head_reserved.dmc", "components.dmc with HEAD byte 32 (reserved) set, CRC valid", b, c->size,
+                    "DMC_ERROR_FORMAT", "reserved field");
+        /* mode 0 without its anchors */
+        {
+            size_t anch = chunk_offset(c->bytes, c->size, "ANCH", 0), end = chunk_end(c->bytes, anch);
+            b = copy_bytes(c->bytes, c->size);
+            memmove(b + anch, b + end, c->size - end);
+            add_invalid("no_anchors.dmc", "components.dmc without its ANCH chunk", b, c->size - (end - anch),
+                        "DMC_ERROR_FORMAT", "unexpected chunk 'SEGM'");
+        }
     }
 
     {
