@@ -455,9 +455,12 @@ typedef struct dmc_encoder_params {
                                 average edge length; may be negative; default 4 */
     double qb;               /* QB: basis quantisation, step = 2^-QB; default 12 */
     uint32_t anchor_count;   /* N: Laplacian anchors (raised to one per connected
-                                component); 0 = automatic (about V / 100) */
+                                component); 0 = automatic (one per component
+                                and about V / 100 more) */
     uint32_t segment_frames; /* frames per segment; 0 = automatic (at most 400, equal lengths) */
-    uint64_t seed;           /* anchor placement seed; default 1 */
+    uint64_t seed;           /* anchor placement seed: it picks each component's
+                                first anchor (the others go to the farthest
+                                points); default 1 */
     uint32_t anchor_trials;  /* seeds tried (seed, seed + 1, ...): the one whose
                                 reconstruction of the first segment is closest
                                 is kept; default 4, 1 = just `seed` */
