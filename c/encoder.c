@@ -20,7 +20,7 @@
 
 #define DEFAULT_SEGMENT_FRAMES 400
 /* the geometric weights' blend with Tutte's, in sixteenths (geometric.h) */
-#define GEOMETRY_BLEND 2u
+#define GEOMETRY_BLEND 1u
 /* the geometric stage is kept only if its feature error stays within this
  * factor of the Tutte weights' (a weakly anchored component can drift) */
 #define GEOMETRY_GUARD 4.0

@@ -11,11 +11,13 @@
  */
 #include "geometric.h"
 
-/* A component with fewer anchors than this takes three times the blend:
+/* A component with a single anchor takes at least this blend (in 16ths):
  * with linear precision its linear motions are nearly free in the solve
- * (only the curvature and the blend hold them), and with one anchor the
- * coordinates' rounding can move the whole component. */
-#define GEOMETRY_MIN_ANCHORS 4u
+ * (only the curvature and the blend hold them), so the coordinates'
+ * rounding can swing the whole component about its one pin. Two anchors
+ * far apart (anchors.c places the second one at the farthest point) hold
+ * it well enough for the plain blend. */
+#define GEOMETRY_SINGLE_ANCHOR_BLEND 4u
 
 /* Tutte's weights for row i (the fallback). */
 static void tutte_row(double *w, uint32_t d)
@@ -133,7 +135,8 @@ dmc_status dmc_geometric_weights(const dmc_alloc *alloc, const dmc_laplacian *la
     double *normals = dmc_alloc_array(alloc, (size_t)3 * V + 1, sizeof *normals);
     uint32_t *label = dmc_alloc_array(alloc, (size_t)V + 1, sizeof *label);
     uint32_t *queue = dmc_alloc_array(alloc, (size_t)V + 1, sizeof *queue);
-    double m, mu = (double)blend / 16.0, mu_small = (double)(3 * blend < 16 ? 3 * blend : 16) / 16.0;
+    double m, mu = (double)blend / 16.0;
+    double mu_single = (double)(blend > GEOMETRY_SINGLE_ANCHOR_BLEND ? blend : GEOMETRY_SINGLE_ANCHOR_BLEND) / 16.0;
     *out = NULL;
     if (!w || !normals || !label || !queue) {
         dmc_free(alloc, w);
@@ -161,7 +164,7 @@ dmc_status dmc_geometric_weights(const dmc_alloc *alloc, const dmc_laplacian *la
         }
         /* blended towards Tutte's: keeps linear fields out of the
          * Laplacian's null space, so the solve stays well conditioned */
-        m = queue[label[i]] < GEOMETRY_MIN_ANCHORS ? mu_small : mu;
+        m = queue[label[i]] < 2 ? mu_single : mu;
         for (k = 0; k < d; k++)
             w[b + k] = (1.0 - m) * w[b + k] + m * (1.0 / (double)d);
     }

@@ -13,8 +13,8 @@
  * from alloc, into *out): row i's reproduce i's position (positions: V x 3
  * floats, coder order) from its neighbours' in the tangent plane of the
  * area-weighted normal and sum to 1, blended with Tutte's 1/deg by
- * blend / 16 (three times that in a component with fewer than four
- * anchors); rows with fewer than three neighbours, a degenerate frame or a
+ * blend / 16 (at least 4 / 16 in a component with a single anchor);
+ * rows with fewer than three neighbours, a degenerate frame or a
  * weight outside [-0.25, 1.25] keep Tutte's. tris: T triangles in coder
  * numbering. */
 dmc_status dmc_geometric_weights(const dmc_alloc *alloc, const dmc_laplacian *lap, const uint32_t *tris,

@@ -166,28 +166,28 @@ static void test_curved_tangent_plane(void **state)
     mesh_free(&m);
 }
 
-/* Blend 16 is Tutte exactly; a component with one anchor takes three times
- * the blend of one with four or more. */
+/* Blend 16 is Tutte exactly; a component with one anchor takes at least
+ * 4 / 16 (blend 2 there equals blend 4 with two anchors or more). */
 static void test_blend(void **state)
 {
     mesh m = jittered_grid(9, 8, 0.2);
     dmc_laplacian one, many;
     dmc_error err = {0};
-    double *w1 = NULL, *w6 = NULL, *full = NULL;
+    double *w1 = NULL, *w4 = NULL, *full = NULL;
     uint32_t i, k;
     (void)state;
     assert_int_equal(build_placed(m.V, m.tris, m.T, 1, 1, &one, &err), DMC_OK);
     assert_int_equal(build_placed(m.V, m.tris, m.T, 5, 1, &many, &err), DMC_OK);
     assert_int_equal(dmc_geometric_weights(&al, &one, m.tris, m.T, m.pos, 2, &w1, &err), DMC_OK);
-    assert_int_equal(dmc_geometric_weights(&al, &many, m.tris, m.T, m.pos, 6, &w6, &err), DMC_OK);
+    assert_int_equal(dmc_geometric_weights(&al, &many, m.tris, m.T, m.pos, 4, &w4, &err), DMC_OK);
     assert_int_equal(dmc_geometric_weights(&al, &many, m.tris, m.T, m.pos, 16, &full, &err), DMC_OK);
     for (i = 0; i < m.V; i++)
         for (k = one.offsets[i]; k < one.offsets[i + 1]; k++) {
-            assert_true(w1[k] == w6[k]);
+            assert_true(w1[k] == w4[k]);
             assert_true(full[k] == 1.0 / (one.offsets[i + 1] - one.offsets[i]));
         }
     free(w1);
-    free(w6);
+    free(w4);
     free(full);
     dmc_laplacian_free(&al, &one);
     dmc_laplacian_free(&al, &many);
