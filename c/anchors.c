@@ -19,7 +19,7 @@
 
 uint32_t dmc_anchors_default_count(uint32_t vertex_count, uint32_t component_count)
 {
-    uint64_t n = (uint64_t)component_count + ((uint64_t)vertex_count + 50) / 100;
+    uint64_t n = (uint64_t)component_count + ((uint64_t)vertex_count + 40) / 80;
     return n > vertex_count ? vertex_count : (uint32_t)n;
 }
 

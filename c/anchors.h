@@ -15,7 +15,7 @@
 #include "laplacian.h"
 
 /* The anchor count the encoder uses by default: one per component and
- * about 1% of the vertices more. */
+ * 1.25% of the vertices more. */
 uint32_t dmc_anchors_default_count(uint32_t vertex_count, uint32_t component_count);
 
 /* Places `requested` anchors (raised to the component count, at most V) on

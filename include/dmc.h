@@ -456,7 +456,7 @@ typedef struct dmc_encoder_params {
     double qb;               /* QB: basis quantisation, step = 2^-QB; default 12 */
     uint32_t anchor_count;   /* N: Laplacian anchors (raised to one per connected
                                 component); 0 = automatic (one per component
-                                and about V / 100 more) */
+                                and V / 80 more) */
     uint32_t segment_frames; /* frames per segment; 0 = automatic (at most 400, equal lengths) */
     uint64_t seed;           /* anchor placement seed: it picks each component's
                                 first anchor (the others go to the farthest

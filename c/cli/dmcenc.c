@@ -41,7 +41,7 @@ static void usage(FILE *to)
           "                    (default 4; may be negative or fractional)\n"
           "  --qb QB           basis quantisation: step = 2^-QB (default 12)\n"
           "  --anchors N       Laplacian anchors (default: one per connected component\n"
-          "                    and 1% of the vertices more, at the farthest points)\n"
+          "                    and 1.25% of the vertices more, at the farthest points)\n"
           "  --segment F       frames per segment (default: at most 400)\n"
           "  --seed S          anchor placement seed: each component's first anchor\n"
           "                    (default 1)\n"

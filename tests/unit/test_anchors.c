@@ -102,7 +102,7 @@ static void test_components(void **state)
     (void)state;
     assert_int_equal(dmc_laplacian_build(&al, V, tris, T, NULL, 0, &mesh, &err), DMC_OK);
     assert_int_equal(mesh.component_count, 6);
-    assert_int_equal(dmc_anchors_default_count(V, 6), 6 + (V + 50) / 100);
+    assert_int_equal(dmc_anchors_default_count(V, 6), 6 + (V + 40) / 80);
     assert_int_equal(dmc_anchors_place(&al, &mesh, 9, 3, &a, &n, &err), DMC_OK);
     assert_int_equal(n, 9);
     for (i = 0; i < n; i++)
