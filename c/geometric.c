@@ -5,11 +5,16 @@
  * smooth field sampled on an irregular mesh the Tutte Laplacian keeps a
  * first-order term (the field's gradient times the tangential offset of i
  * from its neighbours' centroid) that these weights cancel, so the
- * Laplacian coordinates of smooth feature vectors shrink. Every operation
- * is a double add, multiply or divide in a fixed order (no sqrt, no libm),
- * so every decoder computes the same bits.
+ * Laplacian coordinates of smooth feature vectors shrink. The prior's
+ * preference for near neighbours shrinks them further: the second-order
+ * term grows with the squared edge length (1 / sqrt beat 1 and 1 / length
+ * on the shared sequences). Every operation is a double add, multiply,
+ * divide or square root in a fixed order (IEEE 754 rounds each exactly;
+ * no other libm), so every decoder computes the same bits.
  */
 #include "geometric.h"
+
+#include <math.h>
 
 /* A component with a single anchor takes at least this blend (in 16ths):
  * with linear precision its linear motions are nearly free in the solve
@@ -69,7 +74,7 @@ static int linear_precision_row(const dmc_laplacian *lap, const float *pos, cons
 {
     uint32_t b = lap->offsets[i], d = lap->offsets[i + 1] - b, k, a, axis = 0;
     double t1[3], t2[3], unit[3] = {0.0, 0.0, 0.0};
-    double sa = 0, sb = 0, saa = 0, sab = 0, sbb = 0, w0 = 1.0 / (double)d;
+    double sa = 0, sb = 0, saa = 0, sab = 0, sbb = 0, sp = 0, spa = 0, spb = 0;
     double m00, m01, m02, m11, m12, m22, r1, r2, c00, c01, c02, c11, c12, c22, det, l0, l1, l2;
     /* the axis least aligned with the normal spans the frame with it */
     for (a = 1; a < 3; a++)
@@ -80,25 +85,33 @@ static int linear_precision_row(const dmc_laplacian *lap, const float *pos, cons
     cross(normal, t1, t2);
     for (k = 0; k < d; k++) {
         uint32_t u = lap->neighbours[b + k];
-        double off[3], pa = 0, pb = 0;
+        double off[3], pa = 0, pb = 0, length2 = 0;
         for (a = 0; a < 3; a++)
             off[a] = (double)pos[3 * (size_t)u + a] - (double)pos[3 * (size_t)i + a];
         for (a = 0; a < 3; a++) {
             pa += t1[a] * off[a];
             pb += t2[a] * off[a];
+            length2 += off[a] * off[a];
         }
-        w[k] = pa; /* kept for the weights below */
+        if (!(length2 > 0.0))
+            return 0; /* a neighbour on top of i */
+        /* the prior: 1 / sqrt(edge length), kept for the weights below */
+        w[k] = 1.0 / sqrt(sqrt(length2));
+        sp += w[k];
+        spa += w[k] * pa;
+        spb += w[k] * pb;
         sa += pa;
         sb += pb;
         saa += pa * pa;
         sab += pa * pb;
         sbb += pb * pb;
     }
-    /* min |w - w0|^2 subject to sum w = 1, sum w a = 0, sum w b = 0:
-     * w = w0 + l0 + l1 a + l2 b with M l = (0, -w0 sum a, -w0 sum b) */
+    /* min |w - p|^2 subject to sum w = 1, sum w a = 0, sum w b = 0, with
+     * the prior p = w / sp: w = p + l0 + l1 a + l2 b with
+     * M l = (0, -sum p a, -sum p b) */
     m00 = (double)d; m01 = sa; m02 = sb; m11 = saa; m12 = sab; m22 = sbb;
-    r1 = -w0 * sa;
-    r2 = -w0 * sb;
+    r1 = -(spa / sp);
+    r2 = -(spb / sp);
     c00 = m11 * m22 - m12 * m12;
     c01 = m02 * m12 - m01 * m22;
     c02 = m01 * m12 - m02 * m11;
@@ -113,12 +126,14 @@ static int linear_precision_row(const dmc_laplacian *lap, const float *pos, cons
     l2 = (c12 * r1 + c22 * r2) / det;
     for (k = 0; k < d; k++) {
         uint32_t u = lap->neighbours[b + k];
-        double off[3], pb = 0, x;
+        double off[3], pa = 0, pb = 0, x;
         for (a = 0; a < 3; a++)
             off[a] = (double)pos[3 * (size_t)u + a] - (double)pos[3 * (size_t)i + a];
-        for (a = 0; a < 3; a++)
+        for (a = 0; a < 3; a++) {
+            pa += t1[a] * off[a];
             pb += t2[a] * off[a];
-        x = w0 + l0 + l1 * w[k] + l2 * pb;
+        }
+        x = w[k] / sp + l0 + l1 * pa + l2 * pb;
         if (!(x >= WEIGHT_MIN && x <= WEIGHT_MAX))
             return 0;
         w[k] = x;
