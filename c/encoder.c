@@ -221,19 +221,32 @@ static void segment_free(const dmc_alloc *alloc, segment_work *w)
  * change relative to its length, so a vertex whose edges are short needs a
  * proportionally finer step, and one with long edges can take a coarser one
  * (the error that minimises the sum of relative errors at a given rate is
- * proportional to the length). e = round(4 gamma log2(l_v / l)), l_v the
- * vertex's mean incident edge length over the segment's frames. */
+ * proportional to the length): x = 4 gamma log2(l_v / l), l_v the vertex's
+ * mean incident edge length over the segment's frames. The field x is then
+ * smoothed (STEP_SMOOTHING rounds, each vertex taking the mean of itself
+ * and its neighbours) and rounded to even exponents (half octaves): a
+ * Laplacian coordinate's rounding spreads over a region, whose edges set
+ * the step it deserves, and a smooth coarse field costs fewer bits. On the
+ * shared sequences at STED 0.02 this saves 0.2-3% of the Laplacian rate
+ * and up to 2% of Coddyc's. */
+#define STEP_SMOOTHING 16
+#define STEP_GRID 2
 static dmc_status segment_step_exponents(const encoder_state *e, segment_work *w, dmc_error *err)
 {
     const dmc_laplacian *nb = e->neighbours;
-    uint32_t V = e->anim->vertex_count, v, f, k;
+    uint32_t V = e->anim->vertex_count, v, f, k, round;
     double gamma = e->params->step_adapt;
+    double *x = dmc_alloc_array(e->alloc, (size_t)V + 1, sizeof *x);
+    double *next = dmc_alloc_array(e->alloc, (size_t)V + 1, sizeof *next);
     w->step_exp = dmc_alloc_array(e->alloc, (size_t)V + 1, sizeof *w->step_exp);
-    if (!w->step_exp)
+    if (!x || !next || !w->step_exp) {
+        dmc_free(e->alloc, x);
+        dmc_free(e->alloc, next);
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the step exponents");
+    }
     for (v = 0; v < V; v++) {
         uint32_t deg = nb->offsets[v + 1] - nb->offsets[v];
-        double sum = 0.0, x;
+        double sum = 0.0;
         for (f = w->first; f < w->first + w->frames && deg > 0; f++) {
             const float *pos = e->anim->positions + (size_t)f * V * 3;
             const float *a = pos + (size_t)e->new_to_old[v] * 3;
@@ -243,11 +256,28 @@ static dmc_status segment_step_exponents(const encoder_state *e, segment_work *w
                 sum += sqrt(dx * dx + dy * dy + dz * dz);
             }
         }
-        x = deg > 0 && sum > 0.0 ? 4.0 * gamma * log2(sum / ((double)deg * w->frames) / e->edge_length) : 0.0;
-        if (x > DMC_STEP_EXP_MAX) x = DMC_STEP_EXP_MAX;
-        if (x < -DMC_STEP_EXP_MAX) x = -DMC_STEP_EXP_MAX;
-        w->step_exp[v] = (int32_t)floor(x + 0.5);
+        x[v] = deg > 0 && sum > 0.0 ? 4.0 * gamma * log2(sum / ((double)deg * w->frames) / e->edge_length) : 0.0;
     }
+    for (round = 0; round < STEP_SMOOTHING && gamma != 0.0; round++) {
+        double *t;
+        for (v = 0; v < V; v++) {
+            double s = x[v];
+            for (k = nb->offsets[v]; k < nb->offsets[v + 1]; k++)
+                s += x[nb->neighbours[k]];
+            next[v] = s / (double)(nb->offsets[v + 1] - nb->offsets[v] + 1);
+        }
+        t = x;
+        x = next;
+        next = t;
+    }
+    for (v = 0; v < V; v++) {
+        double r = STEP_GRID * floor(x[v] / STEP_GRID + 0.5);
+        if (r > DMC_STEP_EXP_MAX) r = DMC_STEP_EXP_MAX;
+        if (r < -DMC_STEP_EXP_MAX) r = -DMC_STEP_EXP_MAX;
+        w->step_exp[v] = (int32_t)r;
+    }
+    dmc_free(e->alloc, x);
+    dmc_free(e->alloc, next);
     return DMC_OK;
 }
 
