@@ -493,18 +493,20 @@ static void round_column(const encoder_state *e, const dmc_laplacian *lap, const
         if (weight >= 0)
             q[at] = towards_prediction(q[at], dmc_features_prediction(q, B, &nb, v, j, (unsigned)weight),
                                        y[at] / steps[v]);
-        if (parts[v] == 0.0)
-            continue;
         error = q[at] * steps[v] - y[at];
         for (k = lap->offsets[v]; k < lap->offsets[v + 1]; k++)
-            if (lap->neighbours[k] > v)
-                y[(size_t)lap->neighbours[k] * B + j] -= parts[v] * error;
+            if (parts[k] != 0.0)
+                y[(size_t)lap->neighbours[k] * B + j] -= parts[k] * error;
     }
 }
 
 /* Each vertex row's step, and the share of its rounding error that each
- * of its later neighbours takes (noise_shaping / their count, 0 without
- * any): the same for every column. steps has V + N entries, parts V. */
+ * of its later neighbours takes (parts, one per neighbour entry of lap, 0
+ * for the earlier ones): the same for every column. Of noise_shaping,
+ * each takes a part in proportion to its weight in the row (Tutte's:
+ * equal parts; geometric weights favour the near neighbours, whose errors
+ * the solve couples most; negative weights take none). steps has V + N
+ * entries. */
 static void row_quantisers(const encoder_state *e, const dmc_laplacian *lap, const segment_work *w, double *steps,
                            double *parts)
 {
@@ -513,10 +515,14 @@ static void row_quantisers(const encoder_state *e, const dmc_laplacian *lap, con
     for (v = 0; v < V + N; v++)
         steps[v] = row_step(lap, w, V, v);
     for (v = 0; v < V; v++) {
-        uint32_t later = 0;
+        double total = 0.0;
+        for (k = lap->offsets[v]; k < lap->offsets[v + 1]; k++) {
+            double wk = lap->weights ? (lap->weights[k] > 0.0 ? lap->weights[k] : 0.0) : 1.0;
+            parts[k] = lap->neighbours[k] > v ? wk : 0.0;
+            total += parts[k];
+        }
         for (k = lap->offsets[v]; k < lap->offsets[v + 1]; k++)
-            later += lap->neighbours[k] > v;
-        parts[v] = share != 0.0 && later ? share / later : 0.0;
+            parts[k] = share != 0.0 && total > 0.0 ? share * parts[k] / total : 0.0;
     }
 }
 
@@ -531,7 +537,7 @@ static dmc_status quantise_columns(const encoder_state *e, const dmc_laplacian *
     uint32_t V = e->anim->vertex_count, N = lap->anchor_count, B = w->basis_count, v, j;
     double *target = dmc_alloc_array(e->alloc, (size_t)V + 1, sizeof *target);
     double *steps = dmc_alloc_array(e->alloc, (size_t)V + N + 1, sizeof *steps);
-    double *parts = dmc_alloc_array(e->alloc, (size_t)V + 1, sizeof *parts);
+    double *parts = dmc_alloc_array(e->alloc, (size_t)lap->offsets[V] + 1, sizeof *parts);
     dmc_neighbours nb = coder_neighbours(e);
     if (!target || !steps || !parts) {
         dmc_free(e->alloc, target);
