@@ -30,11 +30,6 @@ int32_t dmc_quantise(double x, double step);
 /* Per-vertex step exponents (FORMAT.md, "SEGM chunk"): a vertex's feature
  * step is the segment's step times 2^(e / 4), |e| <= DMC_STEP_EXP_MAX. */
 #define DMC_STEP_EXP_MAX 24
-/* Anchor rows take twice their vertex's step (quarter octaves): their raw
- * values cost the same bits at any precision the error allows, and with an
- * anchor per component and V/80 more, the pins are dense enough that half
- * the precision costs less error than the bits it saves. */
-#define DMC_ANCHOR_STEP_EXP 4
 /* 2^(e / 4), exactly the same double on every platform (a table and
  * multiplications by 2 or 1/2; no libm). */
 double dmc_step_scale(int32_t e);

@@ -292,15 +292,13 @@ static dmc_status build_solver(dmc_decoder *d, dmc_error *err)
 
 /* Solves for the feature matrix and stores it transposed as floats. */
 /* Row i's step: the segment's, scaled by its vertex's exponent (anchor row
- * k belongs to anchor vertex k) when the segment has them; anchor rows
- * take DMC_ANCHOR_STEP_EXP more. */
+ * k belongs to anchor vertex k) when the segment has them. */
 static double row_step(const dmc_decoder *d, const int32_t *exps, double step, size_t row)
 {
     uint32_t V = d->header.vertex_count;
-    int32_t e = row < V ? 0 : DMC_ANCHOR_STEP_EXP;
-    if (exps)
-        e += exps[row < V ? row : d->lap.anchors[row - V]];
-    return step * dmc_step_scale(e);
+    if (!exps)
+        return step;
+    return step * dmc_step_scale(exps[row < V ? row : d->lap.anchors[row - V]]);
 }
 
 /* Solves columns [c0, c1) of Q with the factor chol of lap's normal

@@ -335,14 +335,12 @@ static dmc_status segment_pca(const encoder_state *e, uint32_t first, uint32_t f
 }
 
 /* The step of row `row` of the coded matrix: vertex rows first, then the
- * anchors' rows (anchor k is vertex lap->anchors[k]), which take twice
- * their vertex's step (DMC_ANCHOR_STEP_EXP). */
+ * anchors' rows (anchor k is vertex lap->anchors[k]). */
 static double row_step(const dmc_laplacian *lap, const segment_work *w, uint32_t V, size_t row)
 {
-    int32_t e = row < V ? 0 : DMC_ANCHOR_STEP_EXP;
-    if (w->step_exp)
-        e += w->step_exp[row < V ? row : lap->anchors[row - V]];
-    return w->feature_step * dmc_step_scale(e);
+    if (!w->step_exp)
+        return w->feature_step;
+    return w->feature_step * dmc_step_scale(w->step_exp[row < V ? row : lap->anchors[row - V]]);
 }
 
 /* The steps and the features for e's quantisers and basis count (at most
