@@ -6,7 +6,7 @@
  * at the anchors and grows with the distance from them. Random anchors
  * leave some regions (limb ends, thin parts) far from every pin; sampling
  * the farthest vertex each time bounds that distance. On the shared
- * sequences, at STED 0.02, it saves 1-3% of the Laplacian rate against
+ * sequences, at STED 0.02, it saves 0.8-2.7% of the Laplacian rate against
  * random placement with the same count (docs/BENCHMARKS.md).
  */
 #include "anchors.h"
@@ -74,10 +74,10 @@ static void relax_from(const dmc_laplacian *mesh, buckets *b, uint32_t *queue, u
 
 /* One anchor per component: member number next() mod size of its
  * ascending members. */
-static dmc_status component_anchors(const dmc_alloc *alloc, const dmc_laplacian *mesh, uint64_t *state,
-                                    uint32_t *label, uint32_t *anchors, dmc_error *err)
+static dmc_status component_anchors(const dmc_alloc *alloc, uint32_t V, uint32_t c, const uint32_t *label,
+                                    uint64_t *state, uint32_t *anchors, dmc_error *err)
 {
-    uint32_t V = mesh->vertex_count, c = mesh->component_count, v, k, sum = 0;
+    uint32_t v, k, sum = 0;
     uint32_t *start = dmc_alloc_zeroed(alloc, (size_t)c + 1, sizeof *start);
     uint32_t *members = dmc_alloc_array(alloc, (size_t)V + 1, sizeof *members);
     if (!start || !members) {
@@ -139,11 +139,7 @@ dmc_status dmc_anchors_place(const dmc_alloc *alloc, const dmc_laplacian *mesh, 
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the anchors");
         goto done;
     }
-    {
-        dmc_laplacian counted = *mesh;
-        counted.component_count = c;
-        st = component_anchors(alloc, &counted, &state, b.dist, anchors, err);
-    }
+    st = component_anchors(alloc, V, c, b.dist, &state, anchors, err);
     if (st != DMC_OK)
         goto done;
     for (v = 0; v <= V; v++)

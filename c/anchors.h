@@ -22,8 +22,8 @@ uint32_t dmc_anchors_default_count(uint32_t vertex_count, uint32_t component_cou
  * the mesh of `mesh` (its neighbour lists and component count; its own
  * anchors are ignored): one per component, member number next() mod size of
  * its ascending members (splitmix64 from `seed`), then each next anchor at
- * the vertex farthest in edge hops from every anchor so far (the lowest
- * index on ties). Writes the anchors ascending into *anchors_out (allocated
+ * the vertex farthest in edge hops from every anchor so far (on ties, the
+ * one that reached that distance last). Writes the anchors ascending into *anchors_out (allocated
  * from alloc; the caller frees it) and their count into *count_out.
  * Errors: DMC_ERROR_OUT_OF_MEMORY; DMC_ERROR_INVALID_ARGUMENT when
  * requested > V. Deterministic; thread-safe on distinct outputs. */
