@@ -184,6 +184,11 @@ typedef struct segment_work {
     int32_t *step_exp; /* V per-vertex step exponents, or NULL (one step) */
     int32_t *basis_lambda_exp; /* per-basis-vector exponents from the eigenvalues (PCA's count), or NULL */
     int32_t *basis_exp; /* the exponents coded: those, capped for the step in force */
+    /* the evaluator's: with hold_columns, the automatic geometry columns
+     * are not chosen again but held at held_columns (the optimiser's
+     * samples around a point, whose choice it made) */
+    uint32_t held_columns;
+    int hold_columns;
 } segment_work;
 
 /* What segment_write leaves for a caller that rebuilds the decoder's
@@ -194,6 +199,7 @@ typedef struct segment_coded {
     float *features;   /* geometric stage: the decoder's features, V x B, column j at j * V */
     double *mean_q;    /* 3F dequantised mean */
     double *basis_q;   /* 3F x B dequantised basis, column-major */
+    uint32_t geometry_columns; /* the geometry columns coded (0: Tutte alone or Coddyc) */
 } segment_coded;
 
 static void segment_coded_free(const dmc_alloc *alloc, segment_coded *c)
@@ -837,6 +843,8 @@ static dmc_status segment_write(const encoder_state *e, const segment_work *w, d
     uint32_t V = e->anim->vertex_count, N = e->lap ? e->lap->anchor_count : 0, B = w->basis_count;
     uint32_t C = geometry_columns(e, B), flags;
     segment_coded c = {0};
+    if (C == DMC_GEOMETRY_COLUMNS_AUTO && w->hold_columns)
+        C = w->held_columns < B ? w->held_columns : 0;
     dmc_rc_encoder rc;
     dmc_status st = DMC_OK;
     size_t start, flags_at;
@@ -897,6 +905,7 @@ static dmc_status segment_write(const encoder_state *e, const segment_work *w, d
             (C > 0 ? (C << DMC_SEGM_GEOMETRY_SHIFT) | (GEOMETRY_BLEND << DMC_SEGM_BLEND_SHIFT) : 0);
     if (!payload->failed)
         dmc_store_le32(payload->data + flags_at, flags);
+    c.geometry_columns = C;
     if (w->step_exp)
         dmc_step_exponents_encode(&rc, w->step_exp, V);
     {
@@ -1310,6 +1319,7 @@ struct dmc_encoder_evaluator {
     uint64_t prefix_bytes;
     dmc_buf file, chunk;       /* scratch, reused */
     float *features;           /* V x B, the decoder's features of one segment */
+    int chosen;                /* a run has chosen every segment's geometry columns */
 };
 
 void dmc_encoder_evaluator_destroy(dmc_encoder_evaluator *ev)
@@ -1463,7 +1473,7 @@ static dmc_status evaluator_positions(dmc_encoder_evaluator *ev, const segment_w
 }
 
 dmc_status dmc_encoder_evaluator_run(dmc_encoder_evaluator *ev, double qr, double qb, uint32_t basis_count,
-                                     uint64_t *bytes, float *positions, dmc_error *err)
+                                     int hold_geometry, uint64_t *bytes, float *positions, dmc_error *err)
 {
     encoder_state *e = &ev->plan.e;
     uint32_t V = e->anim->vertex_count, i;
@@ -1488,9 +1498,12 @@ dmc_status dmc_encoder_evaluator_run(dmc_encoder_evaluator *ev, double qr, doubl
         if (st != DMC_OK)
             break;
         ev->file.size = 0;
+        w->hold_columns = hold_geometry && ev->chosen;
         st = plan_write_segment(&ev->plan, w, i, &ev->file, &ev->chunk, &s, &c, err);
         if (st != DMC_OK)
             break;
+        if (!w->hold_columns)
+            w->held_columns = c.geometry_columns;
         if (ev->file.failed || ev->chunk.failed) {
             segment_coded_free(&ev->plan.alloc, &c);
             return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the evaluator");
@@ -1506,5 +1519,7 @@ dmc_status dmc_encoder_evaluator_run(dmc_encoder_evaluator *ev, double qr, doubl
         }
         segment_coded_free(&ev->plan.alloc, &c);
     }
+    if (st == DMC_OK && !hold_geometry)
+        ev->chosen = 1;
     return st;
 }

@@ -15,6 +15,9 @@
  * the target. The search ends when the target is met from samples with
  * equal slopes, or when the proposals stop moving. One "invocation" is an
  * encode, a decode and a metric evaluation; the metric is prepared once.
+ * The six samples around a point are coded with the geometry columns the
+ * point's own invocation chose: choosing them codes every Laplacian
+ * segment twice, and a step of a parameter rarely changes the choice.
  */
 #include "encoder.h"
 
@@ -49,7 +52,9 @@ static void to_params(const double *p, const dmc_encoder_params *base, dmc_encod
     out->basis_count = (uint32_t)(p[2] < 0 ? 0 : floor(p[2] + 0.5));
 }
 
-static dmc_status invoke(rd_context *c, const double *p, rd_point *out, dmc_error *err)
+/* hold: a sample around the current point, coded with the geometry
+ * columns the point's own invocation chose (see the evaluator) */
+static dmc_status invoke(rd_context *c, const double *p, int hold, rd_point *out, dmc_error *err)
 {
     dmc_encoder_params params;
     dmc_metric_result r;
@@ -58,8 +63,8 @@ static dmc_status invoke(rd_context *c, const double *p, rd_point *out, dmc_erro
     uint32_t V = c->anim->vertex_count, F = c->anim->frame_count;
 
     to_params(p, &c->base, &params);
-    st = dmc_encoder_evaluator_run(c->evaluator, params.qr, params.qb, params.basis_count, &bytes, c->positions,
-                                   err);
+    st = dmc_encoder_evaluator_run(c->evaluator, params.qr, params.qb, params.basis_count, hold, &bytes,
+                                   c->positions, err);
     if (st == DMC_OK)
         st = dmc_metric_evaluate(c->metric, c->positions, DMC_FLOAT32, &r, err);
     if (st == DMC_OK) {
@@ -244,7 +249,7 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
         int log_model[PARAMS], convex[PARAMS], use_halfstep[PARAMS];
         double halfstep[PARAMS];
         step[2] = p[2] * 0.15 > 2 ? floor(p[2] * 0.15 + 0.5) : 2;
-        st = invoke(&c, p, &cur, err);
+        st = invoke(&c, p, 0, &cur, err);
         if (st != DMC_OK)
             goto done;
         if (target->progress)
@@ -278,14 +283,14 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
             q[i] = p[i] - step[i];
             clamp(q);
             lo_p[i] = q[i];
-            st = invoke(&c, q, &lo[i], err);
+            st = invoke(&c, q, 1, &lo[i], err);
             if (st != DMC_OK)
                 goto done;
             memcpy(q, p, sizeof q);
             q[i] = p[i] + step[i];
             clamp(q);
             hi_p[i] = q[i];
-            st = invoke(&c, q, &hi[i], err);
+            st = invoke(&c, q, 1, &hi[i], err);
             if (st != DMC_OK)
                 goto done;
         }
@@ -468,7 +473,7 @@ dmc_status dmc_optimise_exhaustive(const dmc_animation *anim, const dmc_rd_targe
                 p[0] = params->qr + 0.5 * ik;
                 p[1] = qbs[iq];
                 p[2] = bs[ib];
-                st = invoke(&c, p, &pt, err);
+                st = invoke(&c, p, 0, &pt, err);
                 if (st != DMC_OK)
                     goto done;
                 keep_if_better(&c, &pt, p, &best, best_p, &have_best);

@@ -5,6 +5,8 @@
  */
 #include "testutil.h"
 
+#include "encoder.h"
+
 static dmc_animation *chicken_cut(uint32_t frames)
 {
     char pc2[4096], obj[4096];
@@ -225,6 +227,66 @@ static void test_parameter_and_slope(void **state)
     dmc_animation_destroy(a);
 }
 
+/* The size of dmc_encode's file, without the vertex order. */
+static uint64_t encoded_bytes(const dmc_animation *a, const dmc_encoder_params *params)
+{
+    dmc_encoder_params p = *params;
+    uint8_t *bytes = NULL;
+    size_t n = 0;
+    dmc_error err = {0};
+    p.keep_order = 0;
+    assert_int_equal(dmc_encode(a, &p, NULL, &bytes, &n, NULL, &err), DMC_OK);
+    dmc_buffer_free(NULL, bytes);
+    return n;
+}
+
+/* An evaluator run counts the bytes dmc_encode writes; a held run counts
+ * those of dmc_encode with the geometry columns fixed at the ones the last
+ * choosing run took. */
+static void test_evaluator_holds_geometry(void **state)
+{
+    dmc_animation *a = chicken_cut(24);
+    dmc_encoder_params p, at;
+    dmc_encoder_evaluator *ev = NULL;
+    dmc_error err = {0};
+    uint64_t chose, held, again, fixed3, fixed4;
+    uint32_t columns;
+    (void)state;
+    dmc_encoder_params_default(&p);
+    assert_int_equal(dmc_encoder_evaluator_create(a, &p, 64, &ev, &err), DMC_OK);
+    p.seed = dmc_encoder_evaluator_seed(ev);
+    p.anchor_trials = 1;
+    /* the choosing run, and the columns it took */
+    assert_int_equal(dmc_encoder_evaluator_run(ev, 4.0, 12.0, 24, 0, &chose, NULL, &err), DMC_OK);
+    at = p;
+    at.qr = 4.0;
+    at.qb = 12.0;
+    at.basis_count = 24;
+    assert_true(chose == encoded_bytes(a, &at));
+    at.geometry_columns = 3;
+    fixed3 = encoded_bytes(a, &at);
+    at.geometry_columns = 4;
+    fixed4 = encoded_bytes(a, &at);
+    assert_true(chose == fixed3 || chose == fixed4);
+    columns = chose == fixed3 ? 3 : 4;
+    /* a held run elsewhere codes with those columns */
+    assert_int_equal(dmc_encoder_evaluator_run(ev, 2.5, 10.0, 16, 1, &held, NULL, &err), DMC_OK);
+    at.qr = 2.5;
+    at.qb = 10.0;
+    at.basis_count = 16;
+    at.geometry_columns = columns;
+    assert_true(held == encoded_bytes(a, &at));
+    /* and a choosing run there chooses again */
+    assert_int_equal(dmc_encoder_evaluator_run(ev, 2.5, 10.0, 16, 0, &again, NULL, &err), DMC_OK);
+    at.geometry_columns = DMC_GEOMETRY_COLUMNS_AUTO;
+    assert_true(again == encoded_bytes(a, &at));
+    print_message("geometry columns %u: chosen %llu bytes (3: %llu, 4: %llu), held %llu, chosen again %llu\n",
+                  columns, (unsigned long long)chose, (unsigned long long)fixed3, (unsigned long long)fixed4,
+                  (unsigned long long)held, (unsigned long long)again);
+    dmc_encoder_evaluator_destroy(ev);
+    dmc_animation_destroy(a);
+}
+
 static void test_bad_targets(void **state)
 {
     dmc_animation *a = NULL;
@@ -259,6 +321,7 @@ int main(void)
         cmocka_unit_test(test_exhaustive_against_optimiser),
         cmocka_unit_test(test_fixed_with_target),
         cmocka_unit_test(test_parameter_and_slope),
+        cmocka_unit_test(test_evaluator_holds_geometry),
         cmocka_unit_test(test_bad_targets),
     };
     return cmocka_run_group_tests_name("rdopt", tests, NULL, NULL);
