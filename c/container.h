@@ -20,14 +20,18 @@
 #define DMC_SEGM_BASIS_STEPS 2u
 /* bits 8-15: geometry columns C (mode 0; 0 = Tutte weights for every
  * basis vector); bits 16-19: the geometric weights' blend with Tutte's, in
- * sixteenths (FORMAT.md, "Geometric weights") */
+ * sixteenths; bits 20-22: the exponent of their prior 1 / length^(p / 4)
+ * (FORMAT.md, "Geometric weights") */
 #define DMC_SEGM_GEOMETRY_SHIFT 8
 #define DMC_SEGM_GEOMETRY_MASK 0xFFu
 #define DMC_SEGM_BLEND_SHIFT 16
 #define DMC_SEGM_BLEND_MASK 0xFu
+#define DMC_SEGM_PRIOR_SHIFT 20
+#define DMC_SEGM_PRIOR_MASK 0x7u
 #define DMC_SEGM_KNOWN_FLAGS (DMC_SEGM_VERTEX_STEPS | DMC_SEGM_BASIS_STEPS | \
                               (DMC_SEGM_GEOMETRY_MASK << DMC_SEGM_GEOMETRY_SHIFT) | \
-                              (DMC_SEGM_BLEND_MASK << DMC_SEGM_BLEND_SHIFT))
+                              (DMC_SEGM_BLEND_MASK << DMC_SEGM_BLEND_SHIFT) | \
+                              (DMC_SEGM_PRIOR_MASK << DMC_SEGM_PRIOR_SHIFT))
 
 #define DMC_TAG(a, b, c, d) ((uint32_t)(a) | ((uint32_t)(b) << 8) | ((uint32_t)(c) << 16) | ((uint32_t)(d) << 24))
 #define DMC_TAG_HEAD DMC_TAG('H', 'E', 'A', 'D')

@@ -324,7 +324,8 @@ static dmc_status solve_columns(dmc_decoder *d, const dmc_laplacian *lap, dmc_ch
  * (dmc_stage_frame), and the rest are solved with the geometric weights of
  * that frame (FORMAT.md, "Geometric weights"). */
 static dmc_status solve_features(dmc_decoder *d, const segment *s, const int32_t *q, double step,
-                                 const int32_t *exps, uint32_t C, uint32_t blend, float *features, dmc_error *err)
+                                 const int32_t *exps, uint32_t C, uint32_t blend, uint32_t prior, float *features,
+                                 dmc_error *err)
 {
     uint32_t V = d->header.vertex_count, B = s->basis_count;
     dmc_laplacian geo;
@@ -341,7 +342,7 @@ static dmc_status solve_features(dmc_decoder *d, const segment *s, const int32_t
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the geometry frame");
     dmc_stage_frame(s->mean, s->basis, features, V, s->frame_count, B, C, frame);
     st = dmc_geometric_weights(&d->alloc, &d->lap, d->triangles, d->header.triangle_count, frame, blend,
-                               &weights, err);
+                               prior, &weights, err);
     geo = d->lap;
     geo.weights = weights;
     if (st == DMC_OK) {
@@ -391,7 +392,7 @@ static dmc_status decode_segm(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
 {
     const dmc_header *h = &d->header;
     segment *s;
-    uint32_t V = h->vertex_count, N = h->mode == 1 ? 0 : h->anchor_count, F, B, flags, geometry_columns, blend;
+    uint32_t V = h->vertex_count, N = h->mode == 1 ? 0 : h->anchor_count, F, B, flags, geometry_columns, blend, prior;
     double mean_step, basis_step, feature_step;
     size_t coded;
     dmc_reader r;
@@ -435,12 +436,14 @@ static dmc_status decode_segm(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
         return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: unknown flags 0x%x", d->next_segment, (unsigned)flags);
     geometry_columns = (flags >> DMC_SEGM_GEOMETRY_SHIFT) & DMC_SEGM_GEOMETRY_MASK;
     blend = (flags >> DMC_SEGM_BLEND_SHIFT) & DMC_SEGM_BLEND_MASK;
+    prior = (flags >> DMC_SEGM_PRIOR_SHIFT) & DMC_SEGM_PRIOR_MASK;
     if (geometry_columns > 0 && (h->mode != 0 || geometry_columns >= B))
         return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: %u geometry columns for %u basis vectors in mode %u "
                         "(mode 0 only, fewer than the basis vectors)", d->next_segment, geometry_columns, B,
                         h->mode);
-    if (geometry_columns == 0 && blend != 0)
-        return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: a blend without geometry columns", d->next_segment);
+    if (geometry_columns == 0 && (blend != 0 || prior != 0))
+        return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: a blend or prior without geometry columns",
+                        d->next_segment);
     if (B > 3 * F || B > V)
         return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: %u basis vectors for %u frames of %u vertices",
                         d->next_segment, B, F, V);
@@ -493,7 +496,8 @@ static dmc_status decode_segm(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
     }
     if (B > 0)
         st = h->mode == 1 ? coddyc_features(d, q, feature_step, exps, B, s->features, err)
-                          : solve_features(d, s, q, feature_step, exps, geometry_columns, blend, s->features, err);
+                          : solve_features(d, s, q, feature_step, exps, geometry_columns, blend, prior,
+                                                   s->features, err);
 done:
     dmc_free(&d->alloc, q);
     dmc_free(&d->alloc, exps);

@@ -27,6 +27,11 @@
 /* The candidates of the automatic geometry columns (geometric_choose). */
 #define GEOMETRY_AUTO_FIRST 3u
 #define GEOMETRY_AUTO_LAST 4u
+/* The priors of the geometric weights tried, as exponents of 1 / length in
+ * quarters (geometric.h): 1 / sqrt(length) and 1 / length. At STED 0.02
+ * pdance and pcow code 1.2% and 1.4% smaller with 1 / length, and
+ * chickenCrossing and horse-gallop 0.8% and 0.2% larger. */
+static const uint32_t geometry_priors[] = {2u, 4u};
 /* The quantisers' dead zone towards the coder's prediction, in steps: a
  * tenth of a step of extra error for a cheaper value (round_column). */
 #define DEAD_ZONE 0.1
@@ -186,8 +191,9 @@ typedef struct segment_work {
     int32_t *basis_exp; /* the exponents coded: those, capped for the step in force */
     /* the evaluator's: with hold_columns, the automatic geometry columns
      * are not chosen again but held at held_columns (the optimiser's
-     * samples around a point, whose choice it made) */
-    uint32_t held_columns;
+     * samples around a point, whose choice it made), and the prior at
+ * held_prior */
+    uint32_t held_columns, held_prior;
     int hold_columns;
 } segment_work;
 
@@ -200,6 +206,7 @@ typedef struct segment_coded {
     double *mean_q;    /* 3F dequantised mean */
     double *basis_q;   /* 3F x B dequantised basis, column-major */
     uint32_t geometry_columns; /* the geometry columns coded (0: Tutte alone or Coddyc) */
+    uint32_t geometry_prior;   /* and their weights' prior (geometric.h) */
 } segment_coded;
 
 static void segment_coded_free(const dmc_alloc *alloc, segment_coded *c)
@@ -686,8 +693,8 @@ static dmc_status tutte_errors(const encoder_state *e, const segment_work *w, ui
  * DMC_ERROR_BAD_DATA when the geometric normal matrix does not factor (the
  * caller codes the segment with Tutte weights alone). */
 static dmc_status geometric_quantise(const encoder_state *e, const segment_work *w, const segment_coded *c,
-                                     uint32_t C, const double *tutte_column_error, int32_t *q, float *features,
-                                     dmc_error *err)
+                                     uint32_t C, uint32_t prior, const double *tutte_column_error, int32_t *q,
+                                     float *features, dmc_error *err)
 {
     const dmc_alloc *alloc = e->alloc;
     uint32_t V = e->anim->vertex_count, N = e->lap->anchor_count, B = w->basis_count, F = w->frames, a, j;
@@ -715,8 +722,8 @@ static dmc_status geometric_quantise(const encoder_state *e, const segment_work 
             basis0[(size_t)a * B + j] = (float)c->basis_q[(size_t)j * 3 * F + (size_t)a * F];
     }
     dmc_stage_frame(mean0, basis0, feat, V, 1, B, C, frame);
-    st = dmc_geometric_weights(alloc, e->lap, e->tris, e->anim->triangle_count, frame, GEOMETRY_BLEND, &weights,
-                               err);
+    st = dmc_geometric_weights(alloc, e->lap, e->tris, e->anim->triangle_count, frame, GEOMETRY_BLEND, prior,
+                               &weights, err);
     if (st != DMC_OK)
         goto done;
     geo = *e->lap;
@@ -777,22 +784,27 @@ static double feature_bits(const encoder_state *e, const segment_work *w, const 
     return bits;
 }
 
-/* The automatic geometry columns: the stage-1 frame's fidelity grows with
- * every column it takes, but those columns lose the geometric weights.
- * Each candidate C in GEOMETRY_AUTO_FIRST .. GEOMETRY_AUTO_LAST is coded in
- * full and the one with the lowest bits + w n / (2 ln 2) ln(D) wins: D the
- * squared error of the decoder's features, n the number of coded values
- * (at a rate-distortion balance, a bit per value buys a factor of 4 in D)
- * and w = GEOMETRY_AUTO_ERROR_WEIGHT, because STED follows only part of a
- * change in D between candidates (its own measure of edges, and the basis
- * and truncation errors that both share).
- * Leaves the winner's q and features in c and returns its C; 0 when no
- * candidate's geometric matrix factors (Tutte alone). */
-static dmc_status geometric_choose(const encoder_state *e, const segment_work *w, segment_coded *c, uint32_t *C_out,
+/* The geometric stage's choice: the stage-1 frame's fidelity grows with
+ * every column it takes, but those columns lose the geometric weights; and
+ * a stronger prior gives smaller coordinates but a less well conditioned
+ * solve. Each candidate is coded in full and the one with the lowest
+ * bits + w n / (2 ln 2) ln(D) wins: D the squared error of the decoder's
+ * features, n the number of coded values (at a rate-distortion balance, a
+ * bit per value buys a factor of 4 in D) and w = GEOMETRY_AUTO_ERROR_WEIGHT,
+ * because STED follows only part of a change in D between candidates (its
+ * own measure of edges, and the basis and truncation errors that both
+ * share). The candidates: at C = first, every prior of geometry_priors (or
+ * `prior` alone when held); then C = first + 1 .. last with the prior
+ * that won. Leaves the winner's q and features in c and returns its C and
+ * prior; C = 0 when no candidate's geometric matrix factors (Tutte alone). */
+static dmc_status geometric_choose(const encoder_state *e, const segment_work *w, uint32_t first, uint32_t last,
+                                   int hold_prior, segment_coded *c, uint32_t *C_out, uint32_t *prior_out,
                                    dmc_error *err)
 {
     const dmc_alloc *alloc = e->alloc;
-    uint32_t V = e->anim->vertex_count, N = e->lap->anchor_count, B = w->basis_count, C;
+    uint32_t V = e->anim->vertex_count, N = e->lap->anchor_count, B = w->basis_count, C, k;
+    uint32_t priors = hold_prior ? 1u : (uint32_t)(sizeof geometry_priors / sizeof *geometry_priors);
+    uint32_t held = *prior_out, best_prior = hold_prior ? held : geometry_priors[0];
     size_t n = ((size_t)V + N) * B;
     double best = HUGE_VAL, values = (double)V * B;
     int32_t *q = dmc_alloc_array(alloc, n + 1, sizeof *q);
@@ -800,34 +812,38 @@ static dmc_status geometric_choose(const encoder_state *e, const segment_work *w
     double *tutte_column_error = dmc_alloc_array(alloc, (size_t)B + 1, sizeof *tutte_column_error), total;
     dmc_status st = DMC_OK;
     *C_out = 0;
+    *prior_out = 0;
     if (!q || !features || !tutte_column_error)
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the geometry columns' trial");
     if (st == DMC_OK) /* the guard's reference, once for every candidate */
-        st = tutte_errors(e, w, GEOMETRY_AUTO_FIRST, tutte_column_error, &total, err);
-    for (C = GEOMETRY_AUTO_FIRST; st == DMC_OK && C <= GEOMETRY_AUTO_LAST && C < B; C++) {
-        double J;
-        st = geometric_quantise(e, w, c, C, tutte_column_error, q, features, err);
-        if (st == DMC_ERROR_BAD_DATA) { /* this candidate falls back: try the next */
-            st = DMC_OK;
-            continue;
-        }
-        if (st != DMC_OK)
-            break;
-        J = feature_bits(e, w, q, &st, err) +
-            GEOMETRY_AUTO_ERROR_WEIGHT * values / (2.0 * log(2.0)) * log(feature_error(w, features, V, 0) + 1e-300);
-        if (st == DMC_OK && J < best) {
-            int32_t *tq = c->q;
-            float *tf = c->features;
-            best = J;
-            *C_out = C;
-            c->q = q; /* keep the winner; the loser's arrays take the next trial */
-            q = tq;
-            if (tf) {
-                c->features = features;
-                features = tf;
+        st = tutte_errors(e, w, first, tutte_column_error, &total, err);
+    for (C = first; st == DMC_OK && C <= last && C < B; C++)
+        for (k = 0; st == DMC_OK && k < (C == first ? priors : 1u); k++) {
+            uint32_t prior = C > first ? best_prior : hold_prior ? held : geometry_priors[k];
+            double J;
+            st = geometric_quantise(e, w, c, C, prior, tutte_column_error, q, features, err);
+            if (st == DMC_ERROR_BAD_DATA) { /* this candidate falls back: try the next */
+                st = DMC_OK;
+                continue;
+            }
+            if (st != DMC_OK)
+                break;
+            J = feature_bits(e, w, q, &st, err) + GEOMETRY_AUTO_ERROR_WEIGHT * values / (2.0 * log(2.0)) *
+                                                      log(feature_error(w, features, V, 0) + 1e-300);
+            if (st == DMC_OK && J < best) {
+                int32_t *tq = c->q;
+                float *tf = c->features;
+                best = J;
+                *C_out = C;
+                *prior_out = best_prior = prior;
+                c->q = q; /* keep the winner; the loser's arrays take the next trial */
+                q = tq;
+                if (tf) {
+                    c->features = features;
+                    features = tf;
+                }
             }
         }
-    }
     dmc_free(alloc, q);
     dmc_free(alloc, features);
     dmc_free(alloc, tutte_column_error);
@@ -843,8 +859,8 @@ static dmc_status segment_write(const encoder_state *e, const segment_work *w, d
     uint32_t V = e->anim->vertex_count, N = e->lap ? e->lap->anchor_count : 0, B = w->basis_count;
     uint32_t C = geometry_columns(e, B), flags;
     segment_coded c = {0};
-    if (C == DMC_GEOMETRY_COLUMNS_AUTO && w->hold_columns)
-        C = w->held_columns < B ? w->held_columns : 0;
+    int held = C == DMC_GEOMETRY_COLUMNS_AUTO && w->hold_columns;
+    uint32_t prior = held ? w->held_prior : 0;
     dmc_rc_encoder rc;
     dmc_status st = DMC_OK;
     size_t start, flags_at;
@@ -877,23 +893,17 @@ static dmc_status segment_write(const encoder_state *e, const segment_work *w, d
     *mean_basis_bytes += payload->size - start;
     /* the geometric stage needs the decoder's mean and basis, so the
      * features are quantised after those are coded */
-    if (C == DMC_GEOMETRY_COLUMNS_AUTO) {
-        st = geometric_choose(e, w, &c, &C, err);
+    if (held)
+        C = w->held_columns < B ? w->held_columns : 0;
+    if (C > 0) { /* (none of the candidates factoring leaves Tutte alone) */
+        uint32_t first = C == DMC_GEOMETRY_COLUMNS_AUTO ? GEOMETRY_AUTO_FIRST : C;
+        uint32_t last = C == DMC_GEOMETRY_COLUMNS_AUTO ? GEOMETRY_AUTO_LAST : C;
+        st = geometric_choose(e, w, first, last, held, &c, &C, &prior, err);
         if (st == DMC_OK && C == 0) {
             dmc_free(alloc, c.q);
             dmc_free(alloc, c.features);
             c.q = NULL;
             c.features = NULL;
-        }
-    } else if (C > 0) {
-        st = geometric_quantise(e, w, &c, C, NULL, c.q, c.features, err);
-        if (st == DMC_ERROR_BAD_DATA) { /* not positive definite: Tutte alone */
-            C = 0;
-            dmc_free(alloc, c.q);
-            dmc_free(alloc, c.features);
-            c.q = NULL;
-            c.features = NULL;
-            st = DMC_OK;
         }
     }
     if (st == DMC_OK && !c.q)
@@ -902,10 +912,13 @@ static dmc_status segment_write(const encoder_state *e, const segment_work *w, d
     if (st != DMC_OK)
         goto done;
     flags = (w->step_exp ? DMC_SEGM_VERTEX_STEPS : 0) | (w->basis_exp ? DMC_SEGM_BASIS_STEPS : 0) |
-            (C > 0 ? (C << DMC_SEGM_GEOMETRY_SHIFT) | (GEOMETRY_BLEND << DMC_SEGM_BLEND_SHIFT) : 0);
+            (C > 0 ? (C << DMC_SEGM_GEOMETRY_SHIFT) | (GEOMETRY_BLEND << DMC_SEGM_BLEND_SHIFT) |
+                         (prior << DMC_SEGM_PRIOR_SHIFT)
+                   : 0);
     if (!payload->failed)
         dmc_store_le32(payload->data + flags_at, flags);
     c.geometry_columns = C;
+    c.geometry_prior = C > 0 ? prior : 0;
     if (w->step_exp)
         dmc_step_exponents_encode(&rc, w->step_exp, V);
     {
@@ -1502,8 +1515,10 @@ dmc_status dmc_encoder_evaluator_run(dmc_encoder_evaluator *ev, double qr, doubl
         st = plan_write_segment(&ev->plan, w, i, &ev->file, &ev->chunk, &s, &c, err);
         if (st != DMC_OK)
             break;
-        if (!w->hold_columns)
+        if (!w->hold_columns) {
             w->held_columns = c.geometry_columns;
+            w->held_prior = c.geometry_prior;
+        }
         if (ev->file.failed || ev->chunk.failed) {
             segment_coded_free(&ev->plan.alloc, &c);
             return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the evaluator");

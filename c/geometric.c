@@ -7,8 +7,10 @@
  * from its neighbours' centroid) that these weights cancel, so the
  * Laplacian coordinates of smooth feature vectors shrink. The prior's
  * preference for near neighbours shrinks them further: the second-order
- * term grows with the squared edge length (1 / sqrt beat 1 and 1 / length
- * on the shared sequences). Every operation is a double add, multiply,
+ * term grows with the squared edge length. How strong a preference pays
+ * depends on the mesh (the encoder tries 1 / sqrt(length) and 1 / length
+ * and sends the exponent), since it also makes the system the decoder
+ * solves less well conditioned. Every operation is a double add, multiply,
  * divide or square root in a fixed order (IEEE 754 rounds each exactly;
  * no other libm), so every decoder computes the same bits.
  */
@@ -65,12 +67,27 @@ static double magnitude(double x)
     return x < 0 ? -x : x;
 }
 
+/* The edge length to the power prior / 4 (prior 0..7), from its square by
+ * square roots alone: len, len^(1/2) and len^(1/4) multiplied in that
+ * order as prior's bits 2, 1 and 0 ask. */
+static double prior_length(double length2, uint32_t prior)
+{
+    double len = sqrt(length2), half = sqrt(len), quarter = sqrt(half), x = 1.0;
+    if (prior & 4u)
+        x *= len;
+    if (prior & 2u)
+        x *= half;
+    if (prior & 1u)
+        x *= quarter;
+    return x;
+}
+
 /* Row i's linear-precision weights into w (d entries); 0 when the tangent
  * frame is degenerate or the weights leave [WEIGHT_MIN, WEIGHT_MAX]. */
 #define WEIGHT_MIN (-0.25)
 #define WEIGHT_MAX 1.25
 static int linear_precision_row(const dmc_laplacian *lap, const float *pos, const double *normal, uint32_t i,
-                                double *w)
+                                uint32_t prior, double *w)
 {
     uint32_t b = lap->offsets[i], d = lap->offsets[i + 1] - b, k, a, axis = 0;
     double t1[3], t2[3], unit[3] = {0.0, 0.0, 0.0};
@@ -95,8 +112,7 @@ static int linear_precision_row(const dmc_laplacian *lap, const float *pos, cons
         }
         if (!(length2 > 0.0))
             return 0; /* a neighbour on top of i */
-        /* the prior: 1 / sqrt(edge length), kept for the weights below */
-        w[k] = 1.0 / sqrt(sqrt(length2));
+        w[k] = 1.0 / prior_length(length2, prior); /* the prior, kept for the weights below */
         sp += w[k];
         spa += w[k] * pa;
         spb += w[k] * pb;
@@ -142,8 +158,8 @@ static int linear_precision_row(const dmc_laplacian *lap, const float *pos, cons
 }
 
 dmc_status dmc_geometric_weights(const dmc_alloc *alloc, const dmc_laplacian *lap, const uint32_t *tris,
-                                 uint32_t T, const float *positions, uint32_t blend, double **out,
-                                 dmc_error *err)
+                                 uint32_t T, const float *positions, uint32_t blend, uint32_t prior,
+                                 double **out, dmc_error *err)
 {
     uint32_t V = lap->vertex_count, i, k;
     double *w = dmc_alloc_array(alloc, (size_t)lap->offsets[V] + 1, sizeof *w);
@@ -173,7 +189,7 @@ dmc_status dmc_geometric_weights(const dmc_alloc *alloc, const dmc_laplacian *la
         uint32_t b = lap->offsets[i], d = lap->offsets[i + 1] - b;
         if (d == 0)
             continue;
-        if (d < 3 || !linear_precision_row(lap, positions, normals + 3 * (size_t)i, i, w + b)) {
+        if (d < 3 || !linear_precision_row(lap, positions, normals + 3 * (size_t)i, i, prior, w + b)) {
             tutte_row(w + b, d);
             continue;
         }

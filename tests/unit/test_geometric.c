@@ -97,7 +97,7 @@ static void test_linear_precision(void **state)
     uint32_t i, k, checked = 0;
     (void)state;
     assert_int_equal(build_placed(m.V, m.tris, m.T, 8, 1, &lap, &err), DMC_OK);
-    assert_int_equal(dmc_geometric_weights(&al, &lap, m.tris, m.T, m.pos, 0, &w, &err), DMC_OK);
+    assert_int_equal(dmc_geometric_weights(&al, &lap, m.tris, m.T, m.pos, 0, 2, &w, &err), DMC_OK);
     tutte = malloc(lap.offsets[m.V] * sizeof *tutte);
     for (i = 0; i < m.V; i++)
         for (k = lap.offsets[i]; k < lap.offsets[i + 1]; k++)
@@ -121,6 +121,47 @@ static void test_linear_precision(void **state)
     mesh_free(&m);
 }
 
+/* A stronger prior (1 / length^(p / 4)) moves weight to the nearer
+ * neighbours, and every prior keeps the sum and the linear precision. */
+static void test_prior(void **state)
+{
+    static const uint32_t priors[] = {0, 2, 4, 7};
+    mesh m = jittered_grid(12, 10, 0.0);
+    dmc_laplacian lap;
+    dmc_error err = {0};
+    double before = HUGE_VAL;
+    uint32_t p, i, k;
+    (void)state;
+    assert_int_equal(build_placed(m.V, m.tris, m.T, 8, 1, &lap, &err), DMC_OK);
+    for (p = 0; p < sizeof priors / sizeof *priors; p++) {
+        double *w = NULL, reach = 0; /* the weights' mean edge length over the interior rows */
+        assert_int_equal(dmc_geometric_weights(&al, &lap, m.tris, m.T, m.pos, 0, priors[p], &w, &err), DMC_OK);
+        for (i = 0; i < m.V; i++) {
+            double sum = 0;
+            if (!interior(i, 12, 10))
+                continue;
+            for (k = lap.offsets[i]; k < lap.offsets[i + 1]; k++) {
+                double l2 = 0;
+                uint32_t a;
+                for (a = 0; a < 3; a++) {
+                    double d = (double)m.pos[3 * lap.neighbours[k] + a] - (double)m.pos[3 * i + a];
+                    l2 += d * d;
+                }
+                sum += w[k];
+                reach += w[k] * sqrt(l2);
+            }
+            assert_true(fabs(sum - 1.0) < 1e-12);
+            assert_true(planar_residual(&lap, w, m.pos, i) < 1e-6);
+        }
+        print_message("prior %u/4: mean weighted edge length %.6f\n", priors[p], reach);
+        assert_true(reach < before);
+        before = reach;
+        free(w);
+    }
+    dmc_laplacian_free(&al, &lap);
+    mesh_free(&m);
+}
+
 /* On a curved surface the weights reproduce i's position in the tangent
  * plane: the residual is along the normal (second order), much smaller
  * than Tutte's in-plane one. */
@@ -133,7 +174,7 @@ static void test_curved_tangent_plane(void **state)
     uint32_t i, k, a;
     (void)state;
     assert_int_equal(build_placed(m.V, m.tris, m.T, 8, 1, &lap, &err), DMC_OK);
-    assert_int_equal(dmc_geometric_weights(&al, &lap, m.tris, m.T, m.pos, 0, &w, &err), DMC_OK);
+    assert_int_equal(dmc_geometric_weights(&al, &lap, m.tris, m.T, m.pos, 0, 2, &w, &err), DMC_OK);
     for (i = 0; i < m.V; i++) {
         double rg[3] = {0, 0, 0}, rt[3] = {0, 0, 0};
         uint32_t d = lap.offsets[i + 1] - lap.offsets[i];
@@ -178,9 +219,9 @@ static void test_blend(void **state)
     (void)state;
     assert_int_equal(build_placed(m.V, m.tris, m.T, 1, 1, &one, &err), DMC_OK);
     assert_int_equal(build_placed(m.V, m.tris, m.T, 5, 1, &many, &err), DMC_OK);
-    assert_int_equal(dmc_geometric_weights(&al, &one, m.tris, m.T, m.pos, 2, &w1, &err), DMC_OK);
-    assert_int_equal(dmc_geometric_weights(&al, &many, m.tris, m.T, m.pos, 4, &w4, &err), DMC_OK);
-    assert_int_equal(dmc_geometric_weights(&al, &many, m.tris, m.T, m.pos, 16, &full, &err), DMC_OK);
+    assert_int_equal(dmc_geometric_weights(&al, &one, m.tris, m.T, m.pos, 2, 2, &w1, &err), DMC_OK);
+    assert_int_equal(dmc_geometric_weights(&al, &many, m.tris, m.T, m.pos, 4, 2, &w4, &err), DMC_OK);
+    assert_int_equal(dmc_geometric_weights(&al, &many, m.tris, m.T, m.pos, 16, 2, &full, &err), DMC_OK);
     for (i = 0; i < m.V; i++)
         for (k = one.offsets[i]; k < one.offsets[i + 1]; k++) {
             assert_true(w1[k] == w4[k]);
@@ -207,13 +248,13 @@ static void test_fallbacks(void **state)
     float *flat = calloc((size_t)m.V * 3, sizeof *flat);
     (void)state;
     assert_int_equal(build_placed(m.V, m.tris, m.T, 4, 1, &lap, &err), DMC_OK);
-    assert_int_equal(dmc_geometric_weights(&al, &lap, m.tris, m.T, flat, 0, &w, &err), DMC_OK);
+    assert_int_equal(dmc_geometric_weights(&al, &lap, m.tris, m.T, flat, 0, 2, &w, &err), DMC_OK);
     for (i = 0; i < m.V; i++)
         for (k = lap.offsets[i]; k < lap.offsets[i + 1]; k++)
             assert_true(w[k] == 1.0 / (lap.offsets[i + 1] - lap.offsets[i]));
     free(w);
     m.pos[3 * centre] += 3.0f; /* far outside its neighbours */
-    assert_int_equal(dmc_geometric_weights(&al, &lap, m.tris, m.T, m.pos, 0, &w, &err), DMC_OK);
+    assert_int_equal(dmc_geometric_weights(&al, &lap, m.tris, m.T, m.pos, 0, 2, &w, &err), DMC_OK);
     for (k = lap.offsets[centre]; k < lap.offsets[centre + 1]; k++)
         assert_true(w[k] == 1.0 / (lap.offsets[centre + 1] - lap.offsets[centre]));
     free(w);
@@ -234,7 +275,7 @@ static void test_weighted_normal_matrix(void **state)
     double *val = NULL;
     (void)state;
     assert_int_equal(build_placed(V, m.tris, m.T, 3, 1, &lap, &err), DMC_OK);
-    assert_int_equal(dmc_geometric_weights(&al, &lap, m.tris, m.T, m.pos, 2, &w, &err), DMC_OK);
+    assert_int_equal(dmc_geometric_weights(&al, &lap, m.tris, m.T, m.pos, 2, 2, &w, &err), DMC_OK);
     lap.weights = w;
     N = lap.anchor_count;
     R = V + N;
@@ -308,6 +349,7 @@ int main(void)
     dmc_alloc_init(&al, NULL);
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_linear_precision),
+        cmocka_unit_test(test_prior),
         cmocka_unit_test(test_curved_tangent_plane),
         cmocka_unit_test(test_blend),
         cmocka_unit_test(test_fallbacks),

@@ -526,7 +526,13 @@ int main(int argc, char **argv)
         b[at + 8 + 14] = 2;
         fix_crc(b, at);
         add_invalid("geometry_blend.dmc", "tutte_weights.dmc with a SEGM blend but no geometry columns, CRC valid", b,
-                    t->size, "DMC_ERROR_FORMAT", "blend without");
+                    t->size, "DMC_ERROR_FORMAT", "without geometry columns");
+        b = copy_bytes(t->bytes, t->size);
+        at = chunk_offset(b, t->size, "SEGM", 0);
+        b[at + 8 + 14] = 4 << 4; /* flags bits 20-22: prior 4 */
+        fix_crc(b, at);
+        add_invalid("geometry_prior.dmc", "tutte_weights.dmc with a SEGM weights' prior but no geometry columns, CRC valid",
+                    b, t->size, "DMC_ERROR_FORMAT", "without geometry columns");
     }
     {
         /* components.dmc claims 6 anchors; 2 is fewer than its 3 components */
