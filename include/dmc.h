@@ -518,7 +518,12 @@ typedef struct dmc_encode_stats {
 
 /* Encodes an animation with triangles into a .dmc byte stream allocated
  * with `allocator` (free it with dmc_buffer_free and the same allocator).
- * Deterministic: the same input and parameters give the same bytes.
+ * Deterministic: the same input and parameters give the same bytes with
+ * the same BLAS build, CPU and BLAS thread count. The PCA's sums follow the
+ * BLAS (OpenBLAS picks its kernels by CPU and splits the work by thread
+ * count: pdance encodes to other bytes, 86960 of them either way, with
+ * OPENBLAS_NUM_THREADS=1 than with 2), so set the thread count where bytes
+ * must repeat across machines. Decoding is bit-exact everywhere.
  * Errors: DMC_ERROR_INVALID_ARGUMENT (NULL, bad parameters),
  * DMC_ERROR_BAD_DATA (NaN/Inf positions, no triangles), DMC_ERROR_TOO_LARGE,
  * DMC_ERROR_OUT_OF_MEMORY. stats may be NULL. Thread-safe on distinct
