@@ -28,10 +28,13 @@
 #define GEOMETRY_AUTO_FIRST 3u
 #define GEOMETRY_AUTO_LAST 4u
 /* The priors of the geometric weights tried, as exponents of 1 / length in
- * quarters (geometric.h): 1 / sqrt(length) and 1 / length. At STED 0.02
- * pdance and pcow code 1.2% and 1.4% smaller with 1 / length, and
- * chickenCrossing and horse-gallop 0.8% and 0.2% larger. */
-static const uint32_t geometry_priors[] = {2u, 4u};
+ * quarters (geometric.h): 1 / sqrt(length) and 1 / length^1.25. At STED
+ * 0.02 (fixed B and QB, k swept) pdance codes 0.2862, 0.2845, 0.2828,
+ * 0.2822 and 0.2828 bpfv with e = 2 .. 6, and pcow 1.4697, 1.4567,
+ * 1.4495, 1.4453 and 1.4454; chickenCrossing 0.4611, 0.4625 and 0.4647
+ * with e = 2 .. 4, and horse-gallop 1.0843, 1.0813, 1.0860 and 1.0949
+ * with e = 2 .. 5. */
+static const uint32_t geometry_priors[] = {2u, 5u};
 /* The quantisers' dead zone towards the coder's prediction, in steps: a
  * tenth of a step of extra error for a cheaper value (round_column). */
 #define DEAD_ZONE 0.1

@@ -12,12 +12,18 @@
  * then fixes every parameter (eqs. 11-12). A parameter whose samples show
  * no diminishing returns (noise, a bend) has no usable slope model: it
  * takes a fixed step towards equal slopes instead, and the others meet
- * the target. The search ends when the target is met from samples with
- * equal slopes, or when the proposals stop moving. One "invocation" is an
+ * the target. The search ends when the target is met (within 2%) from
+ * samples with equal slopes, when the proposals stop moving, or when
+ * three centres in a row have not improved on the best one's rate
+ * projected to the target along its k curve; a polish then moves k alone
+ * from that best centre until the target is met within its tolerance
+ * (0.5% by default), so that answers compare at the same distortion.
+ * One "invocation" is an
  * encode, a decode and a metric evaluation; the metric is prepared once.
  * The six samples around a point are coded with the geometry columns the
  * point's own invocation chose: choosing them codes every Laplacian
- * segment twice, and a step of a parameter rarely changes the choice.
+ * segment three times, and a step of a parameter rarely changes the
+ * choice.
  */
 #include "encoder.h"
 
@@ -28,6 +34,18 @@
 #define PARAMS 3 /* k, QB, B */
 #define MAX_BASIS 400 /* the largest B searched */
 #define SLOPE_TOLERANCE 0.3 /* equal slopes: within 30% of each other */
+/* The search over all three parameters stops within this (or the target's
+ * tolerance if larger); then k alone brings the answer within the target's
+ * own tolerance, in at most POLISH_STEPS invocations. */
+#define SEARCH_TOLERANCE 0.02
+#define POLISH_STEPS 4
+/* centres further than this factor from the target are not projected */
+#define PROJECT_LIMIT 1.3
+/* the search also ends when PATIENCE centres in a row have not lowered the
+ * best projection by PATIENCE_GAIN (relative): the B curve is bumpy, and
+ * the proposals can circle the optimum for the rest of the iterations */
+#define PATIENCE 3
+#define PATIENCE_GAIN 0.005
 
 typedef struct rd_point {
     double rate, distortion; /* bpfv, STED or KG */
@@ -123,12 +141,12 @@ static void context_close(rd_context *c)
 /* The rule both searches keep their answer by: the point meets the
  * constraint (within the tolerance) and is cheaper than the best so far
  * (lower rate, or lower distortion under a rate constraint). */
-static void keep_if_better(const rd_context *c, const rd_point *pt, const double *p, rd_point *best,
-                          double *best_p, int *have_best)
+static void keep_if_better(const rd_context *c, double tolerance, const rd_point *pt, const double *p,
+                           rd_point *best, double *best_p, int *have_best)
 {
     const dmc_rd_target *t = &c->target;
     int rate = t->constraint == DMC_RD_RATE;
-    int meets = (rate ? pt->rate : pt->distortion) <= t->value * (1 + t->tolerance);
+    int meets = (rate ? pt->rate : pt->distortion) <= t->value * (1 + tolerance);
     if (!meets || (*have_best && (rate ? pt->distortion >= best->distortion : pt->rate >= best->rate)))
         return;
     *best = *pt;
@@ -153,7 +171,7 @@ void dmc_rd_target_default(dmc_rd_target *t)
     t->value = 0.02;
     t->fixed = 0;
     t->max_iterations = 8;
-    t->tolerance = 0.02;
+    t->tolerance = 0.005;
     t->progress = NULL;
     t->progress_opaque = NULL;
 }
@@ -195,6 +213,113 @@ static int count_bits(uint32_t x)
     return n;
 }
 
+/* ln(measure / target) of a point: the distortion, or the rate under a
+ * rate constraint */
+static double log_miss(const rd_context *c, const rd_point *pt)
+{
+    double x = c->target.constraint == DMC_RD_RATE ? pt->rate : pt->distortion;
+    return log(x / c->target.value);
+}
+
+/* The search's centres as candidates for the polish: each centre whose k
+ * was sampled on both sides has a local k curve, ln(measure) against k
+ * (slope) and ln(rate) against ln(distortion) (elasticity); along it the
+ * centre projects to a rate at the target distortion (or a distortion at
+ * the target rate). The centre with the lowest projection starts the
+ * polish. */
+typedef struct rd_candidate {
+    double p[PARAMS];
+    rd_point at;
+    double slope;      /* d ln(measure) / dk */
+    double projected;  /* ln(rate) at the target distortion, or ln(distortion) at the target rate */
+    int have;
+} rd_candidate;
+
+/* Fills slope and projected from the centre's k samples; 0 when they do
+ * not describe a usable curve (a measure that does not move the right way,
+ * or a centre too far from the target to extrapolate). */
+static int k_curve(const rd_context *c, const rd_point *lo, const rd_point *hi, double span, double *slope,
+                   double *elasticity)
+{
+    double lr = log(hi->rate / lo->rate), ld = log(hi->distortion / lo->distortion);
+    if (!(span > 0) || !isfinite(lr) || !isfinite(ld) || !(lr > 0) || !(ld < 0))
+        return 0;
+    *elasticity = lr / ld; /* < 0 */
+    *slope = (c->target.constraint == DMC_RD_RATE ? lr : ld) / span;
+    return 1;
+}
+
+/* The centre's projection along a k curve of that elasticity; 0 when it is
+ * too far from the target to extrapolate. */
+static int project(const rd_context *c, const rd_point *at, double elasticity, double *projected)
+{
+    double miss = log_miss(c, at);
+    if (fabs(miss) > log(PROJECT_LIMIT))
+        return 0;
+    *projected = c->target.constraint == DMC_RD_RATE ? log(at->distortion) - miss / elasticity
+                                                     : log(at->rate) - elasticity * miss;
+    return isfinite(*projected);
+}
+
+/* Makes the centre the polish's start when it projects lower than the
+ * candidate by PATIENCE_GAIN; counts in *stale the centres that did not. */
+static void consider(const rd_context *c, const double *p, const rd_point *at, double slope, double elasticity,
+                     rd_candidate *cand, int *stale)
+{
+    double projected;
+    if (!project(c, at, elasticity, &projected))
+        return;
+    if (cand->have && projected >= cand->projected + log1p(-PATIENCE_GAIN)) {
+        (*stale)++;
+        return;
+    }
+    memcpy(cand->p, p, sizeof cand->p);
+    cand->at = *at;
+    cand->slope = slope;
+    cand->projected = projected;
+    cand->have = 1;
+    *stale = 0;
+}
+
+/* The polish: from the best candidate, k alone by the secant rule on
+ * ln(measure) until the measure is within the target's tolerance of it,
+ * at most POLISH_STEPS invocations, each a candidate answer (kept in fine
+ * when it meets the target and is cheaper). The search's samples vary
+ * three parameters over steps that change the measure by 10-30%, so where
+ * it stops may be several per cent above or below the target; comparing
+ * coders at the same distortion needs the answers nearer than that. */
+static dmc_status polish(rd_context *c, const rd_candidate *from, rd_point *fine, double *fine_p, int *have_fine,
+                         dmc_error *err)
+{
+    double tol = c->target.tolerance, p[PARAMS], k0, y0, slope = from->slope;
+    int i;
+    memcpy(p, from->p, sizeof p);
+    k0 = p[0];
+    y0 = log_miss(c, &from->at);
+    for (i = 0; i < POLISH_STEPS && fabs(y0) > log1p(tol); i++) {
+        rd_point pt;
+        double step = -y0 / slope, y;
+        dmc_status st;
+        if (step > 0.5) step = 0.5;
+        if (step < -0.5) step = -0.5;
+        p[0] = k0 + step;
+        clamp(p);
+        if (p[0] == k0)
+            break; /* at the end of k's range */
+        st = invoke(c, p, 0, &pt, err);
+        if (st != DMC_OK)
+            return st;
+        keep_if_better(c, tol, &pt, p, fine, fine_p, have_fine);
+        y = log_miss(c, &pt);
+        /* the secant through the last two points, where it has the curve's sign */
+        if ((y - y0) / (p[0] - k0) * slope > 0)
+            slope = (y - y0) / (p[0] - k0);
+        k0 = p[0];
+        y0 = y;
+    }
+    return DMC_OK;
+}
+
 dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
                         dmc_encoder_params *params, dmc_rd_result *result, dmc_error *err)
 {
@@ -208,6 +333,14 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
     int proposal_settled = 0; /* or it is within a small move of them */
     int last_dir[PARAMS] = {0, 0, 0}; /* the direction of each parameter's last half step */
     uint32_t it, fixed;
+    /* the cheapest point within the target's own tolerance, for the answer */
+    rd_point fine = {0, 0, 0, 0};
+    double fine_p[PARAMS] = {0, 0, 0}, search_tolerance;
+    int have_fine = 0;
+    /* the polish's start, and the last centre's k curve */
+    rd_candidate cand;
+    double k_slope = 0, k_elasticity = 0;
+    int have_k_curve = 0, stale = 0, polishes = !(target->fixed & DMC_RD_FIX_QR);
 
     if (!anim || !target || !params || !result)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_optimise: NULL argument");
@@ -225,6 +358,9 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
     } else if (!(target->value > 0) || !isfinite(target->value)) {
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_optimise: target %g must be positive", target->value);
     }
+    if (target->constraint <= DMC_RD_RATE && (!(target->tolerance >= 0) || !isfinite(target->tolerance)))
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_optimise: tolerance %g must be finite and not negative",
+                        target->tolerance);
     for (i = 0; i < PARAMS; i++)
         free_count += !(fixed & (1u << i));
     if (free_count == 0)
@@ -232,10 +368,12 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
     if (anim->triangle_count == 0)
         return dmc_fail(err, DMC_ERROR_BAD_DATA, "the animation has no triangles");
     open_ended = target->constraint == DMC_RD_SLOPE || target->constraint == DMC_RD_PARAMETER;
+    search_tolerance = target->tolerance > SEARCH_TOLERANCE ? target->tolerance : SEARCH_TOLERANCE;
     memset(result, 0, sizeof *result);
     st = context_open(&c, anim, target, params, err);
     if (st != DMC_OK)
         goto done;
+    memset(&cand, 0, sizeof cand);
 
     p[0] = params->qr;
     p[1] = params->qb;
@@ -261,15 +399,19 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
             /* the best configuration that meets the constraint so far */
             miss = target->constraint == DMC_RD_RATE ? cur.rate / target->value - 1.0
                                                      : cur.distortion / target->value - 1.0;
-            keep_if_better(&c, &cur, p, &best, best_p, &have_best);
+            keep_if_better(&c, search_tolerance, &cur, p, &best, best_p, &have_best);
+            keep_if_better(&c, target->tolerance, &cur, p, &fine, fine_p, &have_fine);
             /* done when the models' proposal met the target, came from
              * samples with equal slopes and nothing cheaper was seen; or
              * when the proposals have stopped moving (the best seen is then
              * the answer) */
-            if (fabs(miss) <= target->tolerance && it > 0 && have_best &&
+            if (fabs(miss) <= search_tolerance && it > 0 && have_best &&
                 ((best.rate == cur.rate && best.distortion == cur.distortion && proposal_agreed) ||
-                 proposal_settled))
+                 proposal_settled)) {
+                if (polishes && have_k_curve) /* not sampled: the last k curve stands for its own */
+                    consider(&c, p, &cur, k_slope, k_elasticity, &cand, &stale);
                 break;
+            }
         }
         for (i = 0; i < PARAMS; i++) {
             double q[PARAMS];
@@ -293,6 +435,11 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
             st = invoke(&c, q, 1, &hi[i], err);
             if (st != DMC_OK)
                 goto done;
+        }
+        if (!open_ended && polishes &&
+            k_curve(&c, &lo[0], &hi[0], hi_p[0] - lo_p[0], &k_slope, &k_elasticity)) {
+            have_k_curve = 1;
+            consider(&c, p, &cur, k_slope, k_elasticity, &cand, &stale);
         }
         /* eq. 9 and 10: each parameter's slope linear in it: p_i = a_i + b_i s */
         for (i = 0; i < PARAMS; i++) {
@@ -424,15 +571,28 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
         /* also done, at the first iteration too, when the target is met here
          * and the free parameters' curves already have equal slopes (the
          * optimality the principle asks for) */
-        if (!open_ended && fabs(miss) <= target->tolerance && have_best && best.rate == cur.rate &&
+        if (!open_ended && fabs(miss) <= search_tolerance && have_best && best.rate == cur.rate &&
             best.distortion == cur.distortion && slopes_agree(dr, dd, fixed))
             break;
+        if (!open_ended && stale >= PATIENCE)
+            break;
     }
-    if (!open_ended && !have_best) {
-        /* nothing met the target within the iterations: report the last
-         * (an open-ended search that did not settle already holds it) */
-        best = cur;
-        memcpy(best_p, p, sizeof p);
+    if (!open_ended && cand.have) {
+        st = polish(&c, &cand, &fine, fine_p, &have_fine, err);
+        if (st != DMC_OK)
+            goto done;
+    }
+    if (!open_ended) {
+        if (have_fine) {
+            best = fine;
+            memcpy(best_p, fine_p, sizeof fine_p);
+        } else if (!have_best) {
+            /* nothing met the target within the iterations: report the last
+             * (an open-ended search that did not settle already holds it) */
+            best = cur;
+            memcpy(best_p, p, sizeof p);
+        }
+        have_best = have_fine;
     }
     to_params(best_p, &c.base, params);
     fill_result(result, &best, c.invocations, have_best);
@@ -461,6 +621,9 @@ dmc_status dmc_optimise_exhaustive(const dmc_animation *anim, const dmc_rd_targe
         (target->constraint != DMC_RD_DISTORTION && target->constraint != DMC_RD_RATE))
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT,
                         "dmc_optimise_exhaustive: needs a positive distortion or rate target");
+    if (!(target->tolerance >= 0) || !isfinite(target->tolerance))
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT,
+                        "dmc_optimise_exhaustive: tolerance %g must be finite and not negative", target->tolerance);
     if (anim->triangle_count == 0)
         return dmc_fail(err, DMC_ERROR_BAD_DATA, "the animation has no triangles");
     memset(result, 0, sizeof *result);
@@ -476,7 +639,7 @@ dmc_status dmc_optimise_exhaustive(const dmc_animation *anim, const dmc_rd_targe
                 st = invoke(&c, p, 0, &pt, err);
                 if (st != DMC_OK)
                     goto done;
-                keep_if_better(&c, &pt, p, &best, best_p, &have_best);
+                keep_if_better(&c, target->tolerance, &pt, p, &best, best_p, &have_best);
             }
     if (have_best)
         to_params(best_p, &c.base, params);

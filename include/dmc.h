@@ -562,7 +562,8 @@ typedef struct dmc_rd_target {
     double value;            /* unused by DMC_RD_PARAMETER */
     uint32_t fixed;          /* DMC_RD_FIX_* bits held at params' values; default 0 */
     uint32_t max_iterations; /* default 8 */
-    double tolerance;        /* relative; default 0.02 */
+    double tolerance;        /* relative, >= 0: how far above a distortion or rate
+                                target the answer may be; default 0.005 */
     /* called after each iteration's centre point (may be NULL) */
     void (*progress)(void *opaque, uint32_t iteration, double rate, double distortion, double k,
                      double qb, uint32_t basis_count);
@@ -591,8 +592,14 @@ void dmc_rd_target_default(dmc_rd_target *target);
  * normal matrix's factor are computed once, and each run codes in memory,
  * counts the bytes and rebuilds the decoder's positions for the metric.
  * Memory: about 40 bytes per vertex and frame beyond the animation's own.
- * result->met: the target was met (distortion, rate) or the configuration
- * settled (slope, parameter) within max_iterations.
+ * The search over k, QB and B stops within max(tolerance, 2%) of a
+ * distortion or rate target; then, unless k is fixed, k alone moves from
+ * the best point found (the lowest rate projected to the target along its
+ * k curve) until the target is met within the tolerance, in up to 4 more
+ * invocations.
+ * result->met: the target was met within the tolerance (distortion,
+ * rate) or the configuration settled (slope, parameter) within
+ * max_iterations.
  * Errors: DMC_ERROR_INVALID_ARGUMENT (bad target, every parameter fixed, a
  * parameter constraint without exactly one fixed bit), DMC_ERROR_BAD_DATA,
  * and those of dmc_encode and the metric. Thread safety: calls on

@@ -80,10 +80,11 @@ static void run(dmc_rd_metric metric, dmc_rd_constraint constraint, double value
                   p.basis_count, p.qr, p.qb, r.rate, r.distortion, r.invocations);
     assert_true(r.met);
     assert_true(r.invocations >= 7);
+    /* the polish lands within the tolerance on either side, not just below */
     if (constraint == DMC_RD_RATE)
-        assert_true(r.rate <= value * (1 + t.tolerance));
+        assert_true(fabs(r.rate / value - 1.0) <= t.tolerance);
     else
-        assert_true(r.distortion <= value * (1 + t.tolerance));
+        assert_true(fabs(r.distortion / value - 1.0) <= t.tolerance);
     /* what it reports is what the configuration gives */
     measure(a, &p, &rate, &sted, &kg);
     assert_true(rate == r.rate);
@@ -308,6 +309,12 @@ static void test_bad_targets(void **state)
     t.constraint = DMC_RD_PARAMETER;
     assert_int_equal(dmc_optimise(a, &t, &p, &r, &err), DMC_ERROR_INVALID_ARGUMENT); /* two for one */
     t.fixed = 8;
+    assert_int_equal(dmc_optimise(a, &t, &p, &r, &err), DMC_ERROR_INVALID_ARGUMENT);
+    dmc_rd_target_default(&t);
+    t.tolerance = -0.01;
+    assert_int_equal(dmc_optimise(a, &t, &p, &r, &err), DMC_ERROR_INVALID_ARGUMENT);
+    assert_non_null(strstr(err.message, "tolerance"));
+    t.tolerance = NAN;
     assert_int_equal(dmc_optimise(a, &t, &p, &r, &err), DMC_ERROR_INVALID_ARGUMENT);
     dmc_animation_destroy(a);
 }
