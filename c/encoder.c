@@ -57,7 +57,7 @@ void dmc_encoder_params_default(dmc_encoder_params *p)
     p->anchor_trials = 4;
     p->mode = DMC_MODE_LAPLACIAN;
     p->step_adapt = 1.0;
-    p->basis_adapt = 0.5;
+    p->basis_adapt = 1.0;
     p->noise_shaping = 0.5;
     p->geometry_columns = DMC_GEOMETRY_COLUMNS_AUTO;
 }
@@ -297,27 +297,80 @@ static dmc_status segment_step_exponents(const encoder_state *e, segment_work *w
     return DMC_OK;
 }
 
-/* Per-basis-vector step exponents: basis vector j's quantisation error
- * reaches the positions multiplied by the features of j, whose size goes
- * as sqrt(lambda_j); the steps that minimise the position error for the
- * bits spent grow as 1 / sqrt(lambda_j), so later (weaker) vectors take
- * coarser steps: e_j = round(4 beta log2 sqrt(lambda_0 / lambda_j)). */
+/* What the distortion sees of basis vector j's quantisation error, which
+ * reaches the positions multiplied by the features of j. With vertex steps
+ * (a STED encode) STED's spatial part measures edge changes relative to the
+ * edge's length: the weight is sum over the edges of (x_j(a) - x_j(b))^2 /
+ * l^2 (x_j the unquantised features, l the edge's length in the segment's
+ * first frame); later vectors carry rougher features, which STED sees more
+ * of than their size says. With one step (KG) it is the features' RMS
+ * size, sqrt(lambda_j) (lambda the eigenvalues: the position error's
+ * own weight would be lambda_j, but KG's searches do better with the
+ * flatter allocation). */
+static dmc_status basis_weights(const encoder_state *e, const segment_work *w, double *weight, dmc_error *err)
+{
+    uint32_t V = e->anim->vertex_count, B = w->pca.basis_count, v, k, j;
+    const dmc_laplacian *nb = e->neighbours;
+    const float *pos = e->anim->positions + (size_t)w->first * V * 3;
+    double *x;
+    dmc_status st;
+    if (!(e->params->step_adapt > 0.0) || B == 0) {
+        for (j = 0; j < B; j++)
+            weight[j] = sqrt(w->pca.eigenvalues[j] > 0.0 ? w->pca.eigenvalues[j] : 0.0);
+        return DMC_OK;
+    }
+    x = dmc_alloc_array(e->alloc, (size_t)V * B, sizeof *x);
+    if (!x)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the basis step exponents");
+    st = dmc_pca_project(e->alloc, w->centred, V, w->frames, w->pca.basis, B, x, err);
+    for (j = 0; j < B; j++)
+        weight[j] = 0.0;
+    for (v = 0; st == DMC_OK && v < V; v++)
+        for (k = nb->offsets[v]; k < nb->offsets[v + 1]; k++) {
+            uint32_t u = nb->neighbours[k];
+            const float *a = pos + (size_t)e->new_to_old[v] * 3, *b = pos + (size_t)e->new_to_old[u] * 3;
+            double dx = (double)a[0] - b[0], dy = (double)a[1] - b[1], dz = (double)a[2] - b[2];
+            double l2 = dx * dx + dy * dy + dz * dz;
+            const double *xv = x + (size_t)v * B, *xu = x + (size_t)u * B;
+            if (u <= v || !(l2 > 0.0))
+                continue; /* each edge once; a collapsed edge has no relative change */
+            for (j = 0; j < B; j++)
+                weight[j] += (xv[j] - xu[j]) * (xv[j] - xu[j]) / l2;
+        }
+    dmc_free(e->alloc, x);
+    return st;
+}
+
+/* Per-basis-vector step exponents: with W_j what the distortion sees of
+ * vector j's error (basis_weights), the steps that minimise it for the
+ * bits spent grow as 1 / sqrt(W_j): the vector the distortion sees most
+ * takes the finest step, e_j = round(4 beta log2 sqrt(W_max / W_j)).
+ * (Against the eigenvalues for STED too, beta 0.5, the edge weights at
+ * beta 1 code 0.1-1.8% smaller at STED 0.02: BENCHMARKS.) */
 static dmc_status segment_basis_exponents(const encoder_state *e, segment_work *w, dmc_error *err)
 {
     uint32_t B = w->pca.basis_count, j;
-    double beta = e->params->basis_adapt, l0 = B ? w->pca.eigenvalues[0] : 0.0;
+    double beta = e->params->basis_adapt, top = 0.0, *weight;
+    dmc_status st;
     w->basis_lambda_exp = dmc_alloc_array(e->alloc, (size_t)B + 1, sizeof *w->basis_lambda_exp);
     w->basis_exp = dmc_alloc_array(e->alloc, (size_t)B + 1, sizeof *w->basis_exp);
-    if (!w->basis_lambda_exp || !w->basis_exp)
+    weight = dmc_alloc_array(e->alloc, (size_t)B + 1, sizeof *weight);
+    if (!w->basis_lambda_exp || !w->basis_exp || !weight) {
+        dmc_free(e->alloc, weight);
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the basis step exponents");
-    for (j = 0; j < B; j++) {
-        double lj = w->pca.eigenvalues[j];
-        double x = l0 > 0.0 && lj > 0.0 ? 2.0 * beta * log2(l0 / lj) : DMC_STEP_EXP_MAX;
+    }
+    st = basis_weights(e, w, weight, err);
+    for (j = 0; j < B; j++)
+        if (weight[j] > top)
+            top = weight[j];
+    for (j = 0; st == DMC_OK && j < B; j++) {
+        double x = top > 0.0 && weight[j] > 0.0 ? 2.0 * beta * log2(top / weight[j]) : DMC_STEP_EXP_MAX;
         if (x > DMC_STEP_EXP_MAX) x = DMC_STEP_EXP_MAX;
         if (x < 0.0) x = 0.0;
         w->basis_lambda_exp[j] = (int32_t)floor(x + 0.5);
     }
-    return DMC_OK;
+    dmc_free(e->alloc, weight);
+    return st;
 }
 
 /* The coded exponents: no vector's step may pass half the RMS size of its

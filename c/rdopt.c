@@ -40,7 +40,7 @@
 #define SEARCH_TOLERANCE 0.02
 #define POLISH_STEPS 4
 /* centres further than this factor from the target are not projected */
-#define PROJECT_LIMIT 1.3
+#define PROJECT_LIMIT 1.1
 /* the search also ends when PATIENCE centres in a row have not lowered the
  * best projection by PATIENCE_GAIN (relative): the B curve is bumpy, and
  * the proposals can circle the optimum for the rest of the iterations */
@@ -230,7 +230,8 @@ static double log_miss(const rd_context *c, const rd_point *pt)
 typedef struct rd_candidate {
     double p[PARAMS];
     rd_point at;
-    double slope;      /* d ln(measure) / dk */
+    int param;         /* the parameter the polish moves: 0 k, 1 QB */
+    double slope;      /* d ln(measure) / d(that parameter) */
     double projected;  /* ln(rate) at the target distortion, or ln(distortion) at the target rate */
     int have;
 } rd_candidate;
@@ -262,19 +263,23 @@ static int project(const rd_context *c, const rd_point *at, double elasticity, d
 }
 
 /* Makes the centre the polish's start when it projects lower than the
- * candidate by PATIENCE_GAIN; counts in *stale the centres that did not. */
-static void consider(const rd_context *c, const double *p, const rd_point *at, double slope, double elasticity,
-                     rd_candidate *cand, int *stale)
+ * candidate by PATIENCE_GAIN; counts in *stale the centres since the
+ * first candidate that did not (or were too far from the target to
+ * project). */
+static void consider(const rd_context *c, const double *p, const rd_point *at, int param, double slope,
+                     double elasticity, rd_candidate *cand, int *stale)
 {
     double projected;
-    if (!project(c, at, elasticity, &projected))
+    int projects = project(c, at, elasticity, &projected);
+    if (!projects && !cand->have)
         return;
-    if (cand->have && projected >= cand->projected + log1p(-PATIENCE_GAIN)) {
+    if (!projects || (cand->have && projected >= cand->projected + log1p(-PATIENCE_GAIN))) {
         (*stale)++;
         return;
     }
     memcpy(cand->p, p, sizeof cand->p);
     cand->at = *at;
+    cand->param = param;
     cand->slope = slope;
     cand->projected = projected;
     cand->have = 1;
@@ -292,29 +297,30 @@ static dmc_status polish(rd_context *c, const rd_candidate *from, rd_point *fine
                          dmc_error *err)
 {
     double tol = c->target.tolerance, p[PARAMS], k0, y0, slope = from->slope;
-    int i;
+    int i, j = from->param;
+    double reach = j == 0 ? 0.5 : 1.0; /* at most one sample step at a time */
     memcpy(p, from->p, sizeof p);
-    k0 = p[0];
+    k0 = p[j];
     y0 = log_miss(c, &from->at);
     for (i = 0; i < POLISH_STEPS && fabs(y0) > log1p(tol); i++) {
         rd_point pt;
         double step = -y0 / slope, y;
         dmc_status st;
-        if (step > 0.5) step = 0.5;
-        if (step < -0.5) step = -0.5;
-        p[0] = k0 + step;
+        if (step > reach) step = reach;
+        if (step < -reach) step = -reach;
+        p[j] = k0 + step;
         clamp(p);
-        if (p[0] == k0)
-            break; /* at the end of k's range */
+        if (p[j] == k0)
+            break; /* at the end of the parameter's range */
         st = invoke(c, p, 0, &pt, err);
         if (st != DMC_OK)
             return st;
         keep_if_better(c, tol, &pt, p, fine, fine_p, have_fine);
         y = log_miss(c, &pt);
         /* the secant through the last two points, where it has the curve's sign */
-        if ((y - y0) / (p[0] - k0) * slope > 0)
-            slope = (y - y0) / (p[0] - k0);
-        k0 = p[0];
+        if ((y - y0) / (p[j] - k0) * slope > 0)
+            slope = (y - y0) / (p[j] - k0);
+        k0 = p[j];
         y0 = y;
     }
     return DMC_OK;
@@ -340,7 +346,8 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
     /* the polish's start, and the last centre's k curve */
     rd_candidate cand;
     double k_slope = 0, k_elasticity = 0;
-    int have_k_curve = 0, stale = 0, polishes = !(target->fixed & DMC_RD_FIX_QR);
+    int have_k_curve = 0, stale = 0, k_param = 0;
+    int polishes = (target->fixed & (DMC_RD_FIX_QR | DMC_RD_FIX_QB)) != (DMC_RD_FIX_QR | DMC_RD_FIX_QB);
 
     if (!anim || !target || !params || !result)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_optimise: NULL argument");
@@ -409,7 +416,7 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
                 ((best.rate == cur.rate && best.distortion == cur.distortion && proposal_agreed) ||
                  proposal_settled)) {
                 if (polishes && have_k_curve) /* not sampled: the last k curve stands for its own */
-                    consider(&c, p, &cur, k_slope, k_elasticity, &cand, &stale);
+                    consider(&c, p, &cur, k_param, k_slope, k_elasticity, &cand, &stale);
                 break;
             }
         }
@@ -436,10 +443,21 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
             if (st != DMC_OK)
                 goto done;
         }
-        if (!open_ended && polishes &&
-            k_curve(&c, &lo[0], &hi[0], hi_p[0] - lo_p[0], &k_slope, &k_elasticity)) {
-            have_k_curve = 1;
-            consider(&c, p, &cur, k_slope, k_elasticity, &cand, &stale);
+        if (!open_ended && polishes) {
+            /* the polish moves k, or QB where its curve moves the measure
+             * more per sampling step (KG, which k hardly moves) */
+            double sl[2], el[2];
+            int ok[2], f;
+            for (f = 0; f < 2; f++)
+                ok[f] = !(fixed & (1u << f)) && k_curve(&c, &lo[f], &hi[f], hi_p[f] - lo_p[f], &sl[f], &el[f]);
+            f = ok[1] && (!ok[0] || fabs(sl[1] * step[1]) > fabs(sl[0] * step[0])) ? 1 : 0;
+            if (ok[f]) {
+                have_k_curve = 1;
+                k_param = f;
+                k_slope = sl[f];
+                k_elasticity = el[f];
+                consider(&c, p, &cur, k_param, k_slope, k_elasticity, &cand, &stale);
+            }
         }
         /* eq. 9 and 10: each parameter's slope linear in it: p_i = a_i + b_i s */
         for (i = 0; i < PARAMS; i++) {

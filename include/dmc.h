@@ -473,11 +473,15 @@ typedef struct dmc_encoder_params {
                                 changes relative to the edge's length); 0 =
                                 one step for every vertex; 0..2, default 1 */
     double basis_adapt;      /* beta: basis vector j's step is scaled by
-                                (lambda_0 / lambda_j)^(beta / 2), lambda the PCA
-                                eigenvalues, in quarter octaves (its error
-                                reaches the positions through features of
-                                size sqrt(lambda_j)); 0 = one step (2^-QB) for
-                                all; 0..2, default 0.5 */
+                                (W_max / W_j)^(beta / 2), in quarter octaves,
+                                W_j what the metric sees of vector j's error
+                                (its error reaches the positions through the
+                                features of j): with step_adapt > 0 (STED)
+                                the sum over the edges of the features'
+                                squared difference over the squared edge
+                                length, with step_adapt 0 (KG) the square
+                                root of j's PCA eigenvalue; 0 = one step
+                                (2^-QB) for all; 0..2, default 1 */
     double noise_shaping;    /* Laplacian mode: the fraction of each Laplacian
                                 coordinate's rounding error taken off its
                                 neighbours coded after it (error diffusion:

@@ -186,7 +186,7 @@ static dmc_animation *repeated_animation(uint32_t F)
 static int coding_mode = 0; /* DMC_MODE_LAPLACIAN unless a vector says otherwise */
 static double step_adapt = 1.0; /* the encoder's defaults unless a vector says otherwise */
 static uint32_t geometry_columns = 3;
-static double basis_adapt = 0.5;
+static double basis_adapt = 1.0; /* the default */
 
 /* Squeezes a grid towards x = 0 (x -> x |x| / max): edge lengths then vary
  * across the mesh and so do the per-vertex steps. */
@@ -441,7 +441,7 @@ int main(int argc, char **argv)
     b = encode(graded(grid_animation(10, 8, 16, 0)), 5, 6, 0, 0, 0, &n);
     add_valid("uniform_step.dmc", "graded_steps.dmc's animation with one feature step and one basis step (SEGM flags 0)", b, n);
     step_adapt = 1.0;
-    basis_adapt = 0.5;
+    basis_adapt = 1.0;
     geometry_columns = 0;
     b = encode(graded(grid_animation(10, 8, 16, 0)), 5, 6, 0, 0, 0, &n);
     add_valid("tutte_weights.dmc", "graded_steps.dmc's animation with Tutte weights for every basis vector (no geometric stage: SEGM geometry columns 0)", b, n);
