@@ -745,9 +745,13 @@ static dmc_status tutte_errors(const encoder_state *e, const segment_work *w, ui
  * basis vectors with the Tutte Laplacian; the segment's first frame rebuilt
  * from them as the decoder will; the rest with weights of linear precision
  * on that frame. Fills q ((V + N) x B) and, when `features` is not NULL,
- * the decoder's features (V x B floats, column j at j * V). Returns
- * DMC_ERROR_BAD_DATA when the geometric normal matrix does not factor (the
- * caller codes the segment with Tutte weights alone). */
+ * the decoder's features (V x B floats, column j at j * V). With
+ * tutte_column_error (each column's squared feature error with Tutte's
+ * weights), the guard: the candidate fails when its error is more than
+ * GEOMETRY_GUARD times theirs; NULL: no guard (the optimiser's held
+ * samples, whose centre passed it). Returns DMC_ERROR_BAD_DATA when the
+ * geometric normal matrix does not factor or the guard trips (the caller
+ * codes the segment with Tutte weights alone). */
 static dmc_status geometric_quantise(const encoder_state *e, const segment_work *w, const segment_coded *c,
                                      uint32_t C, uint32_t prior, const double *tutte_column_error, int32_t *q,
                                      float *features, dmc_error *err)
@@ -792,16 +796,12 @@ static dmc_status geometric_quantise(const encoder_state *e, const segment_work 
     st = quantise_columns(e, &geo, w, y, q, C, B, 1, err);
     if (st == DMC_OK)
         st = decoder_solve(e, &geo, e->geometric, w, q, C, B, feat, err);
-    if (st == DMC_OK) {
+    if (st == DMC_OK && tutte_column_error) {
         /* the guard: the same columns with Tutte weights */
         double geo_error = feature_error(w, feat, V, C), tutte_error = 0.0;
-        if (tutte_column_error) {
-            for (j = C; j < B; j++)
-                tutte_error += tutte_column_error[j];
-        } else {
-            st = tutte_errors(e, w, C, NULL, &tutte_error, err);
-        }
-        if (st == DMC_OK && geo_error > GEOMETRY_GUARD * tutte_error)
+        for (j = C; j < B; j++)
+            tutte_error += tutte_column_error[j];
+        if (geo_error > GEOMETRY_GUARD * tutte_error)
             st = DMC_ERROR_BAD_DATA;
     }
 done:
@@ -850,8 +850,8 @@ static double feature_bits(const encoder_state *e, const segment_work *w, const 
  * because STED follows only part of a change in D between candidates (its
  * own measure of edges, and the basis and truncation errors that both
  * share). The candidates: at C = first, every prior of geometry_priors (or
- * `prior` alone when held); then C = first + 1 .. last with the prior
- * that won. Leaves the winner's q and features in c and returns its C and
+ * `prior` alone, and no guard, when held); then C = first + 1 .. last with
+ * the prior that won. Leaves the winner's q and features in c and returns its C and
  * prior; C = 0 when no candidate's geometric matrix factors (Tutte alone). */
 static dmc_status geometric_choose(const encoder_state *e, const segment_work *w, uint32_t first, uint32_t last,
                                    int hold_prior, segment_coded *c, uint32_t *C_out, uint32_t *prior_out,
@@ -871,13 +871,13 @@ static dmc_status geometric_choose(const encoder_state *e, const segment_work *w
     *prior_out = 0;
     if (!q || !features || !tutte_column_error)
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the geometry columns' trial");
-    if (st == DMC_OK) /* the guard's reference, once for every candidate */
+    if (st == DMC_OK && !hold_prior) /* the guard's reference, once for every candidate */
         st = tutte_errors(e, w, first, tutte_column_error, &total, err);
     for (C = first; st == DMC_OK && C <= last && C < B; C++)
         for (k = 0; st == DMC_OK && k < (C == first ? priors : 1u); k++) {
             uint32_t prior = C > first ? best_prior : hold_prior ? held : geometry_priors[k];
             double J;
-            st = geometric_quantise(e, w, c, C, prior, tutte_column_error, q, features, err);
+            st = geometric_quantise(e, w, c, C, prior, hold_prior ? NULL : tutte_column_error, q, features, err);
             if (st == DMC_ERROR_BAD_DATA) { /* this candidate falls back: try the next */
                 st = DMC_OK;
                 continue;

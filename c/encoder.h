@@ -26,11 +26,14 @@ dmc_status dmc_encoder_evaluator_create(const dmc_animation *anim, const dmc_enc
  * evaluator's anchor seed (with anchor_trials 1). positions (may be NULL):
  * F x V x 3 floats in input vertex order, what the decoder would output.
  * hold_geometry: with automatic geometry columns, code every segment with
- * the columns it took in the last run without hold_geometry (fewer if B
- * is now too small for them) instead of trying every candidate, which
- * roughly halves a Laplacian run; the bytes are then those of
- * dmc_encode with those columns fixed. Without a previous run, or with
- * fixed columns, it has no effect. */
+ * the columns and the prior it took in the last run without hold_geometry
+ * (fewer columns if B is now too small for them), without trying every
+ * candidate and without the guard against a drifting geometric stage
+ * (which the choosing run passed): a held Laplacian run codes the
+ * features once instead of four times. The bytes are then those of
+ * dmc_encode with those columns and prior fixed, unless the guard would
+ * have tripped. Without a previous run, or with fixed columns, it has no
+ * effect. */
 dmc_status dmc_encoder_evaluator_run(dmc_encoder_evaluator *ev, double qr, double qb, uint32_t basis_count,
                                      int hold_geometry, uint64_t *bytes, float *positions, dmc_error *err);
 /* The anchor seed the evaluator placed its anchors with: encode with it and
