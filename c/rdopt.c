@@ -16,8 +16,9 @@
  * samples with equal slopes, when the proposals stop moving, or when
  * three centres in a row have not improved on the best one's rate
  * projected to the target along its k curve; a polish then moves k alone
- * from that best centre until the target is met within its tolerance
- * (0.5% by default), so that answers compare at the same distortion.
+ * (QB where its curve is the steeper, as for KG) from that best centre
+ * until the target is met within its tolerance (0.5% by default), so that
+ * answers compare at the same distortion.
  * One "invocation" is an
  * encode, a decode and a metric evaluation; the metric is prepared once.
  * The six samples around a point are coded with the geometry columns the
@@ -222,8 +223,9 @@ static double log_miss(const rd_context *c, const rd_point *pt)
 }
 
 /* The search's centres as candidates for the polish: each centre whose k
- * was sampled on both sides has a local k curve, ln(measure) against k
- * (slope) and ln(rate) against ln(distortion) (elasticity); along it the
+ * (or QB) was sampled on both sides has a local curve, ln(measure)
+ * against the parameter (slope) and ln(rate) against ln(distortion)
+ * (elasticity); along it the
  * centre projects to a rate at the target distortion (or a distortion at
  * the target rate). The centre with the lowest projection starts the
  * polish. */
@@ -286,8 +288,8 @@ static void consider(const rd_context *c, const double *p, const rd_point *at, i
     *stale = 0;
 }
 
-/* The polish: from the best candidate, k alone by the secant rule on
- * ln(measure) until the measure is within the target's tolerance of it,
+/* The polish: from the best candidate, its parameter (k or QB) alone by
+ * the secant rule on ln(measure) until the measure is within the target's tolerance of it,
  * at most POLISH_STEPS invocations, each a candidate answer (kept in fine
  * when it meets the target and is cheaper). The search's samples vary
  * three parameters over steps that change the measure by 10-30%, so where

@@ -597,10 +597,10 @@ void dmc_rd_target_default(dmc_rd_target *target);
  * counts the bytes and rebuilds the decoder's positions for the metric.
  * Memory: about 40 bytes per vertex and frame beyond the animation's own.
  * The search over k, QB and B stops within max(tolerance, 2%) of a
- * distortion or rate target; then, unless k is fixed, k alone moves from
- * the best point found (the lowest rate projected to the target along its
- * k curve) until the target is met within the tolerance, in up to 4 more
- * invocations.
+ * distortion or rate target; then k alone (QB where its curve is the
+ * steeper, as for KG, or where k is fixed) moves from the best point found
+ * (the lowest rate projected to the target along that curve) until the
+ * target is met within the tolerance, in up to 4 more invocations.
  * result->met: the target was met within the tolerance (distortion,
  * rate) or the configuration settled (slope, parameter) within
  * max_iterations.
