@@ -193,9 +193,9 @@ typedef struct segment_work {
     int32_t *basis_lambda_exp; /* per-basis-vector exponents from the eigenvalues (PCA's count), or NULL */
     int32_t *basis_exp; /* the exponents coded: those, capped for the step in force */
     /* the evaluator's: with hold_columns, the automatic geometry columns
-     * are not chosen again but held at held_columns (the optimiser's
-     * samples around a point, whose choice it made), and the prior at
- * held_prior */
+     * are not chosen again but held at held_columns and the prior at
+     * held_prior (the optimiser's samples around a point, whose choice
+     * it made) */
     uint32_t held_columns, held_prior;
     int hold_columns;
 } segment_work;
@@ -329,11 +329,16 @@ static dmc_status basis_weights(const encoder_state *e, const segment_work *w, d
         for (k = nb->offsets[v]; k < nb->offsets[v + 1]; k++) {
             uint32_t u = nb->neighbours[k];
             const float *a = pos + (size_t)e->new_to_old[v] * 3, *b = pos + (size_t)e->new_to_old[u] * 3;
-            double dx = (double)a[0] - b[0], dy = (double)a[1] - b[1], dz = (double)a[2] - b[2];
-            double l2 = dx * dx + dy * dy + dz * dz;
             const double *xv = x + (size_t)v * B, *xu = x + (size_t)u * B;
-            if (u <= v || !(l2 > 0.0))
-                continue; /* each edge once; a collapsed edge has no relative change */
+            double dx, dy, dz, l2;
+            if (u <= v)
+                continue; /* each edge once */
+            dx = (double)a[0] - b[0];
+            dy = (double)a[1] - b[1];
+            dz = (double)a[2] - b[2];
+            l2 = dx * dx + dy * dy + dz * dz;
+            if (!(l2 > 0.0))
+                continue; /* a collapsed edge has no relative change */
             for (j = 0; j < B; j++)
                 weight[j] += (xv[j] - xu[j]) * (xv[j] - xu[j]) / l2;
         }
@@ -849,18 +854,18 @@ static double feature_bits(const encoder_state *e, const segment_work *w, const 
  * bit per value buys a factor of 4 in D) and w = GEOMETRY_AUTO_ERROR_WEIGHT,
  * because STED follows only part of a change in D between candidates (its
  * own measure of edges, and the basis and truncation errors that both
- * share). The candidates: at C = first, every prior of geometry_priors (or
- * `prior` alone, and no guard, when held); then C = first + 1 .. last with
- * the prior that won. Leaves the winner's q and features in c and returns its C and
- * prior; C = 0 when no candidate's geometric matrix factors (Tutte alone). */
+ * share). The candidates: at C = first, each of the prior_count priors;
+ * then C = first + 1 .. last with the prior that won. With guard, each
+ * candidate must also pass the guard (geometric_quantise). Leaves the
+ * winner's q and features in c and returns its C and prior; C = 0 when no
+ * candidate's geometric matrix factors (Tutte alone). */
 static dmc_status geometric_choose(const encoder_state *e, const segment_work *w, uint32_t first, uint32_t last,
-                                   int hold_prior, segment_coded *c, uint32_t *C_out, uint32_t *prior_out,
-                                   dmc_error *err)
+                                   const uint32_t *priors, uint32_t prior_count, int guard, segment_coded *c,
+                                   uint32_t *C_out, uint32_t *prior_out, dmc_error *err)
 {
     const dmc_alloc *alloc = e->alloc;
     uint32_t V = e->anim->vertex_count, N = e->lap->anchor_count, B = w->basis_count, C, k;
-    uint32_t priors = hold_prior ? 1u : (uint32_t)(sizeof geometry_priors / sizeof *geometry_priors);
-    uint32_t held = *prior_out, best_prior = hold_prior ? held : geometry_priors[0];
+    uint32_t best_prior = priors[0];
     size_t n = ((size_t)V + N) * B;
     double best = HUGE_VAL, values = (double)V * B;
     int32_t *q = dmc_alloc_array(alloc, n + 1, sizeof *q);
@@ -871,13 +876,13 @@ static dmc_status geometric_choose(const encoder_state *e, const segment_work *w
     *prior_out = 0;
     if (!q || !features || !tutte_column_error)
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the geometry columns' trial");
-    if (st == DMC_OK && !hold_prior) /* the guard's reference, once for every candidate */
+    if (st == DMC_OK && guard) /* the guard's reference, once for every candidate */
         st = tutte_errors(e, w, first, tutte_column_error, &total, err);
     for (C = first; st == DMC_OK && C <= last && C < B; C++)
-        for (k = 0; st == DMC_OK && k < (C == first ? priors : 1u); k++) {
-            uint32_t prior = C > first ? best_prior : hold_prior ? held : geometry_priors[k];
+        for (k = 0; st == DMC_OK && k < (C == first ? prior_count : 1u); k++) {
+            uint32_t prior = C > first ? best_prior : priors[k];
             double J;
-            st = geometric_quantise(e, w, c, C, prior, hold_prior ? NULL : tutte_column_error, q, features, err);
+            st = geometric_quantise(e, w, c, C, prior, guard ? tutte_column_error : NULL, q, features, err);
             if (st == DMC_ERROR_BAD_DATA) { /* this candidate falls back: try the next */
                 st = DMC_OK;
                 continue;
@@ -916,7 +921,7 @@ static dmc_status segment_write(const encoder_state *e, const segment_work *w, d
     uint32_t C = geometry_columns(e, B), flags;
     segment_coded c = {0};
     int held = C == DMC_GEOMETRY_COLUMNS_AUTO && w->hold_columns;
-    uint32_t prior = held ? w->held_prior : 0;
+    uint32_t prior = 0;
     dmc_rc_encoder rc;
     dmc_status st = DMC_OK;
     size_t start, flags_at;
@@ -954,7 +959,10 @@ static dmc_status segment_write(const encoder_state *e, const segment_work *w, d
     if (C > 0) { /* (none of the candidates factoring leaves Tutte alone) */
         uint32_t first = C == DMC_GEOMETRY_COLUMNS_AUTO ? GEOMETRY_AUTO_FIRST : C;
         uint32_t last = C == DMC_GEOMETRY_COLUMNS_AUTO ? GEOMETRY_AUTO_LAST : C;
-        st = geometric_choose(e, w, first, last, held, &c, &C, &prior, err);
+        st = held ? geometric_choose(e, w, first, last, &w->held_prior, 1, 0, &c, &C, &prior, err)
+                  : geometric_choose(e, w, first, last, geometry_priors,
+                                     (uint32_t)(sizeof geometry_priors / sizeof *geometry_priors), 1, &c, &C,
+                                     &prior, err);
         if (st == DMC_OK && C == 0) {
             dmc_free(alloc, c.q);
             dmc_free(alloc, c.features);

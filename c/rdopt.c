@@ -36,8 +36,8 @@
 #define MAX_BASIS 400 /* the largest B searched */
 #define SLOPE_TOLERANCE 0.3 /* equal slopes: within 30% of each other */
 /* The search over all three parameters stops within this (or the target's
- * tolerance if larger); then k alone brings the answer within the target's
- * own tolerance, in at most POLISH_STEPS invocations. */
+ * tolerance if larger); then k or QB alone brings the answer within the
+ * target's own tolerance, in at most POLISH_STEPS invocations. */
 #define SEARCH_TOLERANCE 0.02
 #define POLISH_STEPS 4
 /* centres further than this factor from the target are not projected */
@@ -139,6 +139,13 @@ static void context_close(rd_context *c)
     free(c->positions);
 }
 
+/* What a distortion or rate constraint is on: the point's rate under a
+ * rate constraint, else its distortion. */
+static double constrained(const dmc_rd_target *t, const rd_point *pt)
+{
+    return t->constraint == DMC_RD_RATE ? pt->rate : pt->distortion;
+}
+
 /* The rule both searches keep their answer by: the point meets the
  * constraint (within the tolerance) and is cheaper than the best so far
  * (lower rate, or lower distortion under a rate constraint). */
@@ -147,7 +154,7 @@ static void keep_if_better(const rd_context *c, double tolerance, const rd_point
 {
     const dmc_rd_target *t = &c->target;
     int rate = t->constraint == DMC_RD_RATE;
-    int meets = (rate ? pt->rate : pt->distortion) <= t->value * (1 + tolerance);
+    int meets = constrained(t, pt) <= t->value * (1 + tolerance);
     if (!meets || (*have_best && (rate ? pt->distortion >= best->distortion : pt->rate >= best->rate)))
         return;
     *best = *pt;
@@ -218,17 +225,15 @@ static int count_bits(uint32_t x)
  * rate constraint */
 static double log_miss(const rd_context *c, const rd_point *pt)
 {
-    double x = c->target.constraint == DMC_RD_RATE ? pt->rate : pt->distortion;
-    return log(x / c->target.value);
+    return log(constrained(&c->target, pt) / c->target.value);
 }
 
 /* The search's centres as candidates for the polish: each centre whose k
  * (or QB) was sampled on both sides has a local curve, ln(measure)
  * against the parameter (slope) and ln(rate) against ln(distortion)
- * (elasticity); along it the
- * centre projects to a rate at the target distortion (or a distortion at
- * the target rate). The centre with the lowest projection starts the
- * polish. */
+ * (elasticity); along it the centre projects to a rate at the target
+ * distortion (or a distortion at the target rate). The centre with the
+ * lowest projection starts the polish. */
 typedef struct rd_candidate {
     double p[PARAMS];
     rd_point at;
@@ -238,10 +243,10 @@ typedef struct rd_candidate {
     int have;
 } rd_candidate;
 
-/* Fills slope and projected from the centre's k samples; 0 when they do
- * not describe a usable curve (a measure that does not move the right way,
- * or a centre too far from the target to extrapolate). */
-static int k_curve(const rd_context *c, const rd_point *lo, const rd_point *hi, double span, double *slope,
+/* Fills slope and elasticity from a centre's two samples of one parameter
+ * (k or QB) a span apart; 0 when they do not describe a usable curve
+ * (rate and distortion that do not move the right way). */
+static int param_curve(const rd_context *c, const rd_point *lo, const rd_point *hi, double span, double *slope,
                    double *elasticity)
 {
     double lr = log(hi->rate / lo->rate), ld = log(hi->distortion / lo->distortion);
@@ -252,7 +257,7 @@ static int k_curve(const rd_context *c, const rd_point *lo, const rd_point *hi, 
     return 1;
 }
 
-/* The centre's projection along a k curve of that elasticity; 0 when it is
+/* The centre's projection along a curve of that elasticity; 0 when it is
  * too far from the target to extrapolate. */
 static int project(const rd_context *c, const rd_point *at, double elasticity, double *projected)
 {
@@ -272,11 +277,10 @@ static void consider(const rd_context *c, const double *p, const rd_point *at, i
                      double elasticity, rd_candidate *cand, int *stale)
 {
     double projected;
-    int projects = project(c, at, elasticity, &projected);
-    if (!projects && !cand->have)
-        return;
-    if (!projects || (cand->have && projected >= cand->projected + log1p(-PATIENCE_GAIN))) {
-        (*stale)++;
+    if (!project(c, at, elasticity, &projected) ||
+        (cand->have && projected >= cand->projected + log1p(-PATIENCE_GAIN))) {
+        if (cand->have)
+            (*stale)++;
         return;
     }
     memcpy(cand->p, p, sizeof cand->p);
@@ -345,10 +349,11 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
     rd_point fine = {0, 0, 0, 0};
     double fine_p[PARAMS] = {0, 0, 0}, search_tolerance;
     int have_fine = 0;
-    /* the polish's start, and the last centre's k curve */
+    /* the polish's start, and the last centre's curve of the parameter
+     * the polish would move */
     rd_candidate cand;
-    double k_slope = 0, k_elasticity = 0;
-    int have_k_curve = 0, stale = 0, k_param = 0;
+    double curve_slope = 0, curve_elasticity = 0;
+    int have_curve = 0, stale = 0, curve_param = 0;
     int polishes = (target->fixed & (DMC_RD_FIX_QR | DMC_RD_FIX_QB)) != (DMC_RD_FIX_QR | DMC_RD_FIX_QB);
 
     if (!anim || !target || !params || !result)
@@ -406,8 +411,7 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
             memcpy(best_p, p, sizeof p);
         } else {
             /* the best configuration that meets the constraint so far */
-            miss = target->constraint == DMC_RD_RATE ? cur.rate / target->value - 1.0
-                                                     : cur.distortion / target->value - 1.0;
+            miss = constrained(target, &cur) / target->value - 1.0;
             keep_if_better(&c, search_tolerance, &cur, p, &best, best_p, &have_best);
             keep_if_better(&c, target->tolerance, &cur, p, &fine, fine_p, &have_fine);
             /* done when the models' proposal met the target, came from
@@ -417,8 +421,8 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
             if (fabs(miss) <= search_tolerance && it > 0 && have_best &&
                 ((best.rate == cur.rate && best.distortion == cur.distortion && proposal_agreed) ||
                  proposal_settled)) {
-                if (polishes && have_k_curve) /* not sampled: the last k curve stands for its own */
-                    consider(&c, p, &cur, k_param, k_slope, k_elasticity, &cand, &stale);
+                if (polishes && have_curve) /* not sampled: the last curve stands for its own */
+                    consider(&c, p, &cur, curve_param, curve_slope, curve_elasticity, &cand, &stale);
                 break;
             }
         }
@@ -451,14 +455,14 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
             double sl[2], el[2];
             int ok[2], f;
             for (f = 0; f < 2; f++)
-                ok[f] = !(fixed & (1u << f)) && k_curve(&c, &lo[f], &hi[f], hi_p[f] - lo_p[f], &sl[f], &el[f]);
+                ok[f] = !(fixed & (1u << f)) && param_curve(&c, &lo[f], &hi[f], hi_p[f] - lo_p[f], &sl[f], &el[f]);
             f = ok[1] && (!ok[0] || fabs(sl[1] * step[1]) > fabs(sl[0] * step[0])) ? 1 : 0;
             if (ok[f]) {
-                have_k_curve = 1;
-                k_param = f;
-                k_slope = sl[f];
-                k_elasticity = el[f];
-                consider(&c, p, &cur, k_param, k_slope, k_elasticity, &cand, &stale);
+                have_curve = 1;
+                curve_param = f;
+                curve_slope = sl[f];
+                curve_elasticity = el[f];
+                consider(&c, p, &cur, curve_param, curve_slope, curve_elasticity, &cand, &stale);
             }
         }
         /* eq. 9 and 10: each parameter's slope linear in it: p_i = a_i + b_i s */
@@ -519,8 +523,7 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
                 }
             }
         } else {
-            double want = target->constraint == DMC_RD_RATE ? target->value - cur.rate
-                                                            : target->value - cur.distortion;
+            double want = target->value - constrained(target, &cur);
             s = fabs(den) > 1e-15 ? (want - num) / den : 0;
             if (fabs(den) <= 1e-15) { /* flat: move the first free parameter alone along its curve */
                 int f = !(fixed & DMC_RD_FIX_QR) ? 0 : !(fixed & DMC_RD_FIX_QB) ? 1 : 2;
@@ -541,8 +544,7 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
          * when it keeps going one way), and the others share what is left
          * of the target; without a descending common slope it holds */
         {
-            double want = target->constraint == DMC_RD_RATE ? target->value - cur.rate
-                                                            : target->value - cur.distortion;
+            double want = target->value - constrained(target, &cur);
             int any = 0;
             for (i = 0; i < PARAMS; i++) {
                 double w = target->constraint == DMC_RD_RATE ? dr[i] : dd[i];
