@@ -1,6 +1,6 @@
 # dmc - Makefile. `make help` lists the targets.
 #
-#   make BUILD=debug      debug flavour (-O0 -g), default BUILD=release (-O2)
+#   make BUILD=debug      debug flavour (-O0 -g), default BUILD=release (-O3)
 #   make SANITIZE=1       build with AddressSanitizer and UBSan
 #   make V=1              show the full commands
 
@@ -41,28 +41,49 @@ ifeq ($(SANITIZE),1)
 endif
 ALL_CFLAGS  := $(CSTD) $(WARN) $(FPFLAGS) $(OPT) -fPIC -Iinclude $(CFLAGS)
 ALL_LDFLAGS := $(SANLDFLAGS) $(LDFLAGS)
-# LAPACK/BLAS for the encoder's PCA, CHOLMOD for its solves; the decoder
+# LAPACK/BLAS for the encoder's PCA (its solves use the decoder's own
+# Cholesky, faster than CHOLMOD's: docs/ARCHITECTURE.md); the decoder
 # needs only libm.
-LIBS        := -lcholmod -llapack -lblas -lm -lpthread -ltinygltf -lstdc++
+LIBS        := -llapack -lblas -lm -lpthread -ltinygltf -lstdc++
 
-VERSION := 0.1.0
+# one version, the header's (DMC_VERSION_*)
+VERSION := $(shell sed -n 's/^\#define DMC_VERSION_\(MAJOR\|MINOR\|PATCH\) \([0-9]*\)$$/\2/p' include/dmc.h | paste -sd.)
 
-# Library sources, one file per concern (see docs/ARCHITECTURE.md). The
-# decoder's files (DEC_SRC) need nothing from the encoder's: the WebAssembly
-# build compiles DEC_SRC alone.
-DEC_SRC := c/common.c c/buffer.c c/rangecoder.c c/container.c c/connectivity.c c/permutation.c \
-           c/laplacian.c c/anchors.c c/geometric.c c/cholesky.c c/basis.c c/feature_coding.c c/decoder.c c/vmap.c
-ENC_SRC := c/animation.c c/io_file.c c/io_pc2.c c/io_mdd.c c/io_obj.c \
-           c/io_writer.c c/metric.c c/diameter.c c/pca.c c/solver.c c/encoder.c c/rdopt.c \
-           c/gltf_bake.c c/weld.c c/vmap_encode.c
+# Library sources, one file per concern, by layer (docs/ARCHITECTURE.md):
+# c/common (status, allocator, buffer, range coder, container, the
+# animation object), c/dec (the decoder and what only it needs), c/enc (the
+# encoder and the optimiser), c/metric (STED and KG), c/io (files, glTF),
+# c/cli (the tools). The decoder (common + dec) needs only libc and libm: it
+# is libdmc_dec, and the WebAssembly build compiles exactly DEC_SRC.
+DEC_SRC := $(sort $(wildcard c/common/*.c)) $(sort $(wildcard c/dec/*.c))
+ENC_SRC := $(sort $(wildcard c/enc/*.c)) $(sort $(wildcard c/metric/*.c)) $(sort $(wildcard c/io/*.c))
 LIB_SRC := $(DEC_SRC) $(ENC_SRC)
+# What each layer may include: dec never sees enc, io or metric; a file
+# that reaches across is a compile error, not a convention.
+INC_common := -Ic/common
+INC_dec    := -Ic/common -Ic/dec
+INC_enc    := -Ic/common -Ic/dec -Ic/enc
+INC_metric := -Ic/common
+INC_io     := -Ic/common -Ic/io
+INC_cli    := -Ic/cli
+layer_inc = $(INC_$(word 2,$(subst /, ,$(1))))
+# tests, fuzz targets and benchmarks see every internal header
+INC_ALL    := -Ic/common -Ic/dec -Ic/enc -Ic/metric -Ic/io
+LIB_HDR    := include/dmc.h $(wildcard c/*/*.h)
 CLI_COMMON := c/cli/cliutil.c
 CLIS := dmcmetric dmcenc dmcdec
 
 LIB_OBJ := $(LIB_SRC:%.c=$(OUT)/obj/%.o)
+DEC_OBJ := $(DEC_SRC:%.c=$(OUT)/obj/%.o)
 CLI_BIN := $(CLIS:%=$(OUT)/bin/%)
 
 UNIT_TESTS := $(patsubst tests/unit/%.c,$(OUT)/tests/%,$(wildcard tests/unit/test_*.c))
+# test_targets runs the optimiser to STED 0.02 on the shared sequences (about
+# two minutes at -O3, far longer under the sanitizers): the sanitizer flavour
+# leaves it out, the release run of `make test` (and CI's) has it
+ifeq ($(SANITIZE),1)
+  UNIT_TESTS := $(filter-out $(OUT)/tests/test_targets,$(UNIT_TESTS))
+endif
 FUZZ_TARGETS := $(patsubst tests/fuzz/%.c,%,$(wildcard tests/fuzz/fuzz_*.c))
 FUZZ_REPLAY  := $(FUZZ_TARGETS:%=$(OUT)/fuzz/replay_%)
 BENCH_BIN  := $(OUT)/bench/bench_metric
@@ -80,16 +101,16 @@ DEB_PACKAGES := build-essential pkg-config libcmocka-dev libsuitesparse-dev libl
 ## all: static and shared libdmc and the command-line tools
 all: lib cli
 
-## lib: build/FLAVOUR/lib/libdmc.a and libdmc.so
-lib: $(OUT)/lib/libdmc.a $(OUT)/lib/libdmc.so
+## lib: build/FLAVOUR/lib/libdmc.a and .so (everything), libdmc_dec.a and .so (the decoder alone: libc and libm)
+lib: $(OUT)/lib/libdmc.a $(OUT)/lib/libdmc.so $(OUT)/lib/libdmc_dec.a $(OUT)/lib/libdmc_dec.so
 
-## cli: dmcmetric (and, as they land, dmcenc and dmcdec)
+## cli: the command-line tools dmcenc, dmcdec and dmcmetric
 cli: $(CLI_BIN)
 
-$(OUT)/obj/%.o: %.c include/dmc.h $(wildcard c/*.h)
+$(OUT)/obj/%.o: %.c $(LIB_HDR)
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  CC      $<")
-	$(Q)$(CC) $(ALL_CFLAGS) -c $< -o $@
+	$(Q)$(CC) $(ALL_CFLAGS) $(call layer_inc,$<) -c $< -o $@
 
 $(OUT)/lib/libdmc.a: $(LIB_OBJ)
 	@mkdir -p $(dir $@)
@@ -101,6 +122,16 @@ $(OUT)/lib/libdmc.so: $(LIB_OBJ)
 	@$(if $(Q),echo "  LD      $@")
 	$(Q)$(CC) -shared -Wl,-soname,libdmc.so.0 $(ALL_LDFLAGS) -o $@ $^ $(LIBS)
 
+$(OUT)/lib/libdmc_dec.a: $(DEC_OBJ)
+	@mkdir -p $(dir $@)
+	@$(if $(Q),echo "  AR      $@")
+	$(Q)rm -f $@ && $(AR) rcs $@ $^
+
+$(OUT)/lib/libdmc_dec.so: $(DEC_OBJ)
+	@mkdir -p $(dir $@)
+	@$(if $(Q),echo "  LD      $@")
+	$(Q)$(CC) -shared -Wl,-soname,libdmc_dec.so.0 -Wl,--no-undefined $(ALL_LDFLAGS) -o $@ $^ -lm
+
 $(OUT)/bin/%: $(OUT)/obj/c/cli/%.o $(CLI_COMMON:%.c=$(OUT)/obj/%.o) $(OUT)/lib/libdmc.a
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  LD      $@")
@@ -109,12 +140,12 @@ $(OUT)/bin/%: $(OUT)/obj/c/cli/%.o $(CLI_COMMON:%.c=$(OUT)/obj/%.o) $(OUT)/lib/l
 $(OUT)/obj/c/cli/%.o: c/cli/%.c include/dmc.h c/cli/cliutil.h
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  CC      $<")
-	$(Q)$(CC) $(ALL_CFLAGS) -Ic/cli -c $< -o $@
+	$(Q)$(CC) $(ALL_CFLAGS) $(INC_cli) -c $< -o $@
 
 $(OUT)/tests/%: tests/unit/%.c tests/unit/testutil.h $(OUT)/lib/libdmc.a
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  CC      $<")
-	$(Q)$(CC) $(ALL_CFLAGS) -Ic -Itests/unit $(ALL_LDFLAGS) -o $@ $< $(OUT)/lib/libdmc.a -lcmocka $(LIBS)
+	$(Q)$(CC) $(ALL_CFLAGS) $(INC_ALL) -Itests/unit $(ALL_LDFLAGS) -o $@ $< $(OUT)/lib/libdmc.a -lcmocka $(LIBS)
 
 $(OUT)/tests/distort: tests/tools/distort.c $(OUT)/lib/libdmc.a
 	@mkdir -p $(dir $@)
@@ -124,13 +155,13 @@ $(OUT)/tests/distort: tests/tools/distort.c $(OUT)/lib/libdmc.a
 $(OUT)/bench/%: tests/bench/%.c $(OUT)/lib/libdmc.a
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  CC      $<")
-	$(Q)$(CC) $(ALL_CFLAGS) -Ic $(ALL_LDFLAGS) -o $@ $< $(OUT)/lib/libdmc.a $(LIBS)
+	$(Q)$(CC) $(ALL_CFLAGS) $(INC_ALL) $(ALL_LDFLAGS) -o $@ $< $(OUT)/lib/libdmc.a $(LIBS)
 
 # bench_cholesky compares the library's sparse Cholesky with CHOLMOD's
-$(OUT)/bench/bench_cholesky: tests/bench/bench_cholesky.c c/cholesky.h $(OUT)/lib/libdmc.a
+$(OUT)/bench/bench_cholesky: tests/bench/bench_cholesky.c c/dec/cholesky.h $(OUT)/lib/libdmc.a
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  CC      $<")
-	$(Q)$(CC) $(ALL_CFLAGS) -Ic $(ALL_LDFLAGS) -o $@ $< $(OUT)/lib/libdmc.a -lcholmod $(LIBS)
+	$(Q)$(CC) $(ALL_CFLAGS) $(INC_ALL) $(ALL_LDFLAGS) -o $@ $< $(OUT)/lib/libdmc.a -lcholmod $(LIBS)
 
 ## test: install missing dependencies, build, run every test; ends with "N passed, N failed"
 test: deps
@@ -163,20 +194,33 @@ deps:
 	  exit 1; \
 	fi
 
-## install: headers, libraries, tools and dmc.pc under $(DESTDIR)$(PREFIX)
+## install: headers, libdmc and libdmc_dec, the tools, dmc.pc and dmc_dec.pc under $(DESTDIR)$(PREFIX)
 install: all
 	install -d $(DESTDIR)$(PREFIX)/include $(DESTDIR)$(PREFIX)/lib/pkgconfig $(DESTDIR)$(PREFIX)/bin
 	install -m 644 include/dmc.h $(DESTDIR)$(PREFIX)/include/dmc.h
-	install -m 644 $(OUT)/lib/libdmc.a $(DESTDIR)$(PREFIX)/lib/libdmc.a
-	install -m 755 $(OUT)/lib/libdmc.so $(DESTDIR)$(PREFIX)/lib/libdmc.so.$(VERSION)
-	ln -sf libdmc.so.$(VERSION) $(DESTDIR)$(PREFIX)/lib/libdmc.so.0
-	ln -sf libdmc.so.0 $(DESTDIR)$(PREFIX)/lib/libdmc.so
+	$(Q)for l in libdmc libdmc_dec; do \
+	  install -m 644 $(OUT)/lib/$$l.a $(DESTDIR)$(PREFIX)/lib/$$l.a && \
+	  install -m 755 $(OUT)/lib/$$l.so $(DESTDIR)$(PREFIX)/lib/$$l.so.$(VERSION) && \
+	  ln -sf $$l.so.$(VERSION) $(DESTDIR)$(PREFIX)/lib/$$l.so.0 && \
+	  ln -sf $$l.so.0 $(DESTDIR)$(PREFIX)/lib/$$l.so || exit 1; \
+	done
 	install -m 755 $(CLI_BIN) $(DESTDIR)$(PREFIX)/bin/
-	sed -e 's|@PREFIX@|$(PREFIX)|' -e 's|@VERSION@|$(VERSION)|' dmc.pc.in > $(DESTDIR)$(PREFIX)/lib/pkgconfig/dmc.pc
+	$(call pkgconfig,dmc,codec for animated triangle meshes (trajectory PCA + Laplacian coding$(PKG_COMMA) tuned for STED),-ldmc,$(LIBS)) > $(DESTDIR)$(PREFIX)/lib/pkgconfig/dmc.pc
+	$(call pkgconfig,dmc_dec,the dmc decoder alone (libc and libm),-ldmc_dec,-lm) > $(DESTDIR)$(PREFIX)/lib/pkgconfig/dmc_dec.pc
 
+PKG_COMMA := ,
+# pkgconfig NAME,DESCRIPTION,LIBS,PRIVATE: a .pc file on standard output
+# (an rpath in Libs: a program built with it runs from a prefix the dynamic
+# linker does not search, with no ldconfig and no LD_LIBRARY_PATH)
+pkgconfig = printf '%s\n' 'prefix=$(PREFIX)' 'libdir=$${prefix}/lib' 'includedir=$${prefix}/include' '' \
+	'Name: $(1)' 'Description: $(2)' 'Version: $(VERSION)' 'Libs: -L$${libdir} -Wl,-rpath,$${libdir} $(3)' \
+	'Libs.private: $(4)' 'Cflags: -I$${includedir}'
+
+## uninstall: remove what install put under $(DESTDIR)$(PREFIX)
 uninstall:
-	rm -f $(DESTDIR)$(PREFIX)/include/dmc.h $(DESTDIR)$(PREFIX)/lib/libdmc.* \
-	      $(DESTDIR)$(PREFIX)/lib/pkgconfig/dmc.pc $(CLIS:%=$(DESTDIR)$(PREFIX)/bin/%)
+	rm -f $(DESTDIR)$(PREFIX)/include/dmc.h $(DESTDIR)$(PREFIX)/lib/libdmc.* $(DESTDIR)$(PREFIX)/lib/libdmc_dec.* \
+	      $(DESTDIR)$(PREFIX)/lib/pkgconfig/dmc.pc $(DESTDIR)$(PREFIX)/lib/pkgconfig/dmc_dec.pc \
+	      $(CLIS:%=$(DESTDIR)$(PREFIX)/bin/%)
 
 ## clean: remove build/
 clean:
@@ -194,18 +238,18 @@ help:
 # UBSan (clang), starting from a copy of its corpus in build/fuzz/.
 FUZZ_SECONDS ?= 60
 FUZZ_CFLAGS  := $(CSTD) $(FPFLAGS) -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
-                -DFUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION -Iinclude -Ic -Itests/fuzz
+                -DFUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION -Iinclude $(INC_ALL) -Itests/fuzz
 
 $(OUT)/fuzz/replay_%: tests/fuzz/%.c tests/fuzz/replay.c tests/fuzz/fuzz.h $(OUT)/lib/libdmc.a
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  CC      $@")
-	$(Q)$(CC) $(ALL_CFLAGS) -Ic -Itests/fuzz $(ALL_LDFLAGS) -o $@ $< tests/fuzz/replay.c $(OUT)/lib/libdmc.a $(LIBS)
+	$(Q)$(CC) $(ALL_CFLAGS) $(INC_ALL) -Itests/fuzz $(ALL_LDFLAGS) -o $@ $< tests/fuzz/replay.c $(OUT)/lib/libdmc.a $(LIBS)
 
 $(OUT)/fuzz/make_corpus: tests/fuzz/make_corpus.c $(OUT)/lib/libdmc.a
 	@mkdir -p $(dir $@)
-	$(Q)$(CC) $(ALL_CFLAGS) -Ic $(ALL_LDFLAGS) -o $@ $< $(OUT)/lib/libdmc.a $(LIBS)
+	$(Q)$(CC) $(ALL_CFLAGS) $(INC_ALL) $(ALL_LDFLAGS) -o $@ $< $(OUT)/lib/libdmc.a $(LIBS)
 
-build/fuzz/%: tests/fuzz/%.c tests/fuzz/fuzz.h $(LIB_SRC) include/dmc.h $(wildcard c/*.h)
+build/fuzz/%: tests/fuzz/%.c tests/fuzz/fuzz.h $(LIB_SRC) $(LIB_HDR)
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  CLANG   $@")
 	$(Q)clang $(FUZZ_CFLAGS) -o $@ $< $(LIB_SRC) $(LIBS)
@@ -216,7 +260,7 @@ fuzz: deps $(FUZZ_TARGETS:%=build/fuzz/%)
 	$(Q)for t in $(FUZZ_TARGETS); do \
 	  mkdir -p build/fuzz/corpus-$$t && cp tests/fuzz/corpus/$$t/* build/fuzz/corpus-$$t/ && \
 	  echo "== $$t ($(FUZZ_SECONDS) s)" && \
-	  build/fuzz/$$t -max_total_time=$(FUZZ_SECONDS) -rss_limit_mb=2048 -artifact_prefix=build/fuzz/$$t- \
+	  build/fuzz/$$t -max_total_time=$(FUZZ_SECONDS) -rss_limit_mb=2048 -malloc_limit_mb=1024 -artifact_prefix=build/fuzz/$$t- \
 	    build/fuzz/corpus-$$t > build/fuzz/$$t.log 2>&1; rc=$$?; \
 	  grep -E "DONE|SUMMARY|ERROR" build/fuzz/$$t.log | tail -n 3; \
 	  [ $$rc -eq 0 ] || { echo "fuzz: $$t failed, see build/fuzz/$$t.log"; exit 1; }; \
@@ -236,7 +280,7 @@ NODE ?= node
 # Debian's emcc runs its JS passes with node and needs Debian's node modules (acorn)
 WASM_ENV := NODE_PATH=/usr/share/nodejs
 WASM_OUT := build/wasm
-WASM_SRC := $(sort $(DEC_SRC) c/cholesky.c)
+WASM_SRC := $(DEC_SRC)
 # the exports, one by one (js/src/decoder.js calls nothing else)
 WASM_EXPORTS := malloc free dmc_status_string dmc_decoder_create dmc_decoder_destroy \
                 dmc_decoder_push dmc_decoder_finish dmc_decoder_next dmc_decoder_info \
@@ -266,11 +310,11 @@ wasm: $(WASM_BIN)
 # -O2 for clang's loop vectorizer (docs/WASM.md has the figures)
 $(WASM_OUT)/dmc_decoder.wasm: WASM_ARCH := -Os
 $(WASM_OUT)/dmc_decoder_simd.wasm: WASM_ARCH := -O2 -msimd128
-$(WASM_OUT)/%.wasm: $(WASM_SRC) include/dmc.h $(wildcard c/*.h) wasm/layout_check.c
+$(WASM_OUT)/%.wasm: $(WASM_SRC) $(LIB_HDR) wasm/layout_check.c
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  EMCC    $@")
 	$(Q)$(WASM_ENV) $(EMCC) $(WASM_CFLAGS) $(WASM_ARCH) -fsyntax-only wasm/layout_check.c
-	$(Q)$(WASM_ENV) $(EMCC) $(WASM_CFLAGS) $(WASM_ARCH) $(WASM_SRC) $(WASM_LDFLAGS) -o $@.tmp.wasm
+	$(Q)$(WASM_ENV) $(EMCC) $(WASM_CFLAGS) $(INC_dec) $(WASM_ARCH) $(WASM_SRC) $(WASM_LDFLAGS) -o $@.tmp.wasm
 	$(Q)mv $@.tmp.wasm $@
 
 ## js: the npm package dmc-decoder in js/ (js/dist/: ESM, CommonJS, classic script, types)
@@ -312,25 +356,25 @@ clean: js-clean
 # ---- wasm and js (end)
 
 # ---- gltf (begin)
-# glTF in and out (c/io_gltf.cpp, the only C++: the bridge to Debian's
-# libtinygltf behind the C interface c/io_gltf.h; encoder side, never in the
+# glTF in and out (c/io/io_gltf.cpp, the only C++: the bridge to Debian's
+# libtinygltf behind the C interface c/io/io_gltf.h; encoder side, never in the
 # wasm build). LIBS above links -ltinygltf -lstdc++ for it.
 CXX ?= g++
 GLTF_CXXFLAGS := -std=c++14 $(WARN) $(FPFLAGS) $(OPT) -fPIC -Iinclude -I/usr/include/stb $(CXXFLAGS)
-GLTF_OBJ := $(OUT)/obj/c/io_gltf.o
+GLTF_OBJ := $(OUT)/obj/c/io/io_gltf.o
 
-$(GLTF_OBJ): c/io_gltf.cpp c/io_gltf.h c/gltf_bake.h c/internal.h include/dmc.h
+$(GLTF_OBJ): c/io/io_gltf.cpp c/io/io_gltf.h c/io/gltf_bake.h c/common/internal.h include/dmc.h
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  CXX     $<")
-	$(Q)$(CXX) $(GLTF_CXXFLAGS) -c $< -o $@
+	$(Q)$(CXX) $(GLTF_CXXFLAGS) $(INC_io) -c $< -o $@
 
 $(OUT)/lib/libdmc.a $(OUT)/lib/libdmc.so: $(GLTF_OBJ)
 
 # the fuzz targets compile LIB_SRC themselves; the bridge comes as an object
 # (linked by the C driver: no C++ UBSan runtime, so no vptr/function checks)
-build/fuzz/io_gltf.o: c/io_gltf.cpp c/io_gltf.h c/gltf_bake.h c/internal.h include/dmc.h
+build/fuzz/io_gltf.o: c/io/io_gltf.cpp c/io/io_gltf.h c/io/gltf_bake.h c/common/internal.h include/dmc.h
 	@mkdir -p $(dir $@)
-	$(Q)clang++ -std=c++14 -O1 -g -fsanitize=address,undefined -fno-sanitize=vptr,function -Iinclude -I/usr/include/stb -c $< -o $@
+	$(Q)clang++ -std=c++14 -O1 -g -fsanitize=address,undefined -fno-sanitize=vptr,function -Iinclude $(INC_io) -I/usr/include/stb -c $< -o $@
 $(FUZZ_TARGETS:%=build/fuzz/%): build/fuzz/io_gltf.o
 $(FUZZ_TARGETS:%=build/fuzz/%): LIBS += build/fuzz/io_gltf.o
 
@@ -414,4 +458,26 @@ $(BENCH_NODE)/node_modules/.dmc-installed: tests/bench/package.json
 	$(Q)touch $@
 
 bench: js $(OUT)/vectors/decode_time $(BENCH_NODE)/node_modules/.dmc-installed
+
+# `make test` runs the peers' round trips (tests/bench/tools.test.mjs) too; a
+# failed install (no network) is not fatal here: those tests then report a
+# skip, which tests/run.sh counts as a failure under CI
+.PHONY: bench-npm-for-test
+bench-npm-for-test:
+	$(Q)$(MAKE) --no-print-directory $(BENCH_NODE)/node_modules/.dmc-installed || \
+	  echo "bench-npm: npm install failed; the peers' round trips will be skipped"
+test: bench-npm-for-test
 # ---- bench (end)
+# ---- mutants (begin)
+# The mutation check (issue 22; docs/TESTING.md): each one-line mutation of
+# c/ in tests/mutants/mutants.txt applied to a scratch copy of the tree
+# (build/mutants/src), built with this BUILD's flags and run against the
+# suites, cheapest first, until a test fails. MUTANTS=id1,id2 runs only
+# those; FULL=1 runs every suite for every mutant. Results in
+# build/mutants/results.md; fails if a mutant survives.
+MUTANTS_COMMA := ,
+.PHONY: mutants
+## mutants: mutation check: each mutant of tests/mutants/mutants.txt must fail a test (MUTANTS=ids, FULL=1)
+mutants:
+	$(Q)BUILD=$(BUILD) SANITIZE=$(SANITIZE) FULL=$(FULL) sh tests/mutants/run.sh $(subst $(MUTANTS_COMMA), ,$(MUTANTS))
+# ---- mutants (end)

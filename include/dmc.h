@@ -34,9 +34,20 @@
 extern "C" {
 #endif
 
+/* The library's version (semantic versioning of this API) ... */
 #define DMC_VERSION_MAJOR 0
 #define DMC_VERSION_MINOR 1
 #define DMC_VERSION_PATCH 0
+#define DMC_VERSION_NUMBER (DMC_VERSION_MAJOR * 10000 + DMC_VERSION_MINOR * 100 + DMC_VERSION_PATCH)
+/* ... and of the .dmc format it writes (docs/FORMAT.md, "Versions"): a
+ * decoder reads every minor version of its major version. */
+#define DMC_FORMAT_VERSION_MAJOR 1
+#define DMC_FORMAT_VERSION_MINOR 0
+
+/* DMC_VERSION_NUMBER of the library linked at run time (it may differ from
+ * the header compiled against), and the same as "MAJOR.MINOR.PATCH". */
+unsigned dmc_version(void);
+const char *dmc_version_string(void);
 
 /* ------------------------------------------------------------------------ */
 /* Status and errors                                                        */
@@ -230,6 +241,13 @@ dmc_status dmc_animation_take_connectivity(dmc_animation *animation,
  * DMC_ERROR_IO, DMC_ERROR_TOO_LARGE (counts beyond the format's int32). */
 dmc_status dmc_write_animation(const char *path, dmc_file_format format,
                                const dmc_animation *animation, dmc_error *err);
+
+/* Writes size bytes (an encoded .dmc, say) to path the same way: under a
+ * unique temporary name beside it (PATH.XXXXXX.partial), renamed into place
+ * when complete, so a failure leaves nothing and two writers of one path
+ * never share a file. Errors: DMC_ERROR_INVALID_ARGUMENT (NULL),
+ * DMC_ERROR_IO (with the system's reason), DMC_ERROR_OUT_OF_MEMORY. */
+dmc_status dmc_write_bytes(const char *path, const void *data, size_t size, dmc_error *err);
 
 /* A writer that takes one frame at a time, so that long animations are
  * written (by dmcdec, for example) without holding every frame in memory
@@ -451,7 +469,7 @@ typedef enum dmc_mode {
 /* Encoder parameters (docs/FORMAT.md and README "Choosing parameters"). */
 typedef struct dmc_encoder_params {
     uint32_t basis_count;    /* B: PCA basis vectors per segment, >= 0; default 48 */
-    double qr;               /* k: feature quantisation, step = l / 2^k with l the
+    double k;                /* k: feature quantisation, step = l / 2^k with l the
                                 average edge length; may be negative; default 4 */
     double qb;               /* QB: basis quantisation, step = 2^-QB; default 12 */
     uint32_t anchor_count;   /* N: Laplacian anchors (raised to one per connected
@@ -471,7 +489,10 @@ typedef struct dmc_encoder_params {
                                 (its mean edge length / l)^gamma, in quarter
                                 octaves (STED's spatial part measures edge
                                 changes relative to the edge's length); 0 =
-                                one step for every vertex; 0..2, default 1 */
+                                one step for every vertex; 0..2, or
+                                DMC_STEP_ADAPT_AUTO (the default): 1, and 0
+                                when dmc_optimise targets KG (KG weighs every
+                                vertex alike) */
     double basis_adapt;      /* beta: basis vector j's step is scaled by
                                 (W_max / W_j)^(beta / 2), in quarter octaves,
                                 W_j what the metric sees of vector j's error
@@ -523,11 +544,10 @@ typedef struct dmc_encode_stats {
 /* Encodes an animation with triangles into a .dmc byte stream allocated
  * with `allocator` (free it with dmc_buffer_free and the same allocator).
  * Deterministic: the same input and parameters give the same bytes with
- * the same BLAS build, CPU and BLAS thread count. The PCA's sums follow the
- * BLAS (OpenBLAS picks its kernels by CPU and splits the work by thread
- * count: pdance encodes to other bytes, 86960 of them either way, with
- * OPENBLAS_NUM_THREADS=1 than with 2), so set the thread count where bytes
- * must repeat across machines. Decoding is bit-exact everywhere.
+ * the same BLAS build, CPU and BLAS thread count: the PCA's sums follow
+ * the BLAS, which picks its kernels by CPU and splits the work by thread
+ * count (set OPENBLAS_NUM_THREADS where bytes must repeat across machines;
+ * the tests set 1). Decoding is bit-exact everywhere.
  * Errors: DMC_ERROR_INVALID_ARGUMENT (NULL, bad parameters),
  * DMC_ERROR_BAD_DATA (NaN/Inf positions, no triangles), DMC_ERROR_TOO_LARGE,
  * DMC_ERROR_OUT_OF_MEMORY. stats may be NULL. Thread-safe on distinct
@@ -556,9 +576,12 @@ typedef enum dmc_rd_constraint {
 } dmc_rd_constraint;
 
 /* Bits of dmc_rd_target.fixed: parameters the optimiser must not change. */
-#define DMC_RD_FIX_QR 1u    /* k (dmc_encoder_params.qr) */
+#define DMC_RD_FIX_K 1u     /* k (dmc_encoder_params.k) */
 #define DMC_RD_FIX_QB 2u    /* QB */
 #define DMC_RD_FIX_BASIS 4u /* B (basis_count) */
+
+/* dmc_encoder_params.step_adapt: the metric's choice (see there). */
+#define DMC_STEP_ADAPT_AUTO (-1.0)
 
 typedef struct dmc_rd_target {
     dmc_rd_metric metric;
@@ -572,6 +595,10 @@ typedef struct dmc_rd_target {
     void (*progress)(void *opaque, uint32_t iteration, double rate, double distortion, double k,
                      double qb, uint32_t basis_count);
     void *progress_opaque;
+    const dmc_allocator *allocator; /* all the search's memory; NULL: malloc/free */
+    uint32_t threads;        /* threads the metric may start for each invocation:
+                                0 or 1 = none beyond the caller's; at most 64;
+                                the answer is the same for any count; default 0 */
 } dmc_rd_target;
 
 typedef struct dmc_rd_result {
@@ -604,15 +631,21 @@ void dmc_rd_target_default(dmc_rd_target *target);
  * result->met: the target was met within the tolerance (distortion,
  * rate) or the configuration settled (slope, parameter) within
  * max_iterations.
+ * params->step_adapt DMC_STEP_ADAPT_AUTO becomes 0 for a KG target and 1
+ * for STED (the returned params say which); the same call gives the same
+ * answer whatever target->threads is. Memory comes from target->allocator
+ * (LAPACK's and BLAS's workspace from their own).
  * Errors: DMC_ERROR_INVALID_ARGUMENT (bad target, every parameter fixed, a
- * parameter constraint without exactly one fixed bit), DMC_ERROR_BAD_DATA,
- * and those of dmc_encode and the metric. Thread safety: calls on
- * different animations may run in parallel. */
+ * parameter constraint without exactly one fixed bit, more than 64
+ * threads), DMC_ERROR_BAD_DATA, and those of dmc_encode and the metric.
+ * Thread safety: calls on different animations may run in parallel; each
+ * call starts up to target->threads - 1 threads of its own, and the BLAS it
+ * calls may start more. */
 dmc_status dmc_optimise(const dmc_animation *animation, const dmc_rd_target *target,
                         dmc_encoder_params *params, dmc_rd_result *result, dmc_error *err);
 
 /* The same targets by exhaustive search, to check dmc_optimise against: k
- * from params->qr - 2 to + 2 in steps of 0.5, QB in {8, 10, 12, 14}, B in
+ * from params->k - 2 to + 2 in steps of 0.5, QB in {8, 10, 12, 14}, B in
  * {16, 24, 32, 48, 64, 96} (216 invocations); the cheapest point meeting the
  * constraint is returned (params unchanged and result->met 0 if none does).
  * Slope and parameter constraints are refused (DMC_ERROR_INVALID_ARGUMENT);

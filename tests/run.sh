@@ -2,9 +2,14 @@
 # Runs every test suite and closes with one line "N passed, N failed".
 # Each suite speaks TAP: the cmocka binaries (CMOCKA_MESSAGE_OUTPUT=TAP) and
 # the shell suites in tests/cli. A suite that crashes or reports fewer
-# results than it planned has the missing ones counted as failed.
+# results than it planned has the missing ones counted as failed, and one
+# that reports more has the surplus counted as failed. With CI set, a
+# skipped result is a failure unless the shared data is absent.
 set -u
+# dmc_encode's bytes depend on the BLAS thread count; the pinned figures need one count.
+export OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 GOTO_NUM_THREADS=1
 OUT=${OUT:-build/release}
+SHARED=${DMC_SHARED_DATA:-../shared/data}
 passed=0 failed=0 skipped=0
 log=$(mktemp)
 trap 'rm -f "$log"' EXIT
@@ -17,18 +22,27 @@ count() { # count NAME, reading the suite's TAP from $log
     ok=$(( $(n_lines '^ok ') - $(n_lines '^ok [0-9]+.*# SKIP') ))
     bad=$(( $(n_lines '^not ok ') - $(n_lines '^not ok [0-9]+.*# SKIP') ))
     seen=$((ok + bad + skip))
-    missing=0
-    if [ -z "$plan" ]; then missing=1; elif [ "$seen" -lt "$plan" ]; then missing=$((plan - seen)); fi
+    missing=0 extra=0
+    if [ -z "$plan" ]; then missing=1
+    elif [ "$seen" -lt "$plan" ]; then missing=$((plan - seen))
+    elif [ "$seen" -gt "$plan" ]; then extra=$((seen - plan)); fi
     grep -E '^not ok ' "$log" | grep -v '# SKIP' | sed "s|^|  FAIL $1: |"
     if [ "$missing" -gt 0 ]; then
         echo "  FAIL $1: $missing result(s) missing (crash or early exit); last output:"
         tail -n 20 "$log" | sed 's/^/    | /'
     fi
+    if [ "$extra" -gt 0 ]; then echo "  FAIL $1: $extra result(s) more than planned"; fi
+    # in CI a skip hides a suite that should run, unless the data is not there at all
+    if [ -n "${CI:-}" ] && [ -d "$SHARED" ] && [ "$skip" -gt 0 ]; then
+        echo "  FAIL $1: $skip skipped in CI (the suite must run here)"
+        grep -E '^(not )?ok [0-9]+.*# SKIP' "$log" | sed 's/^/    | /' | head -n 10
+        bad=$((bad + skip)) skip=0
+    fi
     grep -E '^#|^  ' "$log" | grep -v '^# ok' | sed 's/^/    /' | head -n 40
     passed=$((passed + ok))
-    failed=$((failed + bad + missing))
+    failed=$((failed + bad + missing + extra))
     skipped=$((skipped + skip))
-    printf '%-24s %3d passed, %d failed, %d skipped\n' "$1" "$ok" "$((bad + missing))" "$skip"
+    printf '%-24s %3d passed, %d failed, %d skipped\n' "$1" "$ok" "$((bad + missing + extra))" "$skip"
 }
 
 for t in "$OUT"/tests/test_*; do

@@ -3,6 +3,7 @@
  */
 #include "cliutil.h"
 
+#include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -25,6 +26,10 @@ static void usage(FILE *to)
           "  --frames A:B   only frames A to B-1 (either end may be left out: 10:, :50)\n"
           "  --welded       ignore the vertex map: output the coded (welded) vertices\n"
           "  -q, --quiet    print nothing but errors\n"
+          "  -h, --help     this help; --version: the version\n"
+          "\n"
+          "The report says what was written and in which vertex order. OUT may not\n"
+          "be IN.\n"
           "\n"
           "Exit codes: 0 ok, 1 bad data, 2 bad usage.\n",
           to);
@@ -32,27 +37,73 @@ static void usage(FILE *to)
 
 static int bad_usage(const char *what, const char *arg)
 {
-    fprintf(stderr, "dmcdec: %s%s%s\n", what, arg ? ": " : "", arg ? arg : "");
-    usage(stderr);
-    return EXIT_USAGE;
+    return cli_usage_error("dmcdec", "%s%s%s", what, arg ? ": " : "", arg ? arg : "");
 }
 
+/* One end of --frames A:B (n characters at s): 1 if it is a frame number
+ * up to max, 0 if it is not a number, -1 if it is one out of range (told
+ * apart: "needs A < B" would mislead for 0:99999999999). */
+static int parse_end(const char *s, size_t n, uint32_t max, uint32_t *out)
+{
+    char text[32];
+    if (n == 0 || strspn(s, "0123456789") < n)
+        return 0;
+    if (n >= sizeof text)
+        return -1; /* digits only, and far too many */
+    memcpy(text, s, n);
+    text[n] = 0;
+    return cli_parse_u32(text, 0, max, out) ? 1 : -1;
+}
+
+/* --frames A:B (either end may be left out). Returns EXIT_OK, or prints
+ * what is wrong and returns EXIT_USAGE. */
 static int parse_range(const char *s, uint32_t *a, uint32_t *b)
 {
     const char *colon = s ? strchr(s, ':') : NULL;
-    char left[32];
     size_t n;
-    if (!colon || (n = (size_t)(colon - s)) >= sizeof left)
-        return 0;
-    memcpy(left, s, n);
-    left[n] = 0;
+    int ra = 1, rb = 1;
+    if (!colon)
+        return bad_usage("--frames needs A:B, frames A to B-1 (either end may be left out: 10:, :50)", s);
+    n = (size_t)(colon - s);
     *a = 0;
     *b = UINT32_MAX;
-    if (n && !cli_parse_u32(left, 0, UINT32_MAX - 1, a))
-        return 0;
-    if (colon[1] && !cli_parse_u32(colon + 1, 1, UINT32_MAX, b))
-        return 0;
-    return *a < *b;
+    if (n)
+        ra = parse_end(s, n, UINT32_MAX - 1, a);
+    if (colon[1])
+        rb = parse_end(colon + 1, strlen(colon + 1), UINT32_MAX, b);
+    if (ra == -1)
+        return cli_usage_error("dmcdec", "--frames %s: %.*s is out of range (A is at most %u)", s, (int)n, s,
+                               UINT32_MAX - 1);
+    if (rb == -1)
+        return cli_usage_error("dmcdec", "--frames %s: %s is out of range (B is at most %u)", s, colon + 1,
+                               UINT32_MAX);
+    if (!ra || !rb)
+        return bad_usage("--frames needs A:B with whole numbers (either end may be left out: 10:, :50)", s);
+    if (*a >= *b)
+        return cli_usage_error("dmcdec", "--frames %s: needs A < B (frames A to B-1)", s);
+    return EXIT_OK;
+}
+
+/* The vertex order written: say it, so that coder order is not taken for
+ * the input's. */
+static const char *order_written(int gathered, int gltf_order, int input_order)
+{
+    if (gathered)
+        return gltf_order ? "glTF vertex order"
+                          : "glTF vertices (the file has no stored glTF order: dmcenc --gltf-order)";
+    return input_order ? "input order" : "coder order (the file has no stored order: dmcenc --keep-order)";
+}
+
+/* The report: what was written. An .obj holds one frame of the range. */
+static void report(const char *out, uint32_t vertices, uint32_t first, uint32_t frames, uint32_t file_frames,
+                   int one_frame_of_many, uint32_t triangles, const char *order)
+{
+    if (one_frame_of_many)
+        printf("%s: frame %u of %u (an .obj holds one frame; use %.*s_%%04d.obj for all), %u vertices, "
+               "%u triangles, %s\n", out, first, file_frames, (int)(strlen(out) - 4), out, vertices, triangles,
+               order);
+    else
+        printf("%s: %u vertices x %u frames, %u triangles, %s\n", out, vertices, frames, triangles, order);
 }
 
 /* Decodes IN into OUT as the bytes arrive: memory holds one segment and
@@ -70,10 +121,10 @@ static int decode_stream(const char *in, const char *out, uint32_t first, uint32
     uint8_t chunk[1 << 16];
     float *frame = NULL;
     uint32_t *tris = NULL;
-    int rc = EXIT_BAD_DATA, done = 0;
+    int rc = EXIT_BAD_DATA, done = 0, one_frame_of_many = 0;
 
     if (!f) {
-        perror(in);
+        fprintf(stderr, "dmcdec: %s: cannot open: %s\n", in, strerror(errno));
         return EXIT_BAD_DATA;
     }
     if (dmc_decoder_create(NULL, &d, &err) != DMC_OK)
@@ -104,6 +155,10 @@ static int decode_stream(const char *in, const char *out, uint32_t first, uint32
                 fprintf(stderr, "dmcdec: --frames selects nothing of %u frames\n", info.frame_count);
                 rc = EXIT_USAGE;
                 goto out;
+            }
+            if (dmc_guess_format(out) == DMC_FORMAT_OBJ && last - first > 1) {
+                one_frame_of_many = 1; /* what the writer keeps of the range */
+                last = first + 1;
             }
             /* triangles in the order the positions are written */
             n = (size_t)info.triangle_count * 3;
@@ -165,8 +220,9 @@ static int decode_stream(const char *in, const char *out, uint32_t first, uint32
             goto fail;
     }
     if (!quiet)
-        printf("%s: %u vertices x %u frames, %u triangles%s\n", out, out_vertices, last - first,
-               info.triangle_count, gathered ? (vm.original_order ? " (glTF vertex order)" : " (glTF vertices)") : "");
+        report(out, out_vertices, first, last - first, info.frame_count, one_frame_of_many, info.triangle_count,
+               order_written(gathered != NULL, gathered && vm.original_order,
+                             dmc_decoder_original_index(d) != NULL));
     rc = EXIT_OK;
     goto out;
 fail:
@@ -186,18 +242,22 @@ int main(int argc, char **argv)
 {
     const char *in = NULL, *out = NULL;
     uint32_t first = 0, last = UINT32_MAX;
-    int quiet = 0, welded = 0, i;
+    int quiet = 0, welded = 0, i, rc;
 
     for (i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
             usage(stdout);
             return EXIT_OK;
+        } else if (!strcmp(a, "--version")) {
+            return cli_version("dmcdec");
         } else if (!strcmp(a, "-o")) {
             if (!v) return bad_usage("-o needs a file", NULL);
             out = v; i++;
         } else if (!strcmp(a, "--frames")) {
-            if (!parse_range(v, &first, &last)) return bad_usage("--frames needs A:B with A < B", v);
+            rc = parse_range(v, &first, &last);
+            if (rc != EXIT_OK)
+                return rc;
             i++;
         } else if (!strcmp(a, "--welded")) {
             welded = 1;
@@ -215,7 +275,14 @@ int main(int argc, char **argv)
         return bad_usage("no input", NULL);
     if (!out)
         return bad_usage("no output: give -o OUT.pc2, OUT.mdd, OUT_%04d.obj or OUT.glb", NULL);
+    /* before the format: dmcdec x -o x would replace the input */
+    rc = cli_refuse_same_file("dmcdec", "-o", out, "input", in);
+    if (rc != EXIT_OK)
+        return rc;
     if (dmc_guess_format(out) == DMC_FORMAT_UNKNOWN)
         return bad_usage("cannot tell the output format from the name (.pc2, .mdd, .obj, %04d, .glb, .gltf)", out);
+    rc = cli_check_output_dir("dmcdec", "-o", out);
+    if (rc != EXIT_OK)
+        return rc;
     return decode_stream(in, out, first, last, quiet, welded);
 }

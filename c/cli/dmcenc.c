@@ -3,6 +3,7 @@
  */
 #include "cliutil.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -16,8 +17,8 @@ static void usage(FILE *to)
           "\n"
           "Encodes an animated mesh of fixed connectivity. IN is a .pc2, .mdd, .obj, a\n"
           "directory of OBJ frames, a pattern such as frame_%04d.obj, a .gltf or .glb,\n"
-          "or - (standard input: PC2, MDD or OBJ, told apart by content). OUT may be -\n"
-          "(standard output).\n"
+          "or - (standard input: PC2, MDD or OBJ, told apart by content). OUT is a .dmc\n"
+          "file or - (standard output); it may not be IN or M.obj.\n"
           "\n"
           "glTF input: the clip is baked (skinning, morph targets, node animation) into\n"
           "world-space frames, vertices equal in every frame are welded, and the file\n"
@@ -82,6 +83,7 @@ static void usage(FILE *to)
           "  -v, --verbose     also decode and print STED and KG against the input\n"
           "  -q, --quiet       print nothing but errors\n"
           "  --json            print the report as one JSON object\n"
+          "  -h, --help        this help; --version: the version\n"
           "\n"
           "Exit codes: 0 ok, 1 bad data, 2 bad usage.\n",
           to);
@@ -89,9 +91,7 @@ static void usage(FILE *to)
 
 static int bad_usage(const char *what, const char *arg)
 {
-    fprintf(stderr, "dmcenc: %s%s%s\n", what, arg ? ": " : "", arg ? arg : "");
-    usage(stderr);
-    return EXIT_USAGE;
+    return cli_usage_error("dmcenc", "%s%s%s", what, arg ? ": " : "", arg ? arg : "");
 }
 
 static double seconds(void)
@@ -117,7 +117,7 @@ static int write_rd_curve(const dmc_animation *anim, const dmc_encoder_params *s
     FILE *csv = csv_path ? fopen(csv_path, "w") : stdout;
     int m, k, steps = (int)floor((curve[1] - curve[0]) / curve[2] + 1e-9);
     if (!csv) {
-        perror(csv_path);
+        fprintf(stderr, "dmcenc: %s: cannot create: %s\n", csv_path, strerror(errno));
         return EXIT_BAD_DATA;
     }
     fprintf(csv, "mode,metric,target_bpfv,bpfv,distortion,basis,k,qb,invocations,met,sted,kg\n");
@@ -143,7 +143,7 @@ static int write_rd_curve(const dmc_animation *anim, const dmc_encoder_params *s
             }
             fprintf(csv, "%s,%s,%g,%.6f,%.8g,%u,%.4f,%.4f,%u,%d,%.8g,%.8g\n", m ? "coddyc" : "laplacian",
                     rd->metric == DMC_RD_KG ? "kg" : "sted", rd->value, r.rate, r.distortion, p.basis_count,
-                    p.qr, p.qb, r.invocations, r.met, r.sted, r.kg);
+                    p.k, p.qb, r.invocations, r.met, r.sted, r.kg);
             fflush(csv);
             next = p;
             if (!silent && isatty(2))
@@ -153,7 +153,7 @@ static int write_rd_curve(const dmc_animation *anim, const dmc_encoder_params *s
     if (!silent && isatty(2))
         fputc('\n', stderr);
     if (csv != stdout && fclose(csv) != 0) {
-        perror(csv_path);
+        fprintf(stderr, "dmcenc: %s: write failed: %s\n", csv_path, strerror(errno));
         return EXIT_BAD_DATA;
     }
     return EXIT_OK;
@@ -266,28 +266,43 @@ static int load_gltf(const char *in, const char *clip_arg, double fps, int list,
     return EXIT_OK;
 }
 
+/* Writes the file (dmc_write_bytes: a unique partial name beside the
+ * output, renamed into place when complete), or to standard output. */
 static int write_output(const char *path, const uint8_t *data, size_t size)
 {
-    FILE *f;
-    char *tmp;
-    int ok;
-    if (!strcmp(path, "-"))
-        return fwrite(data, 1, size, stdout) == size && fflush(stdout) == 0;
-    tmp = malloc(strlen(path) + 16);
-    if (!tmp)
+    dmc_error err = {0};
+    if (!strcmp(path, "-")) {
+        if (fwrite(data, 1, size, stdout) == size && fflush(stdout) == 0)
+            return 1;
+        fprintf(stderr, "dmcenc: standard output: write failed: %s\n", strerror(errno));
         return 0;
-    sprintf(tmp, "%s.dmc-partial", path);
-    f = fopen(tmp, "wb");
-    ok = f && fwrite(data, 1, size, f) == size;
-    if (f && fclose(f) != 0)
-        ok = 0;
-    ok = ok && rename(tmp, path) == 0;
-    if (!ok) {
-        perror(path);
-        remove(tmp);
     }
-    free(tmp);
-    return ok;
+    if (dmc_write_bytes(path, data, size, &err) == DMC_OK)
+        return 1;
+    fprintf(stderr, "dmcenc: %s\n", err.message);
+    return 0;
+}
+
+/* Refuses, before anything is read (an encode with a target takes
+ * minutes), an output that would overwrite an input, one whose name says
+ * another format than what is written, and one whose directory cannot
+ * take it. */
+static int check_outputs(const char *in, const char *mesh, const char *out, const char *csv, int convert)
+{
+    int rc;
+    if ((rc = cli_refuse_same_file("dmcenc", "-o", out, "input", in)) != EXIT_OK ||
+        (rc = cli_refuse_same_file("dmcenc", "-o", out, "mesh", mesh)) != EXIT_OK ||
+        (rc = cli_refuse_same_file("dmcenc", "--csv", csv, "input", in)) != EXIT_OK ||
+        (rc = cli_refuse_same_file("dmcenc", "--csv", csv, "mesh", mesh)) != EXIT_OK)
+        return rc;
+    if (out && strcmp(out, "-") && !convert && !cli_has_extension(out, ".dmc"))
+        return cli_usage_error("dmcenc", "-o %s: dmcenc writes a .dmc file (or - for standard output)", out);
+    if (out && convert && dmc_guess_format(out) == DMC_FORMAT_UNKNOWN)
+        return cli_usage_error("dmcenc", "-o %s: --convert writes .pc2, .mdd, .obj, an OBJ pattern such as "
+                               "f_%%04d.obj, .glb or .gltf", out);
+    if ((rc = cli_check_output_dir("dmcenc", "-o", out)) != EXIT_OK)
+        return rc;
+    return cli_check_output_dir("dmcenc", "--csv", csv);
 }
 
 int main(int argc, char **argv)
@@ -302,7 +317,7 @@ int main(int argc, char **argv)
     size_t size = 0;
     double t0, t_enc, t_dec = 0, t_opt = 0, V, F;
     dmc_metric_result m;
-    int have_metric = 0, optimise = 0, step_adapt_given = 0, no_progress = 0, rd_curve = 0, curve_modes = 1, exhaustive = 0;
+    int have_metric = 0, optimise = 0, no_progress = 0, rd_curve = 0, curve_modes = 1, exhaustive = 0;
     double curve[3] = {0, 0, 0};
     const char *csv_path = NULL;
     dmc_rd_target rd;
@@ -317,12 +332,15 @@ int main(int argc, char **argv)
 
     dmc_encoder_params_default(&p);
     dmc_rd_target_default(&rd);
+    rd.threads = 2; /* the metric's share of an invocation, on two cores */
     for (i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         uint32_t u;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
             usage(stdout);
             return EXIT_OK;
+        } else if (!strcmp(a, "--version")) {
+            return cli_version("dmcenc");
         } else if (!strcmp(a, "-o")) {
             if (!v) return bad_usage("-o needs a file", NULL);
             out = v; i++;
@@ -333,7 +351,7 @@ int main(int argc, char **argv)
             if (!cli_parse_u32(v, 0, 65535, &p.basis_count)) return bad_usage("-b needs an integer 0..65535", v);
             i++;
         } else if (!strcmp(a, "-k") || !strcmp(a, "--qr")) {
-            if (!cli_parse_double(v, &p.qr) || p.qr < -30 || p.qr > 30) return bad_usage("-k needs a number -30..30", v);
+            if (!cli_parse_double(v, &p.k) || p.k < -30 || p.k > 30) return bad_usage("-k needs a number -30..30", v);
             i++;
         } else if (!strcmp(a, "--qb")) {
             if (!cli_parse_double(v, &p.qb) || p.qb < 2 || p.qb > 28) return bad_usage("--qb needs a number 2..28", v);
@@ -367,7 +385,7 @@ int main(int argc, char **argv)
             while (*t) {
                 size_t n = strcspn(t, ",");
                 if (n == 1 && t[0] == 'b') rd.fixed |= DMC_RD_FIX_BASIS;
-                else if (n == 1 && t[0] == 'k') rd.fixed |= DMC_RD_FIX_QR;
+                else if (n == 1 && t[0] == 'k') rd.fixed |= DMC_RD_FIX_K;
                 else if (n == 2 && !strncmp(t, "qb", 2)) rd.fixed |= DMC_RD_FIX_QB;
                 else return bad_usage("--fix needs b, k or qb (comma-separated)", v);
                 t += n + (t[n] == ',');
@@ -390,7 +408,6 @@ int main(int argc, char **argv)
         } else if (!strcmp(a, "--step-adapt")) {
             if (!cli_parse_double(v, &p.step_adapt) || p.step_adapt < 0 || p.step_adapt > 2)
                 return bad_usage("--step-adapt needs a number 0..2", v);
-            step_adapt_given = 1;
             i++;
         } else if (!strcmp(a, "--mode")) {
             if (v && !strcmp(v, "laplacian"))
@@ -434,8 +451,9 @@ int main(int argc, char **argv)
         } else if (!strcmp(a, "--fps")) {
             if (v && !strcmp(v, "keys"))
                 fps = 0;
-            else if (!cli_parse_double(v, &fps) || !(fps > 0) || fps > 10000)
-                return bad_usage("--fps needs a number of frames per second (0..10000] or keys", v);
+            /* a bound below as well: 5e-324 fps would make one frame last forever */
+            else if (!cli_parse_double(v, &fps) || !(fps >= 1e-3) || fps > 10000)
+                return bad_usage("--fps needs frames per second from 0.001 to 10000, or keys", v);
             i++;
         } else if (!strcmp(a, "--gltf-order")) {
             gltf_order = 1;
@@ -464,12 +482,8 @@ int main(int argc, char **argv)
     }
     if (!in)
         return bad_usage("no input", NULL);
-    /* per-vertex steps serve STED; KG is a plain L2 error, for which one
-     * step for every vertex is the better choice */
-    if ((optimise || rd_curve) && rd.metric == DMC_RD_KG && !step_adapt_given)
-        p.step_adapt = 0.0;
     if (rd.fixed && !optimise && !rd_curve) {
-        if (rd.fixed != DMC_RD_FIX_BASIS && rd.fixed != DMC_RD_FIX_QR && rd.fixed != DMC_RD_FIX_QB)
+        if (rd.fixed != DMC_RD_FIX_BASIS && rd.fixed != DMC_RD_FIX_K && rd.fixed != DMC_RD_FIX_QB)
             return bad_usage("--fix without a target holds exactly one parameter", NULL);
         rd.constraint = DMC_RD_PARAMETER;
         optimise = 1;
@@ -483,6 +497,9 @@ int main(int argc, char **argv)
         return bad_usage("--list-clips, --clip and --convert need a .gltf or .glb input", in);
     if (!out && !rd_curve && !list_clips_only)
         return bad_usage("no output: give -o OUT.dmc (or -o - for standard output)", NULL);
+    if (!list_clips_only && (rc = check_outputs(in, mesh, out, rd_curve ? csv_path : NULL, convert)) != EXIT_OK)
+        return rc;
+    rc = EXIT_BAD_DATA;
 
     if (is_gltf) {
         rc = load_gltf(in, clip_arg, fps, list_clips_only, convert, &gi, &anim);
@@ -537,7 +554,7 @@ int main(int argc, char **argv)
                     rd.constraint == DMC_RD_RATE ? "at bpfv" : rd.constraint == DMC_RD_SLOPE ? "at slope"
                     : rd.constraint == DMC_RD_PARAMETER ? "at the slope of fixed" : "=",
                     rd.constraint == DMC_RD_PARAMETER ? (rd.fixed == DMC_RD_FIX_BASIS ? p.basis_count
-                                                         : rd.fixed == DMC_RD_FIX_QR ? p.qr : p.qb) : rd.value, p.basis_count, p.qr, p.qb, rdr.rate, rd.metric == DMC_RD_KG ? "KG" : "STED",
+                                                         : rd.fixed == DMC_RD_FIX_K ? p.k : p.qb) : rd.value, p.basis_count, p.k, p.qb, rdr.rate, rd.metric == DMC_RD_KG ? "KG" : "STED",
                     rdr.distortion, rdr.invocations, seconds() - t0, rdr.met ? "" : " (target not met)");
     }
     t0 = seconds();
@@ -619,13 +636,13 @@ int main(int argc, char **argv)
                 "{\"bytes\": %llu, \"bpfv\": %.6f, \"bpfv_without_connectivity\": %.6f, "
                 "\"connectivity_bytes\": %llu, \"permutation_bytes\": %llu, \"anchor_bytes\": %llu, \"segment_bytes\": %llu, "
                 "\"mean_basis_bytes\": %llu, \"vertices\": %.0f, \"frames\": %.0f, \"segments\": %u, "
-                "\"basis\": %u, \"anchors\": %u, \"qr\": %g, \"qb\": %g, \"encode_ms\": %.1f",
+                "\"basis\": %u, \"anchors\": %u, \"k\": %g, \"qb\": %g, \"encode_ms\": %.1f",
                 (unsigned long long)stats.total_bytes, stats.total_bytes * 8.0 / (V * F),
                 (stats.total_bytes - stats.connectivity_bytes) * 8.0 / (V * F),
                 (unsigned long long)stats.connectivity_bytes, (unsigned long long)stats.permutation_bytes,
                 (unsigned long long)stats.anchor_bytes, (unsigned long long)stats.segment_bytes,
                 (unsigned long long)stats.mean_basis_bytes, V, F,
-                stats.segment_count, stats.basis_count, stats.anchor_count, p.qr, p.qb, t_enc * 1e3);
+                stats.segment_count, stats.basis_count, stats.anchor_count, p.k, p.qb, t_enc * 1e3);
         if (have_metric)
             fprintf(report, ", \"sted\": %.8g, \"kg\": %.8g, \"decode_ms\": %.1f", m.sted, m.kg, t_dec * 1e3);
         if (optimise)
@@ -645,7 +662,7 @@ int main(int argc, char **argv)
                 (unsigned long long)stats.segment_bytes,
                 (unsigned long long)stats.mean_basis_bytes);
         fprintf(report, "  %u segment(s), B=%u, k=%g, QB=%g, %u anchors; encoded in %.0f ms\n", stats.segment_count,
-                stats.basis_count, p.qr, p.qb, stats.anchor_count, t_enc * 1e3);
+                stats.basis_count, p.k, p.qb, stats.anchor_count, t_enc * 1e3);
         if (have_metric)
             fprintf(report, "  STED %.6f, KG %.6f (decoded in %.0f ms)\n", m.sted, m.kg, t_dec * 1e3);
         if (is_gltf)

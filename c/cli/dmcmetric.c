@@ -3,7 +3,9 @@
  */
 #include "cliutil.h"
 
+#include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 static void usage(FILE *to)
@@ -23,6 +25,7 @@ static void usage(FILE *to)
           "  --window N     STED temporal window half-width (default 5)\n"
           "  --c X          STED temporal weight (default 9.144e-05)\n"
           "  --threads N    worker threads (default 2); results do not depend on it\n"
+          "  -h, --help     this help; --version: the version\n"
           "\n"
           "Exit codes: 0 ok, 1 bad data (unreadable or mismatched inputs), 2 bad usage.\n",
           to);
@@ -30,9 +33,49 @@ static void usage(FILE *to)
 
 static int bad_usage(const char *what, const char *arg)
 {
-    fprintf(stderr, "dmcmetric: %s%s%s\n", what, arg ? ": " : "", arg ? arg : "");
-    usage(stderr);
-    return EXIT_USAGE;
+    return cli_usage_error("dmcmetric", "%s%s%s", what, arg ? ": " : "", arg ? arg : "");
+}
+
+static int compare_doubles(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* The median relative change of the triangles' edge lengths from the
+ * original's frame 0 to the distorted's: near 0 for any faithful decode,
+ * near or above 1 when the two sides list their vertices in different
+ * orders (a file decoded without the input's order, say). -1 without
+ * memory or edges. */
+static double median_edge_change(const dmc_animation *orig, const dmc_animation *dist, const uint32_t *tris,
+                                 uint32_t T)
+{
+    const float *a = dmc_animation_positions_const(orig), *b = dmc_animation_positions_const(dist);
+    double *change = malloc((size_t)3 * T * sizeof *change), median;
+    size_t n = 0, t;
+    if (!change)
+        return -1;
+    for (t = 0; t < (size_t)T * 3; t++) {
+        uint32_t u = tris[t], v = tris[t - t % 3 + (t % 3 + 1) % 3];
+        double la = 0, lb = 0;
+        int k;
+        for (k = 0; k < 3; k++) {
+            double da = (double)a[3 * (size_t)u + k] - a[3 * (size_t)v + k];
+            double db = (double)b[3 * (size_t)u + k] - b[3 * (size_t)v + k];
+            la += da * da;
+            lb += db * db;
+        }
+        if (la > 0)
+            change[n++] = fabs(sqrt(lb) - sqrt(la)) / sqrt(la);
+    }
+    if (n == 0) {
+        free(change);
+        return -1;
+    }
+    qsort(change, n, sizeof *change, compare_doubles);
+    median = change[n / 2];
+    free(change);
+    return median;
 }
 
 int main(int argc, char **argv)
@@ -54,6 +97,8 @@ int main(int argc, char **argv)
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
             usage(stdout);
             return EXIT_OK;
+        } else if (!strcmp(a, "--version")) {
+            return cli_version("dmcmetric");
         } else if (!strcmp(a, "--json")) {
             json = 1;
         } else if (!strcmp(a, "--mesh")) {
@@ -115,6 +160,17 @@ int main(int argc, char **argv)
         dmc_metric_evaluate(metric, dmc_animation_positions_const(dist), DMC_FLOAT32, &r, &err) != DMC_OK) {
         fprintf(stderr, "dmcmetric: %s\n", err.message);
         goto done;
+    }
+    {
+        /* STED of inputs whose vertices do not correspond is a number,
+         * not a measurement: say so (exit status unchanged) */
+        double change = median_edge_change(orig, dist, dmc_animation_triangles(topo), dmc_animation_triangle_count(topo));
+        if (change > 0.5)
+            fprintf(stderr,
+                    "dmcmetric: warning: the vertices of %s do not seem to correspond to those of %s (frame 0's "
+                    "edges change by %.0f%% in the median); was it decoded from a file without the input's vertex "
+                    "order (dmcenc --keep-order)?\n",
+                    inputs[1], inputs[0], 100 * change);
     }
     if (json) {
         printf("{\"sted\": %.17g, \"sted_spat\": %.17g, \"sted_temp\": %.17g, \"kg\": %.17g, "

@@ -2,8 +2,13 @@
  * measure.c - the smallest useful program on libdmc: read two animations and
  * print their STED.  Build after `make`:
  *
- *   cc -std=c99 -Iinclude examples/c/measure.c build/release/lib/libdmc.a -lm -lpthread -o measure
+ *   cc -std=c99 -Iinclude examples/c/measure.c build/release/lib/libdmc.a \
+ *      -llapack -lblas -lm -lpthread -ltinygltf -lstdc++ -o measure
  *   ./measure ORIGINAL.pc2 DISTORTED.pc2 MESH.obj
+ *
+ * or after `make install PREFIX=P`:
+ *
+ *   cc measure.c $(PKG_CONFIG_PATH=P/lib/pkgconfig pkg-config --cflags --libs dmc) -o measure
  */
 #include "dmc.h"
 

@@ -178,7 +178,15 @@ async function main(argv) {
     else usage();
   }
   if (!Number.isInteger(o.port) || o.port < 0 || !(Number(o.throttle || 0) >= 0)) usage();
-  const s = await startServer(o);
+  let s;
+  try {
+    s = await startServer(o);
+  } catch (e) {
+    // a busy port is the usual failure (a demo still running): say what to do, not a stack trace
+    if (!e || e.code !== 'EADDRINUSE') throw e;
+    console.error('dmc demo: port ' + o.port + ' is in use: run with PORT=another (e.g. make demo PORT=' + (o.port + 1) + ')');
+    process.exit(1);
+  }
   console.log('dmc demo: ' + s.url + open + (o.throttle ? '   (throttled to ' + o.throttle + ' kbit/s)' : ''));
   console.log('Ctrl-C stops the server.');
 }

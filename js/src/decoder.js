@@ -506,6 +506,7 @@ class Decoder {
 
   // Decodes a whole file. Throws DMCError on invalid or truncated input.
   decode(bytes, options) {
+    asBytes(bytes, 'decode'); // checked here, so that the message names decode, not the push it calls
     var s = new Session(this._w, options);
     try {
       s.push(bytes);

@@ -1,15 +1,16 @@
 /*
- * bench_cholesky - the library's sparse Cholesky (c/cholesky.c) against
+ * bench_cholesky - the library's sparse Cholesky (c/dec/cholesky.c) against
  * CHOLMOD (default settings: cholmod_analyze + cholmod_factorize +
  * cholmod_solve) on the decoder's matrices: M = L^T L + A^T A for the Tutte
  * Laplacian L of a shared mesh and anchors A (1% of the vertices picked by
  * xorshift from a fixed seed, plus one per connected component). Meshes:
  * chickenCrossing, pcow, pdance, horse-gallop, and pdance midpoint-subdivided
- * once and twice. Times are the best of 5; the solve has 100 right-hand
+ * once and twice (MAX_LEVEL 3: three times too, 452k vertices). Times are
+ * the best of 5 (of 1 above 200k vertices); the solve has 100 right-hand
  * sides. Also checks that both solutions agree and that ours is
  * reproducible bit for bit. Run by `make bench`.
  *
- *   bench_cholesky [SHARED_DATA_DIR]    (default ../shared/data)
+ *   bench_cholesky [SHARED_DATA_DIR [MAX_LEVEL]]    (default ../shared/data 2)
  */
 #define _POSIX_C_SOURCE 200809L
 #include "dmc.h"
@@ -303,7 +304,7 @@ static void bench(const char *name, uint32_t V, const uint32_t *tri, uint32_t T)
         B[i] = sin(0.37 * (double)i + 0.11 * (double)(i % NRHS));
 
     /* dmc */
-    for (rep = 0; rep < REPS; rep++) {
+    for (rep = 0; rep < (V > 200000 ? 1 : REPS); rep++) {
         dmc_cholesky *ch = NULL;
         dmc_error err = {0};
         double t0, t1, t2, t3;
@@ -355,7 +356,7 @@ static void bench(const char *name, uint32_t V, const uint32_t *tri, uint32_t T)
         for (j = 0; j < NRHS; j++)
             for (i = 0; i < V; i++)
                 ((double *)Bc->x)[(size_t)j * V + i] = B[i * NRHS + j];
-        for (rep = 0; rep < REPS; rep++) {
+        for (rep = 0; rep < (V > 200000 ? 1 : REPS); rep++) {
             cholmod_factor *L;
             cholmod_dense *Xc;
             double t0, t1, t2, t3;
@@ -407,16 +408,17 @@ static void bench(const char *name, uint32_t V, const uint32_t *tri, uint32_t T)
 int main(int argc, char **argv)
 {
     const char *dir = argc > 1 ? argv[1] : "../shared/data";
+    size_t max_level = argc > 2 ? (size_t)atoi(argv[2]) : 2;
     const char *names[] = {"chickenCrossing", "pcow", "pdance", "horse-gallop"};
     size_t k;
-    printf("== sparse Cholesky (c/cholesky.c) vs CHOLMOD: M = L^T L + A^T A of the Tutte Laplacian, "
+    printf("== sparse Cholesky (c/dec/cholesky.c) vs CHOLMOD: M = L^T L + A^T A of the Tutte Laplacian, "
            "solve with %d right-hand sides, best of %d, ms ==\n", NRHS, REPS);
     printf("%-18s %6s %8s %9s %9s | %-31s | %-31s | %5s | %s\n", "", "", "", "nnz(L)", "nnz(L)",
            "dmc_cholesky", "CHOLMOD", "", "");
     printf("%-18s %6s %8s %9s %9s | %6s %7s %7s %7s | %6s %7s %7s %7s | %5s | %s\n", "matrix", "n",
            "nnz(A)", "dmc", "cholmod", "order", "factor", "solve", "total", "anlyz", "factor", "solve",
            "total", "ratio", "residual, rel. diff to CHOLMOD, reproducible");
-    for (k = 0; k < 4 + 2; k++) {
+    for (k = 0; k < 4 + max_level; k++) {
         char path[4096];
         dmc_animation *a = NULL;
         dmc_error err = {0};

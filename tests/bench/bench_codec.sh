@@ -3,6 +3,8 @@
 # settings; rate (connectivity included), STED, KG, and library encode and
 # decode times (dmc_encode, dmc_decode; file I/O excluded), best of 3.
 set -eu
+# one BLAS thread: the bytes then repeat, and tests/unit/test_figures.c pins them
+export OPENBLAS_NUM_THREADS=1
 OUT=${OUT:-build/release}
 SHARED=${DMC_SHARED_DATA:-../shared/data}
 TMP=$(mktemp -d /tmp/dmc-bench-XXXXXX)

@@ -93,7 +93,7 @@ function metric(input, decodedPc2) {
 // ---- dmc ------------------------------------------------------------------
 
 function dmcParams(j) {
-  return ['-b', String(j.basis), '-k', String(j.qr), '--qb', String(j.qb)];
+  return ['-b', String(j.basis), '-k', String(j.k), '--qb', String(j.qb)];
 }
 
 // one optimised point: the optimiser picks k, QB, B; the file is then encoded

@@ -30,8 +30,11 @@ const work = mkdtempSync(join(tmpdir(), 'dmc-opt-'));
 const sequences = quick ? ['pdance'] : ['chickenCrossing', 'pdance', 'pcow', 'horse-gallop'];
 const input = (s) => [join(data, `${s}.pc2`), '--mesh', join(data, `${s}.obj`)];
 
+// one BLAS thread: the bytes repeat, and tests/unit/test_targets.c pins these answers
+const env = { ...process.env, OPENBLAS_NUM_THREADS: '1' };
+
 function dmcenc(extra) {
-    const out = execFileSync(join(bin, 'dmcenc'), extra, { encoding: 'utf8', maxBuffer: 1 << 24 });
+    const out = execFileSync(join(bin, 'dmcenc'), extra, { encoding: 'utf8', maxBuffer: 1 << 24, env });
     return out;
 }
 
@@ -58,7 +61,7 @@ function compare() {
             const c = optimised(s, ['--sted', `${t}`, '--mode', 'coddyc']);
             const saving = 1 - l.bpfv / c.bpfv;
             (savings[t] ??= []).push(saving);
-            const cfg = (r) => `\`-b ${r.basis} -k ${r.qr.toFixed(2)} --qb ${r.qb.toFixed(2)}\` (STED ${e3(r.sted)}, ${r.invocations} inv., ${(r.optimise_ms / 1e3).toFixed(1)} s)`;
+            const cfg = (r) => `\`-b ${r.basis} -k ${r.k.toFixed(2)} --qb ${r.qb.toFixed(2)}\` (STED ${e3(r.sted)}, ${r.invocations} inv., ${(r.optimise_ms / 1e3).toFixed(1)} s)`;
             console.log(`| ${s} | ${t} | ${f3(l.bpfv)} | ${cfg(l)} | ${f3(c.bpfv)} | ${cfg(c)} | ${pct(saving)} |`);
         }
     }
@@ -111,7 +114,7 @@ function grid() {
     console.log('| search | found | bpfv | STED | invocations | time |');
     console.log('|---|---|---|---|---|---|');
     for (const [name, r] of [['equal slopes', eq], ['grid (--exhaustive)', ex]])
-        console.log(`| ${name} | \`-b ${r.basis} -k ${r.qr.toFixed(2)} --qb ${r.qb.toFixed(2)}\` | ${f3(r.bpfv)} | ${e3(r.sted)} | ${r.invocations} | ${(r.optimise_ms / 1e3).toFixed(1)} s |`);
+        console.log(`| ${name} | \`-b ${r.basis} -k ${r.k.toFixed(2)} --qb ${r.qb.toFixed(2)}\` | ${f3(r.bpfv)} | ${e3(r.sted)} | ${r.invocations} | ${(r.optimise_ms / 1e3).toFixed(1)} s |`);
     console.log();
 }
 

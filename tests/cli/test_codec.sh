@@ -5,23 +5,10 @@ E=$BIN/dmcenc
 D=$BIN/dmcdec
 M=$BIN/dmcmetric
 C=$SHARED/seq/chickenCrossing
-plan 30
+plan 43
 
 # a small OBJ sequence: a 6 x 5 grid bending over 12 frames
-mkdir -p "$TMP/seq"
-python3 - "$TMP/seq" <<'PY'
-import math, sys
-d = sys.argv[1]
-for f in range(12):
-    with open("%s/frame_%02d.obj" % (d, f + 1), "w") as o:
-        for j in range(5):
-            for i in range(6):
-                o.write("v %.6f %.6f %.6f\n" % (i * 0.2, j * 0.2, 0.1 * math.sin(0.6 * i + 0.3 * f)))
-        for j in range(4):
-            for i in range(5):
-                a = j * 6 + i + 1
-                o.write("f %d %d %d %d\n" % (a, a + 1, a + 7, a + 6))
-PY
+grid_sequence "$TMP/seq"
 
 expect "dmcenc --help" 0 "^usage: dmcenc" $E --help
 expect "dmcdec --help" 0 "^usage: dmcdec" $D --help
@@ -30,27 +17,49 @@ expect "dmcenc without -o" 2 "no output" $E "$TMP/seq"
 expect "dmcenc unknown option" 2 "unknown option: --fast" $E "$TMP/seq" -o "$TMP/x.dmc" --fast
 expect "dmcenc bad -k" 2 "-k needs a number" $E "$TMP/seq" -o "$TMP/x.dmc" -k 99
 expect "dmcenc bad -b" 2 "-b needs an integer" $E "$TMP/seq" -o "$TMP/x.dmc" -b -3
-expect "dmcenc an OBJ sequence" 0 "bpfv" $E "$TMP/seq" -o "$TMP/s.dmc" -b 8 -k 8 --keep-order -v
-expect "-v reports STED and KG" 0 "STED [0-9.]+, KG" $E "$TMP/seq" -o "$TMP/s.dmc" -b 8 -k 8 --keep-order -v
-expect "dmcdec to PC2" 0 "30 vertices x 12 frames" $D "$TMP/s.dmc" -o "$TMP/s.pc2"
-expect "the round trip measures small" 0 "^STED +0\.00" $M "$TMP/seq" "$TMP/s.pc2"
+# Figures at fixed parameters are pinned to 0.5% of the value measured with
+# one BLAS thread (tests/run.sh sets it); they were byte-exact there.
+expect_number "dmcenc an OBJ sequence: its size" 0 ': ([0-9]+) bytes, ' 484 488 \
+    $E "$TMP/seq" -o "$TMP/s.dmc" -b 8 -k 8 --keep-order -v # 486
+if [ "$(wc -c < "$TMP/s.dmc")" -eq "$(number ': ([0-9]+) bytes, ' "$TMP/out")" ]; then ok "the file has the size reported"; else not_ok "the file has the size reported" "$(ls -l "$TMP/s.dmc")"; fi
+check_number "-v reports the STED" '^  STED ([0-9.]+), KG' 0.000622 0.000628 # 0.000625
+check_number "-v reports the KG" ', KG ([0-9.]+) ' 0.131986 0.133312 # 0.132649
+expect "dmcdec to PC2" 0 ": 30 vertices x 12 frames, 40 triangles, input order$" $D "$TMP/s.dmc" -o "$TMP/s.pc2"
+expect_number "dmcmetric agrees with -v" 0 '^STED +([0-9.e-]+)$' 0.0006215 0.0006277 $M "$TMP/seq" "$TMP/s.pc2" # 0.000624623528154
 cat "$TMP/s.dmc" | $D - -o "$TMP/s2.pc2" -q
 if cmp -s "$TMP/s.pc2" "$TMP/s2.pc2"; then ok "dmcdec from standard input gives the same file"; else not_ok "dmcdec from standard input gives the same file"; fi
-expect "dmcdec --frames to an OBJ pattern" 0 "x 4 frames" $D "$TMP/s.dmc" -o "$TMP/out_%02d.obj" --frames 3:7
+expect "dmcdec --frames to an OBJ pattern" 0 ": 30 vertices x 4 frames, 40 triangles, input order$" $D "$TMP/s.dmc" -o "$TMP/out_%02d.obj" --frames 3:7
 if [ -f "$TMP/out_00.obj" ] && [ -f "$TMP/out_03.obj" ] && [ ! -f "$TMP/out_04.obj" ]; then ok "four OBJ frames written"; else not_ok "four OBJ frames written" "$(ls "$TMP")"; fi
-expect "--sted finds a configuration for the target" 0 "optimised for STED = 0.01: .* STED 0\.0(0|1)" $E "$TMP/seq" -o "$TMP/o.dmc" --sted 0.01 --no-progress
-expect "--mode coddyc round trip" 0 "STED [0-9.]+, KG" $E "$TMP/seq" -o "$TMP/c.dmc" --mode coddyc -b 8 -k 8 --keep-order -v
+# An optimised answer lies within the target's tolerance (0.5%) above it and
+# not far below. 0.003 gives 0.00295 (-1.7%); at 0.01 this grid's staircase
+# of rates gives 0.00642 (-36%), so that target tests nothing.
+expect_number "--sted 0.003 answers within its tolerance" 0 '^optimised for STED = 0\.003: .* bpfv, STED ([0-9.]+) ' 0.00285 0.003015 \
+    $E "$TMP/seq" -o "$TMP/o.dmc" --sted 0.003 --no-progress -v # 0.00295
+check_number "-v: the file written has the answer's STED" '^  STED ([0-9.]+), KG' 0.00285 0.003015 # 0.002950
+answer=$(number '-> ([0-9.]+) bpfv' "$TMP/out")
+if [ -n "$answer" ] && [ "$answer" = "$(number ': [0-9]+ bytes, ([0-9.]+) bpfv' "$TMP/out")" ]; then
+    ok "the file written has the answer's rate"
+else
+    not_ok "the file written has the answer's rate" "$(head -c 400 "$TMP/out")"
+fi
+expect_number "--mode coddyc: its size" 0 ': ([0-9]+) bytes, ' 390 392 \
+    $E "$TMP/seq" -o "$TMP/c.dmc" --mode coddyc -b 8 -k 8 --keep-order -v # 391
+check_number "--mode coddyc: its STED" '^  STED ([0-9.]+), KG' 0.000558 0.000564 # 0.000561
+check_number "--mode coddyc: its KG" ', KG ([0-9.]+) ' 0.040555 0.040963 # 0.040759
 $E "$TMP/seq" --rd-curve 8:12:4 --modes laplacian,coddyc --csv "$TMP/rd.csv" --no-progress > /dev/null 2>&1
-if [ "$(wc -l < "$TMP/rd.csv")" -eq 5 ] && grep -q "^coddyc,sted,12," "$TMP/rd.csv" && head -n 1 "$TMP/rd.csv" | grep -q "^mode,metric,target_bpfv,bpfv,distortion"; then
+# each point meets its rate (bpfv <= target within 0.5%); here they are
+# 7.9556, 10.8667 (laplacian) and 7.9556, 9.7556 (coddyc) for 8 and 12
+if [ "$(wc -l < "$TMP/rd.csv")" -eq 5 ] && grep -q "^coddyc,sted,12," "$TMP/rd.csv" && head -n 1 "$TMP/rd.csv" | grep -q "^mode,metric,target_bpfv,bpfv,distortion" &&
+   awk -F, 'NR > 1 { n++; if (!($4 + 0 > 0 && $4 + 0 <= $3 * 1.005 && $10 == 1)) bad = 1 } END { exit bad || n != 4 }' "$TMP/rd.csv"; then
     ok "--rd-curve writes one optimised point per rate and mode"
 else
     not_ok "--rd-curve writes one optimised point per rate and mode" "$(cat "$TMP/rd.csv" 2>&1)"
 fi
 expect "--rd-curve needs A:B:STEP" 2 "--rd-curve needs A:B:STEP" $E "$TMP/seq" --rd-curve 3:1:1
 expect "--mode needs a known mode" 2 "--mode needs laplacian or coddyc" $E "$TMP/seq" -o "$TMP/c.dmc" --mode fast
-expect "--geometry-columns auto" 0 "bpfv" $E "$TMP/seq" -o "$TMP/g.dmc" -b 8 -k 8 --geometry-columns auto
+expect_number "--geometry-columns auto: its size" 0 ': ([0-9]+) bytes, ' 454 458 $E "$TMP/seq" -o "$TMP/g.dmc" -b 8 -k 8 --geometry-columns auto # 456
 expect "--geometry-columns needs auto or a count" 2 "--geometry-columns needs auto or an integer" $E "$TMP/seq" -o "$TMP/g.dmc" --geometry-columns some
-expect "dmcdec bad --frames" 2 "--frames needs A:B" $D "$TMP/s.dmc" -o "$TMP/y.pc2" --frames 5:5
+expect "dmcdec bad --frames" 2 "^dmcdec: --frames 5:5: needs A < B" $D "$TMP/s.dmc" -o "$TMP/y.pc2" --frames 5:5
 expect "dmcdec unknown output format" 2 "cannot tell the output format" $D "$TMP/s.dmc" -o "$TMP/y.xyz"
 head -c 200 "$TMP/s.dmc" > "$TMP/cut.dmc"
 expect "dmcdec a truncated file" 1 "cut.dmc: the file ends early" $D "$TMP/cut.dmc" -o "$TMP/y.pc2"
@@ -60,14 +69,37 @@ expect "dmcdec a corrupted file" 1 "CRC mismatch" $D "$TMP/bad.dmc" -o "$TMP/y.p
 expect "dmcdec a file that is not .dmc" 1 "not a .dmc file" $D "$TMP/seq/frame_01.obj" -o "$TMP/y.pc2"
 
 if ! have_shared; then
-    for c in mesh-needed chicken determinism pipes nan; do skip_case "$c" "no ../shared/data"; done
+    for c in mesh-needed chicken-size chicken-sted determinism pipes nan same-file no-directory obj-report parallel-runs; do
+        skip_case "$c" "no ../shared/data"
+    done
     exit 0
 fi
 expect "a point cache needs --mesh" 2 "give them with --mesh" $E "$C.pc2" -o "$TMP/c.dmc"
-expect "chickenCrossing at the defaults" 0 "STED 0\.0[0-2]" $E "$C.pc2" --mesh "$C.obj" -o "$TMP/c.dmc" -v
+expect_number "chickenCrossing at the defaults: its size" 0 ': ([0-9]+) bytes, ' 90632 91542 \
+    $E "$C.pc2" --mesh "$C.obj" -o "$TMP/c.dmc" -v # 91087
+check_number "chickenCrossing at the defaults: its STED" '^  STED ([0-9.]+), KG' 0.014917 0.015067 # 0.014992
 $E "$C.pc2" --mesh "$C.obj" -o "$TMP/c2.dmc" -q
 if cmp -s "$TMP/c.dmc" "$TMP/c2.dmc"; then ok "the same input gives the same bytes"; else not_ok "the same input gives the same bytes"; fi
 cat "$C.pc2" | $E - --mesh "$C.obj" -o - -q > "$TMP/c3.dmc"
 if cmp -s "$TMP/c.dmc" "$TMP/c3.dmc"; then ok "stdin to stdout gives the same bytes"; else not_ok "stdin to stdout gives the same bytes" "$(ls -l "$TMP"/c*.dmc)"; fi
 python3 -c 'import struct,sys; b=bytearray(open(sys.argv[1],"rb").read()); b[32+12*17:32+12*17+4]=struct.pack("<f", float("nan")); open(sys.argv[2],"wb").write(b)' "$C.pc2" "$TMP/nan.pc2"
 expect "NaN input is refused with its place" 1 "frame 0, vertex 17: x coordinate is NaN" $E "$TMP/nan.pc2" --mesh "$C.obj" -o "$TMP/n.dmc"
+# the output may not replace an input, and a bad directory is found before
+# the encode (a --sted search takes minutes on chickenCrossing)
+expect "-o the input is refused, naming both" 2 "^dmcenc: -o $C\.pc2 is the same file as the input $C\.pc2 \(it would be overwritten\)$" \
+    $E "$C.pc2" --mesh "$C.obj" -o "$C.pc2"
+expect "a missing output directory is found before the encode" 1 "^dmcenc: -o $TMP/none/c\.dmc: the directory $TMP/none does not exist$" \
+    $E "$C.pc2" --mesh "$C.obj" -o "$TMP/none/c.dmc" --sted 0.01 --no-progress
+expect "an .obj output says it holds frame 0 of 400 and the order" 0 \
+    "^$TMP/one\.obj: frame 0 of 400 \(an \.obj holds one frame; use $TMP/one_%04d\.obj for all\), 3030 vertices, [0-9]+ triangles, coder order \(the file has no stored order: dmcenc --keep-order\)$" \
+    $D "$TMP/c.dmc" -o "$TMP/one.obj"
+# runs writing one output at once: each writes its own partial file
+$D "$TMP/c.dmc" -o "$TMP/ref.pc2" -q
+for r in 1 2 3 4; do ($D "$TMP/c.dmc" -o "$TMP/par.pc2" -q; echo $? > "$TMP/par$r.rc") & done
+wait
+if [ "$(cat "$TMP"/par?.rc | tr -d '\n')" = 0000 ] && cmp -s "$TMP/ref.pc2" "$TMP/par.pc2" &&
+   [ -z "$(find "$TMP" -name '*partial*')" ]; then
+    ok "four dmcdec runs to one output all succeed, with the right bytes"
+else
+    not_ok "four dmcdec runs to one output all succeed, with the right bytes" "$(cat "$TMP"/par?.rc | tr '\n' ' ')" "$(find "$TMP" -name '*partial*')"
+fi

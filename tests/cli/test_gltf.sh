@@ -5,7 +5,7 @@
 E=$BIN/dmcenc
 D=$BIN/dmcdec
 G=$SHARED/gltf
-plan 31
+plan 42
 
 # pc2 header: vertex and frame counts
 pc2_counts() { python3 -c 'import struct,sys; b=open(sys.argv[1],"rb").read(16+16); print(*struct.unpack_from("<i",b,16), struct.unpack_from("<i",b,28)[0])' "$1"; }
@@ -44,47 +44,66 @@ PY
 
 expect "--list-clips needs glTF" 2 "need a .gltf or .glb" $E "$TMP/still.gltf.pc2" --list-clips
 expect "--fps needs a rate" 2 "--fps needs" $E "$TMP/still.gltf" -o "$TMP/x.dmc" --fps fast
-expect "a glTF without animation is listed" 0 "0 clip" $E "$TMP/still.gltf" --list-clips
+expect "a glTF without animation is listed" 0 ", 0 clip\(s\)$" $E "$TMP/still.gltf" --list-clips
 expect "a glTF without animation is not encoded" 1 "no animation" $E "$TMP/still.gltf" -o "$TMP/x.dmc"
 expect "Draco is refused, by name" 1 "KHR_draco_mesh_compression.*does not read" $E "$TMP/draco.gltf" -o "$TMP/x.dmc"
 expect "a missing skin is named" 1 "skin 0, which does not exist" $E "$TMP/noskin.gltf" -o "$TMP/x.dmc"
 expect "a garbage GLB" 1 "garbage.glb: " $E "$TMP/garbage.glb" -o "$TMP/x.dmc"
 expect "a missing file" 1 "cannot open" $E "$TMP/none.glb" -o "$TMP/x.dmc"
 if [ -f "$TMP/x.dmc" ]; then not_ok "nothing written on failure"; else ok "nothing written on failure"; fi
+expect "--convert -o the input is refused" 2 "^dmcenc: -o $TMP/still\.gltf is the same file as the input $TMP/still\.gltf \(it would be overwritten\)$" \
+    $E "$TMP/still.gltf" --convert -o "$TMP/still.gltf"
+expect "--convert -o x.dmc is refused before baking" 2 "^dmcenc: -o $TMP/x\.dmc: --convert writes \.pc2, \.mdd, \.obj, an OBJ pattern" \
+    $E "$TMP/still.gltf" --convert -o "$TMP/x.dmc"
+expect "--fps 5e-324 is refused (the clip would last forever)" 2 "^dmcenc: --fps needs frames per second from 0\.001 to 10000, or keys: 5e-324$" \
+    $E "$TMP/still.gltf" -o "$TMP/x.dmc" --fps 5e-324
 
 if [ ! -r "$G/Fox.glb" ] || [ ! -r "$G/SimpleSkin.gltf" ]; then
-    for c in $(seq 10 31); do skip_case "case $c" "no ../shared/data/gltf"; done
+    for c in $(seq 13 42); do skip_case "case $c" "no ../shared/data/gltf"; done
     exit 0
 fi
-expect "Fox has three clips" 0 '2 "Run": 0\.0000 s to 1\.1583 s' $E "$G/Fox.glb" --list-clips
+ln -s "$(cd "$G" && pwd)/Fox.glb" "$TMP/fox.glb"
+expect "--convert -o a link to the input is refused" 2 "^dmcenc: -o $TMP/fox\.glb is the same file as the input $G/Fox\.glb " \
+    $E "$G/Fox.glb" --convert -o "$TMP/fox.glb"
+expect "Fox has three clips" 0 '^  2 "Run": 0\.0000 s to 1\.1583 s \(1\.1583 s\)$' $E "$G/Fox.glb" --list-clips
 expect "an unknown clip lists the clips" 2 'no clip "Jump"; the clips are 0 "Survey", 1 "Walk", 2 "Run"' $E "$G/Fox.glb" --clip Jump -o "$TMP/x.dmc"
-expect "Fox Walk welds 1728 glTF vertices to 290" 0 "glTF: 1728 vertices welded to 290, 22 frames baked at 30 fps" \
+expect "Fox Walk welds 1728 glTF vertices to 290" 0 "^  glTF: 1728 vertices welded to 290, 22 frames baked at 30 fps " \
     $E "$G/Fox.glb" --clip Walk -o "$TMP/walk.dmc" -b 16
-expect "--clip by index" 0 "35 frames baked" $E "$G/Fox.glb" --clip 2 -o "$TMP/run.dmc" -b 16
-expect "--fps keys" 0 "glTF: 1728 vertices welded to 290, 18 frames" $E "$G/Fox.glb" --clip Walk --fps keys -o "$TMP/k.dmc" -b 16
-expect "--convert writes the baked glTF vertices" 0 "1728 glTF vertices x 22 frames at 30 fps" \
+# sizes at fixed parameters: 0.5% of the value measured with one BLAS thread
+check_number "Fox Walk at -b 16: its size" ': ([0-9]+) bytes, ' 4624 4670 # 4647
+check_number "Fox Walk: the vertex map's size" 'vertex map ([0-9]+) B \(with UVs\)' 1248 1248
+expect "--clip by index" 0 "^  glTF: 1728 vertices welded to 290, 35 frames baked " $E "$G/Fox.glb" --clip 2 -o "$TMP/run.dmc" -b 16
+expect "--fps keys" 0 "^  glTF: 1728 vertices welded to 290, 18 frames baked at 24 fps " $E "$G/Fox.glb" --clip Walk --fps keys -o "$TMP/k.dmc" -b 16
+expect "--convert writes the baked glTF vertices" 0 ": 1728 glTF vertices x 22 frames at 30 fps, " \
     $E "$G/Fox.glb" --clip Walk --convert -o "$TMP/walk_ref.pc2"
 if [ "$(pc2_counts "$TMP/walk_ref.pc2")" = "1728 22" ]; then ok "the PC2 has 1728 vertices x 22 frames"; else not_ok "the PC2 has 1728 vertices x 22 frames" "$(pc2_counts "$TMP/walk_ref.pc2")"; fi
-expect "--convert --weld writes the welded vertices" 0 "290 welded vertices x 22 frames" \
+expect "--convert --weld writes the welded vertices" 0 ": 290 welded vertices x 22 frames at 30 fps, " \
     $E "$G/Fox.glb" --clip Walk --convert --weld -o "$TMP/walk_welded.pc2"
 expect "--weld without --convert is refused" 2 "--weld goes with --convert" \
     $E "$G/Fox.glb" --weld -o "$TMP/x.dmc"
-expect "--fps 60" 0 "x 43 frames at 60 fps" $E "$G/Fox.glb" --clip Walk --convert --fps 60 -o "$TMP/w60.pc2"
-expect "dmcdec gives the glTF vertices back" 0 "434 vertices x 22 frames, 576 triangles \(glTF vertices\)" $D "$TMP/walk.dmc" -o "$TMP/walk.pc2"
-expect "dmcdec --welded gives the coded vertices" 0 "290 vertices x 22 frames" $D "$TMP/walk.dmc" -o "$TMP/welded.pc2" --welded
-expect "--gltf-order keeps the glTF order" 0 "vertex map" $E "$G/Fox.glb" --clip Walk -o "$TMP/walko.dmc" -b 24 --gltf-order
-expect "dmcdec in glTF order" 0 "1728 vertices x 22 frames, 576 triangles \(glTF vertex order\)" $D "$TMP/walko.dmc" -o "$TMP/walko.pc2"
+expect "--fps 60" 0 ": 1728 glTF vertices x 43 frames at 60 fps, " $E "$G/Fox.glb" --clip Walk --convert --fps 60 -o "$TMP/w60.pc2"
+expect "dmcdec gives the glTF vertices back" 0 ": 434 vertices x 22 frames, 576 triangles, glTF vertices \(the file has no stored glTF order: dmcenc --gltf-order\)$" $D "$TMP/walk.dmc" -o "$TMP/walk.pc2"
+expect "dmcdec --welded gives the coded vertices" 0 ": 290 vertices x 22 frames, 576 triangles, coder order \(the file has no stored order: dmcenc --keep-order\)$" $D "$TMP/walk.dmc" -o "$TMP/welded.pc2" --welded
+expect_number "--gltf-order keeps the glTF order: a larger vertex map" 0 'vertex map ([0-9]+) B \(with UVs\)' 5604 5604 \
+    $E "$G/Fox.glb" --clip Walk -o "$TMP/walko.dmc" -b 24 --gltf-order
+check_number "--gltf-order at -b 24: its size" ': ([0-9]+) bytes, ' 9134 9224 # 9179
+expect "dmcdec in glTF order" 0 ": 1728 vertices x 22 frames, 576 triangles, glTF vertex order$" $D "$TMP/walko.dmc" -o "$TMP/walko.pc2"
 diff=$(pc2_diff "$TMP/walk_ref.pc2" "$TMP/walko.pc2")
-if awk -v d="$diff" 'BEGIN { exit !(d + 0 > 0 && d + 0 < 0.02) }'; then ok "decoded glTF-order frames match --convert (max error $diff of the extent)"; else not_ok "decoded glTF-order frames match --convert" "$diff"; fi
-expect "dmcdec writes a GLB" 0 "1728 vertices x 22 frames" $D "$TMP/walko.dmc" -o "$TMP/walk.glb"
-expect "the GLB reads back: one clip" 0 '0 "dmc": 0\.0000 s to 0\.7000 s' $E "$TMP/walk.glb" --list-clips
+# the coding error of that encode: 0.011559 of the extent, pinned to 0.5%
+if in_range "$diff" 0.011501 0.011617; then ok "decoded glTF-order frames match --convert (max error $diff of the extent)"; else not_ok "decoded glTF-order frames match --convert" "$diff"; fi
+expect "dmcdec writes a GLB" 0 ": 1728 vertices x 22 frames, 576 triangles, glTF vertex order$" $D "$TMP/walko.dmc" -o "$TMP/walk.glb"
+expect "the GLB reads back: its clip" 0 '^  0 "dmc": 0\.0000 s to 0\.7000 s \(0\.7000 s\)$' $E "$TMP/walk.glb" --list-clips
+check_number "the GLB reads back: one clip" ', ([0-9]+) clip\(s\)$' 1 1
 $E "$TMP/walk.glb" --convert -o "$TMP/back.pc2" -q
 diff=$(pc2_diff "$TMP/walko.pc2" "$TMP/back.pc2")
-if awk -v d="$diff" 'BEGIN { exit !(d + 0 < 1e-6) }'; then ok "the GLB's frames are the decoded frames ($diff)"; else not_ok "the GLB's frames are the decoded frames" "$diff"; fi
-expect "dmcdec writes a .gltf" 0 "434 vertices" $D "$TMP/walk.dmc" -o "$TMP/walk.gltf"
+if in_range "$diff" 0 0; then ok "the GLB's frames are the decoded frames ($diff)"; else not_ok "the GLB's frames are the decoded frames" "$diff"; fi
+expect "dmcdec writes a .gltf" 0 ": 434 vertices x 22 frames, 576 triangles, glTF vertices \(the file has no stored glTF order: dmcenc --gltf-order\)$" $D "$TMP/walk.dmc" -o "$TMP/walk.gltf"
 if grep -q '"TEXCOORD_0"' "$TMP/walk.gltf" && grep -q 'data:application/octet-stream;base64' "$TMP/walk.gltf"; then ok "the .gltf has UVs and an embedded buffer"; else not_ok "the .gltf has UVs and an embedded buffer"; fi
-expect "SimpleSkin at STED 0.02" 0 "STED 0\.0[0-2]" $E "$G/SimpleSkin.gltf" -o "$TMP/ss.dmc" --sted 0.02 --no-progress -v
-expect "a file without a vertex map to GLB" 0 "290 vertices" $D "$TMP/walk.dmc" -o "$TMP/w.glb" --welded
+# an optimised answer: within the 0.5% tolerance above the target, not far below
+expect_number "SimpleSkin at STED 0.02: the answer" 0 '^optimised for STED = 0\.02: .* bpfv, STED ([0-9.]+) ' 0.019 0.0201 \
+    $E "$G/SimpleSkin.gltf" -o "$TMP/ss.dmc" --sted 0.02 --no-progress -v # 0.01993
+check_number "SimpleSkin at STED 0.02: the file's STED" '^  STED ([0-9.]+), KG' 0.019 0.0201 # 0.019928
+expect "a file without a vertex map to GLB" 0 ": 290 vertices x 22 frames, 576 triangles, coder order \(the file has no stored order: dmcenc --keep-order\)$" $D "$TMP/walk.dmc" -o "$TMP/w.glb" --welded
 head -c 3000 "$G/Fox.glb" > "$TMP/cut.glb"
 expect "a truncated GLB" 1 "cut.glb: " $E "$TMP/cut.glb" -o "$TMP/x.dmc"
 python3 -c 'import sys; b=bytearray(open(sys.argv[1],"rb").read()); b[12:16]=(10**9).to_bytes(4,"little"); open(sys.argv[2],"wb").write(b)' "$G/Fox.glb" "$TMP/badlen.glb"

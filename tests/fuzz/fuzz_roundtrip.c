@@ -22,7 +22,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     T = 1 + data[2] % 60;
     dmc_encoder_params_default(&p);
     p.basis_count = data[3] % 10;
-    p.qr = (double)(data[4] % 16) - 4.0;
+    p.k = (double)(data[4] % 16) - 4.0;
     p.keep_order = data[5] & 1;
     p.segment_frames = 1 + (data[5] >> 1) % 8;
     p.anchor_trials = 1 + (data[5] >> 5) % 3;

@@ -88,7 +88,7 @@ static void vmap_seeds(void)
         }
         dmc_encoder_params_default(&p);
         p.basis_count = 3;
-        p.qr = 6;
+        p.k = 6;
         if (dmc_encode(a, &p, NULL, &bytes, &size, NULL, NULL) != DMC_OK ||
             dmc_add_vertex_map(bytes, size, a, map, V, dmc_animation_triangles(a), keep ? NULL : uv, 8, keep, NULL,
                                &with, &n, NULL) != DMC_OK)
@@ -193,7 +193,7 @@ int main(int argc, char **argv)
         p.basis_count = files[k].B;
         p.segment_frames = files[k].seg;
         p.keep_order = files[k].keep;
-        p.qr = 6;
+        p.k = 6;
         p.mode = k == 1 ? DMC_MODE_CODDYC : DMC_MODE_LAPLACIAN; /* one seed in each mode at least */
         if (dmc_encode(a, &p, NULL, &bytes, &size, NULL, NULL) != DMC_OK)
             return 1;

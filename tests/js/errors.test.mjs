@@ -47,7 +47,9 @@ test('not bytes: TypeError', async () => {
   const decoder = await createDecoder();
   for (const bad of ['abc', 42, null, undefined, {}, [1, 2, 3]])
     assert.throws(() => decoder.decode(bad), TypeError);
-  assert.throws(() => decoder.push('abc'), TypeError);
+  // each message names the method called, not one it calls
+  assert.throws(() => decoder.decode('hello'), { name: 'TypeError', message: /^decode: expected bytes \(Uint8Array, ArrayBuffer or a view\), got string$/ });
+  assert.throws(() => decoder.push('abc'), { name: 'TypeError', message: /^push: expected bytes .*, got string$/ });
   await assert.rejects(async () => { for await (const e of decoder.stream(42)) void e; }, TypeError);
   await assert.rejects(async () => { for await (const e of decoder.stream((async function* () { yield 'x'; })())) void e; }, TypeError);
 });

@@ -93,8 +93,12 @@ export function vertexMapHash(m) {
   return m.uvs ? sha256(head, m.source, m.indices, m.uvs) : sha256(head, m.source, m.indices);
 }
 
-// The manifest entry without the fields describe() does not produce.
+// The manifest entry without the fields describe() does not produce (the
+// error against the source is checked natively: tests/unit/test_vectors.c).
 export function expected(entry) {
-  const { file, description, size, positions_sha256, positions_original_order_sha256, ...rest } = entry;
+  const {
+    file, description, size, positions_sha256, positions_original_order_sha256,
+    source, max_error, max_error_bound, ...rest
+  } = entry;
   return rest;
 }

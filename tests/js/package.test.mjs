@@ -29,8 +29,8 @@ test('npm pack, install offline into an empty project, import as ESM and CommonJ
     const packed = JSON.parse(execFileSync('npm', ['pack', '--json', '--ignore-scripts', '--pack-destination', tmp],
       { cwd: join(ROOT, 'js'), env, encoding: 'utf8' }));
     const files = packed[0].files.map((f) => f.path).sort();
-    assert.deepEqual(files, ['README.md', 'dist/dmc_decoder.js', 'dist/index.cjs', 'dist/index.d.cts', 'dist/index.d.mts',
-      'dist/index.mjs', 'package.json']);
+    assert.deepEqual(files, ['LICENSE', 'README.md', 'dist/dmc_decoder.js', 'dist/index.cjs', 'dist/index.d.cts',
+      'dist/index.d.mts', 'dist/index.mjs', 'package.json']);
     const tarball = join(tmp, packed[0].filename);
     t.diagnostic(`tarball ${packed[0].filename}: ${packed[0].size} bytes, unpacked ${packed[0].unpackedSize}`);
 

@@ -1,6 +1,6 @@
 /*
  * test_anchors.c - anchor placement by farthest points and the ANCH list
- * (c/anchors.c), and the Laplacian's checks of a list (c/laplacian.c).
+ * (c/dec/anchors.c), and the Laplacian's checks of a list (c/dec/laplacian.c).
  */
 #include "testutil.h"
 
@@ -61,10 +61,11 @@ static uint32_t covering_radius(const dmc_laplacian *mesh, const uint32_t *ancho
 
 /* On a strip of 100 x 2, four farthest points cover every vertex within
  * twice the best possible radius (12: four anchors each covering 25
- * columns), whatever the seed; the list ascends and repeats per seed. */
+ * columns; measured 17-23 over the seeds), whatever the seed; the list
+ * ascends and repeats per seed. */
 static void test_farthest_points(void **state)
 {
-    uint32_t V, T, *tris = strip(100, 0, &V, &T), *a = NULL, *b = NULL, n = 0, m = 0, seed;
+    uint32_t V, T, *tris = strip(100, 0, &V, &T), *a = NULL, *b = NULL, n = 0, m = 0, seed, radius;
     dmc_laplacian mesh;
     dmc_error err = {0};
     (void)state;
@@ -76,7 +77,8 @@ static void test_farthest_points(void **state)
         assert_int_equal(n, 4);
         for (i = 1; i < n; i++)
             assert_true(a[i] > a[i - 1]);
-        assert_true(covering_radius(&mesh, a, n) <= 2 * 13);
+        radius = covering_radius(&mesh, a, n);
+        assert_true(radius <= 2 * 12);
         assert_int_equal(dmc_anchors_place(&al, &mesh, 4, seed, &b, &m, &err), DMC_OK);
         assert_memory_equal(a, b, n * sizeof *a);
         dmc_free(&al, a);
@@ -108,7 +110,9 @@ static void test_components(void **state)
     for (i = 0; i < n; i++)
         on_strip += a[i] < 80;
     assert_int_equal(on_strip, 4); /* 1 + the 3 extra */
-    (void)covering_radius(&mesh, a, n);
+    /* four anchors on a 40 x 2 strip: the best radius is 5, the islands'
+     * 1; farthest points stay within twice that (measured: 7) */
+    assert_true(covering_radius(&mesh, a, n) <= 2 * 5);
     assert_int_equal(dmc_laplacian_build(&al, V, tris, T, a, n, &lap, &err), DMC_OK);
     assert_int_equal(lap.anchor_count, 9);
     dmc_laplacian_free(&al, &lap);

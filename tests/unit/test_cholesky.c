@@ -1,5 +1,5 @@
 /*
- * test_cholesky.c - the sparse Cholesky factorisation (c/cholesky.c):
+ * test_cholesky.c - the sparse Cholesky factorisation (c/dec/cholesky.c):
  * small matrices against a dense reference, random sparse SPD matrices and
  * a mesh's Laplacian normal matrix by their residuals, the structure of L
  * against a naive symbolic elimination, refused inputs, determinism, and

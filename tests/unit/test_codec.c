@@ -474,7 +474,7 @@ static void test_round_trip_keep_order(void **state)
     dmc_encoder_params_default(&p);
     p.keep_order = 1;
     p.basis_count = 12;
-    p.qr = 12;
+    p.k = 12;
     p.qb = 20;
     p.segment_frames = 16; /* three segments */
     assert_int_equal(dmc_encode(a, &p, NULL, &bytes, &size, &s, &err), DMC_OK);
@@ -526,7 +526,7 @@ static void test_round_trip_coddyc(void **state)
     p.mode = DMC_MODE_CODDYC;
     p.keep_order = 1;
     p.basis_count = 12;
-    p.qr = 12;
+    p.k = 12;
     p.qb = 20;
     p.segment_frames = 16;
     assert_int_equal(dmc_encode(a, &p, NULL, &bytes, &size, &s, &err), DMC_OK);
@@ -553,6 +553,7 @@ static void test_round_trip_edge_cases(void **state)
     uint8_t *bytes = NULL;
     size_t size = 0;
     uint32_t basis[] = {0, 1, 3, 200};
+    double error[4];
     size_t k;
     (void)state;
     /* one frame; B = 0 (mean only), B clamped to 3F */
@@ -560,17 +561,25 @@ static void test_round_trip_edge_cases(void **state)
         dmc_encoder_params_default(&p);
         p.keep_order = 1;
         p.basis_count = basis[k];
-        p.qr = 10;
+        p.k = 10;
         assert_int_equal(dmc_encode(a, &p, NULL, &bytes, &size, NULL, &err), DMC_OK);
         assert_int_equal(dmc_decode(bytes, size, NULL, &b, &err), DMC_OK);
-        if (basis[k] >= 3)
-            assert_true(max_abs_error(a, b) < 1e-3);
+        error[k] = max_abs_error(a, b);
+        print_message("one frame, B = %u: max error %.6f\n", basis[k], error[k]);
         dmc_animation_destroy(b);
         dmc_buffer_free(NULL, bytes);
     }
+    /* B = 0 puts every vertex at the mean: the error is the largest
+     * distance from the centroid, 0.25 along x on this 6 x 5 grid of
+     * spacing 0.1; one vector carries one direction of three, so B = 1
+     * keeps most of the other directions' spread (0.221: 0.2 along y, and
+     * z); three carry the frame exactly, up to the quantisation */
+    assert_true(fabs(error[0] - 0.25) < 1e-3);
+    assert_true(error[1] > 0.2 && error[1] < 0.95 * error[0]);
+    assert_true(error[2] < 1e-3 && error[3] < 1e-3);
     /* refused inputs */
     dmc_encoder_params_default(&p);
-    p.qr = NAN;
+    p.k = NAN;
     assert_int_equal(dmc_encode(a, &p, NULL, &bytes, &size, NULL, &err), DMC_ERROR_INVALID_ARGUMENT);
     assert_null(bytes);
     dmc_animation_positions(a)[7] = INFINITY;
@@ -618,7 +627,7 @@ static void test_messy_meshes(void **state)
         for (mode = 0; mode < 2; mode++) {
             dmc_encoder_params_default(&p);
             p.keep_order = 1;
-            p.qr = 14;
+            p.k = 14;
             p.qb = 20;
             p.mode = (dmc_mode)mode;
             assert_int_equal(dmc_encode(a, &p, NULL, &bytes, &size, NULL, &err), DMC_OK);
@@ -794,32 +803,6 @@ static void test_hostile_bytes(void **state)
     dmc_animation_destroy(a);
 }
 
-/* A shared sequence with its triangles (the test fails without ../shared). */
-static dmc_animation *load_shared_sequence(const char *name)
-{
-    char pc2[4096], obj[4096], rel[64];
-    dmc_animation *a = NULL, *mesh = NULL;
-    dmc_error err = {0};
-    snprintf(rel, sizeof rel, "seq/%s.pc2", name);
-    shared_path(pc2, sizeof pc2, rel);
-    snprintf(rel, sizeof rel, "seq/%s.obj", name);
-    shared_path(obj, sizeof obj, rel);
-    assert_int_equal(dmc_read_animation(pc2, DMC_FORMAT_UNKNOWN, NULL, &a, &err), DMC_OK);
-    assert_int_equal(dmc_read_animation(obj, DMC_FORMAT_UNKNOWN, NULL, &mesh, &err), DMC_OK);
-    assert_int_equal(dmc_animation_take_connectivity(a, mesh, &err), DMC_OK);
-    dmc_animation_destroy(mesh);
-    return a;
-}
-
-/* Encodes a with p into a buffer the caller frees (dmc_buffer_free). */
-static uint8_t *encode_bytes(const dmc_animation *a, const dmc_encoder_params *p, size_t *size)
-{
-    dmc_error err = {0};
-    uint8_t *bytes = NULL;
-    assert_int_equal(dmc_encode(a, p, NULL, &bytes, size, NULL, &err), DMC_OK);
-    return bytes;
-}
-
 /* Encodes and decodes a with p; returns the bpfv and fills r. */
 static double encode_measure(const dmc_animation *a, const dmc_encoder_params *p, dmc_metric_result *r)
 {
@@ -841,35 +824,46 @@ static double encode_measure(const dmc_animation *a, const dmc_encoder_params *p
     return size * 8.0 / ((double)dmc_animation_vertex_count(a) * dmc_animation_frame_count(a));
 }
 
-static void test_shared_quality(void **state)
+/* --keep-order on a shared sequence adds the PERM chunk and nothing else:
+ * the file is longer by exactly that chunk, and the positions are the
+ * unordered file's, bit for bit, moved to the input's order. (The rates
+ * and STED of the shared sequences are pinned in test_figures.c.) */
+static void test_shared_keep_order(void **state)
 {
-    /* the figures docs/BENCHMARKS.md reports, as regression bounds */
-    struct { const char *name; double max_bpfv, max_sted; } seqs[] = {
-        {"chickenCrossing", 1.10, 0.022},
-        {"pdance", 0.85, 0.015},
-    };
-    size_t k;
+    dmc_animation *a = load_shared_sequence("chickenCrossing"), *kept = NULL, *coded;
+    dmc_encoder_params p;
+    dmc_encode_stats s0, s1;
+    dmc_error err = {0};
+    uint8_t *b0 = NULL, *b1 = NULL;
+    size_t n0 = 0, n1 = 0;
     (void)state;
-    for (k = 0; k < 2; k++) {
-        dmc_animation *a = load_shared_sequence(seqs[k].name);
-        dmc_encoder_params p;
-        dmc_metric_result r;
-        double bpfv;
-        dmc_encoder_params_default(&p);
-        p.keep_order = 1;
-        bpfv = encode_measure(a, &p, &r);
-        print_message("%s: %.4f bpfv, STED %.5f, KG %.4f\n", seqs[k].name, bpfv, r.sted, r.kg);
-        assert_true(bpfv < seqs[k].max_bpfv);
-        assert_true(r.sted < seqs[k].max_sted);
-        dmc_animation_destroy(a);
-    }
+    dmc_encoder_params_default(&p);
+    assert_int_equal(dmc_encode(a, &p, NULL, &b0, &n0, &s0, &err), DMC_OK);
+    p.keep_order = 1;
+    assert_int_equal(dmc_encode(a, &p, NULL, &b1, &n1, &s1, &err), DMC_OK);
+    assert_int_equal(s0.permutation_bytes, 0);
+    assert_true(s1.permutation_bytes > 0);
+    assert_int_equal(n1, n0 + s1.permutation_bytes);
+    assert_int_equal(s1.segment_bytes, s0.segment_bytes);
+    assert_int_equal(s1.connectivity_bytes, s0.connectivity_bytes);
+    coded = decode_in_input_order(a, b0, n0);
+    assert_int_equal(dmc_decode(b1, n1, NULL, &kept, &err), DMC_OK);
+    assert_memory_equal(dmc_animation_positions_const(coded), dmc_animation_positions_const(kept),
+                        (size_t)dmc_animation_vertex_count(a) * dmc_animation_frame_count(a) * 3 * sizeof(float));
+    print_message("chickenCrossing: %zu bytes, %zu with the order (PERM %llu)\n", n0, n1,
+                  (unsigned long long)s1.permutation_bytes);
+    dmc_animation_destroy(coded);
+    dmc_animation_destroy(kept);
+    dmc_buffer_free(NULL, b0);
+    dmc_buffer_free(NULL, b1);
+    dmc_animation_destroy(a);
 }
 
 /* pdance's parameters near its STED 0.02 point, fixed, in input order. */
 static void pdance_fixed_params(dmc_encoder_params *p)
 {
     dmc_encoder_params_default(p);
-    p->qr = 2.8;
+    p->k = 2.8;
     p->qb = 10.5;
     p->basis_count = 37;
     p->keep_order = 1;
@@ -960,7 +954,7 @@ static void test_geometry_columns_auto(void **state)
         pdance_fixed_params(&p);
         if (k == 0) {
             p.basis_count = 64;
-            p.qr = 3.5;
+            p.k = 3.5;
             p.qb = 11.0;
         }
         for (c = 3; c <= 4; c++) {
@@ -1007,7 +1001,7 @@ int main(void)
         cmocka_unit_test(test_streaming_any_split),
         cmocka_unit_test(test_streaming_error_offset),
         cmocka_unit_test(test_hostile_bytes),
-        cmocka_unit_test(test_shared_quality),
+        cmocka_unit_test(test_shared_keep_order),
         cmocka_unit_test(test_noise_shaping),
         cmocka_unit_test(test_geometric_stage),
         cmocka_unit_test(test_geometry_columns_auto),

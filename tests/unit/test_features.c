@@ -1,5 +1,5 @@
 /*
- * test_features.c - the feature matrix coder (c/feature_coding.c): exact
+ * test_features.c - the feature matrix coder (c/dec/feature_coding.c): exact
  * round trips, the per-column prediction weight the encoder chooses (a
  * smooth column takes one, a noise-like one none), extreme values the
  * prediction must not push out of range, and a hostile stream whose

@@ -1,6 +1,6 @@
 /*
- * test_geometric.c - the geometric weights (c/geometric.c) and the weighted
- * Laplacian (c/laplacian.c): linear precision on irregular planar and
+ * test_geometric.c - the geometric weights (c/dec/geometric.c) and the weighted
+ * Laplacian (c/dec/laplacian.c): linear precision on irregular planar and
  * curved meshes where Tutte's weights have none, the blend and its tripling
  * in weakly anchored components, the fallbacks, the weighted normal matrix
  * against a dense L~^T L~, and the stage frame's arithmetic.

@@ -9,6 +9,8 @@
  */
 #include "testutil.h"
 
+#include <sys/resource.h>
+
 #include "gltf_bake.h"
 
 #define PI 3.14159265358979323846
@@ -127,6 +129,39 @@ static dmc_gltf *open_shared(const char *rel)
     if (dmc_gltf_open(path, NULL, &g, &err) != DMC_OK)
         fail_msg("%s", err.message);
     return g;
+}
+
+/* An accessor's count is checked against the bytes that hold it before
+ * anything is allocated for it: 2^28 elements claimed in a 36-byte buffer
+ * view, or 2^27 without a buffer view in a file of 180 buffer bytes, are
+ * refused without the gigabytes they claim (the peak RSS grows by less than
+ * 64 MB; this test runs first, so the peak is its own). */
+static void test_counts_before_allocation(void **state)
+{
+    static const char *past_view =
+        "[{\"bufferView\":0,\"componentType\":5126,\"count\":268435456,\"type\":\"VEC3\"},"
+        "{\"bufferView\":1,\"componentType\":5123,\"count\":3,\"type\":\"SCALAR\"}]";
+    static const char *no_view =
+        "[{\"componentType\":5126,\"count\":134217728,\"type\":\"VEC3\"},"
+        "{\"bufferView\":1,\"componentType\":5123,\"count\":3,\"type\":\"SCALAR\"}]";
+    struct rusage before, after;
+    dmc_gltf *g = NULL;
+    dmc_error err = {0};
+    char *json;
+    (void)state;
+    getrusage(RUSAGE_SELF, &before);
+    json = make_gltf("", ONE_NODE, PRIM, past_view, NULL);
+    assert_int_equal(open_json(json, &g, &err), DMC_ERROR_FORMAT);
+    assert_non_null(strstr(err.message, "accessor 0 (268435456 elements at byte 0) runs past its buffer view"));
+    assert_null(g);
+    free(json);
+    json = make_gltf("", ONE_NODE, PRIM, no_view, NULL);
+    assert_int_equal(open_json(json, &g, &err), DMC_ERROR_TOO_LARGE);
+    assert_non_null(strstr(err.message, "without a buffer view, more than the file's"));
+    free(json);
+    getrusage(RUSAGE_SELF, &after);
+    print_message("peak RSS %ld KB -> %ld KB\n", before.ru_maxrss, after.ru_maxrss);
+    assert_true(after.ru_maxrss - before.ru_maxrss < 64 * 1024);
 }
 
 /* ---- math ------------------------------------------------------------------------------- */
@@ -1056,6 +1091,7 @@ static void test_write_read_back(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_counts_before_allocation),
         cmocka_unit_test(test_slerp),
         cmocka_unit_test(test_trs),
         cmocka_unit_test(test_samplers),

@@ -9,47 +9,9 @@
 
 #include "container.h"
 
-/* ---- a counting allocator ------------------------------------------------------------ */
-
-typedef struct counter {
-    size_t current, peak;
-    long allocs, frees, fail_at; /* fail the fail_at-th allocation (1-based), 0 never */
-} counter;
-
-static void *count_alloc(void *op, size_t n)
+static dmc_status decode_counted(const uint8_t *data, size_t n, test_counter *c)
 {
-    counter *c = op;
-    size_t *p;
-    if (c->fail_at && c->allocs + 1 == c->fail_at) {
-        c->fail_at = -1; /* fail once */
-        return NULL;
-    }
-    p = malloc(n + 16);
-    if (!p)
-        return NULL;
-    p[0] = n;
-    c->allocs++;
-    c->current += n;
-    if (c->current > c->peak)
-        c->peak = c->current;
-    return (char *)p + 16;
-}
-
-static void count_free(void *op, void *ptr)
-{
-    counter *c = op;
-    size_t *p;
-    if (!ptr)
-        return;
-    p = (size_t *)((char *)ptr - 16);
-    c->current -= p[0];
-    c->frees++;
-    free(p);
-}
-
-static dmc_status decode_counted(const uint8_t *data, size_t n, counter *c)
-{
-    dmc_allocator al = {count_alloc, count_free, c};
+    dmc_allocator al = {test_count_alloc, test_count_free, c};
     dmc_animation *a = NULL;
     dmc_error err = {0};
     dmc_status st = dmc_decode(data, n, &al, &a, &err);
@@ -117,21 +79,21 @@ static int allowed(dmc_status st)
  * version changed, a decode; no leak; never more memory than the file. */
 static void sweep(const uint8_t *bytes, size_t n, const char *what)
 {
-    counter valid = {0};
+    test_counter valid = {0};
     uint8_t *copy = malloc(n);
     size_t i, step = n > 3000 ? n / 3000 : 1;
     int k;
     assert_int_equal(decode_counted(bytes, n, &valid), DMC_OK);
     assert_int_equal(valid.current, 0);
     for (i = 0; i < n; i += step) {
-        counter c = {0};
+        test_counter c = {0};
         dmc_status st = decode_counted(bytes, i, &c);
         assert_true(allowed(st));
         assert_int_equal(c.current, 0);
         assert_true(c.peak <= valid.peak + 2 * n);
     }
     for (k = 0; k < 2000; k++) {
-        counter c = {0};
+        test_counter c = {0};
         dmc_status st;
         memcpy(copy, bytes, n);
         i = next_random() % n;
@@ -220,7 +182,7 @@ static void test_claims_refused_before_allocating(void **state)
     bytes = encode(a, 6, 0, 0, &n);
     copy = malloc(n);
     for (k = 0; k < sizeof claims / sizeof *claims; k++) {
-        counter c = {0};
+        test_counter c = {0};
         dmc_status st;
         memcpy(copy, bytes, n);
         set_head_u32(copy, claims[k].offset, claims[k].value);
@@ -243,13 +205,13 @@ static void test_out_of_memory_everywhere(void **state)
     uint8_t *bytes;
     size_t n;
     long k, total;
-    counter probe = {0};
+    test_counter probe = {0};
     (void)state;
     bytes = encode(a, 5, 6, 1, &n);
     assert_int_equal(decode_counted(bytes, n, &probe), DMC_OK);
     total = probe.allocs;
     for (k = 1; k <= total; k++) {
-        counter c = {0};
+        test_counter c = {0};
         c.fail_at = k;
         assert_int_equal(decode_counted(bytes, n, &c), DMC_ERROR_OUT_OF_MEMORY);
         assert_int_equal(c.current, 0);
@@ -258,7 +220,7 @@ static void test_out_of_memory_everywhere(void **state)
     /* the encoder too (LAPACK's and CHOLMOD's own workspace aside) */
     probe.allocs = 0;
     {
-        dmc_allocator al = {count_alloc, count_free, &probe};
+        dmc_allocator al = {test_count_alloc, test_count_free, &probe};
         uint8_t *out = NULL;
         size_t size = 0;
         dmc_encoder_params p;
@@ -269,8 +231,8 @@ static void test_out_of_memory_everywhere(void **state)
         dmc_buffer_free(&al, out);
         total = probe.allocs;
         for (k = 1; k <= total; k++) {
-            counter c = {0};
-            dmc_allocator al2 = {count_alloc, count_free, &c};
+            test_counter c = {0};
+            dmc_allocator al2 = {test_count_alloc, test_count_free, &c};
             dmc_status st;
             c.fail_at = k;
             out = NULL;
@@ -298,7 +260,7 @@ static void round_trip(dmc_animation *a, double tolerance)
         dmc_encoder_params_default(&p);
         p.basis_count = 4;
         p.keep_order = 1;
-        p.qr = 14; /* fine steps: the tolerance below is about the coding, not the step */
+        p.k = 14; /* fine steps: the tolerance below is about the coding, not the step */
         assert_int_equal(dmc_encode(a, &p, NULL, &bytes, &n, NULL, &err), DMC_OK);
     }
     assert_int_equal(dmc_decode(bytes, n, NULL, &b, &err), DMC_OK);

@@ -4,6 +4,8 @@
  */
 #include "testutil.h"
 
+#include <dirent.h>
+
 #include <sys/stat.h>
 
 static dmc_animation *make_anim(uint32_t V, uint32_t F)
@@ -63,6 +65,17 @@ static void test_pc2_round_trip(void **state)
     assert_int_equal(dmc_write_animation(path, DMC_FORMAT_UNKNOWN, a, &err), DMC_OK);
     snprintf(partial, sizeof partial, "%s.dmc-partial", path);
     assert_false(exists(partial));
+    { /* and no unique partial file (x.pc2.XXXXXX.partial) is left beside it */
+        DIR *d = opendir(dir);
+        struct dirent *e;
+        int files = 0;
+        assert_non_null(d);
+        while ((e = readdir(d)) != NULL)
+            if (e->d_name[0] != '.')
+                files++;
+        closedir(d);
+        assert_int_equal(files, 1);
+    }
     assert_int_equal(dmc_read_animation(path, DMC_FORMAT_UNKNOWN, NULL, &b, &err), DMC_OK);
     assert_same_positions(a, b);
     assert_true(dmc_animation_timing(b).start_frame == 3.5);

@@ -60,7 +60,10 @@ static void measure(const dmc_animation *a, const dmc_encoder_params *params, do
     dmc_buffer_free(NULL, bytes);
 }
 
-static void run(dmc_rd_metric metric, dmc_rd_constraint constraint, double value)
+/* run: the answer lands on the target and is pinned: `answer` is the
+ * rate it found (the distortion under a rate target), measured with
+ * OPENBLAS_NUM_THREADS=1 (tests/run.sh), within the tolerance. */
+static void run(dmc_rd_metric metric, dmc_rd_constraint constraint, double value, double answer)
 {
     dmc_animation *a = chicken_cut(40);
     dmc_encoder_params p;
@@ -75,9 +78,9 @@ static void run(dmc_rd_metric metric, dmc_rd_constraint constraint, double value
     t.value = value;
     if (dmc_optimise(a, &t, &p, &r, &err) != DMC_OK)
         fail_msg("dmc_optimise: %s", err.message);
-    print_message("%s %s %g: -b %u -k %.3f --qb %.3f -> %.4f bpfv, distortion %.5f, %u invocations\n",
+    print_message("%s %s %g: -b %u -k %.3f --qb %.3f -> %.6g bpfv, distortion %.6g, %u invocations\n",
                   metric == DMC_RD_KG ? "KG" : "STED", constraint == DMC_RD_RATE ? "bpfv" : "=", value,
-                  p.basis_count, p.qr, p.qb, r.rate, r.distortion, r.invocations);
+                  p.basis_count, p.k, p.qb, r.rate, r.distortion, r.invocations);
     assert_true(r.met);
     assert_true(r.invocations >= 7);
     /* at most the tolerance above, and the polish lands near the target
@@ -90,34 +93,70 @@ static void run(dmc_rd_metric metric, dmc_rd_constraint constraint, double value
         assert_true(r.distortion <= value * (1 + t.tolerance));
         assert_true(r.distortion >= value * (1 - 5 * t.tolerance));
     }
+    assert_rel_close(constraint == DMC_RD_RATE ? r.distortion : r.rate, answer, t.tolerance);
+    /* the library's metric-dependent default: no per-vertex steps for KG */
+    assert_true(p.step_adapt == (metric == DMC_RD_KG ? 0.0 : 1.0));
     /* what it reports is what the configuration gives */
     measure(a, &p, &rate, &sted, &kg);
     assert_true(rate == r.rate);
-    assert_rel_close(metric == DMC_RD_KG ? kg : sted, r.distortion, 1e-9);
+    /* to the bit: the evaluator rebuilds positions with the decoder's own
+     * functions (reconstruct.h), so they are a decode's */
+    assert_true((metric == DMC_RD_KG ? kg : sted) == r.distortion);
     dmc_animation_destroy(a);
 }
 
 static void test_sted_target(void **state)
 {
     (void)state;
-    run(DMC_RD_STED, DMC_RD_DISTORTION, 0.03);
+    run(DMC_RD_STED, DMC_RD_DISTORTION, 0.03, 0.499538);
+}
+
+/* The metric's threads and the caller's allocator change nothing of the
+ * answer, and every byte the search takes comes back. */
+static void test_threads_and_allocator(void **state)
+{
+    dmc_animation *a = chicken_cut(40);
+    dmc_encoder_params p, q;
+    dmc_rd_target t;
+    dmc_rd_result r, s;
+    dmc_error err = {0};
+    test_counter c = {0};
+    dmc_allocator counting = {test_count_alloc, test_count_free, &c};
+    (void)state;
+    dmc_encoder_params_default(&p);
+    dmc_rd_target_default(&t);
+    t.value = 0.03;
+    q = p;
+    assert_int_equal(dmc_optimise(a, &t, &p, &r, &err), DMC_OK);
+    t.threads = 2;
+    t.allocator = &counting;
+    assert_int_equal(dmc_optimise(a, &t, &q, &s, &err), DMC_OK);
+    assert_memory_equal(&p, &q, sizeof p);
+    assert_true(r.rate == s.rate && r.distortion == s.distortion && r.invocations == s.invocations);
+    print_message("peak %zu bytes through the caller's allocator, %zu left\n", c.peak, c.current);
+    assert_true(c.peak > (size_t)dmc_animation_vertex_count(a) * 40 * 3 * sizeof(float));
+    assert_int_equal(c.current, 0);
+    assert_int_equal(c.allocs, c.frees);
+    t.threads = 65;
+    assert_int_equal(dmc_optimise(a, &t, &q, &s, &err), DMC_ERROR_INVALID_ARGUMENT);
+    dmc_animation_destroy(a);
 }
 
 static void test_kg_target(void **state)
 {
     (void)state;
-    run(DMC_RD_KG, DMC_RD_DISTORTION, 0.5);
+    run(DMC_RD_KG, DMC_RD_DISTORTION, 0.5, 0.598944);
 }
 
 static void test_rate_target(void **state)
 {
     (void)state;
-    run(DMC_RD_STED, DMC_RD_RATE, 1.5);
+    run(DMC_RD_STED, DMC_RD_RATE, 1.5, 0.00189791);
 }
 
-/* The grid search finds a configuration meeting the target, and it is
- * no more expensive than what the equal-slopes optimiser finds by more
- * than a margin (a check of the optimiser on the same data). */
+/* The grid search finds a configuration meeting the target, and the
+ * equal-slopes optimiser finds one no more expensive (a check of the
+ * optimiser on the same data). */
 static void test_exhaustive_against_optimiser(void **state)
 {
     dmc_animation *a = chicken_cut(8);
@@ -135,6 +174,10 @@ static void test_exhaustive_against_optimiser(void **state)
     print_message("STED 0.03: equal slopes %.4f bpfv (%u invocations), grid %.4f bpfv (%u invocations)\n",
                   r.rate, r.invocations, rx.rate, rx.invocations);
     assert_true(rx.met && r.met);
+    /* the optimiser is no more expensive than the grid (measured 2.2881
+     * against 2.3135 bpfv, 1.1% below it) in a quarter of the invocations */
+    assert_true(r.rate <= rx.rate);
+    assert_true(r.invocations <= 216 / 4);
     assert_int_equal(rx.invocations, 216);
     assert_true(rx.distortion <= 0.03 * (1 + t.tolerance));
     t.constraint = DMC_RD_SLOPE;
@@ -161,14 +204,64 @@ static void test_fixed_with_target(void **state)
     t.fixed = DMC_RD_FIX_QB;
     p.qb = 11.0;
     assert_int_equal(dmc_optimise(a, &t, &p, &r, &err), DMC_OK);
-    print_message("STED 0.03, QB held at 11: -b %u -k %.3f -> %.4f bpfv, STED %.5f, %u invocations\n",
-                  p.basis_count, p.qr, r.rate, r.distortion, r.invocations);
+    print_message("STED 0.03, QB held at 11: -b %u -k %.3f -> %.6g bpfv, STED %.5f, %u invocations\n",
+                  p.basis_count, p.k, r.rate, r.distortion, r.invocations);
     assert_true(p.qb == 11.0);
     assert_true(r.met);
+    assert_rel_close(r.rate, 0.495776, t.tolerance); /* measured */
     assert_true(r.distortion <= 0.03 * (1 + t.tolerance));
     measure(a, &p, &rate, &sted, &kg);
     assert_true(rate == r.rate);
-    assert_rel_close(sted, r.distortion, 1e-9);
+    assert_true(sted == r.distortion);
+    dmc_animation_destroy(a);
+}
+
+/* The evaluator's positions for the configuration dmc_optimise returns are
+ * a decode of the file dmc_encode writes for it, byte for byte, and give
+ * its STED to the bit. */
+static void test_evaluator_is_the_decoder(void **state)
+{
+    dmc_animation *a = chicken_cut(40), *b = NULL;
+    dmc_encoder_params p;
+    dmc_rd_target t;
+    dmc_rd_result r;
+    dmc_encoder_evaluator *ev = NULL;
+    dmc_error err = {0};
+    uint32_t V = dmc_animation_vertex_count(a), F = dmc_animation_frame_count(a), mode;
+    size_t n = (size_t)V * F * 3, size = 0;
+    float *positions = malloc(n * sizeof *positions);
+    uint8_t *bytes = NULL;
+    uint64_t count = 0;
+    (void)state;
+    for (mode = 0; mode < 2; mode++) {
+        dmc_metric *m = NULL;
+        dmc_metric_result mr;
+        dmc_encoder_params_default(&p);
+        p.mode = (dmc_mode)mode;
+        dmc_rd_target_default(&t);
+        t.value = 0.03;
+        t.max_iterations = 2; /* any configuration will do */
+        assert_int_equal(dmc_optimise(a, &t, &p, &r, &err), DMC_OK);
+        assert_int_equal(dmc_encoder_evaluator_create(a, &p, p.basis_count, NULL, &ev, &err), DMC_OK);
+        assert_int_equal(dmc_encoder_evaluator_run(ev, p.k, p.qb, p.basis_count, 0, &count, positions, &err), DMC_OK);
+        p.keep_order = 1;
+        assert_int_equal(dmc_encode(a, &p, NULL, &bytes, &size, NULL, &err), DMC_OK);
+        assert_int_equal(dmc_decode(bytes, size, NULL, &b, &err), DMC_OK);
+        assert_memory_equal(positions, dmc_animation_positions_const(b), n * sizeof *positions);
+        assert_int_equal(dmc_metric_create(NULL, V, F, dmc_animation_positions_const(a), DMC_FLOAT32,
+                                           dmc_animation_triangles(a), dmc_animation_triangle_count(a), NULL, &m,
+                                           &err),
+                         DMC_OK);
+        assert_int_equal(dmc_metric_evaluate(m, positions, DMC_FLOAT32, &mr, &err), DMC_OK);
+        assert_true(mr.sted == r.distortion);
+        print_message("%s: -b %u -k %.3f --qb %.3f: the evaluator's %zu floats are the decode's, STED %.17g\n",
+                      mode ? "coddyc" : "laplacian", p.basis_count, p.k, p.qb, n, mr.sted);
+        dmc_metric_destroy(m);
+        dmc_animation_destroy(b);
+        dmc_buffer_free(NULL, bytes);
+        dmc_encoder_evaluator_destroy(ev);
+    }
+    free(positions);
     dmc_animation_destroy(a);
 }
 
@@ -178,9 +271,9 @@ static double k_slope(const dmc_animation *a, const dmc_encoder_params *p)
 {
     dmc_encoder_params q = *p;
     double r0, d0, r1, d1, kg;
-    q.qr = p->qr - 0.25;
+    q.k = p->k - 0.25;
     measure(a, &q, &r0, &d0, &kg);
-    q.qr = p->qr + 0.25;
+    q.k = p->k + 0.25;
     measure(a, &q, &r1, &d1, &kg);
     return (d1 - d0) / (r1 - r0);
 }
@@ -214,10 +307,13 @@ static void test_parameter_and_slope(void **state)
         s = k_slope(a, &p);
         print_message("B held at 16: -k %.3f --qb %.3f -> %.4f bpfv, STED %.5f, %u invocations, settled %d; "
                       "slopes: B curve %.4f, k curve %.4f\n",
-                      p.qr, p.qb, r.rate, r.distortion, r.invocations, r.met, sb, s);
+                      p.k, p.qb, r.rate, r.distortion, r.invocations, r.met, sb, s);
         assert_int_equal(p.basis_count, 16);
-        /* equal slopes: k's curve has the slope of B's, within a factor 2 */
-        assert_true(sb < 0 && s < 0 && s / sb > 0.5 && s / sb < 2);
+        assert_true(r.met); /* it settled */
+        /* equal slopes: k's curve has the slope of B's within the
+         * optimiser's 30% (measured by these wider steps: -0.0086 against
+         * -0.0069, 1.25) */
+        assert_true(sb < 0 && s < 0 && s / sb > 1 / 1.3 && s / sb < 1.3);
     }
 
     dmc_encoder_params_default(&p);
@@ -226,10 +322,14 @@ static void test_parameter_and_slope(void **state)
     t.value = 0.03;
     assert_int_equal(dmc_optimise(a, &t, &p, &r, &err), DMC_OK);
     s = k_slope(a, &p);
-    print_message("slope 0.03: -b %u -k %.3f --qb %.3f -> %.4f bpfv, STED %.5f, k-curve slope %.4f, settled %d\n",
-                  p.basis_count, p.qr, p.qb, r.rate, r.distortion, s, r.met);
-    /* the k curve's slope there is the target's, within a factor 2 */
-    assert_true(-s > 0.03 / 2 && -s < 0.03 * 2);
+    print_message("slope 0.03: -b %u -k %.3f --qb %.3f -> %.4f bpfv, STED %.5f, k-curve slope %.4f, settled %d, %u inv\n",
+                  p.basis_count, p.k, p.qb, r.rate, r.distortion, s, r.met, r.invocations);
+    /* the k curve's slope there is the target's within 5% (measured
+     * -0.0295); the search does not settle on these 40 frames (B's curve
+     * stays flatter than 0.03 down to B = 11, so B keeps shrinking), and
+     * says so: met is 0, checked so that a change of the stop rule shows */
+    assert_true(-s > 0.03 / 1.05 && -s < 0.03 * 1.05);
+    assert_false(r.met);
     dmc_animation_destroy(a);
 }
 
@@ -259,13 +359,13 @@ static void test_evaluator_holds_geometry(void **state)
     uint32_t columns;
     (void)state;
     dmc_encoder_params_default(&p);
-    assert_int_equal(dmc_encoder_evaluator_create(a, &p, 64, &ev, &err), DMC_OK);
+    assert_int_equal(dmc_encoder_evaluator_create(a, &p, 64, NULL, &ev, &err), DMC_OK);
     p.seed = dmc_encoder_evaluator_seed(ev);
     p.anchor_trials = 1;
     /* the choosing run, and the columns it took */
     assert_int_equal(dmc_encoder_evaluator_run(ev, 4.0, 12.0, 24, 0, &chose, NULL, &err), DMC_OK);
     at = p;
-    at.qr = 4.0;
+    at.k = 4.0;
     at.qb = 12.0;
     at.basis_count = 24;
     assert_true(chose == encoded_bytes(a, &at));
@@ -277,7 +377,7 @@ static void test_evaluator_holds_geometry(void **state)
     columns = chose == fixed3 ? 3 : 4;
     /* a held run elsewhere codes with those columns */
     assert_int_equal(dmc_encoder_evaluator_run(ev, 2.5, 10.0, 16, 1, &held, NULL, &err), DMC_OK);
-    at.qr = 2.5;
+    at.k = 2.5;
     at.qb = 10.0;
     at.basis_count = 16;
     at.geometry_columns = columns;
@@ -308,9 +408,9 @@ static void test_bad_targets(void **state)
     assert_int_equal(dmc_optimise(a, &t, &p, &r, &err), DMC_ERROR_INVALID_ARGUMENT);
     t.value = 0.02;
     assert_int_equal(dmc_optimise(a, &t, &p, &r, &err), DMC_ERROR_BAD_DATA); /* no triangles */
-    t.fixed = DMC_RD_FIX_QR | DMC_RD_FIX_QB | DMC_RD_FIX_BASIS;
+    t.fixed = DMC_RD_FIX_K | DMC_RD_FIX_QB | DMC_RD_FIX_BASIS;
     assert_int_equal(dmc_optimise(a, &t, &p, &r, &err), DMC_ERROR_INVALID_ARGUMENT); /* nothing to move */
-    t.fixed = DMC_RD_FIX_QR | DMC_RD_FIX_QB;
+    t.fixed = DMC_RD_FIX_K | DMC_RD_FIX_QB;
     t.constraint = DMC_RD_PARAMETER;
     assert_int_equal(dmc_optimise(a, &t, &p, &r, &err), DMC_ERROR_INVALID_ARGUMENT); /* two for one */
     t.fixed = 8;
@@ -328,12 +428,14 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_sted_target),
+        cmocka_unit_test(test_threads_and_allocator),
         cmocka_unit_test(test_kg_target),
         cmocka_unit_test(test_rate_target),
         cmocka_unit_test(test_exhaustive_against_optimiser),
         cmocka_unit_test(test_fixed_with_target),
         cmocka_unit_test(test_parameter_and_slope),
         cmocka_unit_test(test_evaluator_holds_geometry),
+        cmocka_unit_test(test_evaluator_is_the_decoder),
         cmocka_unit_test(test_bad_targets),
     };
     return cmocka_run_group_tests_name("rdopt", tests, NULL, NULL);

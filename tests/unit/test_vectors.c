@@ -2,9 +2,12 @@
  * test_vectors.c - the committed test vectors (tests/vectors/) through the
  * native decoder: every valid file decodes to the hashes in manifest.json,
  * whole or pushed in random pieces, incrementally or with dmc_decode; every
- * invalid file fails with its status. The JS suite (tests/js/) checks the
- * same manifest through the WebAssembly decoder, so the two decode to the
- * same bits. $DMC_VECTORS overrides the directory.
+ * invalid file fails with its status; every valid file decodes close to
+ * the synthetic animation it encodes (rebuilt with vectors.h's
+ * vec_source), within the manifest's max_error_bound and to its max_error.
+ * The JS suite (tests/js/) checks the same manifest through the WebAssembly
+ * decoder, so the two decode to the same bits. $DMC_VECTORS overrides the
+ * directory.
  */
 #include "testutil.h"
 
@@ -348,6 +351,35 @@ static void test_valid_vectors(void **state)
     assert_true(multi && perm && b0 && one_frame);
 }
 
+/* The hashes come from the decoder under test; this ties each file to its
+ * source, so a change that moves positions away from it fails even where
+ * the hashes were regenerated with it. */
+static void test_error_against_source(void **state)
+{
+    const jval *list = j_get(*state, "valid");
+    size_t k;
+    for (k = 0; k < list->count; k++) {
+        const jval *v = &list->items[k];
+        const char *file = j_str(v, "file"), *name = j_str(v, "source");
+        double recorded = j_num(v, "max_error"), bound = j_num(v, "max_error_bound"), e;
+        char msg[256];
+        size_t size;
+        uint8_t *bytes = read_file(file, &size);
+        dmc_animation *src = name ? vec_source(name) : NULL;
+        if (!src)
+            fail_msg("%s: vec_source does not know its source '%s'", file, name ? name : "(null)");
+        if (vec_max_error(bytes, size, src, &e, msg, sizeof msg) != 0)
+            fail_msg("%s against '%s': %s", file, name, msg);
+        if (!(e <= bound))
+            fail_msg("%s: max error %.9g against its source exceeds its bound %.9g", file, e, bound);
+        if (!(fabs(e - recorded) <= 1e-6 * recorded))
+            fail_msg("%s: max error %.17g, the manifest says %.17g", file, e, recorded);
+        assert_true(recorded <= bound);
+        dmc_animation_destroy(src);
+        free(bytes);
+    }
+}
+
 static void test_invalid_vectors(void **state)
 {
     const jval *list = j_get(*state, "invalid");
@@ -382,32 +414,61 @@ static void test_invalid_vectors(void **state)
     }
 }
 
-/* Every .dmc in the directory is in the manifest (and vice versa, above). */
+static int listed(const jval *root, const char *file)
+{
+    static const char *const lists[2] = {"valid", "invalid"};
+    int l, found = 0;
+    size_t k;
+    for (l = 0; l < 2; l++) {
+        const jval *list = j_get(root, lists[l]);
+        for (k = 0; k < list->count; k++)
+            found += strcmp(j_str(&list->items[k], "file"), file) == 0;
+    }
+    return found;
+}
+
+/* Every .dmc in the directory is in the manifest exactly once and in a
+ * README table (make_vectors writes them), and every file listed exists. */
 static void test_manifest_complete(void **state)
 {
     const jval *root = *state;
+    static const char *const lists[2] = {"valid", "invalid"};
     DIR *dir = opendir(vectors_dir());
     struct dirent *e;
-    size_t files = 0, listed = j_get(root, "valid")->count + j_get(root, "invalid")->count;
+    size_t files = 0, rows = 0, k, size;
+    char *readme = (char *)read_file("README.md", &size), *at;
+    int l;
     assert_non_null(dir);
+    readme = realloc(readme, size + 1);
+    readme[size] = 0;
     assert_string_equal(j_str(root, "hash"), "sha256");
     while ((e = readdir(dir)) != NULL) {
-        size_t n = strlen(e->d_name), k, found = 0;
-        const char *lists[2] = {"valid", "invalid"};
-        int l;
+        size_t n = strlen(e->d_name);
+        char row[300];
         if (n < 4 || strcmp(e->d_name + n - 4, ".dmc") != 0)
             continue;
         files++;
-        for (l = 0; l < 2; l++) {
-            const jval *list = j_get(root, lists[l]);
-            for (k = 0; k < list->count; k++)
-                found += strcmp(j_str(&list->items[k], "file"), e->d_name) == 0;
-        }
-        if (found != 1)
-            fail_msg("%s is listed %zu times in manifest.json", e->d_name, found);
+        if (listed(root, e->d_name) != 1)
+            fail_msg("%s is listed %d times in manifest.json", e->d_name, listed(root, e->d_name));
+        snprintf(row, sizeof row, "\n| `%s` |", e->d_name);
+        if (!strstr(readme, row))
+            fail_msg("%s is not in a README.md table (make vectors writes them)", e->d_name);
     }
     closedir(dir);
-    assert_int_equal(files, listed);
+    for (l = 0; l < 2; l++) {
+        const jval *list = j_get(root, lists[l]);
+        for (k = 0; k < list->count; k++) {
+            char path[4096];
+            struct stat st;
+            snprintf(path, sizeof path, "%s/%s", vectors_dir(), j_str(&list->items[k], "file"));
+            if (stat(path, &st) != 0)
+                fail_msg("manifest.json lists %s, which is not there", path);
+        }
+    }
+    for (at = strstr(readme, "\n| `"); at; at = strstr(at + 1, "\n| `"))
+        rows++;
+    assert_int_equal(rows, files); /* no rows for files that are gone */
+    free(readme);
 }
 
 int main(void)
@@ -415,6 +476,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_sha256),
         cmocka_unit_test(test_valid_vectors),
+        cmocka_unit_test(test_error_against_source),
         cmocka_unit_test(test_invalid_vectors),
         cmocka_unit_test(test_manifest_complete),
     };

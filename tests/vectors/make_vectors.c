@@ -3,14 +3,17 @@
  *
  *   make_vectors [DIR]      (default tests/vectors)
  *
- * Encodes small synthetic animations with dmc_encode at fixed parameters,
- * derives invalid files from them by editing bytes (recomputing the CRC
- * where the edit is meant to reach a check behind it), decodes everything
- * with the native decoder and writes the .dmc files and DIR/manifest.json with
- * the hashes of the decoded output (tests/vectors/vectors.h says what is
- * hashed). Every invalid file must fail with the status the format
- * specification prescribes and a message containing a given phrase; the
- * program exits non-zero if one does not.
+ * Encodes small synthetic animations (vectors.h, vec_source) with
+ * dmc_encode at fixed parameters, derives invalid files from them by
+ * editing bytes (recomputing the CRC where the edit is meant to reach a
+ * check behind it), decodes everything with the native decoder and writes
+ * the .dmc files and DIR/manifest.json with the hashes of the decoded output
+ * (tests/vectors/vectors.h says what is hashed) and each valid file's max
+ * error against its source with a bound on it (error_bound below), and the
+ * tables of DIR/README.md. Every invalid file must fail with the status the
+ * format specification prescribes and a message containing a given phrase,
+ * every valid file must decode within its bound; the program exits
+ * non-zero if one does not.
  *
  * The .dmc files are the inputs and are committed; if the encoder changes,
  * they stay valid. Regenerate only when the decoder's output changes on
@@ -28,6 +31,12 @@ typedef struct vector {
     const char *name, *description;
     uint8_t *bytes;
     size_t size;
+    /* valid files: the animation encoded (vec_source's name), k, the
+     * encoder's stats and, measured, the error and its bound */
+    const char *source;
+    double k;
+    dmc_encode_stats stats;
+    double max_error, bound;
     /* invalid files */
     const char *status, *phrase;
 } vector;
@@ -62,125 +71,27 @@ static uint8_t *copy_bytes(const uint8_t *p, size_t n)
     return q;
 }
 
-/* ---- animations ------------------------------------------------------------------ */
-
-/* A waving nx x ny grid (vertex j nx + i), placed at (x0, y0), with `extra`
- * vertices that no triangle uses. Deterministic: positions are rounded to a
- * 1/1024 grid so libm differences cannot change the encoder's input. */
-static void add_grid(float *p, uint32_t V, uint32_t F, uint32_t base, uint32_t nx, uint32_t ny,
-                     float x0, float y0, double phase, uint32_t *tris, uint32_t *t)
+static vector *add_valid(const char *name, const char *description, const char *source, uint8_t *bytes, size_t size)
 {
-    uint32_t i, j, f;
-    for (f = 0; f < F; f++)
-        for (j = 0; j < ny; j++)
-            for (i = 0; i < nx; i++) {
-                float *q = p + ((size_t)f * V + base + j * nx + i) * 3;
-                double z = 0.25 * sin(0.7 * i + 0.21 * f + phase) * cos(0.45 * j - 0.13 * f);
-                q[0] = x0 + 0.125f * (float)i + (float)(floor(0.02 * f * 1024) / 1024);
-                q[1] = y0 + 0.125f * (float)j;
-                q[2] = (float)(floor(z * 1024 + 0.5) / 1024);
-            }
-    for (j = 0; j + 1 < ny; j++)
-        for (i = 0; i + 1 < nx; i++) {
-            uint32_t v = base + j * nx + i;
-            uint32_t q[6] = {v, v + 1, v + nx + 1, v, v + nx + 1, v + nx};
-            memcpy(tris + 3 * *t, q, sizeof q);
-            *t += 2;
-        }
+    vector *v = &valid[n_valid++];
+    v->name = name;
+    v->description = description;
+    v->source = source;
+    v->bytes = bytes;
+    v->size = size;
+    return v;
 }
 
-static dmc_animation *grid_animation(uint32_t nx, uint32_t ny, uint32_t F, uint32_t extra)
+static void add_invalid(const char *name, const char *description, uint8_t *bytes, size_t size,
+                        const char *status, const char *phrase)
 {
-    uint32_t V = nx * ny + extra, T = 0, k, f;
-    uint32_t *tris = malloc((size_t)(nx - 1) * (ny - 1) * 6 * sizeof *tris);
-    dmc_animation *a = NULL;
-    dmc_error err = {0};
-    float *p;
-    check(dmc_animation_create(V, F, NULL, &a, &err), &err, "animation");
-    p = dmc_animation_positions(a);
-    add_grid(p, V, F, 0, nx, ny, 0, 0, 0.0, tris, &T);
-    for (k = 0; k < extra; k++)
-        for (f = 0; f < F; f++) {
-            float *q = p + ((size_t)f * V + nx * ny + k) * 3;
-            q[0] = 2.0f + (float)k;
-            q[1] = 0.0625f * (float)f;
-            q[2] = -1.0f;
-        }
-    check(dmc_animation_set_triangles(a, tris, T, &err), &err, "triangles");
-    free(tris);
-    return a;
-}
-
-/* Renumbers the vertices of `a` by a fixed pseudo-random permutation, so
- * that the input order differs from the coder's. */
-static void shuffle_vertices(dmc_animation *a)
-{
-    uint32_t V = dmc_animation_vertex_count(a), F = dmc_animation_frame_count(a);
-    uint32_t T = dmc_animation_triangle_count(a), i, f;
-    uint32_t *perm = malloc(V * sizeof *perm), *tris = malloc((size_t)T * 3 * sizeof *tris);
-    float *p = dmc_animation_positions(a), *old = malloc((size_t)V * F * 3 * sizeof *old);
-    uint64_t s = 0x2545F4914F6CDD1Dull;
-    dmc_error err = {0};
-    for (i = 0; i < V; i++)
-        perm[i] = i;
-    for (i = V - 1; i > 0; i--) {
-        uint32_t j, t;
-        s = s * 6364136223846793005ull + 1442695040888963407ull;
-        j = (uint32_t)((s >> 33) % (i + 1));
-        t = perm[i]; perm[i] = perm[j]; perm[j] = t;
-    }
-    memcpy(old, p, (size_t)V * F * 3 * sizeof *old);
-    for (f = 0; f < F; f++)
-        for (i = 0; i < V; i++)
-            memcpy(p + ((size_t)f * V + perm[i]) * 3, old + ((size_t)f * V + i) * 3, 3 * sizeof *p);
-    for (i = 0; i < T * 3; i++)
-        tris[i] = perm[dmc_animation_triangles(a)[i]];
-    check(dmc_animation_set_triangles(a, tris, T, &err), &err, "shuffled triangles");
-    free(perm);
-    free(tris);
-    free(old);
-}
-
-/* Two grids and a lone triangle: three connected components. */
-static dmc_animation *components_animation(uint32_t F)
-{
-    uint32_t V = 5 * 4 + 4 * 4 + 3, T = 0, f, k;
-    uint32_t tris[3 * (4 * 3 * 2 + 3 * 3 * 2 + 1)];
-    dmc_animation *a = NULL;
-    dmc_error err = {0};
-    dmc_timing timing = {24.0, 10.0, 0.5};
-    float *p;
-    check(dmc_animation_create(V, F, NULL, &a, &err), &err, "animation");
-    p = dmc_animation_positions(a);
-    add_grid(p, V, F, 0, 5, 4, 0, 0, 0.0, tris, &T);
-    add_grid(p, V, F, 20, 4, 4, 1.0f, 0.5f, 1.3, tris, &T);
-    for (f = 0; f < F; f++)
-        for (k = 0; k < 3; k++) {
-            float *q = p + ((size_t)f * V + 36 + k) * 3;
-            q[0] = -1.0f + 0.25f * (float)(k == 1) + 0.0078125f * (float)f;
-            q[1] = 0.25f * (float)(k == 2);
-            q[2] = 0.03125f * (float)(f % 5);
-        }
-    tris[3 * T] = 36; tris[3 * T + 1] = 37; tris[3 * T + 2] = 38;
-    T++;
-    check(dmc_animation_set_triangles(a, tris, T, &err), &err, "triangles");
-    check(dmc_animation_set_timing(a, timing, &err), &err, "timing");
-    return a;
-}
-
-/* Three equal 4 x 4 grids in different places and motions: CONN codes the
- * second and third as copies of the first. */
-static dmc_animation *repeated_animation(uint32_t F)
-{
-    uint32_t V = 3 * 16, T = 0, k;
-    uint32_t tris[3 * 3 * 3 * 3 * 2];
-    dmc_animation *a = NULL;
-    dmc_error err = {0};
-    check(dmc_animation_create(V, F, NULL, &a, &err), &err, "animation");
-    for (k = 0; k < 3; k++)
-        add_grid(dmc_animation_positions(a), V, F, 16 * k, 4, 4, 1.5f * (float)k, 0.25f * (float)k, 0.7 * k, tris, &T);
-    check(dmc_animation_set_triangles(a, tris, T, &err), &err, "triangles");
-    return a;
+    vector *v = &invalid[n_invalid++];
+    v->name = name;
+    v->description = description;
+    v->bytes = bytes;
+    v->size = size;
+    v->status = status;
+    v->phrase = phrase;
 }
 
 static int coding_mode = 0; /* DMC_MODE_LAPLACIAN unless a vector says otherwise */
@@ -188,30 +99,16 @@ static double step_adapt = 1.0; /* the encoder's defaults unless a vector says o
 static uint32_t geometry_columns = 3;
 static double basis_adapt = 1.0; /* the default */
 
-/* Squeezes a grid towards x = 0 (x -> x |x| / max): edge lengths then vary
- * across the mesh and so do the per-vertex steps. */
-static dmc_animation *graded(dmc_animation *a)
-{
-    float *p = dmc_animation_positions(a);
-    size_t i, n = (size_t)dmc_animation_vertex_count(a) * dmc_animation_frame_count(a);
-    float mx = 0;
-    for (i = 0; i < n; i++)
-        if (p[3 * i] > mx || -p[3 * i] > mx)
-            mx = p[3 * i] > 0 ? p[3 * i] : -p[3 * i];
-    for (i = 0; i < n && mx > 0; i++)
-        p[3 * i] = p[3 * i] * (p[3 * i] > 0 ? p[3 * i] : -p[3 * i]) / mx;
-    return a;
-}
-
-static uint8_t *encode(dmc_animation *a, uint32_t B, double qr, uint32_t segment_frames,
-                       uint32_t anchors, int keep_order, size_t *size)
+/* Encodes (and destroys) a at the vectors' fixed parameters and these. */
+static uint8_t *encode_animation(dmc_animation *a, uint32_t B, double qr, uint32_t segment_frames,
+                                 uint32_t anchors, int keep_order, size_t *size, dmc_encode_stats *stats)
 {
     dmc_encoder_params p;
     dmc_error err = {0};
     uint8_t *out = NULL, *copy;
     dmc_encoder_params_default(&p);
     p.basis_count = B;
-    p.qr = qr;
+    p.k = qr;
     p.qb = 12;
     p.segment_frames = segment_frames;
     p.anchor_count = anchors;
@@ -222,72 +119,251 @@ static uint8_t *encode(dmc_animation *a, uint32_t B, double qr, uint32_t segment
     p.step_adapt = step_adapt;
     p.basis_adapt = basis_adapt;
     p.geometry_columns = geometry_columns;
-    check(dmc_encode(a, &p, NULL, &out, size, NULL, &err), &err, "encode");
+    check(dmc_encode(a, &p, NULL, &out, size, stats, &err), &err, "encode");
     copy = copy_bytes(out, *size);
     dmc_buffer_free(NULL, out);
     dmc_animation_destroy(a);
     return copy;
 }
 
-/* A grid split along its middle column as glTF splits at a UV seam: the
- * triangles right of column nx / 2 use copies of that column's vertices
- * (u shifted by 1), each with its own texture coordinates. Welded, encoded
- * and given a vmap chunk (with UVs or with the input order). */
-static uint8_t *vertex_map_file(uint32_t nx, uint32_t ny, uint32_t F, int with_uv, int keep_order, size_t *size)
+static dmc_animation *source_animation(const char *source)
 {
-    uint32_t G = nx * ny + ny, T, i, j, f, c = nx / 2;
-    dmc_animation *grid = grid_animation(nx, ny, F, 0), *split = NULL, *welded = NULL;
-    dmc_error err = {0};
-    uint32_t *tris, *map = malloc(G * sizeof *map);
+    dmc_animation *a = vec_source(source);
+    if (!a)
+        die("vec_source does not know '%s'", source);
+    return a;
+}
+
+/* Encodes the animation vec_source(source) at these parameters and adds it. */
+static vector *add_encoded(const char *name, const char *description, const char *source, uint32_t B, double qr,
+                           uint32_t segment_frames, uint32_t anchors, int keep_order)
+{
+    vector *v;
+    size_t n;
+    dmc_encode_stats stats;
+    uint8_t *b = encode_animation(source_animation(source), B, qr, segment_frames, anchors, keep_order, &n, &stats);
+    v = add_valid(name, description, source, b, n);
+    v->k = qr;
+    v->stats = stats;
+    return v;
+}
+
+/* The seam grid vec_seam_animation(nx, ny, F) (source names its welded
+ * animation), welded, encoded and given a vmap chunk (with UVs or with the
+ * input order). */
+static vector *add_vertex_map(const char *name, const char *description, const char *source, uint32_t nx, uint32_t ny,
+                              uint32_t F, int with_uv, int keep_order)
+{
+    const double qr = 6;
+    uint32_t G = nx * ny + ny;
     float *uv = malloc((size_t)G * 2 * sizeof *uv);
-    uint8_t *plain, *out = NULL, *copy;
-    size_t plain_size;
-    check(dmc_animation_create(G, F, NULL, &split, &err), &err, "split animation");
-    T = dmc_animation_triangle_count(grid);
-    tris = malloc((size_t)T * 3 * sizeof *tris);
-    for (f = 0; f < F; f++) {
-        const float *src = dmc_animation_positions_const(grid) + (size_t)f * nx * ny * 3;
-        float *dst = dmc_animation_positions(split) + (size_t)f * G * 3;
-        memcpy(dst, src, (size_t)nx * ny * 3 * sizeof *dst);
-        for (j = 0; j < ny; j++) /* the copies of the seam column */
-            memcpy(dst + (size_t)(nx * ny + j) * 3, src + (size_t)(j * nx + c) * 3, 3 * sizeof *dst);
-    }
-    for (j = 0; j < ny; j++)
-        for (i = 0; i < nx; i++) {
-            uv[2 * (j * nx + i)] = (float)i / (float)(nx - 1);
-            uv[2 * (j * nx + i) + 1] = (float)j / (float)(ny - 1);
-        }
-    for (j = 0; j < ny; j++) {
-        uv[2 * (nx * ny + j)] = 1.0f + (float)c / (float)(nx - 1);
-        uv[2 * (nx * ny + j) + 1] = (float)j / (float)(ny - 1);
-    }
-    for (i = 0; i < T * 3; i++) {
-        uint32_t v = dmc_animation_triangles(grid)[i], t = i / 3, k;
-        int right = 1;
-        /* a triangle is right of the seam when none of its corners is left of it */
-        for (k = 0; k < 3; k++)
-            right = right && dmc_animation_triangles(grid)[3 * t + k] % nx >= c;
-        tris[i] = right && v % nx == c ? nx * ny + v / nx : v;
-    }
-    check(dmc_animation_set_triangles(split, tris, T, &err), &err, "split triangles");
+    dmc_animation *split = vec_seam_animation(nx, ny, F, uv), *welded = NULL;
+    dmc_error err = {0};
+    dmc_encode_stats stats;
+    uint32_t *map = malloc(G * sizeof *map);
+    uint8_t *plain, *out = NULL;
+    size_t plain_size, size;
+    vector *v;
     check(dmc_weld(split, NULL, &welded, map, &err), &err, "weld");
     if (dmc_animation_vertex_count(welded) != nx * ny)
         die("vertex_map: welding gave %u vertices, not %u", dmc_animation_vertex_count(welded), nx * ny);
-    plain = encode(welded, 4, 6, 0, 0, 0, &plain_size); /* destroys welded */
+    plain = encode_animation(welded, 4, qr, 0, 0, 0, &plain_size, &stats); /* destroys welded */
     check(dmc_weld(split, NULL, &welded, map, &err), &err, "weld");
-    check(dmc_add_vertex_map(plain, plain_size, welded, map, G, tris, with_uv ? uv : NULL, 10, keep_order, NULL, &out,
-                             size, &err),
+    check(dmc_add_vertex_map(plain, plain_size, welded, map, G, dmc_animation_triangles(split), with_uv ? uv : NULL,
+                             10, keep_order, NULL, &out, &size, &err),
           &err, "vertex map");
-    copy = copy_bytes(out, *size);
+    v = add_valid(name, description, source, copy_bytes(out, size), size);
+    v->k = qr;
+    v->stats = stats;
     dmc_buffer_free(NULL, out);
     free(plain);
-    free(tris);
     free(map);
     free(uv);
-    dmc_animation_destroy(grid);
     dmc_animation_destroy(split);
     dmc_animation_destroy(welded);
-    return copy;
+    return v;
+}
+
+/* ---- the error bound -------------------------------------------------------------- */
+
+/* Eigenvectors of the symmetric n x n matrix a (destroyed) by cyclic Jacobi
+ * rotations: w[k] the eigenvalues, z[i n + k] their vectors. Independent of
+ * the encoder's LAPACK PCA, which the bound is meant to check. */
+static void jacobi(double *a, int n, double *w, double *z)
+{
+    int i, j, k, sweep;
+    for (i = 0; i < n * n; i++)
+        z[i] = i % (n + 1) == 0;
+    for (sweep = 0; sweep < 100; sweep++) {
+        double off = 0, all = 0;
+        for (i = 0; i < n * n; i++) {
+            all += a[i] * a[i];
+            off += i % (n + 1) ? a[i] * a[i] : 0;
+        }
+        if (off <= 1e-26 * all)
+            break;
+        for (i = 0; i < n; i++)
+            for (j = i + 1; j < n; j++) {
+                double theta, t, c, s;
+                if (a[i * n + j] == 0)
+                    continue;
+                theta = (a[j * n + j] - a[i * n + i]) / (2 * a[i * n + j]);
+                t = (theta >= 0 ? 1 : -1) / (fabs(theta) + sqrt(theta * theta + 1));
+                c = 1 / sqrt(t * t + 1);
+                s = t * c;
+                for (k = 0; k < n; k++) {
+                    double x = a[k * n + i], y = a[k * n + j];
+                    a[k * n + i] = c * x - s * y;
+                    a[k * n + j] = s * x + c * y;
+                }
+                for (k = 0; k < n; k++) {
+                    double x = a[i * n + k], y = a[j * n + k];
+                    a[i * n + k] = c * x - s * y;
+                    a[j * n + k] = s * x + c * y;
+                }
+                for (k = 0; k < n; k++) {
+                    double x = z[k * n + i], y = z[k * n + j];
+                    z[k * n + i] = c * x - s * y;
+                    z[k * n + j] = s * x + c * y;
+                }
+            }
+    }
+    for (i = 0; i < n; i++)
+        w[i] = a[i * n + i];
+}
+
+/* The largest |residual| of the exact rank-B PCA of frames first ..
+ * first + Fs - 1 (trajectories centred on the mean over the vertices, as
+ * the format's mean is): what B basis vectors cannot represent even
+ * unquantised. */
+static double pca_truncation(const dmc_animation *src, uint32_t first, uint32_t Fs, uint32_t B)
+{
+    uint32_t V = dmc_animation_vertex_count(src), v, b;
+    int N = (int)(3 * Fs), i, j, *top = malloc((size_t)N * sizeof *top);
+    const float *p = dmc_animation_positions_const(src);
+    double *A = malloc((size_t)V * N * sizeof *A), *C = calloc((size_t)N * N, sizeof *C);
+    double *w = malloc((size_t)N * sizeof *w), *z = malloc((size_t)N * N * sizeof *z), *r = malloc((size_t)N * sizeof *r);
+    double worst = 0;
+    if (!top || !A || !C || !w || !z || !r)
+        die("out of memory");
+    for (j = 0; j < N; j++) { /* column a Fs + t: axis a of frame first + t */
+        double mean = 0;
+        for (v = 0; v < V; v++)
+            mean += A[(size_t)v * N + j] = p[((size_t)(first + j % Fs) * V + v) * 3 + j / Fs];
+        mean /= V;
+        for (v = 0; v < V; v++)
+            A[(size_t)v * N + j] -= mean;
+    }
+    for (v = 0; v < V; v++)
+        for (i = 0; i < N; i++)
+            for (j = 0; j < N; j++)
+                C[i * N + j] += A[(size_t)v * N + i] * A[(size_t)v * N + j];
+    jacobi(C, N, w, z);
+    for (i = 0; i < N; i++) { /* indices by decreasing eigenvalue */
+        for (j = i; j > 0 && w[top[j - 1]] < w[i]; j--)
+            top[j] = top[j - 1];
+        top[j] = i;
+    }
+    for (v = 0; v < V; v++) {
+        memcpy(r, A + (size_t)v * N, (size_t)N * sizeof *r);
+        for (b = 0; b < B && b < (uint32_t)N; b++) {
+            double d = 0;
+            for (j = 0; j < N; j++)
+                d += A[(size_t)v * N + j] * z[j * N + top[b]];
+            for (j = 0; j < N; j++)
+                r[j] -= d * z[j * N + top[b]];
+        }
+        for (j = 0; j < N; j++)
+            worst = fabs(r[j]) > worst ? fabs(r[j]) : worst;
+    }
+    free(top);
+    free(A);
+    free(C);
+    free(w);
+    free(z);
+    free(r);
+    return worst;
+}
+
+static int edge_cmp(const void *a, const void *b)
+{
+    uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* l: the mean length of the distinct triangle edges over all frames, as
+ * the encoder defines it (computed here to check its). */
+static double average_edge_length(const dmc_animation *src)
+{
+    uint32_t V = dmc_animation_vertex_count(src), F = dmc_animation_frame_count(src);
+    uint32_t T = dmc_animation_triangle_count(src), f, k;
+    const uint32_t *t = dmc_animation_triangles(src);
+    const float *p = dmc_animation_positions_const(src);
+    uint64_t *e = malloc(((size_t)T * 3 + 1) * sizeof *e);
+    size_t n = 0, i, distinct = 0;
+    double sum = 0;
+    for (i = 0; i < (size_t)T * 3; i++) {
+        uint32_t a = t[i], b = t[i - i % 3 + (i + 1) % 3];
+        if (a != b)
+            e[n++] = a < b ? (uint64_t)a << 32 | b : (uint64_t)b << 32 | a;
+    }
+    qsort(e, n, sizeof *e, edge_cmp);
+    for (i = 0; i < n; i++) {
+        const uint32_t a = (uint32_t)(e[i] >> 32), b = (uint32_t)e[i];
+        if (i > 0 && e[i] == e[i - 1])
+            continue;
+        distinct++;
+        for (f = 0; f < F; f++) {
+            double d2 = 0;
+            for (k = 0; k < 3; k++) {
+                double d = (double)p[((size_t)f * V + a) * 3 + k] - p[((size_t)f * V + b) * 3 + k];
+                d2 += d * d;
+            }
+            sum += sqrt(d2);
+        }
+    }
+    free(e);
+    return distinct ? sum / ((double)distinct * F) : 0;
+}
+
+/* The bound on a valid file's max error, per segment (B_s basis vectors)
+ * and the largest over them:
+ *
+ *   pca_truncation + s / 16 + 2 sqrt(B_s) s + 1e-6,   s = l / 2^k
+ *
+ * The mean is rounded to steps of s / 8 (the encoder's rule). A basis
+ * vector's features are coordinates rounded to s and solved back; as the
+ * basis vectors are orthonormal, their errors reach a position at most
+ * sqrt(B_s) times the largest, allowed here 4 rounding errors (s / 2) each,
+ * which covers the basis's rounding too. That allowance is an assumption
+ * (the solve's gain is not bounded here), sized from the vectors: they
+ * need 2.7 at most (multi_segment.dmc). 1e-6 covers float positions. */
+static double error_bound(const vector *v, const dmc_animation *src, const vec_result *r)
+{
+    double l = average_edge_length(src), s = l / pow(2.0, v->k), worst = 0;
+    uint32_t i;
+    if (!(fabs(l - v->stats.average_edge_length) <= 1e-9 * l))
+        die("%s: average edge length %.17g, the encoder's %.17g", v->name, l, v->stats.average_edge_length);
+    for (i = 0; i < r->info.segment_count; i++) {
+        const vec_segment *g = &r->segments[i];
+        double b = pca_truncation(src, g->first_frame, g->frame_count, g->basis_count) + s / 16 +
+                   2 * sqrt((double)g->basis_count) * s + 1e-6;
+        worst = b > worst ? b : worst;
+    }
+    return worst;
+}
+
+/* x rounded up to 4 significant digits, exactly as printed with %.4g. */
+static double round_up(double x)
+{
+    double unit = pow(10.0, floor(log10(x)) - 3), y = ceil(x / unit) * unit;
+    char buf[64];
+    for (;;) {
+        snprintf(buf, sizeof buf, "%.4g", y);
+        if (strtod(buf, NULL) >= x)
+            return strtod(buf, NULL);
+        y += unit;
+    }
 }
 
 /* ---- byte surgery ------------------------------------------------------------------ */
@@ -346,28 +422,7 @@ static uint8_t *insert_chunk(const uint8_t *b, size_t size, size_t at, const cha
     return q;
 }
 
-/* ---- collection and output ----------------------------------------------------------- */
-
-static void add_valid(const char *name, const char *description, uint8_t *bytes, size_t size)
-{
-    vector *v = &valid[n_valid++];
-    v->name = name;
-    v->description = description;
-    v->bytes = bytes;
-    v->size = size;
-}
-
-static void add_invalid(const char *name, const char *description, uint8_t *bytes, size_t size,
-                        const char *status, const char *phrase)
-{
-    vector *v = &invalid[n_invalid++];
-    v->name = name;
-    v->description = description;
-    v->bytes = bytes;
-    v->size = size;
-    v->status = status;
-    v->phrase = phrase;
-}
+/* ---- output ----------------------------------------------------------------------- */
 
 static void write_file(const char *dir, const char *name, const uint8_t *b, size_t n)
 {
@@ -393,6 +448,80 @@ static void json_string(FILE *f, const char *s)
     fputc('"', f);
 }
 
+static void md_text(FILE *f, const char *s)
+{
+    for (; *s; s++) {
+        if (*s == '|')
+            fputc('\\', f);
+        fputc(*s, f);
+    }
+}
+
+/* Rewrites DIR/README.md's tables between their marker comments, keeping
+ * the prose around them; skipped (with a note) where DIR has no README.md. */
+static void write_readme(const char *dir)
+{
+    static const char *const kinds[2] = {"valid", "invalid"};
+    char path[4096], begin[96], end[96];
+    char *text, *out = NULL;
+    size_t size = 0, n;
+    FILE *f, *o;
+    int k, i;
+    snprintf(path, sizeof path, "%s/README.md", dir);
+    f = fopen(path, "rb");
+    if (!f) {
+        printf("no %s: its tables are not written\n", path);
+        return;
+    }
+    text = malloc((1 << 20) + 1);
+    if (!text)
+        die("out of memory");
+    n = fread(text, 1, 1 << 20, f);
+    fclose(f);
+    if (n == 1 << 20)
+        die("%s is too long", path);
+    text[n] = 0;
+    o = open_memstream(&out, &size);
+    if (!o)
+        die("out of memory");
+    {
+        const char *at = text;
+        for (k = 0; k < 2; k++) {
+            const char *b, *e;
+            snprintf(begin, sizeof begin, "<!-- generated by make_vectors: %s files begin -->\n", kinds[k]);
+            snprintf(end, sizeof end, "<!-- generated by make_vectors: %s files end -->", kinds[k]);
+            b = strstr(at, begin);
+            e = b ? strstr(b, end) : NULL;
+            if (!e)
+                die("%s lacks the markers '%s' and '%s'", path, begin, end);
+            fwrite(at, 1, (size_t)(b - at) + strlen(begin), o);
+            if (k == 0) {
+                fprintf(o, "| file | what it covers | max error | bound |\n|---|---|---|---|\n");
+                for (i = 0; i < n_valid; i++) {
+                    fprintf(o, "| `%s` | ", valid[i].name);
+                    md_text(o, valid[i].description);
+                    fprintf(o, " | %.5g | %.4g |\n", valid[i].max_error, valid[i].bound);
+                }
+            } else {
+                fprintf(o, "| file | what it is | status | message contains |\n|---|---|---|---|\n");
+                for (i = 0; i < n_invalid; i++) {
+                    fprintf(o, "| `%s` | ", invalid[i].name);
+                    md_text(o, invalid[i].description);
+                    fprintf(o, " | `%s` | `%s` |\n", invalid[i].status, invalid[i].phrase);
+                }
+            }
+            at = e;
+        }
+        fputs(at, o);
+    }
+    fclose(o);
+    f = fopen(path, "wb");
+    if (!f || fwrite(out, 1, size, f) != size || fclose(f) != 0)
+        die("cannot write %s", path);
+    free(out);
+    free(text);
+}
+
 static void same_result(const vec_result *a, const vec_result *b, const char *name)
 {
     uint32_t i;
@@ -413,53 +542,62 @@ int main(int argc, char **argv)
     size_t ms, n, at;
     int i;
 
-    /* ---- valid files ---- */
-    m = encode(grid_animation(9, 7, 40, 0), 6, 6, 12, 0, 0, &ms);
-    add_valid("multi_segment.dmc", "9 x 7 grid, 40 frames, segment_frames 12 (the encoder makes 4 equal segments of 10), B = 6", m, ms);
-    {
-        dmc_animation *a = grid_animation(8, 6, 20, 1);
-        shuffle_vertices(a);
-        b = encode(a, 4, 6, 10, 0, 1, &n);
-        add_valid("keep_order.dmc", "8 x 6 grid plus an unused vertex, shuffled input order, --keep-order (PERM), 2 segments, B = 4", b, n);
-    }
-    b = encode(grid_animation(6, 5, 24, 0), 0, 6, 8, 0, 0, &n);
-    add_valid("mean_only.dmc", "6 x 5 grid, 24 frames in 3 segments, B = 0 (mean trajectories only)", b, n);
-    b = encode(grid_animation(7, 5, 1, 0), 48, 8, 0, 0, 0, &n);
-    add_valid("single_frame.dmc", "7 x 5 grid, a single frame (B clamped to 3)", b, n);
-    b = encode(components_animation(30), 5, 6, 0, 6, 0, &n);
-    add_valid("components.dmc", "three connected components, 6 anchors, fps 24, start frame 10, sampling 0.5, B = 5", b, n);
+    /* ---- valid files (the sources: vectors.h, vec_source) ---- */
+    add_encoded("multi_segment.dmc",
+                "9 x 7 grid, 40 frames, segment_frames 12 (the encoder makes 4 equal segments of 10), B = 6",
+                "grid 9x7, 40 frames", 6, 6, 12, 0, 0);
+    add_encoded("keep_order.dmc",
+                "8 x 6 grid plus an unused vertex, shuffled input order, --keep-order (PERM), 2 segments, B = 4",
+                "grid 8x6 + 1 unused, 20 frames, shuffled", 4, 6, 10, 0, 1);
+    add_encoded("mean_only.dmc", "6 x 5 grid, 24 frames in 3 segments, B = 0 (mean trajectories only)",
+                "grid 6x5, 24 frames", 0, 6, 8, 0, 0);
+    add_encoded("single_frame.dmc", "7 x 5 grid, a single frame (B clamped to 3)", "grid 7x5, 1 frame", 48, 8, 0, 0, 0);
+    add_encoded("components.dmc",
+                "three connected components, 6 anchors, fps 24, start frame 10, sampling 0.5, B = 5",
+                "components, 30 frames", 5, 6, 0, 6, 0);
     coding_mode = 1;
-    b = encode(grid_animation(9, 7, 30, 1), 6, 7, 12, 0, 1, &n);
-    add_valid("coddyc.dmc", "mode 1 (Coddyc: parallelogram prediction), 9 x 7 grid plus an unused vertex, 3 segments, --keep-order, B = 6", b, n);
-    b = encode(repeated_animation(20), 4, 6, 0, 6, 0, &n);
-    add_valid("repeated.dmc", "mode 1 (Coddyc), three equal 4 x 4 grids (CONN copies the second and third), 6 anchors, B = 4", b, n);
+    add_encoded("coddyc.dmc",
+                "mode 1 (Coddyc: parallelogram prediction), 9 x 7 grid plus an unused vertex, 3 segments, --keep-order, B = 6",
+                "grid 9x7 + 1 unused, 30 frames", 6, 7, 12, 0, 1);
+    add_encoded("repeated.dmc",
+                "mode 1 (Coddyc), three equal 4 x 4 grids (CONN copies the second and third), 6 anchors, B = 4",
+                "repeated, 20 frames", 4, 6, 0, 6, 0);
     coding_mode = 0;
-    b = encode(graded(grid_animation(10, 8, 16, 0)), 5, 6, 0, 0, 0, &n);
-    add_valid("graded_steps.dmc", "10 x 8 grid squeezed towards x = 0, 16 frames, B = 5: per-vertex steps vary", b, n);
+    add_encoded("graded_steps.dmc", "10 x 8 grid squeezed towards x = 0, 16 frames, B = 5: per-vertex steps vary",
+                "graded grid 10x8, 16 frames", 5, 6, 0, 0, 0);
     step_adapt = 0.0;
     basis_adapt = 0.0;
-    b = encode(graded(grid_animation(10, 8, 16, 0)), 5, 6, 0, 0, 0, &n);
-    add_valid("uniform_step.dmc", "graded_steps.dmc's animation with one feature step and one basis step (SEGM flags 0)", b, n);
+    add_encoded("uniform_step.dmc", "graded_steps.dmc's animation with one feature step and one basis step (SEGM flags 0)",
+                "graded grid 10x8, 16 frames", 5, 6, 0, 0, 0);
     step_adapt = 1.0;
     basis_adapt = 1.0;
     geometry_columns = 0;
-    b = encode(graded(grid_animation(10, 8, 16, 0)), 5, 6, 0, 0, 0, &n);
-    add_valid("tutte_weights.dmc", "graded_steps.dmc's animation with Tutte weights for every basis vector (no geometric stage: SEGM geometry columns 0)", b, n);
+    add_encoded("tutte_weights.dmc",
+                "graded_steps.dmc's animation with Tutte weights for every basis vector (no geometric stage: SEGM geometry columns 0)",
+                "graded grid 10x8, 16 frames", 5, 6, 0, 0, 0);
     geometry_columns = 3;
+    m = valid[0].bytes;
+    ms = valid[0].size;
     {
         /* optional chunks and a later minor version: must decode as multi_segment */
         size_t n1, n2;
         uint8_t *t1 = insert_chunk(m, ms, chunk_offset(m, ms, "CONN", 0), "note", "an optional chunk", &n1);
         uint8_t *t2 = insert_chunk(t1, n1, chunk_offset(t1, n1, "SEGM", 1), "xtra", "skipped", &n2);
+        vector *v;
         free(t1);
         t2[6] = 7; /* minor version 7 */
-        add_valid("future_minor.dmc", "multi_segment.dmc with minor version 1.7 and two optional (lower-case) chunks: decodes to the same output", t2, n2);
+        v = add_valid("future_minor.dmc",
+                      "multi_segment.dmc with minor version 1.7 and two optional (lower-case) chunks: decodes to the same output",
+                      valid[0].source, t2, n2);
+        v->k = valid[0].k;
+        v->stats = valid[0].stats;
     }
-
-    b = vertex_map_file(7, 5, 16, 1, 0, &n);
-    add_valid("vertex_map.dmc", "7 x 5 grid split at a UV seam (40 input vertices, 35 coded): vmap chunk with 10-bit texture coordinates", b, n);
-    b = vertex_map_file(6, 4, 12, 0, 1, &n);
-    add_valid("vertex_map_ordered.dmc", "6 x 4 grid split at a seam (28 input vertices, 24 coded): vmap chunk with the input order, no texture coordinates", b, n);
+    add_vertex_map("vertex_map.dmc",
+                   "7 x 5 grid split at a UV seam (40 input vertices, 35 coded): vmap chunk with 10-bit texture coordinates",
+                   "seam grid 7x5, 16 frames, welded", 7, 5, 16, 1, 0);
+    add_vertex_map("vertex_map_ordered.dmc",
+                   "6 x 4 grid split at a seam (28 input vertices, 24 coded): vmap chunk with the input order, no texture coordinates",
+                   "seam grid 6x4, 12 frames, welded", 6, 4, 12, 0, 1);
 
     /* ---- invalid files, all derived from multi_segment.dmc ---- */
     at = chunk_offset(m, ms, "SEGM", 1);
@@ -501,6 +639,37 @@ int main(int argc, char **argv)
     fix_crc(b, at);
     add_invalid("segment_gap.dmc", "second SEGM starts one frame late, CRC valid", b, ms,
                 "DMC_ERROR_FORMAT", "do not continue");
+    {
+        /* finite steps whose values leave float's range: the decoder must
+         * refuse them rather than output Inf or NaN (FORMAT.md, "Limits") */
+        static const struct {
+            const char *file, *what, *phrase;
+            size_t field[2]; /* offsets in the SEGM payload of the steps set (0: none) */
+            double step[2];
+        } range[3] = {
+            {"mean_range.dmc", "first SEGM mean_step 1e200, CRC valid", "the mean leaves float's range", {16, 0},
+             {1e200, 0}},
+            {"feature_range.dmc", "first SEGM feature_step 1e200, CRC valid", "features leave float's range",
+             {32, 0}, {1e200, 0}},
+            {"position_range.dmc",
+             "first SEGM basis_step 1e12 and feature_step 1e28: finite floats whose products pass FLT_MAX, CRC valid",
+             "positions would leave float's range", {24, 32}, {1e12, 1e28}},
+        };
+        int r, f;
+        for (r = 0; r < 3; r++) {
+            b = copy_bytes(m, ms);
+            at = chunk_offset(b, ms, "SEGM", 0);
+            for (f = 0; f < 2 && range[r].field[f]; f++) {
+                uint64_t bits;
+                int k;
+                memcpy(&bits, &range[r].step[f], sizeof bits);
+                for (k = 0; k < 8; k++)
+                    b[at + 8 + range[r].field[f] + k] = (uint8_t)(bits >> (8 * k));
+            }
+            fix_crc(b, at);
+            add_invalid(range[r].file, range[r].what, b, ms, "DMC_ERROR_FORMAT", range[r].phrase);
+        }
+    }
     b = malloc(ms + 3);
     memcpy(b, m, ms);
     memset(b + ms, 0, 3);
@@ -599,6 +768,17 @@ int main(int argc, char **argv)
         if (r.status != DMC_OK)
             die("%s does not decode: %s (%s)", v->name, r.message, dmc_status_string(r.status));
         same_result(&r, &r2, v->name);
+        {
+            char msg[256];
+            dmc_animation *src = source_animation(v->source);
+            if (vec_max_error(v->bytes, v->size, src, &v->max_error, msg, sizeof msg) != 0)
+                die("%s against '%s': %s", v->name, v->source, msg);
+            v->bound = round_up(error_bound(v, src, &r));
+            if (!(v->max_error <= v->bound))
+                die("%s: max error %.6g is above its bound %.4g: the encoder (or decoder) moved positions away from "
+                    "the source", v->name, v->max_error, v->bound);
+            dmc_animation_destroy(src);
+        }
         write_file(dir, v->name, v->bytes, v->size);
         fprintf(f, "    {\n      \"file\": ");
         json_string(f, v->name);
@@ -623,14 +803,18 @@ int main(int argc, char **argv)
             fprintf(f, "      \"vertex_map_sha256\": \"%s\",\n", r.vertex_map);
         else
             fprintf(f, "      \"vertex_map_sha256\": null,\n");
+        fprintf(f, "      \"source\": ");
+        json_string(f, v->source);
+        fprintf(f, ",\n      \"max_error\": %.17g,\n      \"max_error_bound\": %.4g,\n", v->max_error, v->bound);
         fprintf(f, "      \"segments\": [\n");
         for (s = 0; s < r.info.segment_count; s++)
             fprintf(f, "        {\"first_frame\": %u, \"frame_count\": %u, \"basis_count\": %u, \"sha256\": \"%s\"}%s\n",
                     r.segments[s].first_frame, r.segments[s].frame_count, r.segments[s].basis_count,
                     r.segments[s].sha256, s + 1 < r.info.segment_count ? "," : "");
         fprintf(f, "      ]\n    }%s\n", i + 1 < n_valid ? "," : "");
-        printf("  %-22s %6zu bytes  V %3u  T %3u  F %3u  S %u\n", v->name, v->size, r.info.vertex_count,
-               r.info.triangle_count, r.info.frame_count, r.info.segment_count);
+        printf("  %-22s %6zu bytes  V %3u  T %3u  F %3u  S %u  error %.5g <= %.4g\n", v->name, v->size,
+               r.info.vertex_count, r.info.triangle_count, r.info.frame_count, r.info.segment_count, v->max_error,
+               v->bound);
         vec_result_free(&r);
         vec_result_free(&r2);
     }
@@ -664,6 +848,7 @@ int main(int argc, char **argv)
     fprintf(f, "  ]\n}\n");
     if (fclose(f) != 0)
         die("cannot write %s", path);
+    write_readme(dir);
     for (i = 0; i < n_valid; i++)
         free(valid[i].bytes);
     for (i = 0; i < n_invalid; i++)

@@ -1,0 +1,843 @@
+/*
+ * decoder.c - the streaming .dmc decoder (docs/FORMAT.md).
+ *
+ * Bytes are pushed in any split; dmc_decoder_next() decodes each chunk once
+ * all of it has arrived and its CRC matches. The Laplacian normal matrix is
+ * factored once, when the first segment with basis vectors arrives, and
+ * reused by every segment.
+ */
+#include "basis.h"
+#include "cholesky.h"
+#include "connectivity.h"
+#include "permutation.h"
+#include "container.h"
+#include "feature_coding.h"
+#include "laplacian.h"
+#include "anchors.h"
+#include "geometric.h"
+#include "vmap.h"
+#include "reconstruct.h"
+
+#include <float.h>
+#include <math.h>
+#include <stdio.h>
+
+/* Decoding a value costs at least one binary decision, and a decision at
+ * least -log2(4081/4096) > 1/190 bit (probabilities adapted by 1/16 never
+ * pass 4081/4096), so a chunk of n bytes cannot hold more than about 1520 n
+ * values: counts beyond DMC_VALUES_PER_BYTE n are refused before anything
+ * is allocated for them. */
+#define DMC_VALUES_PER_BYTE 2048u
+
+typedef enum stage {
+    STAGE_SIGNATURE, STAGE_HEAD, STAGE_CONN, STAGE_PERM, STAGE_ANCH, STAGE_SEGMENTS, STAGE_END
+} stage;
+
+typedef struct segment {
+    uint32_t first_frame, frame_count, basis_count;
+    int decoded;
+    float *mean, *basis, *features;
+} segment;
+
+struct dmc_decoder {
+    dmc_alloc alloc;
+    /* input */
+    uint8_t *buffer;
+    size_t start, size, capacity;
+    uint64_t dropped; /* input bytes compacted out of the buffer: file offset = dropped + start */
+    int finished;
+    dmc_status error;
+    char error_message[512];
+    /* state */
+    stage stage;
+    dmc_header header;
+    uint32_t *triangles;
+    uint32_t *original_index;
+    uint32_t *anchors;          /* mode 0: the ANCH chunk's anchors, HEAD.anchor_count of them */
+    uint32_t *predictors;       /* mode 1: the traversal's parallelograms, 3 per vertex */
+    dmc_vmap vmap;              /* the optional vmap chunk (count 0 when absent) */
+    uint8_t *vmap_raw;          /* its payload, kept from before CONN until CONN is decoded */
+    size_t vmap_raw_size;
+    int vmap_seen;
+    uint32_t next_segment, next_frame;
+    segment *segments;          /* the segments received so far (grows with them) */
+    uint32_t segment_capacity;
+    int header_reported;
+    /* the shared solver, built on first use */
+    int have_neighbours;        /* lap built */
+    int have_solver;
+    dmc_laplacian lap;
+    dmc_cholesky *chol;
+    dmc_cholesky *geo_chol;     /* the geometric stage's factor, refactored per segment */
+};
+
+static dmc_status stick(dmc_decoder *d, dmc_status st, dmc_error *err)
+{
+    if (st != DMC_OK && d->error == DMC_OK) {
+        d->error = st;
+        snprintf(d->error_message, sizeof d->error_message, "%s", err && err->message[0] ? err->message : dmc_status_string(st));
+    }
+    return st;
+}
+
+static dmc_status report_stuck(const dmc_decoder *d, dmc_error *err)
+{
+    return dmc_fail(err, d->error, "%s", d->error_message);
+}
+
+dmc_status dmc_decoder_create(const dmc_allocator *allocator, dmc_decoder **out, dmc_error *err)
+{
+    dmc_alloc alloc;
+    dmc_decoder *d;
+    if (!out)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_decoder_create: out is NULL");
+    dmc_alloc_init(&alloc, allocator);
+    d = dmc_alloc_zeroed(&alloc, 1, sizeof *d);
+    *out = d;
+    if (!d)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for a decoder");
+    d->alloc = alloc;
+    return DMC_OK;
+}
+
+static void free_segment(dmc_decoder *d, segment *s)
+{
+    dmc_free(&d->alloc, s->mean);
+    dmc_free(&d->alloc, s->basis);
+    dmc_free(&d->alloc, s->features);
+    s->mean = s->basis = s->features = NULL;
+}
+
+void dmc_decoder_destroy(dmc_decoder *d)
+{
+    uint32_t i;
+    dmc_alloc alloc;
+    if (!d)
+        return;
+    alloc = d->alloc;
+    if (d->segments)
+        for (i = 0; i < d->next_segment; i++)
+            free_segment(d, &d->segments[i]);
+    dmc_free(&alloc, d->segments);
+    dmc_free(&alloc, d->buffer);
+    dmc_free(&alloc, d->triangles);
+    dmc_free(&alloc, d->original_index);
+    dmc_free(&alloc, d->anchors);
+    dmc_free(&alloc, d->predictors);
+    dmc_vmap_free(&alloc, &d->vmap);
+    dmc_free(&alloc, d->vmap_raw);
+    dmc_laplacian_free(&alloc, &d->lap);
+    dmc_cholesky_destroy(d->chol);
+    dmc_cholesky_destroy(d->geo_chol);
+    dmc_free(&alloc, d);
+}
+
+dmc_status dmc_decoder_push(dmc_decoder *d, const uint8_t *data, size_t size, dmc_error *err)
+{
+    dmc_error local = {0};
+    if (!err)
+        err = &local;
+    if (!d || (size && !data))
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_decoder_push: NULL argument");
+    if (d->error)
+        return report_stuck(d, err);
+    if (d->finished)
+        return stick(d, dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_decoder_push after finish"), err);
+    if (size > d->capacity - d->size) {
+        /* compact, then grow by doubling: memory follows the bytes received */
+        size_t live = d->size - d->start, cap = d->capacity ? d->capacity : 4096;
+        uint8_t *grown;
+        if (size > SIZE_MAX / 2 - live)
+            return stick(d, dmc_fail(err, DMC_ERROR_TOO_LARGE, "input too large"), err);
+        while (cap < live + size)
+            cap *= 2;
+        if (cap <= d->capacity) {
+            memmove(d->buffer, d->buffer + d->start, live);
+        } else {
+            grown = dmc_alloc_array(&d->alloc, cap, 1);
+            if (!grown)
+                return stick(d, dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %zu input bytes", live + size), err);
+            if (live)
+                memcpy(grown, d->buffer + d->start, live);
+            dmc_free(&d->alloc, d->buffer);
+            d->buffer = grown;
+            d->capacity = cap;
+        }
+        d->dropped += d->start;
+        d->start = 0;
+        d->size = live;
+    }
+    if (size) {
+        memcpy(d->buffer + d->size, data, size);
+        d->size += size;
+    }
+    return DMC_OK;
+}
+
+void dmc_decoder_finish(dmc_decoder *d)
+{
+    if (d)
+        d->finished = 1;
+}
+
+/* ---- chunks ---------------------------------------------------------------- */
+
+static dmc_status decode_head(dmc_decoder *d, const uint8_t *p, size_t n, dmc_error *err)
+{
+    dmc_header *h = &d->header;
+    dmc_status st = dmc_header_parse(p, n, h, err);
+    if (st != DMC_OK)
+        return st;
+    d->stage = STAGE_CONN;
+    return DMC_OK;
+}
+
+/* What follows the connectivity and the vertex order: the anchors in mode
+ * 0, the segments in mode 1. */
+static stage after_vertex_order(const dmc_decoder *d)
+{
+    return d->header.mode == 0 ? STAGE_ANCH : STAGE_SEGMENTS;
+}
+
+static dmc_status decode_conn(dmc_decoder *d, const uint8_t *p, size_t n, dmc_error *err)
+{
+    uint32_t T = d->header.triangle_count;
+    if ((uint64_t)T > (uint64_t)DMC_VALUES_PER_BYTE * (n + 16))
+        return dmc_fail(err, DMC_ERROR_FORMAT, "CONN: %u triangles cannot fit in %zu bytes", T, n);
+    d->triangles = dmc_alloc_array(&d->alloc, (size_t)T * 3 + 1, sizeof(uint32_t));
+    if (!d->triangles)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u triangles", T);
+    d->stage = (d->header.flags & DMC_FLAG_PERMUTATION) ? STAGE_PERM : after_vertex_order(d);
+    {
+        dmc_status st;
+        uint32_t used = 0;
+        size_t i;
+        if (d->header.mode == 1) {
+            /* V is checked against the chunk first, so this is justified */
+            uint32_t V = d->header.vertex_count;
+            if ((uint64_t)V > 3 * (uint64_t)T + (uint64_t)DMC_VALUES_PER_BYTE * (n + 16))
+                return dmc_fail(err, DMC_ERROR_FORMAT, "CONN: %u vertices cannot fit in %zu bytes", V, n);
+            d->predictors = dmc_alloc_array(&d->alloc, (size_t)V * 3, sizeof(uint32_t));
+            if (!d->predictors)
+                return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u vertices", V);
+        }
+        st = dmc_connectivity_decode(&d->alloc, p, n, d->header.vertex_count, T, d->triangles,
+                                     d->predictors, err);
+        if (st != DMC_OK)
+            return st;
+        /* vertices are numbered as they appear: the largest index + 1 is
+         * the count the triangles use; the others must be paid for by the
+         * chunk's length too (FORMAT.md, "Limits") */
+        for (i = 0; i < (size_t)T * 3; i++)
+            if (d->triangles[i] + 1 > used)
+                used = d->triangles[i] + 1;
+        if ((uint64_t)(d->header.vertex_count - used) > (uint64_t)DMC_VALUES_PER_BYTE * (n + 16))
+            return dmc_fail(err, DMC_ERROR_FORMAT,
+                            "CONN: %u vertices that no triangle uses need at least %llu bytes, the chunk has %zu",
+                            d->header.vertex_count - used,
+                            (unsigned long long)((d->header.vertex_count - used) / DMC_VALUES_PER_BYTE), n);
+        return DMC_OK;
+    }
+}
+
+/* PERM: the input index of each decoder-order vertex (permutation.c). */
+static dmc_status decode_perm(dmc_decoder *d, const uint8_t *p, size_t n, dmc_error *err)
+{
+    uint32_t V = d->header.vertex_count;
+    dmc_status st;
+    if ((uint64_t)V > (uint64_t)DMC_VALUES_PER_BYTE * (n + 16))
+        return dmc_fail(err, DMC_ERROR_FORMAT, "PERM: %u vertices cannot fit in %zu bytes", V, n);
+    d->original_index = dmc_alloc_array(&d->alloc, (size_t)V + 1, sizeof(uint32_t));
+    if (!d->original_index)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the vertex order");
+    st = dmc_permutation_decode(&d->alloc, p, n, V, d->original_index, err);
+    if (st != DMC_OK)
+        return st;
+    d->stage = after_vertex_order(d);
+    return DMC_OK;
+}
+
+/* ANCH: the Laplacian's anchors (anchors.c); mode 0 only. */
+static dmc_status decode_anch(dmc_decoder *d, const uint8_t *p, size_t n, dmc_error *err)
+{
+    uint32_t N = d->header.anchor_count;
+    if ((uint64_t)N > (uint64_t)DMC_VALUES_PER_BYTE * (n + 16))
+        return dmc_fail(err, DMC_ERROR_FORMAT, "ANCH: %u anchors cannot fit in %zu bytes", N, n);
+    d->anchors = dmc_alloc_array(&d->alloc, (size_t)N + 1, sizeof(uint32_t));
+    if (!d->anchors)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u anchors", N);
+    d->stage = STAGE_SEGMENTS;
+    return dmc_anchors_decode(p, n, d->header.vertex_count, N, d->anchors, err);
+}
+
+/* The neighbour lists (and, in mode 0, the anchors): the feature contexts
+ * use them in both modes. */
+static dmc_status build_neighbours(dmc_decoder *d, dmc_error *err)
+{
+    dmc_status st = dmc_laplacian_build(&d->alloc, d->header.vertex_count, d->triangles, d->header.triangle_count,
+                                        d->anchors, d->header.mode == 0 ? d->header.anchor_count : 0, &d->lap, err);
+    if (st == DMC_OK)
+        d->have_neighbours = 1;
+    return st;
+}
+
+static dmc_status build_solver(dmc_decoder *d, dmc_error *err)
+{
+    dmc_status st = d->have_neighbours ? DMC_OK : build_neighbours(d, err);
+    if (st != DMC_OK)
+        return st;
+    st = dmc_laplacian_factor(&d->alloc, &d->lap, DMC_FACTOR_NUMERIC, &d->chol, err);
+    if (st == DMC_OK)
+        d->have_solver = 1;
+    return st;
+}
+
+/* Solves for the feature matrix and stores it transposed as floats. */
+/* Row i's step: the segment's, scaled by its vertex's exponent (anchor row
+ * k belongs to anchor vertex k) when the segment has them. */
+static double row_step(const dmc_decoder *d, const int32_t *exps, double step, size_t row)
+{
+    uint32_t V = d->header.vertex_count;
+    if (!exps)
+        return step;
+    return step * dmc_step_scale(exps[row < V ? row : d->lap.anchors[row - V]]);
+}
+
+/* Solves columns [c0, c1) of Q with the factor chol of lap's normal
+ * matrix into features (column j at j * V, floats). */
+static dmc_status solve_columns(dmc_decoder *d, const dmc_laplacian *lap, dmc_cholesky *chol, const int32_t *q,
+                                double step, const int32_t *exps, uint32_t B, uint32_t c0, uint32_t c1,
+                                float *features, dmc_error *err)
+{
+    uint32_t V = d->header.vertex_count, N = lap->anchor_count, i;
+    double *steps = dmc_alloc_array(&d->alloc, (size_t)V + N + 1, sizeof *steps);
+    dmc_status st;
+    if (!steps)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the feature solve");
+    for (i = 0; i < V + N; i++)
+        steps[i] = row_step(d, exps, step, i);
+    st = dmc_laplacian_solve_columns(&d->alloc, lap, chol, q, B, c0, c1, steps, features, err);
+    dmc_free(&d->alloc, steps);
+    return st;
+}
+
+/* Mode 0. With geometry columns C, the first C basis vectors are solved
+ * with the Tutte Laplacian, the segment's first frame is rebuilt from them
+ * (dmc_stage_frame), and the rest are solved with the geometric weights of
+ * that frame (FORMAT.md, "Geometric weights"). */
+static dmc_status solve_features(dmc_decoder *d, const segment *s, const int32_t *q, double step,
+                                 const int32_t *exps, uint32_t C, uint32_t blend, uint32_t prior, float *features,
+                                 dmc_error *err)
+{
+    uint32_t V = d->header.vertex_count, B = s->basis_count;
+    dmc_laplacian geo;
+    double *weights = NULL;
+    float *frame = NULL;
+    dmc_status st;
+    if (C == 0)
+        return solve_columns(d, &d->lap, d->chol, q, step, exps, B, 0, B, features, err);
+    st = solve_columns(d, &d->lap, d->chol, q, step, exps, B, 0, C, features, err);
+    if (st != DMC_OK)
+        return st;
+    frame = dmc_alloc_array(&d->alloc, (size_t)V * 3 + 1, sizeof *frame);
+    if (!frame)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the geometry frame");
+    dmc_stage_frame(s->mean, s->basis, features, V, s->frame_count, B, C, frame);
+    st = dmc_geometric_weights(&d->alloc, &d->lap, d->triangles, d->header.triangle_count, frame, blend,
+                               prior, &weights, err);
+    geo = d->lap;
+    geo.weights = weights;
+    if (st == DMC_OK) {
+        st = d->geo_chol ? dmc_laplacian_refactor(&d->alloc, &geo, d->geo_chol, err)
+                         : dmc_laplacian_factor(&d->alloc, &geo, DMC_FACTOR_NUMERIC, &d->geo_chol, err);
+        if (st == DMC_ERROR_BAD_DATA) /* the encoder checks this, so the file is corrupt */
+            st = dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: the normal matrix of the geometric weights is not "
+                          "positive definite", d->next_segment);
+    }
+    if (st == DMC_OK)
+        st = solve_columns(d, &geo, d->geo_chol, q, step, exps, B, C, B, features, err);
+    dmc_free(&d->alloc, weights);
+    dmc_free(&d->alloc, frame);
+    return st;
+}
+
+/* Mode 1: each vertex's features are its parallelogram's prediction (from
+ * decoded vertices) plus the decoded residual; roots and unused vertices
+ * are predicted by the vertex before them. */
+static dmc_status coddyc_features(dmc_decoder *d, const int32_t *q, double step, const int32_t *exps, uint32_t B,
+                                  float *features, dmc_error *err)
+{
+    uint32_t V = d->header.vertex_count, v;
+    double *rec = dmc_alloc_array(&d->alloc, (size_t)V * B + 1, sizeof *rec);
+    double *steps = dmc_alloc_array(&d->alloc, (size_t)V + 1, sizeof *steps);
+    dmc_status st = DMC_OK;
+    if (!rec || !steps)
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the features");
+    else {
+        for (v = 0; v < V; v++)
+            steps[v] = row_step(d, exps, step, v);
+        dmc_coddyc_features(d->predictors, q, steps, V, B, rec, features);
+    }
+    dmc_free(&d->alloc, rec);
+    dmc_free(&d->alloc, steps);
+    return st;
+}
+
+static int valid_step(double s)
+{
+    return isfinite(s) && s > 0.0;
+}
+
+/* The largest magnitude of n floats; infinity if one is not finite. */
+static double max_magnitude(const float *x, size_t n)
+{
+    double m = 0.0;
+    size_t i;
+    for (i = 0; i < n; i++) {
+        double a = fabs((double)x[i]);
+        if (!(a <= FLT_MAX))
+            return HUGE_VAL;
+        if (a > m)
+            m = a;
+    }
+    return m;
+}
+
+/* Finite output or an error: the dequantised mean, basis and features are
+ * finite floats, and no partial sum of a position (the mean plus the
+ * products in ascending j) can leave float's range: per axis, max |mean| +
+ * sum over j of max |features_j| x max |basis_j| stays below FLT_MAX / 2
+ * (FORMAT.md, "Limits"). A file whose steps are absurd fails here instead of
+ * decoding to Inf or NaN. */
+static dmc_status check_range(const dmc_decoder *d, const segment *s, double mean_step, double basis_step,
+                              double feature_step, dmc_error *err)
+{
+    uint32_t V = d->header.vertex_count, F = s->frame_count, B = s->basis_count, a, t, j;
+    double mean = max_magnitude(s->mean, (size_t)3 * F), basis = max_magnitude(s->basis, (size_t)3 * F * B);
+    double bound[3] = {0.0, 0.0, 0.0}; /* per axis: max |mean| + sum_j max |f_j| max |b_j| */
+    if (mean == HUGE_VAL)
+        return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: the mean leaves float's range (mean_step %g)",
+                        d->next_segment, mean_step);
+    if (basis == HUGE_VAL)
+        return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: the basis leaves float's range (basis_step %g)",
+                        d->next_segment, basis_step);
+    for (a = 0; a < 3; a++)
+        for (t = 0; t < F; t++)
+            if (fabs((double)s->mean[(size_t)a * F + t]) > bound[a])
+                bound[a] = fabs((double)s->mean[(size_t)a * F + t]);
+    for (j = 0; j < B; j++) { /* each feature column read once, for the three axes */
+        double f = max_magnitude(s->features + (size_t)j * V, V);
+        if (f == HUGE_VAL)
+            return dmc_fail(err, DMC_ERROR_FORMAT,
+                            "SEGM %u: basis vector %u's features leave float's range (feature_step %g)",
+                            d->next_segment, j, feature_step);
+        for (a = 0; a < 3; a++) {
+            double b = 0.0;
+            for (t = 0; t < F; t++)
+                if (fabs((double)s->basis[((size_t)a * F + t) * B + j]) > b)
+                    b = fabs((double)s->basis[((size_t)a * F + t) * B + j]);
+            bound[a] += f * b;
+        }
+    }
+    for (a = 0; a < 3; a++)
+        if (!(bound[a] < FLT_MAX / 2))
+            return dmc_fail(err, DMC_ERROR_FORMAT,
+                            "SEGM %u: its positions would leave float's range (|%c| up to %g; steps %g, %g, %g)",
+                            d->next_segment, "xyz"[a], bound[a], mean_step, basis_step, feature_step);
+    return DMC_OK;
+}
+
+static dmc_status decode_segm(dmc_decoder *d, const uint8_t *p, size_t n, dmc_error *err)
+{
+    const dmc_header *h = &d->header;
+    segment *s;
+    uint32_t V = h->vertex_count, N = h->mode == 1 ? 0 : h->anchor_count, F, B, flags, geometry_columns, blend, prior;
+    double mean_step, basis_step, feature_step;
+    size_t coded;
+    dmc_reader r;
+    dmc_rc_decoder rc;
+    int32_t *q = NULL, *exps = NULL;
+    dmc_status st = DMC_OK;
+
+    if (n < DMC_SEGM_FIXED_SIZE)
+        return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: %zu bytes, shorter than its fixed part",
+                        d->next_segment, n);
+    /* the table grows with the segments that arrive, not with the count
+     * the header claims */
+    if (d->next_segment == d->segment_capacity) {
+        uint32_t cap = d->segment_capacity ? 2 * d->segment_capacity : 8;
+        segment *grown = dmc_alloc_zeroed(&d->alloc, cap, sizeof *grown);
+        if (!grown)
+            return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the segment table");
+        if (d->segments)
+            memcpy(grown, d->segments, d->next_segment * sizeof *grown);
+        dmc_free(&d->alloc, d->segments);
+        d->segments = grown;
+        d->segment_capacity = cap;
+    }
+    s = &d->segments[d->next_segment];
+    dmc_reader_init(&r, p, n);
+    s->first_frame = dmc_read_u32(&r);
+    s->frame_count = F = dmc_read_u32(&r);
+    s->basis_count = B = dmc_read_u32(&r);
+    flags = dmc_read_u32(&r);
+    mean_step = dmc_read_f64(&r);
+    basis_step = dmc_read_f64(&r);
+    feature_step = dmc_read_f64(&r);
+    coded = n - DMC_SEGM_FIXED_SIZE;
+    if (s->first_frame != d->next_frame || F == 0 || F > h->frame_count - d->next_frame)
+        return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: frames %u..+%u do not continue at frame %u of %u",
+                        d->next_segment, s->first_frame, F, d->next_frame, h->frame_count);
+    if (d->next_segment + 1 == h->segment_count && d->next_frame + F != h->frame_count)
+        return dmc_fail(err, DMC_ERROR_FORMAT, "the last segment ends at frame %u of %u",
+                        d->next_frame + F, h->frame_count);
+    if (flags & ~(uint32_t)DMC_SEGM_KNOWN_FLAGS)
+        return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: unknown flags 0x%x", d->next_segment, (unsigned)flags);
+    geometry_columns = (flags >> DMC_SEGM_GEOMETRY_SHIFT) & DMC_SEGM_GEOMETRY_MASK;
+    blend = (flags >> DMC_SEGM_BLEND_SHIFT) & DMC_SEGM_BLEND_MASK;
+    prior = (flags >> DMC_SEGM_PRIOR_SHIFT) & DMC_SEGM_PRIOR_MASK;
+    if (geometry_columns > 0 && (h->mode != 0 || geometry_columns >= B))
+        return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: %u geometry columns for %u basis vectors in mode %u "
+                        "(mode 0 only, fewer than the basis vectors)", d->next_segment, geometry_columns, B,
+                        h->mode);
+    if (geometry_columns == 0 && (blend != 0 || prior != 0))
+        return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: a blend or prior without geometry columns",
+                        d->next_segment);
+    if (B > 3 * F || B > V)
+        return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: %u basis vectors for %u frames of %u vertices",
+                        d->next_segment, B, F, V);
+    if (!valid_step(mean_step) || !valid_step(basis_step) || !valid_step(feature_step))
+        return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: quantisation steps must be finite and positive", d->next_segment);
+    if ((uint64_t)3 * F * (B + 1) + ((uint64_t)V + N) * B + ((flags & DMC_SEGM_VERTEX_STEPS) ? V : 0) >
+        (uint64_t)DMC_VALUES_PER_BYTE * (coded + 16))
+        return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: %u frames x %u basis vectors cannot fit in %zu bytes",
+                        d->next_segment, F, B, coded);
+
+    if (B > 0 && h->mode == 0 && !d->have_solver) {
+        st = build_solver(d, err);
+        if (st != DMC_OK)
+            return st;
+    }
+    if (B > 0 && !d->have_neighbours) {
+        st = build_neighbours(d, err);
+        if (st != DMC_OK)
+            return st;
+    }
+    s->mean = dmc_alloc_array(&d->alloc, (size_t)3 * F, sizeof(float));
+    s->basis = dmc_alloc_array(&d->alloc, (size_t)3 * F * B + 1, sizeof(float));
+    s->features = dmc_alloc_array(&d->alloc, (size_t)V * B + 1, sizeof(float));
+    q = dmc_alloc_array(&d->alloc, ((size_t)V + N) * B + 1, sizeof *q);
+    if (flags & DMC_SEGM_VERTEX_STEPS)
+        exps = dmc_alloc_array(&d->alloc, (size_t)V + 1, sizeof *exps);
+    if (!s->mean || !s->basis || !s->features || !q || ((flags & DMC_SEGM_VERTEX_STEPS) && !exps)) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for segment %u", d->next_segment);
+        goto done;
+    }
+    dmc_rc_decoder_init(&rc, p + DMC_SEGM_FIXED_SIZE, coded);
+    dmc_mean_decode(&d->alloc, &rc, F, mean_step, s->mean);
+    if (!rc.error)
+        dmc_basis_decode(&d->alloc, &rc, F, B, basis_step, (flags & DMC_SEGM_BASIS_STEPS) != 0, s->basis);
+    if (!rc.error && exps)
+        dmc_step_exponents_decode(&rc, exps, V);
+    if (!rc.error) {
+        dmc_neighbours nb;
+        nb.offsets = d->lap.offsets;
+        nb.neighbours = d->lap.neighbours;
+        dmc_features_decode(&d->alloc, &rc, q, V, N, B, &nb);
+    }
+    if (rc.error == 2) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for segment %u", d->next_segment);
+        goto done;
+    }
+    if (rc.error) {
+        st = dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: the coded data is corrupt", d->next_segment);
+        goto done;
+    }
+    if (B > 0)
+        st = h->mode == 1 ? coddyc_features(d, q, feature_step, exps, B, s->features, err)
+                          : solve_features(d, s, q, feature_step, exps, geometry_columns, blend, prior,
+                                                   s->features, err);
+    if (st == DMC_OK)
+        st = check_range(d, s, mean_step, basis_step, feature_step, err);
+done:
+    dmc_free(&d->alloc, q);
+    dmc_free(&d->alloc, exps);
+    if (st != DMC_OK) {
+        free_segment(d, s);
+        return st;
+    }
+    s->decoded = 1;
+    d->next_frame += F;
+    d->next_segment++;
+    if (d->next_segment == h->segment_count)
+        d->stage = STAGE_END;
+    return DMC_OK;
+}
+
+/* ---- the event loop --------------------------------------------------------------- */
+
+static int is_optional_tag(uint32_t tag)
+{
+    /* lower-case first letter: a chunk a decoder may skip (FORMAT.md) */
+    return (tag & 0xFFu) >= 'a' && (tag & 0xFFu) <= 'z';
+}
+
+dmc_status dmc_decoder_next(dmc_decoder *d, dmc_event *ev, dmc_error *err)
+{
+    dmc_error local = {0};
+    if (!err)
+        err = &local; /* the message is kept for later calls even so */
+    if (!d || !ev)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_decoder_next: NULL argument");
+    ev->type = DMC_EVENT_NEED_DATA;
+    ev->segment = 0;
+    if (d->error)
+        return report_stuck(d, err);
+    for (;;) {
+        const uint8_t *p = d->buffer ? d->buffer + d->start : NULL; /* no arithmetic on NULL */
+        size_t avail = d->size - d->start;
+        uint32_t tag, len, crc;
+        dmc_status st = DMC_OK;
+
+        if (d->stage == STAGE_SEGMENTS && !d->header_reported) {
+            /* the vertex map came before CONN; it needs CONN's triangles */
+            if (d->vmap_raw) {
+                dmc_status st = dmc_vmap_decode(&d->alloc, d->vmap_raw, d->vmap_raw_size, d->header.vertex_count,
+                                                d->triangles, d->header.triangle_count, &d->vmap, err);
+                dmc_free(&d->alloc, d->vmap_raw);
+                d->vmap_raw = NULL;
+                if (st != DMC_OK)
+                    return stick(d, st, err);
+            }
+            d->header_reported = 1;
+            ev->type = DMC_EVENT_HEADER;
+            return DMC_OK;
+        }
+        if (d->stage == STAGE_END) {
+            if (avail > 0)
+                return stick(d, dmc_fail(err, DMC_ERROR_FORMAT, "%zu bytes after the last segment", avail), err);
+            if (!d->finished)
+                return DMC_OK; /* NEED_DATA until the caller finishes, then END */
+            ev->type = DMC_EVENT_END;
+            return DMC_OK;
+        }
+        if (d->stage == STAGE_SIGNATURE) {
+            if (avail < DMC_SIGNATURE_SIZE)
+                goto need;
+            if (memcmp(p, dmc_signature, sizeof dmc_signature) != 0)
+                return stick(d, dmc_fail(err, DMC_ERROR_FORMAT, "not a .dmc file (no signature)"), err);
+            if (p[4] != DMC_FORMAT_MAJOR || p[5] != 0)
+                return stick(d, dmc_fail(err, DMC_ERROR_UNSUPPORTED, "format version %u.%u is not supported (this decoder reads %d.x)",
+                                         p[4] | (p[5] << 8), p[6] | (p[7] << 8), DMC_FORMAT_MAJOR), err);
+            d->start += DMC_SIGNATURE_SIZE;
+            d->stage = STAGE_HEAD;
+            continue;
+        }
+        if (avail < 8)
+            goto need;
+        tag = dmc_load_le32(p);
+        len = dmc_load_le32(p + 4);
+        if (len > DMC_MAX_CHUNK_PAYLOAD)
+            return stick(d, dmc_fail(err, DMC_ERROR_FORMAT, "chunk of %u bytes is larger than the limit", len), err);
+        if (avail < (size_t)len + DMC_CHUNK_OVERHEAD)
+            goto need;
+        crc = dmc_load_le32(p + 8 + len);
+#ifdef FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION
+        /* fuzz builds accept any CRC, so that mutations reach the chunks */
+        crc = dmc_crc32(0, p, 8 + (size_t)len);
+#endif
+        if (dmc_crc32(0, p, 8 + (size_t)len) != crc)
+            return stick(d, dmc_fail(err, DMC_ERROR_FORMAT, "CRC mismatch in chunk %.4s at byte %llu",
+                                     (const char *)p, (unsigned long long)(d->dropped + d->start)), err);
+        d->start += (size_t)len + DMC_CHUNK_OVERHEAD;
+        if (tag == DMC_TAG_VMAP && d->stage == STAGE_CONN && !d->vmap_seen) {
+            /* kept (its bytes are received, so the copy is bounded by them)
+             * and decoded once CONN has given the triangles */
+            d->vmap_seen = 1;
+            d->vmap_raw = dmc_alloc_array(&d->alloc, (size_t)len + 1, 1);
+            if (!d->vmap_raw)
+                return stick(d, dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the vmap chunk"), err);
+            memcpy(d->vmap_raw, p + 8, len);
+            d->vmap_raw_size = len;
+            continue;
+        }
+        if (is_optional_tag(tag))
+            continue;
+        if (d->stage == STAGE_HEAD && tag == DMC_TAG_HEAD)
+            st = decode_head(d, p + 8, len, err);
+        else if (d->stage == STAGE_CONN && tag == DMC_TAG_CONN)
+            st = decode_conn(d, p + 8, len, err);
+        else if (d->stage == STAGE_PERM && tag == DMC_TAG_PERM)
+            st = decode_perm(d, p + 8, len, err);
+        else if (d->stage == STAGE_ANCH && tag == DMC_TAG_ANCH)
+            st = decode_anch(d, p + 8, len, err);
+        else if (d->stage == STAGE_SEGMENTS && tag == DMC_TAG_SEGM) {
+            uint32_t index = d->next_segment;
+            st = decode_segm(d, p + 8, len, err);
+            if (st == DMC_OK) {
+                ev->type = DMC_EVENT_SEGMENT;
+                ev->segment = index;
+                return DMC_OK;
+            }
+        } else
+            st = dmc_fail(err, DMC_ERROR_FORMAT, "unexpected chunk '%.4s' at byte %llu", (const char *)p,
+                          (unsigned long long)(d->dropped + d->start - len - DMC_CHUNK_OVERHEAD));
+        if (st != DMC_OK)
+            return stick(d, st, err);
+    }
+need:
+    if (d->finished)
+        return stick(d, dmc_fail(err, DMC_ERROR_TRUNCATED, "the file ends early (%zu bytes into a chunk or signature)",
+                                 d->size - d->start), err);
+    return DMC_OK;
+}
+
+/* ---- access ----------------------------------------------------------------------- */
+
+dmc_status dmc_decoder_info(const dmc_decoder *d, dmc_stream_info *info)
+{
+    if (!d || !info || !d->header_reported)
+        return DMC_ERROR_INVALID_ARGUMENT;
+    info->vertex_count = d->header.vertex_count;
+    info->triangle_count = d->header.triangle_count;
+    info->frame_count = d->header.frame_count;
+    info->segment_count = d->header.segment_count;
+    info->anchor_count = d->header.anchor_count;
+    info->fps = d->header.fps;
+    info->start_frame = d->header.start_frame;
+    info->sampling = d->header.sampling;
+    info->has_original_order = d->original_index != NULL;
+    return DMC_OK;
+}
+
+const uint32_t *dmc_decoder_triangles(const dmc_decoder *d)
+{
+    return d && d->header_reported ? d->triangles : NULL;
+}
+
+const uint32_t *dmc_decoder_original_index(const dmc_decoder *d)
+{
+    return d ? d->original_index : NULL;
+}
+
+dmc_status dmc_decoder_vertex_map(const dmc_decoder *d, dmc_vertex_map *map)
+{
+    if (map)
+        memset(map, 0, sizeof *map);
+    if (!d || !map || !d->header_reported || !d->vmap.count)
+        return DMC_ERROR_INVALID_ARGUMENT;
+    map->vertex_count = d->vmap.count;
+    map->original_order = d->vmap.ordered;
+    map->source = d->vmap.source;
+    map->triangles = d->vmap.triangles;
+    map->texcoords = d->vmap.texcoords;
+    return DMC_OK;
+}
+
+dmc_status dmc_decoder_segment(const dmc_decoder *d, uint32_t i, dmc_segment_view *view)
+{
+    const segment *s;
+    if (!d || !view || !d->segments || i >= d->next_segment || !d->segments[i].decoded ||
+        !d->segments[i].mean)
+        return DMC_ERROR_INVALID_ARGUMENT;
+    s = &d->segments[i];
+    view->first_frame = s->first_frame;
+    view->frame_count = s->frame_count;
+    view->basis_count = s->basis_count;
+    view->mean = s->mean;
+    view->basis = s->basis;
+    view->features = s->features;
+    return DMC_OK;
+}
+
+void dmc_decoder_release_segment(dmc_decoder *d, uint32_t i)
+{
+    if (d && d->segments && i < d->next_segment)
+        free_segment(d, &d->segments[i]);
+}
+
+dmc_status dmc_decoder_frame_positions(const dmc_decoder *d, uint32_t frame, int original_order,
+                                       float *out, dmc_error *err)
+{
+    const segment *s = NULL;
+    uint32_t V, B, F, t, i;
+    const uint32_t *map;
+    if (!d || !out || !d->segments)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_decoder_frame_positions: no decoded segment");
+    for (i = 0; i < d->next_segment; i++)
+        if (d->segments[i].decoded && frame >= d->segments[i].first_frame &&
+            frame - d->segments[i].first_frame < d->segments[i].frame_count)
+            s = &d->segments[i];
+    if (!s || !s->mean)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "frame %u: its segment is not decoded (or released)", frame);
+    V = d->header.vertex_count;
+    B = s->basis_count;
+    F = s->frame_count;
+    t = frame - s->first_frame;
+    map = original_order ? d->original_index : NULL;
+    dmc_segment_frame(s->mean, s->basis, s->features, V, F, B, t, map, out);
+    return DMC_OK;
+}
+
+dmc_status dmc_decode(const uint8_t *data, size_t size, const dmc_allocator *allocator,
+                      dmc_animation **out, dmc_error *err)
+{
+    dmc_decoder *d = NULL;
+    dmc_animation *anim = NULL;
+    dmc_event ev;
+    dmc_status st;
+    if (!out)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_decode: out is NULL");
+    *out = NULL;
+    st = dmc_decoder_create(allocator, &d, err);
+    if (st == DMC_OK)
+        st = dmc_decoder_push(d, data, size, err);
+    dmc_decoder_finish(d);
+    /* Decode every segment first: the output (12 V F bytes) is allocated
+     * only once the whole file has shown that its counts are real. */
+    while (st == DMC_OK) {
+        st = dmc_decoder_next(d, &ev, err);
+        if (st != DMC_OK || ev.type == DMC_EVENT_END)
+            break;
+        if (ev.type == DMC_EVENT_NEED_DATA)
+            st = dmc_fail(err, DMC_ERROR_TRUNCATED, "the file ends early");
+    }
+    if (st == DMC_OK) {
+        const dmc_header *h = &d->header;
+        dmc_timing timing;
+        size_t i, n = (size_t)h->triangle_count * 3;
+        uint32_t *tris = d->triangles, s, f;
+        st = dmc_animation_create(h->vertex_count, h->frame_count, allocator, &anim, err);
+        /* triangles in the order the positions are written */
+        if (st == DMC_OK && d->original_index) {
+            tris = dmc_alloc_array(&d->alloc, n + 1, sizeof *tris);
+            if (!tris)
+                st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the triangles");
+            else
+                for (i = 0; i < n; i++)
+                    tris[i] = d->original_index[d->triangles[i]];
+        }
+        if (st == DMC_OK)
+            st = dmc_animation_set_triangles(anim, tris, h->triangle_count, err);
+        if (tris != d->triangles)
+            dmc_free(&d->alloc, tris);
+        timing.fps = h->fps;
+        timing.start_frame = h->start_frame;
+        timing.sampling = h->sampling;
+        if (st == DMC_OK)
+            st = dmc_animation_set_timing(anim, timing, err);
+        for (s = 0; s < d->next_segment && st == DMC_OK; s++) {
+            const segment *seg = &d->segments[s];
+            for (f = seg->first_frame; f < seg->first_frame + seg->frame_count && st == DMC_OK; f++)
+                st = dmc_decoder_frame_positions(d, f, 1, anim->positions + (size_t)f * anim->vertex_count * 3, err);
+            dmc_decoder_release_segment(d, s);
+        }
+    }
+    dmc_decoder_destroy(d);
+    if (st != DMC_OK) {
+        dmc_animation_destroy(anim);
+        return st;
+    }
+    *out = anim;
+    return DMC_OK;
+}

@@ -1,0 +1,1616 @@
+/*
+ * encoder.c - the .dmc encoder: connectivity, then per segment the PCA of
+ * the trajectories, the quantised basis, and the Laplacian-coded features
+ * (paper section 4; docs/FORMAT.md).
+ */
+#include "basis.h"
+#include "connectivity.h"
+#include "encoder.h"
+#include "permutation.h"
+#include "container.h"
+#include "feature_coding.h"
+#include "laplacian.h"
+#include "anchors.h"
+#include "geometric.h"
+#include "cholesky.h"
+#include "pca.h"
+#include "reconstruct.h"
+
+#include <math.h>
+
+#define DEFAULT_SEGMENT_FRAMES 400
+/* the geometric weights' blend with Tutte's, in sixteenths (geometric.h) */
+#define GEOMETRY_BLEND 1u
+/* the geometric stage is kept only if its feature error stays within this
+ * factor of the Tutte weights' (a weakly anchored component can drift) */
+#define GEOMETRY_GUARD 4.0
+/* The candidates of the automatic geometry columns (geometric_choose). */
+#define GEOMETRY_AUTO_FIRST 3u
+#define GEOMETRY_AUTO_LAST 4u
+/* The priors of the geometric weights tried, as exponents of 1 / length in
+ * quarters (geometric.h): 1 / sqrt(length) and 1 / length^1.25. At STED
+ * 0.02 (fixed B and QB, k swept) pdance codes 0.2862, 0.2845, 0.2828,
+ * 0.2822 and 0.2828 bpfv with e = 2 .. 6, and pcow 1.4697, 1.4567,
+ * 1.4495, 1.4453 and 1.4454; chickenCrossing 0.4611, 0.4625 and 0.4647
+ * with e = 2 .. 4, and horse-gallop 1.0843, 1.0813, 1.0860 and 1.0949
+ * with e = 2 .. 5. */
+static const uint32_t geometry_priors[] = {2u, 5u};
+/* The quantisers' dead zone towards the coder's prediction, in steps: a
+ * tenth of a step of extra error for a cheaper value (round_column). */
+#define DEAD_ZONE 0.1
+/* Between candidates STED moved by a third of the feature error's relative
+ * change on the shared sequences (horse-gallop 1.8% for 5.4%, pcow 1.3% for
+ * 6.6%): the error's weight in their comparison. */
+#define GEOMETRY_AUTO_ERROR_WEIGHT (1.0 / 3.0)
+
+void dmc_encoder_params_default(dmc_encoder_params *p)
+{
+    if (!p)
+        return;
+    p->basis_count = 48;
+    p->k = 4.0;
+    p->qb = 12.0;
+    p->anchor_count = 0;
+    p->segment_frames = 0;
+    p->seed = 1;
+    p->keep_order = 0;
+    p->anchor_trials = 4;
+    p->mode = DMC_MODE_LAPLACIAN;
+    p->step_adapt = DMC_STEP_ADAPT_AUTO;
+    p->basis_adapt = 1.0;
+    p->noise_shaping = 0.5;
+    p->geometry_columns = DMC_GEOMETRY_COLUMNS_AUTO;
+}
+
+void dmc_buffer_free(const dmc_allocator *allocator, void *buffer)
+{
+    dmc_alloc alloc;
+    dmc_alloc_init(&alloc, allocator);
+    dmc_free(&alloc, buffer);
+}
+
+dmc_status dmc_vertex_order(const dmc_animation *anim, const dmc_allocator *allocator,
+                            uint32_t *new_to_old, dmc_error *err)
+{
+    dmc_alloc alloc;
+    dmc_buf scratch;
+    dmc_status st;
+    if (!anim || !new_to_old)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_vertex_order: NULL argument");
+    dmc_alloc_init(&alloc, allocator);
+    dmc_buf_init(&scratch, &alloc);
+    st = dmc_connectivity_encode(&alloc, anim->vertex_count, anim->triangles, anim->triangle_count,
+                                 &scratch, new_to_old, NULL, err);
+    dmc_buf_free(&scratch);
+    return st;
+}
+
+static dmc_status check_params(const dmc_encoder_params *p, dmc_error *err)
+{
+    if (!isfinite(p->k) || p->k < -30.0 || p->k > 30.0)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "feature quantisation k = %g: must be within -30..30", p->k);
+    if (!isfinite(p->qb) || p->qb < 2.0 || p->qb > 28.0)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "basis quantisation QB = %g: must be within 2..28", p->qb);
+    if (p->mode != DMC_MODE_LAPLACIAN && p->mode != DMC_MODE_CODDYC)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "coding mode %d: must be 0 (Laplacian) or 1 (Coddyc)", (int)p->mode);
+    if (!isfinite(p->basis_adapt) || p->basis_adapt < 0.0 || p->basis_adapt > 2.0)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "basis step adaptation %g: must be within 0..2", p->basis_adapt);
+    if (p->geometry_columns > DMC_SEGM_GEOMETRY_MASK && p->geometry_columns != DMC_GEOMETRY_COLUMNS_AUTO)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT,
+                        "geometry columns %u: must be within 0..%u or DMC_GEOMETRY_COLUMNS_AUTO",
+                        p->geometry_columns, DMC_SEGM_GEOMETRY_MASK);
+    if (!isfinite(p->noise_shaping) || p->noise_shaping < 0.0 || p->noise_shaping > 1.0)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "noise shaping %g: must be within 0..1", p->noise_shaping);
+    if (p->step_adapt != DMC_STEP_ADAPT_AUTO && (!isfinite(p->step_adapt) || p->step_adapt < 0.0 || p->step_adapt > 2.0))
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT,
+                        "step adaptation %g: must be within 0..2 or DMC_STEP_ADAPT_AUTO", p->step_adapt);
+    if (p->basis_count > 65535)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "%u basis vectors: at most 65535", p->basis_count);
+    return DMC_OK;
+}
+
+/* The automatic settings as dmc_encode takes them (dmc_optimise resolves
+ * DMC_STEP_ADAPT_AUTO by its metric before). */
+static void resolve_params(dmc_encoder_params *p)
+{
+    if (p->step_adapt == DMC_STEP_ADAPT_AUTO)
+        p->step_adapt = 1.0;
+}
+
+/* What dmc_encode and the evaluator refuse before any work. */
+static dmc_status check_input(const dmc_animation *anim, const dmc_encoder_params *params, dmc_error *err)
+{
+    dmc_status st = check_params(params, err);
+    if (st != DMC_OK)
+        return st;
+    if (anim->triangle_count == 0)
+        return dmc_fail(err, DMC_ERROR_BAD_DATA, "the animation has no triangles (a point cache needs --mesh)");
+    return dmc_animation_check_finite(anim, err);
+}
+
+/* Average length of the mesh's distinct edges over all frames (the l of the
+ * quantisation step), in input vertex numbering. */
+static double average_edge_length(const dmc_animation *anim, const dmc_laplacian *lap,
+                                  const uint32_t *new_to_old)
+{
+    uint32_t V = anim->vertex_count, F = anim->frame_count, f, i, j;
+    double sum = 0.0;
+    uint64_t count = 0;
+    for (f = 0; f < F; f++) {
+        const float *p = anim->positions + (size_t)f * V * 3;
+        for (i = 0; i < V; i++)
+            for (j = lap->offsets[i]; j < lap->offsets[i + 1]; j++) {
+                uint32_t n = lap->neighbours[j];
+                const float *a, *b;
+                double dx, dy, dz;
+                if (n < i)
+                    continue;
+                a = p + 3 * (size_t)new_to_old[i];
+                b = p + 3 * (size_t)new_to_old[n];
+                dx = (double)a[0] - b[0];
+                dy = (double)a[1] - b[1];
+                dz = (double)a[2] - b[2];
+                sum += sqrt(dx * dx + dy * dy + dz * dz);
+                count++;
+            }
+    }
+    return count ? sum / (double)count : 0.0;
+}
+
+/* A length scale for meshes whose edges all have length 0. */
+static double bounding_diagonal(const dmc_animation *anim)
+{
+    double lo[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL}, hi[3] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL}, s = 0;
+    size_t i, n = (size_t)anim->vertex_count * anim->frame_count * 3;
+    for (i = 0; i < n; i++) {
+        if (anim->positions[i] < lo[i % 3]) lo[i % 3] = anim->positions[i];
+        if (anim->positions[i] > hi[i % 3]) hi[i % 3] = anim->positions[i];
+    }
+    for (i = 0; i < 3; i++)
+        s += (hi[i] - lo[i]) * (hi[i] - lo[i]);
+    return sqrt(s);
+}
+
+typedef struct encoder_state {
+    const dmc_alloc *alloc;
+    const dmc_animation *anim;
+    const dmc_encoder_params *params;
+    const uint32_t *new_to_old;
+    const dmc_laplacian *lap;
+    const dmc_laplacian *neighbours; /* the mesh's neighbour lists, coder order */
+    double edge_length;
+    double k, qb;               /* the quantisers in force (the optimiser varies them) */
+    uint32_t basis_count;       /* the basis vectors in force */
+    const uint32_t *predictors; /* Coddyc: the traversal's parallelograms */
+    const uint32_t *tris;       /* the triangles in coder numbering */
+    dmc_cholesky *tutte;        /* the decoder's factor of the Tutte normal matrix
+                                   (Laplacian mode with geometry columns) */
+    dmc_cholesky *geometric;    /* the same pattern, refactored with each segment's
+                                   geometric weights */
+} encoder_state;
+
+/* One segment's PCA and the features in its dequantised basis: everything
+ * that does not depend on the anchors. The PCA may hold more vectors than
+ * are coded (the optimiser computes it once for its largest B). */
+typedef struct segment_work {
+    uint32_t first, frames, basis_count;
+    double feature_step, mean_step, basis_step;
+    dmc_pca pca;
+    double *centred;   /* V x 3F column-major */
+    double *features;  /* V x B row-major, against the dequantised basis */
+    int32_t *step_exp; /* V per-vertex step exponents, or NULL (one step) */
+    int32_t *basis_lambda_exp; /* per-basis-vector exponents from the eigenvalues (PCA's count), or NULL */
+    int32_t *basis_exp; /* the exponents coded: those, capped for the step in force */
+    /* the evaluator's: with hold_columns, the automatic geometry columns
+     * are not chosen again but held at held_columns and the prior at
+     * held_prior (the optimiser's samples around a point, whose choice
+     * it made) */
+    uint32_t held_columns, held_prior;
+    int hold_columns;
+} segment_work;
+
+/* What segment_write leaves for a caller that rebuilds the decoder's
+ * result (the optimiser); NULL members are not wanted. */
+typedef struct segment_coded {
+    int32_t *q;        /* Laplacian: (V + N) x B quantised coordinates */
+    double *rec;       /* Coddyc: V x B decoded features */
+    float *features;   /* geometric stage: the decoder's features, V x B, column j at j * V */
+    double *mean_q;    /* 3F dequantised mean */
+    double *basis_q;   /* 3F x B dequantised basis, column-major */
+    uint32_t geometry_columns; /* the geometry columns coded (0: Tutte alone or Coddyc) */
+    uint32_t geometry_prior;   /* and their weights' prior (geometric.h) */
+} segment_coded;
+
+static void segment_coded_free(const dmc_alloc *alloc, segment_coded *c)
+{
+    dmc_free(alloc, c->q);
+    dmc_free(alloc, c->rec);
+    dmc_free(alloc, c->features);
+    dmc_free(alloc, c->mean_q);
+    dmc_free(alloc, c->basis_q);
+    memset(c, 0, sizeof *c);
+}
+
+static void segment_free(const dmc_alloc *alloc, segment_work *w)
+{
+    dmc_pca_free(alloc, &w->pca);
+    dmc_free(alloc, w->centred);
+    dmc_free(alloc, w->features);
+    dmc_free(alloc, w->step_exp);
+    dmc_free(alloc, w->basis_exp);
+    dmc_free(alloc, w->basis_lambda_exp);
+    memset(w, 0, sizeof *w);
+}
+
+/* Per-vertex step exponents: STED's spatial part measures each edge's
+ * change relative to its length, so a vertex whose edges are short needs a
+ * proportionally finer step, and one with long edges can take a coarser one
+ * (the error that minimises the sum of relative errors at a given rate is
+ * proportional to the length): x = 4 gamma log2(l_v / l), l_v the vertex's
+ * mean incident edge length over the segment's frames. The field x is then
+ * smoothed (STEP_SMOOTHING rounds, each vertex taking the mean of itself
+ * and its neighbours) and rounded to even exponents (half octaves): a
+ * Laplacian coordinate's rounding spreads over a region, whose edges set
+ * the step it deserves, and a smooth coarse field costs fewer bits. On the
+ * shared sequences at STED 0.02 this saves 0.2-3% of the Laplacian rate
+ * and up to 2% of Coddyc's. */
+#define STEP_SMOOTHING 16
+#define STEP_GRID 2
+static dmc_status segment_step_exponents(const encoder_state *e, segment_work *w, dmc_error *err)
+{
+    const dmc_laplacian *nb = e->neighbours;
+    uint32_t V = e->anim->vertex_count, v, f, k, round;
+    double gamma = e->params->step_adapt;
+    double *x = dmc_alloc_array(e->alloc, (size_t)V + 1, sizeof *x);
+    double *next = dmc_alloc_array(e->alloc, (size_t)V + 1, sizeof *next);
+    w->step_exp = dmc_alloc_array(e->alloc, (size_t)V + 1, sizeof *w->step_exp);
+    if (!x || !next || !w->step_exp) {
+        dmc_free(e->alloc, x);
+        dmc_free(e->alloc, next);
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the step exponents");
+    }
+    for (v = 0; v < V; v++) {
+        uint32_t deg = nb->offsets[v + 1] - nb->offsets[v];
+        double sum = 0.0;
+        for (f = w->first; f < w->first + w->frames && deg > 0; f++) {
+            const float *pos = e->anim->positions + (size_t)f * V * 3;
+            const float *a = pos + (size_t)e->new_to_old[v] * 3;
+            for (k = nb->offsets[v]; k < nb->offsets[v + 1]; k++) {
+                const float *b = pos + (size_t)e->new_to_old[nb->neighbours[k]] * 3;
+                double dx = (double)a[0] - b[0], dy = (double)a[1] - b[1], dz = (double)a[2] - b[2];
+                sum += sqrt(dx * dx + dy * dy + dz * dz);
+            }
+        }
+        x[v] = deg > 0 && sum > 0.0 ? 4.0 * gamma * log2(sum / ((double)deg * w->frames) / e->edge_length) : 0.0;
+    }
+    for (round = 0; round < STEP_SMOOTHING && gamma != 0.0; round++) {
+        double *t;
+        for (v = 0; v < V; v++) {
+            double s = x[v];
+            for (k = nb->offsets[v]; k < nb->offsets[v + 1]; k++)
+                s += x[nb->neighbours[k]];
+            next[v] = s / (double)(nb->offsets[v + 1] - nb->offsets[v] + 1);
+        }
+        t = x;
+        x = next;
+        next = t;
+    }
+    for (v = 0; v < V; v++) {
+        double r = STEP_GRID * floor(x[v] / STEP_GRID + 0.5);
+        if (r > DMC_STEP_EXP_MAX) r = DMC_STEP_EXP_MAX;
+        if (r < -DMC_STEP_EXP_MAX) r = -DMC_STEP_EXP_MAX;
+        w->step_exp[v] = (int32_t)r;
+    }
+    dmc_free(e->alloc, x);
+    dmc_free(e->alloc, next);
+    return DMC_OK;
+}
+
+/* What the distortion sees of basis vector j's quantisation error, which
+ * reaches the positions multiplied by the features of j. With vertex steps
+ * (a STED encode) STED's spatial part measures edge changes relative to the
+ * edge's length: the weight is sum over the edges of (x_j(a) - x_j(b))^2 /
+ * l^2 (x_j the unquantised features, l the edge's length in the segment's
+ * first frame); later vectors carry rougher features, which STED sees more
+ * of than their size says. With one step (KG) it is the features' RMS
+ * size, sqrt(lambda_j) (lambda the eigenvalues: the position error's
+ * own weight would be lambda_j, but KG's searches do better with the
+ * flatter allocation). */
+static dmc_status basis_weights(const encoder_state *e, const segment_work *w, double *weight, dmc_error *err)
+{
+    uint32_t V = e->anim->vertex_count, B = w->pca.basis_count, v, k, j;
+    const dmc_laplacian *nb = e->neighbours;
+    const float *pos = e->anim->positions + (size_t)w->first * V * 3;
+    double *x;
+    dmc_status st;
+    if (!(e->params->step_adapt > 0.0) || B == 0) {
+        for (j = 0; j < B; j++)
+            weight[j] = sqrt(w->pca.eigenvalues[j] > 0.0 ? w->pca.eigenvalues[j] : 0.0);
+        return DMC_OK;
+    }
+    x = dmc_alloc_array(e->alloc, (size_t)V * B, sizeof *x);
+    if (!x)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the basis step exponents");
+    st = dmc_pca_project(e->alloc, w->centred, V, w->frames, w->pca.basis, B, x, err);
+    for (j = 0; j < B; j++)
+        weight[j] = 0.0;
+    for (v = 0; st == DMC_OK && v < V; v++)
+        for (k = nb->offsets[v]; k < nb->offsets[v + 1]; k++) {
+            uint32_t u = nb->neighbours[k];
+            const float *a = pos + (size_t)e->new_to_old[v] * 3, *b = pos + (size_t)e->new_to_old[u] * 3;
+            const double *xv = x + (size_t)v * B, *xu = x + (size_t)u * B;
+            double dx, dy, dz, l2;
+            if (u <= v)
+                continue; /* each edge once */
+            dx = (double)a[0] - b[0];
+            dy = (double)a[1] - b[1];
+            dz = (double)a[2] - b[2];
+            l2 = dx * dx + dy * dy + dz * dz;
+            if (!(l2 > 0.0))
+                continue; /* a collapsed edge has no relative change */
+            for (j = 0; j < B; j++)
+                weight[j] += (xv[j] - xu[j]) * (xv[j] - xu[j]) / l2;
+        }
+    dmc_free(e->alloc, x);
+    return st;
+}
+
+/* Per-basis-vector step exponents: with W_j what the distortion sees of
+ * vector j's error (basis_weights), the steps that minimise it for the
+ * bits spent grow as 1 / sqrt(W_j): the vector the distortion sees most
+ * takes the finest step, e_j = round(4 beta log2 sqrt(W_max / W_j)).
+ * (Against the eigenvalues for STED too, beta 0.5, the edge weights at
+ * beta 1 code 0.1-1.8% smaller at STED 0.02: BENCHMARKS.) */
+static dmc_status segment_basis_exponents(const encoder_state *e, segment_work *w, dmc_error *err)
+{
+    uint32_t B = w->pca.basis_count, j;
+    double beta = e->params->basis_adapt, top = 0.0, *weight;
+    dmc_status st;
+    w->basis_lambda_exp = dmc_alloc_array(e->alloc, (size_t)B + 1, sizeof *w->basis_lambda_exp);
+    w->basis_exp = dmc_alloc_array(e->alloc, (size_t)B + 1, sizeof *w->basis_exp);
+    weight = dmc_alloc_array(e->alloc, (size_t)B + 1, sizeof *weight);
+    if (!w->basis_lambda_exp || !w->basis_exp || !weight) {
+        dmc_free(e->alloc, weight);
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the basis step exponents");
+    }
+    st = basis_weights(e, w, weight, err);
+    for (j = 0; j < B; j++)
+        if (weight[j] > top)
+            top = weight[j];
+    for (j = 0; st == DMC_OK && j < B; j++) {
+        double x = top > 0.0 && weight[j] > 0.0 ? 2.0 * beta * log2(top / weight[j]) : DMC_STEP_EXP_MAX;
+        if (x > DMC_STEP_EXP_MAX) x = DMC_STEP_EXP_MAX;
+        if (x < 0.0) x = 0.0;
+        w->basis_lambda_exp[j] = (int32_t)floor(x + 0.5);
+    }
+    dmc_free(e->alloc, weight);
+    return st;
+}
+
+/* The coded exponents: no vector's step may pass half the RMS size of its
+ * entries (a unit vector of 3F entries: 1 / (2 sqrt(3F))), or it would be
+ * quantised away and the basis become singular. */
+static void cap_basis_exponents(segment_work *w)
+{
+    uint32_t j;
+    double limit = 0.5 / sqrt(3.0 * w->frames), x = 4.0 * log2(limit / w->basis_step);
+    int32_t cap = x < 0.0 ? 0 : x > DMC_STEP_EXP_MAX ? DMC_STEP_EXP_MAX : (int32_t)floor(x);
+    for (j = 0; j < w->pca.basis_count; j++)
+        w->basis_exp[j] = w->basis_lambda_exp[j] < cap ? w->basis_lambda_exp[j] : cap;
+}
+
+/* The segment's PCA with up to `basis_count` vectors, and its step
+ * exponents. */
+static dmc_status segment_pca(const encoder_state *e, uint32_t first, uint32_t frames, uint32_t basis_count,
+                              segment_work *w, dmc_error *err)
+{
+    dmc_status st;
+    memset(w, 0, sizeof *w);
+    w->first = first;
+    w->frames = frames;
+    st = dmc_pca_compute(e->alloc, e->anim->positions, e->anim->vertex_count, first, frames, e->new_to_old,
+                         basis_count, &w->pca, &w->centred, err);
+    if (st == DMC_OK && e->params->step_adapt > 0.0)
+        st = segment_step_exponents(e, w, err);
+    if (st == DMC_OK && e->params->basis_adapt > 0.0)
+        st = segment_basis_exponents(e, w, err);
+    return st;
+}
+
+/* The step of row `row` of the coded matrix: vertex rows first, then the
+ * anchors' rows (anchor k is vertex lap->anchors[k]). */
+static double row_step(const dmc_laplacian *lap, const segment_work *w, uint32_t V, size_t row)
+{
+    if (!w->step_exp)
+        return w->feature_step;
+    return w->feature_step * dmc_step_scale(w->step_exp[row < V ? row : lap->anchors[row - V]]);
+}
+
+/* The steps and the features for e's quantisers and basis count (at most
+ * the PCA's), from the segment's PCA. */
+static dmc_status segment_project(const encoder_state *e, segment_work *w, dmc_error *err)
+{
+    const dmc_alloc *alloc = e->alloc;
+    uint32_t V = e->anim->vertex_count, B, frames = w->frames;
+    double *basis_q = NULL;
+    dmc_buf scratch;
+    dmc_rc_encoder rc;
+    dmc_status st = DMC_OK;
+
+    w->feature_step = e->edge_length / pow(2.0, e->k);
+    /* The mean moves every vertex of a frame together, which STED's spatial
+     * part does not see; it is cheap (3F values), so it gets a finer step. */
+    w->mean_step = w->feature_step / 8.0;
+    w->basis_step = pow(2.0, -e->qb);
+    B = w->basis_count = e->basis_count < w->pca.basis_count ? e->basis_count : w->pca.basis_count;
+    if (w->basis_exp)
+        cap_basis_exponents(w);
+    dmc_free(alloc, w->features);
+    basis_q = dmc_alloc_array(alloc, (size_t)3 * frames * B + 1, sizeof *basis_q);
+    w->features = dmc_alloc_array(alloc, (size_t)V * B + 1, sizeof *w->features);
+    if (!basis_q || !w->features) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for a segment of %u frames", frames);
+        goto done;
+    }
+    /* the dequantised basis, exactly as segment_write will code it */
+    dmc_buf_init(&scratch, alloc);
+    dmc_rc_encoder_init(&rc, &scratch);
+    dmc_basis_encode(alloc, &rc, w->pca.basis, frames, B, w->basis_step, w->basis_exp, basis_q);
+    if (scratch.failed) {
+        dmc_buf_free(&scratch);
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the basis");
+        goto done;
+    }
+    dmc_buf_free(&scratch);
+    if (B > 0)
+        /* features against the dequantised basis, so its error is not paid twice */
+        st = dmc_pca_project(alloc, w->centred, V, frames, basis_q, B, w->features, err);
+done:
+    dmc_free(alloc, basis_q);
+    return st;
+}
+
+static dmc_status segment_prepare(const encoder_state *e, uint32_t first, uint32_t frames,
+                                  segment_work *w, dmc_error *err)
+{
+    dmc_status st = segment_pca(e, first, frames, e->basis_count, w, err);
+    if (st == DMC_OK)
+        st = segment_project(e, w, err);
+    if (st != DMC_OK)
+        segment_free(e->alloc, w);
+    return st;
+}
+
+/* The mesh neighbours in coder order, as the feature coder takes them. */
+static dmc_neighbours coder_neighbours(const encoder_state *e)
+{
+    dmc_neighbours nb;
+    nb.offsets = e->neighbours->offsets;
+    nb.neighbours = e->neighbours->neighbours;
+    return nb;
+}
+
+/* The dead zone: k, or the value one step nearer to the coder's prediction
+ * pred when t (the unrounded value, in steps) is within DEAD_ZONE of a step
+ * beyond rounding's half step from it (the smaller difference costs fewer
+ * bits). */
+static int32_t towards_prediction(int32_t k, int64_t pred, double t)
+{
+    int32_t nearer = k > pred ? k - 1 : k < pred ? k + 1 : k;
+    return nearer != k && fabs(t - nearer) < 0.5 + DEAD_ZONE ? nearer : k;
+}
+
+/* One column of Coddyc's residuals: each vertex's feature predicted by the
+ * parallelogram rule from already decoded ones (paper eq. 7), the residual
+ * quantised and the decoder's value used for later predictions (closed
+ * loop); tree roots and unused vertices are predicted by the vertex before
+ * them. With a weight (>= 0), the same dead zone towards the feature
+ * coder's prediction of the residual as the Laplacian's (round_column). */
+static void coddyc_column(const encoder_state *e, const segment_work *w, const double *steps, int32_t *q,
+                          double *rec, uint32_t j, int weight)
+{
+    uint32_t V = e->anim->vertex_count, B = w->basis_count, v;
+    dmc_neighbours nb = coder_neighbours(e);
+    for (v = 0; v < V; v++) {
+        double step = steps[v];
+        double pred = dmc_parallelogram_prediction(rec, e->predictors + 3 * (size_t)v, v, j, B);
+        double t = (w->features[(size_t)v * B + j] - pred) / step;
+        int32_t k = dmc_quantise(w->features[(size_t)v * B + j] - pred, step);
+        if (weight >= 0)
+            k = towards_prediction(k, dmc_features_prediction(q, B, &nb, v, j, (unsigned)weight), t);
+        q[(size_t)v * B + j] = k;
+        rec[(size_t)v * B + j] = pred + k * step;
+    }
+}
+
+/* Coddyc's residuals, column by column: once plainly to learn the feature
+ * coder's prediction weight, then again with the dead zone (coddyc_column). */
+static dmc_status coddyc_quantise(const encoder_state *e, const segment_work *w, int32_t **q_out,
+                                  double **rec_out, dmc_error *err)
+{
+    uint32_t V = e->anim->vertex_count, B = w->basis_count, j, v;
+    double *rec = dmc_alloc_array(e->alloc, (size_t)V * B + 1, sizeof *rec);
+    int32_t *q = dmc_alloc_array(e->alloc, (size_t)V * B + 1, sizeof *q);
+    double *steps = dmc_alloc_array(e->alloc, (size_t)V + 1, sizeof *steps);
+    dmc_neighbours nb = coder_neighbours(e);
+    if (!rec || !q || !steps) {
+        dmc_free(e->alloc, rec);
+        dmc_free(e->alloc, q);
+        dmc_free(e->alloc, steps);
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the Coddyc residuals");
+    }
+    for (v = 0; v < V; v++)
+        steps[v] = row_step(NULL, w, V, v);
+    for (j = 0; j < B; j++) {
+        coddyc_column(e, w, steps, q, rec, j, -1);
+        coddyc_column(e, w, steps, q, rec, j, (int)dmc_features_weight(q, B, &nb, V, j));
+    }
+    dmc_free(e->alloc, steps);
+    if (rec_out)
+        *rec_out = rec;
+    else
+        dmc_free(e->alloc, rec);
+    *q_out = q;
+    return DMC_OK;
+}
+
+/* One column's vertex rows of y rounded into q in coder order. With
+ * noise shaping, the share S of each rounding error is taken off the
+ * targets of the vertex's neighbours not yet rounded: plain rounding
+ * leaves independent errors that the solve turns into a smooth field whose
+ * strain varies from vertex to vertex; with neighbouring errors partly
+ * cancelling, STED falls about 12% for 3-4% more rate. With a weight
+ * (>= 0), a dead zone towards the feature coder's prediction: a value one
+ * step nearer to it is taken when its error stays within DEAD_ZONE of a
+ * step more than rounding's (the smaller difference costs fewer bits).
+ * Changes y's column. */
+static void round_column(const encoder_state *e, const dmc_laplacian *lap, const segment_work *w,
+                         const double *steps, const double *parts, double *y, int32_t *q, uint32_t j, int weight)
+{
+    uint32_t V = e->anim->vertex_count, B = w->basis_count, v, k;
+    dmc_neighbours nb = coder_neighbours(e);
+    for (v = 0; v < V; v++) {
+        size_t at = (size_t)v * B + j;
+        double error;
+        q[at] = dmc_quantise(y[at], steps[v]);
+        if (weight >= 0)
+            q[at] = towards_prediction(q[at], dmc_features_prediction(q, B, &nb, v, j, (unsigned)weight),
+                                       y[at] / steps[v]);
+        error = q[at] * steps[v] - y[at];
+        for (k = lap->offsets[v]; k < lap->offsets[v + 1]; k++)
+            if (parts[k] != 0.0)
+                y[(size_t)lap->neighbours[k] * B + j] -= parts[k] * error;
+    }
+}
+
+/* Each vertex row's step, and the share of its rounding error that each
+ * of its later neighbours takes (parts, one per neighbour entry of lap, 0
+ * for the earlier ones): the same for every column. Of noise_shaping,
+ * each takes a part in proportion to its weight in the row (Tutte's:
+ * equal parts; geometric weights favour the near neighbours, whose errors
+ * the solve couples most; negative weights take none). steps has V + N
+ * entries. */
+static void row_quantisers(const encoder_state *e, const dmc_laplacian *lap, const segment_work *w, double *steps,
+                           double *parts)
+{
+    uint32_t V = e->anim->vertex_count, N = lap->anchor_count, v, k;
+    double share = e->params->noise_shaping;
+    for (v = 0; v < V + N; v++)
+        steps[v] = row_step(lap, w, V, v);
+    for (v = 0; v < V; v++) {
+        double total = 0.0;
+        for (k = lap->offsets[v]; k < lap->offsets[v + 1]; k++) {
+            double wk = lap->weights ? (lap->weights[k] > 0.0 ? lap->weights[k] : 0.0) : 1.0;
+            parts[k] = lap->neighbours[k] > v ? wk : 0.0;
+            total += parts[k];
+        }
+        for (k = lap->offsets[v]; k < lap->offsets[v + 1]; k++)
+            parts[k] = share != 0.0 && total > 0.0 ? share * parts[k] / total : 0.0;
+    }
+}
+
+/* Columns c0..c1 of the coordinates y ((V + N) x B) rounded into q: each
+ * column's vertex rows once plainly, to learn the prediction weight the
+ * feature coder will choose, then again from the same targets with the
+ * dead zone towards that prediction (round_column), unless dead_zone is 0;
+ * anchor rows plainly. y's vertex rows are used as scratch. */
+static dmc_status quantise_columns(const encoder_state *e, const dmc_laplacian *lap, const segment_work *w,
+                                   double *y, int32_t *q, uint32_t c0, uint32_t c1, int dead_zone, dmc_error *err)
+{
+    uint32_t V = e->anim->vertex_count, N = lap->anchor_count, B = w->basis_count, v, j;
+    double *target = dmc_alloc_array(e->alloc, (size_t)V + 1, sizeof *target);
+    double *steps = dmc_alloc_array(e->alloc, (size_t)V + N + 1, sizeof *steps);
+    double *parts = dmc_alloc_array(e->alloc, (size_t)lap->offsets[V] + 1, sizeof *parts);
+    dmc_neighbours nb = coder_neighbours(e);
+    if (!target || !steps || !parts) {
+        dmc_free(e->alloc, target);
+        dmc_free(e->alloc, steps);
+        dmc_free(e->alloc, parts);
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the quantiser");
+    }
+    row_quantisers(e, lap, w, steps, parts);
+    for (j = c0; j < c1; j++) {
+        if (!dead_zone) {
+            round_column(e, lap, w, steps, parts, y, q, j, -1);
+            continue;
+        }
+        for (v = 0; v < V; v++)
+            target[v] = y[(size_t)v * B + j];
+        round_column(e, lap, w, steps, parts, y, q, j, -1);
+        for (v = 0; v < V; v++)
+            y[(size_t)v * B + j] = target[v];
+        round_column(e, lap, w, steps, parts, y, q, j, (int)dmc_features_weight(q, B, &nb, V, j));
+    }
+    for (v = V; v < V + N; v++)
+        for (j = c0; j < c1; j++)
+            q[(size_t)v * B + j] = dmc_quantise(y[(size_t)v * B + j], steps[v]);
+    dmc_free(e->alloc, target);
+    dmc_free(e->alloc, steps);
+    dmc_free(e->alloc, parts);
+    return DMC_OK;
+}
+
+/* The quantised Laplacian coordinates of the features: (V + N) x B. */
+static dmc_status segment_quantise(const encoder_state *e, const dmc_laplacian *lap,
+                                   const segment_work *w, int32_t **q_out, dmc_error *err)
+{
+    uint32_t V = e->anim->vertex_count, N = lap->anchor_count, B = w->basis_count;
+    size_t n = ((size_t)V + N) * B;
+    double *y = dmc_alloc_array(e->alloc, n + 1, sizeof *y);
+    int32_t *q = dmc_alloc_array(e->alloc, n + 1, sizeof *q);
+    if (!y || !q) {
+        dmc_free(e->alloc, y);
+        dmc_free(e->alloc, q);
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the Laplacian coordinates");
+    }
+    if (B > 0) {
+        dmc_status st;
+        dmc_laplacian_apply(lap, w->features, B, y);
+        st = quantise_columns(e, lap, w, y, q, 0, B, 1, err);
+        if (st != DMC_OK) {
+            dmc_free(e->alloc, y);
+            dmc_free(e->alloc, q);
+            return st;
+        }
+    }
+    dmc_free(e->alloc, y);
+    *q_out = q;
+    return DMC_OK;
+}
+
+/* Columns [c0, c1) of q solved exactly as the decoder solves them (its
+ * portable factor chol of lap's normal matrix) into features (column j at
+ * j * V, floats). */
+static dmc_status decoder_solve(const encoder_state *e, const dmc_laplacian *lap, dmc_cholesky *chol,
+                                const segment_work *w, const int32_t *q, uint32_t c0, uint32_t c1,
+                                float *features, dmc_error *err)
+{
+    uint32_t V = e->anim->vertex_count, N = lap->anchor_count, i;
+    double *steps = dmc_alloc_array(e->alloc, (size_t)V + N + 1, sizeof *steps);
+    dmc_status st;
+    if (!steps)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for a feature solve");
+    for (i = 0; i < V + N; i++)
+        steps[i] = row_step(lap, w, V, i);
+    st = dmc_laplacian_solve_columns(e->alloc, lap, chol, q, w->basis_count, c0, c1, steps, features, err);
+    dmc_free(e->alloc, steps);
+    return st;
+}
+
+/* Squared error of column j of the decoder's features (column j at j * V)
+ * against the segment's. */
+static double column_error(const segment_work *w, const float *features, uint32_t V, uint32_t j)
+{
+    uint32_t B = w->basis_count, v;
+    double sum = 0.0;
+    for (v = 0; v < V; v++) {
+        double d = (double)features[(size_t)j * V + v] - w->features[(size_t)v * B + j];
+        sum += d * d;
+    }
+    return sum;
+}
+
+/* The same over columns C .. B-1. */
+static double feature_error(const segment_work *w, const float *features, uint32_t V, uint32_t C)
+{
+    uint32_t j;
+    double sum = 0.0;
+    for (j = C; j < w->basis_count; j++)
+        sum += column_error(w, features, V, j);
+    return sum;
+}
+
+/* The guard's reference: columns C .. B-1 with Tutte weights, rounded
+ * plainly (only errors are compared) and solved as the decoder would; the
+ * squared feature error of each column into errors[j] (when not NULL) and
+ * their sum into *total. */
+static dmc_status tutte_errors(const encoder_state *e, const segment_work *w, uint32_t C, double *errors,
+                               double *total, dmc_error *err)
+{
+    const dmc_alloc *alloc = e->alloc;
+    uint32_t V = e->anim->vertex_count, N = e->lap->anchor_count, B = w->basis_count, j;
+    size_t n = ((size_t)V + N) * B;
+    double *y = dmc_alloc_array(alloc, n + 1, sizeof *y);
+    int32_t *qt = dmc_alloc_array(alloc, n + 1, sizeof *qt);
+    float *ft = dmc_alloc_array(alloc, (size_t)V * B + 1, sizeof *ft);
+    dmc_status st = DMC_OK;
+    *total = 0.0;
+    if (!y || !qt || !ft)
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the geometric stage");
+    if (st == DMC_OK) {
+        dmc_laplacian_apply(e->lap, w->features, B, y);
+        st = quantise_columns(e, e->lap, w, y, qt, C, B, 0, err);
+    }
+    if (st == DMC_OK)
+        st = decoder_solve(e, e->lap, e->tutte, w, qt, C, B, ft, err);
+    for (j = C; st == DMC_OK && j < B; j++) {
+        double sum = column_error(w, ft, V, j);
+        if (errors)
+            errors[j] = sum;
+        *total += sum;
+    }
+    dmc_free(alloc, y);
+    dmc_free(alloc, qt);
+    dmc_free(alloc, ft);
+    return st;
+}
+
+/* Two-stage Laplacian coding (FORMAT.md, "Geometric weights"): the first C
+ * basis vectors with the Tutte Laplacian; the segment's first frame rebuilt
+ * from them as the decoder will; the rest with weights of linear precision
+ * on that frame. Fills q ((V + N) x B) and, when `features` is not NULL,
+ * the decoder's features (V x B floats, column j at j * V). With
+ * tutte_column_error (each column's squared feature error with Tutte's
+ * weights), the guard: the candidate fails when its error is more than
+ * GEOMETRY_GUARD times theirs; NULL: no guard (the optimiser's held
+ * samples, whose centre passed it). Returns DMC_STATUS_REJECTED when the
+ * geometric normal matrix does not factor or the guard trips (the caller
+ * tries the next candidate, or codes the segment with Tutte weights
+ * alone); any other error is the caller's to report. */
+static dmc_status geometric_quantise(const encoder_state *e, const segment_work *w, const segment_coded *c,
+                                     uint32_t C, uint32_t prior, const double *tutte_column_error, int32_t *q,
+                                     float *features, dmc_error *err)
+{
+    const dmc_alloc *alloc = e->alloc;
+    uint32_t V = e->anim->vertex_count, N = e->lap->anchor_count, B = w->basis_count, F = w->frames, a, j;
+    size_t n = ((size_t)V + N) * B;
+    double *y = dmc_alloc_array(alloc, n + 1, sizeof *y), *weights = NULL;
+    float *own = features ? NULL : dmc_alloc_array(alloc, (size_t)V * B + 1, sizeof *own);
+    float *feat = features ? features : own, *frame = dmc_alloc_array(alloc, (size_t)V * 3 + 1, sizeof *frame);
+    float *basis0 = dmc_alloc_array(alloc, (size_t)3 * B + 1, sizeof *basis0), mean0[3];
+    dmc_laplacian geo;
+    dmc_status st;
+    if (!y || !feat || !frame || !basis0) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the geometric stage");
+        goto done;
+    }
+    dmc_laplacian_apply(e->lap, w->features, B, y);
+    st = quantise_columns(e, e->lap, w, y, q, 0, C, 1, err);
+    if (st == DMC_OK)
+        st = decoder_solve(e, e->lap, e->tutte, w, q, 0, C, feat, err);
+    if (st != DMC_OK)
+        goto done;
+    /* the decoder's floats of frame 0: mean[a F] and basis[(a F) B + j] */
+    for (a = 0; a < 3; a++) {
+        mean0[a] = (float)c->mean_q[(size_t)a * F];
+        for (j = 0; j < B; j++)
+            basis0[(size_t)a * B + j] = (float)c->basis_q[(size_t)j * 3 * F + (size_t)a * F];
+    }
+    dmc_stage_frame(mean0, basis0, feat, V, 1, B, C, frame);
+    st = dmc_geometric_weights(alloc, e->lap, e->tris, e->anim->triangle_count, frame, GEOMETRY_BLEND, prior,
+                               &weights, err);
+    if (st != DMC_OK)
+        goto done;
+    geo = *e->lap;
+    geo.weights = weights;
+    /* the decoder factors this matrix: it must be positive definite (and
+     * finite); if it is not, this candidate's stage frame is unusable */
+    st = dmc_laplacian_refactor(alloc, &geo, e->geometric, err);
+    if (st == DMC_ERROR_BAD_DATA)
+        st = DMC_STATUS_REJECTED;
+    if (st != DMC_OK)
+        goto done;
+    dmc_laplacian_apply(&geo, w->features, B, y);
+    st = quantise_columns(e, &geo, w, y, q, C, B, 1, err);
+    if (st == DMC_OK)
+        st = decoder_solve(e, &geo, e->geometric, w, q, C, B, feat, err);
+    if (st == DMC_OK && tutte_column_error) {
+        /* the guard: the same columns with Tutte weights */
+        double geo_error = feature_error(w, feat, V, C), tutte_error = 0.0;
+        for (j = C; j < B; j++)
+            tutte_error += tutte_column_error[j];
+        if (geo_error > GEOMETRY_GUARD * tutte_error)
+            st = DMC_STATUS_REJECTED;
+    }
+done:
+    dmc_free(alloc, weights);
+    dmc_free(alloc, y);
+    dmc_free(alloc, own);
+    dmc_free(alloc, frame);
+    dmc_free(alloc, basis0);
+    return st;
+}
+
+/* The geometry columns of a segment of B basis vectors (0: Tutte alone;
+ * DMC_GEOMETRY_COLUMNS_AUTO: chosen per segment). */
+static uint32_t geometry_columns(const encoder_state *e, uint32_t B)
+{
+    uint32_t C = e->params->geometry_columns, fewest = C == DMC_GEOMETRY_COLUMNS_AUTO ? GEOMETRY_AUTO_FIRST : C;
+    return e->predictors || !e->tutte || fewest >= B ? 0 : C;
+}
+
+/* The bits the feature coder spends on q (a scratch encode). */
+static double feature_bits(const encoder_state *e, const segment_work *w, const int32_t *q, dmc_status *st,
+                           dmc_error *err)
+{
+    dmc_buf scratch;
+    dmc_rc_encoder rc;
+    dmc_neighbours nb = coder_neighbours(e);
+    double bits;
+    dmc_buf_init(&scratch, e->alloc);
+    dmc_rc_encoder_init(&rc, &scratch);
+    dmc_features_encode(e->alloc, &rc, q, e->anim->vertex_count, e->lap->anchor_count, w->basis_count, &nb);
+    dmc_rc_encoder_finish(&rc);
+    bits = 8.0 * (double)scratch.size;
+    if (scratch.failed)
+        *st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the geometry columns' trial");
+    dmc_buf_free(&scratch);
+    return bits;
+}
+
+/* The geometric stage's choice: the stage-1 frame's fidelity grows with
+ * every column it takes, but those columns lose the geometric weights; and
+ * a stronger prior gives smaller coordinates but a less well conditioned
+ * solve. Each candidate is coded in full and the one with the lowest
+ * bits + w n / (2 ln 2) ln(D) wins: D the squared error of the decoder's
+ * features, n the number of coded values (at a rate-distortion balance, a
+ * bit per value buys a factor of 4 in D) and w = GEOMETRY_AUTO_ERROR_WEIGHT,
+ * because STED follows only part of a change in D between candidates (its
+ * own measure of edges, and the basis and truncation errors that both
+ * share). The candidates: at C = first, each of the prior_count priors;
+ * then C = first + 1 .. last with the prior that won. With guard, each
+ * candidate must also pass the guard (geometric_quantise). Leaves the
+ * winner's q and features in c and returns its C and prior; C = 0 when no
+ * candidate's geometric matrix factors (Tutte alone). */
+static dmc_status geometric_choose(const encoder_state *e, const segment_work *w, uint32_t first, uint32_t last,
+                                   const uint32_t *priors, uint32_t prior_count, int guard, segment_coded *c,
+                                   uint32_t *C_out, uint32_t *prior_out, dmc_error *err)
+{
+    const dmc_alloc *alloc = e->alloc;
+    uint32_t V = e->anim->vertex_count, N = e->lap->anchor_count, B = w->basis_count, C, k;
+    uint32_t best_prior = priors[0];
+    size_t n = ((size_t)V + N) * B;
+    double best = HUGE_VAL, values = (double)V * B;
+    int32_t *q = dmc_alloc_array(alloc, n + 1, sizeof *q);
+    float *features = dmc_alloc_array(alloc, (size_t)V * B + 1, sizeof *features);
+    double *tutte_column_error = dmc_alloc_array(alloc, (size_t)B + 1, sizeof *tutte_column_error), total;
+    dmc_status st = DMC_OK;
+    *C_out = 0;
+    *prior_out = 0;
+    if (!q || !features || !tutte_column_error)
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the geometry columns' trial");
+    if (st == DMC_OK && guard) /* the guard's reference, once for every candidate */
+        st = tutte_errors(e, w, first, tutte_column_error, &total, err);
+    for (C = first; st == DMC_OK && C <= last && C < B; C++)
+        for (k = 0; st == DMC_OK && k < (C == first ? prior_count : 1u); k++) {
+            uint32_t prior = C > first ? best_prior : priors[k];
+            double J;
+            st = geometric_quantise(e, w, c, C, prior, guard ? tutte_column_error : NULL, q, features, err);
+            if (st == DMC_STATUS_REJECTED) { /* this candidate falls back: try the next */
+                st = DMC_OK;
+                continue;
+            }
+            if (st != DMC_OK)
+                break;
+            J = feature_bits(e, w, q, &st, err) + GEOMETRY_AUTO_ERROR_WEIGHT * values / (2.0 * log(2.0)) *
+                                                      log(feature_error(w, features, V, 0) + 1e-300);
+            if (st == DMC_OK && J < best) {
+                int32_t *tq = c->q;
+                float *tf = c->features;
+                best = J;
+                *C_out = C;
+                *prior_out = best_prior = prior;
+                c->q = q; /* keep the winner; the loser's arrays take the next trial */
+                q = tq;
+                if (tf) {
+                    c->features = features;
+                    features = tf;
+                }
+            }
+        }
+    dmc_free(alloc, q);
+    dmc_free(alloc, features);
+    dmc_free(alloc, tutte_column_error);
+    return st;
+}
+
+/* Appends the segment's SEGM payload; with `coded`, also hands back what
+ * the decoder will rebuild from (see segment_coded). */
+static dmc_status segment_write(const encoder_state *e, const segment_work *w, dmc_buf *payload,
+                                uint64_t *mean_basis_bytes, segment_coded *coded, dmc_error *err)
+{
+    const dmc_alloc *alloc = e->alloc;
+    uint32_t V = e->anim->vertex_count, N = e->lap ? e->lap->anchor_count : 0, B = w->basis_count;
+    uint32_t C = geometry_columns(e, B), flags;
+    segment_coded c = {0};
+    int held = C == DMC_GEOMETRY_COLUMNS_AUTO && w->hold_columns;
+    uint32_t prior = 0;
+    dmc_rc_encoder rc;
+    dmc_status st = DMC_OK;
+    size_t start, flags_at;
+
+    c.basis_q = dmc_alloc_array(alloc, (size_t)3 * w->frames * B + 1, sizeof *c.basis_q);
+    c.mean_q = dmc_alloc_array(alloc, (size_t)3 * w->frames, sizeof *c.mean_q);
+    if (C > 0) {
+        c.q = dmc_alloc_array(alloc, ((size_t)V + N) * B + 1, sizeof *c.q);
+        if (coded)
+            c.features = dmc_alloc_array(alloc, (size_t)V * B + 1, sizeof *c.features);
+    }
+    if (!c.basis_q || !c.mean_q || (C > 0 && (!c.q || (coded && !c.features)))) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for a segment");
+        goto done;
+    }
+    if (e->predictors)
+        N = 0; /* no anchor rows */
+    dmc_buf_u32(payload, w->first);
+    dmc_buf_u32(payload, w->frames);
+    dmc_buf_u32(payload, B);
+    flags_at = payload->size;
+    dmc_buf_u32(payload, 0); /* the flags, once the coding is known */
+    dmc_buf_f64(payload, w->mean_step);
+    dmc_buf_f64(payload, w->basis_step);
+    dmc_buf_f64(payload, w->feature_step);
+    start = payload->size;
+    dmc_rc_encoder_init(&rc, payload);
+    dmc_mean_encode(alloc, &rc, w->pca.mean, w->frames, w->mean_step, c.mean_q);
+    dmc_basis_encode(alloc, &rc, w->pca.basis, w->frames, B, w->basis_step, w->basis_exp, c.basis_q);
+    *mean_basis_bytes += payload->size - start;
+    /* the geometric stage needs the decoder's mean and basis, so the
+     * features are quantised after those are coded */
+    if (held)
+        C = w->held_columns < B ? w->held_columns : 0;
+    if (C > 0) { /* (none of the candidates factoring leaves Tutte alone) */
+        uint32_t first = C == DMC_GEOMETRY_COLUMNS_AUTO ? GEOMETRY_AUTO_FIRST : C;
+        uint32_t last = C == DMC_GEOMETRY_COLUMNS_AUTO ? GEOMETRY_AUTO_LAST : C;
+        st = held ? geometric_choose(e, w, first, last, &w->held_prior, 1, 0, &c, &C, &prior, err)
+                  : geometric_choose(e, w, first, last, geometry_priors,
+                                     (uint32_t)(sizeof geometry_priors / sizeof *geometry_priors), 1, &c, &C,
+                                     &prior, err);
+        if (st == DMC_OK && C == 0) {
+            dmc_free(alloc, c.q);
+            dmc_free(alloc, c.features);
+            c.q = NULL;
+            c.features = NULL;
+        }
+    }
+    if (st == DMC_OK && !c.q)
+        st = e->predictors ? coddyc_quantise(e, w, &c.q, coded ? &c.rec : NULL, err)
+                           : segment_quantise(e, e->lap, w, &c.q, err);
+    if (st != DMC_OK)
+        goto done;
+    flags = (w->step_exp ? DMC_SEGM_VERTEX_STEPS : 0) | (w->basis_exp ? DMC_SEGM_BASIS_STEPS : 0) |
+            (C > 0 ? (C << DMC_SEGM_GEOMETRY_SHIFT) | (GEOMETRY_BLEND << DMC_SEGM_BLEND_SHIFT) |
+                         (prior << DMC_SEGM_PRIOR_SHIFT)
+                   : 0);
+    if (!payload->failed)
+        dmc_store_le32(payload->data + flags_at, flags);
+    c.geometry_columns = C;
+    c.geometry_prior = C > 0 ? prior : 0;
+    if (w->step_exp)
+        dmc_step_exponents_encode(&rc, w->step_exp, V);
+    {
+        dmc_neighbours nb = coder_neighbours(e);
+        dmc_features_encode(alloc, &rc, c.q, V, N, B, &nb);
+    }
+    dmc_rc_encoder_finish(&rc);
+    if (payload->failed)
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the output");
+done:
+    if (st == DMC_OK && coded) {
+        *coded = c;
+        return DMC_OK;
+    }
+    segment_coded_free(alloc, &c);
+    return st;
+}
+
+/* Squared error of the features the decoder rebuilds with this anchor
+ * placement (its own factor and solve: faster than CHOLMOD's on every
+ * mesh measured, docs/ARCHITECTURE.md). Lower is better; it is what the
+ * position error follows, since the basis is nearly orthonormal. */
+static dmc_status placement_error(const encoder_state *e, const dmc_laplacian *lap,
+                                  const segment_work *w, double *error, dmc_error *err)
+{
+    uint32_t V = e->anim->vertex_count, B = w->basis_count, v, j;
+    int32_t *q = NULL;
+    float *x = NULL;
+    double sum = 0.0;
+    dmc_cholesky *chol = NULL;
+    dmc_status st = segment_quantise(e, lap, w, &q, err);
+    if (st != DMC_OK)
+        return st;
+    x = dmc_alloc_array(e->alloc, (size_t)V * B + 1, sizeof *x);
+    if (!x) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for anchor placement");
+        goto done;
+    }
+    st = dmc_laplacian_factor(e->alloc, lap, DMC_FACTOR_NUMERIC, &chol, err);
+    if (st == DMC_OK)
+        st = decoder_solve(e, lap, chol, w, q, 0, B, x, err);
+    if (st == DMC_OK)
+        for (v = 0; v < V; v++)
+            for (j = 0; j < B; j++) {
+                double d = (double)x[(size_t)j * V + v] - w->features[(size_t)v * B + j];
+                sum += d * d;
+            }
+    *error = sum;
+done:
+    dmc_cholesky_destroy(chol);
+    dmc_free(e->alloc, q);
+    dmc_free(e->alloc, x);
+    return st;
+}
+
+/* Places anchors from a seed (anchors.c) and builds the Laplacian on them. */
+static dmc_status placed_laplacian(const encoder_state *e, const uint32_t *tris, uint32_t T, uint32_t anchors,
+                                   uint64_t seed, dmc_laplacian *lap, dmc_error *err)
+{
+    uint32_t *list = NULL, count = 0;
+    dmc_status st = dmc_anchors_place(e->alloc, e->neighbours, anchors, seed, &list, &count, err);
+    memset(lap, 0, sizeof *lap); /* freeable whatever fails */
+    if (st == DMC_OK)
+        st = dmc_laplacian_build(e->alloc, e->anim->vertex_count, tris, T, list, count, lap, err);
+    dmc_free(e->alloc, list);
+    return st;
+}
+
+/* Tries anchor_trials seeds (seed, seed + 1, ...; each picks the first
+ * anchor of every component, the farthest points follow) on the first
+ * segment and keeps the placement whose reconstruction is closest. The
+ * seed reproduces it (the optimiser's final encode). */
+static dmc_status choose_anchors(encoder_state *e, const uint32_t *tris, uint32_t T, uint32_t anchors,
+                                 const segment_work *w, dmc_laplacian *lap, uint64_t *seed_out,
+                                 dmc_error *err)
+{
+    uint32_t trials = e->params->anchor_trials ? e->params->anchor_trials : 1, t;
+    uint64_t best_seed = e->params->seed;
+    double best = HUGE_VAL;
+    dmc_status st;
+    if (w->basis_count == 0)
+        trials = 1;
+    for (t = 0; t < trials && trials > 1; t++) {
+        dmc_laplacian trial;
+        double error = 0.0;
+        st = placed_laplacian(e, tris, T, anchors, e->params->seed + t, &trial, err);
+        if (st == DMC_OK)
+            st = placement_error(e, &trial, w, &error, err);
+        dmc_laplacian_free(e->alloc, &trial);
+        if (st != DMC_OK)
+            return st;
+        if (error < best) {
+            best = error;
+            best_seed = e->params->seed + t;
+        }
+    }
+    *seed_out = best_seed;
+    return placed_laplacian(e, tris, T, anchors, best_seed, lap, err);
+}
+
+/* Everything of an encode that k, QB and B do not change: the connectivity
+ * (and so the vertex order), the Laplacian with its anchors, the edge
+ * length, the segmentation, and the first segment's PCA. dmc_encode opens
+ * one per call; the optimiser's evaluator keeps one for all its runs. */
+typedef struct encoder_plan {
+    dmc_alloc alloc;
+    encoder_state e;
+    dmc_laplacian lap;
+    dmc_laplacian neighbours; /* built once, for the edge lengths */
+    uint32_t *new_to_old, *tris, *predictors;
+    uint64_t seed;
+    uint32_t segment_count, segment_frames;
+    dmc_buf conn;      /* the CONN payload, padded */
+    segment_work first; /* segment 0, projected with the plan's parameters */
+    dmc_cholesky *tutte; /* the decoder's factor (geometry columns only) */
+    dmc_cholesky *geometric; /* its pattern, for the geometric stage's factors */
+} encoder_plan;
+
+static void plan_close(encoder_plan *p)
+{
+    segment_free(&p->alloc, &p->first);
+    dmc_cholesky_destroy(p->tutte);
+    dmc_cholesky_destroy(p->geometric);
+    dmc_laplacian_free(&p->alloc, &p->lap);
+    dmc_laplacian_free(&p->alloc, &p->neighbours);
+    dmc_free(&p->alloc, p->new_to_old);
+    dmc_free(&p->alloc, p->tris);
+    dmc_free(&p->alloc, p->predictors);
+    dmc_buf_free(&p->conn);
+}
+
+/* Vertices that no triangle uses cost the range coder nothing, so the
+ * chunk is padded (the decoder ignores bytes after the coded stream) until
+ * its length pays for them: a decoder checks that before it allocates
+ * anything per vertex (FORMAT.md, "Limits"). */
+static void pad_connectivity(dmc_buf *conn, const uint32_t *tris, uint32_t T, uint32_t V)
+{
+    uint32_t used = 0, i;
+    uint64_t need;
+    for (i = 0; i < 3 * T; i++)
+        if (tris[i] + 1 > used)
+            used = tris[i] + 1;
+    need = ((uint64_t)(V - used) + 2047) / 2048;
+    while ((uint64_t)conn->size + 16 < need)
+        dmc_buf_byte(conn, 0);
+}
+
+/* pca_basis: how many PCA vectors segment 0 keeps (at least params'). */
+static dmc_status plan_open(encoder_plan *p, const dmc_animation *anim, const dmc_encoder_params *params,
+                            const dmc_allocator *allocator, uint32_t pca_basis, dmc_error *err)
+{
+    uint32_t V = anim->vertex_count, T = anim->triangle_count, F = anim->frame_count, i, anchors;
+    uint32_t *old_to_new = NULL;
+    encoder_state *e = &p->e;
+    dmc_status st;
+
+    memset(p, 0, sizeof *p);
+    dmc_alloc_init(&p->alloc, allocator);
+    dmc_buf_init(&p->conn, &p->alloc);
+    p->new_to_old = dmc_alloc_array(&p->alloc, V, sizeof *p->new_to_old);
+    old_to_new = dmc_alloc_array(&p->alloc, V, sizeof *old_to_new);
+    p->tris = dmc_alloc_array(&p->alloc, (size_t)T * 3, sizeof *p->tris);
+    if (params->mode == DMC_MODE_CODDYC)
+        p->predictors = dmc_alloc_array(&p->alloc, (size_t)V * 3, sizeof *p->predictors);
+    if (!p->new_to_old || !old_to_new || !p->tris || (params->mode == DMC_MODE_CODDYC && !p->predictors)) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u vertices", V);
+        goto done;
+    }
+
+    /* connectivity first: it fixes the decoder's vertex order */
+    st = dmc_connectivity_encode(&p->alloc, V, anim->triangles, T, &p->conn, p->new_to_old, p->predictors, err);
+    if (st != DMC_OK)
+        goto done;
+    for (i = 0; i < V; i++)
+        old_to_new[p->new_to_old[i]] = i;
+    for (i = 0; i < 3 * T; i++)
+        p->tris[i] = old_to_new[anim->triangles[i]];
+    pad_connectivity(&p->conn, p->tris, T, V);
+    if (p->conn.failed) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the connectivity");
+        goto done;
+    }
+    /* the neighbours (not the anchors) give the edge length */
+    st = dmc_laplacian_build(&p->alloc, V, p->tris, T, NULL, 0, &p->neighbours, err);
+    if (st != DMC_OK)
+        goto done;
+    anchors = params->anchor_count ? params->anchor_count
+                                   : dmc_anchors_default_count(V, p->neighbours.component_count);
+    if (anchors > V)
+        anchors = V;
+    e->alloc = &p->alloc;
+    e->anim = anim;
+    e->params = params;
+    e->new_to_old = p->new_to_old;
+    e->k = params->k;
+    e->qb = params->qb;
+    e->basis_count = params->basis_count;
+    e->neighbours = &p->neighbours;
+    e->tris = p->tris;
+    e->edge_length = average_edge_length(anim, &p->neighbours, p->new_to_old);
+    if (!(e->edge_length > 0.0))
+        e->edge_length = bounding_diagonal(anim);
+    if (!(e->edge_length > 0.0))
+        e->edge_length = 1.0;
+
+    p->segment_frames = params->segment_frames ? params->segment_frames : DEFAULT_SEGMENT_FRAMES;
+    if (p->segment_frames > F)
+        p->segment_frames = F;
+    p->segment_count = (F + p->segment_frames - 1) / p->segment_frames;
+    p->segment_frames = (F + p->segment_count - 1) / p->segment_count; /* equal lengths within one frame */
+
+    st = segment_pca(e, 0, (uint32_t)((uint64_t)F / p->segment_count),
+                     pca_basis > params->basis_count ? pca_basis : params->basis_count, &p->first, err);
+    if (st == DMC_OK)
+        st = segment_project(e, &p->first, err);
+    if (st != DMC_OK)
+        goto done;
+    if (params->mode == DMC_MODE_CODDYC) {
+        e->predictors = p->predictors; /* no Laplacian, no anchors, no solve */
+        p->seed = 0;
+    } else {
+        /* refuse what the decoder would refuse: the same limits, checked
+         * with the decoder's own symbolic factorisation */
+        struct dmc_cholesky *none = NULL;
+        st = choose_anchors(e, p->tris, T, anchors, &p->first, &p->lap, &p->seed, err);
+        if (st != DMC_OK)
+            goto done;
+        e->lap = &p->lap;
+        /* the geometric stage solves its first columns as the decoder does,
+         * so it needs the decoder's factor; without it, the same symbolic
+         * check */
+        if (params->geometry_columns > 0) {
+            st = dmc_laplacian_factor(&p->alloc, &p->lap, DMC_FACTOR_NUMERIC, &p->tutte, err);
+            if (st == DMC_OK) /* each segment factors its own weights into it */
+                st = dmc_laplacian_factor(&p->alloc, &p->lap, DMC_FACTOR_SYMBOLIC, &p->geometric, err);
+            e->tutte = p->tutte;
+            e->geometric = p->geometric;
+        } else {
+            st = dmc_laplacian_factor(&p->alloc, &p->lap, DMC_FACTOR_CHECK, &none, err);
+        }
+    }
+done:
+    dmc_free(&p->alloc, old_to_new);
+    if (st != DMC_OK)
+        plan_close(p);
+    return st;
+}
+
+/* Frames of segment i: equal lengths within one frame. */
+static void plan_segment(const encoder_plan *p, uint32_t i, uint32_t *first, uint32_t *frames)
+{
+    uint32_t F = p->e.anim->frame_count;
+    *first = (uint32_t)((uint64_t)F * i / p->segment_count);
+    *frames = (uint32_t)((uint64_t)F * (i + 1) / p->segment_count) - *first;
+}
+
+/* The signature, HEAD, CONN and (with keep_order) PERM chunks. */
+static dmc_status plan_write_prefix(const encoder_plan *p, int keep_order, dmc_buf *file, dmc_encode_stats *s,
+                                    dmc_error *err)
+{
+    const dmc_animation *anim = p->e.anim;
+    uint8_t head[DMC_HEAD_SIZE];
+    dmc_header h;
+    dmc_buf perm;
+
+    memset(&h, 0, sizeof h);
+    h.vertex_count = anim->vertex_count;
+    h.triangle_count = anim->triangle_count;
+    h.frame_count = anim->frame_count;
+    h.segment_count = p->segment_count;
+    h.segment_frames = p->segment_frames;
+    h.anchor_count = p->predictors ? 1 : p->lap.anchor_count;
+    h.flags = keep_order ? DMC_FLAG_PERMUTATION : 0;
+    h.mode = p->predictors ? (uint32_t)DMC_MODE_CODDYC : (uint32_t)DMC_MODE_LAPLACIAN;
+    h.fps = anim->timing.fps;
+    h.start_frame = anim->timing.start_frame;
+    h.sampling = anim->timing.sampling;
+    h.average_edge_length = p->e.edge_length;
+    dmc_header_serialise(&h, head);
+    dmc_write_signature(file);
+    dmc_write_chunk(file, DMC_TAG_HEAD, head, sizeof head);
+    s->header_bytes = file->size;
+    dmc_write_chunk(file, DMC_TAG_CONN, p->conn.data, p->conn.size);
+    s->connectivity_bytes = file->size - s->header_bytes;
+    if (keep_order) {
+        size_t before = file->size;
+        dmc_status st;
+        dmc_buf_init(&perm, &p->alloc);
+        st = dmc_permutation_encode(&p->alloc, p->new_to_old, anim->vertex_count, &perm, err);
+        if (st == DMC_OK)
+            dmc_write_chunk(file, DMC_TAG_PERM, perm.data, perm.size);
+        if (perm.failed)
+            file->failed = 1;
+        dmc_buf_free(&perm);
+        s->permutation_bytes = file->size - before;
+        if (st != DMC_OK)
+            return st;
+    }
+    if (!p->predictors) {
+        size_t before = file->size;
+        dmc_buf list;
+        dmc_buf_init(&list, &p->alloc);
+        dmc_anchors_encode(&list, p->lap.anchors, p->lap.anchor_count);
+        dmc_write_chunk(file, DMC_TAG_ANCH, list.data, list.size);
+        if (list.failed)
+            file->failed = 1;
+        dmc_buf_free(&list);
+        s->anchor_bytes = file->size - before;
+    }
+    return DMC_OK;
+}
+
+/* Appends segment w as a SEGM chunk. */
+static dmc_status plan_write_segment(const encoder_plan *p, const segment_work *w, uint32_t index,
+                                     dmc_buf *file, dmc_buf *chunk, dmc_encode_stats *s,
+                                     segment_coded *coded, dmc_error *err)
+{
+    size_t before = file->size;
+    dmc_status st;
+    chunk->size = 0;
+    st = segment_write(&p->e, w, chunk, &s->mean_basis_bytes, coded, err);
+    if (st != DMC_OK)
+        return st;
+    if (chunk->size > DMC_MAX_CHUNK_PAYLOAD) {
+        if (coded)
+            segment_coded_free(&p->alloc, coded);
+        return dmc_fail(err, DMC_ERROR_TOO_LARGE, "segment %u codes to more than 1 GiB: use shorter segments", index);
+    }
+    dmc_write_chunk(file, DMC_TAG_SEGM, chunk->data, chunk->size);
+    s->segment_bytes += file->size - before;
+    if (index == 0)
+        s->basis_count = w->basis_count;
+    return DMC_OK;
+}
+
+dmc_status dmc_encode(const dmc_animation *anim, const dmc_encoder_params *params,
+                      const dmc_allocator *allocator, uint8_t **out, size_t *out_size,
+                      dmc_encode_stats *stats, dmc_error *err)
+{
+    dmc_encoder_params resolved;
+    dmc_encode_stats s;
+    dmc_buf file, chunk;
+    encoder_plan plan;
+    segment_work work;
+    uint32_t i, first, frames;
+    dmc_status st;
+
+    if (!out || !out_size)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_encode: out is NULL");
+    *out = NULL;
+    *out_size = 0;
+    if (!anim)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_encode: animation is NULL");
+    if (params)
+        resolved = *params;
+    else
+        dmc_encoder_params_default(&resolved);
+    resolve_params(&resolved);
+    params = &resolved;
+    st = check_input(anim, params, err);
+    if (st != DMC_OK)
+        return st;
+
+    st = plan_open(&plan, anim, params, allocator, params->basis_count, err);
+    if (st != DMC_OK)
+        return st;
+    memset(&s, 0, sizeof s);
+    memset(&work, 0, sizeof work);
+    dmc_buf_init(&file, &plan.alloc);
+    dmc_buf_init(&chunk, &plan.alloc);
+    st = plan_write_prefix(&plan, params->keep_order, &file, &s, err);
+    /* segment 0 was prepared by the plan, for the anchor placement */
+    if (st == DMC_OK)
+        st = plan_write_segment(&plan, &plan.first, 0, &file, &chunk, &s, NULL, err);
+    for (i = 1; i < plan.segment_count && st == DMC_OK; i++) {
+        plan_segment(&plan, i, &first, &frames);
+        segment_free(&plan.alloc, &work);
+        st = segment_prepare(&plan.e, first, frames, &work, err);
+        if (st == DMC_OK)
+            st = plan_write_segment(&plan, &work, i, &file, &chunk, &s, NULL, err);
+    }
+    if (st == DMC_OK && (file.failed || chunk.failed))
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the output");
+    segment_free(&plan.alloc, &work);
+    dmc_buf_free(&chunk);
+    if (st != DMC_OK) {
+        dmc_buf_free(&file);
+        plan_close(&plan);
+        return st;
+    }
+    s.total_bytes = file.size;
+    s.segment_count = plan.segment_count;
+    s.anchor_count = plan.predictors ? 0 : plan.lap.anchor_count;
+    s.average_edge_length = plan.e.edge_length;
+    plan_close(&plan);
+    if (stats)
+        *stats = s;
+    *out = file.data;
+    *out_size = file.size;
+    return DMC_OK;
+}
+
+/* ---- the optimiser's evaluator (encoder.h) ------------------------------ */
+
+struct dmc_encoder_evaluator {
+    dmc_encoder_params params; /* the plan's e.params points here */
+    encoder_plan plan;
+    segment_work *segments;    /* every segment's PCA, kept */
+    dmc_cholesky *tutte;       /* the decoder's factor of the Tutte normal matrix,
+                                  where the plan has none (no geometry columns) */
+    uint64_t prefix_bytes;
+    dmc_buf file, chunk;       /* scratch, reused */
+    float *features;           /* V x B, the decoder's features of one segment */
+    int chosen;                /* a run has chosen every segment's geometry columns */
+};
+
+void dmc_encoder_evaluator_destroy(dmc_encoder_evaluator *ev)
+{
+    uint32_t i;
+    dmc_alloc alloc;
+    if (!ev)
+        return;
+    alloc = ev->plan.alloc;
+    if (ev->segments) {
+        for (i = 0; i < ev->plan.segment_count; i++)
+            segment_free(&alloc, &ev->segments[i]);
+        dmc_free(&alloc, ev->segments);
+    }
+    dmc_cholesky_destroy(ev->tutte);
+    dmc_buf_free(&ev->file);
+    dmc_buf_free(&ev->chunk);
+    dmc_free(&alloc, ev->features);
+    plan_close(&ev->plan);
+    dmc_free(&alloc, ev);
+}
+
+dmc_status dmc_encoder_evaluator_create(const dmc_animation *anim, const dmc_encoder_params *params,
+                                        uint32_t max_basis, const dmc_allocator *allocator,
+                                        dmc_encoder_evaluator **out, dmc_error *err)
+{
+    dmc_alloc alloc;
+    dmc_encoder_evaluator *ev;
+    dmc_encode_stats s;
+    dmc_status st;
+    uint32_t i, first, frames;
+
+    *out = NULL;
+    st = check_input(anim, params, err);
+    if (st != DMC_OK)
+        return st;
+    dmc_alloc_init(&alloc, allocator);
+    ev = dmc_alloc_zeroed(&alloc, 1, sizeof *ev);
+    if (!ev)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the evaluator");
+    ev->params = *params;
+    ev->params.keep_order = 0;
+    resolve_params(&ev->params);
+    st = plan_open(&ev->plan, anim, &ev->params, allocator, max_basis, err);
+    if (st != DMC_OK) {
+        dmc_free(&alloc, ev);
+        return st;
+    }
+    dmc_buf_init(&ev->file, &ev->plan.alloc);
+    dmc_buf_init(&ev->chunk, &ev->plan.alloc);
+    ev->segments = dmc_alloc_zeroed(&ev->plan.alloc, ev->plan.segment_count, sizeof *ev->segments);
+    if (!ev->segments) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the evaluator");
+        goto fail;
+    }
+    ev->segments[0] = ev->plan.first; /* moved: the evaluator owns it now */
+    memset(&ev->plan.first, 0, sizeof ev->plan.first);
+    for (i = 1; i < ev->plan.segment_count; i++) {
+        plan_segment(&ev->plan, i, &first, &frames);
+        st = segment_pca(&ev->plan.e, first, frames, max_basis, &ev->segments[i], err);
+        if (st != DMC_OK)
+            goto fail;
+    }
+    if (!ev->plan.predictors && !ev->plan.tutte) {
+        st = dmc_laplacian_factor(&ev->plan.alloc, &ev->plan.lap, DMC_FACTOR_NUMERIC, &ev->tutte, err);
+        if (st != DMC_OK)
+            goto fail;
+    }
+    memset(&s, 0, sizeof s);
+    st = plan_write_prefix(&ev->plan, 0, &ev->file, &s, err);
+    if (st != DMC_OK)
+        goto fail;
+    if (ev->file.failed) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the evaluator");
+        goto fail;
+    }
+    ev->prefix_bytes = ev->file.size;
+    *out = ev;
+    return DMC_OK;
+fail:
+    dmc_encoder_evaluator_destroy(ev);
+    return st;
+}
+
+uint64_t dmc_encoder_evaluator_seed(const dmc_encoder_evaluator *ev)
+{
+    return ev->plan.seed;
+}
+
+/* The decoder's features of one coded segment, as floats, V x B with
+ * basis vector j's column at j * V (the decoder's layout), computed by
+ * the decoder's own functions: its solver on the Tutte Laplacian, or its
+ * Coddyc reconstruction (reconstruct.h); the geometric stage's features
+ * already are the decoder's. */
+static dmc_status evaluator_features(dmc_encoder_evaluator *ev, const segment_work *w,
+                                     const segment_coded *c, dmc_error *err)
+{
+    const encoder_state *e = &ev->plan.e;
+    uint32_t V = e->anim->vertex_count, B = w->basis_count, v;
+    double *steps = NULL, *rec = NULL;
+    dmc_status st = DMC_OK;
+    if (c->features) { /* the geometric stage solved them as the decoder does */
+        memcpy(ev->features, c->features, (size_t)V * B * sizeof *ev->features);
+        return DMC_OK;
+    }
+    if (!ev->plan.predictors)
+        return B > 0 ? decoder_solve(e, &ev->plan.lap, ev->plan.tutte ? ev->plan.tutte : ev->tutte, w, c->q, 0,
+                                     B, ev->features, err)
+                     : DMC_OK;
+    steps = dmc_alloc_array(&ev->plan.alloc, (size_t)V + 1, sizeof *steps);
+    rec = dmc_alloc_array(&ev->plan.alloc, (size_t)V * B + 1, sizeof *rec);
+    if (!steps || !rec)
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the evaluator's features");
+    else {
+        for (v = 0; v < V; v++)
+            steps[v] = row_step(NULL, w, V, v);
+        dmc_coddyc_features(ev->plan.predictors, c->q, steps, V, B, rec, ev->features);
+    }
+    dmc_free(&ev->plan.alloc, steps);
+    dmc_free(&ev->plan.alloc, rec);
+    return st;
+}
+
+/* Positions of the segment's frames in input vertex order, by the
+ * decoder's own frame sum (dmc_segment_frame) on the decoder's floats. */
+static dmc_status evaluator_positions(dmc_encoder_evaluator *ev, const segment_work *w,
+                                      const segment_coded *c, float *positions, dmc_error *err)
+{
+    uint32_t V = ev->plan.e.anim->vertex_count, B = w->basis_count, F = w->frames, t, a, j;
+    float *mean = dmc_alloc_array(&ev->plan.alloc, (size_t)3 * F, sizeof *mean);
+    float *basis = dmc_alloc_array(&ev->plan.alloc, (size_t)3 * F * B + 1, sizeof *basis);
+    if (!mean || !basis) {
+        dmc_free(&ev->plan.alloc, mean);
+        dmc_free(&ev->plan.alloc, basis);
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the evaluator");
+    }
+    /* the decoder's layout: mean[a F + t], basis[(a F + t) B + j] */
+    for (a = 0; a < 3; a++)
+        for (t = 0; t < F; t++) {
+            mean[(size_t)a * F + t] = (float)c->mean_q[(size_t)a * F + t];
+            for (j = 0; j < B; j++)
+                basis[((size_t)a * F + t) * B + j] = (float)c->basis_q[(size_t)j * 3 * F + (size_t)a * F + t];
+        }
+    for (t = 0; t < F; t++)
+        dmc_segment_frame(mean, basis, ev->features, V, F, B, t, ev->plan.new_to_old,
+                          positions + (size_t)(w->first + t) * V * 3);
+    dmc_free(&ev->plan.alloc, mean);
+    dmc_free(&ev->plan.alloc, basis);
+    return DMC_OK;
+}
+
+dmc_status dmc_encoder_evaluator_run(dmc_encoder_evaluator *ev, double k, double qb, uint32_t basis_count,
+                                     int hold_geometry, uint64_t *bytes, float *positions, dmc_error *err)
+{
+    encoder_state *e = &ev->plan.e;
+    uint32_t V = e->anim->vertex_count, i;
+    dmc_encode_stats s;
+    dmc_status st = DMC_OK;
+
+    e->k = k;
+    e->qb = qb;
+    e->basis_count = basis_count;
+    ev->params.k = k;
+    ev->params.qb = qb;
+    ev->params.basis_count = basis_count;
+    st = check_params(&ev->params, err);
+    if (st != DMC_OK)
+        return st;
+    memset(&s, 0, sizeof s);
+    *bytes = ev->prefix_bytes;
+    for (i = 0; i < ev->plan.segment_count && st == DMC_OK; i++) {
+        segment_work *w = &ev->segments[i];
+        segment_coded c = {0};
+        st = segment_project(e, w, err);
+        if (st != DMC_OK)
+            break;
+        ev->file.size = 0;
+        w->hold_columns = hold_geometry && ev->chosen;
+        st = plan_write_segment(&ev->plan, w, i, &ev->file, &ev->chunk, &s, &c, err);
+        if (st != DMC_OK)
+            break;
+        if (!w->hold_columns) {
+            w->held_columns = c.geometry_columns;
+            w->held_prior = c.geometry_prior;
+        }
+        if (ev->file.failed || ev->chunk.failed) {
+            segment_coded_free(&ev->plan.alloc, &c);
+            return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the evaluator");
+        }
+        *bytes += ev->file.size;
+        if (positions) {
+            dmc_free(&ev->plan.alloc, ev->features);
+            ev->features = dmc_alloc_array(&ev->plan.alloc, (size_t)V * w->basis_count + 1, sizeof *ev->features);
+            st = ev->features ? evaluator_features(ev, w, &c, err)
+                              : dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the evaluator");
+            if (st == DMC_OK)
+                st = evaluator_positions(ev, w, &c, positions, err);
+        }
+        segment_coded_free(&ev->plan.alloc, &c);
+    }
+    if (st == DMC_OK && !hold_geometry)
+        ev->chosen = 1;
+    return st;
+}

@@ -1,0 +1,892 @@
+/*
+ * io_gltf.cpp - the bridge to tinygltf (Debian's libtinygltf, which holds the
+ * implementation; nlohmann-json only for the pre-check of extensions): reads
+ * glTF 2.0 into a dmc_gltf_scene (gltf_bake.h) and writes baked animations
+ * back as glTF. The only C++ in the project; C++11, no exception leaves it.
+ *
+ * tinygltf parses the JSON and resolves buffers (GLB chunk, data URIs,
+ * external files) but trusts accessors; every accessor is bounds-checked
+ * here before a byte is read, so a broken file gives a message, not a crash.
+ */
+#include <stdarg.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+
+#include <cerrno>
+#include <cmath>
+#include <new>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#include <tiny_gltf.h>
+
+/* internal.h and io.h are C without extern "C" guards of their own */
+extern "C" {
+#include "internal.h"
+#include "io.h"
+}
+#include "io_gltf.h"
+
+namespace {
+
+struct failure {
+    dmc_status status;
+    std::string message;
+};
+
+[[noreturn]] void fail(dmc_status st, const char *fmt, ...) DMC_PRINTF(2, 3);
+void fail(dmc_status st, const char *fmt, ...)
+{
+    char buf[400];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(buf, sizeof buf, fmt, ap);
+    va_end(ap);
+    throw failure{st, buf};
+}
+
+/* ---- the pre-check: compression extensions tinygltf cannot undo ---- */
+
+void check_extensions(const uint8_t *data, size_t size, const std::string &name)
+{
+    std::string json;
+    if (size >= 20 && !memcmp(data, "glTF", 4)) {
+        uint32_t len = dmc_load_le32(data + 12);
+        if (dmc_load_le32(data + 16) != 0x4E4F534Au || len > size - 20)
+            fail(DMC_ERROR_FORMAT, "%s: the GLB's first chunk is not a complete JSON chunk", name.c_str());
+        json.assign(reinterpret_cast<const char *>(data) + 20, len);
+    } else {
+        json.assign(reinterpret_cast<const char *>(data), size);
+    }
+    nlohmann::json j = nlohmann::json::parse(json, nullptr, false);
+    if (j.is_discarded() || !j.is_object())
+        fail(DMC_ERROR_FORMAT, "%s: not glTF (the JSON does not parse)", name.c_str());
+    static const char *const lists[] = {"extensionsRequired", "extensionsUsed"};
+    for (const char *list : lists) {
+        if (!j.contains(list) || !j[list].is_array())
+            continue;
+        for (const auto &e : j[list]) {
+            if (!e.is_string())
+                continue;
+            std::string ext = e.get<std::string>();
+            if (ext == "KHR_draco_mesh_compression")
+                fail(DMC_ERROR_UNSUPPORTED,
+                     "%s: uses KHR_draco_mesh_compression (Draco-compressed geometry), which dmc does not read; "
+                     "decompress it first (e.g. gltf-transform copy)", name.c_str());
+            if (ext == "EXT_meshopt_compression" || ext == "KHR_meshopt_compression")
+                fail(DMC_ERROR_UNSUPPORTED,
+                     "%s: uses %s (meshopt-compressed buffers), which dmc does not read; decompress it first",
+                     name.c_str(), ext.c_str());
+        }
+    }
+}
+
+/* ---- accessors ---- */
+
+struct reader {
+    const tinygltf::Model &m;
+    std::string name;
+
+    size_t component_size(int type) const
+    {
+        switch (type) {
+        case TINYGLTF_COMPONENT_TYPE_BYTE:
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return 1;
+        case TINYGLTF_COMPONENT_TYPE_SHORT:
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: return 2;
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT:
+        case TINYGLTF_COMPONENT_TYPE_FLOAT: return 4;
+        default: return 0;
+        }
+    }
+
+    /* One component as a double: floats as they are, integers as integers
+     * or, when normalised, mapped to [0, 1] / [-1, 1] (glTF 3.11). */
+    static double component(const uint8_t *p, int type, bool normalized)
+    {
+        switch (type) {
+        case TINYGLTF_COMPONENT_TYPE_BYTE: {
+            int8_t v = static_cast<int8_t>(p[0]);
+            return normalized ? std::fmax(v / 127.0, -1.0) : v;
+        }
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return normalized ? p[0] / 255.0 : p[0];
+        case TINYGLTF_COMPONENT_TYPE_SHORT: {
+            int16_t v = static_cast<int16_t>(p[0] | (p[1] << 8));
+            return normalized ? std::fmax(v / 32767.0, -1.0) : v;
+        }
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+            unsigned v = p[0] | (p[1] << 8);
+            return normalized ? v / 65535.0 : v;
+        }
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: return dmc_load_le32(p);
+        default: return dmc_bits_to_float(dmc_load_le32(p));
+        }
+    }
+
+    double value(const uint8_t *p, const tinygltf::Accessor &a, const char *what, int index, size_t i) const
+    {
+        double v = component(p, a.componentType, a.normalized);
+        if (!std::isfinite(v))
+            fail(DMC_ERROR_BAD_DATA, "%s: %s: accessor %d element %zu is not finite", name.c_str(), what, index, i);
+        return v;
+    }
+
+    /* The bytes of all the file's buffers. */
+    size_t buffer_bytes() const
+    {
+        size_t n = 0;
+        for (const tinygltf::Buffer &b : m.buffers)
+            n += b.data.size();
+        return n;
+    }
+
+    /* The bytes of `count` elements of `elem` bytes at `offset` in buffer
+     * view `bv` (its stride when strided, else packed), after checking
+     * that every one lies inside the view and the view inside its buffer. */
+    const uint8_t *view(int bvi, size_t offset, size_t count, size_t elem, bool strided, const char *what, int index,
+                        size_t *stride_out) const
+    {
+        if (bvi < 0 || static_cast<size_t>(bvi) >= m.bufferViews.size())
+            fail(DMC_ERROR_FORMAT, "%s: %s: accessor %d: buffer view %d does not exist", name.c_str(), what, index, bvi);
+        const tinygltf::BufferView &bv = m.bufferViews[bvi];
+        if (bv.buffer < 0 || static_cast<size_t>(bv.buffer) >= m.buffers.size())
+            fail(DMC_ERROR_FORMAT, "%s: %s: buffer view %d: buffer %d does not exist", name.c_str(), what, bvi, bv.buffer);
+        const std::vector<unsigned char> &buf = m.buffers[bv.buffer].data;
+        if (bv.byteOffset > buf.size() || bv.byteLength > buf.size() - bv.byteOffset)
+            fail(DMC_ERROR_FORMAT, "%s: %s: buffer view %d (%zu bytes at %zu) lies outside its buffer of %zu bytes",
+                 name.c_str(), what, bvi, bv.byteLength, bv.byteOffset, buf.size());
+        size_t stride = strided && bv.byteStride ? bv.byteStride : elem;
+        if (stride < elem)
+            fail(DMC_ERROR_FORMAT, "%s: %s: buffer view %d: stride %zu is smaller than an element (%zu bytes)",
+                 name.c_str(), what, bvi, stride, elem);
+        if (count && (offset > bv.byteLength || (count - 1) > (bv.byteLength - offset) / stride ||
+                      (count - 1) * stride + elem > bv.byteLength - offset))
+            fail(DMC_ERROR_FORMAT, "%s: %s: accessor %d (%zu elements at byte %zu) runs past its buffer view of %zu bytes",
+                 name.c_str(), what, index, count, offset, bv.byteLength);
+        *stride_out = stride;
+        return buf.data() + bv.byteOffset + offset;
+    }
+
+    /* Reads accessor `index` as doubles, checking that its type is one of
+     * `types` (TINYGLTF_TYPE_*, 0-terminated), its component type one of
+     * `components`, and that every byte it names lies inside its buffer. */
+    std::vector<double> read(int index, const char *what, std::initializer_list<int> types,
+                             std::initializer_list<int> components, size_t *count_out, int *type_out = nullptr) const
+    {
+        if (index < 0 || static_cast<size_t>(index) >= m.accessors.size())
+            fail(DMC_ERROR_FORMAT, "%s: %s: accessor %d does not exist", name.c_str(), what, index);
+        const tinygltf::Accessor &a = m.accessors[index];
+        bool type_ok = false, comp_ok = false;
+        for (int t : types)
+            type_ok = type_ok || a.type == t;
+        for (int c : components)
+            comp_ok = comp_ok || a.componentType == c;
+        if (!type_ok || !comp_ok)
+            fail(DMC_ERROR_FORMAT, "%s: %s: accessor %d has type %d / component type %d, which is not allowed here",
+                 name.c_str(), what, index, a.type, a.componentType);
+        int ncomp = tinygltf::GetNumComponentsInType(static_cast<uint32_t>(a.type));
+        size_t csize = component_size(a.componentType), elem = csize * static_cast<size_t>(ncomp);
+        if (ncomp <= 0 || csize == 0)
+            fail(DMC_ERROR_FORMAT, "%s: %s: accessor %d has an unknown type", name.c_str(), what, index);
+        if (a.count > (1u << 28))
+            fail(DMC_ERROR_TOO_LARGE, "%s: %s: accessor %d has %zu elements", name.c_str(), what, index, a.count);
+        /* every count is checked against the bytes that hold it before
+         * anything is allocated for it */
+        size_t stride = 0;
+        const uint8_t *base = nullptr;
+        if (a.bufferView >= 0)
+            base = view(a.bufferView, a.byteOffset, a.count, elem, true, what, index, &stride);
+        else if (a.count * static_cast<size_t>(ncomp) * sizeof(double) > 64 * buffer_bytes() + (1u << 20))
+            /* no buffer view: all zeros (glTF 3.6.2.1), a count no bytes
+             * pay for; a real one matches attributes stored in the file */
+            fail(DMC_ERROR_TOO_LARGE,
+                 "%s: %s: accessor %d claims %zu elements without a buffer view, more than the file's %zu buffer "
+                 "bytes can justify", name.c_str(), what, index, a.count, buffer_bytes());
+        std::vector<double> out(a.count * static_cast<size_t>(ncomp), 0.0);
+        *count_out = a.count;
+        if (type_out)
+            *type_out = a.type;
+        if (base) {
+            for (size_t i = 0; i < a.count; i++)
+                for (int c = 0; c < ncomp; c++)
+                    out[i * static_cast<size_t>(ncomp) + static_cast<size_t>(c)] =
+                        value(base + i * stride + static_cast<size_t>(c) * csize, a, what, index, i);
+        }
+        if (a.sparse.isSparse) {
+            /* sparse substitution (glTF 3.6.2.3): count increasing indices
+             * and as many elements, tightly packed */
+            size_t n = a.sparse.count > 0 ? static_cast<size_t>(a.sparse.count) : 0, isize = 0, stride = 0;
+            int it = a.sparse.indices.componentType;
+            isize = it == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE    ? 1
+                    : it == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT ? 2
+                    : it == TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT   ? 4
+                                                                   : 0;
+            if (n == 0 || n > a.count || isize == 0 || a.sparse.indices.byteOffset < 0 || a.sparse.values.byteOffset < 0)
+                fail(DMC_ERROR_FORMAT, "%s: %s: accessor %d: sparse count %d or index type %d is invalid", name.c_str(),
+                     what, index, a.sparse.count, it);
+            const uint8_t *ip = view(a.sparse.indices.bufferView, static_cast<size_t>(a.sparse.indices.byteOffset), n,
+                                     isize, false, what, index, &stride);
+            const uint8_t *vp = view(a.sparse.values.bufferView, static_cast<size_t>(a.sparse.values.byteOffset), n,
+                                     elem, false, what, index, &stride);
+            double prev = -1;
+            for (size_t i = 0; i < n; i++) {
+                double k = isize == 1 ? ip[i] : isize == 2 ? (ip[2 * i] | (ip[2 * i + 1] << 8)) : dmc_load_le32(ip + 4 * i);
+                if (k <= prev || k >= static_cast<double>(a.count))
+                    fail(DMC_ERROR_FORMAT, "%s: %s: accessor %d: sparse index %zu (%.0f) is out of order or range",
+                         name.c_str(), what, index, i, k);
+                prev = k;
+                for (int c = 0; c < ncomp; c++)
+                    out[static_cast<size_t>(k) * static_cast<size_t>(ncomp) + static_cast<size_t>(c)] =
+                        value(vp + i * elem + static_cast<size_t>(c) * csize, a, what, index, i);
+            }
+        }
+        return out;
+    }
+};
+
+const std::initializer_list<int> FLOAT_ONLY = {TINYGLTF_COMPONENT_TYPE_FLOAT};
+const std::initializer_list<int> FLOAT_OR_NORM = {TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE,
+                                                  TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, TINYGLTF_COMPONENT_TYPE_BYTE,
+                                                  TINYGLTF_COMPONENT_TYPE_SHORT};
+const std::initializer_list<int> UNSIGNED = {TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE, TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT,
+                                             TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT};
+
+/* ---- copying into the C scene (allocated with the caller's allocator) ---- */
+
+template <class T> T *alloc_array(const dmc_alloc *a, size_t n)
+{
+    T *p = static_cast<T *>(dmc_alloc_zeroed(a, n ? n : 1, sizeof(T)));
+    if (!p)
+        throw std::bad_alloc();
+    return p;
+}
+
+template <class T, class S> T *copy_out(const dmc_alloc *a, const std::vector<S> &v)
+{
+    T *p = alloc_array<T>(a, v.size());
+    for (size_t i = 0; i < v.size(); i++)
+        p[i] = static_cast<T>(v[i]);
+    return p;
+}
+
+void read_primitive(const reader &r, int mesh, size_t pi, const tinygltf::Primitive &pr, const dmc_alloc *a,
+                    dmc_gltf_primitive *out)
+{
+    char what[64];
+    snprintf(what, sizeof what, "mesh %d primitive %zu", mesh, pi);
+    if (!pr.extensions.empty() && pr.extensions.count("KHR_draco_mesh_compression"))
+        fail(DMC_ERROR_UNSUPPORTED, "%s: %s is Draco-compressed, which dmc does not read", r.name.c_str(), what);
+    int mode = pr.mode < 0 ? TINYGLTF_MODE_TRIANGLES : pr.mode;
+    if (mode != TINYGLTF_MODE_TRIANGLES && mode != TINYGLTF_MODE_TRIANGLE_STRIP && mode != TINYGLTF_MODE_TRIANGLE_FAN)
+        fail(DMC_ERROR_UNSUPPORTED, "%s: %s has mode %d (points or lines); only triangles are supported",
+             r.name.c_str(), what, mode);
+    auto pos = pr.attributes.find("POSITION");
+    if (pos == pr.attributes.end())
+        fail(DMC_ERROR_FORMAT, "%s: %s has no POSITION", r.name.c_str(), what);
+    size_t n = 0, c = 0;
+    std::vector<double> p = r.read(pos->second, what, {TINYGLTF_TYPE_VEC3}, FLOAT_ONLY, &n);
+    if (n == 0)
+        fail(DMC_ERROR_BAD_DATA, "%s: %s has no vertices", r.name.c_str(), what);
+    out->vertex_count = static_cast<uint32_t>(n);
+    out->positions = copy_out<float>(a, p);
+
+    std::vector<double> idx;
+    if (pr.indices >= 0) {
+        idx = r.read(pr.indices, what, {TINYGLTF_TYPE_SCALAR}, UNSIGNED, &c);
+    } else {
+        idx.resize(n);
+        for (size_t i = 0; i < n; i++)
+            idx[i] = static_cast<double>(i);
+    }
+    std::vector<uint32_t> tris;
+    for (size_t i = 0; i < idx.size(); i++)
+        if (idx[i] >= static_cast<double>(n))
+            fail(DMC_ERROR_BAD_DATA, "%s: %s: index %zu is %.0f, beyond its %zu vertices", r.name.c_str(), what, i,
+                 idx[i], n);
+    if (mode == TINYGLTF_MODE_TRIANGLES) {
+        for (size_t i = 0; i + 2 < idx.size(); i += 3)
+            for (int k = 0; k < 3; k++)
+                tris.push_back(static_cast<uint32_t>(idx[i + k]));
+    } else {
+        /* strips alternate their winding, fans turn around their first vertex */
+        for (size_t i = 2; i < idx.size(); i++) {
+            uint32_t t[3];
+            if (mode == TINYGLTF_MODE_TRIANGLE_FAN) {
+                t[0] = static_cast<uint32_t>(idx[0]);
+                t[1] = static_cast<uint32_t>(idx[i - 1]);
+                t[2] = static_cast<uint32_t>(idx[i]);
+            } else {
+                bool odd = i % 2;
+                t[0] = static_cast<uint32_t>(idx[i - 2]);
+                t[1] = static_cast<uint32_t>(idx[odd ? i : i - 1]);
+                t[2] = static_cast<uint32_t>(idx[odd ? i - 1 : i]);
+            }
+            tris.insert(tris.end(), t, t + 3);
+        }
+    }
+    out->triangle_count = static_cast<uint32_t>(tris.size() / 3);
+    out->triangles = copy_out<uint32_t>(a, tris);
+
+    auto uv = pr.attributes.find("TEXCOORD_0");
+    if (uv != pr.attributes.end()) {
+        std::vector<double> t = r.read(uv->second, what, {TINYGLTF_TYPE_VEC2}, FLOAT_OR_NORM, &c);
+        if (c != n)
+            fail(DMC_ERROR_FORMAT, "%s: %s: TEXCOORD_0 has %zu elements for %zu vertices", r.name.c_str(), what, c, n);
+        out->texcoords = copy_out<float>(a, t);
+    }
+
+    auto j0 = pr.attributes.find("JOINTS_0"), w0 = pr.attributes.find("WEIGHTS_0");
+    if ((j0 == pr.attributes.end()) != (w0 == pr.attributes.end()))
+        fail(DMC_ERROR_FORMAT, "%s: %s has JOINTS_0 without WEIGHTS_0 or the other way round", r.name.c_str(), what);
+    if (j0 != pr.attributes.end()) {
+        auto j1 = pr.attributes.find("JOINTS_1"), w1 = pr.attributes.find("WEIGHTS_1");
+        bool two = j1 != pr.attributes.end() && w1 != pr.attributes.end();
+        size_t inf = two ? 8 : 4;
+        std::vector<uint32_t> joints(n * inf);
+        std::vector<float> weights(n * inf);
+        for (size_t set = 0; set < (two ? 2u : 1u); set++) {
+            int ja = set ? j1->second : j0->second, wa = set ? w1->second : w0->second;
+            size_t cj = 0, cw = 0;
+            std::vector<double> jv = r.read(ja, what, {TINYGLTF_TYPE_VEC4},
+                                            {TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE, TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT}, &cj);
+            std::vector<double> wv = r.read(wa, what, {TINYGLTF_TYPE_VEC4}, FLOAT_OR_NORM, &cw);
+            if (cj != n || cw != n)
+                fail(DMC_ERROR_FORMAT, "%s: %s: JOINTS_%zu / WEIGHTS_%zu have %zu / %zu elements for %zu vertices",
+                     r.name.c_str(), what, set, set, cj, cw, n);
+            for (size_t v = 0; v < n; v++)
+                for (size_t k = 0; k < 4; k++) {
+                    joints[v * inf + set * 4 + k] = static_cast<uint32_t>(jv[v * 4 + k]);
+                    weights[v * inf + set * 4 + k] = static_cast<float>(wv[v * 4 + k]);
+                    if (wv[v * 4 + k] < 0)
+                        fail(DMC_ERROR_BAD_DATA, "%s: %s: vertex %zu has a negative joint weight", r.name.c_str(),
+                             what, v);
+                }
+        }
+        out->influences = static_cast<uint32_t>(inf);
+        out->joints = copy_out<uint32_t>(a, joints);
+        out->joint_weights = copy_out<float>(a, weights);
+    }
+
+    if (!pr.targets.empty()) {
+        if (pr.targets.size() > 4096)
+            fail(DMC_ERROR_TOO_LARGE, "%s: %s has %zu morph targets", r.name.c_str(), what, pr.targets.size());
+        std::vector<double> all(pr.targets.size() * n * 3, 0.0);
+        for (size_t t = 0; t < pr.targets.size(); t++) {
+            auto tp = pr.targets[t].find("POSITION");
+            if (tp == pr.targets[t].end())
+                continue; /* a target that moves only normals */
+            std::vector<double> d = r.read(tp->second, what, {TINYGLTF_TYPE_VEC3}, FLOAT_OR_NORM, &c);
+            if (c != n)
+                fail(DMC_ERROR_FORMAT, "%s: %s: morph target %zu has %zu positions for %zu vertices", r.name.c_str(),
+                     what, t, c, n);
+            std::copy(d.begin(), d.end(), all.begin() + static_cast<std::ptrdiff_t>(t * n * 3));
+        }
+        out->target_count = static_cast<uint32_t>(pr.targets.size());
+        out->targets = copy_out<float>(a, all);
+    }
+}
+
+void read_clip(const reader &r, size_t ai, const tinygltf::Animation &an, const dmc_alloc *a, dmc_gltf_clip *out)
+{
+    char what[64];
+    snprintf(what, sizeof what, "animation %zu", ai);
+    out->name = alloc_array<char>(a, an.name.size() + 1);
+    memcpy(out->name, an.name.c_str(), an.name.size() + 1);
+    out->sampler_count = static_cast<uint32_t>(an.samplers.size());
+    out->samplers = alloc_array<dmc_gltf_sampler>(a, an.samplers.size());
+    out->start = HUGE_VAL;
+    out->end = -HUGE_VAL;
+    for (size_t i = 0; i < an.samplers.size(); i++) {
+        const tinygltf::AnimationSampler &s = an.samplers[i];
+        dmc_gltf_sampler *o = &out->samplers[i];
+        size_t keys = 0, values = 0;
+        int type = 0;
+        std::vector<double> t = r.read(s.input, what, {TINYGLTF_TYPE_SCALAR}, FLOAT_ONLY, &keys);
+        std::vector<double> v = r.read(s.output, what, {TINYGLTF_TYPE_SCALAR, TINYGLTF_TYPE_VEC3, TINYGLTF_TYPE_VEC4},
+                                       FLOAT_OR_NORM, &values, &type);
+        o->interpolation = s.interpolation == "STEP" ? DMC_GLTF_STEP
+                           : s.interpolation == "CUBICSPLINE" ? DMC_GLTF_CUBICSPLINE
+                                                              : DMC_GLTF_LINEAR;
+        size_t per_key = o->interpolation == DMC_GLTF_CUBICSPLINE ? 3 : 1;
+        if (keys == 0 || v.size() % (keys * per_key) != 0 || v.empty())
+            fail(DMC_ERROR_FORMAT, "%s sampler %zu: %zu output values do not divide into %zu keys%s", what, i,
+                 v.size(), keys, per_key == 3 ? " x 3 (CUBICSPLINE)" : "");
+        o->key_count = static_cast<uint32_t>(keys);
+        o->width = static_cast<uint32_t>(v.size() / (keys * per_key));
+        o->times = copy_out<float>(a, t);
+        o->values = copy_out<float>(a, v);
+        if (t.front() < out->start)
+            out->start = t.front();
+        if (t.back() > out->end)
+            out->end = t.back();
+    }
+    std::vector<dmc_gltf_channel> ch;
+    for (size_t i = 0; i < an.channels.size(); i++) {
+        const tinygltf::AnimationChannel &c = an.channels[i];
+        const std::string &p = c.target_path;
+        uint32_t path = p == "translation" ? DMC_GLTF_TRANSLATION
+                        : p == "rotation"  ? DMC_GLTF_ROTATION
+                        : p == "scale"     ? DMC_GLTF_SCALE
+                        : p == "weights"   ? DMC_GLTF_WEIGHTS
+                                           : 99;
+        if (path == 99 || c.target_node < 0)
+            continue; /* pointer targets (KHR_animation_pointer) do not move vertices */
+        if (c.sampler < 0 || static_cast<size_t>(c.sampler) >= an.samplers.size())
+            fail(DMC_ERROR_FORMAT, "%s: %s channel %zu: sampler %d does not exist", r.name.c_str(), what, i, c.sampler);
+        ch.push_back(dmc_gltf_channel{static_cast<uint32_t>(c.target_node), path, static_cast<uint32_t>(c.sampler)});
+    }
+    if (an.samplers.empty()) {
+        out->start = out->end = 0;
+    }
+    out->channel_count = static_cast<uint32_t>(ch.size());
+    out->channels = alloc_array<dmc_gltf_channel>(a, ch.size());
+    std::copy(ch.begin(), ch.end(), out->channels);
+}
+
+bool no_images(tinygltf::Image *, const int, std::string *, std::string *, int, int, const unsigned char *, int, void *)
+{
+    return true; /* textures are not needed to bake positions */
+}
+
+void load(const uint8_t *data, size_t size, const char *base_dir, const std::string &name, const dmc_alloc *a,
+          dmc_gltf_scene *sc)
+{
+    check_extensions(data, size, name);
+    tinygltf::TinyGLTF loader;
+    tinygltf::Model m;
+    std::string err, warn;
+    loader.SetImageLoader(no_images, nullptr);
+    bool glb = size >= 4 && !memcmp(data, "glTF", 4), ok;
+    if (size > 0xFFFFFFFFu)
+        fail(DMC_ERROR_TOO_LARGE, "%s: %zu bytes", name.c_str(), size);
+    std::string dir = base_dir ? base_dir : "/nonexistent-dmc-base-dir";
+    if (glb)
+        ok = loader.LoadBinaryFromMemory(&m, &err, &warn, data, static_cast<unsigned int>(size), dir);
+    else
+        ok = loader.LoadASCIIFromString(&m, &err, &warn, reinterpret_cast<const char *>(data),
+                                        static_cast<unsigned int>(size), dir);
+    if (!ok) {
+        while (!err.empty() && (err.back() == '\n' || err.back() == ' '))
+            err.pop_back();
+        for (char &ch : err)
+            if (ch == '\n')
+                ch = ';';
+        fail(DMC_ERROR_FORMAT, "%s: not a readable glTF: %.300s", name.c_str(), err.c_str());
+    }
+    reader r{m, name};
+
+    sc->node_count = static_cast<uint32_t>(m.nodes.size());
+    sc->nodes = alloc_array<dmc_gltf_node>(a, m.nodes.size());
+    for (size_t i = 0; i < m.nodes.size(); i++) {
+        const tinygltf::Node &n = m.nodes[i];
+        dmc_gltf_node *o = &sc->nodes[i];
+        o->parent = -1;
+        o->mesh = n.mesh;
+        o->skin = n.skin;
+        o->s[0] = o->s[1] = o->s[2] = 1;
+        o->r[3] = 1;
+        if (n.translation.size() == 3)
+            std::copy(n.translation.begin(), n.translation.end(), o->t);
+        if (n.rotation.size() == 4)
+            std::copy(n.rotation.begin(), n.rotation.end(), o->r);
+        if (n.scale.size() == 3)
+            std::copy(n.scale.begin(), n.scale.end(), o->s);
+        if (n.matrix.size() == 16) {
+            o->has_matrix = 1;
+            std::copy(n.matrix.begin(), n.matrix.end(), o->matrix);
+        }
+        if (n.mesh < -1 || n.skin < -1)
+            fail(DMC_ERROR_FORMAT, "%s: node %zu has a negative mesh or skin index", name.c_str(), i);
+        if (!n.weights.empty()) {
+            o->weight_count = static_cast<uint32_t>(n.weights.size());
+            o->weights = copy_out<double>(a, n.weights);
+        }
+    }
+    for (size_t i = 0; i < m.nodes.size(); i++)
+        for (int c : m.nodes[i].children) {
+            if (c < 0 || static_cast<size_t>(c) >= m.nodes.size())
+                fail(DMC_ERROR_BAD_DATA, "%s: node %zu has child %d, which does not exist", name.c_str(), i, c);
+            if (sc->nodes[c].parent >= 0 || static_cast<size_t>(c) == i)
+                fail(DMC_ERROR_BAD_DATA, "%s: node %d has more than one parent", name.c_str(), c);
+            sc->nodes[c].parent = static_cast<int32_t>(i);
+        }
+
+    sc->mesh_count = static_cast<uint32_t>(m.meshes.size());
+    sc->meshes = alloc_array<dmc_gltf_mesh>(a, m.meshes.size());
+    for (size_t i = 0; i < m.meshes.size(); i++) {
+        const tinygltf::Mesh &me = m.meshes[i];
+        dmc_gltf_mesh *o = &sc->meshes[i];
+        o->primitive_count = static_cast<uint32_t>(me.primitives.size());
+        o->primitives = alloc_array<dmc_gltf_primitive>(a, me.primitives.size());
+        if (!me.weights.empty()) {
+            o->weight_count = static_cast<uint32_t>(me.weights.size());
+            o->weights = copy_out<double>(a, me.weights);
+        }
+    }
+    /* only the meshes the scene shows are read (others may be broken or huge) */
+    std::vector<int> roots;
+    if (!m.scenes.empty()) {
+        size_t s = m.defaultScene >= 0 && static_cast<size_t>(m.defaultScene) < m.scenes.size() ? m.defaultScene : 0;
+        roots = m.scenes[s].nodes;
+    } else {
+        for (size_t i = 0; i < m.nodes.size(); i++)
+            if (sc->nodes[i].parent < 0)
+                roots.push_back(static_cast<int>(i));
+    }
+    /* depth-first pre-order: a root's subtree before the next root's */
+    std::vector<char> seen(m.nodes.size(), 0), mesh_read(m.meshes.size(), 0);
+    std::vector<uint32_t> ordered;
+    for (int root : roots) {
+        std::vector<int> stack{root};
+        while (!stack.empty()) {
+            int n = stack.back();
+            stack.pop_back();
+            if (n < 0 || static_cast<size_t>(n) >= m.nodes.size())
+                fail(DMC_ERROR_BAD_DATA, "%s: the scene lists node %d, which does not exist", name.c_str(), n);
+            if (seen[n])
+                fail(DMC_ERROR_BAD_DATA, "%s: node %d is reached twice from the scene's roots", name.c_str(), n);
+            seen[n] = 1;
+            if (m.nodes[n].mesh >= 0)
+                ordered.push_back(static_cast<uint32_t>(n));
+            for (auto c = m.nodes[n].children.rbegin(); c != m.nodes[n].children.rend(); ++c)
+                stack.push_back(*c);
+        }
+    }
+    for (uint32_t n : ordered) {
+        int mi = m.nodes[n].mesh;
+        if (static_cast<size_t>(mi) >= m.meshes.size())
+            fail(DMC_ERROR_BAD_DATA, "%s: node %u refers to mesh %d, which does not exist", name.c_str(), n, mi);
+        if (m.nodes[n].skin >= 0 && static_cast<size_t>(m.nodes[n].skin) >= m.skins.size())
+            fail(DMC_ERROR_BAD_DATA, "%s: node %u refers to skin %d, which does not exist", name.c_str(), n,
+                 m.nodes[n].skin);
+        if (mesh_read[mi])
+            continue;
+        mesh_read[mi] = 1;
+        for (size_t p = 0; p < m.meshes[mi].primitives.size(); p++)
+            read_primitive(r, mi, p, m.meshes[mi].primitives[p], a, &sc->meshes[mi].primitives[p]);
+        if (m.meshes[mi].primitives.empty())
+            fail(DMC_ERROR_BAD_DATA, "%s: mesh %d has no primitives", name.c_str(), mi);
+    }
+    sc->instance_count = static_cast<uint32_t>(ordered.size());
+    sc->instances = copy_out<uint32_t>(a, ordered);
+
+    sc->skin_count = static_cast<uint32_t>(m.skins.size());
+    sc->skins = alloc_array<dmc_gltf_skin>(a, m.skins.size());
+    for (size_t i = 0; i < m.skins.size(); i++) {
+        const tinygltf::Skin &s = m.skins[i];
+        dmc_gltf_skin *o = &sc->skins[i];
+        std::vector<double> ibm(s.joints.size() * 16, 0.0);
+        for (size_t j = 0; j < s.joints.size(); j++)
+            for (int k = 0; k < 4; k++)
+                ibm[j * 16 + static_cast<size_t>(k) * 5] = 1.0;
+        if (s.inverseBindMatrices >= 0) {
+            size_t c = 0;
+            char what[32];
+            snprintf(what, sizeof what, "skin %zu", i);
+            std::vector<double> v = r.read(s.inverseBindMatrices, what, {TINYGLTF_TYPE_MAT4}, FLOAT_ONLY, &c);
+            if (c < s.joints.size())
+                fail(DMC_ERROR_FORMAT, "%s: skin %zu has %zu inverse bind matrices for %zu joints", name.c_str(), i, c,
+                     s.joints.size());
+            std::copy(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(ibm.size()), ibm.begin());
+        }
+        for (int j : s.joints)
+            if (j < 0)
+                fail(DMC_ERROR_BAD_DATA, "%s: skin %zu has a negative joint", name.c_str(), i);
+        o->joint_count = static_cast<uint32_t>(s.joints.size());
+        o->joints = copy_out<uint32_t>(a, s.joints);
+        o->inverse_bind = copy_out<double>(a, ibm);
+    }
+
+    sc->clip_count = static_cast<uint32_t>(m.animations.size());
+    sc->clips = alloc_array<dmc_gltf_clip>(a, m.animations.size());
+    for (size_t i = 0; i < m.animations.size(); i++)
+        read_clip(r, i, m.animations[i], a, &sc->clips[i]);
+}
+
+/* ---- writing ---- */
+
+int add_view(tinygltf::Model &m, std::vector<unsigned char> &bin, const void *data, size_t bytes, int target)
+{
+    while (bin.size() % 4)
+        bin.push_back(0);
+    tinygltf::BufferView bv;
+    bv.buffer = 0;
+    bv.byteOffset = bin.size();
+    bv.byteLength = bytes;
+    bv.target = target;
+    const unsigned char *p = static_cast<const unsigned char *>(data);
+    bin.insert(bin.end(), p, p + bytes);
+    m.bufferViews.push_back(bv);
+    return static_cast<int>(m.bufferViews.size() - 1);
+}
+
+int add_accessor(tinygltf::Model &m, int view, int comp, size_t count, int type, const float *minmax_src = nullptr)
+{
+    tinygltf::Accessor a;
+    a.bufferView = view;
+    a.componentType = comp;
+    a.count = count;
+    a.type = type;
+    if (minmax_src) {
+        /* POSITION accessors must give their bounds (glTF 3.7.2.1) */
+        std::vector<double> lo(3, HUGE_VAL), hi(3, -HUGE_VAL);
+        for (size_t i = 0; i < count; i++)
+            for (int k = 0; k < 3; k++) {
+                lo[k] = std::fmin(lo[k], minmax_src[3 * i + k]);
+                hi[k] = std::fmax(hi[k], minmax_src[3 * i + k]);
+            }
+        a.minValues = lo;
+        a.maxValues = hi;
+    }
+    m.accessors.push_back(a);
+    return static_cast<int>(m.accessors.size() - 1);
+}
+
+void write(const char *path, bool binary, uint32_t V, uint32_t F, double fps, const float *pos, const uint32_t *tris,
+           uint32_t T, const float *uv)
+{
+    tinygltf::Model m;
+    std::vector<unsigned char> bin;
+    tinygltf::Primitive prim;
+    prim.mode = TINYGLTF_MODE_TRIANGLES;
+    if (V <= 65535) {
+        std::vector<uint16_t> idx(tris, tris + static_cast<size_t>(T) * 3);
+        prim.indices = add_accessor(m, add_view(m, bin, idx.data(), idx.size() * 2, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER),
+                                    TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, idx.size(), TINYGLTF_TYPE_SCALAR);
+    } else {
+        prim.indices = add_accessor(m, add_view(m, bin, tris, static_cast<size_t>(T) * 12, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER),
+                                    TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, static_cast<size_t>(T) * 3, TINYGLTF_TYPE_SCALAR);
+    }
+    prim.attributes["POSITION"] = add_accessor(m, add_view(m, bin, pos, static_cast<size_t>(V) * 12, TINYGLTF_TARGET_ARRAY_BUFFER),
+                                               TINYGLTF_COMPONENT_TYPE_FLOAT, V, TINYGLTF_TYPE_VEC3, pos);
+    if (uv)
+        prim.attributes["TEXCOORD_0"] = add_accessor(m, add_view(m, bin, uv, static_cast<size_t>(V) * 8, TINYGLTF_TARGET_ARRAY_BUFFER),
+                                                     TINYGLTF_COMPONENT_TYPE_FLOAT, V, TINYGLTF_TYPE_VEC2);
+    tinygltf::Mesh mesh;
+    /* frame f > 0 is a morph target: its displacement from frame 0; all
+     * targets in one buffer view (one JSON entry instead of F - 1) */
+    if (F > 1) {
+        size_t n = static_cast<size_t>(V) * 3;
+        std::vector<float> d(n * (F - 1));
+        for (uint32_t f = 1; f < F; f++) {
+            const float *p = pos + static_cast<size_t>(f) * n;
+            for (size_t i = 0; i < n; i++)
+                d[(f - 1) * n + i] = p[i] - pos[i];
+        }
+        int view = add_view(m, bin, d.data(), d.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER);
+        m.bufferViews[view].byteStride = 12; /* required when accessors share a view */
+        for (uint32_t f = 1; f < F; f++) {
+            std::map<std::string, int> target;
+            int acc = add_accessor(m, view, TINYGLTF_COMPONENT_TYPE_FLOAT, V, TINYGLTF_TYPE_VEC3, d.data() + (f - 1) * n);
+            m.accessors[acc].byteOffset = (f - 1) * n * 4;
+            target["POSITION"] = acc;
+            prim.targets.push_back(target);
+            mesh.weights.push_back(0.0);
+        }
+    }
+    mesh.primitives.push_back(prim);
+    mesh.name = "dmc";
+    m.meshes.push_back(mesh);
+    tinygltf::Node node;
+    node.mesh = 0;
+    node.name = "dmc";
+    m.nodes.push_back(node);
+    tinygltf::Scene scene;
+    scene.nodes.push_back(0);
+    m.scenes.push_back(scene);
+    m.defaultScene = 0;
+    if (F > 1) {
+        /* STEP weights: at key f, weight 1 on target f - 1 and 0 elsewhere,
+         * as a sparse accessor (F - 1 ones over F (F - 1) zeros), so the
+         * animation costs 8 bytes per frame instead of 4 (F - 1) */
+        std::vector<float> times(F), ones(F - 1, 1.0f);
+        std::vector<uint32_t> where(F - 1);
+        for (uint32_t f = 0; f < F; f++) {
+            /* rounded down, so that a player sampling at exactly f / fps
+             * (in double) sees key f, not key f - 1 */
+            double exact = f / fps;
+            times[f] = static_cast<float>(exact);
+            if (static_cast<double>(times[f]) > exact)
+                times[f] = std::nextafter(times[f], -1.0f);
+            if (f)
+                where[f - 1] = f * (F - 1) + f - 1;
+        }
+        int in = add_accessor(m, add_view(m, bin, times.data(), times.size() * 4, 0), TINYGLTF_COMPONENT_TYPE_FLOAT, F,
+                              TINYGLTF_TYPE_SCALAR);
+        m.accessors[in].minValues = {times.front()};
+        m.accessors[in].maxValues = {times.back()};
+        int out = add_accessor(m, -1, TINYGLTF_COMPONENT_TYPE_FLOAT, static_cast<size_t>(F) * (F - 1), TINYGLTF_TYPE_SCALAR);
+        m.accessors[out].sparse.isSparse = true;
+        m.accessors[out].sparse.count = static_cast<int>(F - 1);
+        m.accessors[out].sparse.indices.bufferView = add_view(m, bin, where.data(), where.size() * 4, 0);
+        m.accessors[out].sparse.indices.byteOffset = 0;
+        m.accessors[out].sparse.indices.componentType = TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
+        m.accessors[out].sparse.values.bufferView = add_view(m, bin, ones.data(), ones.size() * 4, 0);
+        m.accessors[out].sparse.values.byteOffset = 0;
+        tinygltf::Animation an;
+        tinygltf::AnimationSampler s;
+        s.input = in;
+        s.output = out;
+        s.interpolation = "STEP";
+        an.samplers.push_back(s);
+        tinygltf::AnimationChannel ch;
+        ch.sampler = 0;
+        ch.target_node = 0;
+        ch.target_path = "weights";
+        an.channels.push_back(ch);
+        an.name = "dmc";
+        m.animations.push_back(an);
+    }
+    tinygltf::Buffer buffer;
+    buffer.data = bin;
+    m.buffers.push_back(buffer);
+    m.asset.version = "2.0";
+    m.asset.generator = "dmcdec (dmc " + std::to_string(DMC_VERSION_MAJOR) + "." + std::to_string(DMC_VERSION_MINOR) +
+                        ")";
+    /* a unique partial file beside the output (dmc_out_open), which
+     * tinygltf then writes over, renamed into place when complete */
+    dmc_out out;
+    dmc_error oe = {DMC_OK, {0}};
+    if (dmc_out_open(&out, path, &oe) != DMC_OK || dmc_out_close(&out, &oe) != DMC_OK) {
+        dmc_out_discard(&out);
+        fail(oe.status, "%s", oe.message);
+    }
+    tinygltf::TinyGLTF writer;
+    if (!writer.WriteGltfSceneToFile(&m, out.temp_path, true, true, false, binary)) {
+        dmc_out_discard(&out);
+        fail(DMC_ERROR_IO, "%s: cannot write the glTF", path);
+    }
+    if (dmc_out_publish(&out, &oe) != DMC_OK) {
+        dmc_out_discard(&out);
+        fail(oe.status, "%s", oe.message);
+    }
+    dmc_out_discard(&out); /* frees the names */
+}
+
+dmc_status report(dmc_error *err, const failure &f)
+{
+    return dmc_fail(err, f.status, "%s", f.message.c_str());
+}
+
+} // namespace
+
+extern "C" dmc_status dmc_gltf_scene_load(const uint8_t *data, size_t size, const char *base_dir, const char *name,
+                                          const dmc_alloc *alloc, dmc_gltf_scene *sc, dmc_error *err)
+{
+    memset(sc, 0, sizeof *sc);
+    sc->alloc = *alloc;
+    std::string nm = name ? name : "glTF";
+    try {
+        if (!data || size == 0)
+            fail(DMC_ERROR_FORMAT, "%s: empty file", nm.c_str());
+        load(data, size, base_dir, nm, alloc, sc);
+    } catch (const failure &f) {
+        dmc_gltf_scene_free(sc);
+        return report(err, f);
+    } catch (const std::bad_alloc &) {
+        dmc_gltf_scene_free(sc);
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "%s: out of memory", nm.c_str());
+    } catch (const std::exception &e) {
+        dmc_gltf_scene_free(sc);
+        return dmc_fail(err, DMC_ERROR_FORMAT, "%s: %s", nm.c_str(), e.what());
+    }
+    dmc_status st = dmc_gltf_scene_check(sc, nm.c_str(), err);
+    if (st != DMC_OK)
+        dmc_gltf_scene_free(sc);
+    return st;
+}
+
+extern "C" dmc_status dmc_gltf_write_file(const char *path, int binary, uint32_t V, uint32_t F, double fps,
+                                          const float *positions, const uint32_t *triangles, uint32_t T,
+                                          const float *texcoords, dmc_error *err)
+{
+    if (!path || !positions || !V || !F || !(fps > 0) || (T && !triangles))
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_gltf_write_file: bad arguments");
+    try {
+        write(path, binary != 0, V, F, fps, positions, triangles, T, texcoords);
+    } catch (const failure &f) {
+        return report(err, f);
+    } catch (const std::bad_alloc &) {
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "%s: out of memory writing the glTF", path);
+    } catch (const std::exception &e) {
+        return dmc_fail(err, DMC_ERROR_IO, "%s: %s", path, e.what());
+    }
+    return DMC_OK;
+}
+
+/* ---- the public open functions (dmc.h) ---- */
+
+static dmc_status open_scene(const uint8_t *data, size_t size, const char *base_dir, const char *name,
+                             const dmc_allocator *allocator, dmc_gltf **out, dmc_error *err)
+{
+    dmc_alloc a;
+    dmc_alloc_init(&a, allocator);
+    dmc_gltf *g = static_cast<dmc_gltf *>(dmc_alloc_zeroed(&a, 1, sizeof *g));
+    if (!g)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for a glTF");
+    dmc_status st = dmc_gltf_scene_load(data, size, base_dir, name, &a, &g->scene, err);
+    if (st == DMC_OK && g->scene.has_texcoords) {
+        /* TEXCOORD_0 of all glTF vertices, in their order */
+        const dmc_gltf_scene *sc = &g->scene;
+        g->texcoords = static_cast<float *>(dmc_alloc_array(&a, static_cast<size_t>(sc->vertex_count) * 2, sizeof(float)));
+        if (!g->texcoords) {
+            st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for texture coordinates");
+        } else {
+            size_t k = 0;
+            for (uint32_t i = 0; i < sc->instance_count; i++) {
+                const dmc_gltf_mesh *m = &sc->meshes[sc->nodes[sc->instances[i]].mesh];
+                for (uint32_t j = 0; j < m->primitive_count; j++) {
+                    memcpy(g->texcoords + k, m->primitives[j].texcoords, m->primitives[j].vertex_count * 2 * sizeof(float));
+                    k += static_cast<size_t>(m->primitives[j].vertex_count) * 2;
+                }
+            }
+        }
+    }
+    if (st != DMC_OK) {
+        dmc_free(&a, g->texcoords);
+        dmc_gltf_scene_free(&g->scene);
+        dmc_free(&a, g);
+        return st;
+    }
+    *out = g;
+    return DMC_OK;
+}
+
+extern "C" dmc_status dmc_gltf_open_memory(const uint8_t *data, size_t size, const char *base_dir, const char *name,
+                                           const dmc_allocator *allocator, dmc_gltf **out, dmc_error *err)
+{
+    if (!out)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_gltf_open_memory: out is NULL");
+    *out = nullptr;
+    return open_scene(data, size, base_dir, name, allocator, out, err);
+}
+
+extern "C" dmc_status dmc_gltf_open(const char *path, const dmc_allocator *allocator, dmc_gltf **out, dmc_error *err)
+{
+    if (!out || !path)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_gltf_open: NULL argument");
+    *out = nullptr;
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return dmc_fail(err, DMC_ERROR_IO, "%s: cannot open: %s", path, strerror(errno));
+    std::vector<uint8_t> data;
+    try {
+        uint8_t buf[1 << 16];
+        size_t n;
+        while ((n = fread(buf, 1, sizeof buf, f)) > 0)
+            data.insert(data.end(), buf, buf + n);
+    } catch (const std::bad_alloc &) {
+        fclose(f);
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "%s: out of memory", path);
+    }
+    bool bad = ferror(f) != 0;
+    fclose(f);
+    if (bad)
+        return dmc_fail(err, DMC_ERROR_IO, "%s: read error", path);
+    std::string dir(path);
+    size_t slash = dir.find_last_of('/');
+    dir = slash == std::string::npos ? std::string(".") : dir.substr(0, slash);
+    return open_scene(data.data(), data.size(), dir.c_str(), path, allocator, out, err);
+}
