@@ -63,13 +63,14 @@ LIB_SRC := $(DEC_SRC) $(ENC_SRC)
 INC_common := -Ic/common
 INC_dec    := -Ic/common -Ic/dec
 INC_enc    := -Ic/common -Ic/dec -Ic/enc
-INC_metric := -Ic/common
+INC_metric := -Ic/common -Ic/metric
 INC_io     := -Ic/common -Ic/io
 INC_cli    := -Ic/cli
 layer_inc = $(INC_$(word 2,$(subst /, ,$(1))))
 # tests, fuzz targets and benchmarks see every internal header
 INC_ALL    := -Ic/common -Ic/dec -Ic/enc -Ic/metric -Ic/io
-LIB_HDR    := include/dmc.h $(wildcard c/*/*.h)
+PUB_HDR    := include/dmc.h include/dmc_io.h include/dmc_metric.h
+LIB_HDR    := $(PUB_HDR) $(wildcard c/*/*.h)
 CLI_COMMON := c/cli/cliutil.c
 CLIS := dmcmetric dmcenc dmcdec
 
@@ -137,7 +138,7 @@ $(OUT)/bin/%: $(OUT)/obj/c/cli/%.o $(CLI_COMMON:%.c=$(OUT)/obj/%.o) $(OUT)/lib/l
 	@$(if $(Q),echo "  LD      $@")
 	$(Q)$(CC) $(ALL_LDFLAGS) -o $@ $^ $(LIBS)
 
-$(OUT)/obj/c/cli/%.o: c/cli/%.c include/dmc.h c/cli/cliutil.h
+$(OUT)/obj/c/cli/%.o: c/cli/%.c $(PUB_HDR) c/cli/cliutil.h
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  CC      $<")
 	$(Q)$(CC) $(ALL_CFLAGS) $(INC_cli) -c $< -o $@
@@ -150,7 +151,7 @@ $(OUT)/tests/%: tests/unit/%.c tests/unit/testutil.h $(OUT)/lib/libdmc.a
 $(OUT)/tests/distort: tests/tools/distort.c $(OUT)/lib/libdmc.a
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  CC      $<")
-	$(Q)$(CC) $(ALL_CFLAGS) $(ALL_LDFLAGS) -o $@ $< $(OUT)/lib/libdmc.a $(LIBS)
+	$(Q)$(CC) $(ALL_CFLAGS) $(INC_metric) $(ALL_LDFLAGS) -o $@ $< $(OUT)/lib/libdmc.a $(LIBS)
 
 $(OUT)/bench/%: tests/bench/%.c $(OUT)/lib/libdmc.a
 	@mkdir -p $(dir $@)
@@ -197,7 +198,7 @@ deps:
 ## install: headers, libdmc and libdmc_dec, the tools, dmc.pc and dmc_dec.pc under $(DESTDIR)$(PREFIX)
 install: all
 	install -d $(DESTDIR)$(PREFIX)/include $(DESTDIR)$(PREFIX)/lib/pkgconfig $(DESTDIR)$(PREFIX)/bin
-	install -m 644 include/dmc.h $(DESTDIR)$(PREFIX)/include/dmc.h
+	install -m 644 $(PUB_HDR) $(DESTDIR)$(PREFIX)/include/
 	$(Q)for l in libdmc libdmc_dec; do \
 	  install -m 644 $(OUT)/lib/$$l.a $(DESTDIR)$(PREFIX)/lib/$$l.a && \
 	  install -m 755 $(OUT)/lib/$$l.so $(DESTDIR)$(PREFIX)/lib/$$l.so.$(VERSION) && \
@@ -218,7 +219,7 @@ pkgconfig = printf '%s\n' 'prefix=$(PREFIX)' 'libdir=$${prefix}/lib' 'includedir
 
 ## uninstall: remove what install put under $(DESTDIR)$(PREFIX)
 uninstall:
-	rm -f $(DESTDIR)$(PREFIX)/include/dmc.h $(DESTDIR)$(PREFIX)/lib/libdmc.* $(DESTDIR)$(PREFIX)/lib/libdmc_dec.* \
+	rm -f $(PUB_HDR:include/%=$(DESTDIR)$(PREFIX)/include/%) $(DESTDIR)$(PREFIX)/lib/libdmc.* $(DESTDIR)$(PREFIX)/lib/libdmc_dec.* \
 	      $(DESTDIR)$(PREFIX)/lib/pkgconfig/dmc.pc $(DESTDIR)$(PREFIX)/lib/pkgconfig/dmc_dec.pc \
 	      $(CLIS:%=$(DESTDIR)$(PREFIX)/bin/%)
 
@@ -363,7 +364,7 @@ CXX ?= g++
 GLTF_CXXFLAGS := -std=c++14 $(WARN) $(FPFLAGS) $(OPT) -fPIC -Iinclude -I/usr/include/stb $(CXXFLAGS)
 GLTF_OBJ := $(OUT)/obj/c/io/io_gltf.o
 
-$(GLTF_OBJ): c/io/io_gltf.cpp c/io/io_gltf.h c/io/gltf_bake.h c/common/internal.h include/dmc.h
+$(GLTF_OBJ): c/io/io_gltf.cpp c/io/io_gltf.h c/io/gltf_bake.h c/common/internal.h $(PUB_HDR)
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  CXX     $<")
 	$(Q)$(CXX) $(GLTF_CXXFLAGS) $(INC_io) -c $< -o $@
@@ -372,7 +373,7 @@ $(OUT)/lib/libdmc.a $(OUT)/lib/libdmc.so: $(GLTF_OBJ)
 
 # the fuzz targets compile LIB_SRC themselves; the bridge comes as an object
 # (linked by the C driver: no C++ UBSan runtime, so no vptr/function checks)
-build/fuzz/io_gltf.o: c/io/io_gltf.cpp c/io/io_gltf.h c/io/gltf_bake.h c/common/internal.h include/dmc.h
+build/fuzz/io_gltf.o: c/io/io_gltf.cpp c/io/io_gltf.h c/io/gltf_bake.h c/common/internal.h $(PUB_HDR)
 	@mkdir -p $(dir $@)
 	$(Q)clang++ -std=c++14 -O1 -g -fsanitize=address,undefined -fno-sanitize=vptr,function -Iinclude $(INC_io) -I/usr/include/stb -c $< -o $@
 $(FUZZ_TARGETS:%=build/fuzz/%): build/fuzz/io_gltf.o

@@ -1,6 +1,11 @@
 /*
- * dmc.h - the public interface of libdmc, a codec for animated triangle
- * meshes with fixed connectivity (vertex animations, point caches).
+ * dmc.h - the codec: a library for animated triangle meshes with fixed
+ * connectivity (vertex animations, point caches). This header has the
+ * animation object, the encoder with its rate-distortion optimiser, and the
+ * decoder; libdmc_dec (the decoder alone, libc and libm) implements its
+ * status, allocator, animation and decoding parts, libdmc all of it.
+ * Two more headers, for libdmc only: dmc_io.h (files, glTF, welding, the
+ * vertex map) and dmc_metric.h (STED, KG).
  *
  * This header is the contract. Conventions that hold for every function:
  *
@@ -12,6 +17,13 @@
  * - Memory: every object is created with an optional dmc_allocator (NULL means
  *   malloc/free). The allocator is used for all memory the object owns and
  *   must stay valid until the object is destroyed. There is no global state.
+ * - Lifetimes: one vocabulary. A handle is made by dmc_X_create (or
+ *   dmc_X_create_from_memory) and released by dmc_X_destroy, which accepts
+ *   NULL and never fails; a handle fed in steps has dmc_X_finish to end
+ *   them (a decoder's input, a writer's file), and dmc_X_destroy follows
+ *   it either way. A byte buffer the
+ *   library returns (dmc_encode) is the caller's and is
+ *   released with dmc_buffer_free and the allocator it was made with.
  * - Ownership: pointers returned by accessors are borrowed from the object and
  *   valid until it is destroyed or modified. Input arrays are copied unless a
  *   function says otherwise.
@@ -153,75 +165,6 @@ dmc_timing dmc_animation_timing(const dmc_animation *animation);
 dmc_status dmc_animation_set_timing(dmc_animation *animation, dmc_timing timing,
                                     dmc_error *err);
 
-/* Checks that every position is finite. Returns DMC_ERROR_BAD_DATA naming the
- * first bad frame, vertex and axis otherwise. Read-only. */
-dmc_status dmc_animation_check_finite(const dmc_animation *animation, dmc_error *err);
-
-/* ------------------------------------------------------------------------ */
-/* Readers and writers                                                      */
-/* ------------------------------------------------------------------------ */
-
-/* File formats understood by the readers and writers.
- * - PC2: Point Cache 2, little endian: "POINTCACHE2\0", int32 version 1,
- *   int32 vertex count, float32 start frame, float32 sampling, int32 frame
- *   count, then frames x vertices x 3 float32. Start frame and sampling are
- *   kept in dmc_timing and written back.
- * - MDD: big endian: int32 frame count, int32 vertex count, frame count
- *   float32 times (seconds), then frames x vertices x 3 float32. A file with
- *   exactly one frame more than its header says (Blender's exporter writes
- *   the rest pose first) is accepted and that first frame is skipped. fps is
- *   taken from the first two times when they increase.
- * - OBJ: `v x y z` and `f` lines (`f 1 2 3`, `1/2/3`, `1//3`, negative
- *   indices); polygons are split as fans from their first corner. An OBJ is
- *   one frame; an OBJ sequence is one file per frame.
- * Readers accept no positions that are NaN or Inf (DMC_ERROR_BAD_DATA). */
-typedef enum dmc_file_format {
-    DMC_FORMAT_UNKNOWN = 0,
-    DMC_FORMAT_PC2 = 1,
-    DMC_FORMAT_MDD = 2,
-    DMC_FORMAT_OBJ = 3,          /* one OBJ file: one frame with triangles */
-    DMC_FORMAT_OBJ_SEQUENCE = 4, /* a directory of OBJs or a printf pattern */
-    DMC_FORMAT_GLTF = 5          /* glTF 2.0, .gltf or .glb (see "glTF" below) */
-} dmc_file_format;
-
-/* Guesses the format from a path: a directory or a name containing a printf
- * conversion (%d, %04d) is an OBJ sequence, else the extension decides
- * (.pc2, .mdd, .obj, .gltf, .glb, case-insensitive). Returns DMC_FORMAT_UNKNOWN otherwise.
- * Touches the file system only to test whether path is a directory. */
-dmc_file_format dmc_guess_format(const char *path);
-
-/* In-memory readers: parse `size` bytes at `data` (not retained). The
- * result has no triangles except for OBJ. Every size in a header is checked
- * against `size` before anything is allocated, so hostile input costs no
- * more memory than its own length justifies. `name` is used in messages
- * only (may be NULL).
- * Errors: DMC_ERROR_FORMAT (wrong magic, unparsable line), DMC_ERROR_TRUNCATED,
- * DMC_ERROR_BAD_DATA (NaN/Inf, zero frames or vertices, index out of range),
- * DMC_ERROR_TOO_LARGE, DMC_ERROR_UNSUPPORTED (PC2 version other than 1),
- * DMC_ERROR_OUT_OF_MEMORY. */
-dmc_status dmc_read_pc2_memory(const uint8_t *data, size_t size, const char *name,
-                               const dmc_allocator *allocator,
-                               dmc_animation **out, dmc_error *err);
-dmc_status dmc_read_mdd_memory(const uint8_t *data, size_t size, const char *name,
-                               const dmc_allocator *allocator,
-                               dmc_animation **out, dmc_error *err);
-dmc_status dmc_read_obj_memory(const uint8_t *data, size_t size, const char *name,
-                               const dmc_allocator *allocator,
-                               dmc_animation **out, dmc_error *err);
-
-/* Reads an animation from a file of the given format (DMC_FORMAT_UNKNOWN:
- * guessed with dmc_guess_format). For an OBJ sequence, `path` is a
- * directory (every *.obj in it, in numeric order of the digits in their
- * names: 1.obj, 2.obj, ..., 10.obj) or a printf pattern such as
- * "frame_%04d.obj" (frames from the first number that exists, 0 or 1, up to
- * the first missing one). The faces come from the first frame; every frame
- * must have the same vertex count. A glTF gives its first clip baked at 30
- * fps in glTF vertex order (dmc_gltf_bake; no welding). Errors as the
- * memory readers, plus DMC_ERROR_IO; messages name the file. */
-dmc_status dmc_read_animation(const char *path, dmc_file_format format,
-                              const dmc_allocator *allocator,
-                              dmc_animation **out, dmc_error *err);
-
 /* Takes the triangles of `mesh` (typically a one-frame OBJ) into
  * `animation`. Errors: DMC_ERROR_MISMATCH when the vertex counts differ,
  * DMC_ERROR_BAD_DATA when mesh has no triangles, and those of
@@ -230,228 +173,9 @@ dmc_status dmc_animation_take_connectivity(dmc_animation *animation,
                                            const dmc_animation *mesh,
                                            dmc_error *err);
 
-/* Writes the animation. PC2 and MDD carry positions and timing; OBJ writes
- * frame 0 with triangles; glTF (.glb binary, .gltf with the buffer embedded
- * as a data URI) writes frame 0 as the mesh and every frame as a morph
- * target played by a STEP weights animation (docs/BENCHMARKS.md says why); an OBJ sequence writes one OBJ per frame through
- * the printf pattern `path` (one integer conversion, frames numbered from
- * 0). Each file is written to a temporary name beside it and renamed when
- * complete, so a failure leaves no half-written file.
- * Errors: DMC_ERROR_INVALID_ARGUMENT (unknown format, bad pattern),
- * DMC_ERROR_IO, DMC_ERROR_TOO_LARGE (counts beyond the format's int32). */
-dmc_status dmc_write_animation(const char *path, dmc_file_format format,
-                               const dmc_animation *animation, dmc_error *err);
-
-/* Writes size bytes (an encoded .dmc, say) to path the same way: under a
- * unique temporary name beside it (PATH.XXXXXX.partial), renamed into place
- * when complete, so a failure leaves nothing and two writers of one path
- * never share a file. Errors: DMC_ERROR_INVALID_ARGUMENT (NULL),
- * DMC_ERROR_IO (with the system's reason), DMC_ERROR_OUT_OF_MEMORY. */
-dmc_status dmc_write_bytes(const char *path, const void *data, size_t size, dmc_error *err);
-
-/* A writer that takes one frame at a time, so that long animations are
- * written (by dmcdec, for example) without holding every frame in memory
- * (except glTF output, whose frames are kept until dmc_writer_close).
- * Formats as dmc_write_animation; the file (every file, for an OBJ
- * sequence) appears under its name only when dmc_writer_close succeeds
- * after all frame_count frames; otherwise nothing is left behind.
- * triangles (copied) are needed for OBJ output only and may be NULL.
- * Errors: DMC_ERROR_INVALID_ARGUMENT (unknown format, bad pattern, zero
- * counts, bad timing), DMC_ERROR_IO, DMC_ERROR_OUT_OF_MEMORY. */
-typedef struct dmc_writer dmc_writer;
-dmc_status dmc_writer_open(const char *path, dmc_file_format format, uint32_t vertex_count,
-                           uint32_t frame_count, dmc_timing timing, const uint32_t *triangles,
-                           uint32_t triangle_count, dmc_writer **out, dmc_error *err);
-/* Appends the next frame: vertex_count * 3 floats. Errors: DMC_ERROR_IO,
- * DMC_ERROR_INVALID_ARGUMENT (more frames than announced). */
-dmc_status dmc_writer_frame(dmc_writer *writer, const float *positions, dmc_error *err);
-/* Finishes and publishes the file(s); DMC_ERROR_INVALID_ARGUMENT if frames
- * are missing (then nothing is published). Frees the writer either way. */
-dmc_status dmc_writer_close(dmc_writer *writer, dmc_error *err);
-/* Drops everything written so far. Accepts NULL. */
-void dmc_writer_abort(dmc_writer *writer);
-/* glTF output only: TEXCOORD_0 for every vertex (vertex_count * 2 floats,
- * copied), written with the mesh. Call before the first frame.
- * Errors: DMC_ERROR_INVALID_ARGUMENT (not glTF, NULL), _OUT_OF_MEMORY. */
-dmc_status dmc_writer_set_texcoords(dmc_writer *writer, const float *texcoords, dmc_error *err);
-
-/* ------------------------------------------------------------------------ */
-/* glTF input (encoder side; libdmc links libtinygltf)                      */
-/* ------------------------------------------------------------------------ */
-
-/* A glTF 2.0 scene read for baking: .gltf with external, embedded (data
- * URI) or .glb buffers. Its "glTF vertices" are the vertices of every
- * triangle primitive of every mesh node of the default scene (or the first),
- * in depth-first node order from the scene's roots, primitives in order:
- * the index space of dmc_gltf_bake's output, the --convert PC2 and the
- * vertex map. Images are not decoded.
- * Errors: DMC_ERROR_IO, DMC_ERROR_FORMAT (not glTF, broken JSON or GLB,
- * an accessor that points outside its buffer or has the wrong type),
- * DMC_ERROR_BAD_DATA (no mesh node, a skinned mesh on a node without a skin
- * or a skin on a mesh without JOINTS_0, indices out of range, key times not
- * increasing), DMC_ERROR_UNSUPPORTED (Draco or meshopt compressed buffers,
- * primitives other than triangles; sparse accessors are read), DMC_ERROR_TOO_LARGE,
- * DMC_ERROR_OUT_OF_MEMORY. A file with no animation opens (so it can be
- * listed); baking it fails. */
-typedef struct dmc_gltf dmc_gltf;
-dmc_status dmc_gltf_open(const char *path, const dmc_allocator *allocator, dmc_gltf **out,
-                         dmc_error *err);
-/* The same from memory: GLB or glTF JSON (told apart by the GLB magic).
- * External buffers are looked up relative to base_dir (NULL: refused).
- * name is used in messages (may be NULL). */
-dmc_status dmc_gltf_open_memory(const uint8_t *data, size_t size, const char *base_dir,
-                                const char *name, const dmc_allocator *allocator,
-                                dmc_gltf **out, dmc_error *err);
-void dmc_gltf_close(dmc_gltf *gltf);
-
-/* glTF vertices and triangles (over all mesh nodes). Read-only. */
-uint32_t dmc_gltf_vertex_count(const dmc_gltf *gltf);
-uint32_t dmc_gltf_triangle_count(const dmc_gltf *gltf);
-/* TEXCOORD_0 of every glTF vertex (vertex_count * 2 floats, borrowed), or
- * NULL when some primitive has none. */
-const float *dmc_gltf_texcoords(const dmc_gltf *gltf);
-
-/* Animation clips: count, name ("" when unnamed; NULL past the count),
- * first and last key time in seconds. */
-uint32_t dmc_gltf_clip_count(const dmc_gltf *gltf);
-const char *dmc_gltf_clip_name(const dmc_gltf *gltf, uint32_t clip);
-double dmc_gltf_clip_start(const dmc_gltf *gltf, uint32_t clip);
-double dmc_gltf_clip_end(const dmc_gltf *gltf, uint32_t clip);
-/* Finds a clip by exact name, else by decimal index. Errors:
- * DMC_ERROR_BAD_DATA (the file has no animation), DMC_ERROR_INVALID_ARGUMENT
- * (no such clip; the message lists the names). */
-dmc_status dmc_gltf_find_clip(const dmc_gltf *gltf, const char *name_or_index, uint32_t *clip,
-                              dmc_error *err);
-
-/* Bakes clip `clip` into world-space positions of the glTF vertices (units
- * of the file, metres by convention) with the glTF triangles (counter-
- * clockwise). fps > 0: frames at start + i / fps up to the clip's end;
- * fps == 0: one frame at every distinct key time (the timing's fps is then
- * (frames - 1) / duration, or 30 for one frame). Per frame: node TRS from
- * the channels (LINEAR, STEP, CUBICSPLINE; rotations by slerp), morph
- * weights (animated, else the node's, else the mesh's, else 0), skinning
- * by the skin's joint matrices times inverse bind matrices with weights
- * normalised to sum 1 (a skinned node's own transform is ignored, as the
- * glTF specification says), else the node's world matrix.
- * Errors: DMC_ERROR_INVALID_ARGUMENT (clip out of range, fps < 0),
- * DMC_ERROR_BAD_DATA (no animation, NaN result), DMC_ERROR_TOO_LARGE,
- * DMC_ERROR_OUT_OF_MEMORY. Read-only on gltf. */
-dmc_status dmc_gltf_bake(const dmc_gltf *gltf, uint32_t clip, double fps,
-                         const dmc_allocator *allocator, dmc_animation **out, dmc_error *err);
-
-/* Welding: vertices whose positions are equal (bit for bit) in every frame
- * become one. glTF splits vertices at UV and normal seams; the codec wants
- * the mesh they belong to. map[v] (animation's vertex_count entries) gets
- * the welded index of input vertex v; welded vertices are numbered in order
- * of their first input vertex. The welded animation has the input's
- * triangles through map (same order and count, some maybe degenerate) and
- * timing. Errors: DMC_ERROR_INVALID_ARGUMENT, DMC_ERROR_OUT_OF_MEMORY. */
-dmc_status dmc_weld(const dmc_animation *animation, const dmc_allocator *allocator,
-                    dmc_animation **welded, uint32_t *map, dmc_error *err);
-
-/* The vertex map of a .dmc file (docs/FORMAT.md, "vmap"): how to go from
- * the decoded (welded) vertices back to an original layout of
- * vertex_count "output" vertices, such as the glTF vertices: the vertices
- * split at UV seams, with their triangles and UVs. */
-typedef struct dmc_vertex_map {
-    uint32_t vertex_count;      /* output vertices G */
-    int original_order;         /* 1: output vertex g is input (glTF) vertex g; 0: the
-                                   vertices are in the map's own order (first use by
-                                   the decoder's triangles), the input order was not kept */
-    const uint32_t *source;     /* G: the decoder-order vertex whose position output vertex g takes */
-    const uint32_t *triangles;  /* triangle_count * 3 output-vertex indices; triangle t is
-                                   decoder triangle t (dmc_decoder_triangles) with its corners
-                                   on output vertices */
-    const float *texcoords;     /* G * 2 (u, v), dequantised, or NULL */
-} dmc_vertex_map;
-
-/* Adds a vmap chunk to an encoded file: `welded` is the animation that was
- * encoded (dmc_weld's output), map (map_count entries) its input-to-welded
- * map, out_triangles the triangles in input-vertex indices (welded's
- * triangle count, in welded's order: welded's triangles are map of them).
- * texcoords (map_count * 2, or NULL) are quantised to uv_bits (1..24) bits
- * over their range. keep_order stores the input vertex order too (about
- * log2(map_count) bits per vertex more); without it, input vertices equal
- * to another in welded vertex and texcoords (bit for bit; in welded vertex
- * alone without texcoords) become one, and input vertices that no triangle
- * uses and that share their position with another are dropped.
- * The result (free with dmc_buffer_free) is the file with the chunk right
- * after HEAD. Errors: DMC_ERROR_INVALID_ARGUMENT, DMC_ERROR_MISMATCH
- * (map or triangles disagree with welded or the file), DMC_ERROR_BAD_DATA
- * (NaN texcoords), errors of dmc_decoder on `data`, DMC_ERROR_OUT_OF_MEMORY. */
-dmc_status dmc_add_vertex_map(const uint8_t *data, size_t size, const dmc_animation *welded,
-                              const uint32_t *map, uint32_t map_count,
-                              const uint32_t *out_triangles, const float *texcoords,
-                              uint32_t uv_bits, int keep_order, const dmc_allocator *allocator,
-                              uint8_t **out, size_t *out_size, dmc_error *err);
-
-/* ------------------------------------------------------------------------ */
-/* Metrics: STED, KG, vertex errors                                         */
-/* ------------------------------------------------------------------------ */
-
-/* STED parameters (docs/METRICS.md and the STED definition it cites). */
-typedef struct dmc_sted_params {
-    uint32_t width;   /* topological neighbourhood width w, >= 1; default 1 */
-    double dt;        /* temporal edge time step, > 0; default 0.0003 */
-    uint32_t window;  /* temporal window half-width ws, >= 1; default 5 */
-    double c;         /* temporal weight, >= 0; default 9.144e-05 */
-    uint32_t threads; /* worker threads, 1..64; default 1. Results do not
-                         depend on it (per-frame sums are added in order). */
-} dmc_sted_params;
-
-/* Fills the defaults above. */
-void dmc_sted_params_default(dmc_sted_params *params);
-
-typedef struct dmc_metric_result {
-    double sted;       /* sqrt(sted_spat^2 + c^2 sted_temp^2) */
-    double sted_spat;  /* mean deviation of relative edge-length change */
-    double sted_temp;  /* mean relative change of temporal edge length */
-    double kg;         /* KG error in percent */
-    double max_error;  /* largest vertex displacement / D */
-    double rms_error;  /* RMS vertex displacement / D */
-    double diameter;   /* D: exact diameter of the original's frame 0 */
-} dmc_metric_result;
-
-/* Scalar type of a positions array handed to the metric. */
-typedef enum dmc_scalar { DMC_FLOAT32 = 0, DMC_FLOAT64 = 1 } dmc_scalar;
-
-/* A metric prepared for one original animation: neighbourhoods, diameter and
- * the original's temporal statistics are computed once, so that evaluating
- * many distorted versions (as a rate-distortion search does) costs only the
- * per-frame work. */
-typedef struct dmc_metric dmc_metric;
-
-/* Prepares the metric. `original` holds frame_count * vertex_count * 3
- * values of `type`, frame-major; it is borrowed, not copied, and must stay
- * unchanged until the metric is destroyed. `triangles` (triangle_count * 3
- * indices) is copied into the neighbourhood structure.
- * Errors: DMC_ERROR_INVALID_ARGUMENT (NULL, zero counts, bad parameters),
- * DMC_ERROR_BAD_DATA (triangle index out of range, NaN/Inf in the
- * original), DMC_ERROR_TOO_LARGE, DMC_ERROR_OUT_OF_MEMORY. */
-dmc_status dmc_metric_create(const dmc_sted_params *params, uint32_t vertex_count,
-                             uint32_t frame_count, const void *original,
-                             dmc_scalar type, const uint32_t *triangles,
-                             uint32_t triangle_count, const dmc_allocator *allocator,
-                             dmc_metric **out, dmc_error *err);
-
-void dmc_metric_destroy(dmc_metric *metric);
-
-/* Evaluates a distorted version with the same layout as the original.
- * Errors: DMC_ERROR_INVALID_ARGUMENT, DMC_ERROR_BAD_DATA (NaN/Inf in
- * `distorted`), DMC_ERROR_OUT_OF_MEMORY. Not safe to call on one metric from
- * two threads at once (it reuses scratch space). */
-dmc_status dmc_metric_evaluate(dmc_metric *metric, const void *distorted,
-                               dmc_scalar type, dmc_metric_result *result,
-                               dmc_error *err);
-
-/* The exact diameter (largest distance between any two points) of
- * point_count points (x, y, z doubles). Expected O(n log n): a k-d tree
- * farthest-point search pruned by the best distance found so far.
- * Returns DMC_OK and writes *diameter (0 for fewer than two points).
- * Errors: DMC_ERROR_INVALID_ARGUMENT, DMC_ERROR_OUT_OF_MEMORY. */
-dmc_status dmc_point_diameter(const double *points, uint32_t point_count,
-                              const dmc_allocator *allocator, double *diameter,
-                              dmc_error *err);
+/* Checks that every position is finite. Returns DMC_ERROR_BAD_DATA naming the
+ * first bad frame, vertex and axis otherwise. Read-only. */
+dmc_status dmc_animation_check_finite(const dmc_animation *animation, dmc_error *err);
 
 /* ------------------------------------------------------------------------ */
 /* Encoding                                                                 */
@@ -465,6 +189,31 @@ typedef enum dmc_mode {
 
 /* dmc_encoder_params.geometry_columns: chosen per segment (3 or 4). */
 #define DMC_GEOMETRY_COLUMNS_AUTO 0xFFFFFFFFu
+
+/* A vertex map for dmc_encode to store in the file (docs/FORMAT.md,
+ * "vmap"; read back with dmc_decoder_vertex_map): how the encoded vertices
+ * go back to the vertex_count input vertices they were welded from
+ * (dmc_weld), such as a glTF asset's vertices split at UV seams. Arrays are
+ * borrowed for the call. */
+typedef struct dmc_vertex_map_input {
+    uint32_t vertex_count;     /* G input vertices, >= the animation's */
+    const uint32_t *map;       /* G: the animation's vertex of input vertex g */
+    const uint32_t *triangles; /* the animation's triangle count * 3 input-vertex
+                                  indices: the animation's triangles are map of them */
+    const float *texcoords;    /* G * 2 (u, v) to store, or NULL */
+    uint32_t uv_bits;          /* their quantisation, 1..24 (with texcoords) */
+    int keep_order;            /* 1: decoders output the G vertices in input
+                                  order (about log2 G bits a vertex more);
+                                  0: in an order of their own (first use by
+                                  the decoder's triangles), input vertices
+                                  equal in animation vertex and texcoords
+                                  (bit for bit) become one, and those no
+                                  triangle uses that share their animation
+                                  vertex with another are dropped */
+} dmc_vertex_map_input;
+/* dmc_encode refuses a map with DMC_ERROR_INVALID_ARGUMENT (NULL arrays,
+ * G out of range, uv_bits), DMC_ERROR_MISMATCH (map or triangles disagree
+ * with the animation) or DMC_ERROR_BAD_DATA (texcoords not finite). */
 
 /* Encoder parameters (docs/FORMAT.md and README "Choosing parameters"). */
 typedef struct dmc_encoder_params {
@@ -522,6 +271,10 @@ typedef struct dmc_encoder_params {
                                 each segment tries C = 3 and 4 and keeps
                                 the better trade of bits against feature
                                 error (about twice the quantisation work) */
+    const dmc_vertex_map_input *vertex_map; /* stored after HEAD, or NULL (the
+                                default). dmc_optimise ignores it: it does
+                                not depend on k, QB or B, so rates there
+                                exclude it */
 } dmc_encoder_params;
 
 void dmc_encoder_params_default(dmc_encoder_params *params);
@@ -530,6 +283,7 @@ void dmc_encoder_params_default(dmc_encoder_params *params);
 typedef struct dmc_encode_stats {
     uint64_t total_bytes;
     uint64_t header_bytes;        /* signature and HEAD chunk */
+    uint64_t vertex_map_bytes;    /* vmap chunk (0 without params->vertex_map) */
     uint64_t connectivity_bytes;  /* CONN chunk */
     uint64_t permutation_bytes;   /* PERM chunk (0 without keep_order) */
     uint64_t anchor_bytes;        /* ANCH chunk, the anchor list (0 in Coddyc mode) */
@@ -723,6 +477,22 @@ const uint32_t *dmc_decoder_triangles(const dmc_decoder *decoder);
 /* The input index of each decoder-order vertex, or NULL when the file does
  * not carry the original order. */
 const uint32_t *dmc_decoder_original_index(const dmc_decoder *decoder);
+/* The vertex map of a .dmc file (docs/FORMAT.md, "vmap"): how to go from
+ * the decoded (welded) vertices back to an original layout of
+ * vertex_count "output" vertices, such as the glTF vertices: the vertices
+ * split at UV seams, with their triangles and UVs. */
+typedef struct dmc_vertex_map {
+    uint32_t vertex_count;      /* output vertices G */
+    int original_order;         /* 1: output vertex g is input (glTF) vertex g; 0: the
+                                   vertices are in the map's own order (first use by
+                                   the decoder's triangles), the input order was not kept */
+    const uint32_t *source;     /* G: the decoder-order vertex whose position output vertex g takes */
+    const uint32_t *triangles;  /* triangle_count * 3 output-vertex indices; triangle t is
+                                   decoder triangle t (dmc_decoder_triangles) with its corners
+                                   on output vertices */
+    const float *texcoords;     /* G * 2 (u, v), dequantised, or NULL */
+} dmc_vertex_map;
+
 /* After DMC_EVENT_HEADER: the file's vertex map (arrays borrowed from the
  * decoder), e.g. glTF vertices with UVs; positions of output vertex g are
  * those of decoder-order vertex map->source[g] (dmc_decoder_frame_positions

@@ -1,4 +1,5 @@
 #include "cliutil.h"
+#include "dmc_io.h"
 
 #include <ctype.h>
 #include <errno.h>

@@ -2,6 +2,7 @@
  * dmcdec - decodes a .dmc file into PC2, MDD, an OBJ sequence or glTF.
  */
 #include "cliutil.h"
+#include "dmc_io.h"
 
 #include <errno.h>
 #include <stdio.h>
@@ -185,8 +186,8 @@ static int decode_stream(const char *in, const char *out, uint32_t first, uint32
             t.fps = info.fps;
             t.sampling = info.sampling;
             t.start_frame = info.start_frame + first * info.sampling;
-            if (dmc_writer_open(out, DMC_FORMAT_UNKNOWN, out_vertices, last - first, t, tris,
-                                info.triangle_count, &w, &err) != DMC_OK)
+            if (dmc_writer_create(out, DMC_FORMAT_UNKNOWN, out_vertices, last - first, t, tris,
+                                  info.triangle_count, &w, &err) != DMC_OK)
                 goto fail;
             if (gathered && vm.texcoords && dmc_guess_format(out) == DMC_FORMAT_GLTF &&
                 dmc_writer_set_texcoords(w, vm.texcoords, &err) != DMC_OK)
@@ -213,12 +214,8 @@ static int decode_stream(const char *in, const char *out, uint32_t first, uint32
             done = 1;
         }
     }
-    {
-        dmc_writer *closing = w;
-        w = NULL;
-        if (dmc_writer_close(closing, &err) != DMC_OK)
-            goto fail;
-    }
+    if (dmc_writer_finish(w, &err) != DMC_OK)
+        goto fail;
     if (!quiet)
         report(out, out_vertices, first, last - first, info.frame_count, one_frame_of_many, info.triangle_count,
                order_written(gathered != NULL, gathered && vm.original_order,
@@ -228,7 +225,7 @@ static int decode_stream(const char *in, const char *out, uint32_t first, uint32
 fail:
     fprintf(stderr, "dmcdec: %s: %s\n", in, err.message);
 out:
-    dmc_writer_abort(w);
+    dmc_writer_destroy(w);
     dmc_decoder_destroy(d);
     free(gathered);
     free(frame);

@@ -2,6 +2,8 @@
  * dmcenc - encodes an animation (PC2, MDD, OBJ sequence, glTF) into a .dmc file.
  */
 #include "cliutil.h"
+#include "dmc_io.h"
+#include "dmc_metric.h"
 
 #include <errno.h>
 #include <math.h>
@@ -234,7 +236,7 @@ static int load_gltf(const char *in, const char *clip_arg, double fps, int list,
     uint32_t clip = 0;
     double t0;
     *welded = NULL;
-    if (dmc_gltf_open(in, NULL, &gi->gltf, &err) != DMC_OK) {
+    if (dmc_gltf_create(in, NULL, &gi->gltf, &err) != DMC_OK) {
         fprintf(stderr, "dmcenc: %s\n", err.message);
         return EXIT_BAD_DATA;
     }
@@ -329,6 +331,7 @@ int main(int argc, char **argv)
     uint32_t uv_bits = 12;
     int list_clips_only = 0, convert = 0, weld = 0, is_gltf, gltf_order = 0;
     uint64_t vmap_bytes = 0;
+    dmc_vertex_map_input vertex_map;
 
     dmc_encoder_params_default(&p);
     dmc_rd_target_default(&rd);
@@ -557,29 +560,23 @@ int main(int argc, char **argv)
                                                          : rd.fixed == DMC_RD_FIX_K ? p.k : p.qb) : rd.value, p.basis_count, p.k, p.qb, rdr.rate, rd.metric == DMC_RD_KG ? "KG" : "STED",
                     rdr.distortion, rdr.invocations, seconds() - t0, rdr.met ? "" : " (target not met)");
     }
+    if (is_gltf) {
+        /* the map back to the glTF vertices (and their UVs), written by the encoder */
+        vertex_map.vertex_count = dmc_animation_vertex_count(gi.baked);
+        vertex_map.map = gi.map;
+        vertex_map.triangles = dmc_animation_triangles(gi.baked);
+        vertex_map.texcoords = uv_bits ? dmc_gltf_texcoords(gi.gltf) : NULL;
+        vertex_map.uv_bits = uv_bits;
+        vertex_map.keep_order = gltf_order;
+        p.vertex_map = &vertex_map;
+    }
     t0 = seconds();
     if (dmc_encode(anim, &p, NULL, &bytes, &size, &stats, &err) != DMC_OK) {
         fprintf(stderr, "dmcenc: %s: %s\n", in, err.message);
         goto done;
     }
     t_enc = seconds() - t0;
-    if (is_gltf) {
-        /* the map back to the glTF vertices (and their UVs) */
-        uint8_t *with_map = NULL;
-        size_t with_size = 0;
-        const float *uv = uv_bits ? dmc_gltf_texcoords(gi.gltf) : NULL;
-        if (dmc_add_vertex_map(bytes, size, anim, gi.map, dmc_animation_vertex_count(gi.baked),
-                               dmc_animation_triangles(gi.baked), uv, uv_bits, gltf_order, NULL, &with_map, &with_size,
-                               &err) != DMC_OK) {
-            fprintf(stderr, "dmcenc: %s: %s\n", in, err.message);
-            goto done;
-        }
-        vmap_bytes = with_size - size;
-        dmc_buffer_free(NULL, bytes);
-        bytes = with_map;
-        size = with_size;
-        stats.total_bytes = size;
-    }
+    vmap_bytes = stats.vertex_map_bytes;
     if (verbose) {
         dmc_metric *metric = NULL;
         t0 = seconds();
@@ -672,7 +669,7 @@ int main(int argc, char **argv)
                     uv_bits && dmc_gltf_texcoords(gi.gltf) ? " (with UVs)" : "");
     }
 done:
-    dmc_gltf_close(gi.gltf);
+    dmc_gltf_destroy(gi.gltf);
     dmc_animation_destroy(gi.baked);
     free(gi.map);
     dmc_buffer_free(NULL, bytes);

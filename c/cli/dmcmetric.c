@@ -2,6 +2,7 @@
  * dmcmetric - STED, KG and vertex errors between two animations.
  */
 #include "cliutil.h"
+#include "dmc_metric.h"
 
 #include <math.h>
 #include <stdio.h>

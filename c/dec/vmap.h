@@ -66,4 +66,13 @@ dmc_status dmc_vmap_uv_recipes(const dmc_alloc *alloc, const uint32_t *triangles
  * earlier ones filled); always within the range of the earlier values. */
 int64_t dmc_vmap_uv_predict(const dmc_uv_recipe *r, const int64_t *q, uint32_t g, int axis, int64_t max);
 
+/* Encoder side (c/enc/vmap_enc.c). dmc_vmap_check: the map's arrays
+ * against the animation encoded (the welded one), before any work.
+ * dmc_vmap_encode: the chunk's payload, from the plan's vertex order
+ * (new_to_old) and CONN payload, appended to payload. */
+dmc_status dmc_vmap_check(const dmc_animation *welded, const dmc_vertex_map_input *in, dmc_error *err);
+dmc_status dmc_vmap_encode(const dmc_alloc *alloc, const dmc_animation *welded, const uint32_t *new_to_old,
+                           const uint8_t *conn, size_t conn_size, const dmc_vertex_map_input *in, dmc_buf *payload,
+                           dmc_error *err);
+
 #endif

@@ -13,6 +13,7 @@
 #include "anchors.h"
 #include "geometric.h"
 #include "cholesky.h"
+#include "vmap.h"
 #include "pca.h"
 #include "reconstruct.h"
 
@@ -28,19 +29,17 @@
 #define GEOMETRY_AUTO_FIRST 3u
 #define GEOMETRY_AUTO_LAST 4u
 /* The priors of the geometric weights tried, as exponents of 1 / length in
- * quarters (geometric.h): 1 / sqrt(length) and 1 / length^1.25. At STED
- * 0.02 (fixed B and QB, k swept) pdance codes 0.2862, 0.2845, 0.2828,
- * 0.2822 and 0.2828 bpfv with e = 2 .. 6, and pcow 1.4697, 1.4567,
- * 1.4495, 1.4453 and 1.4454; chickenCrossing 0.4611, 0.4625 and 0.4647
- * with e = 2 .. 4, and horse-gallop 1.0843, 1.0813, 1.0860 and 1.0949
- * with e = 2 .. 5. */
+ * quarters (geometric.h): 1 / sqrt(length) and 1 / length^1.25. No single
+ * prior is best on every shared sequence, and the two bracket the best one
+ * of each (the sweep is in docs/BENCHMARKS.md, "Anchors, weights, steps
+ * and basis"). */
 static const uint32_t geometry_priors[] = {2u, 5u};
 /* The quantisers' dead zone towards the coder's prediction, in steps: a
  * tenth of a step of extra error for a cheaper value (round_column). */
 #define DEAD_ZONE 0.1
-/* Between candidates STED moved by a third of the feature error's relative
- * change on the shared sequences (horse-gallop 1.8% for 5.4%, pcow 1.3% for
- * 6.6%): the error's weight in their comparison. */
+/* The feature error's weight when geometry-column candidates are compared
+ * on bits: STED moves by about a third of the error's relative change
+ * (measured in docs/BENCHMARKS.md). */
 #define GEOMETRY_AUTO_ERROR_WEIGHT (1.0 / 3.0)
 
 void dmc_encoder_params_default(dmc_encoder_params *p)
@@ -60,6 +59,7 @@ void dmc_encoder_params_default(dmc_encoder_params *p)
     p->basis_adapt = 1.0;
     p->noise_shaping = 0.5;
     p->geometry_columns = DMC_GEOMETRY_COLUMNS_AUTO;
+    p->vertex_map = NULL;
 }
 
 void dmc_buffer_free(const dmc_allocator *allocator, void *buffer)
@@ -125,7 +125,10 @@ static dmc_status check_input(const dmc_animation *anim, const dmc_encoder_param
         return st;
     if (anim->triangle_count == 0)
         return dmc_fail(err, DMC_ERROR_BAD_DATA, "the animation has no triangles (a point cache needs --mesh)");
-    return dmc_animation_check_finite(anim, err);
+    st = dmc_animation_check_finite(anim, err);
+    if (st == DMC_OK && params->vertex_map)
+        st = dmc_vmap_check(anim, params->vertex_map, err);
+    return st;
 }
 
 /* Average length of the mesh's distinct edges over all frames (the l of the
@@ -1015,8 +1018,8 @@ done:
 }
 
 /* Squared error of the features the decoder rebuilds with this anchor
- * placement (its own factor and solve: faster than CHOLMOD's on every
- * mesh measured, docs/ARCHITECTURE.md). Lower is better; it is what the
+ * placement (the decoder's own factor and solve, docs/ARCHITECTURE.md
+ * "Solvers"). Lower is better; it is what the
  * position error follows, since the basis is nearly orthonormal. */
 static dmc_status placement_error(const encoder_state *e, const dmc_laplacian *lap,
                                   const segment_work *w, double *error, dmc_error *err)
@@ -1253,8 +1256,23 @@ static void plan_segment(const encoder_plan *p, uint32_t i, uint32_t *first, uin
 }
 
 /* The signature, HEAD, CONN and (with keep_order) PERM chunks. */
-static dmc_status plan_write_prefix(const encoder_plan *p, int keep_order, dmc_buf *file, dmc_encode_stats *s,
-                                    dmc_error *err)
+/* The vmap chunk goes right after HEAD, so that a streaming decoder has it
+ * when CONN completes the header. */
+static dmc_status plan_write_vertex_map(const encoder_plan *p, const dmc_vertex_map_input *vm, dmc_buf *file,
+                                        dmc_error *err)
+{
+    dmc_buf payload;
+    dmc_status st;
+    dmc_buf_init(&payload, &p->alloc);
+    st = dmc_vmap_encode(&p->alloc, p->e.anim, p->new_to_old, p->conn.data, p->conn.size, vm, &payload, err);
+    if (st == DMC_OK)
+        dmc_write_chunk(file, DMC_TAG_VMAP, payload.data, payload.size);
+    dmc_buf_free(&payload);
+    return st;
+}
+
+static dmc_status plan_write_prefix(const encoder_plan *p, int keep_order, const dmc_vertex_map_input *vm,
+                                    dmc_buf *file, dmc_encode_stats *s, dmc_error *err)
 {
     const dmc_animation *anim = p->e.anim;
     uint8_t head[DMC_HEAD_SIZE];
@@ -1278,8 +1296,14 @@ static dmc_status plan_write_prefix(const encoder_plan *p, int keep_order, dmc_b
     dmc_write_signature(file);
     dmc_write_chunk(file, DMC_TAG_HEAD, head, sizeof head);
     s->header_bytes = file->size;
+    if (vm) {
+        dmc_status st = plan_write_vertex_map(p, vm, file, err);
+        if (st != DMC_OK)
+            return st;
+    }
+    s->vertex_map_bytes = file->size - s->header_bytes;
     dmc_write_chunk(file, DMC_TAG_CONN, p->conn.data, p->conn.size);
-    s->connectivity_bytes = file->size - s->header_bytes;
+    s->connectivity_bytes = file->size - s->header_bytes - s->vertex_map_bytes;
     if (keep_order) {
         size_t before = file->size;
         dmc_status st;
@@ -1366,7 +1390,7 @@ dmc_status dmc_encode(const dmc_animation *anim, const dmc_encoder_params *param
     memset(&work, 0, sizeof work);
     dmc_buf_init(&file, &plan.alloc);
     dmc_buf_init(&chunk, &plan.alloc);
-    st = plan_write_prefix(&plan, params->keep_order, &file, &s, err);
+    st = plan_write_prefix(&plan, params->keep_order, params->vertex_map, &file, &s, err);
     /* segment 0 was prepared by the plan, for the anchor placement */
     if (st == DMC_OK)
         st = plan_write_segment(&plan, &plan.first, 0, &file, &chunk, &s, NULL, err);
@@ -1479,7 +1503,7 @@ dmc_status dmc_encoder_evaluator_create(const dmc_animation *anim, const dmc_enc
             goto fail;
     }
     memset(&s, 0, sizeof s);
-    st = plan_write_prefix(&ev->plan, 0, &ev->file, &s, err);
+    st = plan_write_prefix(&ev->plan, 0, NULL, &ev->file, &s, err);
     if (st != DMC_OK)
         goto fail;
     if (ev->file.failed) {

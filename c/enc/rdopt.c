@@ -28,6 +28,7 @@
  * choice.
  */
 #include "encoder.h"
+#include "dmc_metric.h"
 
 #include <math.h>
 #include <stdio.h>

@@ -1,13 +1,14 @@
 /*
- * vmap_enc.c - dmc_add_vertex_map: writes the vmap chunk (vmap.h,
- * docs/FORMAT.md) into an encoded file.
+ * vmap_enc.c - the vmap chunk's payload (vmap.h, docs/FORMAT.md), written
+ * by dmc_encode's plan when dmc_encoder_params.vertex_map is set.
  *
  * The chunk is expressed in the decoder's terms (its vertex order, its
- * triangle order), so it works with or without PERM: the decoder's vertex
- * order comes from dmc_vertex_order, its triangles from decoding the file's
- * CONN chunk, and each decoded triangle is matched to the input triangle it
- * came from (the connectivity coder keeps every triangle, possibly rotated).
+ * triangle order), so it works with or without PERM: the plan has the
+ * decoder's vertex order and its CONN payload, whose decoded triangles are
+ * each matched to the input triangle they came from (the connectivity coder
+ * keeps every triangle, possibly rotated).
  */
+#include "connectivity.h"
 #include "container.h"
 #include "vmap.h"
 
@@ -53,67 +54,26 @@ static int same_vertices(const tri_key *x, const tri_key *y)
     return x->v[0] == y->v[0] && x->v[1] == y->v[1] && x->v[2] == y->v[2];
 }
 
-/* The byte offset of the chunk after HEAD (the file was just decoded, so
- * its framing is sound): the vmap chunk goes there, so that a streaming
- * decoder has it when CONN completes the header. */
-static size_t after_head_offset(const uint8_t *data)
+dmc_status dmc_vmap_check(const dmc_animation *welded, const dmc_vertex_map_input *in, dmc_error *err)
 {
-    return DMC_SIGNATURE_SIZE + (size_t)dmc_load_le32(data + DMC_SIGNATURE_SIZE + 4) + DMC_CHUNK_OVERHEAD;
-}
-
-/* Reads the file up to its header: the decoder's triangles (copied). */
-static dmc_status decoder_triangles(const dmc_alloc *alloc, const uint8_t *data, size_t size, uint32_t V,
-                                    uint32_t T, uint32_t **out, dmc_error *err)
-{
-    dmc_decoder *d = NULL;
-    dmc_event ev = {DMC_EVENT_NEED_DATA, 0};
-    dmc_stream_info info;
-    dmc_vertex_map existing;
-    dmc_status st = dmc_decoder_create(&alloc->a, &d, err);
-    *out = NULL;
-    if (st == DMC_OK)
-        st = dmc_decoder_push(d, data, size, err);
-    dmc_decoder_finish(d);
-    while (st == DMC_OK && ev.type != DMC_EVENT_HEADER) {
-        st = dmc_decoder_next(d, &ev, err);
-        if (st == DMC_OK && (ev.type == DMC_EVENT_END || ev.type == DMC_EVENT_NEED_DATA))
-            st = dmc_fail(err, DMC_ERROR_FORMAT, "dmc_add_vertex_map: the file has no header");
-    }
-    if (st == DMC_OK) {
-        dmc_decoder_info(d, &info);
-        if (info.vertex_count != V || info.triangle_count != T)
-            st = dmc_fail(err, DMC_ERROR_MISMATCH,
-                          "dmc_add_vertex_map: the file has %u vertices and %u triangles, the welded animation %u and %u",
-                          info.vertex_count, info.triangle_count, V, T);
-        else if (dmc_decoder_vertex_map(d, &existing) == DMC_OK)
-            st = dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_add_vertex_map: the file already has a vertex map");
-    }
-    if (st == DMC_OK) {
-        *out = dmc_alloc_array(alloc, (size_t)T * 3 + 1, sizeof(uint32_t));
-        if (!*out)
-            st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u triangles", T);
-        else
-            memcpy(*out, dmc_decoder_triangles(d), (size_t)T * 3 * sizeof(uint32_t));
-    }
-    dmc_decoder_destroy(d);
-    return st;
-}
-
-static dmc_status check_inputs(const dmc_animation *welded, const uint32_t *map, uint32_t G,
-                               const uint32_t *out_tris, const float *uv, dmc_error *err)
-{
-    uint32_t V = welded->vertex_count, g;
+    uint32_t V = welded->vertex_count, G = in->vertex_count, g;
     size_t i;
+    if (!in->map || !in->triangles || G < V || G > DMC_MAX_VERTICES ||
+        (in->texcoords && (in->uv_bits < 1 || in->uv_bits > DMC_VMAP_MAX_UV_BITS)))
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT,
+                        "vertex map: NULL map or triangles, %u input vertices for %u encoded, or uv_bits %u not 1..%d",
+                        G, V, in->uv_bits, DMC_VMAP_MAX_UV_BITS);
     for (g = 0; g < G; g++)
-        if (map[g] >= V)
-            return dmc_fail(err, DMC_ERROR_MISMATCH, "vertex map: output vertex %u maps to %u of %u", g, map[g], V);
+        if (in->map[g] >= V)
+            return dmc_fail(err, DMC_ERROR_MISMATCH, "vertex map: input vertex %u maps to %u of %u", g, in->map[g], V);
     for (i = 0; i < (size_t)welded->triangle_count * 3; i++)
-        if (out_tris[i] >= G || map[out_tris[i]] != welded->triangles[i])
+        if (in->triangles[i] >= G || in->map[in->triangles[i]] != welded->triangles[i])
             return dmc_fail(err, DMC_ERROR_MISMATCH,
-                            "vertex map: corner %zu of the output triangles is not the welded triangles' corner", i);
-    for (i = 0; uv && i < (size_t)G * 2; i++)
-        if (!isfinite(uv[i]))
-            return dmc_fail(err, DMC_ERROR_BAD_DATA, "vertex map: texture coordinate of vertex %zu is not finite", i / 2);
+                            "vertex map: corner %zu of the input triangles is not the animation's corner", i);
+    for (i = 0; in->texcoords && i < (size_t)G * 2; i++)
+        if (!isfinite(in->texcoords[i]))
+            return dmc_fail(err, DMC_ERROR_BAD_DATA, "vertex map: texture coordinate of vertex %zu is not finite",
+                            i / 2);
     return DMC_OK;
 }
 
@@ -339,66 +299,45 @@ static uint32_t encode_payload(dmc_buf *b, vmap_input *in, dmc_vmap_lists *l, ui
     return count;
 }
 
-dmc_status dmc_add_vertex_map(const uint8_t *data, size_t size, const dmc_animation *welded, const uint32_t *map,
-                              uint32_t G, const uint32_t *out_tris, const float *uv, uint32_t bits, int keep_order,
-                              const dmc_allocator *allocator, uint8_t **out, size_t *out_size, dmc_error *err)
+dmc_status dmc_vmap_encode(const dmc_alloc *alloc, const dmc_animation *welded, const uint32_t *new_to_old,
+                           const uint8_t *conn, size_t conn_size, const dmc_vertex_map_input *vm, dmc_buf *payload,
+                           dmc_error *err)
 {
-    dmc_alloc alloc;
-    uint32_t V, T, g, *new_to_old = NULL, *old_to_new = NULL, *source = NULL, *dec = NULL, *corner_out = NULL;
-    uint32_t *out_of = NULL, *order = NULL;
-    dmc_vmap_lists l = {NULL, NULL, NULL};
+    uint32_t V = welded->vertex_count, T = welded->triangle_count, G = vm->vertex_count, g;
+    uint32_t *old_to_new, *source, *dec, *corner_out, *out_of, *order;
+    dmc_vmap_lists l;
     vmap_input in = {0, 0, 0, NULL, NULL, NULL, NULL, 0, 0, NULL, NULL, NULL, NULL};
-    dmc_buf payload, file;
     dmc_status st;
-    size_t off;
-    if (!out || !out_size)
-        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_add_vertex_map: out is NULL");
-    *out = NULL;
-    *out_size = 0;
-    if (!data || !welded || !map || !out_tris || !welded->triangle_count ||
-        G < welded->vertex_count || G > DMC_MAX_VERTICES || (uv && (bits < 1 || bits > DMC_VMAP_MAX_UV_BITS)))
-        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT,
-                        "dmc_add_vertex_map: NULL argument, %u output vertices for %u welded, or uv_bits %u not 1..%d",
-                        G, welded ? welded->vertex_count : 0, bits, DMC_VMAP_MAX_UV_BITS);
-    dmc_alloc_init(&alloc, allocator);
-    V = welded->vertex_count;
-    T = welded->triangle_count;
-    dmc_buf_init(&payload, &alloc);
-    dmc_buf_init(&file, &alloc);
-    st = check_inputs(welded, map, G, out_tris, uv, err);
-    if (st == DMC_OK)
-        st = decoder_triangles(&alloc, data, size, V, T, &dec, err);
-    if (st != DMC_OK)
-        goto done;
-    new_to_old = dmc_alloc_array(&alloc, V, sizeof *new_to_old);
-    old_to_new = dmc_alloc_array(&alloc, V, sizeof *old_to_new);
-    source = dmc_alloc_array(&alloc, G, sizeof *source);
-    corner_out = dmc_alloc_array(&alloc, (size_t)T * 3, sizeof *corner_out);
-    out_of = dmc_alloc_array(&alloc, G, sizeof *out_of);
-    order = dmc_alloc_array(&alloc, G, sizeof *order);
-    l.head = dmc_alloc_array(&alloc, V, sizeof *l.head);
-    l.count = dmc_alloc_zeroed(&alloc, V, sizeof *l.count);
-    l.next = dmc_alloc_array(&alloc, G, sizeof *l.next);
-    in.final_tris = dmc_alloc_array(&alloc, (size_t)T * 3, sizeof *in.final_tris);
-    in.recipes = dmc_alloc_array(&alloc, G, sizeof *in.recipes);
-    in.q = dmc_alloc_array(&alloc, (size_t)G * 2, sizeof *in.q);
-    if (!new_to_old || !old_to_new || !source || !corner_out || !out_of || !order || !l.head || !l.count || !l.next ||
+    old_to_new = dmc_alloc_array(alloc, V, sizeof *old_to_new);
+    source = dmc_alloc_array(alloc, G, sizeof *source);
+    dec = dmc_alloc_array(alloc, (size_t)T * 3, sizeof *dec);
+    corner_out = dmc_alloc_array(alloc, (size_t)T * 3, sizeof *corner_out);
+    out_of = dmc_alloc_array(alloc, G, sizeof *out_of);
+    order = dmc_alloc_array(alloc, G, sizeof *order);
+    l.head = dmc_alloc_array(alloc, V, sizeof *l.head);
+    l.count = dmc_alloc_zeroed(alloc, V, sizeof *l.count);
+    l.next = dmc_alloc_array(alloc, G, sizeof *l.next);
+    in.final_tris = dmc_alloc_array(alloc, (size_t)T * 3, sizeof *in.final_tris);
+    in.recipes = dmc_alloc_array(alloc, G, sizeof *in.recipes);
+    in.q = dmc_alloc_array(alloc, (size_t)G * 2, sizeof *in.q);
+    if (!old_to_new || !source || !dec || !corner_out || !out_of || !order || !l.head || !l.count || !l.next ||
         !in.final_tris || !in.recipes || !in.q) {
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for a vertex map of %u vertices", G);
         goto done;
     }
-    st = dmc_vertex_order(welded, allocator, new_to_old, err);
+    /* the decoder's triangles, as it will decode them */
+    st = dmc_connectivity_decode(alloc, conn, conn_size, V, T, dec, NULL, err);
     if (st != DMC_OK)
         goto done;
     for (g = 0; g < V; g++)
         old_to_new[new_to_old[g]] = g;
     for (g = 0; g < G; g++)
-        source[g] = old_to_new[map[g]];
+        source[g] = old_to_new[vm->map[g]];
     for (g = 0; g < V; g++)
         l.head[g] = DMC_VMAP_NONE;
-    st = match_corners(&alloc, welded, old_to_new, dec, out_tris, corner_out, err);
-    if (st == DMC_OK && !keep_order)
-        st = merge_duplicates(&alloc, map, G, uv, corner_out, T, err);
+    st = match_corners(alloc, welded, old_to_new, dec, vm->triangles, corner_out, err);
+    if (st == DMC_OK && !vm->keep_order)
+        st = merge_duplicates(alloc, vm->map, G, vm->texcoords, corner_out, T, err);
     if (st != DMC_OK)
         goto done;
     in.V = V;
@@ -407,41 +346,25 @@ dmc_status dmc_add_vertex_map(const uint8_t *data, size_t size, const dmc_animat
     in.source = source;
     in.dec = dec;
     in.corner_in = corner_out;
-    in.uv = uv;
-    in.bits = bits;
-    in.keep_order = keep_order;
-    in.alloc = &alloc;
-    encode_payload(&payload, &in, &l, out_of, order);
-    off = after_head_offset(data);
-    if (payload.failed || !dmc_buf_reserve(&file, size + payload.size + DMC_CHUNK_OVERHEAD)) {
-        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the file with its vertex map");
-        goto done;
-    }
-    dmc_buf_put(&file, data, off);
-    dmc_write_chunk(&file, DMC_TAG_VMAP, payload.data, payload.size);
-    dmc_buf_put(&file, data + off, size - off);
-    if (file.failed) {
-        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the file with its vertex map");
-        goto done;
-    }
-    *out = file.data;
-    *out_size = file.size;
-    file.data = NULL;
+    in.uv = vm->texcoords;
+    in.bits = vm->uv_bits;
+    in.keep_order = vm->keep_order;
+    in.alloc = alloc;
+    encode_payload(payload, &in, &l, out_of, order);
+    if (payload->failed)
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the vertex map");
 done:
-    dmc_buf_free(&payload);
-    dmc_buf_free(&file);
-    dmc_free(&alloc, new_to_old);
-    dmc_free(&alloc, old_to_new);
-    dmc_free(&alloc, source);
-    dmc_free(&alloc, dec);
-    dmc_free(&alloc, corner_out);
-    dmc_free(&alloc, out_of);
-    dmc_free(&alloc, order);
-    dmc_free(&alloc, l.head);
-    dmc_free(&alloc, l.count);
-    dmc_free(&alloc, l.next);
-    dmc_free(&alloc, in.final_tris);
-    dmc_free(&alloc, in.recipes);
-    dmc_free(&alloc, in.q);
+    dmc_free(alloc, old_to_new);
+    dmc_free(alloc, source);
+    dmc_free(alloc, dec);
+    dmc_free(alloc, corner_out);
+    dmc_free(alloc, out_of);
+    dmc_free(alloc, order);
+    dmc_free(alloc, l.head);
+    dmc_free(alloc, l.count);
+    dmc_free(alloc, l.next);
+    dmc_free(alloc, in.final_tris);
+    dmc_free(alloc, in.recipes);
+    dmc_free(alloc, in.q);
     return st;
 }

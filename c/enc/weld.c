@@ -7,6 +7,7 @@
  * bit for bit (after -0 == 0), so welding never moves a vertex.
  */
 #include "internal.h"
+#include "dmc_io.h"
 
 #include <stdlib.h>
 

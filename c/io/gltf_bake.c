@@ -6,6 +6,7 @@
  * result does not depend on how the hierarchy is traversed.
  */
 #include "gltf_bake.h"
+#include "dmc_io.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -597,7 +598,7 @@ void dmc_gltf_bake_frame(const dmc_gltf_scene *sc, uint32_t clip, double time, d
 
 /* ---- the public handle ------------------------------------------------------------ */
 
-void dmc_gltf_close(dmc_gltf *g)
+void dmc_gltf_destroy(dmc_gltf *g)
 {
     dmc_alloc a;
     if (!g)

@@ -12,6 +12,7 @@
 #define DMC_GLTF_BAKE_H
 
 #include "internal.h"
+#include "dmc_io.h"
 
 #ifdef __cplusplus
 extern "C" {

@@ -3,10 +3,11 @@
  * reads through the caller's allocator and writes that appear atomically
  * (temporary file renamed into place on success).
  */
-#ifndef DMC_IO_H
-#define DMC_IO_H
+#ifndef DMC_IO_INTERNAL_H
+#define DMC_IO_INTERNAL_H
 
 #include "internal.h"
+#include "dmc_io.h"
 
 #include <stdio.h>
 

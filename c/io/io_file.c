@@ -4,6 +4,7 @@
  * it; the dispatch over them is io_read.c (so nothing here calls a reader).
  */
 #include "io.h"
+#include "dmc_io.h"
 
 #include <ctype.h>
 #include <errno.h>

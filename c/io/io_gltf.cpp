@@ -28,6 +28,7 @@ extern "C" {
 #include "io.h"
 }
 #include "io_gltf.h"
+#include "dmc_io.h"
 
 namespace {
 
@@ -854,19 +855,19 @@ static dmc_status open_scene(const uint8_t *data, size_t size, const char *base_
     return DMC_OK;
 }
 
-extern "C" dmc_status dmc_gltf_open_memory(const uint8_t *data, size_t size, const char *base_dir, const char *name,
-                                           const dmc_allocator *allocator, dmc_gltf **out, dmc_error *err)
+extern "C" dmc_status dmc_gltf_create_from_memory(const uint8_t *data, size_t size, const char *base_dir, const char *name,
+                                                  const dmc_allocator *allocator, dmc_gltf **out, dmc_error *err)
 {
     if (!out)
-        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_gltf_open_memory: out is NULL");
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_gltf_create_from_memory: out is NULL");
     *out = nullptr;
     return open_scene(data, size, base_dir, name, allocator, out, err);
 }
 
-extern "C" dmc_status dmc_gltf_open(const char *path, const dmc_allocator *allocator, dmc_gltf **out, dmc_error *err)
+extern "C" dmc_status dmc_gltf_create(const char *path, const dmc_allocator *allocator, dmc_gltf **out, dmc_error *err)
 {
     if (!out || !path)
-        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_gltf_open: NULL argument");
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_gltf_create: NULL argument");
     *out = nullptr;
     FILE *f = fopen(path, "rb");
     if (!f)

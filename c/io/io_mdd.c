@@ -8,6 +8,7 @@
  * rest frame is skipped.
  */
 #include "io.h"
+#include "dmc_io.h"
 
 #include <math.h>
 

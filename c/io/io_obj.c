@@ -7,6 +7,7 @@
  * Lines end at LF, CRLF or a lone CR (old Mac files).
  */
 #include "io.h"
+#include "dmc_io.h"
 
 #include <ctype.h>
 #include <dirent.h>

@@ -6,6 +6,7 @@
  * count; then frames x vertices x 3 float32.
  */
 #include "io.h"
+#include "dmc_io.h"
 
 #include <math.h>
 

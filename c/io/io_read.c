@@ -4,6 +4,7 @@
  */
 #include "io.h"
 #include "io_gltf.h"
+#include "dmc_io.h"
 
 #include <ctype.h>
 #include <string.h>
@@ -80,10 +81,10 @@ dmc_status dmc_read_animation(const char *path, dmc_file_format format,
     case DMC_FORMAT_GLTF: {
         /* the first clip at 30 fps, glTF vertex order */
         dmc_gltf *g = NULL;
-        dmc_status st = dmc_gltf_open(path, allocator, &g, err);
+        dmc_status st = dmc_gltf_create(path, allocator, &g, err);
         if (st == DMC_OK)
             st = dmc_gltf_bake(g, 0, 30.0, allocator, out, err);
-        dmc_gltf_close(g);
+        dmc_gltf_destroy(g);
         return st;
     }
     case DMC_FORMAT_UNKNOWN:

@@ -5,6 +5,7 @@
  */
 #include "io.h"
 #include "io_gltf.h"
+#include "dmc_io.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -21,9 +22,10 @@ struct dmc_writer {
     char *path;
     float *frames, *texcoords;
     double fps;
+    int finished; /* dmc_writer_finish was called: nothing more may be written */
 };
 
-void dmc_writer_abort(dmc_writer *w)
+void dmc_writer_destroy(dmc_writer *w)
 {
     uint32_t i;
     if (!w)
@@ -39,20 +41,20 @@ void dmc_writer_abort(dmc_writer *w)
     free(w);
 }
 
-dmc_status dmc_writer_open(const char *path, dmc_file_format format, uint32_t V, uint32_t F,
-                           dmc_timing timing, const uint32_t *triangles, uint32_t T,
-                           dmc_writer **out, dmc_error *err)
+dmc_status dmc_writer_create(const char *path, dmc_file_format format, uint32_t V, uint32_t F,
+                             dmc_timing timing, const uint32_t *triangles, uint32_t T,
+                             dmc_writer **out, dmc_error *err)
 {
     dmc_writer *w;
     dmc_status st;
     if (!out)
-        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_writer_open: out is NULL");
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_writer_create: out is NULL");
     *out = NULL;
     if (!path || V == 0 || F == 0 || (T && !triangles))
-        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_writer_open: NULL path or zero counts");
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_writer_create: NULL path or zero counts");
     if (!isfinite(timing.fps) || !(timing.fps > 0) || !isfinite(timing.sampling) || !(timing.sampling > 0) ||
         !isfinite(timing.start_frame))
-        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_writer_open: bad timing");
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_writer_create: bad timing");
     if (format == DMC_FORMAT_UNKNOWN)
         format = strchr(path, '%') ? DMC_FORMAT_OBJ_SEQUENCE : dmc_guess_format(path);
     if (format == DMC_FORMAT_UNKNOWN)
@@ -71,7 +73,7 @@ dmc_status dmc_writer_open(const char *path, dmc_file_format format, uint32_t V,
     if (T) {
         w->triangles = malloc((size_t)T * 3 * sizeof *w->triangles);
         if (!w->triangles) {
-            dmc_writer_abort(w);
+            dmc_writer_destroy(w);
             return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u triangles", T);
         }
         memcpy(w->triangles, triangles, (size_t)T * 3 * sizeof *w->triangles);
@@ -80,7 +82,7 @@ dmc_status dmc_writer_open(const char *path, dmc_file_format format, uint32_t V,
         w->pattern = dmc_strdup(path);
         w->outs = calloc(F, sizeof *w->outs);
         if (!w->pattern || !w->outs) {
-            dmc_writer_abort(w);
+            dmc_writer_destroy(w);
             return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory");
         }
         *out = w;
@@ -92,7 +94,7 @@ dmc_status dmc_writer_open(const char *path, dmc_file_format format, uint32_t V,
         w->path = dmc_strdup(path);
         if (!dmc_mul_size((size_t)V * F, 3 * sizeof(float), &n) || !w->path ||
             !(w->frames = malloc(n))) {
-            dmc_writer_abort(w);
+            dmc_writer_destroy(w);
             return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u frames of %u vertices", F, V);
         }
         *out = w;
@@ -100,12 +102,12 @@ dmc_status dmc_writer_open(const char *path, dmc_file_format format, uint32_t V,
     }
     w->outs = calloc(1, sizeof *w->outs);
     if (!w->outs) {
-        dmc_writer_abort(w);
+        dmc_writer_destroy(w);
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory");
     }
     st = dmc_out_open(&w->outs[0], path, err);
     if (st != DMC_OK) {
-        dmc_writer_abort(w);
+        dmc_writer_destroy(w);
         return st;
     }
     w->out_count = 1;
@@ -122,6 +124,8 @@ dmc_status dmc_writer_frame(dmc_writer *w, const float *pos, dmc_error *err)
     size_t n;
     if (!w || !pos)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_writer_frame: NULL argument");
+    if (w->finished)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_writer_frame: the writer is finished");
     if (w->frames_written >= w->frame_count)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_writer_frame: all %u frames are written",
                         w->frame_count);
@@ -166,12 +170,14 @@ dmc_status dmc_writer_frame(dmc_writer *w, const float *pos, dmc_error *err)
     return DMC_OK;
 }
 
-dmc_status dmc_writer_close(dmc_writer *w, dmc_error *err)
+dmc_status dmc_writer_finish(dmc_writer *w, dmc_error *err)
 {
     dmc_status st = DMC_OK;
     uint32_t i;
-    if (!w)
-        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_writer_close: NULL writer");
+    if (!w || w->finished)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_writer_finish: %s",
+                        w ? "called twice" : "NULL writer");
+    w->finished = 1;
     if (w->frames_written != w->frame_count)
         st = dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "only %u of %u frames were written; nothing kept",
                       w->frames_written, w->frame_count);
@@ -185,14 +191,16 @@ dmc_status dmc_writer_close(dmc_writer *w, dmc_error *err)
         st = dmc_out_close(&w->outs[i], err);
     for (i = 0; i < w->out_count && st == DMC_OK; i++)
         st = dmc_out_publish(&w->outs[i], err);
-    dmc_writer_abort(w); /* discards what was not published */
+    /* on failure, what was not published is discarded now, not at destroy */
+    for (i = 0; i < w->out_count && st != DMC_OK; i++)
+        dmc_out_discard(&w->outs[i]);
     return st;
 }
 
 dmc_status dmc_writer_set_texcoords(dmc_writer *w, const float *uv, dmc_error *err)
 {
     size_t n;
-    if (!w || !uv || w->format != DMC_FORMAT_GLTF || w->frames_written)
+    if (!w || !uv || w->format != DMC_FORMAT_GLTF || w->frames_written || w->finished)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT,
                         "dmc_writer_set_texcoords: only for glTF output, before the first frame");
     n = (size_t)w->vertex_count * 2;
@@ -216,13 +224,12 @@ dmc_status dmc_write_animation(const char *path, dmc_file_format format, const d
         format = strchr(path, '%') ? DMC_FORMAT_OBJ_SEQUENCE : dmc_guess_format(path);
     /* an OBJ holds one frame */
     frames = format == DMC_FORMAT_OBJ ? 1 : anim->frame_count;
-    st = dmc_writer_open(path, format, anim->vertex_count, frames, anim->timing, anim->triangles,
-                         anim->triangle_count, &w, err);
+    st = dmc_writer_create(path, format, anim->vertex_count, frames, anim->timing, anim->triangles,
+                           anim->triangle_count, &w, err);
     for (f = 0; f < frames && st == DMC_OK; f++)
         st = dmc_writer_frame(w, anim->positions + (size_t)f * anim->vertex_count * 3, err);
-    if (st != DMC_OK) {
-        dmc_writer_abort(w);
-        return st;
-    }
-    return dmc_writer_close(w, err);
+    if (st == DMC_OK)
+        st = dmc_writer_finish(w, err);
+    dmc_writer_destroy(w);
+    return st;
 }

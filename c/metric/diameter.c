@@ -12,6 +12,7 @@
  * points on a sphere where every point is extreme, near O(n log n).
  */
 #include "internal.h"
+#include "diameter.h"
 
 #include <math.h>
 

@@ -7,6 +7,8 @@
  * end, which makes the result independent of the thread count.
  */
 #include "internal.h"
+#include "diameter.h"
+#include "dmc_metric.h"
 
 #include <math.h>
 #include <stdlib.h>

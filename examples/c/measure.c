@@ -11,6 +11,8 @@
  *   cc measure.c $(PKG_CONFIG_PATH=P/lib/pkgconfig pkg-config --cflags --libs dmc) -o measure
  */
 #include "dmc.h"
+#include "dmc_io.h"
+#include "dmc_metric.h"
 
 #include <stdio.h>
 

@@ -15,6 +15,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "dmc.h"
 #include "cholesky.h"
+#include "dmc_io.h"
 
 #include <math.h>
 #include <stdio.h>

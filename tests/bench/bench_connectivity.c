@@ -6,6 +6,7 @@
  */
 #define _POSIX_C_SOURCE 200809L
 #include "connectivity.h"
+#include "dmc_io.h"
 
 #include <stdio.h>
 #include <stdlib.h>

@@ -6,6 +6,9 @@
  */
 #define _POSIX_C_SOURCE 200809L
 #include "dmc.h"
+#include "dmc_io.h"
+#include "dmc_metric.h"
+#include "diameter.h"
 
 #include <math.h>
 #include <stdio.h>

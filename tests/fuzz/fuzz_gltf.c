@@ -1,12 +1,13 @@
 /* The glTF reader (tinygltf plus the bridge's accessor checks) and the
  * baker on arbitrary bytes: an error status or a finite animation. */
 #include "fuzz.h"
+#include "dmc_io.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     dmc_gltf *g = NULL;
     dmc_error err = {0};
-    dmc_status st = dmc_gltf_open_memory(data, size, NULL, "fuzz.gltf", &fuzz_allocator, &g, &err);
+    dmc_status st = dmc_gltf_create_from_memory(data, size, NULL, "fuzz.gltf", &fuzz_allocator, &g, &err);
     FUZZ_REQUIRE(fuzz_status_ok(st));
     FUZZ_REQUIRE((st == DMC_OK) == (g != NULL));
     if (g && dmc_gltf_clip_count(g) > 0 &&
@@ -20,6 +21,6 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             dmc_animation_destroy(a);
         }
     }
-    dmc_gltf_close(g);
+    dmc_gltf_destroy(g);
     return 0;
 }

@@ -1,5 +1,6 @@
 /* The mdd reader on arbitrary bytes. */
 #include "fuzz.h"
+#include "dmc_io.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {

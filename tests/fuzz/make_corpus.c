@@ -6,6 +6,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "dmc.h"
 #include "connectivity.h"
+#include "dmc_io.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -78,8 +79,9 @@ static void vmap_seeds(void)
         uint32_t V = dmc_animation_vertex_count(a), i, *map = malloc(V * sizeof *map);
         float *uv = malloc((size_t)V * 2 * sizeof *uv);
         dmc_encoder_params p;
-        uint8_t *bytes = NULL, *with = NULL;
-        size_t size = 0, n = 0;
+        dmc_vertex_map_input vm;
+        uint8_t *bytes = NULL;
+        size_t size = 0;
         char name[32];
         for (i = 0; i < V; i++) {
             map[i] = i;
@@ -89,14 +91,18 @@ static void vmap_seeds(void)
         dmc_encoder_params_default(&p);
         p.basis_count = 3;
         p.k = 6;
-        if (dmc_encode(a, &p, NULL, &bytes, &size, NULL, NULL) != DMC_OK ||
-            dmc_add_vertex_map(bytes, size, a, map, V, dmc_animation_triangles(a), keep ? NULL : uv, 8, keep, NULL,
-                               &with, &n, NULL) != DMC_OK)
+        vm.vertex_count = V;
+        vm.map = map;
+        vm.triangles = dmc_animation_triangles(a);
+        vm.texcoords = keep ? NULL : uv;
+        vm.uv_bits = 8;
+        vm.keep_order = keep;
+        p.vertex_map = &vm;
+        if (dmc_encode(a, &p, NULL, &bytes, &size, NULL, NULL) != DMC_OK)
             exit(1);
         snprintf(name, sizeof name, "vmap_%d.dmc", keep);
-        put("fuzz_decode", name, with, n);
+        put("fuzz_decode", name, bytes, size);
         dmc_buffer_free(NULL, bytes);
-        dmc_buffer_free(NULL, with);
         free(map);
         free(uv);
         dmc_animation_destroy(a);

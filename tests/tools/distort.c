@@ -12,6 +12,8 @@
  * The output format follows OUT's extension. Exit 0 ok, 1 bad data, 2 usage.
  */
 #include "dmc.h"
+#include "dmc_io.h"
+#include "diameter.h"
 
 #include <math.h>
 #include <stdio.h>

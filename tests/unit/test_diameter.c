@@ -2,6 +2,7 @@
  * test_diameter.c - the exact diameter against brute force.
  */
 #include "testutil.h"
+#include "diameter.h"
 
 static double brute_force(const double *p, uint32_t n)
 {

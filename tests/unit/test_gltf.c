@@ -97,7 +97,7 @@ static char *make_gltf(const char *top, const char *nodes, const char *prim, con
 
 static dmc_status open_json(const char *json, dmc_gltf **g, dmc_error *err)
 {
-    return dmc_gltf_open_memory((const uint8_t *)json, strlen(json), NULL, "test.gltf", NULL, g, err);
+    return dmc_gltf_create_from_memory((const uint8_t *)json, strlen(json), NULL, "test.gltf", NULL, g, err);
 }
 
 /* Bakes a JSON glTF at `fps`, asserting success. */
@@ -110,7 +110,7 @@ static dmc_animation *bake_json(const char *json, double fps)
         fail_msg("open: %s", err.message);
     if (dmc_gltf_bake(g, 0, fps, NULL, &a, &err) != DMC_OK)
         fail_msg("bake: %s", err.message);
-    dmc_gltf_close(g);
+    dmc_gltf_destroy(g);
     return a;
 }
 
@@ -126,7 +126,7 @@ static dmc_gltf *open_shared(const char *rel)
     dmc_gltf *g = NULL;
     dmc_error err = {0};
     shared_path(path, sizeof path, rel);
-    if (dmc_gltf_open(path, NULL, &g, &err) != DMC_OK)
+    if (dmc_gltf_create(path, NULL, &g, &err) != DMC_OK)
         fail_msg("%s", err.message);
     return g;
 }
@@ -412,7 +412,7 @@ static void test_bad_inputs(void **state)
     assert_non_null(strstr(err.message, "no animation"));
     assert_null(a);
     assert_int_equal(dmc_gltf_find_clip(g, "0", &(uint32_t){0}, &err), DMC_ERROR_BAD_DATA);
-    dmc_gltf_close(g);
+    dmc_gltf_destroy(g);
     free(json);
 }
 
@@ -453,7 +453,7 @@ static void test_find_clip(void **state)
     assert_int_equal(dmc_gltf_find_clip(g, "walk", &c, &err), DMC_ERROR_INVALID_ARGUMENT);
     assert_non_null(strstr(err.message, "0 \"move\""));
     assert_int_equal(dmc_gltf_find_clip(g, "1", &c, &err), DMC_ERROR_INVALID_ARGUMENT);
-    dmc_gltf_close(g);
+    dmc_gltf_destroy(g);
     free(json);
 }
 
@@ -473,12 +473,12 @@ static void test_corrupted_files(void **state)
         char *copy = malloc(n + 1);
         memcpy(copy, json, n + 1);
         copy[i] ^= 0x21;
-        if (dmc_gltf_open_memory((const uint8_t *)copy, n, NULL, "x", NULL, &g, &err) != DMC_OK)
+        if (dmc_gltf_create_from_memory((const uint8_t *)copy, n, NULL, "x", NULL, &g, &err) != DMC_OK)
             assert_true(err.message[0] != 0 && g == NULL);
-        dmc_gltf_close(g);
-        if (dmc_gltf_open_memory((const uint8_t *)json, i, NULL, "x", NULL, &g, &err) != DMC_OK)
+        dmc_gltf_destroy(g);
+        if (dmc_gltf_create_from_memory((const uint8_t *)json, i, NULL, "x", NULL, &g, &err) != DMC_OK)
             assert_true(err.message[0] != 0);
-        dmc_gltf_close(g);
+        dmc_gltf_destroy(g);
         free(copy);
     }
     free(json);
@@ -495,22 +495,22 @@ static void test_corrupted_files(void **state)
     for (i = 0; i < (size_t)size; i += i < 4096 ? 61 : 997) {
         dmc_gltf *g = NULL;
         dmc_error err = {0};
-        dmc_status st = dmc_gltf_open_memory(glb, i, NULL, "Fox.glb", NULL, &g, &err);
+        dmc_status st = dmc_gltf_create_from_memory(glb, i, NULL, "Fox.glb", NULL, &g, &err);
         assert_int_not_equal(st, DMC_OK);
         assert_true(err.message[0] != 0);
-        dmc_gltf_close(g);
+        dmc_gltf_destroy(g);
     }
     for (i = 20; i < 4096; i += 13) {
         dmc_gltf *g = NULL;
         dmc_error err = {0};
         glb[i] ^= 0x5a;
-        if (dmc_gltf_open_memory(glb, (size_t)size, NULL, "Fox.glb", NULL, &g, &err) == DMC_OK) {
+        if (dmc_gltf_create_from_memory(glb, (size_t)size, NULL, "Fox.glb", NULL, &g, &err) == DMC_OK) {
             dmc_animation *a = NULL;
             if (dmc_gltf_bake(g, 0, 30, NULL, &a, &err) != DMC_OK)
                 assert_true(err.message[0] != 0);
             dmc_animation_destroy(a);
         }
-        dmc_gltf_close(g);
+        dmc_gltf_destroy(g);
         glb[i] ^= 0x5a;
     }
     free(glb);
@@ -557,7 +557,7 @@ static void test_simple_skin(void **state)
             assert_vec(p + ((size_t)cases[c].frame * 10 + v) * 3, e[0], e[1], 0, 2e-6);
         }
     dmc_animation_destroy(a);
-    dmc_gltf_close(g);
+    dmc_gltf_destroy(g);
 }
 
 /* AnimatedMorphCube: positions = base + w0 target0 + w1 target1, then the
@@ -620,7 +620,7 @@ static void test_morph_cube(void **state)
         }
     }
     dmc_animation_destroy(a);
-    dmc_gltf_close(g);
+    dmc_gltf_destroy(g);
 }
 
 /* The world matrix of node n from its own TRS and its parents'. */
@@ -669,7 +669,7 @@ static void test_rest_pose_is_bind_pose(void **state)
         assert_true(worst < 1e-4 * extent);
         free(scratch);
         free(out);
-        dmc_gltf_close(g);
+        dmc_gltf_destroy(g);
     }
 }
 
@@ -735,7 +735,7 @@ static void test_characters(void **state)
             print_message("%s: mirror asymmetry %.3g of extent %.3g\n", files[k], worst, ext);
             assert_true(worst < tol[k] * ext);
         }
-        dmc_gltf_close(g);
+        dmc_gltf_destroy(g);
     }
 }
 
@@ -768,7 +768,7 @@ static void test_weld_counts(void **state)
         free(map);
         dmc_animation_destroy(a);
         dmc_animation_destroy(w);
-        dmc_gltf_close(g);
+        dmc_gltf_destroy(g);
     }
 }
 
@@ -809,25 +809,46 @@ typedef struct encoded {
     uint32_t *map;
 } encoded;
 
+static void map_input(const dmc_gltf *g, const encoded *e, int keep_order, uint32_t uv_bits,
+                      dmc_vertex_map_input *vm)
+{
+    vm->vertex_count = dmc_animation_vertex_count(e->baked);
+    vm->map = e->map;
+    vm->triangles = dmc_animation_triangles(e->baked);
+    vm->texcoords = uv_bits ? dmc_gltf_texcoords(g) : NULL;
+    vm->uv_bits = uv_bits;
+    vm->keep_order = keep_order;
+}
+
 static void encode_with_map(dmc_gltf *g, uint32_t clip, int keep_order, uint32_t uv_bits, encoded *e)
 {
     dmc_error err = {0};
     dmc_encoder_params p;
+    dmc_vertex_map_input vm;
+    dmc_encode_stats plain_stats, stats;
     uint8_t *plain = NULL;
-    size_t plain_size = 0;
+    size_t plain_size = 0, head;
     dmc_encoder_params_default(&p);
     p.basis_count = 16;
     p.anchor_trials = 1;
     assert_int_equal(dmc_gltf_bake(g, clip, 30, NULL, &e->baked, &err), DMC_OK);
     e->map = malloc(dmc_animation_vertex_count(e->baked) * sizeof *e->map);
     assert_int_equal(dmc_weld(e->baked, NULL, &e->welded, e->map, &err), DMC_OK);
-    assert_int_equal(dmc_encode(e->welded, &p, NULL, &plain, &plain_size, NULL, &err), DMC_OK);
-    if (dmc_add_vertex_map(plain, plain_size, e->welded, e->map, dmc_animation_vertex_count(e->baked),
-                           dmc_animation_triangles(e->baked), uv_bits ? dmc_gltf_texcoords(g) : NULL, uv_bits,
-                           keep_order, NULL, &e->bytes, &e->size, &err) != DMC_OK)
+    assert_int_equal(dmc_encode(e->welded, &p, NULL, &plain, &plain_size, &plain_stats, &err), DMC_OK);
+    assert_int_equal(plain_stats.vertex_map_bytes, 0);
+    map_input(g, e, keep_order, uv_bits, &vm);
+    p.vertex_map = &vm;
+    if (dmc_encode(e->welded, &p, NULL, &e->bytes, &e->size, &stats, &err) != DMC_OK)
         fail_msg("%s", err.message);
-    /* the geometry is untouched: the file without its vmap chunk is the plain one */
-    assert_true(e->size > plain_size);
+    /* the geometry is untouched: the file without its vmap chunk (right
+     * after HEAD) is the plain one, byte for byte */
+    head = (size_t)stats.header_bytes;
+    assert_true(stats.vertex_map_bytes > 12);
+    assert_int_equal(e->size, plain_size + stats.vertex_map_bytes);
+    assert_int_equal(stats.total_bytes, e->size);
+    assert_int_equal(stats.connectivity_bytes, plain_stats.connectivity_bytes);
+    assert_memory_equal(e->bytes, plain, head);
+    assert_memory_equal(e->bytes + head + stats.vertex_map_bytes, plain + head, plain_size - head);
     dmc_buffer_free(NULL, plain);
 }
 
@@ -932,7 +953,7 @@ static void test_vertex_map_round_trip(void **state)
         }
         free_encoded(&e);
     }
-    dmc_gltf_close(g);
+    dmc_gltf_destroy(g);
 }
 
 /* Every truncation and many byte changes of a file with a vmap chunk: an
@@ -1013,7 +1034,7 @@ static void test_vertex_map_hostile(void **state)
     print_message("%d of %u vmap corruptions refused\n", vmap_errors, len * 3);
     assert_true(vmap_errors > 0);
     free_encoded(&e);
-    dmc_gltf_close(g);
+    dmc_gltf_destroy(g);
 }
 
 static void test_vertex_map_mismatch(void **state)
@@ -1023,22 +1044,51 @@ static void test_vertex_map_mismatch(void **state)
     uint8_t *out = NULL;
     size_t n = 0;
     dmc_error err = {0};
-    uint32_t bad[24];
+    dmc_encoder_params p;
+    dmc_vertex_map_input vm;
+    uint32_t bad[24], bad_map[10], i;
+    float uv[20];
     (void)state;
     encode_with_map(g, 0, 0, 0, &e);
-    /* a second map on a file that has one */
-    assert_int_equal(dmc_add_vertex_map(e.bytes, e.size, e.welded, e.map, 10, dmc_animation_triangles(e.baked), NULL,
-                                        0, 0, NULL, &out, &n, &err),
-                     DMC_ERROR_INVALID_ARGUMENT);
-    assert_non_null(strstr(err.message, "already has a vertex map"));
+    assert_int_equal(dmc_animation_vertex_count(e.baked), 10);
+    dmc_encoder_params_default(&p);
+    p.basis_count = 16;
+    p.anchor_trials = 1;
+    p.vertex_map = &vm;
     /* triangles that do not go with the map */
     memcpy(bad, dmc_animation_triangles(e.baked), sizeof bad);
     bad[0] = bad[1];
-    assert_int_equal(dmc_add_vertex_map(e.bytes, e.size, e.welded, e.map, 10, bad, NULL, 0, 0, NULL, &out, &n, &err),
-                     DMC_ERROR_MISMATCH);
+    map_input(g, &e, 0, 0, &vm);
+    vm.triangles = bad;
+    assert_int_equal(dmc_encode(e.welded, &p, NULL, &out, &n, NULL, &err), DMC_ERROR_MISMATCH);
+    assert_non_null(strstr(err.message, "corner 0 of the input triangles"));
+    assert_null(out);
+    /* a map entry past the encoded vertices */
+    memcpy(bad_map, e.map, sizeof bad_map);
+    bad_map[3] = dmc_animation_vertex_count(e.welded);
+    map_input(g, &e, 0, 0, &vm);
+    vm.map = bad_map;
+    assert_int_equal(dmc_encode(e.welded, &p, NULL, &out, &n, NULL, &err), DMC_ERROR_MISMATCH);
+    assert_non_null(strstr(err.message, "input vertex 3 maps to"));
+    /* texcoords not finite, and texcoords without a bit count */
+    for (i = 0; i < 20; i++)
+        uv[i] = (float)i;
+    uv[7] = NAN;
+    map_input(g, &e, 0, 0, &vm);
+    vm.texcoords = uv;
+    vm.uv_bits = 8;
+    assert_int_equal(dmc_encode(e.welded, &p, NULL, &out, &n, NULL, &err), DMC_ERROR_BAD_DATA);
+    assert_non_null(strstr(err.message, "texture coordinate of vertex 3"));
+    vm.uv_bits = 0;
+    assert_int_equal(dmc_encode(e.welded, &p, NULL, &out, &n, NULL, &err), DMC_ERROR_INVALID_ARGUMENT);
+    assert_non_null(strstr(err.message, "uv_bits 0"));
+    /* fewer input vertices than encoded ones */
+    map_input(g, &e, 0, 0, &vm);
+    vm.vertex_count = dmc_animation_vertex_count(e.welded) - 1;
+    assert_int_equal(dmc_encode(e.welded, &p, NULL, &out, &n, NULL, &err), DMC_ERROR_INVALID_ARGUMENT);
     assert_null(out);
     free_encoded(&e);
-    dmc_gltf_close(g);
+    dmc_gltf_destroy(g);
 }
 
 /* ---- writing glTF ------------------------------------------------------------------------ */
@@ -1057,15 +1107,16 @@ static void test_write_read_back(void **state)
     assert_int_equal(dmc_gltf_bake(g, 0, 15, NULL, &a, &err), DMC_OK);
     V = dmc_animation_vertex_count(a);
     F = dmc_animation_frame_count(a);
-    assert_int_equal(dmc_writer_open(path, DMC_FORMAT_UNKNOWN, V, F, dmc_animation_timing(a), dmc_animation_triangles(a),
-                                     dmc_animation_triangle_count(a), &w, &err),
+    assert_int_equal(dmc_writer_create(path, DMC_FORMAT_UNKNOWN, V, F, dmc_animation_timing(a), dmc_animation_triangles(a),
+                                       dmc_animation_triangle_count(a), &w, &err),
                      DMC_OK);
     assert_int_equal(dmc_writer_set_texcoords(w, dmc_gltf_texcoords(g), &err), DMC_OK);
     for (f = 0; f < F; f++)
         assert_int_equal(dmc_writer_frame(w, dmc_animation_positions_const(a) + (size_t)f * V * 3, &err), DMC_OK);
-    assert_int_equal(dmc_writer_close(w, &err), DMC_OK);
+    assert_int_equal(dmc_writer_finish(w, &err), DMC_OK);
+    dmc_writer_destroy(w);
     /* read back: one clip of F keys, the same frames and UVs */
-    assert_int_equal(dmc_gltf_open(path, NULL, &back, &err), DMC_OK);
+    assert_int_equal(dmc_gltf_create(path, NULL, &back, &err), DMC_OK);
     assert_int_equal(dmc_gltf_clip_count(back), 1);
     assert_int_equal(dmc_gltf_vertex_count(back), V);
     assert_int_equal(dmc_gltf_bake(back, 0, 0, NULL, &b, &err), DMC_OK);
@@ -1083,8 +1134,8 @@ static void test_write_read_back(void **state)
         assert_true(fabs(dmc_animation_positions_const(b)[i] - dmc_animation_positions_const(a)[i]) < 1e-5);
     dmc_animation_destroy(a);
     dmc_animation_destroy(b);
-    dmc_gltf_close(g);
-    dmc_gltf_close(back);
+    dmc_gltf_destroy(g);
+    dmc_gltf_destroy(back);
     remove_tree(dir);
 }
 

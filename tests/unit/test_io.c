@@ -50,6 +50,19 @@ static int exists(const char *path)
     return stat(path, &st) == 0;
 }
 
+/* entries in dir, . and .. not counted */
+static int count_entries(const char *dir)
+{
+    DIR *d = opendir(dir);
+    struct dirent *e;
+    int n = 0;
+    assert_non_null(d);
+    while ((e = readdir(d)) != NULL)
+        n += strcmp(e->d_name, ".") && strcmp(e->d_name, "..");
+    closedir(d);
+    return n;
+}
+
 /* ---- PC2 ------------------------------------------------------------------ */
 
 static void test_pc2_round_trip(void **state)
@@ -360,6 +373,60 @@ static void test_write_failures_leave_nothing(void **state)
     dmc_animation_destroy(a);
 }
 
+/* The writer's lifetime: create, frames, finish publishes, destroy frees;
+ * destroy without a successful finish leaves nothing, and nothing may follow
+ * finish but destroy. */
+static void test_writer_lifetime(void **state)
+{
+    dmc_animation *a = make_anim(4, 3), *back = NULL;
+    const float *p = dmc_animation_positions_const(a);
+    dmc_writer *w = NULL;
+    dmc_error err = {0};
+    char dir[256], path[300], unfinished[300], short_path[300];
+    uint32_t f;
+    (void)state;
+    make_temp_dir(dir, sizeof dir);
+    snprintf(path, sizeof path, "%s/a.pc2", dir);
+    snprintf(unfinished, sizeof unfinished, "%s/b.pc2", dir);
+    snprintf(short_path, sizeof short_path, "%s/c.pc2", dir);
+    assert_int_equal(dmc_writer_create(path, DMC_FORMAT_UNKNOWN, 4, 3, dmc_animation_timing(a), NULL, 0, &w,
+                                       &err),
+                     DMC_OK);
+    for (f = 0; f < 3; f++)
+        assert_int_equal(dmc_writer_frame(w, p + (size_t)f * 12, &err), DMC_OK);
+    assert_false(exists(path)); /* not before finish */
+    assert_int_equal(dmc_writer_finish(w, &err), DMC_OK);
+    assert_true(exists(path));
+    assert_int_equal(dmc_writer_finish(w, &err), DMC_ERROR_INVALID_ARGUMENT);
+    assert_non_null(strstr(err.message, "called twice"));
+    assert_int_equal(dmc_writer_frame(w, p, &err), DMC_ERROR_INVALID_ARGUMENT);
+    assert_non_null(strstr(err.message, "finished"));
+    dmc_writer_destroy(w); /* keeps the published file */
+    assert_int_equal(dmc_read_animation(path, DMC_FORMAT_UNKNOWN, NULL, &back, &err), DMC_OK);
+    assert_same_positions(a, back);
+    dmc_animation_destroy(back);
+    /* destroyed unfinished: nothing under the name, no partial file beside it */
+    assert_int_equal(dmc_writer_create(unfinished, DMC_FORMAT_UNKNOWN, 4, 3, dmc_animation_timing(a), NULL, 0,
+                                       &w, &err),
+                     DMC_OK);
+    assert_int_equal(dmc_writer_frame(w, p, &err), DMC_OK);
+    dmc_writer_destroy(w);
+    assert_false(exists(unfinished));
+    /* finished short of its frames: refused, nothing published */
+    assert_int_equal(dmc_writer_create(short_path, DMC_FORMAT_UNKNOWN, 4, 3, dmc_animation_timing(a), NULL, 0,
+                                       &w, &err),
+                     DMC_OK);
+    assert_int_equal(dmc_writer_frame(w, p, &err), DMC_OK);
+    assert_int_equal(dmc_writer_finish(w, &err), DMC_ERROR_INVALID_ARGUMENT);
+    assert_non_null(strstr(err.message, "only 1 of 3 frames"));
+    dmc_writer_destroy(w);
+    assert_false(exists(short_path));
+    assert_int_equal(count_entries(dir), 1); /* a.pc2 alone */
+    dmc_writer_destroy(NULL);
+    remove_tree(dir);
+    dmc_animation_destroy(a);
+}
+
 static void test_connectivity_and_missing_files(void **state)
 {
     dmc_animation *a = make_anim(4, 2), *mesh = NULL, *none = NULL;
@@ -495,6 +562,7 @@ int main(void)
         cmocka_unit_test(test_obj_bad_input),
         cmocka_unit_test(test_obj_sequence),
         cmocka_unit_test(test_write_failures_leave_nothing),
+        cmocka_unit_test(test_writer_lifetime),
         cmocka_unit_test(test_connectivity_and_missing_files),
         cmocka_unit_test(test_out_of_memory),
         cmocka_unit_test(test_shared_sequences),

@@ -17,6 +17,8 @@
 #include <unistd.h>
 
 #include "dmc.h"
+#include "dmc_io.h"
+#include "dmc_metric.h"
 
 /* ../shared/data, or $DMC_SHARED_DATA. NULL when absent: tests that need
  * it are then skipped and counted as such, never passed silently. */

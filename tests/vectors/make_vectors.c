@@ -21,6 +21,7 @@
  */
 #include "dmc.h"
 #include "vectors.h"
+#include "dmc_io.h"
 
 #include <math.h>
 #include <stdarg.h>
@@ -100,8 +101,9 @@ static uint32_t geometry_columns = 3;
 static double basis_adapt = 1.0; /* the default */
 
 /* Encodes (and destroys) a at the vectors' fixed parameters and these. */
-static uint8_t *encode_animation(dmc_animation *a, uint32_t B, double qr, uint32_t segment_frames,
-                                 uint32_t anchors, int keep_order, size_t *size, dmc_encode_stats *stats)
+static uint8_t *encode_mapped(dmc_animation *a, uint32_t B, double qr, uint32_t segment_frames, uint32_t anchors,
+                              int keep_order, const dmc_vertex_map_input *vertex_map, size_t *size,
+                              dmc_encode_stats *stats)
 {
     dmc_encoder_params p;
     dmc_error err = {0};
@@ -119,11 +121,18 @@ static uint8_t *encode_animation(dmc_animation *a, uint32_t B, double qr, uint32
     p.step_adapt = step_adapt;
     p.basis_adapt = basis_adapt;
     p.geometry_columns = geometry_columns;
+    p.vertex_map = vertex_map;
     check(dmc_encode(a, &p, NULL, &out, size, stats, &err), &err, "encode");
     copy = copy_bytes(out, *size);
     dmc_buffer_free(NULL, out);
     dmc_animation_destroy(a);
     return copy;
+}
+
+static uint8_t *encode_animation(dmc_animation *a, uint32_t B, double qr, uint32_t segment_frames,
+                                 uint32_t anchors, int keep_order, size_t *size, dmc_encode_stats *stats)
+{
+    return encode_mapped(a, B, qr, segment_frames, anchors, keep_order, NULL, size, stats);
 }
 
 static dmc_animation *source_animation(const char *source)
@@ -161,26 +170,26 @@ static vector *add_vertex_map(const char *name, const char *description, const c
     dmc_error err = {0};
     dmc_encode_stats stats;
     uint32_t *map = malloc(G * sizeof *map);
-    uint8_t *plain, *out = NULL;
-    size_t plain_size, size;
+    dmc_vertex_map_input vm;
+    uint8_t *out;
+    size_t size;
     vector *v;
     check(dmc_weld(split, NULL, &welded, map, &err), &err, "weld");
     if (dmc_animation_vertex_count(welded) != nx * ny)
         die("vertex_map: welding gave %u vertices, not %u", dmc_animation_vertex_count(welded), nx * ny);
-    plain = encode_animation(welded, 4, qr, 0, 0, 0, &plain_size, &stats); /* destroys welded */
-    check(dmc_weld(split, NULL, &welded, map, &err), &err, "weld");
-    check(dmc_add_vertex_map(plain, plain_size, welded, map, G, dmc_animation_triangles(split), with_uv ? uv : NULL,
-                             10, keep_order, NULL, &out, &size, &err),
-          &err, "vertex map");
-    v = add_valid(name, description, source, copy_bytes(out, size), size);
+    vm.vertex_count = G;
+    vm.map = map;
+    vm.triangles = dmc_animation_triangles(split);
+    vm.texcoords = with_uv ? uv : NULL;
+    vm.uv_bits = 10;
+    vm.keep_order = keep_order;
+    out = encode_mapped(welded, 4, qr, 0, 0, 0, &vm, &size, &stats); /* destroys welded */
+    v = add_valid(name, description, source, out, size);
     v->k = qr;
     v->stats = stats;
-    dmc_buffer_free(NULL, out);
-    free(plain);
     free(map);
     free(uv);
     dmc_animation_destroy(split);
-    dmc_animation_destroy(welded);
     return v;
 }
 

@@ -29,6 +29,7 @@
 #define DMC_VECTORS_H
 
 #include "dmc.h"
+#include "dmc_io.h"
 
 #include <math.h>
 #include <stdint.h>
