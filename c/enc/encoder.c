@@ -5,28 +5,16 @@
  */
 #include "basis.h"
 #include "connectivity.h"
-#include "encoder.h"
 #include "permutation.h"
 #include "container.h"
-#include "feature_coding.h"
-#include "laplacian.h"
 #include "anchors.h"
-#include "geometric.h"
-#include "cholesky.h"
 #include "vmap.h"
-#include "pca.h"
-#include "reconstruct.h"
+#include "plan.h"
 
 #include <math.h>
 
 #define DEFAULT_SEGMENT_FRAMES 400
-/* the geometric weights' blend with Tutte's, in sixteenths (geometric.h) */
-#define GEOMETRY_BLEND 1u
-/* the geometric stage is kept only if its feature error stays within this
- * factor of the Tutte weights' (a weakly anchored component can drift) */
-#define GEOMETRY_GUARD 4.0
-/* The candidates of the automatic geometry columns (geometric_choose). */
-#define GEOMETRY_AUTO_FIRST 3u
+/* the last candidate of the automatic geometry columns (plan.h) */
 #define GEOMETRY_AUTO_LAST 4u
 /* The priors of the geometric weights tried, as exponents of 1 / length in
  * quarters (geometric.h): 1 / sqrt(length) and 1 / length^1.25. No single
@@ -34,13 +22,6 @@
  * of each (the sweep is in docs/BENCHMARKS.md, "Anchors, weights, steps
  * and basis"). */
 static const uint32_t geometry_priors[] = {2u, 5u};
-/* The quantisers' dead zone towards the coder's prediction, in steps: a
- * tenth of a step of extra error for a cheaper value (round_column). */
-#define DEAD_ZONE 0.1
-/* The feature error's weight when geometry-column candidates are compared
- * on bits: STED moves by about a third of the error's relative change
- * (measured in docs/BENCHMARKS.md). */
-#define GEOMETRY_AUTO_ERROR_WEIGHT (1.0 / 3.0)
 
 void dmc_encoder_params_default(dmc_encoder_params *p)
 {
@@ -85,7 +66,7 @@ dmc_status dmc_vertex_order(const dmc_animation *anim, const dmc_allocator *allo
     return st;
 }
 
-static dmc_status check_params(const dmc_encoder_params *p, dmc_error *err)
+dmc_status dmc_enc_check_params(const dmc_encoder_params *p, dmc_error *err)
 {
     if (!isfinite(p->k) || p->k < -30.0 || p->k > 30.0)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "feature quantisation k = %g: must be within -30..30", p->k);
@@ -111,16 +92,16 @@ static dmc_status check_params(const dmc_encoder_params *p, dmc_error *err)
 
 /* The automatic settings as dmc_encode takes them (dmc_optimise resolves
  * DMC_STEP_ADAPT_AUTO by its metric before). */
-static void resolve_params(dmc_encoder_params *p)
+void dmc_enc_resolve_params(dmc_encoder_params *p)
 {
     if (p->step_adapt == DMC_STEP_ADAPT_AUTO)
         p->step_adapt = 1.0;
 }
 
 /* What dmc_encode and the evaluator refuse before any work. */
-static dmc_status check_input(const dmc_animation *anim, const dmc_encoder_params *params, dmc_error *err)
+dmc_status dmc_enc_check_input(const dmc_animation *anim, const dmc_encoder_params *params, dmc_error *err)
 {
-    dmc_status st = check_params(params, err);
+    dmc_status st = dmc_enc_check_params(params, err);
     if (st != DMC_OK)
         return st;
     if (anim->triangle_count == 0)
@@ -174,57 +155,8 @@ static double bounding_diagonal(const dmc_animation *anim)
     return sqrt(s);
 }
 
-typedef struct encoder_state {
-    const dmc_alloc *alloc;
-    const dmc_animation *anim;
-    const dmc_encoder_params *params;
-    const uint32_t *new_to_old;
-    const dmc_laplacian *lap;
-    const dmc_laplacian *neighbours; /* the mesh's neighbour lists, coder order */
-    double edge_length;
-    double k, qb;               /* the quantisers in force (the optimiser varies them) */
-    uint32_t basis_count;       /* the basis vectors in force */
-    const uint32_t *predictors; /* Coddyc: the traversal's parallelograms */
-    const uint32_t *tris;       /* the triangles in coder numbering */
-    dmc_cholesky *tutte;        /* the decoder's factor of the Tutte normal matrix
-                                   (Laplacian mode with geometry columns) */
-    dmc_cholesky *geometric;    /* the same pattern, refactored with each segment's
-                                   geometric weights */
-} encoder_state;
 
-/* One segment's PCA and the features in its dequantised basis: everything
- * that does not depend on the anchors. The PCA may hold more vectors than
- * are coded (the optimiser computes it once for its largest B). */
-typedef struct segment_work {
-    uint32_t first, frames, basis_count;
-    double feature_step, mean_step, basis_step;
-    dmc_pca pca;
-    double *centred;   /* V x 3F column-major */
-    double *features;  /* V x B row-major, against the dequantised basis */
-    int32_t *step_exp; /* V per-vertex step exponents, or NULL (one step) */
-    int32_t *basis_lambda_exp; /* per-basis-vector exponents from the eigenvalues (PCA's count), or NULL */
-    int32_t *basis_exp; /* the exponents coded: those, capped for the step in force */
-    /* the evaluator's: with hold_columns, the automatic geometry columns
-     * are not chosen again but held at held_columns and the prior at
-     * held_prior (the optimiser's samples around a point, whose choice
-     * it made) */
-    uint32_t held_columns, held_prior;
-    int hold_columns;
-} segment_work;
-
-/* What segment_write leaves for a caller that rebuilds the decoder's
- * result (the optimiser); NULL members are not wanted. */
-typedef struct segment_coded {
-    int32_t *q;        /* Laplacian: (V + N) x B quantised coordinates */
-    double *rec;       /* Coddyc: V x B decoded features */
-    float *features;   /* geometric stage: the decoder's features, V x B, column j at j * V */
-    double *mean_q;    /* 3F dequantised mean */
-    double *basis_q;   /* 3F x B dequantised basis, column-major */
-    uint32_t geometry_columns; /* the geometry columns coded (0: Tutte alone or Coddyc) */
-    uint32_t geometry_prior;   /* and their weights' prior (geometric.h) */
-} segment_coded;
-
-static void segment_coded_free(const dmc_alloc *alloc, segment_coded *c)
+void dmc_enc_segment_coded_free(const dmc_alloc *alloc, segment_coded *c)
 {
     dmc_free(alloc, c->q);
     dmc_free(alloc, c->rec);
@@ -234,7 +166,7 @@ static void segment_coded_free(const dmc_alloc *alloc, segment_coded *c)
     memset(c, 0, sizeof *c);
 }
 
-static void segment_free(const dmc_alloc *alloc, segment_work *w)
+void dmc_enc_segment_free(const dmc_alloc *alloc, segment_work *w)
 {
     dmc_pca_free(alloc, &w->pca);
     dmc_free(alloc, w->centred);
@@ -404,8 +336,8 @@ static void cap_basis_exponents(segment_work *w)
 
 /* The segment's PCA with up to `basis_count` vectors, and its step
  * exponents. */
-static dmc_status segment_pca(const encoder_state *e, uint32_t first, uint32_t frames, uint32_t basis_count,
-                              segment_work *w, dmc_error *err)
+dmc_status dmc_enc_segment_pca(const encoder_state *e, uint32_t first, uint32_t frames, uint32_t basis_count,
+                               segment_work *w, dmc_error *err)
 {
     dmc_status st;
     memset(w, 0, sizeof *w);
@@ -422,7 +354,7 @@ static dmc_status segment_pca(const encoder_state *e, uint32_t first, uint32_t f
 
 /* The step of row `row` of the coded matrix: vertex rows first, then the
  * anchors' rows (anchor k is vertex lap->anchors[k]). */
-static double row_step(const dmc_laplacian *lap, const segment_work *w, uint32_t V, size_t row)
+double dmc_enc_row_step(const dmc_laplacian *lap, const segment_work *w, uint32_t V, size_t row)
 {
     if (!w->step_exp)
         return w->feature_step;
@@ -431,7 +363,7 @@ static double row_step(const dmc_laplacian *lap, const segment_work *w, uint32_t
 
 /* The steps and the features for e's quantisers and basis count (at most
  * the PCA's), from the segment's PCA. */
-static dmc_status segment_project(const encoder_state *e, segment_work *w, dmc_error *err)
+dmc_status dmc_enc_segment_project(const encoder_state *e, segment_work *w, dmc_error *err)
 {
     const dmc_alloc *alloc = e->alloc;
     uint32_t V = e->anim->vertex_count, B, frames = w->frames;
@@ -476,454 +408,11 @@ done:
 static dmc_status segment_prepare(const encoder_state *e, uint32_t first, uint32_t frames,
                                   segment_work *w, dmc_error *err)
 {
-    dmc_status st = segment_pca(e, first, frames, e->basis_count, w, err);
+    dmc_status st = dmc_enc_segment_pca(e, first, frames, e->basis_count, w, err);
     if (st == DMC_OK)
-        st = segment_project(e, w, err);
+        st = dmc_enc_segment_project(e, w, err);
     if (st != DMC_OK)
-        segment_free(e->alloc, w);
-    return st;
-}
-
-/* The mesh neighbours in coder order, as the feature coder takes them. */
-static dmc_neighbours coder_neighbours(const encoder_state *e)
-{
-    dmc_neighbours nb;
-    nb.offsets = e->neighbours->offsets;
-    nb.neighbours = e->neighbours->neighbours;
-    return nb;
-}
-
-/* The dead zone: k, or the value one step nearer to the coder's prediction
- * pred when t (the unrounded value, in steps) is within DEAD_ZONE of a step
- * beyond rounding's half step from it (the smaller difference costs fewer
- * bits). */
-static int32_t towards_prediction(int32_t k, int64_t pred, double t)
-{
-    int32_t nearer = k > pred ? k - 1 : k < pred ? k + 1 : k;
-    return nearer != k && fabs(t - nearer) < 0.5 + DEAD_ZONE ? nearer : k;
-}
-
-/* One column of Coddyc's residuals: each vertex's feature predicted by the
- * parallelogram rule from already decoded ones (paper eq. 7), the residual
- * quantised and the decoder's value used for later predictions (closed
- * loop); tree roots and unused vertices are predicted by the vertex before
- * them. With a weight (>= 0), the same dead zone towards the feature
- * coder's prediction of the residual as the Laplacian's (round_column). */
-static void coddyc_column(const encoder_state *e, const segment_work *w, const double *steps, int32_t *q,
-                          double *rec, uint32_t j, int weight)
-{
-    uint32_t V = e->anim->vertex_count, B = w->basis_count, v;
-    dmc_neighbours nb = coder_neighbours(e);
-    for (v = 0; v < V; v++) {
-        double step = steps[v];
-        double pred = dmc_parallelogram_prediction(rec, e->predictors + 3 * (size_t)v, v, j, B);
-        double t = (w->features[(size_t)v * B + j] - pred) / step;
-        int32_t k = dmc_quantise(w->features[(size_t)v * B + j] - pred, step);
-        if (weight >= 0)
-            k = towards_prediction(k, dmc_features_prediction(q, B, &nb, v, j, (unsigned)weight), t);
-        q[(size_t)v * B + j] = k;
-        rec[(size_t)v * B + j] = pred + k * step;
-    }
-}
-
-/* Coddyc's residuals, column by column: once plainly to learn the feature
- * coder's prediction weight, then again with the dead zone (coddyc_column). */
-static dmc_status coddyc_quantise(const encoder_state *e, const segment_work *w, int32_t **q_out,
-                                  double **rec_out, dmc_error *err)
-{
-    uint32_t V = e->anim->vertex_count, B = w->basis_count, j, v;
-    double *rec = dmc_alloc_array(e->alloc, (size_t)V * B + 1, sizeof *rec);
-    int32_t *q = dmc_alloc_array(e->alloc, (size_t)V * B + 1, sizeof *q);
-    double *steps = dmc_alloc_array(e->alloc, (size_t)V + 1, sizeof *steps);
-    dmc_neighbours nb = coder_neighbours(e);
-    if (!rec || !q || !steps) {
-        dmc_free(e->alloc, rec);
-        dmc_free(e->alloc, q);
-        dmc_free(e->alloc, steps);
-        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the Coddyc residuals");
-    }
-    for (v = 0; v < V; v++)
-        steps[v] = row_step(NULL, w, V, v);
-    for (j = 0; j < B; j++) {
-        coddyc_column(e, w, steps, q, rec, j, -1);
-        coddyc_column(e, w, steps, q, rec, j, (int)dmc_features_weight(q, B, &nb, V, j));
-    }
-    dmc_free(e->alloc, steps);
-    if (rec_out)
-        *rec_out = rec;
-    else
-        dmc_free(e->alloc, rec);
-    *q_out = q;
-    return DMC_OK;
-}
-
-/* One column's vertex rows of y rounded into q in coder order. With
- * noise shaping, the share S of each rounding error is taken off the
- * targets of the vertex's neighbours not yet rounded: plain rounding
- * leaves independent errors that the solve turns into a smooth field whose
- * strain varies from vertex to vertex; with neighbouring errors partly
- * cancelling, STED falls about 12% for 3-4% more rate. With a weight
- * (>= 0), a dead zone towards the feature coder's prediction: a value one
- * step nearer to it is taken when its error stays within DEAD_ZONE of a
- * step more than rounding's (the smaller difference costs fewer bits).
- * Changes y's column. */
-static void round_column(const encoder_state *e, const dmc_laplacian *lap, const segment_work *w,
-                         const double *steps, const double *parts, double *y, int32_t *q, uint32_t j, int weight)
-{
-    uint32_t V = e->anim->vertex_count, B = w->basis_count, v, k;
-    dmc_neighbours nb = coder_neighbours(e);
-    for (v = 0; v < V; v++) {
-        size_t at = (size_t)v * B + j;
-        double error;
-        q[at] = dmc_quantise(y[at], steps[v]);
-        if (weight >= 0)
-            q[at] = towards_prediction(q[at], dmc_features_prediction(q, B, &nb, v, j, (unsigned)weight),
-                                       y[at] / steps[v]);
-        error = q[at] * steps[v] - y[at];
-        for (k = lap->offsets[v]; k < lap->offsets[v + 1]; k++)
-            if (parts[k] != 0.0)
-                y[(size_t)lap->neighbours[k] * B + j] -= parts[k] * error;
-    }
-}
-
-/* Each vertex row's step, and the share of its rounding error that each
- * of its later neighbours takes (parts, one per neighbour entry of lap, 0
- * for the earlier ones): the same for every column. Of noise_shaping,
- * each takes a part in proportion to its weight in the row (Tutte's:
- * equal parts; geometric weights favour the near neighbours, whose errors
- * the solve couples most; negative weights take none). steps has V + N
- * entries. */
-static void row_quantisers(const encoder_state *e, const dmc_laplacian *lap, const segment_work *w, double *steps,
-                           double *parts)
-{
-    uint32_t V = e->anim->vertex_count, N = lap->anchor_count, v, k;
-    double share = e->params->noise_shaping;
-    for (v = 0; v < V + N; v++)
-        steps[v] = row_step(lap, w, V, v);
-    for (v = 0; v < V; v++) {
-        double total = 0.0;
-        for (k = lap->offsets[v]; k < lap->offsets[v + 1]; k++) {
-            double wk = lap->weights ? (lap->weights[k] > 0.0 ? lap->weights[k] : 0.0) : 1.0;
-            parts[k] = lap->neighbours[k] > v ? wk : 0.0;
-            total += parts[k];
-        }
-        for (k = lap->offsets[v]; k < lap->offsets[v + 1]; k++)
-            parts[k] = share != 0.0 && total > 0.0 ? share * parts[k] / total : 0.0;
-    }
-}
-
-/* Columns c0..c1 of the coordinates y ((V + N) x B) rounded into q: each
- * column's vertex rows once plainly, to learn the prediction weight the
- * feature coder will choose, then again from the same targets with the
- * dead zone towards that prediction (round_column), unless dead_zone is 0;
- * anchor rows plainly. y's vertex rows are used as scratch. */
-static dmc_status quantise_columns(const encoder_state *e, const dmc_laplacian *lap, const segment_work *w,
-                                   double *y, int32_t *q, uint32_t c0, uint32_t c1, int dead_zone, dmc_error *err)
-{
-    uint32_t V = e->anim->vertex_count, N = lap->anchor_count, B = w->basis_count, v, j;
-    double *target = dmc_alloc_array(e->alloc, (size_t)V + 1, sizeof *target);
-    double *steps = dmc_alloc_array(e->alloc, (size_t)V + N + 1, sizeof *steps);
-    double *parts = dmc_alloc_array(e->alloc, (size_t)lap->offsets[V] + 1, sizeof *parts);
-    dmc_neighbours nb = coder_neighbours(e);
-    if (!target || !steps || !parts) {
-        dmc_free(e->alloc, target);
-        dmc_free(e->alloc, steps);
-        dmc_free(e->alloc, parts);
-        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the quantiser");
-    }
-    row_quantisers(e, lap, w, steps, parts);
-    for (j = c0; j < c1; j++) {
-        if (!dead_zone) {
-            round_column(e, lap, w, steps, parts, y, q, j, -1);
-            continue;
-        }
-        for (v = 0; v < V; v++)
-            target[v] = y[(size_t)v * B + j];
-        round_column(e, lap, w, steps, parts, y, q, j, -1);
-        for (v = 0; v < V; v++)
-            y[(size_t)v * B + j] = target[v];
-        round_column(e, lap, w, steps, parts, y, q, j, (int)dmc_features_weight(q, B, &nb, V, j));
-    }
-    for (v = V; v < V + N; v++)
-        for (j = c0; j < c1; j++)
-            q[(size_t)v * B + j] = dmc_quantise(y[(size_t)v * B + j], steps[v]);
-    dmc_free(e->alloc, target);
-    dmc_free(e->alloc, steps);
-    dmc_free(e->alloc, parts);
-    return DMC_OK;
-}
-
-/* The quantised Laplacian coordinates of the features: (V + N) x B. */
-static dmc_status segment_quantise(const encoder_state *e, const dmc_laplacian *lap,
-                                   const segment_work *w, int32_t **q_out, dmc_error *err)
-{
-    uint32_t V = e->anim->vertex_count, N = lap->anchor_count, B = w->basis_count;
-    size_t n = ((size_t)V + N) * B;
-    double *y = dmc_alloc_array(e->alloc, n + 1, sizeof *y);
-    int32_t *q = dmc_alloc_array(e->alloc, n + 1, sizeof *q);
-    if (!y || !q) {
-        dmc_free(e->alloc, y);
-        dmc_free(e->alloc, q);
-        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the Laplacian coordinates");
-    }
-    if (B > 0) {
-        dmc_status st;
-        dmc_laplacian_apply(lap, w->features, B, y);
-        st = quantise_columns(e, lap, w, y, q, 0, B, 1, err);
-        if (st != DMC_OK) {
-            dmc_free(e->alloc, y);
-            dmc_free(e->alloc, q);
-            return st;
-        }
-    }
-    dmc_free(e->alloc, y);
-    *q_out = q;
-    return DMC_OK;
-}
-
-/* Columns [c0, c1) of q solved exactly as the decoder solves them (its
- * portable factor chol of lap's normal matrix) into features (column j at
- * j * V, floats). */
-static dmc_status decoder_solve(const encoder_state *e, const dmc_laplacian *lap, dmc_cholesky *chol,
-                                const segment_work *w, const int32_t *q, uint32_t c0, uint32_t c1,
-                                float *features, dmc_error *err)
-{
-    uint32_t V = e->anim->vertex_count, N = lap->anchor_count, i;
-    double *steps = dmc_alloc_array(e->alloc, (size_t)V + N + 1, sizeof *steps);
-    dmc_status st;
-    if (!steps)
-        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for a feature solve");
-    for (i = 0; i < V + N; i++)
-        steps[i] = row_step(lap, w, V, i);
-    st = dmc_laplacian_solve_columns(e->alloc, lap, chol, q, w->basis_count, c0, c1, steps, features, err);
-    dmc_free(e->alloc, steps);
-    return st;
-}
-
-/* Squared error of column j of the decoder's features (column j at j * V)
- * against the segment's. */
-static double column_error(const segment_work *w, const float *features, uint32_t V, uint32_t j)
-{
-    uint32_t B = w->basis_count, v;
-    double sum = 0.0;
-    for (v = 0; v < V; v++) {
-        double d = (double)features[(size_t)j * V + v] - w->features[(size_t)v * B + j];
-        sum += d * d;
-    }
-    return sum;
-}
-
-/* The same over columns C .. B-1. */
-static double feature_error(const segment_work *w, const float *features, uint32_t V, uint32_t C)
-{
-    uint32_t j;
-    double sum = 0.0;
-    for (j = C; j < w->basis_count; j++)
-        sum += column_error(w, features, V, j);
-    return sum;
-}
-
-/* The guard's reference: columns C .. B-1 with Tutte weights, rounded
- * plainly (only errors are compared) and solved as the decoder would; the
- * squared feature error of each column into errors[j] (when not NULL) and
- * their sum into *total. */
-static dmc_status tutte_errors(const encoder_state *e, const segment_work *w, uint32_t C, double *errors,
-                               double *total, dmc_error *err)
-{
-    const dmc_alloc *alloc = e->alloc;
-    uint32_t V = e->anim->vertex_count, N = e->lap->anchor_count, B = w->basis_count, j;
-    size_t n = ((size_t)V + N) * B;
-    double *y = dmc_alloc_array(alloc, n + 1, sizeof *y);
-    int32_t *qt = dmc_alloc_array(alloc, n + 1, sizeof *qt);
-    float *ft = dmc_alloc_array(alloc, (size_t)V * B + 1, sizeof *ft);
-    dmc_status st = DMC_OK;
-    *total = 0.0;
-    if (!y || !qt || !ft)
-        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the geometric stage");
-    if (st == DMC_OK) {
-        dmc_laplacian_apply(e->lap, w->features, B, y);
-        st = quantise_columns(e, e->lap, w, y, qt, C, B, 0, err);
-    }
-    if (st == DMC_OK)
-        st = decoder_solve(e, e->lap, e->tutte, w, qt, C, B, ft, err);
-    for (j = C; st == DMC_OK && j < B; j++) {
-        double sum = column_error(w, ft, V, j);
-        if (errors)
-            errors[j] = sum;
-        *total += sum;
-    }
-    dmc_free(alloc, y);
-    dmc_free(alloc, qt);
-    dmc_free(alloc, ft);
-    return st;
-}
-
-/* Two-stage Laplacian coding (FORMAT.md, "Geometric weights"): the first C
- * basis vectors with the Tutte Laplacian; the segment's first frame rebuilt
- * from them as the decoder will; the rest with weights of linear precision
- * on that frame. Fills q ((V + N) x B) and, when `features` is not NULL,
- * the decoder's features (V x B floats, column j at j * V). With
- * tutte_column_error (each column's squared feature error with Tutte's
- * weights), the guard: the candidate fails when its error is more than
- * GEOMETRY_GUARD times theirs; NULL: no guard (the optimiser's held
- * samples, whose centre passed it). Returns DMC_STATUS_REJECTED when the
- * geometric normal matrix does not factor or the guard trips (the caller
- * tries the next candidate, or codes the segment with Tutte weights
- * alone); any other error is the caller's to report. */
-static dmc_status geometric_quantise(const encoder_state *e, const segment_work *w, const segment_coded *c,
-                                     uint32_t C, uint32_t prior, const double *tutte_column_error, int32_t *q,
-                                     float *features, dmc_error *err)
-{
-    const dmc_alloc *alloc = e->alloc;
-    uint32_t V = e->anim->vertex_count, N = e->lap->anchor_count, B = w->basis_count, F = w->frames, a, j;
-    size_t n = ((size_t)V + N) * B;
-    double *y = dmc_alloc_array(alloc, n + 1, sizeof *y), *weights = NULL;
-    float *own = features ? NULL : dmc_alloc_array(alloc, (size_t)V * B + 1, sizeof *own);
-    float *feat = features ? features : own, *frame = dmc_alloc_array(alloc, (size_t)V * 3 + 1, sizeof *frame);
-    float *basis0 = dmc_alloc_array(alloc, (size_t)3 * B + 1, sizeof *basis0), mean0[3];
-    dmc_laplacian geo;
-    dmc_status st;
-    if (!y || !feat || !frame || !basis0) {
-        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the geometric stage");
-        goto done;
-    }
-    dmc_laplacian_apply(e->lap, w->features, B, y);
-    st = quantise_columns(e, e->lap, w, y, q, 0, C, 1, err);
-    if (st == DMC_OK)
-        st = decoder_solve(e, e->lap, e->tutte, w, q, 0, C, feat, err);
-    if (st != DMC_OK)
-        goto done;
-    /* the decoder's floats of frame 0: mean[a F] and basis[(a F) B + j] */
-    for (a = 0; a < 3; a++) {
-        mean0[a] = (float)c->mean_q[(size_t)a * F];
-        for (j = 0; j < B; j++)
-            basis0[(size_t)a * B + j] = (float)c->basis_q[(size_t)j * 3 * F + (size_t)a * F];
-    }
-    dmc_stage_frame(mean0, basis0, feat, V, 1, B, C, frame);
-    st = dmc_geometric_weights(alloc, e->lap, e->tris, e->anim->triangle_count, frame, GEOMETRY_BLEND, prior,
-                               &weights, err);
-    if (st != DMC_OK)
-        goto done;
-    geo = *e->lap;
-    geo.weights = weights;
-    /* the decoder factors this matrix: it must be positive definite (and
-     * finite); if it is not, this candidate's stage frame is unusable */
-    st = dmc_laplacian_refactor(alloc, &geo, e->geometric, err);
-    if (st == DMC_ERROR_BAD_DATA)
-        st = DMC_STATUS_REJECTED;
-    if (st != DMC_OK)
-        goto done;
-    dmc_laplacian_apply(&geo, w->features, B, y);
-    st = quantise_columns(e, &geo, w, y, q, C, B, 1, err);
-    if (st == DMC_OK)
-        st = decoder_solve(e, &geo, e->geometric, w, q, C, B, feat, err);
-    if (st == DMC_OK && tutte_column_error) {
-        /* the guard: the same columns with Tutte weights */
-        double geo_error = feature_error(w, feat, V, C), tutte_error = 0.0;
-        for (j = C; j < B; j++)
-            tutte_error += tutte_column_error[j];
-        if (geo_error > GEOMETRY_GUARD * tutte_error)
-            st = DMC_STATUS_REJECTED;
-    }
-done:
-    dmc_free(alloc, weights);
-    dmc_free(alloc, y);
-    dmc_free(alloc, own);
-    dmc_free(alloc, frame);
-    dmc_free(alloc, basis0);
-    return st;
-}
-
-/* The geometry columns of a segment of B basis vectors (0: Tutte alone;
- * DMC_GEOMETRY_COLUMNS_AUTO: chosen per segment). */
-static uint32_t geometry_columns(const encoder_state *e, uint32_t B)
-{
-    uint32_t C = e->params->geometry_columns, fewest = C == DMC_GEOMETRY_COLUMNS_AUTO ? GEOMETRY_AUTO_FIRST : C;
-    return e->predictors || !e->tutte || fewest >= B ? 0 : C;
-}
-
-/* The bits the feature coder spends on q (a scratch encode). */
-static double feature_bits(const encoder_state *e, const segment_work *w, const int32_t *q, dmc_status *st,
-                           dmc_error *err)
-{
-    dmc_buf scratch;
-    dmc_rc_encoder rc;
-    dmc_neighbours nb = coder_neighbours(e);
-    double bits;
-    dmc_buf_init(&scratch, e->alloc);
-    dmc_rc_encoder_init(&rc, &scratch);
-    dmc_features_encode(e->alloc, &rc, q, e->anim->vertex_count, e->lap->anchor_count, w->basis_count, &nb);
-    dmc_rc_encoder_finish(&rc);
-    bits = 8.0 * (double)scratch.size;
-    if (scratch.failed)
-        *st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the geometry columns' trial");
-    dmc_buf_free(&scratch);
-    return bits;
-}
-
-/* The geometric stage's choice: the stage-1 frame's fidelity grows with
- * every column it takes, but those columns lose the geometric weights; and
- * a stronger prior gives smaller coordinates but a less well conditioned
- * solve. Each candidate is coded in full and the one with the lowest
- * bits + w n / (2 ln 2) ln(D) wins: D the squared error of the decoder's
- * features, n the number of coded values (at a rate-distortion balance, a
- * bit per value buys a factor of 4 in D) and w = GEOMETRY_AUTO_ERROR_WEIGHT,
- * because STED follows only part of a change in D between candidates (its
- * own measure of edges, and the basis and truncation errors that both
- * share). The candidates: at C = first, each of the prior_count priors;
- * then C = first + 1 .. last with the prior that won. With guard, each
- * candidate must also pass the guard (geometric_quantise). Leaves the
- * winner's q and features in c and returns its C and prior; C = 0 when no
- * candidate's geometric matrix factors (Tutte alone). */
-static dmc_status geometric_choose(const encoder_state *e, const segment_work *w, uint32_t first, uint32_t last,
-                                   const uint32_t *priors, uint32_t prior_count, int guard, segment_coded *c,
-                                   uint32_t *C_out, uint32_t *prior_out, dmc_error *err)
-{
-    const dmc_alloc *alloc = e->alloc;
-    uint32_t V = e->anim->vertex_count, N = e->lap->anchor_count, B = w->basis_count, C, k;
-    uint32_t best_prior = priors[0];
-    size_t n = ((size_t)V + N) * B;
-    double best = HUGE_VAL, values = (double)V * B;
-    int32_t *q = dmc_alloc_array(alloc, n + 1, sizeof *q);
-    float *features = dmc_alloc_array(alloc, (size_t)V * B + 1, sizeof *features);
-    double *tutte_column_error = dmc_alloc_array(alloc, (size_t)B + 1, sizeof *tutte_column_error), total;
-    dmc_status st = DMC_OK;
-    *C_out = 0;
-    *prior_out = 0;
-    if (!q || !features || !tutte_column_error)
-        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the geometry columns' trial");
-    if (st == DMC_OK && guard) /* the guard's reference, once for every candidate */
-        st = tutte_errors(e, w, first, tutte_column_error, &total, err);
-    for (C = first; st == DMC_OK && C <= last && C < B; C++)
-        for (k = 0; st == DMC_OK && k < (C == first ? prior_count : 1u); k++) {
-            uint32_t prior = C > first ? best_prior : priors[k];
-            double J;
-            st = geometric_quantise(e, w, c, C, prior, guard ? tutte_column_error : NULL, q, features, err);
-            if (st == DMC_STATUS_REJECTED) { /* this candidate falls back: try the next */
-                st = DMC_OK;
-                continue;
-            }
-            if (st != DMC_OK)
-                break;
-            J = feature_bits(e, w, q, &st, err) + GEOMETRY_AUTO_ERROR_WEIGHT * values / (2.0 * log(2.0)) *
-                                                      log(feature_error(w, features, V, 0) + 1e-300);
-            if (st == DMC_OK && J < best) {
-                int32_t *tq = c->q;
-                float *tf = c->features;
-                best = J;
-                *C_out = C;
-                *prior_out = best_prior = prior;
-                c->q = q; /* keep the winner; the loser's arrays take the next trial */
-                q = tq;
-                if (tf) {
-                    c->features = features;
-                    features = tf;
-                }
-            }
-        }
-    dmc_free(alloc, q);
-    dmc_free(alloc, features);
-    dmc_free(alloc, tutte_column_error);
+        dmc_enc_segment_free(e->alloc, w);
     return st;
 }
 
@@ -934,7 +423,7 @@ static dmc_status segment_write(const encoder_state *e, const segment_work *w, d
 {
     const dmc_alloc *alloc = e->alloc;
     uint32_t V = e->anim->vertex_count, N = e->lap ? e->lap->anchor_count : 0, B = w->basis_count;
-    uint32_t C = geometry_columns(e, B), flags;
+    uint32_t C = dmc_enc_geometry_columns(e, B), flags;
     segment_coded c = {0};
     int held = C == DMC_GEOMETRY_COLUMNS_AUTO && w->hold_columns;
     uint32_t prior = 0;
@@ -975,10 +464,10 @@ static dmc_status segment_write(const encoder_state *e, const segment_work *w, d
     if (C > 0) { /* (none of the candidates factoring leaves Tutte alone) */
         uint32_t first = C == DMC_GEOMETRY_COLUMNS_AUTO ? GEOMETRY_AUTO_FIRST : C;
         uint32_t last = C == DMC_GEOMETRY_COLUMNS_AUTO ? GEOMETRY_AUTO_LAST : C;
-        st = held ? geometric_choose(e, w, first, last, &w->held_prior, 1, 0, &c, &C, &prior, err)
-                  : geometric_choose(e, w, first, last, geometry_priors,
-                                     (uint32_t)(sizeof geometry_priors / sizeof *geometry_priors), 1, &c, &C,
-                                     &prior, err);
+        st = held ? dmc_enc_geometric_choose(e, w, first, last, &w->held_prior, 1, 0, &c, &C, &prior, err)
+                  : dmc_enc_geometric_choose(e, w, first, last, geometry_priors,
+                                             (uint32_t)(sizeof geometry_priors / sizeof *geometry_priors), 1, &c, &C,
+                                             &prior, err);
         if (st == DMC_OK && C == 0) {
             dmc_free(alloc, c.q);
             dmc_free(alloc, c.features);
@@ -987,8 +476,8 @@ static dmc_status segment_write(const encoder_state *e, const segment_work *w, d
         }
     }
     if (st == DMC_OK && !c.q)
-        st = e->predictors ? coddyc_quantise(e, w, &c.q, coded ? &c.rec : NULL, err)
-                           : segment_quantise(e, e->lap, w, &c.q, err);
+        st = e->predictors ? dmc_enc_coddyc_quantise(e, w, &c.q, coded ? &c.rec : NULL, err)
+                           : dmc_enc_segment_quantise(e, e->lap, w, &c.q, err);
     if (st != DMC_OK)
         goto done;
     flags = (w->step_exp ? DMC_SEGM_VERTEX_STEPS : 0) | (w->basis_exp ? DMC_SEGM_BASIS_STEPS : 0) |
@@ -1002,7 +491,7 @@ static dmc_status segment_write(const encoder_state *e, const segment_work *w, d
     if (w->step_exp)
         dmc_step_exponents_encode(&rc, w->step_exp, V);
     {
-        dmc_neighbours nb = coder_neighbours(e);
+        dmc_neighbours nb = dmc_enc_coder_neighbours(e);
         dmc_features_encode(alloc, &rc, c.q, V, N, B, &nb);
     }
     dmc_rc_encoder_finish(&rc);
@@ -1013,7 +502,7 @@ done:
         *coded = c;
         return DMC_OK;
     }
-    segment_coded_free(alloc, &c);
+    dmc_enc_segment_coded_free(alloc, &c);
     return st;
 }
 
@@ -1029,7 +518,7 @@ static dmc_status placement_error(const encoder_state *e, const dmc_laplacian *l
     float *x = NULL;
     double sum = 0.0;
     dmc_cholesky *chol = NULL;
-    dmc_status st = segment_quantise(e, lap, w, &q, err);
+    dmc_status st = dmc_enc_segment_quantise(e, lap, w, &q, err);
     if (st != DMC_OK)
         return st;
     x = dmc_alloc_array(e->alloc, (size_t)V * B + 1, sizeof *x);
@@ -1039,7 +528,7 @@ static dmc_status placement_error(const encoder_state *e, const dmc_laplacian *l
     }
     st = dmc_laplacian_factor(e->alloc, lap, DMC_FACTOR_NUMERIC, &chol, err);
     if (st == DMC_OK)
-        st = decoder_solve(e, lap, chol, w, q, 0, B, x, err);
+        st = dmc_enc_decoder_solve(e, lap, chol, w, q, 0, B, x, err);
     if (st == DMC_OK)
         for (v = 0; v < V; v++)
             for (j = 0; j < B; j++) {
@@ -1099,27 +588,10 @@ static dmc_status choose_anchors(encoder_state *e, const uint32_t *tris, uint32_
     return placed_laplacian(e, tris, T, anchors, best_seed, lap, err);
 }
 
-/* Everything of an encode that k, QB and B do not change: the connectivity
- * (and so the vertex order), the Laplacian with its anchors, the edge
- * length, the segmentation, and the first segment's PCA. dmc_encode opens
- * one per call; the optimiser's evaluator keeps one for all its runs. */
-typedef struct encoder_plan {
-    dmc_alloc alloc;
-    encoder_state e;
-    dmc_laplacian lap;
-    dmc_laplacian neighbours; /* built once, for the edge lengths */
-    uint32_t *new_to_old, *tris, *predictors;
-    uint64_t seed;
-    uint32_t segment_count, segment_frames;
-    dmc_buf conn;      /* the CONN payload, padded */
-    segment_work first; /* segment 0, projected with the plan's parameters */
-    dmc_cholesky *tutte; /* the decoder's factor (geometry columns only) */
-    dmc_cholesky *geometric; /* its pattern, for the geometric stage's factors */
-} encoder_plan;
 
-static void plan_close(encoder_plan *p)
+void dmc_enc_plan_close(encoder_plan *p)
 {
-    segment_free(&p->alloc, &p->first);
+    dmc_enc_segment_free(&p->alloc, &p->first);
     dmc_cholesky_destroy(p->tutte);
     dmc_cholesky_destroy(p->geometric);
     dmc_laplacian_free(&p->alloc, &p->lap);
@@ -1147,8 +619,8 @@ static void pad_connectivity(dmc_buf *conn, const uint32_t *tris, uint32_t T, ui
 }
 
 /* pca_basis: how many PCA vectors segment 0 keeps (at least params'). */
-static dmc_status plan_open(encoder_plan *p, const dmc_animation *anim, const dmc_encoder_params *params,
-                            const dmc_allocator *allocator, uint32_t pca_basis, dmc_error *err)
+dmc_status dmc_enc_plan_open(encoder_plan *p, const dmc_animation *anim, const dmc_encoder_params *params,
+                             const dmc_allocator *allocator, uint32_t pca_basis, dmc_error *err)
 {
     uint32_t V = anim->vertex_count, T = anim->triangle_count, F = anim->frame_count, i, anchors;
     uint32_t *old_to_new = NULL;
@@ -1210,10 +682,10 @@ static dmc_status plan_open(encoder_plan *p, const dmc_animation *anim, const dm
     p->segment_count = (F + p->segment_frames - 1) / p->segment_frames;
     p->segment_frames = (F + p->segment_count - 1) / p->segment_count; /* equal lengths within one frame */
 
-    st = segment_pca(e, 0, (uint32_t)((uint64_t)F / p->segment_count),
-                     pca_basis > params->basis_count ? pca_basis : params->basis_count, &p->first, err);
+    st = dmc_enc_segment_pca(e, 0, (uint32_t)((uint64_t)F / p->segment_count),
+                             pca_basis > params->basis_count ? pca_basis : params->basis_count, &p->first, err);
     if (st == DMC_OK)
-        st = segment_project(e, &p->first, err);
+        st = dmc_enc_segment_project(e, &p->first, err);
     if (st != DMC_OK)
         goto done;
     if (params->mode == DMC_MODE_CODDYC) {
@@ -1243,12 +715,12 @@ static dmc_status plan_open(encoder_plan *p, const dmc_animation *anim, const dm
 done:
     dmc_free(&p->alloc, old_to_new);
     if (st != DMC_OK)
-        plan_close(p);
+        dmc_enc_plan_close(p);
     return st;
 }
 
 /* Frames of segment i: equal lengths within one frame. */
-static void plan_segment(const encoder_plan *p, uint32_t i, uint32_t *first, uint32_t *frames)
+void dmc_enc_plan_segment(const encoder_plan *p, uint32_t i, uint32_t *first, uint32_t *frames)
 {
     uint32_t F = p->e.anim->frame_count;
     *first = (uint32_t)((uint64_t)F * i / p->segment_count);
@@ -1271,8 +743,8 @@ static dmc_status plan_write_vertex_map(const encoder_plan *p, const dmc_vertex_
     return st;
 }
 
-static dmc_status plan_write_prefix(const encoder_plan *p, int keep_order, const dmc_vertex_map_input *vm,
-                                    dmc_buf *file, dmc_encode_stats *s, dmc_error *err)
+dmc_status dmc_enc_plan_write_prefix(const encoder_plan *p, int keep_order, const dmc_vertex_map_input *vm,
+                                     dmc_buf *file, dmc_encode_stats *s, dmc_error *err)
 {
     const dmc_animation *anim = p->e.anim;
     uint8_t head[DMC_HEAD_SIZE];
@@ -1333,9 +805,9 @@ static dmc_status plan_write_prefix(const encoder_plan *p, int keep_order, const
 }
 
 /* Appends segment w as a SEGM chunk. */
-static dmc_status plan_write_segment(const encoder_plan *p, const segment_work *w, uint32_t index,
-                                     dmc_buf *file, dmc_buf *chunk, dmc_encode_stats *s,
-                                     segment_coded *coded, dmc_error *err)
+dmc_status dmc_enc_plan_write_segment(const encoder_plan *p, const segment_work *w, uint32_t index,
+                                      dmc_buf *file, dmc_buf *chunk, dmc_encode_stats *s,
+                                      segment_coded *coded, dmc_error *err)
 {
     size_t before = file->size;
     dmc_status st;
@@ -1345,7 +817,7 @@ static dmc_status plan_write_segment(const encoder_plan *p, const segment_work *
         return st;
     if (chunk->size > DMC_MAX_CHUNK_PAYLOAD) {
         if (coded)
-            segment_coded_free(&p->alloc, coded);
+            dmc_enc_segment_coded_free(&p->alloc, coded);
         return dmc_fail(err, DMC_ERROR_TOO_LARGE, "segment %u codes to more than 1 GiB: use shorter segments", index);
     }
     dmc_write_chunk(file, DMC_TAG_SEGM, chunk->data, chunk->size);
@@ -1377,264 +849,47 @@ dmc_status dmc_encode(const dmc_animation *anim, const dmc_encoder_params *param
         resolved = *params;
     else
         dmc_encoder_params_default(&resolved);
-    resolve_params(&resolved);
+    dmc_enc_resolve_params(&resolved);
     params = &resolved;
-    st = check_input(anim, params, err);
+    st = dmc_enc_check_input(anim, params, err);
     if (st != DMC_OK)
         return st;
 
-    st = plan_open(&plan, anim, params, allocator, params->basis_count, err);
+    st = dmc_enc_plan_open(&plan, anim, params, allocator, params->basis_count, err);
     if (st != DMC_OK)
         return st;
     memset(&s, 0, sizeof s);
     memset(&work, 0, sizeof work);
     dmc_buf_init(&file, &plan.alloc);
     dmc_buf_init(&chunk, &plan.alloc);
-    st = plan_write_prefix(&plan, params->keep_order, params->vertex_map, &file, &s, err);
+    st = dmc_enc_plan_write_prefix(&plan, params->keep_order, params->vertex_map, &file, &s, err);
     /* segment 0 was prepared by the plan, for the anchor placement */
     if (st == DMC_OK)
-        st = plan_write_segment(&plan, &plan.first, 0, &file, &chunk, &s, NULL, err);
+        st = dmc_enc_plan_write_segment(&plan, &plan.first, 0, &file, &chunk, &s, NULL, err);
     for (i = 1; i < plan.segment_count && st == DMC_OK; i++) {
-        plan_segment(&plan, i, &first, &frames);
-        segment_free(&plan.alloc, &work);
+        dmc_enc_plan_segment(&plan, i, &first, &frames);
+        dmc_enc_segment_free(&plan.alloc, &work);
         st = segment_prepare(&plan.e, first, frames, &work, err);
         if (st == DMC_OK)
-            st = plan_write_segment(&plan, &work, i, &file, &chunk, &s, NULL, err);
+            st = dmc_enc_plan_write_segment(&plan, &work, i, &file, &chunk, &s, NULL, err);
     }
     if (st == DMC_OK && (file.failed || chunk.failed))
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the output");
-    segment_free(&plan.alloc, &work);
+    dmc_enc_segment_free(&plan.alloc, &work);
     dmc_buf_free(&chunk);
     if (st != DMC_OK) {
         dmc_buf_free(&file);
-        plan_close(&plan);
+        dmc_enc_plan_close(&plan);
         return st;
     }
     s.total_bytes = file.size;
     s.segment_count = plan.segment_count;
     s.anchor_count = plan.predictors ? 0 : plan.lap.anchor_count;
     s.average_edge_length = plan.e.edge_length;
-    plan_close(&plan);
+    dmc_enc_plan_close(&plan);
     if (stats)
         *stats = s;
     *out = file.data;
     *out_size = file.size;
     return DMC_OK;
-}
-
-/* ---- the optimiser's evaluator (encoder.h) ------------------------------ */
-
-struct dmc_encoder_evaluator {
-    dmc_encoder_params params; /* the plan's e.params points here */
-    encoder_plan plan;
-    segment_work *segments;    /* every segment's PCA, kept */
-    dmc_cholesky *tutte;       /* the decoder's factor of the Tutte normal matrix,
-                                  where the plan has none (no geometry columns) */
-    uint64_t prefix_bytes;
-    dmc_buf file, chunk;       /* scratch, reused */
-    float *features;           /* V x B, the decoder's features of one segment */
-    int chosen;                /* a run has chosen every segment's geometry columns */
-};
-
-void dmc_encoder_evaluator_destroy(dmc_encoder_evaluator *ev)
-{
-    uint32_t i;
-    dmc_alloc alloc;
-    if (!ev)
-        return;
-    alloc = ev->plan.alloc;
-    if (ev->segments) {
-        for (i = 0; i < ev->plan.segment_count; i++)
-            segment_free(&alloc, &ev->segments[i]);
-        dmc_free(&alloc, ev->segments);
-    }
-    dmc_cholesky_destroy(ev->tutte);
-    dmc_buf_free(&ev->file);
-    dmc_buf_free(&ev->chunk);
-    dmc_free(&alloc, ev->features);
-    plan_close(&ev->plan);
-    dmc_free(&alloc, ev);
-}
-
-dmc_status dmc_encoder_evaluator_create(const dmc_animation *anim, const dmc_encoder_params *params,
-                                        uint32_t max_basis, const dmc_allocator *allocator,
-                                        dmc_encoder_evaluator **out, dmc_error *err)
-{
-    dmc_alloc alloc;
-    dmc_encoder_evaluator *ev;
-    dmc_encode_stats s;
-    dmc_status st;
-    uint32_t i, first, frames;
-
-    *out = NULL;
-    st = check_input(anim, params, err);
-    if (st != DMC_OK)
-        return st;
-    dmc_alloc_init(&alloc, allocator);
-    ev = dmc_alloc_zeroed(&alloc, 1, sizeof *ev);
-    if (!ev)
-        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the evaluator");
-    ev->params = *params;
-    ev->params.keep_order = 0;
-    resolve_params(&ev->params);
-    st = plan_open(&ev->plan, anim, &ev->params, allocator, max_basis, err);
-    if (st != DMC_OK) {
-        dmc_free(&alloc, ev);
-        return st;
-    }
-    dmc_buf_init(&ev->file, &ev->plan.alloc);
-    dmc_buf_init(&ev->chunk, &ev->plan.alloc);
-    ev->segments = dmc_alloc_zeroed(&ev->plan.alloc, ev->plan.segment_count, sizeof *ev->segments);
-    if (!ev->segments) {
-        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the evaluator");
-        goto fail;
-    }
-    ev->segments[0] = ev->plan.first; /* moved: the evaluator owns it now */
-    memset(&ev->plan.first, 0, sizeof ev->plan.first);
-    for (i = 1; i < ev->plan.segment_count; i++) {
-        plan_segment(&ev->plan, i, &first, &frames);
-        st = segment_pca(&ev->plan.e, first, frames, max_basis, &ev->segments[i], err);
-        if (st != DMC_OK)
-            goto fail;
-    }
-    if (!ev->plan.predictors && !ev->plan.tutte) {
-        st = dmc_laplacian_factor(&ev->plan.alloc, &ev->plan.lap, DMC_FACTOR_NUMERIC, &ev->tutte, err);
-        if (st != DMC_OK)
-            goto fail;
-    }
-    memset(&s, 0, sizeof s);
-    st = plan_write_prefix(&ev->plan, 0, NULL, &ev->file, &s, err);
-    if (st != DMC_OK)
-        goto fail;
-    if (ev->file.failed) {
-        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the evaluator");
-        goto fail;
-    }
-    ev->prefix_bytes = ev->file.size;
-    *out = ev;
-    return DMC_OK;
-fail:
-    dmc_encoder_evaluator_destroy(ev);
-    return st;
-}
-
-uint64_t dmc_encoder_evaluator_seed(const dmc_encoder_evaluator *ev)
-{
-    return ev->plan.seed;
-}
-
-/* The decoder's features of one coded segment, as floats, V x B with
- * basis vector j's column at j * V (the decoder's layout), computed by
- * the decoder's own functions: its solver on the Tutte Laplacian, or its
- * Coddyc reconstruction (reconstruct.h); the geometric stage's features
- * already are the decoder's. */
-static dmc_status evaluator_features(dmc_encoder_evaluator *ev, const segment_work *w,
-                                     const segment_coded *c, dmc_error *err)
-{
-    const encoder_state *e = &ev->plan.e;
-    uint32_t V = e->anim->vertex_count, B = w->basis_count, v;
-    double *steps = NULL, *rec = NULL;
-    dmc_status st = DMC_OK;
-    if (c->features) { /* the geometric stage solved them as the decoder does */
-        memcpy(ev->features, c->features, (size_t)V * B * sizeof *ev->features);
-        return DMC_OK;
-    }
-    if (!ev->plan.predictors)
-        return B > 0 ? decoder_solve(e, &ev->plan.lap, ev->plan.tutte ? ev->plan.tutte : ev->tutte, w, c->q, 0,
-                                     B, ev->features, err)
-                     : DMC_OK;
-    steps = dmc_alloc_array(&ev->plan.alloc, (size_t)V + 1, sizeof *steps);
-    rec = dmc_alloc_array(&ev->plan.alloc, (size_t)V * B + 1, sizeof *rec);
-    if (!steps || !rec)
-        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the evaluator's features");
-    else {
-        for (v = 0; v < V; v++)
-            steps[v] = row_step(NULL, w, V, v);
-        dmc_coddyc_features(ev->plan.predictors, c->q, steps, V, B, rec, ev->features);
-    }
-    dmc_free(&ev->plan.alloc, steps);
-    dmc_free(&ev->plan.alloc, rec);
-    return st;
-}
-
-/* Positions of the segment's frames in input vertex order, by the
- * decoder's own frame sum (dmc_segment_frame) on the decoder's floats. */
-static dmc_status evaluator_positions(dmc_encoder_evaluator *ev, const segment_work *w,
-                                      const segment_coded *c, float *positions, dmc_error *err)
-{
-    uint32_t V = ev->plan.e.anim->vertex_count, B = w->basis_count, F = w->frames, t, a, j;
-    float *mean = dmc_alloc_array(&ev->plan.alloc, (size_t)3 * F, sizeof *mean);
-    float *basis = dmc_alloc_array(&ev->plan.alloc, (size_t)3 * F * B + 1, sizeof *basis);
-    if (!mean || !basis) {
-        dmc_free(&ev->plan.alloc, mean);
-        dmc_free(&ev->plan.alloc, basis);
-        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the evaluator");
-    }
-    /* the decoder's layout: mean[a F + t], basis[(a F + t) B + j] */
-    for (a = 0; a < 3; a++)
-        for (t = 0; t < F; t++) {
-            mean[(size_t)a * F + t] = (float)c->mean_q[(size_t)a * F + t];
-            for (j = 0; j < B; j++)
-                basis[((size_t)a * F + t) * B + j] = (float)c->basis_q[(size_t)j * 3 * F + (size_t)a * F + t];
-        }
-    for (t = 0; t < F; t++)
-        dmc_segment_frame(mean, basis, ev->features, V, F, B, t, ev->plan.new_to_old,
-                          positions + (size_t)(w->first + t) * V * 3);
-    dmc_free(&ev->plan.alloc, mean);
-    dmc_free(&ev->plan.alloc, basis);
-    return DMC_OK;
-}
-
-dmc_status dmc_encoder_evaluator_run(dmc_encoder_evaluator *ev, double k, double qb, uint32_t basis_count,
-                                     int hold_geometry, uint64_t *bytes, float *positions, dmc_error *err)
-{
-    encoder_state *e = &ev->plan.e;
-    uint32_t V = e->anim->vertex_count, i;
-    dmc_encode_stats s;
-    dmc_status st = DMC_OK;
-
-    e->k = k;
-    e->qb = qb;
-    e->basis_count = basis_count;
-    ev->params.k = k;
-    ev->params.qb = qb;
-    ev->params.basis_count = basis_count;
-    st = check_params(&ev->params, err);
-    if (st != DMC_OK)
-        return st;
-    memset(&s, 0, sizeof s);
-    *bytes = ev->prefix_bytes;
-    for (i = 0; i < ev->plan.segment_count && st == DMC_OK; i++) {
-        segment_work *w = &ev->segments[i];
-        segment_coded c = {0};
-        st = segment_project(e, w, err);
-        if (st != DMC_OK)
-            break;
-        ev->file.size = 0;
-        w->hold_columns = hold_geometry && ev->chosen;
-        st = plan_write_segment(&ev->plan, w, i, &ev->file, &ev->chunk, &s, &c, err);
-        if (st != DMC_OK)
-            break;
-        if (!w->hold_columns) {
-            w->held_columns = c.geometry_columns;
-            w->held_prior = c.geometry_prior;
-        }
-        if (ev->file.failed || ev->chunk.failed) {
-            segment_coded_free(&ev->plan.alloc, &c);
-            return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the evaluator");
-        }
-        *bytes += ev->file.size;
-        if (positions) {
-            dmc_free(&ev->plan.alloc, ev->features);
-            ev->features = dmc_alloc_array(&ev->plan.alloc, (size_t)V * w->basis_count + 1, sizeof *ev->features);
-            st = ev->features ? evaluator_features(ev, w, &c, err)
-                              : dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the evaluator");
-            if (st == DMC_OK)
-                st = evaluator_positions(ev, w, &c, positions, err);
-        }
-        segment_coded_free(&ev->plan.alloc, &c);
-    }
-    if (st == DMC_OK && !hold_geometry)
-        ev->chosen = 1;
-    return st;
 }

@@ -1,0 +1,468 @@
+/*
+ * quantise.c - the encoder's quantisers (paper section 4): Coddyc's closed
+ * loop along the traversal, the Laplacian coordinates' rounding with the
+ * dead zone towards the coder's prediction and noise shaping, the solve
+ * that rebuilds the decoder's features, and the geometric stage (the first
+ * columns coded with Tutte weights, the others with weights of linear
+ * precision) with its automatic choice of columns and prior.
+ */
+#include "basis.h"
+#include "geometric.h"
+#include "plan.h"
+
+#include <math.h>
+#include <string.h>
+
+/* the geometric stage is kept only if its feature error stays within this
+ * factor of the Tutte weights' (a weakly anchored component can drift) */
+#define GEOMETRY_GUARD 4.0
+/* The quantisers' dead zone towards the coder's prediction, in steps: a
+ * tenth of a step of extra error for a cheaper value (round_column). */
+#define DEAD_ZONE 0.1
+/* The feature error's weight when geometry-column candidates are compared
+ * on bits: STED moves by about a third of the error's relative change
+ * (measured in docs/BENCHMARKS.md). */
+#define GEOMETRY_AUTO_ERROR_WEIGHT (1.0 / 3.0)
+
+/* The mesh neighbours in coder order, as the feature coder takes them. */
+dmc_neighbours dmc_enc_coder_neighbours(const encoder_state *e)
+{
+    dmc_neighbours nb;
+    nb.offsets = e->neighbours->offsets;
+    nb.neighbours = e->neighbours->neighbours;
+    return nb;
+}
+
+/* The dead zone: k, or the value one step nearer to the coder's prediction
+ * pred when t (the unrounded value, in steps) is within DEAD_ZONE of a step
+ * beyond rounding's half step from it (the smaller difference costs fewer
+ * bits). */
+static int32_t towards_prediction(int32_t k, int64_t pred, double t)
+{
+    int32_t nearer = k > pred ? k - 1 : k < pred ? k + 1 : k;
+    return nearer != k && fabs(t - nearer) < 0.5 + DEAD_ZONE ? nearer : k;
+}
+
+/* One column of Coddyc's residuals: each vertex's feature predicted by the
+ * parallelogram rule from already decoded ones (paper eq. 7), the residual
+ * quantised and the decoder's value used for later predictions (closed
+ * loop); tree roots and unused vertices are predicted by the vertex before
+ * them. With a weight (>= 0), the same dead zone towards the feature
+ * coder's prediction of the residual as the Laplacian's (round_column). */
+static void coddyc_column(const encoder_state *e, const segment_work *w, const double *steps, int32_t *q,
+                          double *rec, uint32_t j, int weight)
+{
+    uint32_t V = e->anim->vertex_count, B = w->basis_count, v;
+    dmc_neighbours nb = dmc_enc_coder_neighbours(e);
+    for (v = 0; v < V; v++) {
+        double step = steps[v];
+        double pred = dmc_parallelogram_prediction(rec, e->predictors + 3 * (size_t)v, v, j, B);
+        double t = (w->features[(size_t)v * B + j] - pred) / step;
+        int32_t k = dmc_quantise(w->features[(size_t)v * B + j] - pred, step);
+        if (weight >= 0)
+            k = towards_prediction(k, dmc_features_prediction(q, B, &nb, v, j, (unsigned)weight), t);
+        q[(size_t)v * B + j] = k;
+        rec[(size_t)v * B + j] = pred + k * step;
+    }
+}
+
+/* Coddyc's residuals, column by column: once plainly to learn the feature
+ * coder's prediction weight, then again with the dead zone (coddyc_column). */
+dmc_status dmc_enc_coddyc_quantise(const encoder_state *e, const segment_work *w, int32_t **q_out,
+                                   double **rec_out, dmc_error *err)
+{
+    uint32_t V = e->anim->vertex_count, B = w->basis_count, j, v;
+    double *rec = dmc_alloc_array(e->alloc, (size_t)V * B + 1, sizeof *rec);
+    int32_t *q = dmc_alloc_array(e->alloc, (size_t)V * B + 1, sizeof *q);
+    double *steps = dmc_alloc_array(e->alloc, (size_t)V + 1, sizeof *steps);
+    dmc_neighbours nb = dmc_enc_coder_neighbours(e);
+    if (!rec || !q || !steps) {
+        dmc_free(e->alloc, rec);
+        dmc_free(e->alloc, q);
+        dmc_free(e->alloc, steps);
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the Coddyc residuals");
+    }
+    for (v = 0; v < V; v++)
+        steps[v] = dmc_enc_row_step(NULL, w, V, v);
+    for (j = 0; j < B; j++) {
+        coddyc_column(e, w, steps, q, rec, j, -1);
+        coddyc_column(e, w, steps, q, rec, j, (int)dmc_features_weight(q, B, &nb, V, j));
+    }
+    dmc_free(e->alloc, steps);
+    if (rec_out)
+        *rec_out = rec;
+    else
+        dmc_free(e->alloc, rec);
+    *q_out = q;
+    return DMC_OK;
+}
+
+/* One column's vertex rows of y rounded into q in coder order. With
+ * noise shaping, the share S of each rounding error is taken off the
+ * targets of the vertex's neighbours not yet rounded: plain rounding
+ * leaves independent errors that the solve turns into a smooth field whose
+ * strain varies from vertex to vertex; with neighbouring errors partly
+ * cancelling, STED falls about 12% for 3-4% more rate. With a weight
+ * (>= 0), a dead zone towards the feature coder's prediction: a value one
+ * step nearer to it is taken when its error stays within DEAD_ZONE of a
+ * step more than rounding's (the smaller difference costs fewer bits).
+ * Changes y's column. */
+void dmc_enc_round_column(const encoder_state *e, const dmc_laplacian *lap, const segment_work *w,
+                          const double *steps, const double *parts, double *y, int32_t *q, uint32_t j, int weight)
+{
+    uint32_t V = e->anim->vertex_count, B = w->basis_count, v, k;
+    dmc_neighbours nb = dmc_enc_coder_neighbours(e);
+    for (v = 0; v < V; v++) {
+        size_t at = (size_t)v * B + j;
+        double error;
+        q[at] = dmc_quantise(y[at], steps[v]);
+        if (weight >= 0)
+            q[at] = towards_prediction(q[at], dmc_features_prediction(q, B, &nb, v, j, (unsigned)weight),
+                                       y[at] / steps[v]);
+        error = q[at] * steps[v] - y[at];
+        for (k = lap->offsets[v]; k < lap->offsets[v + 1]; k++)
+            if (parts[k] != 0.0)
+                y[(size_t)lap->neighbours[k] * B + j] -= parts[k] * error;
+    }
+}
+
+/* Each vertex row's step, and the share of its rounding error that each
+ * of its later neighbours takes (parts, one per neighbour entry of lap, 0
+ * for the earlier ones): the same for every column. Of noise_shaping,
+ * each takes a part in proportion to its weight in the row (Tutte's:
+ * equal parts; geometric weights favour the near neighbours, whose errors
+ * the solve couples most; negative weights take none). steps has V + N
+ * entries. */
+static void row_quantisers(const encoder_state *e, const dmc_laplacian *lap, const segment_work *w, double *steps,
+                           double *parts)
+{
+    uint32_t V = e->anim->vertex_count, N = lap->anchor_count, v, k;
+    double share = e->params->noise_shaping;
+    for (v = 0; v < V + N; v++)
+        steps[v] = dmc_enc_row_step(lap, w, V, v);
+    for (v = 0; v < V; v++) {
+        double total = 0.0;
+        for (k = lap->offsets[v]; k < lap->offsets[v + 1]; k++) {
+            double wk = lap->weights ? (lap->weights[k] > 0.0 ? lap->weights[k] : 0.0) : 1.0;
+            parts[k] = lap->neighbours[k] > v ? wk : 0.0;
+            total += parts[k];
+        }
+        for (k = lap->offsets[v]; k < lap->offsets[v + 1]; k++)
+            parts[k] = share != 0.0 && total > 0.0 ? share * parts[k] / total : 0.0;
+    }
+}
+
+/* Columns c0..c1 of the coordinates y ((V + N) x B) rounded into q: each
+ * column's vertex rows once plainly, to learn the prediction weight the
+ * feature coder will choose, then again from the same targets with the
+ * dead zone towards that prediction (round_column), unless dead_zone is 0;
+ * anchor rows plainly. y's vertex rows are used as scratch. */
+static dmc_status quantise_columns(const encoder_state *e, const dmc_laplacian *lap, const segment_work *w,
+                                   double *y, int32_t *q, uint32_t c0, uint32_t c1, int dead_zone, dmc_error *err)
+{
+    uint32_t V = e->anim->vertex_count, N = lap->anchor_count, B = w->basis_count, v, j;
+    double *target = dmc_alloc_array(e->alloc, (size_t)V + 1, sizeof *target);
+    double *steps = dmc_alloc_array(e->alloc, (size_t)V + N + 1, sizeof *steps);
+    double *parts = dmc_alloc_array(e->alloc, (size_t)lap->offsets[V] + 1, sizeof *parts);
+    dmc_neighbours nb = dmc_enc_coder_neighbours(e);
+    if (!target || !steps || !parts) {
+        dmc_free(e->alloc, target);
+        dmc_free(e->alloc, steps);
+        dmc_free(e->alloc, parts);
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the quantiser");
+    }
+    row_quantisers(e, lap, w, steps, parts);
+    for (j = c0; j < c1; j++) {
+        if (!dead_zone) {
+            dmc_enc_round_column(e, lap, w, steps, parts, y, q, j, -1);
+            continue;
+        }
+        for (v = 0; v < V; v++)
+            target[v] = y[(size_t)v * B + j];
+        dmc_enc_round_column(e, lap, w, steps, parts, y, q, j, -1);
+        for (v = 0; v < V; v++)
+            y[(size_t)v * B + j] = target[v];
+        dmc_enc_round_column(e, lap, w, steps, parts, y, q, j, (int)dmc_features_weight(q, B, &nb, V, j));
+    }
+    for (v = V; v < V + N; v++)
+        for (j = c0; j < c1; j++)
+            q[(size_t)v * B + j] = dmc_quantise(y[(size_t)v * B + j], steps[v]);
+    dmc_free(e->alloc, target);
+    dmc_free(e->alloc, steps);
+    dmc_free(e->alloc, parts);
+    return DMC_OK;
+}
+
+/* The quantised Laplacian coordinates of the features: (V + N) x B. */
+dmc_status dmc_enc_segment_quantise(const encoder_state *e, const dmc_laplacian *lap,
+                                    const segment_work *w, int32_t **q_out, dmc_error *err)
+{
+    uint32_t V = e->anim->vertex_count, N = lap->anchor_count, B = w->basis_count;
+    size_t n = ((size_t)V + N) * B;
+    double *y = dmc_alloc_array(e->alloc, n + 1, sizeof *y);
+    int32_t *q = dmc_alloc_array(e->alloc, n + 1, sizeof *q);
+    if (!y || !q) {
+        dmc_free(e->alloc, y);
+        dmc_free(e->alloc, q);
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the Laplacian coordinates");
+    }
+    if (B > 0) {
+        dmc_status st;
+        dmc_laplacian_apply(lap, w->features, B, y);
+        st = quantise_columns(e, lap, w, y, q, 0, B, 1, err);
+        if (st != DMC_OK) {
+            dmc_free(e->alloc, y);
+            dmc_free(e->alloc, q);
+            return st;
+        }
+    }
+    dmc_free(e->alloc, y);
+    *q_out = q;
+    return DMC_OK;
+}
+
+/* Columns [c0, c1) of q solved exactly as the decoder solves them (its
+ * portable factor chol of lap's normal matrix) into features (column j at
+ * j * V, floats). */
+dmc_status dmc_enc_decoder_solve(const encoder_state *e, const dmc_laplacian *lap, dmc_cholesky *chol,
+                                 const segment_work *w, const int32_t *q, uint32_t c0, uint32_t c1,
+                                 float *features, dmc_error *err)
+{
+    uint32_t V = e->anim->vertex_count, N = lap->anchor_count, i;
+    double *steps = dmc_alloc_array(e->alloc, (size_t)V + N + 1, sizeof *steps);
+    dmc_status st;
+    if (!steps)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for a feature solve");
+    for (i = 0; i < V + N; i++)
+        steps[i] = dmc_enc_row_step(lap, w, V, i);
+    st = dmc_laplacian_solve_columns(e->alloc, lap, chol, q, w->basis_count, c0, c1, steps, features, err);
+    dmc_free(e->alloc, steps);
+    return st;
+}
+
+/* Squared error of column j of the decoder's features (column j at j * V)
+ * against the segment's. */
+static double column_error(const segment_work *w, const float *features, uint32_t V, uint32_t j)
+{
+    uint32_t B = w->basis_count, v;
+    double sum = 0.0;
+    for (v = 0; v < V; v++) {
+        double d = (double)features[(size_t)j * V + v] - w->features[(size_t)v * B + j];
+        sum += d * d;
+    }
+    return sum;
+}
+
+/* The same over columns C .. B-1. */
+static double feature_error(const segment_work *w, const float *features, uint32_t V, uint32_t C)
+{
+    uint32_t j;
+    double sum = 0.0;
+    for (j = C; j < w->basis_count; j++)
+        sum += column_error(w, features, V, j);
+    return sum;
+}
+
+/* The guard's reference: columns C .. B-1 with Tutte weights, rounded
+ * plainly (only errors are compared) and solved as the decoder would; the
+ * squared feature error of each column into errors[j] (when not NULL) and
+ * their sum into *total. */
+static dmc_status tutte_errors(const encoder_state *e, const segment_work *w, uint32_t C, double *errors,
+                               double *total, dmc_error *err)
+{
+    const dmc_alloc *alloc = e->alloc;
+    uint32_t V = e->anim->vertex_count, N = e->lap->anchor_count, B = w->basis_count, j;
+    size_t n = ((size_t)V + N) * B;
+    double *y = dmc_alloc_array(alloc, n + 1, sizeof *y);
+    int32_t *qt = dmc_alloc_array(alloc, n + 1, sizeof *qt);
+    float *ft = dmc_alloc_array(alloc, (size_t)V * B + 1, sizeof *ft);
+    dmc_status st = DMC_OK;
+    *total = 0.0;
+    if (!y || !qt || !ft)
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the geometric stage");
+    if (st == DMC_OK) {
+        dmc_laplacian_apply(e->lap, w->features, B, y);
+        st = quantise_columns(e, e->lap, w, y, qt, C, B, 0, err);
+    }
+    if (st == DMC_OK)
+        st = dmc_enc_decoder_solve(e, e->lap, e->tutte, w, qt, C, B, ft, err);
+    for (j = C; st == DMC_OK && j < B; j++) {
+        double sum = column_error(w, ft, V, j);
+        if (errors)
+            errors[j] = sum;
+        *total += sum;
+    }
+    dmc_free(alloc, y);
+    dmc_free(alloc, qt);
+    dmc_free(alloc, ft);
+    return st;
+}
+
+/* Two-stage Laplacian coding (FORMAT.md, "Geometric weights"): the first C
+ * basis vectors with the Tutte Laplacian; the segment's first frame rebuilt
+ * from them as the decoder will; the rest with weights of linear precision
+ * on that frame. Fills q ((V + N) x B) and, when `features` is not NULL,
+ * the decoder's features (V x B floats, column j at j * V). With
+ * tutte_column_error (each column's squared feature error with Tutte's
+ * weights), the guard: the candidate fails when its error is more than
+ * GEOMETRY_GUARD times theirs; NULL: no guard (the optimiser's held
+ * samples, whose centre passed it). Returns DMC_STATUS_REJECTED when the
+ * geometric normal matrix does not factor or the guard trips (the caller
+ * tries the next candidate, or codes the segment with Tutte weights
+ * alone); any other error is the caller's to report. */
+static dmc_status geometric_quantise(const encoder_state *e, const segment_work *w, const segment_coded *c,
+                                     uint32_t C, uint32_t prior, const double *tutte_column_error, int32_t *q,
+                                     float *features, dmc_error *err)
+{
+    const dmc_alloc *alloc = e->alloc;
+    uint32_t V = e->anim->vertex_count, N = e->lap->anchor_count, B = w->basis_count, F = w->frames, a, j;
+    size_t n = ((size_t)V + N) * B;
+    double *y = dmc_alloc_array(alloc, n + 1, sizeof *y), *weights = NULL;
+    float *own = features ? NULL : dmc_alloc_array(alloc, (size_t)V * B + 1, sizeof *own);
+    float *feat = features ? features : own, *frame = dmc_alloc_array(alloc, (size_t)V * 3 + 1, sizeof *frame);
+    float *basis0 = dmc_alloc_array(alloc, (size_t)3 * B + 1, sizeof *basis0), mean0[3];
+    dmc_laplacian geo;
+    dmc_status st;
+    if (!y || !feat || !frame || !basis0) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the geometric stage");
+        goto done;
+    }
+    dmc_laplacian_apply(e->lap, w->features, B, y);
+    st = quantise_columns(e, e->lap, w, y, q, 0, C, 1, err);
+    if (st == DMC_OK)
+        st = dmc_enc_decoder_solve(e, e->lap, e->tutte, w, q, 0, C, feat, err);
+    if (st != DMC_OK)
+        goto done;
+    /* the decoder's floats of frame 0: mean[a F] and basis[(a F) B + j] */
+    for (a = 0; a < 3; a++) {
+        mean0[a] = (float)c->mean_q[(size_t)a * F];
+        for (j = 0; j < B; j++)
+            basis0[(size_t)a * B + j] = (float)c->basis_q[(size_t)j * 3 * F + (size_t)a * F];
+    }
+    dmc_stage_frame(mean0, basis0, feat, V, 1, B, C, frame);
+    st = dmc_geometric_weights(alloc, e->lap, e->tris, e->anim->triangle_count, frame, GEOMETRY_BLEND, prior,
+                               &weights, err);
+    if (st != DMC_OK)
+        goto done;
+    geo = *e->lap;
+    geo.weights = weights;
+    /* the decoder factors this matrix: it must be positive definite (and
+     * finite); if it is not, this candidate's stage frame is unusable */
+    st = dmc_laplacian_refactor(alloc, &geo, e->geometric, err);
+    if (st == DMC_ERROR_BAD_DATA)
+        st = DMC_STATUS_REJECTED;
+    if (st != DMC_OK)
+        goto done;
+    dmc_laplacian_apply(&geo, w->features, B, y);
+    st = quantise_columns(e, &geo, w, y, q, C, B, 1, err);
+    if (st == DMC_OK)
+        st = dmc_enc_decoder_solve(e, &geo, e->geometric, w, q, C, B, feat, err);
+    if (st == DMC_OK && tutte_column_error) {
+        /* the guard: the same columns with Tutte weights */
+        double geo_error = feature_error(w, feat, V, C), tutte_error = 0.0;
+        for (j = C; j < B; j++)
+            tutte_error += tutte_column_error[j];
+        if (geo_error > GEOMETRY_GUARD * tutte_error)
+            st = DMC_STATUS_REJECTED;
+    }
+done:
+    dmc_free(alloc, weights);
+    dmc_free(alloc, y);
+    dmc_free(alloc, own);
+    dmc_free(alloc, frame);
+    dmc_free(alloc, basis0);
+    return st;
+}
+
+/* The geometry columns of a segment of B basis vectors (0: Tutte alone;
+ * DMC_GEOMETRY_COLUMNS_AUTO: chosen per segment). */
+uint32_t dmc_enc_geometry_columns(const encoder_state *e, uint32_t B)
+{
+    uint32_t C = e->params->geometry_columns, fewest = C == DMC_GEOMETRY_COLUMNS_AUTO ? GEOMETRY_AUTO_FIRST : C;
+    return e->predictors || !e->tutte || fewest >= B ? 0 : C;
+}
+
+/* The bits the feature coder spends on q (a scratch encode). */
+static double feature_bits(const encoder_state *e, const segment_work *w, const int32_t *q, dmc_status *st,
+                           dmc_error *err)
+{
+    dmc_buf scratch;
+    dmc_rc_encoder rc;
+    dmc_neighbours nb = dmc_enc_coder_neighbours(e);
+    double bits;
+    dmc_buf_init(&scratch, e->alloc);
+    dmc_rc_encoder_init(&rc, &scratch);
+    dmc_features_encode(e->alloc, &rc, q, e->anim->vertex_count, e->lap->anchor_count, w->basis_count, &nb);
+    dmc_rc_encoder_finish(&rc);
+    bits = 8.0 * (double)scratch.size;
+    if (scratch.failed)
+        *st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the geometry columns' trial");
+    dmc_buf_free(&scratch);
+    return bits;
+}
+
+/* The geometric stage's choice: the stage-1 frame's fidelity grows with
+ * every column it takes, but those columns lose the geometric weights; and
+ * a stronger prior gives smaller coordinates but a less well conditioned
+ * solve. Each candidate is coded in full and the one with the lowest
+ * bits + w n / (2 ln 2) ln(D) wins: D the squared error of the decoder's
+ * features, n the number of coded values (at a rate-distortion balance, a
+ * bit per value buys a factor of 4 in D) and w = GEOMETRY_AUTO_ERROR_WEIGHT,
+ * because STED follows only part of a change in D between candidates (its
+ * own measure of edges, and the basis and truncation errors that both
+ * share). The candidates: at C = first, each of the prior_count priors;
+ * then C = first + 1 .. last with the prior that won. With guard, each
+ * candidate must also pass the guard (geometric_quantise). Leaves the
+ * winner's q and features in c and returns its C and prior; C = 0 when no
+ * candidate's geometric matrix factors (Tutte alone). */
+dmc_status dmc_enc_geometric_choose(const encoder_state *e, const segment_work *w, uint32_t first, uint32_t last,
+                                    const uint32_t *priors, uint32_t prior_count, int guard, segment_coded *c,
+                                    uint32_t *C_out, uint32_t *prior_out, dmc_error *err)
+{
+    const dmc_alloc *alloc = e->alloc;
+    uint32_t V = e->anim->vertex_count, N = e->lap->anchor_count, B = w->basis_count, C, k;
+    uint32_t best_prior = priors[0];
+    size_t n = ((size_t)V + N) * B;
+    double best = HUGE_VAL, values = (double)V * B;
+    int32_t *q = dmc_alloc_array(alloc, n + 1, sizeof *q);
+    float *features = dmc_alloc_array(alloc, (size_t)V * B + 1, sizeof *features);
+    double *tutte_column_error = dmc_alloc_array(alloc, (size_t)B + 1, sizeof *tutte_column_error), total;
+    dmc_status st = DMC_OK;
+    *C_out = 0;
+    *prior_out = 0;
+    if (!q || !features || !tutte_column_error)
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the geometry columns' trial");
+    if (st == DMC_OK && guard) /* the guard's reference, once for every candidate */
+        st = tutte_errors(e, w, first, tutte_column_error, &total, err);
+    for (C = first; st == DMC_OK && C <= last && C < B; C++)
+        for (k = 0; st == DMC_OK && k < (C == first ? prior_count : 1u); k++) {
+            uint32_t prior = C > first ? best_prior : priors[k];
+            double J;
+            st = geometric_quantise(e, w, c, C, prior, guard ? tutte_column_error : NULL, q, features, err);
+            if (st == DMC_STATUS_REJECTED) { /* this candidate falls back: try the next */
+                st = DMC_OK;
+                continue;
+            }
+            if (st != DMC_OK)
+                break;
+            J = feature_bits(e, w, q, &st, err) + GEOMETRY_AUTO_ERROR_WEIGHT * values / (2.0 * log(2.0)) *
+                                                      log(feature_error(w, features, V, 0) + 1e-300);
+            if (st == DMC_OK && J < best) {
+                int32_t *tq = c->q;
+                float *tf = c->features;
+                best = J;
+                *C_out = C;
+                *prior_out = best_prior = prior;
+                c->q = q; /* keep the winner; the loser's arrays take the next trial */
+                q = tq;
+                if (tf) {
+                    c->features = features;
+                    features = tf;
+                }
+            }
+        }
+    dmc_free(alloc, q);
+    dmc_free(alloc, features);
+    dmc_free(alloc, tutte_column_error);
+    return st;
+}
