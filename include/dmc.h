@@ -457,6 +457,20 @@ typedef struct dmc_segment_view {
 dmc_status dmc_decoder_create(const dmc_allocator *allocator, dmc_decoder **out, dmc_error *err);
 void dmc_decoder_destroy(dmc_decoder *decoder);
 
+/* Caps the memory the decoder holds (its input buffer, tables, factors and
+ * the segments it keeps; each block counted with 16 bytes of bookkeeping;
+ * not the decoder object itself, under 1 KB) at `bytes`; 0, the default,
+ * is no cap. A block that would pass it is refused before the allocator is
+ * asked, and the decoder fails with DMC_ERROR_TOO_LARGE ("the file needs
+ * more than the memory limit"; the error sticks), holding no more than the
+ * cap. Release segments (dmc_decoder_release_segment) to stay under it on
+ * long files. Call before the first dmc_decoder_push, else
+ * DMC_ERROR_INVALID_ARGUMENT. */
+dmc_status dmc_decoder_set_memory_limit(dmc_decoder *decoder, uint64_t bytes, dmc_error *err);
+/* The bytes the decoder holds now and the most it has held, as the cap
+ * counts them. Either pointer may be NULL. */
+void dmc_decoder_memory(const dmc_decoder *decoder, uint64_t *current, uint64_t *peak);
+
 /* Appends `size` bytes of the file (any split). Bytes are copied; nothing
  * is decoded until dmc_decoder_next. Errors: DMC_ERROR_OUT_OF_MEMORY, and
  * any error an earlier call reported (the first error sticks). */

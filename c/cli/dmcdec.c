@@ -11,7 +11,7 @@
 
 static void usage(FILE *to)
 {
-    fputs("usage: dmcdec IN.dmc -o OUT [--frames A:B] [--welded] [-q]\n"
+    fputs("usage: dmcdec IN.dmc -o OUT [--frames A:B] [--welded] [--max-memory MB] [-q]\n"
           "\n"
           "Decodes a .dmc file (IN may be - for standard input). OUT is a .pc2, an .mdd,\n"
           "an .obj (the first decoded frame), a pattern such as out_%04d.obj (one OBJ\n"
@@ -26,6 +26,8 @@ static void usage(FILE *to)
           "\n"
           "  --frames A:B   only frames A to B-1 (either end may be left out: 10:, :50)\n"
           "  --welded       ignore the vertex map: output the coded (welded) vertices\n"
+          "  --max-memory MB  refuse a file whose decoding needs more than MB megabytes\n"
+          "                 (the decoder's own memory; default: no limit)\n"
           "  -q, --quiet    print nothing but errors\n"
           "  -h, --help     this help; --version: the version\n"
           "\n"
@@ -109,7 +111,8 @@ static void report(const char *out, uint32_t vertices, uint32_t first, uint32_t 
 
 /* Decodes IN into OUT as the bytes arrive: memory holds one segment and
  * one frame, whatever the length of the animation. Returns the exit code. */
-static int decode_stream(const char *in, const char *out, uint32_t first, uint32_t last, int quiet, int welded)
+static int decode_stream(const char *in, const char *out, uint32_t first, uint32_t last, int quiet, int welded,
+                         uint64_t max_memory)
 {
     dmc_vertex_map vm = {0, 0, NULL, NULL, NULL};
     float *gathered = NULL;
@@ -128,7 +131,8 @@ static int decode_stream(const char *in, const char *out, uint32_t first, uint32
         fprintf(stderr, "dmcdec: %s: cannot open: %s\n", in, strerror(errno));
         return EXIT_BAD_DATA;
     }
-    if (dmc_decoder_create(NULL, &d, &err) != DMC_OK)
+    if (dmc_decoder_create(NULL, &d, &err) != DMC_OK ||
+        dmc_decoder_set_memory_limit(d, max_memory, &err) != DMC_OK)
         goto fail;
     while (!done) {
         dmc_event ev;
@@ -238,7 +242,7 @@ out:
 int main(int argc, char **argv)
 {
     const char *in = NULL, *out = NULL;
-    uint32_t first = 0, last = UINT32_MAX;
+    uint32_t first = 0, last = UINT32_MAX, megabytes = 0;
     int quiet = 0, welded = 0, i, rc;
 
     for (i = 1; i < argc; i++) {
@@ -258,6 +262,10 @@ int main(int argc, char **argv)
             i++;
         } else if (!strcmp(a, "--welded")) {
             welded = 1;
+        } else if (!strcmp(a, "--max-memory")) {
+            if (!cli_parse_u32(v, 1, 1u << 20, &megabytes))
+                return bad_usage("--max-memory needs megabytes, 1..1048576", v);
+            i++;
         } else if (!strcmp(a, "-q") || !strcmp(a, "--quiet")) {
             quiet = 1;
         } else if (a[0] == '-' && a[1]) {
@@ -281,5 +289,5 @@ int main(int argc, char **argv)
     rc = cli_check_output_dir("dmcdec", "-o", out);
     if (rc != EXIT_OK)
         return rc;
-    return decode_stream(in, out, first, last, quiet, welded);
+    return decode_stream(in, out, first, last, quiet, welded, (uint64_t)megabytes << 20);
 }

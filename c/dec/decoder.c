@@ -21,6 +21,7 @@
 #include <float.h>
 #include <math.h>
 #include <stdio.h>
+#include <string.h>
 
 /* Decoding a value costs at least one binary decision, and a decision at
  * least -log2(4081/4096) > 1/190 bit (probabilities adapted by 1/16 never
@@ -39,8 +40,47 @@ typedef struct segment {
     float *mean, *basis, *features;
 } segment;
 
+/* The caller's memory cap: every block the decoder allocates carries its
+ * size in a header, so the bytes held are known exactly and a block that
+ * would pass the cap is refused before the caller's allocator sees it. */
+#define BUDGET_HEADER 16u
+typedef struct budget {
+    dmc_alloc user;
+    uint64_t limit, used, peak; /* limit 0: none */
+    int refused;                /* a block was refused for the cap */
+} budget;
+
+static void *budget_alloc(void *opaque, size_t size)
+{
+    budget *b = opaque;
+    uint8_t *p;
+    if (size > SIZE_MAX - BUDGET_HEADER || (b->limit && (uint64_t)size + BUDGET_HEADER > b->limit - b->used)) {
+        b->refused = 1;
+        return NULL;
+    }
+    p = b->user.a.alloc(b->user.a.opaque, size + BUDGET_HEADER);
+    if (!p)
+        return NULL;
+    memcpy(p, &size, sizeof size);
+    b->used += (uint64_t)size + BUDGET_HEADER;
+    if (b->used > b->peak)
+        b->peak = b->used;
+    return p + BUDGET_HEADER;
+}
+
+static void budget_free(void *opaque, void *ptr)
+{
+    budget *b = opaque;
+    uint8_t *p = (uint8_t *)ptr - BUDGET_HEADER;
+    size_t size;
+    memcpy(&size, p, sizeof size);
+    b->used -= (uint64_t)size + BUDGET_HEADER;
+    b->user.a.free(b->user.a.opaque, p);
+}
+
 struct dmc_decoder {
-    dmc_alloc alloc;
+    dmc_alloc alloc;            /* through the budget: everything but the decoder itself */
+    budget budget;
     /* input */
     uint8_t *buffer;
     size_t start, size, capacity;
@@ -73,6 +113,12 @@ struct dmc_decoder {
 
 static dmc_status stick(dmc_decoder *d, dmc_status st, dmc_error *err)
 {
+    if (st == DMC_ERROR_OUT_OF_MEMORY && d->budget.refused) {
+        char what[sizeof err->message];
+        snprintf(what, sizeof what, "%s", err && err->message[0] ? err->message : "memory");
+        st = dmc_fail(err, DMC_ERROR_TOO_LARGE, "the file needs more than the memory limit of %llu bytes (%s)",
+                      (unsigned long long)d->budget.limit, what);
+    }
     if (st != DMC_OK && d->error == DMC_OK) {
         d->error = st;
         snprintf(d->error_message, sizeof d->error_message, "%s", err && err->message[0] ? err->message : dmc_status_string(st));
@@ -96,8 +142,30 @@ dmc_status dmc_decoder_create(const dmc_allocator *allocator, dmc_decoder **out,
     *out = d;
     if (!d)
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for a decoder");
-    d->alloc = alloc;
+    d->budget.user = alloc;
+    d->alloc.a.alloc = budget_alloc;
+    d->alloc.a.free = budget_free;
+    d->alloc.a.opaque = &d->budget;
     return DMC_OK;
+}
+
+dmc_status dmc_decoder_set_memory_limit(dmc_decoder *d, uint64_t bytes, dmc_error *err)
+{
+    if (!d)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_decoder_set_memory_limit: NULL decoder");
+    if (d->budget.used)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT,
+                        "dmc_decoder_set_memory_limit: call it before the first dmc_decoder_push");
+    d->budget.limit = bytes;
+    return DMC_OK;
+}
+
+void dmc_decoder_memory(const dmc_decoder *d, uint64_t *current, uint64_t *peak)
+{
+    if (current)
+        *current = d ? d->budget.used : 0;
+    if (peak)
+        *peak = d ? d->budget.peak : 0;
 }
 
 static void free_segment(dmc_decoder *d, segment *s)
@@ -129,6 +197,7 @@ void dmc_decoder_destroy(dmc_decoder *d)
     dmc_laplacian_free(&alloc, &d->lap);
     dmc_cholesky_destroy(d->chol);
     dmc_cholesky_destroy(d->geo_chol);
+    alloc = d->budget.user;
     dmc_free(&alloc, d);
 }
 

@@ -5,7 +5,7 @@ E=$BIN/dmcenc
 D=$BIN/dmcdec
 M=$BIN/dmcmetric
 C=$SHARED/seq/chickenCrossing
-plan 43
+plan 46
 
 # a small OBJ sequence: a 6 x 5 grid bending over 12 frames
 grid_sequence "$TMP/seq"
@@ -69,7 +69,7 @@ expect "dmcdec a corrupted file" 1 "CRC mismatch" $D "$TMP/bad.dmc" -o "$TMP/y.p
 expect "dmcdec a file that is not .dmc" 1 "not a .dmc file" $D "$TMP/seq/frame_01.obj" -o "$TMP/y.pc2"
 
 if ! have_shared; then
-    for c in mesh-needed chicken-size chicken-sted determinism pipes nan same-file no-directory obj-report parallel-runs; do
+    for c in mesh-needed chicken-size chicken-sted determinism pipes nan same-file no-directory obj-report parallel-runs max-memory-refused max-memory-nothing-written max-memory-enough; do
         skip_case "$c" "no ../shared/data"
     done
     exit 0
@@ -103,3 +103,14 @@ if [ "$(cat "$TMP"/par?.rc | tr -d '\n')" = 0000 ] && cmp -s "$TMP/ref.pc2" "$TM
 else
     not_ok "four dmcdec runs to one output all succeed, with the right bytes" "$(cat "$TMP"/par?.rc | tr '\n' ' ')" "$(find "$TMP" -name '*partial*')"
 fi
+# the decoder's memory cap: chickenCrossing's decode holds 6.3 MB at its peak
+expect "--max-memory below what the file needs is refused, naming the limit" 1 \
+    "^dmcdec: $TMP/c\.dmc: the file needs more than the memory limit of 4194304 bytes \(cholesky: out of memory \(n = 3030\)\)$" \
+    $D "$TMP/c.dmc" -o "$TMP/capped.pc2" --max-memory 4
+if [ -e "$TMP/capped.pc2" ] || [ -n "$(find "$TMP" -name '*partial*')" ]; then
+    not_ok "nothing is written when the cap refuses the file"
+else
+    ok "nothing is written when the cap refuses the file"
+fi
+$D "$TMP/c.dmc" -o "$TMP/capped.pc2" --max-memory 8 -q
+if cmp -s "$TMP/ref.pc2" "$TMP/capped.pc2"; then ok "--max-memory 8 decodes chickenCrossing to the same bytes"; else not_ok "--max-memory 8 decodes chickenCrossing to the same bytes"; fi

@@ -197,6 +197,108 @@ static void test_claims_refused_before_allocating(void **state)
     dmc_animation_destroy(a);
 }
 
+/* ---- the caller's memory cap --------------------------------------------------------------- */
+
+/* Streams the whole file through a decoder capped at limit (0: none), every
+ * segment kept; *peak: the most the decoder held by its own count. */
+static dmc_status decode_capped(const uint8_t *data, size_t n, uint64_t limit, test_counter *c, uint64_t *peak,
+                                dmc_error *err)
+{
+    dmc_allocator al = {test_count_alloc, test_count_free, c};
+    dmc_decoder *d = NULL;
+    dmc_event ev = {DMC_EVENT_NEED_DATA, 0};
+    dmc_status st;
+    assert_int_equal(dmc_decoder_create(&al, &d, err), DMC_OK);
+    assert_int_equal(dmc_decoder_set_memory_limit(d, limit, err), DMC_OK);
+    st = dmc_decoder_push(d, data, n, err);
+    dmc_decoder_finish(d);
+    while (st == DMC_OK && ev.type != DMC_EVENT_END)
+        st = dmc_decoder_next(d, &ev, err);
+    if (st != DMC_OK) { /* the error sticks */
+        dmc_error again = {0};
+        assert_int_equal(dmc_decoder_next(d, &ev, &again), st);
+        assert_string_equal(again.message, err->message);
+    }
+    dmc_decoder_memory(d, NULL, peak);
+    dmc_decoder_destroy(d);
+    assert_int_equal(c->current, 0);
+    return st;
+}
+
+/* A file of one CONN chunk padded with `padding` zero bytes (legal: a
+ * decoder ignores bytes after the coded stream) and HEAD claiming as many
+ * triangles as rule 1 lets those bytes pay for: the amplification the cap
+ * must stop. CRCs fixed. */
+static uint8_t *lying_triangle_count(const uint8_t *bytes, size_t n, size_t padding, size_t *out_n)
+{
+    uint8_t *out = calloc(n + padding, 1);
+    size_t off = DMC_SIGNATURE_SIZE, w = DMC_SIGNATURE_SIZE;
+    size_t conn = off + 12 + dmc_load_le32(bytes + off + 4); /* CONN follows HEAD */
+    uint64_t claim = 2048u * ((uint64_t)dmc_load_le32(bytes + conn + 4) + padding + 16);
+    assert_int_equal(dmc_load_le32(bytes + conn), DMC_TAG_CONN);
+    memcpy(out, bytes, DMC_SIGNATURE_SIZE);
+    while (off + 12 <= n) {
+        uint32_t len = dmc_load_le32(bytes + off + 4), add = 0;
+        uint8_t *chunk = out + w;
+        memcpy(chunk, bytes + off, 8 + (size_t)len);
+        if (dmc_load_le32(bytes + off) == DMC_TAG_CONN)
+            add = (uint32_t)padding; /* calloc'd: zeros */
+        dmc_store_le32(chunk + 4, len + add);
+        if (dmc_load_le32(bytes + off) == DMC_TAG_HEAD)
+            dmc_store_le32(chunk + 8 + 4, (uint32_t)(claim < DMC_MAX_TRIANGLES ? claim : DMC_MAX_TRIANGLES));
+        dmc_store_le32(chunk + 8 + len + add, dmc_crc32(0, chunk, 8 + (size_t)len + add));
+        w += 12 + (size_t)len + add;
+        off += 12 + (size_t)len;
+    }
+    *out_n = w;
+    return out;
+}
+
+static void test_memory_limit(void **state)
+{
+    dmc_animation *a = wave(40, 30, 24);
+    uint8_t *bytes, *bomb;
+    size_t n, bomb_n;
+    uint64_t peak, capped_peak;
+    test_counter c = {0};
+    dmc_error err = {0};
+    dmc_decoder *d = NULL;
+    dmc_status st;
+    (void)state;
+    bytes = encode(a, 8, 0, 0, &n);
+    /* what the file needs, by the decoder's count and by the allocator's */
+    assert_int_equal(decode_capped(bytes, n, 0, &c, &peak, &err), DMC_OK);
+    assert_true(peak > n);
+    assert_true(c.peak >= peak && c.peak <= peak + 1024); /* + the decoder object */
+    /* exactly that much is enough; a byte less is refused, holding no more than the cap */
+    memset(&c, 0, sizeof c);
+    assert_int_equal(decode_capped(bytes, n, peak, &c, &capped_peak, &err), DMC_OK);
+    assert_true(capped_peak == peak);
+    memset(&c, 0, sizeof c);
+    assert_int_equal(decode_capped(bytes, n, peak - 1, &c, &capped_peak, &err), DMC_ERROR_TOO_LARGE);
+    assert_non_null(strstr(err.message, "needs more than the memory limit of"));
+    assert_true(capped_peak <= peak - 1);
+    assert_true(c.peak <= peak - 1 + 1024);
+    /* the cap is set before the bytes come */
+    assert_int_equal(dmc_decoder_create(NULL, &d, &err), DMC_OK);
+    assert_int_equal(dmc_decoder_push(d, bytes, 16, &err), DMC_OK);
+    assert_int_equal(dmc_decoder_set_memory_limit(d, 1u << 20, &err), DMC_ERROR_INVALID_ARGUMENT);
+    assert_non_null(strstr(err.message, "before the first dmc_decoder_push"));
+    dmc_decoder_destroy(d);
+    /* 64 KB of CONN padding pays for 2^27 claimed triangles: uncapped that
+     * asks for gigabytes; under a 16 MB cap it is refused within the cap */
+    bomb = lying_triangle_count(bytes, n, 65536, &bomb_n);
+    memset(&c, 0, sizeof c);
+    st = decode_capped(bomb, bomb_n, 16u << 20, &c, &capped_peak, &err);
+    print_message("bomb: %s\n", err.message);
+    assert_int_equal(st, DMC_ERROR_TOO_LARGE);
+    assert_non_null(strstr(err.message, "triangles"));
+    assert_true(c.peak <= (16u << 20) + 1024);
+    free(bomb);
+    dmc_buffer_free(NULL, bytes);
+    dmc_animation_destroy(a);
+}
+
 /* ---- allocation failures ----------------------------------------------------------------------- */
 
 static void test_out_of_memory_everywhere(void **state)
@@ -325,6 +427,7 @@ int main(void)
         cmocka_unit_test(test_corruption_sweep),
         cmocka_unit_test(test_corruption_sweep_real),
         cmocka_unit_test(test_claims_refused_before_allocating),
+        cmocka_unit_test(test_memory_limit),
         cmocka_unit_test(test_out_of_memory_everywhere),
         cmocka_unit_test(test_odd_encoder_inputs),
     };
