@@ -18,6 +18,16 @@
  * NONE, NONE). Coddyc mode predicts from it. */
 #define DMC_NO_VERTEX UINT32_MAX
 
+/* FORMAT.md "Limits", rule 1: a CONN chunk of n bytes may claim at most
+ * DMC_CONN_TRIANGLES_PER_BYTE (n + 16) triangles and leave at most
+ * DMC_CONN_UNUSED_PER_BYTE (n + 16) vertices that no triangle uses, so
+ * that the connectivity's state (about 256 bytes a triangle) and the
+ * per-vertex tables are paid for by the chunk. Honest meshes code 7-26
+ * triangles a byte; the encoder pads the chunk with zero bytes after its
+ * coded stream where a mesh codes tighter or leaves vertices unused. */
+#define DMC_CONN_TRIANGLES_PER_BYTE 64u
+#define DMC_CONN_UNUSED_PER_BYTE 8u
+
 /* Encodes triangle_count triangles over vertex_count vertices, appended
  * to out (range-coded bytes, then zero bytes if a stream of copies is too
  * short to pay for its triangles: docs/FORMAT.md, "Limits"). Writes new_to_old[vertex_count]: the original index

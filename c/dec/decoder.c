@@ -271,8 +271,9 @@ static stage after_vertex_order(const dmc_decoder *d)
 static dmc_status decode_conn(dmc_decoder *d, const uint8_t *p, size_t n, dmc_error *err)
 {
     uint32_t T = d->header.triangle_count;
-    if ((uint64_t)T > (uint64_t)DMC_VALUES_PER_BYTE * (n + 16))
-        return dmc_fail(err, DMC_ERROR_FORMAT, "CONN: %u triangles cannot fit in %zu bytes", T, n);
+    if ((uint64_t)T > (uint64_t)DMC_CONN_TRIANGLES_PER_BYTE * (n + 16))
+        return dmc_fail(err, DMC_ERROR_FORMAT, "CONN: %u triangles need at least %llu bytes, the chunk has %zu", T,
+                        (unsigned long long)((T + DMC_CONN_TRIANGLES_PER_BYTE - 1) / DMC_CONN_TRIANGLES_PER_BYTE) - 16, n);
     d->triangles = dmc_alloc_array(&d->alloc, (size_t)T * 3 + 1, sizeof(uint32_t));
     if (!d->triangles)
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u triangles", T);
@@ -284,7 +285,7 @@ static dmc_status decode_conn(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
         if (d->header.mode == 1) {
             /* V is checked against the chunk first, so this is justified */
             uint32_t V = d->header.vertex_count;
-            if ((uint64_t)V > 3 * (uint64_t)T + (uint64_t)DMC_VALUES_PER_BYTE * (n + 16))
+            if ((uint64_t)V > 3 * (uint64_t)T + (uint64_t)DMC_CONN_UNUSED_PER_BYTE * (n + 16))
                 return dmc_fail(err, DMC_ERROR_FORMAT, "CONN: %u vertices cannot fit in %zu bytes", V, n);
             d->predictors = dmc_alloc_array(&d->alloc, (size_t)V * 3, sizeof(uint32_t));
             if (!d->predictors)
@@ -300,11 +301,11 @@ static dmc_status decode_conn(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
         for (i = 0; i < (size_t)T * 3; i++)
             if (d->triangles[i] + 1 > used)
                 used = d->triangles[i] + 1;
-        if ((uint64_t)(d->header.vertex_count - used) > (uint64_t)DMC_VALUES_PER_BYTE * (n + 16))
+        if ((uint64_t)(d->header.vertex_count - used) > (uint64_t)DMC_CONN_UNUSED_PER_BYTE * (n + 16))
             return dmc_fail(err, DMC_ERROR_FORMAT,
                             "CONN: %u vertices that no triangle uses need at least %llu bytes, the chunk has %zu",
                             d->header.vertex_count - used,
-                            (unsigned long long)((d->header.vertex_count - used) / DMC_VALUES_PER_BYTE), n);
+                            (unsigned long long)(d->header.vertex_count - used) / DMC_CONN_UNUSED_PER_BYTE - 16, n);
         return DMC_OK;
     }
 }

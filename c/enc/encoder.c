@@ -602,18 +602,22 @@ void dmc_enc_plan_close(encoder_plan *p)
     dmc_buf_free(&p->conn);
 }
 
-/* Vertices that no triangle uses cost the range coder nothing, so the
- * chunk is padded (the decoder ignores bytes after the coded stream) until
- * its length pays for them: a decoder checks that before it allocates
- * anything per vertex (FORMAT.md, "Limits"). */
+/* Vertices that no triangle uses cost the range coder nothing, and a
+ * regular or repeated mesh can code many triangles a byte, so the chunk is
+ * padded (the decoder ignores bytes after the coded stream) until its
+ * length pays for both: a decoder checks that before it allocates for them
+ * (FORMAT.md, "Limits", rule 1). */
 static void pad_connectivity(dmc_buf *conn, const uint32_t *tris, uint32_t T, uint32_t V)
 {
     uint32_t used = 0, i;
-    uint64_t need;
+    uint64_t need, for_triangles;
     for (i = 0; i < 3 * T; i++)
         if (tris[i] + 1 > used)
             used = tris[i] + 1;
-    need = ((uint64_t)(V - used) + 2047) / 2048;
+    need = ((uint64_t)(V - used) + DMC_CONN_UNUSED_PER_BYTE - 1) / DMC_CONN_UNUSED_PER_BYTE;
+    for_triangles = ((uint64_t)T + DMC_CONN_TRIANGLES_PER_BYTE - 1) / DMC_CONN_TRIANGLES_PER_BYTE;
+    if (for_triangles > need)
+        need = for_triangles;
     while ((uint64_t)conn->size + 16 < need)
         dmc_buf_byte(conn, 0);
 }

@@ -225,16 +225,16 @@ static dmc_status decode_capped(const uint8_t *data, size_t n, uint64_t limit, t
     return st;
 }
 
-/* A file of one CONN chunk padded with `padding` zero bytes (legal: a
- * decoder ignores bytes after the coded stream) and HEAD claiming as many
- * triangles as rule 1 lets those bytes pay for: the amplification the cap
- * must stop. CRCs fixed. */
-static uint8_t *lying_triangle_count(const uint8_t *bytes, size_t n, size_t padding, size_t *out_n)
+/* The file with its CONN chunk padded by `padding` zero bytes (legal: a
+ * decoder ignores bytes after the coded stream) and HEAD claiming
+ * per_byte (n + 16) triangles for the chunk's n bytes. CRCs fixed. */
+static uint8_t *lying_triangle_count(const uint8_t *bytes, size_t n, size_t padding, uint32_t per_byte,
+                                     size_t *out_n)
 {
     uint8_t *out = calloc(n + padding, 1);
     size_t off = DMC_SIGNATURE_SIZE, w = DMC_SIGNATURE_SIZE;
     size_t conn = off + 12 + dmc_load_le32(bytes + off + 4); /* CONN follows HEAD */
-    uint64_t claim = 2048u * ((uint64_t)dmc_load_le32(bytes + conn + 4) + padding + 16);
+    uint64_t claim = per_byte * ((uint64_t)dmc_load_le32(bytes + conn + 4) + padding + 16);
     assert_int_equal(dmc_load_le32(bytes + conn), DMC_TAG_CONN);
     memcpy(out, bytes, DMC_SIGNATURE_SIZE);
     while (off + 12 <= n) {
@@ -285,12 +285,21 @@ static void test_memory_limit(void **state)
     assert_int_equal(dmc_decoder_set_memory_limit(d, 1u << 20, &err), DMC_ERROR_INVALID_ARGUMENT);
     assert_non_null(strstr(err.message, "before the first dmc_decoder_push"));
     dmc_decoder_destroy(d);
-    /* 64 KB of CONN padding pays for 2^27 claimed triangles: uncapped that
-     * asks for gigabytes; under a 16 MB cap it is refused within the cap */
-    bomb = lying_triangle_count(bytes, n, 65536, &bomb_n);
+    /* Rule 1 lets a CONN chunk of n bytes claim 64 (n + 16) triangles, so
+     * 64 KB of padding pays for 4.2 million (about 1 GB of connectivity
+     * state uncapped); under a 16 MB cap that is refused within the cap.
+     * A claim of 2048 (n + 16), which the rule allowed before, is refused
+     * before anything is allocated for it. */
+    bomb = lying_triangle_count(bytes, n, 65536, 2048, &bomb_n);
+    memset(&c, 0, sizeof c);
+    assert_int_equal(decode_capped(bomb, bomb_n, 0, &c, &capped_peak, &err), DMC_ERROR_FORMAT);
+    assert_non_null(strstr(err.message, "triangles need at least"));
+    assert_true(c.peak < 2 * bomb_n + 4096);
+    free(bomb);
+    bomb = lying_triangle_count(bytes, n, 65536, 64, &bomb_n);
     memset(&c, 0, sizeof c);
     st = decode_capped(bomb, bomb_n, 16u << 20, &c, &capped_peak, &err);
-    print_message("bomb: %s\n", err.message);
+    print_message("%zu-byte file claiming the most triangles its CONN pays for: %s\n", bomb_n, err.message);
     assert_int_equal(st, DMC_ERROR_TOO_LARGE);
     assert_non_null(strstr(err.message, "triangles"));
     assert_true(c.peak <= (16u << 20) + 1024);
