@@ -71,6 +71,8 @@ layer_inc = $(INC_$(word 2,$(subst /, ,$(1))))
 INC_ALL    := -Ic/common -Ic/dec -Ic/enc -Ic/metric -Ic/io
 PUB_HDR    := include/dmc.h include/dmc_io.h include/dmc_metric.h
 LIB_HDR    := $(PUB_HDR) $(wildcard c/*/*.h)
+# what the decoder's sources may include (the wasm build depends on these alone)
+DEC_HDR    := include/dmc.h $(wildcard c/common/*.h) $(wildcard c/dec/*.h)
 CLI_COMMON := c/cli/cliutil.c
 CLIS := dmcmetric dmcenc dmcdec
 
@@ -93,7 +95,7 @@ BENCH_BIN  += $(OUT)/bench/bench_cholesky $(OUT)/bench/bench_connectivity
 # Debian packages the project builds and tests with (README: "Dependencies").
 DEB_PACKAGES := build-essential pkg-config libcmocka-dev libsuitesparse-dev liblapack-dev \
                 libopenblas-dev libtinygltf-dev nlohmann-json3-dev libstb-dev clang \
-                libclang-rt-14-dev emscripten nodejs chromium
+                libclang-rt-14-dev emscripten binaryen nodejs chromium
 
 .SECONDARY:
 
@@ -274,8 +276,8 @@ fuzz-corpus: $(OUT)/fuzz/make_corpus
 # ---- wasm and js (begin)
 # The WebAssembly decoder (wasm/), the npm package dmc-decoder (js/) and the
 # test vectors (tests/vectors/); docs/WASM.md explains the choices. js/dist/
-# is generated here (and by `npm pack`), never committed, so the embedded
-# wasm cannot drift from c/.
+# is generated here (and by `npm pack`), never committed, so the wasm cannot
+# drift from c/.
 EMCC ?= emcc
 NODE ?= node
 # Debian's emcc runs its JS passes with node and needs Debian's node modules (acorn)
@@ -292,36 +294,55 @@ WASM_EMPTY :=
 WASM_SPACE := $(WASM_EMPTY) $(WASM_EMPTY)
 # the same determinism flags as the native build: native and wasm decode to the same bits
 WASM_CFLAGS := -std=c99 $(WARN) $(FPFLAGS) -DNDEBUG -Iinclude
-WASM_LDFLAGS := --no-entry -sSTANDALONE_WASM -sALLOW_MEMORY_GROWTH -sTOTAL_STACK=1MB \
-                -sINITIAL_MEMORY=4MB -sEXPORTED_FUNCTIONS=$(subst $(WASM_SPACE),$(WASM_COMMA),$(strip $(WASM_EXPORTS:%=_%)))
-# WASM_SIMD=1: also build with -msimd128 and embed it; WASM_SIMD_DEFAULT=true:
+# -Oz at the link runs Debian's wasm-opt (binaryen) -Oz, which also strips
+# names and debug sections; emmalloc is 5 KB smaller than dlmalloc and no slower
+WASM_LDFLAGS := -Oz --no-entry -sSTANDALONE_WASM -sALLOW_MEMORY_GROWTH -sTOTAL_STACK=1MB \
+                -sINITIAL_MEMORY=4MB -sMALLOC=emmalloc \
+                -sEXPORTED_FUNCTIONS=$(subst $(WASM_SPACE),$(WASM_COMMA),$(strip $(WASM_EXPORTS:%=_%)))
+# WASM_SIMD=1: also build with -msimd128; WASM_SIMD_DEFAULT=true:
 # createDecoder() picks it where the engine validates it (set from the
 # measurements in docs/WASM.md; `make wasm-bench` repeats them)
 WASM_SIMD ?= 1
 WASM_SIMD_DEFAULT ?= true
 WASM_BIN := $(WASM_OUT)/dmc_decoder.wasm $(if $(filter 1,$(WASM_SIMD)),$(WASM_OUT)/dmc_decoder_simd.wasm)
-JS_DIST := $(addprefix js/dist/,index.mjs index.cjs dmc_decoder.js index.d.mts index.d.cts)
+# -Oz everywhere: a page fetches the wasm (against -Os/-O2 it costs 4-8% of
+# decode time and saves 2.4 and 11.6 KB gzipped). The SIMD build compiles
+# the per-frame sum (dmc_decoder_frame_positions, what a player pays every
+# frame) at -O2, where clang's loop vectorizer runs: 3x faster frames for
+# 0.3 KB (docs/WASM.md)
+WASM_HOT := c/dec/reconstruct.c
+JS_DIST := $(addprefix js/dist/,index.mjs index.cjs embedded.mjs embedded.cjs dmc_decoder.js index.d.mts index.d.cts \
+             $(notdir $(WASM_BIN)))
 
-.PHONY: wasm js vectors wasm-bench js-clean
+.PHONY: wasm js vectors wasm-bench wasm-sizes js-clean
 
 ## wasm: the decoder as standalone WebAssembly, scalar and SIMD (build/wasm/)
 wasm: $(WASM_BIN)
 
-# -Os is both smaller and faster for the scalar build; the SIMD build needs
-# -O2 for clang's loop vectorizer (docs/WASM.md has the figures)
-$(WASM_OUT)/dmc_decoder.wasm: WASM_ARCH := -Os
-$(WASM_OUT)/dmc_decoder_simd.wasm: WASM_ARCH := -O2 -msimd128
-$(WASM_OUT)/%.wasm: $(WASM_SRC) $(LIB_HDR) wasm/layout_check.c
+$(WASM_OUT)/scalar/%.o: %.c $(DEC_HDR)
 	@mkdir -p $(dir $@)
-	@$(if $(Q),echo "  EMCC    $@")
+	@$(if $(Q),echo "  EMCC    $<")
+	$(Q)$(WASM_ENV) $(EMCC) $(WASM_CFLAGS) $(INC_dec) -Oz -c $< -o $@
+
+$(WASM_OUT)/simd/%.o: %.c $(DEC_HDR)
+	@mkdir -p $(dir $@)
+	@$(if $(Q),echo "  EMCC    $< (simd)")
+	$(Q)$(WASM_ENV) $(EMCC) $(WASM_CFLAGS) $(INC_dec) $(if $(filter $<,$(WASM_HOT)),-O2,-Oz) -msimd128 -c $< -o $@
+
+$(WASM_OUT)/dmc_decoder.wasm: WASM_ARCH :=
+$(WASM_OUT)/dmc_decoder_simd.wasm: WASM_ARCH := -msimd128
+$(WASM_OUT)/dmc_decoder.wasm: $(WASM_SRC:%.c=$(WASM_OUT)/scalar/%.o)
+$(WASM_OUT)/dmc_decoder_simd.wasm: $(WASM_SRC:%.c=$(WASM_OUT)/simd/%.o)
+$(WASM_BIN): wasm/layout_check.c
+	@$(if $(Q),echo "  LD      $@")
 	$(Q)$(WASM_ENV) $(EMCC) $(WASM_CFLAGS) $(WASM_ARCH) -fsyntax-only wasm/layout_check.c
-	$(Q)$(WASM_ENV) $(EMCC) $(WASM_CFLAGS) $(INC_dec) $(WASM_ARCH) $(WASM_SRC) $(WASM_LDFLAGS) -o $@.tmp.wasm
+	$(Q)$(WASM_ENV) $(EMCC) $(WASM_ARCH) $(filter %.o,$^) $(WASM_LDFLAGS) -o $@.tmp.wasm
 	$(Q)mv $@.tmp.wasm $@
 
-## js: the npm package dmc-decoder in js/ (js/dist/: ESM, CommonJS, classic script, types)
+## js: the npm package dmc-decoder in js/ (js/dist/: ESM, CommonJS, classic script, wasm, types)
 js: $(JS_DIST)
 
-$(JS_DIST) &: $(WASM_BIN) wasm/pack.mjs js/src/decoder.js js/src/index.d.ts
+$(JS_DIST) &: $(WASM_BIN) wasm/pack.mjs $(wildcard js/src/*.js) js/src/index.d.ts
 	@$(if $(Q),echo "  PACK    js/dist")
 	$(Q)$(NODE) wasm/pack.mjs --wasm $(WASM_OUT)/dmc_decoder.wasm \
 	  $(if $(filter 1,$(WASM_SIMD)),--simd $(WASM_OUT)/dmc_decoder_simd.wasm --simd-default $(WASM_SIMD_DEFAULT)) \
@@ -343,9 +364,13 @@ $(OUT)/vectors/decode_time: wasm/bench/decode_time.c tests/vectors/vectors.h $(O
 	@$(if $(Q),echo "  CC      $<")
 	$(Q)$(CC) $(ALL_CFLAGS) $(ALL_LDFLAGS) -o $@ $< $(OUT)/lib/libdmc.a $(LIBS)
 
-## wasm-bench: decode times native vs wasm (scalar, SIMD); sizes; pdance from ../shared/data
+## wasm-bench: sizes and decode times native vs wasm (scalar, SIMD), into docs/WASM.md; pdance from ../shared/data
 wasm-bench: js $(OUT)/bin/dmcenc $(OUT)/vectors/decode_time
 	$(Q)OUT=$(OUT) sh wasm/bench/run.sh
+
+## wasm-sizes: only the size table of docs/WASM.md, from js/dist (what a page fetches, raw and gzip -9)
+wasm-sizes: js
+	$(Q)$(NODE) wasm/bench/sizes.mjs --write docs/WASM.md
 
 js-clean:
 	rm -rf js/dist

@@ -1,22 +1,28 @@
 #!/usr/bin/env node
-// pack.mjs - embeds the wasm decoder into the npm package's JS (run by
-// `make js`; docs/WASM.md).
+// pack.mjs - writes the npm package's dist/ from js/src and the wasm builds
+// (run by `make js`; docs/WASM.md).
 //
 //   node wasm/pack.mjs --wasm build/wasm/dmc_decoder.wasm [--simd build/wasm/dmc_decoder_simd.wasm]
 //                      [--simd-default true|false] --version 0.1.0 [--src js/src] [--out js/dist]
 //
-// Reads js/src/decoder.js (a function body ending in `return {api}`) and
-// js/src/index.d.ts, and writes, all from the same body (two copies: ESM
-// cannot share a file with the other two without a bundler):
-//   dist/index.mjs        ES module            (import { createDecoder } from 'dmc-decoder')
-//   dist/dmc_decoder.js   classic script       (<script src=...>: one global, DMC),
-//                         and CommonJS when required (module.exports)
-//   dist/index.cjs        CommonJS entry       (require('dmc-decoder'): requires dmc_decoder.js)
+// Reads js/src/decoder.js (a function body ending in `return {api}`, with a
+// line `// @LOADER@` where a loader goes), the loaders js/src/wasm_*.js and
+// js/src/index.d.ts, and writes:
+//   dist/index.mjs        ES module, the default entry: loads the one wasm
+//                         file it needs from beside it (wasm_fetch.js)
+//   dist/index.cjs        CommonJS, the default for require(): reads it (wasm_node.js)
+//   dist/dmc_decoder.wasm, dist/dmc_decoder_simd.wasm   the two builds
+//   dist/embedded.mjs     ES module with both builds inside as base64 (wasm_embedded.js)
+//   dist/dmc_decoder.js   classic script (<script src>: one global, DMC),
+//                         and CommonJS when required; embedded too
+//   dist/embedded.cjs     CommonJS, embedded: requires dmc_decoder.js
 //   dist/index.d.mts, dist/index.d.cts   the types for each
-// The wasm goes in as base64; nothing else is added. The output is a pure
-// function of the inputs (no dates), so rebuilding gives the same bytes.
+// The JS is minified (comments and indentation dropped, one line per source
+// line kept) with Debian's acorn, the tokenizer emcc uses. The output is a
+// pure function of the inputs (no dates), so rebuilding gives the same bytes.
 import { createHash } from 'node:crypto';
-import { mkdirSync, readFileSync, writeFileSync, renameSync } from 'node:fs';
+import { mkdirSync, readFileSync, renameSync, rmSync, writeFileSync } from 'node:fs';
+import { createRequire } from 'node:module';
 import { join } from 'node:path';
 
 const args = { src: 'js/src', out: 'js/dist', 'simd-default': 'true' };
@@ -33,6 +39,51 @@ if (!args.wasm || !args.version) {
   process.exit(2);
 }
 
+// acorn from node's path, else Debian's (emscripten depends on node-acorn)
+function loadAcorn() {
+  const require = createRequire(import.meta.url);
+  try {
+    return require('acorn');
+  } catch {
+    return require('/usr/share/nodejs/acorn');
+  }
+}
+const acorn = loadAcorn();
+
+// Drops comments and indentation. A line break between two tokens stays
+// one (so automatic semicolon insertion reads the code as before); other
+// whitespace goes unless the two tokens would run together. Comments that
+// bundlers read (webpackIgnore, @vite-ignore) are kept.
+function minify(src) {
+  const comments = [];
+  const tokens = [...acorn.tokenizer(src, { ecmaVersion: 'latest', sourceType: 'module',
+    allowReturnOutsideFunction: true, onComment: comments })];
+  let out = '', prev = null, c = 0;
+  for (const t of tokens) {
+    let kept = '';
+    for (; c < comments.length && comments[c].start < t.start; c++)
+      if (prev && /webpackIgnore|@vite-ignore/.test(comments[c].value)) kept += src.slice(comments[c].start, comments[c].end) + ' ';
+    const text = src.slice(t.start, t.end);
+    if (prev) {
+      const gap = src.slice(prev.end, t.start);
+      if (/[\n\r\u2028\u2029]/.test(gap)) out += '\n' + kept;
+      else if (kept) out += ' ' + kept;
+      else if (gap && runTogether(out[out.length - 1], text[0])) out += ' ';
+    }
+    out += text;
+    prev = t;
+  }
+  return out;
+}
+
+// whether two characters would join into one token (a name, a number,
+// ++, --, a comment, a regular expression, an HTML-like comment)
+function runTogether(a, b) {
+  const word = /[\w$\\.\u0080-\uffff]/;
+  return (word.test(a) && word.test(b)) || ((a === '+' || a === '-') && a === b) || a === '/' || b === '/' ||
+         (a === '<' && b === '!') || (a === '-' && b === '>');
+}
+
 function describe(path) {
   const bytes = readFileSync(path);
   if (!WebAssembly.validate(bytes)) throw new Error(`${path} is not valid WebAssembly`);
@@ -43,44 +94,66 @@ const scalar = describe(args.wasm);
 const simd = args.simd ? describe(args.simd) : null;
 const build = { wasm: scalar.info, simd: simd ? simd.info : null, simdByDefault: !!simd && args['simd-default'] === 'true' };
 
-let body = readFileSync(join(args.src, 'decoder.js'), 'utf8');
-const fill = {
+function fill(text, values) {
+  for (const [key, value] of Object.entries(values)) {
+    if (text.split(key).length !== 2) throw new Error(`${key} must occur exactly once`);
+    text = text.split(key).join(value);
+  }
+  return text;
+}
+
+const core = readFileSync(join(args.src, 'decoder.js'), 'utf8');
+if ((core.match(/^\/\/ @LOADER@.*$/gm) || []).length !== 1) throw new Error('js/src/decoder.js must have one line // @LOADER@');
+// The body with a loader, minified, its placeholders filled in.
+function body(loader, values = {}) {
+  const text = core.replace(/^\/\/ @LOADER@.*$/m, () => readFileSync(join(args.src, loader), 'utf8'));
+  return fill(minify(text), {
+    '@SIMD_BY_DEFAULT@': String(build.simdByDefault),
+    '@VERSION@': args.version,
+    '@BUILD@': JSON.stringify(build),
+    ...values,
+  });
+}
+const embedded = body('wasm_embedded.js', {
   '@WASM_BASE64@': scalar.bytes.toString('base64'),
   '@WASM_SIMD_BASE64@': simd ? simd.bytes.toString('base64') : '',
-  '@SIMD_BY_DEFAULT@': String(build.simdByDefault),
-  '@VERSION@': args.version,
-  '@BUILD@': JSON.stringify(build),
-};
-for (const [key, value] of Object.entries(fill)) {
-  if (body.split(key).length !== 2) throw new Error(`js/src/decoder.js must contain ${key} exactly once`);
-  body = body.split(key).join(value);
-}
+});
+
 const names = ['createDecoder', 'DMCError', 'STATUS', 'version', 'simdSupported', 'build'];
 const banner = `// dmc-decoder ${args.version}: the WebAssembly decoder of .dmc animated meshes.\n` +
-  `// Generated by wasm/pack.mjs from js/src/decoder.js and the wasm build\n` +
+  `// Generated by wasm/pack.mjs from js/src and the wasm builds\n` +
   `// (sha256 ${build.wasm.sha256}${build.simd ? `, simd ${build.simd.sha256}` : ''}); do not edit.\n`;
-const wrapped = `(function () {\n${body}\n})()`;
+const wrapped = (text) => `(function () {\n${text}\n})()`;
+const esm = (text) => `${banner}const DMC = ${wrapped(text)};\n` + names.map((n) => `export const ${n} = DMC.${n};\n`).join('');
 
 const outputs = {
-  // browsers with modules, bundlers, Node's import
-  'index.mjs': `${banner}const DMC = ${wrapped};\n` + names.map((n) => `export const ${n} = DMC.${n};\n`).join(''),
-  // <script src>: the global DMC; under require() (CommonJS, index.cjs) the module's exports
+  // browsers with modules, bundlers, Node's import: one wasm file beside it
+  'index.mjs': esm(body('wasm_fetch.js')),
+  // Node's require(): the same, read with fs
+  'index.cjs': `${banner}'use strict';\nmodule.exports = ${wrapped(body('wasm_node.js'))};\n`,
+  // one file, both builds inside
+  'embedded.mjs': esm(embedded),
+  // <script src>: the global DMC; under require() (CommonJS, embedded.cjs) the module's exports
   'dmc_decoder.js': `${banner}// Classic script: defines the global DMC; CommonJS: module.exports.\n` +
     `(function (root, api) {\n` +
     `  if (typeof module === 'object' && module && typeof module.exports === 'object') module.exports = api;\n` +
     `  else root.DMC = api;\n` +
-    `})(typeof globalThis !== 'undefined' ? globalThis : typeof self !== 'undefined' ? self : this, ${wrapped});\n`,
-  'index.cjs': `${banner}'use strict';\nmodule.exports = require('./dmc_decoder.js');\n`,
+    `})(typeof globalThis !== 'undefined' ? globalThis : typeof self !== 'undefined' ? self : this, ${wrapped(embedded)});\n`,
+  'embedded.cjs': `${banner}'use strict';\nmodule.exports = require('./dmc_decoder.js');\n`,
 };
 const types = readFileSync(join(args.src, 'index.d.ts'), 'utf8');
 outputs['index.d.mts'] = types;
 outputs['index.d.cts'] = types;
 
 mkdirSync(args.out, { recursive: true });
-for (const [name, text] of Object.entries(outputs)) {
+function write(name, data) {
   const path = join(args.out, name);
-  writeFileSync(path + '.tmp', text);
+  writeFileSync(path + '.tmp', data);
   renameSync(path + '.tmp', path);
 }
+for (const [name, text] of Object.entries(outputs)) write(name, text);
+write('dmc_decoder.wasm', scalar.bytes);
+if (simd) write('dmc_decoder_simd.wasm', simd.bytes);
+else rmSync(join(args.out, 'dmc_decoder_simd.wasm'), { force: true }); // no stale build in the package
 console.log(`pack.mjs: ${args.out}: wasm ${build.wasm.bytes} B${build.simd ? `, simd ${build.simd.bytes} B` : ''}` +
             `, SIMD by default: ${build.simdByDefault}`);

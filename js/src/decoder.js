@@ -1,18 +1,20 @@
-// dmc-decoder: the body shared by dist/index.mjs (ESM), dist/index.cjs
-// (CommonJS) and dist/dmc_decoder.js (classic script, global `DMC`).
-// wasm/pack.mjs wraps it in a function, fills in the @...@ placeholders with
-// the wasm builds (base64) and returns the API object this file ends with.
+// dmc-decoder: the body shared by every entry of the package. wasm/pack.mjs
+// inserts one of the loaders at @LOADER@ (wasm_fetch.js: dist/index.mjs,
+// wasm_node.js: dist/index.cjs, wasm_embedded.js: dist/embedded.mjs and the
+// classic script dist/dmc_decoder.js), wraps the whole in a function, fills
+// in the @...@ placeholders and returns the API object this file ends with.
 //
-// It uses nothing but ECMAScript and WebAssembly (no fetch, no TextDecoder
-// required, no Node or DOM API), so it runs unchanged in browsers, Web
-// Workers, Node 18+ and bare JS contexts.
+// The body uses nothing but ECMAScript and WebAssembly; a loader defines
+// builtinWasm(simd), the package's own build (a Response, bytes or a
+// promise of either), and fetchWasm(url), a URL the caller gave.
 'use strict';
 
-var WASM_BASE64 = '@WASM_BASE64@';
-var WASM_SIMD_BASE64 = '@WASM_SIMD_BASE64@'; // '' when the package has no SIMD build
 var SIMD_BY_DEFAULT = '@SIMD_BY_DEFAULT@' === 'true';
 var VERSION = '@VERSION@';
-var BUILD = '@BUILD@'; // JSON: sizes and SHA-256 of the embedded wasm builds
+var BUILD = '@BUILD@'; // JSON: sizes and SHA-256 of the package's wasm builds
+var FILES = ['dmc_decoder.wasm', 'dmc_decoder_simd.wasm']; // scalar, SIMD
+
+// @LOADER@ (pack.mjs puts the entry's loader here, before anything runs)
 
 // ---- status codes (include/dmc.h) ---------------------------------------------------
 
@@ -42,22 +44,6 @@ function invalid(detail) {
 }
 
 // ---- bytes -----------------------------------------------------------------------------
-
-function base64Bytes(s) {
-  var alphabet = 'ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/';
-  var table = new Uint8Array(128), n = s.length, i, j = 0;
-  for (i = 0; i < 64; i++) table[alphabet.charCodeAt(i)] = i;
-  var pad = n > 0 && s.charCodeAt(n - 1) === 61 ? (s.charCodeAt(n - 2) === 61 ? 2 : 1) : 0;
-  var out = new Uint8Array((n >> 2) * 3 - pad);
-  for (i = 0; i < n; i += 4) {
-    var v = table[s.charCodeAt(i)] << 18 | table[s.charCodeAt(i + 1)] << 12 |
-            table[s.charCodeAt(i + 2)] << 6 | table[s.charCodeAt(i + 3)];
-    out[j++] = v >> 16;
-    if (j < out.length) out[j++] = v >> 8 & 255;
-    if (j < out.length) out[j++] = v & 255;
-  }
-  return out;
-}
 
 function tag(x) {
   return Object.prototype.toString.call(x);
@@ -92,23 +78,71 @@ function cString(u8, ptr) {
 var EVENT_OFF = 520, INFO_OFF = 528, VIEW_OFF = 584, VMAP_OFF = 608, SCRATCH_SIZE = 632;
 var PIECE = 1 << 20; // bytes copied into wasm per dmc_decoder_push
 
+// ---- loading the wasm ------------------------------------------------------------------
+
+// (module (func (result v128) (v128.const i32x4 0 0 0 0))): it validates
+// exactly where the engine has fixed-width SIMD, which is all the SIMD build
+// needs beyond the scalar one (emcc's wasm-opt validates it with no more)
+var SIMD_PROBE = [0, 97, 115, 109, 1, 0, 0, 0, 1, 5, 1, 96, 0, 1, 123, 3, 2, 1, 0, 10, 22, 1, 20, 0, 253, 12,
+                  0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 11];
+
+var simdValid = null;
+function simdSupported() {
+  if (!JSON.parse(BUILD).simd) return false; // a package built with WASM_SIMD=0
+  if (simdValid === null) {
+    try { simdValid = WebAssembly.validate(new Uint8Array(SIMD_PROBE)); } catch (e) { simdValid = false; }
+  }
+  return simdValid;
+}
+
+// compileStreaming compiles while the bytes arrive, but only from a response
+// typed application/wasm: from a server that sends another type the bytes
+// are compiled after the download, rather than failing.
+function compileResponse(res) {
+  if (!res.ok) throw new DMCError('DMC_ERROR_IO', 'HTTP ' + res.status + ' for ' + (res.url || 'the wasm'));
+  var type = (res.headers.get('Content-Type') || '').split(';')[0].trim().toLowerCase();
+  if (type === 'application/wasm' && typeof WebAssembly.compileStreaming === 'function')
+    return WebAssembly.compileStreaming(res);
+  return res.arrayBuffer().then(function (b) { return WebAssembly.compile(b); });
+}
+
+// A WebAssembly.Module from a module, a fetch Response or bytes.
+function compileAny(x) {
+  if (tag(x) === '[object WebAssembly.Module]') return x;
+  if (x && typeof x.arrayBuffer === 'function' && x.headers) return compileResponse(x);
+  return WebAssembly.compile(asBytes(x, 'createDecoder: wasm'));
+}
+
+// a file or URL that could not be read is a DMCError naming it
+function ioError(what) {
+  return function (e) {
+    throw e instanceof DMCError ? e : new DMCError('DMC_ERROR_IO', 'cannot load ' + what + ': ' + (e && e.message || e));
+  };
+}
+
+// The package's own builds, compiled once per build and shared by every
+// decoder (a failed load is tried again by the next createDecoder()).
 var compiled = {};
-function compile(simd) {
-  var key = simd ? 'simd' : 'scalar';
+function builtin(simd) {
+  var key = simd ? 1 : 0;
   if (!compiled[key]) {
-    compiled[key] = WebAssembly.compile(base64Bytes(simd ? WASM_SIMD_BASE64 : WASM_BASE64));
+    compiled[key] = new Promise(function (resolve) { resolve(builtinWasm(simd)); })
+      .catch(ioError(FILES[key])).then(compileAny);
     compiled[key].catch(function () { compiled[key] = null; });
   }
   return compiled[key];
 }
 
-var simdValid = null;
-function simdSupported() {
-  if (!WASM_SIMD_BASE64) return false;
-  if (simdValid === null) {
-    try { simdValid = WebAssembly.validate(base64Bytes(WASM_SIMD_BASE64)); } catch (e) { simdValid = false; }
-  }
-  return simdValid;
+// options.wasm: a URL, a Response, bytes or a Module, or a function of the
+// file name returning one (or a promise of one). Not cached: the caller
+// holds what it gave.
+function given(source, file) {
+  return Promise.resolve(typeof source === 'function' ? source(file) : source).then(function (s) {
+    if (typeof s === 'string' || tag(s) === '[object URL]') return Promise.resolve(fetchWasm(String(s))).catch(ioError(String(s)));
+    if (tag(s) === '[object WebAssembly.Module]' || s && typeof s.arrayBuffer === 'function' && s.headers ||
+        ArrayBuffer.isView(s) || tag(s) === '[object ArrayBuffer]') return s;
+    throw new TypeError('createDecoder: wasm must be a URL, a Response, bytes, a WebAssembly.Module or a function of the file name');
+  }).then(compileAny);
 }
 
 class Wasm {
@@ -581,7 +615,8 @@ class Decoder {
 }
 
 // Instantiates a decoder (its own wasm instance and memory; the compiled
-// module is shared). options.simd: 'auto' (default), true or false.
+// module is shared). options.simd: 'auto' (default), true or false;
+// options.wasm: where the build comes from (default: the package's file).
 async function createDecoder(options) {
   var want = options && options.simd !== undefined ? options.simd : 'auto';
   if (want !== 'auto' && want !== true && want !== false)
@@ -589,7 +624,8 @@ async function createDecoder(options) {
   var simd = want === true ? true : want === 'auto' ? SIMD_BY_DEFAULT && simdSupported() : false;
   if (simd && !simdSupported())
     throw new DMCError('DMC_ERROR_UNSUPPORTED', 'this engine has no WebAssembly SIMD (or the package has no SIMD build)');
-  var module = await compile(simd);
+  var source = options && options.wasm;
+  var module = await (source === undefined || source === null ? builtin(simd) : given(source, FILES[simd ? 1 : 0]));
   var instance = await WebAssembly.instantiate(module, {
     env: { emscripten_notify_memory_growth: function () {} }
   });

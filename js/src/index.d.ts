@@ -1,5 +1,5 @@
-// Types of dmc-decoder (the same for the ES module, CommonJS and, as the
-// global DMC, the classic script).
+// Types of dmc-decoder (the same for every entry: the default ES module and
+// CommonJS ones, dmc-decoder/embedded and, as the global DMC, the classic script).
 
 /** Status names of include/dmc.h. */
 export type DMCStatus =
@@ -155,13 +155,38 @@ export interface Decoder {
   begin(options?: DecodeOptions): this;
 }
 
+/** Where a wasm build can come from: a URL (fetched; in Node a file: URL,
+ * and with require() also a path, is read), a fetch Response or a promise of
+ * one, its bytes, or a compiled module. */
+export type WasmSource =
+  | string
+  | URL
+  | { arrayBuffer(): Promise<ArrayBuffer>; headers: { get(name: string): string | null }; ok: boolean; status: number }
+  | Bytes
+  | WebAssembly.Module;
+
+/** The package's two wasm files (dist/ of the package, and the exports
+ * 'dmc-decoder/dmc_decoder.wasm' and 'dmc-decoder/dmc_decoder_simd.wasm'). */
+export type WasmFile = 'dmc_decoder.wasm' | 'dmc_decoder_simd.wasm';
+
 export interface CreateOptions {
   /** 'auto' (default): the SIMD build where the engine supports it and the
    * package marks it faster; true: require it; false: the scalar build. */
   simd?: 'auto' | boolean;
+  /** Where the build comes from. Default: the package's file beside the
+   * entry (the default entries fetch or read it; the embedded ones carry
+   * it). A function is called with the file `simd` chose and returns its
+   * source (or a promise of it): for a bundler or CDN that puts the files
+   * elsewhere, e.g. `(file) => new URL(file, 'https://cdn.example/dmc/')`.
+   * A source given directly must be the build `simd` chooses (with 'auto':
+   * the SIMD one where simdSupported()); it is not cached, so pass a
+   * WebAssembly.Module to compile once for many decoders. */
+  wasm?: WasmSource | Promise<WasmSource> | ((file: WasmFile) => WasmSource | Promise<WasmSource>);
 }
 
-/** Compiles (once) and instantiates the decoder; each decoder has its own wasm memory. */
+/** Compiles (once per build) and instantiates the decoder; each decoder has
+ * its own wasm memory. Throws DMCError DMC_ERROR_IO when the wasm cannot be
+ * fetched or read, DMC_ERROR_UNSUPPORTED for simd: true without SIMD. */
 export declare function createDecoder(options?: CreateOptions): Promise<Decoder>;
 
 /** Whether this engine can run the package's SIMD build. */
@@ -169,7 +194,7 @@ export declare function simdSupported(): boolean;
 
 export declare const version: string;
 
-/** The embedded wasm builds. */
+/** The package's wasm builds (beside the default entries, inside the embedded ones). */
 export declare const build: {
   readonly wasm: { readonly bytes: number; readonly sha256: string };
   readonly simd: { readonly bytes: number; readonly sha256: string } | null;

@@ -87,10 +87,13 @@ for (const f of files) {
 await browser.close();
 await server.close();
 
+// the code each page fetches unthrottled: the package's default entry and
+// the wasm build Chromium takes (SIMD), three.js's two modules
+const dmcFiles = [join(ROOT, 'js', 'dist', 'index.mjs'), join(ROOT, 'js', 'dist', 'dmc_decoder_simd.wasm')];
+const threeFiles = [join(NODE_MODULES, 'three', 'build', 'three.module.js'), join(NODE_MODULES, 'three', 'build', 'three.core.js')];
 const code = {
-  'dmc-decoder (js/dist/index.mjs, wasm inside)': statSync(join(ROOT, 'js', 'dist', 'index.mjs')).size,
-  'three.module.js + three.core.js': statSync(join(NODE_MODULES, 'three', 'build', 'three.module.js')).size +
-                                     statSync(join(NODE_MODULES, 'three', 'build', 'three.core.js')).size,
+  'dmc-decoder (js/dist/index.mjs + dmc_decoder_simd.wasm)': dmcFiles,
+  'three.module.js + three.core.js': threeFiles,
 };
 const lines = [];
 lines.push(`${seq}, link ${kbits / 1000} Mbit/s (data only), median of ${runs}, headless Chromium ${execFileSync(CHROMIUM, ['--version'], { stdio: ['ignore', 'pipe', 'ignore'] }).toString().trim().replace(/^Chromium /, '').replace(/ .*/, '')}, WebGL2 on SwiftShader, 960x640`);
@@ -105,7 +108,11 @@ for (const r of rows) {
     lines.push(`| ${r.label} | ${r.bytes} | ${r.gzip} | ${dl.toFixed(0)} ms | **${r.first.toFixed(0)} ms** three.js (minimal loader: download ${r.downloaded.toFixed(0)} + meshopt ${r.meshoptMs.toFixed(1)} = ${r.minimal.toFixed(0)} ms; parse ${r.parseMs.toFixed(0)} ms) | same | ${r.fps.toFixed(1)} |`);
 }
 lines.push('');
-for (const [k, v] of Object.entries(code)) lines.push(`code, not throttled: ${k} ${v} bytes (${kib(gzipSync(readFileSync(k.startsWith('dmc') ? join(ROOT, 'js', 'dist', 'index.mjs') : join(NODE_MODULES, 'three', 'build', 'three.core.js'))).length)} gzip${k.startsWith('three') ? ' for three.core.js' : ''})`);
+for (const [k, files] of Object.entries(code)) {
+  const raw = files.reduce((s, f) => s + statSync(f).size, 0);
+  const gz = files.reduce((s, f) => s + gzipSync(readFileSync(f), { level: 9 }).length, 0);
+  lines.push(`code, not throttled: ${k} ${raw} bytes (${kib(gz)} gzip)`);
+}
 const text = lines.join('\n');
 console.log(text);
 writeFileSync(join(DIR, 'results.md'), text + '\n');

@@ -1,7 +1,9 @@
 // Packaging: `npm pack` gives a tarball holding exactly the package's files;
 // installed (offline, from the tarball) into an empty project, it imports as
-// an ES module and as CommonJS, its classic script resolves through the
-// exports map, and each decodes a vector to the manifest's hash.
+// an ES module and as CommonJS (the default entries, which read the wasm
+// file beside them, and dmc-decoder/embedded), its classic script and wasm
+// files resolve through the exports map, and each decodes a vector to the
+// manifest's hash.
 import assert from 'node:assert/strict';
 import { execFileSync } from 'node:child_process';
 import { mkdirSync, mkdtempSync, readFileSync, readdirSync, rmSync, writeFileSync } from 'node:fs';
@@ -29,8 +31,9 @@ test('npm pack, install offline into an empty project, import as ESM and CommonJ
     const packed = JSON.parse(execFileSync('npm', ['pack', '--json', '--ignore-scripts', '--pack-destination', tmp],
       { cwd: join(ROOT, 'js'), env, encoding: 'utf8' }));
     const files = packed[0].files.map((f) => f.path).sort();
-    assert.deepEqual(files, ['LICENSE', 'README.md', 'dist/dmc_decoder.js', 'dist/index.cjs', 'dist/index.d.cts',
-      'dist/index.d.mts', 'dist/index.mjs', 'package.json']);
+    const dist = ['dmc_decoder.js', 'dmc_decoder.wasm', 'dmc_decoder_simd.wasm', 'embedded.cjs', 'embedded.mjs',
+      'index.cjs', 'index.d.cts', 'index.d.mts', 'index.mjs'];
+    assert.deepEqual(files, ['LICENSE', 'README.md', ...dist.map((f) => 'dist/' + f), 'package.json']);
     const tarball = join(tmp, packed[0].filename);
     t.diagnostic(`tarball ${packed[0].filename}: ${packed[0].size} bytes, unpacked ${packed[0].unpackedSize}`);
 
@@ -38,8 +41,7 @@ test('npm pack, install offline into an empty project, import as ESM and CommonJ
     mkdirSync(project);
     writeFileSync(join(project, 'package.json'), JSON.stringify({ name: 'consumer', version: '1.0.0', private: true }));
     execFileSync('npm', ['install', '--offline', '--no-save', '--ignore-scripts', tarball], { cwd: project, env, stdio: 'pipe' });
-    assert.deepEqual(readdirSync(join(project, 'node_modules', 'dmc-decoder', 'dist')).sort(),
-      ['dmc_decoder.js', 'index.cjs', 'index.d.cts', 'index.d.mts', 'index.mjs']);
+    assert.deepEqual(readdirSync(join(project, 'node_modules', 'dmc-decoder', 'dist')).sort(), dist);
 
     const v = manifest.valid.find((x) => x.segment_count > 1);
     const file = JSON.stringify(join(VECTORS, v.file));
@@ -59,6 +61,23 @@ test('npm pack, install offline into an empty project, import as ESM and CommonJ
       const { readFileSync } = require('node:fs');
       const { createHash } = require('node:crypto');
       (async () => { ${check} })();`);
+    writeFileSync(join(project, 'embedded.mjs'), `
+      import { createDecoder } from 'dmc-decoder/embedded';
+      import { readFileSync } from 'node:fs';
+      import { createHash } from 'node:crypto';
+      ${check}`);
+    writeFileSync(join(project, 'embedded.cjs'), `
+      const { createDecoder } = require('dmc-decoder/embedded');
+      const { readFileSync } = require('node:fs');
+      const { createHash } = require('node:crypto');
+      (async () => { ${check} })();`);
+    // the wasm files resolve by name, for callers who serve them elsewhere: createDecoder({ wasm })
+    writeFileSync(join(project, 'wasm.cjs'), `
+      const { createDecoder } = require('dmc-decoder');
+      const { readFileSync } = require('node:fs');
+      const { createHash } = require('node:crypto');
+      const wasm = (file) => readFileSync(require.resolve('dmc-decoder/' + file));
+      (async () => { ${check.replace('createDecoder()', 'createDecoder({ wasm })')} })();`);
     writeFileSync(join(project, 'classic.cjs'), `
       const vm = require('node:vm');
       const { readFileSync } = require('node:fs');
@@ -67,7 +86,7 @@ test('npm pack, install offline into an empty project, import as ESM and CommonJ
       vm.runInContext(readFileSync(require.resolve('dmc-decoder/classic'), 'utf8'), context);
       const { createDecoder } = context.DMC;
       (async () => { ${check} })();`);
-    for (const script of ['esm.mjs', 'cjs.cjs', 'classic.cjs']) {
+    for (const script of ['esm.mjs', 'cjs.cjs', 'embedded.mjs', 'embedded.cjs', 'wasm.cjs', 'classic.cjs']) {
       const out = execFileSync(process.execPath, [script], { cwd: project, encoding: 'utf8' }).trim();
       assert.equal(out, v.positions_sha256, script);
     }
@@ -75,6 +94,7 @@ test('npm pack, install offline into an empty project, import as ESM and CommonJ
     const pkg = JSON.parse(readFileSync(join(project, 'node_modules', 'dmc-decoder', 'package.json'), 'utf8'));
     assert.equal(pkg.exports['.'].import.types, './dist/index.d.mts');
     assert.equal(pkg.exports['.'].require.types, './dist/index.d.cts');
+    assert.equal(pkg.exports['./embedded'].import.types, './dist/index.d.mts');
     assert.match(readFileSync(join(project, 'node_modules', 'dmc-decoder', pkg.types), 'utf8'), /export declare function createDecoder/);
   } finally {
     rmSync(tmp, { recursive: true, force: true });

@@ -24,7 +24,7 @@ for (let i = 2; i < process.argv.length; i++) {
 const rows = [];
 const builds = [['scalar', false]];
 if (build.simd && simdSupported()) builds.push(['simd', true]);
-// start-up: the first createDecoder() of a build decodes the base64, compiles and instantiates
+// start-up: the first createDecoder() of a build reads its file, compiles and instantiates
 const startup = [];
 for (const [name, simd] of builds) {
   const t0 = performance.now();
@@ -56,7 +56,7 @@ for (const file of files) {
   }
 }
 if (native) {
-  console.log(`createDecoder(): ${startup.join('; ')}\n`);
+  console.log(`createDecoder() (the default entry): ${startup.join('; ')}.\n`);
   const ms = (x) => (x === undefined ? '-' : x < 1 ? x.toFixed(3) : x.toFixed(1));
   console.log('| file | bytes | V x F | decode native / wasm / wasm SIMD (ms) | all frames native / wasm / wasm SIMD (ms) | same bits |');
   console.log('|---|---:|---|---|---|---|');

@@ -1,0 +1,12 @@
+// The loader of dist/index.cjs, the default CommonJS entry (Node): the
+// build createDecoder() picks is read from the file beside it.
+
+function builtinWasm(simd) {
+  return fetchWasm(require('path').join(__dirname, FILES[simd ? 1 : 0]));
+}
+
+// http(s): URLs are fetched; anything else is a path or a file: URL
+function fetchWasm(url) {
+  if (/^(https?|data|blob):/i.test(url)) return fetch(url);
+  return require('fs').promises.readFile(url.slice(0, 5) === 'file:' ? require('url').fileURLToPath(url) : url);
+}
