@@ -285,7 +285,7 @@ WASM_ENV := NODE_PATH=/usr/share/nodejs
 WASM_OUT := build/wasm
 WASM_SRC := $(DEC_SRC)
 # the exports, one by one (js/src/decoder.js calls nothing else)
-WASM_EXPORTS := malloc free dmc_status_string dmc_decoder_create dmc_decoder_destroy \
+WASM_EXPORTS := malloc free dmc_status_string dmc_decoder_create dmc_decoder_destroy dmc_decoder_set_memory_limit \
                 dmc_decoder_push dmc_decoder_finish dmc_decoder_next dmc_decoder_info \
                 dmc_decoder_triangles dmc_decoder_original_index dmc_decoder_segment \
                 dmc_decoder_release_segment dmc_decoder_frame_positions dmc_decoder_vertex_map

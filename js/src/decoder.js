@@ -222,6 +222,13 @@ class Session {
     if (st !== 0) throw w.fail(st);
     w.u8();
     this.ptr = w.U32[(w.scratch + EVENT_OFF) >> 2];
+    // the cap is the C decoder's: a file that needs more fails before the
+    // allocation, so the instance's memory does not grow for it
+    st = w.maxMemory ? w.e.dmc_decoder_set_memory_limit(this.ptr, BigInt(w.maxMemory), w.scratch) : 0;
+    if (st !== 0) {
+      w.e.dmc_decoder_destroy(this.ptr);
+      throw w.fail(st);
+    }
     this.framePtr = 0;
     var held = { ptr: this.ptr, frame: 0, w: w, release: function () {
       if (this.ptr) { w.e.dmc_decoder_destroy(this.ptr); this.ptr = 0; }
@@ -531,11 +538,18 @@ async function* chunksOf(source) {
 // ---- the decoder ------------------------------------------------------------------------------
 
 class Decoder {
-  constructor(instance, simd) {
+  constructor(instance, simd, maxMemory) {
     this._w = new Wasm(instance);
+    this._w.maxMemory = maxMemory;
     this._session = null;
     this.simd = simd;
     this.version = VERSION;
+    this.maxMemory = maxMemory === 0 ? Infinity : maxMemory;
+  }
+
+  // Bytes of wasm memory this decoder's instance holds (it grows, never shrinks).
+  get memoryBytes() {
+    return this._w.memory.buffer.byteLength;
   }
 
   // Decodes a whole file. Throws DMCError on invalid or truncated input.
@@ -614,11 +628,25 @@ class Decoder {
   }
 }
 
+// The default cap on what one file's decoding may hold: enough for meshes of
+// about a million vertices, small enough that a hostile file cannot take a tab.
+var DEFAULT_MAX_MEMORY = 512 * 1024 * 1024;
+
+function memoryCap(options) {
+  var m = options && options.maxMemory !== undefined ? options.maxMemory : DEFAULT_MAX_MEMORY;
+  if (m === Infinity) return 0;
+  if (typeof m !== 'number' || !(m >= 1) || m !== Math.floor(m) || m > 4294967296)
+    throw invalid('createDecoder: maxMemory must be a whole number of bytes, 1 to 2^32, or Infinity');
+  return m;
+}
+
 // Instantiates a decoder (its own wasm instance and memory; the compiled
 // module is shared). options.simd: 'auto' (default), true or false;
-// options.wasm: where the build comes from (default: the package's file).
+// options.wasm: where the build comes from (default: the package's file);
+// options.maxMemory: bytes one file's decoding may hold (default 512 MB).
 async function createDecoder(options) {
   var want = options && options.simd !== undefined ? options.simd : 'auto';
+  var cap = memoryCap(options);
   if (want !== 'auto' && want !== true && want !== false)
     throw invalid("createDecoder: simd must be 'auto', true or false");
   var simd = want === true ? true : want === 'auto' ? SIMD_BY_DEFAULT && simdSupported() : false;
@@ -629,7 +657,7 @@ async function createDecoder(options) {
   var instance = await WebAssembly.instantiate(module, {
     env: { emscripten_notify_memory_growth: function () {} }
   });
-  return new Decoder(instance, simd);
+  return new Decoder(instance, simd, cap);
 }
 
 return {

@@ -142,6 +142,10 @@ export interface Decoder {
   /** true when this instance runs the SIMD build */
   readonly simd: boolean;
   readonly version: string;
+  /** The cap createDecoder was given (Infinity: none). */
+  readonly maxMemory: number;
+  /** Bytes of wasm memory the decoder's instance holds now (it grows, never shrinks). */
+  readonly memoryBytes: number;
   /** Decodes a whole file. Throws DMCError (status DMC_ERROR_FORMAT, _TRUNCATED, _UNSUPPORTED, ...). */
   decode(bytes: Bytes, options?: DecodeOptions): Animation;
   /** Yields the header first, then each segment as soon as its bytes have
@@ -182,6 +186,12 @@ export interface CreateOptions {
    * the SIMD one where simdSupported()); it is not cached, so pass a
    * WebAssembly.Module to compile once for many decoders. */
   wasm?: WasmSource | Promise<WasmSource> | ((file: WasmFile) => WasmSource | Promise<WasmSource>);
+  /** The most one file's decoding may hold, in bytes (default 512 MB;
+   * Infinity: no cap). A file that needs more fails with DMCError
+   * DMC_ERROR_TOO_LARGE ("the file needs more than the memory limit")
+   * before the memory is taken, so the instance stays small. Release
+   * segments (animation.releaseSegment) to play long files under it. */
+  maxMemory?: number;
 }
 
 /** Compiles (once per build) and instantiates the decoder; each decoder has

@@ -135,3 +135,55 @@ test('stream() reads a Blob', async () => {
   assert.equal(last.animation.frameCount, v.frame_count);
   last.animation.dispose();
 });
+
+// The file with its CONN chunk padded by `padding` zero bytes (legal) and
+// HEAD claiming the most triangles FORMAT.md's rule 1 lets them pay for,
+// 64 (n + 16): about 256 bytes of decoder state each. CRCs recomputed.
+function crc32(bytes) {
+  let c = ~0;
+  for (const b of bytes) {
+    c ^= b;
+    for (let k = 0; k < 8; k++) c = (c >>> 1) ^ (0xedb88320 & -(c & 1));
+  }
+  return ~c >>> 0;
+}
+function paddedConnectivity(file, padding) {
+  const u32 = (b, o) => new DataView(b.buffer, b.byteOffset).getUint32(o, true);
+  const parts = [file.subarray(0, 8)];
+  for (let off = 8; off + 12 <= file.length;) {
+    const len = u32(file, off + 4), tag = String.fromCharCode(...file.subarray(off, off + 4));
+    const grow = tag === 'CONN' ? padding : 0;
+    const chunk = new Uint8Array(12 + len + grow);
+    chunk.set(file.subarray(off, off + 8 + len));
+    const view = new DataView(chunk.buffer);
+    view.setUint32(4, len + grow, true);
+    if (tag === 'HEAD') {
+      const conn = off + 12 + len; // CONN follows HEAD
+      view.setUint32(8 + 4, Math.min(64 * (u32(file, conn + 4) + padding + 16), 2 ** 27), true);
+    }
+    view.setUint32(8 + len + grow, crc32(chunk.subarray(0, 8 + len + grow)), true);
+    parts.push(chunk);
+    off += 12 + len;
+  }
+  return Buffer.concat(parts);
+}
+
+test('maxMemory: a file that needs more is refused before the memory is taken', async () => {
+  assert.equal((await createDecoder()).maxMemory, 512 * 1024 * 1024);
+  assert.equal((await createDecoder({ maxMemory: Infinity })).maxMemory, Infinity);
+  for (const bad of [0, -1, 1.5, '1e6', NaN, 2 ** 33])
+    await assert.rejects(createDecoder({ maxMemory: bad }), isStatus('DMC_ERROR_INVALID_ARGUMENT', /maxMemory/), String(bad));
+  // 64 KB of padding pays for 4.2 million claimed triangles (a gigabyte of
+  // state in the native build); under a 16 MB cap the instance stays small
+  const bomb = paddedConnectivity(vector(manifest.valid[0].file), 65536);
+  const capped = await createDecoder({ maxMemory: 16 * 1024 * 1024 });
+  const before = capped.memoryBytes;
+  assert.throws(() => capped.decode(bomb),
+    isStatus('DMC_ERROR_TOO_LARGE', /the file needs more than the memory limit of 16777216 bytes \(out of memory for \d+ triangles\)/));
+  assert.ok(capped.memoryBytes <= before + 17 * 1024 * 1024, `${before} -> ${capped.memoryBytes}`);
+  // and the decoder still decodes what fits
+  const good = manifest.valid[0];
+  const a = capped.decode(vector(good.file));
+  assert.equal(a.frameCount, good.frame_count);
+  a.dispose();
+});
