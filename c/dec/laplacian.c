@@ -5,7 +5,7 @@
 
 #include "cholesky.h"
 
-#include <stdlib.h>
+#include <string.h>
 
 uint64_t dmc_splitmix64(uint64_t *state)
 {
@@ -15,51 +15,100 @@ uint64_t dmc_splitmix64(uint64_t *state)
     return z ^ (z >> 31);
 }
 
-static int compare_u64(const void *a, const void *b)
+/* Sorts a vertex's few neighbours: insertion for short lists, heapsort
+ * for long ones, so a vertex of huge valence costs n log n, not n^2. */
+static void sort_u32(uint32_t *x, size_t n)
 {
-    uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
-    return x < y ? -1 : x > y;
+    size_t i, start, end, root, child;
+    uint32_t t;
+    if (n <= 24) {
+        for (i = 1; i < n; i++) {
+            size_t k = i;
+            t = x[i];
+            while (k > 0 && x[k - 1] > t) {
+                x[k] = x[k - 1];
+                k--;
+            }
+            x[k] = t;
+        }
+        return;
+    }
+    for (start = n / 2; start-- > 0;) {
+        for (root = start; (child = 2 * root + 1) < n; root = child) {
+            if (child + 1 < n && x[child] < x[child + 1])
+                child++;
+            if (x[root] >= x[child])
+                break;
+            t = x[root], x[root] = x[child], x[child] = t;
+        }
+    }
+    for (end = n - 1; end > 0; end--) {
+        t = x[0], x[0] = x[end], x[end] = t;
+        for (root = 0; (child = 2 * root + 1) < end; root = child) {
+            if (child + 1 < end && x[child] < x[child + 1])
+                child++;
+            if (x[root] >= x[child])
+                break;
+            t = x[root], x[root] = x[child], x[child] = t;
+        }
+    }
 }
 
-/* Neighbour CSR from the unique undirected edges. */
+/* Neighbour CSR from the unique undirected edges: the half-edges bucketed
+ * by their first vertex (a counting sort), each bucket sorted and its
+ * repeats dropped. The result is the sorted unique (from, to) list, as a
+ * comparison sort of the pairs would give, in linear time. */
 static dmc_status build_neighbours(const dmc_alloc *alloc, dmc_laplacian *lap, const uint32_t *tris,
                                    uint32_t T, dmc_error *err)
 {
-    uint32_t V = lap->vertex_count;
-    size_t n = 0, i, u;
-    uint64_t *keys = dmc_alloc_array(alloc, (size_t)T * 6 + 1, sizeof *keys);
-    uint32_t *fill;
-    if (!keys)
+    uint32_t V = lap->vertex_count, v;
+    size_t i, u, n;
+    uint32_t *start = dmc_alloc_zeroed(alloc, (size_t)V + 1, sizeof *start);
+    uint32_t *to = dmc_alloc_array(alloc, (size_t)T * 6 + 1, sizeof *to);
+    int k;
+    lap->offsets = dmc_alloc_zeroed(alloc, (size_t)V + 1, sizeof(uint32_t));
+    if (!start || !to || !lap->offsets) {
+        dmc_free(alloc, start);
+        dmc_free(alloc, to);
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the Laplacian");
-    for (i = 0; i < T; i++) {
-        int k;
+    }
+    for (i = 0; i < T; i++)
         for (k = 0; k < 3; k++) {
             uint32_t a = tris[3 * i + k], b = tris[3 * i + (k + 1) % 3];
-            if (a == b)
-                continue;
-            keys[n++] = ((uint64_t)a << 32) | b;
-            keys[n++] = ((uint64_t)b << 32) | a;
+            if (a != b) {
+                start[a + 1]++;
+                start[b + 1]++;
+            }
         }
+    for (v = 0; v < V; v++)
+        start[v + 1] += start[v];
+    for (i = 0; i < T; i++)
+        for (k = 0; k < 3; k++) {
+            uint32_t a = tris[3 * i + k], b = tris[3 * i + (k + 1) % 3];
+            if (a != b) {
+                to[lap->offsets[a]++ + start[a]] = b;
+                to[lap->offsets[b]++ + start[b]] = a;
+            }
+        }
+    /* each bucket sorted and made unique, compacted in place */
+    for (v = 0, u = 0; v < V; v++) {
+        size_t first = u;
+        n = start[v + 1] - start[v];
+        sort_u32(to + start[v], n);
+        for (i = 0; i < n; i++)
+            if (u == first || to[start[v] + i] != to[u - 1])
+                to[u++] = to[start[v] + i];
+        lap->offsets[v] = (uint32_t)first;
     }
-    qsort(keys, n, sizeof *keys, compare_u64);
-    for (i = 0, u = 0; i < n; i++)
-        if (u == 0 || keys[i] != keys[u - 1])
-            keys[u++] = keys[i];
-    lap->offsets = dmc_alloc_zeroed(alloc, (size_t)V + 1, sizeof(uint32_t));
+    lap->offsets[V] = (uint32_t)u;
+    dmc_free(alloc, start);
     lap->neighbours = dmc_alloc_array(alloc, u + 1, sizeof(uint32_t));
-    fill = lap->offsets;
-    if (!lap->offsets || !lap->neighbours) {
-        dmc_free(alloc, keys);
+    if (!lap->neighbours) {
+        dmc_free(alloc, to);
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the Laplacian");
     }
-    /* keys are sorted by (from, to): the CSR falls out in order */
-    for (i = 0; i < u; i++) {
-        fill[(keys[i] >> 32) + 1]++;
-        lap->neighbours[i] = (uint32_t)keys[i];
-    }
-    for (i = 0; i < V; i++)
-        lap->offsets[i + 1] += lap->offsets[i];
-    dmc_free(alloc, keys);
+    memcpy(lap->neighbours, to, u * sizeof(uint32_t));
+    dmc_free(alloc, to);
     return DMC_OK;
 }
 
