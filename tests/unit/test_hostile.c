@@ -1,13 +1,17 @@
 /*
  * test_hostile.c - the decoder against hostile bytes, with an allocator
  * that counts: every truncation and thousands of bit flips and byte
- * overwrites of several valid files, crafted headers whose counts the bytes
- * cannot justify, allocation failures injected one by one; and the encoder
+ * overwrites of several valid files (most with their CRCs recomputed, so
+ * they reach the parsers), every HEAD and SEGM field at boundary values,
+ * crafted headers whose counts the bytes cannot justify, the caller's
+ * memory cap, allocation failures injected one by one; and the encoder
  * against odd inputs.
  */
 #include "testutil.h"
 
 #include "container.h"
+
+#include <math.h>
 
 static dmc_status decode_counted(const uint8_t *data, size_t n, test_counter *c)
 {
@@ -74,17 +78,56 @@ static int allowed(dmc_status st)
            st == DMC_ERROR_TOO_LARGE;
 }
 
+/* Recomputes the CRC of every chunk whose framing is intact, so that a
+ * mutation reaches the parser behind the checksum. */
+static void fix_crcs(uint8_t *b, size_t n)
+{
+    size_t off = DMC_SIGNATURE_SIZE;
+    while (off + 12 <= n) {
+        uint32_t len = dmc_load_le32(b + off + 4);
+        if (len > n - off - 12)
+            break;
+        dmc_store_le32(b + off + 8 + len, dmc_crc32(0, b + off, 8 + (size_t)len));
+        off += 12 + (size_t)len;
+    }
+}
+
+static size_t chunk_size(const uint8_t *b, size_t n, uint32_t tag)
+{
+    size_t off = DMC_SIGNATURE_SIZE;
+    while (off + 12 <= n) {
+        uint32_t len = dmc_load_le32(b + off + 4);
+        if (dmc_load_le32(b + off) == tag)
+            return len;
+        off += 12 + (size_t)len;
+    }
+    return 0;
+}
+
+/* The most a mutant of a valid file may make the decoder hold beyond the
+ * valid file's peak (FORMAT.md, "Limits"): its input twice, and what its
+ * CONN chunk can pay for, 64 claimed triangles a byte at about 256 bytes
+ * each and 8 unused vertices a byte at about 256 bytes each. */
+static size_t mutant_bound(size_t valid_peak, size_t n, size_t conn)
+{
+    return valid_peak + 2 * n + (64 + 8) * 256 * (conn + 16);
+}
+
 /* Every truncation (or an even sample of 3000 on large files), 1000 bit
- * flips, 1000 byte overwrites: each is an error or, where only the minor
- * version changed, a decode; no leak; never more memory than the file. */
+ * flips and 1000 byte overwrites of which three in four get their chunks'
+ * CRCs recomputed, so that they reach the parsers: each is an error or a
+ * decode (a CRC-fixed mutant may be a valid file; a raw one only where the
+ * minor version changed); no leak; memory within the valid file's peak plus
+ * what the bytes pay for (mutant_bound). */
 static void sweep(const uint8_t *bytes, size_t n, const char *what)
 {
     test_counter valid = {0};
     uint8_t *copy = malloc(n);
-    size_t i, step = n > 3000 ? n / 3000 : 1;
-    int k;
+    size_t i, step = n > 3000 ? n / 3000 : 1, worst = 0, bound;
+    int k, decoded = 0;
     assert_int_equal(decode_counted(bytes, n, &valid), DMC_OK);
     assert_int_equal(valid.current, 0);
+    bound = mutant_bound(valid.peak, n, chunk_size(bytes, n, DMC_TAG_CONN));
     for (i = 0; i < n; i += step) {
         test_counter c = {0};
         dmc_status st = decode_counted(bytes, i, &c);
@@ -95,19 +138,29 @@ static void sweep(const uint8_t *bytes, size_t n, const char *what)
     for (k = 0; k < 2000; k++) {
         test_counter c = {0};
         dmc_status st;
+        int fixed = k % 4 != 0;
         memcpy(copy, bytes, n);
         i = next_random() % n;
         if (k & 1)
             copy[i] ^= (uint8_t)(1u << (next_random() % 8));
         else
             copy[i] = (uint8_t)next_random();
+        if (fixed)
+            fix_crcs(copy, n);
         st = decode_counted(copy, n, &c);
-        assert_true(allowed(st) || (st == DMC_OK && (i == 6 || i == 7 || copy[i] == bytes[i])));
+        if (fixed)
+            assert_true(allowed(st) || st == DMC_OK);
+        else
+            assert_true(allowed(st) || (st == DMC_OK && (i == 6 || i == 7 || copy[i] == bytes[i])));
+        decoded += st == DMC_OK;
         assert_int_equal(c.current, 0);
-        assert_true(c.peak <= valid.peak + 2 * n);
+        assert_true(c.peak <= (fixed ? bound : valid.peak + 2 * n));
+        if (c.peak > worst)
+            worst = c.peak;
     }
-    print_message("%s: %zu bytes, valid decode peaks at %zu bytes; %zu truncations and 2000 mutations refused\n",
-                  what, n, valid.peak, (n + step - 1) / step);
+    print_message("%s: %zu bytes, valid decode peaks at %zu bytes; %zu truncations and 2000 mutations (1500 with "
+                  "CRCs fixed: %d decoded), the worst peaking at %zu bytes (bound %zu)\n",
+                  what, n, valid.peak, (n + step - 1) / step, decoded, worst, bound);
     free(copy);
 }
 
@@ -153,6 +206,87 @@ static void test_corruption_sweep_real(void **state)
     dmc_animation_destroy(a);
     dmc_animation_destroy(mesh);
     dmc_animation_destroy(cut);
+}
+
+static size_t chunk_offset(const uint8_t *b, size_t n, uint32_t tag)
+{
+    size_t off = DMC_SIGNATURE_SIZE;
+    while (off + 12 <= n) {
+        if (dmc_load_le32(b + off) == tag)
+            return off;
+        off += 12 + (size_t)dmc_load_le32(b + off + 4);
+    }
+    fail_msg("no such chunk");
+    return 0;
+}
+
+/* Every listed field of the first `tag` chunk set to each boundary value,
+ * CRCs fixed: an error or a decode, no leak, memory within mutant_bound.
+ * Returns how many files it tried. */
+static int field_sweep(const uint8_t *bytes, size_t n, uint32_t tag, const uint32_t *u32_fields, size_t nu,
+                       const uint32_t *f64_fields, size_t nf)
+{
+    static const uint32_t ints[] = {0u, 1u, 2u, 1u << 24, 1u << 26, 1u << 27, 0x7fffffffu, 0xffffffffu};
+    const double reals[] = {0.0, -1.0, 4.9406564584124654e-324, 1e308, HUGE_VAL, -HUGE_VAL, NAN};
+    test_counter valid = {0};
+    uint8_t *copy = malloc(n);
+    size_t at = chunk_offset(bytes, n, tag) + 8, i, j, bound;
+    int tried = 0;
+    assert_int_equal(decode_counted(bytes, n, &valid), DMC_OK);
+    bound = mutant_bound(valid.peak, n, chunk_size(bytes, n, DMC_TAG_CONN));
+    for (i = 0; i < nu + nf; i++)
+        for (j = 0; j < (i < nu ? sizeof ints / sizeof *ints : sizeof reals / sizeof *reals); j++) {
+            test_counter c = {0};
+            dmc_status st;
+            memcpy(copy, bytes, n);
+            if (i < nu) {
+                dmc_store_le32(copy + at + u32_fields[i], ints[j]);
+            } else {
+                uint64_t bits;
+                memcpy(&bits, &reals[j], sizeof bits);
+                dmc_store_le32(copy + at + f64_fields[i - nu], (uint32_t)bits);
+                dmc_store_le32(copy + at + f64_fields[i - nu] + 4, (uint32_t)(bits >> 32));
+            }
+            fix_crcs(copy, n);
+            st = decode_counted(copy, n, &c);
+            assert_true(allowed(st) || st == DMC_OK);
+            assert_int_equal(c.current, 0);
+            assert_true(c.peak <= bound);
+            tried++;
+        }
+    free(copy);
+    return tried;
+}
+
+static void test_field_sweep(void **state)
+{
+    static const uint32_t head_u32[] = {0, 4, 8, 12, 16, 20, 24, 28, 32, 36};
+    static const uint32_t head_f64[] = {40, 48, 56, 64};
+    static const uint32_t segm_u32[] = {0, 4, 8, 12};
+    static const uint32_t segm_f64[] = {16, 24, 32};
+    dmc_animation *a = wave(12, 9, 20), *one = wave(6, 5, 1);
+    dmc_encoder_params p;
+    dmc_error err = {0};
+    uint8_t *files[3];
+    size_t sizes[3], f;
+    int tried = 0;
+    (void)state;
+    files[0] = encode(a, 8, 7, 1, &sizes[0]);  /* three segments, PERM, geometry columns */
+    files[1] = encode(one, 2, 0, 0, &sizes[1]); /* one frame */
+    dmc_encoder_params_default(&p);
+    p.basis_count = 6;
+    p.mode = DMC_MODE_CODDYC;
+    assert_int_equal(dmc_encode(a, &p, NULL, &files[2], &sizes[2], NULL, &err), DMC_OK);
+    for (f = 0; f < 3; f++) {
+        tried += field_sweep(files[f], sizes[f], DMC_TAG_HEAD, head_u32, 10, head_f64, 4);
+        tried += field_sweep(files[f], sizes[f], DMC_TAG_SEGM, segm_u32, 4, segm_f64, 3);
+        dmc_buffer_free(NULL, files[f]);
+    }
+    print_message("%d field values in HEAD and SEGM of 3 files, CRCs fixed: each refused or decoded within the bound\n",
+                  tried);
+    assert_int_equal(tried, 3 * (10 * 8 + 4 * 7 + 4 * 8 + 3 * 7));
+    dmc_animation_destroy(a);
+    dmc_animation_destroy(one);
 }
 
 /* ---- headers that claim more than their bytes hold -------------------------------------------- */
@@ -435,6 +569,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_corruption_sweep),
         cmocka_unit_test(test_corruption_sweep_real),
+        cmocka_unit_test(test_field_sweep),
         cmocka_unit_test(test_claims_refused_before_allocating),
         cmocka_unit_test(test_memory_limit),
         cmocka_unit_test(test_out_of_memory_everywhere),
