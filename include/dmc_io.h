@@ -137,13 +137,29 @@ dmc_status dmc_writer_set_texcoords(dmc_writer *writer, const float *texcoords, 
  * triangle primitive of every mesh node of the default scene (or the first),
  * in depth-first node order from the scene's roots, primitives in order:
  * the index space of dmc_gltf_bake's output, the --convert PC2 and the
- * vertex map. Images are not decoded.
+ * vertex map. Points and lines primitives are skipped with a warning
+ * (dmc_gltf_warning), as long as a triangle primitive remains. Images are
+ * not decoded.
+ * Extensions: a file whose extensionsRequired names one dmc does not
+ * implement is refused (the glTF specification says a loader must),
+ * except those that change no geometry and no animation, which dmc
+ * accepts and ignores: KHR_materials_* (anisotropy, clearcoat,
+ * diffuse_transmission, dispersion, emissive_strength, ior, iridescence,
+ * pbrSpecularGlossiness, sheen, specular, transmission, unlit, variants,
+ * volume), KHR_texture_transform, KHR_texture_basisu, EXT_texture_webp,
+ * EXT_texture_avif, MSFT_texture_dds, KHR_lights_punctual,
+ * EXT_lights_image_based, KHR_xmp_json_ld and KHR_xmp. Extensions that
+ * are only used (not required) are ignored, except the compression ones
+ * (KHR_draco_mesh_compression, EXT_meshopt_compression,
+ * KHR_meshopt_compression), which are refused wherever they appear.
  * Errors: DMC_ERROR_IO, DMC_ERROR_FORMAT (not glTF, broken JSON or GLB,
- * an accessor that points outside its buffer or has the wrong type),
- * DMC_ERROR_BAD_DATA (no mesh node, a skinned mesh on a node without a skin
- * or a skin on a mesh without JOINTS_0, indices out of range, key times not
- * increasing), DMC_ERROR_UNSUPPORTED (Draco or meshopt compressed buffers,
- * primitives other than triangles; sparse accessors are read), DMC_ERROR_TOO_LARGE,
+ * an accessor that points outside its buffer or has the wrong type, a
+ * primitive mode glTF does not define), DMC_ERROR_BAD_DATA (no mesh node,
+ * a skinned mesh on a node without a skin or a skin on a mesh without
+ * JOINTS_0, indices out of range, key times not increasing),
+ * DMC_ERROR_UNSUPPORTED (a required extension dmc does not implement,
+ * named in the message; Draco or meshopt compressed buffers; a scene of
+ * only points and lines; sparse accessors are read), DMC_ERROR_TOO_LARGE,
  * DMC_ERROR_OUT_OF_MEMORY. A file with no animation opens (so it can be
  * listed); baking it fails. */
 typedef struct dmc_gltf dmc_gltf;
@@ -155,11 +171,32 @@ dmc_status dmc_gltf_create(const char *path, const dmc_allocator *allocator, dmc
 dmc_status dmc_gltf_create_from_memory(const uint8_t *data, size_t size, const char *base_dir,
                                        const char *name, const dmc_allocator *allocator,
                                        dmc_gltf **out, dmc_error *err);
+/* Flags for dmc_gltf_open. DMC_GLTF_CLIPS_ONLY: read the clips' names and
+ * times only, from the JSON (the sampler inputs' min and max, which glTF
+ * requires; the key times themselves, through the buffers, only where an
+ * accessor lacks them), so that files whose meshes or buffers dmc cannot
+ * read (Draco, meshopt, quantised, unknown required extensions) can still
+ * be listed. Such a handle has no vertices (counts 0) and cannot be
+ * baked. */
+#define DMC_GLTF_CLIPS_ONLY 1u
+/* dmc_gltf_create and dmc_gltf_create_from_memory with flags (0: the
+ * same as they). */
+dmc_status dmc_gltf_open(const char *path, uint32_t flags, const dmc_allocator *allocator, dmc_gltf **out,
+                         dmc_error *err);
+dmc_status dmc_gltf_open_from_memory(const uint8_t *data, size_t size, const char *base_dir, const char *name,
+                                     uint32_t flags, const dmc_allocator *allocator, dmc_gltf **out,
+                                     dmc_error *err);
 void dmc_gltf_destroy(dmc_gltf *gltf);
 
 /* glTF vertices and triangles (over all mesh nodes). Read-only. */
 uint32_t dmc_gltf_vertex_count(const dmc_gltf *gltf);
 uint32_t dmc_gltf_triangle_count(const dmc_gltf *gltf);
+/* What was read but left out, one sentence each naming the file and the
+ * element (a points or lines primitive skipped, say): count, and warning
+ * i (NULL past the count; borrowed). At most 16 are kept; a 17th says how
+ * many more there were. */
+uint32_t dmc_gltf_warning_count(const dmc_gltf *gltf);
+const char *dmc_gltf_warning(const dmc_gltf *gltf, uint32_t i);
 /* TEXCOORD_0 of every glTF vertex (vertex_count * 2 floats, borrowed), or
  * NULL when some primitive has none. */
 const float *dmc_gltf_texcoords(const dmc_gltf *gltf);
@@ -170,17 +207,28 @@ uint32_t dmc_gltf_clip_count(const dmc_gltf *gltf);
 const char *dmc_gltf_clip_name(const dmc_gltf *gltf, uint32_t clip);
 double dmc_gltf_clip_start(const dmc_gltf *gltf, uint32_t clip);
 double dmc_gltf_clip_end(const dmc_gltf *gltf, uint32_t clip);
-/* Finds a clip by exact name, else by decimal index. Errors:
+/* Finds a clip: a clip whose name is exactly name_or_index first, else
+ * the clip of that decimal index (digits only). So a clip named "1" wins
+ * over index 1; dmcenc --clip warns when the argument names one clip and
+ * indexes another. Errors:
  * DMC_ERROR_BAD_DATA (the file has no animation), DMC_ERROR_INVALID_ARGUMENT
  * (no such clip; the message lists the names). */
 dmc_status dmc_gltf_find_clip(const dmc_gltf *gltf, const char *name_or_index, uint32_t *clip,
                               dmc_error *err);
 
 /* Bakes clip `clip` into world-space positions of the glTF vertices (units
- * of the file, metres by convention) with the glTF triangles (counter-
- * clockwise). fps > 0: frames at start + i / fps up to the clip's end;
+ * of the file, metres by convention) with the glTF triangles, counter-
+ * clockwise: a mesh node whose world matrix has a negative determinant
+ * (a mirror, such as scale -1) at the first frame has its triangles
+ * turned (corners 1 and 2 swapped), as glTF says its faces are clockwise.
+ * fps > 0: frames at start + i / fps for i = 0 .. ceil((end - start) fps)
+ * (to 1e-4 frame), the last one at the clip's end exactly, so that the
+ * end pose is in (the timing, uniform, then puts it at most one frame
+ * after the end, as gltfpack's resampling does);
  * fps == 0: one frame at every distinct key time (the timing's fps is then
- * (frames - 1) / duration, or 30 for one frame). Per frame: node TRS from
+ * (frames - 1) / duration, or 30 for one frame). The timing keeps the
+ * clip's start: start_frame = start * fps (seconds = start_frame / fps),
+ * sampling 1. Per frame: node TRS from
  * the channels (LINEAR, STEP, CUBICSPLINE; rotations by slerp), morph
  * weights (animated, else the node's, else the mesh's, else 0), skinning
  * by the skin's joint matrices times inverse bind matrices with weights
@@ -192,14 +240,28 @@ dmc_status dmc_gltf_find_clip(const dmc_gltf *gltf, const char *name_or_index, u
 dmc_status dmc_gltf_bake(const dmc_gltf *gltf, uint32_t clip, double fps,
                          const dmc_allocator *allocator, dmc_animation **out, dmc_error *err);
 
-/* Welding: vertices whose positions are equal (bit for bit) in every frame
- * become one. glTF splits vertices at UV and normal seams; the codec wants
- * the mesh they belong to. map[v] (animation's vertex_count entries) gets
- * the welded index of input vertex v; welded vertices are numbered in order
- * of their first input vertex. The welded animation has the input's
- * triangles through map (same order and count, some maybe degenerate) and
- * timing. Errors: DMC_ERROR_INVALID_ARGUMENT, DMC_ERROR_OUT_OF_MEMORY. */
-dmc_status dmc_weld(const dmc_animation *animation, const dmc_allocator *allocator,
+/* Welding: vertices that stay together in every frame become one. glTF
+ * splits vertices at UV and normal seams; the codec wants the mesh they
+ * belong to (the vertex map keeps the seams). Exporters do not always
+ * give the copies equal positions (skin weights rounded differently on
+ * each side of a seam), hence the tolerance, a fraction of the diagonal of
+ * the box holding every frame: a vertex joins the first earlier welded
+ * vertex whose first input vertex is within tolerance x diagonal of it in
+ * every frame (never one holding another corner of one of its triangles,
+ * unless equal bit for bit; copies equal bit for bit always weld), found
+ * through a grid in O(n log n); a welded vertex has the positions of its
+ * first input vertex, so none moves by more than the tolerance.
+ * tolerance 0: positions equal bit for bit (-0 == 0) in every frame.
+ * map[v] (animation's vertex_count entries) gets the welded index of input
+ * vertex v; welded vertices are numbered in order of their first input
+ * vertex. The welded animation has the input's triangles through map (same
+ * order and count; one is degenerate only where two of its corners are
+ * equal bit for bit in every frame) and
+ * timing. Deterministic. Errors: DMC_ERROR_INVALID_ARGUMENT (NULL,
+ * tolerance not in 0..DMC_WELD_TOLERANCE_MAX), DMC_ERROR_OUT_OF_MEMORY. */
+#define DMC_WELD_TOLERANCE_DEFAULT 1e-5 /* dmcenc's default */
+#define DMC_WELD_TOLERANCE_MAX 1e-2
+dmc_status dmc_weld(const dmc_animation *animation, double tolerance, const dmc_allocator *allocator,
                     dmc_animation **welded, uint32_t *map, dmc_error *err);
 
 #ifdef __cplusplus

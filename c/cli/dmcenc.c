@@ -23,12 +23,19 @@ static void usage(FILE *to)
           "file or - (standard output); it may not be IN or M.obj.\n"
           "\n"
           "glTF input: the clip is baked (skinning, morph targets, node animation) into\n"
-          "world-space frames, vertices equal in every frame are welded, and the file\n"
-          "keeps the map back to the glTF vertices (with TEXCOORD_0) for dmcdec and players.\n"
-          "  --list-clips      print the clips (index, name, duration) and exit\n"
-          "  --clip C          clip by name or index (default 0, the first)\n"
+          "world-space frames from its start to its end pose, vertices together in every\n"
+          "frame are welded, and the file keeps the map back to the glTF vertices (with\n"
+          "TEXCOORD_0) for dmcdec and players. Points and lines are skipped (a warning).\n"
+          "  --list-clips      print the clips (index, name, start, end, duration) and\n"
+          "                    exit; works on files whose meshes dmc cannot read\n"
+          "  --clip C          the clip named C, else the clip of index C (default 0,\n"
+          "                    the first); a warning when C names one clip and indexes\n"
+          "                    another\n"
           "  --fps N|keys      bake N frames per second (default 30), or one frame at\n"
           "                    every key time\n"
+          "  --weld-tolerance X  weld vertices no farther apart in any frame than X\n"
+          "                    times the diagonal of the box holding every frame\n"
+          "                    (0..0.01, default 1e-5; 0: only those equal bit for bit)\n"
           "  --convert         write the baked frames (not welded, glTF vertex order)\n"
           "                    to OUT (.pc2, .mdd, .obj pattern, .glb) instead of encoding\n"
           "  --weld            with --convert: the welded vertices the codec codes\n"
@@ -217,41 +224,86 @@ typedef struct gltf_input {
     double bake_seconds;
 } gltf_input;
 
-static void list_clips(const char *in, const dmc_gltf *g)
+static void list_clips(const char *in, const dmc_gltf *g, int meshes_read)
 {
     uint32_t i, n = dmc_gltf_clip_count(g);
-    printf("%s: %u glTF vertices, %u triangles, %u clip(s)\n", in, dmc_gltf_vertex_count(g),
-           dmc_gltf_triangle_count(g), n);
+    if (meshes_read)
+        printf("%s: %u glTF vertices, %u triangles, %u clip(s)\n", in, dmc_gltf_vertex_count(g),
+               dmc_gltf_triangle_count(g), n);
+    else
+        printf("%s: meshes not read, %u clip(s)\n", in, n);
     for (i = 0; i < n; i++)
         printf("  %u \"%s\": %.4f s to %.4f s (%.4f s)\n", i, dmc_gltf_clip_name(g, i), dmc_gltf_clip_start(g, i),
                dmc_gltf_clip_end(g, i), dmc_gltf_clip_end(g, i) - dmc_gltf_clip_start(g, i));
 }
 
-/* Opens and bakes; with `list` prints the clips instead (returns -1 then).
- * *welded gets the animation to encode (NULL with convert). */
-static int load_gltf(const char *in, const char *clip_arg, double fps, int list, int convert, gltf_input *gi,
-                     dmc_animation **welded)
+static void print_warnings(const dmc_gltf *g, int quiet)
+{
+    uint32_t i;
+    for (i = 0; !quiet && i < dmc_gltf_warning_count(g); i++)
+        fprintf(stderr, "dmcenc: warning: %s\n", dmc_gltf_warning(g, i));
+}
+
+/* --clip C: a clip named C first (dmc_gltf_find_clip), with a warning when
+ * C is also the index of another clip. */
+static int find_clip(const char *in, const dmc_gltf *g, const char *arg, int quiet, uint32_t *clip)
+{
+    dmc_error err = {0};
+    char *end;
+    unsigned long idx;
+    if (dmc_gltf_find_clip(g, arg, clip, &err) != DMC_OK) {
+        fprintf(stderr, "dmcenc: %s: %s\n", in, err.message);
+        return EXIT_USAGE;
+    }
+    idx = strtoul(arg, &end, 10);
+    if (!quiet && *arg >= '0' && *arg <= '9' && !*end && idx < dmc_gltf_clip_count(g) && idx != *clip)
+        fprintf(stderr, "dmcenc: warning: --clip %s: a clip is named \"%s\"; using it (index %lu is \"%s\")\n", arg,
+                arg, idx, dmc_gltf_clip_name(g, (uint32_t)idx));
+    return EXIT_OK;
+}
+
+/* --list-clips: the clips of any glTF, also one whose meshes dmc cannot
+ * read (then from the JSON only, with a warning saying why). */
+static int list_gltf(const char *in, int quiet, gltf_input *gi)
+{
+    dmc_error err = {0}, err2 = {0};
+    int meshes_read = 1;
+    if (dmc_gltf_create(in, NULL, &gi->gltf, &err) != DMC_OK) {
+        if (dmc_gltf_open(in, DMC_GLTF_CLIPS_ONLY, NULL, &gi->gltf, &err2) != DMC_OK) {
+            fprintf(stderr, "dmcenc: %s\n", err.message);
+            return EXIT_BAD_DATA;
+        }
+        if (!quiet)
+            fprintf(stderr, "dmcenc: warning: %s (the clips are listed from the JSON; the meshes are not read)\n",
+                    err.message);
+        meshes_read = 0;
+    }
+    print_warnings(gi->gltf, quiet);
+    list_clips(in, gi->gltf, meshes_read);
+    return EXIT_OK;
+}
+
+/* Opens, bakes and welds (tolerance: dmc_weld's). *welded gets the
+ * animation to encode (NULL with convert). */
+static int load_gltf(const char *in, const char *clip_arg, double fps, double tolerance, int convert, int quiet,
+                     gltf_input *gi, dmc_animation **welded)
 {
     dmc_error err = {0};
     uint32_t clip = 0;
     double t0;
+    int rc;
     *welded = NULL;
     if (dmc_gltf_create(in, NULL, &gi->gltf, &err) != DMC_OK) {
         fprintf(stderr, "dmcenc: %s\n", err.message);
         return EXIT_BAD_DATA;
     }
-    if (list) {
-        list_clips(in, gi->gltf);
-        return -1;
-    }
+    print_warnings(gi->gltf, quiet);
     if (dmc_gltf_clip_count(gi->gltf) == 0) {
         fprintf(stderr, "dmcenc: %s: the file has no animation to bake\n", in);
         return EXIT_BAD_DATA;
     }
-    if (clip_arg && dmc_gltf_find_clip(gi->gltf, clip_arg, &clip, &err) != DMC_OK) {
-        fprintf(stderr, "dmcenc: %s: %s\n", in, err.message);
-        return EXIT_USAGE;
-    }
+    if (clip_arg && (rc = find_clip(in, gi->gltf, clip_arg, quiet, &clip)) != EXIT_OK)
+        return rc;
     t0 = seconds();
     if (dmc_gltf_bake(gi->gltf, clip, fps, NULL, &gi->baked, &err) != DMC_OK) {
         fprintf(stderr, "dmcenc: %s: %s\n", in, err.message);
@@ -261,7 +313,7 @@ static int load_gltf(const char *in, const char *clip_arg, double fps, int list,
     if (convert == 1)
         return EXIT_OK; /* 2: --convert --weld */
     gi->map = malloc((size_t)dmc_animation_vertex_count(gi->baked) * sizeof *gi->map);
-    if (!gi->map || dmc_weld(gi->baked, NULL, welded, gi->map, &err) != DMC_OK) {
+    if (!gi->map || dmc_weld(gi->baked, tolerance, NULL, welded, gi->map, &err) != DMC_OK) {
         fprintf(stderr, "dmcenc: %s: %s\n", in, gi->map ? err.message : "out of memory");
         return EXIT_BAD_DATA;
     }
@@ -327,9 +379,9 @@ int main(int argc, char **argv)
     FILE *report;
     gltf_input gi = {NULL, NULL, NULL, 0};
     const char *clip_arg = NULL;
-    double fps = 30.0;
+    double fps = 30.0, weld_tolerance = DMC_WELD_TOLERANCE_DEFAULT;
     uint32_t uv_bits = 12;
-    int list_clips_only = 0, convert = 0, weld = 0, is_gltf, gltf_order = 0;
+    int list_clips_only = 0, convert = 0, weld = 0, is_gltf, gltf_order = 0, tolerance_given = 0;
     uint64_t vmap_bytes = 0;
     dmc_vertex_map_input vertex_map;
 
@@ -458,6 +510,12 @@ int main(int argc, char **argv)
             else if (!cli_parse_double(v, &fps) || !(fps >= 1e-3) || fps > 10000)
                 return bad_usage("--fps needs frames per second from 0.001 to 10000, or keys", v);
             i++;
+        } else if (!strcmp(a, "--weld-tolerance")) {
+            if (!cli_parse_double(v, &weld_tolerance) || !(weld_tolerance >= 0) ||
+                weld_tolerance > DMC_WELD_TOLERANCE_MAX)
+                return bad_usage("--weld-tolerance needs a fraction of the diagonal from 0 to 0.01", v);
+            tolerance_given = 1;
+            i++;
         } else if (!strcmp(a, "--gltf-order")) {
             gltf_order = 1;
         } else if (!strcmp(a, "--convert")) {
@@ -496,19 +554,21 @@ int main(int argc, char **argv)
         return bad_usage("--weld goes with --convert", NULL);
     if (weld)
         convert = 2;
-    if ((list_clips_only || convert || clip_arg) && !is_gltf)
-        return bad_usage("--list-clips, --clip and --convert need a .gltf or .glb input", in);
+    if ((list_clips_only || convert || clip_arg || tolerance_given) && !is_gltf)
+        return bad_usage("--list-clips, --clip, --convert and --weld-tolerance need a .gltf or .glb input", in);
     if (!out && !rd_curve && !list_clips_only)
         return bad_usage("no output: give -o OUT.dmc (or -o - for standard output)", NULL);
     if (!list_clips_only && (rc = check_outputs(in, mesh, out, rd_curve ? csv_path : NULL, convert)) != EXIT_OK)
         return rc;
     rc = EXIT_BAD_DATA;
 
+    if (is_gltf && list_clips_only) {
+        rc = list_gltf(in, quiet, &gi);
+        goto done;
+    }
     if (is_gltf) {
-        rc = load_gltf(in, clip_arg, fps, list_clips_only, convert, &gi, &anim);
-        if (rc == -1)
-            rc = EXIT_OK;
-        if (rc != EXIT_OK || list_clips_only)
+        rc = load_gltf(in, clip_arg, fps, weld_tolerance, convert, quiet, &gi, &anim);
+        if (rc != EXIT_OK)
             goto done;
         rc = EXIT_BAD_DATA;
         if (convert) {

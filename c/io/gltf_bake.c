@@ -53,6 +53,11 @@ void dmc_gltf_scene_free(dmc_gltf_scene *sc)
     dmc_free(a, sc->skins);
     dmc_free(a, sc->clips);
     dmc_free(a, sc->instances);
+    for (i = 0; sc->warnings && i < sc->warning_count; i++)
+        dmc_free(a, sc->warnings[i]);
+    dmc_free(a, sc->warnings);
+    sc->warnings = NULL;
+    sc->warning_count = 0;
     sc->nodes = NULL;
     sc->meshes = NULL;
     sc->skins = NULL;
@@ -189,6 +194,8 @@ dmc_status dmc_gltf_scene_check(dmc_gltf_scene *sc, const char *name, dmc_error 
     dmc_status st;
     if (!name)
         name = "glTF";
+    if (sc->clips_only)
+        return DMC_OK; /* names and times: nothing refers to anything */
     if ((st = check_meshes(sc, name, err)) != DMC_OK || (st = check_nodes(sc, name, err)) != DMC_OK ||
         (st = check_clips(sc, name, err)) != DMC_OK)
         return st;
@@ -373,8 +380,11 @@ dmc_status dmc_gltf_frame_times(const dmc_gltf_scene *sc, uint32_t clip, double 
                         clip);
     c = &sc->clips[clip];
     if (fps > 0) {
-        /* 1e-4 frame of slack: key times are floats (3.4 s is 3.3999999 s) */
-        double frames = floor((c->end - c->start) * fps + 1e-4) + 1;
+        /* rounded up, so the end pose is sampled (Fox's Survey ends at
+         * 3.4167 s: at 30 fps frames 0 .. 103, the last at 3.4167 s, not
+         * 3.4 s); 1e-4 frame of slack: key times are floats (3.4 s is
+         * 3.3999999 s, and 1 s x 30 may come out as 30.000001) */
+        double frames = ceil(fmax((c->end - c->start) * fps - 1e-4, 0.0)) + 1;
         if (!(frames <= DMC_MAX_FRAMES))
             return dmc_fail(err, DMC_ERROR_TOO_LARGE, "clip %u: %.0f frames at %g fps exceed the limit", clip,
                             frames, fps);
@@ -384,6 +394,8 @@ dmc_status dmc_gltf_frame_times(const dmc_gltf_scene *sc, uint32_t clip, double 
             return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u frame times", n);
         for (i = 0; i < n; i++)
             t[i] = c->start + i / fps;
+        if (n > 1)
+            t[n - 1] = c->end; /* at most one frame early, never past the end */
     } else {
         uint64_t total = 0;
         for (j = 0; j < c->sampler_count; j++)
@@ -542,28 +554,36 @@ static void bake_primitive(const bake_state *b, const dmc_gltf_primitive *p, con
     (void)b;
 }
 
+/* The scratch laid out, the nodes' rest TRS, the clip's channels applied
+ * at `time`; world matrices are computed on demand (world_matrix). */
+static void bake_setup(const dmc_gltf_scene *sc, uint32_t clip, double time, double *scratch, bake_state *b)
+{
+    uint32_t n;
+    b->sc = sc;
+    b->wstride = max_targets(sc);
+    b->trs = scratch;
+    b->flags = b->trs + 10 * (size_t)sc->node_count;
+    b->world = b->flags + 2 * (size_t)sc->node_count;
+    b->weights = b->world + 16 * (size_t)sc->node_count;
+    b->joints = b->weights + (size_t)b->wstride * sc->node_count;
+    for (n = 0; n < sc->node_count; n++) {
+        const dmc_gltf_node *node = &sc->nodes[n];
+        memcpy(b->trs + 10 * (size_t)n, node->t, 3 * sizeof(double));
+        memcpy(b->trs + 10 * (size_t)n + 3, node->r, 4 * sizeof(double));
+        memcpy(b->trs + 10 * (size_t)n + 7, node->s, 3 * sizeof(double));
+        b->flags[2 * (size_t)n] = b->flags[2 * (size_t)n + 1] = 0;
+    }
+    if (clip < sc->clip_count)
+        apply_channels(b, &sc->clips[clip], time);
+}
+
 void dmc_gltf_bake_frame(const dmc_gltf_scene *sc, uint32_t clip, double time, double *scratch, float *out)
 {
     bake_state b;
-    uint32_t n, i, j;
+    uint32_t i, j;
     size_t joint_offset = 0;
     double *skin_joints;
-    b.sc = sc;
-    b.wstride = max_targets(sc);
-    b.trs = scratch;
-    b.flags = b.trs + 10 * (size_t)sc->node_count;
-    b.world = b.flags + 2 * (size_t)sc->node_count;
-    b.weights = b.world + 16 * (size_t)sc->node_count;
-    b.joints = b.weights + (size_t)b.wstride * sc->node_count;
-    for (n = 0; n < sc->node_count; n++) {
-        const dmc_gltf_node *node = &sc->nodes[n];
-        memcpy(b.trs + 10 * (size_t)n, node->t, 3 * sizeof(double));
-        memcpy(b.trs + 10 * (size_t)n + 3, node->r, 4 * sizeof(double));
-        memcpy(b.trs + 10 * (size_t)n + 7, node->s, 3 * sizeof(double));
-        b.flags[2 * (size_t)n] = b.flags[2 * (size_t)n + 1] = 0;
-    }
-    if (clip < sc->clip_count)
-        apply_channels(&b, &sc->clips[clip], time);
+    bake_setup(sc, clip, time, scratch, &b);
     /* joint matrices of every skin: joint world matrix x inverse bind matrix */
     for (i = 0; i < sc->skin_count; i++) {
         const dmc_gltf_skin *s = &sc->skins[i];
@@ -596,6 +616,22 @@ void dmc_gltf_bake_frame(const dmc_gltf_scene *sc, uint32_t clip, double time, d
     }
 }
 
+void dmc_gltf_mirrored_instances(const dmc_gltf_scene *sc, uint32_t clip, double time, double *scratch,
+                                 uint8_t *mirrored)
+{
+    bake_state b;
+    uint32_t i;
+    bake_setup(sc, clip, time, scratch, &b);
+    for (i = 0; i < sc->instance_count; i++) {
+        /* the node's world matrix, skinned or not: glTF 3.7.2.1 says its
+         * determinant sets the winding (and players such as three.js do) */
+        const double *m = world_matrix(&b, sc->instances[i]);
+        double det = m[0] * (m[5] * m[10] - m[9] * m[6]) - m[4] * (m[1] * m[10] - m[9] * m[2]) +
+                     m[8] * (m[1] * m[6] - m[5] * m[2]);
+        mirrored[i] = det < 0;
+    }
+}
+
 /* ---- the public handle ------------------------------------------------------------ */
 
 void dmc_gltf_destroy(dmc_gltf *g)
@@ -613,6 +649,12 @@ uint32_t dmc_gltf_vertex_count(const dmc_gltf *g) { return g ? g->scene.vertex_c
 uint32_t dmc_gltf_triangle_count(const dmc_gltf *g) { return g ? g->scene.triangle_count : 0; }
 const float *dmc_gltf_texcoords(const dmc_gltf *g) { return g ? g->texcoords : NULL; }
 uint32_t dmc_gltf_clip_count(const dmc_gltf *g) { return g ? g->scene.clip_count : 0; }
+uint32_t dmc_gltf_warning_count(const dmc_gltf *g) { return g ? g->scene.warning_count : 0; }
+
+const char *dmc_gltf_warning(const dmc_gltf *g, uint32_t i)
+{
+    return g && i < g->scene.warning_count ? g->scene.warnings[i] : NULL;
+}
 
 const char *dmc_gltf_clip_name(const dmc_gltf *g, uint32_t clip)
 {
@@ -672,6 +714,9 @@ dmc_status dmc_gltf_bake(const dmc_gltf *g, uint32_t clip, double fps, const dmc
     if (!g || !(fps >= 0) || !isfinite(fps))
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_gltf_bake: NULL glTF or fps %g", fps);
     sc = &g->scene;
+    if (sc->clips_only)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT,
+                        "dmc_gltf_bake: the glTF was opened with DMC_GLTF_CLIPS_ONLY (no meshes read)");
     G = sc->vertex_count;
     st = dmc_gltf_frame_times(sc, clip, fps, &times, &frames, err);
     if (st == DMC_OK)
@@ -682,22 +727,35 @@ dmc_status dmc_gltf_bake(const dmc_gltf *g, uint32_t clip, double fps, const dmc
         if (!scratch || !tris)
             st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for baking");
     }
+    if (st == DMC_OK) {
+        /* the triangles of every instance, offset by the vertices before
+         * it, turned where the node mirrors them (at the first frame:
+         * connectivity cannot change in the clip) */
+        uint32_t i, j, k = 0;
+        uint8_t *mirrored = dmc_alloc_zeroed(&sc->alloc, sc->instance_count, 1);
+        if (!mirrored) {
+            st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for baking");
+        } else {
+            dmc_gltf_mirrored_instances(sc, clip, times[0], scratch, mirrored);
+            for (i = 0; i < sc->instance_count; i++) {
+                const dmc_gltf_mesh *m = &sc->meshes[sc->nodes[sc->instances[i]].mesh];
+                for (j = 0; j < m->primitive_count; j++) {
+                    const dmc_gltf_primitive *p = &m->primitives[j];
+                    for (t = 0; t < p->triangle_count; t++) {
+                        const uint32_t *c = p->triangles + 3 * (size_t)t;
+                        tris[k++] = c[0] + off;
+                        tris[k++] = c[mirrored[i] ? 2 : 1] + off;
+                        tris[k++] = c[mirrored[i] ? 1 : 2] + off;
+                    }
+                    off += p->vertex_count;
+                }
+            }
+            dmc_free(&sc->alloc, mirrored);
+            st = dmc_animation_set_triangles(anim, tris, sc->triangle_count, err);
+        }
+    }
     for (f = 0; st == DMC_OK && f < frames; f++)
         dmc_gltf_bake_frame(sc, clip, times[f], scratch, dmc_animation_positions(anim) + (size_t)f * G * 3);
-    if (st == DMC_OK) {
-        /* the triangles of every instance, offset by the vertices before it */
-        uint32_t i, j, k = 0;
-        for (i = 0; i < sc->instance_count; i++) {
-            const dmc_gltf_mesh *m = &sc->meshes[sc->nodes[sc->instances[i]].mesh];
-            for (j = 0; j < m->primitive_count; j++) {
-                const dmc_gltf_primitive *p = &m->primitives[j];
-                for (t = 0; t < p->triangle_count * 3; t++)
-                    tris[k++] = p->triangles[t] + off;
-                off += p->vertex_count;
-            }
-        }
-        st = dmc_animation_set_triangles(anim, tris, sc->triangle_count, err);
-    }
     if (st == DMC_OK) {
         dmc_timing timing = {30.0, 0.0, 1.0};
         double duration = times[frames - 1] - times[0];

@@ -90,7 +90,13 @@ typedef struct dmc_gltf_scene {
     uint32_t *instances;        /* node indices */
     uint32_t vertex_count, triangle_count; /* over all instances */
     int has_texcoords;          /* every primitive has TEXCOORD_0 */
+    int clips_only;             /* DMC_GLTF_CLIPS_ONLY: clips with names and times, nothing else */
+    uint32_t warning_count;     /* at most DMC_GLTF_MAX_WARNINGS */
+    char **warnings;
 } dmc_gltf_scene;
+
+/* Warnings kept; the last one kept says how many more there were. */
+#define DMC_GLTF_MAX_WARNINGS 16
 
 /* The public handle (dmc.h): the scene and the texcoords of all glTF
  * vertices gathered once. */
@@ -121,10 +127,12 @@ void dmc_quat_slerp(const double *a, const double *b, double u, double *out);
  * doubles; `is_rotation` selects slerp and normalisation. */
 void dmc_gltf_sample(const dmc_gltf_sampler *s, double time, int is_rotation, double *out);
 
-/* Frame times of a clip: with fps > 0, start + i / fps for every i with
- * the time <= end (at least one frame); with fps == 0, every key time of
- * the clip's samplers, sorted, times within 1e-6 s of the previous one
- * dropped. Writes the count and a dmc_alloc'd array. */
+/* Frame times of a clip: with fps > 0, start + i / fps for i = 0 ..
+ * ceil((end - start) fps - 1e-4) (key times are floats: 3.4 s is
+ * 3.3999999 s), the last one replaced by end, so the end pose is always
+ * sampled; with fps == 0, every key time of the clip's samplers, sorted,
+ * times within 1e-6 s of the previous one dropped. Writes the count and a
+ * dmc_alloc'd array. */
 dmc_status dmc_gltf_frame_times(const dmc_gltf_scene *scene, uint32_t clip, double fps,
                                 double **times, uint32_t *count, dmc_error *err);
 
@@ -134,6 +142,11 @@ dmc_status dmc_gltf_frame_times(const dmc_gltf_scene *scene, uint32_t clip, doub
 size_t dmc_gltf_bake_scratch_size(const dmc_gltf_scene *scene);
 void dmc_gltf_bake_frame(const dmc_gltf_scene *scene, uint32_t clip, double time, double *scratch,
                          float *out);
+/* mirrored[i] (instance_count entries) = 1 when mesh instance i's world
+ * matrix at `time` of the clip has a negative determinant (its triangles
+ * are clockwise), else 0. scratch as for dmc_gltf_bake_frame. */
+void dmc_gltf_mirrored_instances(const dmc_gltf_scene *scene, uint32_t clip, double time, double *scratch,
+                                 uint8_t *mirrored);
 
 #ifdef __cplusplus
 }

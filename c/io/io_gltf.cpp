@@ -13,6 +13,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <new>
@@ -48,9 +49,30 @@ void fail(dmc_status st, const char *fmt, ...)
     throw failure{st, buf};
 }
 
-/* ---- the pre-check: compression extensions tinygltf cannot undo ---- */
+/* Warnings: what was read but left out (dmc_gltf_warning). */
+struct notes {
+    std::vector<std::string> list;
+    size_t total = 0;
+    void add(const char *fmt, ...) DMC_PRINTF(2, 3);
+};
 
-void check_extensions(const uint8_t *data, size_t size, const std::string &name)
+void notes::add(const char *fmt, ...)
+{
+    char buf[400];
+    va_list ap;
+    total++;
+    if (list.size() >= DMC_GLTF_MAX_WARNINGS - 1)
+        return; /* the last slot says how many more (to_scene) */
+    va_start(ap, fmt);
+    vsnprintf(buf, sizeof buf, fmt, ap);
+    va_end(ap);
+    list.push_back(buf);
+}
+
+/* ---- the JSON and its extensions ---- */
+
+/* The JSON of a GLB (its first chunk) or of a .gltf, parsed. */
+nlohmann::json parse_json(const uint8_t *data, size_t size, const std::string &name)
 {
     std::string json;
     if (size >= 20 && !memcmp(data, "glTF", 4)) {
@@ -64,6 +86,28 @@ void check_extensions(const uint8_t *data, size_t size, const std::string &name)
     nlohmann::json j = nlohmann::json::parse(json, nullptr, false);
     if (j.is_discarded() || !j.is_object())
         fail(DMC_ERROR_FORMAT, "%s: not glTF (the JSON does not parse)", name.c_str());
+    return j;
+}
+
+/* Extensions that change neither geometry nor animation: dmc reads
+ * positions, skins, morph targets, TEXCOORD_0 and animations, and writes
+ * no materials, so a file that requires one of these is read as if it did
+ * not (documented in dmc_io.h and README.md). */
+const char *const IGNORABLE_EXTENSIONS[] = {
+    "KHR_materials_anisotropy", "KHR_materials_clearcoat", "KHR_materials_diffuse_transmission",
+    "KHR_materials_dispersion", "KHR_materials_emissive_strength", "KHR_materials_ior",
+    "KHR_materials_iridescence", "KHR_materials_pbrSpecularGlossiness", "KHR_materials_sheen",
+    "KHR_materials_specular", "KHR_materials_transmission", "KHR_materials_unlit", "KHR_materials_variants",
+    "KHR_materials_volume", "KHR_texture_transform", "KHR_texture_basisu", "EXT_texture_webp",
+    "EXT_texture_avif", "MSFT_texture_dds", "KHR_lights_punctual", "EXT_lights_image_based",
+    "KHR_xmp_json_ld", "KHR_xmp",
+};
+
+/* The compression extensions tinygltf cannot undo (wherever they are
+ * listed), then every required extension dmc does not know (glTF 2.0,
+ * 3.12: a loader must refuse those). */
+void check_extensions(const nlohmann::json &j, const std::string &name)
+{
     static const char *const lists[] = {"extensionsRequired", "extensionsUsed"};
     for (const char *list : lists) {
         if (!j.contains(list) || !j[list].is_array())
@@ -82,6 +126,28 @@ void check_extensions(const uint8_t *data, size_t size, const std::string &name)
                      name.c_str(), ext.c_str());
         }
     }
+    if (!j.contains("extensionsRequired") || !j["extensionsRequired"].is_array())
+        return;
+    std::string unknown;
+    size_t count = 0;
+    for (const auto &e : j["extensionsRequired"]) {
+        if (!e.is_string())
+            fail(DMC_ERROR_FORMAT, "%s: extensionsRequired holds something other than a name", name.c_str());
+        std::string ext = e.get<std::string>();
+        bool known = false;
+        for (const char *k : IGNORABLE_EXTENSIONS)
+            known = known || ext == k;
+        if (known)
+            continue;
+        if (ext == "KHR_mesh_quantization")
+            fail(DMC_ERROR_UNSUPPORTED,
+                 "%s: requires KHR_mesh_quantization (quantised vertex attributes), which dmc does not read; "
+                 "dequantise it first (e.g. gltf-transform dequantize)", name.c_str());
+        unknown += (count++ ? ", " : "") + ext;
+    }
+    if (count)
+        fail(DMC_ERROR_UNSUPPORTED, "%s: requires the glTF extension%s %s, which dmc does not implement",
+             name.c_str(), count > 1 ? "s" : "", unknown.c_str());
 }
 
 /* ---- accessors ---- */
@@ -279,10 +345,9 @@ void read_primitive(const reader &r, int mesh, size_t pi, const tinygltf::Primit
     snprintf(what, sizeof what, "mesh %d primitive %zu", mesh, pi);
     if (!pr.extensions.empty() && pr.extensions.count("KHR_draco_mesh_compression"))
         fail(DMC_ERROR_UNSUPPORTED, "%s: %s is Draco-compressed, which dmc does not read", r.name.c_str(), what);
-    int mode = pr.mode < 0 ? TINYGLTF_MODE_TRIANGLES : pr.mode;
+    int mode = pr.mode < 0 ? TINYGLTF_MODE_TRIANGLES : pr.mode; /* points and lines were skipped by load */
     if (mode != TINYGLTF_MODE_TRIANGLES && mode != TINYGLTF_MODE_TRIANGLE_STRIP && mode != TINYGLTF_MODE_TRIANGLE_FAN)
-        fail(DMC_ERROR_UNSUPPORTED, "%s: %s has mode %d (points or lines); only triangles are supported",
-             r.name.c_str(), what, mode);
+        fail(DMC_ERROR_FORMAT, "%s: %s has mode %d, which glTF does not define", r.name.c_str(), what, mode);
     auto pos = pr.attributes.find("POSITION");
     if (pos == pr.attributes.end())
         fail(DMC_ERROR_FORMAT, "%s: %s has no POSITION", r.name.c_str(), what);
@@ -389,7 +454,10 @@ void read_primitive(const reader &r, int mesh, size_t pi, const tinygltf::Primit
     }
 }
 
-void read_clip(const reader &r, size_t ai, const tinygltf::Animation &an, const dmc_alloc *a, dmc_gltf_clip *out)
+/* dropped[n]: node n's mesh has only points and lines (its weights
+ * channels have nothing to move). */
+void read_clip(const reader &r, size_t ai, const tinygltf::Animation &an, const std::vector<char> &dropped,
+               const dmc_alloc *a, dmc_gltf_clip *out)
 {
     char what[64];
     snprintf(what, sizeof what, "animation %zu", ai);
@@ -434,6 +502,8 @@ void read_clip(const reader &r, size_t ai, const tinygltf::Animation &an, const 
                                            : 99;
         if (path == 99 || c.target_node < 0)
             continue; /* pointer targets (KHR_animation_pointer) do not move vertices */
+        if (path == DMC_GLTF_WEIGHTS && static_cast<size_t>(c.target_node) < dropped.size() && dropped[c.target_node])
+            continue;
         if (c.sampler < 0 || static_cast<size_t>(c.sampler) >= an.samplers.size())
             fail(DMC_ERROR_FORMAT, "%s: %s channel %zu: sampler %d does not exist", r.name.c_str(), what, i, c.sampler);
         ch.push_back(dmc_gltf_channel{static_cast<uint32_t>(c.target_node), path, static_cast<uint32_t>(c.sampler)});
@@ -451,12 +521,10 @@ bool no_images(tinygltf::Image *, const int, std::string *, std::string *, int, 
     return true; /* textures are not needed to bake positions */
 }
 
-void load(const uint8_t *data, size_t size, const char *base_dir, const std::string &name, const dmc_alloc *a,
-          dmc_gltf_scene *sc)
+/* tinygltf's parse of the bytes, buffers resolved. */
+void load_model(const uint8_t *data, size_t size, const char *base_dir, const std::string &name, tinygltf::Model &m)
 {
-    check_extensions(data, size, name);
     tinygltf::TinyGLTF loader;
-    tinygltf::Model m;
     std::string err, warn;
     loader.SetImageLoader(no_images, nullptr);
     bool glb = size >= 4 && !memcmp(data, "glTF", 4), ok;
@@ -476,6 +544,20 @@ void load(const uint8_t *data, size_t size, const char *base_dir, const std::str
                 ch = ';';
         fail(DMC_ERROR_FORMAT, "%s: not a readable glTF: %.300s", name.c_str(), err.c_str());
     }
+}
+
+const char *mode_name(int mode)
+{
+    return mode == TINYGLTF_MODE_POINTS ? "points" : mode == TINYGLTF_MODE_LINE ? "lines"
+           : mode == TINYGLTF_MODE_LINE_LOOP ? "a line loop" : "a line strip";
+}
+
+void load(const uint8_t *data, size_t size, const char *base_dir, const std::string &name, const dmc_alloc *a,
+          dmc_gltf_scene *sc, notes &warn)
+{
+    check_extensions(parse_json(data, size, name), name);
+    tinygltf::Model m;
+    load_model(data, size, base_dir, name, m);
     reader r{m, name};
 
     sc->node_count = static_cast<uint32_t>(m.nodes.size());
@@ -555,6 +637,11 @@ void load(const uint8_t *data, size_t size, const char *base_dir, const std::str
                 stack.push_back(*c);
         }
     }
+    /* mesh_state: 0 not read, 1 read, 2 only points and lines (skipped:
+     * its nodes are no mesh nodes here) */
+    std::vector<char> mesh_state(m.meshes.size(), 0), dropped(m.nodes.size(), 0);
+    std::vector<uint32_t> instances;
+    size_t skipped = 0;
     for (uint32_t n : ordered) {
         int mi = m.nodes[n].mesh;
         if (static_cast<size_t>(mi) >= m.meshes.size())
@@ -562,16 +649,46 @@ void load(const uint8_t *data, size_t size, const char *base_dir, const std::str
         if (m.nodes[n].skin >= 0 && static_cast<size_t>(m.nodes[n].skin) >= m.skins.size())
             fail(DMC_ERROR_BAD_DATA, "%s: node %u refers to skin %d, which does not exist", name.c_str(), n,
                  m.nodes[n].skin);
-        if (mesh_read[mi])
-            continue;
-        mesh_read[mi] = 1;
-        for (size_t p = 0; p < m.meshes[mi].primitives.size(); p++)
-            read_primitive(r, mi, p, m.meshes[mi].primitives[p], a, &sc->meshes[mi].primitives[p]);
-        if (m.meshes[mi].primitives.empty())
-            fail(DMC_ERROR_BAD_DATA, "%s: mesh %d has no primitives", name.c_str(), mi);
+        if (!mesh_state[mi]) {
+            const tinygltf::Mesh &me = m.meshes[mi];
+            dmc_gltf_mesh *o = &sc->meshes[mi];
+            uint32_t kept = 0;
+            if (me.primitives.empty())
+                fail(DMC_ERROR_BAD_DATA, "%s: mesh %d has no primitives", name.c_str(), mi);
+            for (size_t p = 0; p < me.primitives.size(); p++) {
+                int mode = me.primitives[p].mode;
+                if (mode >= TINYGLTF_MODE_POINTS && mode <= TINYGLTF_MODE_LINE_STRIP) {
+                    warn.add("%s: mesh %d primitive %zu is %s (mode %d): skipped, dmc codes triangles",
+                             name.c_str(), mi, p, mode_name(mode), mode);
+                    skipped++;
+                    continue;
+                }
+                read_primitive(r, mi, p, me.primitives[p], a, &o->primitives[kept++]);
+            }
+            o->primitive_count = kept; /* the slots after kept were never filled */
+            mesh_state[mi] = kept ? 1 : 2;
+            if (!kept) { /* no morph targets left for its default weights */
+                dmc_free(a, o->weights);
+                o->weights = nullptr;
+                o->weight_count = 0;
+            }
+        }
+        if (mesh_state[mi] == 1) {
+            instances.push_back(n);
+        } else {
+            dmc_gltf_node *node = &sc->nodes[n];
+            node->mesh = node->skin = -1;
+            dmc_free(a, node->weights);
+            node->weights = nullptr;
+            node->weight_count = 0;
+            dropped[n] = 1;
+        }
     }
-    sc->instance_count = static_cast<uint32_t>(ordered.size());
-    sc->instances = copy_out<uint32_t>(a, ordered);
+    if (instances.empty() && skipped)
+        fail(DMC_ERROR_UNSUPPORTED, "%s: the scene's meshes have only points and lines (%zu primitive%s); dmc "
+             "codes triangle meshes", name.c_str(), skipped, skipped > 1 ? "s" : "");
+    sc->instance_count = static_cast<uint32_t>(instances.size());
+    sc->instances = copy_out<uint32_t>(a, instances);
 
     sc->skin_count = static_cast<uint32_t>(m.skins.size());
     sc->skins = alloc_array<dmc_gltf_skin>(a, m.skins.size());
@@ -603,7 +720,103 @@ void load(const uint8_t *data, size_t size, const char *base_dir, const std::str
     sc->clip_count = static_cast<uint32_t>(m.animations.size());
     sc->clips = alloc_array<dmc_gltf_clip>(a, m.animations.size());
     for (size_t i = 0; i < m.animations.size(); i++)
-        read_clip(r, i, m.animations[i], a, &sc->clips[i]);
+        read_clip(r, i, m.animations[i], dropped, a, &sc->clips[i]);
+}
+
+/* ---- listing only (DMC_GLTF_CLIPS_ONLY) ---- */
+
+/* Clip names and times from the JSON: each sampler's input accessor's min
+ * and max (which glTF requires); the key times themselves, through
+ * tinygltf and the buffers, only for accessors without them. Nothing else
+ * is read, so files whose meshes or buffers dmc cannot read still list. */
+void load_clips_only(const uint8_t *data, size_t size, const char *base_dir, const std::string &name,
+                     const dmc_alloc *a, dmc_gltf_scene *sc)
+{
+    nlohmann::json j = parse_json(data, size, name);
+    sc->clips_only = 1;
+    if (!j.contains("animations"))
+        return;
+    const nlohmann::json &anims = j["animations"];
+    if (!anims.is_array())
+        fail(DMC_ERROR_FORMAT, "%s: \"animations\" is not an array", name.c_str());
+    const nlohmann::json empty = nlohmann::json::array();
+    const nlohmann::json &acc = j.contains("accessors") && j["accessors"].is_array() ? j["accessors"] : empty;
+    sc->clips = alloc_array<dmc_gltf_clip>(a, anims.size());
+    sc->clip_count = static_cast<uint32_t>(anims.size());
+    std::vector<std::pair<size_t, size_t>> need; /* (clip, accessor) read from the buffers */
+    for (size_t i = 0; i < anims.size(); i++) {
+        const nlohmann::json &an = anims[i];
+        dmc_gltf_clip *o = &sc->clips[i];
+        if (!an.is_object())
+            fail(DMC_ERROR_FORMAT, "%s: animation %zu is not an object", name.c_str(), i);
+        std::string nm = an.contains("name") && an["name"].is_string() ? an["name"].get<std::string>() : "";
+        o->name = alloc_array<char>(a, nm.size() + 1);
+        memcpy(o->name, nm.c_str(), nm.size() + 1);
+        o->start = HUGE_VAL;
+        o->end = -HUGE_VAL;
+        if (!an.contains("samplers") || !an["samplers"].is_array() || an["samplers"].empty()) {
+            o->start = o->end = 0;
+            continue;
+        }
+        const nlohmann::json &samplers = an["samplers"];
+        for (size_t k = 0; k < samplers.size(); k++) {
+            const nlohmann::json &sm = samplers[k];
+            if (!sm.is_object() || !sm.contains("input") || !sm["input"].is_number_unsigned() ||
+                sm["input"].get<uint64_t>() >= acc.size() || !acc[sm["input"].get<size_t>()].is_object())
+                fail(DMC_ERROR_FORMAT, "%s: animation %zu sampler %zu: its input is not an accessor", name.c_str(),
+                     i, k);
+            size_t ai = sm["input"].get<size_t>();
+            const nlohmann::json &ac = acc[ai];
+            if (ac.contains("min") && ac.contains("max") && ac["min"].is_array() && ac["max"].is_array() &&
+                ac["min"].size() == 1 && ac["max"].size() == 1 && ac["min"][0].is_number() &&
+                ac["max"][0].is_number()) {
+                double lo = ac["min"][0].get<double>(), hi = ac["max"][0].get<double>();
+                if (!std::isfinite(lo) || !std::isfinite(hi) || lo > hi)
+                    fail(DMC_ERROR_BAD_DATA, "%s: animation %zu sampler %zu: accessor %zu's min %g and max %g are "
+                         "no time range", name.c_str(), i, k, ai, lo, hi);
+                o->start = std::fmin(o->start, lo);
+                o->end = std::fmax(o->end, hi);
+            } else {
+                need.emplace_back(i, ai);
+            }
+        }
+    }
+    if (need.empty())
+        return;
+    tinygltf::Model m;
+    load_model(data, size, base_dir, name, m);
+    reader r{m, name};
+    for (const auto &n : need) {
+        char what[64];
+        size_t keys = 0;
+        snprintf(what, sizeof what, "animation %zu", n.first);
+        std::vector<double> t = r.read(static_cast<int>(n.second), what, {TINYGLTF_TYPE_SCALAR}, FLOAT_ONLY, &keys);
+        if (t.empty())
+            fail(DMC_ERROR_BAD_DATA, "%s: %s: accessor %zu has no key times", name.c_str(), what, n.second);
+        dmc_gltf_clip *o = &sc->clips[n.first];
+        o->start = std::fmin(o->start, *std::min_element(t.begin(), t.end()));
+        o->end = std::fmax(o->end, *std::max_element(t.begin(), t.end()));
+    }
+}
+
+/* The warnings into the scene (its allocator), the last slot saying how
+ * many more there were. */
+void to_scene(const notes &warn, const dmc_alloc *a, dmc_gltf_scene *sc)
+{
+    std::vector<std::string> list = warn.list;
+    if (warn.total > list.size()) {
+        char buf[96];
+        snprintf(buf, sizeof buf, "%zu more warnings not shown", warn.total - list.size());
+        list.push_back(buf);
+    }
+    if (list.empty())
+        return;
+    sc->warnings = alloc_array<char *>(a, list.size());
+    for (const std::string &w : list) {
+        char *c = alloc_array<char>(a, w.size() + 1);
+        memcpy(c, w.c_str(), w.size() + 1);
+        sc->warnings[sc->warning_count++] = c;
+    }
 }
 
 /* ---- writing ---- */
@@ -645,8 +858,8 @@ int add_accessor(tinygltf::Model &m, int view, int comp, size_t count, int type,
     return static_cast<int>(m.accessors.size() - 1);
 }
 
-void write(const char *path, bool binary, uint32_t V, uint32_t F, double fps, const float *pos, const uint32_t *tris,
-           uint32_t T, const float *uv)
+void write(const char *path, bool binary, uint32_t V, uint32_t F, dmc_timing timing, const float *pos,
+           const uint32_t *tris, uint32_t T, const float *uv)
 {
     tinygltf::Model m;
     std::vector<unsigned char> bin;
@@ -704,10 +917,15 @@ void write(const char *path, bool binary, uint32_t V, uint32_t F, double fps, co
          * animation costs 8 bytes per frame instead of 4 (F - 1) */
         std::vector<float> times(F), ones(F - 1, 1.0f);
         std::vector<uint32_t> where(F - 1);
+        double start = timing.start_frame / timing.fps, step = timing.sampling / timing.fps;
+        if (!(start >= 0))
+            start = 0; /* glTF key times are not negative (3.11) */
         for (uint32_t f = 0; f < F; f++) {
-            /* rounded down, so that a player sampling at exactly f / fps
+            /* frame f at (start_frame + f sampling) / fps: a clip baked
+             * from 0.0417 s starts there again; rounded down, so that a
+             * player (or dmc_gltf_bake) sampling at exactly start + f / fps
              * (in double) sees key f, not key f - 1 */
-            double exact = f / fps;
+            double exact = start + f * step;
             times[f] = static_cast<float>(exact);
             if (static_cast<double>(times[f]) > exact)
                 times[f] = std::nextafter(times[f], -1.0f);
@@ -774,15 +992,20 @@ dmc_status report(dmc_error *err, const failure &f)
 } // namespace
 
 extern "C" dmc_status dmc_gltf_scene_load(const uint8_t *data, size_t size, const char *base_dir, const char *name,
-                                          const dmc_alloc *alloc, dmc_gltf_scene *sc, dmc_error *err)
+                                          uint32_t flags, const dmc_alloc *alloc, dmc_gltf_scene *sc, dmc_error *err)
 {
     memset(sc, 0, sizeof *sc);
     sc->alloc = *alloc;
     std::string nm = name ? name : "glTF";
     try {
+        notes warn;
         if (!data || size == 0)
             fail(DMC_ERROR_FORMAT, "%s: empty file", nm.c_str());
-        load(data, size, base_dir, nm, alloc, sc);
+        if (flags & DMC_GLTF_CLIPS_ONLY)
+            load_clips_only(data, size, base_dir, nm, alloc, sc);
+        else
+            load(data, size, base_dir, nm, alloc, sc, warn);
+        to_scene(warn, alloc, sc);
     } catch (const failure &f) {
         dmc_gltf_scene_free(sc);
         return report(err, f);
@@ -799,14 +1022,16 @@ extern "C" dmc_status dmc_gltf_scene_load(const uint8_t *data, size_t size, cons
     return st;
 }
 
-extern "C" dmc_status dmc_gltf_write_file(const char *path, int binary, uint32_t V, uint32_t F, double fps,
-                                          const float *positions, const uint32_t *triangles, uint32_t T,
-                                          const float *texcoords, dmc_error *err)
+extern "C" dmc_status dmc_gltf_write_file_timed(const char *path, int binary, uint32_t V, uint32_t F,
+                                                dmc_timing timing, const float *positions, const uint32_t *triangles,
+                                                uint32_t T, const float *texcoords, dmc_error *err)
 {
-    if (!path || !positions || !V || !F || !(fps > 0) || (T && !triangles))
+    if (!path || !positions || !V || !F || !(timing.fps > 0) || !std::isfinite(timing.fps) ||
+        !(timing.sampling > 0) || !std::isfinite(timing.sampling) || !std::isfinite(timing.start_frame) ||
+        (T && !triangles))
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_gltf_write_file: bad arguments");
     try {
-        write(path, binary != 0, V, F, fps, positions, triangles, T, texcoords);
+        write(path, binary != 0, V, F, timing, positions, triangles, T, texcoords);
     } catch (const failure &f) {
         return report(err, f);
     } catch (const std::bad_alloc &) {
@@ -817,17 +1042,27 @@ extern "C" dmc_status dmc_gltf_write_file(const char *path, int binary, uint32_t
     return DMC_OK;
 }
 
+extern "C" dmc_status dmc_gltf_write_file(const char *path, int binary, uint32_t V, uint32_t F, double fps,
+                                          const float *positions, const uint32_t *triangles, uint32_t T,
+                                          const float *texcoords, dmc_error *err)
+{
+    dmc_timing timing = {fps, 0.0, 1.0};
+    return dmc_gltf_write_file_timed(path, binary, V, F, timing, positions, triangles, T, texcoords, err);
+}
+
 /* ---- the public open functions (dmc.h) ---- */
 
-static dmc_status open_scene(const uint8_t *data, size_t size, const char *base_dir, const char *name,
+static dmc_status open_scene(const uint8_t *data, size_t size, const char *base_dir, const char *name, uint32_t flags,
                              const dmc_allocator *allocator, dmc_gltf **out, dmc_error *err)
 {
     dmc_alloc a;
     dmc_alloc_init(&a, allocator);
+    if (flags & ~DMC_GLTF_CLIPS_ONLY)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_gltf_open: unknown flags 0x%x", flags);
     dmc_gltf *g = static_cast<dmc_gltf *>(dmc_alloc_zeroed(&a, 1, sizeof *g));
     if (!g)
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for a glTF");
-    dmc_status st = dmc_gltf_scene_load(data, size, base_dir, name, &a, &g->scene, err);
+    dmc_status st = dmc_gltf_scene_load(data, size, base_dir, name, flags, &a, &g->scene, err);
     if (st == DMC_OK && g->scene.has_texcoords) {
         /* TEXCOORD_0 of all glTF vertices, in their order */
         const dmc_gltf_scene *sc = &g->scene;
@@ -855,19 +1090,27 @@ static dmc_status open_scene(const uint8_t *data, size_t size, const char *base_
     return DMC_OK;
 }
 
+extern "C" dmc_status dmc_gltf_open_from_memory(const uint8_t *data, size_t size, const char *base_dir, const char *name,
+                                                uint32_t flags, const dmc_allocator *allocator, dmc_gltf **out,
+                                                dmc_error *err)
+{
+    if (!out)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_gltf_open_from_memory: out is NULL");
+    *out = nullptr;
+    return open_scene(data, size, base_dir, name, flags, allocator, out, err);
+}
+
 extern "C" dmc_status dmc_gltf_create_from_memory(const uint8_t *data, size_t size, const char *base_dir, const char *name,
                                                   const dmc_allocator *allocator, dmc_gltf **out, dmc_error *err)
 {
-    if (!out)
-        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_gltf_create_from_memory: out is NULL");
-    *out = nullptr;
-    return open_scene(data, size, base_dir, name, allocator, out, err);
+    return dmc_gltf_open_from_memory(data, size, base_dir, name, 0, allocator, out, err);
 }
 
-extern "C" dmc_status dmc_gltf_create(const char *path, const dmc_allocator *allocator, dmc_gltf **out, dmc_error *err)
+extern "C" dmc_status dmc_gltf_open(const char *path, uint32_t flags, const dmc_allocator *allocator, dmc_gltf **out,
+                                    dmc_error *err)
 {
     if (!out || !path)
-        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_gltf_create: NULL argument");
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_gltf_open: NULL argument");
     *out = nullptr;
     FILE *f = fopen(path, "rb");
     if (!f)
@@ -889,5 +1132,10 @@ extern "C" dmc_status dmc_gltf_create(const char *path, const dmc_allocator *all
     std::string dir(path);
     size_t slash = dir.find_last_of('/');
     dir = slash == std::string::npos ? std::string(".") : dir.substr(0, slash);
-    return open_scene(data.data(), data.size(), dir.c_str(), path, allocator, out, err);
+    return open_scene(data.data(), data.size(), dir.c_str(), path, flags, allocator, out, err);
+}
+
+extern "C" dmc_status dmc_gltf_create(const char *path, const dmc_allocator *allocator, dmc_gltf **out, dmc_error *err)
+{
+    return dmc_gltf_open(path, 0, allocator, out, err);
 }

@@ -14,15 +14,22 @@ extern "C" {
 
 /* Parses GLB or glTF JSON bytes and fills *scene (allocated with alloc,
  * freed with dmc_gltf_scene_free, also on error) after checking every
- * accessor and cross reference. base_dir: where external buffers are read
- * from (NULL: external buffers are refused). */
+ * accessor and cross reference, with its warnings. base_dir: where external
+ * buffers are read from (NULL: external buffers are refused). flags:
+ * DMC_GLTF_CLIPS_ONLY (dmc_io.h) or 0. */
 dmc_status dmc_gltf_scene_load(const uint8_t *data, size_t size, const char *base_dir, const char *name,
-                               const dmc_alloc *alloc, dmc_gltf_scene *scene, dmc_error *err);
+                               uint32_t flags, const dmc_alloc *alloc, dmc_gltf_scene *scene, dmc_error *err);
 
 /* Writes F frames of V vertices as glTF 2.0 (binary: GLB, else .gltf with
  * an embedded buffer) to path, atomically: frame 0 is the mesh, frame f > 0
  * is morph target f - 1, and an animation "dmc" of STEP weights shows
- * frame f from time f / fps. texcoords (V * 2) may be NULL. */
+ * frame f from time (start_frame + f sampling) / fps, so a clip baked from
+ * its start time (dmc_gltf_bake keeps it in start_frame) starts there
+ * again. texcoords (V * 2) may be NULL. */
+dmc_status dmc_gltf_write_file_timed(const char *path, int binary, uint32_t V, uint32_t F, dmc_timing timing,
+                                     const float *positions, const uint32_t *triangles, uint32_t T,
+                                     const float *texcoords, dmc_error *err);
+/* The same from time 0: frame f at f / fps. */
 dmc_status dmc_gltf_write_file(const char *path, int binary, uint32_t V, uint32_t F, double fps,
                                const float *positions, const uint32_t *triangles, uint32_t T,
                                const float *texcoords, dmc_error *err);

@@ -12,6 +12,7 @@
 #include <sys/resource.h>
 
 #include "gltf_bake.h"
+#include "io_gltf.h"
 
 #define PI 3.14159265358979323846
 
@@ -32,9 +33,11 @@ static void base64(const uint8_t *in, size_t n, char *out)
 }
 
 /* The test buffer: a triangle, its indices, two key times, translation,
- * CUBICSPLINE and rotation outputs (offsets in the JSON below). */
+ * CUBICSPLINE and rotation outputs, two later key times (1/24 s and 2 s,
+ * CesiumMan's range elsewhere) (offsets in the JSON below). */
 static size_t test_blob(uint8_t *b)
 {
+    static const float late[2] = {1.0f / 24, 2};
     static const float pos[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
     static const uint16_t idx[4] = {0, 1, 2, 0};
     static const float times[2] = {0, 1};
@@ -48,7 +51,8 @@ static size_t test_blob(uint8_t *b)
     memcpy(b + 52, trans, 24);
     memcpy(b + 76, cubic, 72);
     memcpy(b + 148, rot, 32);
-    return 180;
+    memcpy(b + 180, late, 8);
+    return 188;
 }
 
 #define ACCESSORS                                                                                                   \
@@ -90,7 +94,7 @@ static char *make_gltf(const char *top, const char *nodes, const char *prim, con
              "\"bufferViews\":[{\"buffer\":0,\"byteOffset\":0,\"byteLength\":36},{\"buffer\":0,\"byteOffset\":36,"
              "\"byteLength\":6},{\"buffer\":0,\"byteOffset\":44,\"byteLength\":8},{\"buffer\":0,\"byteOffset\":52,"
              "\"byteLength\":24},{\"buffer\":0,\"byteOffset\":76,\"byteLength\":72},{\"buffer\":0,\"byteOffset\":148,"
-             "\"byteLength\":32}],\"accessors\":%s%s%s}",
+             "\"byteLength\":32},{\"buffer\":0,\"byteOffset\":180,\"byteLength\":8}],\"accessors\":%s%s%s}",
              top, nodes, prim, n, b64, accessors, anims ? ",\"animations\":" : "", anims ? anims : "");
     return json;
 }
@@ -133,7 +137,7 @@ static dmc_gltf *open_shared(const char *rel)
 
 /* An accessor's count is checked against the bytes that hold it before
  * anything is allocated for it: 2^28 elements claimed in a 36-byte buffer
- * view, or 2^27 without a buffer view in a file of 180 buffer bytes, are
+ * view, or 2^27 without a buffer view in a file of 188 buffer bytes, are
  * refused without the gigabytes they claim (the peak RSS grows by less than
  * 64 MB; this test runs first, so the peak is its own). */
 static void test_counts_before_allocation(void **state)
@@ -302,6 +306,19 @@ static void expect_open_error(const char *json, dmc_status want, const char *rea
                  reason);
 }
 
+/* The same with the whole message. */
+static void expect_open_message(const char *json, dmc_status want, const char *message)
+{
+    dmc_gltf *g = NULL;
+    dmc_error err = {0};
+    dmc_status st = open_json(json, &g, &err);
+    if (g)
+        fail_msg("opened, but should fail with \"%s\"", message);
+    if (st != want || strcmp(err.message, message))
+        fail_msg("got %s \"%s\", want %s \"%s\"", dmc_status_string(st), err.message, dmc_status_string(want),
+                 message);
+}
+
 static void test_bad_inputs(void **state)
 {
     static const char *broken_count =
@@ -381,8 +398,15 @@ static void test_bad_inputs(void **state)
     json = make_gltf("", ONE_NODE, PRIM, big_index, NULL);
     expect_open_error(json, DMC_ERROR_BAD_DATA, "beyond its 2 vertices");
     free(json);
+    /* only lines: nothing to code (with triangles beside them, they are
+     * skipped: test_points_and_lines) */
     json = make_gltf("", ONE_NODE, "{\"attributes\":{\"POSITION\":0},\"indices\":1,\"mode\":1}", ACCESSORS, NULL);
-    expect_open_error(json, DMC_ERROR_UNSUPPORTED, "only triangles");
+    expect_open_message(json, DMC_ERROR_UNSUPPORTED,
+                        "test.gltf: the scene's meshes have only points and lines (1 primitive); dmc codes triangle "
+                        "meshes");
+    free(json);
+    json = make_gltf("", ONE_NODE, "{\"attributes\":{\"POSITION\":0},\"indices\":1,\"mode\":9}", ACCESSORS, NULL);
+    expect_open_message(json, DMC_ERROR_FORMAT, "test.gltf: mesh 0 primitive 0 has mode 9, which glTF does not define");
     free(json);
     json = make_gltf("", ONE_NODE, "{\"attributes\":{\"NORMAL\":0},\"indices\":1}", ACCESSORS, NULL);
     expect_open_error(json, DMC_ERROR_FORMAT, "no POSITION");
@@ -514,6 +538,356 @@ static void test_corrupted_files(void **state)
         glb[i] ^= 0x5a;
     }
     free(glb);
+}
+
+/* ---- extensions, points and lines, mirrors, clip timing, listing --------------------- */
+
+static dmc_gltf *open_ok(const char *json)
+{
+    dmc_gltf *g = NULL;
+    dmc_error err = {0};
+    if (open_json(json, &g, &err) != DMC_OK)
+        fail_msg("open: %s", err.message);
+    return g;
+}
+
+/* extensionsRequired: a name dmc does not implement is refused with that
+ * name (glTF 2.0 3.12: a loader must); the ones that change no geometry or
+ * animation are read as if absent; names only in extensionsUsed are
+ * ignored. */
+static void test_required_extensions(void **state)
+{
+    static const char *accepted[] = {
+        ",\"extensionsUsed\":[\"KHR_materials_unlit\",\"KHR_texture_transform\"],"
+        "\"extensionsRequired\":[\"KHR_materials_unlit\",\"KHR_texture_transform\"]",
+        ",\"extensionsRequired\":[\"KHR_lights_punctual\",\"KHR_materials_variants\",\"EXT_texture_webp\","
+        "\"KHR_xmp_json_ld\",\"KHR_materials_pbrSpecularGlossiness\"]",
+        ",\"extensionsUsed\":[\"EXT_mesh_gpu_instancing\",\"VENDOR_unknown\"]",
+    };
+    size_t k;
+    char *json;
+    (void)state;
+    for (k = 0; k < sizeof accepted / sizeof accepted[0]; k++) {
+        dmc_gltf *g;
+        json = make_gltf(accepted[k], ONE_NODE, PRIM, ACCESSORS, NULL);
+        g = open_ok(json);
+        assert_int_equal(dmc_gltf_vertex_count(g), 3);
+        assert_int_equal(dmc_gltf_warning_count(g), 0);
+        dmc_gltf_destroy(g);
+        free(json);
+    }
+    json = make_gltf(",\"extensionsUsed\":[\"EXT_mesh_gpu_instancing\"],\"extensionsRequired\":[\"EXT_mesh_gpu_instancing\"]",
+                     ONE_NODE, PRIM, ACCESSORS, NULL);
+    expect_open_message(json, DMC_ERROR_UNSUPPORTED,
+                        "test.gltf: requires the glTF extension EXT_mesh_gpu_instancing, which dmc does not implement");
+    free(json);
+    json = make_gltf(",\"extensionsRequired\":[\"KHR_materials_unlit\",\"KHR_animation_pointer\",\"VENDOR_x\"]",
+                     ONE_NODE, PRIM, ACCESSORS, NULL);
+    expect_open_message(json, DMC_ERROR_UNSUPPORTED,
+                        "test.gltf: requires the glTF extensions KHR_animation_pointer, VENDOR_x, which dmc does not "
+                        "implement");
+    free(json);
+    json = make_gltf(",\"extensionsUsed\":[\"KHR_mesh_quantization\"],\"extensionsRequired\":[\"KHR_mesh_quantization\"]",
+                     ONE_NODE, PRIM, ACCESSORS, NULL);
+    expect_open_message(json, DMC_ERROR_UNSUPPORTED,
+                        "test.gltf: requires KHR_mesh_quantization (quantised vertex attributes), which dmc does not "
+                        "read; dequantise it first (e.g. gltf-transform dequantize)");
+    free(json);
+    json = make_gltf(",\"extensionsRequired\":[3]", ONE_NODE, PRIM, ACCESSORS, NULL);
+    expect_open_message(json, DMC_ERROR_FORMAT, "test.gltf: extensionsRequired holds something other than a name");
+    free(json);
+}
+
+/* Points and lines beside triangles are skipped, each with a warning; a
+ * mesh node with nothing else is no mesh node (its weights channel moves
+ * nothing). At most 16 warnings are kept, the last counting the rest. */
+static void test_points_and_lines(void **state)
+{
+    /* mesh 0: the triangle, lines and points on its vertices; mesh 1 (on
+     * node 1, a child of node 0): points with a morph target and default
+     * weights (the mesh's and the node's), which the clip animates */
+    static const char *prims =
+        PRIM ",{\"attributes\":{\"POSITION\":0},\"indices\":1,\"mode\":1},{\"attributes\":{\"POSITION\":0},\"mode\":0}"
+             "]},{\"weights\":[0.5],\"primitives\":[{\"attributes\":{\"POSITION\":0},\"mode\":0,\"targets\":[{\"POSITION\":0}]}";
+    static const char *anim =
+        "[{\"name\":\"w\",\"channels\":[{\"sampler\":0,\"target\":{\"node\":1,\"path\":\"weights\"}}],"
+        "\"samplers\":[{\"input\":2,\"output\":2}]}]";
+    char many[4096], *json;
+    dmc_gltf *g;
+    dmc_animation *a = NULL;
+    dmc_error err = {0};
+    size_t used, k;
+    (void)state;
+    json = make_gltf("", "[{\"mesh\":0,\"children\":[1]},{\"mesh\":1,\"weights\":[0.25]}]", prims, ACCESSORS, anim);
+    g = open_ok(json);
+    assert_int_equal(dmc_gltf_vertex_count(g), 3);
+    assert_int_equal(dmc_gltf_triangle_count(g), 1);
+    assert_int_equal(g->scene.instance_count, 1);
+    assert_int_equal(dmc_gltf_warning_count(g), 3);
+    assert_string_equal(dmc_gltf_warning(g, 0), "test.gltf: mesh 0 primitive 1 is lines (mode 1): skipped, dmc codes triangles");
+    assert_string_equal(dmc_gltf_warning(g, 1), "test.gltf: mesh 0 primitive 2 is points (mode 0): skipped, dmc codes triangles");
+    assert_string_equal(dmc_gltf_warning(g, 2), "test.gltf: mesh 1 primitive 0 is points (mode 0): skipped, dmc codes triangles");
+    assert_null(dmc_gltf_warning(g, 3));
+    assert_int_equal(dmc_gltf_bake(g, 0, 30, NULL, &a, &err), DMC_OK);
+    assert_int_equal(dmc_animation_vertex_count(a), 3);
+    dmc_animation_destroy(a);
+    dmc_gltf_destroy(g);
+    free(json);
+    /* a triangle and 20 line strips: 15 warnings and "5 more" */
+    used = (size_t)snprintf(many, sizeof many, "%s", PRIM);
+    for (k = 0; k < 20; k++)
+        used += (size_t)snprintf(many + used, sizeof many - used, ",{\"attributes\":{\"POSITION\":0},\"mode\":3}");
+    json = make_gltf("", ONE_NODE, many, ACCESSORS, NULL);
+    g = open_ok(json);
+    assert_int_equal(dmc_gltf_warning_count(g), 16);
+    assert_string_equal(dmc_gltf_warning(g, 14),
+                        "test.gltf: mesh 0 primitive 15 is a line strip (mode 3): skipped, dmc codes triangles");
+    assert_string_equal(dmc_gltf_warning(g, 15), "5 more warnings not shown");
+    dmc_gltf_destroy(g);
+    free(json);
+}
+
+/* A mesh node whose world matrix mirrors (negative determinant) has
+ * clockwise triangles (glTF 3.7.2.1): the baked ones are turned, so the
+ * face keeps the normal the mirror gives it (M^-T n of the source's +z). */
+static void test_mirrored_winding(void **state)
+{
+    static const struct { const char *nodes; int flipped; double normal_z; } cases[] = {
+        {"[{\"mesh\":0,\"scale\":[-1,1,1]}]", 1, 1},
+        {"[{\"mesh\":0,\"scale\":[-1,-1,1]}]", 0, 1},
+        {"[{\"mesh\":0,\"matrix\":[1,0,0,0,0,1,0,0,0,0,-1,0,0,0,0,1]}]", 1, -1},
+        {"[{\"children\":[1],\"scale\":[1,1,-1]},{\"mesh\":0}]", 1, -1},
+        {"[{\"children\":[1],\"scale\":[1,1,-1]},{\"mesh\":0,\"scale\":[1,-1,1]}]", 0, -1},
+        {"[{\"mesh\":0,\"scale\":[2,3,4]}]", 0, 1},
+    };
+    size_t k;
+    (void)state;
+    for (k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        char *json = make_gltf("", cases[k].nodes, PRIM, ACCESSORS, ANIM("translation", "3", "LINEAR"));
+        dmc_animation *a = bake_json(json, 2);
+        const uint32_t *t = dmc_animation_triangles(a);
+        const float *p = dmc_animation_positions_const(a);
+        const float *p0 = p + 3 * t[0], *p1 = p + 3 * t[1], *p2 = p + 3 * t[2];
+        double e1[3] = {p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]}, e2[3] = {p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]};
+        double nz = e1[0] * e2[1] - e1[1] * e2[0];
+        assert_int_equal(t[0], 0);
+        assert_int_equal(t[1], cases[k].flipped ? 2 : 1);
+        assert_int_equal(t[2], cases[k].flipped ? 1 : 2);
+        if (!(nz * cases[k].normal_z > 0))
+            fail_msg("case %zu: the face's normal z is %g, want the sign of %g", k, nz, cases[k].normal_z);
+        dmc_animation_destroy(a);
+        free(json);
+    }
+}
+
+/* ACCESSORS and a 7th, key times 1/24 s and 2 s (CesiumMan's range in
+ * other copies of it) */
+#define LATE_ACCESSORS                                                                                              \
+    "[{\"bufferView\":0,\"componentType\":5126,\"count\":3,\"type\":\"VEC3\"},"                                     \
+    "{\"bufferView\":1,\"componentType\":5123,\"count\":3,\"type\":\"SCALAR\"},"                                    \
+    "{\"bufferView\":2,\"componentType\":5126,\"count\":2,\"type\":\"SCALAR\"},"                                    \
+    "{\"bufferView\":3,\"componentType\":5126,\"count\":2,\"type\":\"VEC3\"},"                                      \
+    "{\"bufferView\":4,\"componentType\":5126,\"count\":6,\"type\":\"VEC3\"},"                                      \
+    "{\"bufferView\":5,\"componentType\":5126,\"count\":2,\"type\":\"VEC4\"},"                                      \
+    "{\"bufferView\":6,\"componentType\":5126,\"count\":2,\"type\":\"SCALAR\"}]"
+#define LATE_ANIM                                                                                                   \
+    "[{\"name\":\"late\",\"channels\":[{\"sampler\":0,\"target\":{\"node\":0,\"path\":\"translation\"}}],"           \
+    "\"samplers\":[{\"input\":6,\"output\":3}]}]"
+
+/* Frames from the clip's start to its end pose: i = 0 .. ceil((end -
+ * start) fps), the last one at the end exactly; the timing keeps the
+ * start. */
+static void test_clip_timing(void **state)
+{
+    const double start = 1.0f / 24; /* the key time, a float */
+    char *json = make_gltf("", ONE_NODE, PRIM, LATE_ACCESSORS, LATE_ANIM);
+    dmc_animation *a = bake_json(json, 30);
+    const float *p = dmc_animation_positions_const(a);
+    dmc_timing tm = dmc_animation_timing(a);
+    double u;
+    (void)state;
+    /* (2 - 1/24) x 30 = 58.75: 60 frames (rounding down gave 59, the last
+     * at 1.975 s, short of the end pose) */
+    assert_int_equal(dmc_animation_frame_count(a), 60);
+    assert_true(tm.fps == 30 && tm.sampling == 1);
+    assert_true(tm.start_frame == start * 30); /* 1.25 frames: 1/24 s */
+    assert_vec(p + 3, 1, 0, 0, 0);                  /* vertex 1 at the start pose */
+    assert_vec(p + 59 * 9 + 3, 3, 0, 0, 0);         /* and at the end pose, exactly */
+    u = (start + 58 / 30.0 - start) / (2 - start);  /* frame 58 at 1/24 + 58/30 s */
+    assert_vec(p + 58 * 9 + 3, 1 + 2 * u, 0, 0, 1e-6);
+    dmc_animation_destroy(a);
+    /* one frame per key: 2, at 1/(2 - 1/24) fps from 1/24 s */
+    a = bake_json(json, 0);
+    tm = dmc_animation_timing(a);
+    assert_int_equal(dmc_animation_frame_count(a), 2);
+    assert_rel_close(tm.fps, 1 / (2 - start), 1e-12);
+    assert_rel_close(tm.start_frame / tm.fps, start, 1e-12);
+    dmc_animation_destroy(a);
+    free(json);
+    /* 0 .. 1 s at 3.5 fps: 0, 2/7, 4/7, 6/7 and 1 s (was 4 frames, to 6/7 s) */
+    json = make_gltf("", ONE_NODE, PRIM, ACCESSORS, ANIM("translation", "3", "LINEAR"));
+    a = bake_json(json, 3.5);
+    p = dmc_animation_positions_const(a);
+    assert_int_equal(dmc_animation_frame_count(a), 5);
+    assert_vec(p + 3 * 9 + 3, 1 + 2 * 6 / 7.0, 0, 0, 1e-6);
+    assert_vec(p + 4 * 9 + 3, 3, 0, 0, 0);
+    dmc_animation_destroy(a);
+    free(json);
+}
+
+/* Fox's clips end between frames at 30 fps: the last frame is the end pose
+ * (the pose at the clip's end, bit for bit). Survey: 3.4167 s, 104 frames
+ * (was 103, to 3.4 s); Walk 0.7083 s, 23 (was 22); Run 1.1583 s, 36 (was 35). */
+static void test_end_pose(void **state)
+{
+    static const uint32_t frames[3] = {104, 23, 36};
+    dmc_gltf *g = open_shared("gltf/Fox.glb");
+    const dmc_gltf_scene *sc = &g->scene;
+    double *scratch = malloc(dmc_gltf_bake_scratch_size(sc) * sizeof *scratch);
+    float *end = malloc((size_t)sc->vertex_count * 3 * sizeof *end);
+    uint32_t c;
+    (void)state;
+    for (c = 0; c < 3; c++) {
+        dmc_animation *a = NULL;
+        dmc_error err = {0};
+        uint32_t F;
+        assert_int_equal(dmc_gltf_bake(g, c, 30, NULL, &a, &err), DMC_OK);
+        F = dmc_animation_frame_count(a);
+        assert_int_equal(F, frames[c]);
+        dmc_gltf_bake_frame(sc, c, dmc_gltf_clip_end(g, c), scratch, end);
+        assert_memory_equal(dmc_animation_positions_const(a) + (size_t)(F - 1) * sc->vertex_count * 3, end,
+                            (size_t)sc->vertex_count * 3 * sizeof *end);
+        dmc_animation_destroy(a);
+    }
+    free(scratch);
+    free(end);
+    dmc_gltf_destroy(g);
+}
+
+/* The GLB writer puts frame f at (start_frame + f sampling) / fps: a clip
+ * from 1/24 s reads back from 1/24 s, with the same frames. */
+static void test_write_start_time(void **state)
+{
+    char *json = make_gltf("", ONE_NODE, PRIM, LATE_ACCESSORS, LATE_ANIM);
+    dmc_animation *a = bake_json(json, 30), *b = NULL;
+    dmc_gltf *back = NULL;
+    dmc_error err = {0};
+    char dir[64], path[128];
+    uint32_t i, n = 60 * 9;
+    (void)state;
+    make_temp_dir(dir, sizeof dir);
+    snprintf(path, sizeof path, "%s/late.glb", dir);
+    assert_int_equal(dmc_gltf_write_file_timed(path, 1, 3, 60, dmc_animation_timing(a), dmc_animation_positions_const(a),
+                                               dmc_animation_triangles(a), 1, NULL, &err),
+                     DMC_OK);
+    assert_int_equal(dmc_gltf_create(path, NULL, &back, &err), DMC_OK);
+    assert_true(dmc_gltf_clip_start(back, 0) == 1.0f / 24);
+    /* the uniform timing puts the end pose a quarter frame after 2 s */
+    assert_rel_close(dmc_gltf_clip_end(back, 0), 1.0f / 24 + 59 / 30.0, 1e-6);
+    assert_int_equal(dmc_gltf_bake(back, 0, 30, NULL, &b, &err), DMC_OK);
+    assert_int_equal(dmc_animation_frame_count(b), 60);
+    assert_true(dmc_animation_timing(b).start_frame == dmc_animation_timing(a).start_frame);
+    for (i = 0; i < n; i++)
+        assert_true(fabs(dmc_animation_positions_const(b)[i] - dmc_animation_positions_const(a)[i]) < 1e-6);
+    dmc_animation_destroy(b);
+    /* dmc_gltf_write_file: from 0 */
+    assert_int_equal(dmc_gltf_write_file(path, 1, 3, 60, 30, dmc_animation_positions_const(a), dmc_animation_triangles(a),
+                                         1, NULL, &err),
+                     DMC_OK);
+    dmc_gltf_destroy(back);
+    assert_int_equal(dmc_gltf_create(path, NULL, &back, &err), DMC_OK);
+    assert_true(dmc_gltf_clip_start(back, 0) == 0);
+    dmc_gltf_destroy(back);
+    dmc_animation_destroy(a);
+    free(json);
+    remove_tree(dir);
+}
+
+static dmc_status open_clips(const char *json, dmc_gltf **g, dmc_error *err)
+{
+    return dmc_gltf_open_from_memory((const uint8_t *)json, strlen(json), NULL, "test.gltf", DMC_GLTF_CLIPS_ONLY, NULL,
+                                     g, err);
+}
+
+/* DMC_GLTF_CLIPS_ONLY lists files whose meshes dmc cannot read: from the
+ * JSON alone (the inputs' min and max), or the key times where those are
+ * missing. */
+static void test_clips_only(void **state)
+{
+    /* Draco and meshopt, a buffer that is nowhere: only the JSON is read */
+    static const char *compressed =
+        "{\"asset\":{\"version\":\"2.0\"},\"extensionsUsed\":[\"KHR_draco_mesh_compression\",\"EXT_meshopt_compression\"],"
+        "\"extensionsRequired\":[\"KHR_draco_mesh_compression\",\"EXT_meshopt_compression\"],"
+        "\"buffers\":[{\"byteLength\":100}],\"bufferViews\":[{\"buffer\":0,\"byteLength\":100}],"
+        "\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":2,\"type\":\"SCALAR\",\"min\":[0.5],\"max\":[1.5]},"
+        "{\"bufferView\":0,\"componentType\":5126,\"count\":2,\"type\":\"VEC3\"},"
+        "{\"bufferView\":0,\"componentType\":5126,\"count\":4,\"type\":\"SCALAR\",\"min\":[0.25],\"max\":[3]}],"
+        "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":1},\"extensions\":{\"KHR_draco_mesh_compression\":"
+        "{\"bufferView\":0,\"attributes\":{\"POSITION\":0}}}}]}],\"nodes\":[{\"mesh\":0}],\"scenes\":[{\"nodes\":[0]}],"
+        "\"animations\":[{\"name\":\"1\",\"samplers\":[{\"input\":0,\"output\":1},{\"input\":2,\"output\":1}],"
+        "\"channels\":[]},{\"name\":\"Walk\",\"samplers\":[{\"input\":0,\"output\":1}],\"channels\":[]},"
+        "{\"channels\":[],\"samplers\":[]}]}";
+    dmc_gltf *g = NULL;
+    dmc_animation *a = NULL;
+    dmc_error err = {0};
+    uint32_t c = 9;
+    char *json;
+    (void)state;
+    expect_open_error(compressed, DMC_ERROR_UNSUPPORTED, "Draco");
+    assert_int_equal(open_clips(compressed, &g, &err), DMC_OK);
+    assert_int_equal(dmc_gltf_clip_count(g), 3);
+    assert_string_equal(dmc_gltf_clip_name(g, 0), "1");
+    assert_true(dmc_gltf_clip_start(g, 0) == 0.25 && dmc_gltf_clip_end(g, 0) == 3);
+    assert_string_equal(dmc_gltf_clip_name(g, 1), "Walk");
+    assert_true(dmc_gltf_clip_start(g, 1) == 0.5 && dmc_gltf_clip_end(g, 1) == 1.5);
+    assert_string_equal(dmc_gltf_clip_name(g, 2), "");
+    assert_true(dmc_gltf_clip_start(g, 2) == 0 && dmc_gltf_clip_end(g, 2) == 0);
+    assert_int_equal(dmc_gltf_vertex_count(g), 0);
+    assert_int_equal(dmc_gltf_warning_count(g), 0);
+    /* a clip named "1" wins over index 1 (dmcenc --clip warns) */
+    assert_int_equal(dmc_gltf_find_clip(g, "1", &c, &err), DMC_OK);
+    assert_int_equal(c, 0);
+    assert_int_equal(dmc_gltf_find_clip(g, "Walk", &c, &err), DMC_OK);
+    assert_int_equal(c, 1);
+    assert_int_equal(dmc_gltf_find_clip(g, "2", &c, &err), DMC_OK);
+    assert_int_equal(c, 2);
+    assert_int_equal(dmc_gltf_bake(g, 0, 30, NULL, &a, &err), DMC_ERROR_INVALID_ARGUMENT);
+    assert_string_equal(err.message, "dmc_gltf_bake: the glTF was opened with DMC_GLTF_CLIPS_ONLY (no meshes read)");
+    assert_null(a);
+    dmc_gltf_destroy(g);
+    /* an unknown required extension, inputs without min and max: the key
+     * times through the buffer */
+    json = make_gltf(",\"extensionsRequired\":[\"VENDOR_x\"]", ONE_NODE, PRIM, LATE_ACCESSORS, LATE_ANIM);
+    expect_open_error(json, DMC_ERROR_UNSUPPORTED, "VENDOR_x");
+    assert_int_equal(open_clips(json, &g, &err), DMC_OK);
+    assert_int_equal(dmc_gltf_clip_count(g), 1);
+    assert_string_equal(dmc_gltf_clip_name(g, 0), "late");
+    assert_true(dmc_gltf_clip_start(g, 0) == 1.0f / 24 && dmc_gltf_clip_end(g, 0) == 2);
+    dmc_gltf_destroy(g);
+    free(json);
+    /* no min and max, and no buffer to read the times from */
+    json = malloc(strlen(compressed) + 1);
+    strcpy(json, compressed);
+    memcpy(strstr(json, "\"min\":[0.5]"), "\"nim\"", 5);
+    assert_int_equal(open_clips(json, &g, &err), DMC_ERROR_FORMAT);
+    assert_non_null(strstr(err.message, "test.gltf: not a readable glTF: "));
+    assert_null(g);
+    free(json);
+    /* broken JSON: a message naming the element */
+    assert_int_equal(open_clips("{\"asset\":{\"version\":\"2.0\"},\"animations\":{}}", &g, &err), DMC_ERROR_FORMAT);
+    assert_string_equal(err.message, "test.gltf: \"animations\" is not an array");
+    assert_int_equal(open_clips("{\"asset\":{\"version\":\"2.0\"},\"animations\":[{\"samplers\":[{\"input\":3}]}]}", &g,
+                                &err),
+                     DMC_ERROR_FORMAT);
+    assert_string_equal(err.message, "test.gltf: animation 0 sampler 0: its input is not an accessor");
+    assert_int_equal(open_clips("{\"asset\":{\"version\":\"2.0\"},\"accessors\":[{\"min\":[2],\"max\":[1]}],"
+                                "\"animations\":[{\"samplers\":[{\"input\":0}]}]}", &g, &err),
+                     DMC_ERROR_BAD_DATA);
+    assert_string_equal(err.message, "test.gltf: animation 0 sampler 0: accessor 0's min 2 and max 1 are no time range");
+    assert_int_equal(dmc_gltf_open_from_memory((const uint8_t *)compressed, strlen(compressed), NULL, "x", 2, NULL, &g,
+                                               &err),
+                     DMC_ERROR_INVALID_ARGUMENT);
+    assert_null(g);
 }
 
 /* ---- the shared assets ----------------------------------------------------------------- */
@@ -739,65 +1113,150 @@ static void test_characters(void **state)
     }
 }
 
+/* Welded counts of the shared assets, bit-exact and at the default
+ * tolerance: the same (their seam copies are bit-equal, and the tolerance
+ * welds nothing else), so every glTF vertex is exactly where its welded
+ * vertex is, in every frame. */
 static void test_weld_counts(void **state)
 {
     static const struct { const char *file; uint32_t gltf, welded; } cases[] = {
         {"gltf/Fox.glb", 1728, 290},
         {"gltf/AnimatedMorphCube.gltf", 24, 8},
         {"gltf/SimpleSkin.gltf", 10, 10},
+        {"gltf/CesiumMan.glb", 3273, 2338},
+        {"gltf/MorphStressTest.gltf", 1528, 1224},
     };
     size_t k;
+    int t;
     (void)state;
-    for (k = 0; k < sizeof cases / sizeof cases[0]; k++) {
-        dmc_gltf *g = open_shared(cases[k].file);
-        dmc_animation *a = NULL, *w = NULL;
-        dmc_error err = {0};
-        uint32_t *map, v, f;
-        assert_int_equal(dmc_gltf_bake(g, 0, 30, NULL, &a, &err), DMC_OK);
-        assert_int_equal(dmc_animation_vertex_count(a), cases[k].gltf);
-        map = malloc(cases[k].gltf * sizeof *map);
-        assert_int_equal(dmc_weld(a, NULL, &w, map, &err), DMC_OK);
-        assert_int_equal(dmc_animation_vertex_count(w), cases[k].welded);
-        assert_int_equal(dmc_animation_triangle_count(w), dmc_animation_triangle_count(a));
-        /* every glTF vertex is where its welded vertex is, in every frame */
-        for (f = 0; f < dmc_animation_frame_count(a); f++)
-            for (v = 0; v < cases[k].gltf; v++)
-                assert_memory_equal(dmc_animation_positions_const(a) + ((size_t)f * cases[k].gltf + v) * 3,
-                                    dmc_animation_positions_const(w) + ((size_t)f * cases[k].welded + map[v]) * 3,
-                                    12);
-        free(map);
-        dmc_animation_destroy(a);
-        dmc_animation_destroy(w);
-        dmc_gltf_destroy(g);
-    }
+    for (k = 0; k < sizeof cases / sizeof cases[0]; k++)
+        for (t = 0; t < 2; t++) {
+            dmc_gltf *g = open_shared(cases[k].file);
+            dmc_animation *a = NULL, *w = NULL;
+            dmc_error err = {0};
+            uint32_t *map, v, f;
+            assert_int_equal(dmc_gltf_bake(g, 0, 30, NULL, &a, &err), DMC_OK);
+            assert_int_equal(dmc_animation_vertex_count(a), cases[k].gltf);
+            map = malloc(cases[k].gltf * sizeof *map);
+            assert_int_equal(dmc_weld(a, t ? DMC_WELD_TOLERANCE_DEFAULT : 0, NULL, &w, map, &err), DMC_OK);
+            assert_int_equal(dmc_animation_vertex_count(w), cases[k].welded);
+            assert_int_equal(dmc_animation_triangle_count(w), dmc_animation_triangle_count(a));
+            for (f = 0; f < dmc_animation_frame_count(a); f++)
+                for (v = 0; v < cases[k].gltf; v++)
+                    assert_memory_equal(dmc_animation_positions_const(a) + ((size_t)f * cases[k].gltf + v) * 3,
+                                        dmc_animation_positions_const(w) + ((size_t)f * cases[k].welded + map[v]) * 3,
+                                        12);
+            free(map);
+            dmc_animation_destroy(a);
+            dmc_animation_destroy(w);
+            dmc_gltf_destroy(g);
+        }
 }
 
 static void test_weld_needs_every_frame(void **state)
 {
-    /* vertices 0 and 2 meet in frame 0 only; 1 and 3 in both frames */
+    int t;
+    (void)state;
+    for (t = 0; t < 2; t++) {
+        /* vertices 0 and 2 meet in frame 0 only; 1 and 3 in both frames */
+        dmc_animation *a = NULL, *w = NULL;
+        dmc_error err = {0};
+        uint32_t map[4], tris[6] = {0, 1, 2, 2, 1, 3};
+        float *p;
+        assert_int_equal(dmc_animation_create(4, 2, NULL, &a, &err), DMC_OK);
+        p = dmc_animation_positions(a);
+        p[3] = 1;           /* v1 (1, 0, 0) */
+        p[9] = 1;           /* v3 (1, 0, 0); v0 and v2 at the origin */
+        p[12 + 3] = 1;      /* frame 1: v1, v3 at (1, 0, 0), v2 moves, -0 at v0 */
+        p[12 + 9] = 1;
+        p[12 + 6] = 0.5f;
+        p[12 + 1] = -0.0f;
+        assert_int_equal(dmc_animation_set_triangles(a, tris, 2, &err), DMC_OK);
+        assert_int_equal(dmc_weld(a, t ? DMC_WELD_TOLERANCE_DEFAULT : 0, NULL, &w, map, &err), DMC_OK);
+        assert_int_equal(dmc_animation_vertex_count(w), 3);
+        assert_int_equal(map[0], 0);
+        assert_int_equal(map[1], 1);
+        assert_int_equal(map[2], 2);
+        assert_int_equal(map[3], 1);
+        assert_int_equal(dmc_animation_triangles(w)[5], 1);
+        dmc_animation_destroy(a);
+        dmc_animation_destroy(w);
+    }
+}
+
+/* V vertices over F frames (pos: F x V x 3), T triangles, welded at tol:
+ * the welded count, the map in map. */
+static uint32_t weld_count(uint32_t V, uint32_t F, const float *pos, const uint32_t *tris, uint32_t T, double tol,
+                           uint32_t *map)
+{
     dmc_animation *a = NULL, *w = NULL;
     dmc_error err = {0};
-    uint32_t map[4], tris[6] = {0, 1, 2, 2, 1, 3};
-    float *p;
-    (void)state;
-    assert_int_equal(dmc_animation_create(4, 2, NULL, &a, &err), DMC_OK);
-    p = dmc_animation_positions(a);
-    p[3] = 1;           /* v1 (1, 0, 0) */
-    p[9] = 1;           /* v3 (1, 0, 0); v0 and v2 at the origin */
-    p[12 + 3] = 1;      /* frame 1: v1, v3 at (1, 0, 0), v2 moves, -0 at v0 */
-    p[12 + 9] = 1;
-    p[12 + 6] = 0.5f;
-    p[12 + 1] = -0.0f;
-    assert_int_equal(dmc_animation_set_triangles(a, tris, 2, &err), DMC_OK);
-    assert_int_equal(dmc_weld(a, NULL, &w, map, &err), DMC_OK);
-    assert_int_equal(dmc_animation_vertex_count(w), 3);
-    assert_int_equal(map[0], 0);
-    assert_int_equal(map[1], 1);
-    assert_int_equal(map[2], 2);
-    assert_int_equal(map[3], 1);
-    assert_int_equal(dmc_animation_triangles(w)[5], 1);
+    uint32_t W;
+    assert_int_equal(dmc_animation_create(V, F, NULL, &a, &err), DMC_OK);
+    memcpy(dmc_animation_positions(a), pos, (size_t)V * F * 3 * sizeof *pos);
+    if (T)
+        assert_int_equal(dmc_animation_set_triangles(a, tris, T, &err), DMC_OK);
+    if (dmc_weld(a, tol, NULL, &w, map, &err) != DMC_OK)
+        fail_msg("%s", err.message);
+    W = dmc_animation_vertex_count(w);
     dmc_animation_destroy(a);
     dmc_animation_destroy(w);
+    return W;
+}
+
+/* The tolerance (a fraction of the diagonal over all frames): copies a
+ * float rounding apart weld; vertices a tolerance apart in one frame, two
+ * corners of one triangle and a chain of close vertices do not collapse. */
+static void test_weld_tolerance(void **state)
+{
+    const double D = DMC_WELD_TOLERANCE_DEFAULT;
+    /* a quad split at a seam: v3 is v1's copy, one float step away in
+     * frame 1 (1.00000012 instead of 1), as skin weights rounded
+     * differently give */
+    float quad[2][4][3] = {{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 0, 0}}, {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 0, 0}}};
+    uint32_t quad_tris[6] = {0, 1, 2, 2, 3, 0}, map[9], i;
+    float sliver[2][3][3] = {{{0, 0, 0}, {1, 0, 0}, {1, 1e-6f, 0}}, {{0, 0, 0}, {1, 0, 0}, {1, 1e-6f, 0}}};
+    uint32_t sliver_tri[3] = {0, 1, 2};
+    float chain[9][3] = {{0}}, apart[2][4][3];
+    dmc_animation *a = NULL, *w = NULL;
+    dmc_error err = {0};
+    (void)state;
+    quad[1][3][0] = nextafterf(1, 2);
+    assert_int_equal(weld_count(4, 2, &quad[0][0][0], quad_tris, 2, 0, map), 4);
+    assert_int_equal(weld_count(4, 2, &quad[0][0][0], quad_tris, 2, D, map), 3);
+    assert_int_equal(map[3], 1);
+    /* the same copy a hundredth of the diagonal away in frame 1 */
+    memcpy(apart, quad, sizeof apart);
+    apart[1][3][0] = 1.014f;
+    assert_int_equal(weld_count(4, 2, &apart[0][0][0], quad_tris, 2, D, map), 4);
+    assert_int_equal(weld_count(4, 2, &apart[0][0][0], quad_tris, 2, 0.01, map), 3);
+    /* a sliver: corners 1 and 2 within the tolerance in every frame stay
+     * apart (no edge collapses), but weld without the triangle */
+    assert_int_equal(weld_count(3, 2, &sliver[0][0][0], sliver_tri, 1, D, map), 3);
+    assert_int_equal(weld_count(3, 2, &sliver[0][0][0], NULL, 0, D, map), 2);
+    /* bit-equal corners of one triangle weld, as without a tolerance */
+    sliver[0][2][1] = sliver[1][2][1] = 0;
+    assert_int_equal(weld_count(3, 2, &sliver[0][0][0], sliver_tri, 1, D, map), 2);
+    /* a chain 0.6 tolerance apart (diagonal 1 from the ninth vertex): each
+     * vertex joins a first vertex within the tolerance, so pairs, not one */
+    for (i = 0; i < 8; i++)
+        chain[i][0] = (float)(i * 0.6e-5);
+    chain[8][0] = 1;
+    assert_int_equal(weld_count(9, 1, &chain[0][0], NULL, 0, D, map), 5);
+    for (i = 0; i < 9; i++)
+        assert_int_equal(map[i], i / 2);
+    /* tolerances out of range */
+    assert_int_equal(dmc_animation_create(4, 2, NULL, &a, &err), DMC_OK);
+    assert_int_equal(dmc_weld(a, -1, NULL, &w, map, &err), DMC_ERROR_INVALID_ARGUMENT);
+    assert_string_equal(err.message, "dmc_weld: tolerance -1 is not in 0..0.01");
+    assert_int_equal(dmc_weld(a, 0.02, NULL, &w, map, &err), DMC_ERROR_INVALID_ARGUMENT);
+    assert_int_equal(dmc_weld(a, NAN, NULL, &w, map, &err), DMC_ERROR_INVALID_ARGUMENT);
+    assert_null(w);
+    /* every vertex at one point: one vertex, whatever the tolerance */
+    assert_int_equal(dmc_weld(a, D, NULL, &w, map, &err), DMC_OK);
+    assert_int_equal(dmc_animation_vertex_count(w), 1);
+    dmc_animation_destroy(w);
+    dmc_animation_destroy(a);
 }
 
 /* ---- the vertex map through encoder and decoder ------------------------------------------ */
@@ -820,7 +1279,7 @@ static void map_input(const dmc_gltf *g, const encoded *e, int keep_order, uint3
     vm->keep_order = keep_order;
 }
 
-static void encode_with_map(dmc_gltf *g, uint32_t clip, int keep_order, uint32_t uv_bits, encoded *e)
+static void encode_with_map(dmc_gltf *g, uint32_t clip, int keep_order, uint32_t uv_bits, double tolerance, encoded *e)
 {
     dmc_error err = {0};
     dmc_encoder_params p;
@@ -833,7 +1292,7 @@ static void encode_with_map(dmc_gltf *g, uint32_t clip, int keep_order, uint32_t
     p.anchor_trials = 1;
     assert_int_equal(dmc_gltf_bake(g, clip, 30, NULL, &e->baked, &err), DMC_OK);
     e->map = malloc(dmc_animation_vertex_count(e->baked) * sizeof *e->map);
-    assert_int_equal(dmc_weld(e->baked, NULL, &e->welded, e->map, &err), DMC_OK);
+    assert_int_equal(dmc_weld(e->baked, tolerance, NULL, &e->welded, e->map, &err), DMC_OK);
     assert_int_equal(dmc_encode(e->welded, &p, NULL, &plain, &plain_size, &plain_stats, &err), DMC_OK);
     assert_int_equal(plain_stats.vertex_map_bytes, 0);
     map_input(g, e, keep_order, uv_bits, &vm);
@@ -890,7 +1349,7 @@ static void test_vertex_map_round_trip(void **state)
         uint32_t G = dmc_gltf_vertex_count(g), i, f;
         size_t c;
         double worst = 0;
-        encode_with_map(g, 1, keep, 12, &e);
+        encode_with_map(g, 1, keep, 12, DMC_WELD_TOLERANCE_DEFAULT, &e);
         d = decode_all(e.bytes, e.size);
         assert_int_equal(dmc_decoder_info(d, &info), DMC_OK);
         assert_int_equal(info.vertex_count, 290);
@@ -956,6 +1415,184 @@ static void test_vertex_map_round_trip(void **state)
     dmc_gltf_destroy(g);
 }
 
+/* A skinned grid split at a UV seam whose two copies of each seam vertex
+ * have their skin weights rounded differently: 8 decimals on the left, 7
+ * on the right, as Blender exported RiggedSimple (0.01582682 against
+ * 0.0158268). SEAM_NX x SEAM_NY vertices over [0, 1] x [0, 2] (grid
+ * vertex (i, j) is glTF vertex j SEAM_NX + i), column SEAM_COL doubled
+ * (the right-hand copy of (SEAM_COL, j) is glTF vertex SEAM_NX SEAM_NY +
+ * j, with another UV); joint 2 (at y = 1) bends 60 degrees about x over 1 s. */
+#define SEAM_NX 9
+#define SEAM_NY 9
+#define SEAM_COL 4
+enum { SEAM_G = SEAM_NX * SEAM_NY, SEAM_V = SEAM_G + SEAM_NY, SEAM_T = (SEAM_NX - 1) * (SEAM_NY - 1) * 2 };
+
+static uint32_t seam_vertex(uint32_t i, uint32_t j, int right_of_seam)
+{
+    return i == SEAM_COL && right_of_seam ? SEAM_G + j : j * SEAM_NX + i;
+}
+
+static char *seam_gltf(void)
+{
+    static float pos[SEAM_V * 3], uv[SEAM_V * 2], wts[SEAM_V * 4], misc[2 + 8 + 32];
+    static uint8_t joints[SEAM_V * 4], blob[8192];
+    static uint16_t idx[SEAM_T * 3];
+    static char b64[11000];
+    size_t off[9], n = 0, k, cap = 20000;
+    uint32_t i, j, t = 0;
+    char *json = malloc(cap);
+    assert_non_null(json);
+    for (j = 0; j < SEAM_NY; j++)
+        for (i = 0; i <= SEAM_NX; i++) {
+            /* i == SEAM_NX: the right-hand copy of (SEAM_COL, j) */
+            uint32_t v = i < SEAM_NX ? j * SEAM_NX + i : SEAM_G + j, c = i < SEAM_NX ? i : SEAM_COL;
+            double x = c / (SEAM_NX - 1.0), y = 2.0 * j / (SEAM_NY - 1), tt = j / (SEAM_NY - 1.0);
+            double w1 = 0.0158268213 + 0.95 * tt * tt, scale = i < SEAM_NX ? 1e8 : 1e7;
+            w1 = floor(w1 * scale + 0.5) / scale;
+            pos[3 * v] = (float)x;
+            pos[3 * v + 1] = (float)y;
+            pos[3 * v + 2] = 0;
+            uv[2 * v] = (float)(i < SEAM_NX ? x : x + 0.25);
+            uv[2 * v + 1] = (float)(y / 2);
+            joints[4 * v] = 0;
+            joints[4 * v + 1] = 1;
+            joints[4 * v + 2] = joints[4 * v + 3] = 0;
+            wts[4 * v] = (float)(floor((1 - w1) * scale + 0.5) / scale);
+            wts[4 * v + 1] = (float)w1;
+            wts[4 * v + 2] = wts[4 * v + 3] = 0;
+        }
+    for (j = 0; j + 1 < SEAM_NY; j++)
+        for (i = 0; i + 1 < SEAM_NX; i++) {
+            int right = i == SEAM_COL; /* the cell right of the seam uses the copies */
+            uint32_t a = seam_vertex(i, j, right), b = seam_vertex(i + 1, j, right), c = seam_vertex(i + 1, j + 1, right),
+                     d = seam_vertex(i, j + 1, right);
+            idx[t++] = (uint16_t)a, idx[t++] = (uint16_t)b, idx[t++] = (uint16_t)c;
+            idx[t++] = (uint16_t)a, idx[t++] = (uint16_t)c, idx[t++] = (uint16_t)d;
+        }
+    /* key times 0, 1; rotations identity and 60 degrees about x; inverse
+     * bind matrices: identity, translation (0, -1, 0) */
+    memset(misc, 0, sizeof misc);
+    misc[1] = 1;
+    misc[2 + 3] = 1;
+    misc[2 + 4] = (float)sin(PI / 6);
+    misc[2 + 7] = (float)cos(PI / 6);
+    for (k = 0; k < 4; k++)
+        misc[10 + 5 * k] = misc[26 + 5 * k] = 1;
+    misc[26 + 13] = -1;
+#define SEAM_PUT(p, bytes) (off[n++] = (size_t)(cur - blob), memcpy(cur, p, bytes), cur += (bytes))
+    {
+        uint8_t *cur = blob;
+        SEAM_PUT(pos, sizeof pos);
+        SEAM_PUT(uv, sizeof uv);
+        SEAM_PUT(joints, sizeof joints);
+        SEAM_PUT(wts, sizeof wts);
+        SEAM_PUT(idx, sizeof idx);
+        SEAM_PUT(misc, 8);
+        SEAM_PUT(misc + 2, 32);
+        SEAM_PUT(misc + 10, 128);
+        off[n] = (size_t)(cur - blob);
+    }
+#undef SEAM_PUT
+    base64(blob, off[n], b64);
+    snprintf(json, cap,
+             "{\"asset\":{\"version\":\"2.0\"},\"scenes\":[{\"nodes\":[0,1]}],"
+             "\"nodes\":[{\"mesh\":0,\"skin\":0},{\"children\":[2]},{\"translation\":[0,1,0]}],"
+             "\"skins\":[{\"joints\":[1,2],\"inverseBindMatrices\":7}],"
+             "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0,\"TEXCOORD_0\":1,\"JOINTS_0\":2,"
+             "\"WEIGHTS_0\":3},\"indices\":4}]}],"
+             "\"animations\":[{\"name\":\"bend\",\"channels\":[{\"sampler\":0,\"target\":{\"node\":2,\"path\":\"rotation\"}}],"
+             "\"samplers\":[{\"input\":5,\"output\":6}]}],"
+             "\"buffers\":[{\"byteLength\":%zu,\"uri\":\"data:application/octet-stream;base64,%s\"}],"
+             "\"bufferViews\":[{\"buffer\":0,\"byteOffset\":%zu,\"byteLength\":%zu},{\"buffer\":0,\"byteOffset\":%zu,"
+             "\"byteLength\":%zu},{\"buffer\":0,\"byteOffset\":%zu,\"byteLength\":%zu},{\"buffer\":0,\"byteOffset\":%zu,"
+             "\"byteLength\":%zu},{\"buffer\":0,\"byteOffset\":%zu,\"byteLength\":%zu},{\"buffer\":0,\"byteOffset\":%zu,"
+             "\"byteLength\":%zu},{\"buffer\":0,\"byteOffset\":%zu,\"byteLength\":%zu},{\"buffer\":0,\"byteOffset\":%zu,"
+             "\"byteLength\":%zu}],"
+             "\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":%d,\"type\":\"VEC3\"},"
+             "{\"bufferView\":1,\"componentType\":5126,\"count\":%d,\"type\":\"VEC2\"},"
+             "{\"bufferView\":2,\"componentType\":5121,\"count\":%d,\"type\":\"VEC4\"},"
+             "{\"bufferView\":3,\"componentType\":5126,\"count\":%d,\"type\":\"VEC4\"},"
+             "{\"bufferView\":4,\"componentType\":5123,\"count\":%d,\"type\":\"SCALAR\"},"
+             "{\"bufferView\":5,\"componentType\":5126,\"count\":2,\"type\":\"SCALAR\",\"min\":[0],\"max\":[1]},"
+             "{\"bufferView\":6,\"componentType\":5126,\"count\":2,\"type\":\"VEC4\"},"
+             "{\"bufferView\":7,\"componentType\":5126,\"count\":2,\"type\":\"MAT4\"}]}",
+             off[n], b64, off[0], off[1] - off[0], off[1], off[2] - off[1], off[2], off[3] - off[2], off[3],
+             off[4] - off[3], off[4], off[5] - off[4], off[5], off[6] - off[5], off[6], off[7] - off[6], off[7],
+             off[8] - off[7], SEAM_V, SEAM_V, SEAM_V, SEAM_V, SEAM_T * 3);
+    return json;
+}
+
+/* The crack along the seam: the largest distance, over all frames, between
+ * the decoded positions of the two copies of a seam vertex, relative to
+ * the diagonal of the baked frames' box. Coded apart (bit-exact welding:
+ * the copies differ by a float rounding in the bent frames) they open a
+ * crack; welded at the default tolerance they are one coded vertex, and
+ * the crack is 0. */
+static void test_seam_crack(void **state)
+{
+    char *json = seam_gltf();
+    dmc_gltf *g = open_ok(json);
+    double crack[2], source = 0;
+    int k;
+    (void)state;
+    assert_int_equal(dmc_gltf_vertex_count(g), SEAM_V);
+    for (k = 0; k < 2; k++) {
+        encoded e;
+        dmc_decoder *d;
+        dmc_vertex_map vm;
+        dmc_stream_info info;
+        float *frame = malloc(SEAM_V * 3 * sizeof *frame);
+        const float *baked;
+        double lo[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL}, hi[3] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL}, diag;
+        uint32_t f, j, F, v;
+        encode_with_map(g, 0, 1, 12, k ? DMC_WELD_TOLERANCE_DEFAULT : 0, &e);
+        F = dmc_animation_frame_count(e.baked);
+        assert_int_equal(F, 31);
+        baked = dmc_animation_positions_const(e.baked);
+        for (v = 0; v < SEAM_V * F; v++)
+            for (j = 0; j < 3; j++) {
+                lo[j] = fmin(lo[j], baked[3 * v + j]);
+                hi[j] = fmax(hi[j], baked[3 * v + j]);
+            }
+        diag = sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) + (hi[2] - lo[2]) * (hi[2] - lo[2]));
+        /* bit-exact welding leaves copies apart; the tolerance welds the grid */
+        /* bit-exact, only one of the 9 seam pairs (a row whose weights
+         * round alike to 7 and 8 decimals) welds (89); the tolerance welds
+         * them all (81) */
+        assert_int_equal(dmc_animation_vertex_count(e.welded), k ? SEAM_G : SEAM_V - 1);
+        print_message("seam grid, tolerance %g: %u glTF vertices welded to %u\n", k ? DMC_WELD_TOLERANCE_DEFAULT : 0.0,
+                      SEAM_V, dmc_animation_vertex_count(e.welded));
+        d = decode_all(e.bytes, e.size);
+        assert_int_equal(dmc_decoder_info(d, &info), DMC_OK);
+        assert_int_equal(dmc_decoder_vertex_map(d, &vm), DMC_OK);
+        assert_int_equal(vm.vertex_count, SEAM_V); /* glTF order: output vertex g is glTF vertex g */
+        crack[k] = 0;
+        for (f = 0; f < F; f++) {
+            dmc_error err = {0};
+            assert_int_equal(dmc_decoder_frame_positions(d, f, 0, frame, &err), DMC_OK);
+            for (j = 0; j < SEAM_NY; j++) {
+                const float *l = frame + 3 * vm.source[j * SEAM_NX + SEAM_COL], *r = frame + 3 * vm.source[SEAM_G + j];
+                const float *bl = baked + 3 * ((size_t)f * SEAM_V + j * SEAM_NX + SEAM_COL),
+                            *br = baked + 3 * ((size_t)f * SEAM_V + SEAM_G + j);
+                crack[k] = fmax(crack[k], sqrt((l[0] - r[0]) * (l[0] - r[0]) + (l[1] - r[1]) * (l[1] - r[1]) +
+                                               (l[2] - r[2]) * (l[2] - r[2])) / diag);
+                source = fmax(source, sqrt((bl[0] - br[0]) * (bl[0] - br[0]) + (bl[1] - br[1]) * (bl[1] - br[1]) +
+                                           (bl[2] - br[2]) * (bl[2] - br[2])) / diag);
+            }
+        }
+        free(frame);
+        dmc_decoder_destroy(d);
+        free_encoded(&e);
+    }
+    print_message("seam crack: %.3g of the diagonal in the baked frames; decoded %.3g coded apart, %.3g welded\n",
+                  source, crack[0], crack[1]);
+    assert_true(source > 0 && source < 1e-6);
+    assert_true(crack[0] > 1e-3); /* measured 0.00559 (0.56% of the diagonal) at -b 16 */
+    assert_true(crack[1] == 0);
+    dmc_gltf_destroy(g);
+    free(json);
+}
+
 /* Every truncation and many byte changes of a file with a vmap chunk: an
  * error naming the problem (or a clean decode), never a crash; corrupted
  * vmap payloads (CRC recomputed) give "vmap" errors. */
@@ -984,7 +1621,7 @@ static void test_vertex_map_hostile(void **state)
     uint32_t len = 0;
     int vmap_errors = 0, b;
     (void)state;
-    encode_with_map(g, 0, 1, 0, &e);
+    encode_with_map(g, 0, 1, 0, DMC_WELD_TOLERANCE_DEFAULT, &e);
     while (off + 8 <= e.size) {
         len = (uint32_t)e.bytes[off + 4] | (uint32_t)e.bytes[off + 5] << 8 | (uint32_t)e.bytes[off + 6] << 16 |
               (uint32_t)e.bytes[off + 7] << 24;
@@ -1049,7 +1686,7 @@ static void test_vertex_map_mismatch(void **state)
     uint32_t bad[24], bad_map[10], i;
     float uv[20];
     (void)state;
-    encode_with_map(g, 0, 0, 0, &e);
+    encode_with_map(g, 0, 0, 0, DMC_WELD_TOLERANCE_DEFAULT, &e);
     assert_int_equal(dmc_animation_vertex_count(e.baked), 10);
     dmc_encoder_params_default(&p);
     p.basis_count = 16;
@@ -1151,8 +1788,16 @@ int main(void)
         cmocka_unit_test(test_fps_frames),
         cmocka_unit_test(test_bad_inputs),
         cmocka_unit_test(test_find_clip),
+        cmocka_unit_test(test_required_extensions),
+        cmocka_unit_test(test_points_and_lines),
+        cmocka_unit_test(test_mirrored_winding),
+        cmocka_unit_test(test_clip_timing),
+        cmocka_unit_test(test_end_pose),
+        cmocka_unit_test(test_write_start_time),
+        cmocka_unit_test(test_clips_only),
         cmocka_unit_test(test_sparse_accessor),
         cmocka_unit_test(test_weld_needs_every_frame),
+        cmocka_unit_test(test_weld_tolerance),
         cmocka_unit_test(test_corrupted_files),
         cmocka_unit_test(test_simple_skin),
         cmocka_unit_test(test_morph_cube),
@@ -1160,6 +1805,7 @@ int main(void)
         cmocka_unit_test(test_characters),
         cmocka_unit_test(test_weld_counts),
         cmocka_unit_test(test_vertex_map_round_trip),
+        cmocka_unit_test(test_seam_crack),
         cmocka_unit_test(test_vertex_map_hostile),
         cmocka_unit_test(test_vertex_map_mismatch),
         cmocka_unit_test(test_write_read_back),

@@ -174,7 +174,7 @@ static vector *add_vertex_map(const char *name, const char *description, const c
     uint8_t *out;
     size_t size;
     vector *v;
-    check(dmc_weld(split, NULL, &welded, map, &err), &err, "weld");
+    check(dmc_weld(split, 0, NULL, &welded, map, &err), &err, "weld");
     if (dmc_animation_vertex_count(welded) != nx * ny)
         die("vertex_map: welding gave %u vertices, not %u", dmc_animation_vertex_count(welded), nx * ny);
     vm.vertex_count = G;

@@ -490,7 +490,7 @@ static inline dmc_animation *vec_welded(dmc_animation *a)
     dmc_animation *w = NULL;
     dmc_error err = {0};
     uint32_t *map = malloc((size_t)dmc_animation_vertex_count(a) * sizeof *map);
-    vec_need(dmc_weld(a, NULL, &w, map, &err), &err, "weld");
+    vec_need(dmc_weld(a, 0, NULL, &w, map, &err), &err, "weld");
     free(map);
     dmc_animation_destroy(a);
     return w;
