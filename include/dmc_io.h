@@ -171,8 +171,8 @@ dmc_status dmc_gltf_create(const char *path, const dmc_allocator *allocator, dmc
 dmc_status dmc_gltf_create_from_memory(const uint8_t *data, size_t size, const char *base_dir,
                                        const char *name, const dmc_allocator *allocator,
                                        dmc_gltf **out, dmc_error *err);
-/* Flags for dmc_gltf_open. DMC_GLTF_CLIPS_ONLY: read the clips' names and
- * times only, from the JSON (the sampler inputs' min and max, which glTF
+/* Flags for dmc_gltf_create_with_flags. DMC_GLTF_CLIPS_ONLY: read the
+ * clips' names and times only, from the JSON (the sampler inputs' min and max, which glTF
  * requires; the key times themselves, through the buffers, only where an
  * accessor lacks them), so that files whose meshes or buffers dmc cannot
  * read (Draco, meshopt, quantised, unknown required extensions) can still
@@ -181,11 +181,12 @@ dmc_status dmc_gltf_create_from_memory(const uint8_t *data, size_t size, const c
 #define DMC_GLTF_CLIPS_ONLY 1u
 /* dmc_gltf_create and dmc_gltf_create_from_memory with flags (0: the
  * same as they). */
-dmc_status dmc_gltf_open(const char *path, uint32_t flags, const dmc_allocator *allocator, dmc_gltf **out,
-                         dmc_error *err);
-dmc_status dmc_gltf_open_from_memory(const uint8_t *data, size_t size, const char *base_dir, const char *name,
-                                     uint32_t flags, const dmc_allocator *allocator, dmc_gltf **out,
-                                     dmc_error *err);
+dmc_status dmc_gltf_create_with_flags(const char *path, uint32_t flags, const dmc_allocator *allocator,
+                                      dmc_gltf **out, dmc_error *err);
+dmc_status dmc_gltf_create_from_memory_with_flags(const uint8_t *data, size_t size, const char *base_dir,
+                                                  const char *name, uint32_t flags,
+                                                  const dmc_allocator *allocator, dmc_gltf **out,
+                                                  dmc_error *err);
 void dmc_gltf_destroy(dmc_gltf *gltf);
 
 /* glTF vertices and triangles (over all mesh nodes). Read-only. */

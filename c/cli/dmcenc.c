@@ -269,7 +269,7 @@ static int list_gltf(const char *in, int quiet, gltf_input *gi)
     dmc_error err = {0}, err2 = {0};
     int meshes_read = 1;
     if (dmc_gltf_create(in, NULL, &gi->gltf, &err) != DMC_OK) {
-        if (dmc_gltf_open(in, DMC_GLTF_CLIPS_ONLY, NULL, &gi->gltf, &err2) != DMC_OK) {
+        if (dmc_gltf_create_with_flags(in, DMC_GLTF_CLIPS_ONLY, NULL, &gi->gltf, &err2) != DMC_OK) {
             fprintf(stderr, "dmcenc: %s\n", err.message);
             return EXIT_BAD_DATA;
         }

@@ -1058,7 +1058,7 @@ static dmc_status open_scene(const uint8_t *data, size_t size, const char *base_
     dmc_alloc a;
     dmc_alloc_init(&a, allocator);
     if (flags & ~DMC_GLTF_CLIPS_ONLY)
-        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_gltf_open: unknown flags 0x%x", flags);
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_gltf_create_with_flags: unknown flags 0x%x", flags);
     dmc_gltf *g = static_cast<dmc_gltf *>(dmc_alloc_zeroed(&a, 1, sizeof *g));
     if (!g)
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for a glTF");
@@ -1090,12 +1090,12 @@ static dmc_status open_scene(const uint8_t *data, size_t size, const char *base_
     return DMC_OK;
 }
 
-extern "C" dmc_status dmc_gltf_open_from_memory(const uint8_t *data, size_t size, const char *base_dir, const char *name,
-                                                uint32_t flags, const dmc_allocator *allocator, dmc_gltf **out,
-                                                dmc_error *err)
+extern "C" dmc_status dmc_gltf_create_from_memory_with_flags(const uint8_t *data, size_t size, const char *base_dir, const char *name,
+                                                             uint32_t flags, const dmc_allocator *allocator, dmc_gltf **out,
+                                                             dmc_error *err)
 {
     if (!out)
-        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_gltf_open_from_memory: out is NULL");
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_gltf_create_from_memory_with_flags: out is NULL");
     *out = nullptr;
     return open_scene(data, size, base_dir, name, flags, allocator, out, err);
 }
@@ -1103,14 +1103,14 @@ extern "C" dmc_status dmc_gltf_open_from_memory(const uint8_t *data, size_t size
 extern "C" dmc_status dmc_gltf_create_from_memory(const uint8_t *data, size_t size, const char *base_dir, const char *name,
                                                   const dmc_allocator *allocator, dmc_gltf **out, dmc_error *err)
 {
-    return dmc_gltf_open_from_memory(data, size, base_dir, name, 0, allocator, out, err);
+    return dmc_gltf_create_from_memory_with_flags(data, size, base_dir, name, 0, allocator, out, err);
 }
 
-extern "C" dmc_status dmc_gltf_open(const char *path, uint32_t flags, const dmc_allocator *allocator, dmc_gltf **out,
-                                    dmc_error *err)
+extern "C" dmc_status dmc_gltf_create_with_flags(const char *path, uint32_t flags, const dmc_allocator *allocator, dmc_gltf **out,
+                                                 dmc_error *err)
 {
     if (!out || !path)
-        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_gltf_open: NULL argument");
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_gltf_create_with_flags: NULL argument");
     *out = nullptr;
     FILE *f = fopen(path, "rb");
     if (!f)
@@ -1137,5 +1137,5 @@ extern "C" dmc_status dmc_gltf_open(const char *path, uint32_t flags, const dmc_
 
 extern "C" dmc_status dmc_gltf_create(const char *path, const dmc_allocator *allocator, dmc_gltf **out, dmc_error *err)
 {
-    return dmc_gltf_open(path, 0, allocator, out, err);
+    return dmc_gltf_create_with_flags(path, 0, allocator, out, err);
 }

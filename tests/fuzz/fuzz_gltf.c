@@ -39,7 +39,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     }
     dmc_gltf_destroy(g);
     g = NULL;
-    st = dmc_gltf_open_from_memory(data, size, NULL, "fuzz.gltf", DMC_GLTF_CLIPS_ONLY, &fuzz_allocator, &g, &err);
+    st = dmc_gltf_create_from_memory_with_flags(data, size, NULL, "fuzz.gltf", DMC_GLTF_CLIPS_ONLY, &fuzz_allocator, &g, &err);
     FUZZ_REQUIRE(fuzz_status_ok(st));
     FUZZ_REQUIRE((st == DMC_OK) == (g != NULL));
     if (g) {

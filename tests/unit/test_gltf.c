@@ -805,8 +805,8 @@ static void test_write_start_time(void **state)
 
 static dmc_status open_clips(const char *json, dmc_gltf **g, dmc_error *err)
 {
-    return dmc_gltf_open_from_memory((const uint8_t *)json, strlen(json), NULL, "test.gltf", DMC_GLTF_CLIPS_ONLY, NULL,
-                                     g, err);
+    return dmc_gltf_create_from_memory_with_flags((const uint8_t *)json, strlen(json), NULL, "test.gltf", DMC_GLTF_CLIPS_ONLY, NULL,
+                                                  g, err);
 }
 
 /* DMC_GLTF_CLIPS_ONLY lists files whose meshes dmc cannot read: from the
@@ -884,8 +884,8 @@ static void test_clips_only(void **state)
                                 "\"animations\":[{\"samplers\":[{\"input\":0}]}]}", &g, &err),
                      DMC_ERROR_BAD_DATA);
     assert_string_equal(err.message, "test.gltf: animation 0 sampler 0: accessor 0's min 2 and max 1 are no time range");
-    assert_int_equal(dmc_gltf_open_from_memory((const uint8_t *)compressed, strlen(compressed), NULL, "x", 2, NULL, &g,
-                                               &err),
+    assert_int_equal(dmc_gltf_create_from_memory_with_flags((const uint8_t *)compressed, strlen(compressed), NULL, "x", 2, NULL, &g,
+                                                            &err),
                      DMC_ERROR_INVALID_ARGUMENT);
     assert_null(g);
 }
