@@ -351,12 +351,31 @@ static dmc_status build_neighbours(dmc_decoder *d, dmc_error *err)
     return st;
 }
 
-static dmc_status build_solver(dmc_decoder *d, dmc_error *err)
+/* A segment that makes the decoder factor must pay for it in coded bytes
+ * (rule 5): checked after the symbolic analysis, before the numeric work. */
+static dmc_status check_factor_paid(const dmc_decoder *d, size_t coded, const char *what, dmc_error *err)
+{
+    dmc_cholesky_info info;
+    dmc_cholesky_get_info(d->chol, &info);
+    if ((uint64_t)coded + 16 < DMC_FACTOR_BYTES(info.flops))
+        return dmc_fail(err, DMC_ERROR_FORMAT,
+                        "SEGM %u: %s (%llu flops) needs at least %llu coded bytes, the segment has %zu",
+                        d->next_segment, what, (unsigned long long)info.flops,
+                        (unsigned long long)DMC_FACTOR_BYTES(info.flops) - 16, coded);
+    return DMC_OK;
+}
+
+/* The Tutte factor, by the first segment with basis vectors (coded bytes). */
+static dmc_status build_solver(dmc_decoder *d, size_t coded, dmc_error *err)
 {
     dmc_status st = d->have_neighbours ? DMC_OK : build_neighbours(d, err);
     if (st != DMC_OK)
         return st;
-    st = dmc_laplacian_factor(&d->alloc, &d->lap, DMC_FACTOR_NUMERIC, &d->chol, err);
+    st = dmc_laplacian_factor(&d->alloc, &d->lap, DMC_FACTOR_SYMBOLIC, &d->chol, err);
+    if (st == DMC_OK)
+        st = check_factor_paid(d, coded, "the Laplacian's factorisation", err);
+    if (st == DMC_OK)
+        st = dmc_laplacian_refactor(&d->alloc, &d->lap, d->chol, err);
     if (st == DMC_OK)
         d->have_solver = 1;
     return st;
@@ -584,7 +603,12 @@ static dmc_status decode_segm(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
                         d->next_segment, F, B, coded);
 
     if (B > 0 && h->mode == 0 && !d->have_solver) {
-        st = build_solver(d, err);
+        st = build_solver(d, coded, err);
+        if (st != DMC_OK)
+            return st;
+    }
+    if (geometry_columns > 0) {
+        st = check_factor_paid(d, coded, "the geometric weights' factorisation", err);
         if (st != DMC_OK)
             return st;
     }

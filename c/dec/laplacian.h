@@ -77,6 +77,16 @@ uint32_t dmc_laplacian_components(const dmc_laplacian *lap, uint32_t *label, uin
 #define DMC_NORMAL_MAX_ENTRIES(V, E2) (16 * ((uint64_t)(V) + (uint64_t)(E2)) + ((uint64_t)1 << 20))
 #define DMC_FACTOR_MAX_ENTRIES(nnz) (64 * (uint64_t)(nnz) + ((uint64_t)1 << 22))
 
+/* FORMAT.md "Limits", rule 5: a SEGM that makes the decoder factor the
+ * normal matrix (mode 0: the first with B > 0, and every one with geometry
+ * columns) has at least flops / DMC_FACTOR_FLOPS_PER_BYTE - 16 coded bytes,
+ * flops being the symbolic factor's sum of squared column counts
+ * (dmc_cholesky_info.flops), so that decoding time follows the bytes.
+ * Real segments carry 20-1000 times that; the encoder pads the few that
+ * do not. */
+#define DMC_FACTOR_FLOPS_PER_BYTE 65536u
+#define DMC_FACTOR_BYTES(flops) ((flops) / DMC_FACTOR_FLOPS_PER_BYTE)
+
 /* How far dmc_laplacian_factor goes. */
 typedef enum dmc_factor_stage {
     DMC_FACTOR_CHECK,    /* the symbolic analysis's limits only: no object returned */

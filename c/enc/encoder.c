@@ -713,8 +713,14 @@ dmc_status dmc_enc_plan_open(encoder_plan *p, const dmc_animation *anim, const d
             e->tutte = p->tutte;
             e->geometric = p->geometric;
         } else {
-            st = dmc_laplacian_factor(&p->alloc, &p->lap, DMC_FACTOR_CHECK, &none, err);
+            st = dmc_laplacian_factor(&p->alloc, &p->lap, DMC_FACTOR_SYMBOLIC, &none, err);
         }
+        if (st == DMC_OK) {
+            dmc_cholesky_info info;
+            dmc_cholesky_get_info(p->tutte ? p->tutte : none, &info);
+            p->factor_flops = info.flops;
+        }
+        dmc_cholesky_destroy(none);
     }
 done:
     dmc_free(&p->alloc, old_to_new);
@@ -809,8 +815,26 @@ dmc_status dmc_enc_plan_write_prefix(const encoder_plan *p, int keep_order, cons
 }
 
 /* Appends segment w as a SEGM chunk. */
+/* Rule 5: a segment that makes the decoder factor (the first with basis
+ * vectors, and each with geometry columns) carries enough coded bytes for
+ * it; the rare short one is padded with zero bytes after its coded stream,
+ * which the decoder does not read. *factored: whether an earlier segment
+ * paid for the Tutte factor. */
+static void pad_factoring_segment(const encoder_plan *p, dmc_buf *chunk, int *factored)
+{
+    uint32_t B = dmc_load_le32(chunk->data + 8), flags = dmc_load_le32(chunk->data + 12);
+    uint64_t need = DMC_FACTOR_BYTES(p->factor_flops);
+    if (!p->factor_flops || B == 0)
+        return;
+    if (*factored && ((flags >> DMC_SEGM_GEOMETRY_SHIFT) & DMC_SEGM_GEOMETRY_MASK) == 0)
+        return;
+    *factored = 1;
+    while ((uint64_t)(chunk->size - DMC_SEGM_FIXED_SIZE) + 16 < need && !chunk->failed)
+        dmc_buf_byte(chunk, 0);
+}
+
 dmc_status dmc_enc_plan_write_segment(const encoder_plan *p, const segment_work *w, uint32_t index,
-                                      dmc_buf *file, dmc_buf *chunk, dmc_encode_stats *s,
+                                      int *factored, dmc_buf *file, dmc_buf *chunk, dmc_encode_stats *s,
                                       segment_coded *coded, dmc_error *err)
 {
     size_t before = file->size;
@@ -819,6 +843,7 @@ dmc_status dmc_enc_plan_write_segment(const encoder_plan *p, const segment_work 
     st = segment_write(&p->e, w, chunk, &s->mean_basis_bytes, coded, err);
     if (st != DMC_OK)
         return st;
+    pad_factoring_segment(p, chunk, factored);
     if (chunk->size > DMC_MAX_CHUNK_PAYLOAD) {
         if (coded)
             dmc_enc_segment_coded_free(&p->alloc, coded);
@@ -842,6 +867,7 @@ dmc_status dmc_encode(const dmc_animation *anim, const dmc_encoder_params *param
     segment_work work;
     uint32_t i, first, frames;
     dmc_status st;
+    int factored = 0;
 
     if (!out || !out_size)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_encode: out is NULL");
@@ -869,13 +895,13 @@ dmc_status dmc_encode(const dmc_animation *anim, const dmc_encoder_params *param
     st = dmc_enc_plan_write_prefix(&plan, params->keep_order, params->vertex_map, &file, &s, err);
     /* segment 0 was prepared by the plan, for the anchor placement */
     if (st == DMC_OK)
-        st = dmc_enc_plan_write_segment(&plan, &plan.first, 0, &file, &chunk, &s, NULL, err);
+        st = dmc_enc_plan_write_segment(&plan, &plan.first, 0, &factored, &file, &chunk, &s, NULL, err);
     for (i = 1; i < plan.segment_count && st == DMC_OK; i++) {
         dmc_enc_plan_segment(&plan, i, &first, &frames);
         dmc_enc_segment_free(&plan.alloc, &work);
         st = segment_prepare(&plan.e, first, frames, &work, err);
         if (st == DMC_OK)
-            st = dmc_enc_plan_write_segment(&plan, &work, i, &file, &chunk, &s, NULL, err);
+            st = dmc_enc_plan_write_segment(&plan, &work, i, &factored, &file, &chunk, &s, NULL, err);
     }
     if (st == DMC_OK && (file.failed || chunk.failed))
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the output");

@@ -179,6 +179,7 @@ dmc_status dmc_encoder_evaluator_run(dmc_encoder_evaluator *ev, double k, double
     uint32_t V = e->anim->vertex_count, i;
     dmc_encode_stats s;
     dmc_status st = DMC_OK;
+    int factored = 0;
 
     e->k = k;
     e->qb = qb;
@@ -199,7 +200,7 @@ dmc_status dmc_encoder_evaluator_run(dmc_encoder_evaluator *ev, double k, double
             break;
         ev->file.size = 0;
         w->hold_columns = hold_geometry && ev->chosen;
-        st = dmc_enc_plan_write_segment(&ev->plan, w, i, &ev->file, &ev->chunk, &s, &c, err);
+        st = dmc_enc_plan_write_segment(&ev->plan, w, i, &factored, &ev->file, &ev->chunk, &s, &c, err);
         if (st != DMC_OK)
             break;
         if (!w->hold_columns) {

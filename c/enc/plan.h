@@ -85,6 +85,7 @@ typedef struct encoder_plan {
     dmc_buf conn;      /* the CONN payload, padded */
     segment_work first; /* segment 0, projected with the plan's parameters */
     dmc_cholesky *tutte; /* the decoder's factor (geometry columns only) */
+    uint64_t factor_flops; /* the decoder's factorisation work (mode 0), for rule 5 */
     dmc_cholesky *geometric; /* its pattern, for the geometric stage's factors */
 } encoder_plan;
 
@@ -127,7 +128,7 @@ void dmc_enc_plan_segment(const encoder_plan *p, uint32_t i, uint32_t *first, ui
 dmc_status dmc_enc_plan_write_prefix(const encoder_plan *p, int keep_order, const dmc_vertex_map_input *vm,
                                      dmc_buf *file, dmc_encode_stats *s, dmc_error *err);
 dmc_status dmc_enc_plan_write_segment(const encoder_plan *p, const segment_work *w, uint32_t index,
-                                      dmc_buf *file, dmc_buf *chunk, dmc_encode_stats *s,
+                                      int *factored, dmc_buf *file, dmc_buf *chunk, dmc_encode_stats *s,
                                       segment_coded *coded, dmc_error *err);
 
 #endif

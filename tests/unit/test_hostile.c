@@ -289,6 +289,52 @@ static void test_field_sweep(void **state)
     dmc_animation_destroy(one);
 }
 
+/* Rule 5: a segment that makes the decoder factor pays for it in bytes.
+ * Short one-frame segments with a geometry column each (a refactorisation
+ * apiece, the costliest bytes a file can hold) come out of the encoder
+ * padded to the rule and decode; the same file with the padding stripped,
+ * CRCs fixed, is refused before the numeric work. */
+static void test_factorisation_paid(void **state)
+{
+    dmc_animation *a = wave(120, 100, 3);
+    dmc_encoder_params p;
+    dmc_error err = {0};
+    uint8_t *bytes = NULL, *cut;
+    size_t n, off = DMC_SIGNATURE_SIZE, w = DMC_SIGNATURE_SIZE, padded = 0;
+    test_counter c = {0};
+    (void)state;
+    dmc_encoder_params_default(&p);
+    p.basis_count = 2;
+    p.segment_frames = 1;
+    p.geometry_columns = 1;
+    p.k = -8;
+    assert_int_equal(dmc_encode(a, &p, NULL, &bytes, &n, NULL, &err), DMC_OK);
+    assert_int_equal(decode_counted(bytes, n, &c), DMC_OK);
+    /* strip the zero bytes that end each SEGM (the range coder reads zeros
+     * past the end, so the stream decodes the same) */
+    cut = malloc(n);
+    memcpy(cut, bytes, DMC_SIGNATURE_SIZE);
+    while (off + 12 <= n) {
+        uint32_t len = dmc_load_le32(bytes + off + 4), keep = len;
+        if (dmc_load_le32(bytes + off) == DMC_TAG_SEGM)
+            while (keep > DMC_SEGM_FIXED_SIZE && bytes[off + 8 + keep - 1] == 0)
+                keep--;
+        padded += len - keep;
+        memcpy(cut + w, bytes + off, 8 + (size_t)keep);
+        dmc_store_le32(cut + w + 4, keep);
+        w += 12 + (size_t)keep;
+        off += 12 + (size_t)len;
+    }
+    fix_crcs(cut, w);
+    print_message("3 one-frame segments with a geometry column: %zu bytes, %zu of them padding\n", n, padded);
+    assert_true(padded > n / 2); /* the padding is most of such a file */
+    memset(&c, 0, sizeof c);
+    assert_int_equal(decode_counted(cut, w, &c), DMC_ERROR_FORMAT);
+    free(cut);
+    dmc_buffer_free(NULL, bytes);
+    dmc_animation_destroy(a);
+}
+
 /* ---- headers that claim more than their bytes hold -------------------------------------------- */
 
 /* Rewrites a HEAD field (u32 at `offset` of the payload) and its CRC. */
@@ -570,6 +616,7 @@ int main(void)
         cmocka_unit_test(test_corruption_sweep),
         cmocka_unit_test(test_corruption_sweep_real),
         cmocka_unit_test(test_field_sweep),
+        cmocka_unit_test(test_factorisation_paid),
         cmocka_unit_test(test_claims_refused_before_allocating),
         cmocka_unit_test(test_memory_limit),
         cmocka_unit_test(test_out_of_memory_everywhere),
