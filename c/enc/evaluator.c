@@ -172,8 +172,8 @@ static dmc_status evaluator_positions(dmc_encoder_evaluator *ev, const segment_w
     return DMC_OK;
 }
 
-dmc_status dmc_encoder_evaluator_run(dmc_encoder_evaluator *ev, double k, double qb, uint32_t basis_count,
-                                     int hold_geometry, uint64_t *bytes, float *positions, dmc_error *err)
+static dmc_status run_once(dmc_encoder_evaluator *ev, double k, double qb, uint32_t basis_count, int hold_geometry,
+                           uint64_t *bytes, float *positions, dmc_error *err)
 {
     encoder_state *e = &ev->plan.e;
     uint32_t V = e->anim->vertex_count, i;
@@ -224,5 +224,29 @@ dmc_status dmc_encoder_evaluator_run(dmc_encoder_evaluator *ev, double k, double
     }
     if (st == DMC_OK && !hold_geometry)
         ev->chosen = 1;
+    return st;
+}
+
+static int all_finite(const float *x, size_t n)
+{
+    size_t i;
+    for (i = 0; i < n; i++)
+        if (!isfinite(x[i]))
+            return 0;
+    return 1;
+}
+
+/* A held run skips the guard against a geometric stage that drifts (on a
+ * weakly anchored component, at coarse quantisers): where its positions
+ * left float's range, the run is repeated choosing the columns again, with
+ * the guard, as dmc_encode would code them. */
+dmc_status dmc_encoder_evaluator_run(dmc_encoder_evaluator *ev, double k, double qb, uint32_t basis_count,
+                                     int hold_geometry, uint64_t *bytes, float *positions, dmc_error *err)
+{
+    const dmc_animation *anim = ev->plan.e.anim;
+    dmc_status st = run_once(ev, k, qb, basis_count, hold_geometry, bytes, positions, err);
+    if (st == DMC_OK && hold_geometry && positions &&
+        !all_finite(positions, (size_t)anim->vertex_count * anim->frame_count * 3))
+        st = run_once(ev, k, qb, basis_count, 0, bytes, positions, err);
     return st;
 }

@@ -5,7 +5,7 @@
 E=$BIN/dmcenc
 D=$BIN/dmcdec
 G=$SHARED/gltf
-plan 56
+plan 57
 
 # pc2 header: vertex and frame counts
 pc2_counts() { python3 -c 'import struct,sys; b=open(sys.argv[1],"rb").read(16+16); print(*struct.unpack_from("<i",b,16), struct.unpack_from("<i",b,28)[0])' "$1"; }
@@ -113,7 +113,7 @@ expect "--fps 5e-324 is refused (the clip would last forever)" 2 "^dmcenc: --fps
     $E "$TMP/still.gltf" -o "$TMP/x.dmc" --fps 5e-324
 
 if [ ! -r "$G/Fox.glb" ] || [ ! -r "$G/SimpleSkin.gltf" ]; then
-    for c in $(seq 26 56); do skip_case "case $c" "no ../shared/data/gltf"; done
+    for c in $(seq 26 57); do skip_case "case $c" "no ../shared/data/gltf"; done
     exit 0
 fi
 ln -s "$(cd "$G" && pwd)/Fox.glb" "$TMP/fox.glb"
@@ -129,6 +129,10 @@ check_number "Fox Walk at -b 16: its size" ': ([0-9]+) bytes, ' 4310 4354 # 4332
 check_number "Fox Walk: the vertex map's size" 'vertex map ([0-9]+) B \(with UVs\)' 1248 1248
 expect "--clip by index" 0 "^  glTF: 1728 vertices welded to 290, 36 frames baked " $E "$G/Fox.glb" --clip 2 -o "$TMP/run.dmc" -b 16
 expect "Survey to its end pose, 3.4167 s: 104 frames" 0 ": 1728 glTF vertices x 104 frames at 30 fps, " $E "$G/Fox.glb" --clip Survey --convert -o "$TMP/survey.pc2"
+# a search whose held samples drift (the optimiser repeats them unheld):
+# it used to stop at "distorted: ... not finite"
+expect_number "--sted 0.02 on Survey from -b 16 -k 3 --qb 10 lands within 0.5%" 0 '^  STED ([0-9.]+), KG' 0.0199 0.0201 \
+    $E "$G/Fox.glb" --clip Survey --sted 0.02 -b 16 -k 3 --qb 10 -o "$TMP/survey.dmc" --no-progress -v # 0.020008
 expect "--fps keys" 0 "^  glTF: 1728 vertices welded to 290, 18 frames baked at 24 fps " $E "$G/Fox.glb" --clip Walk --fps keys -o "$TMP/k.dmc" -b 16
 expect "--convert writes the baked glTF vertices" 0 ": 1728 glTF vertices x 23 frames at 30 fps, " \
     $E "$G/Fox.glb" --clip Walk --convert -o "$TMP/walk_ref.pc2"
