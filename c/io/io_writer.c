@@ -21,7 +21,7 @@ struct dmc_writer {
      * targets and animation come after the mesh) */
     char *path;
     float *frames, *texcoords;
-    double fps;
+    dmc_timing timing; /* glTF: frame f is shown from (start_frame + f sampling) / fps */
     int finished; /* dmc_writer_finish was called: nothing more may be written */
 };
 
@@ -90,7 +90,7 @@ dmc_status dmc_writer_create(const char *path, dmc_file_format format, uint32_t 
     }
     if (format == DMC_FORMAT_GLTF) {
         size_t n;
-        w->fps = timing.fps;
+        w->timing = timing;
         w->path = dmc_strdup(path);
         if (!dmc_mul_size((size_t)V * F, 3 * sizeof(float), &n) || !w->path ||
             !(w->frames = malloc(n))) {
@@ -184,7 +184,7 @@ dmc_status dmc_writer_finish(dmc_writer *w, dmc_error *err)
     if (st == DMC_OK && w->format == DMC_FORMAT_GLTF) {
         size_t n = strlen(w->path);
         int text = n >= 5 && (!strcmp(w->path + n - 5, ".gltf") || !strcmp(w->path + n - 5, ".GLTF"));
-        st = dmc_gltf_write_file(w->path, !text, w->vertex_count, w->frame_count, w->fps, w->frames,
+        st = dmc_gltf_write_file_timed(w->path, !text, w->vertex_count, w->frame_count, w->timing, w->frames,
                                  w->triangles, w->triangle_count, w->texcoords, err);
     }
     for (i = 0; i < w->out_count && st == DMC_OK; i++)

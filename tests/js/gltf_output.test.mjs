@@ -56,9 +56,10 @@ test('dmcdec GLB: glTF-Validator finds nothing, three.js plays the decoded frame
       const pos = mesh.geometry.attributes.position, morph = mesh.geometry.morphAttributes.position;
       assert.equal(pos.count, V, file);
       assert.equal(clip.tracks[0].times.length, F, file);
-      const fps = (F - 1) / clip.duration;
+      const times = clip.tracks[0].times, t0 = times[0];
+      const fps = (F - 1) / (times[F - 1] - t0);
       for (const f of [0, 1, Math.floor(F / 2), F - 1]) {
-        mixer.setTime(Math.min(f / fps + 1e-4, clip.duration));
+        mixer.setTime(Math.min(t0 + f / fps + 1e-4, clip.duration));
         const w = mesh.morphTargetInfluences;
         let worst = 0;
         for (let v = 0; v < V; v++) {

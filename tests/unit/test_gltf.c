@@ -1769,6 +1769,24 @@ static void test_write_read_back(void **state)
     assert_int_equal(dmc_animation_frame_count(b), F);
     for (i = 0; i < V * F * 3; i++)
         assert_true(fabs(dmc_animation_positions_const(b)[i] - dmc_animation_positions_const(a)[i]) < 1e-5);
+    /* the writer keeps the animation's start: frames from start_frame 3 at
+     * 15 fps come back as a clip from 0.2 s */
+    {
+        dmc_timing t = dmc_animation_timing(a);
+        dmc_gltf *late = NULL;
+        t.start_frame = 3.0;
+        assert_int_equal(dmc_writer_create(path, DMC_FORMAT_UNKNOWN, V, F, t, dmc_animation_triangles(a),
+                                           dmc_animation_triangle_count(a), &w, &err),
+                         DMC_OK);
+        for (f = 0; f < F; f++)
+            assert_int_equal(dmc_writer_frame(w, dmc_animation_positions_const(a) + (size_t)f * V * 3, &err), DMC_OK);
+        assert_int_equal(dmc_writer_finish(w, &err), DMC_OK);
+        dmc_writer_destroy(w);
+        assert_int_equal(dmc_gltf_create(path, NULL, &late, &err), DMC_OK);
+        assert_true(fabs(dmc_gltf_clip_start(late, 0) - 3.0 / t.fps) < 1e-6);
+        assert_true(fabs(dmc_gltf_clip_end(late, 0) - (3.0 + (F - 1) * t.sampling) / t.fps) < 1e-6);
+        dmc_gltf_destroy(late);
+    }
     dmc_animation_destroy(a);
     dmc_animation_destroy(b);
     dmc_gltf_destroy(g);
