@@ -305,7 +305,9 @@ static dmc_status decode_conn(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
             return dmc_fail(err, DMC_ERROR_FORMAT,
                             "CONN: %u vertices that no triangle uses need at least %llu bytes, the chunk has %zu",
                             d->header.vertex_count - used,
-                            (unsigned long long)(d->header.vertex_count - used) / DMC_CONN_UNUSED_PER_BYTE - 16, n);
+                            ((unsigned long long)(d->header.vertex_count - used) + DMC_CONN_UNUSED_PER_BYTE - 1) /
+                                    DMC_CONN_UNUSED_PER_BYTE - 16,
+                            n);
         return DMC_OK;
     }
 }

@@ -760,6 +760,58 @@ int main(int argc, char **argv)
                     "DMC_ERROR_FORMAT", "vmap: reserved");
     }
 
+    {
+        /* FORMAT.md "Limits", rule 1: claims the CONN chunk cannot pay for */
+        size_t head = chunk_offset(m, ms, "HEAD", 0), conn = chunk_offset(m, ms, "CONN", 0);
+        uint32_t n = le32(m + conn + 4);
+        b = copy_bytes(m, ms);
+        put_le32(b + head + 8 + 4, 64 * (n + 16) + 1);
+        fix_crc(b, head);
+        add_invalid("conn_triangles.dmc", "multi_segment.dmc with HEAD triangle_count one more than its CONN chunk "
+                    "pays for, 64 (n + 16) + 1, CRC valid", b, ms, "DMC_ERROR_FORMAT", "triangles need at least");
+        b = copy_bytes(m, ms);
+        put_le32(b + head + 8, le32(m + head + 8) + 8 * (n + 16) + 1);
+        fix_crc(b, head);
+        add_invalid("conn_unused.dmc", "multi_segment.dmc with HEAD vertex_count raised by one more unused vertex "
+                    "than its CONN chunk pays for, 8 (n + 16) + 1, CRC valid", b, ms, "DMC_ERROR_FORMAT",
+                    "vertices that no triangle uses need at least");
+    }
+    {
+        /* rule 5: one-frame segments of a 12,000-vertex grid, each with a
+         * geometry column (a refactorisation apiece), without the zero
+         * bytes the encoder pads them with to pay for it */
+        dmc_animation *g = vec_grid_animation(120, 100, 3, 0);
+        dmc_encoder_params p;
+        dmc_error err = {0};
+        uint8_t *full = NULL;
+        size_t n, off = 8, w = 8;
+        dmc_encoder_params_default(&p);
+        p.basis_count = 2;
+        p.segment_frames = 1;
+        p.geometry_columns = 1;
+        p.k = -8;
+        p.anchor_trials = 1;
+        check(dmc_encode(g, &p, NULL, &full, &n, NULL, &err), &err, "encode");
+        b = malloc(n);
+        memcpy(b, full, 8);
+        while (off + 12 <= n) {
+            uint32_t len = le32(full + off + 4), keep = len;
+            if (!memcmp(full + off, "SEGM", 4))
+                while (keep > 40 && full[off + 8 + keep - 1] == 0)
+                    keep--;
+            memcpy(b + w, full + off, 8 + (size_t)keep);
+            put_le32(b + w + 4, keep);
+            fix_crc(b, w);
+            w += 12 + (size_t)keep;
+            off += 12 + (size_t)len;
+        }
+        add_invalid("factor_unpaid.dmc", "3 one-frame segments of a 120 x 100 grid with a geometry column each, "
+                    "their padding stripped: too few bytes for the factorisations they ask for, CRCs valid",
+                    b, w, "DMC_ERROR_FORMAT", "coded bytes, the segment has");
+        dmc_buffer_free(NULL, full);
+        dmc_animation_destroy(g);
+    }
+
     /* ---- decode, check, write ---- */
     snprintf(path, sizeof path, "%s/manifest.json", dir);
     f = fopen(path, "w");
