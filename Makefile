@@ -180,6 +180,8 @@ bench: all $(BENCH_BIN) $(OUT)/tests/distort
 ## demo: the web player: encode pdance (or INPUT=, or a generated sample), serve it, print the URL (examples/demo.sh)
 demo: deps
 	$(Q)$(MAKE) -s --no-print-directory all js $(OUT)/tests/distort
+	@# three.js for three.html and gltf.html; without npm's registry they say what is missing
+	$(Q)$(MAKE) -s --no-print-directory web-npm || echo "demo: npm could not install three.js: three.html and gltf.html will say so"
 	$(Q)OUT=$(OUT) PORT=$(PORT) THROTTLE=$(THROTTLE) SEGMENT=$(SEGMENT) MEASURE=$(MEASURE) sh examples/demo.sh $(INPUT)
 
 ## deps: install missing Debian packages (as root), else print the apt-get line and fail

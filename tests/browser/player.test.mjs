@@ -217,6 +217,18 @@ test('a dropped file plays', { skip, timeout: TIMEOUT }, async () => {
   await page.close();
 });
 
+test('without three.js installed, the three.js and glTF pages say so instead of staying blank', { skip, timeout: TIMEOUT }, async () => {
+  for (const file of ['three.html', 'gltf.html']) {
+    const page = await browser.newPage({ viewport: { width: 960, height: 640 } });
+    await page.route('**/vendor/**', (route) => route.fulfill({ status: 404, body: 'not found' }));
+    await page.goto(server.url + file + '?src=data/' + anim.name + '.dmc', { timeout: 20000 });
+    await page.waitForFunction(() => document.getElementById('info').className === 'error', null, { timeout: 10000 });
+    const text = await page.textContent('#info');
+    assert.match(text, /^This page needs three\.js, which is not installed here \(.*\)\.\nRun `make web-npm`/, file + ': ' + text);
+    await page.close();
+  }
+});
+
 test('the three.js example plays it with its patched material', { skip: skip || (!existsSync(join(NODE_MODULES, 'three')) && 'three is not in build/node'), timeout: TIMEOUT }, async () => {
   const { page, log } = await open('three.html?src=data/' + anim.name + '.dmc');
   await page.waitForFunction(() => window.dmcThree && (window.dmcThree.error || (window.dmcThree.complete && window.dmcThree.framesDrawn > 2)),
