@@ -217,6 +217,19 @@ test('a dropped file plays', { skip, timeout: TIMEOUT }, async () => {
   await page.close();
 });
 
+test("js/README.md's module worker (examples/web/worker.mjs) gets the message posted right after new Worker() and every segment", { skip, timeout: TIMEOUT }, async () => {
+  const { page, log } = await open('worker.html?src=data/' + anim.name + '.dmc');
+  await page.waitForFunction(() => window.dmcWorker.done || window.dmcWorker.error, null, { timeout: 20000 });
+  const state = await page.evaluate(() => window.dmcWorker);
+  assert.equal(state.error, null, log.map((l) => l.text).join(' | '));
+  const a = (await createDecoder()).decode(bytes);
+  assert.equal(state.triangles, a.triangleCount);
+  assert.deepEqual(state.segments.map((s) => s.index), [...Array(a.segmentCount).keys()]);
+  assert.equal(state.segments.reduce((n, s) => n + s.frames, 0), a.frameCount);
+  a.dispose();
+  await page.close();
+});
+
 test('without three.js installed, the three.js and glTF pages say so instead of staying blank', { skip, timeout: TIMEOUT }, async () => {
   for (const file of ['three.html', 'gltf.html']) {
     const page = await browser.newPage({ viewport: { width: 960, height: 640 } });

@@ -1,0 +1,18 @@
+// worker.mjs: the module worker of js/README.md ("Web Workers"), served
+// beside worker.html. Workers do not see the page's import map, so the
+// package is imported by its path; the decoder is created before the first
+// message can arrive, and awaited inside the handler, so none is lost.
+import { createDecoder } from './dist/index.mjs';
+const ready = createDecoder();
+onmessage = async ({ data: url }) => {
+  const decoder = await ready;
+  for await (const e of decoder.stream(await fetch(url))) {
+    if (e.type === 'header') postMessage({ indices: e.animation.indices }, [e.animation.indices.buffer]);
+    if (e.type === 'segment') {
+      const { mean, basis, features } = e.segment;
+      postMessage({ index: e.index, mean, basis, features }, [mean.buffer, basis.buffer, features.buffer]);
+      e.animation.releaseSegment(e.index);
+    }
+  }
+  postMessage({ done: true });
+};
