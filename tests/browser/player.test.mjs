@@ -202,6 +202,15 @@ for (const [file, want] of [['corrupted.dmc', /DMC_ERROR_\w+/], ['truncated.dmc'
   });
 }
 
+test('at 600 px the canvas keeps the width and the drop hint reads as written', { skip, timeout: TIMEOUT }, async () => {
+  const page = await browser.newPage({ viewport: { width: 600, height: 800 } });
+  await page.goto(server.url, { timeout: 20000 });
+  assert.equal(await page.innerText('#drop'), 'Drop a .dmc file here, or open ?src=URL');
+  const canvas = await page.evaluate(() => document.getElementById('view').getBoundingClientRect().width);
+  assert.ok(canvas >= 580, `the canvas is ${canvas} px wide in a 600 px window`);
+  await page.close();
+});
+
 test('a dropped file plays', { skip, timeout: TIMEOUT }, async () => {
   const { page } = await open('');
   assert.equal(await page.isVisible('#drop'), true, 'without ?src the page asks for a file');
