@@ -95,7 +95,7 @@ BENCH_BIN  += $(OUT)/bench/bench_cholesky $(OUT)/bench/bench_connectivity
 # Debian packages the project builds and tests with (README: "Dependencies").
 DEB_PACKAGES := build-essential pkg-config libcmocka-dev libsuitesparse-dev liblapack-dev \
                 libopenblas-dev libtinygltf-dev nlohmann-json3-dev libstb-dev clang \
-                libclang-rt-14-dev emscripten binaryen nodejs chromium
+                libclang-rt-14-dev emscripten binaryen nodejs node-typescript chromium
 
 .SECONDARY:
 
@@ -313,7 +313,7 @@ WASM_BIN := $(WASM_OUT)/dmc_decoder.wasm $(if $(filter 1,$(WASM_SIMD)),$(WASM_OU
 # frame) at -O2, where clang's loop vectorizer runs: 3x faster frames for
 # 0.3 KB (docs/WASM.md)
 WASM_HOT := c/dec/reconstruct.c
-JS_DIST := $(addprefix js/dist/,index.mjs index.cjs embedded.mjs embedded.cjs dmc_decoder.js index.d.mts index.d.cts \
+JS_DIST := $(addprefix js/dist/,index.mjs index.cjs embedded.mjs embedded.cjs dmc_decoder.js index.d.mts index.d.cts dmc_decoder.d.ts \
              $(notdir $(WASM_BIN)))
 
 .PHONY: wasm js vectors wasm-bench wasm-sizes js-clean

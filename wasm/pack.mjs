@@ -144,6 +144,9 @@ const outputs = {
 const types = readFileSync(join(args.src, 'index.d.ts'), 'utf8');
 outputs['index.d.mts'] = types;
 outputs['index.d.cts'] = types;
+// the classic script's global: reference it with /// <reference path=".../dmc_decoder.d.ts" />
+outputs['dmc_decoder.d.ts'] = "// Types of dist/dmc_decoder.js, the classic script: the global DMC.\n" +
+  "import * as api from './index.cjs';\ndeclare global {\n  const DMC: typeof api;\n}\nexport {};\n";
 
 mkdirSync(args.out, { recursive: true });
 function write(name, data) {

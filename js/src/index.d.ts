@@ -19,6 +19,8 @@ export declare const STATUS: { readonly [K in DMCStatus]: number };
 
 /** What the decoder (or a wrong call) reports. `message` is `${status}: ${detail}`. */
 export declare class DMCError extends Error {
+  /** message: `${status}: ${detail}` */
+  constructor(status: DMCStatus, detail: string);
   readonly name: 'DMCError';
   /** e.g. 'DMC_ERROR_TRUNCATED' */
   readonly status: DMCStatus;

@@ -31,7 +31,7 @@ test('npm pack, install offline into an empty project, import as ESM and CommonJ
     const packed = JSON.parse(execFileSync('npm', ['pack', '--json', '--ignore-scripts', '--pack-destination', tmp],
       { cwd: join(ROOT, 'js'), env, encoding: 'utf8' }));
     const files = packed[0].files.map((f) => f.path).sort();
-    const dist = ['dmc_decoder.js', 'dmc_decoder.wasm', 'dmc_decoder_simd.wasm', 'embedded.cjs', 'embedded.mjs',
+    const dist = ['dmc_decoder.d.ts', 'dmc_decoder.js', 'dmc_decoder.wasm', 'dmc_decoder_simd.wasm', 'embedded.cjs', 'embedded.mjs',
       'index.cjs', 'index.d.cts', 'index.d.mts', 'index.mjs'];
     assert.deepEqual(files, ['LICENSE', 'README.md', ...dist.map((f) => 'dist/' + f), 'package.json']);
     const tarball = join(tmp, packed[0].filename);
