@@ -73,7 +73,9 @@ function updateStats() {
   $('s-bpfv').textContent = size ? (size * 8 / (a.vertexCount * a.frameCount)).toFixed(3) : '–';
   $('s-mesh').textContent = a.vertexCount + ' / ' + a.triangleCount;
   $('s-frames').textContent = a.framesDecoded + ' / ' + a.frameCount;
-  $('s-segments').textContent = a.segments.filter(Boolean).length + ' / ' + a.segmentCount;
+  $('s-segments').textContent = a.segments.filter(Boolean).length + ' / ' + a.segmentCount +
+    (a.segmentCount > 1 ? ' (' + Math.ceil(a.frameCount / a.segmentCount) + ' frames each)' : '');
+  $('segment-note').hidden = a.segmentCount <= 1;
   const bs = [...new Set(a.segments.filter(Boolean).map((s) => s.basisCount))];
   $('s-basis').textContent = bs.length ? bs.join(', ') : '–';
   $('s-fps').textContent = a.fps.toFixed(2);

@@ -223,6 +223,13 @@ test('a dropped file plays', { skip, timeout: TIMEOUT }, async () => {
   await page.waitForFunction(() => window.dmcPlayer.state.complete && window.dmcPlayer.state.framesDrawn > 0, null, { timeout: 20000 });
   assert.equal(await page.textContent('#source'), 'dropped.dmc');
   assert.equal(await page.evaluate(() => window.dmcPlayer.state.totalBytes), bytes.length);
+  // the stats say what the segments cost: the note shows for more than one
+  const a = (await createDecoder()).decode(bytes);
+  assert.ok(a.segmentCount > 1, 'the test file has several segments');
+  assert.equal(await page.textContent('#s-segments'),
+               `${a.segmentCount} / ${a.segmentCount} (${Math.ceil(a.frameCount / a.segmentCount)} frames each)`);
+  assert.equal(await page.isVisible('#segment-note'), true);
+  a.dispose();
   await page.close();
 });
 
