@@ -33,6 +33,10 @@ const state = {
   framesDrawn: 0,      // draws that showed a frame
   renderFps: 0,
   generation: 0,       // a newer load cancels an older one
+  smooth: params.get('shading') !== 'flat', // per-frame vertex normals (?shading=flat: face normals)
+  segments: [],        // the decoded segments' arrays, for the normals
+  normals: null,       // the vertex normals of normalsFrame
+  normalsFrame: -1,
 };
 
 let renderer = null, camera = null;
@@ -127,10 +131,50 @@ function seek(frame) {
 
 // ---- drawing -----------------------------------------------------------------------------
 
+// The frame's positions from its segment (the sum of js/src/index.d.ts,
+// "Segment"), then area-weighted vertex normals: a few ms a frame for
+// pdance's 7061 vertices, done only when the frame changes.
+function vertexNormals(frame) {
+  const a = state.animation, V = a.vertexCount, tri = a.indices;
+  const s = state.segments.find((g) => g && frame >= g.firstFrame && frame < g.firstFrame + g.frameCount);
+  if (!s) return null;
+  const F = s.frameCount, B = s.basisCount, t = frame - s.firstFrame;
+  const p = new Float32Array(V * 3), n = state.normals && state.normals.length === V * 3 ? state.normals : new Float32Array(V * 3);
+  for (let c = 0; c < 3; c++) {
+    const row = (c * F + t) * B, m = s.mean[c * F + t];
+    for (let v = 0; v < V; v++) p[v * 3 + c] = m;
+    for (let j = 0; j < B; j++) {
+      const b = s.basis[row + j], f = s.features.subarray(j * V, j * V + V);
+      for (let v = 0; v < V; v++) p[v * 3 + c] += f[v] * b;
+    }
+  }
+  n.fill(0);
+  for (let i = 0; i < tri.length; i += 3) {
+    const a3 = tri[i] * 3, b3 = tri[i + 1] * 3, c3 = tri[i + 2] * 3;
+    const ux = p[b3] - p[a3], uy = p[b3 + 1] - p[a3 + 1], uz = p[b3 + 2] - p[a3 + 2];
+    const wx = p[c3] - p[a3], wy = p[c3 + 1] - p[a3 + 1], wz = p[c3 + 2] - p[a3 + 2];
+    const nx = uy * wz - uz * wy, ny = uz * wx - ux * wz, nz = ux * wy - uy * wx;
+    for (const k of [a3, b3, c3]) { n[k] += nx; n[k + 1] += ny; n[k + 2] += nz; }
+  }
+  for (let k = 0; k < n.length; k += 3) {
+    const l = Math.hypot(n[k], n[k + 1], n[k + 2]);
+    if (l > 0) { n[k] /= l; n[k + 1] /= l; n[k + 2] /= l; }
+  }
+  return n;
+}
+
 function draw(frame) {
   if (!renderer) return false;
   const aspect = canvas.clientWidth / Math.max(1, canvas.clientHeight);
   const t0 = performance.now();
+  if (state.smooth && frame !== state.normalsFrame && state.animation) {
+    const n = vertexNormals(frame);
+    if (n) {
+      renderer.setNormals(n);
+      state.normals = n;
+      state.normalsFrame = frame;
+    }
+  }
   const ok = renderer.render(frame, camera.view(), camera.projection(aspect));
   if (!ok) return false;
   state.frame = frame;
@@ -204,10 +248,14 @@ function onEvent(ev, gen) {
   state.animation = a;
   if (ev.type === 'header') {
     renderer.setMesh(a.indices, a.vertexCount);
+    state.segments = [];
+    state.normals = null;
+    state.normalsFrame = -1;
   } else if (ev.type === 'segment') {
     const t0 = performance.now();
     renderer.addSegment(ev.segment);
     state.uploadMs += performance.now() - t0;
+    state.segments[ev.index] = ev.segment; // its arrays are copies: they outlive releaseSegment
     if (ev.index === 0 || !state.firstFrame) {
       frameCamera(a, ev.segment);
       state.time = 0;

@@ -13,8 +13,11 @@
 //   basis:    one row per frame t of the segment: T texels of x coefficients,
 //             T of y, T of z, then one texel (mean x, mean y, mean z, 0).
 //
-// A frame costs one integer uniform (the row); the vertex shader needs no
-// vertex attribute at all: gl_VertexID is the vertex index. The same shader
+// A frame costs one integer uniform (the row); the position needs no vertex
+// attribute: gl_VertexID is the vertex index. The one attribute is the
+// vertex normal of the frame, which the player computes on the CPU
+// (setNormals; until then, or with ?shading=flat, the fragment shader takes
+// face normals from screen-space derivatives). The same shader
 // with transform feedback reads the reconstructed positions back
 // (readPositions), which is how tests/browser compares the GPU with the CPU.
 
@@ -47,23 +50,29 @@ precision highp int;
 ${RECONSTRUCT_GLSL}
 uniform mat4 uView;
 uniform mat4 uProj;
+layout(location = 0) in vec3 aNormal;
 out vec3 vViewPos;
+out vec3 vNormal;
 void main() {
   vec4 q = uView * vec4(reconstruct(gl_VertexID), 1.0);
   vViewPos = q.xyz;
+  vNormal = mat3(uView) * aNormal; // the orbit camera's view is a rotation and a translation
   gl_Position = uProj * q;
 }
 `;
 
-// Normals from the screen-space derivatives of the view-space position:
-// exact face normals, nothing to recompute per frame on the CPU.
+// Smooth shading from the frame's vertex normals; without them, face
+// normals from the screen-space derivatives of the view-space position.
 const DRAW_FS = `#version 300 es
 precision highp float;
 in vec3 vViewPos;
+in vec3 vNormal;
 uniform vec3 uColor;
+uniform int uSmooth;
 out vec4 outColor;
 void main() {
-  vec3 n = normalize(cross(dFdx(vViewPos), dFdy(vViewPos)));
+  vec3 n = uSmooth != 0 && dot(vNormal, vNormal) > 0.0 ? normalize(vNormal)
+                                                       : normalize(cross(dFdx(vViewPos), dFdy(vViewPos)));
   vec3 toEye = normalize(-vViewPos);
   if (dot(n, toEye) < 0.0) n = -n; // both sides lit
   vec3 key = normalize(vec3(0.4, 0.7, 0.6));
@@ -112,7 +121,7 @@ function program(gl, vs, fs, feedback) {
   if (!gl.getProgramParameter(p, gl.LINK_STATUS))
     throw new Error('WebGL2 program does not link: ' + gl.getProgramInfoLog(p));
   const u = {};
-  for (const name of ['uFeatures', 'uBasis', 'uTexels', 'uRow', 'uWidth', 'uView', 'uProj', 'uColor'])
+  for (const name of ['uFeatures', 'uBasis', 'uTexels', 'uRow', 'uWidth', 'uView', 'uProj', 'uColor', 'uSmooth'])
     u[name] = gl.getUniformLocation(p, name);
   return { p, u };
 }
@@ -164,6 +173,8 @@ export class Renderer {
     this.feedback = program(gl, FEEDBACK_VS, FEEDBACK_FS, ['vPosition']);
     this.vao = gl.createVertexArray();
     this.indexBuffer = null;
+    this.normalBuffer = null;
+    this.smooth = false; // setNormals was called for the mesh
     this.indexCount = 0;
     this.vertexCount = 0;
     this.segments = [];
@@ -213,7 +224,22 @@ export class Renderer {
     this.indexBuffer = gl.createBuffer();
     gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, this.indexBuffer);
     gl.bufferData(gl.ELEMENT_ARRAY_BUFFER, indices, gl.STATIC_DRAW);
+    this.normalBuffer = gl.createBuffer();
+    gl.bindBuffer(gl.ARRAY_BUFFER, this.normalBuffer);
+    gl.bufferData(gl.ARRAY_BUFFER, vertexCount * 12, gl.DYNAMIC_DRAW);
+    gl.enableVertexAttribArray(0);
+    gl.vertexAttribPointer(0, 3, gl.FLOAT, false, 0, 0);
     gl.bindVertexArray(null);
+    gl.bindBuffer(gl.ARRAY_BUFFER, null);
+  }
+
+  // the vertex normals of the frame about to be drawn (vertexCount * 3 floats)
+  setNormals(normals) {
+    const gl = this.gl;
+    gl.bindBuffer(gl.ARRAY_BUFFER, this.normalBuffer);
+    gl.bufferSubData(gl.ARRAY_BUFFER, 0, normals);
+    gl.bindBuffer(gl.ARRAY_BUFFER, null);
+    this.smooth = true;
   }
 
   // uploads one decoded segment; its JS arrays may be dropped afterwards
@@ -268,6 +294,7 @@ export class Renderer {
     gl.uniformMatrix4fv(this.draw.u.uView, false, view);
     gl.uniformMatrix4fv(this.draw.u.uProj, false, proj);
     gl.uniform3fv(this.draw.u.uColor, this.color);
+    gl.uniform1i(this.draw.u.uSmooth, this.smooth ? 1 : 0);
     gl.bindVertexArray(this.vao);
     gl.drawElements(gl.TRIANGLES, this.indexCount, gl.UNSIGNED_INT, 0);
     gl.bindVertexArray(null);
@@ -308,7 +335,9 @@ export class Renderer {
     for (const s of this.segments) if (s) { gl.deleteTexture(s.features); gl.deleteTexture(s.basis); }
     this.segments = [];
     if (this.indexBuffer) gl.deleteBuffer(this.indexBuffer);
-    this.indexBuffer = null;
+    if (this.normalBuffer) gl.deleteBuffer(this.normalBuffer);
+    this.indexBuffer = this.normalBuffer = null;
+    this.smooth = false;
     this.indexCount = 0;
   }
 }

@@ -132,6 +132,38 @@ test('the GPU reconstruction equals the CPU decode', { skip, timeout: TIMEOUT },
   await page.close();
 });
 
+test('smooth shading: the drawn frame has unit vertex normals, those of the CPU decode; ?shading=flat keeps face normals', { skip, timeout: TIMEOUT }, async () => {
+  const { page } = await open('?src=data/' + anim.name + '.dmc&autoplay=0');
+  await page.waitForFunction(() => window.dmcPlayer.state.complete && window.dmcPlayer.state.framesDrawn > 0, null, { timeout: 30000 });
+  const got = await page.evaluate(() => {
+    const s = window.dmcPlayer.state;
+    return { frame: s.frame, normalsFrame: s.normalsFrame, normals: Array.from(s.normals || []) };
+  });
+  assert.equal(got.normalsFrame, got.frame);
+  // the same normals from the Node decoder's positions of that frame
+  const a = (await createDecoder()).decode(bytes);
+  const p = a.positionsAt(got.frame), tri = a.indices, n = new Float64Array(p.length);
+  for (let i = 0; i < tri.length; i += 3) {
+    const [x, y, z] = [tri[i] * 3, tri[i + 1] * 3, tri[i + 2] * 3];
+    const u = [p[y] - p[x], p[y + 1] - p[x + 1], p[y + 2] - p[x + 2]], w = [p[z] - p[x], p[z + 1] - p[x + 1], p[z + 2] - p[x + 2]];
+    const c = [u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]];
+    for (const k of [x, y, z]) for (let d = 0; d < 3; d++) n[k + d] += c[d];
+  }
+  let worst = 0;
+  for (let k = 0; k < n.length; k += 3) {
+    const l = Math.hypot(n[k], n[k + 1], n[k + 2]);
+    if (!l) continue;
+    for (let d = 0; d < 3; d++) worst = Math.max(worst, Math.abs(n[k + d] / l - got.normals[k + d]));
+  }
+  assert.ok(worst < 1e-3, `the player's normals are ${worst} from the CPU decode's`);
+  a.dispose();
+  await page.close();
+  const flat = await open('?src=data/' + anim.name + '.dmc&autoplay=0&shading=flat');
+  await flat.page.waitForFunction(() => window.dmcPlayer.state.framesDrawn > 0, null, { timeout: 30000 });
+  assert.equal(await flat.page.evaluate(() => window.dmcPlayer.state.normalsFrame), -1);
+  await flat.page.close();
+});
+
 test('the canvas is not blank, changes from frame to frame, follows the scrubber and the camera', { skip, timeout: TIMEOUT }, async () => {
   const { page } = await open('?src=data/' + anim.name + '.dmc&autoplay=0');
   await page.waitForFunction(() => window.dmcPlayer && window.dmcPlayer.state.complete, null, { timeout: 20000 });
