@@ -41,6 +41,9 @@ void *dmc_alloc_array(const dmc_alloc *alloc, size_t count, size_t size);
 void *dmc_alloc_zeroed(const dmc_alloc *alloc, size_t count, size_t size);
 void dmc_free(const dmc_alloc *alloc, void *ptr);
 
+/* Sorts n values ascending (sort.c): small index lists of the decoder. */
+void dmc_sort_u32(uint32_t *x, size_t n);
+
 /* count * size without overflow: returns 0 and leaves *out alone on overflow. */
 int dmc_mul_size(size_t count, size_t size, size_t *out);
 

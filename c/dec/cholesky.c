@@ -68,54 +68,6 @@ struct dmc_cholesky {
     } while (0)
 
 /* ------------------------------------------------------------------------ */
-/* Small sorts (distinct keys, so the result is unique)                     */
-/* ------------------------------------------------------------------------ */
-
-static void sort_i32(int32_t *a, size_t n)
-{
-    size_t i, start, end, root, child;
-    int32_t t;
-    if (n < 2)
-        return;
-    if (n <= 24) {
-        for (i = 1; i < n; i++) {
-            size_t k = i;
-            t = a[i];
-            while (k > 0 && a[k - 1] > t) {
-                a[k] = a[k - 1];
-                k--;
-            }
-            a[k] = t;
-        }
-        return;
-    }
-    /* heapsort */
-    for (start = n / 2; start-- > 0;) {
-        root = start;
-        while ((child = 2 * root + 1) < n) {
-            if (child + 1 < n && a[child] < a[child + 1])
-                child++;
-            if (a[root] >= a[child])
-                break;
-            t = a[root]; a[root] = a[child]; a[child] = t;
-            root = child;
-        }
-    }
-    for (end = n - 1; end > 0; end--) {
-        t = a[0]; a[0] = a[end]; a[end] = t;
-        root = 0;
-        while ((child = 2 * root + 1) < end) {
-            if (child + 1 < end && a[child] < a[child + 1])
-                child++;
-            if (a[root] >= a[child])
-                break;
-            t = a[root]; a[root] = a[child]; a[child] = t;
-            root = child;
-        }
-    }
-}
-
-/* ------------------------------------------------------------------------ */
 /* Trees                                                                    */
 /* ------------------------------------------------------------------------ */
 
@@ -521,7 +473,7 @@ static dmc_status build_supernodes(dmc_cholesky *ch, const int32_t *parent, cons
             goto internal;
         /* sort the additions, merge them with the first run */
         if (cnt > run1) {
-            sort_i32(r + run1, cnt - run1);
+            dmc_sort_u32((uint32_t *)(r + run1), cnt - run1); /* rows are >= 0 */
             memcpy(runs, r + (l - f), (cnt - (size_t)(l - f)) * sizeof *runs);
             a = 0;
             b = run1 - (size_t)(l - f);

@@ -15,45 +15,6 @@ uint64_t dmc_splitmix64(uint64_t *state)
     return z ^ (z >> 31);
 }
 
-/* Sorts a vertex's few neighbours: insertion for short lists, heapsort
- * for long ones, so a vertex of huge valence costs n log n, not n^2. */
-static void sort_u32(uint32_t *x, size_t n)
-{
-    size_t i, start, end, root, child;
-    uint32_t t;
-    if (n <= 24) {
-        for (i = 1; i < n; i++) {
-            size_t k = i;
-            t = x[i];
-            while (k > 0 && x[k - 1] > t) {
-                x[k] = x[k - 1];
-                k--;
-            }
-            x[k] = t;
-        }
-        return;
-    }
-    for (start = n / 2; start-- > 0;) {
-        for (root = start; (child = 2 * root + 1) < n; root = child) {
-            if (child + 1 < n && x[child] < x[child + 1])
-                child++;
-            if (x[root] >= x[child])
-                break;
-            t = x[root], x[root] = x[child], x[child] = t;
-        }
-    }
-    for (end = n - 1; end > 0; end--) {
-        t = x[0], x[0] = x[end], x[end] = t;
-        for (root = 0; (child = 2 * root + 1) < end; root = child) {
-            if (child + 1 < end && x[child] < x[child + 1])
-                child++;
-            if (x[root] >= x[child])
-                break;
-            t = x[root], x[root] = x[child], x[child] = t;
-        }
-    }
-}
-
 /* Neighbour CSR from the unique undirected edges: the half-edges bucketed
  * by their first vertex (a counting sort), each bucket sorted and its
  * repeats dropped. The result is the sorted unique (from, to) list, as a
@@ -94,7 +55,7 @@ static dmc_status build_neighbours(const dmc_alloc *alloc, dmc_laplacian *lap, c
     for (v = 0, u = 0; v < V; v++) {
         size_t first = u;
         n = start[v + 1] - start[v];
-        sort_u32(to + start[v], n);
+        dmc_sort_u32(to + start[v], n);
         for (i = 0; i < n; i++)
             if (u == first || to[start[v] + i] != to[u - 1])
                 to[u++] = to[start[v] + i];
