@@ -37,6 +37,8 @@ const state = {
   segments: [],        // the decoded segments' arrays, for the normals
   normals: null,       // the vertex normals of normalsFrame
   normalsFrame: -1,
+  map: null,           // the file's vertex map, when it has UVs (files made from glTF)
+  textured: false,     // ?texture=URL loaded
 };
 
 let renderer = null, camera = null;
@@ -170,7 +172,7 @@ function draw(frame) {
   if (state.smooth && frame !== state.normalsFrame && state.animation) {
     const n = vertexNormals(frame);
     if (n) {
-      renderer.setNormals(n);
+      renderer.setNormals(state.map ? state.map.gather(n) : n); // a seam's copies share their normal
       state.normals = n;
       state.normalsFrame = frame;
     }
@@ -227,6 +229,19 @@ function tick(now) {
 }
 requestAnimationFrame(tick);
 
+// ?texture=URL: an image the vertex map's UVs address (glTF convention)
+function loadTexture(url) {
+  const image = new Image();
+  image.crossOrigin = 'anonymous';
+  image.onload = () => {
+    renderer.setTexture(image);
+    state.textured = true;
+    draw(state.frame);
+  };
+  image.onerror = () => console.log('dmc:error cannot load the texture ' + url);
+  image.src = url;
+}
+
 // ---- loading -----------------------------------------------------------------------------
 
 // the bounding box of the first segment's first, middle and last frames,
@@ -247,7 +262,11 @@ function onEvent(ev, gen) {
   const a = ev.animation;
   state.animation = a;
   if (ev.type === 'header') {
-    renderer.setMesh(a.indices, a.vertexCount);
+    // a file made from glTF draws its map's vertices, textured when the
+    // page has ?texture=URL and the map carries UVs
+    state.map = a.vertexMap && a.vertexMap.uvs ? a.vertexMap : null;
+    renderer.setMesh(a.indices, a.vertexCount, state.map);
+    if (state.map && params.get('texture')) loadTexture(params.get('texture'));
     state.segments = [];
     state.normals = null;
     state.normalsFrame = -1;

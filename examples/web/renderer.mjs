@@ -50,12 +50,17 @@ precision highp int;
 ${RECONSTRUCT_GLSL}
 uniform mat4 uView;
 uniform mat4 uProj;
+uniform int uMapped;   // drawing the vertex map's vertices: aSource is the coded vertex
 layout(location = 0) in vec3 aNormal;
+layout(location = 1) in uint aSource;
+layout(location = 2) in vec2 aUV;
 out vec3 vViewPos;
 out vec3 vNormal;
+out vec2 vUV;
 void main() {
-  vec4 q = uView * vec4(reconstruct(gl_VertexID), 1.0);
+  vec4 q = uView * vec4(reconstruct(uMapped != 0 ? int(aSource) : gl_VertexID), 1.0);
   vViewPos = q.xyz;
+  vUV = aUV;
   vNormal = mat3(uView) * aNormal; // the orbit camera's view is a rotation and a translation
   gl_Position = uProj * q;
 }
@@ -67,8 +72,11 @@ const DRAW_FS = `#version 300 es
 precision highp float;
 in vec3 vViewPos;
 in vec3 vNormal;
+in vec2 vUV;
 uniform vec3 uColor;
 uniform int uSmooth;
+uniform int uTextured;
+uniform sampler2D uTexture;
 out vec4 outColor;
 void main() {
   vec3 n = uSmooth != 0 && dot(vNormal, vNormal) > 0.0 ? normalize(vNormal)
@@ -81,7 +89,8 @@ void main() {
   float sky = 0.5 + 0.5 * n.y;
   vec3 h = normalize(key + toEye);
   float spec = pow(max(dot(n, h), 0.0), 40.0) * 0.2;
-  vec3 c = uColor * (0.08 + 0.1 * sky + 0.6 * diffuse + fill) + vec3(spec);
+  vec3 albedo = uTextured != 0 ? pow(texture(uTexture, vUV).rgb, vec3(2.2)) : uColor; // sRGB texels, linear light
+  vec3 c = albedo * (0.08 + 0.1 * sky + 0.6 * diffuse + fill) + vec3(spec);
   outColor = vec4(pow(c, vec3(1.0 / 2.2)), 1.0);
 }
 `;
@@ -121,7 +130,8 @@ function program(gl, vs, fs, feedback) {
   if (!gl.getProgramParameter(p, gl.LINK_STATUS))
     throw new Error('WebGL2 program does not link: ' + gl.getProgramInfoLog(p));
   const u = {};
-  for (const name of ['uFeatures', 'uBasis', 'uTexels', 'uRow', 'uWidth', 'uView', 'uProj', 'uColor', 'uSmooth'])
+  for (const name of ['uFeatures', 'uBasis', 'uTexels', 'uRow', 'uWidth', 'uView', 'uProj', 'uColor', 'uSmooth',
+                      'uMapped', 'uTextured', 'uTexture'])
     u[name] = gl.getUniformLocation(p, name);
   return { p, u };
 }
@@ -171,6 +181,9 @@ export class Renderer {
     this.canvas = canvas;
     this.draw = program(gl, DRAW_VS, DRAW_FS, null);
     this.feedback = program(gl, FEEDBACK_VS, FEEDBACK_FS, ['vPosition']);
+    // aSource's value when no vertex map feeds it: WebGL2 wants an integer
+    // generic value for an integer attribute
+    gl.vertexAttribI4ui(1, 0, 0, 0, 0);
     this.vao = gl.createVertexArray();
     this.indexBuffer = null;
     this.normalBuffer = null;
@@ -214,26 +227,54 @@ export class Renderer {
     gl.deleteTexture(tex[1]);
   }
 
-  // after the header: the triangles (decoder order, as the features are)
-  setMesh(indices, vertexCount) {
+  // after the header: the triangles (decoder order, as the features are);
+  // with a vertex map (map: {source, indices, uvs}), its vertices and
+  // triangles instead, each drawing the position of its source vertex
+  setMesh(indices, vertexCount, map = null) {
     const gl = this.gl;
     this.dispose();
     this.vertexCount = vertexCount;
-    this.indexCount = indices.length;
+    this.mapped = !!map;
+    const drawn = map ? map.source.length : vertexCount;
+    this.indexCount = (map ? map.indices : indices).length;
     gl.bindVertexArray(this.vao);
     this.indexBuffer = gl.createBuffer();
     gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, this.indexBuffer);
-    gl.bufferData(gl.ELEMENT_ARRAY_BUFFER, indices, gl.STATIC_DRAW);
+    gl.bufferData(gl.ELEMENT_ARRAY_BUFFER, map ? map.indices : indices, gl.STATIC_DRAW);
     this.normalBuffer = gl.createBuffer();
     gl.bindBuffer(gl.ARRAY_BUFFER, this.normalBuffer);
-    gl.bufferData(gl.ARRAY_BUFFER, vertexCount * 12, gl.DYNAMIC_DRAW);
+    gl.bufferData(gl.ARRAY_BUFFER, drawn * 12, gl.DYNAMIC_DRAW);
     gl.enableVertexAttribArray(0);
     gl.vertexAttribPointer(0, 3, gl.FLOAT, false, 0, 0);
+    if (map) {
+      this.mapBuffers = [gl.createBuffer(), gl.createBuffer()];
+      gl.bindBuffer(gl.ARRAY_BUFFER, this.mapBuffers[0]);
+      gl.bufferData(gl.ARRAY_BUFFER, map.source, gl.STATIC_DRAW);
+      gl.enableVertexAttribArray(1);
+      gl.vertexAttribIPointer(1, 1, gl.UNSIGNED_INT, 0, 0);
+      gl.bindBuffer(gl.ARRAY_BUFFER, this.mapBuffers[1]);
+      gl.bufferData(gl.ARRAY_BUFFER, map.uvs || new Float32Array(drawn * 2), gl.STATIC_DRAW);
+      gl.enableVertexAttribArray(2);
+      gl.vertexAttribPointer(2, 2, gl.FLOAT, false, 0, 0);
+    }
     gl.bindVertexArray(null);
     gl.bindBuffer(gl.ARRAY_BUFFER, null);
   }
 
-  // the vertex normals of the frame about to be drawn (vertexCount * 3 floats)
+  // the texture the vertex map's UVs address (an image, canvas or bitmap)
+  setTexture(image) {
+    const gl = this.gl;
+    if (this.texture) gl.deleteTexture(this.texture);
+    this.texture = gl.createTexture();
+    gl.bindTexture(gl.TEXTURE_2D, this.texture);
+    gl.texImage2D(gl.TEXTURE_2D, 0, gl.RGBA, gl.RGBA, gl.UNSIGNED_BYTE, image);
+    gl.generateMipmap(gl.TEXTURE_2D);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.LINEAR_MIPMAP_LINEAR);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_S, gl.REPEAT);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_T, gl.REPEAT);
+  }
+
+  // the vertex normals of the frame about to be drawn (3 floats a drawn vertex)
   setNormals(normals) {
     const gl = this.gl;
     gl.bindBuffer(gl.ARRAY_BUFFER, this.normalBuffer);
@@ -295,6 +336,12 @@ export class Renderer {
     gl.uniformMatrix4fv(this.draw.u.uProj, false, proj);
     gl.uniform3fv(this.draw.u.uColor, this.color);
     gl.uniform1i(this.draw.u.uSmooth, this.smooth ? 1 : 0);
+    gl.uniform1i(this.draw.u.uMapped, this.mapped ? 1 : 0);
+    const textured = this.mapped && !!this.texture;
+    gl.uniform1i(this.draw.u.uTextured, textured ? 1 : 0);
+    gl.activeTexture(gl.TEXTURE2);
+    gl.bindTexture(gl.TEXTURE_2D, textured ? this.texture : null);
+    gl.uniform1i(this.draw.u.uTexture, 2);
     gl.bindVertexArray(this.vao);
     gl.drawElements(gl.TRIANGLES, this.indexCount, gl.UNSIGNED_INT, 0);
     gl.bindVertexArray(null);
@@ -336,6 +383,9 @@ export class Renderer {
     this.segments = [];
     if (this.indexBuffer) gl.deleteBuffer(this.indexBuffer);
     if (this.normalBuffer) gl.deleteBuffer(this.normalBuffer);
+    for (const b of this.mapBuffers || []) gl.deleteBuffer(b);
+    this.mapBuffers = null;
+    this.mapped = false;
     this.indexBuffer = this.normalBuffer = null;
     this.smooth = false;
     this.indexCount = 0;

@@ -16,8 +16,9 @@ import { after, before, test } from 'node:test';
 import { mkdirSync, writeFileSync } from 'node:fs';
 import { join } from 'node:path';
 import { performance } from 'node:perf_hooks';
+import { deflateSync } from 'node:zlib';
 import { existsSync } from 'node:fs';
-import { ARTEFACTS, NODE_MODULES, chunks, launch, missing, read, testAnimation } from './helpers.mjs';
+import { ARTEFACTS, NODE_MODULES, SHARED, chunks, encode, launch, missing, read, testAnimation } from './helpers.mjs';
 import { startServer } from '../../examples/web/server.mjs';
 import { createDecoder } from '../../js/dist/index.mjs';
 
@@ -162,6 +163,56 @@ test('smooth shading: the drawn frame has unit vertex normals, those of the CPU 
   await flat.page.waitForFunction(() => window.dmcPlayer.state.framesDrawn > 0, null, { timeout: 30000 });
   assert.equal(await flat.page.evaluate(() => window.dmcPlayer.state.normalsFrame), -1);
   await flat.page.close();
+});
+
+// A solid-colour RGB PNG (zlib from Node; CRCs by the table-less loop).
+function png(width, height, rgb) {
+  const crc = (b) => { let c = ~0; for (const x of b) { c ^= x; for (let k = 0; k < 8; k++) c = (c >>> 1) ^ (0xedb88320 & -(c & 1)); } return ~c >>> 0; };
+  const chunk = (type, data) => {
+    const b = Buffer.alloc(12 + data.length);
+    b.writeUInt32BE(data.length, 0);
+    b.write(type, 4, 'ascii');
+    data.copy(b, 8);
+    b.writeUInt32BE(crc(b.subarray(4, 8 + data.length)), 8 + data.length);
+    return b;
+  };
+  const ihdr = Buffer.alloc(13);
+  ihdr.writeUInt32BE(width, 0);
+  ihdr.writeUInt32BE(height, 4);
+  ihdr.set([8, 2, 0, 0, 0], 8);
+  const raw = Buffer.alloc((width * 3 + 1) * height);
+  for (let y = 0; y < height; y++)
+    for (let x = 0; x < width; x++) raw.set(rgb, y * (width * 3 + 1) + 1 + x * 3);
+  return Buffer.concat([Buffer.from([137, 80, 78, 71, 13, 10, 26, 10]), chunk('IHDR', ihdr), chunk('IDAT', deflateSync(raw)), chunk('IEND', Buffer.alloc(0))]);
+}
+
+const fox = join(SHARED, 'gltf', 'Fox.glb');
+test('a file made from glTF plays textured with ?texture=URL, through its vertex map', { skip: skip || (!existsSync(fox) && 'no ../shared/data/gltf/Fox.glb'), timeout: TIMEOUT }, async () => {
+  encode(fox, DATA, 'fox', ['--clip', 'Walk']);
+  writeFileSync(join(DATA, 'green.png'), png(16, 16, [40, 200, 60]));
+  const colour = async (query) => {
+    const { page, log } = await open('?src=data/fox.dmc&autoplay=0' + query);
+    await page.waitForFunction((t) => window.dmcPlayer.state.complete && window.dmcPlayer.state.framesDrawn > 0 &&
+                               (!t || window.dmcPlayer.state.textured), query.includes('texture'), { timeout: 30000 });
+    await page.evaluate(() => window.dmcPlayer.seek(0));
+    const c = await page.evaluate(() => {
+      const v = document.getElementById('view');
+      const ctx = Object.assign(document.createElement('canvas'), { width: v.width, height: v.height }).getContext('2d');
+      ctx.drawImage(v, 0, 0);
+      const d = ctx.getImageData(0, 0, v.width, v.height).data;
+      let n = 0, r = 0, g = 0, b = 0;
+      for (let i = 0; i < d.length; i += 4)
+        if (Math.abs(d[i] - 28) + Math.abs(d[i + 1] - 31) + Math.abs(d[i + 2] - 36) > 24) { n++; r += d[i]; g += d[i + 1]; b += d[i + 2]; }
+      return { n, r: r / n, g: g / n, b: b / n };
+    });
+    assert.ok(!log.some((l) => /pageerror|WebGL|error/i.test(l.text)), log.map((l) => l.text).join(' | '));
+    await page.close();
+    return c;
+  };
+  const plain = await colour(''), textured = await colour('&texture=data/green.png');
+  assert.ok(plain.n > 1000 && textured.n > 1000, `the fox covers ${plain.n} and ${textured.n} pixels`);
+  assert.ok(plain.r > plain.g, `untextured, the fox is the player's orange: ${JSON.stringify(plain)}`);
+  assert.ok(textured.g > 1.5 * textured.r && textured.g > 1.5 * textured.b, `textured, the fox is green: ${JSON.stringify(textured)}`);
 });
 
 test('the canvas is not blank, changes from frame to frame, follows the scrubber and the camera', { skip, timeout: TIMEOUT }, async () => {
