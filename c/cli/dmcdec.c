@@ -94,7 +94,7 @@ static const char *order_written(int gathered, int gltf_order, int input_order)
     if (gathered)
         return gltf_order ? "glTF vertex order"
                           : "glTF vertices (the file has no stored glTF order: dmcenc --gltf-order)";
-    return input_order ? "input order" : "coder order (the file has no stored order: dmcenc --keep-order)";
+    return input_order ? "input order" : "coder order (the file stores no vertex order: dmcenc --reorder or glTF input)";
 }
 
 /* The report: what was written. An .obj holds one frame of the range. */

@@ -74,7 +74,14 @@ static void usage(FILE *to)
           "                    the first frame the decoder rebuilds from those\n"
           "                    (default auto: 3 or 4 per segment, the better trade\n"
           "                    of bits against error; 0: Tutte for all)\n"
-          "  --keep-order      store the vertex order so dmcdec restores the input's\n"
+          "  --reorder         deliver in the coder's vertex order: no stored order\n"
+          "                    (2.9-5.6 bits a vertex less: 2-9% of a default file on\n"
+          "                    the shared sequences); dmcdec then writes the coder's\n"
+          "                    order, which the input's other files (a mesh, a\n"
+          "                    Blender modifier) do not share. Default for glTF input,\n"
+          "                    whose vertex map restores the glTF layout\n"
+          "  --keep-order      store the input's vertex order, so that dmcdec writes\n"
+          "                    it (the default for PC2, MDD and OBJ input)\n"
           "  --sted X | --kg X | --bpfv X\n"
           "                    choose k, QB and B for this target by the principle of\n"
           "                    equal slopes (starting from -k, --qb, -b), then encode;\n"
@@ -381,6 +388,7 @@ int main(int argc, char **argv)
     const char *clip_arg = NULL;
     double fps = 30.0, weld_tolerance = DMC_WELD_TOLERANCE_DEFAULT;
     uint32_t uv_bits = 12;
+    int order = -1; /* --keep-order 1, --reorder 0, else by the input */
     int list_clips_only = 0, convert = 0, weld = 0, is_gltf, gltf_order = 0, tolerance_given = 0;
     uint64_t vmap_bytes = 0;
     dmc_vertex_map_input vertex_map;
@@ -526,7 +534,9 @@ int main(int argc, char **argv)
             if (!cli_parse_u32(v, 0, 24, &uv_bits)) return bad_usage("--uv-bits needs an integer 0..24", v);
             i++;
         } else if (!strcmp(a, "--keep-order")) {
-            p.keep_order = 1;
+            order = 1;
+        } else if (!strcmp(a, "--reorder")) {
+            order = 0;
         } else if (!strcmp(a, "-v") || !strcmp(a, "--verbose")) {
             verbose = 1;
         } else if (!strcmp(a, "-q") || !strcmp(a, "--quiet")) {
@@ -550,6 +560,8 @@ int main(int argc, char **argv)
         optimise = 1;
     }
     is_gltf = strcmp(in, "-") && dmc_guess_format(in) == DMC_FORMAT_GLTF;
+    /* a point cache round-trips in its own order unless delivered reordered */
+    p.keep_order = order >= 0 ? order : !is_gltf;
     if (weld && !convert)
         return bad_usage("--weld goes with --convert", NULL);
     if (weld)

@@ -17,7 +17,7 @@
 typedef struct dmc_encoder_evaluator dmc_encoder_evaluator;
 
 /* params: everything but k, QB and B is fixed for the evaluator's life
- * (keep_order is ignored: runs count no PERM chunk); the anchors are placed
+ * (keep_order only adds its PERM chunk's fixed bytes); the anchors are placed
  * once, with params' own k, QB and B. max_basis: the largest B a run may
  * ask for (larger requests are clamped to it). allocator: all of the
  * evaluator's memory (NULL: malloc/free). Not

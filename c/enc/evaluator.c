@@ -90,7 +90,9 @@ dmc_status dmc_encoder_evaluator_create(const dmc_animation *anim, const dmc_enc
             goto fail;
     }
     memset(&s, 0, sizeof s);
-    st = dmc_enc_plan_write_prefix(&ev->plan, 0, NULL, &ev->file, &s, err);
+    /* the stored order does not depend on k, QB or B: counted once, so that
+     * a rate target holds for the file dmc_encode writes */
+    st = dmc_enc_plan_write_prefix(&ev->plan, params->keep_order, NULL, &ev->file, &s, err);
     if (st != DMC_OK)
         goto fail;
     if (ev->file.failed) {

@@ -16,7 +16,7 @@ for seq in chickenCrossing pcow pdance horse-gallop; do
         best=
         for rep in 1 2 3; do
             # shellcheck disable=SC2086
-            "$OUT/bin/dmcenc" "$SHARED/seq/$seq.pc2" --mesh "$SHARED/seq/$seq.obj" -o "$TMP/x.dmc" -v --json $setting > "$TMP/r$rep.json"
+            "$OUT/bin/dmcenc" "$SHARED/seq/$seq.pc2" --mesh "$SHARED/seq/$seq.obj" -o "$TMP/x.dmc" -v --json --reorder $setting > "$TMP/r$rep.json"
         done
         python3 - "$seq" "${setting:-defaults}" "$TMP"/r1.json "$TMP"/r2.json "$TMP"/r3.json <<'PY'
 import json, sys

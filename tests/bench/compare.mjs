@@ -105,7 +105,7 @@ function dmcPoint(input, mode, kind, target) {
   const cached = fromCache(tag);
   if (cached) return cached;
   const t0 = performance.now();
-  const opt = lastJson(run(bin('dmcenc'), [input.anim, '--mesh', input.mesh, `--${kind}`, String(target), '--mode', mode,
+  const opt = lastJson(run(bin('dmcenc'), [input.anim, '--mesh', input.mesh, '--reorder', `--${kind}`, String(target), '--mode', mode,
     '-o', `${WORK}/${tag}-opt.dmc`, '--json', '-q', '--no-progress']));
   const searchS = (performance.now() - t0) / 1e3;
   return toCache(tag, dmcFixed(input, mode, opt, tag, searchS, kind === 'sted' ? S.t3Runs : S.encRuns, kind === 'sted' ? `STED ${target}` : `${target} bpfv`));
@@ -128,7 +128,7 @@ function dmcFixed(input, mode, opt, tag, searchS, runs, setting) {
   const file = `${WORK}/${tag}.dmc`;
   let j = null, encodeMs = Infinity, libDecodeMs = Infinity;
   for (let r = 0; r < runs; r++) {
-    j = lastJson(run(bin('dmcenc'), [input.anim, '--mesh', input.mesh, ...dmcParams(opt), '--mode', mode, '-o', file, '--json', '-v']));
+    j = lastJson(run(bin('dmcenc'), [input.anim, '--mesh', input.mesh, ...dmcParams(opt), '--mode', mode, '--reorder', '-o', file, '--json', '-v']));
     encodeMs = Math.min(encodeMs, j.encode_ms);
     libDecodeMs = Math.min(libDecodeMs, j.decode_ms);
   }
@@ -221,7 +221,7 @@ async function retime(seqs, points) {
       const runs = p.setting.startsWith('STED') ? S.t3Runs : S.encRuns;
       let enc = Infinity, dec = Infinity;
       for (let r = 0; r < runs; r++) {
-        const j = lastJson(run(bin('dmcenc'), [s.anim, '--mesh', s.mesh, ...p.params.split(' '), '--mode', p.codec.split(' ')[1], '-o', `${WORK}/retime.dmc`, '--json', '-v']));
+        const j = lastJson(run(bin('dmcenc'), [s.anim, '--mesh', s.mesh, ...p.params.split(' '), '--mode', p.codec.split(' ')[1], '--reorder', '-o', `${WORK}/retime.dmc`, '--json', '-v']));
         if (j.bytes !== p.bytes) throw new Error(`${p.file}: encoded again to ${j.bytes} bytes, not ${p.bytes}`);
         enc = Math.min(enc, j.encode_ms);
         dec = Math.min(dec, j.decode_ms);

@@ -33,8 +33,9 @@ const input = (s) => [join(data, `${s}.pc2`), '--mesh', join(data, `${s}.obj`)];
 // one BLAS thread: the bytes repeat, and tests/unit/test_targets.c pins these answers
 const env = { ...process.env, OPENBLAS_NUM_THREADS: '1' };
 
+// --reorder: the codec's rate, without the stored vertex order the CLI keeps by default
 function dmcenc(extra) {
-    const out = execFileSync(join(bin, 'dmcenc'), extra, { encoding: 'utf8', maxBuffer: 1 << 24, env });
+    const out = execFileSync(join(bin, 'dmcenc'), [...extra, '--reorder'], { encoding: 'utf8', maxBuffer: 1 << 24, env });
     return out;
 }
 

@@ -5,7 +5,7 @@ E=$BIN/dmcenc
 D=$BIN/dmcdec
 M=$BIN/dmcmetric
 C=$SHARED/seq/chickenCrossing
-plan 46
+plan 47
 
 # a small OBJ sequence: a 6 x 5 grid bending over 12 frames
 grid_sequence "$TMP/seq"
@@ -57,7 +57,7 @@ else
 fi
 expect "--rd-curve needs A:B:STEP" 2 "--rd-curve needs A:B:STEP" $E "$TMP/seq" --rd-curve 3:1:1
 expect "--mode needs a known mode" 2 "--mode needs laplacian or coddyc" $E "$TMP/seq" -o "$TMP/c.dmc" --mode fast
-expect_number "--geometry-columns auto: its size" 0 ': ([0-9]+) bytes, ' 454 458 $E "$TMP/seq" -o "$TMP/g.dmc" -b 8 -k 8 --geometry-columns auto # 456
+expect_number "--geometry-columns auto: its size" 0 ': ([0-9]+) bytes, ' 454 458 $E "$TMP/seq" -o "$TMP/g.dmc" -b 8 -k 8 --geometry-columns auto --reorder # 456
 expect "--geometry-columns needs auto or a count" 2 "--geometry-columns needs auto or an integer" $E "$TMP/seq" -o "$TMP/g.dmc" --geometry-columns some
 expect "dmcdec bad --frames" 2 "^dmcdec: --frames 5:5: needs A < B" $D "$TMP/s.dmc" -o "$TMP/y.pc2" --frames 5:5
 expect "dmcdec unknown output format" 2 "cannot tell the output format" $D "$TMP/s.dmc" -o "$TMP/y.xyz"
@@ -69,14 +69,17 @@ expect "dmcdec a corrupted file" 1 "CRC mismatch" $D "$TMP/bad.dmc" -o "$TMP/y.p
 expect "dmcdec a file that is not .dmc" 1 "not a .dmc file" $D "$TMP/seq/frame_01.obj" -o "$TMP/y.pc2"
 
 if ! have_shared; then
-    for c in mesh-needed chicken-size chicken-sted determinism pipes nan same-file no-directory obj-report parallel-runs max-memory-refused max-memory-nothing-written max-memory-enough; do
+    for c in mesh-needed chicken-size chicken-perm chicken-sted determinism pipes nan same-file no-directory obj-report parallel-runs max-memory-refused max-memory-nothing-written max-memory-enough; do
         skip_case "$c" "no ../shared/data"
     done
     exit 0
 fi
 expect "a point cache needs --mesh" 2 "give them with --mesh" $E "$C.pc2" -o "$TMP/c.dmc"
-expect_number "chickenCrossing at the defaults: its size" 0 ': ([0-9]+) bytes, ' 90632 91542 \
-    $E "$C.pc2" --mesh "$C.obj" -o "$TMP/c.dmc" -v # 91087
+# the CLI's defaults keep the input's vertex order: 91087 bytes of codec
+# (BENCHMARKS' figure, --reorder) and a 1874-byte PERM chunk
+expect_number "chickenCrossing at the defaults: its size" 0 ': ([0-9]+) bytes, ' 92496 93426 \
+    $E "$C.pc2" --mesh "$C.obj" -o "$TMP/c.dmc" -v # 92961
+check_number "chickenCrossing at the defaults: its stored order" 'permutation ([0-9]+) B' 1874 1874
 check_number "chickenCrossing at the defaults: its STED" '^  STED ([0-9.]+), KG' 0.014917 0.015067 # 0.014992
 $E "$C.pc2" --mesh "$C.obj" -o "$TMP/c2.dmc" -q
 if cmp -s "$TMP/c.dmc" "$TMP/c2.dmc"; then ok "the same input gives the same bytes"; else not_ok "the same input gives the same bytes"; fi
@@ -91,7 +94,7 @@ expect "-o the input is refused, naming both" 2 "^dmcenc: -o $C\.pc2 is the same
 expect "a missing output directory is found before the encode" 1 "^dmcenc: -o $TMP/none/c\.dmc: the directory $TMP/none does not exist$" \
     $E "$C.pc2" --mesh "$C.obj" -o "$TMP/none/c.dmc" --sted 0.01 --no-progress
 expect "an .obj output says it holds frame 0 of 400 and the order" 0 \
-    "^$TMP/one\.obj: frame 0 of 400 \(an \.obj holds one frame; use $TMP/one_%04d\.obj for all\), 3030 vertices, [0-9]+ triangles, coder order \(the file has no stored order: dmcenc --keep-order\)$" \
+    "^$TMP/one\.obj: frame 0 of 400 \(an \.obj holds one frame; use $TMP/one_%04d\.obj for all\), 3030 vertices, [0-9]+ triangles, input order$" \
     $D "$TMP/c.dmc" -o "$TMP/one.obj"
 # runs writing one output at once: each writes its own partial file
 $D "$TMP/c.dmc" -o "$TMP/ref.pc2" -q

@@ -143,7 +143,7 @@ expect "--weld without --convert is refused" 2 "--weld goes with --convert" \
     $E "$G/Fox.glb" --weld -o "$TMP/x.dmc"
 expect "--fps 60" 0 ": 1728 glTF vertices x 44 frames at 60 fps, " $E "$G/Fox.glb" --clip Walk --convert --fps 60 -o "$TMP/w60.pc2"
 expect "dmcdec gives the glTF vertices back" 0 ": 434 vertices x 23 frames, 576 triangles, glTF vertices \(the file has no stored glTF order: dmcenc --gltf-order\)$" $D "$TMP/walk.dmc" -o "$TMP/walk.pc2"
-expect "dmcdec --welded gives the coded vertices" 0 ": 290 vertices x 23 frames, 576 triangles, coder order \(the file has no stored order: dmcenc --keep-order\)$" $D "$TMP/walk.dmc" -o "$TMP/welded.pc2" --welded
+expect "dmcdec --welded gives the coded vertices" 0 ": 290 vertices x 23 frames, 576 triangles, coder order \(the file stores no vertex order: dmcenc --reorder or glTF input\)$" $D "$TMP/walk.dmc" -o "$TMP/welded.pc2" --welded
 expect_number "--gltf-order keeps the glTF order: a larger vertex map" 0 'vertex map ([0-9]+) B \(with UVs\)' 5604 5604 \
     $E "$G/Fox.glb" --clip Walk -o "$TMP/walko.dmc" -b 24 --gltf-order
 check_number "--gltf-order at -b 24: its size" ': ([0-9]+) bytes, ' 9104 9196 # 9150 (9179 with 22 frames)
@@ -164,7 +164,7 @@ if grep -q '"TEXCOORD_0"' "$TMP/walk.gltf" && grep -q 'data:application/octet-st
 expect_number "SimpleSkin at STED 0.02: the answer" 0 '^optimised for STED = 0\.02: .* bpfv, STED ([0-9.]+) ' 0.019 0.0201 \
     $E "$G/SimpleSkin.gltf" -o "$TMP/ss.dmc" --sted 0.02 --no-progress -v # 0.01993
 check_number "SimpleSkin at STED 0.02: the file's STED" '^  STED ([0-9.]+), KG' 0.019 0.0201 # 0.019928
-expect "a file without a vertex map to GLB" 0 ": 290 vertices x 23 frames, 576 triangles, coder order \(the file has no stored order: dmcenc --keep-order\)$" $D "$TMP/walk.dmc" -o "$TMP/w.glb" --welded
+expect "a file without a vertex map to GLB" 0 ": 290 vertices x 23 frames, 576 triangles, coder order \(the file stores no vertex order: dmcenc --reorder or glTF input\)$" $D "$TMP/walk.dmc" -o "$TMP/w.glb" --welded
 head -c 3000 "$G/Fox.glb" > "$TMP/cut.glb"
 expect "a truncated GLB" 1 "cut.glb: " $E "$TMP/cut.glb" -o "$TMP/x.dmc"
 python3 -c 'import sys; b=bytearray(open(sys.argv[1],"rb").read()); b[12:16]=(10**9).to_bytes(4,"little"); open(sys.argv[2],"wb").write(b)' "$G/Fox.glb" "$TMP/badlen.glb"

@@ -75,7 +75,7 @@ expect "dmcdec: a missing output directory" 1 "^dmcdec: -o $TMP/none/y\.pc2: the
 partials() { find "$TMP" -name '*partial*' ! -name '*.dmc-partial' | wc -l | tr -d ' '; }
 # the former fixed names, taken: a run no longer needs them
 mkdir "$TMP/p.dmc.dmc-partial" "$TMP/p.pc2.dmc-partial"
-expect "dmcenc does not use the fixed name OUT.dmc-partial" 0 ": [0-9]+ bytes, " $E "$TMP/seq" -o "$TMP/p.dmc" -b 8 -k 8
+expect "dmcenc does not use the fixed name OUT.dmc-partial" 0 ": [0-9]+ bytes, " $E "$TMP/seq" -o "$TMP/p.dmc" -b 8 -k 8 --reorder
 expect "dmcdec does not use the fixed name OUT.dmc-partial" 0 ": 30 vertices x 12 frames, " $D "$TMP/p.dmc" -o "$TMP/p.pc2"
 if [ "$(partials)" = 0 ]; then ok "no partial file after success"; else not_ok "no partial file after success" "$(find "$TMP" -name '*partial*')"; fi
 # the rename fails (OUT is a directory) after the whole encode: the partial goes
@@ -142,5 +142,5 @@ else
     not_ok "the .obj holds frame 3" "$(head -n 3 "$TMP/one.obj")"
 fi
 expect "a file with its order: input order" 0 ": 30 vertices x 12 frames, 40 triangles, input order$" $D "$TMP/s.dmc" -o "$TMP/s.pc2"
-expect "a file without: coder order, and how to keep it" 0 ": 30 vertices x 12 frames, 40 triangles, coder order \(the file has no stored order: dmcenc --keep-order\)$" \
+expect "a file made with --reorder: coder order, and why" 0 ": 30 vertices x 12 frames, 40 triangles, coder order \(the file stores no vertex order: dmcenc --reorder or glTF input\)$" \
     $D "$TMP/p.dmc" -o "$TMP/q.pc2"

@@ -105,7 +105,8 @@ test('pdance at the default settings: the same bytes natively and in wasm', {
       let animation = null;
       const pieces = [];
       for (let at = 0; at < bytes.length; at += 16384) pieces.push(bytes.subarray(at, at + 16384));
-      for await (const ev of decoder.stream(pieces)) animation = ev.animation;
+      // dmcdec writes the input's order, which dmcenc stores by default
+      for await (const ev of decoder.stream(pieces, { originalOrder: true })) animation = ev.animation;
       assert.equal(animation.vertexCount, 7061);
       assert.ok(Buffer.from(animation.allPositions().buffer).equals(native), `simd ${simd}: differs`);
       animation.dispose();

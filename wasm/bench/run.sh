@@ -19,7 +19,7 @@ node wasm/bench/sizes.mjs --write docs/WASM.md
 files=$(node -e 'const m=require("./tests/vectors/manifest.json");console.log(m.valid.map(v=>"tests/vectors/"+v.file).join(" "))')
 note=""
 if [ -r "$SHARED/seq/pdance.pc2" ]; then
-    "$OUT/bin/dmcenc" "$SHARED/seq/pdance.pc2" --mesh "$SHARED/seq/pdance.obj" -o "$TMP/pdance.dmc" -q
+    "$OUT/bin/dmcenc" "$SHARED/seq/pdance.pc2" --mesh "$SHARED/seq/pdance.obj" -o "$TMP/pdance.dmc" -q --reorder
     files="$files $TMP/pdance.dmc"
 else
     note=" (../shared/data missing: no pdance)"
