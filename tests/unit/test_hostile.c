@@ -10,6 +10,8 @@
 #include "testutil.h"
 
 #include "container.h"
+#include "vmap.h"
+#include "../vectors/vectors.h" /* vec_seam_animation */
 
 #include <math.h>
 
@@ -282,9 +284,38 @@ static void test_field_sweep(void **state)
         tried += field_sweep(files[f], sizes[f], DMC_TAG_SEGM, segm_u32, 4, segm_f64, 3);
         dmc_buffer_free(NULL, files[f]);
     }
-    print_message("%d field values in HEAD and SEGM of 3 files, CRCs fixed: each refused or decoded within the bound\n",
-                  tried);
-    assert_int_equal(tried, 3 * (10 * 8 + 4 * 7 + 4 * 8 + 3 * 7));
+    {
+        /* the vmap chunk's fields, on a grid split at a UV seam (CONN, PERM
+         * and ANCH hold coded streams only: the sweeps above reach them) */
+        static const uint32_t vmap_u32[] = {0, 4, 8, 12};
+        static const uint32_t vmap_f64[] = {16, 24, 32, 40};
+        uint32_t G = 7 * 5 + 5, *map = malloc(G * sizeof *map);
+        float *uv = malloc((size_t)G * 2 * sizeof *uv);
+        dmc_animation *split = vec_seam_animation(7, 5, 6, uv), *welded = NULL;
+        dmc_vertex_map_input vm;
+        uint8_t *mapped = NULL;
+        size_t n;
+        assert_int_equal(dmc_weld(split, 0, NULL, &welded, map, &err), DMC_OK);
+        vm.vertex_count = G;
+        vm.map = map;
+        vm.triangles = dmc_animation_triangles(split);
+        vm.texcoords = uv;
+        vm.uv_bits = 10;
+        vm.keep_order = 0;
+        dmc_encoder_params_default(&p);
+        p.basis_count = 4;
+        p.vertex_map = &vm;
+        assert_int_equal(dmc_encode(welded, &p, NULL, &mapped, &n, NULL, &err), DMC_OK);
+        tried += field_sweep(mapped, n, DMC_TAG_VMAP, vmap_u32, 4, vmap_f64, 4);
+        dmc_buffer_free(NULL, mapped);
+        dmc_animation_destroy(split);
+        dmc_animation_destroy(welded);
+        free(map);
+        free(uv);
+    }
+    print_message("%d field values in HEAD and SEGM of 3 files and in a vmap chunk, CRCs fixed: each refused or "
+                  "decoded within the bound\n", tried);
+    assert_int_equal(tried, 3 * (10 * 8 + 4 * 7 + 4 * 8 + 3 * 7) + 4 * 8 + 4 * 7);
     dmc_animation_destroy(a);
     dmc_animation_destroy(one);
 }
