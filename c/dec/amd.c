@@ -9,13 +9,6 @@
 #include <math.h>
 #include <string.h>
 
-#define ALLOC(ptr, count)                                                    \
-    do {                                                                     \
-        (ptr) = dmc_alloc_array(al, (size_t)(count), sizeof *(ptr));         \
-        if (!(ptr))                                                          \
-            goto oom;                                                        \
-    } while (0)
-
 /* ------------------------------------------------------------------------ */
 /* Approximate minimum degree                                               */
 /* ------------------------------------------------------------------------ */

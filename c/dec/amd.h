@@ -7,6 +7,16 @@
 
 #include "internal.h"
 
+/* For the ordering's and the factorisation's many arrays (amd.c,
+ * cholesky.c): allocates count elements of ptr from the allocator `al` in
+ * scope, or jumps to the function's `oom` label. */
+#define ALLOC(ptr, count)                                                    \
+    do {                                                                     \
+        (ptr) = dmc_alloc_array(al, (size_t)(count), sizeof *(ptr));         \
+        if (!(ptr))                                                          \
+            goto oom;                                                        \
+    } while (0)
+
 /* Orders the graph (gp, gi) of n vertices (CSC-like adjacency, symmetric,
  * no self loops): perm[k] is the k-th pivot. Rows of degree above
  * max(16, 10 sqrt n) are "dense": left out and ordered last, and

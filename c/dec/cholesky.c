@@ -60,13 +60,6 @@ struct dmc_cholesky {
     int factored;
 };
 
-#define ALLOC(ptr, count)                                                    \
-    do {                                                                     \
-        (ptr) = dmc_alloc_array(al, (size_t)(count), sizeof *(ptr));         \
-        if (!(ptr))                                                          \
-            goto oom;                                                        \
-    } while (0)
-
 /* ------------------------------------------------------------------------ */
 /* Trees                                                                    */
 /* ------------------------------------------------------------------------ */
