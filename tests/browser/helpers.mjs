@@ -54,7 +54,7 @@ export function testAnimation(dir) {
 }
 
 // The chunks of a .dmc file, as the JS suites read them
-export { chunks } from '../js/helpers.mjs';
+export { chunks, crc32 } from '../js/helpers.mjs';
 
 export function read(path) {
   return new Uint8Array(readFileSync(path));

@@ -18,7 +18,7 @@ import { join } from 'node:path';
 import { performance } from 'node:perf_hooks';
 import { deflateSync } from 'node:zlib';
 import { existsSync } from 'node:fs';
-import { ARTEFACTS, NODE_MODULES, SHARED, chunks, encode, launch, missing, read, testAnimation } from './helpers.mjs';
+import { ARTEFACTS, NODE_MODULES, SHARED, chunks, crc32, encode, launch, missing, read, testAnimation } from './helpers.mjs';
 import { startServer } from '../../examples/web/server.mjs';
 import { createDecoder } from '../../js/dist/index.mjs';
 
@@ -165,15 +165,14 @@ test('smooth shading: the drawn frame has unit vertex normals, those of the CPU 
   await flat.page.close();
 });
 
-// A solid-colour RGB PNG (zlib from Node; CRCs by the table-less loop).
+// A solid-colour RGB PNG (zlib from Node; PNG's chunk CRC is the same CRC-32).
 function png(width, height, rgb) {
-  const crc = (b) => { let c = ~0; for (const x of b) { c ^= x; for (let k = 0; k < 8; k++) c = (c >>> 1) ^ (0xedb88320 & -(c & 1)); } return ~c >>> 0; };
   const chunk = (type, data) => {
     const b = Buffer.alloc(12 + data.length);
     b.writeUInt32BE(data.length, 0);
     b.write(type, 4, 'ascii');
     data.copy(b, 8);
-    b.writeUInt32BE(crc(b.subarray(4, 8 + data.length)), 8 + data.length);
+    b.writeUInt32BE(crc32(b.subarray(4, 8 + data.length)), 8 + data.length);
     return b;
   };
   const ihdr = Buffer.alloc(13);

@@ -4,7 +4,7 @@
 import assert from 'node:assert/strict';
 import { test } from 'node:test';
 import { createDecoder, DMCError, STATUS } from '../../js/dist/index.mjs';
-import { manifest, vector } from './helpers.mjs';
+import { crc32, manifest, vector } from './helpers.mjs';
 
 const isStatus = (status, pattern) => (e) =>
   e instanceof DMCError && e instanceof Error && e.name === 'DMCError' && e.status === status &&
@@ -139,14 +139,6 @@ test('stream() reads a Blob', async () => {
 // The file with its CONN chunk padded by `padding` zero bytes (legal) and
 // HEAD claiming the most triangles FORMAT.md's rule 1 lets them pay for,
 // 64 (n + 16): about 256 bytes of decoder state each. CRCs recomputed.
-function crc32(bytes) {
-  let c = ~0;
-  for (const b of bytes) {
-    c ^= b;
-    for (let k = 0; k < 8; k++) c = (c >>> 1) ^ (0xedb88320 & -(c & 1));
-  }
-  return ~c >>> 0;
-}
 function paddedConnectivity(file, padding) {
   const u32 = (b, o) => new DataView(b.buffer, b.byteOffset).getUint32(o, true);
   const parts = [file.subarray(0, 8)];

@@ -113,3 +113,13 @@ export const PAYLOAD_BUDGET = 41500;
 // the default entry's JS alone (index.mjs), and the single-file entries
 export const LOADER_BUDGET = 5700;
 export const EMBEDDED_BUDGET = 96000;
+
+// CRC-32 (ISO-HDLC) of bytes: the chunks' checksum (FORMAT.md), and PNG's
+export function crc32(bytes) {
+  let c = ~0;
+  for (const b of bytes) {
+    c ^= b;
+    for (let k = 0; k < 8; k++) c = (c >>> 1) ^ (0xedb88320 & -(c & 1));
+  }
+  return ~c >>> 0;
+}

@@ -94,15 +94,16 @@ static void fix_crcs(uint8_t *b, size_t n)
     }
 }
 
-static size_t chunk_size(const uint8_t *b, size_t n, uint32_t tag)
+/* The offset of the first `tag` chunk of a valid file. */
+static size_t chunk_offset(const uint8_t *b, size_t n, uint32_t tag)
 {
     size_t off = DMC_SIGNATURE_SIZE;
     while (off + 12 <= n) {
-        uint32_t len = dmc_load_le32(b + off + 4);
         if (dmc_load_le32(b + off) == tag)
-            return len;
-        off += 12 + (size_t)len;
+            return off;
+        off += 12 + (size_t)dmc_load_le32(b + off + 4);
     }
+    fail_msg("no such chunk");
     return 0;
 }
 
@@ -110,8 +111,9 @@ static size_t chunk_size(const uint8_t *b, size_t n, uint32_t tag)
  * valid file's peak (FORMAT.md, "Limits"): its input twice, and what its
  * CONN chunk can pay for, 64 claimed triangles a byte at about 256 bytes
  * each and 8 unused vertices a byte at about 256 bytes each. */
-static size_t mutant_bound(size_t valid_peak, size_t n, size_t conn)
+static size_t mutant_bound(size_t valid_peak, const uint8_t *bytes, size_t n)
 {
+    size_t conn = dmc_load_le32(bytes + chunk_offset(bytes, n, DMC_TAG_CONN) + 4);
     return valid_peak + 2 * n + (64 + 8) * 256 * (conn + 16);
 }
 
@@ -129,7 +131,7 @@ static void sweep(const uint8_t *bytes, size_t n, const char *what)
     int k, decoded = 0;
     assert_int_equal(decode_counted(bytes, n, &valid), DMC_OK);
     assert_int_equal(valid.current, 0);
-    bound = mutant_bound(valid.peak, n, chunk_size(bytes, n, DMC_TAG_CONN));
+    bound = mutant_bound(valid.peak, bytes, n);
     for (i = 0; i < n; i += step) {
         test_counter c = {0};
         dmc_status st = decode_counted(bytes, i, &c);
@@ -210,18 +212,6 @@ static void test_corruption_sweep_real(void **state)
     dmc_animation_destroy(cut);
 }
 
-static size_t chunk_offset(const uint8_t *b, size_t n, uint32_t tag)
-{
-    size_t off = DMC_SIGNATURE_SIZE;
-    while (off + 12 <= n) {
-        if (dmc_load_le32(b + off) == tag)
-            return off;
-        off += 12 + (size_t)dmc_load_le32(b + off + 4);
-    }
-    fail_msg("no such chunk");
-    return 0;
-}
-
 /* Every listed field of the first `tag` chunk set to each boundary value,
  * CRCs fixed: an error or a decode, no leak, memory within mutant_bound.
  * Returns how many files it tried. */
@@ -235,7 +225,7 @@ static int field_sweep(const uint8_t *bytes, size_t n, uint32_t tag, const uint3
     size_t at = chunk_offset(bytes, n, tag) + 8, i, j, bound;
     int tried = 0;
     assert_int_equal(decode_counted(bytes, n, &valid), DMC_OK);
-    bound = mutant_bound(valid.peak, n, chunk_size(bytes, n, DMC_TAG_CONN));
+    bound = mutant_bound(valid.peak, bytes, n);
     for (i = 0; i < nu + nf; i++)
         for (j = 0; j < (i < nu ? sizeof ints / sizeof *ints : sizeof reals / sizeof *reals); j++) {
             test_counter c = {0};
@@ -444,9 +434,8 @@ static uint8_t *lying_triangle_count(const uint8_t *bytes, size_t n, size_t padd
 {
     uint8_t *out = calloc(n + padding, 1);
     size_t off = DMC_SIGNATURE_SIZE, w = DMC_SIGNATURE_SIZE;
-    size_t conn = off + 12 + dmc_load_le32(bytes + off + 4); /* CONN follows HEAD */
+    size_t conn = chunk_offset(bytes, n, DMC_TAG_CONN);
     uint64_t claim = per_byte * ((uint64_t)dmc_load_le32(bytes + conn + 4) + padding + 16);
-    assert_int_equal(dmc_load_le32(bytes + conn), DMC_TAG_CONN);
     memcpy(out, bytes, DMC_SIGNATURE_SIZE);
     while (off + 12 <= n) {
         uint32_t len = dmc_load_le32(bytes + off + 4), add = 0;
