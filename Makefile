@@ -350,6 +350,15 @@ $(JS_DIST) &: $(WASM_BIN) wasm/pack.mjs $(wildcard js/src/*.js) js/src/index.d.t
 	  $(if $(filter 1,$(WASM_SIMD)),--simd $(WASM_OUT)/dmc_decoder_simd.wasm --simd-default $(WASM_SIMD_DEFAULT)) \
 	  --version $(VERSION) --src js/src --out js/dist $(if $(Q),> /dev/null)
 
+# dmc-decoder/three: js/src/three.js and its types, shipped as they are (an ES
+# module beside index.mjs, which it imports; three is a peer dependency)
+JS_THREE := js/dist/three.mjs js/dist/three.d.mts
+js: $(JS_THREE)
+js/dist/three.mjs: js/src/three.js | $(JS_DIST)
+	$(Q)cp $< $@
+js/dist/three.d.mts: js/src/three.d.ts | $(JS_DIST)
+	$(Q)cp $< $@
+
 ## vectors: regenerate tests/vectors/ (only when the decoder's output changes on purpose)
 vectors: $(OUT)/vectors/make_vectors
 	$(Q)$(OUT)/vectors/make_vectors tests/vectors

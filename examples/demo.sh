@@ -8,8 +8,10 @@
 # project's own generated sample (examples/sample/make_sample.mjs), so the
 # demo runs on a fresh clone.
 #
-# SEGMENT (default 50) frames per segment: the player starts once the first
-# segment is in, so shorter segments start sooner. THROTTLE limits the
+# The player shows each segment after its first basis vector (a coarse
+# version) and refines it as the rest arrives, so one segment for the whole
+# animation (the encoder's default, up to 400 frames) starts as soon as
+# short ones would; SEGMENT=F cuts segments of F frames. THROTTLE limits the
 # server to KBITS kilobits per second (10000 = 10 Mbit/s) to watch the
 # animation start while it downloads. MEASURE=1 also prints, first, the
 # rate and error of three encoder settings against naive uniform quantisation.
@@ -19,7 +21,7 @@ NODE=${NODE:-node}
 SHARED=${DMC_SHARED_DATA:-../shared/data}
 WEB=build/web
 PORT=${PORT:-8080}
-SEGMENT=${SEGMENT:-50}
+SEGMENT=${SEGMENT:-}
 mkdir -p "$WEB"
 
 IN=${1:-}
@@ -63,9 +65,9 @@ if [ "${MEASURE:-0}" = 1 ]; then
     rm -rf "$TMP"
 fi
 
-echo "demo: encoding $IN ($SEGMENT frames per segment)"
+echo "demo: encoding $IN (${SEGMENT:-the default} frames per segment)"
 # shellcheck disable=SC2086
-"$OUT/bin/dmcenc" "$IN" $MESHOPT --segment "$SEGMENT" -o "$WEB/$NAME.dmc" -v
+"$OUT/bin/dmcenc" "$IN" $MESHOPT ${SEGMENT:+--segment "$SEGMENT"} -o "$WEB/$NAME.dmc" -v
 echo
 exec "$NODE" examples/web/server.mjs --port "$PORT" --mount "/data/=$WEB" \
     --open "?src=data/$NAME.dmc" ${THROTTLE:+--throttle "$THROTTLE"}

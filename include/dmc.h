@@ -53,7 +53,7 @@ extern "C" {
 #define DMC_VERSION_NUMBER (DMC_VERSION_MAJOR * 10000 + DMC_VERSION_MINOR * 100 + DMC_VERSION_PATCH)
 /* ... and of the .dmc format it writes (docs/FORMAT.md, "Versions"): a
  * decoder reads every minor version of its major version. */
-#define DMC_FORMAT_VERSION_MAJOR 1
+#define DMC_FORMAT_VERSION_MAJOR 2
 #define DMC_FORMAT_VERSION_MINOR 0
 
 /* DMC_VERSION_NUMBER of the library linked at run time (it may differ from
@@ -275,7 +275,22 @@ typedef struct dmc_encoder_params {
                                 default). dmc_optimise ignores it: it does
                                 not depend on k, QB or B, so rates there
                                 exclude it */
+    uint32_t part_values;    /* progressive streaming (docs/FORMAT.md, "PART"):
+                                a segment's SEGM chunk ends after its first
+                                basis vector, so that a decoder can show it
+                                early, and PART chunks of at least this many
+                                coded values (each basis vector brings 3F + V
+                                + N; about 2 bits a value at the defaults)
+                                and a quarter of the values before them
+                                bring the rest, each a refinement; a segment
+                                of fewer than twice as many values stays in
+                                one chunk. 0 = the default, 16384 (0.2-0.35%
+                                more rate on the shared sequences);
+                                DMC_PART_VALUES_NONE = each segment in one
+                                SEGM chunk, shown once all of it has arrived */
 } dmc_encoder_params;
+
+#define DMC_PART_VALUES_NONE UINT32_MAX
 
 void dmc_encoder_params_default(dmc_encoder_params *params);
 
@@ -425,8 +440,10 @@ typedef struct dmc_decoder dmc_decoder;
 typedef enum dmc_event_type {
     DMC_EVENT_NEED_DATA = 0, /* push more bytes (or finish) */
     DMC_EVENT_HEADER = 1,    /* counts and triangles are known */
-    DMC_EVENT_SEGMENT = 2,   /* segment `segment` is decoded */
-    DMC_EVENT_END = 3        /* the whole file is decoded */
+    DMC_EVENT_SEGMENT = 2,   /* segment `segment` is decoded, all its basis vectors */
+    DMC_EVENT_END = 3,       /* the whole file is decoded */
+    DMC_EVENT_PREVIEW = 4    /* segment `segment` is showable with some of its basis vectors
+                                (dmc_segment_view.basis_count of basis_total); more follow */
 } dmc_event_type;
 
 typedef struct dmc_event {
@@ -441,17 +458,27 @@ typedef struct dmc_stream_info {
     int has_original_order; /* the file carries the input's vertex order */
 } dmc_stream_info;
 
-/* A decoded segment, in decoder vertex order. Positions of frame f
- * (first_frame <= f < first_frame + frame_count), local t = f - first_frame:
- *   p[v][a] = mean[a F + t] + sum_j features[j V + v] * basis[(a F + t) B + j]
- * (F = frame_count, B = basis_count, V = vertex count; the sum in ascending
- * j, in float), which is what dmc_decoder_frame_positions computes and what
- * a GPU can compute in a vertex shader. Arrays borrowed from the decoder. */
+/* A decoded segment, in decoder vertex order: complete, or a preview
+ * (DMC_EVENT_PREVIEW) from the basis vectors that have arrived so far,
+ * which a later event refines in place. Positions of frame f (first_frame
+ * <= f < first_frame + frame_count), local t = f - first_frame:
+ *   p[v][a] = mean[a F + t] + sum_j features[j V + v] * basis[(a F + t) S + j]
+ * (F = frame_count, j < B = basis_count, S = basis_stride, V = vertex
+ * count; the sum in ascending j, in float), which is what
+ * dmc_decoder_frame_positions computes and what a GPU can compute in a
+ * vertex shader. Once complete, basis_count = basis_total = basis_stride
+ * and the positions are those of a decode in one go, bit for bit; a
+ * preview's positions are those of its first basis_count vectors (PCA
+ * orders them by energy: a coarse version of the segment). Arrays borrowed
+ * from the decoder, valid until the next dmc_decoder_next (a preview's
+ * arrays move as vectors arrive) or the segment's release. */
 typedef struct dmc_segment_view {
     uint32_t first_frame, frame_count, basis_count;
     const float *mean;     /* 3F */
-    const float *basis;    /* 3F x B */
-    const float *features; /* B x V */
+    const float *basis;    /* 3F rows of basis_stride floats, the first basis_count used */
+    const float *features; /* basis_count x V */
+    uint32_t basis_total;  /* the segment's basis vectors B, when complete */
+    uint32_t basis_stride;
 } dmc_segment_view;
 
 dmc_status dmc_decoder_create(const dmc_allocator *allocator, dmc_decoder **out, dmc_error *err);
@@ -515,15 +542,18 @@ typedef struct dmc_vertex_map {
  * dmc_decode ignores the map (it outputs the coded vertices). */
 dmc_status dmc_decoder_vertex_map(const dmc_decoder *decoder, dmc_vertex_map *map);
 
-/* A decoded segment (DMC_ERROR_INVALID_ARGUMENT if not decoded or released). */
+/* A decoded segment, or a preview of one (DMC_ERROR_INVALID_ARGUMENT if
+ * not decoded or released). */
 dmc_status dmc_decoder_segment(const dmc_decoder *decoder, uint32_t segment,
                                dmc_segment_view *view);
-/* Drops a decoded segment's arrays, so long files decode in bounded memory. */
+/* Drops a complete segment's arrays, so long files decode in bounded
+ * memory (a segment still in preview is kept). */
 void dmc_decoder_release_segment(dmc_decoder *decoder, uint32_t segment);
 
 /* Writes frame `frame` (vertex_count * 3 floats) into out, in decoder
  * order or, with original_order and a file that carries it, in the input's
- * vertex order. The frame's segment must be decoded and not released.
+ * vertex order. The frame's segment must be decoded (or in preview: the
+ * positions of its basis vectors so far) and not released.
  * Read-only on the decoder: several threads may call it at once. */
 dmc_status dmc_decoder_frame_positions(const dmc_decoder *decoder, uint32_t frame,
                                        int original_order, float *out, dmc_error *err);

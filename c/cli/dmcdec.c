@@ -214,9 +214,9 @@ static int decode_stream(const char *in, const char *out, uint32_t first, uint32
                     goto fail;
             }
             dmc_decoder_release_segment(d, ev.segment);
-        } else {
+        } else if (ev.type == DMC_EVENT_END) {
             done = 1;
-        }
+        } /* DMC_EVENT_PREVIEW: a file is written from whole segments */
     }
     if (dmc_writer_finish(w, &err) != DMC_OK)
         goto fail;

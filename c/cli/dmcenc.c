@@ -74,6 +74,10 @@ static void usage(FILE *to)
           "                    the first frame the decoder rebuilds from those\n"
           "                    (default auto: 3 or 4 per segment, the better trade\n"
           "                    of bits against error; 0: Tutte for all)\n"
+          "  --part-values N   progressive streaming: a decoder shows each segment after\n"
+          "                    its first basis vector and refines it as PART chunks of\n"
+          "                    at least N coded values arrive (default 16384, about 4 KB:\n"
+          "                    0.2-0.35% more rate; none: one chunk per segment)\n"
           "  --reorder         deliver in the coder's vertex order: no stored order\n"
           "                    (2.9-5.6 bits a vertex less: 2-9% of a default file on\n"
           "                    the shared sequences); dmcdec then writes the coder's\n"
@@ -463,6 +467,12 @@ int main(int argc, char **argv)
                 p.geometry_columns = DMC_GEOMETRY_COLUMNS_AUTO;
             else if (!cli_parse_u32(v, 0, 255, &p.geometry_columns))
                 return bad_usage("--geometry-columns needs auto or an integer 0..255", v);
+            i++;
+        } else if (!strcmp(a, "--part-values")) {
+            if (v && !strcmp(v, "none"))
+                p.part_values = DMC_PART_VALUES_NONE;
+            else if (!cli_parse_u32(v, 1, DMC_PART_VALUES_NONE - 1, &p.part_values))
+                return bad_usage("--part-values needs none or a positive integer", v);
             i++;
         } else if (!strcmp(a, "--noise-shaping")) {
             if (!cli_parse_double(v, &p.noise_shaping) || p.noise_shaping < 0 || p.noise_shaping > 1)

@@ -13,7 +13,8 @@
 #define DMC_CHUNK_OVERHEAD 12            /* tag, length, CRC */
 #define DMC_MAX_CHUNK_PAYLOAD (1u << 30) /* 1 GiB */
 #define DMC_HEAD_SIZE 72
-#define DMC_SEGM_FIXED_SIZE 40
+#define DMC_SEGM_FIXED_SIZE 44
+#define DMC_PART_FIXED_SIZE 8
 /* SEGM flags: per-vertex step exponents precede the features */
 #define DMC_SEGM_VERTEX_STEPS 1u
 /* SEGM flags: each basis vector has a step exponent */
@@ -38,6 +39,7 @@
 #define DMC_TAG_CONN DMC_TAG('C', 'O', 'N', 'N')
 #define DMC_TAG_PERM DMC_TAG('P', 'E', 'R', 'M')
 #define DMC_TAG_ANCH DMC_TAG('A', 'N', 'C', 'H')
+#define DMC_TAG_PART DMC_TAG('P', 'A', 'R', 'T')
 #define DMC_TAG_SEGM DMC_TAG('S', 'E', 'G', 'M')
 
 #define DMC_FLAG_PERMUTATION 1u

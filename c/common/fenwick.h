@@ -29,6 +29,34 @@ static inline dmc_status dmc_fenwick_init(dmc_fenwick *f, const dmc_alloc *alloc
     return DMC_OK;
 }
 
+/* Resizes f to n >= f->n indices (f->tree may be NULL: a first build) and
+ * rebuilds it, in O(n), from flags[0 .. n-1] (each 0 or not 0), which must
+ * be the flags f holds: a structure that grows keeps its flags beside the
+ * tree. Node k covers (k - lowbit(k), k] whatever n is, so the tree is the
+ * one a fresh dmc_fenwick_init of size n with those flags set would hold,
+ * and select, which finds the same index for any n, gives the same
+ * answers. On failure f is unchanged. */
+static inline dmc_status dmc_fenwick_rebuild(dmc_fenwick *f, const dmc_alloc *alloc, uint32_t n,
+                                             const unsigned char *flags, const char *what, dmc_error *err)
+{
+    uint32_t *t = dmc_alloc_array(alloc, (size_t)n + 1, sizeof *t);
+    uint64_t k;
+    if (!t)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %s", what);
+    t[0] = 0;
+    for (k = 1; k <= n; k++)
+        t[k] = flags[k - 1] != 0;
+    for (k = 1; k <= n; k++) {
+        uint64_t parent = k + (k & (0u - k));
+        if (parent <= n)
+            t[parent] += t[k];
+    }
+    dmc_free(alloc, f->tree);
+    f->tree = t;
+    f->n = n;
+    return DMC_OK;
+}
+
 static inline void dmc_fenwick_free(dmc_fenwick *f, const dmc_alloc *alloc)
 {
     dmc_free(alloc, f->tree);

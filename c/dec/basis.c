@@ -65,33 +65,30 @@ void dmc_mean_decode(const dmc_alloc *alloc, dmc_rc_decoder *rc, uint32_t frames
     dmc_free(alloc, q);
 }
 
-void dmc_basis_decode(const dmc_alloc *alloc, dmc_rc_decoder *rc, uint32_t frames, uint32_t count, double base_step,
-                      int has_exps, float *basis_out)
+void dmc_basis_models_init(dmc_basis_models *m)
 {
-    uint32_t n = 3 * frames, i, j;
-    int32_t *q = dmc_alloc_array(alloc, (size_t)n, sizeof *q), e = 0;
-    dmc_int_model em, m[BASIS_CONTEXTS];
-    if (!q) {
-        rc->error = 2;
-        return;
-    }
-    dmc_int_model_init(&em);
+    unsigned i;
+    dmc_int_model_init(&m->exponent);
     for (i = 0; i < BASIS_CONTEXTS; i++)
-        dmc_int_model_init(&m[i]);
-    for (j = 0; j < count && !rc->error; j++) {
-        unsigned order = dmc_rc_decode_direct(rc, 3); /* every value is a predictor */
-        double step = base_step;
-        if (has_exps) {
-            if (!dmc_step_exponent_next(e, dmc_rc_decode_int(rc, &em), &e)) {
-                rc->error = 1;
-                break;
-            }
-            step = base_step * dmc_step_scale(e);
+        dmc_int_model_init(&m->residual[i]);
+    m->last_exponent = 0;
+}
+
+void dmc_basis_decode_vector(dmc_rc_decoder *rc, dmc_basis_models *m, uint32_t frames, double base_step, int has_exps,
+                             int32_t *q, float *out, size_t stride)
+{
+    uint32_t n = 3 * frames, i;
+    unsigned order = dmc_rc_decode_direct(rc, 3); /* every value is a predictor */
+    double step = base_step;
+    if (has_exps) {
+        if (!dmc_step_exponent_next(m->last_exponent, dmc_rc_decode_int(rc, &m->exponent), &m->last_exponent)) {
+            rc->error = 1;
+            return;
         }
-        if (!decode_runs(rc, m, BASIS_CONTEXTS, q, frames, order))
-            break;
-        for (i = 0; i < n; i++)
-            basis_out[(size_t)i * count + j] = (float)(q[i] * step);
+        step = base_step * dmc_step_scale(m->last_exponent);
     }
-    dmc_free(alloc, q);
+    if (!decode_runs(rc, m->residual, BASIS_CONTEXTS, q, frames, order))
+        return;
+    for (i = 0; i < n; i++)
+        out[(size_t)i * stride] = (float)(q[i] * step);
 }

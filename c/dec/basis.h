@@ -7,6 +7,19 @@
 
 #include "rangecoder.h"
 
+/* Residual contexts of the basis coder (FORMAT.md, "SEGM"). */
+#define DMC_BASIS_CONTEXTS 5
+
+/* The basis coder's state across one segment's vectors, which may arrive
+ * in several chunks (SEGM, then PART): the models all vectors share and
+ * the last vector's step exponent. */
+typedef struct dmc_basis_models {
+    dmc_int_model exponent, residual[DMC_BASIS_CONTEXTS];
+    int32_t last_exponent;
+} dmc_basis_models;
+
+void dmc_basis_models_init(dmc_basis_models *m);
+
 /* Encoder. mean: 3F values; writes the dequantised mean to mean_out. */
 void dmc_mean_encode(const dmc_alloc *alloc, dmc_rc_encoder *rc, const double *mean, uint32_t frames, double step,
                      double *mean_out);
@@ -15,13 +28,19 @@ void dmc_mean_encode(const dmc_alloc *alloc, dmc_rc_encoder *rc, const double *m
  * Writes the dequantised basis, same layout, to basis_out. */
 void dmc_basis_encode(const dmc_alloc *alloc, dmc_rc_encoder *rc, const double *basis, uint32_t frames, uint32_t count,
                       double step, const int32_t *exps, double *basis_out);
+/* One vector of that (3F values), with the step x 2^(*exp / 4) (exp NULL:
+ * no exponent coded); the dequantised vector to out (3F). Sets
+ * rc->out->failed when out of memory. */
+void dmc_basis_encode_vector(const dmc_alloc *alloc, dmc_rc_encoder *rc, dmc_basis_models *m, const double *vector,
+                             uint32_t frames, double step, const int32_t *exp, double *out);
 
-/* Decoder. mean_out: 3F floats; basis_out: 3F x B row-major floats (row
- * a F + f holds the B basis values of axis a at frame f). Errors are
- * reported through rc->error (1: corrupt, 2: out of memory). */
+/* Decoder. mean_out: 3F floats. Errors are reported through rc->error
+ * (1: corrupt, 2: out of memory). */
 void dmc_mean_decode(const dmc_alloc *alloc, dmc_rc_decoder *rc, uint32_t frames, double step, float *mean_out);
-void dmc_basis_decode(const dmc_alloc *alloc, dmc_rc_decoder *rc, uint32_t frames, uint32_t count, double step,
-                      int has_exps, float *basis_out);
+/* The next basis vector: value a F + f (axis a, frame f) to out[(a F + f)
+ * stride] as a float; scratch holds 3F integers. */
+void dmc_basis_decode_vector(dmc_rc_decoder *rc, dmc_basis_models *m, uint32_t frames, double step, int has_exps,
+                             int32_t *scratch, float *out, size_t stride);
 
 /* Quantises x with the step, rounding half away from zero, clamped to the
  * range the entropy coder accepts. */

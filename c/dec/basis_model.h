@@ -9,7 +9,7 @@
 #include "basis.h"
 
 #define BASIS_ORDERS 8
-#define BASIS_CONTEXTS 5
+#define BASIS_CONTEXTS DMC_BASIS_CONTEXTS
 
 /* Coefficients (/ 8) on samples t-1, t-2, t-3 of predictors 3 .. 7. */
 static const int64_t damped[BASIS_ORDERS - 3][3] = {

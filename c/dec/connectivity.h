@@ -21,8 +21,9 @@
 /* FORMAT.md "Limits", rule 1: a CONN chunk of n bytes may claim at most
  * DMC_CONN_TRIANGLES_PER_BYTE (n + 16) triangles and leave at most
  * DMC_CONN_UNUSED_PER_BYTE (n + 16) vertices that no triangle uses, so
- * that the connectivity's state (about 256 bytes a triangle) and the
- * per-vertex tables are paid for by the chunk. Honest meshes code 7-26
+ * that the triangle list (12 bytes a claimed triangle), the decoder's
+ * state (at most about 300 bytes a decoded triangle) and the per-vertex
+ * tables are paid for by the chunk. Honest meshes code 7-26
  * triangles a byte; the encoder pads the chunk with zero bytes after its
  * coded stream where a mesh codes tighter or leaves vertices unused. */
 #define DMC_CONN_TRIANGLES_PER_BYTE 64u
@@ -42,7 +43,11 @@ dmc_status dmc_connectivity_encode(const dmc_alloc *alloc, uint32_t vertex_count
 /* Decodes triangle_count triangles (decoder vertex order) from data into
  * triangles_out[3 * triangle_count], and, if predictors is not NULL, the
  * parallelograms (3 * vertex_count). Hostile input gives DMC_ERROR_FORMAT,
- * never a read outside data or a loop longer than triangle_count steps. */
+ * never a read outside data or a loop longer than triangle_count steps.
+ * The state it allocates grows with the triangles and vertices decoded so
+ * far (tables of 1024 entries, doubling), never with the counts claimed:
+ * at most about 300 t + 60 v bytes + 200 KB for t triangles and v vertices
+ * (FORMAT.md, "Limits"). Errors: DMC_ERROR_FORMAT, DMC_ERROR_OUT_OF_MEMORY. */
 dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, size_t size,
                                    uint32_t vertex_count, uint32_t triangle_count,
                                    uint32_t *triangles_out, uint32_t *predictors, dmc_error *err);

@@ -124,7 +124,10 @@ static inline void init_models(conn_models *m)
 
 /* Corner c of triangle c / 3 stands for its half-edge from tri[c] to the
  * next corner's vertex. Unmatched corners sit in two lists, by the vertex
- * they leave and by the vertex they enter, newest first. */
+ * they leave and by the vertex they enter, newest first. The tables have
+ * room for vertex_cap vertices (+ 1) and corner_cap corners: the encoder
+ * sizes them once for the whole mesh, the decoder grows them with the
+ * triangles it has decoded (boundary_reserve), never from a claimed count. */
 typedef struct boundary {
     const uint32_t *tri;      /* corners' vertices (either numbering) */
     uint32_t *out_head, *in_head;   /* per vertex */
@@ -132,6 +135,8 @@ typedef struct boundary {
     unsigned char *matched;   /* per corner */
     uint32_t *degree;         /* per vertex: decoded triangles touching it */
     unsigned char *hole;      /* per vertex: it has a closed edge */
+    size_t vertex_cap, corner_cap; /* entries of the per-vertex tables less one, of the per-corner ones */
+    size_t listed_end;        /* corners from here on have never been in a list */
 } boundary;
 
 static inline uint32_t next_corner(uint32_t c) { return c - c % 3 + (c % 3 + 1) % 3; }
@@ -143,26 +148,108 @@ static inline int is_degenerate(const uint32_t *t)
     return t[0] == t[1] || t[1] == t[2] || t[2] == t[0];
 }
 
+/* The block p of old_n entries of `size` bytes moved into a new one of
+ * new_n >= old_n entries, the new entries set to the byte fill (or left
+ * unset, fill < 0), p freed; NULL (p untouched) when out of memory. The
+ * allocator has no realloc: the copy is what doubling amortises. */
+static inline void *conn_grow_block(const dmc_alloc *alloc, void *p, size_t old_n, size_t new_n, size_t size,
+                                    int fill)
+{
+    unsigned char *q = dmc_alloc_array(alloc, new_n, size);
+    if (!q)
+        return NULL;
+    if (old_n)
+        memcpy(q, p, old_n * size); /* old_n * size < new_n * size, checked above */
+    if (fill >= 0)
+        memset(q + old_n * size, fill, (new_n - old_n) * size);
+    dmc_free(alloc, p);
+    return q;
+}
+
+/* A corner link table of n entries with the links of the corners below l
+ * that are still in a list (not matched) moved from p, which is freed; NULL
+ * (p untouched) when out of memory. The other entries are never read (a
+ * corner leaves the lists for good when it is matched), so they are not
+ * copied: growing touches only the memory of the boundary's live corners,
+ * not of every corner decoded. */
+static inline uint32_t *conn_grow_links(const dmc_alloc *alloc, uint32_t *p, const unsigned char *matched, size_t l,
+                                        size_t n)
+{
+    uint32_t *q = dmc_alloc_array(alloc, n, sizeof *q);
+    size_t c, k;
+    if (!q)
+        return NULL;
+    /* by runs of 1024 corners (a 4 KB page of links): a run with a corner
+     * in the lists is copied whole, one without is skipped */
+    for (c = 0; c < l; c += k) {
+        k = l - c < 1024 ? l - c : 1024;
+        if (memchr(matched + c, 0, k))
+            memcpy(q + c, p + c, k * sizeof *q);
+    }
+    dmc_free(alloc, p);
+    return q;
+}
+
+/* Room for vertices 0 .. vertex_cap - 1 (and one more entry) and corners
+ * 0 .. corner_cap - 1, keeping what the tables hold; new vertices start off
+ * the boundary, new corners unmatched. Never shrinks. On failure the tables
+ * stay valid for boundary_free but the decoder must stop. */
+static inline dmc_status boundary_reserve(boundary *b, const dmc_alloc *alloc, size_t vertex_cap, size_t corner_cap,
+                                          dmc_error *err)
+{
+    if (!b->out_head || vertex_cap > b->vertex_cap) {
+        size_t o = b->out_head ? b->vertex_cap + 1 : 0, n = vertex_cap + 1;
+        void *q;
+        if (!(q = conn_grow_block(alloc, b->out_head, o, n, sizeof(uint32_t), 0xFF)))
+            goto oom;
+        b->out_head = q;
+        if (!(q = conn_grow_block(alloc, b->in_head, o, n, sizeof(uint32_t), 0xFF)))
+            goto oom;
+        b->in_head = q;
+        if (!(q = conn_grow_block(alloc, b->degree, o, n, sizeof(uint32_t), 0)))
+            goto oom;
+        b->degree = q;
+        if (!(q = conn_grow_block(alloc, b->hole, o, n, 1, 0)))
+            goto oom;
+        b->hole = q;
+        b->vertex_cap = vertex_cap;
+    }
+    if (corner_cap > b->corner_cap) {
+        /* only the links of corners in the lists are kept: those below
+         * listed_end (corners from there on were never listed: degenerate
+         * triangles never are) not yet matched */
+        size_t o = b->corner_cap, n = corner_cap, l = b->listed_end < o ? b->listed_end : o;
+        uint32_t *q32;
+        void *q;
+        if (!(q32 = conn_grow_links(alloc, b->out_next, b->matched, l, n)))
+            goto oom;
+        b->out_next = q32;
+        if (!(q32 = conn_grow_links(alloc, b->out_prev, b->matched, l, n)))
+            goto oom;
+        b->out_prev = q32;
+        if (!(q32 = conn_grow_links(alloc, b->in_next, b->matched, l, n)))
+            goto oom;
+        b->in_next = q32;
+        if (!(q32 = conn_grow_links(alloc, b->in_prev, b->matched, l, n)))
+            goto oom;
+        b->in_prev = q32;
+        if (!(q = conn_grow_block(alloc, b->matched, o, n, 1, 0)))
+            goto oom;
+        b->matched = q;
+        b->corner_cap = corner_cap;
+    }
+    return DMC_OK;
+oom:
+    return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the connectivity coder");
+}
+
+/* Empty tables for V vertices and T triangles (the encoder's, sized once). */
 static inline dmc_status boundary_init(boundary *b, const dmc_alloc *alloc, const uint32_t *tri,
                                 uint32_t V, uint32_t T, dmc_error *err)
 {
-    size_t n = (size_t)T * 3 + 1, i;
+    memset(b, 0, sizeof *b);
     b->tri = tri;
-    b->out_head = dmc_alloc_array(alloc, (size_t)V + 1, sizeof(uint32_t));
-    b->in_head = dmc_alloc_array(alloc, (size_t)V + 1, sizeof(uint32_t));
-    b->out_next = dmc_alloc_array(alloc, n, sizeof(uint32_t));
-    b->out_prev = dmc_alloc_array(alloc, n, sizeof(uint32_t));
-    b->in_next = dmc_alloc_array(alloc, n, sizeof(uint32_t));
-    b->in_prev = dmc_alloc_array(alloc, n, sizeof(uint32_t));
-    b->matched = dmc_alloc_zeroed(alloc, n, 1);
-    b->degree = dmc_alloc_zeroed(alloc, (size_t)V + 1, sizeof(uint32_t));
-    b->hole = dmc_alloc_zeroed(alloc, (size_t)V + 1, 1);
-    if (!b->degree || !b->hole || !b->out_head || !b->in_head || !b->out_next || !b->out_prev || !b->in_next || !b->in_prev ||
-        !b->matched)
-        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the connectivity coder");
-    for (i = 0; i <= V; i++)
-        b->out_head[i] = b->in_head[i] = NONE;
-    return DMC_OK;
+    return boundary_reserve(b, alloc, V, (size_t)T * 3 + 1, err);
 }
 
 static inline void boundary_free(boundary *b, const dmc_alloc *alloc)
@@ -176,6 +263,7 @@ static inline void boundary_free(boundary *b, const dmc_alloc *alloc)
     dmc_free(alloc, b->matched);
     dmc_free(alloc, b->degree);
     dmc_free(alloc, b->hole);
+    memset(b, 0, sizeof *b);
 }
 
 static inline void list_insert(uint32_t *head, uint32_t *next, uint32_t *prev, uint32_t key, uint32_t c)
@@ -208,6 +296,8 @@ static inline void boundary_add(boundary *b, uint32_t t)
         b->matched[3 * t] = b->matched[3 * t + 1] = b->matched[3 * t + 2] = 1;
         return;
     }
+    if (3 * (size_t)t + 3 > b->listed_end)
+        b->listed_end = 3 * (size_t)t + 3;
     for (k = 0; k < 3; k++) {
         uint32_t c = 3 * t + (uint32_t)k, u = corner_from(b, c), v = corner_to(b, c);
         uint32_t d = b->out_head[v], steps = 0;
@@ -251,27 +341,41 @@ static inline unsigned hole_context(const boundary *b, uint32_t c)
 /* The boundary vertices (those with an unmatched half-edge), by decoder
  * number, in a Fenwick tree: an apex that is neither new nor a candidate is
  * nearly always one of them, and its rank among them is much smaller than
- * its distance among all vertices. */
+ * its distance among all vertices. Room for counts.n vertices; the decoder
+ * grows it (active_reserve) with the vertices decoded. A select depends on
+ * the flags alone, not on counts.n, so growing never changes a rank. */
 typedef struct active_set {
     dmc_fenwick counts;
     unsigned char *flag;
     uint32_t total;
 } active_set;
 
+/* Room for vertices 0 .. n - 1 (flag has n + 1 entries), the new ones off
+ * the set; the tree is rebuilt from the flags in O(n). Never shrinks. */
+static inline dmc_status active_reserve(active_set *s, const dmc_alloc *alloc, uint32_t n, dmc_error *err)
+{
+    size_t o = s->flag ? (size_t)s->counts.n + 1 : 0;
+    unsigned char *q;
+    if (s->flag && n <= s->counts.n)
+        return DMC_OK;
+    q = conn_grow_block(alloc, s->flag, o, (size_t)n + 1, 1, 0);
+    if (!q)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the connectivity coder");
+    s->flag = q;
+    return dmc_fenwick_rebuild(&s->counts, alloc, n, s->flag, "the connectivity coder", err);
+}
+
 static inline dmc_status active_init(active_set *s, const dmc_alloc *alloc, uint32_t n, dmc_error *err)
 {
-    dmc_status st = dmc_fenwick_init(&s->counts, alloc, n, 0, "the connectivity coder", err);
-    s->total = 0;
-    s->flag = dmc_alloc_zeroed(alloc, (size_t)n + 1, 1);
-    if (st == DMC_OK && !s->flag)
-        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the connectivity coder");
-    return st;
+    memset(s, 0, sizeof *s);
+    return active_reserve(s, alloc, n, err);
 }
 
 static inline void active_free(active_set *s, const dmc_alloc *alloc)
 {
     dmc_fenwick_free(&s->counts, alloc);
     dmc_free(alloc, s->flag);
+    memset(s, 0, sizeof *s);
 }
 
 static inline void active_set_flag(active_set *s, uint32_t i, unsigned on)

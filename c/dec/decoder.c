@@ -34,11 +34,29 @@ typedef enum stage {
     STAGE_SIGNATURE, STAGE_HEAD, STAGE_CONN, STAGE_PERM, STAGE_ANCH, STAGE_SEGMENTS, STAGE_END
 } stage;
 
+/* A segment: showable (`decoded`) from its SEGM chunk on, with `ready` of
+ * its basis_count vectors, complete when ready = basis_count. The basis
+ * holds 3F rows of basis_stride floats (its capacity, basis_count once
+ * complete), the features `ready` columns of V. */
 typedef struct segment {
-    uint32_t first_frame, frame_count, basis_count;
+    uint32_t first_frame, frame_count, basis_count, ready, basis_stride;
     int decoded;
     float *mean, *basis, *features;
 } segment;
+
+/* What the decoder keeps of the segment whose PART chunks are still to
+ * come (none when `open` is 0). */
+typedef struct open_segment {
+    uint32_t flags, geometry_columns, blend, prior;
+    double mean_step, basis_step, feature_step;
+    uint64_t coded;             /* its chunks' coded bytes so far (rule 5) */
+    double bound[3];            /* rule 4's bound so far, per axis */
+    dmc_basis_models basis_models;
+    dmc_feature_coder coder;
+    int32_t *exps;              /* V step exponents, or NULL */
+    double *steps;              /* V + N row steps */
+    double *geo_weights;        /* the geometric weights, once the basis vectors reach them */
+} open_segment;
 
 /* The caller's memory cap: every block the decoder allocates carries its
  * size in a header, so the bytes held are known exactly and a block that
@@ -102,6 +120,7 @@ struct dmc_decoder {
     uint32_t next_segment, next_frame;
     segment *segments;          /* the segments received so far (grows with them) */
     uint32_t segment_capacity;
+    open_segment *open;         /* segment next_segment, while its PART chunks arrive; else NULL */
     int header_reported;
     /* the shared solver, built on first use */
     int have_neighbours;        /* lap built */
@@ -168,12 +187,15 @@ void dmc_decoder_memory(const dmc_decoder *d, uint64_t *current, uint64_t *peak)
         *peak = d ? d->budget.peak : 0;
 }
 
+static void close_segment(dmc_decoder *d);
+
 static void free_segment(dmc_decoder *d, segment *s)
 {
     dmc_free(&d->alloc, s->mean);
     dmc_free(&d->alloc, s->basis);
     dmc_free(&d->alloc, s->features);
     s->mean = s->basis = s->features = NULL;
+    s->basis_stride = s->ready = 0;
 }
 
 void dmc_decoder_destroy(dmc_decoder *d)
@@ -184,8 +206,9 @@ void dmc_decoder_destroy(dmc_decoder *d)
         return;
     alloc = d->alloc;
     if (d->segments)
-        for (i = 0; i < d->next_segment; i++)
+        for (i = 0; i < d->next_segment + (d->open ? 1u : 0u); i++)
             free_segment(d, &d->segments[i]);
+    close_segment(d);
     dmc_free(&alloc, d->segments);
     dmc_free(&alloc, d->buffer);
     dmc_free(&alloc, d->triangles);
@@ -383,7 +406,8 @@ static dmc_status build_solver(dmc_decoder *d, size_t coded, dmc_error *err)
     return st;
 }
 
-/* Solves for the feature matrix and stores it transposed as floats. */
+/* ---- segments ----------------------------------------------------------------- */
+
 /* Row i's step: the segment's, scaled by its vertex's exponent (anchor row
  * k belongs to anchor vertex k) when the segment has them. */
 static double row_step(const dmc_decoder *d, const int32_t *exps, double step, size_t row)
@@ -394,84 +418,86 @@ static double row_step(const dmc_decoder *d, const int32_t *exps, double step, s
     return step * dmc_step_scale(exps[row < V ? row : d->lap.anchors[row - V]]);
 }
 
-/* Solves columns [c0, c1) of Q with the factor chol of lap's normal
- * matrix into features (column j at j * V, floats). */
+/* Solves local columns [l0, l1) of a chunk's q (stride K) with the factor
+ * chol of lap's normal matrix into features (local column l at l V). */
 static dmc_status solve_columns(dmc_decoder *d, const dmc_laplacian *lap, dmc_cholesky *chol, const int32_t *q,
-                                double step, const int32_t *exps, uint32_t B, uint32_t c0, uint32_t c1,
-                                float *features, dmc_error *err)
+                                uint32_t K, uint32_t l0, uint32_t l1, float *features, dmc_error *err)
 {
-    uint32_t V = d->header.vertex_count, N = lap->anchor_count, i;
-    double *steps = dmc_alloc_array(&d->alloc, (size_t)V + N + 1, sizeof *steps);
-    dmc_status st;
-    if (!steps)
-        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the feature solve");
-    for (i = 0; i < V + N; i++)
-        steps[i] = row_step(d, exps, step, i);
-    st = dmc_laplacian_solve_columns(&d->alloc, lap, chol, q, B, c0, c1, steps, features, err);
-    dmc_free(&d->alloc, steps);
-    return st;
+    if (l0 >= l1)
+        return DMC_OK;
+    return dmc_laplacian_solve_columns(&d->alloc, lap, chol, q, K, l0, l1, d->open->steps, features, err);
 }
 
-/* Mode 0. With geometry columns C, the first C basis vectors are solved
+/* Mode 0, geometry columns C: once the first C basis vectors are solved
  * with the Tutte Laplacian, the segment's first frame is rebuilt from them
- * (dmc_stage_frame), and the rest are solved with the geometric weights of
- * that frame (FORMAT.md, "Geometric weights"). */
-static dmc_status solve_features(dmc_decoder *d, const segment *s, const int32_t *q, double step,
-                                 const int32_t *exps, uint32_t C, uint32_t blend, uint32_t prior, float *features,
-                                 dmc_error *err)
+ * (dmc_stage_frame) and the rest are solved with the geometric weights of
+ * that frame (FORMAT.md, "Geometric weights"), kept for the segment's
+ * later chunks. */
+static dmc_status geometric_stage(dmc_decoder *d, const segment *s, dmc_error *err)
 {
-    uint32_t V = d->header.vertex_count, B = s->basis_count;
+    open_segment *o = d->open;
+    uint32_t V = d->header.vertex_count;
     dmc_laplacian geo;
-    double *weights = NULL;
-    float *frame = NULL;
-    dmc_status st;
-    if (C == 0)
-        return solve_columns(d, &d->lap, d->chol, q, step, exps, B, 0, B, features, err);
-    st = solve_columns(d, &d->lap, d->chol, q, step, exps, B, 0, C, features, err);
+    float *frame;
+    dmc_status st = check_factor_paid(d, o->coded, "the geometric weights' factorisation", err);
     if (st != DMC_OK)
         return st;
     frame = dmc_alloc_array(&d->alloc, (size_t)V * 3 + 1, sizeof *frame);
     if (!frame)
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the geometry frame");
-    dmc_stage_frame(s->mean, s->basis, features, V, s->frame_count, B, C, frame);
-    st = dmc_geometric_weights(&d->alloc, &d->lap, d->triangles, d->header.triangle_count, frame, blend,
-                               prior, &weights, err);
-    geo = d->lap;
-    geo.weights = weights;
-    if (st == DMC_OK) {
-        st = d->geo_chol ? dmc_laplacian_refactor(&d->alloc, &geo, d->geo_chol, err)
-                         : dmc_laplacian_factor(&d->alloc, &geo, DMC_FACTOR_NUMERIC, &d->geo_chol, err);
-        if (st == DMC_ERROR_BAD_DATA) /* the encoder checks this, so the file is corrupt */
-            st = dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: the normal matrix of the geometric weights is not "
-                          "positive definite", d->next_segment);
-    }
-    if (st == DMC_OK)
-        st = solve_columns(d, &geo, d->geo_chol, q, step, exps, B, C, B, features, err);
-    dmc_free(&d->alloc, weights);
+    dmc_stage_frame(s->mean, s->basis, s->features, V, s->frame_count, s->basis_stride, o->geometry_columns, frame);
+    st = dmc_geometric_weights(&d->alloc, &d->lap, d->triangles, d->header.triangle_count, frame, o->blend,
+                               o->prior, &o->geo_weights, err);
     dmc_free(&d->alloc, frame);
+    if (st != DMC_OK)
+        return st;
+    geo = d->lap;
+    geo.weights = o->geo_weights;
+    st = d->geo_chol ? dmc_laplacian_refactor(&d->alloc, &geo, d->geo_chol, err)
+                     : dmc_laplacian_factor(&d->alloc, &geo, DMC_FACTOR_NUMERIC, &d->geo_chol, err);
+    if (st == DMC_ERROR_BAD_DATA) /* the encoder checks this, so the file is corrupt */
+        st = dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: the normal matrix of the geometric weights is not "
+                      "positive definite", d->next_segment);
     return st;
+}
+
+/* Mode 0: basis vectors [first, first + K) from a chunk's q; with geometry
+ * columns C, those before C with the Tutte Laplacian, the others with the
+ * geometric weights. */
+static dmc_status solve_laplacian(dmc_decoder *d, segment *s, const int32_t *q, uint32_t first, uint32_t K,
+                                  dmc_error *err)
+{
+    open_segment *o = d->open;
+    uint32_t C = o->geometry_columns, last = first + K, tutte_end = C == 0 || last < C ? last : C;
+    float *features = s->features + (size_t)first * d->header.vertex_count;
+    dmc_laplacian geo;
+    dmc_status st = DMC_OK;
+    if (first < tutte_end)
+        st = solve_columns(d, &d->lap, d->chol, q, K, 0, tutte_end - first, features, err);
+    if (st != DMC_OK || C == 0 || last <= C)
+        return st;
+    if (!o->geo_weights)
+        st = geometric_stage(d, s, err);
+    if (st != DMC_OK)
+        return st;
+    geo = d->lap;
+    geo.weights = o->geo_weights;
+    return solve_columns(d, &geo, d->geo_chol, q, K, (first > C ? first : C) - first, K, features, err);
 }
 
 /* Mode 1: each vertex's features are its parallelogram's prediction (from
  * decoded vertices) plus the decoded residual; roots and unused vertices
- * are predicted by the vertex before them. */
-static dmc_status coddyc_features(dmc_decoder *d, const int32_t *q, double step, const int32_t *exps, uint32_t B,
-                                  float *features, dmc_error *err)
+ * are predicted by the vertex before them. Each basis vector on its own. */
+static dmc_status solve_coddyc(dmc_decoder *d, segment *s, const int32_t *q, uint32_t first, uint32_t K,
+                               dmc_error *err)
 {
-    uint32_t V = d->header.vertex_count, v;
-    double *rec = dmc_alloc_array(&d->alloc, (size_t)V * B + 1, sizeof *rec);
-    double *steps = dmc_alloc_array(&d->alloc, (size_t)V + 1, sizeof *steps);
-    dmc_status st = DMC_OK;
-    if (!rec || !steps)
-        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the features");
-    else {
-        for (v = 0; v < V; v++)
-            steps[v] = row_step(d, exps, step, v);
-        dmc_coddyc_features(d->predictors, q, steps, V, B, rec, features);
-    }
+    uint32_t V = d->header.vertex_count;
+    double *rec = dmc_alloc_array(&d->alloc, (size_t)V * K + 1, sizeof *rec);
+    if (!rec)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the features");
+    dmc_coddyc_features(d->predictors, q, d->open->steps, V, K, rec, s->features + (size_t)first * V);
     dmc_free(&d->alloc, rec);
-    dmc_free(&d->alloc, steps);
-    return st;
+    return DMC_OK;
 }
 
 static int valid_step(double s)
@@ -479,13 +505,14 @@ static int valid_step(double s)
     return isfinite(s) && s > 0.0;
 }
 
-/* The largest magnitude of n floats; infinity if one is not finite. */
-static double max_magnitude(const float *x, size_t n)
+/* The largest magnitude of n floats at the given stride; infinity if one
+ * is not finite. */
+static double max_magnitude(const float *x, size_t n, size_t stride)
 {
     double m = 0.0;
     size_t i;
     for (i = 0; i < n; i++) {
-        double a = fabs((double)x[i]);
+        double a = fabs((double)x[i * stride]);
         if (!(a <= FLT_MAX))
             return HUGE_VAL;
         if (a > m)
@@ -498,84 +525,202 @@ static double max_magnitude(const float *x, size_t n)
  * finite floats, and no partial sum of a position (the mean plus the
  * products in ascending j) can leave float's range: per axis, max |mean| +
  * sum over j of max |features_j| x max |basis_j| stays below FLT_MAX / 2
- * (FORMAT.md, "Limits"). A file whose steps are absurd fails here instead of
- * decoding to Inf or NaN. */
-static dmc_status check_range(const dmc_decoder *d, const segment *s, double mean_step, double basis_step,
-                              double feature_step, dmc_error *err)
+ * (FORMAT.md, "Limits"), checked as the basis vectors arrive. A file whose
+ * steps are absurd fails here instead of decoding to Inf or NaN. */
+static dmc_status check_mean(dmc_decoder *d, const segment *s, dmc_error *err)
 {
-    uint32_t V = d->header.vertex_count, F = s->frame_count, B = s->basis_count, a, t, j;
-    double mean = max_magnitude(s->mean, (size_t)3 * F), basis = max_magnitude(s->basis, (size_t)3 * F * B);
-    double bound[3] = {0.0, 0.0, 0.0}; /* per axis: max |mean| + sum_j max |f_j| max |b_j| */
-    if (mean == HUGE_VAL)
-        return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: the mean leaves float's range (mean_step %g)",
-                        d->next_segment, mean_step);
-    if (basis == HUGE_VAL)
-        return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: the basis leaves float's range (basis_step %g)",
-                        d->next_segment, basis_step);
-    for (a = 0; a < 3; a++)
-        for (t = 0; t < F; t++)
-            if (fabs((double)s->mean[(size_t)a * F + t]) > bound[a])
-                bound[a] = fabs((double)s->mean[(size_t)a * F + t]);
-    for (j = 0; j < B; j++) { /* each feature column read once, for the three axes */
-        double f = max_magnitude(s->features + (size_t)j * V, V);
-        if (f == HUGE_VAL)
-            return dmc_fail(err, DMC_ERROR_FORMAT,
-                            "SEGM %u: basis vector %u's features leave float's range (feature_step %g)",
-                            d->next_segment, j, feature_step);
-        for (a = 0; a < 3; a++) {
-            double b = 0.0;
-            for (t = 0; t < F; t++)
-                if (fabs((double)s->basis[((size_t)a * F + t) * B + j]) > b)
-                    b = fabs((double)s->basis[((size_t)a * F + t) * B + j]);
-            bound[a] += f * b;
-        }
+    uint32_t F = s->frame_count, a;
+    for (a = 0; a < 3; a++) {
+        d->open->bound[a] = max_magnitude(s->mean + (size_t)a * F, F, 1);
+        if (d->open->bound[a] == HUGE_VAL)
+            return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: the mean leaves float's range (mean_step %g)",
+                            d->next_segment, d->open->mean_step);
     }
-    for (a = 0; a < 3; a++)
-        if (!(bound[a] < FLT_MAX / 2))
-            return dmc_fail(err, DMC_ERROR_FORMAT,
-                            "SEGM %u: its positions would leave float's range (|%c| up to %g; steps %g, %g, %g)",
-                            d->next_segment, "xyz"[a], bound[a], mean_step, basis_step, feature_step);
     return DMC_OK;
 }
 
-static dmc_status decode_segm(dmc_decoder *d, const uint8_t *p, size_t n, dmc_error *err)
+static dmc_status check_columns(dmc_decoder *d, const segment *s, uint32_t c0, uint32_t c1, dmc_error *err)
 {
-    const dmc_header *h = &d->header;
-    segment *s;
-    uint32_t V = h->vertex_count, N = h->mode == 1 ? 0 : h->anchor_count, F, B, flags, geometry_columns, blend, prior;
-    double mean_step, basis_step, feature_step;
-    size_t coded;
-    dmc_reader r;
-    dmc_rc_decoder rc;
-    int32_t *q = NULL, *exps = NULL;
-    dmc_status st = DMC_OK;
+    open_segment *o = d->open;
+    uint32_t V = d->header.vertex_count, F = s->frame_count, a, j;
+    for (j = c0; j < c1; j++) {
+        double f = max_magnitude(s->features + (size_t)j * V, V, 1);
+        if (f == HUGE_VAL)
+            return dmc_fail(err, DMC_ERROR_FORMAT,
+                            "SEGM %u: basis vector %u's features leave float's range (feature_step %g)",
+                            d->next_segment, j, o->feature_step);
+        for (a = 0; a < 3; a++) {
+            double b = max_magnitude(s->basis + (size_t)a * F * s->basis_stride + j, F, s->basis_stride);
+            if (b == HUGE_VAL)
+                return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: the basis leaves float's range (basis_step %g)",
+                                d->next_segment, o->basis_step);
+            o->bound[a] += f * b;
+            if (!(o->bound[a] < FLT_MAX / 2))
+                return dmc_fail(err, DMC_ERROR_FORMAT,
+                                "SEGM %u: its positions would leave float's range (|%c| up to %g; steps %g, %g, %g)",
+                                d->next_segment, "xyz"[a], o->bound[a], o->mean_step, o->basis_step,
+                                o->feature_step);
+        }
+    }
+    return DMC_OK;
+}
 
-    if (n < DMC_SEGM_FIXED_SIZE)
-        return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: %zu bytes, shorter than its fixed part",
-                        d->next_segment, n);
+/* Room for `need` basis vectors in the segment's basis (3F rows of
+ * basis_stride floats) and features (V floats each): capacities double, up
+ * to B, so that each arriving chunk costs a copy at most amortised. */
+static dmc_status grow_columns(dmc_decoder *d, segment *s, uint32_t need, dmc_error *err)
+{
+    uint32_t V = d->header.vertex_count, F = s->frame_count, cap = s->basis_stride, r;
+    float *basis, *features;
+    if (need <= cap)
+        return DMC_OK;
+    cap = cap > s->basis_count / 2 ? s->basis_count : 2 * cap;
+    if (cap < need)
+        cap = need;
+    basis = dmc_alloc_array(&d->alloc, (size_t)3 * F * cap + 1, sizeof *basis);
+    features = dmc_alloc_array(&d->alloc, (size_t)V * cap + 1, sizeof *features);
+    if (!basis || !features) {
+        dmc_free(&d->alloc, basis);
+        dmc_free(&d->alloc, features);
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for segment %u's %u basis vectors",
+                        d->next_segment, need);
+    }
+    for (r = 0; r < 3 * F && s->ready; r++)
+        memcpy(basis + (size_t)r * cap, s->basis + (size_t)r * s->basis_stride, s->ready * sizeof *basis);
+    if (s->ready)
+        memcpy(features, s->features, (size_t)V * s->ready * sizeof *features);
+    dmc_free(&d->alloc, s->basis);
+    dmc_free(&d->alloc, s->features);
+    s->basis = basis;
+    s->features = features;
+    s->basis_stride = cap;
+    return DMC_OK;
+}
+
+/* Decodes the next K basis vectors of the open segment (each vector's
+ * basis values, then its feature column) from a chunk's coded stream,
+ * solves for their features and checks their range. */
+static dmc_status decode_columns(dmc_decoder *d, segment *s, dmc_rc_decoder *rc, uint32_t K, dmc_error *err)
+{
+    open_segment *o = d->open;
+    uint32_t V = d->header.vertex_count, N = o->coder.anchor_count, F = s->frame_count, first = s->ready, j;
+    int32_t *q = NULL, *scratch = NULL;
+    dmc_neighbours nb;
+    dmc_status st;
+    if (K == 0)
+        return DMC_OK;
+    st = grow_columns(d, s, first + K, err);
+    if (st != DMC_OK)
+        return st;
+    q = dmc_alloc_array(&d->alloc, ((size_t)V + N) * K + 1, sizeof *q);
+    scratch = dmc_alloc_array(&d->alloc, (size_t)3 * F + 1, sizeof *scratch);
+    if (!q || !scratch) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for segment %u", d->next_segment);
+        goto done;
+    }
+    nb.offsets = d->lap.offsets;
+    nb.neighbours = d->lap.neighbours;
+    for (j = 0; j < K && !rc->error; j++) {
+        dmc_basis_decode_vector(rc, &o->basis_models, F, o->basis_step, (o->flags & DMC_SEGM_BASIS_STEPS) != 0,
+                                scratch, s->basis + first + j, s->basis_stride);
+        if (!rc->error)
+            dmc_features_decode_column(rc, &o->coder, q, K, j, &nb);
+    }
+    if (rc->error) {
+        st = dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: the coded data of basis vectors %u..%u is corrupt",
+                      d->next_segment, first, first + K - 1);
+        goto done;
+    }
+    st = d->header.mode == 1 ? solve_coddyc(d, s, q, first, K, err) : solve_laplacian(d, s, q, first, K, err);
+    if (st == DMC_OK)
+        st = check_columns(d, s, first, first + K, err);
+    if (st == DMC_OK)
+        s->ready += K;
+done:
+    dmc_free(&d->alloc, q);
+    dmc_free(&d->alloc, scratch);
+    return st;
+}
+
+static void close_segment(dmc_decoder *d)
+{
+    open_segment *o = d->open;
+    if (!o)
+        return;
+    dmc_feature_coder_free(&d->alloc, &o->coder);
+    dmc_free(&d->alloc, o->exps);
+    dmc_free(&d->alloc, o->steps);
+    dmc_free(&d->alloc, o->geo_weights);
+    dmc_free(&d->alloc, o);
+    d->open = NULL;
+}
+
+/* After a chunk: a segment with all its basis vectors is complete. */
+static void after_chunk(dmc_decoder *d, segment *s)
+{
+    if (s->ready < s->basis_count)
+        return;
+    close_segment(d);
+    d->next_frame += s->frame_count;
+    d->next_segment++;
+    if (d->next_segment == d->header.segment_count)
+        d->stage = STAGE_END;
+}
+
+/* The row steps, the coder's state and (mode 0) the factor, for a segment
+ * with basis vectors. */
+static dmc_status open_columns(dmc_decoder *d, size_t coded, dmc_error *err)
+{
+    open_segment *o = d->open;
+    uint32_t V = d->header.vertex_count, N = d->header.mode == 1 ? 0 : d->header.anchor_count;
+    dmc_status st = DMC_OK;
+    if (d->header.mode == 0 && !d->have_solver)
+        st = build_solver(d, coded, err);
+    if (st == DMC_OK && !d->have_neighbours)
+        st = build_neighbours(d, err);
+    if (st == DMC_OK)
+        st = dmc_feature_coder_init(&d->alloc, &o->coder, V, N, err);
+    if (st != DMC_OK)
+        return st;
+    o->steps = dmc_alloc_array(&d->alloc, (size_t)V + N + 1, sizeof *o->steps);
+    if (!o->steps)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the feature steps");
+    dmc_basis_models_init(&o->basis_models);
+    return DMC_OK;
+}
+
+static dmc_status grow_segment_table(dmc_decoder *d, dmc_error *err)
+{
     /* the table grows with the segments that arrive, not with the count
      * the header claims */
-    if (d->next_segment == d->segment_capacity) {
-        uint32_t cap = d->segment_capacity ? 2 * d->segment_capacity : 8;
-        segment *grown = dmc_alloc_zeroed(&d->alloc, cap, sizeof *grown);
-        if (!grown)
-            return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the segment table");
-        if (d->segments)
-            memcpy(grown, d->segments, d->next_segment * sizeof *grown);
-        dmc_free(&d->alloc, d->segments);
-        d->segments = grown;
-        d->segment_capacity = cap;
-    }
-    s = &d->segments[d->next_segment];
-    dmc_reader_init(&r, p, n);
-    s->first_frame = dmc_read_u32(&r);
-    s->frame_count = F = dmc_read_u32(&r);
-    s->basis_count = B = dmc_read_u32(&r);
-    flags = dmc_read_u32(&r);
-    mean_step = dmc_read_f64(&r);
-    basis_step = dmc_read_f64(&r);
-    feature_step = dmc_read_f64(&r);
-    coded = n - DMC_SEGM_FIXED_SIZE;
+    uint32_t cap = d->segment_capacity ? 2 * d->segment_capacity : 8;
+    segment *grown;
+    if (d->next_segment < d->segment_capacity)
+        return DMC_OK;
+    grown = dmc_alloc_zeroed(&d->alloc, cap, sizeof *grown);
+    if (!grown)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the segment table");
+    if (d->segments)
+        memcpy(grown, d->segments, d->next_segment * sizeof *grown);
+    dmc_free(&d->alloc, d->segments);
+    d->segments = grown;
+    d->segment_capacity = cap;
+    return DMC_OK;
+}
+
+/* The values a chunk claims against its coded bytes (Limits, rule 1). */
+static int values_fit(uint64_t values, size_t coded)
+{
+    return values <= (uint64_t)DMC_VALUES_PER_BYTE * (coded + 16);
+}
+
+/* Checks SEGM's fixed part; the segment's first fields go to s. */
+static dmc_status check_segm_fields(dmc_decoder *d, const segment *s, uint32_t K0, size_t coded, dmc_error *err)
+{
+    const dmc_header *h = &d->header;
+    open_segment *o = d->open;
+    uint32_t V = h->vertex_count, N = h->mode == 1 ? 0 : h->anchor_count, F = s->frame_count, B = s->basis_count;
+    uint32_t flags = o->flags;
     if (s->first_frame != d->next_frame || F == 0 || F > h->frame_count - d->next_frame)
         return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: frames %u..+%u do not continue at frame %u of %u",
                         d->next_segment, s->first_frame, F, d->next_frame, h->frame_count);
@@ -584,89 +729,136 @@ static dmc_status decode_segm(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
                         d->next_frame + F, h->frame_count);
     if (flags & ~(uint32_t)DMC_SEGM_KNOWN_FLAGS)
         return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: unknown flags 0x%x", d->next_segment, (unsigned)flags);
-    geometry_columns = (flags >> DMC_SEGM_GEOMETRY_SHIFT) & DMC_SEGM_GEOMETRY_MASK;
-    blend = (flags >> DMC_SEGM_BLEND_SHIFT) & DMC_SEGM_BLEND_MASK;
-    prior = (flags >> DMC_SEGM_PRIOR_SHIFT) & DMC_SEGM_PRIOR_MASK;
-    if (geometry_columns > 0 && (h->mode != 0 || geometry_columns >= B))
+    if (o->geometry_columns > 0 && (h->mode != 0 || o->geometry_columns >= B))
         return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: %u geometry columns for %u basis vectors in mode %u "
-                        "(mode 0 only, fewer than the basis vectors)", d->next_segment, geometry_columns, B,
+                        "(mode 0 only, fewer than the basis vectors)", d->next_segment, o->geometry_columns, B,
                         h->mode);
-    if (geometry_columns == 0 && (blend != 0 || prior != 0))
+    if (o->geometry_columns == 0 && (o->blend != 0 || o->prior != 0))
         return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: a blend or prior without geometry columns",
                         d->next_segment);
     if (B > 3 * F || B > V)
         return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: %u basis vectors for %u frames of %u vertices",
                         d->next_segment, B, F, V);
-    if (!valid_step(mean_step) || !valid_step(basis_step) || !valid_step(feature_step))
+    if (B > 0 ? K0 == 0 || K0 > B : K0 != 0)
+        return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: %u of its %u basis vectors in the chunk (1 .. B, or 0 "
+                        "when B = 0)", d->next_segment, K0, B);
+    if (!valid_step(o->mean_step) || !valid_step(o->basis_step) || !valid_step(o->feature_step))
         return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: quantisation steps must be finite and positive", d->next_segment);
-    if ((uint64_t)3 * F * (B + 1) + ((uint64_t)V + N) * B + ((flags & DMC_SEGM_VERTEX_STEPS) ? V : 0) >
-        (uint64_t)DMC_VALUES_PER_BYTE * (coded + 16))
+    if (!values_fit((uint64_t)3 * F + ((flags & DMC_SEGM_VERTEX_STEPS) ? V : 0) +
+                        (uint64_t)K0 * (3 * (uint64_t)F + V + N), coded))
         return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: %u frames x %u basis vectors cannot fit in %zu bytes",
-                        d->next_segment, F, B, coded);
+                        d->next_segment, F, K0, coded);
+    return DMC_OK;
+}
 
-    if (B > 0 && h->mode == 0 && !d->have_solver) {
-        st = build_solver(d, coded, err);
-        if (st != DMC_OK)
-            return st;
-    }
-    if (geometry_columns > 0) {
-        st = check_factor_paid(d, coded, "the geometric weights' factorisation", err);
-        if (st != DMC_OK)
-            return st;
-    }
-    if (B > 0 && !d->have_neighbours) {
-        st = build_neighbours(d, err);
-        if (st != DMC_OK)
-            return st;
-    }
-    s->mean = dmc_alloc_array(&d->alloc, (size_t)3 * F, sizeof(float));
-    s->basis = dmc_alloc_array(&d->alloc, (size_t)3 * F * B + 1, sizeof(float));
-    s->features = dmc_alloc_array(&d->alloc, (size_t)V * B + 1, sizeof(float));
-    q = dmc_alloc_array(&d->alloc, ((size_t)V + N) * B + 1, sizeof *q);
-    if (flags & DMC_SEGM_VERTEX_STEPS)
-        exps = dmc_alloc_array(&d->alloc, (size_t)V + 1, sizeof *exps);
-    if (!s->mean || !s->basis || !s->features || !q || ((flags & DMC_SEGM_VERTEX_STEPS) && !exps)) {
+/* SEGM: a segment's fixed part, its mean, step exponents and first basis
+ * vectors; PART chunks bring the rest. */
+static dmc_status decode_segm(dmc_decoder *d, const uint8_t *p, size_t n, dmc_error *err)
+{
+    const dmc_header *h = &d->header;
+    open_segment *o;
+    uint32_t V = h->vertex_count, K0, i;
+    segment *s;
+    size_t coded;
+    dmc_reader r;
+    dmc_rc_decoder rc;
+    dmc_status st;
+
+    if (n < DMC_SEGM_FIXED_SIZE)
+        return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: %zu bytes, shorter than its fixed part",
+                        d->next_segment, n);
+    st = grow_segment_table(d, err);
+    if (st != DMC_OK)
+        return st;
+    s = &d->segments[d->next_segment];
+    o = d->open = dmc_alloc_zeroed(&d->alloc, 1, sizeof *o);
+    if (!o)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for segment %u", d->next_segment);
+    dmc_reader_init(&r, p, n);
+    s->first_frame = dmc_read_u32(&r);
+    s->frame_count = dmc_read_u32(&r);
+    s->basis_count = dmc_read_u32(&r);
+    o->flags = dmc_read_u32(&r);
+    o->mean_step = dmc_read_f64(&r);
+    o->basis_step = dmc_read_f64(&r);
+    o->feature_step = dmc_read_f64(&r);
+    K0 = dmc_read_u32(&r);
+    o->geometry_columns = (o->flags >> DMC_SEGM_GEOMETRY_SHIFT) & DMC_SEGM_GEOMETRY_MASK;
+    o->blend = (o->flags >> DMC_SEGM_BLEND_SHIFT) & DMC_SEGM_BLEND_MASK;
+    o->prior = (o->flags >> DMC_SEGM_PRIOR_SHIFT) & DMC_SEGM_PRIOR_MASK;
+    coded = n - DMC_SEGM_FIXED_SIZE;
+    o->coded = coded;
+    st = check_segm_fields(d, s, K0, coded, err);
+    if (st == DMC_OK && s->basis_count > 0)
+        st = open_columns(d, coded, err);
+    if (st != DMC_OK)
+        goto fail;
+    s->mean = dmc_alloc_array(&d->alloc, (size_t)3 * s->frame_count, sizeof(float));
+    if (o->flags & DMC_SEGM_VERTEX_STEPS)
+        o->exps = dmc_alloc_array(&d->alloc, (size_t)V + 1, sizeof *o->exps);
+    if (!s->mean || ((o->flags & DMC_SEGM_VERTEX_STEPS) && !o->exps)) {
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for segment %u", d->next_segment);
-        goto done;
+        goto fail;
     }
     dmc_rc_decoder_init(&rc, p + DMC_SEGM_FIXED_SIZE, coded);
-    dmc_mean_decode(&d->alloc, &rc, F, mean_step, s->mean);
-    if (!rc.error)
-        dmc_basis_decode(&d->alloc, &rc, F, B, basis_step, (flags & DMC_SEGM_BASIS_STEPS) != 0, s->basis);
-    if (!rc.error && exps)
-        dmc_step_exponents_decode(&rc, exps, V);
-    if (!rc.error) {
-        dmc_neighbours nb;
-        nb.offsets = d->lap.offsets;
-        nb.neighbours = d->lap.neighbours;
-        dmc_features_decode(&d->alloc, &rc, q, V, N, B, &nb);
-    }
+    dmc_mean_decode(&d->alloc, &rc, s->frame_count, o->mean_step, s->mean);
+    if (!rc.error && o->exps)
+        dmc_step_exponents_decode(&rc, o->exps, V);
     if (rc.error == 2) {
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for segment %u", d->next_segment);
-        goto done;
+        goto fail;
     }
     if (rc.error) {
-        st = dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: the coded data is corrupt", d->next_segment);
-        goto done;
+        st = dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: the coded mean or step exponents are corrupt",
+                      d->next_segment);
+        goto fail;
     }
-    if (B > 0)
-        st = h->mode == 1 ? coddyc_features(d, q, feature_step, exps, B, s->features, err)
-                          : solve_features(d, s, q, feature_step, exps, geometry_columns, blend, prior,
-                                                   s->features, err);
+    if (o->steps)
+        for (i = 0; i < V + o->coder.anchor_count; i++)
+            o->steps[i] = row_step(d, o->exps, o->feature_step, i);
+    st = check_mean(d, s, err);
     if (st == DMC_OK)
-        st = check_range(d, s, mean_step, basis_step, feature_step, err);
-done:
-    dmc_free(&d->alloc, q);
-    dmc_free(&d->alloc, exps);
-    if (st != DMC_OK) {
-        free_segment(d, s);
-        return st;
-    }
+        st = decode_columns(d, s, &rc, K0, err);
+    if (st != DMC_OK)
+        goto fail;
     s->decoded = 1;
-    d->next_frame += F;
-    d->next_segment++;
-    if (d->next_segment == h->segment_count)
-        d->stage = STAGE_END;
+    after_chunk(d, s);
+    return DMC_OK;
+fail:
+    close_segment(d);
+    free_segment(d, s);
+    return st;
+}
+
+/* PART: the next basis vectors of the open segment. */
+static dmc_status decode_part(dmc_decoder *d, const uint8_t *p, size_t n, dmc_error *err)
+{
+    const dmc_header *h = &d->header;
+    segment *s = &d->segments[d->next_segment];
+    uint32_t first, K, V = h->vertex_count, N = d->open->coder.anchor_count;
+    size_t coded;
+    dmc_reader r;
+    dmc_rc_decoder rc;
+    dmc_status st;
+    if (n < DMC_PART_FIXED_SIZE)
+        return dmc_fail(err, DMC_ERROR_FORMAT, "PART of segment %u: %zu bytes, shorter than its fixed part",
+                        d->next_segment, n);
+    dmc_reader_init(&r, p, n);
+    first = dmc_read_u32(&r);
+    K = dmc_read_u32(&r);
+    coded = n - DMC_PART_FIXED_SIZE;
+    if (first != s->ready || K == 0 || K > s->basis_count - s->ready)
+        return dmc_fail(err, DMC_ERROR_FORMAT, "PART of segment %u: basis vectors %u..+%u, but %u of %u are decoded",
+                        d->next_segment, first, K, s->ready, s->basis_count);
+    if (!values_fit((uint64_t)K * (3 * (uint64_t)s->frame_count + V + N), coded))
+        return dmc_fail(err, DMC_ERROR_FORMAT, "PART of segment %u: %u basis vectors cannot fit in %zu bytes",
+                        d->next_segment, K, coded);
+    d->open->coded += coded;
+    dmc_rc_decoder_init(&rc, p + DMC_PART_FIXED_SIZE, coded);
+    st = decode_columns(d, s, &rc, K, err);
+    if (st != DMC_OK)
+        return st;
+    after_chunk(d, s);
     return DMC_OK;
 }
 
@@ -767,15 +959,21 @@ dmc_status dmc_decoder_next(dmc_decoder *d, dmc_event *ev, dmc_error *err)
             st = decode_perm(d, p + 8, len, err);
         else if (d->stage == STAGE_ANCH && tag == DMC_TAG_ANCH)
             st = decode_anch(d, p + 8, len, err);
-        else if (d->stage == STAGE_SEGMENTS && tag == DMC_TAG_SEGM) {
+        else if (d->stage == STAGE_SEGMENTS && (d->open ? tag == DMC_TAG_PART : tag == DMC_TAG_SEGM)) {
             uint32_t index = d->next_segment;
-            st = decode_segm(d, p + 8, len, err);
+            st = tag == DMC_TAG_SEGM ? decode_segm(d, p + 8, len, err) : decode_part(d, p + 8, len, err);
             if (st == DMC_OK) {
-                ev->type = DMC_EVENT_SEGMENT;
+                /* a preview until its last basis vector has arrived */
+                ev->type = d->next_segment > index ? DMC_EVENT_SEGMENT : DMC_EVENT_PREVIEW;
                 ev->segment = index;
                 return DMC_OK;
             }
-        } else
+        } else if (d->stage == STAGE_SEGMENTS && tag == DMC_TAG_SEGM)
+            st = dmc_fail(err, DMC_ERROR_FORMAT, "SEGM at byte %llu before segment %u's last PART (%u of %u basis "
+                          "vectors)", (unsigned long long)(d->dropped + d->start - len - DMC_CHUNK_OVERHEAD),
+                          d->next_segment, d->segments[d->next_segment].ready,
+                          d->segments[d->next_segment].basis_count);
+        else
             st = dmc_fail(err, DMC_ERROR_FORMAT, "unexpected chunk '%.4s' at byte %llu", (const char *)p,
                           (unsigned long long)(d->dropped + d->start - len - DMC_CHUNK_OVERHEAD));
         if (st != DMC_OK)
@@ -833,21 +1031,24 @@ dmc_status dmc_decoder_vertex_map(const dmc_decoder *d, dmc_vertex_map *map)
 dmc_status dmc_decoder_segment(const dmc_decoder *d, uint32_t i, dmc_segment_view *view)
 {
     const segment *s;
-    if (!d || !view || !d->segments || i >= d->next_segment || !d->segments[i].decoded ||
+    if (!d || !view || !d->segments || i >= d->segment_capacity || !d->segments[i].decoded ||
         !d->segments[i].mean)
         return DMC_ERROR_INVALID_ARGUMENT;
     s = &d->segments[i];
     view->first_frame = s->first_frame;
     view->frame_count = s->frame_count;
-    view->basis_count = s->basis_count;
+    view->basis_count = s->ready;
     view->mean = s->mean;
     view->basis = s->basis;
     view->features = s->features;
+    view->basis_total = s->basis_count;
+    view->basis_stride = s->basis_stride;
     return DMC_OK;
 }
 
 void dmc_decoder_release_segment(dmc_decoder *d, uint32_t i)
 {
+    /* a segment whose PART chunks are still to come is kept */
     if (d && d->segments && i < d->next_segment)
         free_segment(d, &d->segments[i]);
 }
@@ -860,18 +1061,18 @@ dmc_status dmc_decoder_frame_positions(const dmc_decoder *d, uint32_t frame, int
     const uint32_t *map;
     if (!d || !out || !d->segments)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_decoder_frame_positions: no decoded segment");
-    for (i = 0; i < d->next_segment; i++)
+    for (i = 0; i < d->next_segment + (d->open ? 1u : 0u); i++)
         if (d->segments[i].decoded && frame >= d->segments[i].first_frame &&
             frame - d->segments[i].first_frame < d->segments[i].frame_count)
             s = &d->segments[i];
     if (!s || !s->mean)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "frame %u: its segment is not decoded (or released)", frame);
     V = d->header.vertex_count;
-    B = s->basis_count;
+    B = s->ready;
     F = s->frame_count;
     t = frame - s->first_frame;
     map = original_order ? d->original_index : NULL;
-    dmc_segment_frame(s->mean, s->basis, s->features, V, F, B, t, map, out);
+    dmc_segment_frame(s->mean, s->basis, s->features, V, F, B, s->basis_stride, t, map, out);
     return DMC_OK;
 }
 

@@ -18,14 +18,36 @@ typedef struct dmc_neighbours {
     const uint32_t *neighbours; /* offsets[V] */
 } dmc_neighbours;
 
-/* q: (V + N) x B integers, row-major, each |q| <= DMC_RC_MAX_MAGNITUDE.
- * Out of memory: rc->out->failed is set (and DMC_ERROR_OUT_OF_MEMORY
- * returned). */
+/* The coder's state across one segment's columns, which may arrive in
+ * several chunks (SEGM, then PART): the anchor rows' shared models, each
+ * vertex's activity and the anchor rows' values in the column before. */
+#define DMC_ANCHOR_CONTEXTS 4
+typedef struct dmc_feature_coder {
+    dmc_int_model anchors[DMC_ANCHOR_CONTEXTS];
+    uint32_t *activity;    /* V */
+    int32_t *last_anchors; /* N */
+    uint32_t vertex_count, anchor_count, column; /* column: the next one */
+} dmc_feature_coder;
+
+dmc_status dmc_feature_coder_init(const dmc_alloc *alloc, dmc_feature_coder *coder, uint32_t vertex_count,
+                                  uint32_t anchor_count, dmc_error *err);
+void dmc_feature_coder_free(const dmc_alloc *alloc, dmc_feature_coder *coder);
+
+/* Codes the coder's next column: rows 0 .. V+N-1 of column j of q, row i
+ * at q[i stride + j] (|q| <= DMC_RC_MAX_MAGNITUDE), the vertex rows then
+ * the anchor rows (docs/FORMAT.md, "Features"). The decoder flags a value
+ * out of range through rc->error = 1. */
+void dmc_features_encode_column(dmc_rc_encoder *rc, dmc_feature_coder *coder, const int32_t *q, uint32_t stride,
+                                uint32_t j, const dmc_neighbours *neighbours);
+void dmc_features_decode_column(dmc_rc_decoder *rc, dmc_feature_coder *coder, int32_t *q, uint32_t stride,
+                                uint32_t j, const dmc_neighbours *neighbours);
+
+/* All B columns of q ((V + N) x B, row-major) in one go, with a coder of
+ * its own. Out of memory: rc->out->failed set, DMC_ERROR_OUT_OF_MEMORY
+ * returned (rc->error = 2 when decoding). */
 dmc_status dmc_features_encode(const dmc_alloc *alloc, dmc_rc_encoder *rc, const int32_t *q,
                                uint32_t vertex_count, uint32_t anchor_count, uint32_t basis_count,
                                const dmc_neighbours *neighbours);
-/* Errors through rc->error: 1 for a value beyond DMC_RC_MAX_MAGNITUDE
- * (which no encoder writes), 2 for out of memory. */
 void dmc_features_decode(const dmc_alloc *alloc, dmc_rc_decoder *rc, int32_t *q,
                          uint32_t vertex_count, uint32_t anchor_count, uint32_t basis_count,
                          const dmc_neighbours *neighbours);

@@ -12,7 +12,7 @@
 #include <string.h>
 
 #define VERTEX_CONTEXTS 9
-#define ANCHOR_CONTEXTS 4
+#define ANCHOR_CONTEXTS DMC_ANCHOR_CONTEXTS
 #define MAGNITUDE_CAP 1024u
 #define PREDICTION_WEIGHTS 8 /* weights 0, 1/8, ..., 7/8: 3 bits per column */
 
@@ -90,15 +90,37 @@ static inline int64_t vertex_prediction(const neighbour_sums *s, unsigned weight
     return floor_div(2 * (int64_t)weight * s->value + 8 * (int64_t)s->count, 16 * (int64_t)s->count);
 }
 
-/* Context of anchor row i (>= V), column j. */
-static inline unsigned anchor_context(const int32_t *q, uint32_t B, uint32_t V, uint32_t i, uint32_t j)
+/* Context of anchor row i (>= V) from the anchor row before it in its
+ * column (`above`, absent for the first) and its own value in the column
+ * before (`left`, absent for column 0). */
+static inline unsigned anchor_context(int has_above, int32_t above, int has_left, int32_t left)
 {
     uint32_t s = 0;
-    if (i > V)
-        s += capped_magnitude(q[(size_t)(i - 1) * B + j], 4);
-    if (j > 0)
-        s += capped_magnitude(q[(size_t)i * B + j - 1], 4);
+    if (has_above)
+        s += capped_magnitude(above, 4);
+    if (has_left)
+        s += capped_magnitude(left, 4);
     return s == 0 ? 0 : s <= 1 ? 1 : s <= 3 ? 2 : 3;
+}
+
+/* The context of anchor row V + r of the coder's column, whose rows
+ * before r are in q (stride, column j); updates nothing. */
+static inline unsigned coder_anchor_context(const dmc_feature_coder *c, const int32_t *q, uint32_t stride,
+                                            uint32_t j, uint32_t r)
+{
+    uint32_t V = c->vertex_count;
+    return anchor_context(r > 0, r > 0 ? q[(size_t)(V + r - 1) * stride + j] : 0, c->column > 0,
+                          c->column > 0 ? c->last_anchors[r] : 0);
+}
+
+/* After a column: the activities and the anchor rows' values move on. */
+static inline void coder_next_column(dmc_feature_coder *c, const int32_t *q, uint32_t stride, uint32_t j)
+{
+    uint32_t r, V = c->vertex_count;
+    update_activity(c->activity, q, V, stride, j);
+    for (r = 0; r < c->anchor_count; r++)
+        c->last_anchors[r] = q[(size_t)(V + r) * stride + j];
+    c->column++;
 }
 
 static inline void init_models(dmc_int_model *m, unsigned count)

@@ -23,14 +23,14 @@ void dmc_coddyc_features(const uint32_t *predictors, const int32_t *q, const dou
 }
 
 void dmc_segment_frame(const float *mean, const float *basis, const float *features, uint32_t V, uint32_t F,
-                       uint32_t B, uint32_t t, const uint32_t *map, float *out)
+                       uint32_t B, uint32_t stride, uint32_t t, const uint32_t *map, float *out)
 {
     uint32_t v0, a, j;
     for (v0 = 0; v0 < V; v0 += BLOCK) {
         float acc[3][BLOCK];
         uint32_t n = V - v0 < BLOCK ? V - v0 : BLOCK, k;
         for (a = 0; a < 3; a++) {
-            const float *row = basis + ((size_t)a * F + t) * B;
+            const float *row = basis + ((size_t)a * F + t) * stride;
             float m = mean[(size_t)a * F + t];
             for (k = 0; k < n; k++)
                 acc[a][k] = m;

@@ -18,11 +18,11 @@
 void dmc_coddyc_features(const uint32_t *predictors, const int32_t *q, const double *steps, uint32_t V,
                          uint32_t B, double *rec, float *features);
 
-/* Frame t of a segment of F frames and B basis vectors: out[3 map[i] + a]
- * (map NULL: out[3 i + a]) = mean[a F + t] + sum over ascending j of
- * features[j V + i] * basis[(a F + t) B + j], in float, the order
- * docs/FORMAT.md specifies. */
+/* Frame t of a segment of F frames from its first B basis vectors:
+ * out[3 map[i] + a] (map NULL: out[3 i + a]) = mean[a F + t] + sum over
+ * ascending j < B of features[j V + i] * basis[(a F + t) stride + j], in
+ * float, the order docs/FORMAT.md specifies. */
 void dmc_segment_frame(const float *mean, const float *basis, const float *features, uint32_t V, uint32_t F,
-                       uint32_t B, uint32_t t, const uint32_t *map, float *out);
+                       uint32_t B, uint32_t stride, uint32_t t, const uint32_t *map, float *out);
 
 #endif

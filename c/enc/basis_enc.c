@@ -74,34 +74,38 @@ void dmc_mean_encode(const dmc_alloc *alloc, dmc_rc_encoder *rc, const double *m
     dmc_free(alloc, q);
 }
 
-void dmc_basis_encode(const dmc_alloc *alloc, dmc_rc_encoder *rc, const double *basis, uint32_t frames, uint32_t count,
-                      double base_step, const int32_t *exps, double *basis_out)
+void dmc_basis_encode_vector(const dmc_alloc *alloc, dmc_rc_encoder *rc, dmc_basis_models *m, const double *col,
+                             uint32_t frames, double base_step, const int32_t *exp, double *out)
 {
-    uint32_t n = 3 * frames, i, j;
-    int32_t *q = dmc_alloc_array(alloc, (size_t)n, sizeof *q), prev = 0;
-    dmc_int_model em, m[BASIS_CONTEXTS];
+    uint32_t n = 3 * frames, i;
+    int32_t *q = dmc_alloc_array(alloc, (size_t)n + 1, sizeof *q);
+    double step = exp ? base_step * dmc_step_scale(*exp) : base_step;
+    unsigned order;
     if (!q) {
         rc->out->failed = 1;
         return;
     }
-    dmc_int_model_init(&em);
-    for (i = 0; i < BASIS_CONTEXTS; i++)
-        dmc_int_model_init(&m[i]);
-    for (j = 0; j < count; j++) {
-        unsigned order;
-        const double *col = basis + (size_t)j * n;
-        double step = exps ? base_step * dmc_step_scale(exps[j]) : base_step;
-        for (i = 0; i < n; i++)
-            q[i] = dmc_quantise(col[i], step);
-        order = best_order(q, frames);
-        dmc_rc_encode_direct(rc, order, 3);
-        if (exps) {
-            dmc_rc_encode_int(rc, &em, exps[j] - prev);
-            prev = exps[j];
-        }
-        encode_runs(rc, m, BASIS_CONTEXTS, q, frames, order);
-        for (i = 0; i < n; i++)
-            basis_out[(size_t)j * n + i] = q[i] * step;
+    for (i = 0; i < n; i++)
+        q[i] = dmc_quantise(col[i], step);
+    order = best_order(q, frames);
+    dmc_rc_encode_direct(rc, order, 3);
+    if (exp) {
+        dmc_rc_encode_int(rc, &m->exponent, *exp - m->last_exponent);
+        m->last_exponent = *exp;
     }
+    encode_runs(rc, m->residual, BASIS_CONTEXTS, q, frames, order);
+    for (i = 0; i < n; i++)
+        out[i] = q[i] * step;
     dmc_free(alloc, q);
+}
+
+void dmc_basis_encode(const dmc_alloc *alloc, dmc_rc_encoder *rc, const double *basis, uint32_t frames, uint32_t count,
+                      double base_step, const int32_t *exps, double *basis_out)
+{
+    dmc_basis_models m;
+    uint32_t j, n = 3 * frames;
+    dmc_basis_models_init(&m);
+    for (j = 0; j < count; j++)
+        dmc_basis_encode_vector(alloc, rc, &m, basis + (size_t)j * n, frames, base_step, exps ? exps + j : NULL,
+                                basis_out + (size_t)j * n);
 }

@@ -41,6 +41,7 @@ void dmc_encoder_params_default(dmc_encoder_params *p)
     p->noise_shaping = 0.5;
     p->geometry_columns = DMC_GEOMETRY_COLUMNS_AUTO;
     p->vertex_map = NULL;
+    p->part_values = 0;
 }
 
 void dmc_buffer_free(const dmc_allocator *allocator, void *buffer)
@@ -416,49 +417,149 @@ static dmc_status segment_prepare(const encoder_state *e, uint32_t first, uint32
     return st;
 }
 
-/* Appends the segment's SEGM payload; with `coded`, also hands back what
- * the decoder will rebuild from (see segment_coded). */
-static dmc_status segment_write(const encoder_state *e, const segment_work *w, dmc_buf *payload,
-                                uint64_t *mean_basis_bytes, segment_coded *coded, dmc_error *err)
+/* Where a segment's chunks close (FORMAT.md, "PART"): the SEGM chunk
+ * after its first basis vector, so that a decoder shows the segment early;
+ * then PART chunks of at least part_values coded values (each basis vector
+ * brings 3F + V + N) and a quarter of the values before them, so that a
+ * segment of n values has about log(n / part_values) / log(1.25) chunks
+ * (each costs 12 bytes of framing, 8 of fields and about 4 of coder flush:
+ * 0.2-0.35% of the shared sequences' files). The rule counts values, not
+ * bytes, so where the chunks close depends on V, F and B alone: the rate
+ * stays a smooth function of k and QB for the optimiser. A segment of
+ * fewer than 2 part_values values stays in one chunk. A chunk whose
+ * arrival makes the decoder factor stays open until the segment's bytes
+ * pay for it (rule 5). */
+#define PART_VALUES 16384u /* dmc_encoder_params.part_values' default: about 4 KB at the defaults */
+#define PART_GROWTH 4u
+
+typedef struct segment_chunks {
+    dmc_buf *out;         /* the finished chunks */
+    dmc_buf payload;      /* the chunk being written */
+    dmc_rc_encoder rc;
+    uint32_t tag, first;  /* its tag and first basis vector */
+    size_t count_at;      /* where its basis vector count goes */
+    uint64_t before;      /* the segment's coded bytes before it */
+    uint64_t need;        /* coded bytes the segment needs by its end, 0: none (rule 5) */
+    uint64_t part_values; /* the least values of a PART; UINT64_MAX: one chunk */
+    uint64_t per_vector;  /* values each basis vector brings */
+} segment_chunks;
+
+static uint64_t chunk_coded(const segment_chunks *k)
+{
+    return k->payload.size - (k->tag == DMC_TAG_SEGM ? DMC_SEGM_FIXED_SIZE : DMC_PART_FIXED_SIZE);
+}
+
+/* Ends the chunk being written with `count` basis vectors, padded (with
+ * zero bytes after the coded stream, which decoders do not read) to `pay`
+ * coded bytes for the segment so far. */
+static void chunk_close(segment_chunks *k, uint32_t count, uint64_t pay)
+{
+    dmc_rc_encoder_finish(&k->rc);
+    while (k->before + chunk_coded(k) + 16 < pay && !k->payload.failed)
+        dmc_buf_byte(&k->payload, 0);
+    if (!k->payload.failed)
+        dmc_store_le32(k->payload.data + k->count_at, count);
+    k->before += chunk_coded(k);
+    dmc_write_chunk(k->out, k->tag, k->payload.data, k->payload.size);
+    if (k->payload.failed)
+        k->out->failed = 1;
+}
+
+static void part_open(segment_chunks *k, uint32_t first)
+{
+    k->payload.size = 0;
+    k->tag = DMC_TAG_PART;
+    k->first = first;
+    dmc_buf_u32(&k->payload, first);
+    k->count_at = k->payload.size;
+    dmc_buf_u32(&k->payload, 0);
+    dmc_rc_encoder_init(&k->rc, &k->payload);
+}
+
+/* Whether to close the chunk after basis vector j (the chunk holds
+ * k->first .. j): `factors` says the chunk makes the decoder factor. */
+static int chunk_full(const segment_chunks *k, uint32_t j, int factors)
+{
+    uint64_t values = (j + 1 - (uint64_t)k->first) * k->per_vector, so_far = (j + 1) * k->per_vector;
+    if (k->part_values == UINT64_MAX || (factors && k->before + chunk_coded(k) + 16 < k->need))
+        return 0;
+    if (k->tag == DMC_TAG_SEGM)
+        return 1;
+    return values >= k->part_values && values * PART_GROWTH >= so_far;
+}
+
+/* Appends the segment's chunks (SEGM, then PART) to `out`; with `coded`,
+ * also hands back what the decoder will rebuild from (see segment_coded).
+ * factor_bytes: the coded bytes a factorisation needs (rule 5); *factored:
+ * whether an earlier segment paid for the Tutte factor. */
+static dmc_status segment_write(const encoder_state *e, const segment_work *w, dmc_buf *out,
+                                uint64_t *mean_basis_bytes, segment_coded *coded, uint64_t factor_bytes,
+                                int *factored, dmc_error *err)
 {
     const dmc_alloc *alloc = e->alloc;
     uint32_t V = e->anim->vertex_count, N = e->lap ? e->lap->anchor_count : 0, B = w->basis_count;
-    uint32_t C = dmc_enc_geometry_columns(e, B), flags;
+    uint32_t C = dmc_enc_geometry_columns(e, B), flags, j, n = 3 * w->frames;
     segment_coded c = {0};
-    int held = C == DMC_GEOMETRY_COLUMNS_AUTO && w->hold_columns;
+    int held = C == DMC_GEOMETRY_COLUMNS_AUTO && w->hold_columns, tutte = 0;
     uint32_t prior = 0;
-    dmc_rc_encoder rc;
+    segment_chunks k;
+    dmc_basis_models bm;
+    dmc_feature_coder fc;
+    double *vector = NULL;
     dmc_status st = DMC_OK;
-    size_t start, flags_at;
+    size_t flags_at, mark;
 
-    c.basis_q = dmc_alloc_array(alloc, (size_t)3 * w->frames * B + 1, sizeof *c.basis_q);
-    c.mean_q = dmc_alloc_array(alloc, (size_t)3 * w->frames, sizeof *c.mean_q);
+    memset(&k, 0, sizeof k);
+    memset(&fc, 0, sizeof fc);
+    k.out = out;
+    k.part_values = e->params->part_values == DMC_PART_VALUES_NONE ? UINT64_MAX
+                    : e->params->part_values ? e->params->part_values : PART_VALUES;
+    dmc_buf_init(&k.payload, alloc);
+    c.basis_q = dmc_alloc_array(alloc, (size_t)n * B + 1, sizeof *c.basis_q);
+    c.mean_q = dmc_alloc_array(alloc, (size_t)n, sizeof *c.mean_q);
+    vector = dmc_alloc_array(alloc, (size_t)n + 1, sizeof *vector);
     if (C > 0) {
         c.q = dmc_alloc_array(alloc, ((size_t)V + N) * B + 1, sizeof *c.q);
         if (coded)
             c.features = dmc_alloc_array(alloc, (size_t)V * B + 1, sizeof *c.features);
     }
-    if (!c.basis_q || !c.mean_q || (C > 0 && (!c.q || (coded && !c.features)))) {
+    if (!c.basis_q || !c.mean_q || !vector || (C > 0 && (!c.q || (coded && !c.features)))) {
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for a segment");
         goto done;
     }
     if (e->predictors)
         N = 0; /* no anchor rows */
-    dmc_buf_u32(payload, w->first);
-    dmc_buf_u32(payload, w->frames);
-    dmc_buf_u32(payload, B);
-    flags_at = payload->size;
-    dmc_buf_u32(payload, 0); /* the flags, once the coding is known */
-    dmc_buf_f64(payload, w->mean_step);
-    dmc_buf_f64(payload, w->basis_step);
-    dmc_buf_f64(payload, w->feature_step);
-    start = payload->size;
-    dmc_rc_encoder_init(&rc, payload);
-    dmc_mean_encode(alloc, &rc, w->pca.mean, w->frames, w->mean_step, c.mean_q);
-    dmc_basis_encode(alloc, &rc, w->pca.basis, w->frames, B, w->basis_step, w->basis_exp, c.basis_q);
-    *mean_basis_bytes += payload->size - start;
-    /* the geometric stage needs the decoder's mean and basis, so the
-     * features are quantised after those are coded */
+    k.per_vector = 3 * (uint64_t)w->frames + V + N;
+    if ((uint64_t)B * k.per_vector < 2 * k.part_values)
+        k.part_values = UINT64_MAX; /* too small to be worth a preview */
+    k.tag = DMC_TAG_SEGM;
+    dmc_buf_u32(&k.payload, w->first);
+    dmc_buf_u32(&k.payload, w->frames);
+    dmc_buf_u32(&k.payload, B);
+    flags_at = k.payload.size;
+    dmc_buf_u32(&k.payload, 0); /* the flags, once the coding is known */
+    dmc_buf_f64(&k.payload, w->mean_step);
+    dmc_buf_f64(&k.payload, w->basis_step);
+    dmc_buf_f64(&k.payload, w->feature_step);
+    k.count_at = k.payload.size;
+    dmc_buf_u32(&k.payload, 0);
+    dmc_rc_encoder_init(&k.rc, &k.payload);
+    mark = k.payload.size;
+    dmc_mean_encode(alloc, &k.rc, w->pca.mean, w->frames, w->mean_step, c.mean_q);
+    *mean_basis_bytes += k.payload.size - mark;
+    {
+        /* the dequantised basis first: the geometric stage needs the
+         * decoder's mean and basis, so the features are quantised after
+         * them, though each vector is coded with its features below */
+        dmc_buf scratch;
+        dmc_rc_encoder src;
+        dmc_buf_init(&scratch, alloc);
+        dmc_rc_encoder_init(&src, &scratch);
+        dmc_basis_encode(alloc, &src, w->pca.basis, w->frames, B, w->basis_step, w->basis_exp, c.basis_q);
+        if (scratch.failed)
+            k.payload.failed = 1;
+        dmc_buf_free(&scratch);
+    }
     if (held)
         C = w->held_columns < B ? w->held_columns : 0;
     if (C > 0) { /* (none of the candidates factoring leaves Tutte alone) */
@@ -478,26 +579,52 @@ static dmc_status segment_write(const encoder_state *e, const segment_work *w, d
     if (st == DMC_OK && !c.q)
         st = e->predictors ? dmc_enc_coddyc_quantise(e, w, &c.q, coded ? &c.rec : NULL, err)
                            : dmc_enc_segment_quantise(e, e->lap, w, &c.q, err);
+    if (st == DMC_OK)
+        st = dmc_feature_coder_init(alloc, &fc, V, N, err);
     if (st != DMC_OK)
         goto done;
     flags = (w->step_exp ? DMC_SEGM_VERTEX_STEPS : 0) | (w->basis_exp ? DMC_SEGM_BASIS_STEPS : 0) |
             (C > 0 ? (C << DMC_SEGM_GEOMETRY_SHIFT) | (GEOMETRY_BLEND << DMC_SEGM_BLEND_SHIFT) |
                          (prior << DMC_SEGM_PRIOR_SHIFT)
                    : 0);
-    if (!payload->failed)
-        dmc_store_le32(payload->data + flags_at, flags);
+    if (!k.payload.failed)
+        dmc_store_le32(k.payload.data + flags_at, flags);
     c.geometry_columns = C;
     c.geometry_prior = C > 0 ? prior : 0;
     if (w->step_exp)
-        dmc_step_exponents_encode(&rc, w->step_exp, V);
+        dmc_step_exponents_encode(&k.rc, w->step_exp, V);
+    /* rule 5: the first segment with basis vectors factors the Tutte
+     * normal matrix in its SEGM chunk; geometry columns factor again in the
+     * chunk with vector C */
+    tutte = e->lap && !e->predictors && B > 0 && !*factored;
+    if (tutte)
+        *factored = 1;
+    k.need = e->predictors ? 0 : factor_bytes;
+    dmc_basis_models_init(&bm);
     {
         dmc_neighbours nb = dmc_enc_coder_neighbours(e);
-        dmc_features_encode(alloc, &rc, c.q, V, N, B, &nb);
+        for (j = 0; j < B; j++) {
+            int factors;
+            mark = k.payload.size;
+            dmc_basis_encode_vector(alloc, &k.rc, &bm, w->pca.basis + (size_t)j * n, w->frames, w->basis_step,
+                                    w->basis_exp ? w->basis_exp + j : NULL, vector);
+            *mean_basis_bytes += k.payload.size - mark;
+            dmc_features_encode_column(&k.rc, &fc, c.q, B, j, &nb);
+            factors = (k.tag == DMC_TAG_SEGM && tutte) || (C > 0 && k.first <= C && C <= j);
+            if (j + 1 < B && chunk_full(&k, j, factors)) {
+                chunk_close(&k, j + 1 - k.first, 0);
+                part_open(&k, j + 1);
+            }
+        }
+        chunk_close(&k, B - k.first,
+                    (k.tag == DMC_TAG_SEGM && tutte) || (C > 0 && k.first <= C) ? k.need : 0);
     }
-    dmc_rc_encoder_finish(&rc);
-    if (payload->failed)
+    if (out->failed)
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the output");
 done:
+    dmc_free(alloc, vector);
+    dmc_feature_coder_free(alloc, &fc);
+    dmc_buf_free(&k.payload);
     if (st == DMC_OK && coded) {
         *coded = c;
         return DMC_OK;
@@ -814,25 +941,7 @@ dmc_status dmc_enc_plan_write_prefix(const encoder_plan *p, int keep_order, cons
     return DMC_OK;
 }
 
-/* Appends segment w as a SEGM chunk. */
-/* Rule 5: a segment that makes the decoder factor (the first with basis
- * vectors, and each with geometry columns) carries enough coded bytes for
- * it; the rare short one is padded with zero bytes after its coded stream,
- * which the decoder does not read. *factored: whether an earlier segment
- * paid for the Tutte factor. */
-static void pad_factoring_segment(const encoder_plan *p, dmc_buf *chunk, int *factored)
-{
-    uint32_t B = dmc_load_le32(chunk->data + 8), flags = dmc_load_le32(chunk->data + 12);
-    uint64_t need = DMC_FACTOR_BYTES(p->factor_flops);
-    if (!p->factor_flops || B == 0)
-        return;
-    if (*factored && ((flags >> DMC_SEGM_GEOMETRY_SHIFT) & DMC_SEGM_GEOMETRY_MASK) == 0)
-        return;
-    *factored = 1;
-    while ((uint64_t)(chunk->size - DMC_SEGM_FIXED_SIZE) + 16 < need && !chunk->failed)
-        dmc_buf_byte(chunk, 0);
-}
-
+/* Appends segment w's chunks. */
 dmc_status dmc_enc_plan_write_segment(const encoder_plan *p, const segment_work *w, uint32_t index,
                                       int *factored, dmc_buf *file, dmc_buf *chunk, dmc_encode_stats *s,
                                       segment_coded *coded, dmc_error *err)
@@ -840,16 +949,16 @@ dmc_status dmc_enc_plan_write_segment(const encoder_plan *p, const segment_work 
     size_t before = file->size;
     dmc_status st;
     chunk->size = 0;
-    st = segment_write(&p->e, w, chunk, &s->mean_basis_bytes, coded, err);
+    st = segment_write(&p->e, w, chunk, &s->mean_basis_bytes, coded, DMC_FACTOR_BYTES(p->factor_flops), factored,
+                       err);
     if (st != DMC_OK)
         return st;
-    pad_factoring_segment(p, chunk, factored);
     if (chunk->size > DMC_MAX_CHUNK_PAYLOAD) {
         if (coded)
             dmc_enc_segment_coded_free(&p->alloc, coded);
         return dmc_fail(err, DMC_ERROR_TOO_LARGE, "segment %u codes to more than 1 GiB: use shorter segments", index);
     }
-    dmc_write_chunk(file, DMC_TAG_SEGM, chunk->data, chunk->size);
+    dmc_buf_put(file, chunk->data, chunk->size);
     s->segment_bytes += file->size - before;
     if (index == 0)
         s->basis_count = w->basis_count;

@@ -39,6 +39,11 @@ dmc_status dmc_encoder_evaluator_create(const dmc_animation *anim, const dmc_enc
  * effect. */
 dmc_status dmc_encoder_evaluator_run(dmc_encoder_evaluator *ev, double k, double qb, uint32_t basis_count,
                                      int hold_geometry, uint64_t *bytes, float *positions, dmc_error *err);
+/* The bytes of the last run's file that the PART chunks' framing takes
+ * (25 a PART: framing, fields and the coded stream's end): the optimiser
+ * searches on the rate without them, which the chunk count would otherwise
+ * make a step function of B. */
+uint64_t dmc_encoder_evaluator_part_framing(const dmc_encoder_evaluator *ev);
 /* The anchor seed the evaluator placed its anchors with: encode with it and
  * anchor_trials = 1 to get the evaluated file. */
 uint64_t dmc_encoder_evaluator_seed(const dmc_encoder_evaluator *ev);

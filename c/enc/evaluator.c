@@ -7,6 +7,7 @@
 #include "encoder.h"
 #include "reconstruct.h"
 #include "plan.h"
+#include "container.h"
 
 #include <math.h>
 #include <string.h>
@@ -21,7 +22,30 @@ struct dmc_encoder_evaluator {
     dmc_buf file, chunk;       /* scratch, reused */
     float *features;           /* V x B, the decoder's features of one segment */
     int chosen;                /* a run has chosen every segment's geometry columns */
+    uint64_t part_framing;     /* the last run's PART chunks' framing bytes */
 };
+
+/* What splitting a segment into chunks costs beside its coded values, per
+ * PART: 12 bytes of framing, 8 of fields and the 5 of a range coder's end
+ * (FORMAT.md, "PART"). */
+#define PART_FRAMING 25u
+
+static uint64_t part_framing(const dmc_buf *chunks)
+{
+    uint64_t n = 0;
+    size_t at = 0;
+    while (at + 12 <= chunks->size) {
+        if (dmc_load_le32(chunks->data + at) == DMC_TAG_PART)
+            n += PART_FRAMING;
+        at += 12 + (size_t)dmc_load_le32(chunks->data + at + 4);
+    }
+    return n;
+}
+
+uint64_t dmc_encoder_evaluator_part_framing(const dmc_encoder_evaluator *ev)
+{
+    return ev->part_framing;
+}
 
 void dmc_encoder_evaluator_destroy(dmc_encoder_evaluator *ev)
 {
@@ -167,7 +191,7 @@ static dmc_status evaluator_positions(dmc_encoder_evaluator *ev, const segment_w
                 basis[((size_t)a * F + t) * B + j] = (float)c->basis_q[(size_t)j * 3 * F + (size_t)a * F + t];
         }
     for (t = 0; t < F; t++)
-        dmc_segment_frame(mean, basis, ev->features, V, F, B, t, ev->plan.new_to_old,
+        dmc_segment_frame(mean, basis, ev->features, V, F, B, B, t, ev->plan.new_to_old,
                           positions + (size_t)(w->first + t) * V * 3);
     dmc_free(&ev->plan.alloc, mean);
     dmc_free(&ev->plan.alloc, basis);
@@ -194,6 +218,7 @@ static dmc_status run_once(dmc_encoder_evaluator *ev, double k, double qb, uint3
         return st;
     memset(&s, 0, sizeof s);
     *bytes = ev->prefix_bytes;
+    ev->part_framing = 0;
     for (i = 0; i < ev->plan.segment_count && st == DMC_OK; i++) {
         segment_work *w = &ev->segments[i];
         segment_coded c = {0};
@@ -214,6 +239,7 @@ static dmc_status run_once(dmc_encoder_evaluator *ev, double k, double qb, uint3
             return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the evaluator");
         }
         *bytes += ev->file.size;
+        ev->part_framing += part_framing(&ev->file);
         if (positions) {
             dmc_free(&ev->plan.alloc, ev->features);
             ev->features = dmc_alloc_array(&ev->plan.alloc, (size_t)V * w->basis_count + 1, sizeof *ev->features);

@@ -52,33 +52,37 @@ int64_t dmc_features_prediction(const int32_t *q, uint32_t B, const dmc_neighbou
     return vertex_prediction(&s, weight);
 }
 
-dmc_status dmc_features_encode(const dmc_alloc *alloc, dmc_rc_encoder *rc, const int32_t *q,
-                               uint32_t V, uint32_t N, uint32_t B, const dmc_neighbours *nb)
+void dmc_features_encode_column(dmc_rc_encoder *rc, dmc_feature_coder *c, const int32_t *q, uint32_t stride,
+                                uint32_t j, const dmc_neighbours *nb)
 {
-    dmc_int_model m[VERTEX_CONTEXTS], anchors[ANCHOR_CONTEXTS];
-    uint32_t i, j, *activity = dmc_alloc_array(alloc, (size_t)V + 1, sizeof *activity);
-    if (!activity) {
+    dmc_int_model m[VERTEX_CONTEXTS];
+    uint32_t V = c->vertex_count, i, r;
+    unsigned weight = dmc_features_weight(q, stride, nb, V, j);
+    init_models(m, VERTEX_CONTEXTS);
+    dmc_rc_encode_direct(rc, weight, 3);
+    for (i = 0; i < V; i++) {
+        neighbour_sums s;
+        gather(q, stride, nb, i, j, &s);
+        dmc_rc_encode_int(rc, &m[vertex_context(&s, c->activity[i])],
+                          (int32_t)(q[(size_t)i * stride + j] - vertex_prediction(&s, weight)));
+    }
+    for (r = 0; r < c->anchor_count; r++)
+        dmc_rc_encode_int(rc, &c->anchors[coder_anchor_context(c, q, stride, j, r)], q[(size_t)(V + r) * stride + j]);
+    coder_next_column(c, q, stride, j);
+}
+
+dmc_status dmc_features_encode(const dmc_alloc *alloc, dmc_rc_encoder *rc, const int32_t *q, uint32_t V, uint32_t N,
+                               uint32_t B, const dmc_neighbours *nb)
+{
+    dmc_feature_coder c;
+    uint32_t j;
+    if (dmc_feature_coder_init(alloc, &c, V, N, NULL) != DMC_OK) {
         rc->out->failed = 1;
         return DMC_ERROR_OUT_OF_MEMORY;
     }
-    memset(activity, 0, ((size_t)V + 1) * sizeof *activity);
-    init_models(anchors, ANCHOR_CONTEXTS);
-    for (j = 0; j < B; j++) {
-        unsigned weight = dmc_features_weight(q, B, nb, V, j);
-        init_models(m, VERTEX_CONTEXTS);
-        dmc_rc_encode_direct(rc, weight, 3);
-        for (i = 0; i < V; i++) {
-            neighbour_sums s;
-            gather(q, B, nb, i, j, &s);
-            dmc_rc_encode_int(rc, &m[vertex_context(&s, activity[i])],
-                              (int32_t)(q[(size_t)i * B + j] - vertex_prediction(&s, weight)));
-        }
-        update_activity(activity, q, V, B, j);
-    }
-    dmc_free(alloc, activity);
     for (j = 0; j < B; j++)
-        for (i = V; i < V + N; i++)
-            dmc_rc_encode_int(rc, &anchors[anchor_context(q, B, V, i, j)], q[(size_t)i * B + j]);
+        dmc_features_encode_column(rc, &c, q, B, j, nb);
+    dmc_feature_coder_free(alloc, &c);
     return DMC_OK;
 }
 

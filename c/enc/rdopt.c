@@ -50,8 +50,12 @@
 #define PATIENCE 3
 #define PATIENCE_GAIN 0.005
 
+/* rate is what the search models: the file's bpfv without the PART
+ * chunks' framing, whose count steps with B (a few tens of bytes a step,
+ * enough to tip the slopes of B's curve); file_rate is the file's. */
 typedef struct rd_point {
-    double rate, distortion; /* bpfv, STED or KG */
+    double rate, distortion; /* bpfv without the PART framing, STED or KG */
+    double file_rate;        /* the file's bpfv: what a rate constraint and the result count */
     double sted, kg;         /* both metrics, for reports */
 } rd_point;
 
@@ -90,7 +94,8 @@ static dmc_status invoke(rd_context *c, const double *p, int hold, rd_point *out
     if (st == DMC_OK)
         st = dmc_metric_evaluate(c->metric, c->positions, DMC_FLOAT32, &r, err);
     if (st == DMC_OK) {
-        out->rate = bytes * 8.0 / ((double)V * F);
+        out->file_rate = bytes * 8.0 / ((double)V * F);
+        out->rate = (bytes - dmc_encoder_evaluator_part_framing(c->evaluator)) * 8.0 / ((double)V * F);
         out->distortion = c->target.metric == DMC_RD_KG ? r.kg : r.sted;
         out->sted = r.sted;
         out->kg = r.kg;
@@ -152,7 +157,7 @@ static void context_close(rd_context *c)
  * rate constraint, else its distortion. */
 static double constrained(const dmc_rd_target *t, const rd_point *pt)
 {
-    return t->constraint == DMC_RD_RATE ? pt->rate : pt->distortion;
+    return t->constraint == DMC_RD_RATE ? pt->file_rate : pt->distortion;
 }
 
 /* The rule both searches keep their answer by: the point meets the
@@ -173,7 +178,7 @@ static void keep_if_better(const rd_context *c, double tolerance, const rd_point
 
 static void fill_result(dmc_rd_result *result, const rd_point *best, uint32_t invocations, int met)
 {
-    result->rate = best->rate;
+    result->rate = best->file_rate;
     result->distortion = best->distortion;
     result->sted = best->sted;
     result->kg = best->kg;
@@ -435,7 +440,7 @@ static dmc_status search_centre(rd_search *S, uint32_t it, double *miss, int *st
     if (st != DMC_OK)
         return st;
     if (t->progress)
-        t->progress(t->progress_opaque, it, S->cur.rate, S->cur.distortion, S->p[0], S->p[1],
+        t->progress(t->progress_opaque, it, S->cur.file_rate, S->cur.distortion, S->p[0], S->p[1],
                     (uint32_t)floor(S->p[2] + 0.5));
     if (S->open_ended) {
         S->best = S->cur;
@@ -760,7 +765,7 @@ dmc_status dmc_optimise_exhaustive(const dmc_animation *anim, const dmc_rd_targe
     rd_context c;
     dmc_status st;
     double p[PARAMS], best_p[PARAMS] = {0, 0, 0};
-    rd_point pt, best = {0, 0, 0, 0};
+    rd_point pt, best = {0, 0, 0, 0, 0};
     int have_best = 0, ik, iq, ib;
 
     if (!anim || !target || !params || !result)

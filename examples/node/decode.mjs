@@ -1,6 +1,6 @@
 // decode.mjs - streams a .dmc file through the wasm decoder (the npm
 // package dmc-decoder) and writes a PC2 point cache, the way a web player
-// would consume it: the header (and triangles) first, then each segment as
+// would consume it: the header (and triangles) first, previews, then each segment as
 // soon as its bytes have been read.
 //
 //   make js                                  # builds js/dist
@@ -56,6 +56,10 @@ try {
           writeSync(fd, new Uint8Array(frame.buffer));
         }
       a.releaseSegment(event.index); // memory stays bounded however long the file is
+    } else if (event.type === 'preview') {
+      // a player would show it; a file is written from whole segments
+      console.log(`${ms} ms  preview of segment ${event.index}: ${event.segment.basisCount} of ` +
+                  `${event.segment.basisTotal} basis vectors`);
     } else {
       console.log(`${ms} ms  end${output ? `: wrote ${output}` : ''}`);
       a.dispose();

@@ -82,7 +82,9 @@ function updateStats() {
   $('s-segments').textContent = a.segments.filter(Boolean).length + ' / ' + a.segmentCount +
     (a.segmentCount > 1 ? ' (' + Math.ceil(a.frameCount / a.segmentCount) + ' frames each)' : '');
   $('segment-note').hidden = a.segmentCount <= 1;
-  const bs = [...new Set(a.segments.filter(Boolean).map((s) => s.basisCount))];
+  // per segment: its basis vectors in so far, "of B" while it still refines
+  const bs = [...new Set(a.segments.filter(Boolean).map((s) =>
+    s.complete ? String(s.basisCount) : s.basisCount + ' of ' + s.basisTotal + ' (refining)'))];
   $('s-basis').textContent = bs.length ? bs.join(', ') : '–';
   $('s-fps').textContent = a.fps.toFixed(2);
   $('scrubber').max = String(a.frameCount - 1);
@@ -270,19 +272,24 @@ function onEvent(ev, gen) {
     state.segments = [];
     state.normals = null;
     state.normalsFrame = -1;
-  } else if (ev.type === 'segment') {
-    const t0 = performance.now();
+  } else if (ev.type === 'segment' || ev.type === 'preview') {
+    // a preview shows the segment from the basis vectors in so far; each
+    // later event replaces its textures, refining it in place
+    const t0 = performance.now(), first = !state.segments[ev.index];
     renderer.addSegment(ev.segment);
     state.uploadMs += performance.now() - t0;
     state.segments[ev.index] = ev.segment; // its arrays are copies: they outlive releaseSegment
-    if (ev.index === 0 || !state.firstFrame) {
+    state.normalsFrame = -1;
+    if (first && (ev.index === 0 || !state.firstFrame)) {
       frameCamera(a, ev.segment);
       state.time = 0;
       setPlaying(params.get('autoplay') !== '0');
       draw(ev.segment.firstFrame); // now, not at the next animation frame
+    } else if (!state.playing) {
+      draw(state.frame);
     }
     // the GPU has it: the decoder's copy can go (bounded wasm memory)
-    a.releaseSegment(ev.index);
+    if (ev.type === 'segment') a.releaseSegment(ev.index);
   } else if (ev.type === 'end') {
     state.complete = true;
     console.log('dmc:complete ' + JSON.stringify({ ms: performance.now() - state.loadStart, decodeMs: state.decodeMs }));
@@ -345,7 +352,7 @@ async function load(src) {
       if (gen !== state.generation) return;
       onEvent(ev, gen);
       // one task per segment: the page paints (and stays responsive) while a file decodes
-      if (ev.type === 'segment') await new Promise((r) => setTimeout(r, 0));
+      if (ev.type === 'segment' || ev.type === 'preview') await new Promise((r) => setTimeout(r, 0));
       t0 = performance.now();
       waitMs = 0;
     }

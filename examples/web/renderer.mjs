@@ -283,12 +283,17 @@ export class Renderer {
     this.smooth = true;
   }
 
-  // uploads one decoded segment; its JS arrays may be dropped afterwards
+  // uploads one decoded segment (or a preview of it, which a later call
+  // replaces); its JS arrays may be dropped afterwards
   addSegment(segment) {
-    const gl = this.gl, s = packSegment(segment, this.vertexCount);
+    const gl = this.gl, s = packSegment(segment, this.vertexCount), old = this.segments[segment.index];
     if (s.featureHeight > this.maxTextureSize || s.frames > this.maxTextureSize)
       throw new Error('segment ' + segment.index + ' is too large for this GPU\'s textures (' +
                       this.maxTextureSize + ' texels a side)');
+    if (old) {
+      gl.deleteTexture(old.features);
+      gl.deleteTexture(old.basis);
+    }
     this.segments[segment.index] = {
       firstFrame: segment.firstFrame,
       frameCount: segment.frameCount,

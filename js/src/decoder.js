@@ -72,10 +72,10 @@ function cString(u8, ptr) {
 
 // One malloc'd scratch block per instance holds the structs the C functions
 // write: dmc_error at 0 (516 bytes), dmc_event at 520, dmc_stream_info at
-// 528, dmc_segment_view at 584, dmc_vertex_map at 608. wasm/layout_check.c
+// 528, dmc_segment_view at 584, dmc_vertex_map at 616. wasm/layout_check.c
 // fails the wasm build if the wasm32 layout of those structs differs from
 // these offsets.
-var EVENT_OFF = 520, INFO_OFF = 528, VIEW_OFF = 584, VMAP_OFF = 608, SCRATCH_SIZE = 632;
+var EVENT_OFF = 520, INFO_OFF = 528, VIEW_OFF = 584, VMAP_OFF = 616, SCRATCH_SIZE = 640;
 var PIECE = 1 << 20; // bytes copied into wasm per dmc_decoder_push
 
 // ---- loading the wasm ------------------------------------------------------------------
@@ -282,6 +282,7 @@ class Session {
       return { type: 'header', animation: a };
     }
     if (type === 2) return { type: 'segment', index: index, segment: a._segment(index), animation: a };
+    if (type === 4) return { type: 'preview', index: index, segment: a._segment(index), animation: a };
     a.complete = true;
     return { type: 'end', animation: a };
   }
@@ -426,13 +427,23 @@ class Animation {
     w.u8();
     var u = view >> 2, F = w.U32[u + 1], B = w.U32[u + 2], V = this.vertexCount;
     var mean = w.U32[u + 3] >>> 2, basis = w.U32[u + 4] >>> 2, features = w.U32[u + 5] >>> 2;
+    var total = w.U32[u + 6], stride = w.U32[u + 7], rows;
+    if (stride === B) {
+      rows = w.F32.slice(basis, basis + 3 * F * B);
+    } else {
+      // a preview's basis rows have room for the vectors still to come
+      rows = new Float32Array(3 * F * B);
+      for (var r = 0; r < 3 * F; r++) rows.set(w.F32.subarray(basis + r * stride, basis + r * stride + B), r * B);
+    }
     var seg = {
       index: index,
       firstFrame: w.U32[u],
       frameCount: F,
       basisCount: B,
+      basisTotal: total,
+      complete: B === total,
       mean: w.F32.slice(mean, mean + 3 * F),
-      basis: w.F32.slice(basis, basis + 3 * F * B),
+      basis: rows,
       features: w.F32.slice(features, features + B * V),
       released: false
     };
@@ -567,9 +578,12 @@ class Decoder {
   }
 
   // Decodes as bytes arrive: yields {type: 'header'} first (counts and
-  // indices known), then {type: 'segment', index, segment} as soon as each
-  // segment's bytes are in, then {type: 'end'}. Every event carries
-  // `animation`. Breaking out of the loop cancels a ReadableStream source.
+  // indices known); then for each segment {type: 'preview', index, segment}
+  // each time more of its basis vectors have arrived (segment.basisCount of
+  // segment.basisTotal: positionsAt gives the best positions the bytes so
+  // far allow), and {type: 'segment', index, segment} once all of it is in;
+  // then {type: 'end'}. Every event carries `animation`. Breaking out of
+  // the loop cancels a ReadableStream source.
   async *stream(source, options) {
     var s = new Session(this._w, options), e;
     try {

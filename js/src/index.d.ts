@@ -42,7 +42,12 @@ export interface Segment {
   readonly index: number;
   readonly firstFrame: number;
   readonly frameCount: number;
+  /** basis vectors decoded so far: basisTotal once complete, fewer in a preview */
   readonly basisCount: number;
+  /** the segment's basis vectors when all have arrived */
+  readonly basisTotal: number;
+  /** all basis vectors are in: these arrays are final (a preview's are replaced by the next event's) */
+  readonly complete: boolean;
   /** 3F floats: x over the frames, then y, then z */
   readonly mean: Float32Array;
   /** 3F x B floats, row (a*F + t) holds the B coefficients of that frame and axis */
@@ -97,7 +102,7 @@ export interface Animation {
   readonly vertexMap: VertexMap | null;
   /** by index; during a stream, entries appear as segments arrive */
   readonly segments: Segment[];
-  /** frames 0 .. framesDecoded - 1 can be shown */
+  /** frames 0 .. framesDecoded - 1 can be shown (from a segment's first preview on) */
   readonly framesDecoded: number;
   /** the whole file has been decoded */
   readonly complete: boolean;
@@ -124,6 +129,7 @@ export interface DecodeOptions {
 
 export type DecodeEvent =
   | { type: 'header'; animation: Animation }
+  | { type: 'preview'; index: number; segment: Segment; animation: Animation }
   | { type: 'segment'; index: number; segment: Segment; animation: Animation }
   | { type: 'end'; animation: Animation };
 

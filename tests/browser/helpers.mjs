@@ -44,13 +44,17 @@ export function encode(input, dir, name, args = []) {
 }
 
 // The animation the browser tests play: pdance when ../shared/data has it,
-// else the project's generated sample; several segments, so that playback
-// can start before the file is complete.
-export function testAnimation(dir) {
-  const pdance = join(SHARED, 'seq', 'pdance.pc2');
-  if (existsSync(pdance)) return { name: 'pdance', file: encode(pdance, dir, 'pdance', ['--segment', '50']) };
-  execFileSync(process.execPath, [join(ROOT, 'examples', 'sample', 'make_sample.mjs'), join(dir, 'sample')]);
-  return { name: 'sample', file: encode(join(dir, 'sample.pc2'), dir, 'sample', ['--segment', '20']) };
+// else the project's generated sample; in several segments (whose chunks
+// the error tests damage), or encoded with `args` (with [], the encoder's
+// defaults: one segment, shown from its first basis vector; name -one).
+export function testAnimation(dir, args) {
+  const pdance = join(SHARED, 'seq', 'pdance.pc2'), one = args !== undefined;
+  if (existsSync(pdance))
+    return { name: one ? 'pdance-one' : 'pdance', file: encode(pdance, dir, one ? 'pdance-one' : 'pdance', one ? args : ['--segment', '50']) };
+  const sample = join(dir, 'sample.pc2');
+  if (!existsSync(sample))
+    execFileSync(process.execPath, [join(ROOT, 'examples', 'sample', 'make_sample.mjs'), join(dir, 'sample')]);
+  return { name: one ? 'sample-one' : 'sample', file: encode(sample, dir, one ? 'sample-one' : 'sample', one ? args : ['--segment', '20']) };
 }
 
 // The chunks of a .dmc file, as the JS suites read them

@@ -25,7 +25,7 @@ import { createDecoder } from '../../js/dist/index.mjs';
 const skip = missing() || false;
 const DATA = join(ARTEFACTS, 'data');
 const TIMEOUT = 60000;
-let browser = null, server = null, anim = null, bytes = null, kbits = 0;
+let browser = null, server = null, anim = null, bytes = null, kbits = 0, single = null, singleBytes = null;
 
 before(async () => {
   if (skip) return;
@@ -40,6 +40,9 @@ before(async () => {
   bad[(segs[1].start + segs[1].end) >> 1] ^= 0x5a;
   writeFileSync(join(DATA, 'corrupted.dmc'), bad);
   writeFileSync(join(DATA, 'truncated.dmc'), bytes.subarray(0, (segs[2].start + segs[2].end) >> 1));
+  // the same animation as the encoder's default makes it: one segment, in a SEGM and PART chunks
+  single = testAnimation(DATA, []);
+  singleBytes = read(single.file);
   // the data arrives in about 3 s; the page and the package are not throttled
   kbits = Math.ceil(bytes.length * 8 / 3000);
   server = await startServer({ mounts: [['/data/', DATA]], throttle: kbits, throttlePrefix: '/data/' });
@@ -101,6 +104,44 @@ test('the first frame is drawn before the last byte has been served', { skip, ti
   assert.equal(state.error, null);
   await page.screenshot({ path: join(ARTEFACTS, 'player.png') });
   await page.close();
+});
+
+test('one default segment: a preview after at most 15% of the bytes, refined in place to the full decode', { skip, timeout: TIMEOUT }, async (t) => {
+  const list = chunks(singleBytes);
+  assert.equal(list.filter((c) => c.tag === 'SEGM').length, 1, 'one segment');
+  assert.ok(list.filter((c) => c.tag === 'PART').length >= 3, 'its basis vectors in several PART chunks');
+  // a link slow enough that the page's own start (the wasm's compilation,
+  // the first request) is done within the first 15%: the whole file in 8 s
+  const slow = await startServer({ mounts: [['/data/', DATA]], throttle: Math.ceil(singleBytes.length * 8 / 8000),
+                                   throttlePrefix: '/data/' });
+  const page = await browser.newPage({ viewport: { width: 960, height: 640 } });
+  const log = [];
+  page.on('pageerror', (e) => log.push({ text: 'pageerror ' + e.message }));
+  await page.goto(slow.url + '?src=data/' + single.name + '.dmc&autoplay=0', { timeout: 20000 });
+  // the stats while it refines, then once complete
+  await page.waitForFunction(() => window.dmcPlayer && window.dmcPlayer.state.firstFrame, null, { timeout: 20000 });
+  const early = await page.evaluate(() => document.getElementById('s-basis').textContent);
+  await page.waitForFunction(() => window.dmcPlayer.state.complete, null, { timeout: 30000 });
+  const state = await page.evaluate(() => ({ ...window.dmcPlayer.state, animation: null, segments: null }));
+  const late = await page.evaluate(() => document.getElementById('s-basis').textContent);
+  const share = state.firstFrame.bytes / singleBytes.length;
+  t.diagnostic(`${single.name}, one segment: ${singleBytes.length} bytes; first frame after ${state.firstFrame.bytes} ` +
+               `(${(100 * share).toFixed(1)}%); basis vectors "${early}", then "${late}"`);
+  assert.ok(share <= 0.15, 'the first frame after at most 15% of the file');
+  assert.match(early, /^\d+ of \d+ \(refining\)$/);
+  const cpu = (await createDecoder()).decode(singleBytes);
+  assert.equal(late, String(cpu.segments[0].basisCount));
+  // the refined textures are the complete segment's
+  for (const f of [0, cpu.frameCount - 1]) {
+    const want = cpu.positionsAt(f), got = await page.evaluate((frame) => window.dmcPlayer.readPositions(frame), f);
+    let err = 0;
+    for (let i = 0; i < want.length; i++) err = Math.max(err, Math.abs(got[i] - want[i]));
+    assert.ok(err <= 1e-5, `frame ${f}: GPU and CPU differ by ${err}`);
+  }
+  assert.equal(state.error, null);
+  assert.ok(!log.some((l) => l.text.startsWith('pageerror')));
+  await page.close();
+  await slow.close();
 });
 
 test('the GPU reconstruction equals the CPU decode', { skip, timeout: TIMEOUT }, async (t) => {

@@ -19,8 +19,8 @@ expect "dmcenc bad -k" 2 "-k needs a number" $E "$TMP/seq" -o "$TMP/x.dmc" -k 99
 expect "dmcenc bad -b" 2 "-b needs an integer" $E "$TMP/seq" -o "$TMP/x.dmc" -b -3
 # Figures at fixed parameters are pinned to 0.5% of the value measured with
 # one BLAS thread (tests/run.sh sets it); they were byte-exact there.
-expect_number "dmcenc an OBJ sequence: its size" 0 ': ([0-9]+) bytes, ' 484 488 \
-    $E "$TMP/seq" -o "$TMP/s.dmc" -b 8 -k 8 --keep-order -v # 486
+expect_number "dmcenc an OBJ sequence: its size" 0 ': ([0-9]+) bytes, ' 488 492 \
+    $E "$TMP/seq" -o "$TMP/s.dmc" -b 8 -k 8 --keep-order -v # 490
 if [ "$(wc -c < "$TMP/s.dmc")" -eq "$(number ': ([0-9]+) bytes, ' "$TMP/out")" ]; then ok "the file has the size reported"; else not_ok "the file has the size reported" "$(ls -l "$TMP/s.dmc")"; fi
 check_number "-v reports the STED" '^  STED ([0-9.]+), KG' 0.000622 0.000628 # 0.000625
 check_number "-v reports the KG" ', KG ([0-9.]+) ' 0.131986 0.133312 # 0.132649
@@ -42,8 +42,8 @@ if [ -n "$answer" ] && [ "$answer" = "$(number ': [0-9]+ bytes, ([0-9.]+) bpfv' 
 else
     not_ok "the file written has the answer's rate" "$(head -c 400 "$TMP/out")"
 fi
-expect_number "--mode coddyc: its size" 0 ': ([0-9]+) bytes, ' 390 392 \
-    $E "$TMP/seq" -o "$TMP/c.dmc" --mode coddyc -b 8 -k 8 --keep-order -v # 391
+expect_number "--mode coddyc: its size" 0 ': ([0-9]+) bytes, ' 394 396 \
+    $E "$TMP/seq" -o "$TMP/c.dmc" --mode coddyc -b 8 -k 8 --keep-order -v # 395
 check_number "--mode coddyc: its STED" '^  STED ([0-9.]+), KG' 0.000558 0.000564 # 0.000561
 check_number "--mode coddyc: its KG" ', KG ([0-9.]+) ' 0.040555 0.040963 # 0.040759
 $E "$TMP/seq" --rd-curve 8:12:4 --modes laplacian,coddyc --csv "$TMP/rd.csv" --no-progress > /dev/null 2>&1
@@ -57,7 +57,7 @@ else
 fi
 expect "--rd-curve needs A:B:STEP" 2 "--rd-curve needs A:B:STEP" $E "$TMP/seq" --rd-curve 3:1:1
 expect "--mode needs a known mode" 2 "--mode needs laplacian or coddyc" $E "$TMP/seq" -o "$TMP/c.dmc" --mode fast
-expect_number "--geometry-columns auto: its size" 0 ': ([0-9]+) bytes, ' 454 458 $E "$TMP/seq" -o "$TMP/g.dmc" -b 8 -k 8 --geometry-columns auto --reorder # 456
+expect_number "--geometry-columns auto: its size" 0 ': ([0-9]+) bytes, ' 458 462 $E "$TMP/seq" -o "$TMP/g.dmc" -b 8 -k 8 --geometry-columns auto --reorder # 460
 expect "--geometry-columns needs auto or a count" 2 "--geometry-columns needs auto or an integer" $E "$TMP/seq" -o "$TMP/g.dmc" --geometry-columns some
 expect "dmcdec bad --frames" 2 "^dmcdec: --frames 5:5: needs A < B" $D "$TMP/s.dmc" -o "$TMP/y.pc2" --frames 5:5
 expect "dmcdec unknown output format" 2 "cannot tell the output format" $D "$TMP/s.dmc" -o "$TMP/y.xyz"
@@ -106,14 +106,15 @@ if [ "$(cat "$TMP"/par?.rc | tr -d '\n')" = 0000 ] && cmp -s "$TMP/ref.pc2" "$TM
 else
     not_ok "four dmcdec runs to one output all succeed, with the right bytes" "$(cat "$TMP"/par?.rc | tr '\n' ' ')" "$(find "$TMP" -name '*partial*')"
 fi
-# the decoder's memory cap: chickenCrossing's decode holds 6.3 MB at its peak
+# the decoder's memory cap: chickenCrossing's decode holds 4.1 MB at its
+# peak (6.3 MB before the basis vectors came in chunks, decoded as they arrive)
 expect "--max-memory below what the file needs is refused, naming the limit" 1 \
-    "^dmcdec: $TMP/c\.dmc: the file needs more than the memory limit of 4194304 bytes \(cholesky: out of memory \(n = 3030\)\)$" \
-    $D "$TMP/c.dmc" -o "$TMP/capped.pc2" --max-memory 4
+    "^dmcdec: $TMP/c\.dmc: the file needs more than the memory limit of 3145728 bytes \(cholesky: out of memory \(n = 3030\)\)$" \
+    $D "$TMP/c.dmc" -o "$TMP/capped.pc2" --max-memory 3
 if [ -e "$TMP/capped.pc2" ] || [ -n "$(find "$TMP" -name '*partial*')" ]; then
     not_ok "nothing is written when the cap refuses the file"
 else
     ok "nothing is written when the cap refuses the file"
 fi
-$D "$TMP/c.dmc" -o "$TMP/capped.pc2" --max-memory 8 -q
-if cmp -s "$TMP/ref.pc2" "$TMP/capped.pc2"; then ok "--max-memory 8 decodes chickenCrossing to the same bytes"; else not_ok "--max-memory 8 decodes chickenCrossing to the same bytes"; fi
+$D "$TMP/c.dmc" -o "$TMP/capped.pc2" --max-memory 5 -q
+if cmp -s "$TMP/ref.pc2" "$TMP/capped.pc2"; then ok "--max-memory 5 decodes chickenCrossing to the same bytes"; else not_ok "--max-memory 5 decodes chickenCrossing to the same bytes"; fi

@@ -178,7 +178,11 @@ test('the package\'s wasm is build/wasm/*.wasm, and js/dist is a fresh pack of t
     if (esm.build.simd)
       args.push('--simd', join(ROOT, 'build', 'wasm', 'dmc_decoder_simd.wasm'), '--simd-default', String(esm.build.simdByDefault));
     execFileSync(process.execPath, args, { stdio: 'ignore' });
-    assert.deepEqual(readdirSync(out).sort(), readdirSync(DIST).sort());
+    // dist/three.mjs and three.d.mts are js/src/three.js and three.d.ts as they are (make js copies them)
+    const three = ['three.mjs', 'three.d.mts'];
+    assert.deepEqual(readdirSync(out).sort(), readdirSync(DIST).filter((f) => !three.includes(f)).sort());
+    for (const [name, src] of [['three.mjs', 'three.js'], ['three.d.mts', 'three.d.ts']])
+      assert.ok(readFileSync(join(DIST, name)).equals(readFileSync(join(ROOT, 'js', 'src', src))), `js/dist/${name} is stale: run make js`);
     for (const name of readdirSync(out))
       assert.ok(readFileSync(join(out, name)).equals(readFileSync(join(DIST, name))), `js/dist/${name} is stale: run make js`);
   } finally {

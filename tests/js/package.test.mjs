@@ -32,7 +32,7 @@ test('npm pack, install offline into an empty project, import as ESM and CommonJ
       { cwd: join(ROOT, 'js'), env, encoding: 'utf8' }));
     const files = packed[0].files.map((f) => f.path).sort();
     const dist = ['dmc_decoder.d.ts', 'dmc_decoder.js', 'dmc_decoder.wasm', 'dmc_decoder_simd.wasm', 'embedded.cjs', 'embedded.mjs',
-      'index.cjs', 'index.d.cts', 'index.d.mts', 'index.mjs'];
+      'index.cjs', 'index.d.cts', 'index.d.mts', 'index.mjs', 'three.d.mts', 'three.mjs'];
     assert.deepEqual(files, ['LICENSE', 'README.md', ...dist.map((f) => 'dist/' + f), 'package.json']);
     const tarball = join(tmp, packed[0].filename);
     t.diagnostic(`tarball ${packed[0].filename}: ${packed[0].size} bytes, unpacked ${packed[0].unpackedSize}`);
@@ -95,6 +95,10 @@ test('npm pack, install offline into an empty project, import as ESM and CommonJ
     assert.equal(pkg.exports['.'].import.types, './dist/index.d.mts');
     assert.equal(pkg.exports['.'].require.types, './dist/index.d.cts');
     assert.equal(pkg.exports['./embedded'].import.types, './dist/index.d.mts');
+    // dmc-decoder/three: an ES module (three a peer dependency, not installed here)
+    assert.equal(pkg.exports['./three'].import, './dist/three.mjs');
+    assert.equal(pkg.exports['./three'].types, './dist/three.d.mts');
+    assert.ok(pkg.peerDependencies.three && pkg.peerDependenciesMeta.three.optional);
     assert.match(readFileSync(join(project, 'node_modules', 'dmc-decoder', pkg.types), 'utf8'), /export declare function createDecoder/);
   } finally {
     rmSync(tmp, { recursive: true, force: true });

@@ -1,23 +1,67 @@
 // Streaming: stream() over async iterables, ReadableStreams and Responses,
-// push()/end(), random chunk sizes; the header first, then each segment as
-// soon as its last byte has arrived; the same bits as decode().
+// push()/end(), random chunk sizes; the header first, then previews and
+// each segment as soon as their last byte has arrived; the same bits as
+// decode().
 import assert from 'node:assert/strict';
 import { test } from 'node:test';
 import { createDecoder, DMCError } from '../../js/dist/index.mjs';
 import { manifest, vector, sha256, split, random, chunks, describe, expected } from './helpers.mjs';
 
-// Consumes events as a player would: positions of each segment's frames as
-// soon as the segment arrives. Returns what the manifest records.
+// The events a file gives, in order: the header; per segment a preview
+// after each of its chunks but the last (SEGM, then PART chunks), then the
+// segment; the end.
+function eventOrder(bytes) {
+  const want = ['header'];
+  let seg = -1;
+  for (const c of chunks(bytes)) {
+    if (c.tag === 'SEGM') {
+      if (seg >= 0) want.push(`segment ${seg}`);
+      seg++;
+    } else if (c.tag === 'PART') want.push(`preview ${seg}`);
+  }
+  if (seg >= 0) want.push(`segment ${seg}`);
+  want.push('end');
+  return want;
+}
+
+// Frame f of a segment from its arrays, as the Segment type documents it
+// (float32, ascending j), in decoder order.
+function segmentFrame(seg, V, f) {
+  const F = seg.frameCount, B = seg.basisCount, t = f - seg.firstFrame, out = new Float32Array(3 * V);
+  for (let v = 0; v < V; v++)
+    for (let a = 0; a < 3; a++) {
+      let p = seg.mean[a * F + t];
+      for (let j = 0; j < B; j++) p = Math.fround(p + Math.fround(seg.features[j * V + v] * seg.basis[(a * F + t) * B + j]));
+      out[3 * v + a] = p;
+    }
+  return out;
+}
+
+// Consumes events as a player would: a preview's frames as soon as it
+// arrives, and positions of each segment's frames as soon as the segment
+// arrives. Returns what the manifest records.
 function collector() {
   const positions = [];
   const order = [];
   let animation = null;
   return {
     on(ev) {
-      order.push(ev.type === 'segment' ? `segment ${ev.index}` : ev.type);
+      order.push(ev.type === 'segment' || ev.type === 'preview' ? `${ev.type} ${ev.index}` : ev.type);
       animation = ev.animation;
+      if (ev.type === 'preview') {
+        const seg = ev.segment;
+        assert.equal(seg, animation.segments[ev.index]);
+        assert.ok(!seg.complete && seg.basisCount > 0 && seg.basisCount < seg.basisTotal);
+        assert.equal(seg.basis.length, 3 * seg.frameCount * seg.basisCount);
+        assert.equal(seg.features.length, animation.vertexCount * seg.basisCount);
+        assert.ok(animation.framesDecoded >= seg.firstFrame + seg.frameCount);
+        // the preview's positions are its arrays' (the first basisCount vectors)
+        if (!animation.originalOrder)
+          assert.deepEqual(animation.positionsAt(seg.firstFrame), segmentFrame(seg, animation.vertexCount, seg.firstFrame));
+      }
       if (ev.type === 'segment') {
         assert.equal(ev.segment, animation.segments[ev.index]);
+        assert.ok(ev.segment.complete && ev.segment.basisCount === ev.segment.basisTotal);
         assert.ok(animation.framesDecoded >= ev.segment.firstFrame + ev.segment.frameCount);
         for (let f = ev.segment.firstFrame; f < ev.segment.firstFrame + ev.segment.frameCount; f++)
           positions.push(animation.positionsAt(f));
@@ -26,10 +70,7 @@ function collector() {
       }
     },
     check(v) {
-      const want = ['header'];
-      for (let i = 0; i < v.segment_count; i++) want.push(`segment ${i}`);
-      want.push('end');
-      assert.deepEqual(order, want, v.file);
+      assert.deepEqual(order, eventOrder(vector(v.file)), v.file);
       assert.deepEqual(describe(animation), expected(v), v.file);
       assert.equal(sha256(...positions), v.positions_sha256, v.file);
       animation.dispose();
@@ -110,20 +151,29 @@ test('each event comes with the last byte of its chunk, not before', async () =>
   for (const v of manifest.valid) {
     const bytes = vector(v.file);
     const list = chunks(bytes);
-    // the header is complete with CONN (or PERM, or ANCH, when present), segment i with the i-th SEGM
+    // the header is complete with CONN (or PERM, or ANCH, when present); a
+    // preview of segment i with each of its chunks but the last, the segment with its last
     const headerEnd = list.filter((c) => ['CONN', 'PERM', 'ANCH'].includes(c.tag)).at(-1).end;
-    const segmentEnds = list.filter((c) => c.tag === 'SEGM').map((c) => c.end);
-    const cuts = [...new Set([headerEnd - 1, headerEnd, ...segmentEnds.flatMap((e) => [e - 1, e])])].sort((a, b) => a - b);
+    const want = [['header', headerEnd]];
+    let seg = -1;
+    for (let i = 0; i < list.length; i++) {
+      if (list[i].tag === 'SEGM') seg++;
+      if (list[i].tag !== 'SEGM' && list[i].tag !== 'PART') continue;
+      const last = i + 1 === list.length || list[i + 1].tag !== 'PART';
+      want.push([last ? seg : `preview ${seg}`, list[i].end]);
+    }
+    const ends = want.map((w) => w[1]);
+    const cuts = [...new Set(ends.flatMap((e) => [e - 1, e]))].sort((a, b) => a - b);
     let at = 0;
     const seen = [];
     for (const cut of cuts) {
-      for (const ev of decoder.push(bytes.subarray(at, cut))) seen.push([ev.type === 'segment' ? ev.index : ev.type, cut]);
+      for (const ev of decoder.push(bytes.subarray(at, cut)))
+        seen.push([ev.type === 'segment' ? ev.index : ev.type === 'preview' ? `preview ${ev.index}` : ev.type, cut]);
       at = cut;
     }
     for (const ev of decoder.push(bytes.subarray(at))) seen.push([ev.type, bytes.length]);
     const last = decoder.end();
     assert.deepEqual(last.map((e) => e.type), ['end']);
-    const want = [['header', headerEnd], ...segmentEnds.map((e, i) => [i, e])];
     assert.deepEqual(seen, want, v.file);
     last[0].animation.dispose();
   }

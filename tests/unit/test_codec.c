@@ -694,6 +694,8 @@ static void test_streaming_any_split(void **state)
                 dmc_decoder_release_segment(d, ev.segment);
                 assert_int_not_equal(dmc_decoder_frame_positions(d, view.first_frame, 0, frame, &err), DMC_OK);
                 segments_seen++;
+            } else if (ev.type == DMC_EVENT_PREVIEW) {
+                assert_int_equal(ev.segment, segments_seen); /* test_progressive_previews checks them */
             } else {
                 assert_int_equal(ev.type, DMC_EVENT_END);
                 assert_int_equal(segments_seen, 5);
@@ -702,6 +704,104 @@ static void test_streaming_any_split(void **state)
         }
     }
 out:
+    dmc_decoder_destroy(d);
+    free(frame);
+    dmc_animation_destroy(ref);
+    dmc_animation_destroy(a);
+    dmc_buffer_free(NULL, bytes);
+}
+
+/* Progressive segments: a preview after each chunk of a segment, with
+ * the basis vectors so far, whose positions are exactly those of the
+ * complete segment's first basis_count vectors (sums in ascending j, in
+ * float), and a complete segment equal to a decode in one go. */
+static void test_progressive_previews(void **state)
+{
+    enum { MAXP = 16 };
+    dmc_animation *a = make_wave(30, 24, 40, 0), *ref = NULL;
+    dmc_encoder_params p;
+    dmc_error err = {0};
+    uint8_t *bytes = NULL;
+    size_t size = 0, pos = 0, first_preview_at = 0;
+    dmc_decoder *d = NULL;
+    dmc_event ev;
+    uint32_t V, F = 40, counts[MAXP], n_previews = 0, f, i, j, done = 0, total = 0;
+    float *previews[MAXP], *frame;
+    (void)state;
+    dmc_encoder_params_default(&p);
+    p.basis_count = 12;
+    p.part_values = 64;
+    assert_int_equal(dmc_encode(a, &p, NULL, &bytes, &size, NULL, &err), DMC_OK);
+    assert_int_equal(dmc_decode(bytes, size, NULL, &ref, &err), DMC_OK);
+    V = dmc_animation_vertex_count(a);
+    frame = malloc((size_t)V * 3 * sizeof *frame);
+    assert_int_equal(dmc_decoder_create(NULL, &d, &err), DMC_OK);
+    while (!done) {
+        size_t n = size - pos < 37 ? size - pos : 37;
+        assert_int_equal(dmc_decoder_push(d, bytes + pos, n, &err), DMC_OK);
+        pos += n;
+        if (pos == size)
+            dmc_decoder_finish(d);
+        for (;;) {
+            dmc_segment_view view;
+            assert_int_equal(dmc_decoder_next(d, &ev, &err), DMC_OK);
+            if (ev.type == DMC_EVENT_NEED_DATA || ev.type == DMC_EVENT_HEADER)
+                break;
+            if (ev.type == DMC_EVENT_END) {
+                done = 1;
+                break;
+            }
+            assert_int_equal(ev.segment, 0);
+            assert_int_equal(dmc_decoder_segment(d, 0, &view), DMC_OK);
+            if (!total)
+                total = view.basis_total; /* at most B = 12: what the wave's PCA holds */
+            assert_int_equal(view.basis_total, total);
+            assert_true(view.basis_stride >= view.basis_count);
+            if (ev.type == DMC_EVENT_PREVIEW) {
+                assert_true(n_previews < MAXP);
+                assert_true(view.basis_count > (n_previews ? counts[n_previews - 1] : 0));
+                assert_true(view.basis_count < total);
+                if (!n_previews)
+                    first_preview_at = pos;
+                counts[n_previews] = view.basis_count;
+                previews[n_previews] = malloc((size_t)F * V * 3 * sizeof(float));
+                for (f = 0; f < F; f++)
+                    assert_int_equal(dmc_decoder_frame_positions(d, f, 0, previews[n_previews] + (size_t)f * V * 3,
+                                                                 &err), DMC_OK);
+                n_previews++;
+                continue;
+            }
+            assert_int_equal(ev.type, DMC_EVENT_SEGMENT);
+            assert_int_equal(view.basis_count, total);
+            assert_int_equal(view.basis_stride, total);
+            /* each preview is the complete segment's prefix, bit for bit */
+            for (i = 0; i < n_previews; i++)
+                for (f = 0; f < F; f++) {
+                    uint32_t v, ax;
+                    for (v = 0; v < V; v++)
+                        for (ax = 0; ax < 3; ax++) {
+                            size_t row = (size_t)ax * F + f;
+                            float q = view.mean[row];
+                            for (j = 0; j < counts[i]; j++)
+                                q = q + view.features[(size_t)j * V + v] * view.basis[row * total + j];
+                            frame[3 * (size_t)v + ax] = q;
+                        }
+                    assert_memory_equal(frame, previews[i] + (size_t)f * V * 3, (size_t)V * 3 * sizeof *frame);
+                }
+            for (f = 0; f < F; f++) {
+                assert_int_equal(dmc_decoder_frame_positions(d, f, 1, frame, &err), DMC_OK);
+                assert_memory_equal(frame, dmc_animation_positions_const(ref) + (size_t)f * V * 3,
+                                    (size_t)V * 3 * sizeof *frame);
+            }
+        }
+    }
+    print_message("%u previews (%u .. %u of %u basis vectors), the first after %zu of %zu bytes\n", n_previews,
+                  counts[0], counts[n_previews - 1], total, first_preview_at, size);
+    assert_true(total >= 6);
+    assert_true(n_previews >= 3);
+    assert_int_equal(counts[0], 1);
+    for (i = 0; i < n_previews; i++)
+        free(previews[i]);
     dmc_decoder_destroy(d);
     free(frame);
     dmc_animation_destroy(ref);
@@ -735,7 +835,7 @@ static void test_streaming_error_offset(void **state)
         pos += 12 + (bytes[pos + 4] | bytes[pos + 5] << 8 | bytes[pos + 6] << 16 | (size_t)bytes[pos + 7] << 24);
     }
     bytes[chunk + 20] ^= 0x10;
-    snprintf(want, sizeof want, "CRC mismatch in chunk SEGM at byte %zu", chunk);
+    snprintf(want, sizeof want, "CRC mismatch in chunk %.4s at byte %zu", (const char *)bytes + chunk, chunk);
     assert_int_equal(dmc_decoder_create(NULL, &d, &err), DMC_OK);
     for (pos = 0; pos < size && st == DMC_OK; pos += 64) {
         assert_int_equal(dmc_decoder_push(d, bytes + pos, size - pos < 64 ? size - pos : 64, &err), DMC_OK);
@@ -777,7 +877,7 @@ static void test_hostile_bytes(void **state)
     copy[0] = 'X';
     assert_int_equal(dmc_decode(copy, size, NULL, &b, &err), DMC_ERROR_FORMAT);
     memcpy(copy, bytes, size);
-    copy[4] = 2;
+    copy[4] = 3;
     assert_int_equal(dmc_decode(copy, size, NULL, &b, &err), DMC_ERROR_UNSUPPORTED);
     /* single-bit flips and byte overwrites: CRC or validation catches them */
     for (k = 0; k < 2000; k++) {
@@ -999,6 +1099,7 @@ int main(void)
         cmocka_unit_test(test_round_trip_edge_cases),
         cmocka_unit_test(test_messy_meshes),
         cmocka_unit_test(test_streaming_any_split),
+        cmocka_unit_test(test_progressive_previews),
         cmocka_unit_test(test_streaming_error_offset),
         cmocka_unit_test(test_hostile_bytes),
         cmocka_unit_test(test_shared_keep_order),

@@ -9,6 +9,7 @@
  */
 #include "testutil.h"
 
+#include "connectivity.h"
 #include "container.h"
 #include "vmap.h"
 #include "../vectors/vectors.h" /* vec_seam_animation */
@@ -254,8 +255,9 @@ static void test_field_sweep(void **state)
 {
     static const uint32_t head_u32[] = {0, 4, 8, 12, 16, 20, 24, 28, 32, 36};
     static const uint32_t head_f64[] = {40, 48, 56, 64};
-    static const uint32_t segm_u32[] = {0, 4, 8, 12};
+    static const uint32_t segm_u32[] = {0, 4, 8, 12, 40};
     static const uint32_t segm_f64[] = {16, 24, 32};
+    static const uint32_t part_u32[] = {0, 4};
     dmc_animation *a = wave(12, 9, 20), *one = wave(6, 5, 1);
     dmc_encoder_params p;
     dmc_error err = {0};
@@ -271,8 +273,20 @@ static void test_field_sweep(void **state)
     assert_int_equal(dmc_encode(a, &p, NULL, &files[2], &sizes[2], NULL, &err), DMC_OK);
     for (f = 0; f < 3; f++) {
         tried += field_sweep(files[f], sizes[f], DMC_TAG_HEAD, head_u32, 10, head_f64, 4);
-        tried += field_sweep(files[f], sizes[f], DMC_TAG_SEGM, segm_u32, 4, segm_f64, 3);
+        tried += field_sweep(files[f], sizes[f], DMC_TAG_SEGM, segm_u32, 5, segm_f64, 3);
         dmc_buffer_free(NULL, files[f]);
+    }
+    {
+        /* a PART chunk's fields: the first file's animation in one segment
+         * whose basis vectors arrive in PART chunks */
+        uint8_t *parts = NULL;
+        size_t n;
+        dmc_encoder_params_default(&p);
+        p.basis_count = 8;
+        p.part_values = 64;
+        assert_int_equal(dmc_encode(a, &p, NULL, &parts, &n, NULL, &err), DMC_OK);
+        tried += field_sweep(parts, n, DMC_TAG_PART, part_u32, 2, NULL, 0);
+        dmc_buffer_free(NULL, parts);
     }
     {
         /* the vmap chunk's fields, on a grid split at a UV seam (CONN, PERM
@@ -303,9 +317,9 @@ static void test_field_sweep(void **state)
         free(map);
         free(uv);
     }
-    print_message("%d field values in HEAD and SEGM of 3 files and in a vmap chunk, CRCs fixed: each refused or "
+    print_message("%d field values in HEAD and SEGM of 3 files, in a PART and in a vmap chunk, CRCs fixed: each refused or "
                   "decoded within the bound\n", tried);
-    assert_int_equal(tried, 3 * (10 * 8 + 4 * 7 + 4 * 8 + 3 * 7) + 4 * 8 + 4 * 7);
+    assert_int_equal(tried, 3 * (10 * 8 + 4 * 7 + 5 * 8 + 3 * 7) + 2 * 8 + 4 * 8 + 4 * 7);
     dmc_animation_destroy(a);
     dmc_animation_destroy(one);
 }
@@ -331,14 +345,16 @@ static void test_factorisation_paid(void **state)
     p.k = -8;
     assert_int_equal(dmc_encode(a, &p, NULL, &bytes, &n, NULL, &err), DMC_OK);
     assert_int_equal(decode_counted(bytes, n, &c), DMC_OK);
-    /* strip the zero bytes that end each SEGM (the range coder reads zeros
+    /* strip the zero bytes that end each SEGM and PART (the range coder reads zeros
      * past the end, so the stream decodes the same) */
     cut = malloc(n);
     memcpy(cut, bytes, DMC_SIGNATURE_SIZE);
     while (off + 12 <= n) {
         uint32_t len = dmc_load_le32(bytes + off + 4), keep = len;
-        if (dmc_load_le32(bytes + off) == DMC_TAG_SEGM)
-            while (keep > DMC_SEGM_FIXED_SIZE && bytes[off + 8 + keep - 1] == 0)
+        uint32_t tag = dmc_load_le32(bytes + off);
+        if (tag == DMC_TAG_SEGM || tag == DMC_TAG_PART)
+            while (keep > (tag == DMC_TAG_SEGM ? DMC_SEGM_FIXED_SIZE : DMC_PART_FIXED_SIZE) &&
+                   bytes[off + 8 + keep - 1] == 0)
                 keep--;
         padded += len - keep;
         memcpy(cut + w, bytes + off, 8 + (size_t)keep);
@@ -426,13 +442,13 @@ static dmc_status decode_capped(const uint8_t *data, size_t n, uint64_t limit, t
     return st;
 }
 
-/* The file with its CONN chunk padded by `padding` zero bytes (legal: a
- * decoder ignores bytes after the coded stream) and HEAD claiming
+/* The file with its CONN chunk padded by `padding` bytes `fill` (zeros are
+ * legal: a decoder ignores bytes after the coded stream) and HEAD claiming
  * per_byte (n + 16) triangles for the chunk's n bytes. CRCs fixed. */
-static uint8_t *lying_triangle_count(const uint8_t *bytes, size_t n, size_t padding, uint32_t per_byte,
-                                     size_t *out_n)
+static uint8_t *lying_triangle_count_fill(const uint8_t *bytes, size_t n, size_t padding, uint32_t per_byte,
+                                          uint8_t fill, size_t *out_n)
 {
-    uint8_t *out = calloc(n + padding, 1);
+    uint8_t *out = malloc(n + padding);
     size_t off = DMC_SIGNATURE_SIZE, w = DMC_SIGNATURE_SIZE;
     size_t conn = chunk_offset(bytes, n, DMC_TAG_CONN);
     uint64_t claim = per_byte * ((uint64_t)dmc_load_le32(bytes + conn + 4) + padding + 16);
@@ -441,8 +457,10 @@ static uint8_t *lying_triangle_count(const uint8_t *bytes, size_t n, size_t padd
         uint32_t len = dmc_load_le32(bytes + off + 4), add = 0;
         uint8_t *chunk = out + w;
         memcpy(chunk, bytes + off, 8 + (size_t)len);
-        if (dmc_load_le32(bytes + off) == DMC_TAG_CONN)
-            add = (uint32_t)padding; /* calloc'd: zeros */
+        if (dmc_load_le32(bytes + off) == DMC_TAG_CONN) {
+            add = (uint32_t)padding;
+            memset(chunk + 8 + len, fill, padding);
+        }
         dmc_store_le32(chunk + 4, len + add);
         if (dmc_load_le32(bytes + off) == DMC_TAG_HEAD)
             dmc_store_le32(chunk + 8 + 4, (uint32_t)(claim < DMC_MAX_TRIANGLES ? claim : DMC_MAX_TRIANGLES));
@@ -452,6 +470,129 @@ static uint8_t *lying_triangle_count(const uint8_t *bytes, size_t n, size_t padd
     }
     *out_n = w;
     return out;
+}
+
+static uint8_t *lying_triangle_count(const uint8_t *bytes, size_t n, size_t padding, uint32_t per_byte,
+                                     size_t *out_n)
+{
+    return lying_triangle_count_fill(bytes, n, padding, per_byte, 0, out_n);
+}
+
+/* ---- memory grows with the triangles decoded ------------------------------------------------ */
+
+/* The connectivity decoder alone on CONN payload p (n bytes) claiming V
+ * vertices and T triangles, its allocations counted (the triangle list,
+ * the caller's, is not): *done is the triangles decoded, from the error
+ * message when it fails. */
+static dmc_status conn_counted(const uint8_t *p, size_t n, uint32_t V, uint32_t T, test_counter *c,
+                               uint32_t *done)
+{
+    dmc_allocator user = {test_count_alloc, test_count_free, c};
+    dmc_alloc al;
+    dmc_error err = {0};
+    uint32_t *tris = malloc(3 * (size_t)T * sizeof *tris + 4), claimed = 0;
+    dmc_status st;
+    assert_non_null(tris);
+    dmc_alloc_init(&al, &user);
+    st = dmc_connectivity_decode(&al, p, n, V, T, tris, NULL, &err);
+    *done = T;
+    if (st != DMC_OK) {
+        const char *at = strstr(err.message, "(after ");
+        assert_int_equal(st, DMC_ERROR_FORMAT);
+        assert_non_null(at);
+        assert_int_equal(sscanf(at, "(after %u of %u triangles)", done, &claimed), 2);
+        assert_int_equal(claimed, T);
+    }
+    assert_int_equal(c->current, 0);
+    free(tris);
+    return st;
+}
+
+/* FORMAT.md "Limits": the connectivity decoder's state, t triangles and v
+ * vertices decoded, its tables at least GROW_MIN (1024) entries each. */
+static size_t conn_state_bound(uint32_t t, uint32_t v)
+{
+    return 300 * (size_t)t + 60 * (size_t)v + 200 * 1024;
+}
+
+/* A header whose triangle count lies costs memory for the triangles the
+ * bytes make, not for the count: a 23,562-triangle grid's file with CONN
+ * padded by 64 KB and HEAD claiming the most rule 1 allows (64 a byte, 4.2
+ * million; the decoder used to size its state for them, about 108 bytes
+ * each, before decoding one). Padded with 0xFF bytes, the stream fails a
+ * few thousand triangles after the real ones: the connectivity decoder
+ * then holds no more than for the honest file and its doubling slack,
+ * within the bound above and under a byte a claimed triangle; the whole
+ * decode adds only the input and the caller's triangle list (12 T: it is
+ * the decoder's output, sized by HEAD). Zero padding is a valid stream of
+ * degenerate triangles (each costs about a tenth of a bit, less than rule
+ * 1's 1/64 byte): those the decoder really decodes, every claimed one, and
+ * its state stays within the bound for them. */
+static void test_memory_grows_with_decoded(void **state)
+{
+    dmc_animation *a = wave(120, 100, 3);
+    const uint32_t V = 120 * 100, T = 2 * 119 * 99;
+    uint8_t *bytes, *lie, *zero;
+    size_t n, lie_n, zero_n, conn, lie_conn, zero_conn;
+    uint32_t claimed, done;
+    test_counter honest = {0}, c = {0}, whole = {0};
+    (void)state;
+    bytes = encode(a, 2, 0, 0, &n);
+    conn = chunk_offset(bytes, n, DMC_TAG_CONN);
+    /* the honest file's connectivity: all its triangles, the state for them */
+    assert_int_equal(conn_counted(bytes + conn + 8, dmc_load_le32(bytes + conn + 4), V, T, &honest, &done),
+                     DMC_OK);
+    assert_true(honest.peak <= conn_state_bound(T, V));
+    assert_true(honest.peak >= 60 * (size_t)T); /* not vacuous: about 75 bytes a triangle */
+    {
+        /* every allocation, growth included, failing in turn: a clean DMC_ERROR_OUT_OF_MEMORY */
+        uint32_t *tris = malloc(3 * (size_t)T * sizeof *tris);
+        long k;
+        assert_true(honest.allocs > 20); /* it grew */
+        for (k = 1; k <= honest.allocs; k++) {
+            test_counter f = {0};
+            dmc_allocator user = {test_count_alloc, test_count_free, &f};
+            dmc_alloc al;
+            dmc_error err = {0};
+            dmc_alloc_init(&al, &user);
+            f.fail_at = k;
+            assert_int_equal(dmc_connectivity_decode(&al, bytes + conn + 8, dmc_load_le32(bytes + conn + 4), V, T,
+                                                     tris, NULL, &err),
+                             DMC_ERROR_OUT_OF_MEMORY);
+            assert_int_equal(f.current, 0);
+            assert_int_equal(f.allocs, f.frees);
+        }
+        free(tris);
+    }
+
+    lie = lying_triangle_count_fill(bytes, n, 65536, DMC_CONN_TRIANGLES_PER_BYTE, 0xFF, &lie_n);
+    lie_conn = chunk_offset(lie, lie_n, DMC_TAG_CONN);
+    claimed = dmc_load_le32(lie + DMC_SIGNATURE_SIZE + 8 + 4);
+    assert_int_equal(claimed, DMC_CONN_TRIANGLES_PER_BYTE * (dmc_load_le32(lie + lie_conn + 4) + 16));
+    assert_true(claimed > 4000000);
+    assert_int_equal(conn_counted(lie + lie_conn + 8, dmc_load_le32(lie + lie_conn + 4), V, claimed, &c, &done),
+                     DMC_ERROR_FORMAT);
+    assert_true(done >= T && done <= T + 4096); /* the real triangles, then a few from the 0xFF bytes */
+    assert_true(c.peak <= conn_state_bound(done, V));
+    assert_true(c.peak <= 2 * honest.peak);  /* doubling past the honest T: at most twice its state */
+    assert_true(c.peak < (size_t)claimed);   /* under a byte a claimed triangle (it was 108) */
+    /* the whole decode: the input, the caller's triangle list for the claim, the state for what decoded */
+    assert_int_equal(decode_counted(lie, lie_n, &whole), DMC_ERROR_FORMAT);
+    assert_int_equal(whole.current, 0);
+    assert_true(whole.peak <= 3 * lie_n + 12 * (size_t)claimed + 4 + c.peak + 4096);
+
+    /* zero padding: 285,760 degenerate triangles that really decode */
+    zero = lying_triangle_count_fill(bytes, n, 4096, DMC_CONN_TRIANGLES_PER_BYTE, 0, &zero_n);
+    zero_conn = chunk_offset(zero, zero_n, DMC_TAG_CONN);
+    claimed = dmc_load_le32(zero + DMC_SIGNATURE_SIZE + 8 + 4);
+    memset(&c, 0, sizeof c);
+    assert_int_equal(conn_counted(zero + zero_conn + 8, dmc_load_le32(zero + zero_conn + 4), V, claimed, &c, &done),
+                     DMC_OK);
+    assert_true(c.peak <= conn_state_bound(claimed, V));
+    free(zero);
+    free(lie);
+    dmc_buffer_free(NULL, bytes);
+    dmc_animation_destroy(a);
 }
 
 static void test_memory_limit(void **state)
@@ -638,6 +779,7 @@ int main(void)
         cmocka_unit_test(test_field_sweep),
         cmocka_unit_test(test_factorisation_paid),
         cmocka_unit_test(test_claims_refused_before_allocating),
+        cmocka_unit_test(test_memory_grows_with_decoded),
         cmocka_unit_test(test_memory_limit),
         cmocka_unit_test(test_out_of_memory_everywhere),
         cmocka_unit_test(test_odd_encoder_inputs),

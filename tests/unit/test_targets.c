@@ -20,10 +20,10 @@ typedef struct answer {
 } answer;
 
 static const answer answers[] = {
-    {"chickenCrossing", 0.45637, 0.672086},
-    {"pdance", 0.281594, 0.472928},
-    {"pcow", 1.429833, 1.996165},
-    {"horse-gallop", 1.082315, 1.852449},
+    {"chickenCrossing", 0.457888, 0.680495},
+    {"pdance", 0.28257, 0.493333},
+    {"pcow", 1.43367, 1.99394},
+    {"horse-gallop", 1.08425, 1.85824},
 };
 
 /* the savings the sequence tests measured, for the average */

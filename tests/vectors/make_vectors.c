@@ -26,7 +26,7 @@
 #include <math.h>
 #include <stdarg.h>
 
-#define MAX_VECTORS 32
+#define MAX_VECTORS 64
 
 typedef struct vector {
     const char *name, *description;
@@ -74,7 +74,10 @@ static uint8_t *copy_bytes(const uint8_t *p, size_t n)
 
 static vector *add_valid(const char *name, const char *description, const char *source, uint8_t *bytes, size_t size)
 {
-    vector *v = &valid[n_valid++];
+    vector *v;
+    if (n_valid == MAX_VECTORS)
+        die("more than %d valid vectors", MAX_VECTORS);
+    v = &valid[n_valid++];
     v->name = name;
     v->description = description;
     v->source = source;
@@ -86,7 +89,10 @@ static vector *add_valid(const char *name, const char *description, const char *
 static void add_invalid(const char *name, const char *description, uint8_t *bytes, size_t size,
                         const char *status, const char *phrase)
 {
-    vector *v = &invalid[n_invalid++];
+    vector *v;
+    if (n_invalid == MAX_VECTORS)
+        die("more than %d invalid vectors", MAX_VECTORS);
+    v = &invalid[n_invalid++];
     v->name = name;
     v->description = description;
     v->bytes = bytes;
@@ -99,6 +105,7 @@ static int coding_mode = 0; /* DMC_MODE_LAPLACIAN unless a vector says otherwise
 static double step_adapt = 1.0; /* the encoder's defaults unless a vector says otherwise */
 static uint32_t geometry_columns = 3;
 static double basis_adapt = 1.0; /* the default */
+static uint32_t part_values = DMC_PART_VALUES_NONE; /* one chunk per segment unless a vector says otherwise */
 
 /* Encodes (and destroys) a at the vectors' fixed parameters and these. */
 static uint8_t *encode_mapped(dmc_animation *a, uint32_t B, double qr, uint32_t segment_frames, uint32_t anchors,
@@ -122,6 +129,7 @@ static uint8_t *encode_mapped(dmc_animation *a, uint32_t B, double qr, uint32_t 
     p.basis_adapt = basis_adapt;
     p.geometry_columns = geometry_columns;
     p.vertex_map = vertex_map;
+    p.part_values = part_values;
     check(dmc_encode(a, &p, NULL, &out, size, stats, &err), &err, "encode");
     copy = copy_bytes(out, *size);
     dmc_buffer_free(NULL, out);
@@ -596,7 +604,7 @@ int main(int argc, char **argv)
         free(t1);
         t2[6] = 7; /* minor version 7 */
         v = add_valid("future_minor.dmc",
-                      "multi_segment.dmc with minor version 1.7 and two optional (lower-case) chunks: decodes to the same output",
+                      "multi_segment.dmc with minor version 2.7 and two optional (lower-case) chunks: decodes to the same output",
                       valid[0].source, t2, n2);
         v->k = valid[0].k;
         v->stats = valid[0].stats;
@@ -607,6 +615,20 @@ int main(int argc, char **argv)
     add_vertex_map("vertex_map_ordered.dmc",
                    "6 x 4 grid split at a seam (28 input vertices, 24 coded): vmap chunk with the input order, no texture coordinates",
                    "seam grid 6x4, 12 frames, welded", 6, 4, 12, 0, 1);
+
+    /* progressive segments: SEGM with the first basis vector, PART chunks
+     * of at least 64 coded values with the others */
+    part_values = 64;
+    add_encoded("progressive.dmc",
+                "9 x 7 grid, 40 frames in one segment, B = 8 in a SEGM and PART chunks (3 geometry columns: the "
+                "geometric stage starts inside a PART)",
+                "grid 9x7, 40 frames", 8, 6, 0, 0, 0);
+    coding_mode = 1;
+    add_encoded("progressive_coddyc.dmc",
+                "mode 1 (Coddyc), 9 x 7 grid plus an unused vertex, 2 segments of B = 6, each in a SEGM and PART chunks",
+                "grid 9x7 + 1 unused, 30 frames", 6, 7, 15, 0, 1);
+    coding_mode = 0;
+    part_values = DMC_PART_VALUES_NONE;
 
     /* ---- invalid files, all derived from multi_segment.dmc ---- */
     at = chunk_offset(m, ms, "SEGM", 1);
@@ -624,8 +646,52 @@ int main(int argc, char **argv)
     b[1] = 'X';
     add_invalid("bad_signature.dmc", "signature \\x89XMC", b, ms, "DMC_ERROR_FORMAT", "signature");
     b = copy_bytes(m, ms);
-    b[4] = 2;
-    add_invalid("version_2.dmc", "major version 2", b, ms, "DMC_ERROR_UNSUPPORTED", "version 2.0");
+    b[4] = 3;
+    add_invalid("version_3.dmc", "major version 3", b, ms, "DMC_ERROR_UNSUPPORTED", "version 3.0");
+    b = copy_bytes(m, ms);
+    b[4] = 1;
+    add_invalid("version_1.dmc", "major version 1 (before progressive segments)", b, ms, "DMC_ERROR_UNSUPPORTED",
+                "version 1.0");
+    {
+        /* progressive.dmc's chunks out of order */
+        vector *g = &valid[n_valid - 2];
+        size_t p0, p1, e0;
+        if (strcmp(g->name, "progressive.dmc"))
+            die("the progressive vector moved");
+        p0 = chunk_offset(g->bytes, g->size, "PART", 0);
+        p1 = chunk_offset(g->bytes, g->size, "PART", 1);
+        e0 = chunk_end(g->bytes, p0);
+        if (p1 != e0)
+            die("progressive.dmc has fewer than two PART chunks");
+        /* the first PART left out: the second starts past the decoded vectors */
+        b = (uint8_t *)malloc(g->size);
+        memcpy(b, g->bytes, p0);
+        memcpy(b + p0, g->bytes + e0, g->size - e0);
+        add_invalid("part_gap.dmc", "progressive.dmc without its first PART chunk", b, g->size - (e0 - p0),
+                    "DMC_ERROR_FORMAT", "are decoded");
+        /* a PART after the segment's last basis vector */
+        b = (uint8_t *)malloc(g->size + (e0 - p0));
+        memcpy(b, g->bytes, g->size);
+        memcpy(b + g->size, g->bytes + p0, e0 - p0);
+        add_invalid("part_extra.dmc", "progressive.dmc with its first PART chunk again at the end", b,
+                    g->size + (e0 - p0), "DMC_ERROR_FORMAT", "after the last segment");
+        /* cut after the first PART: a preview, then the end */
+        add_invalid("part_truncated.dmc", "progressive.dmc cut after its first PART chunk", copy_bytes(g->bytes, e0),
+                    e0, "DMC_ERROR_TRUNCATED", "ends early");
+        /* a SEGM that holds none of its basis vectors */
+        b = copy_bytes(g->bytes, g->size);
+        at = chunk_offset(b, g->size, "SEGM", 0);
+        put_le32(b + at + 8 + 40, 0);
+        fix_crc(b, at);
+        add_invalid("segm_columns.dmc", "progressive.dmc's SEGM claiming 0 of its 8 basis vectors, CRC valid", b,
+                    g->size, "DMC_ERROR_FORMAT", "basis vectors in the chunk");
+        /* a PART whose count passes the segment's basis vectors */
+        b = copy_bytes(g->bytes, g->size);
+        put_le32(b + p0 + 8 + 4, 9);
+        fix_crc(b, p0);
+        add_invalid("part_count.dmc", "progressive.dmc's first PART claiming 9 basis vectors, CRC valid", b, g->size,
+                    "DMC_ERROR_FORMAT", "are decoded");
+    }
     b = copy_bytes(m, ms);
     at = chunk_offset(b, ms, "HEAD", 0);
     b[at + 8 + 24] |= 0x02;
@@ -746,7 +812,9 @@ int main(int argc, char **argv)
 
     {
         /* vertex_map.dmc with a vmap output count below its 35 vertices, and a reserved flag */
-        vector *c = &valid[n_valid - 2];
+        vector *c = &valid[n_valid - 4];
+        if (strcmp(c->name, "vertex_map.dmc"))
+            die("the vertex map vector moved");
         b = copy_bytes(c->bytes, c->size);
         at = chunk_offset(b, c->size, "vmap", 0);
         put_le32(b + at + 8, 20);
@@ -796,8 +864,8 @@ int main(int argc, char **argv)
         memcpy(b, full, 8);
         while (off + 12 <= n) {
             uint32_t len = le32(full + off + 4), keep = len;
-            if (!memcmp(full + off, "SEGM", 4))
-                while (keep > 40 && full[off + 8 + keep - 1] == 0)
+            if (!memcmp(full + off, "SEGM", 4) || !memcmp(full + off, "PART", 4))
+                while (keep > (!memcmp(full + off, "SEGM", 4) ? 44u : 8u) && full[off + 8 + keep - 1] == 0)
                     keep--;
             memcpy(b + w, full + off, 8 + (size_t)keep);
             put_le32(b + w + 4, keep);

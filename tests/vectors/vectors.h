@@ -166,6 +166,7 @@ typedef struct vec_result {
     char message[512];           /* the decoder's message on error */
     int header_seen;             /* a HEADER event came (before the error, if any) */
     uint32_t segments_decoded;   /* SEGMENT events (before the error, if any) */
+    uint32_t previews;           /* PREVIEW events */
     dmc_stream_info info;        /* valid when header_seen */
     vec_segment *segments;       /* info.segment_count entries, the first segments_decoded filled */
     char positions[65], positions_original[65], triangles[65], original_index[65]; /* "" when absent */
@@ -269,6 +270,8 @@ static inline int vec_decode(const uint8_t *bytes, size_t size, size_t chunk, ve
                 }
                 dmc_decoder_release_segment(d, ev.segment);
                 r->segments_decoded++;
+            } else if (ev.type == DMC_EVENT_PREVIEW) {
+                r->previews++; /* the complete segment is what the hashes pin */
             } else {
                 done = 1;
                 break;
@@ -626,6 +629,8 @@ static inline int vec_max_error(const uint8_t *bytes, size_t size, const dmc_ani
                 }
             }
             dmc_decoder_release_segment(d, ev.segment);
+        } else if (ev.type == DMC_EVENT_PREVIEW) {
+            continue;
         } else if (ev.type == DMC_EVENT_END) {
             rc = 0;
             msg[0] = 0;

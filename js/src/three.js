@@ -1,0 +1,503 @@
+// dmc-decoder/three: .dmc animations in three.js (docs/THREE.md of the dmc
+// repository). ES module; three is a peer dependency, imported as 'three'.
+//
+//   DMCLoader  a THREE.Loader for bare .dmc files: load(url, onLoad, ...) gives
+//              a DMCMesh as soon as its first frame can be drawn, and the
+//              mesh goes on streaming (events 'segment', 'complete', 'error').
+//   DMCMesh    a THREE.Mesh whose vertex shader reconstructs the positions and
+//              the per-frame vertex normals from the segment textures (through
+//              onBeforeCompile of any of three's mesh materials). Playback:
+//              mesh.time (seconds) or an AnimationMixer with mesh.animations[0].
+//
+// Textures per segment (two RGBA32F, read with texelFetch only):
+//   features: vertex v's B features as T = ceil(B / 4) texels at v T .. v T + T - 1,
+//             in rows of 2048 texels;
+//   basis:    one row per frame: T texels of x coefficients, T of y, T of z,
+//             then one texel (mean x, y, z, 0).
+// and, per file, an adjacency texture: texel v (start, count) of vertex v's
+// incident triangles, then the triangles as the pairs (a, b) of their other
+// two vertices, counter-clockwise, two pairs a texel, ordered around v so that
+// one triangle's b is the next one's a: the shader sums the cross products
+// (p_a - p_v) x (p_b - p_v) (three's computeVertexNormals, area-weighted),
+// reconstructing each neighbour once.
+import {
+  AnimationClip, Box3, BufferAttribute, BufferGeometry, DataTexture, FloatType, Loader, Mesh,
+  MeshDepthMaterial, MeshDistanceMaterial, MeshStandardMaterial, NearestFilter, NumberKeyframeTrack,
+  RGBAFormat, Sphere,
+} from 'three';
+import { createDecoder } from './index.mjs';
+
+export const TEX_WIDTH = 2048; // texels per row (WebGL2 guarantees 2048)
+
+const GLSL = `
+uniform highp sampler2D dmcFeatures;
+uniform highp sampler2D dmcBasis;
+uniform highp sampler2D dmcAdjacency;
+uniform int dmcTexels;
+uniform int dmcRow;
+#ifdef DMC_MAPPED
+attribute float dmcSource;
+#endif
+ivec2 dmcTexel(int i) { return ivec2(i % ${TEX_WIDTH}, i / ${TEX_WIDTH}); }
+vec3 dmcReconstruct(int v) {
+  vec3 p = texelFetch(dmcBasis, ivec2(3 * dmcTexels, dmcRow), 0).xyz;
+  int base = v * dmcTexels;
+  for (int k = 0; k < dmcTexels; k++) {
+    vec4 f = texelFetch(dmcFeatures, dmcTexel(base + k), 0);
+    p.x += dot(f, texelFetch(dmcBasis, ivec2(k, dmcRow), 0));
+    p.y += dot(f, texelFetch(dmcBasis, ivec2(dmcTexels + k, dmcRow), 0));
+    p.z += dot(f, texelFetch(dmcBasis, ivec2(2 * dmcTexels + k, dmcRow), 0));
+  }
+  return p;
+}
+vec3 dmcNormal(int v, vec3 p) {
+  vec4 r = texelFetch(dmcAdjacency, dmcTexel(v), 0);
+  int start = int(r.x), count = int(r.y), last = -1;
+  vec3 n = vec3(0.0), qb = vec3(0.0);
+  for (int k = 0; k < count; k++) {
+    int e = start + k;
+    vec4 t = texelFetch(dmcAdjacency, dmcTexel(e >> 1), 0);
+    vec2 ab = (e & 1) == 0 ? t.xy : t.zw;
+    int a = int(ab.x), b = int(ab.y);
+    vec3 qa;
+    if (a == last) qa = qb; else qa = dmcReconstruct(a) - p;
+    qb = dmcReconstruct(b) - p;
+    n += cross(qa, qb);
+    last = b;
+  }
+  return dot(n, n) > 0.0 ? normalize(n) : vec3(0.0, 0.0, 1.0);
+}
+`;
+
+const MAIN = `void main() {
+#ifdef DMC_MAPPED
+  int dmcVertex = int(dmcSource);
+#else
+  int dmcVertex = gl_VertexID;
+#endif
+  vec3 dmcPosition = dmcReconstruct(dmcVertex);
+`;
+
+const BEGIN_VERTEX = `vec3 transformed = dmcPosition;
+#ifdef USE_ALPHAHASH
+  vPosition = dmcPosition;
+#endif
+`;
+
+const BEGIN_NORMAL = `#ifdef FLAT_SHADED
+  vec3 objectNormal = vec3(0.0, 0.0, 1.0);
+#else
+  vec3 objectNormal = dmcNormal(dmcVertex, dmcPosition);
+#endif
+#ifdef USE_TANGENT
+  vec3 objectTangent = vec3(tangent.xyz);
+#endif
+`;
+
+/** The GLSL the patched vertex shaders start with (dmcReconstruct, dmcNormal). */
+export const DMC_GLSL = GLSL;
+
+function floatTexture(data, width, height) {
+  const t = new DataTexture(data, width, height, RGBAFormat, FloatType);
+  t.minFilter = t.magFilter = NearestFilter;
+  t.generateMipmaps = false;
+  t.needsUpdate = true;
+  return t;
+}
+
+/** The two textures' contents of one segment (layout at the top). */
+export function packSegment(segment, vertexCount) {
+  const F = segment.frameCount, B = segment.basisCount, V = vertexCount;
+  const T = Math.max(1, Math.ceil(B / 4));
+  const height = Math.max(1, Math.ceil(V * T / TEX_WIDTH));
+  const features = new Float32Array(TEX_WIDTH * height * 4);
+  for (let j = 0; j < B; j++) {
+    const src = segment.features.subarray(j * V, (j + 1) * V), c = (j >> 2) * 4 + (j & 3);
+    for (let v = 0; v < V; v++) features[v * T * 4 + c] = src[v];
+  }
+  const width = 3 * T + 1;
+  const basis = new Float32Array(width * F * 4);
+  for (let t = 0; t < F; t++) {
+    const row = t * width * 4;
+    for (let a = 0; a < 3; a++) {
+      const src = (a * F + t) * B;
+      for (let j = 0; j < B; j++) basis[row + (a * T + (j >> 2)) * 4 + (j & 3)] = segment.basis[src + j];
+      basis[row + 3 * T * 4 + a] = segment.mean[a * F + t];
+    }
+  }
+  return { T, features, featureHeight: height, basis, basisWidth: width, frames: F };
+}
+
+/** The adjacency texture's contents (layout at the top) for triangles `indices` of V vertices. */
+export function packAdjacency(indices, V) {
+  const count = new Uint32Array(V + 1);
+  for (let i = 0; i < indices.length; i++) count[indices[i] + 1]++;
+  for (let v = 0; v < V; v++) count[v + 1] += count[v];
+  const E = indices.length, pa = new Uint32Array(E), pb = new Uint32Array(E), fill = count.slice(0, V);
+  for (let i = 0; i < E; i += 3) {
+    const x = indices[i], y = indices[i + 1], z = indices[i + 2];
+    pa[fill[x]] = y; pb[fill[x]++] = z;
+    pa[fill[y]] = z; pb[fill[y]++] = x;
+    pa[fill[z]] = x; pb[fill[z]++] = y;
+  }
+  const height = Math.max(1, Math.ceil((V + Math.ceil(E / 2)) / TEX_WIDTH));
+  const out = new Float32Array(TEX_WIDTH * height * 4);
+  const first = V * 2; // entries start at texel V: entry index 2V
+  const oa = [], ob = [], used = [];
+  for (let v = 0; v < V; v++) {
+    const s = count[v], n = count[v + 1] - s;
+    out[v * 4] = first + s;
+    out[v * 4 + 1] = n;
+    // order the fan: start where no triangle ends (a boundary), then follow b -> a
+    oa.length = ob.length = used.length = 0;
+    for (let k = 0; k < n; k++) used.push(false);
+    while (oa.length < n) {
+      let k = -1;
+      for (let i = 0; i < n && k < 0; i++) {
+        if (used[i]) continue;
+        let opens = true;
+        for (let j = 0; j < n && opens; j++) if (!used[j] && j !== i && pb[s + j] === pa[s + i]) opens = false;
+        if (opens) k = i;
+      }
+      if (k < 0) k = used.indexOf(false);
+      for (;;) {
+        used[k] = true;
+        oa.push(pa[s + k]); ob.push(pb[s + k]);
+        const b = pb[s + k];
+        k = -1;
+        for (let i = 0; i < n; i++) if (!used[i] && pa[s + i] === b) { k = i; break; }
+        if (k < 0) break;
+      }
+    }
+    for (let k = 0; k < n; k++) {
+      out[(first + s + k) * 2] = oa[k];
+      out[(first + s + k) * 2 + 1] = ob[k];
+    }
+  }
+  return { data: out, height };
+}
+
+// A box that holds every frame of the segment: per axis and frame,
+// mean +- sum_j |basis_j| max_v |features_j(v)| (conservative, cheap).
+function segmentBounds(segment, V, box) {
+  const F = segment.frameCount, B = segment.basisCount, fmax = new Float64Array(B);
+  for (let j = 0; j < B; j++) {
+    let m = 0;
+    const f = segment.features.subarray(j * V, (j + 1) * V);
+    for (let v = 0; v < V; v++) m = Math.max(m, Math.abs(f[v]));
+    fmax[j] = m;
+  }
+  const min = [Infinity, Infinity, Infinity], max = [-Infinity, -Infinity, -Infinity];
+  for (let a = 0; a < 3; a++)
+    for (let t = 0; t < F; t++) {
+      let r = 0;
+      for (let j = 0; j < B; j++) r += Math.abs(segment.basis[(a * F + t) * B + j]) * fmax[j];
+      const c = segment.mean[a * F + t];
+      min[a] = Math.min(min[a], c - r);
+      max[a] = Math.max(max[a], c + r);
+    }
+  box.min.set(Math.min(box.min.x, min[0]), Math.min(box.min.y, min[1]), Math.min(box.min.z, min[2]));
+  box.max.set(Math.max(box.max.x, max[0]), Math.max(box.max.y, max[1]), Math.max(box.max.z, max[2]));
+}
+
+const PATCHED = Symbol('dmc');
+
+/**
+ * A dmc animation as a three.js mesh: positions and vertex normals are
+ * reconstructed in the vertex shader of its material (any of three's mesh
+ * materials; one material per DMCMesh, clone it to share a look). Fed by
+ * decoder events (DMCLoader does it; or `mesh.handle(event)` for each event
+ * of `decoder.stream()` / `decoder.push()`).
+ */
+export class DMCMesh extends Mesh {
+  constructor(material = new MeshStandardMaterial(), options = {}) {
+    super(new BufferGeometry(), material);
+    this.isDMCMesh = true;
+    this.type = 'DMCMesh';
+    /** the decoder's Animation (after the header event) */
+    this.animation = null;
+    /** the frame the shader shows */
+    this.frame = 0;
+    /** every segment has arrived */
+    this.complete = false;
+    /** release the decoder's copy of each segment once on the GPU (positionsAt then refuses its frames) */
+    this.releaseSegments = options.releaseSegments !== false;
+    /** draw the vertex map's vertices with their UVs (files made from glTF) */
+    this.useVertexMap = options.useVertexMap !== false;
+    this.dmcUniforms = {
+      dmcFeatures: { value: null }, dmcBasis: { value: null }, dmcAdjacency: { value: null },
+      dmcTexels: { value: 1 }, dmcRow: { value: 0 },
+    };
+    this.dmcMapped = false;
+    this.gpuSegments = [];
+    this.animations = [];
+    this.visible = false; // until a frame can be shown
+    this._time = 0;
+    this.customDepthMaterial = this.patchMaterial(new MeshDepthMaterial());
+    this.customDistanceMaterial = this.patchMaterial(new MeshDistanceMaterial());
+    for (const m of Array.isArray(material) ? material : [material]) this.patchMaterial(m);
+  }
+
+  /** frames per second (0 before the header) */
+  get fps() { return this.animation ? this.animation.fps : 0; }
+  /** seconds (0 before the header) */
+  get duration() { return this.animation ? this.animation.duration : 0; }
+  get frameCount() { return this.animation ? this.animation.frameCount : 0; }
+  /** frames 0 .. framesDecoded - 1 can be shown */
+  get framesDecoded() { return this.animation ? this.animation.framesDecoded : 0; }
+
+  /** Seconds into the animation. Setting it shows frame floor(time * fps),
+   * held at the last decoded frame while the rest streams in. An
+   * AnimationMixer sets it through mesh.animations[0] (track '.time'). */
+  get time() { return this._time; }
+  set time(t) {
+    this._time = t;
+    if (this.animation) this._show(Math.floor(t * this.animation.fps + 1e-6));
+  }
+
+  /** Shows `frame` (clamped to the decoded frames) and sets time to its start.
+   * Returns the frame shown, or -1 before the first segment. */
+  setFrame(frame) {
+    if (this.animation) this._time = frame / this.animation.fps;
+    return this._show(frame);
+  }
+
+  _show(frame) {
+    const a = this.animation;
+    if (!a || a.framesDecoded === 0) return -1;
+    frame = Math.max(0, Math.min(a.framesDecoded - 1, frame | 0));
+    const s = this.gpuSegments.find((g) => g && frame >= g.firstFrame && frame < g.firstFrame + g.frameCount);
+    if (!s) return -1;
+    const u = this.dmcUniforms;
+    u.dmcFeatures.value = s.features;
+    u.dmcBasis.value = s.basis;
+    u.dmcTexels.value = s.T;
+    u.dmcRow.value = frame - s.firstFrame;
+    this.frame = frame;
+    return frame;
+  }
+
+  /** The CPU's positions of `frame` (vertexCount * 3 floats, decoder order)
+   * into `out` or a new array: the decoder's positionsAt, or, for a released
+   * segment, the same float32 sum from the segment's arrays (the same bits). */
+  positionsAt(frame, out) {
+    const a = this.animation, s = a && a.segmentAt(frame);
+    if (!s || !s.released) return a.positionsAt(frame, out);
+    const V = a.vertexCount, F = s.frameCount, B = s.basisCount, t = frame - s.firstFrame, f32 = Math.fround;
+    const p = out || new Float32Array(V * 3);
+    for (let c = 0; c < 3; c++) {
+      const row = (c * F + t) * B, m = s.mean[c * F + t];
+      for (let v = 0; v < V; v++) {
+        let x = m;
+        for (let j = 0; j < B; j++) x = f32(x + f32(s.features[j * V + v] * s.basis[row + j]));
+        p[v * 3 + c] = x;
+      }
+    }
+    return p;
+  }
+
+  /**
+   * Makes `material` draw this mesh's animation: in its vertex shader,
+   * `#include <begin_vertex>` becomes the reconstructed position and
+   * `#include <beginnormal_vertex>` the frame's vertex normal (a ShaderMaterial
+   * that includes them works too: DMC_GLSL's dmcReconstruct(v) and dmcNormal(v, p)
+   * are there). Keeps a previous onBeforeCompile. Returns the material.
+   */
+  patchMaterial(material) {
+    if (!material || material[PATCHED] === this) return material;
+    const mesh = this, previous = material[PATCHED] ? material.userData.dmcPrevious : material.onBeforeCompile;
+    const previousKey = material[PATCHED] ? material.userData.dmcPreviousKey : material.customProgramCacheKey;
+    material.userData.dmcPrevious = previous;
+    material.userData.dmcPreviousKey = previousKey;
+    material[PATCHED] = this;
+    material.onBeforeCompile = function (shader, renderer) {
+      if (previous) previous.call(this, shader, renderer);
+      Object.assign(shader.uniforms, mesh.dmcUniforms);
+      shader.vertexShader = (mesh.dmcMapped ? '#define DMC_MAPPED\n' : '') + shader.vertexShader
+        .replace('void main() {', GLSL + MAIN)
+        .replace('#include <begin_vertex>', BEGIN_VERTEX)
+        .replace('#include <beginnormal_vertex>', BEGIN_NORMAL);
+    };
+    material.customProgramCacheKey = function () {
+      return 'dmc' + (mesh.dmcMapped ? 'm' : '') + (previousKey ? previousKey.call(this) : '');
+    };
+    material.needsUpdate = true;
+    return material;
+  }
+
+  // a material assigned after construction is patched before its first draw
+  onBeforeRender(renderer, scene, camera, geometry, material) {
+    if (material[PATCHED] !== this) this.patchMaterial(material);
+  }
+
+  /** Takes one decoder event ('header', 'segment', 'end'; any other event that
+   * carries a segment, e.g. a coarser preview of it, replaces that segment's
+   * textures until the next one). */
+  handle(event) {
+    if (event.type === 'header') this._header(event.animation);
+    else if (event.segment) this._segment(event.segment, event.type === 'segment');
+    if (event.type === 'end') {
+      this.complete = true;
+      this.dispatchEvent({ type: 'complete', animation: this.animation });
+    }
+  }
+
+  _header(a) {
+    if (a.originalOrder) throw new Error('DMCMesh draws the decoder\'s vertex order: decode without originalOrder');
+    this.animation = a;
+    const g = this.geometry, map = this.useVertexMap && a.vertexMap && a.vertexMap.uvs ? a.vertexMap : null;
+    this.dmcMapped = !!map;
+    g.setIndex(new BufferAttribute(map ? map.indices : a.indices, 1));
+    // three needs a position attribute for the vertex count; the shader does not read it
+    const drawn = map ? map.source.length : a.vertexCount;
+    g.setAttribute('position', new BufferAttribute(new Float32Array(drawn * 3), 3));
+    // and a normal attribute, without which three's materials shade flat (the shader computes the normals)
+    g.setAttribute('normal', new BufferAttribute(new Float32Array(drawn * 3), 3));
+    if (map) {
+      g.setAttribute('dmcSource', new BufferAttribute(Float32Array.from(map.source), 1));
+      g.setAttribute('uv', new BufferAttribute(map.uvs, 2)); // glTF convention: textures with flipY = false
+    }
+    const adj = packAdjacency(a.indices, a.vertexCount);
+    this.dmcUniforms.dmcAdjacency.value = floatTexture(adj.data, TEX_WIDTH, adj.height);
+    g.boundingBox = new Box3();
+    g.boundingSphere = new Sphere();
+    const track = new NumberKeyframeTrack('.time', [0, a.duration], [0, a.duration]);
+    this.animations = [new AnimationClip('dmc', a.duration, [track])];
+    for (const m of [this.material, this.customDepthMaterial, this.customDistanceMaterial].flat()) m.needsUpdate = true;
+    this.dispatchEvent({ type: 'header', animation: a });
+  }
+
+  _segment(seg, final) {
+    const a = this.animation, p = packSegment(seg, a.vertexCount);
+    const old = this.gpuSegments[seg.index];
+    if (old) { old.features.dispose(); old.basis.dispose(); }
+    this.gpuSegments[seg.index] = {
+      firstFrame: seg.firstFrame, frameCount: seg.frameCount, T: p.T,
+      features: floatTexture(p.features, TEX_WIDTH, p.featureHeight),
+      basis: floatTexture(p.basis, p.basisWidth, p.frames),
+    };
+    const g = this.geometry;
+    segmentBounds(seg, a.vertexCount, g.boundingBox);
+    g.boundingBox.getBoundingSphere(g.boundingSphere);
+    this.visible = true;
+    this.time = this._time; // shows the held frame, or the current one once it has arrived
+    if (!final) return;
+    this.dispatchEvent({ type: 'segment', index: seg.index, segment: seg, animation: a });
+    if (this.releaseSegments) a.releaseSegment(seg.index);
+  }
+
+  /** Frees the textures, the geometry and the depth materials (not the material). */
+  dispose() {
+    for (const s of this.gpuSegments) if (s) { s.features.dispose(); s.basis.dispose(); }
+    this.gpuSegments = [];
+    if (this.dmcUniforms.dmcAdjacency.value) this.dmcUniforms.dmcAdjacency.value.dispose();
+    this.geometry.dispose();
+    this.customDepthMaterial.dispose();
+    this.customDistanceMaterial.dispose();
+  }
+}
+
+// The bytes of a fetch Response as an async iterable, reporting progress.
+async function* counted(response, onProgress) {
+  const total = Number(response.headers.get('Content-Length')) || 0;
+  let loaded = 0;
+  const reader = response.body.getReader();
+  try {
+    for (;;) {
+      const { done, value } = await reader.read();
+      if (done) return;
+      loaded += value.length;
+      if (onProgress) onProgress(new ProgressEvent('progress', { lengthComputable: total > 0, loaded, total }));
+      yield value;
+    }
+  } finally {
+    reader.releaseLock();
+    response.body.cancel().catch(() => {});
+  }
+}
+
+/**
+ * Loads bare .dmc files into DMCMesh objects. onLoad gets the mesh as soon as
+ * its first segment is on the GPU (setStreaming(false): once the file is
+ * complete); the mesh keeps streaming and dispatches 'segment', 'complete'
+ * and 'error' events; `mesh.loaded` settles when the file is complete.
+ */
+export class DMCLoader extends Loader {
+  constructor(manager) {
+    super(manager);
+    this.decoder = null;
+    this.material = null;
+    this.streaming = true;
+    this.meshOptions = {};
+  }
+
+  /** The decoder to use (a Decoder of dmc-decoder or dmc-decoder/embedded, or a promise of one); default createDecoder(). */
+  setDecoder(decoder) { this.decoder = decoder; return this; }
+  /** The material of the meshes (cloned for each; default a MeshStandardMaterial). */
+  setMaterial(material) { this.material = material; return this; }
+  /** false: onLoad once the whole file is in. */
+  setStreaming(on) { this.streaming = on; return this; }
+  /** DMCMesh options: { releaseSegments, useVertexMap }. */
+  setMeshOptions(options) { this.meshOptions = options; return this; }
+
+  _decoder() {
+    if (!this.decoder) this.decoder = createDecoder();
+    return Promise.resolve(this.decoder);
+  }
+
+  load(url, onLoad, onProgress, onError) {
+    const full = this.manager.resolveURL(this.path + url);
+    this.manager.itemStart(full);
+    const failed = (e) => {
+      if (onError) onError(e); else console.error(e);
+      this.manager.itemError(full);
+      this.manager.itemEnd(full);
+    };
+    const response = fetch(full, { headers: new Headers(this.requestHeader),
+                                   credentials: this.withCredentials ? 'include' : 'same-origin' })
+      .then((r) => {
+        if (!r.ok) throw new Error(`DMCLoader: ${full}: HTTP ${r.status} ${r.statusText}`);
+        return r.body ? counted(r, onProgress) : r.arrayBuffer();
+      });
+    this.stream(response).then((mesh) => {
+      mesh.loaded.then(() => this.manager.itemEnd(full), failed);
+      if (onLoad) onLoad(mesh);
+    }, failed);
+  }
+
+  /** A mesh from whole bytes (ArrayBuffer or view); onLoad once decoded. */
+  parse(data, onLoad, onError) {
+    const s = this.streaming;
+    this.streaming = false;
+    const p = this.stream(data);
+    this.streaming = s;
+    p.then(onLoad, onError);
+    return p;
+  }
+
+  /** Streams any source decoder.stream() takes (or a promise of one) into a
+   * new DMCMesh; resolves as onLoad would. */
+  async stream(source) {
+    const decoder = await this._decoder();
+    const material = this.material ? this.material.clone() : new MeshStandardMaterial();
+    const mesh = new DMCMesh(material, this.meshOptions);
+    let first = null;
+    const shown = new Promise((resolve, reject) => { first = { resolve, reject }; });
+    mesh.loaded = (async () => {
+      try {
+        for await (const event of decoder.stream(await source)) {
+          mesh.handle(event);
+          if (this.streaming && mesh.framesDecoded > 0) first.resolve(mesh);
+        }
+        first.resolve(mesh);
+        return mesh;
+      } catch (e) {
+        first.reject(e);
+        mesh.dispatchEvent({ type: 'error', error: e });
+        throw e;
+      }
+    })();
+    mesh.loaded.catch(() => {}); // reported through onError / the 'error' event
+    return shown;
+  }
+}
