@@ -3,7 +3,6 @@
  */
 #include "internal.h"
 
-#include <stdio.h>
 #include <stdlib.h>
 
 #define DMC_STR2(x) #x
@@ -42,7 +41,7 @@ dmc_status dmc_fail(dmc_error *err, dmc_status status, const char *fmt, ...)
         va_list ap;
         err->status = status;
         va_start(ap, fmt);
-        vsnprintf(err->message, sizeof err->message, fmt, ap);
+        dmc_vformat(err->message, sizeof err->message, fmt, ap);
         va_end(ap);
     }
     return status;

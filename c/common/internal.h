@@ -27,6 +27,19 @@
  * status, so error paths read `return dmc_fail(err, DMC_ERROR_X, "...", ...);` */
 dmc_status dmc_fail(dmc_error *err, dmc_status status, const char *fmt, ...) DMC_PRINTF(3, 4);
 
+/* vsnprintf and snprintf of the library's own (format.c): the same bytes as
+ * glibc's for flags - + space # 0, width, precision, * and the conversions
+ * d i u o x X c s p % f F e E g G (floats exact, no libm), on every platform,
+ * and no libc printf in the wasm decoder. Always NUL-terminates when size > 0;
+ * returns the length the whole output would have. */
+int dmc_vformat(char *out, size_t size, const char *fmt, va_list ap);
+int dmc_format(char *out, size_t size, const char *fmt, ...) DMC_PRINTF(3, 4);
+
+/* Copies src into out (size bytes), truncating and NUL-terminating as
+ * snprintf(out, size, "%s", src) does; returns strlen(src). out and src
+ * may overlap. */
+size_t dmc_copy_string(char *out, size_t size, const char *src);
+
 /* The allocator every object keeps: the caller's or malloc/free. */
 typedef struct dmc_alloc {
     dmc_allocator a;

@@ -20,7 +20,6 @@
 
 #include <float.h>
 #include <math.h>
-#include <stdio.h>
 #include <string.h>
 
 /* Decoding a value costs at least one binary decision, and a decision at
@@ -134,13 +133,13 @@ static dmc_status stick(dmc_decoder *d, dmc_status st, dmc_error *err)
 {
     if (st == DMC_ERROR_OUT_OF_MEMORY && d->budget.refused) {
         char what[sizeof err->message];
-        snprintf(what, sizeof what, "%s", err && err->message[0] ? err->message : "memory");
+        dmc_copy_string(what, sizeof what, err && err->message[0] ? err->message : "memory");
         st = dmc_fail(err, DMC_ERROR_TOO_LARGE, "the file needs more than the memory limit of %llu bytes (%s)",
                       (unsigned long long)d->budget.limit, what);
     }
     if (st != DMC_OK && d->error == DMC_OK) {
         d->error = st;
-        snprintf(d->error_message, sizeof d->error_message, "%s", err && err->message[0] ? err->message : dmc_status_string(st));
+        dmc_copy_string(d->error_message, sizeof d->error_message, err && err->message[0] ? err->message : dmc_status_string(st));
     }
     return st;
 }

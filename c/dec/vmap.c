@@ -7,7 +7,6 @@
 #include "vmap.h"
 
 #include <math.h>
-#include <stdio.h>
 #include <stdlib.h>
 
 #define VALUES_PER_BYTE 2048u /* as decoder.c: a decision costs more than 1/190 bit */

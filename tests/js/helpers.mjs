@@ -105,11 +105,12 @@ export function expected(entry) {
 
 // What a page may fetch from the package's default entry to decode (its JS
 // and one wasm file, each gzip -9), bytes: held by tests/js/sizes.test.mjs
-// and, as Chromium fetches it, tests/browser/payload.test.mjs. About 5% above
-// what it measured (docs/WASM.md's size table), so that a growth is seen;
-// raise it on purpose only. Issue 25's goal is 30 KB (30,720 B), which the
-// wasm alone exceeds (docs/WASM.md, "What a page fetches").
-export const PAYLOAD_BUDGET = 41500;
+// and, as Chromium fetches it, tests/browser/payload.test.mjs. About 2% above
+// what it measured (docs/WASM.md's size table: 39,940 B without SIMD, after
+// dmc_fail's own formatter took musl's printf out), so that a growth is
+// seen; raise it on purpose only. Issue 25's goal is 30 KB (30,720 B), which
+// the wasm alone exceeds (docs/WASM.md, "What a page fetches").
+export const PAYLOAD_BUDGET = 40700;
 // the default entry's JS alone (index.mjs), and the single-file entries
 export const LOADER_BUDGET = 5700;
 export const EMBEDDED_BUDGET = 96000;
