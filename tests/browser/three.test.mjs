@@ -246,23 +246,24 @@ T.mixer = () => {
 };
 
 // real time: a render loop with an AnimationMixer for ms milliseconds
-T.play = (ms) => new Promise((resolve) => {
+// real time: renders until 3 distinct frames have been shown (however slow
+// the renderer), and returns the mixer's time against the clock it was fed
+T.play = () => new Promise((resolve) => {
   const mixer = new THREE.AnimationMixer(mesh);
   mixer.clipAction(mesh.animations[0]).play();
   const frames = new Set();
-  let time = 0;
-  const t0 = performance.now();
-  let last = null;
+  let time = 0, first = null, last = null;
   renderer.setAnimationLoop((now) => {
     mixer.update(last === null ? 0 : (now - last) / 1000);
+    if (first === null) first = now;
     last = now;
     renderer.render(scene, camera);
     frames.add(mesh.frame);
     time = Math.max(time, mesh.time);
-    if (performance.now() - t0 > ms) {
+    if (frames.size >= 3 || now - first > 20000) {
       renderer.setAnimationLoop(null);
       mixer.stopAllAction();
-      resolve({ frames: frames.size, time });
+      resolve({ frames: frames.size, time, elapsed: (last - first) / 1000, duration: mesh.duration });
     }
   });
 });
@@ -371,10 +372,12 @@ test('an AnimationMixer plays it: time advances, LoopRepeat wraps, LoopOnce hold
   assert.equal(r.once, r.last);
   assert.equal(r.running, false);
   assert.equal(r.set, r.wantSet);
-  const p = await page.evaluate(() => window.T.play(1500));
-  t.diagnostic(`real time, 1.5 s: ${p.frames} distinct frames shown, time ${p.time.toFixed(2)} s`);
+  const p = await page.evaluate(() => window.T.play());
+  t.diagnostic(`real time: ${p.frames} distinct frames shown in ${p.elapsed.toFixed(2)} s of clock, time ${p.time.toFixed(3)} s`);
   assert.ok(p.frames >= 3, 'frames change as it plays');
-  assert.ok(p.time > 0.3 && p.time < 1.6, 'time advances with the clock');
+  // the mixer's time is the clock's (no wrap within the clip's duration)
+  assert.ok(p.elapsed < p.duration, 'within the first loop');
+  assert.ok(Math.abs(p.time - p.elapsed) < 1e-6, 'time advances with the clock');
   noErrors();
 });
 
