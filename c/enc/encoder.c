@@ -562,6 +562,14 @@ static dmc_status segment_write(const encoder_state *e, const segment_work *w, d
     }
     if (held)
         C = w->held_columns < B ? w->held_columns : 0;
+    if (C == 0 && c.q) {
+        /* a held run whose segment took no geometry columns: Tutte's
+         * quantisation below fills the features */
+        dmc_free(alloc, c.q);
+        dmc_free(alloc, c.features);
+        c.q = NULL;
+        c.features = NULL;
+    }
     if (C > 0) { /* (none of the candidates factoring leaves Tutte alone) */
         uint32_t first = C == DMC_GEOMETRY_COLUMNS_AUTO ? GEOMETRY_AUTO_FIRST : C;
         uint32_t last = C == DMC_GEOMETRY_COLUMNS_AUTO ? GEOMETRY_AUTO_LAST : C;
