@@ -36,27 +36,23 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         } else if (ev.type == DMC_EVENT_HEADER) {
             FUZZ_REQUIRE(!header);
             header = 1;
-        } else if (ev.type == DMC_EVENT_SEGMENT) {
+        } else if (ev.type == DMC_EVENT_SEGMENT || ev.type == DMC_EVENT_PREVIEW) {
+            /* a preview: part of the segment's basis vectors, which stay */
+            int preview = ev.type == DMC_EVENT_PREVIEW;
             float frame[3 * 64];
             dmc_stream_info info;
             dmc_segment_view view;
             FUZZ_REQUIRE(header && ev.segment == segments);
             FUZZ_REQUIRE(dmc_decoder_info(d, &info) == DMC_OK);
             FUZZ_REQUIRE(dmc_decoder_segment(d, ev.segment, &view) == DMC_OK);
+            if (preview)
+                FUZZ_REQUIRE(view.basis_count > 0 && view.basis_count < view.basis_total);
             if (info.vertex_count <= 64)
                 FUZZ_REQUIRE(dmc_decoder_frame_positions(d, view.first_frame, 1, frame, &err) == DMC_OK);
-            dmc_decoder_release_segment(d, ev.segment);
-            segments++;
-        } else if (ev.type == DMC_EVENT_PREVIEW) {
-            float frame[3 * 64];
-            dmc_stream_info info;
-            dmc_segment_view view;
-            FUZZ_REQUIRE(header && ev.segment == segments);
-            FUZZ_REQUIRE(dmc_decoder_info(d, &info) == DMC_OK);
-            FUZZ_REQUIRE(dmc_decoder_segment(d, ev.segment, &view) == DMC_OK);
-            FUZZ_REQUIRE(view.basis_count > 0 && view.basis_count < view.basis_total);
-            if (info.vertex_count <= 64)
-                FUZZ_REQUIRE(dmc_decoder_frame_positions(d, view.first_frame, 1, frame, &err) == DMC_OK);
+            if (!preview) {
+                dmc_decoder_release_segment(d, ev.segment);
+                segments++;
+            }
         } else {
             ended = 1;
         }
