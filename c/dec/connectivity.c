@@ -52,7 +52,9 @@ typedef struct conn_decoder {
     uint32_t vertex_count, next;
     int bad;
     dmc_status status;    /* DMC_OK, or why growing failed (then bad is set) */
-    uint32_t *predictors; /* 3 per vertex, or NULL */
+    uint32_t *tris;       /* the triangles decoded: 3 triangle_cap + 1 entries */
+    uint32_t *predictors; /* 3 vertex_cap entries, or NULL if not wanted */
+    int want_predictors;
     /* the boundary's tables have room for triangle_cap triangles and
      * vertex_cap vertices; the traversal's stacks and the tree records
      * grow with their own depth and count */
@@ -139,14 +141,24 @@ static int reserve(conn_decoder *d, uint32_t count, uint32_t more_triangles, uin
         if (st == DMC_OK)
             st = active_reserve(&d->active, d->alloc, cap, d->err);
         if (st != DMC_OK)
-            return out_of_memory(d, st);
+            goto oom; /* (the message is the one below, with the count) */
+        if (d->want_predictors) {
+            if (!(q = conn_grow_block(d->alloc, d->predictors, 3 * (size_t)d->vertex_cap, 3 * (size_t)cap,
+                                      sizeof *d->predictors, 0xFF)))
+                goto oom;
+            d->predictors = q;
+        }
         d->vertex_cap = cap;
     }
     if (t > d->triangle_cap) {
         uint32_t cap = grown(d->triangle_cap, t, d->triangle_limit);
         st = boundary_reserve(&d->b, d->alloc, d->b.vertex_cap, 3 * (size_t)cap + 1, d->err);
         if (st != DMC_OK)
-            return out_of_memory(d, st);
+            goto oom; /* (the message is the one below, with the count) */
+        if (!(q = conn_grow_block(d->alloc, d->tris, d->tris ? 3 * (size_t)d->triangle_cap + 1 : 0,
+                                  3 * (size_t)cap + 1, sizeof *d->tris, -1)))
+            goto oom;
+        d->b.tri = d->tris = q;
         d->triangle_cap = cap;
     }
     if (!(q = grow_entries(d, d->stack, &d->stack_cap, (uint64_t)depth + 3, stack_limit, sizeof *d->stack)))
@@ -175,7 +187,8 @@ static int reserve(conn_decoder *d, uint32_t count, uint32_t more_triangles, uin
     d->count_room = slack == UINT64_MAX ? UINT64_MAX : count + slack;
     return 1;
 oom:
-    return out_of_memory(d, dmc_fail(d->err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the connectivity coder"));
+    return out_of_memory(d, dmc_fail(d->err, DMC_ERROR_OUT_OF_MEMORY,
+                                     "out of memory for the connectivity coder after %u triangles", count));
 }
 
 static void decoder_update_active(conn_decoder *d, const boundary *b, const uint32_t *tris, uint32_t t)
@@ -254,9 +267,9 @@ static uint32_t decode_vertex(conn_decoder *d, const boundary *b, int root, cons
 
 /* A tree that repeats an earlier, self-contained one: its triangles again,
  * with vertices numbered from next on. */
-static void decode_repeat(conn_decoder *d, boundary *b, uint32_t *tris, uint32_t *count, uint32_t n_trees,
-                          uint32_t T)
+static void decode_repeat(conn_decoder *d, boundary *b, uint32_t *count, uint32_t n_trees, uint32_t T)
 {
+    uint32_t *tris;
     uint32_t back = dmc_rc_decode_uint(&d->rc, &d->m.repeat_back), offset, i, t0 = *count;
     size_t c;
     tree_info src; /* a copy: reserve() may move the records */
@@ -272,6 +285,7 @@ static void decode_repeat(conn_decoder *d, boundary *b, uint32_t *tris, uint32_t
     /* (a copy starts with no gate, deferred or not: depth and n_deferred are 0) */
     if (!reserve(d, *count, src.triangles, src.vertices, 0, 0, n_trees))
         return;
+    tris = d->tris; /* (reserve() may have moved it) */
     offset = d->next - src.first_vertex;
     for (c = 0; c < 3 * (size_t)src.triangles; c++)
         tris[3 * (size_t)t0 + c] = tris[3 * (size_t)src.first_triangle + c] + offset;
@@ -289,9 +303,10 @@ static void decode_repeat(conn_decoder *d, boundary *b, uint32_t *tris, uint32_t
 }
 
 /* Appends the triangle (a, bb, apex) entered across a -> bb. */
-static void decode_child(conn_decoder *d, boundary *b, uint32_t *tris, uint32_t *count, uint32_t a,
-                         uint32_t bb, uint32_t parent_third, int parent_kind, gate *g)
+static void decode_child(conn_decoder *d, boundary *b, uint32_t *count, uint32_t a, uint32_t bb,
+                         uint32_t parent_third, int parent_kind, gate *g)
 {
+    uint32_t *tris = d->tris;
     candidates cand;
     uint32_t t = (*count)++;
     find_candidates(b, a, bb, parent_third, &cand);
@@ -311,17 +326,69 @@ static void decode_child(conn_decoder *d, boundary *b, uint32_t *tris, uint32_t 
     g->corner = 0;
 }
 
+/* Rule 1 (FORMAT.md, "Limits"): the chunk of size bytes pays for the T
+ * triangles claimed and for the vertices no triangle uses. */
+static dmc_status check_triangles_paid(size_t size, uint32_t T, dmc_error *err)
+{
+    if ((uint64_t)T <= (uint64_t)DMC_CONN_TRIANGLES_PER_BYTE * (size + 16))
+        return DMC_OK;
+    return dmc_fail(err, DMC_ERROR_FORMAT, "CONN: %u triangles need at least %llu bytes, the chunk has %zu", T,
+                    (unsigned long long)((T + DMC_CONN_TRIANGLES_PER_BYTE - 1) / DMC_CONN_TRIANGLES_PER_BYTE) - 16,
+                    size);
+}
+
+static dmc_status check_unused_paid(size_t size, uint32_t unused, dmc_error *err)
+{
+    if ((uint64_t)unused <= (uint64_t)DMC_CONN_UNUSED_PER_BYTE * (size + 16))
+        return DMC_OK;
+    return dmc_fail(err, DMC_ERROR_FORMAT,
+                    "CONN: %u vertices that no triangle uses need at least %llu bytes, the chunk has %zu", unused,
+                    ((unsigned long long)unused + DMC_CONN_UNUSED_PER_BYTE - 1) / DMC_CONN_UNUSED_PER_BYTE - 16,
+                    size);
+}
+
+/* After a successful traversal: the vertices no triangle uses are paid
+ * for, and the arrays reach their final sizes (3 T + 1 triangle entries,
+ * 3 V predictors, the new ones none). */
+static dmc_status finish(conn_decoder *d, size_t size, uint32_t V, uint32_t T)
+{
+    dmc_status st = check_unused_paid(size, V - d->next, d->err);
+    void *q;
+    if (st != DMC_OK)
+        return st;
+    if (!d->tris) {
+        if (!(d->tris = dmc_alloc_array(d->alloc, (size_t)T * 3 + 1, sizeof *d->tris)))
+            goto oom;
+        d->triangle_cap = T;
+    }
+    if (d->want_predictors && d->vertex_cap < V) {
+        if (!(q = conn_grow_block(d->alloc, d->predictors, 3 * (size_t)d->vertex_cap, 3 * (size_t)V,
+                                  sizeof *d->predictors, 0xFF)))
+            goto oom;
+        d->predictors = q;
+        d->vertex_cap = V;
+    }
+    return DMC_OK;
+oom:
+    return dmc_fail(d->err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the connectivity of %u vertices", V);
+}
+
 dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, size_t size,
-                                   uint32_t V, uint32_t T, uint32_t *tris, uint32_t *predictors,
+                                   uint32_t V, uint32_t T, uint32_t **triangles_out, uint32_t **predictors_out,
                                    dmc_error *err)
 {
     conn_decoder d;
     boundary *b = &d.b;
-    uint32_t count = 0, n_trees = 0, n_contained = 0;
+    uint32_t count = 0, n_trees = 0, n_contained = 0, *tris;
     size_t depth = 0, n_deferred = 0;
+    dmc_status st;
 
+    *triangles_out = NULL;
+    if (predictors_out)
+        *predictors_out = NULL;
+    if ((st = check_triangles_paid(size, T, err)) != DMC_OK)
+        return st;
     memset(&d, 0, sizeof d);
-    d.b.tri = tris;
     d.alloc = alloc;
     d.err = err;
     d.status = DMC_OK;
@@ -330,12 +397,7 @@ dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, 
      * vertex beyond is an error anyway */
     d.vertex_count = (uint64_t)V < 3 * (uint64_t)T ? V : 3 * T;
     d.triangle_limit = T;
-    d.predictors = predictors;
-    if (predictors) {
-        size_t i;
-        for (i = 0; i < 3 * (size_t)V; i++)
-            predictors[i] = DMC_NO_VERTEX;
-    }
+    d.want_predictors = predictors_out != NULL;
     d.next = 0;
     d.bad = 0;
     init_models(&d.m);
@@ -350,6 +412,7 @@ dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, 
          * most 3 gates (net of its pops), 1 deferred edge and 1 tree */
         if ((uint64_t)count + PASS_MAX > d.count_room && !reserve(&d, count, 3, 4, depth, n_deferred, n_trees))
             break;
+        tris = d.tris;
         while (depth == 0 && n_deferred && !d.bad && !d.rc.error) {
             gate g = d.deferred[--n_deferred];
             uint32_t base = 3 * g.triangle;
@@ -364,7 +427,7 @@ dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, 
                 d.bad = 1;
                 break;
             }
-            decode_child(&d, b, tris, &count, tris[base + g.corner], tris[left], tris[right], g.kind,
+            decode_child(&d, b, &count, tris[base + g.corner], tris[left], tris[right], g.kind,
                          &d.stack[depth++]);
         }
         if (d.bad || d.rc.error)
@@ -381,7 +444,7 @@ dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, 
             d.trees[n_trees].first_vertex = d.next;
             n_trees++;
             if (n_contained && conn_decode_bit(&d.rc, &d.m.repeat)) {
-                decode_repeat(&d, b, tris, &count, n_trees, T);
+                decode_repeat(&d, b, &count, n_trees, T);
                 continue;
             }
             t = count++;
@@ -397,7 +460,7 @@ dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, 
                         d.bad = 1;
                         break;
                     }
-                    decode_child(&d, b, tris, &count, tris[3 * (size_t)t], tris[3 * (size_t)t + 2],
+                    decode_child(&d, b, &count, tris[3 * (size_t)t], tris[3 * (size_t)t + 2],
                                  tris[3 * (size_t)t + 1], APEX_OTHER, &d.stack[depth++]);
                 } else {
                     decoder_close(&d, b, 3 * t + 2);
@@ -429,9 +492,9 @@ dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, 
             /* right edge pr -> pl, entered as pl -> pr; left edge pl -> pg,
              * entered as pg -> pl */
             if (has_l)
-                decode_child(&d, b, tris, &count, pg, pl, pr, g.kind, &child_l);
+                decode_child(&d, b, &count, pg, pl, pr, g.kind, &child_l);
             if (has_r)
-                decode_child(&d, b, tris, &count, pl, pr, pg, g.kind, &child_r);
+                decode_child(&d, b, &count, pl, pr, pg, g.kind, &child_r);
             if (has_l)
                 d.stack[depth++] = child_l;
             if (has_r)
@@ -448,9 +511,18 @@ dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, 
     dmc_free(alloc, d.deferred);
     dmc_free(alloc, d.trees);
     if (d.status != DMC_OK)
-        return d.status;
-    if (d.bad || d.rc.error)
-        return dmc_fail(err, DMC_ERROR_FORMAT,
-                        "connectivity chunk is corrupt (after %u of %u triangles)", count, T);
+        st = d.status;
+    else if (d.bad || d.rc.error)
+        st = dmc_fail(err, DMC_ERROR_FORMAT, "connectivity chunk is corrupt (after %u of %u triangles)", count, T);
+    else
+        st = finish(&d, size, V, T);
+    if (st != DMC_OK) {
+        dmc_free(alloc, d.tris);
+        dmc_free(alloc, d.predictors);
+        return st;
+    }
+    *triangles_out = d.tris;
+    if (predictors_out)
+        *predictors_out = d.predictors;
     return DMC_OK;
 }

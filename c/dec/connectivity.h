@@ -40,16 +40,23 @@ dmc_status dmc_connectivity_encode(const dmc_alloc *alloc, uint32_t vertex_count
                                    dmc_buf *out, uint32_t *new_to_old, uint32_t *predictors,
                                    dmc_error *err);
 
-/* Decodes triangle_count triangles (decoder vertex order) from data into
- * triangles_out[3 * triangle_count], and, if predictors is not NULL, the
- * parallelograms (3 * vertex_count). Hostile input gives DMC_ERROR_FORMAT,
+/* Decodes triangle_count triangles (decoder vertex order) from data. On
+ * success *triangles_out holds 3 * triangle_count + 1 entries and, if
+ * predictors_out is not NULL, *predictors_out the 3 * vertex_count
+ * parallelograms (above); both are allocated through alloc and the caller
+ * frees them (NULL on error). Rule 1 of FORMAT.md "Limits" is checked
+ * here: the chunk of `size` bytes pays for the triangles claimed and for
+ * the vertices no triangle uses. Hostile input gives DMC_ERROR_FORMAT,
  * never a read outside data or a loop longer than triangle_count steps.
- * The state it allocates grows with the triangles and vertices decoded so
- * far (tables of 1024 entries, doubling), never with the counts claimed:
- * at most about 300 t + 60 v bytes + 200 KB for t triangles and v vertices
- * (FORMAT.md, "Limits"). Errors: DMC_ERROR_FORMAT, DMC_ERROR_OUT_OF_MEMORY. */
+ * Everything allocated, the output arrays included, grows with the
+ * triangles and vertices decoded so far (tables of 1024 entries,
+ * doubling), never with the counts claimed: at most about 300 t + 60 v
+ * bytes + 200 KB of state for t triangles and v vertices, plus 12 t for
+ * the triangles and 12 v for the parallelograms (FORMAT.md, "Limits");
+ * only the unused vertices' parallelograms are added at the end, once
+ * they are paid for. Errors: DMC_ERROR_FORMAT, DMC_ERROR_OUT_OF_MEMORY. */
 dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, size_t size,
                                    uint32_t vertex_count, uint32_t triangle_count,
-                                   uint32_t *triangles_out, uint32_t *predictors, dmc_error *err);
+                                   uint32_t **triangles_out, uint32_t **predictors_out, dmc_error *err);
 
 #endif

@@ -292,46 +292,10 @@ static stage after_vertex_order(const dmc_decoder *d)
 
 static dmc_status decode_conn(dmc_decoder *d, const uint8_t *p, size_t n, dmc_error *err)
 {
-    uint32_t T = d->header.triangle_count;
-    if ((uint64_t)T > (uint64_t)DMC_CONN_TRIANGLES_PER_BYTE * (n + 16))
-        return dmc_fail(err, DMC_ERROR_FORMAT, "CONN: %u triangles need at least %llu bytes, the chunk has %zu", T,
-                        (unsigned long long)((T + DMC_CONN_TRIANGLES_PER_BYTE - 1) / DMC_CONN_TRIANGLES_PER_BYTE) - 16, n);
-    d->triangles = dmc_alloc_array(&d->alloc, (size_t)T * 3 + 1, sizeof(uint32_t));
-    if (!d->triangles)
-        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u triangles", T);
+    /* rule 1 is checked as the triangles decode (connectivity.c) */
     d->stage = (d->header.flags & DMC_FLAG_PERMUTATION) ? STAGE_PERM : after_vertex_order(d);
-    {
-        dmc_status st;
-        uint32_t used = 0;
-        size_t i;
-        if (d->header.mode == 1) {
-            /* V is checked against the chunk first, so this is justified */
-            uint32_t V = d->header.vertex_count;
-            if ((uint64_t)V > 3 * (uint64_t)T + (uint64_t)DMC_CONN_UNUSED_PER_BYTE * (n + 16))
-                return dmc_fail(err, DMC_ERROR_FORMAT, "CONN: %u vertices cannot fit in %zu bytes", V, n);
-            d->predictors = dmc_alloc_array(&d->alloc, (size_t)V * 3, sizeof(uint32_t));
-            if (!d->predictors)
-                return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u vertices", V);
-        }
-        st = dmc_connectivity_decode(&d->alloc, p, n, d->header.vertex_count, T, d->triangles,
-                                     d->predictors, err);
-        if (st != DMC_OK)
-            return st;
-        /* vertices are numbered as they appear: the largest index + 1 is
-         * the count the triangles use; the others must be paid for by the
-         * chunk's length too (FORMAT.md, "Limits") */
-        for (i = 0; i < (size_t)T * 3; i++)
-            if (d->triangles[i] + 1 > used)
-                used = d->triangles[i] + 1;
-        if ((uint64_t)(d->header.vertex_count - used) > (uint64_t)DMC_CONN_UNUSED_PER_BYTE * (n + 16))
-            return dmc_fail(err, DMC_ERROR_FORMAT,
-                            "CONN: %u vertices that no triangle uses need at least %llu bytes, the chunk has %zu",
-                            d->header.vertex_count - used,
-                            ((unsigned long long)(d->header.vertex_count - used) + DMC_CONN_UNUSED_PER_BYTE - 1) /
-                                    DMC_CONN_UNUSED_PER_BYTE - 16,
-                            n);
-        return DMC_OK;
-    }
+    return dmc_connectivity_decode(&d->alloc, p, n, d->header.vertex_count, d->header.triangle_count,
+                                   &d->triangles, d->header.mode == 1 ? &d->predictors : NULL, err);
 }
 
 /* PERM: the input index of each decoder-order vertex (permutation.c). */

@@ -310,7 +310,7 @@ dmc_status dmc_vmap_encode(const dmc_alloc *alloc, const dmc_animation *welded, 
     dmc_status st;
     old_to_new = dmc_alloc_array(alloc, V, sizeof *old_to_new);
     source = dmc_alloc_array(alloc, G, sizeof *source);
-    dec = dmc_alloc_array(alloc, (size_t)T * 3, sizeof *dec);
+    dec = NULL; /* dmc_connectivity_decode allocates it */
     corner_out = dmc_alloc_array(alloc, (size_t)T * 3, sizeof *corner_out);
     out_of = dmc_alloc_array(alloc, G, sizeof *out_of);
     order = dmc_alloc_array(alloc, G, sizeof *order);
@@ -320,13 +320,13 @@ dmc_status dmc_vmap_encode(const dmc_alloc *alloc, const dmc_animation *welded, 
     in.final_tris = dmc_alloc_array(alloc, (size_t)T * 3, sizeof *in.final_tris);
     in.recipes = dmc_alloc_array(alloc, G, sizeof *in.recipes);
     in.q = dmc_alloc_array(alloc, (size_t)G * 2, sizeof *in.q);
-    if (!old_to_new || !source || !dec || !corner_out || !out_of || !order || !l.head || !l.count || !l.next ||
+    if (!old_to_new || !source || !corner_out || !out_of || !order || !l.head || !l.count || !l.next ||
         !in.final_tris || !in.recipes || !in.q) {
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for a vertex map of %u vertices", G);
         goto done;
     }
     /* the decoder's triangles, as it will decode them */
-    st = dmc_connectivity_decode(alloc, conn, conn_size, V, T, dec, NULL, err);
+    st = dmc_connectivity_decode(alloc, conn, conn_size, V, T, &dec, NULL, err);
     if (st != DMC_OK)
         goto done;
     for (g = 0; g < V; g++)

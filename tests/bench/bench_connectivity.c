@@ -48,7 +48,6 @@ int main(int argc, char **argv)
         V = dmc_animation_vertex_count(a);
         T = dmc_animation_triangle_count(a);
         order = malloc(V * sizeof *order);
-        tris = malloc(3 * (size_t)T * sizeof *tris);
         for (rep = 0; rep < 5; rep++) {
             dmc_buf buf;
             double t0, t1, t2;
@@ -56,11 +55,12 @@ int main(int argc, char **argv)
             t0 = now();
             dmc_connectivity_encode(&alloc, V, dmc_animation_triangles(a), T, &buf, order, NULL, &err);
             t1 = now();
-            if (dmc_connectivity_decode(&alloc, buf.data, buf.size, V, T, tris, NULL, &err) != DMC_OK) {
+            if (dmc_connectivity_decode(&alloc, buf.data, buf.size, V, T, &tris, NULL, &err) != DMC_OK) {
                 fprintf(stderr, "bench_connectivity: %s\n", err.message);
                 return 1;
             }
             t2 = now();
+            dmc_free(&alloc, tris);
             if (t1 - t0 < best_enc) best_enc = t1 - t0;
             if (t2 - t1 < best_dec) best_dec = t2 - t1;
             bytes = buf.size;
@@ -75,7 +75,6 @@ int main(int argc, char **argv)
                best_enc * 1e3, best_dec * 1e3, (unsigned long long)s.permutation_bytes, s.permutation_bytes * 8.0 / V);
         dmc_buffer_free(NULL, file);
         free(order);
-        free(tris);
         dmc_animation_destroy(a);
     }
     return 0;

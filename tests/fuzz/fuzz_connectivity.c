@@ -15,14 +15,13 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     V = 1 + (((uint32_t)data[0] << 8) | data[1]) % 4096;
     T = (((uint32_t)data[2] << 8) | data[3]) % 8192;
     dmc_alloc_init(&alloc, &fuzz_allocator);
-    tris = malloc((3 * (size_t)T + 1) * sizeof *tris);
-    st = dmc_connectivity_decode(&alloc, data + 4, size - 4, V, T, tris, NULL, &err);
+    st = dmc_connectivity_decode(&alloc, data + 4, size - 4, V, T, &tris, NULL, &err);
     FUZZ_REQUIRE(st == DMC_OK || st == DMC_ERROR_FORMAT || st == DMC_ERROR_OUT_OF_MEMORY);
     if (st == DMC_OK) {
         size_t i;
         for (i = 0; i < 3 * (size_t)T; i++)
             FUZZ_REQUIRE(tris[i] < V);
     }
-    free(tris);
+    dmc_free(&alloc, tris);
     return 0;
 }

@@ -136,10 +136,12 @@ test('stream() reads a Blob', async () => {
   last.animation.dispose();
 });
 
-// The file with its CONN chunk padded by `padding` zero bytes (legal) and
-// HEAD claiming the most triangles FORMAT.md's rule 1 lets them pay for,
-// 64 (n + 16): about 256 bytes of decoder state each. CRCs recomputed.
-function paddedConnectivity(file, padding) {
+// The file with its CONN chunk padded by `padding` bytes of `fill` (zero
+// bytes are legal and decode as degenerate triangles, about 110 bytes of
+// decoder state each; 0xFF bytes make the stream fail soon after the real
+// triangles) and HEAD claiming the most triangles FORMAT.md's rule 1 lets
+// them pay for, 64 (n + 16). CRCs recomputed.
+function paddedConnectivity(file, padding, fill = 0) {
   const u32 = (b, o) => new DataView(b.buffer, b.byteOffset).getUint32(o, true);
   const parts = [file.subarray(0, 8)];
   for (let off = 8; off + 12 <= file.length;) {
@@ -147,6 +149,7 @@ function paddedConnectivity(file, padding) {
     const grow = tag === 'CONN' ? padding : 0;
     const chunk = new Uint8Array(12 + len + grow);
     chunk.set(file.subarray(off, off + 8 + len));
+    chunk.fill(fill, 8 + len, 8 + len + grow);
     const view = new DataView(chunk.buffer);
     view.setUint32(4, len + grow, true);
     if (tag === 'HEAD') {
@@ -165,14 +168,26 @@ test('maxMemory: a file that needs more is refused before the memory is taken', 
   assert.equal((await createDecoder({ maxMemory: Infinity })).maxMemory, Infinity);
   for (const bad of [0, -1, 1.5, '1e6', NaN, 2 ** 33])
     await assert.rejects(createDecoder({ maxMemory: bad }), isStatus('DMC_ERROR_INVALID_ARGUMENT', /maxMemory/), String(bad));
-  // 64 KB of padding pays for 4.2 million claimed triangles (a gigabyte of
-  // state in the native build); under a 16 MB cap the instance stays small
+  // 64 KB of zero padding pays for 4.2 million claimed triangles, which
+  // really decode (about 470 MB of state and triangle list); under a 16 MB
+  // cap the instance stays small: the cap counts live blocks, and the
+  // blocks that doubling frees are too small to reuse, so the heap ends
+  // about 19 MB above its start
   const bomb = paddedConnectivity(vector(manifest.valid[0].file), 65536);
   const capped = await createDecoder({ maxMemory: 16 * 1024 * 1024 });
   const before = capped.memoryBytes;
   assert.throws(() => capped.decode(bomb),
-    isStatus('DMC_ERROR_TOO_LARGE', /the file needs more than the memory limit of 16777216 bytes \(out of memory for \d+ triangles\)/));
-  assert.ok(capped.memoryBytes <= before + 17 * 1024 * 1024, `${before} -> ${capped.memoryBytes}`);
+    isStatus('DMC_ERROR_TOO_LARGE', /the file needs more than the memory limit of 16777216 bytes \(out of memory for the connectivity coder after \d+ triangles\)/));
+  assert.ok(capped.memoryBytes <= before + 20 * 1024 * 1024, `${before} -> ${capped.memoryBytes}`);
+  // a lying count costs what the bytes decode: 4.2 million triangles
+  // claimed, 102 decoded before the 0xFF bytes fail, and the wasm memory
+  // does not grow past its first 4 MB (it used to grow by the 50 MB
+  // triangle list for the claim before a triangle decoded)
+  const liar = paddedConnectivity(vector(manifest.valid[0].file), 65536, 0xff);
+  const fresh = await createDecoder();
+  const start = fresh.memoryBytes;
+  assert.throws(() => fresh.decode(liar), isStatus('DMC_ERROR_FORMAT', /connectivity chunk is corrupt \(after 102 of 4196928 triangles\)/));
+  assert.equal(fresh.memoryBytes, start);
   // and the decoder still decodes what fits
   const good = manifest.valid[0];
   const a = capped.decode(vector(good.file));

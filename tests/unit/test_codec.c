@@ -101,13 +101,13 @@ static int compare_u64(const void *a, const void *b)
 static size_t round_trip_connectivity(uint32_t V, const uint32_t *tris, uint32_t T)
 {
     uint32_t *pred_enc = malloc((3 * (size_t)V + 1) * sizeof *pred_enc);
-    uint32_t *pred_dec = malloc((3 * (size_t)V + 1) * sizeof *pred_dec);
+    uint32_t *pred_dec = NULL;
     size_t size;
     dmc_alloc alloc;
     dmc_buf buf;
     dmc_error err = {0};
     uint32_t *order = malloc((V + 1) * sizeof *order), *old_to_new = malloc((V + 1) * sizeof *old_to_new);
-    uint32_t *decoded = malloc((3 * (size_t)T + 1) * sizeof *decoded);
+    uint32_t *decoded = NULL;
     uint64_t *a = malloc((T + 1) * sizeof *a), *b = malloc((T + 1) * sizeof *b);
     uint32_t i;
     unsigned char *seen = calloc(V + 1, 1);
@@ -120,7 +120,7 @@ static size_t round_trip_connectivity(uint32_t V, const uint32_t *tris, uint32_t
         seen[order[i]] = 1;
         old_to_new[order[i]] = i;
     }
-    assert_int_equal(dmc_connectivity_decode(&alloc, buf.data, buf.size, V, T, decoded, pred_dec, &err), DMC_OK);
+    assert_int_equal(dmc_connectivity_decode(&alloc, buf.data, buf.size, V, T, &decoded, &pred_dec, &err), DMC_OK);
     assert_memory_equal(pred_enc, pred_dec, 3 * (size_t)V * sizeof *pred_enc);
     for (i = 0; i < T; i++) {
         uint32_t t[3] = {old_to_new[tris[3 * i]], old_to_new[tris[3 * i + 1]], old_to_new[tris[3 * i + 2]]};
@@ -132,16 +132,19 @@ static size_t round_trip_connectivity(uint32_t V, const uint32_t *tris, uint32_t
     assert_memory_equal(a, b, T * sizeof *a);
     /* every truncation of the stream fails cleanly or decodes T triangles */
     for (i = 0; i < buf.size; i++) {
-        dmc_status st = dmc_connectivity_decode(&alloc, buf.data, i, V, T, decoded, NULL, &err);
+        uint32_t *cut = NULL;
+        dmc_status st = dmc_connectivity_decode(&alloc, buf.data, i, V, T, &cut, NULL, &err);
         assert_true(st == DMC_OK || st == DMC_ERROR_FORMAT);
+        assert_true((st == DMC_OK) == (cut != NULL));
+        dmc_free(&alloc, cut);
     }
     size = buf.size;
     dmc_buf_free(&buf);
     free(pred_enc);
-    free(pred_dec);
+    dmc_free(&alloc, pred_dec);
     free(order);
     free(old_to_new);
-    free(decoded);
+    dmc_free(&alloc, decoded);
     free(a);
     free(b);
     free(seen);
@@ -378,7 +381,7 @@ static void test_permutation(void **state)
 static void test_connectivity_random_bytes(void **state)
 {
     uint8_t bytes[256];
-    uint32_t tri[3 * 200];
+    uint32_t *tri;
     dmc_alloc alloc;
     dmc_error err = {0};
     int k;
@@ -390,8 +393,9 @@ static void test_connectivity_random_bytes(void **state)
         for (i = 0; i < sizeof bytes; i++)
             bytes[i] = (uint8_t)next_random();
         st = dmc_connectivity_decode(&alloc, bytes, 1 + next_random() % sizeof bytes, 1 + next_random() % 300,
-                                     next_random() % 200, tri, NULL, &err);
+                                     next_random() % 200, &tri, NULL, &err);
         assert_true(st == DMC_OK || st == DMC_ERROR_FORMAT);
+        dmc_free(&alloc, tri);
     }
 }
 

@@ -481,8 +481,8 @@ static uint8_t *lying_triangle_count(const uint8_t *bytes, size_t n, size_t padd
 /* ---- memory grows with the triangles decoded ------------------------------------------------ */
 
 /* The connectivity decoder alone on CONN payload p (n bytes) claiming V
- * vertices and T triangles, its allocations counted (the triangle list,
- * the caller's, is not): *done is the triangles decoded, from the error
+ * vertices and T triangles, its allocations counted (the triangle list it
+ * returns included): *done is the triangles decoded, from the error
  * message when it fails. */
 static dmc_status conn_counted(const uint8_t *p, size_t n, uint32_t V, uint32_t T, test_counter *c,
                                uint32_t *done)
@@ -490,29 +490,30 @@ static dmc_status conn_counted(const uint8_t *p, size_t n, uint32_t V, uint32_t 
     dmc_allocator user = {test_count_alloc, test_count_free, c};
     dmc_alloc al;
     dmc_error err = {0};
-    uint32_t *tris = malloc(3 * (size_t)T * sizeof *tris + 4), claimed = 0;
+    uint32_t *tris = NULL, claimed = 0;
     dmc_status st;
-    assert_non_null(tris);
     dmc_alloc_init(&al, &user);
-    st = dmc_connectivity_decode(&al, p, n, V, T, tris, NULL, &err);
+    st = dmc_connectivity_decode(&al, p, n, V, T, &tris, NULL, &err);
     *done = T;
     if (st != DMC_OK) {
         const char *at = strstr(err.message, "(after ");
         assert_int_equal(st, DMC_ERROR_FORMAT);
+        assert_null(tris);
         assert_non_null(at);
         assert_int_equal(sscanf(at, "(after %u of %u triangles)", done, &claimed), 2);
         assert_int_equal(claimed, T);
     }
+    dmc_free(&al, tris);
     assert_int_equal(c->current, 0);
-    free(tris);
     return st;
 }
 
-/* FORMAT.md "Limits": the connectivity decoder's state, t triangles and v
- * vertices decoded, its tables at least GROW_MIN (1024) entries each. */
+/* FORMAT.md "Limits": the connectivity decoder's state and its triangle
+ * list (12 bytes a triangle), t triangles and v vertices decoded, its
+ * tables at least GROW_MIN (1024) entries each. */
 static size_t conn_state_bound(uint32_t t, uint32_t v)
 {
-    return 300 * (size_t)t + 60 * (size_t)v + 200 * 1024;
+    return 312 * (size_t)t + 60 * (size_t)v + 200 * 1024;
 }
 
 /* A header whose triangle count lies costs memory for the triangles the
@@ -522,9 +523,9 @@ static size_t conn_state_bound(uint32_t t, uint32_t v)
  * each, before decoding one). Padded with 0xFF bytes, the stream fails a
  * few thousand triangles after the real ones: the connectivity decoder
  * then holds no more than for the honest file and its doubling slack,
- * within the bound above and under a byte a claimed triangle; the whole
- * decode adds only the input and the caller's triangle list (12 T: it is
- * the decoder's output, sized by HEAD). Zero padding is a valid stream of
+ * within the bound above and under a byte a claimed triangle (its
+ * triangle list grows as the triangles decode too); the whole decode adds
+ * only the input. Zero padding is a valid stream of
  * degenerate triangles (each costs about a tenth of a bit, less than rule
  * 1's 1/64 byte): those the decoder really decodes, every claimed one, and
  * its state stays within the bound for them. */
@@ -546,7 +547,7 @@ static void test_memory_grows_with_decoded(void **state)
     assert_true(honest.peak >= 60 * (size_t)T); /* not vacuous: about 75 bytes a triangle */
     {
         /* every allocation, growth included, failing in turn: a clean DMC_ERROR_OUT_OF_MEMORY */
-        uint32_t *tris = malloc(3 * (size_t)T * sizeof *tris);
+        uint32_t *tris = NULL;
         long k;
         assert_true(honest.allocs > 20); /* it grew */
         for (k = 1; k <= honest.allocs; k++) {
@@ -557,12 +558,12 @@ static void test_memory_grows_with_decoded(void **state)
             dmc_alloc_init(&al, &user);
             f.fail_at = k;
             assert_int_equal(dmc_connectivity_decode(&al, bytes + conn + 8, dmc_load_le32(bytes + conn + 4), V, T,
-                                                     tris, NULL, &err),
+                                                     &tris, NULL, &err),
                              DMC_ERROR_OUT_OF_MEMORY);
+            assert_null(tris);
             assert_int_equal(f.current, 0);
             assert_int_equal(f.allocs, f.frees);
         }
-        free(tris);
     }
 
     lie = lying_triangle_count_fill(bytes, n, 65536, DMC_CONN_TRIANGLES_PER_BYTE, 0xFF, &lie_n);
@@ -579,7 +580,10 @@ static void test_memory_grows_with_decoded(void **state)
     /* the whole decode: the input, the caller's triangle list for the claim, the state for what decoded */
     assert_int_equal(decode_counted(lie, lie_n, &whole), DMC_ERROR_FORMAT);
     assert_int_equal(whole.current, 0);
-    assert_true(whole.peak <= 3 * lie_n + 12 * (size_t)claimed + 4 + c.peak + 4096);
+    assert_true(whole.peak <= 3 * lie_n + c.peak + 4096);
+    print_message("connectivity: honest %zu B for %u triangles; 0xFF padding %zu B after %u of %u claimed; whole "
+                  "decode %zu B\n",
+                  (size_t)honest.peak, T, (size_t)c.peak, done, claimed, (size_t)whole.peak);
 
     /* zero padding: 285,760 degenerate triangles that really decode */
     zero = lying_triangle_count_fill(bytes, n, 4096, DMC_CONN_TRIANGLES_PER_BYTE, 0, &zero_n);
@@ -589,8 +593,48 @@ static void test_memory_grows_with_decoded(void **state)
     assert_int_equal(conn_counted(zero + zero_conn + 8, dmc_load_le32(zero + zero_conn + 4), V, claimed, &c, &done),
                      DMC_OK);
     assert_true(c.peak <= conn_state_bound(claimed, V));
+    print_message("connectivity: zero padding %zu B for %u triangles\n", (size_t)c.peak, claimed);
     free(zero);
     free(lie);
+    dmc_buffer_free(NULL, bytes);
+    dmc_animation_destroy(a);
+}
+
+/* A mesh whose vertices mostly belong to no triangle is valid, and each
+ * such vertex is a component of its own that needs an anchor. The worst
+ * such file has all positions equal, so that its values cost next to
+ * nothing and only CONN's padding pays for the vertices (rule 1: 8 a
+ * byte): one triangle, 16,381 unused vertices, 2 frames. Its decode,
+ * output included, peaks at 1,277 bytes a byte (V = 2^k vertices, no
+ * triangles and B = 1 took 70 KB a byte before rule 1 held them). */
+static void test_unused_vertices_paid(void **state)
+{
+    const uint32_t V = 16384, F = 2, tri[3] = {0, 1, 2};
+    dmc_animation *a = NULL;
+    dmc_error err = {0};
+    test_counter c = {0};
+    uint8_t *bytes;
+    size_t n;
+    uint32_t i, f;
+    (void)state;
+    assert_int_equal(dmc_animation_create(V, F, NULL, &a, &err), DMC_OK);
+    for (f = 0; f < F; f++)
+        for (i = 0; i < V; i++) {
+            float *q = dmc_animation_positions(a) + ((size_t)f * V + i) * 3;
+            q[0] = (float)(i == 1);
+            q[1] = (float)(i == 2);
+            q[2] = (float)f * 0.1f;
+        }
+    assert_int_equal(dmc_animation_set_triangles(a, tri, 1, &err), DMC_OK);
+    bytes = encode(a, 1, 0, 0, &n);
+    /* CONN's padding pays for the unused vertices; next to it the rest is small */
+    assert_true(n >= (V - 3) / DMC_CONN_UNUSED_PER_BYTE && n <= (V - 3) / DMC_CONN_UNUSED_PER_BYTE + 512);
+    assert_int_equal(decode_counted(bytes, n, &c), DMC_OK);
+    assert_int_equal(c.current, 0);
+    print_message("%u vertices, %u of them unused: %zu bytes, decode peak %zu B (%.1f a byte)\n", V, V - 3, n,
+                  (size_t)c.peak, (double)c.peak / (double)n);
+    assert_true(c.peak >= 12 * (size_t)V * F); /* not vacuous: the output alone */
+    assert_true(c.peak <= 1300 * n);
     dmc_buffer_free(NULL, bytes);
     dmc_animation_destroy(a);
 }
@@ -780,6 +824,7 @@ int main(void)
         cmocka_unit_test(test_factorisation_paid),
         cmocka_unit_test(test_claims_refused_before_allocating),
         cmocka_unit_test(test_memory_grows_with_decoded),
+        cmocka_unit_test(test_unused_vertices_paid),
         cmocka_unit_test(test_memory_limit),
         cmocka_unit_test(test_out_of_memory_everywhere),
         cmocka_unit_test(test_odd_encoder_inputs),
