@@ -53,7 +53,7 @@ extern "C" {
 #define DMC_VERSION_NUMBER (DMC_VERSION_MAJOR * 10000 + DMC_VERSION_MINOR * 100 + DMC_VERSION_PATCH)
 /* ... and of the .dmc format it writes (docs/FORMAT.md, "Versions"): a
  * decoder reads every minor version of its major version. */
-#define DMC_FORMAT_VERSION_MAJOR 2
+#define DMC_FORMAT_VERSION_MAJOR 3
 #define DMC_FORMAT_VERSION_MINOR 0
 
 /* DMC_VERSION_NUMBER of the library linked at run time (it may differ from

@@ -21,13 +21,15 @@
 /* FORMAT.md "Limits", rule 1: a CONN chunk of n bytes may claim at most
  * DMC_CONN_TRIANGLES_PER_BYTE (n + 16) triangles and leave at most
  * DMC_CONN_UNUSED_PER_BYTE (n + 16) vertices that no triangle uses, so
- * that the triangle list (12 bytes a claimed triangle), the decoder's
- * state (at most about 300 bytes a decoded triangle) and the per-vertex
- * tables are paid for by the chunk. Honest meshes code 7-26
- * triangles a byte; the encoder pads the chunk with zero bytes after its
- * coded stream where a mesh codes tighter or leaves vertices unused. */
+ * that the decoder's state (at most about 300 bytes a decoded triangle)
+ * and the per-vertex tables are paid for by the chunk: an unused vertex
+ * is a component of its own whose values can cost next to nothing, and
+ * it costs a decoder about 150 bytes, so it pays a byte (format 3.0; 2.0
+ * allowed 8 a byte). Honest meshes code 7-26 triangles a byte; the
+ * encoder pads the chunk with zero bytes after its coded stream where a
+ * mesh codes tighter or leaves vertices unused. */
 #define DMC_CONN_TRIANGLES_PER_BYTE 64u
-#define DMC_CONN_UNUSED_PER_BYTE 8u
+#define DMC_CONN_UNUSED_PER_BYTE 1u
 
 /* Encodes triangle_count triangles over vertex_count vertices, appended
  * to out (range-coded bytes, then zero bytes if a stream of copies is too

@@ -881,7 +881,7 @@ static void test_hostile_bytes(void **state)
     copy[0] = 'X';
     assert_int_equal(dmc_decode(copy, size, NULL, &b, &err), DMC_ERROR_FORMAT);
     memcpy(copy, bytes, size);
-    copy[4] = 3;
+    copy[4] = DMC_FORMAT_VERSION_MAJOR + 1;
     assert_int_equal(dmc_decode(copy, size, NULL, &b, &err), DMC_ERROR_UNSUPPORTED);
     /* single-bit flips and byte overwrites: CRC or validation catches them */
     for (k = 0; k < 2000; k++) {

@@ -111,11 +111,11 @@ static size_t chunk_offset(const uint8_t *b, size_t n, uint32_t tag)
 /* The most a mutant of a valid file may make the decoder hold beyond the
  * valid file's peak (FORMAT.md, "Limits"): its input twice, and what its
  * CONN chunk can pay for, 64 claimed triangles a byte at about 256 bytes
- * each and 8 unused vertices a byte at about 256 bytes each. */
+ * each and 1 unused vertex a byte at about 256 bytes. */
 static size_t mutant_bound(size_t valid_peak, const uint8_t *bytes, size_t n)
 {
     size_t conn = dmc_load_le32(bytes + chunk_offset(bytes, n, DMC_TAG_CONN) + 4);
-    return valid_peak + 2 * n + (64 + 8) * 256 * (conn + 16);
+    return valid_peak + 2 * n + (64 + 1) * 256 * (conn + 16);
 }
 
 /* Every truncation (or an even sample of 3000 on large files), 1000 bit
@@ -603,10 +603,12 @@ static void test_memory_grows_with_decoded(void **state)
 /* A mesh whose vertices mostly belong to no triangle is valid, and each
  * such vertex is a component of its own that needs an anchor. The worst
  * such file has all positions equal, so that its values cost next to
- * nothing and only CONN's padding pays for the vertices (rule 1: 8 a
+ * nothing and only CONN's padding pays for the vertices (rule 1: one a
  * byte): one triangle, 16,381 unused vertices, 2 frames. Its decode,
- * output included, peaks at 1,277 bytes a byte (V = 2^k vertices, no
- * triangles and B = 1 took 70 KB a byte before rule 1 held them). */
+ * output included, peaks at 177 bytes a byte, less than honest files do
+ * (default encodes: chickenCrossing 193, pdance 351). Format 2.0 allowed 8 unused vertices a byte, and this file peaked
+ * at 1,277 bytes a byte; V = 2^k vertices, no triangles and B = 1 took 70
+ * KB a byte before rule 1 held them at all. */
 static void test_unused_vertices_paid(void **state)
 {
     const uint32_t V = 16384, F = 2, tri[3] = {0, 1, 2};
@@ -634,7 +636,7 @@ static void test_unused_vertices_paid(void **state)
     print_message("%u vertices, %u of them unused: %zu bytes, decode peak %zu B (%.1f a byte)\n", V, V - 3, n,
                   (size_t)c.peak, (double)c.peak / (double)n);
     assert_true(c.peak >= 12 * (size_t)V * F); /* not vacuous: the output alone */
-    assert_true(c.peak <= 1300 * n);
+    assert_true(c.peak <= 185 * n);
     dmc_buffer_free(NULL, bytes);
     dmc_animation_destroy(a);
 }

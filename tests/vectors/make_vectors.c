@@ -646,8 +646,12 @@ int main(int argc, char **argv)
     b[1] = 'X';
     add_invalid("bad_signature.dmc", "signature \\x89XMC", b, ms, "DMC_ERROR_FORMAT", "signature");
     b = copy_bytes(m, ms);
-    b[4] = 3;
-    add_invalid("version_3.dmc", "major version 3", b, ms, "DMC_ERROR_UNSUPPORTED", "version 3.0");
+    b[4] = 4;
+    add_invalid("version_4.dmc", "major version 4", b, ms, "DMC_ERROR_UNSUPPORTED", "version 4.0");
+    b = copy_bytes(m, ms);
+    b[4] = 2;
+    add_invalid("version_2.dmc", "major version 2 (8 unused vertices a CONN byte)", b, ms,
+                "DMC_ERROR_UNSUPPORTED", "version 2.0");
     b = copy_bytes(m, ms);
     b[4] = 1;
     add_invalid("version_1.dmc", "major version 1 (before progressive segments)", b, ms, "DMC_ERROR_UNSUPPORTED",
@@ -838,10 +842,10 @@ int main(int argc, char **argv)
         add_invalid("conn_triangles.dmc", "multi_segment.dmc with HEAD triangle_count one more than its CONN chunk "
                     "pays for, 64 (n + 16) + 1, CRC valid", b, ms, "DMC_ERROR_FORMAT", "triangles need at least");
         b = copy_bytes(m, ms);
-        put_le32(b + head + 8, le32(m + head + 8) + 8 * (n + 16) + 1);
+        put_le32(b + head + 8, le32(m + head + 8) + (n + 16) + 1);
         fix_crc(b, head);
         add_invalid("conn_unused.dmc", "multi_segment.dmc with HEAD vertex_count raised by one more unused vertex "
-                    "than its CONN chunk pays for, 8 (n + 16) + 1, CRC valid", b, ms, "DMC_ERROR_FORMAT",
+                    "than its CONN chunk pays for, n + 16 + 1, CRC valid", b, ms, "DMC_ERROR_FORMAT",
                     "vertices that no triangle uses need at least");
     }
     {
