@@ -108,8 +108,8 @@ dmc_status dmc_enc_segment_project(const encoder_state *e, segment_work *w, dmc_
 dmc_neighbours dmc_enc_coder_neighbours(const encoder_state *e);
 dmc_status dmc_enc_coddyc_quantise(const encoder_state *e, const segment_work *w, int32_t **q_out,
                                    double **rec_out, dmc_error *err);
-void dmc_enc_round_column(const encoder_state *e, const dmc_laplacian *lap, const segment_work *w,
-                          const double *steps, const double *parts, double *y, int32_t *q, uint32_t j, int weight);
+void dmc_enc_round_column(const encoder_state *e, const dmc_laplacian *lap, const double *steps,
+                          const double *parts, double *y, int32_t *q, int weight);
 dmc_status dmc_enc_segment_quantise(const encoder_state *e, const dmc_laplacian *lap,
                                     const segment_work *w, int32_t **q_out, dmc_error *err);
 dmc_status dmc_enc_decoder_solve(const encoder_state *e, const dmc_laplacian *lap, dmc_cholesky *chol,

@@ -97,8 +97,10 @@ dmc_status dmc_enc_coddyc_quantise(const encoder_state *e, const segment_work *w
     return DMC_OK;
 }
 
-/* One column's vertex rows of y rounded into q in coder order. With
- * noise shaping, the share S of each rounding error is taken off the
+/* One column's vertex rows rounded in coder order: y and q hold that
+ * column alone, V entries each (a column of the V x B arrays is B entries
+ * apart, and on a big mesh the neighbours' updates then miss the cache at
+ * every step). With noise shaping, the share S of each rounding error is taken off the
  * targets of the vertex's neighbours not yet rounded: plain rounding
  * leaves independent errors that the solve turns into a smooth field whose
  * strain varies from vertex to vertex; with neighbouring errors partly
@@ -106,23 +108,22 @@ dmc_status dmc_enc_coddyc_quantise(const encoder_state *e, const segment_work *w
  * (>= 0), a dead zone towards the feature coder's prediction: a value one
  * step nearer to it is taken when its error stays within DEAD_ZONE of a
  * step more than rounding's (the smaller difference costs fewer bits).
- * Changes y's column. */
-void dmc_enc_round_column(const encoder_state *e, const dmc_laplacian *lap, const segment_work *w,
-                          const double *steps, const double *parts, double *y, int32_t *q, uint32_t j, int weight)
+ * Changes y. */
+void dmc_enc_round_column(const encoder_state *e, const dmc_laplacian *lap, const double *steps,
+                          const double *parts, double *y, int32_t *q, int weight)
 {
-    uint32_t V = e->anim->vertex_count, B = w->basis_count, v, k;
+    uint32_t V = e->anim->vertex_count, v, k;
     dmc_neighbours nb = dmc_enc_coder_neighbours(e);
     for (v = 0; v < V; v++) {
-        size_t at = (size_t)v * B + j;
         double error;
-        q[at] = dmc_quantise(y[at], steps[v]);
+        q[v] = dmc_quantise(y[v], steps[v]);
         if (weight >= 0)
-            q[at] = towards_prediction(q[at], dmc_features_prediction(q, B, &nb, v, j, (unsigned)weight),
-                                       y[at] / steps[v]);
-        error = q[at] * steps[v] - y[at];
+            q[v] = towards_prediction(q[v], dmc_features_prediction(q, 1, &nb, v, 0, (unsigned)weight),
+                                      y[v] / steps[v]);
+        error = q[v] * steps[v] - y[v];
         for (k = lap->offsets[v]; k < lap->offsets[v + 1]; k++)
             if (parts[k] != 0.0)
-                y[(size_t)lap->neighbours[k] * B + j] -= parts[k] * error;
+                y[lap->neighbours[k]] -= parts[k] * error;
     }
 }
 
@@ -162,32 +163,42 @@ static dmc_status quantise_columns(const encoder_state *e, const dmc_laplacian *
 {
     uint32_t V = e->anim->vertex_count, N = lap->anchor_count, B = w->basis_count, v, j;
     double *target = dmc_alloc_array(e->alloc, (size_t)V + 1, sizeof *target);
+    double *column = dmc_alloc_array(e->alloc, (size_t)V + 1, sizeof *column);
+    int32_t *qcolumn = dmc_alloc_array(e->alloc, (size_t)V + 1, sizeof *qcolumn);
     double *steps = dmc_alloc_array(e->alloc, (size_t)V + N + 1, sizeof *steps);
     double *parts = dmc_alloc_array(e->alloc, (size_t)lap->offsets[V] + 1, sizeof *parts);
     dmc_neighbours nb = dmc_enc_coder_neighbours(e);
-    if (!target || !steps || !parts) {
+    if (!target || !column || !qcolumn || !steps || !parts) {
         dmc_free(e->alloc, target);
+        dmc_free(e->alloc, column);
+        dmc_free(e->alloc, qcolumn);
         dmc_free(e->alloc, steps);
         dmc_free(e->alloc, parts);
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the quantiser");
     }
     row_quantisers(e, lap, w, steps, parts);
     for (j = c0; j < c1; j++) {
-        if (!dead_zone) {
-            dmc_enc_round_column(e, lap, w, steps, parts, y, q, j, -1);
-            continue;
+        for (v = 0; v < V; v++)
+            column[v] = y[(size_t)v * B + j];
+        if (dead_zone)
+            memcpy(target, column, (size_t)V * sizeof *target);
+        dmc_enc_round_column(e, lap, steps, parts, column, qcolumn, -1);
+        if (dead_zone) {
+            memcpy(column, target, (size_t)V * sizeof *column);
+            dmc_enc_round_column(e, lap, steps, parts, column, qcolumn,
+                                 (int)dmc_features_weight(qcolumn, 1, &nb, V, 0));
         }
-        for (v = 0; v < V; v++)
-            target[v] = y[(size_t)v * B + j];
-        dmc_enc_round_column(e, lap, w, steps, parts, y, q, j, -1);
-        for (v = 0; v < V; v++)
-            y[(size_t)v * B + j] = target[v];
-        dmc_enc_round_column(e, lap, w, steps, parts, y, q, j, (int)dmc_features_weight(q, B, &nb, V, j));
+        for (v = 0; v < V; v++) {
+            q[(size_t)v * B + j] = qcolumn[v];
+            y[(size_t)v * B + j] = column[v];
+        }
     }
     for (v = V; v < V + N; v++)
         for (j = c0; j < c1; j++)
             q[(size_t)v * B + j] = dmc_quantise(y[(size_t)v * B + j], steps[v]);
     dmc_free(e->alloc, target);
+    dmc_free(e->alloc, column);
+    dmc_free(e->alloc, qcolumn);
     dmc_free(e->alloc, steps);
     dmc_free(e->alloc, parts);
     return DMC_OK;
