@@ -82,12 +82,14 @@ static void amd_compress(amd_state *s)
     s->pfree = dst;
 }
 
-dmc_status dmc_amd_order(const dmc_alloc *al, int32_t n, const size_t *gp, const int32_t *gi,
-                         int32_t *perm, int32_t *ndense_out)
+/* Vertices ninner..n-1 are a halo: in the graph (they count in the
+ * degrees) but never pivots, never merged, and not in perm. */
+static dmc_status amd_order(const dmc_alloc *al, int32_t n, int32_t ninner, const size_t *gp,
+                            const int32_t *gi, int32_t *perm, int32_t *ndense_out)
 {
     amd_state S, *s = &S;
     dmc_status status = DMC_ERROR_OUT_OF_MEMORY;
-    int32_t i, nn, ndense = 0, dense, mindeg, nel, kstep;
+    int32_t i, nn, nall, ndense = 0, dense, mindeg, nel, kstep;
     int64_t wflg;
     uint64_t want;
     size_t nz = gp[n];
@@ -123,7 +125,7 @@ dmc_status dmc_amd_order(const dmc_alloc *al, int32_t n, const size_t *gp, const
     ALLOC(s->iw, s->iwlen);
 
     for (i = 0; i < n; i++) {
-        s->state[i] = (gp[i + 1] - gp[i] > (size_t)dense) ? AMD_DENSE : AMD_VAR;
+        s->state[i] = (i < ninner && gp[i + 1] - gp[i] > (size_t)dense) ? AMD_DENSE : AMD_VAR;
         if (s->state[i] == AMD_DENSE)
             ndense++;
     }
@@ -147,10 +149,11 @@ dmc_status dmc_amd_order(const dmc_alloc *al, int32_t n, const size_t *gp, const
     for (i = 0; i <= n; i++)
         s->head[i] = -1;
     for (i = 0; i < n; i++)
-        if (s->state[i] == AMD_VAR)
+        if (s->state[i] == AMD_VAR && i < ninner)
             amd_dlist_insert(s, i, s->degree[i]);
 
-    nn = n - ndense;
+    nn = ninner - ndense;
+    nall = n - ndense;
     nel = 0;
     mindeg = 0;
     wflg = 2;
@@ -180,7 +183,8 @@ dmc_status dmc_amd_order(const dmc_alloc *al, int32_t n, const size_t *gp, const
                     degme += s->nv[i];
                     s->nv[i] = -s->nv[i];
                     s->iw[pme2++] = i;
-                    amd_dlist_remove(s, i);
+                    if (i < ninner)
+                        amd_dlist_remove(s, i);
                 }
             }
         } else {
@@ -227,7 +231,8 @@ dmc_status dmc_amd_order(const dmc_alloc *al, int32_t n, const size_t *gp, const
                         degme += s->nv[i];
                         s->nv[i] = -s->nv[i];
                         s->iw[s->pfree++] = i;
-                        amd_dlist_remove(s, i);
+                        if (i < ninner)
+                            amd_dlist_remove(s, i);
                     }
                 }
                 if (e != me) {
@@ -300,7 +305,7 @@ dmc_status dmc_amd_order(const dmc_alloc *al, int32_t n, const size_t *gp, const
                     hash += (uint32_t)j;
                 }
             }
-            if (s->elen[i] == 1 && p3 == pn) {
+            if (s->elen[i] == 1 && p3 == pn && i < ninner) {
                 /* mass elimination: i is adjacent to me only */
                 int32_t nvi = -s->nv[i];
                 s->parent[i] = me;
@@ -347,7 +352,7 @@ dmc_status dmc_amd_order(const dmc_alloc *al, int32_t n, const size_t *gp, const
                 for (q = s->pe[j] + 1; q < s->pe[j] + (size_t)ln; q++)
                     s->w[s->iw[q]] = wflg;
                 for (k2 = s->hnext[j]; k2 != -1;) {
-                    int ok = s->len[k2] == ln && s->elen[k2] == eln;
+                    int ok = s->len[k2] == ln && s->elen[k2] == eln && j < ninner && k2 < ninner;
                     for (q = s->pe[k2] + 1; ok && q < s->pe[k2] + (size_t)ln; q++)
                         if (s->w[s->iw[q]] != wflg)
                             ok = 0;
@@ -370,7 +375,7 @@ dmc_status dmc_amd_order(const dmc_alloc *al, int32_t n, const size_t *gp, const
         }
 
         /* 6. final degrees, back into the degree lists; compact Lme */
-        nleft = nn - nel;
+        nleft = nall - nel;
         p2 = pme1;
         for (p = pme1; p < pme2; p++) {
             int32_t nvi, deg;
@@ -383,9 +388,11 @@ dmc_status dmc_amd_order(const dmc_alloc *al, int32_t n, const size_t *gp, const
             if (deg > nleft - nvi)
                 deg = nleft - nvi;
             s->degree[i] = deg;
-            amd_dlist_insert(s, i, deg);
-            if (deg < mindeg)
-                mindeg = deg;
+            if (i < ninner) {
+                amd_dlist_insert(s, i, deg);
+                if (deg < mindeg)
+                    mindeg = deg;
+            }
             s->iw[p2++] = i;
         }
         s->nv[me] = nvpiv;
@@ -403,7 +410,7 @@ dmc_status dmc_amd_order(const dmc_alloc *al, int32_t n, const size_t *gp, const
             count[k] = 0;
         for (i = 0; i < n; i++) {
             int32_t r = i, t;
-            if (s->state[i] == AMD_DENSE) {
+            if (s->state[i] == AMD_DENSE || i >= ninner) {
                 root[i] = -1;
                 continue;
             }
@@ -460,4 +467,16 @@ oom:
     dmc_free(al, s->w);
     dmc_free(al, s->iw);
     return status;
+}
+
+dmc_status dmc_amd_order(const dmc_alloc *al, int32_t n, const size_t *gp, const int32_t *gi,
+                         int32_t *perm, int32_t *ndense_out)
+{
+    return amd_order(al, n, n, gp, gi, perm, ndense_out);
+}
+
+dmc_status dmc_amd_order_halo(const dmc_alloc *al, int32_t n, int32_t ninner, const size_t *gp,
+                              const int32_t *gi, int32_t *perm, int32_t *ndense_out)
+{
+    return amd_order(al, n, ninner, gp, gi, perm, ndense_out);
 }

@@ -25,4 +25,11 @@
 dmc_status dmc_amd_order(const dmc_alloc *al, int32_t n, const size_t *gp, const int32_t *gi,
                          int32_t *perm, int32_t *ndense_out);
 
+/* The same for vertices 0..ninner-1 (perm gets ninner entries) of a graph
+ * whose vertices ninner..n-1 are a halo: ordered after them by the caller
+ * (separators of a nested dissection), they count in the degrees but are
+ * never pivots. Only inner rows can be dense. */
+dmc_status dmc_amd_order_halo(const dmc_alloc *al, int32_t n, int32_t ninner, const size_t *gp,
+                              const int32_t *gi, int32_t *perm, int32_t *ndense_out);
+
 #endif

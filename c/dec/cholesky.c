@@ -6,7 +6,8 @@
  *   1. check the lower-triangular CSC pattern, build the symmetric
  *      adjacency graph G (both triangles, no diagonal);
  *   2. approximate minimum degree ordering on G (rows of degree above
- *      max(16, 10 sqrt n) are "dense": left out and ordered last);
+ *      max(16, 10 sqrt n) are "dense": left out and ordered last), or, when
+ *      the options ask, nested dissection (nd.c) with AMD on its leaves;
  *   3. elimination tree, postorder, column counts (Gilbert, Ng, Peyton),
  *      a second postorder that visits children by increasing column count
  *      (so that the heaviest child comes last and can join its parent);
@@ -29,6 +30,7 @@
  */
 #include "amd.h"
 #include "cholesky.h"
+#include "nd.h"
 
 #include <float.h>
 #include <math.h>
@@ -39,6 +41,7 @@ struct dmc_cholesky {
     int32_t n;
     uint32_t nnz_a;
     int32_t ndense;
+    uint32_t ordering;   /* the dmc_cholesky_ordering used: AMD or ND */
     uint32_t *perm;      /* perm[k]: original index of pivot k */
     uint32_t *pinv;      /* pinv[perm[k]] = k */
     /* lower triangle of P A P^T by columns: column j holds rows >= j */
@@ -522,6 +525,13 @@ done:
 dmc_status dmc_cholesky_analyze(const dmc_alloc *alloc, uint32_t n, const uint32_t *colptr,
                                 const uint32_t *rowind, dmc_cholesky **out, dmc_error *err)
 {
+    return dmc_cholesky_analyze_opts(alloc, n, colptr, rowind, NULL, out, err);
+}
+
+dmc_status dmc_cholesky_analyze_opts(const dmc_alloc *alloc, uint32_t n, const uint32_t *colptr,
+                                     const uint32_t *rowind, const dmc_cholesky_options *opt,
+                                     dmc_cholesky **out, dmc_error *err)
+{
     dmc_alloc local;
     const dmc_alloc *al;
     dmc_cholesky *ch = NULL;
@@ -601,7 +611,21 @@ dmc_status dmc_cholesky_analyze(const dmc_alloc *alloc, uint32_t n, const uint32
     ALLOC(w3, (size_t)n + 1);
     ALLOC(w4, (size_t)n + 1);
     ALLOC(w5, (size_t)n + 1);
-    status = dmc_amd_order(al, nn, gp, gi, perm, &ch->ndense);
+    {
+        dmc_cholesky_ordering ord = opt ? opt->ordering : DMC_CHOLESKY_ORDER_AMD;
+        if (ord == DMC_CHOLESKY_ORDER_AUTO)
+            ord = n >= (opt->nd_min_n ? opt->nd_min_n : DMC_CHOLESKY_ND_MIN_N)
+                      ? DMC_CHOLESKY_ORDER_ND
+                      : DMC_CHOLESKY_ORDER_AMD;
+        if (ord == DMC_CHOLESKY_ORDER_ND) {
+            int32_t leaf = opt->nd_leaf && opt->nd_leaf <= (uint32_t)INT32_MAX ? (int32_t)opt->nd_leaf : 0;
+            status = dmc_nd_order(al, nn, gp, gi, leaf, perm, &ch->ndense);
+        } else {
+            ord = DMC_CHOLESKY_ORDER_AMD;
+            status = dmc_amd_order(al, nn, gp, gi, perm, &ch->ndense);
+        }
+        ch->ordering = (uint32_t)ord;
+    }
     if (status != DMC_OK)
         goto oom;
 
@@ -1385,6 +1409,7 @@ void dmc_cholesky_get_info(const dmc_cholesky *chol, dmc_cholesky_info *info)
     info->stored = chol->valptr ? (uint64_t)chol->valptr[chol->nsuper] : 0;
     info->flops = chol->flops;
     info->dense = (uint32_t)chol->ndense;
+    info->ordering = chol->ordering;
 }
 
 const uint32_t *dmc_cholesky_permutation(const dmc_cholesky *chol)

@@ -13,6 +13,8 @@
  * Algorithms (see c/dec/cholesky.c for details):
  *   - approximate minimum degree ordering (Amestoy, Davis and Duff's AMD,
  *     with aggressive absorption and dense-row postponement), written anew;
+ *     or, on request (dmc_cholesky_analyze_opts), nested dissection
+ *     (c/dec/nd.c: multilevel vertex separators, AMD on the leaves);
  *   - elimination tree, postorder (children by increasing column count),
  *     column counts (Gilbert, Ng and Peyton);
  *   - fundamental supernodes merged into relaxed supernodes;
@@ -59,7 +61,29 @@ typedef struct dmc_cholesky_info {
     uint64_t stored;       /* doubles stored for L (supernodal blocks) */
     uint64_t flops;        /* sum over columns of colcount^2: about the factor's flops */
     uint32_t dense;        /* rows postponed to the end of the ordering as dense */
+    uint32_t ordering;     /* the dmc_cholesky_ordering used: AMD or ND */
 } dmc_cholesky_info;
+
+/* Fill-reducing orderings. AMD is the default, the one every decoder of the
+ * current format uses: another ordering gives other rounding, hence other
+ * decoded bits, and other info.flops, which the decoder's and encoder's
+ * factor-cost checks read. Values other than these mean AMD. */
+typedef enum dmc_cholesky_ordering {
+    DMC_CHOLESKY_ORDER_AMD = 0,  /* approximate minimum degree (amd.h) */
+    DMC_CHOLESKY_ORDER_ND = 1,   /* nested dissection, AMD on its leaves (nd.h) */
+    DMC_CHOLESKY_ORDER_AUTO = 2  /* ND from nd_min_n vertices up, AMD below */
+} dmc_cholesky_ordering;
+
+/* AUTO's default size from which nested dissection is used: on the
+ * subdivided pdance meshes ND's ordering costs more than its factor and
+ * solve save below about 200k vertices (bench_cholesky). */
+#define DMC_CHOLESKY_ND_MIN_N 200000u
+
+typedef struct dmc_cholesky_options {
+    dmc_cholesky_ordering ordering;
+    uint32_t nd_leaf;  /* ND: parts of at most this many vertices go to AMD (0: nd.h's default) */
+    uint32_t nd_min_n; /* AUTO: ND for n >= nd_min_n (0: DMC_CHOLESKY_ND_MIN_N) */
+} dmc_cholesky_options;
 
 /* Factors the n x n SPD matrix given by its LOWER triangle in compressed
  * sparse column form: colptr[n+1] (colptr[0] = 0, non-decreasing), rowind[nnz]
@@ -84,6 +108,12 @@ dmc_status dmc_cholesky_factor(const dmc_alloc *alloc, uint32_t n, const uint32_
  * for any values with that pattern. */
 dmc_status dmc_cholesky_analyze(const dmc_alloc *alloc, uint32_t n, const uint32_t *colptr,
                                 const uint32_t *rowind, dmc_cholesky **out, dmc_error *err);
+
+/* dmc_cholesky_analyze with a choice of ordering; opt NULL: the defaults
+ * (AMD), exactly dmc_cholesky_analyze. */
+dmc_status dmc_cholesky_analyze_opts(const dmc_alloc *alloc, uint32_t n, const uint32_t *colptr,
+                                     const uint32_t *rowind, const dmc_cholesky_options *opt,
+                                     dmc_cholesky **out, dmc_error *err);
 
 /* Numeric factorisation of values[nnz], laid out as the pattern given to
  * dmc_cholesky_analyze. Errors: DMC_ERROR_INVALID_ARGUMENT, DMC_ERROR_BAD_DATA

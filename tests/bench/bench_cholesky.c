@@ -10,7 +10,12 @@
  * sides. Also checks that both solutions agree and that ours is
  * reproducible bit for bit. Run by `make bench`.
  *
- *   bench_cholesky [SHARED_DATA_DIR [MAX_LEVEL]]    (default ../shared/data 2)
+ * Each matrix is ordered twice by the library: AMD (its default) and
+ * nested dissection (c/dec/nd.c, leaves of ND_LEAF vertices to AMD); the
+ * "hybrid" columns say which of the two DMC_CHOLESKY_ORDER_AUTO picks
+ * (ND from DMC_CHOLESKY_ND_MIN_N vertices) and its total.
+ *
+ *   bench_cholesky [SHARED_DATA_DIR [MAX_LEVEL [ND_LEAF]]]  (default ../shared/data 2, nd.h's leaf)
  */
 #define _POSIX_C_SOURCE 200809L
 #include "dmc.h"
@@ -288,52 +293,93 @@ static double residual(const matrix *M, const double *X, const double *B, uint32
     return sqrt(num / den);
 }
 
-static void bench(const char *name, uint32_t V, const uint32_t *tri, uint32_t T)
-{
-    matrix M = normal_matrix(V, tri, T);
-    size_t total = (size_t)V * NRHS, i;
-    double *B = xmalloc(total * sizeof *B), *X = xmalloc(total * sizeof *X);
-    double *X0 = xmalloc(total * sizeof *X0);
-    double d_sym = 1e9, d_num = 1e9, d_sol = 1e9, c_sym = 1e9, c_num = 1e9, c_sol = 1e9;
-    double diff = 0, norm = 0, res;
+typedef struct dmc_run {
+    double sym, num, sol;
     dmc_cholesky_info info;
-    long c_lnz = 0;
-    int rep, same = 1, ordering = -1;
-    uint32_t j;
+    int same;
+} dmc_run;
 
-    for (i = 0; i < total; i++)
-        B[i] = sin(0.37 * (double)i + 0.11 * (double)(i % NRHS));
-
-    /* dmc */
-    for (rep = 0; rep < (V > 200000 ? 1 : REPS); rep++) {
+/* Analyse, factor and solve with the library's Cholesky, best of reps;
+ * X0 gets the first solution, run->same says whether every repetition
+ * gave the same bits. */
+static dmc_run run_dmc(const char *name, const matrix *M, const dmc_cholesky_options *opt,
+                       const double *B, double *X, double *X0, int reps)
+{
+    size_t total = (size_t)M->n * NRHS;
+    dmc_run r;
+    int rep;
+    r.sym = r.num = r.sol = 1e9;
+    r.same = 1;
+    memset(&r.info, 0, sizeof r.info);
+    for (rep = 0; rep < reps; rep++) {
         dmc_cholesky *ch = NULL;
         dmc_error err = {0};
         double t0, t1, t2, t3;
         memcpy(X, B, total * sizeof *X);
         t0 = now();
-        if (dmc_cholesky_analyze(NULL, V, M.cp, M.ri, &ch, &err) != DMC_OK)
+        if (dmc_cholesky_analyze_opts(NULL, M->n, M->cp, M->ri, opt, &ch, &err) != DMC_OK)
             goto dmc_fail;
         t1 = now();
-        if (dmc_cholesky_numeric(ch, M.val, &err) != DMC_OK)
+        if (dmc_cholesky_numeric(ch, M->val, &err) != DMC_OK)
             goto dmc_fail;
         t2 = now();
         if (dmc_cholesky_solve(ch, X, NRHS, &err) != DMC_OK)
             goto dmc_fail;
         t3 = now();
-        if (t1 - t0 < d_sym) d_sym = t1 - t0;
-        if (t2 - t1 < d_num) d_num = t2 - t1;
-        if (t3 - t2 < d_sol) d_sol = t3 - t2;
-        dmc_cholesky_get_info(ch, &info);
+        if (t1 - t0 < r.sym) r.sym = t1 - t0;
+        if (t2 - t1 < r.num) r.num = t2 - t1;
+        if (t3 - t2 < r.sol) r.sol = t3 - t2;
+        dmc_cholesky_get_info(ch, &r.info);
         dmc_cholesky_destroy(ch);
         if (rep == 0)
             memcpy(X0, X, total * sizeof *X);
         else if (memcmp(X0, X, total * sizeof *X) != 0)
-            same = 0;
+            r.same = 0;
         continue;
     dmc_fail:
         fprintf(stderr, "bench_cholesky: %s: %s\n", name, err.message);
         exit(1);
     }
+    return r;
+}
+
+static double rel_diff(const double *a, const double *b, size_t total)
+{
+    double diff = 0, norm = 0;
+    size_t i;
+    for (i = 0; i < total; i++) {
+        diff += (a[i] - b[i]) * (a[i] - b[i]);
+        norm += a[i] * a[i];
+    }
+    return sqrt(diff / norm);
+}
+
+static uint32_t nd_leaf = 0; /* 0: the library's default */
+
+static void bench(const char *name, uint32_t V, const uint32_t *tri, uint32_t T)
+{
+    matrix M = normal_matrix(V, tri, T);
+    size_t total = (size_t)V * NRHS, i;
+    double *B = xmalloc(total * sizeof *B), *X = xmalloc(total * sizeof *X);
+    double *X0 = xmalloc(total * sizeof *X0), *X1 = xmalloc(total * sizeof *X1);
+    double c_sym = 1e9, c_num = 1e9, c_sol = 1e9;
+    double diff = 0, norm = 0, res, res_nd, nd_diff;
+    dmc_cholesky_options amd_opt = {DMC_CHOLESKY_ORDER_AMD, 0, 0}, nd_opt = {DMC_CHOLESKY_ORDER_ND, 0, 0};
+    dmc_run amd, nd;
+    long c_lnz = 0;
+    int rep, ordering = -1, reps = V > 200000 ? 1 : REPS;
+    uint32_t j;
+
+    for (i = 0; i < total; i++)
+        B[i] = sin(0.37 * (double)i + 0.11 * (double)(i % NRHS));
+    nd_opt.nd_leaf = nd_leaf;
+
+    /* dmc: AMD (the default), then nested dissection */
+    amd = run_dmc(name, &M, &amd_opt, B, X, X0, reps);
+    nd = run_dmc(name, &M, &nd_opt, B, X, X1, reps);
+    res_nd = residual(&M, X1, B, NRHS);
+    nd_diff = rel_diff(X0, X1, total);
+    free(X1);
     res = residual(&M, X0, B, NRHS);
 
     /* CHOLMOD, default settings */
@@ -357,7 +403,7 @@ static void bench(const char *name, uint32_t V, const uint32_t *tri, uint32_t T)
         for (j = 0; j < NRHS; j++)
             for (i = 0; i < V; i++)
                 ((double *)Bc->x)[(size_t)j * V + i] = B[i * NRHS + j];
-        for (rep = 0; rep < (V > 200000 ? 1 : REPS); rep++) {
+        for (rep = 0; rep < reps; rep++) {
             cholmod_factor *L;
             cholmod_dense *Xc;
             double t0, t1, t2, t3;
@@ -391,12 +437,20 @@ static void bench(const char *name, uint32_t V, const uint32_t *tri, uint32_t T)
         cholmod_free_dense(&Bc, &c);
         cholmod_finish(&c);
     }
-    printf("%-18s %6u %8u %9llu %9ld | %6.1f %7.1f %7.1f %7.1f | %6.1f %7.1f %7.1f %7.1f | %5.2f | %.1e %.1e %s%s\n",
-           name, V, M.cp[V], (unsigned long long)info.nnz_l, c_lnz, d_sym * 1e3, d_num * 1e3,
-           d_sol * 1e3, (d_sym + d_num + d_sol) * 1e3, c_sym * 1e3, c_num * 1e3, c_sol * 1e3,
-           (c_sym + c_num + c_sol) * 1e3, (d_sym + d_num + d_sol) / (c_sym + c_num + c_sol),
-           res, sqrt(diff / norm), same ? "same" : "DIFFER",
-           ordering == CHOLMOD_AMD ? "" : ordering == CHOLMOD_METIS ? " (cholmod: metis)" : " (cholmod: other)");
+    {
+        double ta = amd.sym + amd.num + amd.sol, tn = nd.sym + nd.num + nd.sol;
+        double tc = c_sym + c_num + c_sol;
+        int hyb = V >= DMC_CHOLESKY_ND_MIN_N; /* what DMC_CHOLESKY_ORDER_AUTO picks */
+        printf("%-18s %6u %8u %9llu %9llu %9ld | %6.1f %7.1f %7.1f %7.1f | %6.1f %7.1f %7.1f %7.1f | "
+               "%6.1f %7.1f %7.1f %7.1f | %5.2f %5.2f | %-3s %7.1f | %.1e %.1e %.1e %.1e %s%s\n",
+               name, V, M.cp[V], (unsigned long long)amd.info.nnz_l,
+               (unsigned long long)nd.info.nnz_l, c_lnz, amd.sym * 1e3, amd.num * 1e3,
+               amd.sol * 1e3, ta * 1e3, nd.sym * 1e3, nd.num * 1e3, nd.sol * 1e3, tn * 1e3,
+               c_sym * 1e3, c_num * 1e3, c_sol * 1e3, tc * 1e3, ta / tc, tn / tc, hyb ? "ND" : "AMD",
+               (hyb ? tn : ta) * 1e3, res, res_nd,
+               nd_diff, sqrt(diff / norm), amd.same && nd.same ? "same" : "DIFFER",
+               ordering == CHOLMOD_AMD ? "" : ordering == CHOLMOD_METIS ? " (cholmod: metis)" : " (cholmod: other)");
+    }
     fflush(stdout);
     free(B);
     free(X);
@@ -410,15 +464,19 @@ int main(int argc, char **argv)
 {
     const char *dir = argc > 1 ? argv[1] : "../shared/data";
     size_t max_level = argc > 2 ? (size_t)atoi(argv[2]) : 2;
+    if (argc > 3)
+        nd_leaf = (uint32_t)atoi(argv[3]);
     const char *names[] = {"chickenCrossing", "pcow", "pdance", "horse-gallop"};
     size_t k;
     printf("== sparse Cholesky (c/dec/cholesky.c) vs CHOLMOD: M = L^T L + A^T A of the Tutte Laplacian, "
            "solve with %d right-hand sides, best of %d, ms ==\n", NRHS, REPS);
-    printf("%-18s %6s %8s %9s %9s | %-31s | %-31s | %5s | %s\n", "", "", "", "nnz(L)", "nnz(L)",
-           "dmc_cholesky", "CHOLMOD", "", "");
-    printf("%-18s %6s %8s %9s %9s | %6s %7s %7s %7s | %6s %7s %7s %7s | %5s | %s\n", "matrix", "n",
-           "nnz(A)", "dmc", "cholmod", "order", "factor", "solve", "total", "anlyz", "factor", "solve",
-           "total", "ratio", "residual, rel. diff to CHOLMOD, reproducible");
+    printf("%-18s %6s %8s %9s %9s %9s | %-31s | %-31s | %-31s | %-11s | %-11s | %s\n", "", "", "",
+           "nnz(L)", "nnz(L)", "nnz(L)", "dmc_cholesky, AMD (default)", "dmc_cholesky, nested dissection",
+           "CHOLMOD", "vs CHOLMOD", "hybrid", "");
+    printf("%-18s %6s %8s %9s %9s %9s | %6s %7s %7s %7s | %6s %7s %7s %7s | %6s %7s %7s %7s | %5s %5s | %-3s %7s | %s\n",
+           "matrix", "n", "nnz(A)", "AMD", "ND", "cholmod", "order", "factor", "solve", "total",
+           "order", "factor", "solve", "total", "anlyz", "factor", "solve", "total", "AMD", "ND", "use",
+           "total", "residual AMD, ND, rel. diff ND-AMD, CHOLMOD-AMD, reproducible");
     for (k = 0; k < 4 + max_level; k++) {
         char path[4096];
         dmc_animation *a = NULL;
