@@ -43,8 +43,9 @@ ALL_CFLAGS  := $(CSTD) $(WARN) $(FPFLAGS) $(OPT) -fPIC -Iinclude $(CFLAGS)
 ALL_LDFLAGS := $(SANLDFLAGS) $(LDFLAGS)
 # LAPACK/BLAS for the encoder's PCA (its solves use the decoder's own
 # Cholesky, faster than CHOLMOD's: docs/ARCHITECTURE.md); the decoder
-# needs only libm.
-LIBS        := -llapack -lblas -lm -lpthread -ltinygltf -lstdc++
+# needs only libm. meshoptimizer and Draco decode compressed glTF input
+# (c/io/io_gltf.cpp): libdmc and the tools, never libdmc_dec or the wasm.
+LIBS        := -llapack -lblas -lm -lpthread -ltinygltf -ldraco -lmeshoptimizer -lstdc++
 
 # one version, the header's (DMC_VERSION_*)
 VERSION := $(shell sed -n 's/^\#define DMC_VERSION_\(MAJOR\|MINOR\|PATCH\) \([0-9]*\)$$/\2/p' include/dmc.h | paste -sd.)
@@ -91,10 +92,13 @@ FUZZ_TARGETS := $(patsubst tests/fuzz/%.c,%,$(wildcard tests/fuzz/fuzz_*.c))
 FUZZ_REPLAY  := $(FUZZ_TARGETS:%=$(OUT)/fuzz/replay_%)
 BENCH_BIN  := $(OUT)/bench/bench_metric
 BENCH_BIN  += $(OUT)/bench/bench_cholesky $(OUT)/bench/bench_connectivity
+# subdivide: issue 23's big inputs (pdance subdivided 1-3 times), for the scale figures
+BENCH_BIN  += $(OUT)/bench/subdivide
 
 # Debian packages the project builds and tests with (README: "Dependencies").
 DEB_PACKAGES := build-essential pkg-config libcmocka-dev libsuitesparse-dev liblapack-dev \
-                libopenblas-dev libtinygltf-dev nlohmann-json3-dev libstb-dev clang \
+                libopenblas-dev libtinygltf-dev nlohmann-json3-dev libstb-dev libmeshoptimizer-dev \
+                libdraco-dev clang \
                 libclang-rt-14-dev emscripten binaryen nodejs node-typescript chromium
 
 .SECONDARY:

@@ -149,16 +149,18 @@ dmc_status dmc_writer_set_texcoords(dmc_writer *writer, const float *texcoords, 
  * volume), KHR_texture_transform, KHR_texture_basisu, EXT_texture_webp,
  * EXT_texture_avif, MSFT_texture_dds, KHR_lights_punctual,
  * EXT_lights_image_based, KHR_xmp_json_ld and KHR_xmp. Extensions that
- * are only used (not required) are ignored, except the compression ones
- * (KHR_draco_mesh_compression, EXT_meshopt_compression,
- * KHR_meshopt_compression), which are refused wherever they appear.
+ * are only used (not required) are ignored. KHR_mesh_quantization,
+ * EXT_meshopt_compression (and KHR_meshopt_compression, the same layout;
+ * the vertex codec's version 0 only) and KHR_draco_mesh_compression
+ * (without morph targets) are decoded (docs/GLTF.md).
  * Errors: DMC_ERROR_IO, DMC_ERROR_FORMAT (not glTF, broken JSON or GLB,
  * an accessor that points outside its buffer or has the wrong type, a
  * primitive mode glTF does not define), DMC_ERROR_BAD_DATA (no mesh node,
  * a skinned mesh on a node without a skin or a skin on a mesh without
  * JOINTS_0, indices out of range, key times not increasing),
  * DMC_ERROR_UNSUPPORTED (a required extension dmc does not implement,
- * named in the message; Draco or meshopt compressed buffers; a scene of
+ * named in the message; a meshopt codec version or filter, or a Draco
+ * primitive with morph targets, that dmc cannot decode; a scene of
  * only points and lines; sparse accessors are read), DMC_ERROR_TOO_LARGE,
  * DMC_ERROR_OUT_OF_MEMORY. A file with no animation opens (so it can be
  * listed); baking it fails. */
@@ -175,7 +177,7 @@ dmc_status dmc_gltf_create_from_memory(const uint8_t *data, size_t size, const c
  * clips' names and times only, from the JSON (the sampler inputs' min and max, which glTF
  * requires; the key times themselves, through the buffers, only where an
  * accessor lacks them), so that files whose meshes or buffers dmc cannot
- * read (Draco, meshopt, quantised, unknown required extensions) can still
+ * read (unknown required extensions, meshopt codecs too new) can still
  * be listed. Such a handle has no vertices (counts 0) and cannot be
  * baked. */
 #define DMC_GLTF_CLIPS_ONLY 1u

@@ -7,6 +7,10 @@
  * tinygltf parses the JSON and resolves buffers (GLB chunk, data URIs,
  * external files) but trusts accessors; every accessor is bounds-checked
  * here before a byte is read, so a broken file gives a message, not a crash.
+ * Compressed storage is undone first (docs/GLTF.md): meshopt buffer views
+ * with Debian's libmeshoptimizer, Draco primitives with Debian's libdraco,
+ * every decoded size bounded by the declared counts and those by the
+ * compressed bytes; quantised attributes are read as the integers they are.
  */
 #include <stdarg.h>
 #include <stdint.h>
@@ -20,6 +24,8 @@
 #include <string>
 #include <vector>
 
+#include <draco/compression/decode.h>
+#include <meshoptimizer.h>
 #include <nlohmann/json.hpp>
 #include <tiny_gltf.h>
 
@@ -92,7 +98,8 @@ nlohmann::json parse_json(const uint8_t *data, size_t size, const std::string &n
 /* Extensions that change neither geometry nor animation: dmc reads
  * positions, skins, morph targets, TEXCOORD_0 and animations, and writes
  * no materials, so a file that requires one of these is read as if it did
- * not (documented in dmc_io.h and README.md). */
+ * not (documented in dmc_io.h and README.md; KHR_texture_transform is read
+ * for quantised UVs: dequantise_uv). */
 const char *const IGNORABLE_EXTENSIONS[] = {
     "KHR_materials_anisotropy", "KHR_materials_clearcoat", "KHR_materials_diffuse_transmission",
     "KHR_materials_dispersion", "KHR_materials_emissive_strength", "KHR_materials_ior",
@@ -103,29 +110,18 @@ const char *const IGNORABLE_EXTENSIONS[] = {
     "KHR_xmp_json_ld", "KHR_xmp",
 };
 
-/* The compression extensions tinygltf cannot undo (wherever they are
- * listed), then every required extension dmc does not know (glTF 2.0,
- * 3.12: a loader must refuse those). */
+/* The extensions that change how geometry is stored, all read here:
+ * quantised attributes (the node transform dequantises), meshopt-compressed
+ * buffer views (decoded by Debian's libmeshoptimizer before any accessor is
+ * read) and Draco-compressed primitives (decoded by Debian's libdraco). */
+const char *const STORAGE_EXTENSIONS[] = {
+    "KHR_mesh_quantization", "EXT_meshopt_compression", "KHR_meshopt_compression", "KHR_draco_mesh_compression",
+};
+
+/* Every required extension dmc does not know is refused (glTF 2.0, 3.12:
+ * a loader must). */
 void check_extensions(const nlohmann::json &j, const std::string &name)
 {
-    static const char *const lists[] = {"extensionsRequired", "extensionsUsed"};
-    for (const char *list : lists) {
-        if (!j.contains(list) || !j[list].is_array())
-            continue;
-        for (const auto &e : j[list]) {
-            if (!e.is_string())
-                continue;
-            std::string ext = e.get<std::string>();
-            if (ext == "KHR_draco_mesh_compression")
-                fail(DMC_ERROR_UNSUPPORTED,
-                     "%s: uses KHR_draco_mesh_compression (Draco-compressed geometry), which dmc does not read; "
-                     "decompress it first (e.g. gltf-transform copy)", name.c_str());
-            if (ext == "EXT_meshopt_compression" || ext == "KHR_meshopt_compression")
-                fail(DMC_ERROR_UNSUPPORTED,
-                     "%s: uses %s (meshopt-compressed buffers), which dmc does not read; decompress it first",
-                     name.c_str(), ext.c_str());
-        }
-    }
     if (!j.contains("extensionsRequired") || !j["extensionsRequired"].is_array())
         return;
     std::string unknown;
@@ -137,12 +133,10 @@ void check_extensions(const nlohmann::json &j, const std::string &name)
         bool known = false;
         for (const char *k : IGNORABLE_EXTENSIONS)
             known = known || ext == k;
+        for (const char *k : STORAGE_EXTENSIONS)
+            known = known || ext == k;
         if (known)
             continue;
-        if (ext == "KHR_mesh_quantization")
-            fail(DMC_ERROR_UNSUPPORTED,
-                 "%s: requires KHR_mesh_quantization (quantised vertex attributes), which dmc does not read; "
-                 "dequantise it first (e.g. gltf-transform dequantize)", name.c_str());
         unknown += (count++ ? ", " : "") + ext;
     }
     if (count)
@@ -155,6 +149,7 @@ void check_extensions(const nlohmann::json &j, const std::string &name)
 struct reader {
     const tinygltf::Model &m;
     std::string name;
+    const nlohmann::json *json; /* the file's JSON (materials' texture transforms), or nullptr */
 
     size_t component_size(int type) const
     {
@@ -320,6 +315,315 @@ const std::initializer_list<int> FLOAT_OR_NORM = {TINYGLTF_COMPONENT_TYPE_FLOAT,
 const std::initializer_list<int> UNSIGNED = {TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE, TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT,
                                              TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT};
 
+/* ---- compressed storage: meshopt buffer views, Draco primitives ---- */
+
+/* The name of the meshopt extension (EXT_ or KHR_, one layout) an object
+ * carries, or nullptr. */
+const char *meshopt_extension(const nlohmann::json &o)
+{
+    if (!o.is_object() || !o.contains("extensions") || !o["extensions"].is_object())
+        return nullptr;
+    const nlohmann::json &e = o["extensions"];
+    return e.contains("EXT_meshopt_compression") ? "EXT_meshopt_compression"
+           : e.contains("KHR_meshopt_compression") ? "KHR_meshopt_compression"
+                                                   : nullptr;
+}
+
+/* An unsigned integer member: false when absent, a failure when not one. */
+bool json_size(const nlohmann::json &o, const char *key, const char *what, const std::string &name, size_t *out)
+{
+    if (!o.contains(key))
+        return false;
+    if (!o[key].is_number_unsigned() || o[key].get<uint64_t>() > (uint64_t{1} << 40))
+        fail(DMC_ERROR_FORMAT, "%s: %s: \"%s\" is not a byte count or index", name.c_str(), what, key);
+    *out = static_cast<size_t>(o[key].get<uint64_t>());
+    return true;
+}
+
+/* The bytes tinygltf is given: the same, except that meshopt fallback
+ * buffers (data for loaders without the extension, which may be absent or
+ * name a file that is not there) become an embedded 3-byte buffer, so that
+ * nothing of them is loaded (the views into them are decoded from their
+ * compressed copies: decode_meshopt), and that Draco primitives lose their
+ * "indices" (an accessor without a buffer view, which tinygltf refuses;
+ * undraco reads it from the JSON). A GLB keeps its BIN chunk. */
+std::vector<uint8_t> for_tinygltf(const uint8_t *data, size_t size, nlohmann::json j, bool *changed)
+{
+    *changed = false;
+    if (j.contains("buffers") && j["buffers"].is_array())
+        for (nlohmann::json &b : j["buffers"]) {
+            const char *ext = meshopt_extension(b);
+            if (!ext || !b["extensions"][ext].is_object() || !b["extensions"][ext].contains("fallback") ||
+                b["extensions"][ext]["fallback"] != true)
+                continue;
+            b["uri"] = "data:application/octet-stream;base64,AAAA";
+            b["byteLength"] = 3;
+            *changed = true;
+        }
+    if (j.contains("meshes") && j["meshes"].is_array())
+        for (nlohmann::json &me : j["meshes"]) {
+            if (!me.is_object() || !me.contains("primitives") || !me["primitives"].is_array())
+                continue;
+            for (nlohmann::json &pr : me["primitives"])
+                if (pr.is_object() && pr.contains("extensions") && pr["extensions"].is_object() &&
+                    pr["extensions"].contains("KHR_draco_mesh_compression") && pr.contains("indices")) {
+                    pr.erase("indices");
+                    *changed = true;
+                }
+        }
+    if (!*changed)
+        return {};
+    std::string js = j.dump();
+    std::vector<uint8_t> out;
+    if (size >= 20 && !memcmp(data, "glTF", 4)) {
+        size_t rest = 20 + static_cast<size_t>(dmc_load_le32(data + 12)); /* checked by parse_json */
+        while (js.size() % 4)
+            js.push_back(' ');
+        out.resize(20 + js.size());
+        memcpy(out.data(), data, 12);
+        dmc_store_le32(out.data() + 12, static_cast<uint32_t>(js.size()));
+        dmc_store_le32(out.data() + 16, 0x4E4F534Au);
+        memcpy(out.data() + 20, js.data(), js.size());
+        out.insert(out.end(), data + rest, data + size);
+        dmc_store_le32(out.data() + 8, static_cast<uint32_t>(out.size()));
+    } else {
+        out.assign(js.begin(), js.end());
+    }
+    return out;
+}
+
+/* meshopt's codecs turn at most 64 bytes into one (a vertex block spends 2
+ * header bits on 16 zero bytes; an index triangle at least 4 bits on 6 or
+ * 12 bytes): a view claiming more than 64 times its compressed bytes, or
+ * all views more than 64 times the file's buffer bytes, is refused before
+ * anything is allocated for it. */
+const size_t MESHOPT_MAX_RATIO = 64;
+
+/* Decodes every meshopt-compressed buffer view into a buffer of its own
+ * (added to the model), the view then pointing at it (byteOffset 0), so
+ * that the accessors read it as any other. */
+void decode_meshopt(tinygltf::Model &m, const nlohmann::json &j, const std::string &name, size_t file_bytes)
+{
+    if (!j.contains("bufferViews") || !j["bufferViews"].is_array() || j["bufferViews"].size() != m.bufferViews.size())
+        return;
+    size_t total = 0;
+    for (size_t i = 0; i < m.bufferViews.size(); i++) {
+        const char *ext = meshopt_extension(j["bufferViews"][i]);
+        if (!ext)
+            continue;
+        const nlohmann::json &e = j["bufferViews"][i]["extensions"][ext];
+        char what[96];
+        snprintf(what, sizeof what, "buffer view %zu (%s)", i, ext);
+        size_t buffer = 0, offset = 0, length = 0, stride = 0, count = 0;
+        if (!e.is_object() || !json_size(e, "buffer", what, name, &buffer) || !json_size(e, "byteLength", what, name, &length) ||
+            !json_size(e, "byteStride", what, name, &stride) || !json_size(e, "count", what, name, &count) ||
+            !e.contains("mode") || !e["mode"].is_string())
+            fail(DMC_ERROR_FORMAT, "%s: %s: buffer, byteLength, byteStride, count or mode is missing", name.c_str(), what);
+        json_size(e, "byteOffset", what, name, &offset);
+        std::string mode = e["mode"].get<std::string>();
+        std::string filter = e.contains("filter") && e["filter"].is_string() ? e["filter"].get<std::string>() : "NONE";
+        if (buffer >= m.buffers.size())
+            fail(DMC_ERROR_FORMAT, "%s: %s: buffer %zu does not exist", name.c_str(), what, buffer);
+        if (offset > m.buffers[buffer].data.size() || length > m.buffers[buffer].data.size() - offset)
+            fail(DMC_ERROR_FORMAT, "%s: %s: its %zu compressed bytes at %zu lie outside buffer %zu of %zu bytes",
+                 name.c_str(), what, length, offset, buffer, m.buffers[buffer].data.size());
+        bool attributes = mode == "ATTRIBUTES", triangles = mode == "TRIANGLES", indices = mode == "INDICES";
+        if (!attributes && !triangles && !indices)
+            fail(DMC_ERROR_FORMAT, "%s: %s: mode \"%s\" is not ATTRIBUTES, TRIANGLES or INDICES", name.c_str(), what,
+                 mode.c_str());
+        if (attributes ? stride == 0 || stride > 256 || stride % 4 : stride != 2 && stride != 4)
+            fail(DMC_ERROR_FORMAT, "%s: %s: byteStride %zu is not allowed in mode %s", name.c_str(), what, stride,
+                 mode.c_str());
+        if (triangles && count % 3)
+            fail(DMC_ERROR_FORMAT, "%s: %s: %zu indices are not whole triangles", name.c_str(), what, count);
+        if (filter != "NONE" &&
+            (!attributes || (filter == "OCTAHEDRAL" ? stride != 4 && stride != 8
+                             : filter == "QUATERNION" ? stride != 8
+                             : filter == "EXPONENTIAL" ? stride % 4 != 0
+                                                       : true))) {
+            if (filter == "OCTAHEDRAL" || filter == "QUATERNION" || filter == "EXPONENTIAL")
+                fail(DMC_ERROR_FORMAT, "%s: %s: filter %s does not go with mode %s and byteStride %zu", name.c_str(),
+                     what, filter.c_str(), mode.c_str(), stride);
+            fail(DMC_ERROR_UNSUPPORTED, "%s: %s: filter \"%.40s\" is not one dmc decodes (OCTAHEDRAL, QUATERNION, "
+                 "EXPONENTIAL)", name.c_str(), what, filter.c_str());
+        }
+        /* count <= 2^40 and stride <= 256: the product cannot overflow */
+        size_t bytes = count * stride;
+        if (bytes != m.bufferViews[i].byteLength)
+            fail(DMC_ERROR_FORMAT, "%s: %s: %zu elements of %zu bytes do not fill its byteLength %zu", name.c_str(),
+                 what, count, stride, m.bufferViews[i].byteLength);
+        if (bytes > MESHOPT_MAX_RATIO * length || bytes > MESHOPT_MAX_RATIO * file_bytes - total)
+            fail(DMC_ERROR_TOO_LARGE, "%s: %s: %zu decoded bytes from %zu compressed ones, more than meshopt's codecs "
+                 "can give (at most %zu times, and %zu times the file's buffers)", name.c_str(), what, bytes, length,
+                 MESHOPT_MAX_RATIO, MESHOPT_MAX_RATIO);
+        total += bytes;
+        const unsigned char *src = m.buffers[buffer].data.data() + offset;
+        /* the first byte names the codec and its version: the vertex
+         * codec's version 1 (0xa1) is newer than Debian 12's decoder */
+        unsigned version = length ? src[0] & 0x0F : 0;
+        if (attributes && length && (src[0] & 0xF0) == 0xA0 && version > (MESHOPTIMIZER_VERSION >= 230 ? 1u : 0u))
+            fail(DMC_ERROR_UNSUPPORTED, "%s: %s: encoded with version %u of meshopt's vertex codec, which the "
+                 "meshoptimizer %d.%d library dmc uses does not decode", name.c_str(), what, version,
+                 MESHOPTIMIZER_VERSION / 1000, MESHOPTIMIZER_VERSION % 1000 / 10);
+        tinygltf::Buffer decoded;
+        decoded.data.resize(bytes ? bytes : 1);
+        int rc = attributes ? meshopt_decodeVertexBuffer(decoded.data.data(), count, stride, src, length)
+                 : triangles ? meshopt_decodeIndexBuffer(decoded.data.data(), count, stride, src, length)
+                             : meshopt_decodeIndexSequence(decoded.data.data(), count, stride, src, length);
+        if (rc != 0)
+            fail(DMC_ERROR_BAD_DATA, "%s: %s: its %zu compressed bytes do not decode as %zu elements of %zu bytes (mode "
+                 "%s, meshopt error %d)", name.c_str(), what, length, count, stride, mode.c_str(), rc);
+        if (filter == "OCTAHEDRAL")
+            meshopt_decodeFilterOct(decoded.data.data(), count, stride);
+        else if (filter == "QUATERNION")
+            meshopt_decodeFilterQuat(decoded.data.data(), count, stride);
+        else if (filter == "EXPONENTIAL")
+            meshopt_decodeFilterExp(decoded.data.data(), count, stride);
+        decoded.data.resize(bytes);
+        m.buffers.push_back(std::move(decoded));
+        m.bufferViews[i].buffer = static_cast<int>(m.buffers.size() - 1);
+        m.bufferViews[i].byteOffset = 0;
+        m.bufferViews[i].byteLength = bytes;
+    }
+}
+
+/* Draco primitives declare their point and index counts in accessors
+ * without buffer views; a count above this many per compressed byte is
+ * refused before decoding (real files spend 1 to 20 bytes a vertex). */
+const size_t DRACO_MAX_PER_BYTE = 64;
+
+/* A Draco-decoded attribute as the accessor's own component type. */
+template <class T> void draco_values(const draco::PointAttribute *att, const draco::Mesh &mesh, int ncomp,
+                                     std::vector<unsigned char> &out, const char *what, const std::string &name,
+                                     const std::string &attr)
+{
+    size_t n = mesh.num_points(), elem = sizeof(T) * static_cast<size_t>(ncomp);
+    out.resize(n * elem);
+    T v[16];
+    for (size_t i = 0; i < n; i++) {
+        if (!att->ConvertValue<T>(att->mapped_index(draco::PointIndex(static_cast<uint32_t>(i))),
+                                  static_cast<int8_t>(ncomp), v))
+            fail(DMC_ERROR_BAD_DATA, "%s: %s: Draco attribute %s point %zu does not convert to the accessor's type",
+                 name.c_str(), what, attr.c_str(), i);
+        memcpy(out.data() + i * elem, v, elem);
+    }
+}
+
+/* Decodes primitive `pi` of mesh `mi` when it is Draco-compressed
+ * (KHR_draco_mesh_compression): its attributes and indices become plain
+ * accessors (new ones, in new buffers) in the model. */
+void undraco(tinygltf::Model &m, const nlohmann::json &j, const reader &r, int mi, size_t pi)
+{
+    const std::string &name = r.name;
+    tinygltf::Primitive &pr = m.meshes[mi].primitives[pi];
+    if (!pr.extensions.count("KHR_draco_mesh_compression"))
+        return;
+    char what[64];
+    snprintf(what, sizeof what, "mesh %d primitive %zu (Draco)", mi, pi);
+    /* the extension and "indices" from the JSON (for_tinygltf hid them) */
+    const nlohmann::json *e = nullptr;
+    size_t indices = SIZE_MAX;
+    if (j.contains("meshes") && j["meshes"].is_array() && static_cast<size_t>(mi) < j["meshes"].size() &&
+        j["meshes"][mi].contains("primitives")) {
+        const nlohmann::json &jp = j["meshes"][mi]["primitives"];
+        if (jp.is_array() && pi < jp.size() && jp[pi].contains("extensions") &&
+            jp[pi]["extensions"].contains("KHR_draco_mesh_compression"))
+            e = &jp[pi]["extensions"]["KHR_draco_mesh_compression"];
+        if (e && jp[pi].contains("indices") && (!json_size(jp[pi], "indices", what, name, &indices) ||
+                                                indices >= m.accessors.size()))
+            fail(DMC_ERROR_FORMAT, "%s: %s: its indices accessor does not exist", name.c_str(), what);
+    }
+    size_t bvi = 0;
+    if (!e || !e->is_object() || !json_size(*e, "bufferView", what, name, &bvi) || !e->contains("attributes") ||
+        !(*e)["attributes"].is_object())
+        fail(DMC_ERROR_FORMAT, "%s: %s: its extension has no bufferView or no attributes", name.c_str(), what);
+    if (!pr.targets.empty())
+        fail(DMC_ERROR_UNSUPPORTED, "%s: %s has morph targets, which Draco does not compress and dmc cannot match to "
+             "Draco's vertex order", name.c_str(), what);
+    auto pos = pr.attributes.find("POSITION");
+    if (pos == pr.attributes.end() || pos->second < 0 || static_cast<size_t>(pos->second) >= m.accessors.size())
+        fail(DMC_ERROR_FORMAT, "%s: %s has no POSITION accessor", name.c_str(), what);
+    if (bvi >= m.bufferViews.size())
+        fail(DMC_ERROR_FORMAT, "%s: %s: buffer view %zu does not exist", name.c_str(), what, bvi);
+    size_t stride = 0, length = m.bufferViews[bvi].byteLength;
+    const uint8_t *bytes = r.view(static_cast<int>(bvi), 0, length, 1, false, what, pos->second, &stride);
+    size_t points = m.accessors[pos->second].count;
+    size_t index_count = indices != SIZE_MAX ? m.accessors[indices].count : 0;
+    if (points > DRACO_MAX_PER_BYTE * length || index_count > 3 * DRACO_MAX_PER_BYTE * length ||
+        points > (1u << 28) || index_count > (1u << 28))
+        fail(DMC_ERROR_TOO_LARGE, "%s: %s: %zu points and %zu indices from %zu compressed bytes (at most %zu points "
+             "and %zu triangles a byte)", name.c_str(), what, points, index_count, length, DRACO_MAX_PER_BYTE,
+             DRACO_MAX_PER_BYTE);
+    draco::DecoderBuffer buf;
+    buf.Init(reinterpret_cast<const char *>(bytes), length);
+    draco::Decoder dec;
+    auto decoded = dec.DecodeMeshFromBuffer(&buf);
+    if (!decoded.ok())
+        fail(DMC_ERROR_BAD_DATA, "%s: %s: Draco cannot decode its %zu bytes: %.200s", name.c_str(), what, length,
+             decoded.status().error_msg());
+    const draco::Mesh &mesh = *decoded.value();
+    if (mesh.num_points() != points || (indices != SIZE_MAX && static_cast<size_t>(mesh.num_faces()) * 3 != index_count))
+        fail(DMC_ERROR_BAD_DATA, "%s: %s: Draco decodes %u points and %u triangles, the accessors say %zu and %zu indices",
+             name.c_str(), what, static_cast<unsigned>(mesh.num_points()), static_cast<unsigned>(mesh.num_faces()),
+             points, index_count);
+    auto add = [&m](std::vector<unsigned char> &&data, const tinygltf::Accessor &like) {
+        tinygltf::Buffer b;
+        b.data = std::move(data);
+        tinygltf::BufferView bv;
+        bv.buffer = static_cast<int>(m.buffers.size());
+        bv.byteLength = b.data.size();
+        m.buffers.push_back(std::move(b));
+        m.bufferViews.push_back(bv);
+        tinygltf::Accessor a = like;
+        a.bufferView = static_cast<int>(m.bufferViews.size() - 1);
+        a.byteOffset = 0;
+        a.sparse.isSparse = false;
+        m.accessors.push_back(a);
+        return static_cast<int>(m.accessors.size() - 1);
+    };
+    for (auto it = (*e)["attributes"].begin(); it != (*e)["attributes"].end(); ++it) {
+        auto at = pr.attributes.find(it.key());
+        if (at == pr.attributes.end())
+            continue; /* compressed but not used by the primitive */
+        if (!it.value().is_number_unsigned() || at->second < 0 || static_cast<size_t>(at->second) >= m.accessors.size())
+            fail(DMC_ERROR_FORMAT, "%s: %s: attribute %.40s has no Draco id or no accessor", name.c_str(), what,
+                 it.key().c_str());
+        const draco::PointAttribute *att = mesh.GetAttributeByUniqueId(static_cast<uint32_t>(
+            std::min<uint64_t>(it.value().get<uint64_t>(), 0xFFFFFFFFu)));
+        const tinygltf::Accessor acc = m.accessors[at->second];
+        int ncomp = tinygltf::GetNumComponentsInType(static_cast<uint32_t>(acc.type));
+        if (!att || ncomp <= 0 || ncomp > 16 || att->num_components() != ncomp || acc.count != points)
+            fail(DMC_ERROR_BAD_DATA, "%s: %s: attribute %.40s: Draco has no attribute %llu of %d components for %zu "
+                 "points", name.c_str(), what, it.key().c_str(), static_cast<unsigned long long>(it.value().get<uint64_t>()),
+                 ncomp, acc.count);
+        std::vector<unsigned char> data;
+        switch (acc.componentType) {
+        case TINYGLTF_COMPONENT_TYPE_BYTE: draco_values<int8_t>(att, mesh, ncomp, data, what, name, it.key()); break;
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: draco_values<uint8_t>(att, mesh, ncomp, data, what, name, it.key()); break;
+        case TINYGLTF_COMPONENT_TYPE_SHORT: draco_values<int16_t>(att, mesh, ncomp, data, what, name, it.key()); break;
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: draco_values<uint16_t>(att, mesh, ncomp, data, what, name, it.key()); break;
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: draco_values<uint32_t>(att, mesh, ncomp, data, what, name, it.key()); break;
+        case TINYGLTF_COMPONENT_TYPE_FLOAT: draco_values<float>(att, mesh, ncomp, data, what, name, it.key()); break;
+        default:
+            fail(DMC_ERROR_FORMAT, "%s: %s: attribute %.40s has component type %d", name.c_str(), what,
+                 it.key().c_str(), acc.componentType);
+        }
+        at->second = add(std::move(data), acc);
+    }
+    std::vector<unsigned char> idx(static_cast<size_t>(mesh.num_faces()) * 12);
+    for (uint32_t f = 0; f < mesh.num_faces(); f++)
+        for (int k = 0; k < 3; k++)
+            dmc_store_le32(idx.data() + 12 * static_cast<size_t>(f) + 4 * static_cast<size_t>(k),
+                           mesh.face(draco::FaceIndex(f))[k].value());
+    tinygltf::Accessor ia;
+    ia.componentType = TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
+    ia.type = TINYGLTF_TYPE_SCALAR;
+    ia.count = static_cast<size_t>(mesh.num_faces()) * 3;
+    pr.indices = add(std::move(idx), ia);
+    pr.mode = TINYGLTF_MODE_TRIANGLES; /* Draco decodes triangles, also of a strip */
+    pr.extensions.erase("KHR_draco_mesh_compression");
+}
+
 /* ---- copying into the C scene (allocated with the caller's allocator) ---- */
 
 template <class T> T *alloc_array(const dmc_alloc *a, size_t n)
@@ -338,13 +642,64 @@ template <class T, class S> T *copy_out(const dmc_alloc *a, const std::vector<S>
     return p;
 }
 
+/* Quantised texture coordinates (KHR_mesh_quantization) come with the
+ * dequantisation in the material's KHR_texture_transform (gltfpack writes
+ * it on every texture of the material): the first texture of TEXCOORD_0
+ * that has one (base colour first) is applied, offset + rotation x scale,
+ * as three.js does. */
+void dequantise_uv(const reader &r, int material, std::vector<double> &uv)
+{
+    if (!r.json || material < 0 || !r.json->contains("materials") || !(*r.json)["materials"].is_array() ||
+        static_cast<size_t>(material) >= (*r.json)["materials"].size())
+        return;
+    const nlohmann::json &mat = (*r.json)["materials"][static_cast<size_t>(material)];
+    if (!mat.is_object())
+        return;
+    std::vector<const nlohmann::json *> infos;
+    if (mat.contains("pbrMetallicRoughness") && mat["pbrMetallicRoughness"].is_object()) {
+        const nlohmann::json &pbr = mat["pbrMetallicRoughness"];
+        for (const char *k : {"baseColorTexture", "metallicRoughnessTexture"})
+            if (pbr.contains(k))
+                infos.push_back(&pbr[k]);
+    }
+    for (const char *k : {"normalTexture", "occlusionTexture", "emissiveTexture"})
+        if (mat.contains(k))
+            infos.push_back(&mat[k]);
+    for (const nlohmann::json *ti : infos) {
+        if (!ti->is_object() || (ti->contains("texCoord") && (*ti)["texCoord"] != 0) || !ti->contains("extensions") ||
+            !(*ti)["extensions"].is_object() || !(*ti)["extensions"].contains("KHR_texture_transform"))
+            continue;
+        const nlohmann::json &t = (*ti)["extensions"]["KHR_texture_transform"];
+        if (!t.is_object() || (t.contains("texCoord") && t["texCoord"] != 0))
+            continue;
+        double off[2] = {0, 0}, sc[2] = {1, 1}, rot = 0;
+        auto pair = [&t](const char *k, double *out) {
+            if (t.contains(k) && t[k].is_array() && t[k].size() == 2 && t[k][0].is_number() && t[k][1].is_number()) {
+                out[0] = t[k][0].get<double>();
+                out[1] = t[k][1].get<double>();
+            }
+        };
+        pair("offset", off);
+        pair("scale", sc);
+        if (t.contains("rotation") && t["rotation"].is_number())
+            rot = t["rotation"].get<double>();
+        if (!std::isfinite(off[0] + off[1] + sc[0] + sc[1] + rot))
+            fail(DMC_ERROR_BAD_DATA, "%s: material %d: KHR_texture_transform is not finite", r.name.c_str(), material);
+        double c = std::cos(rot), s = std::sin(rot);
+        for (size_t i = 0; i + 1 < uv.size(); i += 2) {
+            double u = uv[i] * sc[0], v = uv[i + 1] * sc[1];
+            uv[i] = off[0] + c * u + s * v;
+            uv[i + 1] = off[1] - s * u + c * v;
+        }
+        return;
+    }
+}
+
 void read_primitive(const reader &r, int mesh, size_t pi, const tinygltf::Primitive &pr, const dmc_alloc *a,
                     dmc_gltf_primitive *out)
 {
     char what[64];
     snprintf(what, sizeof what, "mesh %d primitive %zu", mesh, pi);
-    if (!pr.extensions.empty() && pr.extensions.count("KHR_draco_mesh_compression"))
-        fail(DMC_ERROR_UNSUPPORTED, "%s: %s is Draco-compressed, which dmc does not read", r.name.c_str(), what);
     int mode = pr.mode < 0 ? TINYGLTF_MODE_TRIANGLES : pr.mode; /* points and lines were skipped by load */
     if (mode != TINYGLTF_MODE_TRIANGLES && mode != TINYGLTF_MODE_TRIANGLE_STRIP && mode != TINYGLTF_MODE_TRIANGLE_FAN)
         fail(DMC_ERROR_FORMAT, "%s: %s has mode %d, which glTF does not define", r.name.c_str(), what, mode);
@@ -352,7 +707,9 @@ void read_primitive(const reader &r, int mesh, size_t pi, const tinygltf::Primit
     if (pos == pr.attributes.end())
         fail(DMC_ERROR_FORMAT, "%s: %s has no POSITION", r.name.c_str(), what);
     size_t n = 0, c = 0;
-    std::vector<double> p = r.read(pos->second, what, {TINYGLTF_TYPE_VEC3}, FLOAT_ONLY, &n);
+    /* KHR_mesh_quantization: integer positions, normalised or not (the
+     * node transform, or for a skin the inverse bind matrices, scale them) */
+    std::vector<double> p = r.read(pos->second, what, {TINYGLTF_TYPE_VEC3}, FLOAT_OR_NORM, &n);
     if (n == 0)
         fail(DMC_ERROR_BAD_DATA, "%s: %s has no vertices", r.name.c_str(), what);
     out->vertex_count = static_cast<uint32_t>(n);
@@ -400,6 +757,8 @@ void read_primitive(const reader &r, int mesh, size_t pi, const tinygltf::Primit
         std::vector<double> t = r.read(uv->second, what, {TINYGLTF_TYPE_VEC2}, FLOAT_OR_NORM, &c);
         if (c != n)
             fail(DMC_ERROR_FORMAT, "%s: %s: TEXCOORD_0 has %zu elements for %zu vertices", r.name.c_str(), what, c, n);
+        if (r.m.accessors[uv->second].componentType != TINYGLTF_COMPONENT_TYPE_FLOAT)
+            dequantise_uv(r, pr.material, t);
         out->texcoords = copy_out<float>(a, t);
     }
 
@@ -546,6 +905,23 @@ void load_model(const uint8_t *data, size_t size, const char *base_dir, const st
     }
 }
 
+/* load_model on the bytes for_tinygltf gives, meshopt-compressed buffer
+ * views decoded. */
+void load_decoded(const uint8_t *data, size_t size, const char *base_dir, const std::string &name,
+                  const nlohmann::json &j, tinygltf::Model &m)
+{
+    bool changed = false;
+    std::vector<uint8_t> alt = for_tinygltf(data, size, j, &changed);
+    if (changed)
+        load_model(alt.data(), alt.size(), base_dir, name, m);
+    else
+        load_model(data, size, base_dir, name, m);
+    size_t file_bytes = 0;
+    for (const tinygltf::Buffer &b : m.buffers)
+        file_bytes += b.data.size();
+    decode_meshopt(m, j, name, file_bytes);
+}
+
 const char *mode_name(int mode)
 {
     return mode == TINYGLTF_MODE_POINTS ? "points" : mode == TINYGLTF_MODE_LINE ? "lines"
@@ -555,10 +931,11 @@ const char *mode_name(int mode)
 void load(const uint8_t *data, size_t size, const char *base_dir, const std::string &name, const dmc_alloc *a,
           dmc_gltf_scene *sc, notes &warn)
 {
-    check_extensions(parse_json(data, size, name), name);
+    nlohmann::json j = parse_json(data, size, name);
+    check_extensions(j, name);
     tinygltf::Model m;
-    load_model(data, size, base_dir, name, m);
-    reader r{m, name};
+    load_decoded(data, size, base_dir, name, j, m);
+    reader r{m, name, &j};
 
     sc->node_count = static_cast<uint32_t>(m.nodes.size());
     sc->nodes = alloc_array<dmc_gltf_node>(a, m.nodes.size());
@@ -663,6 +1040,7 @@ void load(const uint8_t *data, size_t size, const char *base_dir, const std::str
                     skipped++;
                     continue;
                 }
+                undraco(m, j, r, mi, p);
                 read_primitive(r, mi, p, me.primitives[p], a, &o->primitives[kept++]);
             }
             o->primitive_count = kept; /* the slots after kept were never filled */
@@ -784,8 +1162,8 @@ void load_clips_only(const uint8_t *data, size_t size, const char *base_dir, con
     if (need.empty())
         return;
     tinygltf::Model m;
-    load_model(data, size, base_dir, name, m);
-    reader r{m, name};
+    load_decoded(data, size, base_dir, name, j, m);
+    reader r{m, name, &j};
     for (const auto &n : need) {
         char what[64];
         size_t keys = 0;

@@ -22,9 +22,9 @@ print("%.6f" % (max(abs(x - y) for x, y in zip(a[2], b[2])) / (max(a[2]) - min(a
 PY
 }
 
-# small hand-made files: no animation, Draco, garbage; with a clip: from
-# 1/24 s, with lines beside the triangle, requiring an unknown extension,
-# Draco with a clip, clips named "1" and "Walk", a seam copy one float step
+# small hand-made files: no animation, broken Draco data, garbage; with a
+# clip: from 1/24 s, with lines beside the triangle, requiring an unknown
+# extension, broken Draco data with a clip, clips named "1" and "Walk", a seam copy one float step
 # away
 python3 - "$TMP" <<'PY'
 import base64, json, struct, sys
@@ -37,9 +37,12 @@ doc = {"asset": {"version": "2.0"}, "scenes": [{"nodes": [0]}], "nodes": [{"mesh
        "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3"},
                      {"bufferView": 1, "componentType": 5123, "count": 3, "type": "SCALAR"}]}
 json.dump(doc, open(d + "/still.gltf", "w"))
+# a Draco primitive whose bytes are no Draco data
+draco = {"KHR_draco_mesh_compression": {"bufferView": 0, "attributes": {"POSITION": 0}}}
 doc["extensionsUsed"] = doc["extensionsRequired"] = ["KHR_draco_mesh_compression"]
+doc["meshes"][0]["primitives"][0]["extensions"] = draco
 json.dump(doc, open(d + "/draco.gltf", "w"))
-del doc["extensionsUsed"], doc["extensionsRequired"]
+del doc["extensionsUsed"], doc["extensionsRequired"], doc["meshes"][0]["primitives"][0]["extensions"]
 doc["nodes"] = [{"mesh": 0, "skin": 0}]
 json.dump(doc, open(d + "/noskin.gltf", "w"))
 open(d + "/garbage.glb", "wb").write(b"glTF\x02\x00\x00\x00" + bytes(range(256)) * 4)
@@ -60,8 +63,9 @@ doc["meshes"][0]["primitives"].pop()
 doc["extensionsRequired"] = ["KHR_materials_unlit", "VENDOR_x"]
 json.dump(doc, open(d + "/required.gltf", "w"))
 doc["extensionsUsed"] = doc["extensionsRequired"] = ["KHR_draco_mesh_compression"]
+doc["meshes"][0]["primitives"][0]["extensions"] = draco
 json.dump(doc, open(d + "/draco_clip.gltf", "w"))
-del doc["extensionsUsed"], doc["extensionsRequired"]
+del doc["extensionsUsed"], doc["extensionsRequired"], doc["meshes"][0]["primitives"][0]["extensions"]
 doc["animations"] = [dict(move, name="1"), dict(move, name="Walk")]
 json.dump(doc, open(d + "/named.gltf", "w"))
 # a quad of two triangles (0 1 2) (3 4 5): 3 is 2, 4 is 1 one float step away in x
@@ -80,9 +84,10 @@ expect "--list-clips needs glTF" 2 "need a .gltf or .glb" $E "$TMP/still.gltf.pc
 expect "--fps needs a rate" 2 "--fps needs" $E "$TMP/still.gltf" -o "$TMP/x.dmc" --fps fast
 expect "a glTF without animation is listed" 0 ", 0 clip\(s\)$" $E "$TMP/still.gltf" --list-clips
 expect "a glTF without animation is not encoded" 1 "no animation" $E "$TMP/still.gltf" -o "$TMP/x.dmc"
-expect "Draco is refused, by name" 1 "KHR_draco_mesh_compression.*does not read" $E "$TMP/draco.gltf" -o "$TMP/x.dmc"
-expect "Draco is listed all the same" 0 "^$TMP/draco\.gltf: meshes not read, 0 clip\(s\)$" $E "$TMP/draco.gltf" --list-clips
-expect "... saying why the meshes are not read" 0 "^dmcenc: warning: $TMP/draco\.gltf: uses KHR_draco_mesh_compression .* \(the clips are listed from the JSON; the meshes are not read\)$" \
+expect "broken Draco data is refused, naming the primitive" 1 "draco\.gltf: mesh 0 primitive 0 \(Draco\): Draco cannot decode its 36 bytes: " \
+    $E "$TMP/draco.gltf" -o "$TMP/x.dmc"
+expect "... and listed all the same" 0 "^$TMP/draco\.gltf: meshes not read, 0 clip\(s\)$" $E "$TMP/draco.gltf" --list-clips
+expect "... saying why the meshes are not read" 0 "^dmcenc: warning: $TMP/draco\.gltf: mesh 0 primitive 0 \(Draco\): Draco cannot decode .* \(the clips are listed from the JSON; the meshes are not read\)$" \
     $E "$TMP/draco.gltf" --list-clips
 expect "a Draco file's clips" 0 '^  0 "move": 0\.0417 s to 2\.0000 s \(1\.9583 s\)$' $E "$TMP/draco_clip.gltf" --list-clips
 expect "an unknown required extension is refused, by name" 1 "^dmcenc: $TMP/required\.gltf: requires the glTF extension VENDOR_x, which dmc does not implement$" \

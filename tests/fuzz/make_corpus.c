@@ -109,6 +109,44 @@ static void vmap_seeds(void)
     }
 }
 
+/* The same triangle with KHR_mesh_quantization: SHORT positions (stride 8,
+ * as vertex attributes must be 4-byte aligned), the animation's key
+ * times, translations and rotations (`keys`, 16 floats) after them. */
+static void quantized_seed(const float *keys)
+{
+    uint8_t bytes[96] = {0};
+    const int16_t pos[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+    const uint16_t idx[3] = {0, 1, 2};
+    char b64[200], json[4096];
+    int i, n;
+    for (i = 0; i < 3; i++)
+        memcpy(bytes + 8 * i, pos + 3 * i, 6);
+    memcpy(bytes + 24, idx, sizeof idx);
+    memcpy(bytes + 32, keys, 16 * sizeof *keys);
+    base64(bytes, sizeof bytes, b64);
+    n = snprintf(json, sizeof json,
+                 "{\"asset\":{\"version\":\"2.0\"},\"extensionsUsed\":[\"KHR_mesh_quantization\"],"
+                 "\"extensionsRequired\":[\"KHR_mesh_quantization\"],\"scenes\":[{\"nodes\":[0]}],"
+                 "\"nodes\":[{\"children\":[1]},{\"mesh\":0,\"translation\":[1,0,0],\"scale\":[0.5,0.5,0.5]}],"
+                 "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0},\"indices\":1}]}],"
+                 "\"buffers\":[{\"byteLength\":%zu,\"uri\":\"data:application/octet-stream;base64,%s\"}],"
+                 "\"bufferViews\":[{\"buffer\":0,\"byteLength\":24,\"byteStride\":8},"
+                 "{\"buffer\":0,\"byteOffset\":24,\"byteLength\":6},"
+                 "{\"buffer\":0,\"byteOffset\":32,\"byteLength\":8},{\"buffer\":0,\"byteOffset\":40,\"byteLength\":24},"
+                 "{\"buffer\":0,\"byteOffset\":64,\"byteLength\":32}],"
+                 "\"accessors\":[{\"bufferView\":0,\"componentType\":5122,\"count\":3,\"type\":\"VEC3\","
+                 "\"min\":[0,0,0],\"max\":[1,1,0]},"
+                 "{\"bufferView\":1,\"componentType\":5123,\"count\":3,\"type\":\"SCALAR\"},"
+                 "{\"bufferView\":2,\"componentType\":5126,\"count\":2,\"type\":\"SCALAR\"},"
+                 "{\"bufferView\":3,\"componentType\":5126,\"count\":2,\"type\":\"VEC3\"},"
+                 "{\"bufferView\":4,\"componentType\":5126,\"count\":2,\"type\":\"VEC4\"}],"
+                 "\"animations\":[{\"channels\":[{\"sampler\":0,\"target\":{\"node\":1,\"path\":\"translation\"}},"
+                 "{\"sampler\":1,\"target\":{\"node\":0,\"path\":\"rotation\"}}],"
+                 "\"samplers\":[{\"input\":2,\"output\":3},{\"input\":2,\"output\":4,\"interpolation\":\"STEP\"}]}]}",
+                 sizeof bytes, b64);
+    put("fuzz_gltf", "triangle_quantized.gltf", json, (size_t)n);
+}
+
 /* glTF seeds for fuzz_gltf: a triangle moved by a LINEAR translation, and
  * turned by a CUBICSPLINE-free rotation under a parent. */
 static void gltf_seeds(void)
@@ -143,6 +181,7 @@ static void gltf_seeds(void)
                  44 + sizeof data - 36, b64);
     put("fuzz_gltf", "triangle.gltf", json, (size_t)n);
     put("fuzz_gltf", "cut.gltf", json, (size_t)n / 2);
+    quantized_seed(data + 9);
 }
 
 static uint8_t *read_back(const char *path, size_t *n)

@@ -5,11 +5,16 @@
  * (SimpleSkin and AnimatedMorphCube frames computed independently of the
  * baker, rest pose against bind pose, bounds and symmetry of the
  * characters, welding counts), the vmap chunk through encoder and decoder
- * (also corrupted), and the glTF writer read back by the reader.
+ * (also corrupted), the glTF writer read back by the reader, and compressed
+ * storage: KHR_mesh_quantization and EXT_meshopt_compression files made here
+ * (with libmeshoptimizer's encoder), hostile views and broken Draco
+ * primitives (Draco decoding itself: tests/cli/test_gltf_compressed.sh).
  */
 #include "testutil.h"
 
 #include <sys/resource.h>
+
+#include <meshoptimizer.h>
 
 #include "gltf_bake.h"
 #include "io_gltf.h"
@@ -371,13 +376,35 @@ static void test_bad_inputs(void **state)
     json = make_gltf(",\"skins\":[{\"joints\":[0]}]", "[{\"mesh\":0,\"skin\":0}]", PRIM, ACCESSORS, NULL);
     expect_open_error(json, DMC_ERROR_BAD_DATA, "has no JOINTS_0/WEIGHTS_0");
     free(json);
-    /* compression extensions */
+    /* Draco primitives (their decoding: tests/cli/test_gltf_compressed.sh) */
     json = make_gltf(",\"extensionsUsed\":[\"KHR_draco_mesh_compression\"],\"extensionsRequired\":[\"KHR_draco_mesh_compression\"]",
-                     ONE_NODE, PRIM, ACCESSORS, NULL);
-    expect_open_error(json, DMC_ERROR_UNSUPPORTED, "Draco");
+                     ONE_NODE, "{\"attributes\":{\"POSITION\":0},\"indices\":1,\"extensions\":{\"KHR_draco_mesh_compression\":"
+                     "{\"bufferView\":0,\"attributes\":{\"POSITION\":0}}}}", ACCESSORS, NULL);
+    expect_open_error(json, DMC_ERROR_BAD_DATA, "mesh 0 primitive 0 (Draco): Draco cannot decode its 36 bytes: ");
     free(json);
-    json = make_gltf(",\"extensionsUsed\":[\"EXT_meshopt_compression\"]", ONE_NODE, PRIM, ACCESSORS, NULL);
-    expect_open_error(json, DMC_ERROR_UNSUPPORTED, "meshopt");
+    json = make_gltf("", ONE_NODE, "{\"attributes\":{\"POSITION\":0},\"extensions\":{\"KHR_draco_mesh_compression\":"
+                     "{\"attributes\":{\"POSITION\":0}}}}", ACCESSORS, NULL);
+    expect_open_error(json, DMC_ERROR_FORMAT, "mesh 0 primitive 0 (Draco): its extension has no bufferView or no attributes");
+    free(json);
+    json = make_gltf("", ONE_NODE, "{\"attributes\":{\"POSITION\":0},\"indices\":9,\"extensions\":{\"KHR_draco_mesh_compression\":"
+                     "{\"bufferView\":0,\"attributes\":{\"POSITION\":0}}}}", ACCESSORS, NULL);
+    expect_open_error(json, DMC_ERROR_FORMAT, "mesh 0 primitive 0 (Draco): its indices accessor does not exist");
+    free(json);
+    json = make_gltf("", ONE_NODE, "{\"attributes\":{\"POSITION\":0},\"targets\":[{\"POSITION\":0}],\"extensions\":"
+                     "{\"KHR_draco_mesh_compression\":{\"bufferView\":0,\"attributes\":{\"POSITION\":0}}}}", ACCESSORS, NULL);
+    expect_open_error(json, DMC_ERROR_UNSUPPORTED, "has morph targets, which Draco does not compress");
+    free(json);
+    /* a declared point count the compressed bytes cannot pay for */
+    json = make_gltf("", ONE_NODE, "{\"attributes\":{\"POSITION\":6},\"extensions\":{\"KHR_draco_mesh_compression\":"
+                     "{\"bufferView\":0,\"attributes\":{\"POSITION\":0}}}}",
+                     "[{\"bufferView\":0,\"componentType\":5126,\"count\":3,\"type\":\"VEC3\"},"
+                     "{\"bufferView\":1,\"componentType\":5123,\"count\":3,\"type\":\"SCALAR\"},"
+                     "{\"bufferView\":0,\"componentType\":5126,\"count\":3,\"type\":\"VEC3\"},"
+                     "{\"bufferView\":0,\"componentType\":5126,\"count\":3,\"type\":\"VEC3\"},"
+                     "{\"bufferView\":0,\"componentType\":5126,\"count\":3,\"type\":\"VEC3\"},"
+                     "{\"bufferView\":0,\"componentType\":5126,\"count\":3,\"type\":\"VEC3\"},"
+                     "{\"componentType\":5126,\"count\":100000,\"type\":\"VEC3\"}]", NULL);
+    expect_open_error(json, DMC_ERROR_TOO_LARGE, "100000 points and 0 indices from 36 compressed bytes");
     free(json);
     /* broken accessors */
     json = make_gltf("", ONE_NODE, PRIM, broken_count, NULL);
@@ -587,11 +614,11 @@ static void test_required_extensions(void **state)
                         "test.gltf: requires the glTF extensions KHR_animation_pointer, VENDOR_x, which dmc does not "
                         "implement");
     free(json);
-    json = make_gltf(",\"extensionsUsed\":[\"KHR_mesh_quantization\"],\"extensionsRequired\":[\"KHR_mesh_quantization\"]",
+    /* the storage extensions are known (test_quantized, test_meshopt) */
+    json = make_gltf(",\"extensionsUsed\":[\"KHR_mesh_quantization\"],\"extensionsRequired\":[\"KHR_mesh_quantization\","
+                     "\"EXT_meshopt_compression\",\"KHR_meshopt_compression\",\"KHR_draco_mesh_compression\"]",
                      ONE_NODE, PRIM, ACCESSORS, NULL);
-    expect_open_message(json, DMC_ERROR_UNSUPPORTED,
-                        "test.gltf: requires KHR_mesh_quantization (quantised vertex attributes), which dmc does not "
-                        "read; dequantise it first (e.g. gltf-transform dequantize)");
+    dmc_gltf_destroy(open_ok(json));
     free(json);
     json = make_gltf(",\"extensionsRequired\":[3]", ONE_NODE, PRIM, ACCESSORS, NULL);
     expect_open_message(json, DMC_ERROR_FORMAT, "test.gltf: extensionsRequired holds something other than a name");
@@ -833,7 +860,7 @@ static void test_clips_only(void **state)
     uint32_t c = 9;
     char *json;
     (void)state;
-    expect_open_error(compressed, DMC_ERROR_UNSUPPORTED, "Draco");
+    expect_open_error(compressed, DMC_ERROR_FORMAT, "test.gltf: not a readable glTF: ");
     assert_int_equal(open_clips(compressed, &g, &err), DMC_OK);
     assert_int_equal(dmc_gltf_clip_count(g), 3);
     assert_string_equal(dmc_gltf_clip_name(g, 0), "1");
@@ -888,6 +915,354 @@ static void test_clips_only(void **state)
                                                             &err),
                      DMC_ERROR_INVALID_ARGUMENT);
     assert_null(g);
+}
+
+/* ---- compressed and quantised storage ------------------------------------------------ */
+
+/* Replaces the first `from` in the malloc'd string *s with `to`. */
+static void replace_once(char **s, const char *from, const char *to)
+{
+    char *at = strstr(*s, from), *out;
+    size_t n = strlen(*s) - strlen(from) + strlen(to) + 1, k;
+    if (!at)
+        fail_msg("\"%s\" is not in the document", from);
+    out = malloc(n);
+    assert_non_null(out);
+    k = (size_t)(at - *s);
+    memcpy(out, *s, k);
+    strcpy(out + k, to);
+    strcat(out, at + strlen(from));
+    free(*s);
+    *s = out;
+}
+
+/* A GLB of a JSON chunk (padded with spaces) and a BIN chunk (zeros). */
+static uint8_t *make_glb(const char *json, const uint8_t *bin, size_t bin_size, size_t *size)
+{
+    size_t j = (strlen(json) + 3) & ~(size_t)3, b = (bin_size + 3) & ~(size_t)3, n = 12 + 8 + j + 8 + b;
+    uint8_t *g = calloc(1, n);
+    assert_non_null(g);
+    memcpy(g, "glTF", 4);
+    dmc_store_le32(g + 4, 2);
+    dmc_store_le32(g + 8, (uint32_t)n);
+    dmc_store_le32(g + 12, (uint32_t)j);
+    dmc_store_le32(g + 16, 0x4E4F534Au);
+    memset(g + 20, ' ', j);
+    memcpy(g + 20, json, strlen(json));
+    dmc_store_le32(g + 20 + j, (uint32_t)b);
+    dmc_store_le32(g + 24 + j, 0x004E4942u);
+    memcpy(g + 28 + j, bin, bin_size);
+    *size = n;
+    return g;
+}
+
+/* KHR_mesh_quantization: a triangle as SHORT positions (0 0 0, 100 0 0,
+ * 0 100 0, stride 8) under a node of scale 0.01 and translation (1, 2, 3);
+ * a morph target of normalised BYTE deltas (127: 1.0, -128: -1.0, as
+ * max(c / 127, -1)), weight 0 to 1 over a second; TEXCOORD_0 as
+ * normalised UNSIGNED_SHORT with the material's KHR_texture_transform
+ * (offset 0.5 0.25, scale 2 4), which a quantised UV needs. */
+static void test_quantized(void **state)
+{
+    uint8_t blob[96] = {0};
+    static const int16_t pos[12] = {0, 0, 0, 0, 100, 0, 0, 0, 0, 100, 0, 0};
+    static const int8_t delta[12] = {0, 0, 0, 0, 127, 0, 0, 0, 0, -128, 0, 0};
+    static const uint16_t uv[6] = {0, 0, 65535, 0, 0, 32768};
+    static const uint16_t idx[4] = {0, 1, 2, 0};
+    static const float times[2] = {0, 1}, weights[2] = {0, 1};
+    char b64[200], *json = malloc(8192);
+    dmc_gltf *g = NULL;
+    dmc_animation *a = NULL;
+    dmc_error err = {0};
+    const float *p, *t;
+    (void)state;
+    assert_non_null(json);
+    memcpy(blob, pos, 24);
+    memcpy(blob + 24, delta, 12);
+    memcpy(blob + 36, uv, 12);
+    memcpy(blob + 48, idx, 8);
+    memcpy(blob + 56, times, 8);
+    memcpy(blob + 64, weights, 8);
+    base64(blob, 72, b64);
+    snprintf(json, 8192,
+             "{\"asset\":{\"version\":\"2.0\"},\"extensionsUsed\":[\"KHR_mesh_quantization\",\"KHR_texture_transform\"],"
+             "\"extensionsRequired\":[\"KHR_mesh_quantization\"],\"scenes\":[{\"nodes\":[0]}],"
+             "\"nodes\":[{\"mesh\":0,\"translation\":[1,2,3],\"scale\":[0.01,0.01,0.01]}],"
+             "\"materials\":[{\"pbrMetallicRoughness\":{\"baseColorTexture\":{\"index\":0,\"extensions\":"
+             "{\"KHR_texture_transform\":{\"offset\":[0.5,0.25],\"scale\":[2,4]}}}}}],"
+             "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0,\"TEXCOORD_0\":2},\"indices\":3,\"material\":0,"
+             "\"targets\":[{\"POSITION\":1}]}],\"weights\":[0]}],"
+             "\"buffers\":[{\"byteLength\":72,\"uri\":\"data:application/octet-stream;base64,%s\"}],"
+             "\"bufferViews\":[{\"buffer\":0,\"byteLength\":24,\"byteStride\":8},{\"buffer\":0,\"byteOffset\":24,"
+             "\"byteLength\":12,\"byteStride\":4},{\"buffer\":0,\"byteOffset\":36,\"byteLength\":12,\"byteStride\":4},"
+             "{\"buffer\":0,\"byteOffset\":48,\"byteLength\":6},{\"buffer\":0,\"byteOffset\":56,\"byteLength\":16}],"
+             "\"accessors\":[{\"bufferView\":0,\"componentType\":5122,\"count\":3,\"type\":\"VEC3\"},"
+             "{\"bufferView\":1,\"componentType\":5120,\"normalized\":true,\"count\":3,\"type\":\"VEC3\"},"
+             "{\"bufferView\":2,\"componentType\":5123,\"normalized\":true,\"count\":3,\"type\":\"VEC2\"},"
+             "{\"bufferView\":3,\"componentType\":5123,\"count\":3,\"type\":\"SCALAR\"},"
+             "{\"bufferView\":4,\"componentType\":5126,\"count\":2,\"type\":\"SCALAR\",\"min\":[0],\"max\":[1]},"
+             "{\"bufferView\":4,\"byteOffset\":8,\"componentType\":5126,\"count\":2,\"type\":\"SCALAR\"}],"
+             "\"animations\":[{\"channels\":[{\"sampler\":0,\"target\":{\"node\":0,\"path\":\"weights\"}}],"
+             "\"samplers\":[{\"input\":4,\"output\":5}]}]}",
+             b64);
+    if (open_json(json, &g, &err) != DMC_OK)
+        fail_msg("open: %s", err.message);
+    t = dmc_gltf_texcoords(g);
+    assert_non_null(t);
+    assert_true(fabs(t[0] - 0.5) < 1e-6 && fabs(t[1] - 0.25) < 1e-6);
+    assert_true(fabs(t[2] - 2.5) < 1e-6 && fabs(t[3] - 0.25) < 1e-6);
+    assert_true(fabs(t[4] - 0.5) < 1e-6 && fabs(t[5] - (0.25 + 4 * 32768.0 / 65535)) < 1e-6);
+    assert_int_equal(dmc_gltf_bake(g, 0, 1, NULL, &a, &err), DMC_OK);
+    assert_int_equal(dmc_animation_frame_count(a), 2);
+    p = dmc_animation_positions_const(a);
+    assert_vec(p, 1, 2, 3, 1e-6);
+    assert_vec(p + 3, 2, 2, 3, 1e-6);
+    assert_vec(p + 6, 1, 3, 3, 1e-6);
+    assert_vec(p + 9, 1, 2, 3, 1e-6);
+    assert_vec(p + 12, 2.01, 2, 3, 1e-6); /* 100 + 127 / 127 */
+    assert_vec(p + 15, 1, 2.99, 3, 1e-6); /* 100 + max(-128 / 127, -1) */
+    dmc_animation_destroy(a);
+    dmc_gltf_destroy(g);
+    free(json);
+}
+
+/* The meshopt test file: a triangle (float positions, ATTRIBUTES; indices,
+ * TRIANGLES or INDICES), key times 0 and 1, a rotation from identity to 90
+ * degrees about z (QUATERNION filter, 16 bits) and a translation from 0 to
+ * (2, 0, 0) (EXPONENTIAL filter), all compressed in buffer 0; the views
+ * lie in buffer 1, the fallback, which has no data. */
+typedef struct meshopt_file {
+    uint8_t bin[1024];
+    size_t bin_size;
+    char json[6000];
+} meshopt_file;
+
+static void make_meshopt_file(meshopt_file *mf, int sequence, int glb)
+{
+    static const float pos[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0}, times[2] = {0, 1};
+    static const float trans[6] = {0, 0, 0, 2, 0, 0};
+    static const unsigned int idx[3] = {0, 1, 2};
+    const float rot[8] = {0, 0, 0, 1, 0, 0, (float)sin(PI / 4), (float)cos(PI / 4)};
+    uint8_t quat[16], exps[24];
+    size_t off[6], len[5], i;
+    char b64[1500], uri[1600];
+    meshopt_encodeFilterQuat(quat, 2, 8, 16, rot);
+    meshopt_encodeFilterExp(exps, 2, 12, 24, trans);
+    mf->bin_size = 0;
+    for (i = 0; i < 5; i++) {
+        uint8_t *o = mf->bin + mf->bin_size;
+        size_t cap = sizeof mf->bin - mf->bin_size;
+        off[i] = mf->bin_size;
+        len[i] = i == 0   ? meshopt_encodeVertexBuffer(o, cap, pos, 3, 12)
+                 : i == 1 ? (sequence ? meshopt_encodeIndexSequence(o, cap, idx, 3) : meshopt_encodeIndexBuffer(o, cap, idx, 3))
+                 : i == 2 ? meshopt_encodeVertexBuffer(o, cap, times, 2, 4)
+                 : i == 3 ? meshopt_encodeVertexBuffer(o, cap, quat, 2, 8)
+                          : meshopt_encodeVertexBuffer(o, cap, exps, 2, 12);
+        assert_true(len[i] > 0);
+        mf->bin_size += (len[i] + 3) & ~(size_t)3;
+    }
+    off[5] = mf->bin_size;
+    base64(mf->bin, mf->bin_size, b64);
+    snprintf(uri, sizeof uri, ",\"uri\":\"data:application/octet-stream;base64,%s\"", b64);
+#define MO(i, mode, stride, count, filter)                                                                          \
+    "\"extensions\":{\"EXT_meshopt_compression\":{\"buffer\":0,\"byteOffset\":%zu,\"byteLength\":%zu,"             \
+    "\"byteStride\":" #stride ",\"count\":" #count ",\"mode\":\"" mode "\"" filter "}}"
+    snprintf(mf->json, sizeof mf->json,
+             "{\"asset\":{\"version\":\"2.0\"},\"extensionsUsed\":[\"EXT_meshopt_compression\"],"
+             "\"extensionsRequired\":[\"EXT_meshopt_compression\"],\"scenes\":[{\"nodes\":[0]}],\"nodes\":[{\"mesh\":0}],"
+             "\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0},\"indices\":1}]}],"
+             "\"buffers\":[{\"byteLength\":%zu%s},{\"byteLength\":96,\"extensions\":{\"EXT_meshopt_compression\":"
+             "{\"fallback\":true}}}],"
+             "\"bufferViews\":[{\"buffer\":1,\"byteLength\":36,\"byteStride\":12," MO(0, "ATTRIBUTES", 12, 3, "") "},"
+             "{\"buffer\":1,\"byteOffset\":36,\"byteLength\":6,%s},"
+             "{\"buffer\":1,\"byteOffset\":44,\"byteLength\":8," MO(2, "ATTRIBUTES", 4, 2, "") "},"
+             "{\"buffer\":1,\"byteOffset\":52,\"byteLength\":16," MO(3, "ATTRIBUTES", 8, 2, ",\"filter\":\"QUATERNION\"") "},"
+             "{\"buffer\":1,\"byteOffset\":68,\"byteLength\":24," MO(4, "ATTRIBUTES", 12, 2, ",\"filter\":\"EXPONENTIAL\"") "}],"
+             "\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":3,\"type\":\"VEC3\"},"
+             "{\"bufferView\":1,\"componentType\":5123,\"count\":3,\"type\":\"SCALAR\"},"
+             "{\"bufferView\":2,\"componentType\":5126,\"count\":2,\"type\":\"SCALAR\",\"min\":[0],\"max\":[1]},"
+             "{\"bufferView\":3,\"componentType\":5122,\"normalized\":true,\"count\":2,\"type\":\"VEC4\"},"
+             "{\"bufferView\":4,\"componentType\":5126,\"count\":2,\"type\":\"VEC3\"}],"
+             "\"animations\":[{\"name\":\"spin\",\"channels\":[{\"sampler\":0,\"target\":{\"node\":0,\"path\":\"rotation\"}},"
+             "{\"sampler\":1,\"target\":{\"node\":0,\"path\":\"translation\"}}],"
+             "\"samplers\":[{\"input\":2,\"output\":3},{\"input\":2,\"output\":4}]}]}",
+             mf->bin_size, glb ? "" : uri, off[0], len[0],
+             sequence ? "\"extensions\":{\"EXT_meshopt_compression\":{\"buffer\":0,\"byteOffset\":%zu,\"byteLength\":%zu,"
+                        "\"byteStride\":2,\"count\":3,\"mode\":\"INDICES\"}}"
+                      : "\"extensions\":{\"EXT_meshopt_compression\":{\"buffer\":0,\"byteOffset\":%zu,\"byteLength\":%zu,"
+                        "\"byteStride\":2,\"count\":3,\"mode\":\"TRIANGLES\"}}",
+             off[2], len[2], off[3], len[3], off[4], len[4]);
+#undef MO
+    /* the index view's offsets went in as a format of their own */
+    {
+        char idxs[64], *json = malloc(strlen(mf->json) + 1);
+        assert_non_null(json);
+        strcpy(json, mf->json);
+        snprintf(idxs, sizeof idxs, "\"byteOffset\":%zu,\"byteLength\":%zu,\"byteStride\":2", off[1], len[1]);
+        replace_once(&json, "\"byteOffset\":%zu,\"byteLength\":%zu,\"byteStride\":2", idxs);
+        assert_true(strlen(json) < sizeof mf->json);
+        strcpy(mf->json, json);
+        free(json);
+    }
+}
+
+static dmc_status open_meshopt(const meshopt_file *mf, const char *json, int glb, uint32_t flags, dmc_gltf **g,
+                               dmc_error *err)
+{
+    dmc_status st;
+    size_t size = 0;
+    uint8_t *bytes;
+    if (!glb)
+        return dmc_gltf_create_from_memory_with_flags((const uint8_t *)json, strlen(json), NULL, "test.gltf", flags,
+                                                      NULL, g, err);
+    bytes = make_glb(json, mf->bin, mf->bin_size, &size);
+    st = dmc_gltf_create_from_memory_with_flags(bytes, size, NULL, "test.glb", flags, NULL, g, err);
+    free(bytes);
+    return st;
+}
+
+/* EXT_meshopt_compression: buffer views decoded with libmeshoptimizer
+ * (made by its encoder here), in .gltf and GLB, the fallback buffer never
+ * read; then hostile views refused by name, before any allocation. */
+static void test_meshopt(void **state)
+{
+    meshopt_file *mf = malloc(sizeof *mf);
+    int sequence, glb;
+    (void)state;
+    assert_non_null(mf);
+    for (sequence = 0; sequence < 2; sequence++)
+        for (glb = 0; glb < 2; glb++) {
+            dmc_gltf *g = NULL;
+            dmc_animation *a = NULL;
+            dmc_error err = {0};
+            const float *p;
+            make_meshopt_file(mf, sequence, glb);
+            if (open_meshopt(mf, mf->json, glb, 0, &g, &err) != DMC_OK)
+                fail_msg("open (%s, %s): %s", sequence ? "INDICES" : "TRIANGLES", glb ? "GLB" : "gltf", err.message);
+            assert_int_equal(dmc_gltf_vertex_count(g), 3);
+            assert_int_equal(dmc_gltf_triangle_count(g), 1);
+            assert_int_equal(dmc_gltf_bake(g, 0, 2, NULL, &a, &err), DMC_OK);
+            assert_int_equal(dmc_animation_frame_count(a), 3);
+            p = dmc_animation_positions_const(a);
+            /* 16-bit quaternion components: within 1e-4 */
+            assert_vec(p + 3, 1, 0, 0, 1e-4);
+            assert_vec(p + 9 + 3, 1 + cos(PI / 4), sin(PI / 4), 0, 1e-4);
+            assert_vec(p + 18, 2, 0, 0, 1e-5);
+            assert_vec(p + 18 + 3, 2, 1, 0, 1e-4);
+            assert_vec(p + 18 + 6, 1, 0, 0, 1e-4);
+            dmc_animation_destroy(a);
+            dmc_gltf_destroy(g);
+            g = NULL;
+            assert_int_equal(open_meshopt(mf, mf->json, glb, DMC_GLTF_CLIPS_ONLY, &g, &err), DMC_OK);
+            assert_string_equal(dmc_gltf_clip_name(g, 0), "spin");
+            dmc_gltf_destroy(g);
+            g = NULL;
+            {
+                /* key times without min and max: listed from the decoded view */
+                char *json = malloc(strlen(mf->json) + 1);
+                assert_non_null(json);
+                strcpy(json, mf->json);
+                replace_once(&json, ",\"min\":[0],\"max\":[1]", "");
+                if (open_meshopt(mf, json, glb, DMC_GLTF_CLIPS_ONLY, &g, &err) != DMC_OK)
+                    fail_msg("clips: %s", err.message);
+                assert_true(dmc_gltf_clip_start(g, 0) == 0 && dmc_gltf_clip_end(g, 0) == 1);
+                dmc_gltf_destroy(g);
+                free(json);
+            }
+        }
+    {
+        /* hostile views */
+        static const struct {
+            const char *from, *to;
+            dmc_status st;
+            const char *message;
+        } cases[] = {
+            {"\"byteStride\":12,\"count\":3,", "\"byteStride\":12,\"count\":2,", DMC_ERROR_FORMAT,
+             "test.glb: buffer view 0 (EXT_meshopt_compression): 2 elements of 12 bytes do not fill its byteLength 36"},
+            {"{\"buffer\":1,\"byteLength\":36,\"byteStride\":12,\"extensions\":{\"EXT_meshopt_compression\":{\"buffer\":0,",
+             "{\"buffer\":1,\"byteLength\":36000000,\"byteStride\":12,\"extensions\":{\"EXT_meshopt_compression\":{\"buffer\":0,",
+             DMC_ERROR_FORMAT, "do not fill its byteLength 36000000"},
+            {"\"mode\":\"TRIANGLES\"", "\"mode\":\"TRIANGLE\"", DMC_ERROR_FORMAT,
+             "test.glb: buffer view 1 (EXT_meshopt_compression): mode \"TRIANGLE\" is not ATTRIBUTES, TRIANGLES or INDICES"},
+            {"\"filter\":\"QUATERNION\"", "\"filter\":\"COLOR\"", DMC_ERROR_UNSUPPORTED,
+             "test.glb: buffer view 3 (EXT_meshopt_compression): filter \"COLOR\" is not one dmc decodes"},
+            {"\"filter\":\"EXPONENTIAL\"", "\"filter\":\"OCTAHEDRAL\"", DMC_ERROR_FORMAT,
+             "buffer view 4 (EXT_meshopt_compression): filter OCTAHEDRAL does not go with mode ATTRIBUTES and byteStride 12"},
+            {"\"byteStride\":2,\"count\":3,", "\"byteStride\":3,\"count\":3,", DMC_ERROR_FORMAT,
+             "byteStride 3 is not allowed in mode TRIANGLES"},
+            {"\"buffer\":0,\"byteOffset\":0,", "\"buffer\":2,\"byteOffset\":0,", DMC_ERROR_FORMAT,
+             "buffer view 0 (EXT_meshopt_compression): buffer 2 does not exist"},
+            {"\"buffer\":0,\"byteOffset\":0,", "\"buffer\":0,\"byteOffset\":1000,", DMC_ERROR_FORMAT,
+             "lie outside buffer 0 of"},
+            {"\"buffer\":0,\"byteOffset\":0,", "\"byteOffset\":0,", DMC_ERROR_FORMAT,
+             "buffer, byteLength, byteStride, count or mode is missing"},
+            {"\"buffer\":0,\"byteOffset\":0,", "\"buffer\":-1,\"byteOffset\":0,", DMC_ERROR_FORMAT,
+             "\"buffer\" is not a byte count or index"},
+            /* a view into the fallback without the extension: its data is not there */
+            {"{\"buffer\":1,\"byteOffset\":44,\"byteLength\":8,\"extensions\"", "{\"buffer\":1,\"byteOffset\":44,\"byteLength\":8,\"x\"",
+             DMC_ERROR_FORMAT, "buffer view 2 (8 bytes at 44) lies outside its buffer of 3 bytes"},
+        };
+        size_t i;
+        make_meshopt_file(mf, 0, 1);
+        for (i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+            char *json = malloc(strlen(mf->json) + 1);
+            dmc_gltf *g = NULL;
+            dmc_error err = {0};
+            dmc_status st;
+            assert_non_null(json);
+            strcpy(json, mf->json);
+            replace_once(&json, cases[i].from, cases[i].to);
+            st = open_meshopt(mf, json, 1, 0, &g, &err);
+            if (st != cases[i].st || !strstr(err.message, cases[i].message))
+                fail_msg("case %zu: status %d \"%s\", want %d \"%s\"", i, st, err.message, cases[i].st, cases[i].message);
+            assert_null(g);
+            free(json);
+        }
+    }
+    {
+        /* 64 decoded bytes a compressed byte at most: 2^28 positions from
+         * the 11 bytes of the positions are refused before allocation */
+        char *json = malloc(strlen(mf->json) + 1), big[160];
+        dmc_gltf *g = NULL;
+        dmc_error err = {0};
+        struct rusage before, after;
+        getrusage(RUSAGE_SELF, &before);
+        assert_non_null(json);
+        strcpy(json, mf->json);
+        snprintf(big, sizeof big, "{\"buffer\":1,\"byteLength\":%llu,\"byteStride\":12,\"extensions\":{\"EXT_meshopt_compression\":"
+                 "{\"buffer\":0,", 12ull << 28);
+        replace_once(&json, "{\"buffer\":1,\"byteLength\":36,\"byteStride\":12,\"extensions\":{\"EXT_meshopt_compression\":{\"buffer\":0,", big);
+        replace_once(&json, "\"byteStride\":12,\"count\":3,", "\"byteStride\":12,\"count\":268435456,");
+        assert_int_equal(open_meshopt(mf, json, 1, 0, &g, &err), DMC_ERROR_TOO_LARGE);
+        assert_non_null(strstr(err.message, "3221225472 decoded bytes from "));
+        getrusage(RUSAGE_SELF, &after);
+        assert_true(after.ru_maxrss - before.ru_maxrss < 64 * 1024);
+        free(json);
+    }
+    {
+        /* every corruption of the compressed bytes: an error or a triangle,
+         * never a crash (ASan builds check the reads) */
+        size_t i;
+        make_meshopt_file(mf, 0, 1);
+        for (i = 0; i < mf->bin_size; i++) {
+            dmc_gltf *g = NULL;
+            dmc_error err = {0};
+            dmc_status st;
+            mf->bin[i] ^= 0xA5;
+            st = open_meshopt(mf, mf->json, 1, 0, &g, &err);
+            assert_true((st == DMC_OK) == (g != NULL));
+            dmc_gltf_destroy(g);
+            mf->bin[i] ^= 0xA5;
+        }
+        mf->bin[0] = 0xA1; /* the vertex codec's version 1 */
+        {
+            dmc_gltf *g = NULL;
+            dmc_error err = {0};
+            assert_int_equal(open_meshopt(mf, mf->json, 1, 0, &g, &err), DMC_ERROR_UNSUPPORTED);
+            assert_non_null(strstr(err.message, "encoded with version 1 of meshopt's vertex codec"));
+        }
+    }
+    free(mf);
 }
 
 /* ---- the shared assets ----------------------------------------------------------------- */
@@ -1813,6 +2188,8 @@ int main(void)
         cmocka_unit_test(test_end_pose),
         cmocka_unit_test(test_write_start_time),
         cmocka_unit_test(test_clips_only),
+        cmocka_unit_test(test_quantized),
+        cmocka_unit_test(test_meshopt),
         cmocka_unit_test(test_sparse_accessor),
         cmocka_unit_test(test_weld_needs_every_frame),
         cmocka_unit_test(test_weld_tolerance),
