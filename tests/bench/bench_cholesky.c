@@ -21,6 +21,7 @@
 #include "dmc.h"
 #include "cholesky.h"
 #include "dmc_io.h"
+#include "subdivision.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -50,12 +51,6 @@ static void *xmalloc(size_t n)
     return p;
 }
 
-static int cmp_u64(const void *p, const void *q)
-{
-    uint64_t a = *(const uint64_t *)p, b = *(const uint64_t *)q;
-    return a < b ? -1 : a > b;
-}
-
 static int cmp_u32(const void *p, const void *q)
 {
     uint32_t a = *(const uint32_t *)p, b = *(const uint32_t *)q;
@@ -65,44 +60,13 @@ static int cmp_u32(const void *p, const void *q)
 /* Midpoint subdivision of the connectivity: every triangle into four. */
 static void subdivide(uint32_t *V, uint32_t **tri, uint32_t *T)
 {
-    uint32_t nT = *T, i, k, E = 0;
-    const uint32_t *t = *tri;
-    uint64_t *keys = xmalloc((size_t)nT * 3 * sizeof *keys);
-    uint64_t *sorted = xmalloc((size_t)nT * 3 * sizeof *sorted);
-    uint32_t *nt = xmalloc((size_t)nT * 12 * sizeof *nt);
-    for (i = 0; i < nT; i++)
-        for (k = 0; k < 3; k++) {
-            uint32_t a = t[3 * i + k], b = t[3 * i + (k + 1) % 3];
-            if (a > b) {
-                uint32_t s = a;
-                a = b;
-                b = s;
-            }
-            keys[3 * i + k] = ((uint64_t)a << 32) | b;
-        }
-    memcpy(sorted, keys, (size_t)nT * 3 * sizeof *sorted);
-    qsort(sorted, (size_t)nT * 3, sizeof *sorted, cmp_u64);
-    for (i = 0; i < 3 * nT; i++)
-        if (E == 0 || sorted[i] != sorted[E - 1])
-            sorted[E++] = sorted[i];
-    for (i = 0; i < nT; i++) {
-        uint32_t m[3], c[3];
-        for (k = 0; k < 3; k++) {
-            uint64_t *hit = bsearch(&keys[3 * i + k], sorted, E, sizeof *sorted, cmp_u64);
-            m[k] = *V + (uint32_t)(hit - sorted);
-            c[k] = t[3 * i + k];
-        }
-        {
-            uint32_t quad[12] = {c[0], m[0], m[2], m[0], c[1], m[1], m[2], m[1], c[2], m[0], m[1], m[2]};
-            memcpy(nt + 12 * (size_t)i, quad, sizeof quad);
-        }
-    }
-    free(keys);
-    free(sorted);
+    uint64_t *edges;
+    uint32_t E, *nt = subdivide_triangles(*tri, *T, *V, &edges, &E);
+    free(edges);
     free(*tri);
     *tri = nt;
     *V += E;
-    *T = 4 * nT;
+    *T *= 4;
 }
 
 /* Closed neighbourhoods (sorted, distinct, the vertex itself included). */

@@ -6,6 +6,7 @@
  */
 #define _POSIX_C_SOURCE 200809L
 #include "dmc.h"
+#include "subdivision.h"
 #include "dmc_io.h"
 #include "dmc_metric.h"
 #include "diameter.h"
@@ -86,57 +87,20 @@ static void bench_sted(dmc_animation *a, const char *name)
 static double *subdivide(const double *pts, uint32_t V, const uint32_t *tri, uint32_t T,
                          uint32_t *V_out, uint32_t **tri_out, uint32_t *T_out)
 {
-    /* edge -> new vertex through a sorted key list */
-    uint64_t *keys = malloc((size_t)T * 3 * sizeof *keys);
-    uint32_t *nt = malloc((size_t)T * 12 * sizeof *nt), i, k, E = 0;
-    double *out;
-    for (i = 0; i < T; i++)
-        for (k = 0; k < 3; k++) {
-            uint32_t a = tri[3 * i + k], b = tri[3 * i + (k + 1) % 3];
-            if (a > b) { uint32_t s = a; a = b; b = s; }
-            keys[3 * i + k] = ((uint64_t)a << 32) | b;
-        }
-    {
-        uint64_t *sorted = malloc((size_t)T * 3 * sizeof *sorted);
-        memcpy(sorted, keys, (size_t)T * 3 * sizeof *sorted);
-        /* insertion-free: qsort */
-        int cmp(const void *p, const void *q);
-        qsort(sorted, (size_t)T * 3, sizeof *sorted, cmp);
-        for (i = 0; i < 3 * T; i++)
-            if (E == 0 || sorted[i] != sorted[E - 1])
-                sorted[E++] = sorted[i];
-        out = malloc(((size_t)V + E) * 3 * sizeof *out);
-        memcpy(out, pts, (size_t)V * 3 * sizeof *out);
-        for (i = 0; i < E; i++) {
-            uint32_t a = (uint32_t)(sorted[i] >> 32), b = (uint32_t)sorted[i];
-            for (k = 0; k < 3; k++)
-                out[3 * ((size_t)V + i) + k] = 0.5 * (pts[3 * a + k] + pts[3 * b + k]);
-        }
-        for (i = 0; i < T; i++) {
-            uint32_t m[3], c[3];
-            for (k = 0; k < 3; k++) {
-                uint64_t *hit = bsearch(&keys[3 * i + k], sorted, E, sizeof *sorted, cmp);
-                m[k] = V + (uint32_t)(hit - sorted);
-                c[k] = tri[3 * i + k];
-            }
-            {
-                uint32_t quad[12] = {c[0], m[0], m[2], m[0], c[1], m[1], m[2], m[1], c[2], m[0], m[1], m[2]};
-                memcpy(nt + 12 * (size_t)i, quad, sizeof quad);
-            }
-        }
-        free(sorted);
+    uint64_t *edges;
+    uint32_t E, i, k, *nt = subdivide_triangles(tri, T, V, &edges, &E);
+    double *out = malloc(((size_t)V + E) * 3 * sizeof *out);
+    memcpy(out, pts, (size_t)V * 3 * sizeof *out);
+    for (i = 0; i < E; i++) {
+        uint32_t a = (uint32_t)(edges[i] >> 32), b = (uint32_t)edges[i];
+        for (k = 0; k < 3; k++)
+            out[3 * ((size_t)V + i) + k] = 0.5 * (pts[3 * a + k] + pts[3 * b + k]);
     }
-    free(keys);
+    free(edges);
     *V_out = V + E;
     *tri_out = nt;
     *T_out = 4 * T;
     return out;
-}
-
-int cmp(const void *p, const void *q)
-{
-    uint64_t a = *(const uint64_t *)p, b = *(const uint64_t *)q;
-    return a < b ? -1 : a > b;
 }
 
 static void time_diameter(const char *what, const double *pts, uint32_t n)

@@ -16,6 +16,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "dmc.h"
 #include "dmc_io.h"
+#include "subdivision.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -32,12 +33,6 @@ static void *xmalloc(size_t n)
     return p;
 }
 
-static int cmp_u64(const void *p, const void *q)
-{
-    uint64_t a = *(const uint64_t *)p, b = *(const uint64_t *)q;
-    return a < b ? -1 : a > b;
-}
-
 static uint64_t rng = 0x9e3779b97f4a7c15ull;
 
 static double uniform(void) /* in [-1, 1) */
@@ -52,34 +47,11 @@ static double uniform(void) /* in [-1, 1) */
  * triangles; the new positions of every frame. */
 static void level(uint32_t *V, uint32_t F, uint32_t **tri, uint32_t *T, float **pos)
 {
-    uint32_t nT = *T, i, k, E = 0, f, V0 = *V, V1;
-    const uint32_t *t = *tri;
-    uint64_t *keys = xmalloc((size_t)nT * 3 * sizeof *keys), *edges = xmalloc((size_t)nT * 3 * sizeof *edges);
-    uint32_t *nt = xmalloc((size_t)nT * 12 * sizeof *nt);
+    uint32_t nT = *T, i, k, E, f, V0 = *V, V1;
+    uint64_t *edges;
+    uint32_t *nt = subdivide_triangles(*tri, nT, V0, &edges, &E);
     float *np, *p = *pos;
     double *offset;
-    for (i = 0; i < nT; i++)
-        for (k = 0; k < 3; k++) {
-            uint32_t a = t[3 * i + k], b = t[3 * i + (k + 1) % 3];
-            keys[3 * i + k] = a < b ? ((uint64_t)a << 32) | b : ((uint64_t)b << 32) | a;
-        }
-    memcpy(edges, keys, (size_t)nT * 3 * sizeof *edges);
-    qsort(edges, (size_t)nT * 3, sizeof *edges, cmp_u64);
-    for (i = 0; i < 3 * nT; i++)
-        if (E == 0 || edges[i] != edges[E - 1])
-            edges[E++] = edges[i];
-    for (i = 0; i < nT; i++) {
-        uint32_t m[3], c[3];
-        for (k = 0; k < 3; k++) {
-            uint64_t *hit = bsearch(&keys[3 * i + k], edges, E, sizeof *edges, cmp_u64);
-            m[k] = V0 + (uint32_t)(hit - edges);
-            c[k] = t[3 * i + k];
-        }
-        {
-            uint32_t quad[12] = {c[0], m[0], m[2], m[0], c[1], m[1], m[2], m[1], c[2], m[0], m[1], m[2]};
-            memcpy(nt + 12 * (size_t)i, quad, sizeof quad);
-        }
-    }
     V1 = V0 + E;
     /* the noise: fixed per new vertex, scaled by its edge in frame 0 */
     offset = xmalloc((size_t)E * 3 * sizeof *offset);
@@ -106,7 +78,6 @@ static void level(uint32_t *V, uint32_t F, uint32_t **tri, uint32_t *T, float **
         }
     }
     free(offset);
-    free(keys);
     free(edges);
     free(*tri);
     free(*pos);
