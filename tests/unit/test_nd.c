@@ -491,27 +491,6 @@ static void test_default_and_auto(void **state)
 
 /* ---- allocation failures -------------------------------------------------------- */
 
-typedef struct counting {
-    int attempts, allocs, frees, fail_at;
-} counting;
-
-static void *count_alloc(void *op, size_t n)
-{
-    counting *c = op;
-    if (++c->attempts == c->fail_at)
-        return NULL;
-    c->allocs++;
-    return malloc(n);
-}
-
-static void count_free(void *op, void *p)
-{
-    counting *c = op;
-    if (p)
-        c->frees++;
-    free(p);
-}
-
 static void test_out_of_memory(void **state)
 {
     /* two components, one large enough to be dissected down to leaves */
@@ -527,8 +506,8 @@ static void test_out_of_memory(void **state)
     perm = malloc((size_t)g.n * sizeof *perm);
     assert_non_null(perm);
     for (k = 1; k < 100000 && !ok; k++) {
-        counting c = {0, 0, 0, k};
-        dmc_allocator user = {count_alloc, count_free, &c};
+        test_counter c = {0, 0, 0, 0, k};
+        dmc_allocator user = {test_count_alloc, test_count_free, &c};
         dmc_alloc al;
         dmc_status st;
         dmc_alloc_init(&al, &user);
@@ -541,6 +520,7 @@ static void test_out_of_memory(void **state)
             oom++;
         }
         assert_int_equal(c.allocs, c.frees);
+        assert_int_equal(c.current, 0);
     }
     print_message("%d allocation failures handled\n", oom);
     assert_true(ok && oom > 50);
