@@ -163,14 +163,18 @@ void dmc_famc_predict_frame(const dmc_famc_symbols *s, const double *p0, const d
                             const double *a_frame, const double *t_frame, const double *w, double *pred);
 
 /* Positions of frame f: out[i] = (float)(pred[i] + eps[i]) for the V * 3
- * values (eps: frame f's residuals). */
-void dmc_famc_add_residuals(size_t count, const double *pred, const double *eps, float *out);
+ * values (eps: frame f's residuals). Returns count, or the index of the
+ * first sum that is not a finite float (NaN, or beyond FLT_MAX, which a
+ * sum of many finite coefficients can reach): that value and those after
+ * it are not written. */
+size_t dmc_famc_add_residuals(size_t count, const double *pred, const double *eps, float *out);
 
 /* The whole reconstruction: checks s (dmc_famc_check), then positions
  * (F * V * 3 floats, the caller's) from the functions above in the order
  * they are declared. Peak memory about 8 (F V 3 + max(F V 3, F K 12) +
  * F K 12 + F F + 10 V) bytes. Errors: those of dmc_famc_check and dmc_famc_dct_init,
- * DMC_ERROR_OUT_OF_MEMORY; positions are then unspecified. */
+ * DMC_ERROR_FORMAT (a position beyond float's range, named by frame and
+ * vertex), DMC_ERROR_OUT_OF_MEMORY; positions are then unspecified. */
 dmc_status dmc_famc_reconstruct(const dmc_famc_symbols *s, const dmc_alloc *alloc, float *positions,
                                 dmc_error *err);
 

@@ -6,6 +6,7 @@
  */
 #include "famc.h"
 
+#include <float.h>
 #include <math.h>
 
 /* pi / 2 rounded to double; the reduced angle is r / n times it. */
@@ -300,11 +301,16 @@ void dmc_famc_predict_frame(const dmc_famc_symbols *s, const double *p0, const d
     }
 }
 
-void dmc_famc_add_residuals(size_t count, const double *pred, const double *eps, float *out)
+size_t dmc_famc_add_residuals(size_t count, const double *pred, const double *eps, float *out)
 {
     size_t i;
-    for (i = 0; i < count; i++)
-        out[i] = (float)(pred[i] + eps[i]);
+    for (i = 0; i < count; i++) {
+        double x = pred[i] + eps[i];
+        if (!(x >= -FLT_MAX && x <= FLT_MAX)) /* NaN fails both */
+            return i;
+        out[i] = (float)x;
+    }
+    return count;
 }
 
 /* ---- the whole reconstruction ------------------------------------------------------ */
@@ -375,10 +381,16 @@ dmc_status dmc_famc_reconstruct(const dmc_famc_symbols *s, const dmc_alloc *allo
     dmc_famc_weights(s, k.w);
     dmc_famc_residuals(s, &dct, k.scratch, k.eps);
     for (f = 0; f < s->frame_count; f++) {
+        size_t done;
         dmc_famc_predict_frame(s, k.p0, k.origins, k.a + f * K12, k.t + 3 * (size_t)f, k.w, k.pred);
-        dmc_famc_add_residuals(V3, k.pred, k.eps + f * V3, positions + f * V3);
+        done = dmc_famc_add_residuals(V3, k.pred, k.eps + f * V3, positions + f * V3);
+        if (done < V3) {
+            st = dmc_fail(err, DMC_ERROR_FORMAT, "famc: frame %u: vertex %zu's position leaves float's range", f,
+                          done / 3);
+            break;
+        }
     }
     work_free(&k, alloc);
     dmc_famc_dct_free(&dct, alloc);
-    return DMC_OK;
+    return st;
 }

@@ -586,7 +586,8 @@ static dmc_status code_residuals(famc_enc *e, dmc_error *err)
     r->symbols.residual = r->residual;
     dmc_famc_residuals(&r->symbols, &e->dct, e->big2, eps);
     for (f = 0; f < F; f++)
-        dmc_famc_add_residuals(V3, pred + f * V3, eps + f * V3, r->positions + f * V3);
+        if (dmc_famc_add_residuals(V3, pred + f * V3, eps + f * V3, r->positions + f * V3) < V3)
+            return dmc_fail(err, DMC_ERROR_BAD_DATA, "famc: frame %u's reconstruction leaves float's range", f);
     return DMC_OK;
 }
 

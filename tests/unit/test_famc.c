@@ -493,6 +493,21 @@ static void test_check(void **state)
     s.weight_cluster = cl;
     assert_int_equal(dmc_famc_check(&s, &err), DMC_OK);
     assert_int_equal(dmc_famc_reconstruct(&s, &alloc, out, &err), DMC_OK);
+    {
+        /* coefficients that are finite floats (3e38) but whose inverse DCT
+         * is not ((3e38 + 3e38) / sqrt 2 at frame 0): refused, named */
+        int32_t big[12] = {0};
+        big[0] = big[6] = 3;
+        s.residual = big;
+        s.step_residual = 1e38;
+        assert_int_equal(dmc_famc_reconstruct(&s, &alloc, out, &err), DMC_ERROR_FORMAT);
+        assert_string_equal(err.message, "famc: frame 0: vertex 0's position leaves float's range");
+        big[6] = -3; /* frame 0's sum is 0 now; frame 1's is (3e38 + 3e38) / sqrt 2 */
+        assert_int_equal(dmc_famc_reconstruct(&s, &alloc, out, &err), DMC_ERROR_FORMAT);
+        assert_string_equal(err.message, "famc: frame 1: vertex 0's position leaves float's range");
+        s.residual = zeros;
+        s.step_residual = 0.5;
+    }
     cl[2] = 1; /* cluster 1 twice in vertex 1's list */
     assert_int_equal(dmc_famc_check(&s, &err), DMC_ERROR_BAD_DATA);
     cl[2] = 2; /* cluster 2 of 2 */
