@@ -933,6 +933,24 @@ uint64_t dmc_famc_claimed_values(const dmc_famc_header *h)
     return 3 * V + 3 * F + 12 * F * K + 2 * E - V + 3 * F * V;
 }
 
+/* ceil(x / per) - 16, at least 0: the bytes c with per (c + 16) >= x */
+static uint64_t bytes_paying(uint64_t x, uint64_t per)
+{
+    uint64_t n = (x + per - 1) / per;
+    return n > 16 ? n - 16 : 0;
+}
+
+uint64_t dmc_famc_min_coded_bytes(const dmc_famc_header *h)
+{
+    uint64_t F = h->frame_count, S = 3 + 12 * (uint64_t)h->cluster_count + 3 * (uint64_t)h->vertex_count;
+    uint64_t need = bytes_paying(dmc_famc_claimed_values(h), DMC_FAMC_VALUES_PER_BYTE), b;
+    /* S < 2^36 and F <= 4096 (checked before): S F^2 < 2^60 */
+    b = bytes_paying(S * F * F, DMC_FAMC_WORK_PER_BYTE);
+    need = b > need ? b : need;
+    b = bytes_paying(F * F, DMC_FAMC_TABLE_PER_BYTE);
+    return b > need ? b : need;
+}
+
 static int8_t to_i8(uint8_t b)
 {
     return (int8_t)(b < 128 ? (int)b : (int)b - 256);
@@ -996,6 +1014,12 @@ static dmc_status read_header(const uint8_t *data, size_t size, dmc_famc_header 
     if (claimed > paid)
         return dmc_fail(err, DMC_ERROR_FORMAT, "famc: %llu values claimed by %zu coded bytes (at most %llu)",
                         (unsigned long long)claimed, size - DMC_FAMC_HEADER_BYTES, (unsigned long long)paid);
+    if (dmc_famc_min_coded_bytes(h) > (uint64_t)(size - DMC_FAMC_HEADER_BYTES))
+        return dmc_fail(err, DMC_ERROR_FORMAT,
+                        "famc: %u frames of %u vertices and %u clusters need at least %llu coded bytes for their "
+                        "inverse DCTs, the stream has %zu",
+                        h->frame_count, h->vertex_count, h->cluster_count,
+                        (unsigned long long)dmc_famc_min_coded_bytes(h), size - DMC_FAMC_HEADER_BYTES);
     return DMC_OK;
 }
 

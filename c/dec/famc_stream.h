@@ -148,6 +148,20 @@ void dmc_famc_header_write(const dmc_famc_header *h, uint8_t *out);
 /* The values a stream of header h claims (Limits rule 1). */
 uint64_t dmc_famc_claimed_values(const dmc_famc_header *h);
 
+/* The reconstruction's inverse DCTs cost S F^2 multiply-adds for the
+ * S = 3 + 12 K + 3 V series of length F, and their table 8 F^2 bytes:
+ * a stream pays for them as rule 5 has factorisations paid for, at most
+ * DMC_FAMC_WORK_PER_BYTE multiply-adds and DMC_FAMC_TABLE_PER_BYTE
+ * table entries a coded byte (c + 16 bytes paying, as for the values),
+ * so that neither the time nor the memory per byte of a short stream
+ * claiming many frames exceeds a real one's. */
+#define DMC_FAMC_WORK_PER_BYTE 65536u
+#define DMC_FAMC_TABLE_PER_BYTE 64u
+
+/* The fewest coded bytes (after the header) a stream of header h needs:
+ * its values, its inverse DCTs' work and their table paid for. */
+uint64_t dmc_famc_min_coded_bytes(const dmc_famc_header *h);
+
 /* One direction of the range coder (encode: `enc` non-NULL, `dec` NULL). */
 typedef struct dmc_famc_coder {
     dmc_rc_encoder *enc;

@@ -28,12 +28,11 @@ static uint32_t usable_flags(const dmc_famc_mesh *mesh, uint32_t flags)
     return flags & (DMC_FAMC_FLAG_PARALLELOGRAM | DMC_FAMC_FLAG_NEIGHBOURS);
 }
 
-/* Zero bytes until the coded bytes pay for the values claimed. */
+/* Zero bytes until the coded bytes pay for the values claimed and the
+ * inverse DCTs (dmc_famc_min_coded_bytes). */
 static size_t padding(const dmc_famc_header *h, size_t coded)
 {
-    uint64_t claimed = dmc_famc_claimed_values(h), need;
-    need = (claimed + DMC_FAMC_VALUES_PER_BYTE - 1) / DMC_FAMC_VALUES_PER_BYTE;
-    need = need > 16 ? need - 16 : 0;
+    uint64_t need = dmc_famc_min_coded_bytes(h);
     return need > coded ? (size_t)(need - coded) : 0;
 }
 

@@ -899,6 +899,16 @@ static void test_stream_header_limits(void **state)
     dmc_famc_header_write(&h, bytes);
     assert_int_equal(dmc_famc_stream_decode(bytes, sizeof bytes, NULL, &a, &d, &err), DMC_ERROR_FORMAT);
     assert_non_null(strstr(err.message, "frame_count"));
+    /* the most frames: 73,732 values, which 20 coded bytes pay for (the
+     * stream has 64), but 19 F^2 = 319M multiply-adds of inverse DCT (4,848
+     * bytes) and a 128 MiB table (262,128) */
+    h.frame_count = DMC_FAMC_MAX_FRAMES;
+    assert_int_equal(dmc_famc_claimed_values(&h), 3 + 3 * 4096 + 12 * 4096 + 1 + 3 * 4096);
+    assert_int_equal(dmc_famc_min_coded_bytes(&h), 4096 * 4096 / DMC_FAMC_TABLE_PER_BYTE - 16);
+    dmc_famc_header_write(&h, bytes);
+    assert_int_equal(dmc_famc_stream_decode(bytes, sizeof bytes, NULL, &a, &d, &err), DMC_ERROR_FORMAT);
+    assert_string_equal(err.message, "famc: 4096 frames of 1 vertices and 1 clusters need at least 262128 coded "
+                                     "bytes for their inverse DCTs, the stream has 64");
     h.frame_count = 1;
     h.entry_count = 17;
     dmc_famc_header_write(&h, bytes);
