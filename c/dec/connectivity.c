@@ -326,25 +326,15 @@ static void decode_child(conn_decoder *d, boundary *b, uint32_t *count, uint32_t
     g->corner = 0;
 }
 
-/* Rule 1 (FORMAT.md, "Limits"): the chunk of size bytes pays for the T
- * triangles claimed and for the vertices no triangle uses. */
-static dmc_status check_triangles_paid(size_t size, uint32_t T, dmc_error *err)
+/* Rule 1 (FORMAT.md, "Limits"): the chunk of size bytes pays for count
+ * `what` (the triangles claimed, the vertices no triangle uses). */
+static dmc_status check_paid(size_t size, uint32_t count, uint32_t per_byte, const char *what, dmc_error *err)
 {
-    if ((uint64_t)T <= (uint64_t)DMC_CONN_TRIANGLES_PER_BYTE * (size + 16))
+    uint64_t need = dmc_conn_bytes_needed(count, per_byte);
+    if (need <= size)
         return DMC_OK;
-    return dmc_fail(err, DMC_ERROR_FORMAT, "CONN: %u triangles need at least %llu bytes, the chunk has %zu", T,
-                    (unsigned long long)((T + DMC_CONN_TRIANGLES_PER_BYTE - 1) / DMC_CONN_TRIANGLES_PER_BYTE) - 16,
-                    size);
-}
-
-static dmc_status check_unused_paid(size_t size, uint32_t unused, dmc_error *err)
-{
-    if ((uint64_t)unused <= (uint64_t)DMC_CONN_UNUSED_PER_BYTE * (size + 16))
-        return DMC_OK;
-    return dmc_fail(err, DMC_ERROR_FORMAT,
-                    "CONN: %u vertices that no triangle uses need at least %llu bytes, the chunk has %zu", unused,
-                    ((unsigned long long)unused + DMC_CONN_UNUSED_PER_BYTE - 1) / DMC_CONN_UNUSED_PER_BYTE - 16,
-                    size);
+    return dmc_fail(err, DMC_ERROR_FORMAT, "CONN: %u %s need at least %llu bytes, the chunk has %zu", count, what,
+                    (unsigned long long)need, size);
 }
 
 /* After a successful traversal: the vertices no triangle uses are paid
@@ -352,7 +342,7 @@ static dmc_status check_unused_paid(size_t size, uint32_t unused, dmc_error *err
  * 3 V predictors, the new ones none). */
 static dmc_status finish(conn_decoder *d, size_t size, uint32_t V, uint32_t T)
 {
-    dmc_status st = check_unused_paid(size, V - d->next, d->err);
+    dmc_status st = check_paid(size, V - d->next, DMC_CONN_UNUSED_PER_BYTE, "vertices that no triangle uses", d->err);
     void *q;
     if (st != DMC_OK)
         return st;
@@ -386,7 +376,7 @@ dmc_status dmc_connectivity_decode(const dmc_alloc *alloc, const uint8_t *data, 
     *triangles_out = NULL;
     if (predictors_out)
         *predictors_out = NULL;
-    if ((st = check_triangles_paid(size, T, err)) != DMC_OK)
+    if ((st = check_paid(size, T, DMC_CONN_TRIANGLES_PER_BYTE, "triangles", err)) != DMC_OK)
         return st;
     memset(&d, 0, sizeof d);
     d.alloc = alloc;

@@ -31,6 +31,15 @@
 #define DMC_CONN_TRIANGLES_PER_BYTE 64u
 #define DMC_CONN_UNUSED_PER_BYTE 1u
 
+/* The fewest CONN bytes n with per_byte (n + 16) >= count: what rule 1
+ * asks for count triangles or unused vertices. The decoder refuses a
+ * shorter chunk; the encoder pads to it. */
+static inline uint64_t dmc_conn_bytes_needed(uint64_t count, uint32_t per_byte)
+{
+    uint64_t n = (count + per_byte - 1) / per_byte;
+    return n > 16 ? n - 16 : 0;
+}
+
 /* Encodes triangle_count triangles over vertex_count vertices, appended
  * to out (range-coded bytes, then zero bytes if a stream of copies is too
  * short to pay for its triangles: docs/FORMAT.md, "Limits"). Writes new_to_old[vertex_count]: the original index

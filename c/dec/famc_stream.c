@@ -958,7 +958,7 @@ static int8_t to_i8(uint8_t b)
 
 static dmc_status read_header(const uint8_t *data, size_t size, dmc_famc_header *h, dmc_error *err)
 {
-    uint64_t claimed, paid;
+    uint64_t claimed, paid, need;
     if (size < DMC_FAMC_HEADER_BYTES)
         return dmc_fail(err, DMC_ERROR_FORMAT, "famc: %zu bytes, shorter than the %u-byte header", size,
                         DMC_FAMC_HEADER_BYTES);
@@ -1014,12 +1014,13 @@ static dmc_status read_header(const uint8_t *data, size_t size, dmc_famc_header 
     if (claimed > paid)
         return dmc_fail(err, DMC_ERROR_FORMAT, "famc: %llu values claimed by %zu coded bytes (at most %llu)",
                         (unsigned long long)claimed, size - DMC_FAMC_HEADER_BYTES, (unsigned long long)paid);
-    if (dmc_famc_min_coded_bytes(h) > (uint64_t)(size - DMC_FAMC_HEADER_BYTES))
+    need = dmc_famc_min_coded_bytes(h);
+    if (need > (uint64_t)(size - DMC_FAMC_HEADER_BYTES))
         return dmc_fail(err, DMC_ERROR_FORMAT,
                         "famc: %u frames of %u vertices and %u clusters need at least %llu coded bytes for their "
                         "inverse DCTs, the stream has %zu",
-                        h->frame_count, h->vertex_count, h->cluster_count,
-                        (unsigned long long)dmc_famc_min_coded_bytes(h), size - DMC_FAMC_HEADER_BYTES);
+                        h->frame_count, h->vertex_count, h->cluster_count, (unsigned long long)need,
+                        size - DMC_FAMC_HEADER_BYTES);
     return DMC_OK;
 }
 

@@ -749,11 +749,11 @@ static void pad_connectivity(dmc_buf *conn, const uint32_t *tris, uint32_t T, ui
     for (i = 0; i < 3 * T; i++)
         if (tris[i] + 1 > used)
             used = tris[i] + 1;
-    need = ((uint64_t)(V - used) + DMC_CONN_UNUSED_PER_BYTE - 1) / DMC_CONN_UNUSED_PER_BYTE;
-    for_triangles = ((uint64_t)T + DMC_CONN_TRIANGLES_PER_BYTE - 1) / DMC_CONN_TRIANGLES_PER_BYTE;
+    need = dmc_conn_bytes_needed(V - used, DMC_CONN_UNUSED_PER_BYTE);
+    for_triangles = dmc_conn_bytes_needed(T, DMC_CONN_TRIANGLES_PER_BYTE);
     if (for_triangles > need)
         need = for_triangles;
-    while ((uint64_t)conn->size + 16 < need)
+    while ((uint64_t)conn->size < need)
         dmc_buf_byte(conn, 0);
 }
 
