@@ -23,16 +23,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-static void *xmalloc(size_t n)
-{
-    void *p = malloc(n ? n : 1);
-    if (!p) {
-        fprintf(stderr, "subdivide: out of memory (%zu bytes)\n", n);
-        exit(1);
-    }
-    return p;
-}
-
 static uint64_t rng = 0x9e3779b97f4a7c15ull;
 
 static double uniform(void) /* in [-1, 1) */
@@ -54,7 +44,7 @@ static void level(uint32_t *V, uint32_t F, uint32_t **tri, uint32_t *T, float **
     double *offset;
     V1 = V0 + E;
     /* the noise: fixed per new vertex, scaled by its edge in frame 0 */
-    offset = xmalloc((size_t)E * 3 * sizeof *offset);
+    offset = subdivision_alloc((size_t)E * 3 * sizeof *offset);
     for (i = 0; i < E; i++) {
         uint32_t a = (uint32_t)(edges[i] >> 32), b = (uint32_t)edges[i];
         double d2 = 0;
@@ -65,7 +55,7 @@ static void level(uint32_t *V, uint32_t F, uint32_t **tri, uint32_t *T, float **
         for (k = 0; k < 3; k++)
             offset[3 * (size_t)i + k] = 1e-3 * sqrt(d2) * uniform();
     }
-    np = xmalloc((size_t)V1 * F * 3 * sizeof *np);
+    np = subdivision_alloc((size_t)V1 * F * 3 * sizeof *np);
     for (f = 0; f < F; f++) {
         const float *src = p + (size_t)f * V0 * 3;
         float *dst = np + (size_t)f * V1 * 3;
@@ -111,9 +101,9 @@ int main(int argc, char **argv)
                 dmc_animation_vertex_count(mesh), V);
         return 1;
     }
-    tri = xmalloc((size_t)T * 3 * sizeof *tri);
+    tri = subdivision_alloc((size_t)T * 3 * sizeof *tri);
     memcpy(tri, dmc_animation_triangles(mesh), (size_t)T * 3 * sizeof *tri);
-    pos = xmalloc((size_t)V * F * 3 * sizeof *pos);
+    pos = subdivision_alloc((size_t)V * F * 3 * sizeof *pos);
     memcpy(pos, dmc_animation_positions(anim), (size_t)V * F * 3 * sizeof *pos);
     for (l = 0; l < L; l++)
         level(&V, F, &tri, &T, &pos);

@@ -109,6 +109,18 @@ static void vmap_seeds(void)
     }
 }
 
+/* What the two triangle seeds below share after their POSITION accessor:
+ * the index accessor (view 1), the key times, translations and rotations
+ * (views 2-4) and the animation over them. */
+#define SEED_KEYS_AND_ANIMATION                                                                                 \
+    "{\"bufferView\":1,\"componentType\":5123,\"count\":3,\"type\":\"SCALAR\"},"                             \
+    "{\"bufferView\":2,\"componentType\":5126,\"count\":2,\"type\":\"SCALAR\"},"                             \
+    "{\"bufferView\":3,\"componentType\":5126,\"count\":2,\"type\":\"VEC3\"},"                               \
+    "{\"bufferView\":4,\"componentType\":5126,\"count\":2,\"type\":\"VEC4\"}],"                              \
+    "\"animations\":[{\"channels\":[{\"sampler\":0,\"target\":{\"node\":1,\"path\":\"translation\"}},"      \
+    "{\"sampler\":1,\"target\":{\"node\":0,\"path\":\"rotation\"}}],"                                       \
+    "\"samplers\":[{\"input\":2,\"output\":3},{\"input\":2,\"output\":4,\"interpolation\":\"STEP\"}]}]}"
+
 /* The same triangle with KHR_mesh_quantization: SHORT positions (stride 8,
  * as vertex attributes must be 4-byte aligned), the animation's key
  * times, translations and rotations (`keys`, 16 floats) after them. */
@@ -136,13 +148,7 @@ static void quantized_seed(const float *keys)
                  "{\"buffer\":0,\"byteOffset\":64,\"byteLength\":32}],"
                  "\"accessors\":[{\"bufferView\":0,\"componentType\":5122,\"count\":3,\"type\":\"VEC3\","
                  "\"min\":[0,0,0],\"max\":[1,1,0]},"
-                 "{\"bufferView\":1,\"componentType\":5123,\"count\":3,\"type\":\"SCALAR\"},"
-                 "{\"bufferView\":2,\"componentType\":5126,\"count\":2,\"type\":\"SCALAR\"},"
-                 "{\"bufferView\":3,\"componentType\":5126,\"count\":2,\"type\":\"VEC3\"},"
-                 "{\"bufferView\":4,\"componentType\":5126,\"count\":2,\"type\":\"VEC4\"}],"
-                 "\"animations\":[{\"channels\":[{\"sampler\":0,\"target\":{\"node\":1,\"path\":\"translation\"}},"
-                 "{\"sampler\":1,\"target\":{\"node\":0,\"path\":\"rotation\"}}],"
-                 "\"samplers\":[{\"input\":2,\"output\":3},{\"input\":2,\"output\":4,\"interpolation\":\"STEP\"}]}]}",
+                 SEED_KEYS_AND_ANIMATION,
                  sizeof bytes, b64);
     put("fuzz_gltf", "triangle_quantized.gltf", json, (size_t)n);
 }
@@ -171,13 +177,7 @@ static void gltf_seeds(void)
                  "{\"buffer\":0,\"byteOffset\":44,\"byteLength\":8},{\"buffer\":0,\"byteOffset\":52,\"byteLength\":24},"
                  "{\"buffer\":0,\"byteOffset\":76,\"byteLength\":32}],"
                  "\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":3,\"type\":\"VEC3\"},"
-                 "{\"bufferView\":1,\"componentType\":5123,\"count\":3,\"type\":\"SCALAR\"},"
-                 "{\"bufferView\":2,\"componentType\":5126,\"count\":2,\"type\":\"SCALAR\"},"
-                 "{\"bufferView\":3,\"componentType\":5126,\"count\":2,\"type\":\"VEC3\"},"
-                 "{\"bufferView\":4,\"componentType\":5126,\"count\":2,\"type\":\"VEC4\"}],"
-                 "\"animations\":[{\"channels\":[{\"sampler\":0,\"target\":{\"node\":1,\"path\":\"translation\"}},"
-                 "{\"sampler\":1,\"target\":{\"node\":0,\"path\":\"rotation\"}}],"
-                 "\"samplers\":[{\"input\":2,\"output\":3},{\"input\":2,\"output\":4,\"interpolation\":\"STEP\"}]}]}",
+                 SEED_KEYS_AND_ANIMATION,
                  44 + sizeof data - 36, b64);
     put("fuzz_gltf", "triangle.gltf", json, (size_t)n);
     put("fuzz_gltf", "cut.gltf", json, (size_t)n / 2);
