@@ -871,18 +871,27 @@ dmc_status dmc_famc_walk(dmc_famc_coder *c, const dmc_alloc *alloc, const dmc_fa
 
 /* ---- header -------------------------------------------------------------------------- */
 
-/* x 2^-e by halvings or doublings: exact while the result is a normal
- * double (the intermediates lie between x and it), the same bits
- * everywhere otherwise too; no libm. */
+/* 2^(-r/16) for r = 0..15, each the double nearest the exact value
+ * (normative: FORMAT.md lists the same bits). */
+static const double fraction16[16] = {
+    0x1.0000000000000p+0,  0x1.ea4afa2a490dap-1, 0x1.d5818dcfba487p-1, 0x1.c199bdd85529cp-1,
+    0x1.ae89f995ad3adp-1, 0x1.9c49182a3f090p-1, 0x1.8ace5422aa0dbp-1, 0x1.7a11473eb0187p-1,
+    0x1.6a09e667f3bcdp-1, 0x1.5ab07dd485429p-1, 0x1.4bfdad5362a27p-1, 0x1.3dea64c123422p-1,
+    0x1.306fe0a31b715p-1, 0x1.2387a6e756238p-1, 0x1.172b83c7d517bp-1, 0x1.0b5586cf9890fp-1};
+
+/* x 2^(-e/16): x times the fraction of the octave, then halvings or
+ * doublings, exact while the result is a normal double (the intermediates
+ * lie between x and it), the same bits everywhere otherwise too; no libm. */
 static double scale_pow2(double x, int e)
 {
-    for (; e > 0; e--)
+    int r = e & 15, q = (e - r) / 16; /* e = 16 q + r, 0 <= r < 16 (two's complement) */
+    x *= fraction16[r];
+    for (; q > 0; q--)
         x *= 0.5;
-    for (; e < 0; e++)
+    for (; q < 0; q++)
         x *= 2.0;
     return x;
 }
-
 void dmc_famc_step_code_apply(const dmc_famc_step_code *code, dmc_famc_symbols *s)
 {
     s->step_first = scale_pow2(code->length, code->first);
@@ -909,6 +918,19 @@ static double load_f64(const uint8_t *p)
     return v;
 }
 
+static void store_i16(uint8_t *p, int16_t v)
+{
+    uint16_t u = (uint16_t)v;
+    p[0] = (uint8_t)u;
+    p[1] = (uint8_t)(u >> 8);
+}
+
+static int16_t load_i16(const uint8_t *p)
+{
+    int v = p[0] | (p[1] << 8);
+    return (int16_t)(v < 32768 ? v : v - 65536);
+}
+
 void dmc_famc_header_write(const dmc_famc_header *h, uint8_t *out)
 {
     memset(out, 0, DMC_FAMC_HEADER_BYTES);
@@ -920,11 +942,11 @@ void dmc_famc_header_write(const dmc_famc_header *h, uint8_t *out)
     dmc_store_le32(out + 16, h->entry_count);
     store_f64(out + 20, h->steps.length);
     store_f64(out + 28, h->steps.linear_divisor);
-    out[36] = (uint8_t)h->steps.first;
-    out[37] = (uint8_t)h->steps.translation;
-    out[38] = (uint8_t)h->steps.transform;
-    out[39] = (uint8_t)h->steps.weight;
-    out[40] = (uint8_t)h->steps.residual;
+    store_i16(out + 36, h->steps.first);
+    store_i16(out + 38, h->steps.translation);
+    store_i16(out + 40, h->steps.transform);
+    store_i16(out + 42, h->steps.weight);
+    store_i16(out + 44, h->steps.residual);
 }
 
 uint64_t dmc_famc_claimed_values(const dmc_famc_header *h)
@@ -951,11 +973,6 @@ uint64_t dmc_famc_min_coded_bytes(const dmc_famc_header *h)
     return b > need ? b : need;
 }
 
-static int8_t to_i8(uint8_t b)
-{
-    return (int8_t)(b < 128 ? (int)b : (int)b - 256);
-}
-
 static dmc_status read_header(const uint8_t *data, size_t size, dmc_famc_header *h, dmc_error *err)
 {
     uint64_t claimed, paid, need;
@@ -965,7 +982,7 @@ static dmc_status read_header(const uint8_t *data, size_t size, dmc_famc_header 
     if (data[0] != DMC_FAMC_STREAM_VERSION)
         return dmc_fail(err, DMC_ERROR_FORMAT, "famc: version %u (this decoder reads %u)", data[0],
                         DMC_FAMC_STREAM_VERSION);
-    if ((data[1] & ~3u) || data[2] || data[3] || data[41] || data[42] || data[43])
+    if ((data[1] & ~3u) || data[2] || data[3] || data[46] || data[47])
         return dmc_fail(err, DMC_ERROR_FORMAT, "famc: reserved header bits are not 0");
     h->flags = data[1];
     h->vertex_count = dmc_load_le32(data + 4);
@@ -974,11 +991,11 @@ static dmc_status read_header(const uint8_t *data, size_t size, dmc_famc_header 
     h->entry_count = dmc_load_le32(data + 16);
     h->steps.length = load_f64(data + 20);
     h->steps.linear_divisor = load_f64(data + 28);
-    h->steps.first = to_i8(data[36]);
-    h->steps.translation = to_i8(data[37]);
-    h->steps.transform = to_i8(data[38]);
-    h->steps.weight = to_i8(data[39]);
-    h->steps.residual = to_i8(data[40]);
+    h->steps.first = load_i16(data + 36);
+    h->steps.translation = load_i16(data + 38);
+    h->steps.transform = load_i16(data + 40);
+    h->steps.weight = load_i16(data + 42);
+    h->steps.residual = load_i16(data + 44);
     if (!h->vertex_count || !h->frame_count || !h->cluster_count || h->cluster_count > h->vertex_count)
         return dmc_fail(err, DMC_ERROR_FORMAT, "famc: %u vertices, %u frames, %u clusters", h->vertex_count,
                         h->frame_count, h->cluster_count);

@@ -19,14 +19,15 @@
  *   16     4     E, weight list entries (V..16 V)
  *   20     8     l, the length unit (binary64, finite, > 0)
  *   28     8     r, the linear parts' divisor (binary64, finite, > 0)
- *   36     1     e_first       step_first       = l 2^-e   (int8; 2^-e applied
- *                                                          by e halvings, or -e doublings)
- *   37     1     e_translation step_translation = l 2^-e
- *   38     1     e_transform   step_offset      = l 2^-e, step_linear = step_offset / r
- *   39     1     e_weight      step_weight      = 2^-e
- *   40     1     e_residual    step_residual    = l 2^-e
- *   41     3     reserved, 0
- *   44     c     the range-coded symbols (c/common/rangecoder.h), then any
+ *   36     2     e_first       step_first       = l 2^(-e/16)   (int16, in
+ *                                sixteenths of an octave: see
+ *                                dmc_famc_step_code_apply)
+ *   38     2     e_translation step_translation = l 2^(-e/16)
+ *   40     2     e_transform   step_offset      = l 2^(-e/16), step_linear = step_offset / r
+ *   42     2     e_weight      step_weight      = 2^(-e/16)
+ *   44     2     e_residual    step_residual    = l 2^(-e/16)
+ *   46     2     reserved, 0
+ *   48     c     the range-coded symbols (c/common/rangecoder.h), then any
  *                bytes (the encoder pads with zeros so that the values
  *                claimed are paid for; a decoder ignores them)
  *
@@ -80,21 +81,25 @@
 #include "rangecoder.h"
 
 #define DMC_FAMC_STREAM_VERSION 1u
-#define DMC_FAMC_HEADER_BYTES 44u
+#define DMC_FAMC_HEADER_BYTES 48u
 #define DMC_FAMC_VALUES_PER_BYTE 2048u
 #define DMC_FAMC_FLAG_PARALLELOGRAM 1u
 #define DMC_FAMC_FLAG_NEIGHBOURS 2u
 
-/* How the steps are written: step = l 2^-e (the weights' 2^-e) for the
- * int8 exponents, step_linear = step_offset / linear_divisor. */
+/* How the steps are written: step = l 2^(-e/16) (the weights' 2^(-e/16))
+ * for the int16 exponents in sixteenths of an octave (fine enough for an
+ * optimiser to land on a target), step_linear = step_offset /
+ * linear_divisor. */
 typedef struct dmc_famc_step_code {
     double length;         /* l: finite, > 0 */
     double linear_divisor; /* r: finite, > 0 */
-    int8_t first, translation, transform, weight, residual;
+    int16_t first, translation, transform, weight, residual;
 } dmc_famc_step_code;
 
-/* The six steps of s from code (powers of two by exact halvings or
- * doublings, one division; the same on every platform). Checks nothing:
+/* The six steps of s from code: with e = 16 q + r (0 <= r < 16), the
+ * length times DMC_FAMC_FRACTION[r] (one rounding; exact for r = 0), then
+ * q exact halvings (or -q doublings), and one division for step_linear;
+ * the same on every platform. Checks nothing:
  * dmc_famc_check refuses steps that are not finite and positive. */
 void dmc_famc_step_code_apply(const dmc_famc_step_code *code, dmc_famc_symbols *s);
 

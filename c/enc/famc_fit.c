@@ -650,17 +650,20 @@ static dmc_status start(famc_enc *e, const dmc_allocator *allocator, dmc_error *
     return DMC_OK;
 }
 
-/* An integer step exponent the header can hold? */
-static int exponent_code(double q, int8_t *out)
+/* A step exponent the header can hold: a whole number of sixteenths of an
+ * octave within int16. */
+static int exponent_code(double q, int16_t *out)
 {
-    if (!(q == floor(q) && q >= -128.0 && q <= 127.0))
+    double e = 16.0 * q;
+    if (!(e == floor(e) && e >= -32768.0 && e <= 32767.0))
         return 0;
-    *out = (int8_t)q;
+    *out = (int16_t)e;
     return 1;
 }
 
-/* The steps: through the stream's step code (the decoder's exact powers
- * of two) when every exponent is an integer, else by pow (not codable). */
+/* The steps: through the stream's step code (the decoder's own arithmetic)
+ * when every exponent is a whole number of sixteenths, else by pow (not
+ * codable). */
 static void set_steps(famc_enc *e)
 {
     const dmc_famc_params *p = e->params;
