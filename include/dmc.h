@@ -53,7 +53,7 @@ extern "C" {
 #define DMC_VERSION_NUMBER (DMC_VERSION_MAJOR * 10000 + DMC_VERSION_MINOR * 100 + DMC_VERSION_PATCH)
 /* ... and of the .dmc format it writes (docs/FORMAT.md, "Versions"): a
  * decoder reads every minor version of its major version. */
-#define DMC_FORMAT_VERSION_MAJOR 3
+#define DMC_FORMAT_VERSION_MAJOR 4
 #define DMC_FORMAT_VERSION_MINOR 0
 
 /* DMC_VERSION_NUMBER of the library linked at run time (it may differ from
@@ -184,7 +184,9 @@ dmc_status dmc_animation_check_finite(const dmc_animation *animation, dmc_error 
 /* How the per-vertex feature vectors are coded (docs/FORMAT.md, "SEGM"). */
 typedef enum dmc_mode {
     DMC_MODE_LAPLACIAN = 0, /* Tutte-Laplacian coordinates, anchors, a sparse solve (the paper's method) */
-    DMC_MODE_CODDYC = 1     /* parallelogram prediction along the traversal, closed loop (the baseline) */
+    DMC_MODE_CODDYC = 1,    /* parallelogram prediction along the traversal, closed loop (the baseline) */
+    DMC_MODE_FAMC = 2       /* frame-based animated mesh compression (Mamou et al.; the paper's third
+                               method): clusters of affine motion, skinning weights, DCT along time */
 } dmc_mode;
 
 /* dmc_encoder_params.geometry_columns: chosen per segment (3 or 4). */
@@ -271,6 +273,19 @@ typedef struct dmc_encoder_params {
                                 each segment tries C = 3 and 4 and keeps
                                 the better trade of bits against feature
                                 error (about twice the quantisation work) */
+    /* FAMC mode (docs/FORMAT.md, "FAMC"): the five step exponents of the
+     * paper, each step l 2^-q (l the average edge length; q is coded in
+     * whole sixteenths, others are rounded to the nearest), and the
+     * segmentation's threshold. Higher q: finer steps, more rate. */
+    double famc_first;       /* the first frame's positions; default 4 */
+    double famc_translation; /* the global translations' DCT coefficients; default 8 */
+    double famc_transform;   /* the clusters' affine transforms' DCT coefficients; default 5 */
+    double famc_weight;      /* the skinning weights (step 2^-q, no l); default 5 */
+    double famc_residual;    /* the residuals' DCT coefficients; default 4 */
+    double famc_threshold;   /* clusters merge while the cheapest merge's squared
+                                fit error is at most threshold F l^2 (F the
+                                segment's frames): higher, fewer clusters; >= 0,
+                                default 3 */
     const dmc_vertex_map_input *vertex_map; /* stored after HEAD, or NULL (the
                                 default). dmc_optimise ignores it: it does
                                 not depend on k, QB or B, so rates there
@@ -308,6 +323,7 @@ typedef struct dmc_encode_stats {
     uint32_t anchor_count;        /* after raising to the component count */
     uint32_t basis_count;         /* of the first segment (after clamping) */
     double average_edge_length;   /* l */
+    uint32_t cluster_count;       /* FAMC mode: the first segment's clusters (else 0) */
 } dmc_encode_stats;
 
 /* Encodes an animation with triangles into a .dmc byte stream allocated
@@ -456,6 +472,7 @@ typedef struct dmc_stream_info {
     uint32_t anchor_count;
     double fps, start_frame, sampling;
     int has_original_order; /* the file carries the input's vertex order */
+    uint32_t mode;          /* the coding mode, a dmc_mode */
 } dmc_stream_info;
 
 /* A decoded segment, in decoder vertex order: complete, or a preview
@@ -479,6 +496,11 @@ typedef struct dmc_segment_view {
     const float *features; /* basis_count x V */
     uint32_t basis_total;  /* the segment's basis vectors B, when complete */
     uint32_t basis_stride;
+    const float *positions; /* FAMC mode: the segment's positions themselves,
+                               frame_count frames of V x 3 floats (frame t at
+                               t V 3), with mean, basis and features NULL and
+                               no basis vectors (FAMC segments arrive whole);
+                               NULL in the other modes */
 } dmc_segment_view;
 
 dmc_status dmc_decoder_create(const dmc_allocator *allocator, dmc_decoder **out, dmc_error *err);

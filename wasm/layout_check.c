@@ -25,7 +25,8 @@ CHECK(info_counts, offsetof(dmc_stream_info, vertex_count) == 0 &&
 CHECK(info_timing, offsetof(dmc_stream_info, fps) == 24 && offsetof(dmc_stream_info, start_frame) == 32 &&
                    offsetof(dmc_stream_info, sampling) == 40);
 CHECK(info_order, offsetof(dmc_stream_info, has_original_order) == 48);
-CHECK(view_size, sizeof(dmc_segment_view) <= 32);       /* VMAP_OFF 616 */
+CHECK(info_mode, offsetof(dmc_stream_info, mode) == 52);
+CHECK(view_size, sizeof(dmc_segment_view) <= 40);       /* VMAP_OFF 624 */
 CHECK(view_fields, offsetof(dmc_segment_view, first_frame) == 0 &&
                    offsetof(dmc_segment_view, frame_count) == 4 &&
                    offsetof(dmc_segment_view, basis_count) == 8 &&
@@ -33,8 +34,9 @@ CHECK(view_fields, offsetof(dmc_segment_view, first_frame) == 0 &&
                    offsetof(dmc_segment_view, basis) == 16 &&
                    offsetof(dmc_segment_view, features) == 20 &&
                    offsetof(dmc_segment_view, basis_total) == 24 &&
-                   offsetof(dmc_segment_view, basis_stride) == 28);
-CHECK(vmap_size, sizeof(dmc_vertex_map) <= 24);          /* VMAP_OFF 616, SCRATCH_SIZE 640 */
+                   offsetof(dmc_segment_view, basis_stride) == 28 &&
+                   offsetof(dmc_segment_view, positions) == 32);
+CHECK(vmap_size, sizeof(dmc_vertex_map) <= 24);          /* VMAP_OFF 624, SCRATCH_SIZE 648 */
 CHECK(vmap_fields, offsetof(dmc_vertex_map, vertex_count) == 0 &&
                    offsetof(dmc_vertex_map, original_order) == 4 &&
                    offsetof(dmc_vertex_map, source) == 8 &&

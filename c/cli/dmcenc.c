@@ -13,6 +13,29 @@
 #include <time.h>
 #include <unistd.h>
 
+static const char *mode_name(dmc_mode m)
+{
+    return m == DMC_MODE_FAMC ? "famc" : m == DMC_MODE_CODDYC ? "coddyc" : "laplacian";
+}
+
+/* The FAMC parameter an option sets, or NULL. */
+static double *famc_option(const char *a, dmc_encoder_params *p)
+{
+    if (!strcmp(a, "--famc-first"))
+        return &p->famc_first;
+    if (!strcmp(a, "--famc-translation"))
+        return &p->famc_translation;
+    if (!strcmp(a, "--famc-transform"))
+        return &p->famc_transform;
+    if (!strcmp(a, "--famc-weight"))
+        return &p->famc_weight;
+    if (!strcmp(a, "--famc-residual"))
+        return &p->famc_residual;
+    if (!strcmp(a, "--famc-threshold"))
+        return &p->famc_threshold;
+    return NULL;
+}
+
 static void usage(FILE *to)
 {
     fputs("usage: dmcenc IN [--mesh M.obj] -o OUT.dmc [options]\n"
@@ -56,8 +79,17 @@ static void usage(FILE *to)
           "  --seed S          anchor placement seed: each component's first anchor\n"
           "                    (default 1)\n"
           "  --anchor-trials N seeds tried from S; the best placement is kept (default 4)\n"
-          "  --mode M          laplacian (default) or coddyc (parallelogram prediction)\n"
-          "  --step-adapt G    scale each vertex's feature step by (its edge length /\n"
+          "  --mode M          laplacian (default), coddyc (parallelogram prediction) or\n"
+          "                    famc (clusters of affine motion, skinning weights and a\n"
+          "                    DCT along time: the paper's third method)\n"
+          "  --famc-first Q, --famc-translation Q, --famc-transform Q, --famc-weight Q,\n"
+          "  --famc-residual Q FAMC mode's five steps, each l / 2^Q (the weights' 2^-Q),\n"
+          "                    in sixteenths (defaults 4, 8, 5, 5, 4)\n"
+          "  --famc-threshold X  FAMC mode: clusters merge while the fit error of the\n"
+          "                    cheapest merge is at most X F l^2 (default 3; higher:\n"
+          "                    fewer clusters)\n",
+          to);
+    fputs("  --step-adapt G    scale each vertex's feature step by (its edge length /\n"
           "                    the average)^G, as STED weighs errors (default 1, and 0\n"
           "                    when optimising for KG; 0 off)\n"
           "  --basis-adapt B   scale basis vector j's step by (W_max/W_j)^(B/2), W_j\n"
@@ -487,8 +519,17 @@ int main(int argc, char **argv)
                 p.mode = DMC_MODE_LAPLACIAN;
             else if (v && !strcmp(v, "coddyc"))
                 p.mode = DMC_MODE_CODDYC;
+            else if (v && !strcmp(v, "famc"))
+                p.mode = DMC_MODE_FAMC;
             else
-                return bad_usage("--mode needs laplacian or coddyc", v);
+                return bad_usage("--mode needs laplacian, coddyc or famc", v);
+            i++;
+        } else if (famc_option(a, &p)) {
+            double *q = famc_option(a, &p);
+            int threshold = q == &p.famc_threshold;
+            if (!cli_parse_double(v, q) || (threshold ? *q < 0 : (*q < -64 || *q > 64)))
+                return bad_usage(threshold ? "--famc-threshold needs a number >= 0"
+                                           : "FAMC step exponents need a number -64..64", v);
             i++;
         } else if (!strcmp(a, "--rd-curve")) {
             if (!v || sscanf(v, "%lf:%lf:%lf", &curve[0], &curve[1], &curve[2]) != 3 || !(curve[0] > 0) ||
@@ -722,6 +763,12 @@ int main(int argc, char **argv)
                 (unsigned long long)stats.anchor_bytes, (unsigned long long)stats.segment_bytes,
                 (unsigned long long)stats.mean_basis_bytes, V, F,
                 stats.segment_count, stats.basis_count, stats.anchor_count, p.k, p.qb, t_enc * 1e3);
+        fprintf(report, ", \"mode\": \"%s\"", mode_name(p.mode));
+        if (p.mode == DMC_MODE_FAMC)
+            fprintf(report, ", \"clusters\": %u, \"famc_first\": %g, \"famc_translation\": %g, \"famc_transform\": %g, "
+                    "\"famc_weight\": %g, \"famc_residual\": %g, \"famc_threshold\": %g", stats.cluster_count,
+                    p.famc_first, p.famc_translation, p.famc_transform, p.famc_weight, p.famc_residual,
+                    p.famc_threshold);
         if (have_metric)
             fprintf(report, ", \"sted\": %.8g, \"kg\": %.8g, \"decode_ms\": %.1f", m.sted, m.kg, t_dec * 1e3);
         if (optimise)
@@ -740,8 +787,14 @@ int main(int argc, char **argv)
                 (unsigned long long)stats.permutation_bytes, (unsigned long long)stats.anchor_bytes,
                 (unsigned long long)stats.segment_bytes,
                 (unsigned long long)stats.mean_basis_bytes);
-        fprintf(report, "  %u segment(s), B=%u, k=%g, QB=%g, %u anchors; encoded in %.0f ms\n", stats.segment_count,
-                stats.basis_count, p.k, p.qb, stats.anchor_count, t_enc * 1e3);
+        if (p.mode == DMC_MODE_FAMC)
+            fprintf(report, "  %u segment(s), FAMC: %u clusters (first segment), steps 2^-%g %g %g %g %g, threshold %g; "
+                    "encoded in %.0f ms\n", stats.segment_count, stats.cluster_count, p.famc_first,
+                    p.famc_translation, p.famc_transform, p.famc_weight, p.famc_residual, p.famc_threshold,
+                    t_enc * 1e3);
+        else
+            fprintf(report, "  %u segment(s), B=%u, k=%g, QB=%g, %u anchors; encoded in %.0f ms\n",
+                    stats.segment_count, stats.basis_count, p.k, p.qb, stats.anchor_count, t_enc * 1e3);
         if (have_metric)
             fprintf(report, "  STED %.6f, KG %.6f (decoded in %.0f ms)\n", m.sted, m.kg, t_dec * 1e3);
         if (is_gltf)

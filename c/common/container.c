@@ -151,10 +151,11 @@ dmc_status dmc_header_parse(const uint8_t *payload, size_t size, dmc_header *h, 
         return dmc_fail(err, DMC_ERROR_FORMAT, "HEAD: reserved field at byte 32 is not zero");
     if (h->flags & ~DMC_FLAG_PERMUTATION)
         return dmc_fail(err, DMC_ERROR_FORMAT, "HEAD: reserved flag bits set (0x%x)", h->flags);
-    if (h->mode > 1)
+    if (h->mode > 2)
         return dmc_fail(err, DMC_ERROR_UNSUPPORTED, "HEAD: coding mode %u is not supported", h->mode);
-    if (h->mode == 1 && h->anchor_count != 1)
-        return dmc_fail(err, DMC_ERROR_FORMAT, "HEAD: coding mode 1 has no anchors (anchor count must be 1)");
+    if (h->mode != 0 && h->anchor_count != 1)
+        return dmc_fail(err, DMC_ERROR_FORMAT, "HEAD: coding mode %u has no anchors (anchor count must be 1)",
+                        h->mode);
     if (!isfinite(h->fps) || !(h->fps > 0) || !isfinite(h->start_frame) || !isfinite(h->sampling) ||
         !(h->sampling > 0) || !isfinite(h->average_edge_length) || !(h->average_edge_length > 0))
         return dmc_fail(err, DMC_ERROR_FORMAT, "HEAD: timing or edge length not finite and positive");

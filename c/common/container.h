@@ -15,6 +15,7 @@
 #define DMC_HEAD_SIZE 72
 #define DMC_SEGM_FIXED_SIZE 44
 #define DMC_PART_FIXED_SIZE 8
+#define DMC_FAMC_FIXED_SIZE 4 /* first_frame; the FAMC stream follows */
 /* SEGM flags: per-vertex step exponents precede the features */
 #define DMC_SEGM_VERTEX_STEPS 1u
 /* SEGM flags: each basis vector has a step exponent */
@@ -41,6 +42,7 @@
 #define DMC_TAG_ANCH DMC_TAG('A', 'N', 'C', 'H')
 #define DMC_TAG_PART DMC_TAG('P', 'A', 'R', 'T')
 #define DMC_TAG_SEGM DMC_TAG('S', 'E', 'G', 'M')
+#define DMC_TAG_FAMC DMC_TAG('F', 'A', 'M', 'C')
 
 #define DMC_FLAG_PERMUTATION 1u
 

@@ -17,6 +17,9 @@
 #include "geometric.h"
 #include "vmap.h"
 #include "reconstruct.h"
+#ifndef DMC_NO_FAMC
+#include "famc_stream.h"
+#endif
 
 #include <float.h>
 #include <math.h>
@@ -36,11 +39,13 @@ typedef enum stage {
 /* A segment: showable (`decoded`) from its SEGM chunk on, with `ready` of
  * its basis_count vectors, complete when ready = basis_count. The basis
  * holds 3F rows of basis_stride floats (its capacity, basis_count once
- * complete), the features `ready` columns of V. */
+ * complete), the features `ready` columns of V. A FAMC segment (mode 2)
+ * holds its positions instead (F frames of V x 3), complete at once. */
 typedef struct segment {
     uint32_t first_frame, frame_count, basis_count, ready, basis_stride;
     int decoded;
     float *mean, *basis, *features;
+    float *positions;
 } segment;
 
 /* What the decoder keeps of the segment whose PART chunks are still to
@@ -111,7 +116,7 @@ struct dmc_decoder {
     uint32_t *triangles;
     uint32_t *original_index;
     uint32_t *anchors;          /* mode 0: the ANCH chunk's anchors, HEAD.anchor_count of them */
-    uint32_t *predictors;       /* mode 1: the traversal's parallelograms, 3 per vertex */
+    uint32_t *predictors;       /* modes 1 and 2: the traversal's parallelograms, 3 per vertex */
     dmc_vmap vmap;              /* the optional vmap chunk (count 0 when absent) */
     uint8_t *vmap_raw;          /* its payload, kept from before CONN until CONN is decoded */
     size_t vmap_raw_size;
@@ -193,7 +198,8 @@ static void free_segment(dmc_decoder *d, segment *s)
     dmc_free(&d->alloc, s->mean);
     dmc_free(&d->alloc, s->basis);
     dmc_free(&d->alloc, s->features);
-    s->mean = s->basis = s->features = NULL;
+    dmc_free(&d->alloc, s->positions);
+    s->mean = s->basis = s->features = s->positions = NULL;
     s->basis_stride = s->ready = 0;
 }
 
@@ -279,12 +285,17 @@ static dmc_status decode_head(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
     dmc_status st = dmc_header_parse(p, n, h, err);
     if (st != DMC_OK)
         return st;
+#ifdef DMC_NO_FAMC
+    if (h->mode == DMC_MODE_FAMC)
+        return dmc_fail(err, DMC_ERROR_UNSUPPORTED, "HEAD: FAMC mode (2) needs a decoder built with FAMC (this one "
+                        "was built with DMC_NO_FAMC; the dmc-decoder package loads its FAMC module for such files)");
+#endif
     d->stage = STAGE_CONN;
     return DMC_OK;
 }
 
 /* What follows the connectivity and the vertex order: the anchors in mode
- * 0, the segments in mode 1. */
+ * 0, the segments in modes 1 and 2. */
 static stage after_vertex_order(const dmc_decoder *d)
 {
     return d->header.mode == 0 ? STAGE_ANCH : STAGE_SEGMENTS;
@@ -295,7 +306,7 @@ static dmc_status decode_conn(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
     /* rule 1 is checked as the triangles decode (connectivity.c) */
     d->stage = (d->header.flags & DMC_FLAG_PERMUTATION) ? STAGE_PERM : after_vertex_order(d);
     return dmc_connectivity_decode(&d->alloc, p, n, d->header.vertex_count, d->header.triangle_count,
-                                   &d->triangles, d->header.mode == 1 ? &d->predictors : NULL, err);
+                                   &d->triangles, d->header.mode != 0 ? &d->predictors : NULL, err);
 }
 
 /* PERM: the input index of each decoder-order vertex (permutation.c). */
@@ -825,6 +836,60 @@ static dmc_status decode_part(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
     return DMC_OK;
 }
 
+#ifndef DMC_NO_FAMC
+/* FAMC (mode 2): a whole segment, its first frame and then the FAMC stream
+ * (famc_stream.h), which pays for what it claims (rules 1 and 5) before
+ * anything is allocated; the positions follow from the decoded symbols. */
+static dmc_status decode_famc(dmc_decoder *d, const uint8_t *p, size_t n, dmc_error *err)
+{
+    const dmc_header *h = &d->header;
+    dmc_famc_mesh mesh;
+    dmc_famc_decoded *dec = NULL;
+    uint32_t first, F;
+    segment *s;
+    dmc_status st;
+    if (n < DMC_FAMC_FIXED_SIZE + DMC_FAMC_HEADER_BYTES)
+        return dmc_fail(err, DMC_ERROR_FORMAT, "FAMC %u: %zu bytes, shorter than its fixed part and stream header",
+                        d->next_segment, n);
+    first = dmc_load_le32(p);
+    F = dmc_load_le32(p + DMC_FAMC_FIXED_SIZE + 8); /* the stream header's frame count */
+    if (first != d->next_frame || F == 0 || F > h->frame_count - d->next_frame)
+        return dmc_fail(err, DMC_ERROR_FORMAT, "FAMC %u: frames %u..+%u do not continue at frame %u of %u",
+                        d->next_segment, first, F, d->next_frame, h->frame_count);
+    if (d->next_segment + 1 == h->segment_count && d->next_frame + F != h->frame_count)
+        return dmc_fail(err, DMC_ERROR_FORMAT, "the last segment ends at frame %u of %u", d->next_frame + F,
+                        h->frame_count);
+    st = grow_segment_table(d, err);
+    if (st != DMC_OK)
+        return st;
+    mesh.vertex_count = h->vertex_count;
+    mesh.triangles = d->triangles;
+    mesh.triangle_count = h->triangle_count;
+    mesh.predictors = d->predictors;
+    st = dmc_famc_stream_decode(p + DMC_FAMC_FIXED_SIZE, n - DMC_FAMC_FIXED_SIZE, &mesh, &d->alloc.a, &dec, err);
+    if (st != DMC_OK)
+        return st;
+    s = &d->segments[d->next_segment];
+    memset(s, 0, sizeof *s);
+    s->first_frame = first;
+    s->frame_count = F;
+    /* the stream paid for its 3 F V residuals, as many values as positions */
+    s->positions = dmc_alloc_array(&d->alloc, (size_t)F * h->vertex_count * 3, sizeof *s->positions);
+    if (!s->positions)
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for segment %u", d->next_segment);
+    if (st == DMC_OK)
+        st = dmc_famc_reconstruct(&dec->symbols, &d->alloc, s->positions, err);
+    dmc_famc_decoded_destroy(dec);
+    if (st != DMC_OK) {
+        free_segment(d, s);
+        return st;
+    }
+    s->decoded = 1;
+    after_chunk(d, s);
+    return DMC_OK;
+}
+#endif
+
 /* ---- the event loop --------------------------------------------------------------- */
 
 static int is_optional_tag(uint32_t tag)
@@ -922,7 +987,19 @@ dmc_status dmc_decoder_next(dmc_decoder *d, dmc_event *ev, dmc_error *err)
             st = decode_perm(d, p + 8, len, err);
         else if (d->stage == STAGE_ANCH && tag == DMC_TAG_ANCH)
             st = decode_anch(d, p + 8, len, err);
-        else if (d->stage == STAGE_SEGMENTS && (d->open ? tag == DMC_TAG_PART : tag == DMC_TAG_SEGM)) {
+#ifndef DMC_NO_FAMC
+        else if (d->stage == STAGE_SEGMENTS && d->header.mode == DMC_MODE_FAMC && tag == DMC_TAG_FAMC) {
+            uint32_t index = d->next_segment;
+            st = decode_famc(d, p + 8, len, err);
+            if (st == DMC_OK) {
+                ev->type = DMC_EVENT_SEGMENT;
+                ev->segment = index;
+                return DMC_OK;
+            }
+        }
+#endif
+        else if (d->stage == STAGE_SEGMENTS && d->header.mode != DMC_MODE_FAMC &&
+                 (d->open ? tag == DMC_TAG_PART : tag == DMC_TAG_SEGM)) {
             uint32_t index = d->next_segment;
             st = tag == DMC_TAG_SEGM ? decode_segm(d, p + 8, len, err) : decode_part(d, p + 8, len, err);
             if (st == DMC_OK) {
@@ -931,7 +1008,7 @@ dmc_status dmc_decoder_next(dmc_decoder *d, dmc_event *ev, dmc_error *err)
                 ev->segment = index;
                 return DMC_OK;
             }
-        } else if (d->stage == STAGE_SEGMENTS && tag == DMC_TAG_SEGM)
+        } else if (d->stage == STAGE_SEGMENTS && d->open && tag == DMC_TAG_SEGM)
             st = dmc_fail(err, DMC_ERROR_FORMAT, "SEGM at byte %llu before segment %u's last PART (%u of %u basis "
                           "vectors)", (unsigned long long)(d->dropped + d->start - len - DMC_CHUNK_OVERHEAD),
                           d->next_segment, d->segments[d->next_segment].ready,
@@ -964,6 +1041,7 @@ dmc_status dmc_decoder_info(const dmc_decoder *d, dmc_stream_info *info)
     info->start_frame = d->header.start_frame;
     info->sampling = d->header.sampling;
     info->has_original_order = d->original_index != NULL;
+    info->mode = d->header.mode;
     return DMC_OK;
 }
 
@@ -995,7 +1073,7 @@ dmc_status dmc_decoder_segment(const dmc_decoder *d, uint32_t i, dmc_segment_vie
 {
     const segment *s;
     if (!d || !view || !d->segments || i >= d->segment_capacity || !d->segments[i].decoded ||
-        !d->segments[i].mean)
+        !(d->segments[i].mean || d->segments[i].positions))
         return DMC_ERROR_INVALID_ARGUMENT;
     s = &d->segments[i];
     view->first_frame = s->first_frame;
@@ -1006,6 +1084,7 @@ dmc_status dmc_decoder_segment(const dmc_decoder *d, uint32_t i, dmc_segment_vie
     view->features = s->features;
     view->basis_total = s->basis_count;
     view->basis_stride = s->basis_stride;
+    view->positions = s->positions;
     return DMC_OK;
 }
 
@@ -1028,13 +1107,26 @@ dmc_status dmc_decoder_frame_positions(const dmc_decoder *d, uint32_t frame, int
         if (d->segments[i].decoded && frame >= d->segments[i].first_frame &&
             frame - d->segments[i].first_frame < d->segments[i].frame_count)
             s = &d->segments[i];
-    if (!s || !s->mean)
+    if (!s || !(s->mean || s->positions))
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "frame %u: its segment is not decoded (or released)", frame);
     V = d->header.vertex_count;
     B = s->ready;
     F = s->frame_count;
     t = frame - s->first_frame;
     map = original_order ? d->original_index : NULL;
+    if (s->positions) {
+        const float *src = s->positions + (size_t)t * V * 3;
+        if (!map) {
+            memcpy(out, src, (size_t)V * 3 * sizeof *out);
+        } else {
+            for (i = 0; i < V; i++) {
+                out[3 * (size_t)map[i]] = src[3 * (size_t)i];
+                out[3 * (size_t)map[i] + 1] = src[3 * (size_t)i + 1];
+                out[3 * (size_t)map[i] + 2] = src[3 * (size_t)i + 2];
+            }
+        }
+        return DMC_OK;
+    }
     dmc_segment_frame(s->mean, s->basis, s->features, V, F, B, s->basis_stride, t, map, out);
     return DMC_OK;
 }

@@ -833,7 +833,8 @@ dmc_status dmc_famc_walk(dmc_famc_coder *c, const dmc_alloc *alloc, const dmc_fa
                         "famc: vertex_count %u, the mesh has %u vertices", h->vertex_count, mesh->vertex_count);
     if (((h->flags & DMC_FAMC_FLAG_PARALLELOGRAM) && !w.mesh->predictors) ||
         ((h->flags & DMC_FAMC_FLAG_NEIGHBOURS) && (!w.mesh->triangles || !w.mesh->triangle_count)))
-        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "famc: the stream needs the mesh's %s, not given",
+        return dmc_fail(err, c->enc ? DMC_ERROR_INVALID_ARGUMENT : DMC_ERROR_FORMAT,
+                        "famc: the stream needs the mesh's %s, not given",
                         (h->flags & DMC_FAMC_FLAG_PARALLELOGRAM) && !w.mesh->predictors ? "predictors" : "triangles");
     w.m = dmc_alloc_array(alloc, 1, sizeof *w.m);
     if (!w.m)
@@ -1127,6 +1128,9 @@ dmc_status dmc_famc_stream_decode(const uint8_t *data, size_t size, const dmc_fa
     st = read_header(data, size, &h, err);
     if (st != DMC_OK)
         return st;
+    if (mesh && mesh->vertex_count != h.vertex_count)
+        return dmc_fail(err, DMC_ERROR_FORMAT, "famc: vertex_count %u, the mesh has %u vertices", h.vertex_count,
+                        mesh->vertex_count);
     dmc_alloc_init(&al, allocator);
     d = dmc_alloc_zeroed(&al, 1, sizeof *d);
     if (!d)

@@ -130,8 +130,9 @@ typedef struct dmc_famc_decoded {
  * bytes and the mesh. On success the symbols pass dmc_famc_check and
  * every dequantised symbol is a finite float. Errors: DMC_ERROR_FORMAT
  * (the message names the field), DMC_ERROR_TOO_LARGE (sizes),
- * DMC_ERROR_INVALID_ARGUMENT (NULL data or out, a triangle index >= V,
- * a flag needing a mesh that was not given), DMC_ERROR_OUT_OF_MEMORY;
+ * DMC_ERROR_INVALID_ARGUMENT (NULL data or out, a triangle index >= V),
+ * DMC_ERROR_OUT_OF_MEMORY; a stream of another V than the mesh's, or with
+ * flags needing what the mesh lacks, is DMC_ERROR_FORMAT;
  * *out is NULL on error. */
 dmc_status dmc_famc_stream_decode(const uint8_t *data, size_t size, const dmc_famc_mesh *mesh,
                                   const dmc_allocator *allocator, dmc_famc_decoded **out, dmc_error *err);

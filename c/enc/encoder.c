@@ -10,6 +10,7 @@
 #include "anchors.h"
 #include "vmap.h"
 #include "plan.h"
+#include "famc_chunk.h"
 
 #include <math.h>
 
@@ -40,6 +41,12 @@ void dmc_encoder_params_default(dmc_encoder_params *p)
     p->basis_adapt = 1.0;
     p->noise_shaping = 0.5;
     p->geometry_columns = DMC_GEOMETRY_COLUMNS_AUTO;
+    p->famc_first = 4.0;
+    p->famc_translation = 8.0;
+    p->famc_transform = 5.0;
+    p->famc_weight = 5.0;
+    p->famc_residual = 4.0;
+    p->famc_threshold = 3.0;
     p->vertex_map = NULL;
     p->part_values = 0;
 }
@@ -67,14 +74,37 @@ dmc_status dmc_vertex_order(const dmc_animation *anim, const dmc_allocator *allo
     return st;
 }
 
+/* FAMC's exponents: a step of l 2^-q within 2^-64 .. 2^64 of l keeps
+ * every product of the reconstruction finite. */
+static dmc_status check_famc_params(const dmc_encoder_params *p, dmc_error *err)
+{
+    const double q[5] = {p->famc_first, p->famc_translation, p->famc_transform, p->famc_weight, p->famc_residual};
+    static const char *const names[5] = {"first-frame", "translation", "transform", "weight", "residual"};
+    int i;
+    for (i = 0; i < 5; i++)
+        if (!isfinite(q[i]) || q[i] < -64.0 || q[i] > 64.0)
+            return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "FAMC %s exponent %g: must be within -64..64", names[i],
+                            q[i]);
+    if (!isfinite(p->famc_threshold) || p->famc_threshold < 0.0)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "FAMC cluster threshold %g: must be finite and >= 0",
+                        p->famc_threshold);
+    return DMC_OK;
+}
+
 dmc_status dmc_enc_check_params(const dmc_encoder_params *p, dmc_error *err)
 {
     if (!isfinite(p->k) || p->k < -30.0 || p->k > 30.0)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "feature quantisation k = %g: must be within -30..30", p->k);
     if (!isfinite(p->qb) || p->qb < 2.0 || p->qb > 28.0)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "basis quantisation QB = %g: must be within 2..28", p->qb);
-    if (p->mode != DMC_MODE_LAPLACIAN && p->mode != DMC_MODE_CODDYC)
-        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "coding mode %d: must be 0 (Laplacian) or 1 (Coddyc)", (int)p->mode);
+    if (p->mode != DMC_MODE_LAPLACIAN && p->mode != DMC_MODE_CODDYC && p->mode != DMC_MODE_FAMC)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "coding mode %d: must be 0 (Laplacian), 1 (Coddyc) or 2 (FAMC)",
+                        (int)p->mode);
+    if (p->mode == DMC_MODE_FAMC) {
+        dmc_status st = check_famc_params(p, err);
+        if (st != DMC_OK)
+            return st;
+    }
     if (!isfinite(p->basis_adapt) || p->basis_adapt < 0.0 || p->basis_adapt > 2.0)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "basis step adaptation %g: must be within 0..2", p->basis_adapt);
     if (p->geometry_columns > DMC_SEGM_GEOMETRY_MASK && p->geometry_columns != DMC_GEOMETRY_COLUMNS_AUTO)
@@ -772,9 +802,9 @@ dmc_status dmc_enc_plan_open(encoder_plan *p, const dmc_animation *anim, const d
     p->new_to_old = dmc_alloc_array(&p->alloc, V, sizeof *p->new_to_old);
     old_to_new = dmc_alloc_array(&p->alloc, V, sizeof *old_to_new);
     p->tris = dmc_alloc_array(&p->alloc, (size_t)T * 3, sizeof *p->tris);
-    if (params->mode == DMC_MODE_CODDYC)
+    if (params->mode != DMC_MODE_LAPLACIAN)
         p->predictors = dmc_alloc_array(&p->alloc, (size_t)V * 3, sizeof *p->predictors);
-    if (!p->new_to_old || !old_to_new || !p->tris || (params->mode == DMC_MODE_CODDYC && !p->predictors)) {
+    if (!p->new_to_old || !old_to_new || !p->tris || (params->mode != DMC_MODE_LAPLACIAN && !p->predictors)) {
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u vertices", V);
         goto done;
     }
@@ -820,6 +850,14 @@ dmc_status dmc_enc_plan_open(encoder_plan *p, const dmc_animation *anim, const d
         p->segment_frames = F;
     p->segment_count = (F + p->segment_frames - 1) / p->segment_frames;
     p->segment_frames = (F + p->segment_count - 1) / p->segment_count; /* equal lengths within one frame */
+    if (params->mode == DMC_MODE_FAMC) {
+        /* FAMC codes each segment from its positions: no PCA, no anchors */
+        e->predictors = p->predictors;
+        if (p->segment_frames > DMC_FAMC_MAX_FRAMES)
+            st = dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "FAMC segments of %u frames: at most %u",
+                          p->segment_frames, DMC_FAMC_MAX_FRAMES);
+        goto done;
+    }
 
     st = dmc_enc_segment_pca(e, 0, (uint32_t)((uint64_t)F / p->segment_count),
                              pca_basis > params->basis_count ? pca_basis : params->basis_count, &p->first, err);
@@ -904,7 +942,7 @@ dmc_status dmc_enc_plan_write_prefix(const encoder_plan *p, int keep_order, cons
     h.segment_frames = p->segment_frames;
     h.anchor_count = p->predictors ? 1 : p->lap.anchor_count;
     h.flags = keep_order ? DMC_FLAG_PERMUTATION : 0;
-    h.mode = p->predictors ? (uint32_t)DMC_MODE_CODDYC : (uint32_t)DMC_MODE_LAPLACIAN;
+    h.mode = (uint32_t)p->e.params->mode;
     h.fps = anim->timing.fps;
     h.start_frame = anim->timing.start_frame;
     h.sampling = anim->timing.sampling;
@@ -1010,10 +1048,16 @@ dmc_status dmc_encode(const dmc_animation *anim, const dmc_encoder_params *param
     dmc_buf_init(&file, &plan.alloc);
     dmc_buf_init(&chunk, &plan.alloc);
     st = dmc_enc_plan_write_prefix(&plan, params->keep_order, params->vertex_map, &file, &s, err);
-    /* segment 0 was prepared by the plan, for the anchor placement */
-    if (st == DMC_OK)
+    if (params->mode == DMC_MODE_FAMC) {
+        for (i = 0; i < plan.segment_count && st == DMC_OK; i++)
+            st = dmc_enc_famc_write_segment(&plan, i, &file, &chunk, &s, NULL, err);
+        i = plan.segment_count; /* no PCA segments */
+    } else if (st == DMC_OK) {
+        /* segment 0 was prepared by the plan, for the anchor placement */
         st = dmc_enc_plan_write_segment(&plan, &plan.first, 0, &factored, &file, &chunk, &s, NULL, err);
-    for (i = 1; i < plan.segment_count && st == DMC_OK; i++) {
+        i = 1;
+    }
+    for (; i < plan.segment_count && st == DMC_OK; i++) {
         dmc_enc_plan_segment(&plan, i, &first, &frames);
         dmc_enc_segment_free(&plan.alloc, &work);
         st = segment_prepare(&plan.e, first, frames, &work, err);

@@ -72,10 +72,10 @@ function cString(u8, ptr) {
 
 // One malloc'd scratch block per instance holds the structs the C functions
 // write: dmc_error at 0 (516 bytes), dmc_event at 520, dmc_stream_info at
-// 528, dmc_segment_view at 584, dmc_vertex_map at 616. wasm/layout_check.c
+// 528, dmc_segment_view at 584, dmc_vertex_map at 624. wasm/layout_check.c
 // fails the wasm build if the wasm32 layout of those structs differs from
 // these offsets.
-var EVENT_OFF = 520, INFO_OFF = 528, VIEW_OFF = 584, VMAP_OFF = 616, SCRATCH_SIZE = 640;
+var EVENT_OFF = 520, INFO_OFF = 528, VIEW_OFF = 584, VMAP_OFF = 624, SCRATCH_SIZE = 648;
 var PIECE = 1 << 20; // bytes copied into wasm per dmc_decoder_push
 
 // ---- loading the wasm ------------------------------------------------------------------

@@ -26,7 +26,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     p.keep_order = data[5] & 1;
     p.segment_frames = 1 + (data[5] >> 1) % 8;
     p.anchor_trials = 1 + (data[5] >> 5) % 3;
-    p.mode = (data[4] & 0x80) ? DMC_MODE_CODDYC : DMC_MODE_LAPLACIAN;
+    /* bits 6-7 of data[4]: 0x80 Coddyc, 0xC0 FAMC (k its residuals' exponent) */
+    p.mode = (data[4] & 0xC0) == 0xC0 ? DMC_MODE_FAMC : (data[4] & 0x80) ? DMC_MODE_CODDYC : DMC_MODE_LAPLACIAN;
+    p.famc_residual = p.k;
     FUZZ_REQUIRE(dmc_animation_create(V, F, NULL, &a, &err) == DMC_OK);
     x = dmc_animation_positions(a);
     for (i = 0; i < (size_t)V * F * 3; i++) /* bytes as small coordinates, repeating */

@@ -223,7 +223,7 @@ static void connectivity_seed(const char *name, uint32_t V, const uint32_t *tris
 int main(int argc, char **argv)
 {
     struct { uint32_t nx, ny, F, B, seg; int keep; } files[] = {
-        {4, 3, 5, 3, 0, 0}, {6, 5, 12, 6, 5, 1}, {5, 4, 1, 0, 0, 0}, {8, 6, 20, 8, 7, 1},
+        {4, 3, 5, 3, 0, 0}, {6, 5, 12, 6, 5, 1}, {5, 4, 1, 0, 0, 0}, {8, 6, 20, 8, 7, 1}, {6, 5, 12, 0, 6, 1},
     };
     size_t k;
     root = argc > 1 ? argv[1] : "tests/fuzz/corpus";
@@ -239,7 +239,9 @@ int main(int argc, char **argv)
         p.segment_frames = files[k].seg;
         p.keep_order = files[k].keep;
         p.k = 6;
-        p.mode = k == 1 ? DMC_MODE_CODDYC : DMC_MODE_LAPLACIAN; /* one seed in each mode at least */
+        /* one seed in each mode at least: 1 Coddyc, 4 FAMC (two segments) */
+        p.mode = k == 1 ? DMC_MODE_CODDYC : k == 4 ? DMC_MODE_FAMC : DMC_MODE_LAPLACIAN;
+        p.famc_residual = 6;
         if (dmc_encode(a, &p, NULL, &bytes, &size, NULL, NULL) != DMC_OK)
             return 1;
         snprintf(name, sizeof name, "valid_%zu.dmc", k);

@@ -701,7 +701,7 @@ static void test_stream_round_trip(void **state)
             tri_only.predictors = NULL;
             d = (dmc_famc_decoded *)&c; /* overwritten with NULL on error */
             assert_int_equal(dmc_famc_stream_decode(c.buf.data, c.buf.size, &tri_only, NULL, &d, &err),
-                             DMC_ERROR_INVALID_ARGUMENT);
+                             DMC_ERROR_FORMAT);
             assert_null(d);
             assert_non_null(strstr(err.message, "predictors"));
         }

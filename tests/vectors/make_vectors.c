@@ -86,6 +86,17 @@ static vector *add_valid(const char *name, const char *description, const char *
     return v;
 }
 
+/* The valid vector of that name (made before). */
+static vector *valid_named(const char *name)
+{
+    int i;
+    for (i = 0; i < n_valid; i++)
+        if (!strcmp(valid[i].name, name))
+            return &valid[i];
+    die("no valid vector %s", name);
+    return NULL;
+}
+
 static void add_invalid(const char *name, const char *description, uint8_t *bytes, size_t size,
                         const char *status, const char *phrase)
 {
@@ -130,6 +141,8 @@ static uint8_t *encode_mapped(dmc_animation *a, uint32_t B, double qr, uint32_t 
     p.geometry_columns = geometry_columns;
     p.vertex_map = vertex_map;
     p.part_values = part_values;
+    if (p.mode == DMC_MODE_FAMC)
+        p.famc_residual = qr; /* the other FAMC steps at their defaults */
     check(dmc_encode(a, &p, NULL, &out, size, stats, &err), &err, "encode");
     copy = copy_bytes(out, *size);
     dmc_buffer_free(NULL, out);
@@ -363,8 +376,14 @@ static double error_bound(const vector *v, const dmc_animation *src, const vec_r
         die("%s: average edge length %.17g, the encoder's %.17g", v->name, l, v->stats.average_edge_length);
     for (i = 0; i < r->info.segment_count; i++) {
         const vec_segment *g = &r->segments[i];
-        double b = pca_truncation(src, g->first_frame, g->frame_count, g->basis_count) + s / 16 +
-                   2 * sqrt((double)g->basis_count) * s + 1e-6;
+        /* FAMC (k: the residuals' exponent): the residuals close the loop,
+         * so only their DCT coefficients' rounding (at most 0.8 s each,
+         * dead zone included) reaches a position, at most sqrt(3 F) of
+         * them through the orthonormal DCTs of its three axes */
+        double b = r->info.mode == DMC_MODE_FAMC
+                       ? 0.8 * sqrt(3.0 * g->frame_count) * s + 1e-6
+                       : pca_truncation(src, g->first_frame, g->frame_count, g->basis_count) + s / 16 +
+                             2 * sqrt((double)g->basis_count) * s + 1e-6;
         worst = b > worst ? b : worst;
     }
     return worst;
@@ -646,8 +665,12 @@ int main(int argc, char **argv)
     b[1] = 'X';
     add_invalid("bad_signature.dmc", "signature \\x89XMC", b, ms, "DMC_ERROR_FORMAT", "signature");
     b = copy_bytes(m, ms);
-    b[4] = 4;
-    add_invalid("version_4.dmc", "major version 4", b, ms, "DMC_ERROR_UNSUPPORTED", "version 4.0");
+    b[4] = 5;
+    add_invalid("version_5.dmc", "major version 5", b, ms, "DMC_ERROR_UNSUPPORTED", "version 5.0");
+    b = copy_bytes(m, ms);
+    b[4] = 3;
+    add_invalid("version_3.dmc", "major version 3 (before FAMC mode)", b, ms, "DMC_ERROR_UNSUPPORTED",
+                "version 3.0");
     b = copy_bytes(m, ms);
     b[4] = 2;
     add_invalid("version_2.dmc", "major version 2 (8 unused vertices a CONN byte)", b, ms,
@@ -696,6 +719,49 @@ int main(int argc, char **argv)
         add_invalid("part_count.dmc", "progressive.dmc's first PART claiming 9 basis vectors, CRC valid", b, g->size,
                     "DMC_ERROR_FORMAT", "are decoded");
     }
+
+    /* FAMC mode: valid files (added after the vectors the blocks above
+     * find by index) and the ways a FAMC chunk can be wrong */
+    coding_mode = DMC_MODE_FAMC;
+    {
+        vector *g = add_encoded("famc.dmc",
+                                "mode 2 (FAMC), 9 x 7 grid plus an unused vertex, 30 frames in 2 segments of 15, "
+                                "--keep-order, residual exponent 6",
+                                "grid 9x7 + 1 unused, 30 frames", 0, 6, 15, 0, 1);
+        size_t f0, f1;
+        add_encoded("famc_components.dmc",
+                    "mode 2 (FAMC), three connected components moving apart, fps 24, one segment, residual "
+                    "exponent 8", "components, 30 frames", 0, 8, 0, 0, 0);
+        f0 = chunk_offset(g->bytes, g->size, "FAMC", 0);
+        f1 = chunk_offset(g->bytes, g->size, "FAMC", 1);
+        b = copy_bytes(g->bytes, g->size);
+        memcpy(b + f0, "SEGM", 4);
+        fix_crc(b, f0);
+        add_invalid("famc_segm.dmc", "famc.dmc with its first FAMC chunk tagged SEGM, CRC valid", b, g->size,
+                    "DMC_ERROR_FORMAT", "unexpected chunk");
+        b = copy_bytes(g->bytes, g->size);
+        put_le32(b + f1 + 8, le32(b + f1 + 8) + 1);
+        fix_crc(b, f1);
+        add_invalid("famc_gap.dmc", "famc.dmc's second FAMC chunk starting a frame late, CRC valid", b, g->size,
+                    "DMC_ERROR_FORMAT", "do not continue");
+        b = copy_bytes(g->bytes, g->size);
+        b[f0 + 8 + 4 + 46] = 1; /* the stream header's reserved bytes */
+        fix_crc(b, f0);
+        add_invalid("famc_reserved.dmc", "famc.dmc with a reserved byte of its first FAMC stream header set, CRC valid",
+                    b, g->size, "DMC_ERROR_FORMAT", "reserved header bits");
+        b = copy_bytes(g->bytes, g->size);
+        put_le32(b + f0 + 8 + 4 + 4, le32(b + f0 + 8 + 4 + 4) - 1); /* V */
+        fix_crc(b, f0);
+        add_invalid("famc_vertices.dmc", "famc.dmc's first FAMC stream claiming one vertex fewer than HEAD, CRC valid",
+                    b, g->size, "DMC_ERROR_FORMAT", "vertex_count");
+        b = copy_bytes(g->bytes, g->size);
+        at = chunk_offset(b, g->size, "HEAD", 0);
+        put_le32(b + at + 8 + 20, 2);
+        fix_crc(b, at);
+        add_invalid("famc_anchors.dmc", "famc.dmc with HEAD anchor_count 2 (mode 2 has none), CRC valid", b, g->size,
+                    "DMC_ERROR_FORMAT", "has no anchors");
+    }
+    coding_mode = 0;
     b = copy_bytes(m, ms);
     at = chunk_offset(b, ms, "HEAD", 0);
     b[at + 8 + 24] |= 0x02;
@@ -703,9 +769,9 @@ int main(int argc, char **argv)
     add_invalid("reserved_flag.dmc", "HEAD flags bit 1 (reserved) set, CRC valid", b, ms,
                 "DMC_ERROR_FORMAT", "reserved flag");
     b = copy_bytes(m, ms);
-    b[at + 8 + 28] = 2;
+    b[at + 8 + 28] = 3;
     fix_crc(b, at);
-    add_invalid("coding_mode.dmc", "HEAD mode 2 (reserved), CRC valid", b, ms, "DMC_ERROR_UNSUPPORTED", "coding mode 2");
+    add_invalid("coding_mode.dmc", "HEAD mode 3 (reserved), CRC valid", b, ms, "DMC_ERROR_UNSUPPORTED", "coding mode 3");
     b = copy_bytes(m, ms);
     at = chunk_offset(b, ms, "SEGM", 0);
     b[at + 8 + 12] |= 4;
@@ -816,9 +882,7 @@ int main(int argc, char **argv)
 
     {
         /* vertex_map.dmc with a vmap output count below its 35 vertices, and a reserved flag */
-        vector *c = &valid[n_valid - 4];
-        if (strcmp(c->name, "vertex_map.dmc"))
-            die("the vertex map vector moved");
+        vector *c = valid_named("vertex_map.dmc");
         b = copy_bytes(c->bytes, c->size);
         at = chunk_offset(b, c->size, "vmap", 0);
         put_le32(b + at + 8, 20);

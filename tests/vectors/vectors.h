@@ -256,9 +256,13 @@ static inline int vec_decode(const uint8_t *bytes, size_t size, size_t chunk, ve
                 out->frame_count = v.frame_count;
                 out->basis_count = v.basis_count;
                 vec_sha256_init(&s);
-                vec_sha256_f32le(&s, v.mean, 3 * F);
-                vec_sha256_f32le(&s, v.basis, 3 * F * B);
-                vec_sha256_f32le(&s, v.features, B * V);
+                if (v.positions) { /* FAMC: the segment is its positions */
+                    vec_sha256_f32le(&s, v.positions, 3 * F * V);
+                } else {
+                    vec_sha256_f32le(&s, v.mean, 3 * F);
+                    vec_sha256_f32le(&s, v.basis, 3 * F * B);
+                    vec_sha256_f32le(&s, v.features, B * V);
+                }
                 vec_sha256_hex(&s, out->sha256);
                 for (f = v.first_frame; f < v.first_frame + v.frame_count; f++) {
                     if (dmc_decoder_frame_positions(d, f, 0, frame, &err) != DMC_OK)
