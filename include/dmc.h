@@ -275,7 +275,7 @@ typedef struct dmc_encoder_params {
                                 error (about twice the quantisation work) */
     /* FAMC mode (docs/FORMAT.md, "FAMC"): the five step exponents of the
      * paper, each step l 2^-q (l the average edge length; q is coded in
-     * whole sixteenths, others are rounded to the nearest), and the
+     * whole 256ths of an octave, others are rounded to the nearest), and the
      * segmentation's threshold. Higher q: finer steps, more rate. */
     double famc_first;       /* the first frame's positions; default 4 */
     double famc_translation; /* the global translations' DCT coefficients; default 8 */
@@ -364,6 +364,13 @@ typedef enum dmc_rd_constraint {
 #define DMC_RD_FIX_K 1u     /* k (dmc_encoder_params.k) */
 #define DMC_RD_FIX_QB 2u    /* QB */
 #define DMC_RD_FIX_BASIS 4u /* B (basis_count) */
+/* FAMC mode: its five exponents (dmc_encoder_params.famc_*) */
+#define DMC_RD_FIX_FAMC_FIRST 8u
+#define DMC_RD_FIX_FAMC_TRANSLATION 16u
+#define DMC_RD_FIX_FAMC_TRANSFORM 32u
+#define DMC_RD_FIX_FAMC_WEIGHT 64u
+#define DMC_RD_FIX_FAMC_RESIDUAL 128u
+#define DMC_RD_FIX_FAMC_ALL 248u
 
 /* dmc_encoder_params.step_adapt: the metric's choice (see there). */
 #define DMC_STEP_ADAPT_AUTO (-1.0)

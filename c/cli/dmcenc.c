@@ -18,6 +18,21 @@ static const char *mode_name(dmc_mode m)
     return m == DMC_MODE_FAMC ? "famc" : m == DMC_MODE_CODDYC ? "coddyc" : "laplacian";
 }
 
+/* The DMC_RD_FIX_* bit of a --fix name (n characters), or 0. */
+static uint32_t fix_bit(const char *t, size_t n)
+{
+    static const struct { const char *name; uint32_t bit; } names[] = {
+        {"b", DMC_RD_FIX_BASIS}, {"k", DMC_RD_FIX_K}, {"qb", DMC_RD_FIX_QB},
+        {"first", DMC_RD_FIX_FAMC_FIRST}, {"translation", DMC_RD_FIX_FAMC_TRANSLATION},
+        {"transform", DMC_RD_FIX_FAMC_TRANSFORM}, {"weight", DMC_RD_FIX_FAMC_WEIGHT},
+        {"residual", DMC_RD_FIX_FAMC_RESIDUAL}};
+    size_t i;
+    for (i = 0; i < sizeof names / sizeof *names; i++)
+        if (strlen(names[i].name) == n && !strncmp(t, names[i].name, n))
+            return names[i].bit;
+    return 0;
+}
+
 /* The FAMC parameter an option sets, or NULL. */
 static double *famc_option(const char *a, dmc_encoder_params *p)
 {
@@ -84,7 +99,7 @@ static void usage(FILE *to)
           "                    DCT along time: the paper's third method)\n"
           "  --famc-first Q, --famc-translation Q, --famc-transform Q, --famc-weight Q,\n"
           "  --famc-residual Q FAMC mode's five steps, each l / 2^Q (the weights' 2^-Q),\n"
-          "                    in sixteenths (defaults 4, 8, 5, 5, 4)\n"
+          "                    in 256ths (defaults 4, 8, 5, 5, 4)\n"
           "  --famc-threshold X  FAMC mode: clusters merge while the fit error of the\n"
           "                    cheapest merge is at most X F l^2 (default 3; higher:\n"
           "                    fewer clusters)\n",
@@ -120,10 +135,12 @@ static void usage(FILE *to)
           "                    it (the default for PC2, MDD and OBJ input)\n"
           "  --sted X | --kg X | --bpfv X\n"
           "                    choose k, QB and B for this target by the principle of\n"
-          "                    equal slopes (starting from -k, --qb, -b), then encode;\n"
+          "                    equal slopes (starting from -k, --qb, -b; FAMC mode: its\n"
+          "                    five exponents, from --famc-*), then encode;\n"
           "                    progress on standard error when it is a terminal\n"
           "  --slope S         choose them for the slope |dD/dR| = S (metric: --metric)\n"
-          "  --fix P[,P]       hold b, k or qb at its given value while optimising; with\n"
+          "  --fix P[,P]       hold b, k or qb (FAMC: first, translation, transform,\n"
+          "                    weight, residual) at its given value while optimising; with\n"
           "                    no target, one fixed P sets the slope (the paper's fourth\n"
           "                    constraint): the others move to equal slopes with it\n"
           "  --exhaustive      with a target: search a grid (216 encodes) instead\n"
@@ -131,7 +148,9 @@ static void usage(FILE *to)
           "  --rd-curve A:B:S  instead of one file, optimised rate-distortion points at\n"
           "                    A, A+S, ..., B bpfv, written as CSV to --csv FILE (or\n"
           "                    standard output); --metric sted|kg (default sted) and\n"
-          "                    --modes laplacian,coddyc choose what is optimised\n"
+          "                    --modes laplacian,coddyc,famc choose what is optimised\n"
+          "                    (FAMC rows: basis 0, k and qb its residual and transform\n"
+          "                    exponents)\n"
           "  -v, --verbose     also decode and print STED and KG against the input\n"
           "  -q, --quiet       print nothing but errors\n"
           "  --json            print the report as one JSON object\n"
@@ -156,10 +175,37 @@ static double seconds(void)
 static void show_progress(void *opaque, uint32_t it, double rate, double distortion, double k, double qb,
                           uint32_t basis)
 {
-    (void)opaque;
-    fprintf(stderr, "\r  iteration %u: %.4f bpfv, distortion %.5f at -b %u -k %.2f --qb %.2f   ", it, rate,
-            distortion, basis, k, qb);
+    const dmc_encoder_params *p = opaque;
+    if (p->mode == DMC_MODE_FAMC) /* k and qb are then the residuals' and the transforms' exponents */
+        fprintf(stderr, "\r  iteration %u: %.4f bpfv, distortion %.5f at --famc-residual %.2f --famc-transform %.2f   ",
+                it, rate, distortion, k, qb);
+    else
+        fprintf(stderr, "\r  iteration %u: %.4f bpfv, distortion %.5f at -b %u -k %.2f --qb %.2f   ", it, rate,
+                distortion, basis, k, qb);
     fflush(stderr);
+}
+
+/* The optimiser's answer, one line: the parameters it chose and what they give. */
+static void print_optimised(FILE *to, const dmc_rd_target *rd, const dmc_encoder_params *p, const dmc_rd_result *r,
+                            double seconds)
+{
+    const double famc[5] = {p->famc_first, p->famc_translation, p->famc_transform, p->famc_weight, p->famc_residual};
+    double fixed_value = rd->fixed == DMC_RD_FIX_BASIS ? p->basis_count : rd->fixed == DMC_RD_FIX_K ? p->k : p->qb;
+    int i;
+    for (i = 0; i < 5; i++)
+        if (rd->fixed == DMC_RD_FIX_FAMC_FIRST << i)
+            fixed_value = famc[i];
+    fprintf(to, "optimised for %s %s %g: ", rd->metric == DMC_RD_KG ? "KG" : "STED",
+            rd->constraint == DMC_RD_RATE ? "at bpfv" : rd->constraint == DMC_RD_SLOPE ? "at slope"
+            : rd->constraint == DMC_RD_PARAMETER ? "at the slope of fixed" : "=",
+            rd->constraint == DMC_RD_PARAMETER ? fixed_value : rd->value);
+    if (p->mode == DMC_MODE_FAMC)
+        fprintf(to, "--famc-first %g --famc-translation %g --famc-transform %g --famc-weight %g --famc-residual %g",
+                famc[0], famc[1], famc[2], famc[3], famc[4]);
+    else
+        fprintf(to, "-b %u -k %.3f --qb %.3f", p->basis_count, p->k, p->qb);
+    fprintf(to, " -> %.4f bpfv, %s %.5f (%u invocations, %.1f s)%s\n", r->rate, rd->metric == DMC_RD_KG ? "KG" : "STED",
+            r->distortion, r->invocations, seconds, r->met ? "" : " (target not met)");
 }
 
 /* --rd-curve: one optimised point per target rate and mode, as CSV. */
@@ -173,7 +219,7 @@ static int write_rd_curve(const dmc_animation *anim, const dmc_encoder_params *s
         return EXIT_BAD_DATA;
     }
     fprintf(csv, "mode,metric,target_bpfv,bpfv,distortion,basis,k,qb,invocations,met,sted,kg\n");
-    for (m = 0; m < 2; m++) {
+    for (m = 0; m < 3; m++) {
         dmc_encoder_params next = *start;
         if (!(modes & (1 << m)))
             continue;
@@ -183,7 +229,7 @@ static int write_rd_curve(const dmc_animation *anim, const dmc_encoder_params *s
             dmc_encoder_params p = next;
             dmc_rd_result r;
             dmc_error err = {0};
-            p.mode = m ? DMC_MODE_CODDYC : DMC_MODE_LAPLACIAN;
+            p.mode = m == 2 ? DMC_MODE_FAMC : m ? DMC_MODE_CODDYC : DMC_MODE_LAPLACIAN;
             rd->constraint = DMC_RD_RATE;
             rd->value = curve[0] + k * curve[2];
             rd->progress = NULL;
@@ -193,9 +239,11 @@ static int write_rd_curve(const dmc_animation *anim, const dmc_encoder_params *s
                     fclose(csv);
                 return EXIT_BAD_DATA;
             }
-            fprintf(csv, "%s,%s,%g,%.6f,%.8g,%u,%.4f,%.4f,%u,%d,%.8g,%.8g\n", m ? "coddyc" : "laplacian",
-                    rd->metric == DMC_RD_KG ? "kg" : "sted", rd->value, r.rate, r.distortion, p.basis_count,
-                    p.k, p.qb, r.invocations, r.met, r.sted, r.kg);
+            /* FAMC rows: basis 0, k and qb the residuals' and transforms' exponents */
+            fprintf(csv, "%s,%s,%g,%.6f,%.8g,%u,%.4f,%.4f,%u,%d,%.8g,%.8g\n", mode_name(p.mode),
+                    rd->metric == DMC_RD_KG ? "kg" : "sted", rd->value, r.rate, r.distortion,
+                    m == 2 ? 0u : p.basis_count, m == 2 ? p.famc_residual : p.k, m == 2 ? p.famc_transform : p.qb,
+                    r.invocations, r.met, r.sted, r.kg);
             fflush(csv);
             next = p;
             if (!silent && isatty(2))
@@ -480,13 +528,14 @@ int main(int argc, char **argv)
             i++;
         } else if (!strcmp(a, "--fix")) {
             const char *t = v;
-            if (!v) return bad_usage("--fix needs b, k or qb", NULL);
+            if (!v) return bad_usage("--fix needs b, k or qb (FAMC: first, translation, transform, weight, residual)", NULL);
             while (*t) {
                 size_t n = strcspn(t, ",");
-                if (n == 1 && t[0] == 'b') rd.fixed |= DMC_RD_FIX_BASIS;
-                else if (n == 1 && t[0] == 'k') rd.fixed |= DMC_RD_FIX_K;
-                else if (n == 2 && !strncmp(t, "qb", 2)) rd.fixed |= DMC_RD_FIX_QB;
-                else return bad_usage("--fix needs b, k or qb (comma-separated)", v);
+                uint32_t bit = fix_bit(t, n);
+                if (!bit)
+                    return bad_usage("--fix needs b, k or qb (FAMC: first, translation, transform, weight, residual), "
+                                     "comma-separated", v);
+                rd.fixed |= bit;
                 t += n + (t[n] == ',');
             }
             i++;
@@ -547,11 +596,12 @@ int main(int argc, char **argv)
             else return bad_usage("--metric needs sted or kg", v);
             i++;
         } else if (!strcmp(a, "--modes")) {
-            if (!v) return bad_usage("--modes needs laplacian, coddyc or both", NULL);
+            if (!v) return bad_usage("--modes needs laplacian, coddyc or famc (comma-separated)", NULL);
             curve_modes = 0;
             if (strstr(v, "laplacian")) curve_modes |= 1;
             if (strstr(v, "coddyc")) curve_modes |= 2;
-            if (!curve_modes) return bad_usage("--modes needs laplacian, coddyc or both", v);
+            if (strstr(v, "famc")) curve_modes |= 4;
+            if (!curve_modes) return bad_usage("--modes needs laplacian, coddyc or famc (comma-separated)", v);
             i++;
         } else if (!strcmp(a, "--exhaustive")) {
             exhaustive = 1;
@@ -605,7 +655,7 @@ int main(int argc, char **argv)
     if (!in)
         return bad_usage("no input", NULL);
     if (rd.fixed && !optimise && !rd_curve) {
-        if (rd.fixed != DMC_RD_FIX_BASIS && rd.fixed != DMC_RD_FIX_K && rd.fixed != DMC_RD_FIX_QB)
+        if (rd.fixed & (rd.fixed - 1))
             return bad_usage("--fix without a target holds exactly one parameter", NULL);
         rd.constraint = DMC_RD_PARAMETER;
         optimise = 1;
@@ -661,6 +711,7 @@ int main(int argc, char **argv)
     }
     if (optimise) {
         t0 = seconds();
+        rd.progress_opaque = &p;
         if (!quiet && !no_progress && isatty(2))
             rd.progress = show_progress;
         if ((exhaustive ? dmc_optimise_exhaustive(anim, &rd, &p, &rdr, &err)
@@ -674,14 +725,7 @@ int main(int argc, char **argv)
             fputc('\n', stderr); /* end the progress line */
         t_opt = seconds() - t0;
         if (!quiet && !json)
-            fprintf(strcmp(out, "-") ? stdout : stderr,
-                    "optimised for %s %s %g: -b %u -k %.3f --qb %.3f -> %.4f bpfv, %s %.5f (%u invocations, %.1f s)%s\n",
-                    rd.metric == DMC_RD_KG ? "KG" : "STED",
-                    rd.constraint == DMC_RD_RATE ? "at bpfv" : rd.constraint == DMC_RD_SLOPE ? "at slope"
-                    : rd.constraint == DMC_RD_PARAMETER ? "at the slope of fixed" : "=",
-                    rd.constraint == DMC_RD_PARAMETER ? (rd.fixed == DMC_RD_FIX_BASIS ? p.basis_count
-                                                         : rd.fixed == DMC_RD_FIX_K ? p.k : p.qb) : rd.value, p.basis_count, p.k, p.qb, rdr.rate, rd.metric == DMC_RD_KG ? "KG" : "STED",
-                    rdr.distortion, rdr.invocations, seconds() - t0, rdr.met ? "" : " (target not met)");
+            print_optimised(strcmp(out, "-") ? stdout : stderr, &rd, &p, &rdr, seconds() - t0);
     }
     if (is_gltf) {
         /* the map back to the glTF vertices (and their UVs), written by the encoder */

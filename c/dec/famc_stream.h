@@ -19,13 +19,13 @@
  *   16     4     E, weight list entries (V..16 V)
  *   20     8     l, the length unit (binary64, finite, > 0)
  *   28     8     r, the linear parts' divisor (binary64, finite, > 0)
- *   36     2     e_first       step_first       = l 2^(-e/16)   (int16, in
- *                                sixteenths of an octave: see
+ *   36     2     e_first       step_first       = l 2^(-e/256)  (int16, in
+ *                                256ths of an octave: see
  *                                dmc_famc_step_code_apply)
- *   38     2     e_translation step_translation = l 2^(-e/16)
- *   40     2     e_transform   step_offset      = l 2^(-e/16), step_linear = step_offset / r
- *   42     2     e_weight      step_weight      = 2^(-e/16)
- *   44     2     e_residual    step_residual    = l 2^(-e/16)
+ *   38     2     e_translation step_translation = l 2^(-e/256)
+ *   40     2     e_transform   step_offset      = l 2^(-e/256), step_linear = step_offset / r
+ *   42     2     e_weight      step_weight      = 2^(-e/256)
+ *   44     2     e_residual    step_residual    = l 2^(-e/256)
  *   46     2     reserved, 0
  *   48     c     the range-coded symbols (c/common/rangecoder.h), then any
  *                bytes (the encoder pads with zeros so that the values
@@ -86,8 +86,8 @@
 #define DMC_FAMC_FLAG_PARALLELOGRAM 1u
 #define DMC_FAMC_FLAG_NEIGHBOURS 2u
 
-/* How the steps are written: step = l 2^(-e/16) (the weights' 2^(-e/16))
- * for the int16 exponents in sixteenths of an octave (fine enough for an
+/* How the steps are written: step = l 2^(-e/256) (the weights' 2^(-e/256))
+ * for the int16 exponents in 256ths of an octave (fine enough for an
  * optimiser to land on a target), step_linear = step_offset /
  * linear_divisor. */
 typedef struct dmc_famc_step_code {
@@ -96,8 +96,8 @@ typedef struct dmc_famc_step_code {
     int16_t first, translation, transform, weight, residual;
 } dmc_famc_step_code;
 
-/* The six steps of s from code: with e = 16 q + r (0 <= r < 16), the
- * length times DMC_FAMC_FRACTION[r] (one rounding; exact for r = 0), then
+/* The six steps of s from code: with e = 256 q + r (0 <= r < 256), the
+ * length times the double nearest 2^(-r/256) (one rounding; exact for r = 0), then
  * q exact halvings (or -q doublings), and one division for step_linear;
  * the same on every platform. Checks nothing:
  * dmc_famc_check refuses steps that are not finite and positive. */

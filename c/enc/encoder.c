@@ -1049,8 +1049,10 @@ dmc_status dmc_encode(const dmc_animation *anim, const dmc_encoder_params *param
     dmc_buf_init(&chunk, &plan.alloc);
     st = dmc_enc_plan_write_prefix(&plan, params->keep_order, params->vertex_map, &file, &s, err);
     if (params->mode == DMC_MODE_FAMC) {
+        dmc_famc_params fp;
+        dmc_enc_famc_params(params, &fp);
         for (i = 0; i < plan.segment_count && st == DMC_OK; i++)
-            st = dmc_enc_famc_write_segment(&plan, i, &file, &chunk, &s, NULL, err);
+            st = dmc_enc_famc_write_segment(&plan, &fp, i, &file, &chunk, &s, NULL, err);
         i = plan.segment_count; /* no PCA segments */
     } else if (st == DMC_OK) {
         /* segment 0 was prepared by the plan, for the anchor placement */

@@ -19,7 +19,7 @@
 /* Encoder parameters. The unit of lengths is l, the mean length of the
  * mesh's distinct edges over all frames (dmc's unit for k); a step
  * exponent q gives step l * 2^-q, so q = dmc's k means the same step; a
- * stream holds q in whole sixteenths (famc_stream.h). */
+ * stream holds q in whole 256ths (famc_stream.h). */
 typedef struct dmc_famc_params {
     double q_first;       /* first-frame positions: step l 2^-q; default 4 */
     double q_translation; /* global translations' DCT coefficients: step l 2^-q; default 8 */
@@ -122,7 +122,7 @@ typedef struct dmc_famc_result {
     double edge_length;       /* l */
     dmc_famc_step_code step_code; /* how the header writes the steps, valid
                                      when step_code_ok (every q a whole
-                                     number of sixteenths, |16 q| < 2^15) */
+                                     number of 256ths, |256 q| < 2^15) */
     int step_code_ok;
     double segment_seconds;   /* wall time of the segmentation */
     double fit_seconds;       /* of everything else (fits, DCTs, residuals) */
@@ -174,7 +174,7 @@ dmc_status dmc_famc_stream_encode(const dmc_famc_symbols *s, const dmc_famc_step
                                   dmc_famc_stream_stats *stats, dmc_error *err);
 
 /* The same for an encoder result, with its step code (INVALID_ARGUMENT
- * when its exponents are not whole sixteenths). */
+ * when its exponents are not whole 256ths). */
 dmc_status dmc_famc_result_encode_stream(const dmc_famc_result *result, const dmc_famc_mesh *mesh, uint32_t flags,
                                          dmc_buf *out, dmc_famc_stream_stats *stats, dmc_error *err);
 

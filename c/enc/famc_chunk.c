@@ -12,20 +12,19 @@
 #include <math.h>
 #include <string.h>
 
-/* The stream holds exponents in whole sixteenths of an octave. */
-static double nearest_sixteenth(double q)
+double dmc_enc_famc_exponent(double q)
 {
-    return floor(16.0 * q + 0.5) / 16.0;
+    return floor(256.0 * q + 0.5) / 256.0;
 }
 
 void dmc_enc_famc_params(const dmc_encoder_params *params, dmc_famc_params *out)
 {
     dmc_famc_params_default(out);
-    out->q_first = nearest_sixteenth(params->famc_first);
-    out->q_translation = nearest_sixteenth(params->famc_translation);
-    out->q_transform = nearest_sixteenth(params->famc_transform);
-    out->q_weight = nearest_sixteenth(params->famc_weight);
-    out->q_residual = nearest_sixteenth(params->famc_residual);
+    out->q_first = dmc_enc_famc_exponent(params->famc_first);
+    out->q_translation = dmc_enc_famc_exponent(params->famc_translation);
+    out->q_transform = dmc_enc_famc_exponent(params->famc_transform);
+    out->q_weight = dmc_enc_famc_exponent(params->famc_weight);
+    out->q_residual = dmc_enc_famc_exponent(params->famc_residual);
     out->threshold = params->famc_threshold;
 }
 
@@ -60,12 +59,12 @@ static void to_input_order(const encoder_plan *p, const float *coder, uint32_t f
     }
 }
 
-dmc_status dmc_enc_famc_write_segment(const encoder_plan *p, uint32_t index, dmc_buf *file, dmc_buf *chunk,
-                                      dmc_encode_stats *s, float *positions, dmc_error *err)
+dmc_status dmc_enc_famc_write_segment(const encoder_plan *p, const dmc_famc_params *fp, uint32_t index,
+                                      dmc_buf *file, dmc_buf *chunk, dmc_encode_stats *s, float *positions,
+                                      dmc_error *err)
 {
     const dmc_animation *anim = p->e.anim;
     uint32_t V = anim->vertex_count, first, frames;
-    dmc_famc_params fp;
     dmc_famc_result *r = NULL;
     dmc_famc_mesh mesh;
     float *pos;
@@ -76,8 +75,7 @@ dmc_status dmc_enc_famc_write_segment(const encoder_plan *p, uint32_t index, dmc
     pos = coder_order_frames(p, first, frames);
     if (!pos)
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for segment %u's %u frames", index, frames);
-    dmc_enc_famc_params(p->e.params, &fp);
-    st = dmc_famc_encode(&fp, V, frames, pos, p->tris, anim->triangle_count, &p->alloc.a, &r, err);
+    st = dmc_famc_encode(fp, V, frames, pos, p->tris, anim->triangle_count, &p->alloc.a, &r, err);
     dmc_free(&p->alloc, pos);
     if (st != DMC_OK)
         return st;
@@ -101,4 +99,85 @@ dmc_status dmc_enc_famc_write_segment(const encoder_plan *p, uint32_t index, dmc
     }
     dmc_famc_result_destroy(r);
     return st;
+}
+
+/* ---- the optimiser's invocation ---- */
+
+struct dmc_famc_evaluator {
+    dmc_alloc alloc;
+    encoder_plan plan;
+    dmc_encoder_params params;
+    uint64_t prefix_bytes; /* signature, HEAD, CONN, PERM: the same in every run */
+    dmc_buf file, chunk;
+};
+
+dmc_status dmc_famc_evaluator_create(const dmc_animation *anim, const dmc_encoder_params *params,
+                                     const dmc_allocator *allocator, dmc_famc_evaluator **out, dmc_error *err)
+{
+    dmc_alloc alloc;
+    dmc_famc_evaluator *ev;
+    dmc_encode_stats s;
+    dmc_status st;
+    *out = NULL;
+    dmc_alloc_init(&alloc, allocator);
+    ev = dmc_alloc_zeroed(&alloc, 1, sizeof *ev);
+    if (!ev)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the FAMC evaluator");
+    ev->alloc = alloc;
+    ev->params = *params;
+    ev->params.vertex_map = NULL; /* the optimiser's rates exclude it (dmc_encoder_params) */
+    st = dmc_enc_check_input(anim, &ev->params, err);
+    if (st == DMC_OK)
+        st = dmc_enc_plan_open(&ev->plan, anim, &ev->params, allocator, 0, err);
+    if (st != DMC_OK) {
+        dmc_free(&alloc, ev);
+        return st;
+    }
+    dmc_buf_init(&ev->file, &ev->alloc);
+    dmc_buf_init(&ev->chunk, &ev->alloc);
+    memset(&s, 0, sizeof s);
+    st = dmc_enc_plan_write_prefix(&ev->plan, ev->params.keep_order, NULL, &ev->file, &s, err);
+    ev->prefix_bytes = ev->file.size;
+    if (st == DMC_OK && ev->file.failed)
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the FAMC evaluator");
+    if (st != DMC_OK) {
+        dmc_famc_evaluator_destroy(ev);
+        return st;
+    }
+    *out = ev;
+    return DMC_OK;
+}
+
+dmc_status dmc_famc_evaluator_run(dmc_famc_evaluator *ev, const dmc_encoder_params *params, uint64_t *bytes,
+                                  float *positions, dmc_error *err)
+{
+    dmc_famc_params fp;
+    dmc_encode_stats s;
+    uint32_t i;
+    dmc_status st = dmc_enc_check_params(params, err);
+    if (st != DMC_OK)
+        return st;
+    dmc_enc_famc_params(params, &fp);
+    memset(&s, 0, sizeof s);
+    *bytes = ev->prefix_bytes;
+    for (i = 0; i < ev->plan.segment_count && st == DMC_OK; i++) {
+        ev->file.size = 0; /* only the byte count matters here */
+        st = dmc_enc_famc_write_segment(&ev->plan, &fp, i, &ev->file, &ev->chunk, &s, positions, err);
+    }
+    if (st == DMC_OK && (ev->file.failed || ev->chunk.failed))
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for a FAMC segment");
+    *bytes += s.segment_bytes;
+    return st;
+}
+
+void dmc_famc_evaluator_destroy(dmc_famc_evaluator *ev)
+{
+    dmc_alloc alloc;
+    if (!ev)
+        return;
+    alloc = ev->alloc;
+    dmc_buf_free(&ev->file);
+    dmc_buf_free(&ev->chunk);
+    dmc_enc_plan_close(&ev->plan);
+    dmc_free(&alloc, ev);
 }

@@ -104,6 +104,6 @@ dmc_status dmc_famc_result_encode_stream(const dmc_famc_result *r, const dmc_fam
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "famc: NULL result");
     if (!r->step_code_ok)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT,
-                        "famc: the stream needs step exponents in whole sixteenths (|16 q| < 32768)");
+                        "famc: the stream needs step exponents in whole 256ths (|256 q| < 32768)");
     return dmc_famc_stream_encode(&r->symbols, &r->step_code, mesh, flags, out, stats, err);
 }

@@ -650,11 +650,11 @@ static dmc_status start(famc_enc *e, const dmc_allocator *allocator, dmc_error *
     return DMC_OK;
 }
 
-/* A step exponent the header can hold: a whole number of sixteenths of an
+/* A step exponent the header can hold: a whole number of 256ths of an
  * octave within int16. */
 static int exponent_code(double q, int16_t *out)
 {
-    double e = 16.0 * q;
+    double e = 256.0 * q;
     if (!(e == floor(e) && e >= -32768.0 && e <= 32767.0))
         return 0;
     *out = (int16_t)e;
@@ -662,7 +662,7 @@ static int exponent_code(double q, int16_t *out)
 }
 
 /* The steps: through the stream's step code (the decoder's own arithmetic)
- * when every exponent is a whole number of sixteenths, else by pow (not
+ * when every exponent is a whole number of 256ths, else by pow (not
  * codable). */
 static void set_steps(famc_enc *e)
 {

@@ -28,13 +28,19 @@
  * choice.
  */
 #include "encoder.h"
+#include "famc_chunk.h"
 #include "dmc_metric.h"
 
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 
-#define PARAMS 3 /* k, QB, B */
+/* The parameters searched: k, QB and B in modes 0 and 1; in FAMC mode its
+ * five step exponents (first frame, translations, transforms, weights,
+ * residuals), the cluster threshold held. */
+#define PARAMS 5 /* the most of any mode */
+#define FAMC_PARAMS 5
+#define FAMC_STEP 0.5 /* the FAMC exponents' sampling step, in octaves */
 #define MAX_BASIS 400 /* the largest B searched */
 #define SLOPE_TOLERANCE 0.3 /* equal slopes: within 30% of each other */
 /* The search over all three parameters stops within this (or the target's
@@ -62,7 +68,10 @@ typedef struct rd_point {
 typedef struct rd_context {
     const dmc_animation *anim;
     dmc_metric *metric;
+    int famc;                  /* FAMC mode: famc_evaluator, FAMC_PARAMS parameters */
+    int n;                     /* parameters searched */
     dmc_encoder_evaluator *evaluator;
+    dmc_famc_evaluator *famc_evaluator;
     dmc_rd_target target;
     dmc_encoder_params base;
     uint32_t invocations;
@@ -73,6 +82,15 @@ typedef struct rd_context {
 static void to_params(const double *p, const dmc_encoder_params *base, dmc_encoder_params *out)
 {
     *out = *base;
+    if (base->mode == DMC_MODE_FAMC) {
+        /* as coded: the answer's params say what its file holds */
+        out->famc_first = dmc_enc_famc_exponent(p[0]);
+        out->famc_translation = dmc_enc_famc_exponent(p[1]);
+        out->famc_transform = dmc_enc_famc_exponent(p[2]);
+        out->famc_weight = dmc_enc_famc_exponent(p[3]);
+        out->famc_residual = dmc_enc_famc_exponent(p[4]);
+        return;
+    }
     out->k = p[0];
     out->qb = p[1];
     out->basis_count = (uint32_t)(p[2] < 0 ? 0 : floor(p[2] + 0.5));
@@ -89,13 +107,17 @@ static dmc_status invoke(rd_context *c, const double *p, int hold, rd_point *out
     uint32_t V = c->anim->vertex_count, F = c->anim->frame_count;
 
     to_params(p, &c->base, &params);
-    st = dmc_encoder_evaluator_run(c->evaluator, params.k, params.qb, params.basis_count, hold, &bytes,
-                                   c->positions, err);
+    if (c->famc)
+        st = dmc_famc_evaluator_run(c->famc_evaluator, &params, &bytes, c->positions, err);
+    else
+        st = dmc_encoder_evaluator_run(c->evaluator, params.k, params.qb, params.basis_count, hold, &bytes,
+                                       c->positions, err);
     if (st == DMC_OK)
         st = dmc_metric_evaluate(c->metric, c->positions, DMC_FLOAT32, &r, err);
     if (st == DMC_OK) {
         out->file_rate = bytes * 8.0 / ((double)V * F);
-        out->rate = (bytes - dmc_encoder_evaluator_part_framing(c->evaluator)) * 8.0 / ((double)V * F);
+        out->rate = (bytes - (c->famc ? 0 : dmc_encoder_evaluator_part_framing(c->evaluator))) * 8.0 /
+                    ((double)V * F);
         out->distortion = c->target.metric == DMC_RD_KG ? r.kg : r.sted;
         out->sted = r.sted;
         out->kg = r.kg;
@@ -104,8 +126,24 @@ static dmc_status invoke(rd_context *c, const double *p, int hold, rd_point *out
     return st;
 }
 
-static void clamp(double *p)
+/* FAMC's exponents: a range wide enough for any target a user asks. */
+static const double famc_lo[FAMC_PARAMS] = {-4, -4, -4, 0, -8}, famc_hi[FAMC_PARAMS] = {20, 24, 20, 16, 20};
+
+static void clamp_famc(double *p)
 {
+    int i;
+    for (i = 0; i < FAMC_PARAMS; i++) {
+        if (p[i] < famc_lo[i]) p[i] = famc_lo[i];
+        if (p[i] > famc_hi[i]) p[i] = famc_hi[i];
+    }
+}
+
+static void clamp(const rd_context *c, double *p)
+{
+    if (c->famc) {
+        clamp_famc(p);
+        return;
+    }
     if (p[0] < -8) p[0] = -8;
     if (p[0] > 16) p[0] = 16;
     if (p[1] < 6) p[1] = 6;
@@ -130,16 +168,24 @@ static dmc_status context_open(rd_context *c, const dmc_animation *anim, const d
      * basis steps by what STED sees) would only spend bits */
     if (c->base.step_adapt == DMC_STEP_ADAPT_AUTO)
         c->base.step_adapt = target->metric == DMC_RD_KG ? 0.0 : 1.0;
+    c->famc = params->mode == DMC_MODE_FAMC;
+    c->n = c->famc ? FAMC_PARAMS : 3;
     dmc_alloc_init(&c->alloc, target->allocator);
     c->positions = dmc_alloc_array(&c->alloc, (size_t)anim->vertex_count * anim->frame_count * 3,
                                    sizeof *c->positions);
     if (!c->positions)
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the optimiser");
-    st = dmc_encoder_evaluator_create(anim, &c->base, MAX_BASIS, target->allocator, &c->evaluator, err);
-    if (st != DMC_OK)
-        return st;
-    c->base.seed = dmc_encoder_evaluator_seed(c->evaluator);
-    c->base.anchor_trials = 1; /* the evaluated anchors, reproduced by dmc_encode */
+    if (c->famc) {
+        st = dmc_famc_evaluator_create(anim, &c->base, target->allocator, &c->famc_evaluator, err);
+        if (st != DMC_OK)
+            return st;
+    } else {
+        st = dmc_encoder_evaluator_create(anim, &c->base, MAX_BASIS, target->allocator, &c->evaluator, err);
+        if (st != DMC_OK)
+            return st;
+        c->base.seed = dmc_encoder_evaluator_seed(c->evaluator);
+        c->base.anchor_trials = 1; /* the evaluated anchors, reproduced by dmc_encode */
+    }
     dmc_sted_params_default(&sp);
     sp.threads = target->threads > 1 ? target->threads : 1;
     return dmc_metric_create(&sp, anim->vertex_count, anim->frame_count, anim->positions, DMC_FLOAT32,
@@ -150,6 +196,7 @@ static void context_close(rd_context *c)
 {
     dmc_metric_destroy(c->metric);
     dmc_encoder_evaluator_destroy(c->evaluator);
+    dmc_famc_evaluator_destroy(c->famc_evaluator);
     dmc_free(&c->alloc, c->positions);
 }
 
@@ -202,8 +249,15 @@ void dmc_rd_target_default(dmc_rd_target *t)
 
 /* Slope and parameter constraints have no target to meet: they are met
  * when the configuration stops moving. */
-static int settled(const double *from, const double *to)
+static int settled(const rd_context *c, const double *from, const double *to)
 {
+    int i;
+    if (c->famc) {
+        for (i = 0; i < FAMC_PARAMS; i++)
+            if (!(fabs(to[i] - from[i]) < 0.05))
+                return 0;
+        return 1;
+    }
     return fabs(to[0] - from[0]) < 0.05 && fabs(to[1] - from[1]) < 0.1 && fabs(to[2] - from[2]) < 1.5;
 }
 
@@ -320,7 +374,7 @@ static dmc_status polish(rd_context *c, const rd_candidate *from, rd_point *fine
 {
     double tol = c->target.tolerance, p[PARAMS], k0, y0, slope = from->slope;
     int i, j = from->param;
-    double reach = j == 0 ? 0.5 : 1.0; /* at most one sample step at a time */
+    double reach = c->famc || j == 0 ? 0.5 : 1.0; /* at most one sample step at a time */
     memcpy(p, from->p, sizeof p);
     k0 = p[j];
     y0 = log_miss(c, &from->at);
@@ -331,7 +385,7 @@ static dmc_status polish(rd_context *c, const rd_candidate *from, rd_point *fine
         if (step > reach) step = reach;
         if (step < -reach) step = -reach;
         p[j] = k0 + step;
-        clamp(p);
+        clamp(c, p);
         if (p[j] == k0)
             break; /* at the end of the parameter's range */
         st = invoke(c, p, 0, &pt, err);
@@ -369,6 +423,8 @@ typedef struct rd_search {
     rd_candidate cand;        /* the polish's start */
     double curve_slope, curve_elasticity; /* the last centre's curve of the polish's parameter */
     int have_curve, stale, curve_param;
+    int polish_param[2];      /* the parameters the polish may move: k and QB, or
+                                 FAMC's residual and transform exponents */
 } rd_search;
 
 /* One centre's samples and the models fitted to them. */
@@ -389,20 +445,32 @@ static int is_held(const rd_search *S, int i)
 }
 
 /* Checks the target; fills the search's fixed fields. */
-static dmc_status search_check(rd_search *S, const dmc_animation *anim, const dmc_rd_target *target,
-                               dmc_error *err)
+/* The searched parameters' bits (bit i: parameter i) of the target's
+ * DMC_RD_FIX_* bits; in modes 0 and 1 the slots FAMC uses beyond B are
+ * held (never sampled or moved). */
+static uint32_t param_bits(int famc, uint32_t fixed)
 {
-    int i, free_count = 0;
-    uint32_t fixed = target->fixed;
-    if (fixed & ~(uint32_t)(DMC_RD_FIX_K | DMC_RD_FIX_QB | DMC_RD_FIX_BASIS))
-        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_optimise: unknown bits 0x%x in fixed", (unsigned)fixed);
+    return famc ? (fixed / DMC_RD_FIX_FAMC_FIRST) & 31u : (fixed & 7u) | 0x18u;
+}
+
+static dmc_status search_check(rd_search *S, const dmc_animation *anim, const dmc_rd_target *target,
+                               const dmc_encoder_params *params, dmc_error *err)
+{
+    int i, free_count = 0, famc = params->mode == DMC_MODE_FAMC;
+    uint32_t fixed, known = famc ? DMC_RD_FIX_FAMC_ALL : DMC_RD_FIX_K | DMC_RD_FIX_QB | DMC_RD_FIX_BASIS;
+    if (target->fixed & ~known)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_optimise: bits 0x%x in fixed are not parameters of "
+                        "%s mode", (unsigned)(target->fixed & ~known), famc ? "FAMC" : "this");
+    fixed = param_bits(famc, target->fixed);
     S->fixed_index = -1;
     if (target->constraint == DMC_RD_PARAMETER) {
-        if (count_bits(fixed) != 1)
+        if (count_bits(target->fixed) != 1)
             return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT,
                             "dmc_optimise: a parameter constraint needs exactly one fixed parameter, not %d",
-                            count_bits(fixed));
-        S->fixed_index = fixed == DMC_RD_FIX_K ? 0 : fixed == DMC_RD_FIX_QB ? 1 : 2;
+                            count_bits(target->fixed));
+        for (i = 0; i < PARAMS; i++)
+            if (param_bits(famc, target->fixed) & ~param_bits(famc, 0) & (1u << i))
+                S->fixed_index = i;
     } else if (target->constraint > DMC_RD_PARAMETER) {
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_optimise: unknown constraint %d", (int)target->constraint);
     } else if (!(target->value > 0) || !isfinite(target->value)) {
@@ -420,7 +488,9 @@ static dmc_status search_check(rd_search *S, const dmc_animation *anim, const dm
     S->target = target;
     S->fixed = fixed;
     S->open_ended = target->constraint == DMC_RD_SLOPE || target->constraint == DMC_RD_PARAMETER;
-    S->polishes = (fixed & (DMC_RD_FIX_K | DMC_RD_FIX_QB)) != (DMC_RD_FIX_K | DMC_RD_FIX_QB);
+    S->polish_param[0] = famc ? 4 : 0; /* the residuals' exponent, or k */
+    S->polish_param[1] = famc ? 2 : 1; /* the transforms', or QB */
+    S->polishes = !(fixed & (1u << S->polish_param[0])) || !(fixed & (1u << S->polish_param[1]));
     S->search_tolerance = target->tolerance > SEARCH_TOLERANCE ? target->tolerance : SEARCH_TOLERANCE;
     return DMC_OK;
 }
@@ -435,13 +505,15 @@ static dmc_status search_centre(rd_search *S, uint32_t it, double *miss, int *st
     dmc_status st;
     *stop = 0;
     *miss = 0;
-    S->step[2] = S->p[2] * 0.15 > 2 ? floor(S->p[2] * 0.15 + 0.5) : 2;
+    if (!S->c.famc)
+        S->step[2] = S->p[2] * 0.15 > 2 ? floor(S->p[2] * 0.15 + 0.5) : 2;
     st = invoke(&S->c, S->p, 0, &S->cur, err);
     if (st != DMC_OK)
         return st;
     if (t->progress)
-        t->progress(t->progress_opaque, it, S->cur.file_rate, S->cur.distortion, S->p[0], S->p[1],
-                    (uint32_t)floor(S->p[2] + 0.5));
+        t->progress(t->progress_opaque, it, S->cur.file_rate, S->cur.distortion,
+                    S->c.famc ? S->p[4] : S->p[0], S->c.famc ? S->p[2] : S->p[1],
+                    S->c.famc ? 0u : (uint32_t)floor(S->p[2] + 0.5));
     if (S->open_ended) {
         S->best = S->cur;
         memcpy(S->best_p, S->p, sizeof S->p);
@@ -477,14 +549,14 @@ static dmc_status search_sample(rd_search *S, rd_models *m, dmc_error *err)
         }
         memcpy(q, S->p, sizeof q);
         q[i] = S->p[i] - S->step[i];
-        clamp(q);
+        clamp(&S->c, q);
         m->lo_p[i] = q[i];
         st = invoke(&S->c, q, 1, &m->lo[i], err);
         if (st != DMC_OK)
             return st;
         memcpy(q, S->p, sizeof q);
         q[i] = S->p[i] + S->step[i];
-        clamp(q);
+        clamp(&S->c, q);
         m->hi_p[i] = q[i];
         st = invoke(&S->c, q, 1, &m->hi[i], err);
         if (st != DMC_OK)
@@ -501,13 +573,17 @@ static void search_polish_curve(rd_search *S, const rd_models *m)
     int ok[2], f;
     if (S->open_ended || !S->polishes)
         return;
-    for (f = 0; f < 2; f++)
-        ok[f] = !(S->fixed & (1u << f)) &&
-                param_curve(&S->c, &m->lo[f], &m->hi[f], m->hi_p[f] - m->lo_p[f], &sl[f], &el[f]);
-    f = ok[1] && (!ok[0] || fabs(sl[1] * S->step[1]) > fabs(sl[0] * S->step[0])) ? 1 : 0;
+    for (f = 0; f < 2; f++) {
+        int j = S->polish_param[f];
+        ok[f] = !(S->fixed & (1u << j)) &&
+                param_curve(&S->c, &m->lo[j], &m->hi[j], m->hi_p[j] - m->lo_p[j], &sl[f], &el[f]);
+    }
+    f = ok[1] && (!ok[0] || fabs(sl[1] * S->step[S->polish_param[1]]) > fabs(sl[0] * S->step[S->polish_param[0]]))
+            ? 1
+            : 0;
     if (ok[f]) {
         S->have_curve = 1;
-        S->curve_param = f;
+        S->curve_param = S->polish_param[f];
         S->curve_slope = sl[f];
         S->curve_elasticity = el[f];
         consider(&S->c, S->p, &S->cur, S->curve_param, S->curve_slope, S->curve_elasticity, &S->cand, &S->stale);
@@ -585,7 +661,14 @@ static double search_common_slope(const rd_search *S, rd_models *m, double *num_
         double want = t->value - constrained(t, &S->cur);
         s = fabs(den) > 1e-15 ? (want - num) / den : 0;
         if (fabs(den) <= 1e-15) {
-            int f = !(S->fixed & DMC_RD_FIX_K) ? 0 : !(S->fixed & DMC_RD_FIX_QB) ? 1 : 2;
+            /* the first free of k, QB, B (FAMC: residuals, transforms, first frame, ...) */
+            static const int order[2][PARAMS] = {{0, 1, 2, 3, 4}, {4, 2, 0, 1, 3}};
+            int f = order[S->c.famc][0], o;
+            for (o = 0; o < PARAMS; o++)
+                if (!(S->fixed & (1u << order[S->c.famc][o]))) {
+                    f = order[S->c.famc][o];
+                    break;
+                }
             double w = t->constraint == DMC_RD_RATE ? m->dr[f] : m->dd[f];
             if (fabs(w) > 1e-15) {
                 m->a[f] = S->p[f] + want / w;
@@ -654,8 +737,8 @@ static void search_propose(rd_search *S, const rd_models *m, double s)
         if (!isfinite(np)) np = S->p[i];
         S->p[i] = np;
     }
-    clamp(S->p);
-    S->proposal_settled = settled(before, S->p);
+    clamp(&S->c, S->p);
+    S->proposal_settled = settled(&S->c, before, S->p);
 }
 
 /* The stop rule after a proposal: an open-ended search that settled; a
@@ -711,19 +794,30 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
     if (!anim || !target || !params || !result)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_optimise: NULL argument");
     memset(&S, 0, sizeof S);
-    st = search_check(&S, anim, target, err);
+    st = search_check(&S, anim, target, params, err);
     if (st != DMC_OK)
         return st;
     memset(result, 0, sizeof *result);
     st = context_open(&S.c, anim, target, params, err);
     if (st != DMC_OK)
         goto done;
-    S.step[0] = 0.5;
-    S.step[1] = 1.0;
-    S.p[0] = params->k;
-    S.p[1] = params->qb;
-    S.p[2] = params->basis_count;
-    clamp(S.p);
+    if (S.c.famc) {
+        int i;
+        for (i = 0; i < FAMC_PARAMS; i++)
+            S.step[i] = FAMC_STEP;
+        S.p[0] = params->famc_first;
+        S.p[1] = params->famc_translation;
+        S.p[2] = params->famc_transform;
+        S.p[3] = params->famc_weight;
+        S.p[4] = params->famc_residual;
+    } else {
+        S.step[0] = 0.5;
+        S.step[1] = 1.0;
+        S.p[0] = params->k;
+        S.p[1] = params->qb;
+        S.p[2] = params->basis_count;
+    }
+    clamp(&S.c, S.p);
     for (it = 0; it < target->max_iterations; it++) {
         rd_models m;
         double miss, s, num, den;
@@ -754,6 +848,33 @@ done:
     return st;
 }
 
+/* FAMC's grid: the residuals' exponent from the start - 2 to + 2 in steps
+ * of 0.5, the transforms' and the first frame's one octave either side
+ * (81 invocations); translations and weights stay at the start. */
+static dmc_status famc_grid(rd_context *c, const dmc_encoder_params *params, rd_point *best, double *best_p,
+                            int *have_best, dmc_error *err)
+{
+    double p[PARAMS] = {0};
+    rd_point pt;
+    int ir, it, i0;
+    for (ir = -4; ir <= 4; ir++)
+        for (it = -1; it <= 1; it++)
+            for (i0 = -1; i0 <= 1; i0++) {
+                dmc_status st;
+                p[0] = params->famc_first + i0;
+                p[1] = params->famc_translation;
+                p[2] = params->famc_transform + it;
+                p[3] = params->famc_weight;
+                p[4] = params->famc_residual + 0.5 * ir;
+                clamp(c, p);
+                st = invoke(c, p, 0, &pt, err);
+                if (st != DMC_OK)
+                    return st;
+                keep_if_better(c, c->target.tolerance, &pt, p, best, best_p, have_best);
+            }
+    return DMC_OK;
+}
+
 dmc_status dmc_optimise_exhaustive(const dmc_animation *anim, const dmc_rd_target *target,
                                    dmc_encoder_params *params, dmc_rd_result *result, dmc_error *err)
 {
@@ -764,7 +885,7 @@ dmc_status dmc_optimise_exhaustive(const dmc_animation *anim, const dmc_rd_targe
     static const uint32_t bs[] = {16, 24, 32, 48, 64, 96};
     rd_context c;
     dmc_status st;
-    double p[PARAMS], best_p[PARAMS] = {0, 0, 0};
+    double p[PARAMS] = {0}, best_p[PARAMS] = {0};
     rd_point pt, best = {0, 0, 0, 0, 0};
     int have_best = 0, ik, iq, ib;
 
@@ -783,6 +904,11 @@ dmc_status dmc_optimise_exhaustive(const dmc_animation *anim, const dmc_rd_targe
     st = context_open(&c, anim, target, params, err);
     if (st != DMC_OK)
         goto done;
+    if (c.famc) {
+        st = famc_grid(&c, params, &best, best_p, &have_best, err);
+        if (st != DMC_OK)
+            goto done;
+    } else
     for (ik = -4; ik <= 4; ik++)
         for (iq = 0; iq < (int)(sizeof qbs / sizeof *qbs); iq++)
             for (ib = 0; ib < (int)(sizeof bs / sizeof *bs); ib++) {

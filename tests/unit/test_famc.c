@@ -719,7 +719,7 @@ static void test_stream_extremes(void **state)
     int32_t first[V * 3], translation[F * 3], transform[F * K * 12], residual[F * V * 3], weight[4];
     uint32_t off[V + 1] = {0, 1, 3, 4, 7, 9}, cl[9] = {2, 0, 1, 1, 1, 0, 2, 0, 2};
     dmc_famc_symbols s;
-    dmc_famc_step_code code = {0.25, 3.0, 32, 0, -16, 80, 113}; /* sixteenths; 113: not a whole octave */
+    dmc_famc_step_code code = {0.25, 3.0, 512, 0, -256, 1280, 1808}; /* 256ths; 1808: not a whole octave */
     dmc_famc_decoded *d = NULL;
     dmc_alloc alloc;
     dmc_buf buf;
@@ -770,11 +770,11 @@ static void test_stream_extremes(void **state)
         dmc_famc_params p;
         dmc_famc_result *r = NULL;
         dmc_famc_params_default(&p);
-        p.q_residual = 4.53; /* not a whole sixteenth */
+        p.q_residual = 4.5301; /* not a whole 256th */
         assert_int_equal(dmc_famc_encode(&p, 1, 2, one, NULL, 0, NULL, &r, &err), DMC_OK);
         assert_int_equal(r->step_code_ok, 0);
         assert_int_equal(dmc_famc_result_encode_stream(r, NULL, 0, &buf, NULL, &err), DMC_ERROR_INVALID_ARGUMENT);
-        assert_non_null(strstr(err.message, "whole sixteenths"));
+        assert_non_null(strstr(err.message, "whole 256ths"));
         dmc_famc_result_destroy(r);
     }
     dmc_buf_free(&buf);
@@ -919,7 +919,7 @@ static void test_stream_header_limits(void **state)
     dmc_famc_header_write(&h, bytes);
     assert_int_equal(dmc_famc_stream_decode(bytes, sizeof bytes, NULL, &a, &d, &err), DMC_ERROR_FORMAT);
     h.steps.length = 1e300;
-    h.steps.residual = -1600; /* l 2^100 overflows */
+    h.steps.residual = -25600; /* l 2^100 overflows */
     dmc_famc_header_write(&h, bytes);
     assert_int_equal(dmc_famc_stream_decode(bytes, sizeof bytes, NULL, &a, &d, &err), DMC_ERROR_FORMAT);
     assert_non_null(strstr(err.message, "step_residual"));
@@ -939,7 +939,7 @@ static void test_stream_header_limits(void **state)
         int32_t zeros[12] = {0}, res[3] = {0, 2, 0};
         uint32_t off[2] = {0, 1}, cl[1] = {0};
         dmc_famc_symbols s;
-        dmc_famc_step_code code = {1e30, 1.0, 0, 0, 0, 0, -1600};
+        dmc_famc_step_code code = {1e30, 1.0, 0, 0, 0, 0, -25600};
         dmc_alloc al;
         dmc_buf buf;
         memset(&s, 0, sizeof s);
