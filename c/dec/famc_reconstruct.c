@@ -92,13 +92,16 @@ void dmc_famc_dct_free(dmc_famc_dct *dct, const dmc_alloc *alloc)
     dct->basis = NULL;
 }
 
-static int row_is_zero(const double *row, size_t count)
+/* The non-zero entries of a coefficient row (their indices in nz): most
+ * quantised DCT coefficients are 0, and a product with +0 adds nothing to
+ * a sum (a sum from +0 is never -0), so skipping them keeps every bit. */
+static size_t nonzero(const double *row, size_t count, uint32_t *nz)
 {
-    size_t s;
+    size_t s, n = 0;
     for (s = 0; s < count; s++)
         if (row[s] != 0.0)
-            return 0;
-    return 1;
+            nz[n++] = (uint32_t)s;
+    return n;
 }
 
 /* Series are processed in blocks of this many, so that a block of the
@@ -108,8 +111,8 @@ static int row_is_zero(const double *row, size_t count)
 
 void dmc_famc_dct_inverse(const dmc_famc_dct *dct, const double *c, size_t series, double *x)
 {
-    uint32_t n = dct->n, k, t;
-    size_t s0, s;
+    uint32_t n = dct->n, k, t, nz[FAMC_BLOCK];
+    size_t s0, s, i;
     for (s0 = 0; s0 < series; s0 += FAMC_BLOCK) {
         size_t len = series - s0 < FAMC_BLOCK ? series - s0 : FAMC_BLOCK;
         for (t = 0; t < n; t++)
@@ -117,13 +120,19 @@ void dmc_famc_dct_inverse(const dmc_famc_dct *dct, const double *c, size_t serie
                 x[(size_t)t * series + s0 + s] = 0.0;
         for (k = 0; k < n; k++) {
             const double *row = c + (size_t)k * series + s0;
-            if (row_is_zero(row, len))
+            size_t count = nonzero(row, len, nz);
+            if (count == 0)
                 continue;
             for (t = 0; t < n; t++) {
                 double b = dct->basis[(size_t)k * n + t];
                 double *out = x + (size_t)t * series + s0;
-                for (s = 0; s < len; s++)
-                    out[s] = out[s] + b * row[s];
+                if (count == len) {
+                    for (s = 0; s < len; s++)
+                        out[s] = out[s] + b * row[s];
+                } else {
+                    for (i = 0; i < count; i++)
+                        out[nz[i]] = out[nz[i]] + b * row[nz[i]];
+                }
             }
         }
     }
