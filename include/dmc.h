@@ -288,6 +288,15 @@ typedef struct dmc_encoder_params {
                                 more rate on the shared sequences);
                                 DMC_PART_VALUES_NONE = each segment in one
                                 SEGM chunk, shown once all of it has arrived */
+    uint32_t threads;        /* threads the encoder may run at once, the
+                                caller's included: 0 or 1 = the caller's
+                                alone (the default); more than 64 act as 64.
+                                The bytes are the same for any count: each
+                                thread writes outputs of its own (a block of
+                                vertices of the projection, a basis column
+                                of the quantisers and the solves) and every
+                                sum keeps its order. With more than one, the
+                                allocator is called from those threads */
 } dmc_encoder_params;
 
 #define DMC_PART_VALUES_NONE UINT32_MAX

@@ -56,7 +56,11 @@ static void usage(FILE *to)
           "  --seed S          anchor placement seed: each component's first anchor\n"
           "                    (default 1)\n"
           "  --anchor-trials N seeds tried from S; the best placement is kept (default 4)\n"
-          "  --mode M          laplacian (default) or coddyc (parallelogram prediction)\n"
+          "  --threads N       threads for the encoder's independent work (1..64; the\n"
+          "                    same bytes for any N; default 1) and the optimiser's\n"
+          "                    metric (default 2)\n",
+          to);
+    fputs("  --mode M          laplacian (default) or coddyc (parallelogram prediction)\n"
           "  --step-adapt G    scale each vertex's feature step by (its edge length /\n"
           "                    the average)^G, as STED weighs errors (default 1, and 0\n"
           "                    when optimising for KG; 0 off)\n"
@@ -434,6 +438,10 @@ int main(int argc, char **argv)
             p.seed = u; i++;
         } else if (!strcmp(a, "--anchor-trials")) {
             if (!cli_parse_u32(v, 1, 64, &p.anchor_trials)) return bad_usage("--anchor-trials needs an integer 1..64", v);
+            i++;
+        } else if (!strcmp(a, "--threads")) {
+            if (!cli_parse_u32(v, 1, 64, &p.threads)) return bad_usage("--threads needs an integer 1..64", v);
+            rd.threads = p.threads; /* the optimiser's metric too */
             i++;
         } else if (!strcmp(a, "--sted") || !strcmp(a, "--kg") || !strcmp(a, "--bpfv")) {
             if (!cli_parse_double(v, &rd.value) || !(rd.value > 0)) return bad_usage("the target needs a positive number", v);

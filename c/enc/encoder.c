@@ -42,6 +42,7 @@ void dmc_encoder_params_default(dmc_encoder_params *p)
     p->geometry_columns = DMC_GEOMETRY_COLUMNS_AUTO;
     p->vertex_map = NULL;
     p->part_values = 0;
+    p->threads = 0;
 }
 
 void dmc_buffer_free(const dmc_allocator *allocator, void *buffer)
@@ -252,8 +253,20 @@ static dmc_status segment_step_exponents(const encoder_state *e, segment_work *w
  * size, sqrt(lambda_j) (lambda the eigenvalues: the position error's
  * own weight would be lambda_j, but KG's searches do better with the
  * flatter allocation). */
+static dmc_pca_input segment_input(const encoder_state *e, const segment_work *w)
+{
+    dmc_pca_input in;
+    in.positions = e->anim->positions;
+    in.vertex_count = e->anim->vertex_count;
+    in.first = w->first;
+    in.frames = w->frames;
+    in.new_to_old = e->new_to_old;
+    return in;
+}
+
 static dmc_status basis_weights(const encoder_state *e, const segment_work *w, double *weight, dmc_error *err)
 {
+    dmc_pca_input in = segment_input(e, w);
     uint32_t V = e->anim->vertex_count, B = w->pca.basis_count, v, k, j;
     const dmc_laplacian *nb = e->neighbours;
     const float *pos = e->anim->positions + (size_t)w->first * V * 3;
@@ -267,7 +280,7 @@ static dmc_status basis_weights(const encoder_state *e, const segment_work *w, d
     x = dmc_alloc_array(e->alloc, (size_t)V * B, sizeof *x);
     if (!x)
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the basis step exponents");
-    st = dmc_pca_project(e->alloc, w->centred, V, w->frames, w->pca.basis, B, x, err);
+    st = dmc_pca_project(e->alloc, &in, &w->pca, w->pca.basis, B, e->params->threads, x, err);
     for (j = 0; j < B; j++)
         weight[j] = 0.0;
     for (v = 0; st == DMC_OK && v < V; v++)
@@ -340,12 +353,13 @@ static void cap_basis_exponents(segment_work *w)
 dmc_status dmc_enc_segment_pca(const encoder_state *e, uint32_t first, uint32_t frames, uint32_t basis_count,
                                segment_work *w, dmc_error *err)
 {
+    dmc_pca_input in;
     dmc_status st;
     memset(w, 0, sizeof *w);
     w->first = first;
     w->frames = frames;
-    st = dmc_pca_compute(e->alloc, e->anim->positions, e->anim->vertex_count, first, frames, e->new_to_old,
-                         basis_count, &w->pca, &w->centred, err);
+    in = segment_input(e, w);
+    st = dmc_pca_compute(e->alloc, &in, basis_count, &w->pca, err);
     if (st == DMC_OK && e->params->step_adapt > 0.0)
         st = segment_step_exponents(e, w, err);
     if (st == DMC_OK && e->params->basis_adapt > 0.0)
@@ -398,9 +412,11 @@ dmc_status dmc_enc_segment_project(const encoder_state *e, segment_work *w, dmc_
         goto done;
     }
     dmc_buf_free(&scratch);
-    if (B > 0)
+    if (B > 0) {
         /* features against the dequantised basis, so its error is not paid twice */
-        st = dmc_pca_project(alloc, w->centred, V, frames, basis_q, B, w->features, err);
+        dmc_pca_input in = segment_input(e, w);
+        st = dmc_pca_project(alloc, &in, &w->pca, basis_q, B, e->params->threads, w->features, err);
+    }
 done:
     dmc_free(alloc, basis_q);
     return st;

@@ -10,6 +10,10 @@
 #include "pca.h"
 
 #include <math.h>
+#include <string.h>
+#ifndef DMC_NO_THREADS
+#include <pthread.h>
+#endif
 
 /* Fortran BLAS/LAPACK, with the hidden string lengths gfortran passes. */
 extern void dsyrk_(const char *uplo, const char *trans, const int *n, const int *k,
@@ -98,10 +102,11 @@ static void normalise_signs(double *vecs, size_t n, uint32_t count)
     }
 }
 
-dmc_status dmc_pca_compute(const dmc_alloc *alloc, const float *positions, uint32_t V,
-                           uint32_t first, uint32_t F, const uint32_t *new_to_old,
-                           uint32_t B, dmc_pca *pca, double **centred_out, dmc_error *err)
+dmc_status dmc_pca_compute(const dmc_alloc *alloc, const dmc_pca_input *in, uint32_t B, dmc_pca *pca,
+                           dmc_error *err)
 {
+    const float *positions = in->positions;
+    const uint32_t V = in->vertex_count, first = in->first, F = in->frames, *new_to_old = in->new_to_old;
     const int n3 = (int)(3 * F), nv = (int)V;
     double *A = NULL, *g = NULL;
     uint32_t f, v, a, j;
@@ -192,47 +197,181 @@ dmc_status dmc_pca_compute(const dmc_alloc *alloc, const float *positions, uint3
     }
 done:
     dmc_free(alloc, g);
-    if (st != DMC_OK) {
-        dmc_free(alloc, A);
+    dmc_free(alloc, A);
+    if (st != DMC_OK)
         dmc_pca_free(alloc, pca);
-        *centred_out = NULL;
-        return st;
-    }
-    *centred_out = A;
-    return DMC_OK;
+    return st;
 }
 
-dmc_status dmc_pca_project(const dmc_alloc *alloc, const double *A, uint32_t V, uint32_t F,
-                           const double *E, uint32_t B, double *features, dmc_error *err)
+/* dmc_pca_project's work: block i's rows of A E, A rebuilt as
+ * dmc_pca_compute built it (the float, then less the double mean). */
+typedef struct project_job {
+    const dmc_pca_input *in;
+    const double *mean, *E;
+    int n3, nv, bb;
+    double *AE;
+    double *scratch[DMC_ENC_MAX_THREADS]; /* DMC_PCA_BLOCK x 3F, one a worker */
+} project_job;
+
+static void project_block(void *ctx, uint32_t i, uint32_t worker)
+{
+    const project_job *job = ctx;
+    const dmc_pca_input *in = job->in;
+    const uint32_t V = in->vertex_count, F = in->frames, v0 = i * DMC_PCA_BLOCK;
+    const uint32_t R = V - v0 < DMC_PCA_BLOCK ? V - v0 : DMC_PCA_BLOCK;
+    const double one = 1.0, zero = 0.0;
+    double *A = job->scratch[worker];
+    int rows = (int)R;
+    uint32_t f, r, a;
+    for (f = 0; f < F; f++) {
+        const float *frame = in->positions + (size_t)(in->first + f) * V * 3;
+        for (a = 0; a < 3; a++) {
+            double mean = job->mean[a * F + f], *col = A + (size_t)R * (a * F + f);
+            for (r = 0; r < R; r++) {
+                uint32_t src = in->new_to_old ? in->new_to_old[v0 + r] : v0 + r;
+                col[r] = (double)frame[3 * (size_t)src + a] - mean;
+            }
+        }
+    }
+    dgemm_("N", "N", &rows, &job->bb, &job->n3, &one, A, &rows, job->E, &job->n3, &zero, job->AE + v0, &job->nv, 1,
+           1);
+}
+
+dmc_status dmc_pca_project(const dmc_alloc *alloc, const dmc_pca_input *in, const dmc_pca *pca, const double *E,
+                           uint32_t B, uint32_t threads, double *features, dmc_error *err)
 {
     /* C = A E (E^T E)^-1: with E^T E = G, solve G C^T = (A E)^T. */
+    const uint32_t V = in->vertex_count, F = in->frames, blocks = (V + DMC_PCA_BLOCK - 1) / DMC_PCA_BLOCK;
     int n3 = (int)(3 * F), nv = (int)V, bb = (int)B, info = 0;
     const double one = 1.0, zero = 0.0;
-    double *AE = dmc_alloc_array(alloc, (size_t)V * B + 1, sizeof *AE);
-    double *G = dmc_alloc_array(alloc, (size_t)B * B + 1, sizeof *G);
-    uint32_t v, j;
-    if (!AE || !G) {
-        dmc_free(alloc, AE);
-        dmc_free(alloc, G);
-        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the features");
-    }
-    if (B == 0) {
-        dmc_free(alloc, AE);
-        dmc_free(alloc, G);
+    double *AE, *G;
+    project_job job;
+    uint32_t v, j, t;
+    dmc_status st = DMC_OK;
+    if (B == 0)
         return DMC_OK;
+    if (threads < 1)
+        threads = 1;
+    if (threads > blocks)
+        threads = blocks;
+    if (threads > DMC_ENC_MAX_THREADS)
+        threads = DMC_ENC_MAX_THREADS;
+    memset(&job, 0, sizeof job);
+    AE = dmc_alloc_array(alloc, (size_t)V * B + 1, sizeof *AE);
+    G = dmc_alloc_array(alloc, (size_t)B * B + 1, sizeof *G);
+    for (t = 0; t < threads; t++)
+        job.scratch[t] = dmc_alloc_array(alloc, (size_t)DMC_PCA_BLOCK * n3 + 1, sizeof(double));
+    for (t = 0; t < threads; t++)
+        if (!job.scratch[t])
+            st = DMC_ERROR_OUT_OF_MEMORY;
+    if (!AE || !G || st != DMC_OK) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the features");
+        goto done;
     }
-    /* AE^T: B x V column-major = (A E)^T; compute AE (V x B col-major) */
-    dgemm_("N", "N", &nv, &bb, &n3, &one, A, &nv, E, &n3, &zero, AE, &nv, 1, 1);
+    job.in = in;
+    job.mean = pca->mean;
+    job.E = E;
+    job.n3 = n3;
+    job.nv = nv;
+    job.bb = bb;
+    job.AE = AE;
+    /* AE (V x B col-major) = A E, a block of rows at a time */
+    dmc_enc_parallel(threads, blocks, project_block, &job);
     dgemm_("T", "N", &bb, &bb, &n3, &one, E, &n3, E, &n3, &zero, G, &bb, 1, 1);
     /* Solve G X = AE^T, X (B x V) col-major = features row-major V x B */
     for (v = 0; v < V; v++)
         for (j = 0; j < B; j++)
             features[(size_t)v * B + j] = AE[v + (size_t)V * j];
     dposv_("L", &bb, &nv, G, &bb, features, &bb, &info, 1);
+    if (info != 0)
+        st = dmc_fail(err, DMC_ERROR_BAD_DATA,
+                      "the quantised basis is singular (LAPACK dposv info %d): use a larger --qb", info);
+done:
+    for (t = 0; t < threads; t++)
+        dmc_free(alloc, job.scratch[t]);
     dmc_free(alloc, AE);
     dmc_free(alloc, G);
-    if (info != 0)
-        return dmc_fail(err, DMC_ERROR_BAD_DATA,
-                        "the quantised basis is singular (LAPACK dposv info %d): use a larger --qb", info);
-    return DMC_OK;
+    return st;
+}
+
+/* ---- the encoder's threads ---- */
+
+typedef struct parallel_pool {
+    dmc_enc_task task;
+    void *ctx;
+    uint32_t count, next;
+#ifndef DMC_NO_THREADS
+    pthread_mutex_t lock;
+#endif
+} parallel_pool;
+
+typedef struct parallel_worker {
+    parallel_pool *pool;
+    uint32_t id;
+} parallel_worker;
+
+/* The next index to run, or count: handed out in order (under the lock
+ * when workers share the pool). */
+static uint32_t pool_take(parallel_pool *p, int locked)
+{
+    uint32_t i;
+#ifndef DMC_NO_THREADS
+    if (locked)
+        pthread_mutex_lock(&p->lock);
+#else
+    (void)locked;
+#endif
+    i = p->next < p->count ? p->next++ : p->count;
+#ifndef DMC_NO_THREADS
+    if (locked)
+        pthread_mutex_unlock(&p->lock);
+#endif
+    return i;
+}
+
+#ifndef DMC_NO_THREADS
+static void *pool_run(void *arg)
+{
+    parallel_worker *w = arg;
+    uint32_t i;
+    while ((i = pool_take(w->pool, 1)) < w->pool->count)
+        w->pool->task(w->pool->ctx, i, w->id);
+    return NULL;
+}
+#endif
+
+void dmc_enc_parallel(uint32_t threads, uint32_t count, dmc_enc_task task, void *ctx)
+{
+    parallel_pool pool;
+    uint32_t i;
+    pool.task = task;
+    pool.ctx = ctx;
+    pool.count = count;
+    pool.next = 0;
+    if (threads > DMC_ENC_MAX_THREADS)
+        threads = DMC_ENC_MAX_THREADS;
+    if (threads > count)
+        threads = count;
+#ifndef DMC_NO_THREADS
+    if (threads > 1 && pthread_mutex_init(&pool.lock, NULL) == 0) {
+        pthread_t tid[DMC_ENC_MAX_THREADS];
+        parallel_worker workers[DMC_ENC_MAX_THREADS];
+        int started[DMC_ENC_MAX_THREADS];
+        uint32_t t;
+        for (t = 0; t < threads; t++) {
+            workers[t].pool = &pool;
+            workers[t].id = t;
+        }
+        for (t = 1; t < threads; t++)
+            started[t] = pthread_create(&tid[t], NULL, pool_run, &workers[t]) == 0;
+        pool_run(&workers[0]); /* the caller's share: all that no thread took */
+        for (t = 1; t < threads; t++)
+            if (started[t])
+                pthread_join(tid[t], NULL);
+        pthread_mutex_destroy(&pool.lock);
+        return;
+    }
+#endif
+    while ((i = pool_take(&pool, 0)) < count)
+        task(ctx, i, 0);
 }

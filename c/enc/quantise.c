@@ -153,54 +153,100 @@ static void row_quantisers(const encoder_state *e, const dmc_laplacian *lap, con
     }
 }
 
+/* quantise_columns' work: column c0 + i, with worker scratch of its own
+ * (three columns of V). */
+typedef struct column_job {
+    const encoder_state *e;
+    const dmc_laplacian *lap;
+    const double *steps, *parts;
+    double *y;
+    int32_t *q;
+    uint32_t B, c0;
+    int dead_zone;
+    double *scratch[DMC_ENC_MAX_THREADS]; /* target, column: 2 (V + 1) doubles */
+    int32_t *qscratch[DMC_ENC_MAX_THREADS]; /* V + 1 */
+} column_job;
+
+static void quantise_column(void *ctx, uint32_t i, uint32_t worker)
+{
+    const column_job *job = ctx;
+    const encoder_state *e = job->e;
+    uint32_t V = e->anim->vertex_count, B = job->B, j = job->c0 + i, v;
+    double *target = job->scratch[worker], *column = target + (size_t)V + 1, *y = job->y;
+    int32_t *qcolumn = job->qscratch[worker], *q = job->q;
+    dmc_neighbours nb = dmc_enc_coder_neighbours(e);
+    for (v = 0; v < V; v++)
+        column[v] = y[(size_t)v * B + j];
+    if (job->dead_zone)
+        memcpy(target, column, (size_t)V * sizeof *target);
+    dmc_enc_round_column(e, job->lap, job->steps, job->parts, column, qcolumn, -1);
+    if (job->dead_zone) {
+        memcpy(column, target, (size_t)V * sizeof *column);
+        dmc_enc_round_column(e, job->lap, job->steps, job->parts, column, qcolumn,
+                             (int)dmc_features_weight(qcolumn, 1, &nb, V, 0));
+    }
+    for (v = 0; v < V; v++) {
+        q[(size_t)v * B + j] = qcolumn[v];
+        y[(size_t)v * B + j] = column[v];
+    }
+}
+
+/* The encoder's threads for `count` independent pieces of work. */
+static uint32_t worker_count(const encoder_state *e, uint32_t count)
+{
+    uint32_t T = e->params->threads;
+    if (T < 1)
+        T = 1;
+    if (T > DMC_ENC_MAX_THREADS)
+        T = DMC_ENC_MAX_THREADS;
+    return T < count ? T : count ? count : 1;
+}
+
 /* Columns c0..c1 of the coordinates y ((V + N) x B) rounded into q: each
  * column's vertex rows once plainly, to learn the prediction weight the
  * feature coder will choose, then again from the same targets with the
  * dead zone towards that prediction (round_column), unless dead_zone is 0;
- * anchor rows plainly. y's vertex rows are used as scratch. */
+ * anchor rows plainly. y's vertex rows are used as scratch. The columns
+ * are independent: each is one task of the encoder's threads. */
 static dmc_status quantise_columns(const encoder_state *e, const dmc_laplacian *lap, const segment_work *w,
                                    double *y, int32_t *q, uint32_t c0, uint32_t c1, int dead_zone, dmc_error *err)
 {
-    uint32_t V = e->anim->vertex_count, N = lap->anchor_count, B = w->basis_count, v, j;
-    double *target = dmc_alloc_array(e->alloc, (size_t)V + 1, sizeof *target);
-    double *column = dmc_alloc_array(e->alloc, (size_t)V + 1, sizeof *column);
-    int32_t *qcolumn = dmc_alloc_array(e->alloc, (size_t)V + 1, sizeof *qcolumn);
+    uint32_t V = e->anim->vertex_count, N = lap->anchor_count, B = w->basis_count, v, j, t;
+    uint32_t T = worker_count(e, c1 > c0 ? c1 - c0 : 0);
     double *steps = dmc_alloc_array(e->alloc, (size_t)V + N + 1, sizeof *steps);
     double *parts = dmc_alloc_array(e->alloc, (size_t)lap->offsets[V] + 1, sizeof *parts);
-    dmc_neighbours nb = dmc_enc_coder_neighbours(e);
-    if (!target || !column || !qcolumn || !steps || !parts) {
-        dmc_free(e->alloc, target);
-        dmc_free(e->alloc, column);
-        dmc_free(e->alloc, qcolumn);
-        dmc_free(e->alloc, steps);
-        dmc_free(e->alloc, parts);
-        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the quantiser");
+    column_job job;
+    int failed = !steps || !parts;
+    memset(&job, 0, sizeof job);
+    for (t = 0; t < T; t++) {
+        job.scratch[t] = dmc_alloc_array(e->alloc, 2 * ((size_t)V + 1), sizeof(double));
+        job.qscratch[t] = dmc_alloc_array(e->alloc, (size_t)V + 1, sizeof(int32_t));
+        failed |= !job.scratch[t] || !job.qscratch[t];
     }
-    row_quantisers(e, lap, w, steps, parts);
-    for (j = c0; j < c1; j++) {
-        for (v = 0; v < V; v++)
-            column[v] = y[(size_t)v * B + j];
-        if (dead_zone)
-            memcpy(target, column, (size_t)V * sizeof *target);
-        dmc_enc_round_column(e, lap, steps, parts, column, qcolumn, -1);
-        if (dead_zone) {
-            memcpy(column, target, (size_t)V * sizeof *column);
-            dmc_enc_round_column(e, lap, steps, parts, column, qcolumn,
-                                 (int)dmc_features_weight(qcolumn, 1, &nb, V, 0));
-        }
-        for (v = 0; v < V; v++) {
-            q[(size_t)v * B + j] = qcolumn[v];
-            y[(size_t)v * B + j] = column[v];
-        }
+    if (!failed) {
+        row_quantisers(e, lap, w, steps, parts);
+        job.e = e;
+        job.lap = lap;
+        job.steps = steps;
+        job.parts = parts;
+        job.y = y;
+        job.q = q;
+        job.B = B;
+        job.c0 = c0;
+        job.dead_zone = dead_zone;
+        dmc_enc_parallel(T, c1 > c0 ? c1 - c0 : 0, quantise_column, &job);
+        for (v = V; v < V + N; v++)
+            for (j = c0; j < c1; j++)
+                q[(size_t)v * B + j] = dmc_quantise(y[(size_t)v * B + j], steps[v]);
     }
-    for (v = V; v < V + N; v++)
-        for (j = c0; j < c1; j++)
-            q[(size_t)v * B + j] = dmc_quantise(y[(size_t)v * B + j], steps[v]);
-    dmc_free(e->alloc, target);
-    dmc_free(e->alloc, column);
-    dmc_free(e->alloc, qcolumn);
+    for (t = 0; t < T; t++) {
+        dmc_free(e->alloc, job.scratch[t]);
+        dmc_free(e->alloc, job.qscratch[t]);
+    }
     dmc_free(e->alloc, steps);
     dmc_free(e->alloc, parts);
+    if (failed)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the quantiser");
     return DMC_OK;
 }
 
@@ -232,21 +278,72 @@ dmc_status dmc_enc_segment_quantise(const encoder_state *e, const dmc_laplacian 
     return DMC_OK;
 }
 
+/* dmc_enc_decoder_solve's work: the columns of part i of `parts` (the
+ * solve of a column does not depend on the columns solved with it). */
+typedef struct solve_job {
+    const encoder_state *e;
+    const dmc_laplacian *lap;
+    dmc_cholesky *chol;
+    const int32_t *q;
+    const double *steps;
+    float *features;
+    uint32_t B, c0, n, parts;
+    dmc_status status[DMC_ENC_MAX_THREADS];
+    dmc_error err[DMC_ENC_MAX_THREADS];
+} solve_job;
+
+static void solve_part(void *ctx, uint32_t i, uint32_t worker)
+{
+    solve_job *job = ctx;
+    uint32_t a = job->c0 + (uint32_t)((uint64_t)job->n * i / job->parts);
+    uint32_t b = job->c0 + (uint32_t)((uint64_t)job->n * (i + 1) / job->parts);
+    (void)worker;
+    job->status[i] = dmc_laplacian_solve_columns(job->e->alloc, job->lap, job->chol, job->q, job->B, a, b,
+                                                 job->steps, job->features, &job->err[i]);
+}
+
 /* Columns [c0, c1) of q solved exactly as the decoder solves them (its
  * portable factor chol of lap's normal matrix) into features (column j at
- * j * V, floats). */
+ * j * V, floats); with threads, a part of the columns each (concurrent
+ * solves on one factor are safe: cholesky.h). */
 dmc_status dmc_enc_decoder_solve(const encoder_state *e, const dmc_laplacian *lap, dmc_cholesky *chol,
                                  const segment_work *w, const int32_t *q, uint32_t c0, uint32_t c1,
                                  float *features, dmc_error *err)
 {
-    uint32_t V = e->anim->vertex_count, N = lap->anchor_count, i;
+    uint32_t V = e->anim->vertex_count, N = lap->anchor_count, i, T = worker_count(e, c1 > c0 ? c1 - c0 : 0);
     double *steps = dmc_alloc_array(e->alloc, (size_t)V + N + 1, sizeof *steps);
-    dmc_status st;
+    dmc_status st = DMC_OK;
     if (!steps)
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for a feature solve");
     for (i = 0; i < V + N; i++)
         steps[i] = dmc_enc_row_step(lap, w, V, i);
-    st = dmc_laplacian_solve_columns(e->alloc, lap, chol, q, w->basis_count, c0, c1, steps, features, err);
+    if (T <= 1)
+        st = dmc_laplacian_solve_columns(e->alloc, lap, chol, q, w->basis_count, c0, c1, steps, features, err);
+    else {
+        solve_job *job = dmc_alloc_zeroed(e->alloc, 1, sizeof *job);
+        if (!job)
+            st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for a feature solve");
+        else {
+            job->e = e;
+            job->lap = lap;
+            job->chol = chol;
+            job->q = q;
+            job->steps = steps;
+            job->features = features;
+            job->B = w->basis_count;
+            job->c0 = c0;
+            job->n = c1 - c0;
+            job->parts = T;
+            dmc_enc_parallel(T, T, solve_part, job);
+            for (i = 0; i < T && st == DMC_OK; i++) /* the first part's error */
+                if (job->status[i] != DMC_OK) {
+                    st = job->status[i];
+                    if (err)
+                        *err = job->err[i];
+                }
+            dmc_free(e->alloc, job);
+        }
+    }
     dmc_free(e->alloc, steps);
     return st;
 }
