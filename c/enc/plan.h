@@ -45,7 +45,6 @@ typedef struct segment_work {
     uint32_t first, frames, basis_count;
     double feature_step, mean_step, basis_step;
     dmc_pca pca;
-    double *centred;   /* V x 3F column-major */
     double *features;  /* V x B row-major, against the dequantised basis */
     int32_t *step_exp; /* V per-vertex step exponents, or NULL (one step) */
     int32_t *basis_lambda_exp; /* per-basis-vector exponents from the eigenvalues (PCA's count), or NULL */
