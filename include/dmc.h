@@ -424,6 +424,12 @@ void dmc_rd_target_default(dmc_rd_target *target);
  * normal matrix's factor are computed once, and each run codes in memory,
  * counts the bytes and rebuilds the decoder's positions for the metric.
  * Memory: about 40 bytes per vertex and frame beyond the animation's own.
+ * In FAMC mode (params->mode) the search is over its five exponents
+ * (famc_first .. famc_residual, returned rounded to the 256ths the stream
+ * holds; fixed bits DMC_RD_FIX_FAMC_*, the Laplacian ones refused), each
+ * invocation codes every segment with the FAMC encoder, and the polish
+ * moves the residuals' exponent (or the transforms'); the progress
+ * callback's k and qb are then those two and basis_count 0.
  * The search over k, QB and B stops within max(tolerance, 2%) of a
  * distortion or rate target; then k alone (QB where its curve is the
  * steeper, as for KG, or where k is fixed) moves from the best point found
@@ -449,7 +455,9 @@ dmc_status dmc_optimise(const dmc_animation *animation, const dmc_rd_target *tar
  * from params->k - 2 to + 2 in steps of 0.5, QB in {8, 10, 12, 14}, B in
  * {16, 24, 32, 48, 64, 96} (216 invocations); the cheapest point meeting the
  * constraint is returned (params unchanged and result->met 0 if none does).
- * Slope and parameter constraints are refused (DMC_ERROR_INVALID_ARGUMENT);
+ * In FAMC mode: the residuals' exponent from its start - 2 to + 2 in
+ * steps of 0.5, the transforms' and the first frame's one octave either
+ * side (81 invocations). Slope and parameter constraints are refused (DMC_ERROR_INVALID_ARGUMENT);
  * target->fixed is not used. */
 dmc_status dmc_optimise_exhaustive(const dmc_animation *animation, const dmc_rd_target *target,
                                    dmc_encoder_params *params, dmc_rd_result *result, dmc_error *err);

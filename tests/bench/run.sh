@@ -58,5 +58,8 @@ fi
 echo "== the optimiser: Laplacian against Coddyc, the paper's tables 1-2, the grid (docs/BENCHMARKS.md) =="
 node tests/bench/optimiser.mjs --bin "$OUT/bin"
 
+echo "== FAMC against Coddyc and Laplacian: targets, times, tables 1-2, the modes' curves (docs/BENCHMARKS.md, docs/bench/modes-*.svg) =="
+node tests/bench/famc.mjs --bin "$OUT/bin"
+
 echo "== dmc against gltfpack, Draco and naive coding (docs/BENCHMARKS.md, docs/bench/) =="
 OUT=$OUT node tests/bench/compare.mjs
