@@ -75,6 +75,21 @@ static uint8_t *encode(const dmc_animation *a, uint32_t B, uint32_t seg, int kee
     return bytes;
 }
 
+/* The same animation in FAMC mode (mode 2), residual exponent 6. */
+static uint8_t *encode_famc(const dmc_animation *a, uint32_t seg, int keep, size_t *n)
+{
+    dmc_encoder_params p;
+    dmc_error err = {0};
+    uint8_t *bytes = NULL;
+    dmc_encoder_params_default(&p);
+    p.mode = DMC_MODE_FAMC;
+    p.famc_residual = 6;
+    p.segment_frames = seg;
+    p.keep_order = keep;
+    assert_int_equal(dmc_encode(a, &p, NULL, &bytes, n, NULL, &err), DMC_OK);
+    return bytes;
+}
+
 static int allowed(dmc_status st)
 {
     return st == DMC_ERROR_FORMAT || st == DMC_ERROR_TRUNCATED || st == DMC_ERROR_UNSUPPORTED ||
@@ -111,11 +126,17 @@ static size_t chunk_offset(const uint8_t *b, size_t n, uint32_t tag)
 /* The most a mutant of a valid file may make the decoder hold beyond the
  * valid file's peak (FORMAT.md, "Limits"): its input twice, and what its
  * CONN chunk can pay for, 64 claimed triangles a byte at about 256 bytes
- * each and 1 unused vertex a byte at about 256 bytes. */
+ * each and 1 unused vertex a byte at about 256 bytes; and what a FAMC
+ * chunk can pay for: 2048 values a coded byte at about 24 bytes each (the
+ * symbols, the reconstruction's doubles, the positions) and 64 DCT table
+ * entries a byte. */
 static size_t mutant_bound(size_t valid_peak, const uint8_t *bytes, size_t n)
 {
-    size_t conn = dmc_load_le32(bytes + chunk_offset(bytes, n, DMC_TAG_CONN) + 4);
-    return valid_peak + 2 * n + (64 + 1) * 256 * (conn + 16);
+    size_t conn = dmc_load_le32(bytes + chunk_offset(bytes, n, DMC_TAG_CONN) + 4), famc = 0, off;
+    for (off = DMC_SIGNATURE_SIZE; off + 12 <= n; off += 12 + (size_t)dmc_load_le32(bytes + off + 4))
+        if (dmc_load_le32(bytes + off) == DMC_TAG_FAMC)
+            famc = famc > dmc_load_le32(bytes + off + 4) ? famc : dmc_load_le32(bytes + off + 4);
+    return valid_peak + 2 * n + (64 + 1) * 256 * (conn + 16) + (famc ? (2048 * 24 + 64 * 8) * (famc + 16) : 0);
 }
 
 /* Every truncation (or an even sample of 3000 on large files), 1000 bit
@@ -172,18 +193,21 @@ static void sweep(const uint8_t *bytes, size_t n, const char *what)
 static void test_corruption_sweep(void **state)
 {
     dmc_animation *a = wave(12, 9, 20), *one = wave(6, 5, 1);
-    uint8_t *f1, *f2, *f3;
-    size_t n1, n2, n3;
+    uint8_t *f1, *f2, *f3, *f4;
+    size_t n1, n2, n3, n4;
     (void)state;
     f1 = encode(a, 8, 7, 1, &n1);   /* three segments, vertex order kept */
     f2 = encode(a, 0, 0, 0, &n2);   /* mean only */
     f3 = encode(one, 2, 0, 0, &n3); /* one frame */
+    f4 = encode_famc(a, 10, 1, &n4); /* FAMC, two segments, vertex order kept */
     sweep(f1, n1, "3 segments + PERM");
     sweep(f2, n2, "B = 0");
     sweep(f3, n3, "one frame");
+    sweep(f4, n4, "FAMC, 2 segments + PERM");
     dmc_buffer_free(NULL, f1);
     dmc_buffer_free(NULL, f2);
     dmc_buffer_free(NULL, f3);
+    dmc_buffer_free(NULL, f4);
     dmc_animation_destroy(a);
     dmc_animation_destroy(one);
 }
@@ -317,9 +341,21 @@ static void test_field_sweep(void **state)
         free(map);
         free(uv);
     }
-    print_message("%d field values in HEAD and SEGM of 3 files, in a PART and in a vmap chunk, CRCs fixed: each refused or "
-                  "decoded within the bound\n", tried);
-    assert_int_equal(tried, 3 * (10 * 8 + 4 * 7 + 5 * 8 + 3 * 7) + 2 * 8 + 4 * 8 + 4 * 7);
+    {
+        /* a FAMC chunk's fields: first_frame, the stream header's counts,
+         * steps and (in pairs) its exponents and reserved bytes */
+        static const uint32_t famc_u32[] = {0, 4, 8, 12, 16, 20, 40, 44, 48};
+        static const uint32_t famc_f64[] = {24, 32};
+        size_t n;
+        uint8_t *fam = encode_famc(a, 10, 0, &n);
+        tried += field_sweep(fam, n, DMC_TAG_FAMC, famc_u32, 9, famc_f64, 2);
+        tried += field_sweep(fam, n, DMC_TAG_HEAD, head_u32, 10, head_f64, 4);
+        dmc_buffer_free(NULL, fam);
+    }
+    print_message("%d field values in HEAD and SEGM of 3 files, in a PART, a vmap and a FAMC chunk, CRCs fixed: each "
+                  "refused or decoded within the bound\n", tried);
+    assert_int_equal(tried, 3 * (10 * 8 + 4 * 7 + 5 * 8 + 3 * 7) + 2 * 8 + 4 * 8 + 4 * 7 + (9 * 8 + 2 * 7) +
+                                (10 * 8 + 4 * 7));
     dmc_animation_destroy(a);
     dmc_animation_destroy(one);
 }
