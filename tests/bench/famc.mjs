@@ -17,7 +17,7 @@
 //
 //   node tests/bench/famc.mjs [--bin build/release/bin] [--data ../shared/data/seq] [--fresh]
 //        [--only targets|tables|curves]
-import { execFileSync } from 'node:child_process';
+import { execFileSync, spawnSync } from 'node:child_process';
 import { existsSync, mkdirSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
 import { join } from 'node:path';
 import { svgPlot } from './svgplot.mjs';
@@ -75,8 +75,9 @@ function curve(seq, mode, metric) {
 function userSeconds(cmd, argv) {
   let best = Infinity;
   for (let i = 0; i < 3; i++) {
-    const out = execFileSync('/usr/bin/time', ['-f', '%U', cmd, ...argv], { encoding: 'utf8', env, stdio: ['ignore', 'ignore', 'pipe'] });
-    best = Math.min(best, parseFloat(out.trim().split('\n').pop()));
+    const r = spawnSync('/usr/bin/time', ['-f', '%U', cmd, ...argv], { encoding: 'utf8', env });
+    if (r.status !== 0) throw new Error(`${cmd} failed: ${r.stderr}`);
+    best = Math.min(best, parseFloat(r.stderr.trim().split('\n').pop()));
   }
   return best;
 }
