@@ -231,6 +231,40 @@ static void test_fixed_bits(void **state)
     dmc_animation_destroy(a);
 }
 
+/* A rate target and a slope constraint in FAMC mode: each answer encodes
+ * to the rate it reports; the rate target is met within the tolerance. */
+static void test_rate_and_slope(void **state)
+{
+    dmc_animation *a = chicken_cut(20);
+    dmc_encoder_params p;
+    dmc_rd_target t;
+    dmc_rd_result r;
+    dmc_error err = {0};
+    uint8_t *bytes;
+    size_t n;
+    int c;
+    (void)state;
+    for (c = 0; c < 2; c++) {
+        famc_params(&p);
+        p.keep_order = 0;
+        dmc_rd_target_default(&t);
+        t.constraint = c ? DMC_RD_SLOPE : DMC_RD_RATE;
+        t.value = c ? 0.01 : 1.5;
+        t.max_iterations = c ? 4 : 8;
+        assert_int_equal(dmc_optimise(a, &t, &p, &r, &err), DMC_OK);
+        print_message("%s: %.5f bpfv, STED %.6f, %u invocations, met %d\n", c ? "slope 0.01" : "1.5 bpfv", r.rate, r.sted,
+                      r.invocations, r.met);
+        if (!c) {
+            assert_true(r.met);
+            assert_true(r.rate <= 1.5 * 1.005 && r.rate >= 1.5 * 0.99);
+        }
+        bytes = encode_bytes(a, &p, &n);
+        assert_rel_close(n * 8.0 / (20.0 * dmc_animation_vertex_count(a)), r.rate, 1e-12);
+        dmc_buffer_free(NULL, bytes);
+    }
+    dmc_animation_destroy(a);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -239,6 +273,7 @@ int main(void)
         cmocka_unit_test(test_bad_params),
         cmocka_unit_test(test_optimise_sted),
         cmocka_unit_test(test_fixed_bits),
+        cmocka_unit_test(test_rate_and_slope),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
