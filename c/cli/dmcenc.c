@@ -129,7 +129,7 @@ static void usage(FILE *to)
           "                    at least N coded values arrive (default 16384, about 4 KB:\n"
           "                    0.2-0.35% more rate; none: one chunk per segment)\n"
           "  --reorder         deliver in the coder's vertex order: no stored order\n"
-          "                    (2.9-5.6 bits a vertex less: 2-9% of a default file on\n"
+          "                    (2.2-5.2 bits a vertex less: 2-8% of a default file on\n"
           "                    the shared sequences); dmcdec then writes the coder's\n"
           "                    order, which the input's other files (a mesh, a\n"
           "                    Blender modifier) do not share. Default for glTF input,\n"

@@ -116,7 +116,8 @@ struct dmc_decoder {
     uint32_t *triangles;
     uint32_t *original_index;
     uint32_t *anchors;          /* mode 0: the ANCH chunk's anchors, HEAD.anchor_count of them */
-    uint32_t *predictors;       /* modes 1 and 2: the traversal's parallelograms, 3 per vertex */
+    uint32_t *predictors;       /* the traversal's parallelograms, 3 per vertex: modes 1 and 2,
+                                   and mode 0 until PERM is decoded */
     dmc_vmap vmap;              /* the optional vmap chunk (count 0 when absent) */
     uint8_t *vmap_raw;          /* its payload, kept from before CONN until CONN is decoded */
     size_t vmap_raw_size;
@@ -303,10 +304,12 @@ static stage after_vertex_order(const dmc_decoder *d)
 
 static dmc_status decode_conn(dmc_decoder *d, const uint8_t *p, size_t n, dmc_error *err)
 {
-    /* rule 1 is checked as the triangles decode (connectivity.c) */
-    d->stage = (d->header.flags & DMC_FLAG_PERMUTATION) ? STAGE_PERM : after_vertex_order(d);
+    /* rule 1 is checked as the triangles decode (connectivity.c); the
+     * parallelograms serve modes 1 and 2 and PERM's scheme 1 */
+    int perm = (d->header.flags & DMC_FLAG_PERMUTATION) != 0;
+    d->stage = perm ? STAGE_PERM : after_vertex_order(d);
     return dmc_connectivity_decode(&d->alloc, p, n, d->header.vertex_count, d->header.triangle_count,
-                                   &d->triangles, d->header.mode != 0 ? &d->predictors : NULL, err);
+                                   &d->triangles, d->header.mode != 0 || perm ? &d->predictors : NULL, err);
 }
 
 /* PERM: the input index of each decoder-order vertex (permutation.c). */
@@ -319,9 +322,13 @@ static dmc_status decode_perm(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
     d->original_index = dmc_alloc_array(&d->alloc, (size_t)V + 1, sizeof(uint32_t));
     if (!d->original_index)
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the vertex order");
-    st = dmc_permutation_decode(&d->alloc, p, n, V, d->original_index, err);
+    st = dmc_permutation_decode(&d->alloc, p, n, V, d->predictors, d->original_index, err);
     if (st != DMC_OK)
         return st;
+    if (d->header.mode == 0) { /* mode 0 needed them for PERM alone */
+        dmc_free(&d->alloc, d->predictors);
+        d->predictors = NULL;
+    }
     d->stage = after_vertex_order(d);
     return DMC_OK;
 }

@@ -817,9 +817,11 @@ dmc_status dmc_enc_plan_open(encoder_plan *p, const dmc_animation *anim, const d
     p->new_to_old = dmc_alloc_array(&p->alloc, V, sizeof *p->new_to_old);
     old_to_new = dmc_alloc_array(&p->alloc, V, sizeof *old_to_new);
     p->tris = dmc_alloc_array(&p->alloc, (size_t)T * 3, sizeof *p->tris);
-    if (params->mode != DMC_MODE_LAPLACIAN)
+    /* the parallelograms: modes 1 and 2 predict with them, PERM's scheme 1 guesses from them */
+    if (params->mode != DMC_MODE_LAPLACIAN || params->keep_order)
         p->predictors = dmc_alloc_array(&p->alloc, (size_t)V * 3, sizeof *p->predictors);
-    if (!p->new_to_old || !old_to_new || !p->tris || (params->mode != DMC_MODE_LAPLACIAN && !p->predictors)) {
+    if (!p->new_to_old || !old_to_new || !p->tris ||
+        ((params->mode != DMC_MODE_LAPLACIAN || params->keep_order) && !p->predictors)) {
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u vertices", V);
         goto done;
     }
@@ -955,7 +957,7 @@ dmc_status dmc_enc_plan_write_prefix(const encoder_plan *p, int keep_order, cons
     h.frame_count = anim->frame_count;
     h.segment_count = p->segment_count;
     h.segment_frames = p->segment_frames;
-    h.anchor_count = p->predictors ? 1 : p->lap.anchor_count;
+    h.anchor_count = p->e.params->mode != DMC_MODE_LAPLACIAN ? 1 : p->lap.anchor_count;
     h.flags = keep_order ? DMC_FLAG_PERMUTATION : 0;
     h.mode = (uint32_t)p->e.params->mode;
     h.fps = anim->timing.fps;
@@ -978,7 +980,7 @@ dmc_status dmc_enc_plan_write_prefix(const encoder_plan *p, int keep_order, cons
         size_t before = file->size;
         dmc_status st;
         dmc_buf_init(&perm, &p->alloc);
-        st = dmc_permutation_encode(&p->alloc, p->new_to_old, anim->vertex_count, &perm, err);
+        st = dmc_permutation_encode(&p->alloc, p->new_to_old, p->predictors, anim->vertex_count, &perm, err);
         if (st == DMC_OK)
             dmc_write_chunk(file, DMC_TAG_PERM, perm.data, perm.size);
         if (perm.failed)
@@ -988,7 +990,7 @@ dmc_status dmc_enc_plan_write_prefix(const encoder_plan *p, int keep_order, cons
         if (st != DMC_OK)
             return st;
     }
-    if (!p->predictors) {
+    if (p->e.params->mode == DMC_MODE_LAPLACIAN) {
         size_t before = file->size;
         dmc_buf list;
         dmc_buf_init(&list, &p->alloc);
@@ -1092,7 +1094,7 @@ dmc_status dmc_encode(const dmc_animation *anim, const dmc_encoder_params *param
     }
     s.total_bytes = file.size;
     s.segment_count = plan.segment_count;
-    s.anchor_count = plan.predictors ? 0 : plan.lap.anchor_count;
+    s.anchor_count = params->mode != DMC_MODE_LAPLACIAN ? 0 : plan.lap.anchor_count;
     s.average_edge_length = plan.e.edge_length;
     dmc_enc_plan_close(&plan);
     if (stats)

@@ -86,7 +86,6 @@ dmc_status dmc_encoder_evaluator_create(const dmc_animation *anim, const dmc_enc
     if (!ev)
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the evaluator");
     ev->params = *params;
-    ev->params.keep_order = 0;
     dmc_enc_resolve_params(&ev->params);
     st = dmc_enc_plan_open(&ev->plan, anim, &ev->params, allocator, max_basis, err);
     if (st != DMC_OK) {
@@ -108,7 +107,7 @@ dmc_status dmc_encoder_evaluator_create(const dmc_animation *anim, const dmc_enc
         if (st != DMC_OK)
             goto fail;
     }
-    if (!ev->plan.predictors && !ev->plan.tutte) {
+    if (!ev->plan.e.predictors && !ev->plan.tutte) {
         st = dmc_laplacian_factor(&ev->plan.alloc, &ev->plan.lap, DMC_FACTOR_NUMERIC, &ev->tutte, err);
         if (st != DMC_OK)
             goto fail;
@@ -152,7 +151,7 @@ static dmc_status evaluator_features(dmc_encoder_evaluator *ev, const segment_wo
         memcpy(ev->features, c->features, (size_t)V * B * sizeof *ev->features);
         return DMC_OK;
     }
-    if (!ev->plan.predictors)
+    if (!ev->plan.e.predictors)
         return B > 0 ? dmc_enc_decoder_solve(e, &ev->plan.lap, ev->plan.tutte ? ev->plan.tutte : ev->tutte, w, c->q, 0,
                                              B, ev->features, err)
                      : DMC_OK;
@@ -163,7 +162,7 @@ static dmc_status evaluator_features(dmc_encoder_evaluator *ev, const segment_wo
     else {
         for (v = 0; v < V; v++)
             steps[v] = dmc_enc_row_step(NULL, w, V, v);
-        dmc_coddyc_features(ev->plan.predictors, c->q, steps, V, B, rec, ev->features);
+        dmc_coddyc_features(ev->plan.e.predictors, c->q, steps, V, B, rec, ev->features);
     }
     dmc_free(&ev->plan.alloc, steps);
     dmc_free(&ev->plan.alloc, rec);

@@ -19,8 +19,8 @@ expect "dmcenc bad -k" 2 "-k needs a number" $E "$TMP/seq" -o "$TMP/x.dmc" -k 99
 expect "dmcenc bad -b" 2 "-b needs an integer" $E "$TMP/seq" -o "$TMP/x.dmc" -b -3
 # Figures at fixed parameters are pinned to 0.5% of the value measured with
 # one BLAS thread (tests/run.sh sets it); they were byte-exact there.
-expect_number "dmcenc an OBJ sequence: its size" 0 ': ([0-9]+) bytes, ' 488 492 \
-    $E "$TMP/seq" -o "$TMP/s.dmc" -b 8 -k 8 --keep-order -v # 490
+expect_number "dmcenc an OBJ sequence: its size" 0 ': ([0-9]+) bytes, ' 481 485 \
+    $E "$TMP/seq" -o "$TMP/s.dmc" -b 8 -k 8 --keep-order -v # 483 (490 before PERM scheme 1)
 if [ "$(wc -c < "$TMP/s.dmc")" -eq "$(number ': ([0-9]+) bytes, ' "$TMP/out")" ]; then ok "the file has the size reported"; else not_ok "the file has the size reported" "$(ls -l "$TMP/s.dmc")"; fi
 check_number "-v reports the STED" '^  STED ([0-9.]+), KG' 0.000622 0.000628 # 0.000625
 check_number "-v reports the KG" ', KG ([0-9.]+) ' 0.131986 0.133312 # 0.132649
@@ -42,8 +42,8 @@ if [ -n "$answer" ] && [ "$answer" = "$(number ': [0-9]+ bytes, ([0-9.]+) bpfv' 
 else
     not_ok "the file written has the answer's rate" "$(head -c 400 "$TMP/out")"
 fi
-expect_number "--mode coddyc: its size" 0 ': ([0-9]+) bytes, ' 394 396 \
-    $E "$TMP/seq" -o "$TMP/c.dmc" --mode coddyc -b 8 -k 8 --keep-order -v # 395
+expect_number "--mode coddyc: its size" 0 ': ([0-9]+) bytes, ' 387 389 \
+    $E "$TMP/seq" -o "$TMP/c.dmc" --mode coddyc -b 8 -k 8 --keep-order -v # 388 (395 before)
 check_number "--mode coddyc: its STED" '^  STED ([0-9.]+), KG' 0.000558 0.000564 # 0.000561
 check_number "--mode coddyc: its KG" ', KG ([0-9.]+) ' 0.040555 0.040963 # 0.040759
 $E "$TMP/seq" --rd-curve 8:12:4 --modes laplacian,coddyc --csv "$TMP/rd.csv" --no-progress > /dev/null 2>&1
@@ -56,7 +56,7 @@ else
     not_ok "--rd-curve writes one optimised point per rate and mode" "$(cat "$TMP/rd.csv" 2>&1)"
 fi
 expect "--rd-curve needs A:B:STEP" 2 "--rd-curve needs A:B:STEP" $E "$TMP/seq" --rd-curve 3:1:1
-expect "--mode needs a known mode" 2 "--mode needs laplacian or coddyc" $E "$TMP/seq" -o "$TMP/c.dmc" --mode fast
+expect "--mode needs a known mode" 2 "--mode needs laplacian, coddyc or famc" $E "$TMP/seq" -o "$TMP/c.dmc" --mode fast
 expect_number "--geometry-columns auto: its size" 0 ': ([0-9]+) bytes, ' 458 462 $E "$TMP/seq" -o "$TMP/g.dmc" -b 8 -k 8 --geometry-columns auto --reorder # 460
 expect "--geometry-columns needs auto or a count" 2 "--geometry-columns needs auto or an integer" $E "$TMP/seq" -o "$TMP/g.dmc" --geometry-columns some
 expect "dmcdec bad --frames" 2 "^dmcdec: --frames 5:5: needs A < B" $D "$TMP/s.dmc" -o "$TMP/y.pc2" --frames 5:5
@@ -79,7 +79,7 @@ expect "a point cache needs --mesh" 2 "give them with --mesh" $E "$C.pc2" -o "$T
 # (BENCHMARKS' figure, --reorder) and a 1874-byte PERM chunk
 expect_number "chickenCrossing at the defaults: its size" 0 ': ([0-9]+) bytes, ' 92496 93426 \
     $E "$C.pc2" --mesh "$C.obj" -o "$TMP/c.dmc" -v # 92961
-check_number "chickenCrossing at the defaults: its stored order" 'permutation ([0-9]+) B' 1874 1874
+check_number "chickenCrossing at the defaults: its stored order" 'permutation ([0-9]+) B' 1875 1875
 check_number "chickenCrossing at the defaults: its STED" '^  STED ([0-9.]+), KG' 0.014917 0.015067 # 0.014992
 $E "$C.pc2" --mesh "$C.obj" -o "$TMP/c2.dmc" -q
 if cmp -s "$TMP/c.dmc" "$TMP/c2.dmc"; then ok "the same input gives the same bytes"; else not_ok "the same input gives the same bytes"; fi

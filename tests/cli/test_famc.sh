@@ -18,13 +18,13 @@ expect_number "an OBJ sequence in FAMC mode: one cluster (a smooth bend) in the 
     $E "$TMP/seq" -o "$TMP/g.dmc" --mode famc --json
 if have_shared; then
     $E "$P.pc2" --mesh "$P.obj" -o "$TMP/p.dmc" -q --mode famc
-    expect_number "pdance, FAMC defaults: 302660 bytes" 0 '^([0-9]+) bytes' 302660 302660 sh -c "wc -c < '$TMP/p.dmc' | tr -d ' ' | sed 's/$/ bytes/'"
+    expect_number "pdance, FAMC defaults: 302077 bytes" 0 '^([0-9]+) bytes' 302077 302077 sh -c "wc -c < '$TMP/p.dmc' | tr -d ' ' | sed 's/$/ bytes/'"
     expect "dmcdec writes the input order" 0 "input order" $D "$TMP/p.dmc" -o "$TMP/p.pc2"
     expect_number "pdance, FAMC defaults: STED 0.0179910" 0 '^STED +([0-9.]+)' 0.0179910 0.0179911 \
         $M "$P.pc2" "$TMP/p.pc2" --mesh "$P.obj"
     expect_number "FAMC's report: the first segment's clusters" 0 'FAMC: ([0-9]+) clusters' 91 91 \
         $E "$P.pc2" --mesh "$P.obj" -o "$TMP/p2.dmc" --mode famc --famc-residual 3.5
 else
-    for c in "pdance, FAMC defaults: 302660 bytes" "dmcdec writes the input order" "pdance, FAMC defaults: STED 0.0179910" \
+    for c in "pdance, FAMC defaults: 302077 bytes" "dmcdec writes the input order" "pdance, FAMC defaults: STED 0.0179910" \
              "FAMC's report: the first segment's clusters"; do skip_case "$c" "no shared data"; done
 fi

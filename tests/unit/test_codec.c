@@ -348,8 +348,9 @@ static void test_permutation(void **state)
                 perm[j] = t;
             }
         dmc_buf_init(&buf, &alloc);
-        assert_int_equal(dmc_permutation_encode(&alloc, perm, V, &buf, &err), DMC_OK);
-        assert_int_equal(dmc_permutation_decode(&alloc, buf.data, buf.size, V, back, &err), DMC_OK);
+        assert_int_equal(dmc_permutation_encode(&alloc, perm, NULL, V, &buf, &err), DMC_OK);
+        assert_int_equal(buf.data[0], 0); /* no parallelograms: scheme 0 */
+        assert_int_equal(dmc_permutation_decode(&alloc, buf.data, buf.size, V, NULL, back, &err), DMC_OK);
         assert_memory_equal(perm, back, V * sizeof *perm);
         if (k == 0)
             assert_true(buf.size < 64);
@@ -363,7 +364,13 @@ static void test_permutation(void **state)
         dmc_status st;
         for (i = 0; i < sizeof bytes; i++)
             bytes[i] = (uint8_t)next_random();
-        st = dmc_permutation_decode(&alloc, bytes, 1 + next_random() % sizeof bytes, n, back, &err);
+        bytes[0] &= 1; /* both schemes: 1 with its guesses (from no parallelograms) */
+        st = dmc_permutation_decode(&alloc, bytes, 1 + next_random() % sizeof bytes, n, NULL, back, &err);
+        if (bytes[0] == 1) {
+            assert_int_equal(st, DMC_ERROR_FORMAT); /* scheme 1 needs CONN's parallelograms */
+            assert_non_null(strstr(err.message, "scheme 1"));
+            continue;
+        }
         assert_true(st == DMC_OK || st == DMC_ERROR_FORMAT);
         if (st == DMC_OK) {
             memset(seen, 0, n);
@@ -374,6 +381,80 @@ static void test_permutation(void **state)
         }
     }
     free(perm);
+    free(back);
+    free(seen);
+}
+
+/* PERM scheme 1: a grid numbered row by row, in the order the connectivity
+ * traversal visits it, is guessed from the parallelograms (the input index
+ * A + B - C, A + 1, ...): far fewer bytes than scheme 0's rank differences,
+ * and the same permutation back; a permutation the guesses do not fit
+ * (shuffled) falls back to scheme 0; random scheme-1 bytes never give
+ * anything but a permutation or a format error. */
+static void test_permutation_guesses(void **state)
+{
+    enum { NX = 100, NY = 50, V = NX * NY };
+    uint32_t *tris = malloc(6 * (size_t)(NX - 1) * (NY - 1) * sizeof *tris), *order = malloc(V * sizeof *order);
+    uint32_t *pred = malloc(3 * (size_t)V * sizeof *pred), *back = malloc(V * sizeof *back), T = 0, x, y, i;
+    unsigned char *seen = malloc(V);
+    dmc_alloc alloc;
+    dmc_buf conn, guessed, plain;
+    dmc_error err = {0};
+    int k;
+    (void)state;
+    dmc_alloc_init(&alloc, NULL);
+    for (y = 0; y + 1 < NY; y++)
+        for (x = 0; x + 1 < NX; x++) {
+            uint32_t a = y * NX + x;
+            tris[3 * T] = a, tris[3 * T + 1] = a + 1, tris[3 * T + 2] = a + NX, T++;
+            tris[3 * T] = a + 1, tris[3 * T + 1] = a + NX + 1, tris[3 * T + 2] = a + NX, T++;
+        }
+    dmc_buf_init(&conn, &alloc);
+    dmc_buf_init(&guessed, &alloc);
+    dmc_buf_init(&plain, &alloc);
+    assert_int_equal(dmc_connectivity_encode(&alloc, V, tris, T, &conn, order, pred, &err), DMC_OK);
+    assert_int_equal(dmc_permutation_encode(&alloc, order, pred, V, &guessed, &err), DMC_OK);
+    assert_int_equal(dmc_permutation_encode(&alloc, order, NULL, V, &plain, &err), DMC_OK);
+    print_message("a %u x %u grid in traversal order: PERM %zu bytes with guesses, %zu without\n", NX, NY, guessed.size,
+                  plain.size);
+    assert_int_equal(guessed.data[0], 1);
+    assert_true(guessed.size * 12 < plain.size); /* 85 against 1353 bytes */
+    assert_int_equal(dmc_permutation_decode(&alloc, guessed.data, guessed.size, V, pred, back, &err), DMC_OK);
+    assert_memory_equal(order, back, V * sizeof *order);
+    assert_int_equal(dmc_permutation_decode(&alloc, guessed.data, guessed.size, V, NULL, back, &err), DMC_ERROR_FORMAT);
+    /* shuffled: the guesses only cost, scheme 0 is kept */
+    for (i = V - 1; i > 0; i--) {
+        uint32_t j = next_random() % (i + 1), t = order[i];
+        order[i] = order[j];
+        order[j] = t;
+    }
+    guessed.size = 0;
+    assert_int_equal(dmc_permutation_encode(&alloc, order, pred, V, &guessed, &err), DMC_OK);
+    assert_int_equal(guessed.data[0], 0);
+    assert_int_equal(dmc_permutation_decode(&alloc, guessed.data, guessed.size, V, pred, back, &err), DMC_OK);
+    assert_memory_equal(order, back, V * sizeof *order);
+    for (k = 0; k < 300; k++) {
+        uint8_t bytes[96];
+        dmc_status st;
+        for (i = 0; i < sizeof bytes; i++)
+            bytes[i] = (uint8_t)next_random();
+        bytes[0] = 1;
+        st = dmc_permutation_decode(&alloc, bytes, sizeof bytes, V, pred, back, &err);
+        assert_true(st == DMC_OK || st == DMC_ERROR_FORMAT);
+        if (st == DMC_OK) {
+            memset(seen, 0, V);
+            for (i = 0; i < V; i++) {
+                assert_true(back[i] < V && !seen[back[i]]);
+                seen[back[i]] = 1;
+            }
+        }
+    }
+    dmc_buf_free(&conn);
+    dmc_buf_free(&guessed);
+    dmc_buf_free(&plain);
+    free(tris);
+    free(order);
+    free(pred);
     free(back);
     free(seen);
 }
@@ -1097,6 +1178,7 @@ int main(void)
         cmocka_unit_test(test_connectivity_repeats),
         cmocka_unit_test(test_connectivity_random_bytes),
         cmocka_unit_test(test_permutation),
+        cmocka_unit_test(test_permutation_guesses),
         cmocka_unit_test(test_connectivity_shared_meshes),
         cmocka_unit_test(test_round_trip_keep_order),
         cmocka_unit_test(test_round_trip_coddyc),

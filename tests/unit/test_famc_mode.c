@@ -57,7 +57,7 @@ static void test_encode_decode(void **state)
     print_message("chickenCrossing 60 frames, FAMC defaults: %zu bytes, %u clusters\n", n, stats.cluster_count);
     assert_int_equal(stats.segment_count, 2);
     /* the FAMC encoder uses no BLAS and no threads: its bytes are pinned */
-    assert_int_equal(n, 28531);
+    assert_int_equal(n, 28532);
     assert_int_equal(stats.cluster_count, 42);
     assert_int_equal(stats.anchor_bytes, 0);
     assert_int_equal(stats.total_bytes, n);
