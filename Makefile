@@ -289,7 +289,13 @@ NODE ?= node
 # Debian's emcc runs its JS passes with node and needs Debian's node modules (acorn)
 WASM_ENV := NODE_PATH=/usr/share/nodejs
 WASM_OUT := build/wasm
-WASM_SRC := $(DEC_SRC)
+# The default modules are built with -DDMC_NO_FAMC and without FAMC's
+# sources (c/dec/famc_*.c): FAMC's decoder would take the default web
+# decoder over its size budget, so it lives in a second module, the whole
+# decoder (FAMC included), which the package loads only for FAMC files
+# (docs/WASM.md, "Two decoders: the FAMC module")
+WASM_FAMC_SRC := $(filter c/dec/famc_%.c,$(DEC_SRC))
+WASM_SRC := $(filter-out $(WASM_FAMC_SRC),$(DEC_SRC))
 # the exports, one by one (js/src/decoder.js calls nothing else)
 WASM_EXPORTS := malloc free dmc_status_string dmc_decoder_create dmc_decoder_destroy dmc_decoder_set_memory_limit \
                 dmc_decoder_push dmc_decoder_finish dmc_decoder_next dmc_decoder_info \
@@ -301,16 +307,22 @@ WASM_SPACE := $(WASM_EMPTY) $(WASM_EMPTY)
 # the same determinism flags as the native build: native and wasm decode to the same bits
 WASM_CFLAGS := -std=c99 $(WARN) $(FPFLAGS) -DNDEBUG -Iinclude
 # -Oz at the link runs Debian's wasm-opt (binaryen) -Oz, which also strips
-# names and debug sections; emmalloc is 5 KB smaller than dlmalloc and no slower
+# names and debug sections (--converge: its passes again until the module
+# stops shrinking, 0.25 KB gzipped); emmalloc is 5 KB smaller than dlmalloc
+# and no slower
 WASM_LDFLAGS := -Oz --no-entry -sSTANDALONE_WASM -sALLOW_MEMORY_GROWTH -sTOTAL_STACK=1MB \
-                -sINITIAL_MEMORY=4MB -sMALLOC=emmalloc \
+                -sINITIAL_MEMORY=4MB -sMALLOC=emmalloc -sBINARYEN_EXTRA_PASSES=--converge \
                 -sEXPORTED_FUNCTIONS=$(subst $(WASM_SPACE),$(WASM_COMMA),$(strip $(WASM_EXPORTS:%=_%)))
 # WASM_SIMD=1: also build with -msimd128; WASM_SIMD_DEFAULT=true:
 # createDecoder() picks it where the engine validates it (set from the
 # measurements in docs/WASM.md; `make wasm-bench` repeats them)
 WASM_SIMD ?= 1
 WASM_SIMD_DEFAULT ?= true
-WASM_BIN := $(WASM_OUT)/dmc_decoder.wasm $(if $(filter 1,$(WASM_SIMD)),$(WASM_OUT)/dmc_decoder_simd.wasm)
+WASM_DEFAULT_BIN := $(WASM_OUT)/dmc_decoder.wasm $(if $(filter 1,$(WASM_SIMD)),$(WASM_OUT)/dmc_decoder_simd.wasm)
+# the FAMC module: scalar only, for every engine (SIMD decodes FAMC files
+# 7% faster, not worth a fourth file: docs/WASM.md)
+WASM_FAMC_BIN := $(WASM_OUT)/dmc_decoder_famc.wasm
+WASM_BIN := $(WASM_DEFAULT_BIN) $(WASM_FAMC_BIN)
 # -Oz everywhere: a page fetches the wasm (against -Os/-O2 it costs 4-8% of
 # decode time and saves 2.4 and 11.6 KB gzipped). The SIMD build compiles
 # the per-frame sum (dmc_decoder_frame_positions, what a player pays every
@@ -322,24 +334,33 @@ JS_DIST := $(addprefix js/dist/,index.mjs index.cjs embedded.mjs embedded.cjs dm
 
 .PHONY: wasm js vectors wasm-bench wasm-sizes js-clean
 
-## wasm: the decoder as standalone WebAssembly, scalar and SIMD (build/wasm/)
+## wasm: the decoder as standalone WebAssembly: scalar and SIMD without FAMC, the FAMC module (build/wasm/)
 wasm: $(WASM_BIN)
 
-$(WASM_OUT)/scalar/%.o: %.c $(DEC_HDR)
+# objects: build/wasm/default/{scalar,simd}/ (with -DDMC_NO_FAMC), build/wasm/famc/scalar/
+$(WASM_OUT)/default/scalar/%.o: %.c $(DEC_HDR)
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  EMCC    $<")
-	$(Q)$(WASM_ENV) $(EMCC) $(WASM_CFLAGS) $(INC_dec) -Oz -c $< -o $@
+	$(Q)$(WASM_ENV) $(EMCC) $(WASM_CFLAGS) -DDMC_NO_FAMC $(INC_dec) -Oz -c $< -o $@
 
-$(WASM_OUT)/simd/%.o: %.c $(DEC_HDR)
+$(WASM_OUT)/default/simd/%.o: %.c $(DEC_HDR)
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  EMCC    $< (simd)")
-	$(Q)$(WASM_ENV) $(EMCC) $(WASM_CFLAGS) $(INC_dec) $(if $(filter $<,$(WASM_HOT)),-O2,-Oz) -msimd128 -c $< -o $@
+	$(Q)$(WASM_ENV) $(EMCC) $(WASM_CFLAGS) -DDMC_NO_FAMC $(INC_dec) $(if $(filter $<,$(WASM_HOT)),-O2,-Oz) -msimd128 -c $< -o $@
 
-$(WASM_OUT)/dmc_decoder.wasm: WASM_ARCH :=
+$(WASM_OUT)/famc/scalar/%.o: %.c $(DEC_HDR)
+	@mkdir -p $(dir $@)
+	@$(if $(Q),echo "  EMCC    $< (famc)")
+	$(Q)$(WASM_ENV) $(EMCC) $(WASM_CFLAGS) $(INC_dec) -Oz -c $< -o $@
+
+$(WASM_OUT)/dmc_decoder.wasm $(WASM_OUT)/dmc_decoder_famc.wasm: WASM_ARCH :=
 $(WASM_OUT)/dmc_decoder_simd.wasm: WASM_ARCH := -msimd128
-$(WASM_OUT)/dmc_decoder.wasm: $(WASM_SRC:%.c=$(WASM_OUT)/scalar/%.o)
-$(WASM_OUT)/dmc_decoder_simd.wasm: $(WASM_SRC:%.c=$(WASM_OUT)/simd/%.o)
-$(WASM_BIN): wasm/layout_check.c
+$(WASM_OUT)/dmc_decoder.wasm: $(WASM_SRC:%.c=$(WASM_OUT)/default/scalar/%.o)
+$(WASM_OUT)/dmc_decoder_simd.wasm: $(WASM_SRC:%.c=$(WASM_OUT)/default/simd/%.o)
+$(WASM_OUT)/dmc_decoder_famc.wasm: $(DEC_SRC:%.c=$(WASM_OUT)/famc/scalar/%.o)
+# (and the Makefile: the objects are secondary, .SECONDARY above, so a
+# module built with other flags or sources is relinked only through it)
+$(WASM_BIN): wasm/layout_check.c Makefile
 	@$(if $(Q),echo "  LD      $@")
 	$(Q)$(WASM_ENV) $(EMCC) $(WASM_CFLAGS) $(WASM_ARCH) -fsyntax-only wasm/layout_check.c
 	$(Q)$(WASM_ENV) $(EMCC) $(WASM_ARCH) $(filter %.o,$^) $(WASM_LDFLAGS) -o $@.tmp.wasm
@@ -350,7 +371,7 @@ js: $(JS_DIST)
 
 $(JS_DIST) &: $(WASM_BIN) wasm/pack.mjs $(wildcard js/src/*.js) js/src/index.d.ts
 	@$(if $(Q),echo "  PACK    js/dist")
-	$(Q)$(NODE) wasm/pack.mjs --wasm $(WASM_OUT)/dmc_decoder.wasm \
+	$(Q)$(NODE) wasm/pack.mjs --wasm $(WASM_OUT)/dmc_decoder.wasm --famc $(WASM_OUT)/dmc_decoder_famc.wasm \
 	  $(if $(filter 1,$(WASM_SIMD)),--simd $(WASM_OUT)/dmc_decoder_simd.wasm --simd-default $(WASM_SIMD_DEFAULT)) \
 	  --version $(VERSION) --src js/src --out js/dist $(if $(Q),> /dev/null)
 

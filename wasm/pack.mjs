@@ -3,6 +3,7 @@
 // (run by `make js`; docs/WASM.md).
 //
 //   node wasm/pack.mjs --wasm build/wasm/dmc_decoder.wasm [--simd build/wasm/dmc_decoder_simd.wasm]
+//                      --famc build/wasm/dmc_decoder_famc.wasm
 //                      [--simd-default true|false] --version 0.1.0 [--src js/src] [--out js/dist]
 //
 // Reads js/src/decoder.js (a function body ending in `return {api}`, with a
@@ -11,8 +12,10 @@
 //   dist/index.mjs        ES module, the default entry: loads the one wasm
 //                         file it needs from beside it (wasm_fetch.js)
 //   dist/index.cjs        CommonJS, the default for require(): reads it (wasm_node.js)
-//   dist/dmc_decoder.wasm, dist/dmc_decoder_simd.wasm   the two builds
-//   dist/embedded.mjs     ES module with both builds inside as base64 (wasm_embedded.js)
+//   dist/dmc_decoder.wasm, dist/dmc_decoder_simd.wasm   the two builds (without FAMC)
+//   dist/dmc_decoder_famc.wasm   the FAMC module (scalar), loaded only for FAMC files
+//   dist/embedded.mjs     ES module with both builds and the FAMC module
+//                         inside as base64 (wasm_embedded.js)
 //   dist/dmc_decoder.js   classic script (<script src>: one global, DMC),
 //                         and CommonJS when required; embedded too
 //   dist/embedded.cjs     CommonJS, embedded: requires dmc_decoder.js
@@ -28,14 +31,15 @@ import { join } from 'node:path';
 const args = { src: 'js/src', out: 'js/dist', 'simd-default': 'true' };
 for (let i = 2; i < process.argv.length; i += 2) {
   const k = process.argv[i].replace(/^--/, '');
-  if (!(k in { wasm: 1, simd: 1, 'simd-default': 1, version: 1, src: 1, out: 1 }) || i + 1 >= process.argv.length) {
+  if (!(k in { wasm: 1, simd: 1, famc: 1, 'simd-default': 1, version: 1, src: 1, out: 1 }) ||
+      i + 1 >= process.argv.length) {
     console.error(`pack.mjs: bad argument ${process.argv[i]}`);
     process.exit(2);
   }
   args[k] = process.argv[i + 1];
 }
-if (!args.wasm || !args.version) {
-  console.error('pack.mjs: --wasm and --version are required');
+if (!args.wasm || !args.famc || !args.version) {
+  console.error('pack.mjs: --wasm, --famc and --version are required');
   process.exit(2);
 }
 
@@ -51,9 +55,10 @@ function loadAcorn() {
 const acorn = loadAcorn();
 
 // Drops comments and indentation. A line break between two tokens stays
-// one (so automatic semicolon insertion reads the code as before); other
-// whitespace goes unless the two tokens would run together. Comments that
-// bundlers read (webpackIgnore, @vite-ignore) are kept.
+// one (so automatic semicolon insertion reads the code as before), except
+// after ; { , ( [ : and before ) ] } , ; . : where no line break can matter;
+// other whitespace goes unless the two tokens would run together. Comments
+// that bundlers read (webpackIgnore, @vite-ignore) are kept.
 function minify(src) {
   const comments = [];
   const tokens = [...acorn.tokenizer(src, { ecmaVersion: 'latest', sourceType: 'module',
@@ -66,7 +71,8 @@ function minify(src) {
     const text = src.slice(t.start, t.end);
     if (prev) {
       const gap = src.slice(prev.end, t.start);
-      if (/[\n\r\u2028\u2029]/.test(gap)) out += '\n' + kept;
+      if (/[\n\r\u2028\u2029]/.test(gap) && !joins(src.slice(prev.start, prev.end), text)) out += '\n' + kept;
+      else if (/[\n\r\u2028\u2029]/.test(gap)) out += runTogether(out[out.length - 1], text[0]) ? ' ' + kept : kept;
       else if (kept) out += ' ' + kept;
       else if (gap && runTogether(out[out.length - 1], text[0])) out += ' ';
     }
@@ -74,6 +80,11 @@ function minify(src) {
     prev = t;
   }
   return out;
+}
+
+// whether a line break between these two tokens can go
+function joins(a, b) {
+  return (a.length === 1 && ';{,([:'.includes(a)) || (b.length === 1 && ')]},;.:'.includes(b));
 }
 
 // whether two characters would join into one token (a name, a number,
@@ -92,6 +103,7 @@ function describe(path) {
 
 const scalar = describe(args.wasm);
 const simd = args.simd ? describe(args.simd) : null;
+const famc = describe(args.famc);
 const build = { wasm: scalar.info, simd: simd ? simd.info : null, simdByDefault: !!simd && args['simd-default'] === 'true' };
 
 function fill(text, values) {
@@ -117,6 +129,7 @@ function body(loader, values = {}) {
 const embedded = body('wasm_embedded.js', {
   '@WASM_BASE64@': scalar.bytes.toString('base64'),
   '@WASM_SIMD_BASE64@': simd ? simd.bytes.toString('base64') : '',
+  '@WASM_FAMC_BASE64@': famc.bytes.toString('base64'),
 });
 
 const names = ['createDecoder', 'DMCError', 'STATUS', 'version', 'simdSupported', 'build'];
@@ -156,7 +169,9 @@ function write(name, data) {
 }
 for (const [name, text] of Object.entries(outputs)) write(name, text);
 write('dmc_decoder.wasm', scalar.bytes);
+write('dmc_decoder_famc.wasm', famc.bytes);
 if (simd) write('dmc_decoder_simd.wasm', simd.bytes);
 else rmSync(join(args.out, 'dmc_decoder_simd.wasm'), { force: true }); // no stale build in the package
 console.log(`pack.mjs: ${args.out}: wasm ${build.wasm.bytes} B${build.simd ? `, simd ${build.simd.bytes} B` : ''}` +
+            `, famc ${famc.info.bytes} B` +
             `, SIMD by default: ${build.simdByDefault}`);

@@ -83,7 +83,7 @@ function updateStats() {
     (a.segmentCount > 1 ? ' (' + Math.ceil(a.frameCount / a.segmentCount) + ' frames each)' : '');
   $('segment-note').hidden = a.segmentCount <= 1;
   // per segment: its basis vectors in so far, "of B" while it still refines
-  const bs = [...new Set(a.segments.filter(Boolean).map((s) =>
+  const bs = [...new Set(a.segments.filter(Boolean).map((s) => s.positions ? 'none (FAMC)' :
     s.complete ? String(s.basisCount) : s.basisCount + ' of ' + s.basisTotal + ' (refining)'))];
   $('s-basis').textContent = bs.length ? bs.join(', ') : '–';
   $('s-fps').textContent = a.fps.toFixed(2);
@@ -136,15 +136,17 @@ function seek(frame) {
 // ---- drawing -----------------------------------------------------------------------------
 
 // The frame's positions from its segment (the sum of js/src/index.d.ts,
-// "Segment"), then area-weighted vertex normals: a few ms a frame for
-// pdance's 7061 vertices, done only when the frame changes.
+// "Segment"; a FAMC segment has them as they are), then area-weighted
+// vertex normals: a few ms a frame for pdance's 7061 vertices, done only
+// when the frame changes.
 function vertexNormals(frame) {
   const a = state.animation, V = a.vertexCount, tri = a.indices;
   const s = state.segments.find((g) => g && frame >= g.firstFrame && frame < g.firstFrame + g.frameCount);
   if (!s) return null;
   const F = s.frameCount, B = s.basisCount, t = frame - s.firstFrame;
-  const p = new Float32Array(V * 3), n = state.normals && state.normals.length === V * 3 ? state.normals : new Float32Array(V * 3);
-  for (let c = 0; c < 3; c++) {
+  const n = state.normals && state.normals.length === V * 3 ? state.normals : new Float32Array(V * 3);
+  const p = s.positions ? s.positions.subarray(t * V * 3, (t + 1) * V * 3) : new Float32Array(V * 3);
+  for (let c = 0; c < 3 && !s.positions; c++) {
     const row = (c * F + t) * B, m = s.mean[c * F + t];
     for (let v = 0; v < V; v++) p[v * 3 + c] = m;
     for (let j = 0; j < B; j++) {

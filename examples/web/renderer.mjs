@@ -14,7 +14,10 @@
 //             T of y, T of z, then one texel (mean x, mean y, mean z, 0).
 //
 // A frame costs one integer uniform (the row); the position needs no vertex
-// attribute: gl_VertexID is the vertex index. The one attribute is the
+// attribute: gl_VertexID is the vertex index. A FAMC segment (mode 2) has
+// no PCA: its positions themselves (segment.positions) go up a frame at a
+// time into an RGB32F texture of the vertices (rows of TEX_WIDTH texels),
+// which reconstruct() reads as it is (uDirect), bit for bit. The one attribute is the
 // vertex normal of the frame, which the player computes on the CPU
 // (setNormals; until then, or with ?shading=flat, the fragment shader takes
 // face normals from screen-space derivatives). The same shader
@@ -29,8 +32,10 @@ uniform highp sampler2D uBasis;
 uniform int uTexels;   // T = ceil(B / 4)
 uniform int uRow;      // frame within the segment
 uniform int uWidth;    // width of the features texture
+uniform int uDirect;   // FAMC: uFeatures holds the frame's positions
 
 vec3 reconstruct(int v) {
+  if (uDirect != 0) return texelFetch(uFeatures, ivec2(v % uWidth, v / uWidth), 0).xyz;
   vec3 p = texelFetch(uBasis, ivec2(3 * uTexels, uRow), 0).xyz;
   int base = v * uTexels;
   for (int k = 0; k < uTexels; k++) {
@@ -130,7 +135,7 @@ function program(gl, vs, fs, feedback) {
   if (!gl.getProgramParameter(p, gl.LINK_STATUS))
     throw new Error('WebGL2 program does not link: ' + gl.getProgramInfoLog(p));
   const u = {};
-  for (const name of ['uFeatures', 'uBasis', 'uTexels', 'uRow', 'uWidth', 'uView', 'uProj', 'uColor', 'uSmooth',
+  for (const name of ['uFeatures', 'uBasis', 'uTexels', 'uRow', 'uWidth', 'uDirect', 'uView', 'uProj', 'uColor', 'uSmooth',
                       'uMapped', 'uTextured', 'uTexture'])
     u[name] = gl.getUniformLocation(p, name);
   return { p, u };
@@ -284,8 +289,10 @@ export class Renderer {
   }
 
   // uploads one decoded segment (or a preview of it, which a later call
-  // replaces); its JS arrays may be dropped afterwards
+  // replaces); its JS arrays may be dropped afterwards, but for a FAMC
+  // segment's positions, which go up when one of its frames is drawn
   addSegment(segment) {
+    if (segment.positions) return this.addPositions(segment);
     const gl = this.gl, s = packSegment(segment, this.vertexCount), old = this.segments[segment.index];
     if (s.featureHeight > this.maxTextureSize || s.frames > this.maxTextureSize)
       throw new Error('segment ' + segment.index + ' is too large for this GPU\'s textures (' +
@@ -301,6 +308,19 @@ export class Renderer {
       features: floatTexture(gl, TEX_WIDTH, s.featureHeight, s.features),
       basis: floatTexture(gl, s.basisWidth, s.frames, s.basis),
     };
+  }
+
+  // a FAMC segment: a texture for one frame's positions (filled by bind)
+  addPositions(segment) {
+    const gl = this.gl, rows = Math.ceil(this.vertexCount / TEX_WIDTH);
+    if (rows > this.maxTextureSize) throw new Error('the mesh is too large for this GPU\'s textures');
+    const t = gl.createTexture();
+    gl.bindTexture(gl.TEXTURE_2D, t);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.NEAREST);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
+    gl.texStorage2D(gl.TEXTURE_2D, 1, gl.RGB32F, TEX_WIDTH, rows);
+    this.segments[segment.index] = { firstFrame: segment.firstFrame, frameCount: segment.frameCount, T: 0,
+                                     positions: segment.positions, shown: -1, features: t, basis: null };
   }
 
   segmentOf(frame) {
@@ -322,6 +342,18 @@ export class Renderer {
     gl.uniform1i(prog.u.uTexels, s.T);
     gl.uniform1i(prog.u.uRow, frame - s.firstFrame);
     gl.uniform1i(prog.u.uWidth, TEX_WIDTH);
+    gl.uniform1i(prog.u.uDirect, s.positions ? 1 : 0);
+    if (s.positions && s.shown !== frame) {
+      // this frame's positions, x y z a texel, straight from the decoder's array
+      const V = this.vertexCount, full = Math.floor(V / TEX_WIDTH), at = (frame - s.firstFrame) * V * 3;
+      gl.activeTexture(gl.TEXTURE0);
+      gl.bindTexture(gl.TEXTURE_2D, s.features);
+      gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
+      if (full) gl.texSubImage2D(gl.TEXTURE_2D, 0, 0, 0, TEX_WIDTH, full, gl.RGB, gl.FLOAT, s.positions, at);
+      if (V > full * TEX_WIDTH)
+        gl.texSubImage2D(gl.TEXTURE_2D, 0, 0, full, V - full * TEX_WIDTH, 1, gl.RGB, gl.FLOAT, s.positions, at + full * TEX_WIDTH * 3);
+      s.shown = frame;
+    }
     return true;
   }
 

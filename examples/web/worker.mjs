@@ -9,8 +9,9 @@ onmessage = async ({ data: url }) => {
   for await (const e of decoder.stream(await fetch(url))) {
     if (e.type === 'header') postMessage({ indices: e.animation.indices }, [e.animation.indices.buffer]);
     if (e.type === 'segment') {
-      const { mean, basis, features } = e.segment;
-      postMessage({ index: e.index, mean, basis, features }, [mean.buffer, basis.buffer, features.buffer]);
+      const { frameCount, mean, basis, features, positions } = e.segment;
+      const arrays = positions ? { positions } : { mean, basis, features }; // FAMC: its positions
+      postMessage({ index: e.index, frameCount, ...arrays }, Object.values(arrays).map((a) => a.buffer));
       e.animation.releaseSegment(e.index);
     }
   }

@@ -5,14 +5,18 @@
 // in the @...@ placeholders and returns the API object this file ends with.
 //
 // The body uses nothing but ECMAScript and WebAssembly; a loader defines
-// builtinWasm(simd), the package's own build (a Response, bytes or a
-// promise of either), and fetchWasm(url), a URL the caller gave.
+// builtinWasm(k), the package's own build FILES[k] (a Response, bytes or a
+// promise of either; bytes when it has them at hand, so that decode() can
+// compile the FAMC module at once), and fetchWasm(url), a URL the caller gave.
 'use strict';
 
 var SIMD_BY_DEFAULT = '@SIMD_BY_DEFAULT@' === 'true';
 var VERSION = '@VERSION@';
 var BUILD = '@BUILD@'; // JSON: sizes and SHA-256 of the package's wasm builds
-var FILES = ['dmc_decoder.wasm', 'dmc_decoder_simd.wasm']; // scalar, SIMD
+// scalar, SIMD; then the FAMC module (scalar: the whole decoder, FAMC
+// included), which the default builds (made with DMC_NO_FAMC) leave out:
+// loaded only for a file in FAMC mode (docs/WASM.md)
+var FILES = ['dmc_decoder.wasm', 'dmc_decoder_simd.wasm', 'dmc_decoder_famc.wasm'];
 
 // @LOADER@ (pack.mjs puts the entry's loader here, before anything runs)
 
@@ -122,16 +126,25 @@ function ioError(what) {
 
 // The package's own builds, compiled once per build and shared by every
 // decoder (a failed load is tried again by the next createDecoder()).
-var compiled = {};
-function builtin(simd) {
-  var key = simd ? 1 : 0;
-  if (!compiled[key]) {
-    compiled[key] = new Promise(function (resolve) { resolve(builtinWasm(simd)); })
-      .catch(ioError(FILES[key])).then(compileAny);
+// sync: the Module now (from bytes the loader has at hand), else undefined.
+var compiled = {}, modules = {};
+function builtin(key, sync) {
+  var m = modules[key], b;
+  if (!m && !compiled[key]) {
+    try {
+      b = builtinWasm(key);
+      if (sync && ArrayBuffer.isView(b)) return (modules[key] = new WebAssembly.Module(b));
+    } catch (e) {
+      b = Promise.reject(e);
+    }
+    compiled[key] = Promise.resolve(b).catch(ioError(FILES[key])).then(compileAny)
+      .then(function (x) { return (modules[key] = x); });
     compiled[key].catch(function () { compiled[key] = null; });
   }
-  return compiled[key];
+  return sync ? m : m ? Promise.resolve(m) : compiled[key];
 }
+
+var IMPORTS = { env: { emscripten_notify_memory_growth: function () {} } };
 
 // options.wasm: a URL, a Response, bytes or a Module, or a function of the
 // file name returning one (or a promise of one). Not cached: the caller
@@ -146,9 +159,10 @@ function given(source, file) {
 }
 
 class Wasm {
-  constructor(instance) {
+  constructor(instance, maxMemory) {
     var e = instance.exports;
     this.e = e;
+    this.maxMemory = maxMemory;
     this.memory = e.memory;
     this.buffer = null;
     if (e._initialize) e._initialize();
@@ -212,31 +226,62 @@ var registry = typeof FinalizationRegistry === 'function'
 
 // Owns one C dmc_decoder; what it decodes is published on its Animation.
 class Session {
-  constructor(wasm, options) {
-    var w = wasm;
-    this.w = w;
+  constructor(decoder, options) {
+    this.d = decoder;
     this.finished = false;
     this.error = null;
     this.seen = false; // an event (and so the animation) has been handed out
+    this.held = { ptr: 0, frame: 0, w: null, release: function () {
+      if (this.ptr) { this.w.e.dmc_decoder_destroy(this.ptr); this.ptr = 0; }
+      if (this.frame) { this.w.free(this.frame); this.frame = 0; }
+    } };
+    // the bytes so far, kept (not decoded) until HEAD's coding mode is in
+    // (null once the module is picked); wait: a FAMC file's module is loading
+    this.kept = new Uint8Array(0);
+    this.wait = null;
+    this.open(decoder._w);
+    this.animation = new Animation(this, options || {});
+    if (registry) registry.register(this.animation, this.held, this.held);
+  }
+
+  // a C decoder in instance w
+  open(w) {
     var st = w.e.dmc_decoder_create(0, w.scratch + EVENT_OFF, w.scratch);
     if (st !== 0) throw w.fail(st);
     w.u8();
-    this.ptr = w.U32[(w.scratch + EVENT_OFF) >> 2];
+    this.w = this.held.w = w;
+    this.ptr = this.held.ptr = w.U32[(w.scratch + EVENT_OFF) >> 2];
     // the cap is the C decoder's: a file that needs more fails before the
     // allocation, so the instance's memory does not grow for it
     st = w.maxMemory ? w.e.dmc_decoder_set_memory_limit(this.ptr, BigInt(w.maxMemory), w.scratch) : 0;
     if (st !== 0) {
-      w.e.dmc_decoder_destroy(this.ptr);
+      this.held.release();
       throw w.fail(st);
     }
-    this.framePtr = 0;
-    var held = { ptr: this.ptr, frame: 0, w: w, release: function () {
-      if (this.ptr) { w.e.dmc_decoder_destroy(this.ptr); this.ptr = 0; }
-      if (this.frame) { w.free(this.frame); this.frame = 0; }
-    } };
-    this.held = held;
-    this.animation = new Animation(this, options || {});
-    if (registry) registry.register(this.animation, held, held);
+  }
+
+  // Picks the module once the bytes reach HEAD's coding mode (signature 8
+  // bytes, chunk header 8, the mode a u32 at payload byte 28: file byte
+  // 44; encoders write HEAD first, and the FAMC module reads every file
+  // anyway): FAMC (2) goes to the FAMC module, when it is at hand; then the
+  // kept bytes are decoded. `end`: no more bytes will come.
+  pick(end) {
+    var k = this.kept, self = this, w;
+    if (k.length < 48 && !end) return;
+    if (k.length > 47 && new DataView(k.buffer).getUint32(44, true) === 2 && !(w = this.d._famcNow())) {
+      this.wait = this.wait || this.d.loadFamc().catch(function (e) { self.error = e; });
+      if (!end) return;
+      // a synchronous call cannot wait for the download
+      var e = new DMCError('DMC_ERROR_UNSUPPORTED', 'a FAMC file: await decoder.loadFamc()');
+      e.famc = this.wait;
+      throw e;
+    }
+    this.kept = this.wait = null;
+    if (w) {
+      this.held.release();
+      this.open(w);
+    }
+    this.feed(k);
   }
 
   alive() {
@@ -254,6 +299,12 @@ class Session {
     var w = this.w;
     this.check();
     if (this.finished) throw invalid('push after the end of the stream');
+    var k = this.kept;
+    if (k) {
+      (this.kept = new Uint8Array(k.length + bytes.length)).set(k);
+      this.kept.set(bytes, k.length);
+      return this.pick();
+    }
     var p = w.stage(bytes);
     var st = w.e.dmc_decoder_push(this.ptr, p, bytes.length, w.scratch);
     if (st !== 0) this.raise(st);
@@ -262,15 +313,19 @@ class Session {
   end() {
     this.check();
     if (this.finished) throw invalid('the stream has already ended');
+    if (this.kept) this.pick(true);
     this.finished = true;
     this.w.e.dmc_decoder_finish(this.ptr);
   }
 
   // Decodes up to the next event: returns it, or null when more bytes are needed.
   next() {
-    var w = this.w, ev = w.scratch + EVENT_OFF, a = this.animation;
+    var a = this.animation;
     if (a.complete) return null; // after 'end' (the caller may have disposed it already)
     this.check();
+    if (this.kept) this.pick(); // the FAMC module may have come
+    if (this.kept) return null;
+    var w = this.w, ev = w.scratch + EVENT_OFF;
     var st = w.e.dmc_decoder_next(this.ptr, ev, w.scratch);
     if (st !== 0) this.raise(st);
     w.u8();
@@ -363,6 +418,7 @@ class Animation {
     this.frameCount = 0;
     this.segmentCount = 0;
     this.anchorCount = 0;
+    this.mode = 0;
     this.fps = 0;
     this.startFrame = 0;
     this.sampling = 1;
@@ -391,6 +447,7 @@ class Animation {
     this.startFrame = w.F64[(info + 32) >> 3];
     this.sampling = w.F64[(info + 40) >> 3];
     this.hasOriginalOrder = w.I32[(info + 48) >> 2] !== 0;
+    this.mode = w.U32[u + 13];
     this.originalOrder = this._originalOrder && this.hasOriginalOrder;
     this.duration = this.frameCount / this.fps;
     var n = this.triangleCount * 3, t = w.e.dmc_decoder_triangles(s.ptr) >>> 0;
@@ -427,8 +484,11 @@ class Animation {
     w.u8();
     var u = view >> 2, F = w.U32[u + 1], B = w.U32[u + 2], V = this.vertexCount;
     var mean = w.U32[u + 3] >>> 2, basis = w.U32[u + 4] >>> 2, features = w.U32[u + 5] >>> 2;
-    var total = w.U32[u + 6], stride = w.U32[u + 7], rows;
-    if (stride === B) {
+    var total = w.U32[u + 6], stride = w.U32[u + 7], positions = w.U32[u + 8] >>> 2, rows = null;
+    if (positions) {
+      // FAMC: the segment's positions, frame t at t V 3 (mean, basis and features null)
+      positions = w.F32.slice(positions, positions + 3 * F * V);
+    } else if (stride === B) {
       rows = w.F32.slice(basis, basis + 3 * F * B);
     } else {
       // a preview's basis rows have room for the vectors still to come
@@ -442,9 +502,10 @@ class Animation {
       basisCount: B,
       basisTotal: total,
       complete: B === total,
-      mean: w.F32.slice(mean, mean + 3 * F),
+      mean: rows && w.F32.slice(mean, mean + 3 * F),
       basis: rows,
-      features: w.F32.slice(features, features + B * V),
+      features: rows && w.F32.slice(features, features + B * V),
+      positions: positions || null,
       released: false
     };
     this.segments[index] = seg;
@@ -550,12 +611,30 @@ async function* chunksOf(source) {
 
 class Decoder {
   constructor(instance, simd, maxMemory) {
-    this._w = new Wasm(instance);
-    this._w.maxMemory = maxMemory;
+    this._w = new Wasm(instance, maxMemory);
     this._session = null;
+    this._famc = this._load = null; // the FAMC module's instance, once a FAMC file needed it
     this.simd = simd;
     this.version = VERSION;
     this.maxMemory = maxMemory === 0 ? Infinity : maxMemory;
+  }
+
+  // The FAMC module's instance if it can be had now (loaded, or compiled
+  // from bytes the loader has at hand: Node, embedded), else null
+  _famcNow(i) {
+    try {
+      this._famc = this._famc || new Wasm(i || new WebAssembly.Instance(builtin(2, true), IMPORTS), this._w.maxMemory);
+    } catch (e) { /* not at hand: loadFamc() */ }
+    return this._famc;
+  }
+
+  // Loads the FAMC module (compiled once per process) into this decoder;
+  // resolves to the decoder. A FAMC file needs it: stream() and push() wait
+  // for it, decode() and end() cannot (where it is not at hand).
+  loadFamc() {
+    var self = this;
+    return (this._load = this._load || builtin(2).then(function (m) { return WebAssembly.instantiate(m, IMPORTS); })
+      .then(function (i) { self._famcNow(i); return self; }, function (e) { self._load = null; throw e; }));
   }
 
   // Bytes of wasm memory this decoder's instance holds (it grows, never shrinks).
@@ -566,7 +645,7 @@ class Decoder {
   // Decodes a whole file. Throws DMCError on invalid or truncated input.
   decode(bytes, options) {
     asBytes(bytes, 'decode'); // checked here, so that the message names decode, not the push it calls
-    var s = new Session(this._w, options);
+    var s = new Session(this, options);
     try {
       s.push(bytes);
       s.finish();
@@ -585,13 +664,14 @@ class Decoder {
   // then {type: 'end'}. Every event carries `animation`. Breaking out of
   // the loop cancels a ReadableStream source.
   async *stream(source, options) {
-    var s = new Session(this._w, options), e;
+    var s = new Session(this, options), e;
     try {
       for await (var chunk of chunksOf(source)) {
         var bytes = asBytes(chunk, 'stream');
         // one event at a time: each segment is yielded before the next is decoded
         for (var at = 0; at < bytes.length; at += PIECE) {
           s.feed(bytes.subarray(at, at + PIECE));
+          if (s.wait) await s.wait; // a FAMC file: its module
           while ((e = s.next())) yield e;
         }
       }
@@ -624,7 +704,8 @@ class Decoder {
     try {
       return s.finish();
     } catch (e) {
-      s.abandon();
+      if (e.famc) this._session = s; // still open: end() again once the FAMC module is in
+      else s.abandon();
       throw e;
     }
   }
@@ -637,7 +718,7 @@ class Decoder {
   }
 
   _open() {
-    this._session = new Session(this._w, this._pushOptions);
+    this._session = new Session(this, this._pushOptions);
     this._pushOptions = undefined;
   }
 }
@@ -667,11 +748,9 @@ async function createDecoder(options) {
   if (simd && !simdSupported())
     throw new DMCError('DMC_ERROR_UNSUPPORTED', 'this engine has no WebAssembly SIMD (or the package has no SIMD build)');
   var source = options && options.wasm;
-  var module = await (source === undefined || source === null ? builtin(simd) : given(source, FILES[simd ? 1 : 0]));
-  var instance = await WebAssembly.instantiate(module, {
-    env: { emscripten_notify_memory_growth: function () {} }
-  });
-  return new Decoder(instance, simd, cap);
+  var module = await (source === undefined || source === null ? builtin(simd ? 1 : 0) : given(source, FILES[simd ? 1 : 0]));
+  var d = new Decoder(await WebAssembly.instantiate(module, IMPORTS), simd, cap);
+  return options && options.famc ? d.loadFamc() : d;
 }
 
 return {

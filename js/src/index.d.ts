@@ -30,6 +30,9 @@ export declare class DMCError extends Error {
   readonly detail: string;
   /** thrown by Decoder.push() or end(): the events that call completed before the error */
   readonly events?: DecodeEvent[];
+  /** thrown by decode() or end() for a FAMC file whose module is not loaded
+   * yet (DMC_ERROR_UNSUPPORTED): the load it started; call again once it settles */
+  readonly famc?: Promise<unknown>;
 }
 
 /** One segment: frames firstFrame .. firstFrame + frameCount - 1 as a PCA.
@@ -37,7 +40,10 @@ export declare class DMCError extends Error {
  * t = frame - firstFrame and axis a (0 x, 1 y, 2 z), vertex v (decoder order):
  *   p = mean[a*F + t] + sum over j = 0..B-1 of features[j*V + v] * basis[(a*F + t)*B + j]
  * (in float32, ascending j, no fused multiply-add: what positionsAt computes,
- * and what a vertex shader can compute from these arrays). */
+ * and what a vertex shader can compute from these arrays).
+ * A FAMC segment (Animation.mode 2) has no PCA: `positions` holds its
+ * frames themselves, and mean, basis and features are null (basisCount and
+ * basisTotal 0; it arrives whole, complete). */
 export interface Segment {
   readonly index: number;
   readonly firstFrame: number;
@@ -48,12 +54,15 @@ export interface Segment {
   readonly basisTotal: number;
   /** all basis vectors are in: these arrays are final (a preview's are replaced by the next event's) */
   readonly complete: boolean;
-  /** 3F floats: x over the frames, then y, then z */
-  readonly mean: Float32Array;
-  /** 3F x B floats, row (a*F + t) holds the B coefficients of that frame and axis */
-  readonly basis: Float32Array;
-  /** B x V floats, basis vector j's feature of vertex v at j*V + v */
-  readonly features: Float32Array;
+  /** 3F floats: x over the frames, then y, then z (null: FAMC) */
+  readonly mean: Float32Array | null;
+  /** 3F x B floats, row (a*F + t) holds the B coefficients of that frame and axis (null: FAMC) */
+  readonly basis: Float32Array | null;
+  /** B x V floats, basis vector j's feature of vertex v at j*V + v (null: FAMC) */
+  readonly features: Float32Array | null;
+  /** FAMC: F x V x 3 floats, frame t's vertex v at (t*V + v)*3 (x, y, z; decoder
+   * order: positionsAt(firstFrame + t) without originalOrder); null in the other modes */
+  readonly positions: Float32Array | null;
   /** true after Animation.releaseSegment: the arrays stay, positionsAt refuses its frames */
   readonly released: boolean;
 }
@@ -83,6 +92,8 @@ export interface Animation {
   readonly frameCount: number;
   readonly segmentCount: number;
   readonly anchorCount: number;
+  /** the coding mode: 0 Laplacian (PCA), 1 Coddyc (PCA), 2 FAMC (segments carry positions) */
+  readonly mode: 0 | 1 | 2;
   /** frames per second */
   readonly fps: number;
   /** frameCount / fps, seconds */
@@ -165,6 +176,12 @@ export interface Decoder {
   end(): DecodeEvent[];
   /** Options of the next push() stream (before its first push). */
   begin(options?: DecodeOptions): this;
+  /** Loads the FAMC module (dmc_decoder_famc.wasm, compiled once per page or
+   * process) into this decoder; resolves to it. FAMC files need it: stream()
+   * and push() wait for it by themselves; decode() and end() are synchronous
+   * and, where it cannot be read at once (a browser's default entry), throw
+   * DMC_ERROR_UNSUPPORTED (error.famc: this load) until it is in. */
+  loadFamc(): Promise<this>;
 }
 
 /** Where a wasm build can come from: a URL (fetched; in Node a file: URL,
@@ -200,6 +217,9 @@ export interface CreateOptions {
    * before the memory is taken, so the instance stays small. Release
    * segments (animation.releaseSegment) to play long files under it. */
   maxMemory?: number;
+  /** true: load the FAMC module (for files in FAMC mode) before resolving, so
+   * that decode() takes FAMC files anywhere; default: loaded when a FAMC file comes. */
+  famc?: boolean;
 }
 
 /** Compiles (once per build) and instantiates the decoder; each decoder has

@@ -81,6 +81,7 @@ export declare class DMCLoader extends Loader<DMCMesh> {
   stream(source: Source | Promise<Source>): Promise<DMCMesh>;
 }
 
+/** The two textures of a PCA segment (modes 0 and 1; a FAMC segment has positions instead). */
 export declare function packSegment(segment: Segment, vertexCount: number): {
   T: number; features: Float32Array; featureHeight: number; basis: Float32Array; basisWidth: number; frames: number;
 };

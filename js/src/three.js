@@ -14,6 +14,9 @@
 //             in rows of 2048 texels;
 //   basis:    one row per frame: T texels of x coefficients, T of y, T of z,
 //             then one texel (mean x, y, z, 0).
+// A FAMC segment (mode 2) has no PCA: its positions (segment.positions) go
+// into its features texture a frame at a time, texel v = (x, y, z, 0) of
+// vertex v (dmcDirect), which dmcReconstruct returns as they are;
 // and, per file, an adjacency texture: texel v (start, count) of vertex v's
 // incident triangles, then the triangles as the pairs (a, b) of their other
 // two vertices, counter-clockwise, two pairs a texel, ordered around v so that
@@ -35,11 +38,13 @@ uniform highp sampler2D dmcBasis;
 uniform highp sampler2D dmcAdjacency;
 uniform int dmcTexels;
 uniform int dmcRow;
+uniform int dmcDirect;
 #ifdef DMC_MAPPED
 attribute float dmcSource;
 #endif
 ivec2 dmcTexel(int i) { return ivec2(i % ${TEX_WIDTH}, i / ${TEX_WIDTH}); }
 vec3 dmcReconstruct(int v) {
+  if (dmcDirect != 0) return texelFetch(dmcFeatures, dmcTexel(v), 0).xyz;
   vec3 p = texelFetch(dmcBasis, ivec2(3 * dmcTexels, dmcRow), 0).xyz;
   int base = v * dmcTexels;
   for (int k = 0; k < dmcTexels; k++) {
@@ -105,7 +110,7 @@ function floatTexture(data, width, height) {
   return t;
 }
 
-/** The two textures' contents of one segment (layout at the top). */
+/** The two textures' contents of one PCA segment (layout at the top; not FAMC's). */
 export function packSegment(segment, vertexCount) {
   const F = segment.frameCount, B = segment.basisCount, V = vertexCount;
   const T = Math.max(1, Math.ceil(B / 4));
@@ -226,7 +231,7 @@ export class DMCMesh extends Mesh {
     this.useVertexMap = options.useVertexMap !== false;
     this.dmcUniforms = {
       dmcFeatures: { value: null }, dmcBasis: { value: null }, dmcAdjacency: { value: null },
-      dmcTexels: { value: 1 }, dmcRow: { value: 0 },
+      dmcTexels: { value: 1 }, dmcRow: { value: 0 }, dmcDirect: { value: 0 },
     };
     this.dmcMapped = false;
     this.gpuSegments = [];
@@ -269,10 +274,20 @@ export class DMCMesh extends Mesh {
     const s = this.gpuSegments.find((g) => g && frame >= g.firstFrame && frame < g.firstFrame + g.frameCount);
     if (!s) return -1;
     const u = this.dmcUniforms;
+    if (s.positions && s.shown !== frame) {
+      // a FAMC frame: its positions into the texture, a texel a vertex
+      const V = this.animation.vertexCount, src = s.positions, at = (frame - s.firstFrame) * V * 3, d = s.features.image.data;
+      for (let v = 0; v < V; v++) {
+        d[4 * v] = src[at + 3 * v]; d[4 * v + 1] = src[at + 3 * v + 1]; d[4 * v + 2] = src[at + 3 * v + 2];
+      }
+      s.features.needsUpdate = true;
+      s.shown = frame;
+    }
     u.dmcFeatures.value = s.features;
-    u.dmcBasis.value = s.basis;
+    u.dmcBasis.value = s.basis || s.features;
     u.dmcTexels.value = s.T;
     u.dmcRow.value = frame - s.firstFrame;
+    u.dmcDirect.value = s.positions ? 1 : 0;
     this.frame = frame;
     return frame;
   }
@@ -285,6 +300,10 @@ export class DMCMesh extends Mesh {
     if (!s || !s.released) return a.positionsAt(frame, out);
     const V = a.vertexCount, F = s.frameCount, B = s.basisCount, t = frame - s.firstFrame, f32 = Math.fround;
     const p = out || new Float32Array(V * 3);
+    if (s.positions) { // FAMC: the segment's own positions
+      p.set(s.positions.subarray(t * V * 3, (t + 1) * V * 3));
+      return p;
+    }
     for (let c = 0; c < 3; c++) {
       const row = (c * F + t) * B, m = s.mean[c * F + t];
       for (let v = 0; v < V; v++) {
@@ -368,16 +387,24 @@ export class DMCMesh extends Mesh {
   }
 
   _segment(seg, final) {
-    const a = this.animation, p = packSegment(seg, a.vertexCount);
+    const a = this.animation, V = a.vertexCount, g = this.geometry;
     const old = this.gpuSegments[seg.index];
-    if (old) { old.features.dispose(); old.basis.dispose(); }
-    this.gpuSegments[seg.index] = {
-      firstFrame: seg.firstFrame, frameCount: seg.frameCount, T: p.T,
-      features: floatTexture(p.features, TEX_WIDTH, p.featureHeight),
-      basis: floatTexture(p.basis, p.basisWidth, p.frames),
-    };
-    const g = this.geometry;
-    segmentBounds(seg, a.vertexCount, g.boundingBox);
+    if (old) { old.features.dispose(); if (old.basis) old.basis.dispose(); }
+    if (seg.positions) {
+      // FAMC: a texture of one frame's positions, filled by _show; the box of all its frames
+      const rows = Math.ceil(V / TEX_WIDTH), box = new Box3().setFromArray(seg.positions);
+      this.gpuSegments[seg.index] = { firstFrame: seg.firstFrame, frameCount: seg.frameCount, T: 1,
+        positions: seg.positions, shown: -1, features: floatTexture(new Float32Array(TEX_WIDTH * rows * 4), TEX_WIDTH, rows), basis: null };
+      g.boundingBox.union(box);
+    } else {
+      const p = packSegment(seg, V);
+      this.gpuSegments[seg.index] = {
+        firstFrame: seg.firstFrame, frameCount: seg.frameCount, T: p.T,
+        features: floatTexture(p.features, TEX_WIDTH, p.featureHeight),
+        basis: floatTexture(p.basis, p.basisWidth, p.frames),
+      };
+      segmentBounds(seg, V, g.boundingBox);
+    }
     g.boundingBox.getBoundingSphere(g.boundingSphere);
     this.visible = true;
     this.time = this._time; // shows the held frame, or the current one once it has arrived
@@ -388,7 +415,7 @@ export class DMCMesh extends Mesh {
 
   /** Frees the textures, the geometry and the depth materials (not the material). */
   dispose() {
-    for (const s of this.gpuSegments) if (s) { s.features.dispose(); s.basis.dispose(); }
+    for (const s of this.gpuSegments) if (s) { s.features.dispose(); if (s.basis) s.basis.dispose(); }
     this.gpuSegments = [];
     if (this.dmcUniforms.dmcAdjacency.value) this.dmcUniforms.dmcAdjacency.value.dispose();
     this.geometry.dispose();

@@ -1,9 +1,11 @@
 // The loader of the single-file entries (dist/embedded.mjs, embedded.cjs and
-// the classic script dist/dmc_decoder.js): both wasm builds are inside the
+// the classic script dist/dmc_decoder.js): the wasm builds are inside the
 // JS as base64, so there is nothing to locate or serve, and nothing but
 // ECMAScript and WebAssembly is needed (fetch only for a URL the caller gives).
 var WASM_BASE64 = '@WASM_BASE64@';
 var WASM_SIMD_BASE64 = '@WASM_SIMD_BASE64@'; // '' when the package has no SIMD build
+// the FAMC module (scalar, for every engine: docs/WASM.md), compiled when a FAMC file comes
+var WASM_FAMC_BASE64 = '@WASM_FAMC_BASE64@';
 
 function base64Bytes(s) {
   var alphabet = 'ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/';
@@ -21,8 +23,8 @@ function base64Bytes(s) {
   return out;
 }
 
-function builtinWasm(simd) {
-  return base64Bytes(simd ? WASM_SIMD_BASE64 : WASM_BASE64);
+function builtinWasm(k) {
+  return base64Bytes(k > 1 ? WASM_FAMC_BASE64 : k ? WASM_SIMD_BASE64 : WASM_BASE64);
 }
 
 function fetchWasm(url) {

@@ -10,19 +10,22 @@
 //     plain BufferGeometry with the same material (screenshots in build/browser/);
 //   - an AnimationMixer plays mesh.animations[0]: time advances, LoopRepeat
 //     wraps, LoopOnce with clampWhenFinished holds the last frame, paused holds;
-//   - examples/web/three.html plays the file through the new entry.
+//   - examples/web/three.html plays the file through the new entry;
+//   - a FAMC file (mode 2, decoded by the package's FAMC module): the GPU's
+//     positions are the decoder's bit for bit (uploaded a frame at a time),
+//     its normals those of computeVertexNormals.
 import assert from 'node:assert/strict';
 import { after, before, test } from 'node:test';
 import { existsSync, mkdirSync, writeFileSync } from 'node:fs';
 import { join } from 'node:path';
-import { ARTEFACTS, NODE_MODULES, launch, missing, read, testAnimation } from './helpers.mjs';
+import { ARTEFACTS, NODE_MODULES, SHARED, encode, launch, missing, read, testAnimation } from './helpers.mjs';
 import { startServer } from '../../examples/web/server.mjs';
 
 const skip = missing() || (!existsSync(join(NODE_MODULES, 'three', 'package.json')) && 'three is not in build/node (make web-npm)') ||
   (!existsSync(join(ARTEFACTS, '..', '..', 'js', 'dist', 'three.mjs')) && 'js/dist/three.mjs is not built (make js)') || false;
 const DIR = join(ARTEFACTS, 'three');
 const TIMEOUT = 120000;
-let browser = null, server = null, anim = null, bytes = null, page = null;
+let browser = null, server = null, anim = null, bytes = null, page = null, famc = null;
 const log = [];
 
 // The test page: a 480x360 canvas (no antialiasing, pixel ratio 1), three's
@@ -267,6 +270,13 @@ T.play = () => new Promise((resolve) => {
     }
   });
 });
+// a new mesh and reference for the next file
+T.reset = () => {
+  if (mesh) { scene.remove(mesh); mesh.dispose(); }
+  if (ref) scene.remove(ref);
+  if (cpu) cpu.dispose();
+  mesh = ref = cpu = readback = null;
+};
 T.ready = true;
 </script></head><body style="margin:0"></body></html>`;
 
@@ -275,6 +285,10 @@ before(async () => {
   mkdirSync(join(DIR, 'data'), { recursive: true });
   anim = testAnimation(join(DIR, 'data'));
   bytes = read(anim.file);
+  // a FAMC file: horse-gallop when ../shared/data has it, else the test animation's input
+  const horse = join(SHARED, 'seq', 'horse-gallop.pc2');
+  famc = existsSync(horse) ? encode(horse, join(DIR, 'data'), 'horse-famc', ['--mode', 'famc'])
+    : encode(join(DIR, 'data', 'sample.pc2'), join(DIR, 'data'), 'famc', ['--mode', 'famc']); // testAnimation made it
   writeFileSync(join(DIR, 'three-test.html'), PAGE);
   // the file arrives in about 3 s under /t/data/; /u/ serves it at once (the reference)
   const kbits = Math.ceil(bytes.length * 8 / 3000);
@@ -396,4 +410,33 @@ test('examples/web/three.html plays the file through dmc-decoder/three', { skip,
   await p.waitForFunction((f) => window.dmcThree.frame !== f, f0, { timeout: 10000 });
   await p.screenshot({ path: join(ARTEFACTS, 'three-example.png') });
   await p.close();
+});
+
+test('a FAMC file: the GPU positions are the decoder\'s bit for bit, the normals computeVertexNormals\'', { skip, timeout: TIMEOUT }, async (t) => {
+  await page.evaluate(() => window.T.reset());
+  const file = '/u/' + famc.split('/').at(-1);
+  const onLoad = await page.evaluate((url) => window.T.load(url), file);
+  assert.ok(onLoad && onLoad.framesDecoded > 0, 'onLoad: ' + await page.evaluate(() => window.T.error));
+  assert.equal(await page.evaluate(() => window.T.error), null);
+  const info = await page.evaluate((url) => window.T.reference(url), file);
+  let nrm = 0;
+  const frames = [0, info.frameCount >> 1, info.frameCount - 1];
+  for (const f of frames) {
+    const p = await page.evaluate((f) => window.T.read(f, 0), f);
+    const pi = await page.evaluate((f) => window.T.read(f, 0, true), f);
+    const n = await page.evaluate((f) => window.T.read(f, 1), f);
+    assert.equal(p.frame, f);
+    assert.equal(p.max, 0, `frame ${f}: the GPU's positions differ by ${p.max}`);
+    assert.equal(pi.max, 0, `frame ${f} (indexed): the GPU's positions differ by ${pi.max}`);
+    nrm = Math.max(nrm, n.max);
+  }
+  for (const f of frames) assert.deepEqual(await page.evaluate((f) => window.T.exact(f), f), { released: true, diff: 0 },
+                                           'mesh.positionsAt of a released FAMC segment has the decoder\'s bits');
+  noErrors();
+  t.diagnostic(`${famc.split('/').at(-1)}: ${info.vertexCount} vertices, ${info.frameCount} frames, frames ${frames.join(', ')}: ` +
+               `positions identical, unit normals within ${nrm.toExponential(2)}`);
+  assert.ok(nrm <= 1e-3, `normals differ by ${nrm}`);
+  const shot = await page.evaluate(() => { window.T.aim(0); return window.T.compare(0); });
+  writeFileSync(join(ARTEFACTS, 'three-famc.png'), Buffer.from(shot.shots.gpu.split(',')[1], 'base64'));
+  assert.ok(shot.lit > 0.01, 'the mesh is drawn');
 });

@@ -68,7 +68,8 @@ export function chunks(bytes) {
 export function describe(animation) {
   const segments = animation.segments.map((s) => ({
     first_frame: s.firstFrame, frame_count: s.frameCount, basis_count: s.basisCount,
-    sha256: sha256(s.mean, s.basis, s.features),
+    // FAMC segments: the positions (tests/vectors/vectors.h)
+    sha256: s.positions ? sha256(s.positions) : sha256(s.mean, s.basis, s.features),
   }));
   return {
     vertex_count: animation.vertexCount,
@@ -107,13 +108,20 @@ export function expected(entry) {
 // and one wasm file, each gzip -9), bytes: held by tests/js/sizes.test.mjs
 // and, as Chromium fetches it, tests/browser/payload.test.mjs. About 2% above
 // what it measured (docs/WASM.md's size table: 39,940 B without SIMD, after
-// dmc_fail's own formatter took musl's printf out), so that a growth is
-// seen; raise it on purpose only. Issue 25's goal is 30 KB (30,720 B), which
+// dmc_fail's own formatter took musl's printf out; 40,619 B since FAMC mode,
+// whose decoder went into a module of its own, the JS switching to it, and
+// wasm-opt --converge took 0.25 KB back), so that a growth is seen; raise it
+// on purpose only. Issue 25's goal is 30 KB (30,720 B), which
 // the wasm alone exceeds (docs/WASM.md, "What a page fetches").
 export const PAYLOAD_BUDGET = 40700;
-// the default entry's JS alone (index.mjs), and the single-file entries
-export const LOADER_BUDGET = 5700;
-export const EMBEDDED_BUDGET = 96000;
+// the default entry's JS alone (index.mjs: 6,183 B with the switch to the
+// FAMC module), and the single-file entries (146,503 B with the FAMC module
+// inside: 146,616 B the classic script), each about 2% above what it measured
+export const LOADER_BUDGET = 6300;
+export const EMBEDDED_BUDGET = 150000;
+// the FAMC module (dmc_decoder_famc.wasm, gzip -9), which the default entry
+// fetches only for a FAMC file: 43,074 B measured, a small margin above
+export const FAMC_BUDGET = 43500;
 
 // CRC-32 (ISO-HDLC) of bytes: the chunks' checksum (FORMAT.md), and PNG's
 export function crc32(bytes) {

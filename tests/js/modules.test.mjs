@@ -64,7 +64,7 @@ test('the default entries load one build each, the one they run, from the file b
   }
   // the literal URLs bundlers look for survive the packer's minifying
   const text = readFileSync(join(DIST, 'index.mjs'), 'utf8');
-  for (const file of ['dmc_decoder.wasm', 'dmc_decoder_simd.wasm'])
+  for (const file of ['dmc_decoder.wasm', 'dmc_decoder_simd.wasm', 'dmc_decoder_famc.wasm'])
     assert.ok(text.includes(`new URL('./${file}',import.meta.url)`), file);
   assert.ok(!/[A-Za-z0-9+/]{1000}/.test(text), 'no base64 wasm in index.mjs');
   assert.ok(text.includes('/* webpackIgnore: true */'), "node:fs's import keeps its comment for bundlers");
@@ -168,13 +168,14 @@ test('the package\'s wasm is build/wasm/*.wasm, and js/dist is a fresh pack of t
     assert.equal(esm.build.simd.sha256, sha256(simd));
     assert.ok(readFileSync(join(DIST, 'dmc_decoder_simd.wasm')).equals(simd));
   }
+  assert.ok(readFileSync(join(DIST, 'dmc_decoder_famc.wasm')).equals(readFileSync(join(ROOT, 'build', 'wasm', 'dmc_decoder_famc.wasm'))));
   // make's view: nothing in c/, include/, wasm/ or js/src is newer than js/dist
   execFileSync('make', ['-q', '--no-print-directory', 'js'], { cwd: ROOT, stdio: 'ignore' });
   // the packer is a pure function of its inputs: packing again gives the same bytes
   const out = mkdtempSync(join(tmpdir(), 'dmc-pack-'));
   try {
     const args = [join(ROOT, 'wasm', 'pack.mjs'), '--wasm', join(ROOT, 'build', 'wasm', 'dmc_decoder.wasm'),
-      '--version', esm.version, '--src', join(ROOT, 'js', 'src'), '--out', out];
+      '--famc', join(ROOT, 'build', 'wasm', 'dmc_decoder_famc.wasm'), '--version', esm.version, '--src', join(ROOT, 'js', 'src'), '--out', out];
     if (esm.build.simd)
       args.push('--simd', join(ROOT, 'build', 'wasm', 'dmc_decoder_simd.wasm'), '--simd-default', String(esm.build.simdByDefault));
     execFileSync(process.execPath, args, { stdio: 'ignore' });
@@ -190,14 +191,16 @@ test('the package\'s wasm is build/wasm/*.wasm, and js/dist is a fresh pack of t
   }
 });
 
-test('the wasm imports one function and exports the decoder API one by one', () => {
-  const module = new WebAssembly.Module(readFileSync(join(ROOT, 'build', 'wasm', 'dmc_decoder.wasm')));
-  assert.deepEqual(WebAssembly.Module.imports(module), [{ module: 'env', name: 'emscripten_notify_memory_growth', kind: 'function' }]);
-  const exports = WebAssembly.Module.exports(module).map((e) => e.name);
-  for (const name of ['memory', 'malloc', 'free', '_initialize', 'dmc_status_string', 'dmc_decoder_create',
-    'dmc_decoder_destroy', 'dmc_decoder_push', 'dmc_decoder_finish', 'dmc_decoder_next', 'dmc_decoder_info',
-    'dmc_decoder_triangles', 'dmc_decoder_original_index', 'dmc_decoder_segment',
-    'dmc_decoder_release_segment', 'dmc_decoder_frame_positions'])
-    assert.ok(exports.includes(name), name);
-  assert.ok(!exports.some((n) => /encode|metric|animation/.test(n)), 'no encoder in the decoder wasm');
+test('the wasm modules (default and FAMC) import one function and export the decoder API one by one', () => {
+  for (const file of ['dmc_decoder.wasm', 'dmc_decoder_famc.wasm']) {
+    const module = new WebAssembly.Module(readFileSync(join(ROOT, 'build', 'wasm', file)));
+    assert.deepEqual(WebAssembly.Module.imports(module), [{ module: 'env', name: 'emscripten_notify_memory_growth', kind: 'function' }]);
+    const exports = WebAssembly.Module.exports(module).map((e) => e.name);
+    for (const name of ['memory', 'malloc', 'free', '_initialize', 'dmc_status_string', 'dmc_decoder_create',
+      'dmc_decoder_destroy', 'dmc_decoder_push', 'dmc_decoder_finish', 'dmc_decoder_next', 'dmc_decoder_info',
+      'dmc_decoder_triangles', 'dmc_decoder_original_index', 'dmc_decoder_segment',
+      'dmc_decoder_release_segment', 'dmc_decoder_frame_positions'])
+      assert.ok(exports.includes(name), `${file}: ${name}`);
+    assert.ok(!exports.some((n) => /encode|metric|animation/.test(n)), `${file}: no encoder in the decoder wasm`);
+  }
 });

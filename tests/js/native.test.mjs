@@ -116,6 +116,41 @@ test('pdance at the default settings: the same bytes natively and in wasm', {
   }
 });
 
+test('FAMC files (mode 2): dmcdec and the package (its FAMC module) give the same bytes', { skip: !haveTools && 'no native tools' }, async () => {
+  const dir = mkdtempSync(join(tmpdir(), 'dmc-famc-'));
+  const rnd = random(77);
+  try {
+    const inputs = [];
+    for (let k = 0; k < 3; k++) {
+      const s = synthetic(3 + rnd(12), 2 + rnd(10), 2 + rnd(40), rnd);
+      writePc2(join(dir, `in${k}.pc2`), s.V, s.F, s.positions);
+      writeFileSync(join(dir, `in${k}.obj`), s.obj);
+      inputs.push([join(dir, `in${k}.pc2`), join(dir, `in${k}.obj`), ...(k === 1 ? ['--segment', '7'] : [])]);
+    }
+    if (haveShared('seq/horse-gallop.pc2'))
+      inputs.push([join(SHARED, 'seq', 'horse-gallop.pc2'), join(SHARED, 'seq', 'horse-gallop.obj')]);
+    for (const [pc2, obj, ...extra] of inputs) {
+      execFileSync(dmcenc, [pc2, '--mesh', obj, '-o', join(dir, 'f.dmc'), '-q', '--mode', 'famc', ...extra]);
+      execFileSync(dmcdec, [join(dir, 'f.dmc'), '-o', join(dir, 'f.pc2'), '-q']);
+      const native = pc2Positions(join(dir, 'f.pc2'));
+      const bytes = readFileSync(join(dir, 'f.dmc'));
+      for (const simd of builds) {
+        // a fresh decoder: stream() meets the FAMC file and switches by itself
+        const decoder = await createDecoder({ simd });
+        let animation = null;
+        const pieces = [];
+        for (let at = 0; at < bytes.length; at += 4096) pieces.push(bytes.subarray(at, at + 4096));
+        for await (const ev of decoder.stream(pieces, { originalOrder: true })) animation = ev.animation;
+        assert.equal(animation.mode, 2);
+        assert.ok(Buffer.from(animation.allPositions().buffer).equals(native), `${pc2} ${extra.join(' ')}, simd ${simd}: differs`);
+        animation.dispose();
+      }
+    }
+  } finally {
+    rmSync(dir, { recursive: true, force: true });
+  }
+});
+
 test('examples/node/decode.mjs writes the PC2 dmcdec writes', { skip: !haveTools && 'no native tools' }, () => {
   const dir = mkdtempSync(join(tmpdir(), 'dmc-example-'));
   try {
@@ -132,7 +167,7 @@ test('examples/node/decode.mjs writes the PC2 dmcdec writes', { skip: !haveTools
 });
 
 test('invalid vectors: the wasm decoder says what dmcdec says, to the letter', { skip: !haveTools && 'no native tools' }, async () => {
-  const decoders = await Promise.all(builds.map((simd) => createDecoder({ simd })));
+  const decoders = await Promise.all(builds.map((simd) => createDecoder({ simd, famc: true })));
   for (const v of manifest.invalid) {
     const input = join(ROOT, 'tests', 'vectors', v.file);
     let stderr = '';

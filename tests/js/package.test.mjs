@@ -31,7 +31,8 @@ test('npm pack, install offline into an empty project, import as ESM and CommonJ
     const packed = JSON.parse(execFileSync('npm', ['pack', '--json', '--ignore-scripts', '--pack-destination', tmp],
       { cwd: join(ROOT, 'js'), env, encoding: 'utf8' }));
     const files = packed[0].files.map((f) => f.path).sort();
-    const dist = ['dmc_decoder.d.ts', 'dmc_decoder.js', 'dmc_decoder.wasm', 'dmc_decoder_simd.wasm', 'embedded.cjs', 'embedded.mjs',
+    const dist = ['dmc_decoder.d.ts', 'dmc_decoder.js', 'dmc_decoder.wasm', 'dmc_decoder_famc.wasm', 'dmc_decoder_simd.wasm',
+      'embedded.cjs', 'embedded.mjs',
       'index.cjs', 'index.d.cts', 'index.d.mts', 'index.mjs', 'three.d.mts', 'three.mjs'];
     assert.deepEqual(files, ['LICENSE', 'README.md', ...dist.map((f) => 'dist/' + f), 'package.json']);
     const tarball = join(tmp, packed[0].filename);
@@ -44,13 +45,16 @@ test('npm pack, install offline into an empty project, import as ESM and CommonJ
     assert.deepEqual(readdirSync(join(project, 'node_modules', 'dmc-decoder', 'dist')).sort(), dist);
 
     const v = manifest.valid.find((x) => x.segment_count > 1);
-    const file = JSON.stringify(join(VECTORS, v.file));
+    const famc = manifest.valid.find((x) => x.file === 'famc.dmc');
+    const file = JSON.stringify(join(VECTORS, v.file)), famcFile = JSON.stringify(join(VECTORS, famc.file));
+    // and a FAMC file, through the FAMC module beside the entry (or inside it)
     const check = `
-      const bytes = new Uint8Array(readFileSync(${file}));
       const decoder = await createDecoder();
-      const a = decoder.decode(bytes);
-      const p = a.allPositions();
-      console.log(createHash('sha256').update(new Uint8Array(p.buffer)).digest('hex'));`;
+      for (const f of [${file}, ${famcFile}]) {
+        const a = decoder.decode(new Uint8Array(readFileSync(f)));
+        const p = a.allPositions();
+        console.log(createHash('sha256').update(new Uint8Array(p.buffer)).digest('hex'));
+      }`;
     writeFileSync(join(project, 'esm.mjs'), `
       import { createDecoder } from 'dmc-decoder';
       import { readFileSync } from 'node:fs';
@@ -88,7 +92,7 @@ test('npm pack, install offline into an empty project, import as ESM and CommonJ
       (async () => { ${check} })();`);
     for (const script of ['esm.mjs', 'cjs.cjs', 'embedded.mjs', 'embedded.cjs', 'wasm.cjs', 'classic.cjs']) {
       const out = execFileSync(process.execPath, [script], { cwd: project, encoding: 'utf8' }).trim();
-      assert.equal(out, v.positions_sha256, script);
+      assert.equal(out, v.positions_sha256 + '\n' + famc.positions_sha256, script);
     }
     // the types are where package.json says
     const pkg = JSON.parse(readFileSync(join(project, 'node_modules', 'dmc-decoder', 'package.json'), 'utf8'));

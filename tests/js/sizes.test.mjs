@@ -9,7 +9,7 @@ import { join } from 'node:path';
 import { test } from 'node:test';
 import { block } from '../../wasm/bench/doc.mjs';
 import { measure, sizes, table } from '../../wasm/bench/sizes.mjs';
-import { DIST, EMBEDDED_BUDGET, LOADER_BUDGET, PAYLOAD_BUDGET, ROOT } from './helpers.mjs';
+import { DIST, EMBEDDED_BUDGET, FAMC_BUDGET, LOADER_BUDGET, PAYLOAD_BUDGET, ROOT } from './helpers.mjs';
 
 test('the default entry: its JS and one wasm build within the budget (gzip -9)', (t) => {
   const [simd, scalar] = sizes(DIST);
@@ -22,8 +22,18 @@ test('the default entry: its JS and one wasm build within the budget (gzip -9)',
 });
 
 test('the single-file entries within their budget', () => {
-  for (const r of sizes(DIST).slice(2))
+  const rows = sizes(DIST).filter((r) => ['embedded.mjs', 'dmc_decoder.js'].includes(r.files[0]));
+  assert.equal(rows.length, 2);
+  for (const r of rows)
     assert.ok(r.gzip <= EMBEDDED_BUDGET, `${r.files[0]}: ${r.gzip} B gzipped, over ${EMBEDDED_BUDGET} B`);
+});
+
+test('the FAMC module (fetched only for FAMC files) within its budget', (t) => {
+  const famc = measure(DIST, 'dmc_decoder_famc.wasm');
+  t.diagnostic(`dmc_decoder_famc.wasm: ${famc.raw} B, gzip ${famc.gzip} B (budget ${FAMC_BUDGET})`);
+  assert.ok(famc.gzip <= FAMC_BUDGET, `dmc_decoder_famc.wasm: ${famc.gzip} B gzipped, over the budget of ${FAMC_BUDGET} B`);
+  // the default entry's JS loads it by a literal URL, which bundlers find
+  assert.ok(readFileSync(join(DIST, 'index.mjs'), 'utf8').includes("new URL('./dmc_decoder_famc.wasm',import.meta.url)"));
 });
 
 test("docs/WASM.md's size table is the current one (make wasm-sizes writes it)", () => {

@@ -8,13 +8,13 @@ import { createDecoder, DMCError } from '../../js/dist/index.mjs';
 import { manifest, vector, sha256, split, random, chunks, describe, expected } from './helpers.mjs';
 
 // The events a file gives, in order: the header; per segment a preview
-// after each of its chunks but the last (SEGM, then PART chunks), then the
-// segment; the end.
+// after each of its chunks but the last (SEGM, then PART chunks; a FAMC
+// chunk is a whole segment), then the segment; the end.
 function eventOrder(bytes) {
   const want = ['header'];
   let seg = -1;
   for (const c of chunks(bytes)) {
-    if (c.tag === 'SEGM') {
+    if (c.tag === 'SEGM' || c.tag === 'FAMC') {
       if (seg >= 0) want.push(`segment ${seg}`);
       seg++;
     } else if (c.tag === 'PART') want.push(`preview ${seg}`);
@@ -157,8 +157,8 @@ test('each event comes with the last byte of its chunk, not before', async () =>
     const want = [['header', headerEnd]];
     let seg = -1;
     for (let i = 0; i < list.length; i++) {
-      if (list[i].tag === 'SEGM') seg++;
-      if (list[i].tag !== 'SEGM' && list[i].tag !== 'PART') continue;
+      if (list[i].tag === 'SEGM' || list[i].tag === 'FAMC') seg++;
+      if (list[i].tag !== 'SEGM' && list[i].tag !== 'PART' && list[i].tag !== 'FAMC') continue;
       const last = i + 1 === list.length || list[i + 1].tag !== 'PART';
       want.push([last ? seg : `preview ${seg}`, list[i].end]);
     }

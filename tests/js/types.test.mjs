@@ -31,6 +31,12 @@ const a = decoder.decode(new Uint8Array(16));
 const n: number = a.vertexCount + a.frameCount + a.triangleCount + a.segmentCount;
 const p: Float32Array = a.positionsAt(0);
 if (decoder.maxMemory === Infinity || decoder.memoryBytes < 0 || n < 0 || !p) throw new ${api}DMCError('DMC_ERROR_FORMAT', 'x');
+// FAMC: the module up front or later, segments with positions
+const famc = await ${api}createDecoder({ famc: true });
+const same: typeof famc = await famc.loadFamc();
+const s = a.segments[0];
+if (a.mode === 2 && s.positions && same) p.set(s.positions.subarray(0, 3));
+else if (s.mean && s.features && s.basis) p[0] = s.mean[0] + s.features[0] * s.basis[0];
 `;
 
 test('the ES module and classic-script types check a program that uses the API', { skip }, () => {

@@ -22,13 +22,17 @@ export function measure(dist, name) {
   return { raw: bytes.length, gzip: gzipSync(bytes, { level: 9 }).length };
 }
 
-// The rows: each entry's files, what the page fetches, summed.
+// The rows: each entry's files, what the page fetches, summed. The first
+// two are the default entry (its budget: PAYLOAD_BUDGET), then the
+// single-file entries, then what a FAMC file adds (the FAMC module).
 export function sizes(dist = DIST) {
   const entries = [
     ['default entry (`dmc-decoder`), engines with SIMD', ['index.mjs', 'dmc_decoder_simd.wasm']],
     ['default entry, engines without SIMD', ['index.mjs', 'dmc_decoder.wasm']],
-    ['`dmc-decoder/embedded` (both builds inside, base64)', ['embedded.mjs']],
+    ['`dmc-decoder/embedded` (both builds and the FAMC module inside, base64)', ['embedded.mjs']],
     ['classic script `dmc_decoder.js` (embedded; `embedded.cjs` requires it)', ['dmc_decoder.js']],
+    ['the FAMC module, fetched only for a FAMC file (default entry)', ['dmc_decoder_famc.wasm']],
+    ['default entry playing a FAMC file, engines with SIMD', ['index.mjs', 'dmc_decoder_simd.wasm', 'dmc_decoder_famc.wasm']],
   ];
   return entries.map(([what, files]) => {
     const each = files.map((f) => measure(dist, f));
