@@ -99,7 +99,7 @@ BENCH_BIN  += $(OUT)/bench/subdivide
 DEB_PACKAGES := build-essential pkg-config libcmocka-dev libsuitesparse-dev liblapack-dev \
                 libopenblas-dev libtinygltf-dev nlohmann-json3-dev libstb-dev libmeshoptimizer-dev \
                 libdraco-dev clang \
-                libclang-rt-14-dev emscripten binaryen nodejs node-typescript chromium
+                libclang-rt-14-dev emscripten binaryen nodejs node-typescript terser chromium
 
 .SECONDARY:
 
@@ -305,7 +305,7 @@ WASM_COMMA := ,
 WASM_EMPTY :=
 WASM_SPACE := $(WASM_EMPTY) $(WASM_EMPTY)
 # the same determinism flags as the native build: native and wasm decode to the same bits
-WASM_CFLAGS := -std=c99 $(WARN) $(FPFLAGS) -DNDEBUG -Iinclude
+WASM_CFLAGS := -std=c99 $(WARN) $(FPFLAGS) -DNDEBUG -DDMC_DECODE_ONLY -Iinclude
 # -Oz at the link runs Debian's wasm-opt (binaryen) -Oz, which also strips
 # names and debug sections (--converge: its passes again until the module
 # stops shrinking, 0.25 KB gzipped); emmalloc is 5 KB smaller than dlmalloc

@@ -54,6 +54,36 @@ function loadAcorn() {
 }
 const acorn = loadAcorn();
 
+// terser (Debian's package: make deps), after the token minifier: it
+// mangles local names and folds what compresses, about 15% of the loader's
+// gzip size; deterministic, so the bytes still repeat.
+function loadTerser() {
+  const require = createRequire(import.meta.url);
+  // Debian's terser finds its own dependencies in /usr/share/nodejs, which
+  // a Node not from Debian does not search
+  if (!(process.env.NODE_PATH || '').split(':').includes('/usr/share/nodejs')) {
+    process.env.NODE_PATH = [process.env.NODE_PATH, '/usr/share/nodejs'].filter(Boolean).join(':');
+    require('node:module')._initPaths();
+  }
+  try {
+    return require('terser');
+  } catch {
+    try {
+      return require('/usr/share/nodejs/terser');
+    } catch {
+      console.error('pack.mjs: terser not found (Debian package terser: make deps)');
+      process.exit(1);
+    }
+  }
+}
+const terser = loadTerser();
+const KEEP = /webpackIgnore|@vite-ignore/;
+async function squeeze(text, module) {
+  const r = await terser.minify(text, { module, compress: { passes: 2 }, mangle: true,
+    format: { comments: (node, c) => KEEP.test(c.value), quote_style: 3 } });
+  return r.code + '\n';
+}
+
 // Drops comments and indentation. A line break between two tokens stays
 // one (so automatic semicolon insertion reads the code as before), except
 // after ; { , ( [ : and before ) ] } , ; . : where no line break can matter;
@@ -167,7 +197,14 @@ function write(name, data) {
   writeFileSync(path + '.tmp', data);
   renameSync(path + '.tmp', path);
 }
-for (const [name, text] of Object.entries(outputs)) write(name, text);
+for (const [name, text] of Object.entries(outputs)) {
+  if (!/\.(mjs|cjs|js)$/.test(name) || name === 'embedded.cjs') {
+    write(name, text);
+    continue;
+  }
+  // the banner stays as written; the code after it goes through terser
+  write(name, banner + await squeeze(text.slice(banner.length), name.endsWith('.mjs')));
+}
 write('dmc_decoder.wasm', scalar.bytes);
 write('dmc_decoder_famc.wasm', famc.bytes);
 if (simd) write('dmc_decoder_simd.wasm', simd.bytes);

@@ -59,4 +59,18 @@ uint32_t dmc_rc_decode_direct(dmc_rc_decoder *d, unsigned bits);
 uint32_t dmc_rc_decode_uint(dmc_rc_decoder *d, dmc_int_model *m);
 int32_t dmc_rc_decode_int(dmc_rc_decoder *d, dmc_int_model *m);
 
+/* Decoder files whose one walk serves both directions (permutation.c,
+ * famc_stream.c) call the encoder through these: a decode-only build
+ * (-DDMC_DECODE_ONLY: the WebAssembly modules, whose walks never encode)
+ * then links no encoder. */
+#ifdef DMC_DECODE_ONLY
+#define DMC_RC_ENCODE_BIT(e, p, bit) ((void)(e), (void)(p), (void)(bit))
+#define DMC_RC_ENCODE_DIRECT(e, v, bits) ((void)(e), (void)(v), (void)(bits))
+#define DMC_RC_ENCODE_INT(e, m, v) ((void)(e), (void)(m), (void)(v))
+#else
+#define DMC_RC_ENCODE_BIT dmc_rc_encode_bit
+#define DMC_RC_ENCODE_DIRECT dmc_rc_encode_direct
+#define DMC_RC_ENCODE_INT dmc_rc_encode_int
+#endif
+
 #endif

@@ -68,6 +68,9 @@ double dmc_famc_cos(uint64_t m, uint64_t n);
 typedef struct dmc_famc_dct {
     uint32_t n;
     double *basis; /* n * n, owned */
+    double *work;  /* 2 n: one series' sums and its non-zero coefficients, owned
+                      (so a table serves one thread at a time) */
+    uint32_t *rows; /* n: their frequencies, owned */
 } dmc_famc_dct;
 
 /* Builds the table. Errors: DMC_ERROR_INVALID_ARGUMENT (n = 0),
@@ -80,11 +83,12 @@ void dmc_famc_dct_free(dmc_famc_dct *dct, const dmc_alloc *alloc);
 /* Inverse DCT (DCT-III) of `series` series of length n at once, both
  * frame-major: x[t * series + s] = sum over k ascending of
  * basis[k * n + t] * c[k * series + s], accumulated from +0 as
- * acc = acc + product. The series go in blocks of 256, and a row k whose
- * coefficients are all zero within a block is skipped there (exact: adding
- * +-0 to the accumulator, which is never -0, changes nothing); O(n^2) per
- * series (a fast transform can replace it if it keeps these bits). c and x
- * must not overlap. */
+ * acc = acc + product. One series at a time, over its non-zero
+ * coefficients only (exact: adding +-0 to the accumulator, which is never
+ * -0, changes nothing; most quantised coefficients are 0): O(n) per
+ * non-zero coefficient, each a contiguous row of the table (a fast
+ * transform can replace it if it keeps these bits). c and x must not
+ * overlap; uses dct's work arrays. */
 void dmc_famc_dct_inverse(const dmc_famc_dct *dct, const double *c, size_t series, double *x);
 
 /* out[i] = q[i] * steps[i % period] (one rounded product), i < count. */

@@ -70,14 +70,20 @@ dmc_status dmc_famc_dct_init(dmc_famc_dct *dct, const dmc_alloc *alloc, uint32_t
     double s0, s1;
     dct->n = n;
     dct->basis = NULL;
+    dct->work = NULL;
+    dct->rows = NULL;
     if (n == 0)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "famc: DCT length 0");
     if (n > DMC_FAMC_MAX_FRAMES)
         return dmc_fail(err, DMC_ERROR_TOO_LARGE, "famc: %u frames in one DCT (at most %u)", n,
                         DMC_FAMC_MAX_FRAMES);
     dct->basis = dmc_alloc_array(alloc, (size_t)n * n, sizeof *dct->basis);
-    if (!dct->basis)
+    dct->work = dmc_alloc_array(alloc, 2 * (size_t)n, sizeof *dct->work);
+    dct->rows = dmc_alloc_array(alloc, n, sizeof *dct->rows);
+    if (!dct->basis || !dct->work || !dct->rows) {
+        dmc_famc_dct_free(dct, alloc);
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "famc: out of memory for a DCT of %u", n);
+    }
     s0 = sqrt(1.0 / (double)n);
     s1 = sqrt(2.0 / (double)n);
     for (k = 0; k < n; k++)
@@ -89,52 +95,33 @@ dmc_status dmc_famc_dct_init(dmc_famc_dct *dct, const dmc_alloc *alloc, uint32_t
 void dmc_famc_dct_free(dmc_famc_dct *dct, const dmc_alloc *alloc)
 {
     dmc_free(alloc, dct->basis);
-    dct->basis = NULL;
+    dmc_free(alloc, dct->work);
+    dmc_free(alloc, dct->rows);
+    dct->basis = dct->work = NULL;
+    dct->rows = NULL;
 }
-
-/* The non-zero entries of a coefficient row (their indices in nz): most
- * quantised DCT coefficients are 0, and a product with +0 adds nothing to
- * a sum (a sum from +0 is never -0), so skipping them keeps every bit. */
-static size_t nonzero(const double *row, size_t count, uint32_t *nz)
-{
-    size_t s, n = 0;
-    for (s = 0; s < count; s++)
-        if (row[s] != 0.0)
-            nz[n++] = (uint32_t)s;
-    return n;
-}
-
-/* Series are processed in blocks of this many, so that a block of the
- * output (n * FAMC_BLOCK doubles) stays in cache while every coefficient
- * row passes over it; the order of each element's sum is unchanged. */
-#define FAMC_BLOCK 256
 
 void dmc_famc_dct_inverse(const dmc_famc_dct *dct, const double *c, size_t series, double *x)
 {
-    uint32_t n = dct->n, k, t, nz[FAMC_BLOCK];
-    size_t s0, s, i;
-    for (s0 = 0; s0 < series; s0 += FAMC_BLOCK) {
-        size_t len = series - s0 < FAMC_BLOCK ? series - s0 : FAMC_BLOCK;
-        for (t = 0; t < n; t++)
-            for (s = 0; s < len; s++)
-                x[(size_t)t * series + s0 + s] = 0.0;
-        for (k = 0; k < n; k++) {
-            const double *row = c + (size_t)k * series + s0;
-            size_t count = nonzero(row, len, nz);
-            if (count == 0)
-                continue;
-            for (t = 0; t < n; t++) {
-                double b = dct->basis[(size_t)k * n + t];
-                double *out = x + (size_t)t * series + s0;
-                if (count == len) {
-                    for (s = 0; s < len; s++)
-                        out[s] = out[s] + b * row[s];
-                } else {
-                    for (i = 0; i < count; i++)
-                        out[nz[i]] = out[nz[i]] + b * row[nz[i]];
-                }
+    uint32_t n = dct->n, k, t, m, j;
+    double *acc = dct->work, *value = dct->work + n;
+    size_t s;
+    for (s = 0; s < series; s++) {
+        for (k = 0, m = 0; k < n; k++)
+            if (c[(size_t)k * series + s] != 0.0) {
+                dct->rows[m] = k;
+                value[m++] = c[(size_t)k * series + s];
             }
+        for (t = 0; t < n; t++)
+            acc[t] = 0.0;
+        for (j = 0; j < m; j++) {
+            const double *row = dct->basis + (size_t)dct->rows[j] * n;
+            double v = value[j];
+            for (t = 0; t < n; t++)
+                acc[t] = acc[t] + row[t] * v;
         }
+        for (t = 0; t < n; t++)
+            x[(size_t)t * series + s] = acc[t];
     }
 }
 

@@ -97,7 +97,8 @@ typedef struct dmc_famc_step_code {
 } dmc_famc_step_code;
 
 /* The six steps of s from code: with e = 256 q + r (0 <= r < 256), the
- * length times the double nearest 2^(-r/256) (one rounding; exact for r = 0), then
+ * length times h_j = 2^(-2^j/256) (by square roots from sqrt(1/2)) for
+ * each set bit j of r, ascending (a rounding each; exact for r = 0), then
  * q exact halvings (or -q doublings), and one division for step_linear;
  * the same on every platform. Checks nothing:
  * dmc_famc_check refuses steps that are not finite and positive. */

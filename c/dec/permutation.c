@@ -66,7 +66,7 @@ dmc_status dmc_permutation_walk(const dmc_alloc *alloc, dmc_rc_encoder *enc, dmc
         for (k = 0; k < n && hit < 0; k++) {
             unsigned b = enc ? order[i] == c[k] : 0;
             if (enc)
-                dmc_rc_encode_bit(enc, &flag[k][slot], b);
+                DMC_RC_ENCODE_BIT(enc, &flag[k][slot], b);
             else
                 b = dmc_rc_decode_bit(dec, &flag[k][slot]);
             if (b)
@@ -81,7 +81,7 @@ dmc_status dmc_permutation_walk(const dmc_alloc *alloc, dmc_rc_encoder *enc, dmc
             int32_t dr;
             if (enc) {
                 dr = (int32_t)((int64_t)dmc_fenwick_prefix(&s, order[i]) - base);
-                dmc_rc_encode_int(enc, &m[ctx], dr);
+                DMC_RC_ENCODE_INT(enc, &m[ctx], dr);
             } else {
                 dr = dmc_rc_decode_int(dec, &m[ctx]);
             }

@@ -422,7 +422,7 @@ static void test_allocation_failures(void **state)
     memset(&c, 0, sizeof c);
     assert_int_equal(dmc_famc_encode(&p, GV, GF, s.positions, s.tris, s.T, NULL, &r, &err), DMC_OK);
     dmc_alloc_init(&alloc, &a);
-    for (i = 1; i <= 12; i++) {
+    for (i = 1; i <= 16; i++) {
         dmc_status st;
         memset(&c, 0, sizeof c);
         c.fail_at = i;
@@ -432,7 +432,7 @@ static void test_allocation_failures(void **state)
             break;
         assert_int_equal(st, DMC_ERROR_OUT_OF_MEMORY);
     }
-    assert_true(i > 2 && i <= 12);
+    assert_true(i > 2 && i <= 16); /* every allocation of the reconstruction fails in turn */
     dmc_famc_result_destroy(r);
     free(dec);
     free(s.positions);
