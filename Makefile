@@ -397,14 +397,14 @@ clean: js-clean
 # ---- wasm and js (end)
 
 # ---- gltf (begin)
-# glTF in and out (c/io/io_gltf.cpp, the only C++: the bridge to Debian's
+# glTF in and out (c/io/io_gltf.cpp, gltf_scene.cpp, gltf_compact.cpp, the only C++: the bridge to Debian's
 # libtinygltf behind the C interface c/io/io_gltf.h; encoder side, never in the
 # wasm build). LIBS above links -ltinygltf -lstdc++ for it.
 CXX ?= g++
 GLTF_CXXFLAGS := -std=c++14 $(WARN) $(FPFLAGS) $(OPT) -fPIC -Iinclude -I/usr/include/stb $(CXXFLAGS)
-GLTF_OBJ := $(OUT)/obj/c/io/io_gltf.o
+GLTF_OBJ := $(OUT)/obj/c/io/io_gltf.o $(OUT)/obj/c/io/gltf_scene.o $(OUT)/obj/c/io/gltf_compact.o
 
-$(GLTF_OBJ): c/io/io_gltf.cpp c/io/io_gltf.h c/io/gltf_bake.h c/common/internal.h $(PUB_HDR)
+$(GLTF_OBJ): $(OUT)/obj/c/io/%.o: c/io/%.cpp c/io/io_gltf.h c/io/gltf_bake.h c/common/internal.h $(PUB_HDR)
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  CXX     $<")
 	$(Q)$(CXX) $(GLTF_CXXFLAGS) $(INC_io) -c $< -o $@
@@ -413,11 +413,12 @@ $(OUT)/lib/libdmc.a $(OUT)/lib/libdmc.so: $(GLTF_OBJ)
 
 # the fuzz targets compile LIB_SRC themselves; the bridge comes as an object
 # (linked by the C driver: no C++ UBSan runtime, so no vptr/function checks)
-build/fuzz/io_gltf.o: c/io/io_gltf.cpp c/io/io_gltf.h c/io/gltf_bake.h c/common/internal.h $(PUB_HDR)
+GLTF_FUZZ_OBJ := build/fuzz/io_gltf.o build/fuzz/gltf_scene.o build/fuzz/gltf_compact.o
+$(GLTF_FUZZ_OBJ): build/fuzz/%.o: c/io/%.cpp c/io/io_gltf.h c/io/gltf_bake.h c/common/internal.h $(PUB_HDR)
 	@mkdir -p $(dir $@)
 	$(Q)clang++ -std=c++14 -O1 -g -fsanitize=address,undefined -fno-sanitize=vptr,function -Iinclude $(INC_io) -I/usr/include/stb -c $< -o $@
-$(FUZZ_TARGETS:%=build/fuzz/%): build/fuzz/io_gltf.o
-$(FUZZ_TARGETS:%=build/fuzz/%): LIBS += build/fuzz/io_gltf.o
+$(FUZZ_TARGETS:%=build/fuzz/%): $(GLTF_FUZZ_OBJ)
+$(FUZZ_TARGETS:%=build/fuzz/%): LIBS += $(GLTF_FUZZ_OBJ)
 
 # dmcdec's glTF output checked by others' code (tests/js/gltf_output.test.mjs):
 # Khronos' glTF-Validator and three.js's GLTFLoader, from npm into build/; the

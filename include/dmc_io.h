@@ -127,6 +127,18 @@ void dmc_writer_destroy(dmc_writer *writer);
  * copied), written with the mesh. Call before the first frame.
  * Errors: DMC_ERROR_INVALID_ARGUMENT (not glTF, NULL), _OUT_OF_MEMORY. */
 dmc_status dmc_writer_set_texcoords(dmc_writer *writer, const float *texcoords, dmc_error *err);
+/* .glb output only: on = 1 writes the smaller GLB (dmcdec --compress): the
+ * same frames as morph targets with per-frame normals, positions on a
+ * grid of 2^14 - 1 steps over the largest extent of all frames, as
+ * gltfpack's default (the node's translation and scale restore it; error
+ * at most half a step per axis),
+ * normals as normalised bytes, every vertex and index view compressed
+ * with meshopt, a LINEAR weights animation; it requires
+ * KHR_mesh_quantization and EXT_meshopt_compression (three.js with its
+ * MeshoptDecoder, Babylon.js, gltfpack's users read it). Call before
+ * dmc_writer_finish. Errors: DMC_ERROR_INVALID_ARGUMENT (not .glb, no
+ * triangles). */
+dmc_status dmc_writer_set_gltf_compression(dmc_writer *writer, int on, dmc_error *err);
 
 /* ------------------------------------------------------------------------ */
 /* glTF input (encoder side; libdmc links libtinygltf)                      */
@@ -266,6 +278,67 @@ dmc_status dmc_gltf_bake(const dmc_gltf *gltf, uint32_t clip, double fps,
 #define DMC_WELD_TOLERANCE_MAX 1e-2
 dmc_status dmc_weld(const dmc_animation *animation, double tolerance, const dmc_allocator *allocator,
                     dmc_animation **welded, uint32_t *map, dmc_error *err);
+
+/* ------------------------------------------------------------------------ */
+/* glTF output that keeps the scene (dmcenc model.glb -o model.dmc.glb)     */
+/* ------------------------------------------------------------------------ */
+
+/* One clip's .dmc stream for dmc_gltf_write_scene. The caller encodes it
+ * from dmc_gltf_bake's frames of `clip` (uniform: fps > 0) with a vertex
+ * map in glTF vertex order (dmc_vertex_map_input.keep_order = 1), so that
+ * decoded output vertex g is glTF vertex g; the writer checks the stream's
+ * vmap chunk for that. The writer fills the last two fields. */
+typedef struct dmc_gltf_stream {
+    uint32_t clip;            /* the glTF animation whose vertex animation it holds */
+    const uint8_t *data;      /* the .dmc bytes (borrowed) */
+    size_t size;
+    dmc_timing timing;        /* the bake's (fps > 0, start_frame = start x fps) */
+    uint32_t frame_count;
+    /* out: 1 when the file carries the stream and the clip's channels that
+     * only moved the streamed vertices are removed; 0 when the stream is
+     * not smaller than the animation data it would replace (a skinned
+     * character's keyframes are compact), and the clip keeps its glTF
+     * animation */
+    int streamed;
+    /* out: the bytes the file saves by leaving that animation data out,
+     * the stream's own bytes not counted (keyframes, and morph targets
+     * that only served streamed clips) */
+    uint64_t replaced_bytes;
+} dmc_gltf_stream;
+
+/* What dmc_gltf_write_scene wrote. */
+#define DMC_GLTF_SCENE_MAX_NOTES 4
+typedef struct dmc_gltf_scene_report {
+    uint64_t source_bytes;    /* the source file, its external buffers and images */
+    uint64_t output_bytes;
+    uint32_t note_count;      /* things left as they were, one sentence each */
+    char notes[DMC_GLTF_SCENE_MAX_NOTES][240];
+} dmc_gltf_scene_report;
+
+/* Writes the glTF at source_path (read again, byte for byte; `gltf` is its
+ * dmc_gltf_create handle, for the vertex layout and mirrored nodes) to
+ * out_path (GLB when it ends in .glb, else .gltf with one embedded buffer)
+ * with everything it had (nodes, meshes, materials, textures, images byte
+ * for byte, skins, cameras, extensions, extras, other animations) and, for
+ * each stream that is smaller than what it replaces, the stream in a
+ * buffer view referenced by the DMC_vertex_animation extension (in
+ * extensionsUsed, not extensionsRequired; docs/GLTF_EXTENSION.md). The
+ * clip's channels whose only effect is on streamed vertices are removed
+ * (an animation left without channels goes), then the morph targets that
+ * only those channels used (default weights 0), then the accessors and
+ * buffer views nothing references any more (not when the file uses an
+ * extension dmc does not know, which could refer to them by index: a
+ * note says so). Buffers are merged into one; a GLB also takes the images
+ * that were data URIs or external files (same bytes). Written atomically.
+ * Errors: DMC_ERROR_INVALID_ARGUMENT (NULL, no stream, fps 0, a clip out
+ * of range or twice), DMC_ERROR_MISMATCH (a stream without a vmap chunk in
+ * glTF order of the scene's vertex count), DMC_ERROR_IO, DMC_ERROR_FORMAT
+ * (the source's JSON, GLB chunks, buffers or URIs are broken),
+ * DMC_ERROR_UNSUPPORTED (meshopt-compressed buffer views),
+ * DMC_ERROR_TOO_LARGE, DMC_ERROR_OUT_OF_MEMORY. */
+dmc_status dmc_gltf_write_scene(const dmc_gltf *gltf, const char *source_path, const char *out_path,
+                                dmc_gltf_stream *streams, uint32_t stream_count,
+                                dmc_gltf_scene_report *report, dmc_error *err);
 
 #ifdef __cplusplus
 }

@@ -26,6 +26,9 @@ static void usage(FILE *to)
           "\n"
           "  --frames A:B   only frames A to B-1 (either end may be left out: 10:, :50)\n"
           "  --welded       ignore the vertex map: output the coded (welded) vertices\n"
+          "  --compress     .glb: a smaller GLB (positions and per-frame normals as\n"
+          "                 quantised morph targets, meshopt compressed, LINEAR weights;\n"
+          "                 requires KHR_mesh_quantization and EXT_meshopt_compression)\n"
           "  --max-memory MB  refuse a file whose decoding needs more than MB megabytes\n"
           "                 (the decoder's own memory; default: no limit)\n"
           "  -q, --quiet    print nothing but errors\n"
@@ -112,7 +115,7 @@ static void report(const char *out, uint32_t vertices, uint32_t first, uint32_t 
 /* Decodes IN into OUT as the bytes arrive: memory holds one segment and
  * one frame, whatever the length of the animation. Returns the exit code. */
 static int decode_stream(const char *in, const char *out, uint32_t first, uint32_t last, int quiet, int welded,
-                         uint64_t max_memory)
+                         uint64_t max_memory, int compress)
 {
     dmc_vertex_map vm = {0, 0, NULL, NULL, NULL};
     float *gathered = NULL;
@@ -196,6 +199,8 @@ static int decode_stream(const char *in, const char *out, uint32_t first, uint32
             if (gathered && vm.texcoords && dmc_guess_format(out) == DMC_FORMAT_GLTF &&
                 dmc_writer_set_texcoords(w, vm.texcoords, &err) != DMC_OK)
                 goto fail;
+            if (compress && dmc_writer_set_gltf_compression(w, 1, &err) != DMC_OK)
+                goto fail;
         } else if (ev.type == DMC_EVENT_SEGMENT) {
             dmc_segment_view view;
             uint32_t k;
@@ -243,7 +248,7 @@ int main(int argc, char **argv)
 {
     const char *in = NULL, *out = NULL;
     uint32_t first = 0, last = UINT32_MAX, megabytes = 0;
-    int quiet = 0, welded = 0, i, rc;
+    int quiet = 0, welded = 0, compress = 0, i, rc;
 
     for (i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -262,6 +267,8 @@ int main(int argc, char **argv)
             i++;
         } else if (!strcmp(a, "--welded")) {
             welded = 1;
+        } else if (!strcmp(a, "--compress")) {
+            compress = 1;
         } else if (!strcmp(a, "--max-memory")) {
             if (!cli_parse_u32(v, 1, 1u << 20, &megabytes))
                 return bad_usage("--max-memory needs megabytes, 1..1048576", v);
@@ -289,5 +296,7 @@ int main(int argc, char **argv)
     rc = cli_check_output_dir("dmcdec", "-o", out);
     if (rc != EXIT_OK)
         return rc;
-    return decode_stream(in, out, first, last, quiet, welded, (uint64_t)megabytes << 20);
+    if (compress && !cli_has_extension(out, ".glb"))
+        return bad_usage("--compress needs a .glb output", out);
+    return decode_stream(in, out, first, last, quiet, welded, (uint64_t)megabytes << 20, compress);
 }

@@ -43,6 +43,13 @@ static void usage(FILE *to)
           "  --gltf-order      also keep the glTF vertex order (dmcdec then writes the\n"
           "                    vertices as --convert does; costs about log2 of the glTF\n"
           "                    vertex count bits per vertex)\n"
+          "  -o OUT.dmc.glb    (or .dmc.gltf) write the source glTF with everything it\n"
+          "                    has, the clip's vertex animation replaced by its .dmc\n"
+          "                    stream (--gltf-order implied) in the DMC_vertex_animation\n"
+          "                    extension, and the channels only it needed removed; a\n"
+          "                    clip whose stream is not smaller than what it replaces\n"
+          "                    keeps its animation (a warning says so)\n"
+          "  --clip all        with OUT.dmc.glb: every clip, one stream each\n"
           "\n",
           to);
     fputs("  --mesh M.obj      triangles for point caches (same vertex count)\n"
@@ -348,6 +355,174 @@ static int write_output(const char *path, const uint8_t *data, size_t size)
     return 0;
 }
 
+/* OUT.dmc.glb or OUT.dmc.gltf: the source glTF with the clips' streams in
+ * it (dmc_gltf_write_scene, docs/GLTF_EXTENSION.md). */
+static int is_scene_output(const char *out)
+{
+    return out && (cli_has_extension(out, ".dmc.glb") || cli_has_extension(out, ".dmc.gltf"));
+}
+
+/* One clip of a scene output: baked, welded and encoded exactly as
+ * `dmcenc IN --clip C --gltf-order -o x.dmc` encodes it (the same bytes). */
+static int encode_scene_clip(const char *in, gltf_input *gi, uint32_t clip, double fps, double tolerance,
+                             uint32_t uv_bits, dmc_encoder_params p, const dmc_rd_target *target, int exhaustive,
+                             dmc_gltf_stream *st, uint8_t **bytes)
+{
+    dmc_error err = {0};
+    dmc_animation *welded = NULL;
+    dmc_vertex_map_input vm;
+    dmc_encode_stats stats;
+    size_t size = 0;
+    int rc = EXIT_BAD_DATA;
+    if (dmc_gltf_bake(gi->gltf, clip, fps, NULL, &gi->baked, &err) != DMC_OK)
+        goto fail;
+    gi->map = malloc((size_t)dmc_animation_vertex_count(gi->baked) * sizeof *gi->map);
+    if (!gi->map) {
+        fprintf(stderr, "dmcenc: out of memory\n");
+        goto out;
+    }
+    if (dmc_weld(gi->baked, tolerance, NULL, &welded, gi->map, &err) != DMC_OK)
+        goto fail;
+    if (target) {
+        dmc_rd_target rd = *target;
+        dmc_rd_result rdr;
+        rd.progress = NULL;
+        if ((exhaustive ? dmc_optimise_exhaustive(welded, &rd, &p, &rdr, &err)
+                        : dmc_optimise(welded, &rd, &p, &rdr, &err)) != DMC_OK)
+            goto fail;
+    }
+    vm.vertex_count = dmc_animation_vertex_count(gi->baked);
+    vm.map = gi->map;
+    vm.triangles = dmc_animation_triangles(gi->baked);
+    vm.texcoords = uv_bits ? dmc_gltf_texcoords(gi->gltf) : NULL;
+    vm.uv_bits = uv_bits;
+    vm.keep_order = 1; /* the extension maps output vertex g to glTF vertex g */
+    p.vertex_map = &vm;
+    if (dmc_encode(welded, &p, NULL, bytes, &size, &stats, &err) != DMC_OK)
+        goto fail;
+    st->clip = clip;
+    st->data = *bytes;
+    st->size = size;
+    st->timing = dmc_animation_timing(gi->baked);
+    st->frame_count = dmc_animation_frame_count(gi->baked);
+    rc = EXIT_OK;
+    goto out;
+fail:
+    fprintf(stderr, "dmcenc: %s: %s\n", in, err.message);
+out:
+    dmc_animation_destroy(welded);
+    dmc_animation_destroy(gi->baked);
+    gi->baked = NULL;
+    free(gi->map);
+    gi->map = NULL;
+    return rc;
+}
+
+/* A clip name as a JSON string (quotes, backslashes and control bytes escaped). */
+static void print_json_string(const char *s)
+{
+    putchar('"');
+    for (; *s; s++) {
+        if (*s == '"' || *s == '\\')
+            printf("\\%c", *s);
+        else if ((unsigned char)*s < 0x20)
+            printf("\\u%04x", (unsigned char)*s);
+        else
+            putchar(*s);
+    }
+    putchar('"');
+}
+
+/* What the scene output holds: a warning for each clip that kept its glTF
+ * animation, then the sizes (or one JSON object). */
+static void report_scene(const char *out, const gltf_input *gi, const dmc_gltf_stream *st, uint32_t n,
+                         const dmc_gltf_scene_report *r, int quiet, int json)
+{
+    uint32_t i, streamed = 0;
+    for (i = 0; i < r->note_count && !quiet; i++)
+        fprintf(stderr, "dmcenc: warning: %s\n", r->notes[i]);
+    for (i = 0; i < n; i++) {
+        streamed += st[i].streamed != 0;
+        if (!st[i].streamed && !quiet)
+            fprintf(stderr, "dmcenc: warning: clip \"%s\": its dmc stream (%zu bytes) is not smaller than the "
+                    "animation data it would replace (%llu bytes); the clip keeps its glTF animation\n",
+                    dmc_gltf_clip_name(gi->gltf, st[i].clip), st[i].size, (unsigned long long)st[i].replaced_bytes);
+    }
+    if (json) {
+        printf("{\"bytes\": %llu, \"source_bytes\": %llu, \"streams\": [", (unsigned long long)r->output_bytes,
+               (unsigned long long)r->source_bytes);
+        for (i = 0; i < n; i++) {
+            printf("%s{\"clip\": %u, \"name\": ", i ? ", " : "", st[i].clip);
+            print_json_string(dmc_gltf_clip_name(gi->gltf, st[i].clip));
+            printf(", \"stream_bytes\": %zu, \"replaced_bytes\": %llu, \"streamed\": %s, \"frames\": %u}",
+                   st[i].size, (unsigned long long)st[i].replaced_bytes, st[i].streamed ? "true" : "false",
+                   st[i].frame_count);
+        }
+        printf("]}\n");
+    } else if (!quiet) {
+        printf("%s: %llu bytes (source %llu bytes), %u of %u clip(s) streamed\n", out,
+               (unsigned long long)r->output_bytes, (unsigned long long)r->source_bytes, streamed, n);
+        for (i = 0; i < n; i++)
+            printf("  clip %u \"%s\": stream %zu bytes, %u frames, replaces %llu bytes of animation: %s\n",
+                   st[i].clip, dmc_gltf_clip_name(gi->gltf, st[i].clip), st[i].size, st[i].frame_count,
+                   (unsigned long long)st[i].replaced_bytes, st[i].streamed ? "streamed" : "kept as glTF");
+    }
+}
+
+/* -o OUT.dmc.glb: every chosen clip encoded, then the source written
+ * with the streams (dmc_gltf_write_scene). */
+static int encode_scene(const char *in, const char *out, const char *clip_arg, double fps, double tolerance,
+                        uint32_t uv_bits, const dmc_encoder_params *p, const dmc_rd_target *target, int exhaustive,
+                        int quiet, int json, gltf_input *gi)
+{
+    dmc_error err = {0};
+    dmc_gltf_scene_report report;
+    dmc_gltf_stream *st = NULL;
+    uint8_t **bytes = NULL;
+    uint32_t i, n = 1, clip = 0;
+    int rc = EXIT_BAD_DATA, all;
+    if (fps == 0)
+        return cli_usage_error("dmcenc", "-o %s: the DMC_vertex_animation extension needs uniform frames; give "
+                               "--fps N, not keys", out);
+    if (dmc_gltf_create(in, NULL, &gi->gltf, &err) != DMC_OK) {
+        fprintf(stderr, "dmcenc: %s\n", err.message);
+        return EXIT_BAD_DATA;
+    }
+    print_warnings(gi->gltf, quiet);
+    if (dmc_gltf_clip_count(gi->gltf) == 0) {
+        fprintf(stderr, "dmcenc: %s: the file has no animation to bake\n", in);
+        return EXIT_BAD_DATA;
+    }
+    /* a clip named "all" wins, as names win over indices */
+    all = clip_arg && !strcmp(clip_arg, "all") && dmc_gltf_find_clip(gi->gltf, "all", &clip, NULL) != DMC_OK;
+    if (all)
+        n = dmc_gltf_clip_count(gi->gltf);
+    else if (clip_arg && (rc = find_clip(in, gi->gltf, clip_arg, quiet, &clip)) != EXIT_OK)
+        return rc;
+    st = calloc(n, sizeof *st);
+    bytes = calloc(n, sizeof *bytes);
+    if (!st || !bytes) {
+        fprintf(stderr, "dmcenc: out of memory\n");
+        goto done;
+    }
+    for (i = 0; i < n; i++)
+        if (encode_scene_clip(in, gi, all ? i : clip, fps, tolerance, uv_bits, *p, target, exhaustive, &st[i],
+                              &bytes[i]) != EXIT_OK)
+            goto done;
+    if (dmc_gltf_write_scene(gi->gltf, in, out, st, n, &report, &err) != DMC_OK) {
+        fprintf(stderr, "dmcenc: %s\n", err.message);
+        goto done;
+    }
+    report_scene(out, gi, st, n, &report, quiet, json);
+    rc = EXIT_OK;
+done:
+    for (i = 0; bytes && i < n; i++)
+        dmc_buffer_free(NULL, bytes[i]);
+    free(bytes);
+    free(st);
+    return rc;
+}
+
 /* Refuses, before anything is read (an encode with a target takes
  * minutes), an output that would overwrite an input, one whose name says
  * another format than what is written, and one whose directory cannot
@@ -360,7 +535,7 @@ static int check_outputs(const char *in, const char *mesh, const char *out, cons
         (rc = cli_refuse_same_file("dmcenc", "--csv", csv, "input", in)) != EXIT_OK ||
         (rc = cli_refuse_same_file("dmcenc", "--csv", csv, "mesh", mesh)) != EXIT_OK)
         return rc;
-    if (out && strcmp(out, "-") && !convert && !cli_has_extension(out, ".dmc"))
+    if (out && strcmp(out, "-") && !convert && !cli_has_extension(out, ".dmc") && !is_scene_output(out))
         return cli_usage_error("dmcenc", "-o %s: dmcenc writes a .dmc file (or - for standard output)", out);
     if (out && convert && dmc_guess_format(out) == DMC_FORMAT_UNKNOWN)
         return cli_usage_error("dmcenc", "-o %s: --convert writes .pc2, .mdd, .obj, an OBJ pattern such as "
@@ -586,6 +761,19 @@ int main(int argc, char **argv)
 
     if (is_gltf && list_clips_only) {
         rc = list_gltf(in, quiet, &gi);
+        goto done;
+    }
+    if (is_scene_output(out) && (!is_gltf || convert || rd_curve)) {
+        rc = bad_usage("-o OUT.dmc.glb needs a .gltf or .glb input, and neither --convert nor --rd-curve", out);
+        goto done;
+    }
+    if (clip_arg && !strcmp(clip_arg, "all") && !is_scene_output(out) && !list_clips_only) {
+        rc = bad_usage("--clip all needs an output named OUT.dmc.glb or OUT.dmc.gltf", NULL);
+        goto done;
+    }
+    if (is_gltf && is_scene_output(out)) {
+        rc = encode_scene(in, out, clip_arg, fps, weld_tolerance, uv_bits, &p, optimise ? &rd : NULL, exhaustive,
+                          quiet, json, &gi);
         goto done;
     }
     if (is_gltf) {

@@ -2,7 +2,7 @@
  * io_gltf.cpp - the bridge to tinygltf (Debian's libtinygltf, which holds the
  * implementation; nlohmann-json only for the pre-check of extensions): reads
  * glTF 2.0 into a dmc_gltf_scene (gltf_bake.h) and writes baked animations
- * back as glTF. The only C++ in the project; C++11, no exception leaves it.
+ * back as glTF. C++11 (with gltf_scene.cpp the only C++), no exception leaves it.
  *
  * tinygltf parses the JSON and resolves buffers (GLB chunk, data URIs,
  * external files) but trusts accessors; every accessor is bounds-checked

@@ -34,6 +34,16 @@ dmc_status dmc_gltf_write_file(const char *path, int binary, uint32_t V, uint32_
                                const float *positions, const uint32_t *triangles, uint32_t T,
                                const float *texcoords, dmc_error *err);
 
+/* The smaller GLB of dmcdec --compress (gltf_compact.cpp): the same frames
+ * and LINEAR weights, positions and per-frame normals as quantised morph
+ * targets (KHR_mesh_quantization), every vertex and index view compressed
+ * with meshopt (EXT_meshopt_compression; both required). Positions on a
+ * grid of 2^14 - 1 steps over the largest extent of all frames: error at
+ * most half a step per axis. T > 0. */
+dmc_status dmc_gltf_write_compact(const char *path, uint32_t V, uint32_t F, dmc_timing timing,
+                                  const float *positions, const uint32_t *triangles, uint32_t T,
+                                  const float *texcoords, dmc_error *err);
+
 #ifdef __cplusplus
 }
 #endif

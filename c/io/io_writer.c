@@ -23,6 +23,7 @@ struct dmc_writer {
     float *frames, *texcoords;
     dmc_timing timing; /* glTF: frame f is shown from (start_frame + f sampling) / fps */
     int finished; /* dmc_writer_finish was called: nothing more may be written */
+    int compact;  /* glTF: dmc_writer_set_gltf_compression (quantised, meshopt) */
 };
 
 void dmc_writer_destroy(dmc_writer *w)
@@ -184,8 +185,10 @@ dmc_status dmc_writer_finish(dmc_writer *w, dmc_error *err)
     if (st == DMC_OK && w->format == DMC_FORMAT_GLTF) {
         size_t n = strlen(w->path);
         int text = n >= 5 && (!strcmp(w->path + n - 5, ".gltf") || !strcmp(w->path + n - 5, ".GLTF"));
-        st = dmc_gltf_write_file_timed(w->path, !text, w->vertex_count, w->frame_count, w->timing, w->frames,
-                                 w->triangles, w->triangle_count, w->texcoords, err);
+        st = w->compact ? dmc_gltf_write_compact(w->path, w->vertex_count, w->frame_count, w->timing, w->frames,
+                                                 w->triangles, w->triangle_count, w->texcoords, err)
+                        : dmc_gltf_write_file_timed(w->path, !text, w->vertex_count, w->frame_count, w->timing,
+                                                    w->frames, w->triangles, w->triangle_count, w->texcoords, err);
     }
     for (i = 0; i < w->out_count && st == DMC_OK; i++)
         st = dmc_out_close(&w->outs[i], err);
@@ -209,6 +212,19 @@ dmc_status dmc_writer_set_texcoords(dmc_writer *w, const float *uv, dmc_error *e
     if (!w->texcoords)
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for texture coordinates");
     memcpy(w->texcoords, uv, n * sizeof *uv);
+    return DMC_OK;
+}
+
+dmc_status dmc_writer_set_gltf_compression(dmc_writer *w, int on, dmc_error *err)
+{
+    size_t n = w && w->path ? strlen(w->path) : 0;
+    if (!w || w->format != DMC_FORMAT_GLTF || w->finished || n < 4 ||
+        (strcmp(w->path + n - 4, ".glb") && strcmp(w->path + n - 4, ".GLB")))
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT,
+                        "dmc_writer_set_gltf_compression: only for .glb output, before dmc_writer_finish");
+    if (on && !w->triangle_count)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_writer_set_gltf_compression: needs triangles");
+    w->compact = on != 0;
     return DMC_OK;
 }
 
