@@ -384,6 +384,22 @@ static int list_gltf(const char *in, int quiet, gltf_input *gi)
     return EXIT_OK;
 }
 
+/* Opens the glTF and prints its warnings; a file without clips is refused. */
+static int open_animated_gltf(const char *in, int quiet, gltf_input *gi)
+{
+    dmc_error err = {0};
+    if (dmc_gltf_create(in, NULL, &gi->gltf, &err) != DMC_OK) {
+        fprintf(stderr, "dmcenc: %s\n", err.message);
+        return EXIT_BAD_DATA;
+    }
+    print_warnings(gi->gltf, quiet);
+    if (dmc_gltf_clip_count(gi->gltf) == 0) {
+        fprintf(stderr, "dmcenc: %s: the file has no animation to bake\n", in);
+        return EXIT_BAD_DATA;
+    }
+    return EXIT_OK;
+}
+
 /* Opens, bakes and welds (tolerance: dmc_weld's). *welded gets the
  * animation to encode (NULL with convert). */
 static int load_gltf(const char *in, const char *clip_arg, double fps, double tolerance, int convert, int quiet,
@@ -394,15 +410,9 @@ static int load_gltf(const char *in, const char *clip_arg, double fps, double to
     double t0;
     int rc;
     *welded = NULL;
-    if (dmc_gltf_create(in, NULL, &gi->gltf, &err) != DMC_OK) {
-        fprintf(stderr, "dmcenc: %s\n", err.message);
-        return EXIT_BAD_DATA;
-    }
-    print_warnings(gi->gltf, quiet);
-    if (dmc_gltf_clip_count(gi->gltf) == 0) {
-        fprintf(stderr, "dmcenc: %s: the file has no animation to bake\n", in);
-        return EXIT_BAD_DATA;
-    }
+    rc = open_animated_gltf(in, quiet, gi);
+    if (rc != EXIT_OK)
+        return rc;
     if (clip_arg && (rc = find_clip(in, gi->gltf, clip_arg, quiet, &clip)) != EXIT_OK)
         return rc;
     t0 = seconds();
@@ -567,15 +577,10 @@ static int encode_scene(const char *in, const char *out, const char *clip_arg, d
     if (fps == 0)
         return cli_usage_error("dmcenc", "-o %s: the DMC_vertex_animation extension needs uniform frames; give "
                                "--fps N, not keys", out);
-    if (dmc_gltf_create(in, NULL, &gi->gltf, &err) != DMC_OK) {
-        fprintf(stderr, "dmcenc: %s\n", err.message);
-        return EXIT_BAD_DATA;
-    }
-    print_warnings(gi->gltf, quiet);
-    if (dmc_gltf_clip_count(gi->gltf) == 0) {
-        fprintf(stderr, "dmcenc: %s: the file has no animation to bake\n", in);
-        return EXIT_BAD_DATA;
-    }
+    rc = open_animated_gltf(in, quiet, gi);
+    if (rc != EXIT_OK)
+        return rc;
+    rc = EXIT_BAD_DATA; /* until the file is written */
     /* a clip named "all" wins, as names win over indices */
     all = clip_arg && !strcmp(clip_arg, "all") && dmc_gltf_find_clip(gi->gltf, "all", &clip, NULL) != DMC_OK;
     if (all)

@@ -33,14 +33,13 @@ extern "C" {
 #include "io_gltf.h"
 #include "dmc_io.h"
 
+#include "gltf_failure.h"
+
 namespace {
 
 using json = nlohmann::json;
 
-struct failure {
-    dmc_status status;
-    std::string message;
-};
+using dmc_gltf_io::failure;
 
 /* The GLB being built: compressed bytes in buffer 0 (the BIN chunk), the
  * views' decoded sizes laid out in buffer 1 (the fallback, no data). */

@@ -33,26 +33,15 @@ extern "C" {
 #include "gltf_bake.h"
 #include "dmc_io.h"
 
+#include "gltf_failure.h"
+
 namespace {
 
 using json = nlohmann::ordered_json;
 const char *const EXTENSION = "DMC_vertex_animation";
 
-struct failure {
-    dmc_status status;
-    std::string message;
-};
-
-[[noreturn]] void fail(dmc_status st, const char *fmt, ...) DMC_PRINTF(2, 3);
-void fail(dmc_status st, const char *fmt, ...)
-{
-    char buf[400];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(buf, sizeof buf, fmt, ap);
-    va_end(ap);
-    throw failure{st, buf};
-}
+using dmc_gltf_io::failure;
+using dmc_gltf_io::fail;
 
 /* ---- reading the source ---- */
 

@@ -37,23 +37,12 @@ extern "C" {
 #include "io_gltf.h"
 #include "dmc_io.h"
 
+#include "gltf_failure.h"
+
 namespace {
 
-struct failure {
-    dmc_status status;
-    std::string message;
-};
-
-[[noreturn]] void fail(dmc_status st, const char *fmt, ...) DMC_PRINTF(2, 3);
-void fail(dmc_status st, const char *fmt, ...)
-{
-    char buf[400];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(buf, sizeof buf, fmt, ap);
-    va_end(ap);
-    throw failure{st, buf};
-}
+using dmc_gltf_io::failure;
+using dmc_gltf_io::fail;
 
 /* Warnings: what was read but left out (dmc_gltf_warning). */
 struct notes {
