@@ -1,6 +1,6 @@
 // Types of dmc-decoder/three (dist/three.mjs). three is a peer dependency;
 // its types come from @types/three.
-import { AnimationClip, Box3, Loader, LoadingManager, Material, Mesh, BufferGeometry, Texture } from 'three';
+import { AnimationClip, Box3, Loader, LoadingManager, Material, Mesh, BufferGeometry, Object3D, Texture } from 'three';
 import type { Animation, Bytes, DecodeEvent, Decoder, Segment, Source } from './index.mjs';
 
 export declare const TEX_WIDTH: 2048;
@@ -86,3 +86,108 @@ export declare function packSegment(segment: Segment, vertexCount: number): {
   T: number; features: Float32Array; featureHeight: number; basis: Float32Array; basisWidth: number; frames: number;
 };
 export declare function packAdjacency(indices: Uint32Array, vertexCount: number): { data: Float32Array; height: number };
+
+// ---- glTF with DMC_vertex_animation (docs/GLTF_EXTENSION.md) ----
+
+export declare const DMC_EXTENSION: 'DMC_vertex_animation';
+
+/** A stream target of the extension's JSON. */
+export interface DMCStreamTargetDef {
+  node: number;
+  mesh: number;
+  primitive: number;
+  firstVertex: number;
+  vertexCount: number;
+  mirrored?: boolean;
+}
+
+/** A stream of the extension's JSON. */
+export interface DMCStreamDef {
+  name: string;
+  bufferView: number;
+  animation?: number;
+  startTime: number;
+  endTime: number;
+  fps: number;
+  frameCount: number;
+  vertexCount: number;
+  targets: DMCStreamTargetDef[];
+}
+
+/** A target as the plugin resolved it. */
+export interface DMCStreamTarget {
+  node: number;
+  mesh: number;
+  primitive: number;
+  firstVertex: number;
+  vertexCount: number;
+  mirrored: boolean;
+  /** GLTFLoader's Mesh or SkinnedMesh of (node, primitive); null if it is not in gltf.scene */
+  object: Mesh | null;
+  /** the plain Mesh drawn while the stream plays (made on first play): decoded world-space positions, recomputed normals */
+  streamMesh: Mesh | null;
+}
+
+/** Frame and blend weight of glTF time t: t clamped to [startTime, endTime], frame floor((t - startTime) * fps)
+ * blended linearly with the next (weight 0 at a frame's time; the last frame at endTime). */
+export declare function dmcFrameAt(stream: Pick<DMCStreamDef, 'startTime' | 'endTime' | 'fps' | 'frameCount'>, t: number):
+  { frame: number; weight: number };
+
+/** One stream of the extension: an Object3D (identity transform) at the root of gltf.scene. */
+export declare class DMCStream extends Object3D {
+  readonly isDMCStream: true;
+  readonly stream: DMCStreamDef;
+  /** the decoded stream (segments kept) */
+  readonly animation: Animation;
+  readonly targets: DMCStreamTarget[];
+  /** the clip of gltf.animations that drives `time` (track `<uuid>.time`) */
+  clip: AnimationClip | null;
+  /** the frame shown (the lower one of a blend), -1 when not playing */
+  readonly frame: number;
+  /** the blend towards frame + 1, in [0, 1) */
+  readonly weight: number;
+  readonly fps: number;
+  readonly frameCount: number;
+  readonly startTime: number;
+  readonly endTime: number;
+  readonly playing: boolean;
+  /** glTF seconds: a number shows the stream at that time; NaN (the value an AnimationMixer restores on stop) stops it */
+  time: number;
+  /** Shows the glTF's objects again. */
+  stop(): void;
+  /** Frees the decoded stream and the stream meshes' geometries. */
+  dispose(): void;
+}
+
+export interface DMCGLTFPluginOptions {
+  /** the decoder (default: createDecoder(), made once per registerDMC or per plugin options object) */
+  decoder?: Decoder | Promise<Decoder>;
+}
+
+/** The part of three's GLTFParser the plugin uses. */
+export interface DMCGLTFParserLike {
+  json: any;
+  associations: Map<Object3D | Material | Texture, { nodes?: number; meshes?: number; primitives?: number } | undefined>;
+  getDependency(type: 'bufferView', index: number): Promise<ArrayBuffer>;
+  getDependency(type: string, index: number): Promise<any>;
+}
+
+/** What afterRoot takes and fills: GLTFLoader's result. */
+export interface DMCGLTFLike {
+  scene: Object3D;
+  animations: AnimationClip[];
+  userData: Record<string, any> & { dmcStreams?: DMCStream[] };
+}
+
+/** A GLTFLoader plugin: loader.register((parser) => new DMCGLTFPlugin(parser, { decoder })). */
+export declare class DMCGLTFPlugin {
+  constructor(parser: DMCGLTFParserLike, options?: DMCGLTFPluginOptions);
+  readonly name: 'DMC_vertex_animation';
+  readonly parser: DMCGLTFParserLike;
+  options: DMCGLTFPluginOptions;
+  /** Decodes the streams and adds a DMCStream per stream to gltf.scene and gltf.userData.dmcStreams, its clip to gltf.animations. */
+  afterRoot(gltf: DMCGLTFLike): Promise<void>;
+}
+
+/** Registers DMCGLTFPlugin on a GLTFLoader (one decoder for all its loads); returns the loader. */
+export declare function registerDMC<L extends { register(callback: (parser: any) => any): L }>(loader: L, options?: DMCGLTFPluginOptions): L;

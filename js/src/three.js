@@ -4,6 +4,10 @@
 //   DMCLoader  a THREE.Loader for bare .dmc files: load(url, onLoad, ...) gives
 //              a DMCMesh as soon as its first frame can be drawn, and the
 //              mesh goes on streaming (events 'segment', 'complete', 'error').
+//   DMCGLTFPlugin  a GLTFLoader plugin for glTF files with the DMC_vertex_animation
+//              extension (docs/GLTF_EXTENSION.md): each stream becomes a
+//              DMCStream (an Object3D in gltf.scene, CPU-side) whose `time` a
+//              clip of gltf.animations drives; registerDMC(loader) registers it.
 //   DMCMesh    a THREE.Mesh whose vertex shader reconstructs the positions and
 //              the per-frame vertex normals from the segment textures (through
 //              onBeforeCompile of any of three's mesh materials). Playback:
@@ -26,7 +30,7 @@
 import {
   AnimationClip, Box3, BufferAttribute, BufferGeometry, DataTexture, FloatType, Loader, Mesh,
   MeshDepthMaterial, MeshDistanceMaterial, MeshStandardMaterial, NearestFilter, NumberKeyframeTrack,
-  RGBAFormat, Sphere,
+  Object3D, RGBAFormat, Sphere,
 } from 'three';
 import { createDecoder } from './index.mjs';
 
@@ -527,4 +531,305 @@ export class DMCLoader extends Loader {
     mesh.loaded.catch(() => {}); // reported through onError / the 'error' event
     return shown;
   }
+}
+
+// ---------------------------------------------------------------------------
+// glTF with DMC_vertex_animation (docs/GLTF_EXTENSION.md, docs/THREE.md):
+// a GLTFLoader plugin, CPU-side. Each stream is decoded whole; while it plays
+// its targets are drawn by plain Meshes (children of the stream's Object3D,
+// at the root of gltf.scene, identity transform) whose position and normal
+// attributes are written from the decoded frames, the glTF's own objects
+// being hidden (layers) meanwhile.
+
+export const DMC_EXTENSION = 'DMC_vertex_animation';
+
+/**
+ * Frame and weight of glTF time `t` in a stream ({ startTime, endTime, fps,
+ * frameCount }): t clamped to [startTime, endTime]; frame i shows
+ * startTime + i / fps (the last one endTime); the result is frame `frame`
+ * blended with frame + 1 by `weight` in [0, 1) (weight 0 at a frame's time).
+ */
+export function dmcFrameAt(stream, t) {
+  const N = stream.frameCount, start = stream.startTime, end = stream.endTime, fps = stream.fps;
+  if (N <= 1 || !(t > start)) return { frame: 0, weight: 0 };
+  if (t >= end) return { frame: N - 1, weight: 0 };
+  const timeOf = (i) => (i >= N - 1 ? end : start + i / fps);
+  let i = Math.floor((t - start) * fps + 1e-9);
+  i = Math.max(0, Math.min(N - 2, i));
+  if (timeOf(i) > t && i > 0) i--; // the rounding guard of floor went one past
+  const t0 = timeOf(i), t1 = timeOf(i + 1);
+  if (t >= t1) return { frame: i + 1, weight: 0 };
+  const w = t1 > t0 ? (t - t0) / (t1 - t0) : 0;
+  return { frame: i, weight: w > 0 ? w : 0 };
+}
+
+// area-weighted vertex normals of triangles `indices` (three's computeVertexNormals), normalized
+function vertexNormals(p, indices, out) {
+  out.fill(0);
+  for (let i = 0; i < indices.length; i += 3) {
+    const a = indices[i] * 3, b = indices[i + 1] * 3, c = indices[i + 2] * 3;
+    const ux = p[b] - p[a], uy = p[b + 1] - p[a + 1], uz = p[b + 2] - p[a + 2];
+    const vx = p[c] - p[a], vy = p[c + 1] - p[a + 1], vz = p[c + 2] - p[a + 2];
+    const nx = uy * vz - uz * vy, ny = uz * vx - ux * vz, nz = ux * vy - uy * vx;
+    out[a] += nx; out[a + 1] += ny; out[a + 2] += nz;
+    out[b] += nx; out[b + 1] += ny; out[b + 2] += nz;
+    out[c] += nx; out[c + 1] += ny; out[c + 2] += nz;
+  }
+  for (let v = 0; v < out.length; v += 3) {
+    const l = Math.hypot(out[v], out[v + 1], out[v + 2]);
+    if (l > 0) { out[v] /= l; out[v + 1] /= l; out[v + 2] /= l; }
+  }
+  return out;
+}
+
+/**
+ * One stream of a glTF's DMC_vertex_animation, made by DMCGLTFPlugin: an
+ * Object3D (identity transform, at the root of gltf.scene) whose `time`
+ * (glTF seconds; NaN: not playing) shows the stream. While it plays, each
+ * target is drawn by `target.streamMesh`, a plain Mesh child of this object
+ * with the glTF primitive's material and attributes but the decoded
+ * world-space positions, recomputed normals, no skin and no morph targets
+ * (the glTF's object, `target.object`, is hidden through its layers).
+ */
+export class DMCStream extends Object3D {
+  constructor(stream, animation, targets) {
+    if (!stream) throw new Error('DMCStream cannot be cloned: load the glTF again for a second copy');
+    super();
+    this.isDMCStream = true;
+    this.type = 'DMCStream';
+    /** the extension's stream object (name, startTime, endTime, fps, frameCount, vertexCount, targets, ...) */
+    this.stream = stream;
+    this.name = stream.name;
+    /** the decoded .dmc stream (the decoder's Animation, its segments kept) */
+    this.animation = animation;
+    /** per target: the JSON's fields and `object` (GLTFLoader's Mesh or SkinnedMesh), `streamMesh` (drawn while playing) */
+    this.targets = targets;
+    /** the clip that drives `time` (set by the plugin) */
+    this.clip = null;
+    /** the frame shown (the lower one when blending), -1 when not playing */
+    this.frame = -1;
+    /** the blend towards frame + 1 */
+    this.weight = 0;
+    this._time = NaN;
+    this._cache = new Map(); // frame -> decoded positions (decoder order), the last few
+    const V = animation.vertexCount;
+    this._positions = new Float32Array(V * 3);
+    this._normals = new Float32Array(V * 3);
+  }
+
+  get fps() { return this.stream.fps; }
+  get frameCount() { return this.stream.frameCount; }
+  get startTime() { return this.stream.startTime; }
+  get endTime() { return this.stream.endTime; }
+  /** whether the stream is shown (time is a number) */
+  get playing() { return !Number.isNaN(this._time); }
+
+  /** glTF seconds; setting a number shows the stream at that time (dmcFrameAt),
+   * NaN stops it (the glTF's objects come back). An AnimationMixer sets it
+   * through the stream's clip (track `<uuid>.time`); stopping the action
+   * restores NaN. */
+  get time() { return this._time; }
+  set time(t) {
+    t = Number(t);
+    if (Number.isNaN(t)) { this.stop(); return; }
+    this._time = t;
+    const { frame, weight } = dmcFrameAt(this.stream, t);
+    this._start();
+    if (frame !== this.frame || weight !== this.weight) this._show(frame, weight);
+  }
+
+  /** Stops showing the stream: the glTF's objects are drawn as they are. */
+  stop() {
+    this._time = NaN;
+    if (this.frame < 0) return;
+    for (const k of this.targets) {
+      if (k.streamMesh) this.remove(k.streamMesh);
+      if (k.object && k.savedLayers !== undefined) { k.object.layers.mask = k.savedLayers; k.savedLayers = undefined; }
+    }
+    this.frame = -1;
+    this.weight = 0;
+  }
+
+  // the decoded positions of a frame, decoder order (a few kept)
+  _frame(f) {
+    let p = this._cache.get(f);
+    if (p) { this._cache.delete(f); this._cache.set(f, p); return p; } // the most recent last
+    if (this._cache.size >= 3) { // reuse the least recent's array
+      p = this._cache.values().next().value;
+      this._cache.delete(this._cache.keys().next().value);
+    }
+    p = this.animation.positionsAt(f, p);
+    this._cache.set(f, p);
+    return p;
+  }
+
+  _start() {
+    if (this.frame >= 0) return;
+    for (const k of this.targets) {
+      if (!k.object) continue;
+      if (!k.streamMesh) k.streamMesh = streamMeshOf(k);
+      this.add(k.streamMesh);
+      k.savedLayers = k.object.layers.mask;
+      k.object.layers.disableAll();
+    }
+  }
+
+  _show(frame, weight) {
+    const V = this.animation.vertexCount, p = this._positions;
+    const a = this._frame(frame);
+    if (weight > 0 && frame + 1 < this.stream.frameCount) {
+      const b = this._frame(frame + 1), u = 1 - weight;
+      for (let i = 0; i < V * 3; i++) p[i] = u * a[i] + weight * b[i];
+    } else {
+      p.set(a);
+      weight = 0;
+    }
+    vertexNormals(p, this.animation.indices, this._normals);
+    const src = this.animation.vertexMap.source, n = this._normals;
+    for (const k of this.targets) {
+      const m = k.streamMesh;
+      if (!m) continue;
+      const pos = m.geometry.getAttribute('position'), nrm = m.geometry.getAttribute('normal');
+      const P = pos.array, N = nrm.array;
+      for (let v = 0; v < k.vertexCount; v++) {
+        const s = src[k.firstVertex + v] * 3;
+        P[3 * v] = p[s]; P[3 * v + 1] = p[s + 1]; P[3 * v + 2] = p[s + 2];
+        N[3 * v] = n[s]; N[3 * v + 1] = n[s + 1]; N[3 * v + 2] = n[s + 2];
+      }
+      pos.needsUpdate = true;
+      nrm.needsUpdate = true;
+      m.geometry.computeBoundingBox();
+      m.geometry.computeBoundingSphere();
+    }
+    this.frame = frame;
+    this.weight = weight;
+  }
+
+  /** Frees the decoded stream and the stream meshes' geometries. */
+  dispose() {
+    this.stop();
+    for (const k of this.targets) if (k.streamMesh) k.streamMesh.geometry.dispose();
+    this.animation.dispose();
+    this._cache.clear();
+  }
+}
+
+// the Mesh that draws a target while its stream plays: the primitive's
+// attributes but its own position and normal, no morph targets, no tangents
+// (the rest pose's), indices turned for a mirrored node (counter-clockwise
+// in world space: three's front face with an identity matrix)
+function streamMeshOf(k) {
+  const src = k.object.geometry, g = new BufferGeometry();
+  for (const [name, attr] of Object.entries(src.attributes))
+    if (name !== 'position' && name !== 'normal' && name !== 'tangent') g.setAttribute(name, attr);
+  g.setAttribute('position', new BufferAttribute(new Float32Array(k.vertexCount * 3), 3));
+  g.setAttribute('normal', new BufferAttribute(new Float32Array(k.vertexCount * 3), 3));
+  let index = src.index ? src.index.array : null;
+  if (k.mirrored) {
+    const n = index ? index.length : k.vertexCount, turned = new Uint32Array(n);
+    for (let i = 0; i + 2 < n; i += 3) {
+      turned[i] = index ? index[i] : i;
+      turned[i + 1] = index ? index[i + 2] : i + 2;
+      turned[i + 2] = index ? index[i + 1] : i + 1;
+    }
+    g.setIndex(new BufferAttribute(turned, 1));
+  } else if (src.index) g.setIndex(src.index);
+  for (const group of src.groups) g.addGroup(group.start, group.count, group.materialIndex);
+  g.drawRange = { ...src.drawRange };
+  const m = new Mesh(g, k.object.material);
+  m.name = (k.object.name || 'mesh') + '_dmc';
+  m.castShadow = k.object.castShadow;
+  m.receiveShadow = k.object.receiveShadow;
+  m.renderOrder = k.object.renderOrder;
+  m.userData.dmcTarget = k;
+  return m;
+}
+
+/**
+ * A GLTFLoader plugin: `loader.register((parser) => new DMCGLTFPlugin(parser, { decoder }))`
+ * (or registerDMC(loader, options)). For a glTF with DMC_vertex_animation it
+ * decodes each stream (its buffer view, through the parser) and, after the
+ * scene is built, adds a DMCStream per stream to gltf.scene and to
+ * gltf.userData.dmcStreams, and its clip (a NumberKeyframeTrack `.time`
+ * from startTime to endTime) to gltf.animations: appended to the glTF
+ * animation named by the stream's `animation` when there is one (which then
+ * plays both), else a new AnimationClip named after the stream.
+ */
+export class DMCGLTFPlugin {
+  constructor(parser, options = {}) {
+    this.name = DMC_EXTENSION;
+    this.parser = parser;
+    this.options = options;
+  }
+
+  _decoder() {
+    const o = this.options;
+    if (!o.decoder) o.decoder = createDecoder();
+    return Promise.resolve(o.decoder);
+  }
+
+  async afterRoot(gltf) {
+    const parser = this.parser, json = parser.json;
+    const ext = json.extensions && json.extensions[DMC_EXTENSION];
+    if (!ext || !Array.isArray(ext.streams) || !(json.extensionsUsed || []).includes(DMC_EXTENSION)) return;
+    // the objects of (node, primitive) in the default scene
+    const objects = new Map();
+    gltf.scene.traverse((o) => {
+      const a = parser.associations.get(o);
+      if (!o.isMesh || !a || a.primitives === undefined) return;
+      let n = o;
+      while (n && !(parser.associations.get(n) && parser.associations.get(n).nodes !== undefined)) n = n.parent;
+      if (n) objects.set(parser.associations.get(n).nodes + '/' + a.primitives, o);
+    });
+    const decoder = await this._decoder();
+    const streams = [];
+    for (const s of ext.streams) {
+      let animation = null;
+      try {
+        const bytes = new Uint8Array(await parser.getDependency('bufferView', s.bufferView));
+        for await (const e of decoder.stream(bytes)) if (e.type === 'header') animation = e.animation;
+        const map = animation.vertexMap;
+        if (!map || !map.originalOrder || map.vertexCount !== s.vertexCount)
+          throw new Error(`its vertex map does not give the ${s.vertexCount} glTF-order vertices`);
+      } catch (e) {
+        if (animation) animation.dispose();
+        console.warn(`DMCGLTFPlugin: stream "${s.name}" (buffer view ${s.bufferView}) is left out: ${e && e.message || e}`);
+        continue;
+      }
+      const targets = [];
+      for (const t of s.targets) {
+        let object = objects.get(t.node + '/' + t.primitive) || null;
+        if (!object) console.warn(`DMCGLTFPlugin: stream "${s.name}": node ${t.node} primitive ${t.primitive} is not in the scene`);
+        else if (object.geometry.getAttribute('position').count !== t.vertexCount ||
+                 t.firstVertex + t.vertexCount > s.vertexCount) {
+          console.warn(`DMCGLTFPlugin: stream "${s.name}": node ${t.node} primitive ${t.primitive} has ` +
+                       `${object.geometry.getAttribute('position').count} vertices, the target ${t.vertexCount} from ${t.firstVertex}: not driven`);
+          object = null;
+        }
+        targets.push({ node: t.node, mesh: t.mesh, primitive: t.primitive, firstVertex: t.firstVertex,
+                       vertexCount: t.vertexCount, mirrored: t.mirrored === true, object, streamMesh: null });
+      }
+      const player = new DMCStream(s, animation, targets);
+      const track = new NumberKeyframeTrack(player.uuid + '.time', [s.startTime, s.endTime], [s.startTime, s.endTime]);
+      let clip = Number.isInteger(s.animation) ? gltf.animations[s.animation] : null;
+      if (clip) {
+        clip.tracks.push(track);
+        clip.resetDuration();
+      } else {
+        clip = new AnimationClip(s.name, -1, [track]);
+        gltf.animations.push(clip);
+      }
+      player.clip = clip;
+      gltf.scene.add(player);
+      streams.push(player);
+    }
+    gltf.userData.dmcStreams = streams;
+  }
+}
+
+/** Registers DMCGLTFPlugin on a GLTFLoader (one decoder, made when first
+ * needed, for all its loads unless options.decoder is given). Returns the loader. */
+export function registerDMC(loader, options = {}) {
+  const shared = { ...options };
+  return loader.register((parser) => new DMCGLTFPlugin(parser, shared));
 }
