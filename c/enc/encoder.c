@@ -222,51 +222,99 @@ void dmc_enc_segment_free(const dmc_alloc *alloc, segment_work *w)
  * and up to 2% of Coddyc's. */
 #define STEP_SMOOTHING 16
 #define STEP_GRID 2
+/* segment_step_exponents' work, by blocks of STEP_BLOCK vertices: the
+ * mean incident edge lengths (stage 0), one smoothing round (x into next),
+ * or the rounding (x into w->step_exp). Each vertex's sums take the same
+ * terms in the same order (frame by frame, then neighbour by neighbour),
+ * whichever block, thread or order: the same bits for any count. */
+#define STEP_BLOCK 2048u
+typedef struct step_job {
+    const encoder_state *e;
+    segment_work *w;
+    double *x, *next;
+    int stage; /* 0: lengths, 1: a smoothing round, 2: the rounding */
+} step_job;
+
+static void step_block(void *ctx, uint32_t i, uint32_t worker)
+{
+    const step_job *job = ctx;
+    const encoder_state *e = job->e;
+    const segment_work *w = job->w;
+    const dmc_laplacian *nb = e->neighbours;
+    uint32_t V = e->anim->vertex_count, v0 = i * STEP_BLOCK, v1 = V - v0 < STEP_BLOCK ? V : v0 + STEP_BLOCK;
+    uint32_t v, f, k;
+    double *x = job->x, *next = job->next, gamma = e->params->step_adapt;
+    (void)worker;
+    if (job->stage == 0) {
+        /* frame by frame over the block (a frame's positions stay in the
+         * cache), each vertex's sum in x */
+        for (v = v0; v < v1; v++)
+            x[v] = 0.0;
+        for (f = w->first; f < w->first + w->frames; f++) {
+            const float *pos = e->anim->positions + (size_t)f * V * 3;
+            for (v = v0; v < v1; v++) {
+                const float *a = pos + (size_t)e->new_to_old[v] * 3;
+                double sum = x[v];
+                for (k = nb->offsets[v]; k < nb->offsets[v + 1]; k++) {
+                    const float *b = pos + (size_t)e->new_to_old[nb->neighbours[k]] * 3;
+                    double dx = (double)a[0] - b[0], dy = (double)a[1] - b[1], dz = (double)a[2] - b[2];
+                    sum += sqrt(dx * dx + dy * dy + dz * dz);
+                }
+                x[v] = sum;
+            }
+        }
+        for (v = v0; v < v1; v++) {
+            uint32_t deg = nb->offsets[v + 1] - nb->offsets[v];
+            double sum = x[v];
+            x[v] = deg > 0 && sum > 0.0 ? 4.0 * gamma * log2(sum / ((double)deg * w->frames) / e->edge_length)
+                                        : 0.0;
+        }
+    } else if (job->stage == 1) {
+        for (v = v0; v < v1; v++) {
+            double s = x[v];
+            for (k = nb->offsets[v]; k < nb->offsets[v + 1]; k++)
+                s += x[nb->neighbours[k]];
+            next[v] = s / (double)(nb->offsets[v + 1] - nb->offsets[v] + 1);
+        }
+    } else {
+        for (v = v0; v < v1; v++) {
+            double r = STEP_GRID * floor(x[v] / STEP_GRID + 0.5);
+            if (r > DMC_STEP_EXP_MAX) r = DMC_STEP_EXP_MAX;
+            if (r < -DMC_STEP_EXP_MAX) r = -DMC_STEP_EXP_MAX;
+            job->w->step_exp[v] = (int32_t)r;
+        }
+    }
+}
+
 static dmc_status segment_step_exponents(const encoder_state *e, segment_work *w, dmc_error *err)
 {
-    const dmc_laplacian *nb = e->neighbours;
-    uint32_t V = e->anim->vertex_count, v, f, k, round;
+    uint32_t V = e->anim->vertex_count, round, blocks = (V + STEP_BLOCK - 1) / STEP_BLOCK;
     double gamma = e->params->step_adapt;
     double *x = dmc_alloc_array(e->alloc, (size_t)V + 1, sizeof *x);
     double *next = dmc_alloc_array(e->alloc, (size_t)V + 1, sizeof *next);
+    step_job job;
     w->step_exp = dmc_alloc_array(e->alloc, (size_t)V + 1, sizeof *w->step_exp);
     if (!x || !next || !w->step_exp) {
         dmc_free(e->alloc, x);
         dmc_free(e->alloc, next);
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the step exponents");
     }
-    for (v = 0; v < V; v++) {
-        uint32_t deg = nb->offsets[v + 1] - nb->offsets[v];
-        double sum = 0.0;
-        for (f = w->first; f < w->first + w->frames && deg > 0; f++) {
-            const float *pos = e->anim->positions + (size_t)f * V * 3;
-            const float *a = pos + (size_t)e->new_to_old[v] * 3;
-            for (k = nb->offsets[v]; k < nb->offsets[v + 1]; k++) {
-                const float *b = pos + (size_t)e->new_to_old[nb->neighbours[k]] * 3;
-                double dx = (double)a[0] - b[0], dy = (double)a[1] - b[1], dz = (double)a[2] - b[2];
-                sum += sqrt(dx * dx + dy * dy + dz * dz);
-            }
-        }
-        x[v] = deg > 0 && sum > 0.0 ? 4.0 * gamma * log2(sum / ((double)deg * w->frames) / e->edge_length) : 0.0;
-    }
+    job.e = e;
+    job.w = w;
+    job.x = x;
+    job.next = next;
+    job.stage = 0;
+    dmc_enc_parallel(e->params->threads, blocks, step_block, &job);
     for (round = 0; round < STEP_SMOOTHING && gamma != 0.0; round++) {
-        double *t;
-        for (v = 0; v < V; v++) {
-            double s = x[v];
-            for (k = nb->offsets[v]; k < nb->offsets[v + 1]; k++)
-                s += x[nb->neighbours[k]];
-            next[v] = s / (double)(nb->offsets[v + 1] - nb->offsets[v] + 1);
-        }
-        t = x;
-        x = next;
-        next = t;
+        job.stage = 1;
+        dmc_enc_parallel(e->params->threads, blocks, step_block, &job);
+        job.x = job.next;
+        job.next = x;
+        x = job.x;
+        next = job.next;
     }
-    for (v = 0; v < V; v++) {
-        double r = STEP_GRID * floor(x[v] / STEP_GRID + 0.5);
-        if (r > DMC_STEP_EXP_MAX) r = DMC_STEP_EXP_MAX;
-        if (r < -DMC_STEP_EXP_MAX) r = -DMC_STEP_EXP_MAX;
-        w->step_exp[v] = (int32_t)r;
-    }
+    job.stage = 2;
+    dmc_enc_parallel(e->params->threads, blocks, step_block, &job);
     dmc_free(e->alloc, x);
     dmc_free(e->alloc, next);
     return DMC_OK;
@@ -689,7 +737,10 @@ done:
 /* Squared error of the features the decoder rebuilds with this anchor
  * placement (the decoder's own factor and solve, docs/ARCHITECTURE.md
  * "Solvers"). Lower is better; it is what the
- * position error follows, since the basis is nearly orthonormal. */
+ * position error follows, since the basis is nearly orthonormal. The
+ * factor comes first, so that the quantiser's arrays and the solution
+ * are not held over the factorisation's own scratch (a trial's peak is
+ * the factor and (V + N) x B doubles and integers). */
 static dmc_status placement_error(const encoder_state *e, const dmc_laplacian *lap,
                                   const segment_work *w, double *error, dmc_error *err)
 {
@@ -698,17 +749,17 @@ static dmc_status placement_error(const encoder_state *e, const dmc_laplacian *l
     float *x = NULL;
     double sum = 0.0;
     dmc_cholesky *chol = NULL;
-    dmc_status st = dmc_enc_segment_quantise(e, lap, w, &q, err);
+    dmc_status st = dmc_laplacian_factor(e->alloc, lap, DMC_FACTOR_NUMERIC, &chol, err);
+    if (st == DMC_OK)
+        st = dmc_enc_segment_quantise(e, lap, w, &q, err);
     if (st != DMC_OK)
-        return st;
+        goto done;
     x = dmc_alloc_array(e->alloc, (size_t)V * B + 1, sizeof *x);
     if (!x) {
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for anchor placement");
         goto done;
     }
-    st = dmc_laplacian_factor(e->alloc, lap, DMC_FACTOR_NUMERIC, &chol, err);
-    if (st == DMC_OK)
-        st = dmc_enc_decoder_solve(e, lap, chol, w, q, 0, B, x, err);
+    st = dmc_enc_decoder_solve(e, lap, chol, w, q, 0, B, x, err);
     if (st == DMC_OK)
         for (v = 0; v < V; v++)
             for (j = 0; j < B; j++) {
@@ -736,33 +787,106 @@ static dmc_status placed_laplacian(const encoder_state *e, const uint32_t *tris,
     return st;
 }
 
+/* choose_anchors' work: trial i places the anchors from seed0 + i and
+ * measures the placement (each trial's arrays are its own; e's threads
+ * are the trial's share). */
+typedef struct anchor_trials_job {
+    encoder_state e;
+    dmc_encoder_params params;
+    const uint32_t *tris;
+    uint32_t T, anchors;
+    const segment_work *w;
+    uint64_t seed0;
+    double *error;
+    dmc_status *status;
+    dmc_error *err;
+    dmc_laplacian *laps; /* each trial's, kept for the one chosen */
+} anchor_trials_job;
+
+static void anchor_trial(void *ctx, uint32_t i, uint32_t worker)
+{
+    anchor_trials_job *job = ctx;
+    dmc_laplacian *trial = &job->laps[i];
+    (void)worker;
+    job->error[i] = 0.0;
+    job->status[i] = placed_laplacian(&job->e, job->tris, job->T, job->anchors, job->seed0 + i, trial, &job->err[i]);
+    if (job->status[i] == DMC_OK)
+        job->status[i] = placement_error(&job->e, trial, job->w, &job->error[i], &job->err[i]);
+}
+
 /* Tries anchor_trials seeds (seed, seed + 1, ...; each picks the first
  * anchor of every component, the farthest points follow) on the first
  * segment and keeps the placement whose reconstruction is closest. The
- * seed reproduces it (the optimiser's final encode). */
+ * seed reproduces it (the optimiser's final encode). The trials are
+ * independent: up to `threads` run at once (each with its own arrays and
+ * factor, and threads / concurrent trials threads of its own), and the
+ * first best in seed order wins, as one after the other; its Laplacian
+ * is the one returned (the trials' Laplacians, some 30 bytes a vertex
+ * each, are kept until the choice). */
 static dmc_status choose_anchors(encoder_state *e, const uint32_t *tris, uint32_t T, uint32_t anchors,
                                  const segment_work *w, dmc_laplacian *lap, uint64_t *seed_out,
                                  dmc_error *err)
 {
-    uint32_t trials = e->params->anchor_trials ? e->params->anchor_trials : 1, t;
+    uint32_t trials = e->params->anchor_trials ? e->params->anchor_trials : 1, t, chosen = 0;
+    uint32_t threads = e->params->threads, concurrent;
     uint64_t best_seed = e->params->seed;
     double best = HUGE_VAL;
-    dmc_status st;
+    dmc_status st = DMC_OK;
     if (w->basis_count == 0)
         trials = 1;
-    for (t = 0; t < trials && trials > 1; t++) {
-        dmc_laplacian trial;
-        double error = 0.0;
-        st = placed_laplacian(e, tris, T, anchors, e->params->seed + t, &trial, err);
-        if (st == DMC_OK)
-            st = placement_error(e, &trial, w, &error, err);
-        dmc_laplacian_free(e->alloc, &trial);
-        if (st != DMC_OK)
-            return st;
-        if (error < best) {
-            best = error;
-            best_seed = e->params->seed + t;
+    if (threads < 1)
+        threads = 1;
+    if (threads > DMC_ENC_MAX_THREADS)
+        threads = DMC_ENC_MAX_THREADS;
+    concurrent = threads < trials ? threads : trials;
+    if (trials > 1) {
+        anchor_trials_job *job = dmc_alloc_zeroed(e->alloc, 1, sizeof *job);
+        double *error = dmc_alloc_array(e->alloc, trials, sizeof *error);
+        dmc_status *status = dmc_alloc_array(e->alloc, trials, sizeof *status);
+        dmc_error *errors = dmc_alloc_zeroed(e->alloc, trials, sizeof *errors);
+        dmc_laplacian *laps = dmc_alloc_zeroed(e->alloc, trials, sizeof *laps);
+        if (!job || !error || !status || !errors || !laps)
+            st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the anchor trials");
+        else {
+            job->e = *e;
+            job->params = *e->params;
+            job->params.threads = threads / concurrent;
+            job->e.params = &job->params;
+            job->tris = tris;
+            job->T = T;
+            job->anchors = anchors;
+            job->w = w;
+            job->seed0 = e->params->seed;
+            job->error = error;
+            job->status = status;
+            job->err = errors;
+            job->laps = laps;
+            dmc_enc_parallel(concurrent, trials, anchor_trial, job);
+            for (t = 0; t < trials && st == DMC_OK; t++) {
+                if (status[t] != DMC_OK) { /* the first trial's error, as in order */
+                    st = status[t];
+                    if (err)
+                        *err = errors[t];
+                } else if (error[t] < best) {
+                    best = error[t];
+                    best_seed = e->params->seed + t;
+                    chosen = t;
+                }
+            }
         }
+        for (t = 0; laps && t < trials; t++)
+            if (st != DMC_OK || t != chosen)
+                dmc_laplacian_free(e->alloc, &laps[t]);
+        if (st == DMC_OK) { /* the trial's placement, from best_seed */
+            *seed_out = best_seed;
+            *lap = laps[chosen];
+        }
+        dmc_free(e->alloc, laps);
+        dmc_free(e->alloc, job);
+        dmc_free(e->alloc, error);
+        dmc_free(e->alloc, status);
+        dmc_free(e->alloc, errors);
+        return st;
     }
     *seed_out = best_seed;
     return placed_laplacian(e, tris, T, anchors, best_seed, lap, err);

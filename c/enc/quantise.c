@@ -288,8 +288,8 @@ typedef struct solve_job {
     const double *steps;
     float *features;
     uint32_t B, c0, n, parts;
-    dmc_status status[DMC_ENC_MAX_THREADS];
-    dmc_error err[DMC_ENC_MAX_THREADS];
+    dmc_status *status; /* parts */
+    dmc_error *err;     /* parts */
 } solve_job;
 
 static void solve_part(void *ctx, uint32_t i, uint32_t worker)
@@ -302,26 +302,37 @@ static void solve_part(void *ctx, uint32_t i, uint32_t worker)
                                                  job->steps, job->features, &job->err[i]);
 }
 
+/* The most columns one solve takes at once: its right-hand sides and
+ * solutions are 16 (2 V + N) bytes a column (at 452k vertices and 45
+ * columns, 330 MB in one piece). At 113k vertices and one thread, 16
+ * columns a part encode as fast as all 48 at once (8: 15% slower). */
+#define SOLVE_COLUMNS 16u
+
 /* Columns [c0, c1) of q solved exactly as the decoder solves them (its
  * portable factor chol of lap's normal matrix) into features (column j at
- * j * V, floats); with threads, a part of the columns each (concurrent
- * solves on one factor are safe: cholesky.h). */
+ * j * V, floats), in parts of at most SOLVE_COLUMNS columns, as many a
+ * thread, up to `threads` at once (concurrent solves on one factor are
+ * safe: cholesky.h). */
 dmc_status dmc_enc_decoder_solve(const encoder_state *e, const dmc_laplacian *lap, dmc_cholesky *chol,
                                  const segment_work *w, const int32_t *q, uint32_t c0, uint32_t c1,
                                  float *features, dmc_error *err)
 {
-    uint32_t V = e->anim->vertex_count, N = lap->anchor_count, i, T = worker_count(e, c1 > c0 ? c1 - c0 : 0);
+    uint32_t V = e->anim->vertex_count, N = lap->anchor_count, i, n = c1 > c0 ? c1 - c0 : 0;
+    uint32_t T = worker_count(e, n), parts = (n + SOLVE_COLUMNS - 1) / SOLVE_COLUMNS;
     double *steps = dmc_alloc_array(e->alloc, (size_t)V + N + 1, sizeof *steps);
     dmc_status st = DMC_OK;
     if (!steps)
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for a feature solve");
     for (i = 0; i < V + N; i++)
         steps[i] = dmc_enc_row_step(lap, w, V, i);
-    if (T <= 1)
+    parts = (parts + T - 1) / T * T; /* a whole number of parts a thread */
+    if (parts <= 1)
         st = dmc_laplacian_solve_columns(e->alloc, lap, chol, q, w->basis_count, c0, c1, steps, features, err);
     else {
         solve_job *job = dmc_alloc_zeroed(e->alloc, 1, sizeof *job);
-        if (!job)
+        dmc_status *status = dmc_alloc_array(e->alloc, parts, sizeof *status);
+        dmc_error *errors = dmc_alloc_zeroed(e->alloc, parts, sizeof *errors);
+        if (!job || !status || !errors)
             st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for a feature solve");
         else {
             job->e = e;
@@ -332,42 +343,62 @@ dmc_status dmc_enc_decoder_solve(const encoder_state *e, const dmc_laplacian *la
             job->features = features;
             job->B = w->basis_count;
             job->c0 = c0;
-            job->n = c1 - c0;
-            job->parts = T;
-            dmc_enc_parallel(T, T, solve_part, job);
-            for (i = 0; i < T && st == DMC_OK; i++) /* the first part's error */
-                if (job->status[i] != DMC_OK) {
-                    st = job->status[i];
+            job->n = n;
+            job->parts = parts;
+            job->status = status;
+            job->err = errors;
+            dmc_enc_parallel(T, parts, solve_part, job);
+            for (i = 0; i < parts && st == DMC_OK; i++) /* the first part's error */
+                if (status[i] != DMC_OK) {
+                    st = status[i];
                     if (err)
-                        *err = job->err[i];
+                        *err = errors[i];
                 }
-            dmc_free(e->alloc, job);
         }
+        dmc_free(e->alloc, job);
+        dmc_free(e->alloc, status);
+        dmc_free(e->alloc, errors);
     }
     dmc_free(e->alloc, steps);
     return st;
 }
 
-/* Squared error of column j of the decoder's features (column j at j * V)
- * against the segment's. */
-static double column_error(const segment_work *w, const float *features, uint32_t V, uint32_t j)
+/* Squared errors of columns j0 .. j1-1 of the decoder's features (column
+ * j at j * V) against the segment's into errors[j - j0]: each column's sum
+ * over the vertices in order, taken a vertex row at a time for up to
+ * ERROR_GROUP columns (the segment's features are rows of B: a column at
+ * a time would touch a cache line for every entry). */
+#define ERROR_GROUP 64u
+static void column_errors(const segment_work *w, const float *features, uint32_t V, uint32_t j0, uint32_t j1,
+                          double *errors)
 {
-    uint32_t B = w->basis_count, v;
-    double sum = 0.0;
-    for (v = 0; v < V; v++) {
-        double d = (double)features[(size_t)j * V + v] - w->features[(size_t)v * B + j];
-        sum += d * d;
+    uint32_t B = w->basis_count, v, j, g0, g1;
+    for (g0 = j0; g0 < j1; g0 = g1) {
+        double *sum = errors + (g0 - j0);
+        g1 = j1 - g0 < ERROR_GROUP ? j1 : g0 + ERROR_GROUP;
+        for (j = g0; j < g1; j++)
+            sum[j - g0] = 0.0;
+        for (v = 0; v < V; v++) {
+            const double *row = w->features + (size_t)v * B;
+            for (j = g0; j < g1; j++) {
+                double d = (double)features[(size_t)j * V + v] - row[j];
+                sum[j - g0] += d * d;
+            }
+        }
     }
-    return sum;
 }
 
-/* The same over columns C .. B-1. */
+/* Their sum over columns C .. B-1, in column order. */
 static double feature_error(const segment_work *w, const float *features, uint32_t V, uint32_t C)
 {
-    uint32_t j;
-    double sum = 0.0;
-    for (j = C; j < w->basis_count; j++)
-        sum += column_error(w, features, V, j);
+    uint32_t B = w->basis_count, j, j0, j1;
+    double sum = 0.0, errors[ERROR_GROUP];
+    for (j0 = C; j0 < B; j0 = j1) {
+        j1 = B - j0 < ERROR_GROUP ? B : j0 + ERROR_GROUP;
+        column_errors(w, features, V, j0, j1, errors);
+        for (j = j0; j < j1; j++)
+            sum += errors[j - j0];
+    }
     return sum;
 }
 
@@ -392,14 +423,16 @@ static dmc_status tutte_errors(const encoder_state *e, const segment_work *w, ui
         dmc_laplacian_apply(e->lap, w->features, B, y);
         st = quantise_columns(e, e->lap, w, y, qt, C, B, 0, err);
     }
+    dmc_free(alloc, y); /* not needed by the solve */
+    y = NULL;
     if (st == DMC_OK)
         st = dmc_enc_decoder_solve(e, e->lap, e->tutte, w, qt, C, B, ft, err);
-    for (j = C; st == DMC_OK && j < B; j++) {
-        double sum = column_error(w, ft, V, j);
-        if (errors)
-            errors[j] = sum;
-        *total += sum;
-    }
+    if (st == DMC_OK && errors) {
+        column_errors(w, ft, V, C, B, errors + C);
+        for (j = C; j < B; j++)
+            *total += errors[j];
+    } else if (st == DMC_OK)
+        *total = feature_error(w, ft, V, C);
     dmc_free(alloc, y);
     dmc_free(alloc, qt);
     dmc_free(alloc, ft);
@@ -437,6 +470,10 @@ static dmc_status geometric_quantise(const encoder_state *e, const segment_work 
     }
     dmc_laplacian_apply(e->lap, w->features, B, y);
     st = quantise_columns(e, e->lap, w, y, q, 0, C, 1, err);
+    /* the coordinates are taken again with the geometric weights: none of
+     * the (V + N) x B doubles are held over the solve and the refactor */
+    dmc_free(alloc, y);
+    y = NULL;
     if (st == DMC_OK)
         st = dmc_enc_decoder_solve(e, e->lap, e->tutte, w, q, 0, C, feat, err);
     if (st != DMC_OK)
@@ -461,8 +498,15 @@ static dmc_status geometric_quantise(const encoder_state *e, const segment_work 
         st = DMC_STATUS_REJECTED;
     if (st != DMC_OK)
         goto done;
+    y = dmc_alloc_array(alloc, n + 1, sizeof *y);
+    if (!y) {
+        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the geometric stage");
+        goto done;
+    }
     dmc_laplacian_apply(&geo, w->features, B, y);
     st = quantise_columns(e, &geo, w, y, q, C, B, 1, err);
+    dmc_free(alloc, y); /* nor over the solve */
+    y = NULL;
     if (st == DMC_OK)
         st = dmc_enc_decoder_solve(e, &geo, e->geometric, w, q, C, B, feat, err);
     if (st == DMC_OK && tutte_column_error) {

@@ -1,10 +1,10 @@
 # dmcenc --threads: the same bytes for any thread count (the encoder's
-# threads share out independent work; tests/unit/test_threads.c covers the
-# library), and its usage errors.
+# threads share out independent work, the anchor trials among it;
+# tests/unit/test_threads.c covers the library), and its usage errors.
 . tests/cli/lib.sh
 E=$BIN/dmcenc
 C=$SHARED/seq/chickenCrossing
-plan 5
+plan 6
 
 grid_sequence "$TMP/seq"
 expect "dmcenc --threads 0 is refused" 2 "--threads needs an integer 1..64" $E "$TMP/seq" -o "$TMP/x.dmc" --threads 0
@@ -26,3 +26,7 @@ $E "$TMP/seq" -o "$TMP/g1.dmc" -q -b 8
 $E "$TMP/seq" -o "$TMP/g3.dmc" -q -b 8 --threads 3
 if [ -s "$TMP/g1.dmc" ] && cmp -s "$TMP/g1.dmc" "$TMP/g3.dmc"; then ok "an OBJ sequence: --threads 3 gives the default's bytes"
 else not_ok "an OBJ sequence: --threads 3 gives the default's bytes" "$(ls -l "$TMP"/g*.dmc)"; fi
+$E "$TMP/seq" -o "$TMP/a1.dmc" -q -b 8 --anchor-trials 3 --threads 1
+$E "$TMP/seq" -o "$TMP/a3.dmc" -q -b 8 --anchor-trials 3 --threads 3
+if [ -s "$TMP/a1.dmc" ] && cmp -s "$TMP/a1.dmc" "$TMP/a3.dmc"; then ok "an OBJ sequence, 3 anchor trials: --threads 3 gives the bytes of --threads 1"
+else not_ok "an OBJ sequence, 3 anchor trials: --threads 3 gives the bytes of --threads 1" "$(ls -l "$TMP"/a*.dmc)"; fi

@@ -1,7 +1,8 @@
 /*
  * test_threads.c - dmc_encoder_params.threads: the encoder's threads (the
  * PCA projection by blocks of vertices, the quantisers and the decoder's
- * solves by basis columns) give the same bytes for any thread count, in
+ * solves by basis columns, the anchor trials, the step exponents by
+ * blocks of vertices) give the same bytes for any thread count, in
  * every mode, and the optimiser the same answer.
  */
 #include "testutil.h"
@@ -81,6 +82,41 @@ static void test_laplacian_default(void **state)
     dmc_animation_destroy(a);
 }
 
+/* The anchor trials run at once (up to `threads`, each with its own
+ * arrays and factor): the seed chosen, and so the bytes, of one thread,
+ * whether the trials share the threads evenly or not; and the step
+ * exponents by blocks of vertices (more than one block, STEP_BLOCK =
+ * 2048, at 64 x 40). */
+static void test_anchor_trials(void **state)
+{
+    dmc_animation *a = make_grid(64, 40, 24);
+    dmc_encoder_params p;
+    size_t size1 = 0, size = 0;
+    uint8_t *one, *bytes;
+    uint32_t trials[] = {4, 3, 2}, i;
+    (void)state;
+    dmc_encoder_params_default(&p);
+    p.basis_count = 12;
+    for (i = 0; i < sizeof trials / sizeof *trials; i++) {
+        p.anchor_trials = trials[i];
+        p.threads = 1;
+        one = encode_bytes(a, &p, &size1);
+        p.threads = 3;
+        bytes = encode_bytes(a, &p, &size);
+        print_message("%u anchor trials, 3 threads: %zu bytes\n", trials[i], size);
+        assert_int_equal(size, size1);
+        assert_memory_equal(bytes, one, size);
+        dmc_buffer_free(NULL, bytes);
+        p.threads = 2;
+        bytes = encode_bytes(a, &p, &size);
+        assert_int_equal(size, size1);
+        assert_memory_equal(bytes, one, size);
+        dmc_buffer_free(NULL, bytes);
+        dmc_buffer_free(NULL, one);
+    }
+    dmc_animation_destroy(a);
+}
+
 static void test_coddyc(void **state)
 {
     dmc_animation *a = make_grid(40, 33, 30);
@@ -141,6 +177,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_laplacian_default),
+        cmocka_unit_test(test_anchor_trials),
         cmocka_unit_test(test_coddyc),
         cmocka_unit_test(test_optimise),
         cmocka_unit_test(test_shared_sequence),
