@@ -6,10 +6,10 @@
 //      clusters), and FAMC's encode and decode times against Coddyc's at
 //      the STED 0.02 answers (dmcenc / dmcdec user time, best of 3);
 //   2. the paper's tables 1 and 2 in form for FAMC and Coddyc (KG- against
-//      STED-optimised configurations at 0.5 .. 4 bpfv, one chained
-//      --rd-curve each) on chickenCrossing and pdance;
+//      STED-optimised configurations at 0.5, 1, 2 and 4 bpfv) on
+//      chickenCrossing and pdance;
 //   3. the rate-distortion curves of the three modes on the four sequences
-//      (the STED-optimised --rd-curve points and the STED targets), as
+//      (the STED-optimised points at those rates and the STED targets), as
 //      docs/bench/modes-SEQ.svg.
 // Each run's JSON is cached in build/bench/famc/ (--fresh: measure again),
 // so an interrupted run resumes; the section goes between
@@ -59,15 +59,18 @@ function optimised(seq, mode, flags) {
       '--mode', mode, '--no-progress', '-v', '--json', ...flags], { encoding: 'utf8', env, maxBuffer: 1 << 24 })));
 }
 
+// the STED- or KG-optimised points at the paper's table rates (--bpfv X
+// --metric M), each search starting from the answer at the rate before
+// (as --rd-curve chains them: far targets from the defaults need more
+// iterations than the search allows)
+const RATES = [0.5, 1, 2, 4];
 function curve(seq, mode, metric) {
-  return cached(`${seq}-${mode}-curve-${metric}`, () => {
-    const csv = join(CACHE, `${seq}-${mode}-${metric}.csv`);
-    execFileSync(join(bin, 'dmcenc'), [...input(seq), '--reorder', '--rd-curve', '0.5:4:0.5', '--metric', metric,
-      '--modes', mode, '--csv', csv, '--no-progress'], { encoding: 'utf8', env });
-    return readFileSync(csv, 'utf8').trim().split('\n').slice(1).map((line) => {
-      const [, , target, bpfv, , basis, k, qb, inv, met, sted, kg] = line.split(',');
-      return { target: +target, bpfv: +bpfv, basis: +basis, k: +k, qb: +qb, inv: +inv, met: met === '1', sted: +sted, kg: +kg };
-    });
+  let start = [];
+  return RATES.map((target) => {
+    const r = optimised(seq, mode, ['--bpfv', `${target}`, '--metric', metric, ...start]);
+    start = config(r).split(' ');
+    return { target, bpfv: r.bpfv, basis: r.basis, k: mode === 'famc' ? r.famc_residual : r.k,
+      qb: mode === 'famc' ? r.famc_transform : r.qb, inv: r.invocations, met: r.target_met, sted: r.sted, kg: r.kg };
   });
 }
 
@@ -126,7 +129,7 @@ function tables(o) {
     for (const mode of ['famc', 'coddyc'])
       for (const metric of ['kg', 'sted']) {
         const rows = curve(s, mode, metric);
-        o.push(`**${s}, ${LABEL[mode]}, optimised for ${metric.toUpperCase()}** (\`--rd-curve 0.5:4:0.5 --metric ${metric} --modes ${mode}\`)`, '');
+        o.push(`**${s}, ${LABEL[mode]}, optimised for ${metric.toUpperCase()}** (\`--bpfv X --metric ${metric} --mode ${mode}\`, X = ${RATES.join(', ')})`, '');
         o.push(mode === 'famc' ? '| residual | transform | bpfv | STED | KG | invocations |' : '| k (QR) | QB | B (BV) | bpfv | STED | KG | invocations |');
         o.push(mode === 'famc' ? '|---|---|---|---|---|---|' : '|---|---|---|---|---|---|---|');
         let total = 0;
@@ -140,7 +143,7 @@ function tables(o) {
 }
 
 function curves(o) {
-  o.push('**Rate-distortion curves of the three modes** (STED-optimised: `--rd-curve 0.5:4:0.5 --metric sted --modes M`, and the STED 0.02 and 0.04 answers):', '');
+  o.push(`**Rate-distortion curves of the three modes** (STED-optimised: \`--bpfv X --metric sted --mode M\`, X = ${RATES.join(', ')}, and the STED 0.02 and 0.04 answers):`, '');
   const refs = [];
   for (const s of SEQS) {
     const series = MODES.map((m) => ({
