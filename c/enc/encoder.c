@@ -41,12 +41,17 @@ void dmc_encoder_params_default(dmc_encoder_params *p)
     p->basis_adapt = 1.0;
     p->noise_shaping = 0.5;
     p->geometry_columns = DMC_GEOMETRY_COLUMNS_AUTO;
-    p->famc_first = 4.0;
-    p->famc_translation = 8.0;
-    p->famc_transform = 5.0;
-    p->famc_weight = 5.0;
-    p->famc_residual = 4.0;
-    p->famc_threshold = 3.0;
+    {
+        /* FAMC's defaults are its encoder's (famc_fit.c) */
+        dmc_famc_params f;
+        dmc_famc_params_default(&f);
+        p->famc_first = f.q_first;
+        p->famc_translation = f.q_translation;
+        p->famc_transform = f.q_transform;
+        p->famc_weight = f.q_weight;
+        p->famc_residual = f.q_residual;
+        p->famc_threshold = f.threshold;
+    }
     p->vertex_map = NULL;
     p->part_values = 0;
     p->threads = 0;
@@ -932,6 +937,7 @@ dmc_status dmc_enc_plan_open(encoder_plan *p, const dmc_animation *anim, const d
 {
     uint32_t V = anim->vertex_count, T = anim->triangle_count, F = anim->frame_count, i, anchors;
     uint32_t *old_to_new = NULL;
+    int parallelograms;
     encoder_state *e = &p->e;
     dmc_status st;
 
@@ -942,10 +948,10 @@ dmc_status dmc_enc_plan_open(encoder_plan *p, const dmc_animation *anim, const d
     old_to_new = dmc_alloc_array(&p->alloc, V, sizeof *old_to_new);
     p->tris = dmc_alloc_array(&p->alloc, (size_t)T * 3, sizeof *p->tris);
     /* the parallelograms: modes 1 and 2 predict with them, PERM's scheme 1 guesses from them */
-    if (params->mode != DMC_MODE_LAPLACIAN || params->keep_order)
+    parallelograms = params->mode != DMC_MODE_LAPLACIAN || params->keep_order;
+    if (parallelograms)
         p->predictors = dmc_alloc_array(&p->alloc, (size_t)V * 3, sizeof *p->predictors);
-    if (!p->new_to_old || !old_to_new || !p->tris ||
-        ((params->mode != DMC_MODE_LAPLACIAN || params->keep_order) && !p->predictors)) {
+    if (!p->new_to_old || !old_to_new || !p->tris || (parallelograms && !p->predictors)) {
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u vertices", V);
         goto done;
     }
