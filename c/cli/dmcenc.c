@@ -257,7 +257,7 @@ static int write_rd_curve(const dmc_animation *anim, const dmc_encoder_params *s
             fflush(csv);
             next = p;
             if (!silent && isatty(2))
-                fprintf(stderr, "\r  %s %g bpfv: %.5f   ", m ? "coddyc" : "laplacian", rd->value, r.distortion);
+                fprintf(stderr, "\r  %s %g bpfv: %.5f   ", mode_name(p.mode), rd->value, r.distortion);
         }
     }
     if (!silent && isatty(2))

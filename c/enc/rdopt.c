@@ -687,8 +687,9 @@ static double search_common_slope(const rd_search *S, rd_models *m, double *num_
  * and its answer may point the wrong way: such a parameter moves half a
  * step towards equal slopes instead (more rate if its distortion falls
  * faster per bit than the common slope, less if slower or not at all;
- * further when it keeps going one way, or when its bits buy nothing), and
- * the others share what is left of the target; without a descending common
+ * further when it keeps going one way, or when its bits buy nothing; up
+ * when that lowers rate and distortion both), and the others share what
+ * is left of the target; without a descending common
  * slope it holds. Returns the common slope for the others. */
 static double search_fallback(rd_search *S, rd_models *m, double s, double num, double den)
 {
@@ -699,9 +700,17 @@ static double search_fallback(rd_search *S, rd_models *m, double s, double num, 
         double w = t->constraint == DMC_RD_RATE ? m->dr[i] : m->dd[i];
         m->halfstep[i] = 0;
         m->use_halfstep[i] = !(S->fixed & (1u << i)) && !m->convex[i];
-        if (!m->use_halfstep[i])
+        if (!m->use_halfstep[i]) {
             S->last_dir[i] = 0;
-        if (m->use_halfstep[i] && m->dr[i] > 0 && (s < 0 || !(m->dd[i] < 0))) {
+        } else if (m->dr[i] < 0 && m->dd[i] < 0) {
+            /* more of it lowers both rate and distortion (FAMC's
+             * transforms: finer ones predict better and leave the
+             * residuals less to code): up at any slope */
+            m->halfstep[i] = (S->last_dir[i] == 1 ? 1.5 : 0.5) * S->step[i];
+            S->last_dir[i] = 1;
+            want -= w * m->halfstep[i];
+            any = 1;
+        } else if (m->dr[i] > 0 && (s < 0 || !(m->dd[i] < 0))) {
             double own = m->dd[i] < 0 ? -m->dd[i] / m->dr[i] : 0.0;
             int dir = own > 0.0 && own > -s ? 1 : -1;
             double size = own == 0.0 || dir == S->last_dir[i] ? 1.5 : 0.5;

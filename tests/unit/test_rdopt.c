@@ -108,7 +108,7 @@ static void run(dmc_rd_metric metric, dmc_rd_constraint constraint, double value
 static void test_sted_target(void **state)
 {
     (void)state;
-    run(DMC_RD_STED, DMC_RD_DISTORTION, 0.03, 0.503036);
+    run(DMC_RD_STED, DMC_RD_DISTORTION, 0.03, 0.490363);
 }
 
 /* The metric's threads and the caller's allocator change nothing of the
