@@ -58,7 +58,10 @@ export declare class DMCMesh<TMaterial extends Material | Material[] = Material>
     dmcAdjacency: { value: Texture | null };
     dmcTexels: { value: number };
     dmcRow: { value: number };
+    dmcDirect: { value: number };
   };
+  /** the #defines of this mesh's shader variant ('#define DMC_MAPPED' with a vertex map) */
+  dmcDefines(): string;
   addEventListener<K extends keyof DMCMeshEventMap>(type: K, listener: (event: DMCMeshEventMap[K] & { type: K; target: DMCMesh }) => void): void;
   addEventListener(type: string, listener: (event: any) => void): void;
   /** Frees its textures, geometry and depth materials (not its material). */
@@ -124,7 +127,9 @@ export interface DMCStreamTarget {
   mirrored: boolean;
   /** GLTFLoader's Mesh or SkinnedMesh of (node, primitive); null if it is not in gltf.scene */
   object: Mesh | null;
-  /** the plain Mesh drawn while the stream plays (made on first play): decoded world-space positions, recomputed normals */
+  /** the plain Mesh drawn while the stream plays (made on first play): decoded world-space positions, per-frame normals.
+   * GPU path: the vertex shader reconstructs them (a dmcSource attribute, a patched clone of the glTF's material);
+   * CPU path (option `cpu`): position and normal attributes written each frame, the glTF's material itself. */
   streamMesh: Mesh | null;
 }
 
@@ -140,6 +145,10 @@ export declare class DMCStream extends Object3D {
   /** the decoded stream (segments kept) */
   readonly animation: Animation;
   readonly targets: DMCStreamTarget[];
+  /** positions and normals written on the CPU each frame (option `cpu`) instead of reconstructed in the vertex shader */
+  readonly cpu: boolean;
+  /** the uniforms every stream mesh's material shares (GPU path; slot 2 is the blend's second frame) */
+  readonly dmcUniforms: Record<string, { value: any }>;
   /** the clip of gltf.animations that drives `time` (track `<uuid>.time`) */
   clip: AnimationClip | null;
   /** the frame shown (the lower one of a blend), -1 when not playing */
@@ -155,13 +164,23 @@ export declare class DMCStream extends Object3D {
   time: number;
   /** Shows the glTF's objects again. */
   stop(): void;
-  /** Frees the decoded stream and the stream meshes' geometries. */
+  /** The CPU's positions at glTF time t (vertexCount * 3 floats, glTF order, target k from firstVertex):
+   * the decoded frame bit for bit at a frame's time, else the blend. */
+  positionsAt(time: number, out?: Float32Array): Float32Array;
+  /** Makes a material draw this stream (its vertex shader as the stream meshes'); needs a dmcSource attribute. */
+  patchMaterial<M extends Material>(material: M): M;
+  /** the #defines of the stream's shader variant */
+  dmcDefines(): string;
+  /** Frees the decoded stream, the stream meshes' geometries, their materials (the GPU path's clones) and textures. */
   dispose(): void;
 }
 
 export interface DMCGLTFPluginOptions {
   /** the decoder (default: createDecoder(), made once per registerDMC or per plugin options object) */
   decoder?: Decoder | Promise<Decoder>;
+  /** draw the streams on the CPU (position and normal attributes written each frame, the glTF's materials
+   * themselves) instead of in the vertex shader (default false) */
+  cpu?: boolean;
 }
 
 /** The part of three's GLTFParser the plugin uses. */

@@ -6,8 +6,10 @@
 //              mesh goes on streaming (events 'segment', 'complete', 'error').
 //   DMCGLTFPlugin  a GLTFLoader plugin for glTF files with the DMC_vertex_animation
 //              extension (docs/GLTF_EXTENSION.md): each stream becomes a
-//              DMCStream (an Object3D in gltf.scene, CPU-side) whose `time` a
-//              clip of gltf.animations drives; registerDMC(loader) registers it.
+//              DMCStream (an Object3D in gltf.scene) whose `time` a clip of
+//              gltf.animations drives, drawn with DMCMesh's vertex shader (or,
+//              option cpu, from attributes written on the CPU); registerDMC(loader)
+//              registers it.
 //   DMCMesh    a THREE.Mesh whose vertex shader reconstructs the positions and
 //              the per-frame vertex normals from the segment textures (through
 //              onBeforeCompile of any of three's mesh materials). Playback:
@@ -43,20 +45,42 @@ uniform highp sampler2D dmcAdjacency;
 uniform int dmcTexels;
 uniform int dmcRow;
 uniform int dmcDirect;
+#ifdef DMC_BLEND
+uniform highp sampler2D dmcFeatures2;
+uniform highp sampler2D dmcBasis2;
+uniform int dmcTexels2;
+uniform int dmcRow2;
+uniform int dmcDirect2;
+uniform float dmcWeight;
+#endif
 #ifdef DMC_MAPPED
 attribute float dmcSource;
 #endif
 ivec2 dmcTexel(int i) { return ivec2(i % ${TEX_WIDTH}, i / ${TEX_WIDTH}); }
-vec3 dmcReconstruct(int v) {
-  if (dmcDirect != 0) return texelFetch(dmcFeatures, dmcTexel(v), 0).xyz;
-  vec3 p = texelFetch(dmcBasis, ivec2(3 * dmcTexels, dmcRow), 0).xyz;
-  int base = v * dmcTexels;
-  for (int k = 0; k < dmcTexels; k++) {
-    vec4 f = texelFetch(dmcFeatures, dmcTexel(base + k), 0);
-    p.x += dot(f, texelFetch(dmcBasis, ivec2(k, dmcRow), 0));
-    p.y += dot(f, texelFetch(dmcBasis, ivec2(dmcTexels + k, dmcRow), 0));
-    p.z += dot(f, texelFetch(dmcBasis, ivec2(2 * dmcTexels + k, dmcRow), 0));
+vec3 dmcFrom(highp sampler2D features, highp sampler2D basis, int texels, int row, int direct, int v) {
+  if (direct != 0) return texelFetch(features, dmcTexel(v), 0).xyz;
+  vec3 p = texelFetch(basis, ivec2(3 * texels, row), 0).xyz;
+  int base = v * texels;
+  for (int k = 0; k < texels; k++) {
+    vec4 f = texelFetch(features, dmcTexel(base + k), 0);
+    vec4 bx = texelFetch(basis, ivec2(k, row), 0), by = texelFetch(basis, ivec2(texels + k, row), 0);
+    vec4 bz = texelFetch(basis, ivec2(2 * texels + k, row), 0);
+    // one product at a time, in the decoder's order: its float32 sum, bit for
+    // bit where the compiler does not fuse them into FMAs (SwiftShader does not)
+    p += f.x * vec3(bx.x, by.x, bz.x);
+    p += f.y * vec3(bx.y, by.y, bz.y);
+    p += f.z * vec3(bx.z, by.z, bz.z);
+    p += f.w * vec3(bx.w, by.w, bz.w);
   }
+  return p;
+}
+vec3 dmcReconstruct(int v) {
+  vec3 p = dmcFrom(dmcFeatures, dmcBasis, dmcTexels, dmcRow, dmcDirect, v);
+#ifdef DMC_BLEND
+  // between two frames (glTF streams): (1 - w) p_i + w p_i+1, p_i itself at w = 0
+  if (dmcWeight > 0.0)
+    p = (1.0 - dmcWeight) * p + dmcWeight * dmcFrom(dmcFeatures2, dmcBasis2, dmcTexels2, dmcRow2, dmcDirect2, v);
+#endif
   return p;
 }
 vec3 dmcNormal(int v, vec3 p) {
@@ -209,7 +233,78 @@ function segmentBounds(segment, V, box) {
   box.max.set(Math.max(box.max.x, max[0]), Math.max(box.max.y, max[1]), Math.max(box.max.z, max[2]));
 }
 
+// The GPU side of one decoded segment: its two textures (PCA) or, for FAMC,
+// a texture that bindFrame fills with the frame shown; the box of all its
+// frames is added to `box`. Shared by DMCMesh and the glTF plugin's DMCStream.
+function gpuSegment(seg, V, box) {
+  if (seg.positions) {
+    const rows = Math.ceil(V / TEX_WIDTH);
+    box.union(new Box3().setFromArray(seg.positions));
+    return { firstFrame: seg.firstFrame, frameCount: seg.frameCount, T: 1, positions: seg.positions,
+             features: floatTexture(new Float32Array(TEX_WIDTH * rows * 4), TEX_WIDTH, rows), basis: null, shown: -1,
+             rows, second: null }; // second: the texture of a blend's other frame in the same segment
+  }
+  const p = packSegment(seg, V);
+  segmentBounds(seg, V, box);
+  return { firstFrame: seg.firstFrame, frameCount: seg.frameCount, T: p.T,
+           features: floatTexture(p.features, TEX_WIDTH, p.featureHeight),
+           basis: floatTexture(p.basis, p.basisWidth, p.frames) };
+}
+
+function disposeGpuSegment(s) {
+  s.features.dispose();
+  if (s.basis) s.basis.dispose();
+  if (s.second) s.second.features.dispose();
+}
+
+// Points the uniforms of slot '' (or '2', a blend's second frame) at `frame`
+// of gpu segment s; a FAMC frame is written into the slot's texture first.
+function bindFrame(u, s, frame, V, slot = '') {
+  let tex = s;
+  if (s.positions) {
+    if (slot) tex = s.second || (s.second = { features: floatTexture(new Float32Array(TEX_WIDTH * s.rows * 4), TEX_WIDTH, s.rows), shown: -1 });
+    if (tex.shown !== frame) {
+      const src = s.positions, at = (frame - s.firstFrame) * V * 3, d = tex.features.image.data;
+      for (let v = 0; v < V; v++) {
+        d[4 * v] = src[at + 3 * v]; d[4 * v + 1] = src[at + 3 * v + 1]; d[4 * v + 2] = src[at + 3 * v + 2];
+      }
+      tex.features.needsUpdate = true;
+      tex.shown = frame;
+    }
+  }
+  u['dmcFeatures' + slot].value = tex.features;
+  u['dmcBasis' + slot].value = s.basis || tex.features;
+  u['dmcTexels' + slot].value = s.T;
+  u['dmcRow' + slot].value = frame - s.firstFrame;
+  u['dmcDirect' + slot].value = s.positions ? 1 : 0;
+}
+
 const PATCHED = Symbol('dmc');
+
+// Makes `material` draw `owner`'s animation (owner: dmcUniforms and
+// dmcDefines(), the #defines of its shader variant); keeps a previous
+// onBeforeCompile and program cache key. Used by DMCMesh and DMCStream.
+function patchShader(material, owner) {
+  if (!material || material[PATCHED] === owner) return material;
+  const previous = material[PATCHED] ? material.userData.dmcPrevious : material.onBeforeCompile;
+  const previousKey = material[PATCHED] ? material.userData.dmcPreviousKey : material.customProgramCacheKey;
+  material.userData.dmcPrevious = previous;
+  material.userData.dmcPreviousKey = previousKey;
+  material[PATCHED] = owner;
+  material.onBeforeCompile = function (shader, renderer) {
+    if (previous) previous.call(this, shader, renderer);
+    Object.assign(shader.uniforms, owner.dmcUniforms);
+    shader.vertexShader = owner.dmcDefines() + shader.vertexShader
+      .replace('void main() {', GLSL + MAIN)
+      .replace('#include <begin_vertex>', BEGIN_VERTEX)
+      .replace('#include <beginnormal_vertex>', BEGIN_NORMAL);
+  };
+  material.customProgramCacheKey = function () {
+    return 'dmc' + owner.dmcDefines().replace(/#define DMC_|\n/g, '') + (previousKey ? previousKey.call(this) : '');
+  };
+  material.needsUpdate = true;
+  return material;
+}
 
 /**
  * A dmc animation as a three.js mesh: positions and vertex normals are
@@ -277,21 +372,7 @@ export class DMCMesh extends Mesh {
     frame = Math.max(0, Math.min(a.framesDecoded - 1, frame | 0));
     const s = this.gpuSegments.find((g) => g && frame >= g.firstFrame && frame < g.firstFrame + g.frameCount);
     if (!s) return -1;
-    const u = this.dmcUniforms;
-    if (s.positions && s.shown !== frame) {
-      // a FAMC frame: its positions into the texture, a texel a vertex
-      const V = this.animation.vertexCount, src = s.positions, at = (frame - s.firstFrame) * V * 3, d = s.features.image.data;
-      for (let v = 0; v < V; v++) {
-        d[4 * v] = src[at + 3 * v]; d[4 * v + 1] = src[at + 3 * v + 1]; d[4 * v + 2] = src[at + 3 * v + 2];
-      }
-      s.features.needsUpdate = true;
-      s.shown = frame;
-    }
-    u.dmcFeatures.value = s.features;
-    u.dmcBasis.value = s.basis || s.features;
-    u.dmcTexels.value = s.T;
-    u.dmcRow.value = frame - s.firstFrame;
-    u.dmcDirect.value = s.positions ? 1 : 0;
+    bindFrame(this.dmcUniforms, s, frame, this.animation.vertexCount);
     this.frame = frame;
     return frame;
   }
@@ -327,26 +408,11 @@ export class DMCMesh extends Mesh {
    * are there). Keeps a previous onBeforeCompile. Returns the material.
    */
   patchMaterial(material) {
-    if (!material || material[PATCHED] === this) return material;
-    const mesh = this, previous = material[PATCHED] ? material.userData.dmcPrevious : material.onBeforeCompile;
-    const previousKey = material[PATCHED] ? material.userData.dmcPreviousKey : material.customProgramCacheKey;
-    material.userData.dmcPrevious = previous;
-    material.userData.dmcPreviousKey = previousKey;
-    material[PATCHED] = this;
-    material.onBeforeCompile = function (shader, renderer) {
-      if (previous) previous.call(this, shader, renderer);
-      Object.assign(shader.uniforms, mesh.dmcUniforms);
-      shader.vertexShader = (mesh.dmcMapped ? '#define DMC_MAPPED\n' : '') + shader.vertexShader
-        .replace('void main() {', GLSL + MAIN)
-        .replace('#include <begin_vertex>', BEGIN_VERTEX)
-        .replace('#include <beginnormal_vertex>', BEGIN_NORMAL);
-    };
-    material.customProgramCacheKey = function () {
-      return 'dmc' + (mesh.dmcMapped ? 'm' : '') + (previousKey ? previousKey.call(this) : '');
-    };
-    material.needsUpdate = true;
-    return material;
+    return patchShader(material, this);
   }
+
+  /** the #defines of this mesh's shader variant */
+  dmcDefines() { return this.dmcMapped ? '#define DMC_MAPPED\n' : ''; }
 
   // a material assigned after construction is patched before its first draw
   onBeforeRender(renderer, scene, camera, geometry, material) {
@@ -393,22 +459,8 @@ export class DMCMesh extends Mesh {
   _segment(seg, final) {
     const a = this.animation, V = a.vertexCount, g = this.geometry;
     const old = this.gpuSegments[seg.index];
-    if (old) { old.features.dispose(); if (old.basis) old.basis.dispose(); }
-    if (seg.positions) {
-      // FAMC: a texture of one frame's positions, filled by _show; the box of all its frames
-      const rows = Math.ceil(V / TEX_WIDTH), box = new Box3().setFromArray(seg.positions);
-      this.gpuSegments[seg.index] = { firstFrame: seg.firstFrame, frameCount: seg.frameCount, T: 1,
-        positions: seg.positions, shown: -1, features: floatTexture(new Float32Array(TEX_WIDTH * rows * 4), TEX_WIDTH, rows), basis: null };
-      g.boundingBox.union(box);
-    } else {
-      const p = packSegment(seg, V);
-      this.gpuSegments[seg.index] = {
-        firstFrame: seg.firstFrame, frameCount: seg.frameCount, T: p.T,
-        features: floatTexture(p.features, TEX_WIDTH, p.featureHeight),
-        basis: floatTexture(p.basis, p.basisWidth, p.frames),
-      };
-      segmentBounds(seg, V, g.boundingBox);
-    }
+    if (old) disposeGpuSegment(old);
+    this.gpuSegments[seg.index] = gpuSegment(seg, V, g.boundingBox);
     g.boundingBox.getBoundingSphere(g.boundingSphere);
     this.visible = true;
     this.time = this._time; // shows the held frame, or the current one once it has arrived
@@ -419,7 +471,7 @@ export class DMCMesh extends Mesh {
 
   /** Frees the textures, the geometry and the depth materials (not the material). */
   dispose() {
-    for (const s of this.gpuSegments) if (s) { s.features.dispose(); if (s.basis) s.basis.dispose(); }
+    for (const s of this.gpuSegments) if (s) disposeGpuSegment(s);
     this.gpuSegments = [];
     if (this.dmcUniforms.dmcAdjacency.value) this.dmcUniforms.dmcAdjacency.value.dispose();
     this.geometry.dispose();
@@ -535,11 +587,14 @@ export class DMCLoader extends Loader {
 
 // ---------------------------------------------------------------------------
 // glTF with DMC_vertex_animation (docs/GLTF_EXTENSION.md, docs/THREE.md):
-// a GLTFLoader plugin, CPU-side. Each stream is decoded whole; while it plays
-// its targets are drawn by plain Meshes (children of the stream's Object3D,
-// at the root of gltf.scene, identity transform) whose position and normal
-// attributes are written from the decoded frames, the glTF's own objects
-// being hidden (layers) meanwhile.
+// a GLTFLoader plugin. Each stream is decoded whole; while it plays its
+// targets are drawn by plain Meshes (children of the stream's Object3D, at
+// the root of gltf.scene, identity transform), the glTF's own objects being
+// hidden (layers) meanwhile. By default those meshes reconstruct the
+// world-space positions and normals in the vertex shader, DMCMesh's way
+// (the stream's textures, the vertex map as a dmcSource attribute, two
+// frames blended); with the option `cpu` they get position and normal
+// attributes written on the CPU at each frame.
 
 export const DMC_EXTENSION = 'DMC_vertex_animation';
 
@@ -587,12 +642,13 @@ function vertexNormals(p, indices, out) {
  * Object3D (identity transform, at the root of gltf.scene) whose `time`
  * (glTF seconds; NaN: not playing) shows the stream. While it plays, each
  * target is drawn by `target.streamMesh`, a plain Mesh child of this object
- * with the glTF primitive's material and attributes but the decoded
- * world-space positions, recomputed normals, no skin and no morph targets
- * (the glTF's object, `target.object`, is hidden through its layers).
+ * with the glTF primitive's attributes and (a clone of) its material, but the
+ * decoded world-space positions, per-frame normals, no skin and no morph
+ * targets (the glTF's object, `target.object`, is hidden through its layers).
+ * Default: the vertex shader reconstructs them; options.cpu: CPU attributes.
  */
 export class DMCStream extends Object3D {
-  constructor(stream, animation, targets) {
+  constructor(stream, animation, targets, options = {}) {
     if (!stream) throw new Error('DMCStream cannot be cloned: load the glTF again for a second copy');
     super();
     this.isDMCStream = true;
@@ -604,6 +660,8 @@ export class DMCStream extends Object3D {
     this.animation = animation;
     /** per target: the JSON's fields and `object` (GLTFLoader's Mesh or SkinnedMesh), `streamMesh` (drawn while playing) */
     this.targets = targets;
+    /** positions and normals written on the CPU each frame instead of the vertex shader (fixed at construction) */
+    this.cpu = options.cpu === true;
     /** the clip that drives `time` (set by the plugin) */
     this.clip = null;
     /** the frame shown (the lower one when blending), -1 when not playing */
@@ -613,8 +671,16 @@ export class DMCStream extends Object3D {
     this._time = NaN;
     this._cache = new Map(); // frame -> decoded positions (decoder order), the last few
     const V = animation.vertexCount;
-    this._positions = new Float32Array(V * 3);
-    this._normals = new Float32Array(V * 3);
+    this._positions = this.cpu ? new Float32Array(V * 3) : null; // the CPU path's frame and normals
+    this._normals = this.cpu ? new Float32Array(V * 3) : null;
+    // the shader's uniforms (slot 2: the blend's second frame), shared by every target's material
+    this.dmcUniforms = {
+      dmcFeatures: { value: null }, dmcBasis: { value: null }, dmcAdjacency: { value: null },
+      dmcTexels: { value: 1 }, dmcRow: { value: 0 }, dmcDirect: { value: 0 },
+      dmcFeatures2: { value: null }, dmcBasis2: { value: null },
+      dmcTexels2: { value: 1 }, dmcRow2: { value: 0 }, dmcDirect2: { value: 0 }, dmcWeight: { value: 0 },
+    };
+    this._gpu = null; // { segments, box }: made at the first play on the GPU
   }
 
   get fps() { return this.stream.fps; }
@@ -650,6 +716,26 @@ export class DMCStream extends Object3D {
     this.weight = 0;
   }
 
+  /** The CPU's positions at glTF time t: vertexCount * 3 floats, the stream's
+   * (glTF) vertex order, target k at firstVertex; the decoded frame bit for
+   * bit at a frame's time, else the blend (what the shader draws, up to float
+   * rounding). For picking, bounds, physics. */
+  positionsAt(t, out) {
+    const { frame, weight } = dmcFrameAt(this.stream, Number(t));
+    if (!this._scratch) this._scratch = new Float32Array(this.animation.vertexCount * 3);
+    return this.animation.vertexMap.gather(this._blend(frame, weight, this._scratch), out);
+  }
+
+  /** Makes `material` draw this stream (a ShaderMaterial that includes
+   * <begin_vertex> and <beginnormal_vertex>, with a dmcSource attribute:
+   * the decoder-order vertex of each drawn one). Returns the material. */
+  patchMaterial(material) {
+    return patchShader(material, this);
+  }
+
+  /** the #defines of the streams' shader variant: a vertex map, two frames blended */
+  dmcDefines() { return '#define DMC_MAPPED\n#define DMC_BLEND\n'; }
+
   // the decoded positions of a frame, decoder order (a few kept)
   _frame(f) {
     let p = this._cache.get(f);
@@ -663,11 +749,31 @@ export class DMCStream extends Object3D {
     return p;
   }
 
+  // frame blended with frame + 1 by weight (double precision, stored as float32), decoder order, into p
+  _blend(frame, weight, p) {
+    const a = this._frame(frame);
+    if (weight > 0 && frame + 1 < this.stream.frameCount) {
+      const b = this._frame(frame + 1), u = 1 - weight;
+      for (let i = 0; i < p.length; i++) p[i] = u * a[i] + weight * b[i];
+    } else p.set(a);
+    return p;
+  }
+
+  // the segments' textures, the adjacency for the normals, one box of every frame
+  _gpuSetup() {
+    const a = this.animation, V = a.vertexCount, box = new Box3();
+    const segments = a.segments.map((seg) => gpuSegment(seg, V, box));
+    const adj = packAdjacency(a.indices, V);
+    this.dmcUniforms.dmcAdjacency.value = floatTexture(adj.data, TEX_WIDTH, adj.height);
+    this._gpu = { segments, box, sphere: box.getBoundingSphere(new Sphere()) };
+  }
+
   _start() {
     if (this.frame >= 0) return;
+    if (!this.cpu && !this._gpu) this._gpuSetup();
     for (const k of this.targets) {
       if (!k.object) continue;
-      if (!k.streamMesh) k.streamMesh = streamMeshOf(k);
+      if (!k.streamMesh) k.streamMesh = this.cpu ? cpuStreamMesh(k) : gpuStreamMesh(k, this);
       this.add(k.streamMesh);
       k.savedLayers = k.object.layers.mask;
       k.object.layers.disableAll();
@@ -675,15 +781,25 @@ export class DMCStream extends Object3D {
   }
 
   _show(frame, weight) {
-    const V = this.animation.vertexCount, p = this._positions;
-    const a = this._frame(frame);
-    if (weight > 0 && frame + 1 < this.stream.frameCount) {
-      const b = this._frame(frame + 1), u = 1 - weight;
-      for (let i = 0; i < V * 3; i++) p[i] = u * a[i] + weight * b[i];
-    } else {
-      p.set(a);
-      weight = 0;
-    }
+    if (!(weight > 0 && frame + 1 < this.stream.frameCount)) weight = 0;
+    if (this.cpu) this._showCpu(frame, weight); else this._showGpu(frame, weight);
+    this.frame = frame;
+    this.weight = weight;
+  }
+
+  // the GPU's frame: uniforms only (a FAMC frame is uploaded into its texture)
+  _showGpu(frame, weight) {
+    const u = this.dmcUniforms, V = this.animation.vertexCount;
+    const at = (f) => this._gpu.segments.find((s) => f >= s.firstFrame && f < s.firstFrame + s.frameCount);
+    bindFrame(u, at(frame), frame, V);
+    if (weight > 0) bindFrame(u, at(frame + 1), frame + 1, V, '2');
+    else for (const n of ['Features', 'Basis', 'Texels', 'Row', 'Direct']) u['dmc' + n + '2'].value = u['dmc' + n].value; // unread, but bound
+    u.dmcWeight.value = weight;
+  }
+
+  // the CPU's frame: positions and welded normals gathered into each target's attributes
+  _showCpu(frame, weight) {
+    const p = this._blend(frame, weight, this._positions);
     vertexNormals(p, this.animation.indices, this._normals);
     const src = this.animation.vertexMap.source, n = this._normals;
     for (const k of this.targets) {
@@ -701,29 +817,37 @@ export class DMCStream extends Object3D {
       m.geometry.computeBoundingBox();
       m.geometry.computeBoundingSphere();
     }
-    this.frame = frame;
-    this.weight = weight;
   }
 
-  /** Frees the decoded stream and the stream meshes' geometries. */
+  /** Frees the decoded stream, the stream meshes' geometries, materials
+   * (the clones of the GPU path) and the textures. */
   dispose() {
     this.stop();
-    for (const k of this.targets) if (k.streamMesh) k.streamMesh.geometry.dispose();
+    for (const k of this.targets) {
+      const m = k.streamMesh;
+      if (!m) continue;
+      m.geometry.dispose();
+      if (!this.cpu) {
+        for (const x of [m.material, m.customDepthMaterial, m.customDistanceMaterial].flat()) x.dispose();
+      }
+    }
+    if (this._gpu) {
+      for (const s of this._gpu.segments) disposeGpuSegment(s);
+      this.dmcUniforms.dmcAdjacency.value.dispose();
+      this._gpu = null;
+    }
     this.animation.dispose();
     this._cache.clear();
   }
 }
 
-// the Mesh that draws a target while its stream plays: the primitive's
-// attributes but its own position and normal, no morph targets, no tangents
-// (the rest pose's), indices turned for a mirrored node (counter-clockwise
-// in world space: three's front face with an identity matrix)
-function streamMeshOf(k) {
+// The geometry of a target's stream mesh: the primitive's attributes but
+// `skip`, no morph targets, indices turned for a mirrored node (counter-
+// clockwise in world space: three takes the front face from the model
+// matrix's determinant, positive here, and has no per-material setting).
+function streamGeometry(k, skip) {
   const src = k.object.geometry, g = new BufferGeometry();
-  for (const [name, attr] of Object.entries(src.attributes))
-    if (name !== 'position' && name !== 'normal' && name !== 'tangent') g.setAttribute(name, attr);
-  g.setAttribute('position', new BufferAttribute(new Float32Array(k.vertexCount * 3), 3));
-  g.setAttribute('normal', new BufferAttribute(new Float32Array(k.vertexCount * 3), 3));
+  for (const [name, attr] of Object.entries(src.attributes)) if (!skip.includes(name)) g.setAttribute(name, attr);
   let index = src.index ? src.index.array : null;
   if (k.mirrored) {
     const n = index ? index.length : k.vertexCount, turned = new Uint32Array(n);
@@ -736,12 +860,73 @@ function streamMeshOf(k) {
   } else if (src.index) g.setIndex(src.index);
   for (const group of src.groups) g.addGroup(group.start, group.count, group.materialIndex);
   g.drawRange = { ...src.drawRange };
-  const m = new Mesh(g, k.object.material);
+  return g;
+}
+
+function streamMeshOf(k, g, material) {
+  const m = new Mesh(g, material);
   m.name = (k.object.name || 'mesh') + '_dmc';
   m.castShadow = k.object.castShadow;
   m.receiveShadow = k.object.receiveShadow;
   m.renderOrder = k.object.renderOrder;
   m.userData.dmcTarget = k;
+  return m;
+}
+
+// CPU path: the glTF's material itself, own position and normal attributes
+// (written by _showCpu), no tangents (the rest pose's would be wrong: three
+// derives the tangent frame from screen-space derivatives instead)
+function cpuStreamMesh(k) {
+  const g = streamGeometry(k, ['position', 'normal', 'tangent']);
+  g.setAttribute('position', new BufferAttribute(new Float32Array(k.vertexCount * 3), 3));
+  g.setAttribute('normal', new BufferAttribute(new Float32Array(k.vertexCount * 3), 3));
+  return streamMeshOf(k, g, k.object.material);
+}
+
+// A clone of a glTF material (same textures) patched to draw `owner`: the
+// glTF's object keeps the unpatched one, which it draws again on stop (three
+// keys a program by material, not by object, so one material cannot be both).
+const SOURCE_VERSION = Symbol('dmcSourceVersion');
+function streamMaterial(material, owner) {
+  const c = material.clone();
+  if (Object.hasOwn(material, 'onBeforeCompile')) c.onBeforeCompile = material.onBeforeCompile;
+  if (Object.hasOwn(material, 'customProgramCacheKey')) c.customProgramCacheKey = material.customProgramCacheKey;
+  c[SOURCE_VERSION] = material.version;
+  return patchShader(c, owner);
+}
+
+// Before each draw the clones copy their glTF materials again (Material.copy
+// leaves the patch alone), so that a change the page makes to the glTF's
+// material (a colour, a map) shows while the stream plays too; a material
+// the page put on the stream mesh instead is patched, and left as it is.
+function followMaterials(mesh, sources, owner) {
+  const clones = [mesh.material].flat(), src = [sources].flat();
+  for (let i = 0; i < clones.length; i++) {
+    const c = clones[i], m = src[i];
+    if (!(SOURCE_VERSION in c)) { patchShader(c, owner); continue; }
+    if (!m || m.type !== c.type) continue;
+    c.copy(m);
+    if (c[SOURCE_VERSION] !== m.version) { c[SOURCE_VERSION] = m.version; c.needsUpdate = true; }
+  }
+}
+
+// GPU path: the glTF's position and normal attributes stay as placeholders
+// (three takes the vertex count from position and shades smooth with a
+// normal; the shader reads neither), dmcSource maps each vertex to the
+// stream's decoder-order vertex, the box holds every frame of the stream
+function gpuStreamMesh(k, owner) {
+  const g = streamGeometry(k, ['tangent']), src = owner.animation.vertexMap.source;
+  const source = new Float32Array(k.vertexCount);
+  for (let v = 0; v < k.vertexCount; v++) source[v] = src[k.firstVertex + v];
+  g.setAttribute('dmcSource', new BufferAttribute(source, 1));
+  g.boundingBox = owner._gpu.box.clone();
+  g.boundingSphere = owner._gpu.sphere.clone();
+  const material = k.object.material, m = streamMeshOf(k, g, Array.isArray(material)
+    ? material.map((x) => streamMaterial(x, owner)) : streamMaterial(material, owner));
+  m.customDepthMaterial = patchShader(new MeshDepthMaterial(), owner);
+  m.customDistanceMaterial = patchShader(new MeshDistanceMaterial(), owner);
+  m.raycast = () => {}; // its attributes are not what is drawn: stream.positionsAt(t) is
+  m.onBeforeRender = () => followMaterials(m, k.object.material, owner);
   return m;
 }
 
@@ -809,7 +994,7 @@ export class DMCGLTFPlugin {
         targets.push({ node: t.node, mesh: t.mesh, primitive: t.primitive, firstVertex: t.firstVertex,
                        vertexCount: t.vertexCount, mirrored: t.mirrored === true, object, streamMesh: null });
       }
-      const player = new DMCStream(s, animation, targets);
+      const player = new DMCStream(s, animation, targets, this.options);
       const track = new NumberKeyframeTrack(player.uuid + '.time', [s.startTime, s.endTime], [s.startTime, s.endTime]);
       let clip = Number.isInteger(s.animation) ? gltf.animations[s.animation] : null;
       if (clip) {
