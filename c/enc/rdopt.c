@@ -792,12 +792,95 @@ static dmc_status search_answer(rd_search *S, int *met, dmc_error *err)
     return DMC_OK;
 }
 
+/* One search from S->p to its answer in S->best_p; *met: the target met. */
+static dmc_status search_run(rd_search *S, int *met, dmc_error *err)
+{
+    dmc_status st = DMC_OK;
+    uint32_t it;
+    clamp(&S->c, S->p);
+    for (it = 0; it < S->target->max_iterations; it++) {
+        rd_models m;
+        double miss, s, num, den;
+        int stop;
+        st = search_centre(S, it, &miss, &stop, err);
+        if (st != DMC_OK || stop)
+            break;
+        st = search_sample(S, &m, err);
+        if (st != DMC_OK)
+            break;
+        search_polish_curve(S, &m);
+        search_fit(S, &m);
+        s = search_common_slope(S, &m, &num, &den);
+        S->proposal_agreed = slopes_agree(m.dr, m.dd, S->fixed);
+        s = search_fallback(S, &m, s, num, den);
+        search_propose(S, &m, s);
+        if (search_stops(S, &m, miss))
+            break;
+    }
+    return st == DMC_OK ? search_answer(S, met, err) : st;
+}
+
+/* FAMC's residuals have two basins: off (the clusters' motion alone), and
+ * fine enough to pay. Coarse residuals in between raise the rate and STED
+ * both (independent errors per vertex roughen a smooth prediction), so no
+ * local search crosses from one to the other. Whether an answer is in the
+ * first: the residuals' coarsest exponent changes its rate by under 1%. */
+static dmc_status famc_residuals_off(rd_search *S, int *off, dmc_error *err)
+{
+    double q[PARAMS];
+    rd_point pt;
+    dmc_status st;
+    memcpy(q, S->best_p, sizeof q);
+    q[4] = famc_lo[4];
+    st = invoke(&S->c, q, 0, &pt, err);
+    *off = st == DMC_OK && fabs(pt.file_rate - S->best.file_rate) < 0.01 * S->best.file_rate;
+    return st;
+}
+
+/* The better of two searches' answers: one that meets the target, then
+ * the cheaper (lower rate, or lower distortion under a rate constraint). */
+static int second_is_better(const rd_search *A, int met_a, const rd_search *B, int met_b)
+{
+    if (met_a != met_b)
+        return met_b;
+    return A->target->constraint == DMC_RD_RATE ? B->best.distortion < A->best.distortion
+                                                : B->best.rate < A->best.rate;
+}
+
+/* A FAMC search that started with coarse residuals and ended with them off
+ * searches again from the default residuals' exponent, for the other
+ * basin (a rate curve's points start from the one before, which at a low
+ * rate has the residuals off); the better answer stands. */
+static dmc_status famc_other_basin(rd_search *S, const rd_search *start, int *met, dmc_error *err)
+{
+    dmc_famc_params d;
+    rd_search T;
+    dmc_status st;
+    int off = 0, met_t = 0;
+    dmc_famc_params_default(&d);
+    if (!S->c.famc || S->open_ended || (S->fixed & (1u << 4)) || !(start->p[4] < d.q_residual))
+        return DMC_OK;
+    st = famc_residuals_off(S, &off, err);
+    if (st != DMC_OK || !off)
+        return st;
+    T = *start;
+    T.c = S->c; /* the same evaluator; the invocations go on counting */
+    T.p[4] = d.q_residual;
+    st = search_run(&T, &met_t, err);
+    S->c = T.c;
+    if (st == DMC_OK && second_is_better(S, *met, &T, met_t)) {
+        T.c = S->c;
+        *S = T;
+        *met = met_t;
+    }
+    return st;
+}
+
 dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
                         dmc_encoder_params *params, dmc_rd_result *result, dmc_error *err)
 {
-    rd_search S;
+    rd_search S, start;
     dmc_status st;
-    uint32_t it;
     int met = 0;
 
     if (!anim || !target || !params || !result)
@@ -827,27 +910,10 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
         S.p[2] = params->basis_count;
     }
     clamp(&S.c, S.p);
-    for (it = 0; it < target->max_iterations; it++) {
-        rd_models m;
-        double miss, s, num, den;
-        int stop;
-        st = search_centre(&S, it, &miss, &stop, err);
-        if (st != DMC_OK || stop)
-            break;
-        st = search_sample(&S, &m, err);
-        if (st != DMC_OK)
-            break;
-        search_polish_curve(&S, &m);
-        search_fit(&S, &m);
-        s = search_common_slope(&S, &m, &num, &den);
-        S.proposal_agreed = slopes_agree(m.dr, m.dd, S.fixed);
-        s = search_fallback(&S, &m, s, num, den);
-        search_propose(&S, &m, s);
-        if (search_stops(&S, &m, miss))
-            break;
-    }
+    start = S;
+    st = search_run(&S, &met, err);
     if (st == DMC_OK)
-        st = search_answer(&S, &met, err);
+        st = famc_other_basin(&S, &start, &met, err);
     if (st == DMC_OK) {
         to_params(S.best_p, &S.c.base, params);
         fill_result(result, &S.best, S.c.invocations, met);

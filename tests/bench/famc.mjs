@@ -16,7 +16,8 @@
 // <!-- bench:famc begin/end --> in docs/BENCHMARKS.md.
 //
 //   node tests/bench/famc.mjs [--bin build/release/bin] [--data ../shared/data/seq] [--fresh]
-//        [--only targets,tables,curves] [--write: also with --only, into docs/BENCHMARKS.md]
+//        [--only targets,tables,curves] [--seqs a,b: only these sequences, to fill the cache
+//        in parallel runs] [--write: also with --only, into docs/BENCHMARKS.md]
 import { execFileSync, spawnSync } from 'node:child_process';
 import { existsSync, mkdirSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
 import { join } from 'node:path';
@@ -34,7 +35,7 @@ if (args.includes('--fresh')) rmSync(CACHE, { recursive: true, force: true });
 mkdirSync(CACHE, { recursive: true });
 mkdirSync('docs/bench', { recursive: true });
 
-const SEQS = ['chickenCrossing', 'pdance', 'pcow', 'horse-gallop'];
+const SEQS = ['chickenCrossing', 'pdance', 'pcow', 'horse-gallop'].filter((s) => !opt('--seqs', null) || opt('--seqs').split(',').includes(s));
 const MODES = ['laplacian', 'coddyc', 'famc'];
 const LABEL = { laplacian: 'Laplacian', coddyc: 'Coddyc', famc: 'FAMC' };
 const input = (s) => [join(data, `${s}.pc2`), '--mesh', join(data, `${s}.obj`)];
@@ -126,7 +127,7 @@ function targets(o) {
 }
 
 function tables(o) {
-  for (const s of ['chickenCrossing', 'pdance'])
+  for (const s of ['chickenCrossing', 'pdance'].filter((s) => SEQS.includes(s)))
     for (const mode of ['famc', 'coddyc'])
       for (const metric of ['kg', 'sted']) {
         const rows = curve(s, mode, metric);
