@@ -167,17 +167,37 @@ static void test_bad_params(void **state)
 
 /* The optimiser over FAMC's exponents: the answer meets STED 0.02 within
  * the tolerance, and encoding it gives the reported rate and STED. */
-static void test_optimise_sted(void **state)
+/* The STED of a configuration's decode, and its rate in *rate. */
+static double sted_of(const dmc_animation *a, const dmc_encoder_params *p, double *rate)
 {
-    dmc_animation *a = chicken_cut(60), *b = NULL;
-    dmc_encoder_params p;
-    dmc_rd_target t;
-    dmc_rd_result r;
+    uint32_t F = dmc_animation_frame_count(a);
+    dmc_animation *b;
     dmc_metric *m = NULL;
     dmc_metric_result mr;
     dmc_error err = {0};
     uint8_t *bytes = NULL;
     size_t n = 0;
+    assert_int_equal(dmc_encode(a, p, NULL, &bytes, &n, NULL, &err), DMC_OK);
+    *rate = n * 8.0 / ((double)F * dmc_animation_vertex_count(a));
+    b = decode_in_input_order(a, bytes, n);
+    assert_int_equal(dmc_metric_create(NULL, dmc_animation_vertex_count(a), F, dmc_animation_positions_const(a),
+                                       DMC_FLOAT32, dmc_animation_triangles(a), dmc_animation_triangle_count(a), NULL,
+                                       &m, &err), DMC_OK);
+    assert_int_equal(dmc_metric_evaluate(m, dmc_animation_positions_const(b), DMC_FLOAT32, &mr, &err), DMC_OK);
+    dmc_metric_destroy(m);
+    dmc_animation_destroy(b);
+    dmc_buffer_free(NULL, bytes);
+    return mr.sted;
+}
+
+static void test_optimise_sted(void **state)
+{
+    dmc_animation *a = chicken_cut(60);
+    dmc_encoder_params p;
+    dmc_rd_target t;
+    dmc_rd_result r;
+    dmc_error err = {0};
+    double rate, sted;
     (void)state;
     famc_params(&p);
     p.keep_order = 0;
@@ -189,17 +209,9 @@ static void test_optimise_sted(void **state)
     assert_true(r.met);
     assert_true(r.sted <= 0.02 * 1.005 && r.sted >= 0.02 * 0.99); /* within 1% */
     assert_rel_close(p.famc_residual * 256, floor(p.famc_residual * 256), 0); /* as coded */
-    assert_int_equal(dmc_encode(a, &p, NULL, &bytes, &n, NULL, &err), DMC_OK);
-    assert_rel_close(n * 8.0 / (60.0 * dmc_animation_vertex_count(a)), r.rate, 1e-12);
-    b = decode_in_input_order(a, bytes, n);
-    assert_int_equal(dmc_metric_create(NULL, dmc_animation_vertex_count(a), 60, dmc_animation_positions_const(a),
-                                       DMC_FLOAT32, dmc_animation_triangles(a), dmc_animation_triangle_count(a), NULL,
-                                       &m, &err), DMC_OK);
-    assert_int_equal(dmc_metric_evaluate(m, dmc_animation_positions_const(b), DMC_FLOAT32, &mr, &err), DMC_OK);
-    assert_rel_close(mr.sted, r.sted, 1e-12);
-    dmc_metric_destroy(m);
-    dmc_animation_destroy(b);
-    dmc_buffer_free(NULL, bytes);
+    sted = sted_of(a, &p, &rate);
+    assert_rel_close(rate, r.rate, 1e-12);
+    assert_rel_close(sted, r.sted, 1e-12);
     dmc_animation_destroy(a);
 }
 
@@ -265,6 +277,39 @@ static void test_rate_and_slope(void **state)
     dmc_animation_destroy(a);
 }
 
+/* A rate search that starts with the residuals off (a rate curve's point
+ * after a low one) finds the other basin: coarse residuals raise rate and
+ * STED both, so the search from the start alone stays where it is, and
+ * dmc_optimise searches again from the default residual exponent. */
+static void test_other_basin(void **state)
+{
+    dmc_animation *a = chicken_cut(20);
+    dmc_encoder_params p, off;
+    dmc_rd_target t;
+    dmc_rd_result r;
+    dmc_error err = {0};
+    double rate, sted;
+    (void)state;
+    famc_params(&p);
+    p.keep_order = 0;
+    p.famc_residual = -3;
+    dmc_rd_target_default(&t);
+    t.constraint = DMC_RD_RATE;
+    t.value = 2.0;
+    assert_int_equal(dmc_optimise(a, &t, &p, &r, &err), DMC_OK);
+    print_message("2 bpfv from residuals at -3: %.5f bpfv, STED %.6f, %u invocations, residual exponent %g\n", r.rate,
+                  r.sted, r.invocations, p.famc_residual);
+    assert_true(r.met);
+    assert_true(p.famc_residual > 0);
+    /* the answer beats its own configuration with the residuals off */
+    off = p;
+    off.famc_residual = -8;
+    sted = sted_of(a, &off, &rate);
+    print_message("the same with residuals off: %.5f bpfv, STED %.6f\n", rate, sted);
+    assert_true(r.sted < sted);
+    dmc_animation_destroy(a);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -274,6 +319,7 @@ int main(void)
         cmocka_unit_test(test_optimise_sted),
         cmocka_unit_test(test_fixed_bits),
         cmocka_unit_test(test_rate_and_slope),
+        cmocka_unit_test(test_other_basin),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
