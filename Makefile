@@ -295,7 +295,7 @@ WASM_OUT := build/wasm
 # decoder (FAMC included), which the package loads only for FAMC files
 # (docs/WASM.md, "Two decoders: the FAMC module")
 WASM_FAMC_SRC := $(filter c/dec/famc_%.c,$(DEC_SRC))
-WASM_SRC := $(filter-out $(WASM_FAMC_SRC),$(DEC_SRC))
+WASM_SRC := $(filter-out $(WASM_FAMC_SRC),$(DEC_SRC)) wasm/malloc.c
 # the exports, one by one (js/src/decoder.js calls nothing else)
 WASM_EXPORTS := malloc free dmc_status_string dmc_decoder_create dmc_decoder_destroy dmc_decoder_set_memory_limit \
                 dmc_decoder_push dmc_decoder_finish dmc_decoder_next dmc_decoder_info \
@@ -308,16 +308,24 @@ WASM_SPACE := $(WASM_EMPTY) $(WASM_EMPTY)
 WASM_CFLAGS := -std=c99 $(WARN) $(FPFLAGS) -DNDEBUG -DDMC_DECODE_ONLY -Iinclude
 # -Oz at the link runs Debian's wasm-opt (binaryen) -Oz, which also strips
 # names and debug sections (--converge: its passes again until the module
-# stops shrinking, 0.25 KB gzipped); emmalloc is 5 KB smaller than dlmalloc
-# and no slower
+# stops shrinking, 0.25 KB gzipped; then twice --flatten --rereloop -Oz,
+# which rebuilds the control flow: 0.25-0.3 KB gzipped); malloc and free
+# are wasm/malloc.c's (-sMALLOC=none), 0.7 KB gzipped smaller than emmalloc
+# (itself 5 KB smaller than dlmalloc); the decoder never reads errno
+WASM_PASSES := --converge,--flatten,--rereloop,-Oz,--flatten,--rereloop,-Oz
 WASM_LDFLAGS := -Oz --no-entry -sSTANDALONE_WASM -sALLOW_MEMORY_GROWTH -sTOTAL_STACK=1MB \
-                -sINITIAL_MEMORY=4MB -sMALLOC=emmalloc -sBINARYEN_EXTRA_PASSES=--converge \
+                -sINITIAL_MEMORY=4MB -sMALLOC=none -sSUPPORT_ERRNO=0 -sBINARYEN_EXTRA_PASSES=$(WASM_PASSES) \
                 -sEXPORTED_FUNCTIONS=$(subst $(WASM_SPACE),$(WASM_COMMA),$(strip $(WASM_EXPORTS:%=_%)))
 # WASM_SIMD=1: also build with -msimd128; WASM_SIMD_DEFAULT=true:
 # createDecoder() picks it where the engine validates it (set from the
 # measurements in docs/WASM.md; `make wasm-bench` repeats them)
 WASM_SIMD ?= 1
 WASM_SIMD_DEFAULT ?= true
+# the SIMD build also has bulk memory (memcpy and memset are memory.copy and
+# memory.fill, not emscripten's functions) and sign extension: 0.3 KB
+# gzipped; every engine with SIMD has both, and the loader's probe checks
+# the three (js/src/decoder.js)
+WASM_SIMD_ARCH := -msimd128 -mbulk-memory -msign-ext
 WASM_DEFAULT_BIN := $(WASM_OUT)/dmc_decoder.wasm $(if $(filter 1,$(WASM_SIMD)),$(WASM_OUT)/dmc_decoder_simd.wasm)
 # the FAMC module: scalar only, for every engine (SIMD decodes FAMC files
 # 7% faster, not worth a fourth file: docs/WASM.md)
@@ -346,7 +354,7 @@ $(WASM_OUT)/default/scalar/%.o: %.c $(DEC_HDR)
 $(WASM_OUT)/default/simd/%.o: %.c $(DEC_HDR)
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  EMCC    $< (simd)")
-	$(Q)$(WASM_ENV) $(EMCC) $(WASM_CFLAGS) -DDMC_NO_FAMC $(INC_dec) $(if $(filter $<,$(WASM_HOT)),-O2,-Oz) -msimd128 -c $< -o $@
+	$(Q)$(WASM_ENV) $(EMCC) $(WASM_CFLAGS) -DDMC_NO_FAMC $(INC_dec) $(if $(filter $<,$(WASM_HOT)),-O2,-Oz) $(WASM_SIMD_ARCH) -c $< -o $@
 
 $(WASM_OUT)/famc/scalar/%.o: %.c $(DEC_HDR)
 	@mkdir -p $(dir $@)
@@ -354,10 +362,10 @@ $(WASM_OUT)/famc/scalar/%.o: %.c $(DEC_HDR)
 	$(Q)$(WASM_ENV) $(EMCC) $(WASM_CFLAGS) $(INC_dec) -Oz -c $< -o $@
 
 $(WASM_OUT)/dmc_decoder.wasm $(WASM_OUT)/dmc_decoder_famc.wasm: WASM_ARCH :=
-$(WASM_OUT)/dmc_decoder_simd.wasm: WASM_ARCH := -msimd128
+$(WASM_OUT)/dmc_decoder_simd.wasm: WASM_ARCH := $(WASM_SIMD_ARCH)
 $(WASM_OUT)/dmc_decoder.wasm: $(WASM_SRC:%.c=$(WASM_OUT)/default/scalar/%.o)
 $(WASM_OUT)/dmc_decoder_simd.wasm: $(WASM_SRC:%.c=$(WASM_OUT)/default/simd/%.o)
-$(WASM_OUT)/dmc_decoder_famc.wasm: $(DEC_SRC:%.c=$(WASM_OUT)/famc/scalar/%.o)
+$(WASM_OUT)/dmc_decoder_famc.wasm: $(DEC_SRC:%.c=$(WASM_OUT)/famc/scalar/%.o) $(WASM_OUT)/famc/scalar/wasm/malloc.o
 # (and the Makefile: the objects are secondary, .SECONDARY above, so a
 # module built with other flags or sources is relinked only through it)
 $(WASM_BIN): wasm/layout_check.c Makefile

@@ -7,7 +7,6 @@
 #include "vmap.h"
 
 #include <math.h>
-#include <stdlib.h>
 
 #define VALUES_PER_BYTE 2048u /* as decoder.c: a decision costs more than 1/190 bit */
 
@@ -55,14 +54,23 @@ typedef struct dir_edge {
     uint32_t from, to, tri, third;
 } dir_edge;
 
-static int compare_edges(const void *x, const void *y)
+/* Stable counting sort of n edges from `in` to `out` by their origin
+ * (from) or their end (to), every one below G; cnt has G + 1 entries. */
+static void sort_edges_by(const dir_edge *in, dir_edge *out, size_t n, uint32_t *cnt, uint32_t G, int by_from)
 {
-    const dir_edge *a = x, *b = y;
-    if (a->from != b->from)
-        return a->from < b->from ? -1 : 1;
-    if (a->to != b->to)
-        return a->to < b->to ? -1 : 1;
-    return a->tri < b->tri ? -1 : a->tri > b->tri;
+    size_t c;
+    uint32_t g, sum = 0;
+    for (g = 0; g <= G; g++)
+        cnt[g] = 0;
+    for (c = 0; c < n; c++)
+        cnt[by_from ? in[c].from : in[c].to]++;
+    for (g = 0; g <= G; g++) {
+        uint32_t t = cnt[g];
+        cnt[g] = sum;
+        sum += t;
+    }
+    for (c = 0; c < n; c++)
+        out[cnt[by_from ? in[c].from : in[c].to]++] = in[c];
 }
 
 #define UV_EDGE_LIMIT 16 /* triangles looked at per edge, so that hostile meshes stay linear */
@@ -71,10 +79,15 @@ dmc_status dmc_vmap_uv_recipes(const dmc_alloc *alloc, const uint32_t *tris, uin
                                dmc_uv_recipe *out, dmc_error *err)
 {
     size_t n = (size_t)T * 3, c;
-    dir_edge *e = dmc_alloc_array(alloc, n + 1, sizeof *e);
+    dir_edge *e = dmc_alloc_array(alloc, n + 1, sizeof *e), *by_to = dmc_alloc_array(alloc, n + 1, sizeof *by_to);
+    uint32_t *cnt = dmc_alloc_array(alloc, (size_t)G + 1, sizeof *cnt);
     uint32_t g;
-    if (!e)
+    if (!e || !by_to || !cnt) {
+        dmc_free(alloc, e);
+        dmc_free(alloc, by_to);
+        dmc_free(alloc, cnt);
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for %u triangles' edges", T);
+    }
     for (g = 0; g < G; g++)
         out[g].kind = UINT32_MAX; /* no creating corner yet */
     for (c = 0; c < n; c++) {
@@ -84,7 +97,14 @@ dmc_status dmc_vmap_uv_recipes(const dmc_alloc *alloc, const uint32_t *tris, uin
         e[c].third = tris[3 * (size_t)t + (k + 2) % 3];
         e[c].tri = t;
     }
-    qsort(e, n, sizeof *e, compare_edges);
+    /* by (from, to, tri): the corners come in triangle order and each
+     * counting pass is stable, so sorting by `to` and then by `from` is
+     * that order (equal keys are equal edges, so any sort gives the same
+     * array); linear, and no libc qsort in the WebAssembly modules */
+    sort_edges_by(e, by_to, n, cnt, G, 0);
+    sort_edges_by(by_to, e, n, cnt, G, 1);
+    dmc_free(alloc, by_to);
+    dmc_free(alloc, cnt);
     for (c = 0; c < n; c++) {
         uint32_t v = tris[c], t = (uint32_t)(c / 3), k = (uint32_t)(c % 3), u, w;
         dmc_uv_recipe *r = &out[v];

@@ -84,10 +84,14 @@ var PIECE = 1 << 20; // bytes copied into wasm per dmc_decoder_push
 
 // ---- loading the wasm ------------------------------------------------------------------
 
-// (module (func (result v128) (v128.const i32x4 0 0 0 0))): it validates
-// exactly where the engine has fixed-width SIMD, which is all the SIMD build
-// needs beyond the scalar one (emcc's wasm-opt validates it with no more)
-var SIMD_PROBE = [0, 97, 115, 109, 1, 0, 0, 0, 1, 5, 1, 96, 0, 1, 123, 3, 2, 1, 0, 10, 22, 1, 20, 0, 253, 12,
+// (module (memory 0) (func (result v128) (memory.copy (i32.const 0) (i32.const 0)
+// (i32.const 0)) (drop (i32.extend8_s (i32.const 0))) (v128.const i32x4 0 0 0 0))):
+// it validates exactly where the engine has fixed-width SIMD, bulk memory
+// and sign extension, all the SIMD build needs beyond the scalar one
+// (emcc's wasm-opt validates it with no more; every engine with SIMD has
+// the other two)
+var SIMD_PROBE = [0, 97, 115, 109, 1, 0, 0, 0, 1, 5, 1, 96, 0, 1, 123, 3, 2, 1, 0, 5, 3, 1, 0, 0, 10, 36, 1, 34, 0,
+                  65, 0, 65, 0, 65, 0, 252, 10, 0, 0, 65, 0, 192, 26, 253, 12,
                   0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 11];
 
 var simdValid = null;
