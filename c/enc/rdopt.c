@@ -779,6 +779,18 @@ static dmc_status search_answer(rd_search *S, int *met, dmc_error *err)
         dmc_status st = polish(&S->c, &S->cand, &S->fine, S->fine_p, &S->have_fine, err);
         if (st != DMC_OK)
             return st;
+        /* the cheapest point may lie more than two tolerances under the
+         * target (FAMC's rate and STED are not monotone in its exponents:
+         * a point can be both cheaper and better): polish from it too, so
+         * that answers compare near the target */
+        if (S->have_fine && log_miss(&S->c, &S->fine) < log1p(-2 * S->c.target.tolerance)) {
+            rd_candidate from = S->cand;
+            memcpy(from.p, S->fine_p, sizeof from.p);
+            from.at = S->fine;
+            st = polish(&S->c, &from, &S->fine, S->fine_p, &S->have_fine, err);
+            if (st != DMC_OK)
+                return st;
+        }
     }
     if (S->have_fine) {
         S->best = S->fine;
