@@ -745,9 +745,11 @@ done:
  * position error follows, since the basis is nearly orthonormal. The
  * factor comes first, so that the quantiser's arrays and the solution
  * are not held over the factorisation's own scratch (a trial's peak is
- * the factor and (V + N) x B doubles and integers). */
+ * the factor and (V + N) x B doubles and integers). With keep, the factor
+ * is handed back there rather than destroyed (it is the decoder's factor
+ * of lap's Tutte normal matrix: the plan's, should lap be chosen). */
 static dmc_status placement_error(const encoder_state *e, const dmc_laplacian *lap,
-                                  const segment_work *w, double *error, dmc_error *err)
+                                  const segment_work *w, double *error, dmc_cholesky **keep, dmc_error *err)
 {
     uint32_t V = e->anim->vertex_count, B = w->basis_count, v, j;
     int32_t *q = NULL;
@@ -772,6 +774,10 @@ static dmc_status placement_error(const encoder_state *e, const dmc_laplacian *l
                 sum += d * d;
             }
     *error = sum;
+    if (st == DMC_OK && keep) {
+        *keep = chol;
+        chol = NULL;
+    }
 done:
     dmc_cholesky_destroy(chol);
     dmc_free(e->alloc, q);
@@ -792,9 +798,10 @@ static dmc_status placed_laplacian(const encoder_state *e, const uint32_t *tris,
     return st;
 }
 
-/* choose_anchors' work: trial i places the anchors from seed0 + i and
- * measures the placement (each trial's arrays are its own; e's threads
- * are the trial's share). */
+/* choose_anchors' work: trial first + i places the anchors from seed0 +
+ * first + i and measures the placement (each trial's arrays are its own;
+ * e's threads are the trial's share); with factors, it keeps its factor
+ * there. */
 typedef struct anchor_trials_job {
     encoder_state e;
     dmc_encoder_params params;
@@ -806,37 +813,76 @@ typedef struct anchor_trials_job {
     dmc_status *status;
     dmc_error *err;
     dmc_laplacian *laps; /* each trial's, kept for the one chosen */
+    dmc_cholesky **factors; /* each trial's factor, or NULL: not kept */
+    uint32_t first;
 } anchor_trials_job;
 
 static void anchor_trial(void *ctx, uint32_t i, uint32_t worker)
 {
     anchor_trials_job *job = ctx;
-    dmc_laplacian *trial = &job->laps[i];
+    dmc_laplacian *trial;
     (void)worker;
+    i += job->first;
+    trial = &job->laps[i];
     job->error[i] = 0.0;
     job->status[i] = placed_laplacian(&job->e, job->tris, job->T, job->anchors, job->seed0 + i, trial, &job->err[i]);
     if (job->status[i] == DMC_OK)
-        job->status[i] = placement_error(&job->e, trial, job->w, &job->error[i], &job->err[i]);
+        job->status[i] = placement_error(&job->e, trial, job->w, &job->error[i],
+                                         job->factors ? &job->factors[i] : NULL, &job->err[i]);
+}
+
+/* The end of a round of trials [t0, t1): the first error in seed order,
+ * else the best so far (the first best in seed order, as one after the
+ * other) into *best and *chosen. The factors kept (job->factors) are
+ * destroyed but the chosen one's, and that one too unless `carry`. */
+static dmc_status trials_round_end(anchor_trials_job *job, uint32_t t0, uint32_t t1, int carry, double *best,
+                                   uint32_t *chosen, dmc_error *err)
+{
+    dmc_status st = DMC_OK;
+    uint32_t t;
+    for (t = t0; t < t1 && st == DMC_OK; t++) {
+        if (job->status[t] != DMC_OK) {
+            st = job->status[t];
+            if (err)
+                *err = job->err[t];
+        } else if (job->error[t] < *best) {
+            *best = job->error[t];
+            *chosen = t;
+        }
+    }
+    for (t = 0; job->factors && t < t1; t++)
+        if (st != DMC_OK || t != *chosen || !carry) {
+            dmc_cholesky_destroy(job->factors[t]);
+            job->factors[t] = NULL;
+        }
+    return st;
 }
 
 /* Tries anchor_trials seeds (seed, seed + 1, ...; each picks the first
  * anchor of every component, the farthest points follow) on the first
  * segment and keeps the placement whose reconstruction is closest. The
  * seed reproduces it (the optimiser's final encode). The trials are
- * independent: up to `threads` run at once (each with its own arrays and
- * factor, and threads / concurrent trials threads of its own), and the
- * first best in seed order wins, as one after the other; its Laplacian
- * is the one returned (the trials' Laplacians, some 30 bytes a vertex
- * each, are kept until the choice). */
+ * independent: they run in rounds of up to `threads` at once (each with
+ * its own arrays and factor, and threads / concurrent trials threads of
+ * its own), and the first best in seed order wins, as one after the
+ * other; its Laplacian is the one returned (the trials' Laplacians, some
+ * 30 bytes a vertex each, are kept until the choice). With factor_out,
+ * the chosen trial's factor (the decoder's, of the returned Laplacian's
+ * normal matrix) is handed back there when it was kept, else NULL: only
+ * the last round's are kept, so that no more factors are held at once
+ * than the concurrent trials' (a factor carried from an earlier round
+ * would add one: 0.8 GB at 452k vertices). */
 static dmc_status choose_anchors(encoder_state *e, const uint32_t *tris, uint32_t T, uint32_t anchors,
                                  const segment_work *w, dmc_laplacian *lap, uint64_t *seed_out,
-                                 dmc_error *err)
+                                 dmc_cholesky **factor_out, dmc_error *err)
 {
-    uint32_t trials = e->params->anchor_trials ? e->params->anchor_trials : 1, t, chosen = 0;
+    uint32_t trials = e->params->anchor_trials ? e->params->anchor_trials : 1, t, t0, t1, chosen = 0;
     uint32_t threads = e->params->threads, concurrent;
     uint64_t best_seed = e->params->seed;
     double best = HUGE_VAL;
     dmc_status st = DMC_OK;
+    if (factor_out)
+        *factor_out = NULL;
     if (w->basis_count == 0)
         trials = 1;
     if (threads < 1)
@@ -850,7 +896,8 @@ static dmc_status choose_anchors(encoder_state *e, const uint32_t *tris, uint32_
         dmc_status *status = dmc_alloc_array(e->alloc, trials, sizeof *status);
         dmc_error *errors = dmc_alloc_zeroed(e->alloc, trials, sizeof *errors);
         dmc_laplacian *laps = dmc_alloc_zeroed(e->alloc, trials, sizeof *laps);
-        if (!job || !error || !status || !errors || !laps)
+        dmc_cholesky **factors = factor_out ? dmc_alloc_zeroed(e->alloc, trials, sizeof *factors) : NULL;
+        if (!job || !error || !status || !errors || !laps || (factor_out && !factors))
             st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the anchor trials");
         else {
             job->e = *e;
@@ -866,18 +913,14 @@ static dmc_status choose_anchors(encoder_state *e, const uint32_t *tris, uint32_
             job->status = status;
             job->err = errors;
             job->laps = laps;
-            dmc_enc_parallel(concurrent, trials, anchor_trial, job);
-            for (t = 0; t < trials && st == DMC_OK; t++) {
-                if (status[t] != DMC_OK) { /* the first trial's error, as in order */
-                    st = status[t];
-                    if (err)
-                        *err = errors[t];
-                } else if (error[t] < best) {
-                    best = error[t];
-                    best_seed = e->params->seed + t;
-                    chosen = t;
-                }
+            job->factors = factors;
+            for (t0 = 0; t0 < trials && st == DMC_OK; t0 = t1) {
+                t1 = trials - t0 < concurrent ? trials : t0 + concurrent;
+                job->first = t0;
+                dmc_enc_parallel(concurrent, t1 - t0, anchor_trial, job);
+                st = trials_round_end(job, t0, t1, t1 == trials, &best, &chosen, err);
             }
+            best_seed = e->params->seed + chosen;
         }
         for (t = 0; laps && t < trials; t++)
             if (st != DMC_OK || t != chosen)
@@ -885,7 +928,14 @@ static dmc_status choose_anchors(encoder_state *e, const uint32_t *tris, uint32_
         if (st == DMC_OK) { /* the trial's placement, from best_seed */
             *seed_out = best_seed;
             *lap = laps[chosen];
+            if (factors) {
+                *factor_out = factors[chosen];
+                factors[chosen] = NULL;
+            }
         }
+        for (t = 0; factors && t < trials; t++) /* none but after an error */
+            dmc_cholesky_destroy(factors[t]);
+        dmc_free(e->alloc, factors);
         dmc_free(e->alloc, laps);
         dmc_free(e->alloc, job);
         dmc_free(e->alloc, error);
@@ -929,6 +979,19 @@ static void pad_connectivity(dmc_buf *conn, const uint32_t *tris, uint32_t T, ui
         need = for_triangles;
     while ((uint64_t)conn->size < need)
         dmc_buf_byte(conn, 0);
+}
+
+/* The geometric stage's own factor object (Tutte's pattern analysed
+ * again), which each segment refactors with its weights, for plans that
+ * need Tutte's factor after a geometric stage (the segments before the
+ * last; the evaluator's every run). */
+dmc_status dmc_enc_plan_geometric(encoder_plan *p, dmc_error *err)
+{
+    dmc_status st = DMC_OK;
+    if (p->tutte && !p->geometric)
+        st = dmc_laplacian_factor(&p->alloc, &p->lap, DMC_FACTOR_SYMBOLIC, &p->geometric, err);
+    p->e.geometric = p->geometric;
+    return st;
 }
 
 /* pca_basis: how many PCA vectors segment 0 keeps (at least params'). */
@@ -1019,19 +1082,22 @@ dmc_status dmc_enc_plan_open(encoder_plan *p, const dmc_animation *anim, const d
         /* refuse what the decoder would refuse: the same limits, checked
          * with the decoder's own symbolic factorisation */
         struct dmc_cholesky *none = NULL;
-        st = choose_anchors(e, p->tris, T, anchors, &p->first, &p->lap, &p->seed, err);
+        /* the geometric stage solves its first columns as the decoder does,
+         * so it needs the decoder's factor (the chosen trial's, when it was
+         * kept); without it, the same symbolic check */
+        st = choose_anchors(e, p->tris, T, anchors, &p->first, &p->lap, &p->seed,
+                            params->geometry_columns > 0 ? &p->tutte : NULL, err);
         if (st != DMC_OK)
             goto done;
         e->lap = &p->lap;
-        /* the geometric stage solves its first columns as the decoder does,
-         * so it needs the decoder's factor; without it, the same symbolic
-         * check */
         if (params->geometry_columns > 0) {
-            st = dmc_laplacian_factor(&p->alloc, &p->lap, DMC_FACTOR_NUMERIC, &p->tutte, err);
-            if (st == DMC_OK) /* each segment factors its own weights into it */
-                st = dmc_laplacian_factor(&p->alloc, &p->lap, DMC_FACTOR_SYMBOLIC, &p->geometric, err);
+            if (!p->tutte)
+                st = dmc_laplacian_factor(&p->alloc, &p->lap, DMC_FACTOR_NUMERIC, &p->tutte, err);
             e->tutte = p->tutte;
-            e->geometric = p->geometric;
+            /* a single segment's geometric stage refactors Tutte's own
+             * (dmc_encode: tutte_last_use) */
+            if (st == DMC_OK && p->segment_count > 1)
+                st = dmc_enc_plan_geometric(p, err);
         } else {
             st = dmc_laplacian_factor(&p->alloc, &p->lap, DMC_FACTOR_SYMBOLIC, &none, err);
         }
@@ -1202,7 +1268,9 @@ dmc_status dmc_encode(const dmc_animation *anim, const dmc_encoder_params *param
             st = dmc_enc_famc_write_segment(&plan, &fp, i, &file, &chunk, &s, NULL, err);
         i = plan.segment_count; /* no PCA segments */
     } else if (st == DMC_OK) {
-        /* segment 0 was prepared by the plan, for the anchor placement */
+        /* segment 0 was prepared by the plan, for the anchor placement; the
+         * last segment's geometric stage may spend Tutte's factor */
+        plan.e.tutte_last_use = plan.segment_count == 1;
         st = dmc_enc_plan_write_segment(&plan, &plan.first, 0, &factored, &file, &chunk, &s, NULL, err);
         i = 1;
     }
@@ -1210,6 +1278,7 @@ dmc_status dmc_encode(const dmc_animation *anim, const dmc_encoder_params *param
         dmc_enc_plan_segment(&plan, i, &first, &frames);
         dmc_enc_segment_free(&plan.alloc, &work);
         st = segment_prepare(&plan.e, first, frames, &work, err);
+        plan.e.tutte_last_use = i + 1 == plan.segment_count;
         if (st == DMC_OK)
             st = dmc_enc_plan_write_segment(&plan, &work, i, &factored, &file, &chunk, &s, NULL, err);
     }

@@ -92,6 +92,12 @@ dmc_status dmc_encoder_evaluator_create(const dmc_animation *anim, const dmc_enc
         dmc_free(&alloc, ev);
         return st;
     }
+    st = dmc_enc_plan_geometric(&ev->plan, err); /* every run needs Tutte's factor after the geometric stage */
+    if (st != DMC_OK) {
+        dmc_enc_plan_close(&ev->plan);
+        dmc_free(&alloc, ev);
+        return st;
+    }
     dmc_buf_init(&ev->file, &ev->plan.alloc);
     dmc_buf_init(&ev->chunk, &ev->plan.alloc);
     ev->segments = dmc_alloc_zeroed(&ev->plan.alloc, ev->plan.segment_count, sizeof *ev->segments);

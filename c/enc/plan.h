@@ -36,6 +36,8 @@ typedef struct encoder_state {
                                    (Laplacian mode with geometry columns) */
     dmc_cholesky *geometric;    /* the same pattern, refactored with each segment's
                                    geometric weights */
+    int tutte_last_use;         /* nothing needs tutte after this segment's geometric
+                                   stage, which may then refactor tutte itself */
 } encoder_state;
 
 /* One segment's PCA and the features in its dequantised basis: everything
@@ -85,7 +87,9 @@ typedef struct encoder_plan {
     segment_work first; /* segment 0, projected with the plan's parameters */
     dmc_cholesky *tutte; /* the decoder's factor (geometry columns only) */
     uint64_t factor_flops; /* the decoder's factorisation work (mode 0), for rule 5 */
-    dmc_cholesky *geometric; /* its pattern, for the geometric stage's factors */
+    dmc_cholesky *geometric; /* its pattern, for the geometric stage's factors
+                                (dmc_enc_plan_geometric; NULL with one segment
+                                in dmc_encode, which refactors tutte) */
 } encoder_plan;
 
 /* Parameters (encoder.c): the checks dmc_encode and the evaluator make
@@ -123,6 +127,9 @@ dmc_status dmc_enc_geometric_choose(const encoder_state *e, const segment_work *
 void dmc_enc_plan_close(encoder_plan *p);
 dmc_status dmc_enc_plan_open(encoder_plan *p, const dmc_animation *anim, const dmc_encoder_params *params,
                              const dmc_allocator *allocator, uint32_t pca_basis, dmc_error *err);
+/* The geometric stage's own factor object, for plans that need Tutte's
+ * factor after a geometric stage (more segments; the evaluator). */
+dmc_status dmc_enc_plan_geometric(encoder_plan *p, dmc_error *err);
 void dmc_enc_plan_segment(const encoder_plan *p, uint32_t i, uint32_t *first, uint32_t *frames);
 dmc_status dmc_enc_plan_write_prefix(const encoder_plan *p, int keep_order, const dmc_vertex_map_input *vm,
                                      dmc_buf *file, dmc_encode_stats *s, dmc_error *err);

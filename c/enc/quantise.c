@@ -439,10 +439,87 @@ static dmc_status tutte_errors(const encoder_state *e, const segment_work *w, ui
     return st;
 }
 
+/* The candidates' first stage: columns 0 .. count-1 quantised with Tutte
+ * weights (with the dead zone) and solved as the decoder would, once for
+ * every candidate (a column's rounding and solve do not depend on the
+ * columns taken with it, so candidate C's are the first C of these). */
+typedef struct tutte_columns {
+    uint32_t count;
+    int32_t *q;      /* (V + N) x count */
+    float *features; /* column j at j * V */
+} tutte_columns;
+
+static void tutte_columns_free(const dmc_alloc *alloc, tutte_columns *tc)
+{
+    dmc_free(alloc, tc->q);
+    dmc_free(alloc, tc->features);
+    memset(tc, 0, sizeof *tc);
+}
+
+/* q and features serve as scratch ((V + N) x B and V x B, the candidates'
+ * arrays, which they overwrite). */
+static dmc_status tutte_columns_solve(const encoder_state *e, const segment_work *w, uint32_t count, int32_t *q,
+                                      float *features, tutte_columns *tc, dmc_error *err)
+{
+    const dmc_alloc *alloc = e->alloc;
+    uint32_t V = e->anim->vertex_count, N = e->lap->anchor_count, B = w->basis_count, j;
+    size_t rows = (size_t)V + N, i;
+    double *y = dmc_alloc_array(alloc, rows * B + 1, sizeof *y);
+    dmc_status st;
+    memset(tc, 0, sizeof *tc);
+    tc->count = count;
+    tc->q = dmc_alloc_array(alloc, rows * count + 1, sizeof *tc->q);
+    tc->features = dmc_alloc_array(alloc, (size_t)V * count + 1, sizeof *tc->features);
+    if (!y || !tc->q || !tc->features) {
+        dmc_free(alloc, y);
+        tutte_columns_free(alloc, tc);
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the geometric stage");
+    }
+    dmc_laplacian_apply(e->lap, w->features, B, y);
+    st = quantise_columns(e, e->lap, w, y, q, 0, count, 1, err);
+    dmc_free(alloc, y); /* not held over the solve */
+    if (st == DMC_OK)
+        st = dmc_enc_decoder_solve(e, e->lap, e->tutte, w, q, 0, count, features, err);
+    if (st != DMC_OK) {
+        tutte_columns_free(alloc, tc);
+        return st;
+    }
+    for (i = 0; i < rows; i++)
+        for (j = 0; j < count; j++)
+            tc->q[i * count + j] = q[i * B + j];
+    memcpy(tc->features, features, (size_t)V * count * sizeof *tc->features);
+    return DMC_OK;
+}
+
+/* Candidate C's first stage (C <= tc->count) into q ((V + N) x B) and
+ * features (V x B, column j at j * V). */
+static void tutte_columns_take(const tutte_columns *tc, uint32_t V, uint32_t N, uint32_t B, uint32_t C, int32_t *q,
+                               float *features)
+{
+    size_t i;
+    uint32_t j;
+    for (i = 0; i < (size_t)V + N; i++)
+        for (j = 0; j < C; j++)
+            q[i * B + j] = tc->q[i * tc->count + j];
+    memcpy(features, tc->features, (size_t)V * C * sizeof *features);
+}
+
+/* The factor the geometric weights are factored into: the plan's own for
+ * them, or, where nothing needs Tutte's factor after this segment's
+ * geometric stage (e->tutte_last_use), Tutte's itself, so that one numeric
+ * factor is held rather than two (the same pattern and analysis: the same
+ * bits). */
+static dmc_cholesky *geometric_factor(const encoder_state *e)
+{
+    return e->tutte_last_use ? e->tutte : e->geometric;
+}
+
 /* Two-stage Laplacian coding (FORMAT.md, "Geometric weights"): the first C
  * basis vectors with the Tutte Laplacian; the segment's first frame rebuilt
  * from them as the decoder will; the rest with weights of linear precision
- * on that frame. Fills q ((V + N) x B) and, when `features` is not NULL,
+ * on that frame (the first stage's columns from tc, solved once for every
+ * candidate), refactored into `factor` (Tutte's pattern). Fills q
+ * ((V + N) x B) and, when `features` is not NULL,
  * the decoder's features (V x B floats, column j at j * V). With
  * tutte_column_error (each column's squared feature error with Tutte's
  * weights), the guard: the candidate fails when its error is more than
@@ -452,32 +529,23 @@ static dmc_status tutte_errors(const encoder_state *e, const segment_work *w, ui
  * tries the next candidate, or codes the segment with Tutte weights
  * alone); any other error is the caller's to report. */
 static dmc_status geometric_quantise(const encoder_state *e, const segment_work *w, const segment_coded *c,
-                                     uint32_t C, uint32_t prior, const double *tutte_column_error, int32_t *q,
-                                     float *features, dmc_error *err)
+                                     const tutte_columns *tc, uint32_t C, uint32_t prior, dmc_cholesky *factor,
+                                     const double *tutte_column_error, int32_t *q, float *features, dmc_error *err)
 {
     const dmc_alloc *alloc = e->alloc;
     uint32_t V = e->anim->vertex_count, N = e->lap->anchor_count, B = w->basis_count, F = w->frames, a, j;
     size_t n = ((size_t)V + N) * B;
-    double *y = dmc_alloc_array(alloc, n + 1, sizeof *y), *weights = NULL;
+    double *y = NULL, *weights = NULL;
     float *own = features ? NULL : dmc_alloc_array(alloc, (size_t)V * B + 1, sizeof *own);
     float *feat = features ? features : own, *frame = dmc_alloc_array(alloc, (size_t)V * 3 + 1, sizeof *frame);
     float *basis0 = dmc_alloc_array(alloc, (size_t)3 * B + 1, sizeof *basis0), mean0[3];
     dmc_laplacian geo;
-    dmc_status st;
-    if (!y || !feat || !frame || !basis0) {
+    dmc_status st = DMC_OK;
+    if (!feat || !frame || !basis0) {
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the geometric stage");
         goto done;
     }
-    dmc_laplacian_apply(e->lap, w->features, B, y);
-    st = quantise_columns(e, e->lap, w, y, q, 0, C, 1, err);
-    /* the coordinates are taken again with the geometric weights: none of
-     * the (V + N) x B doubles are held over the solve and the refactor */
-    dmc_free(alloc, y);
-    y = NULL;
-    if (st == DMC_OK)
-        st = dmc_enc_decoder_solve(e, e->lap, e->tutte, w, q, 0, C, feat, err);
-    if (st != DMC_OK)
-        goto done;
+    tutte_columns_take(tc, V, N, B, C, q, feat);
     /* the decoder's floats of frame 0: mean[a F] and basis[(a F) B + j] */
     for (a = 0; a < 3; a++) {
         mean0[a] = (float)c->mean_q[(size_t)a * F];
@@ -493,7 +561,7 @@ static dmc_status geometric_quantise(const encoder_state *e, const segment_work 
     geo.weights = weights;
     /* the decoder factors this matrix: it must be positive definite (and
      * finite); if it is not, this candidate's stage frame is unusable */
-    st = dmc_laplacian_refactor(alloc, &geo, e->geometric, err);
+    st = dmc_laplacian_refactor(alloc, &geo, factor, err);
     if (st == DMC_ERROR_BAD_DATA)
         st = DMC_STATUS_REJECTED;
     if (st != DMC_OK)
@@ -508,7 +576,7 @@ static dmc_status geometric_quantise(const encoder_state *e, const segment_work 
     dmc_free(alloc, y); /* nor over the solve */
     y = NULL;
     if (st == DMC_OK)
-        st = dmc_enc_decoder_solve(e, &geo, e->geometric, w, q, C, B, feat, err);
+        st = dmc_enc_decoder_solve(e, &geo, factor, w, q, C, B, feat, err);
     if (st == DMC_OK && tutte_column_error) {
         /* the guard: the same columns with Tutte weights */
         double geo_error = feature_error(w, feat, V, C), tutte_error = 0.0;
@@ -567,54 +635,191 @@ static double feature_bits(const encoder_state *e, const segment_work *w, const 
  * candidate must also pass the guard (geometric_quantise). Leaves the
  * winner's q and features in c and returns its C and prior; C = 0 when no
  * candidate's geometric matrix factors (Tutte alone). */
+/* One candidate of the choice, coded with arrays of its own. */
+typedef struct geo_candidate {
+    uint32_t C, prior;
+    int32_t *q;        /* (V + N) x B */
+    float *features;   /* V x B, column j at j * V */
+    double J;          /* its cost (dmc_enc_geometric_choose) */
+    dmc_status st;     /* DMC_STATUS_REJECTED: it falls back */
+    dmc_error err;
+} geo_candidate;
+
+/* Codes candidate g, refactoring `factor`, and takes its cost. */
+static dmc_status candidate_cost(const encoder_state *e, const segment_work *w, const segment_coded *c,
+                                 const tutte_columns *tc, const double *tutte_column_error, dmc_cholesky *factor,
+                                 geo_candidate *g, dmc_error *err)
+{
+    uint32_t V = e->anim->vertex_count;
+    double values = (double)V * w->basis_count;
+    dmc_status st = geometric_quantise(e, w, c, tc, g->C, g->prior, factor, tutte_column_error, g->q, g->features,
+                                       err);
+    if (st == DMC_OK)
+        g->J = feature_bits(e, w, g->q, &st, err) + GEOMETRY_AUTO_ERROR_WEIGHT * values / (2.0 * log(2.0)) *
+                                                        log(feature_error(w, g->features, V, 0) + 1e-300);
+    return st;
+}
+
+/* The first C's candidates (one per prior) at once: each on e's threads
+ * shared out, the first into `shared` (the factor a single candidate
+ * would take), the others into factors of their own, analysed in the
+ * task (the same pattern and ordering: the same bits). Candidates are
+ * independent; only the choice between them, made after, is in order. */
+typedef struct candidates_job {
+    encoder_state e;
+    dmc_encoder_params params;
+    const segment_work *w;
+    const segment_coded *c;
+    const tutte_columns *tc;
+    const double *tutte_column_error;
+    dmc_cholesky *shared;
+    geo_candidate *cand;
+} candidates_job;
+
+static void candidate_task(void *ctx, uint32_t i, uint32_t worker)
+{
+    candidates_job *job = ctx;
+    geo_candidate *g = &job->cand[i];
+    dmc_cholesky *own = NULL;
+    (void)worker;
+    g->st = i == 0 ? DMC_OK : dmc_laplacian_factor(job->e.alloc, job->e.lap, DMC_FACTOR_SYMBOLIC, &own, &g->err);
+    if (g->st == DMC_OK)
+        g->st = candidate_cost(&job->e, job->w, job->c, job->tc, job->tutte_column_error, i == 0 ? job->shared : own,
+                               g, &g->err);
+    dmc_cholesky_destroy(own);
+}
+
+/* The winner so far takes c's arrays' place (the loser's arrays, c's
+ * old ones, take the next candidate); c->features only when wanted. */
+static void keep_winner(segment_coded *c, geo_candidate *g)
+{
+    int32_t *tq = c->q;
+    c->q = g->q;
+    g->q = tq;
+    if (c->features) {
+        float *tf = c->features;
+        c->features = g->features;
+        g->features = tf;
+    }
+}
+
+/* Runs candidates cand[0 .. count) on `threads` (their arrays allocated
+ * but the first's), into their st and J. */
+static dmc_status candidates_at_once(const encoder_state *e, const segment_work *w, const segment_coded *c,
+                                     const tutte_columns *tc, const double *tutte_column_error, uint32_t threads,
+                                     geo_candidate *cand, uint32_t count, dmc_error *err)
+{
+    const dmc_alloc *alloc = e->alloc;
+    uint32_t V = e->anim->vertex_count, N = e->lap->anchor_count, B = w->basis_count, k;
+    candidates_job *job = dmc_alloc_zeroed(alloc, 1, sizeof *job);
+    int failed = !job;
+    for (k = 1; k < count; k++) {
+        cand[k].q = dmc_alloc_array(alloc, ((size_t)V + N) * B + 1, sizeof *cand[k].q);
+        cand[k].features = dmc_alloc_array(alloc, (size_t)V * B + 1, sizeof *cand[k].features);
+        failed |= !cand[k].q || !cand[k].features;
+    }
+    if (failed) {
+        dmc_free(alloc, job);
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the geometry columns' trial");
+    }
+    job->e = *e;
+    job->params = *e->params;
+    job->params.threads = threads < count ? 1 : threads / count;
+    job->e.params = &job->params;
+    job->w = w;
+    job->c = c;
+    job->tc = tc;
+    job->tutte_column_error = tutte_column_error;
+    job->shared = geometric_factor(e);
+    job->cand = cand;
+    dmc_enc_parallel(threads, count, candidate_task, job);
+    dmc_free(alloc, job);
+    return DMC_OK;
+}
+
+/* At most this many priors are tried at once (their factors held together). */
+#define GEOMETRY_MAX_PRIORS 8u
+
 dmc_status dmc_enc_geometric_choose(const encoder_state *e, const segment_work *w, uint32_t first, uint32_t last,
                                     const uint32_t *priors, uint32_t prior_count, int guard, segment_coded *c,
                                     uint32_t *C_out, uint32_t *prior_out, dmc_error *err)
 {
     const dmc_alloc *alloc = e->alloc;
-    uint32_t V = e->anim->vertex_count, N = e->lap->anchor_count, B = w->basis_count, C, k;
-    uint32_t best_prior = priors[0];
+    uint32_t V = e->anim->vertex_count, N = e->lap->anchor_count, B = w->basis_count, C, k, count;
+    uint32_t best_prior = priors[0], threads = worker_count(e, prior_count);
     size_t n = ((size_t)V + N) * B;
-    double best = HUGE_VAL, values = (double)V * B;
-    int32_t *q = dmc_alloc_array(alloc, n + 1, sizeof *q);
-    float *features = dmc_alloc_array(alloc, (size_t)V * B + 1, sizeof *features);
+    double best = HUGE_VAL;
     double *tutte_column_error = dmc_alloc_array(alloc, (size_t)B + 1, sizeof *tutte_column_error), total;
+    const double *guard_error = guard ? tutte_column_error : NULL;
+    geo_candidate cand[GEOMETRY_MAX_PRIORS];
+    tutte_columns tc;
     dmc_status st = DMC_OK;
     *C_out = 0;
     *prior_out = 0;
-    if (!q || !features || !tutte_column_error)
+    memset(&tc, 0, sizeof tc);
+    memset(cand, 0, sizeof cand);
+    cand[0].q = dmc_alloc_array(alloc, n + 1, sizeof *cand[0].q);
+    cand[0].features = dmc_alloc_array(alloc, (size_t)V * B + 1, sizeof *cand[0].features);
+    if (!cand[0].q || !cand[0].features || !tutte_column_error)
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the geometry columns' trial");
     if (st == DMC_OK && guard) /* the guard's reference, once for every candidate */
         st = tutte_errors(e, w, first, tutte_column_error, &total, err);
-    for (C = first; st == DMC_OK && C <= last && C < B; C++)
-        for (k = 0; st == DMC_OK && k < (C == first ? prior_count : 1u); k++) {
-            uint32_t prior = C > first ? best_prior : priors[k];
-            double J;
-            st = geometric_quantise(e, w, c, C, prior, guard ? tutte_column_error : NULL, q, features, err);
+    /* every solve with Tutte's factor before the first geometric refactor */
+    if (st == DMC_OK && first < B)
+        st = tutte_columns_solve(e, w, last < B ? last : B - 1, cand[0].q, cand[0].features, &tc, err);
+    /* the candidates: at C = first, one per prior (at once on more than
+     * one thread); then C = first + 1 .. last with the prior that won;
+     * the first lowest cost in this order wins */
+    for (C = first; st == DMC_OK && C <= last && C < B; C++) {
+        count = C == first ? prior_count : 1u;
+        if (count > GEOMETRY_MAX_PRIORS)
+            count = GEOMETRY_MAX_PRIORS;
+        for (k = 0; k < count; k++) {
+            cand[k].C = C;
+            cand[k].prior = C > first ? best_prior : priors[k];
+        }
+        if (count > 1 && threads > 1)
+            st = candidates_at_once(e, w, c, &tc, guard_error, threads, cand, count, err);
+        for (k = 0; st == DMC_OK && k < count; k++) {
+            geo_candidate *g = &cand[k];
+            if (count > 1 && threads > 1) {
+                st = g->st;
+                if (st != DMC_OK && st != DMC_STATUS_REJECTED && err)
+                    *err = g->err;
+            } else {
+                g->q = cand[0].q; /* one after the other, in the first's arrays */
+                g->features = cand[0].features;
+                st = candidate_cost(e, w, c, &tc, guard_error, geometric_factor(e), g, err);
+                cand[0].q = g->q;
+                cand[0].features = g->features;
+            }
             if (st == DMC_STATUS_REJECTED) { /* this candidate falls back: try the next */
                 st = DMC_OK;
                 continue;
             }
-            if (st != DMC_OK)
-                break;
-            J = feature_bits(e, w, q, &st, err) + GEOMETRY_AUTO_ERROR_WEIGHT * values / (2.0 * log(2.0)) *
-                                                      log(feature_error(w, features, V, 0) + 1e-300);
-            if (st == DMC_OK && J < best) {
-                int32_t *tq = c->q;
-                float *tf = c->features;
-                best = J;
+            if (st == DMC_OK && g->J < best) {
+                best = g->J;
                 *C_out = C;
-                *prior_out = best_prior = prior;
-                c->q = q; /* keep the winner; the loser's arrays take the next trial */
-                q = tq;
-                if (tf) {
-                    c->features = features;
-                    features = tf;
+                *prior_out = best_prior = g->prior;
+                keep_winner(c, g);
+                if (!(count > 1 && threads > 1)) {
+                    cand[0].q = g->q;
+                    cand[0].features = g->features;
                 }
             }
         }
-    dmc_free(alloc, q);
-    dmc_free(alloc, features);
+        for (k = 1; k < count; k++) { /* the first's arrays take the next candidates */
+            if (count > 1 && threads > 1) {
+                dmc_free(alloc, cand[k].q);
+                dmc_free(alloc, cand[k].features);
+            }
+            cand[k].q = NULL;
+            cand[k].features = NULL;
+        }
+    }
+    tutte_columns_free(alloc, &tc);
+    dmc_free(alloc, cand[0].q);
+    dmc_free(alloc, cand[0].features);
     dmc_free(alloc, tutte_column_error);
     return st;
 }

@@ -1,8 +1,8 @@
 /*
  * test_threads.c - dmc_encoder_params.threads: the encoder's threads (the
  * PCA projection by blocks of vertices, the quantisers and the decoder's
- * solves by basis columns, the anchor trials, the step exponents by
- * blocks of vertices) give the same bytes for any thread count, in
+ * solves by basis columns, the anchor trials, the geometric stage's
+ * candidates, the step exponents by blocks of vertices) give the same bytes for any thread count, in
  * every mode, and the optimiser the same answer.
  */
 #include "testutil.h"
@@ -79,6 +79,22 @@ static void test_laplacian_default(void **state)
     p.basis_count = 7; /* an odd count of columns to share out */
     p.anchor_trials = 1;
     assert_same_bytes(a, p, "laplacian, 3 geometry columns, B 7");
+    dmc_animation_destroy(a);
+}
+
+/* One segment: the chosen anchor trial's factor kept as Tutte's, the
+ * geometric stage's candidates for the first C coded at once (each with a
+ * factor of its own) and the last refactored into Tutte's own: the bytes
+ * of one thread. */
+static void test_geometric_stage(void **state)
+{
+    dmc_animation *a = make_grid(48, 40, 45);
+    dmc_encoder_params p;
+    (void)state;
+    dmc_encoder_params_default(&p);
+    assert_same_bytes(a, p, "laplacian, one segment, automatic geometry columns");
+    p.anchor_trials = 3; /* rounds of 2 and 1 trials on 2 threads */
+    assert_same_bytes(a, p, "laplacian, one segment, 3 anchor trials");
     dmc_animation_destroy(a);
 }
 
@@ -177,6 +193,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_laplacian_default),
+        cmocka_unit_test(test_geometric_stage),
         cmocka_unit_test(test_anchor_trials),
         cmocka_unit_test(test_coddyc),
         cmocka_unit_test(test_optimise),
