@@ -11,24 +11,35 @@
 
 static void usage(FILE *to)
 {
-    fputs("usage: dmcdec IN.dmc -o OUT [--frames A:B] [--welded] [--max-memory MB] [-q]\n"
+    fputs("usage: dmcdec IN.dmc -o OUT [--frames A:B] [--welded] [--plain] [--max-memory MB] [-q]\n"
+          "       dmcdec SCENE.dmc.glb -o OUT.glb [--plain] [-q]\n"
           "\n"
           "Decodes a .dmc file (IN may be - for standard input). OUT is a .pc2, an .mdd,\n"
           "an .obj (the first decoded frame), a pattern such as out_%04d.obj (one OBJ\n"
           "per frame, numbered from 0), or a .glb / .gltf (the first frame as the mesh,\n"
-          "every frame a morph target played by a STEP animation; three.js and other\n"
-          "glTF players play it). Vertices come out in the input's order when the\n"
-          "file was encoded with --keep-order, else in the decoder's order. Files made\n"
-          "from glTF carry a vertex map: the output then has the glTF vertex layout\n"
+          "every frame a morph target; three.js and other glTF players play it). A .glb\n"
+          "is compressed: positions and per-frame normals as quantised morph targets,\n"
+          "meshopt compressed, LINEAR weights (it requires KHR_mesh_quantization and\n"
+          "EXT_meshopt_compression; 0.15-0.5 of the plain GLB). A .gltf, or a .glb with\n"
+          "--plain, has float32 targets played by STEP weights (exact, larger).\n"
+          "Vertices come out in the input's order when the file was encoded with\n"
+          "--keep-order, else in the decoder's order. Files made from glTF carry a\n"
+          "vertex map: the output then has the glTF vertex layout\n"
           "(split at UV seams, with TEXCOORD_0 in a glTF output; in glTF order when\n"
           "encoded with --gltf-order). Frames are written as their segment arrives, so\n"
           "memory does not grow with the length (except for glTF output).\n"
           "\n"
+          "A .glb or .gltf IN with DMC_vertex_animation streams (dmcenc model.glb -o\n"
+          "model.dmc.glb) gives the whole scene back as OUT.glb, without the extension:\n"
+          "each stream becomes morph targets of the primitives it drives, played by\n"
+          "LINEAR weights in its clip, with the scene's materials, skins and other\n"
+          "clips (quantised, meshopt-compressed targets; --plain: float32).\n"
+          "\n"
           "  --frames A:B   only frames A to B-1 (either end may be left out: 10:, :50)\n"
           "  --welded       ignore the vertex map: output the coded (welded) vertices\n"
-          "  --compress     .glb: a smaller GLB (positions and per-frame normals as\n"
-          "                 quantised morph targets, meshopt compressed, LINEAR weights;\n"
-          "                 requires KHR_mesh_quantization and EXT_meshopt_compression)\n"
+          "  --plain        .glb: float32 morph targets and STEP weights, no extension\n"
+          "                 required (exact, but several times larger)\n"
+          "  --compress     .glb: the default compressed GLB (accepted for older scripts)\n"
           "  --max-memory MB  refuse a file whose decoding needs more than MB megabytes\n"
           "                 (the decoder's own memory; default: no limit)\n"
           "  -q, --quiet    print nothing but errors\n"
@@ -199,7 +210,9 @@ static int decode_stream(const char *in, const char *out, uint32_t first, uint32
             if (gathered && vm.texcoords && dmc_guess_format(out) == DMC_FORMAT_GLTF &&
                 dmc_writer_set_texcoords(w, vm.texcoords, &err) != DMC_OK)
                 goto fail;
-            if (compress && dmc_writer_set_gltf_compression(w, 1, &err) != DMC_OK)
+            /* the compressed layout needs triangles (its normals); a point
+             * animation gets the plain GLB */
+            if (compress && info.triangle_count && dmc_writer_set_gltf_compression(w, 1, &err) != DMC_OK)
                 goto fail;
         } else if (ev.type == DMC_EVENT_SEGMENT) {
             dmc_segment_view view;
@@ -244,11 +257,31 @@ out:
     return rc;
 }
 
+/* A scene with DMC_vertex_animation streams back to a GLB any player plays
+ * (dmc_gltf_unstream_scene). Returns the exit code. */
+static int decode_scene(const char *in, const char *out, int plain, int quiet, int stream_options)
+{
+    dmc_error err = {0};
+    if (stream_options)
+        return bad_usage("--frames, --welded and --max-memory are for .dmc input, not a scene", in);
+    if (!cli_has_extension(out, ".glb"))
+        return bad_usage("a scene input (.glb, .gltf) needs a .glb output", out);
+    if (dmc_gltf_unstream_scene(in, out, plain, &err) != DMC_OK) {
+        fprintf(stderr, "dmcdec: %s\n", err.message);
+        return err.status == DMC_ERROR_INVALID_ARGUMENT ? EXIT_USAGE : EXIT_BAD_DATA;
+    }
+    if (!quiet)
+        printf("%s: the scene of %s, its streams as morph targets%s\n", out, in,
+               plain ? "" : " (meshopt compressed)");
+    return EXIT_OK;
+}
+
 int main(int argc, char **argv)
 {
     const char *in = NULL, *out = NULL;
     uint32_t first = 0, last = UINT32_MAX, megabytes = 0;
-    int quiet = 0, welded = 0, compress = 0, i, rc;
+    /* asked: --compress, kept as a no-op alias of the default GLB */
+    int quiet = 0, welded = 0, compress, plain = 0, asked = 0, i, rc;
 
     for (i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -268,7 +301,9 @@ int main(int argc, char **argv)
         } else if (!strcmp(a, "--welded")) {
             welded = 1;
         } else if (!strcmp(a, "--compress")) {
-            compress = 1;
+            asked = 1;
+        } else if (!strcmp(a, "--plain")) {
+            plain = 1;
         } else if (!strcmp(a, "--max-memory")) {
             if (!cli_parse_u32(v, 1, 1u << 20, &megabytes))
                 return bad_usage("--max-memory needs megabytes, 1..1048576", v);
@@ -296,7 +331,14 @@ int main(int argc, char **argv)
     rc = cli_check_output_dir("dmcdec", "-o", out);
     if (rc != EXIT_OK)
         return rc;
-    if (compress && !cli_has_extension(out, ".glb"))
-        return bad_usage("--compress needs a .glb output", out);
+    if (asked && plain)
+        return bad_usage("--plain and --compress contradict each other", NULL);
+    if ((asked || plain) && !cli_has_extension(out, ".glb"))
+        return bad_usage(asked ? "--compress needs a .glb output" : "--plain needs a .glb output (a .gltf is always plain)",
+                         out);
+    /* the compressed layout exists for GLB only (its meshopt views go in the BIN chunk) */
+    compress = !plain && cli_has_extension(out, ".glb");
+    if (cli_has_extension(in, ".glb") || cli_has_extension(in, ".gltf"))
+        return decode_scene(in, out, plain, quiet, first != 0 || last != UINT32_MAX || welded || megabytes);
     return decode_stream(in, out, first, last, quiet, welded, (uint64_t)megabytes << 20, compress);
 }

@@ -9,6 +9,9 @@
  *
  * The source is untrusted: every index and byte range read from it is
  * checked; a broken one fails with a message naming it.
+ *
+ * At the end, the way back (dmcdec model.dmc.glb -o out.glb,
+ * dmc_gltf_unstream_scene): the streams as morph targets any player plays.
  */
 #include <stdarg.h>
 #include <stdint.h>
@@ -19,11 +22,14 @@
 #include <cctype>
 #include <cerrno>
 #include <cmath>
+#include <memory>
+#include <map>
 #include <new>
 #include <set>
 #include <string>
 #include <vector>
 
+#include <meshoptimizer.h>
 #include <nlohmann/json.hpp>
 
 extern "C" {
@@ -1275,6 +1281,750 @@ extern "C" dmc_status dmc_gltf_write_scene(const dmc_gltf *gltf, const char *sou
         return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "%s: out of memory writing the scene", out_path);
     } catch (const std::exception &e) {
         return dmc_fail(err, DMC_ERROR_FORMAT, "%s: %s", source_path, e.what());
+    }
+    return DMC_OK;
+}
+
+/* ---- the way back: a scene with streams to morph targets any player plays ----
+ *
+ * dmcdec model.dmc.glb -o out.glb (dmc_gltf_unstream_scene, io_gltf.h). Each
+ * stream's world-space frames become morph targets of its target primitives,
+ * in the primitive's own space: at the static pose the clip plays in (the
+ * channels a stream replaced are gone, so its nodes and joints stay at their
+ * rest transforms) a vertex's local-to-world map is affine (the node's world
+ * matrix, or its blended skin matrix), so local = M^-1 world is exact, and
+ * skins, materials and the other clips keep working. Position deltas on a
+ * power-of-two grid through meshopt's exponential filter, normal deltas as
+ * normalised bytes (EXT_meshopt_compression, KHR_mesh_quantization); LINEAR
+ * weights, one-hot per frame at the extension's frame times. */
+
+namespace {
+
+struct unstream_stream {
+    const json *e;
+    uint32_t G = 0, F = 0;
+    std::vector<float> pos;      /* F * G * 3, world space, glTF vertex order */
+    std::vector<uint32_t> group; /* G: the welded (coded) vertex, for seamless normals */
+    std::vector<uint32_t> tris;  /* vmap triangles, G-vertex indices */
+};
+
+/* Decodes a whole .dmc into its G glTF vertices per frame (vmap, input order). */
+void decode_whole(const uint8_t *d, size_t n, const std::string &what, unstream_stream &st)
+{
+    dmc_decoder *dec = nullptr;
+    dmc_error err = {};
+    dmc_vertex_map vm = {};
+    dmc_stream_info info = {};
+    std::vector<float> frame;
+    bool done = false, pushed = false;
+    auto bad = [&](const char *m) {
+        std::string msg = what + ": " + m;
+        dmc_decoder_destroy(dec);
+        fail(DMC_ERROR_BAD_DATA, "%s", msg.c_str());
+    };
+    if (dmc_decoder_create(nullptr, &dec, &err) != DMC_OK)
+        bad(err.message);
+    while (!done) {
+        dmc_event ev;
+        if (dmc_decoder_next(dec, &ev, &err) != DMC_OK)
+            bad(err.message);
+        if (ev.type == DMC_EVENT_NEED_DATA) {
+            if (pushed)
+                dmc_decoder_finish(dec);
+            else if (dmc_decoder_push(dec, d, n, &err) != DMC_OK)
+                bad(err.message);
+            pushed = true;
+        } else if (ev.type == DMC_EVENT_HEADER) {
+            dmc_decoder_info(dec, &info);
+            if (dmc_decoder_vertex_map(dec, &vm) != DMC_OK || !vm.original_order)
+                bad("the stream has no vertex map in glTF order (docs/GLTF_EXTENSION.md)");
+            st.G = vm.vertex_count;
+            st.F = info.frame_count;
+            /* as the standalone GLB: the frames must fit a GLB's 4 GB as floats */
+            if (!st.G || !st.F || static_cast<uint64_t>(st.G) * st.F > (uint64_t{1} << 31) / 12)
+                bad("its vertex and frame counts are zero or do not fit a GLB");
+            st.pos.resize(static_cast<size_t>(st.G) * st.F * 3);
+            st.group.assign(vm.source, vm.source + st.G);
+            st.tris.assign(vm.triangles, vm.triangles + static_cast<size_t>(info.triangle_count) * 3);
+            frame.resize(static_cast<size_t>(info.vertex_count) * 3);
+        } else if (ev.type == DMC_EVENT_SEGMENT) {
+            dmc_segment_view view;
+            dmc_decoder_segment(dec, ev.segment, &view);
+            for (uint32_t k = view.first_frame; k < view.first_frame + view.frame_count; k++) {
+                if (dmc_decoder_frame_positions(dec, k, 0, frame.data(), &err) != DMC_OK)
+                    bad(err.message);
+                float *o = st.pos.data() + static_cast<size_t>(k) * st.G * 3;
+                for (uint32_t g = 0; g < st.G; g++)
+                    memcpy(o + 3 * static_cast<size_t>(g), frame.data() + 3 * static_cast<size_t>(st.group[g]), 12);
+            }
+            dmc_decoder_release_segment(dec, ev.segment);
+        } else if (ev.type == DMC_EVENT_END) {
+            done = true;
+        }
+    }
+    dmc_decoder_destroy(dec);
+}
+
+/* Node world matrices at the rest pose (the scene a stream plays in). */
+void rest_world(const dmc_gltf_scene &sc, std::vector<double> &world)
+{
+    std::vector<char> done(sc.node_count, 0);
+    world.assign(static_cast<size_t>(sc.node_count) * 16, 0.0);
+    for (uint32_t n = 0; n < sc.node_count; n++) {
+        std::vector<uint32_t> chain; /* n and its ancestors not done yet, the root last */
+        for (int32_t a = static_cast<int32_t>(n); a >= 0 && !done[a]; a = sc.nodes[a].parent)
+            chain.push_back(static_cast<uint32_t>(a));
+        for (size_t i = chain.size(); i-- > 0;) {
+            const dmc_gltf_node &nd = sc.nodes[chain[i]];
+            double local[16];
+            if (nd.has_matrix)
+                memcpy(local, nd.matrix, sizeof local);
+            else
+                dmc_mat4_trs(nd.t, nd.r, nd.s, local);
+            if (nd.parent >= 0)
+                dmc_mat4_mul(&world[16 * static_cast<size_t>(nd.parent)], local, &world[16 * static_cast<size_t>(chain[i])]);
+            else
+                memcpy(&world[16 * static_cast<size_t>(chain[i])], local, sizeof local);
+            done[chain[i]] = 1;
+        }
+    }
+}
+
+/* The inverse of the 3x3 part of a column-major affine matrix (false when singular). */
+bool invert3(const double *m, double *inv)
+{
+    double a = m[0], b = m[4], c = m[8], d = m[1], e = m[5], f = m[9], g = m[2], h = m[6], i = m[10];
+    double det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g);
+    if (!(std::fabs(det) > 1e-300))
+        return false;
+    double r[9] = {e * i - f * h, c * h - b * i, b * f - c * e, f * g - d * i, a * i - c * g,
+                   c * d - a * f, d * h - e * g, b * g - a * h, a * e - b * d}; /* row-major adjugate */
+    for (int k = 0; k < 9; k++)
+        inv[k] = r[k] / det;
+    return true;
+}
+
+/* Area-weighted normals of the stream's G vertices in one frame, summed over
+ * the copies of a welded vertex (group) so that UV seams do not crease. */
+void stream_normals(const unstream_stream &st, uint32_t f, std::vector<float> &out)
+{
+    const float *p = st.pos.data() + static_cast<size_t>(f) * st.G * 3;
+    uint32_t groups = 0;
+    for (uint32_t g : st.group)
+        groups = std::max(groups, g + 1);
+    std::vector<double> acc(static_cast<size_t>(groups) * 3, 0.0);
+    for (size_t t = 0; t + 2 < st.tris.size(); t += 3) {
+        const float *a = p + 3 * static_cast<size_t>(st.tris[t]), *b = p + 3 * static_cast<size_t>(st.tris[t + 1]),
+                    *c = p + 3 * static_cast<size_t>(st.tris[t + 2]);
+        double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+        double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+        for (int k = 0; k < 3; k++)
+            for (int q = 0; q < 3; q++)
+                acc[3 * static_cast<size_t>(st.group[st.tris[t + k]]) + q] += n[q];
+    }
+    out.resize(static_cast<size_t>(st.G) * 3);
+    for (uint32_t g = 0; g < st.G; g++)
+        for (int q = 0; q < 3; q++)
+            out[3 * static_cast<size_t>(g) + q] = static_cast<float>(acc[3 * static_cast<size_t>(st.group[g]) + q]);
+}
+
+/* The output's new bytes: plain views and meshopt views (buffer 0 holds the
+ * bytes, buffer 1 is the decoded sizes' fallback without data). */
+struct new_bytes {
+    json &o;
+    std::vector<uint8_t> &bin;
+    bool plain;
+    size_t fallback = 0;
+
+    /* A plain view; stride: for vertex data shared by several accessors
+     * (glTF requires it then), 0 for none. */
+    size_t view(const void *d, size_t n, size_t stride = 0)
+    {
+        json bv = json::object();
+        bv["buffer"] = 0;
+        bv["byteOffset"] = append(bin, static_cast<const uint8_t *>(d), n, 0);
+        bv["byteLength"] = n;
+        if (stride)
+            bv["byteStride"] = stride;
+        o["bufferViews"].push_back(bv);
+        return o["bufferViews"].size() - 1;
+    }
+
+    /* count float VEC3s on a grid of 2^e (meshopt's exponential filter
+     * with one exponent for all: the mantissas are the grid integers, which
+     * the vertex codec compresses as it does shorts), or plain floats. The
+     * values are replaced by what a decoder gets back (min, max exact). */
+    size_t vec3(std::vector<float> &v, int exp2)
+    {
+        size_t count = v.size() / 3;
+        if (plain)
+            return view(v.data(), v.size() * 4, 12);
+        std::vector<uint32_t> filtered(v.size());
+        std::vector<uint8_t> enc(meshopt_encodeVertexBufferBound(count, 12));
+        for (size_t i = 0; i < v.size(); i++) {
+            double k = std::nearbyint(std::ldexp(static_cast<double>(v[i]), -exp2));
+            if (!(std::fabs(k) < 8388608.0))
+                fail(DMC_ERROR_TOO_LARGE, "a morph target value %g does not fit 24 bits of a 2^%d grid", v[i], exp2);
+            filtered[i] = (static_cast<uint32_t>(exp2) << 24) | (static_cast<uint32_t>(static_cast<int32_t>(k)) & 0xFFFFFFu);
+            v[i] = static_cast<float>(std::ldexp(k, exp2));
+        }
+        enc.resize(meshopt_encodeVertexBuffer(enc.data(), enc.size(), filtered.data(), count, 12));
+        if (enc.empty())
+            fail(DMC_ERROR_INVALID_ARGUMENT, "meshopt could not encode a buffer view");
+        return compressed_view(enc, count, 12, "EXPONENTIAL");
+    }
+
+    /* Normal deltas as normalised bytes (KHR_mesh_quantization), 4 a vertex,
+     * meshopt compressed; plain: floats. */
+    size_t snorm8(const std::vector<float> &v)
+    {
+        size_t count = v.size() / 3;
+        if (plain)
+            return view(v.data(), v.size() * 4, 12);
+        std::vector<int8_t> q(count * 4, 0);
+        for (size_t i = 0; i < v.size(); i++)
+            q[i / 3 * 4 + i % 3] = static_cast<int8_t>(std::lround(std::max(-1.0f, std::min(1.0f, v[i])) * 127.0f));
+        std::vector<uint8_t> enc(meshopt_encodeVertexBufferBound(count, 4));
+        enc.resize(meshopt_encodeVertexBuffer(enc.data(), enc.size(), q.data(), count, 4));
+        if (enc.empty())
+            fail(DMC_ERROR_INVALID_ARGUMENT, "meshopt could not encode a buffer view");
+        return compressed_view(enc, count, 4, nullptr);
+    }
+
+    size_t compressed_view(const std::vector<uint8_t> &enc, size_t count, size_t stride, const char *filter)
+    {
+        json bv = json::object();
+        while (fallback % 4)
+            fallback++;
+        bv["buffer"] = 1;
+        bv["byteOffset"] = fallback;
+        bv["byteLength"] = count * stride;
+        bv["byteStride"] = stride;
+        json e = json::object();
+        e["buffer"] = 0;
+        e["byteOffset"] = append(bin, enc.data(), enc.size(), 0);
+        e["byteLength"] = enc.size();
+        e["byteStride"] = stride;
+        e["mode"] = "ATTRIBUTES";
+        if (filter)
+            e["filter"] = filter;
+        e["count"] = count;
+        bv["extensions"]["EXT_meshopt_compression"] = e;
+        fallback += count * stride;
+        o["bufferViews"].push_back(bv);
+        return o["bufferViews"].size() - 1;
+    }
+
+    size_t accessor(json a)
+    {
+        if (!o.contains("accessors"))
+            o["accessors"] = json::array();
+        o["accessors"].push_back(a);
+        return o["accessors"].size() - 1;
+    }
+};
+
+json vec3_accessor(size_t view, size_t offset, uint32_t count, const float *v, bool minmax)
+{
+    json a = json::object();
+    a["bufferView"] = view;
+    a["byteOffset"] = offset;
+    a["componentType"] = 5126;
+    a["count"] = count;
+    a["type"] = "VEC3";
+    if (minmax) {
+        std::vector<float> lo(3, HUGE_VALF), hi(3, -HUGE_VALF);
+        for (size_t i = 0; i < static_cast<size_t>(count) * 3; i++) {
+            lo[i % 3] = std::min(lo[i % 3], v[i]);
+            hi[i % 3] = std::max(hi[i % 3], v[i]);
+        }
+        a["min"] = lo;
+        a["max"] = hi;
+    }
+    return a;
+}
+
+/* Area-weighted normals of a primitive at rest (its positions, no
+ * targets), summed over the copies of a welded vertex (group). */
+void rest_normals(const dmc_gltf_primitive &p, const uint32_t *group, std::vector<float> &out)
+{
+    std::vector<uint32_t> ids(group, group + p.vertex_count);
+    std::vector<uint32_t> sorted(ids);
+    std::sort(sorted.begin(), sorted.end());
+    sorted.erase(std::unique(sorted.begin(), sorted.end()), sorted.end());
+    for (uint32_t &g : ids)
+        g = static_cast<uint32_t>(std::lower_bound(sorted.begin(), sorted.end(), g) - sorted.begin());
+    std::vector<double> acc(sorted.size() * 3, 0.0);
+    for (size_t t = 0; t < static_cast<size_t>(p.triangle_count) * 3; t += 3) {
+        const float *a = p.positions + 3 * static_cast<size_t>(p.triangles[t]),
+                    *b = p.positions + 3 * static_cast<size_t>(p.triangles[t + 1]),
+                    *d = p.positions + 3 * static_cast<size_t>(p.triangles[t + 2]);
+        double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v[3] = {d[0] - a[0], d[1] - a[1], d[2] - a[2]};
+        double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+        for (int k = 0; k < 3; k++)
+            for (int q = 0; q < 3; q++)
+                acc[3 * static_cast<size_t>(ids[p.triangles[t + k]]) + q] += n[q];
+    }
+    out.resize(static_cast<size_t>(p.vertex_count) * 3);
+    for (uint32_t i = 0; i < p.vertex_count; i++) {
+        const double *n = &acc[3 * static_cast<size_t>(ids[i])];
+        double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+        for (int q = 0; q < 3; q++)
+            out[3 * static_cast<size_t>(i) + q] = len > 0 ? static_cast<float>(n[q] / len) : q == 2 ? 1.0f : 0.0f;
+    }
+}
+
+/* What one target primitive of one stream contributes. */
+struct unstream_ctx {
+    const source &s;
+    const dmc_gltf_scene &sc;
+    const std::vector<double> &world, &joint_mats; /* per node; per skin joint (skin_base) */
+    const std::vector<size_t> &skin_base;
+    new_bytes &nb;
+};
+
+/* The F position (and normal) targets of one target primitive: local =
+ * M^-1 world at the rest pose, minus what the primitive shows there. */
+void add_stream_targets(unstream_ctx &c, json &prim, const unstream_stream &st, const json &t, const std::string &what,
+                        const std::vector<std::vector<float>> &normals)
+{
+    long node = t["node"].get<long>(), mesh = t["mesh"].get<long>(), pi = t["primitive"].get<long>();
+    uint32_t first = t["firstVertex"].get<uint32_t>(), count = t["vertexCount"].get<uint32_t>();
+    if (static_cast<uint64_t>(node) >= c.sc.node_count || static_cast<uint64_t>(mesh) >= c.sc.mesh_count)
+        fail(DMC_ERROR_BAD_DATA, "%s: node %ld or mesh %ld is not one the scene's reader knows", what.c_str(), node,
+             mesh);
+    const json &jm = c.s.j["meshes"][static_cast<size_t>(mesh)];
+    uint32_t bp = 0; /* the reader's index: it skips points and lines */
+    for (long k = 0; k < pi; k++)
+        bp += is_triangles(jm["primitives"][static_cast<size_t>(k)]);
+    if (bp >= c.sc.meshes[mesh].primitive_count || c.sc.meshes[mesh].primitives[bp].vertex_count != count ||
+        static_cast<uint64_t>(first) + count > st.G)
+        fail(DMC_ERROR_BAD_DATA, "%s: its primitive (mesh %ld, primitive %ld) does not have %u vertices from %u of "
+             "the stream's %u", what.c_str(), mesh, pi, count, first, st.G);
+    const dmc_gltf_primitive &p = c.sc.meshes[mesh].primitives[bp];
+    const dmc_gltf_node &nd = c.sc.nodes[node];
+    const double *dw = nd.weight_count ? nd.weights : c.sc.meshes[mesh].weights;
+    uint32_t dwn = nd.weight_count ? nd.weight_count : c.sc.meshes[mesh].weight_count;
+    bool skinned = nd.skin >= 0 && p.influences;
+    /* normal targets are deltas from the rest pose's computed normals (not
+     * the authored ones, whatever their storage): zero where nothing moves,
+     * and the authored shading kept */
+    std::vector<float> base_n;
+    const json *attrs = member(jm["primitives"][static_cast<size_t>(pi)], "attributes");
+    const json *old_targets = member(prim, "targets");
+    bool no_targets = !old_targets || old_targets->empty();
+    bool has_normal = attrs && attrs->contains("NORMAL");
+    bool added = !has_normal && prim.contains("attributes") && prim["attributes"].contains("NORMAL"); /* by an earlier stream */
+    bool want_normals = (has_normal || added) && (no_targets || (*old_targets)[0].contains("NORMAL"));
+    if (want_normals || (attrs && !has_normal && no_targets))
+        rest_normals(p, &st.group[first], base_n);
+    if (attrs && !has_normal && !added && no_targets) {
+        /* no normals (a player shades it flat): the rest pose's smooth
+         * normals, so that the normal targets have a base */
+        prim["attributes"]["NORMAL"] = c.nb.accessor(vec3_accessor(c.nb.view(base_n.data(), base_n.size() * 4), 0,
+                                                                   count, nullptr, false));
+        want_normals = true;
+    }
+    std::vector<float> dp(static_cast<size_t>(count) * st.F * 3), dn(want_normals ? dp.size() : 0);
+    for (uint32_t v = 0; v < count; v++) {
+        double m[16] = {0}, inv[9], rest[3];
+        if (skinned) {
+            double sum = 0;
+            for (uint32_t k = 0; k < p.influences; k++)
+                sum += p.joint_weights[v * p.influences + k];
+            for (uint32_t k = 0; k < p.influences && sum > 0; k++) {
+                double w = p.joint_weights[v * p.influences + k] / sum;
+                const double *jm4 = &c.joint_mats[16 * (c.skin_base[nd.skin] + p.joints[v * p.influences + k])];
+                for (int i = 0; i < 16 && w != 0; i++)
+                    m[i] += w * jm4[i];
+            }
+            if (!(sum > 0))
+                memcpy(m, &c.world[16 * static_cast<size_t>(node)], sizeof m);
+        } else {
+            memcpy(m, &c.world[16 * static_cast<size_t>(node)], sizeof m);
+        }
+        if (!invert3(m, inv))
+            fail(DMC_ERROR_UNSUPPORTED, "%s: vertex %u of node %ld has a singular world (skin) matrix at the rest "
+                 "pose: its local position cannot be recovered", what.c_str(), v, node);
+        for (int q = 0; q < 3; q++) {
+            rest[q] = p.positions[3 * static_cast<size_t>(v) + q];
+            for (uint32_t k = 0; k < p.target_count && k < dwn; k++)
+                rest[q] += dw[k] * p.targets[(static_cast<size_t>(k) * count + v) * 3 + q];
+        }
+        for (uint32_t f = 0; f < st.F; f++) {
+            const float *w = &st.pos[(static_cast<size_t>(f) * st.G + first + v) * 3];
+            double d[3] = {w[0] - m[12], w[1] - m[13], w[2] - m[14]};
+            float *o = &dp[(static_cast<size_t>(f) * count + v) * 3];
+            for (int q = 0; q < 3; q++)
+                o[q] = static_cast<float>(inv[3 * q] * d[0] + inv[3 * q + 1] * d[1] + inv[3 * q + 2] * d[2] - rest[q]);
+            if (!want_normals)
+                continue;
+            /* normals go back by the transpose (the inverse of the inverse transpose) */
+            const float *nw = &normals[f][3 * static_cast<size_t>(first + v)];
+            double nl[3], len = 0;
+            for (int q = 0; q < 3; q++) {
+                nl[q] = m[4 * q] * nw[0] + m[4 * q + 1] * nw[1] + m[4 * q + 2] * nw[2];
+                len += nl[q] * nl[q];
+            }
+            len = std::sqrt(len);
+            float *on = &dn[(static_cast<size_t>(f) * count + v) * 3];
+            for (int q = 0; q < 3; q++)
+                on[q] = len > 0 ? static_cast<float>(nl[q] / len - base_n[3 * static_cast<size_t>(v) + q]) : 0.0f;
+        }
+    }
+    /* the grid: a power of two at most 1/16383 of the largest local extent
+     * over all frames (as fine as the 14-bit grid of the standalone GLB);
+     * normal deltas in steps of 1/128 (as normalised bytes) */
+    double lo[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL}, hi[3] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL}, extent = 0;
+    for (size_t i = 0; i < dp.size(); i++) {
+        double x = dp[i] + p.positions[(i / 3) % count * 3 + i % 3];
+        lo[i % 3] = std::min(lo[i % 3], x);
+        hi[i % 3] = std::max(hi[i % 3], x);
+    }
+    for (int q = 0; q < 3; q++)
+        extent = std::max(extent, hi[q] - lo[q]);
+    int e = extent > 0 ? static_cast<int>(std::floor(std::log2(extent / 16383.0))) : -20;
+    e = std::max(-100, std::min(100, e));
+    size_t pv = c.nb.vec3(dp, e), nv = want_normals ? c.nb.snorm8(dn) : 0;
+    json extra = json::object(); /* attributes of the older targets we do not compute: zero */
+    if (old_targets && !old_targets->empty())
+        for (auto it = (*old_targets)[0].begin(); it != (*old_targets)[0].end(); ++it)
+            if (it.key() != "POSITION" && !(want_normals && it.key() == "NORMAL")) {
+                const json &oa = c.s.j["accessors"][it.value().get<size_t>()];
+                json z = json::object();
+                z["componentType"] = 5126;
+                z["count"] = count;
+                z["type"] = oa.value("type", "VEC3");
+                extra[it.key()] = c.nb.accessor(z);
+            }
+    if (!prim.contains("targets"))
+        prim["targets"] = json::array();
+    for (uint32_t f = 0; f < st.F; f++) {
+        json tj = json::object();
+        size_t off = static_cast<size_t>(f) * count;
+        tj["POSITION"] = c.nb.accessor(vec3_accessor(pv, off * 12, count, &dp[off * 3], true));
+        if (want_normals) {
+            json na = vec3_accessor(nv, off * (c.nb.plain ? 12 : 4), count, nullptr, false);
+            if (!c.nb.plain) {
+                na["componentType"] = 5120;
+                na["normalized"] = true;
+            }
+            tj["NORMAL"] = c.nb.accessor(na);
+        }
+        for (auto it = extra.begin(); it != extra.end(); ++it)
+            tj[it.key()] = it.value();
+        prim["targets"].push_back(tj);
+    }
+}
+
+/* Key times of a stream (docs/GLTF_EXTENSION.md, "Time"), strictly increasing. */
+std::vector<float> stream_times(const json &e, uint32_t F)
+{
+    double start = e["startTime"].get<double>(), end = e["endTime"].get<double>(), fps = e["fps"].get<double>();
+    std::vector<float> t(F);
+    for (uint32_t i = 0; i < F; i++) {
+        t[i] = static_cast<float>(i + 1 == F && F > 1 ? end : start + i / fps);
+        if (i && t[i] <= t[i - 1])
+            t[i] = std::nextafter(t[i - 1], HUGE_VALF);
+    }
+    return t;
+}
+
+/* The LINEAR weights of one node for one stream: W weights per key, the
+ * older targets at their defaults, target base + f one-hot at key f (a
+ * sparse accessor: only those are stored). Returns the sampler's output. */
+size_t weights_output(new_bytes &nb, uint32_t F, uint32_t W, uint32_t base, const std::vector<double> &defaults)
+{
+    if (static_cast<uint64_t>(F) * W >= (uint64_t{1} << 32))
+        fail(DMC_ERROR_TOO_LARGE, "%u keys of %u morph weights do not fit a glTF sparse accessor", F, W);
+    std::vector<uint32_t> idx;
+    std::vector<float> val;
+    for (uint32_t f = 0; f < F; f++) {
+        for (uint32_t k = 0; k < defaults.size(); k++)
+            if (defaults[k] != 0) {
+                idx.push_back(f * W + k);
+                val.push_back(static_cast<float>(defaults[k]));
+            }
+        idx.push_back(f * W + base + f);
+        val.push_back(1.0f);
+    }
+    json a = json::object();
+    a["componentType"] = 5126;
+    a["count"] = static_cast<size_t>(F) * W;
+    a["type"] = "SCALAR";
+    json sp = json::object();
+    sp["count"] = idx.size();
+    sp["indices"] = {{"bufferView", nb.view(idx.data(), idx.size() * 4)}, {"componentType", 5125}};
+    sp["values"] = {{"bufferView", nb.view(val.data(), val.size() * 4)}};
+    a["sparse"] = sp;
+    return nb.accessor(a);
+}
+
+/* glTF wants as many targets in every primitive of a mesh: the points and
+ * lines primitives a stream does not drive get zero position targets. */
+void pad_targets(new_bytes &nb, json &mesh)
+{
+    size_t W = 0;
+    for (const json &p : mesh["primitives"])
+        W = std::max(W, array_size(p, "targets"));
+    for (json &p : mesh["primitives"]) {
+        const json *a = member(p, "attributes");
+        const json *pos = a ? member(*a, "POSITION") : nullptr;
+        if (array_size(p, "targets") == W || !pos || !pos->is_number_unsigned() ||
+            pos->get<size_t>() >= array_size(nb.o, "accessors"))
+            continue;
+        json z = json::object();
+        z["componentType"] = 5126;
+        z["count"] = nb.o["accessors"][pos->get<size_t>()].value("count", uint64_t{0});
+        z["type"] = "VEC3";
+        z["min"] = {0.0, 0.0, 0.0};
+        z["max"] = {0.0, 0.0, 0.0};
+        size_t zero = nb.accessor(z);
+        if (!p.contains("targets"))
+            p["targets"] = json::array();
+        while (p["targets"].size() < W)
+            p["targets"].push_back({{"POSITION", zero}});
+    }
+}
+
+void drop_extension(json &o)
+{
+    if (o.contains("extensions") && o["extensions"].is_object()) {
+        o["extensions"].erase(EXTENSION);
+        if (o["extensions"].empty())
+            o.erase("extensions");
+    }
+    for (const char *k : {"extensionsUsed", "extensionsRequired"})
+        if (o.contains(k) && o[k].is_array()) {
+            json kept = json::array();
+            for (const json &e : o[k])
+                if (e != EXTENSION)
+                    kept.push_back(e);
+            if (kept.empty())
+                o.erase(k);
+            else
+                o[k] = kept;
+        }
+}
+
+void add_required(json &o, const char *name)
+{
+    for (const char *k : {"extensionsUsed", "extensionsRequired"}) {
+        if (!o.contains(k))
+            o[k] = json::array();
+        if (std::find(o[k].begin(), o[k].end(), json(name)) == o[k].end())
+            o[k].push_back(name);
+    }
+}
+
+void unstream(const char *in_path, const char *out_path, bool plain)
+{
+    source s;
+    read_source(in_path, s);
+    const json *ext = member(s.j, "extensions");
+    ext = ext ? member(*ext, EXTENSION) : nullptr;
+    const json *streams = ext ? member(*ext, "streams") : nullptr;
+    if (!streams || !streams->is_array() || streams->empty())
+        fail(DMC_ERROR_FORMAT, "%s: no %s streams (a scene written by dmcenc model.glb -o model.dmc.glb)", in_path,
+             EXTENSION);
+    dmc_gltf *g = nullptr;
+    dmc_error err = {};
+    if (dmc_gltf_create(in_path, nullptr, &g, &err) != DMC_OK)
+        fail(err.status, "%s", err.message);
+    std::unique_ptr<dmc_gltf, void (*)(dmc_gltf *)> keep(g, dmc_gltf_destroy);
+    const dmc_gltf_scene &sc = g->scene;
+    std::vector<double> world, joint_mats;
+    std::vector<size_t> skin_base;
+    rest_world(sc, world);
+    for (uint32_t k = 0; k < sc.skin_count; k++) {
+        skin_base.push_back(joint_mats.size() / 16);
+        for (uint32_t j = 0; j < sc.skins[k].joint_count; j++) {
+            double m[16];
+            dmc_mat4_mul(&world[16 * static_cast<size_t>(sc.skins[k].joints[j])], sc.skins[k].inverse_bind + 16 * j, m);
+            joint_mats.insert(joint_mats.end(), m, m + 16);
+        }
+    }
+    json o = s.j;
+    drop_extension(o);
+    /* the streams' views go (nothing else refers to them) */
+    std::vector<char> was = marked(s.j, array_size(s.j, "bufferViews"), [](const json &j, auto f) { view_refs(j, f); });
+    std::vector<unstream_stream> st(streams->size());
+    for (size_t i = 0; i < st.size(); i++) {
+        const json &e = (*streams)[i];
+        std::string what = std::string(in_path) + ": stream " + std::to_string(i);
+        for (const char *k : {"bufferView", "startTime", "endTime", "fps", "frameCount", "targets"})
+            if (!member(e, k))
+                fail(DMC_ERROR_FORMAT, "%s has no \"%s\"", what.c_str(), k);
+        long v = index_of(e, "bufferView", was.size(), what);
+        const json &bv = s.j["bufferViews"][static_cast<size_t>(v)];
+        long b = index_of(bv, "buffer", s.buffers.size(), what + "'s buffer view");
+        uint64_t at = bv.value("byteOffset", uint64_t{0}), n = bv.value("byteLength", uint64_t{0});
+        if (b < 0 || at > s.buffers[b].size() || n > s.buffers[b].size() - at)
+            fail(DMC_ERROR_FORMAT, "%s: its buffer view lies outside its buffer", what.c_str());
+        was[static_cast<size_t>(v)] = 1;
+        st[i].e = &e;
+        decode_whole(s.buffers[b].data() + at, static_cast<size_t>(n), what, st[i]);
+        if (st[i].F != e["frameCount"].get<uint32_t>() || !(e["fps"].get<double>() > 0))
+            fail(DMC_ERROR_BAD_DATA, "%s: %u frames decoded, frameCount says %u (or fps is not positive)", what.c_str(),
+                 st[i].F, e["frameCount"].get<uint32_t>());
+    }
+    collect(o, "bufferViews", was, [](json &j, auto f) { view_refs(j, f); });
+    std::vector<uint8_t> bin;
+    pack_views(o, s, bin);
+    std::vector<std::string> notes;
+    embed_images(o, s, bin, &notes);
+    if (!o.contains("bufferViews"))
+        o["bufferViews"] = json::array();
+    new_bytes nb{o, bin, plain};
+    unstream_ctx c{s, sc, world, joint_mats, skin_base, nb};
+    /* a mesh used by several nodes gets a copy per streamed node: the local
+     * positions differ with the node */
+    std::vector<long> users(array_size(o, "meshes"), 0), out_mesh(array_size(o, "nodes"), -1);
+    struct pending_channel {
+        size_t stream;
+        long node;
+        uint32_t base;
+        size_t input;
+    };
+    std::vector<pending_channel> pending;
+    std::map<long, size_t> first_new; /* per output mesh: its first target added here */
+    for (size_t n = 0; n < array_size(o, "nodes"); n++)
+        if (member(o["nodes"][n], "mesh") && o["nodes"][n]["mesh"].is_number_unsigned() &&
+            o["nodes"][n]["mesh"].get<size_t>() < users.size())
+            users[o["nodes"][n]["mesh"].get<size_t>()]++;
+    for (size_t i = 0; i < st.size(); i++) {
+        const json &targets = (*st[i].e)["targets"];
+        std::vector<std::vector<float>> normals(st[i].F);
+        for (uint32_t f = 0; f < st[i].F; f++)
+            stream_normals(st[i], f, normals[f]);
+        std::set<long> nodes_done;
+        std::vector<float> times = stream_times(*st[i].e, st[i].F);
+        json times_acc = json::object();
+        times_acc["bufferView"] = nb.view(times.data(), times.size() * 4);
+        times_acc["componentType"] = 5126;
+        times_acc["count"] = st[i].F;
+        times_acc["type"] = "SCALAR";
+        times_acc["min"] = {times.front()};
+        times_acc["max"] = {times.back()};
+        size_t input = nb.accessor(times_acc);
+        std::vector<std::pair<long, size_t>> channels; /* node, weights output */
+        for (size_t k = 0; k < targets.size(); k++) {
+            const json &t = targets[k];
+            std::string what = std::string(in_path) + ": stream " + std::to_string(i) + " target " + std::to_string(k);
+            long node = index_of(t, "node", array_size(o, "nodes"), what);
+            long mesh = index_of(t, "mesh", array_size(s.j, "meshes"), what);
+            long pi = index_of(t, "primitive", mesh >= 0 ? array_size(s.j["meshes"][static_cast<size_t>(mesh)], "primitives") : 0, what);
+            if (node < 0 || mesh < 0 || pi < 0 || !member(t, "firstVertex") || !member(t, "vertexCount") ||
+                o["nodes"][static_cast<size_t>(node)].value("mesh", -1L) != (out_mesh[node] >= 0 ? out_mesh[node] : mesh))
+                fail(DMC_ERROR_FORMAT, "%s: node, mesh, primitive, firstVertex or vertexCount is missing or wrong",
+                     what.c_str());
+            if (out_mesh[node] < 0) {
+                out_mesh[node] = mesh;
+                if (users[mesh] > 1) {
+                    users[mesh]--;
+                    o["meshes"].push_back(o["meshes"][static_cast<size_t>(mesh)]);
+                    out_mesh[node] = static_cast<long>(o["meshes"].size() - 1);
+                    o["nodes"][static_cast<size_t>(node)]["mesh"] = out_mesh[node];
+                }
+            }
+            json &m = o["meshes"][static_cast<size_t>(out_mesh[node])];
+            json &prim = m["primitives"][static_cast<size_t>(pi)];
+            uint32_t before = static_cast<uint32_t>(array_size(prim, "targets"));
+            first_new.emplace(out_mesh[node], before);
+            add_stream_targets(c, prim, st[i], t, what, normals);
+            if (nodes_done.insert(node).second)
+                channels.push_back({node, before});
+        }
+        for (auto &ch : channels) {
+            pending.push_back({i, ch.first, static_cast<uint32_t>(ch.second), input});
+            pad_targets(nb, o["meshes"][static_cast<size_t>(out_mesh[ch.first])]);
+        }
+    }
+    /* the weights, once every stream has added its targets (the width is the final count) */
+    std::vector<json> samplers(st.size(), json::array()), chans(st.size(), json::array());
+    for (const pending_channel &pc : pending) {
+        size_t i = pc.stream;
+        long node = pc.node;
+        json &m = o["meshes"][static_cast<size_t>(out_mesh[node])];
+        uint32_t W = static_cast<uint32_t>(array_size(m["primitives"][0], "targets"));
+        json &nd = o["nodes"][static_cast<size_t>(node)];
+        std::vector<double> defaults;
+        const json *dw = member(nd, "weights") ? member(nd, "weights") : member(m, "weights");
+        if (dw && dw->is_array())
+            for (const json &w : *dw)
+                defaults.push_back(w.is_number() ? w.get<double>() : 0.0);
+        /* the source's targets at their defaults (the defaults are not
+         * extended yet), an earlier stream's at 0 in this clip */
+        defaults.resize(std::min<size_t>(defaults.size(), first_new[out_mesh[node]]));
+        defaults.resize(pc.base, 0.0);
+        size_t out = weights_output(nb, st[i].F, W, pc.base, defaults);
+        samplers[i].push_back({{"input", pc.input}, {"output", out}, {"interpolation", "LINEAR"}});
+        chans[i].push_back({{"target", {{"node", node}, {"path", "weights"}}}});
+    }
+    /* the defaults grow with zeros for the new targets (names too, when given) */
+    for (size_t n = 0; n < out_mesh.size(); n++) {
+        if (out_mesh[n] < 0)
+            continue;
+        json &m = o["meshes"][static_cast<size_t>(out_mesh[n])];
+        json &nd = o["nodes"][n];
+        size_t W = array_size(m["primitives"][0], "targets");
+        for (json *w : {member(nd, "weights") ? &nd["weights"] : nullptr, &m["weights"]}) {
+            if (!w)
+                continue;
+            if (!w->is_array())
+                *w = json::array();
+            while (w->size() < W)
+                w->push_back(0.0);
+        }
+        if (m.contains("extras") && m["extras"].is_object() && m["extras"].contains("targetNames") &&
+            m["extras"]["targetNames"].is_array())
+            while (m["extras"]["targetNames"].size() < W)
+                m["extras"]["targetNames"].push_back("dmc " + std::to_string(m["extras"]["targetNames"].size()));
+    }
+    for (size_t i = 0; i < st.size(); i++) {
+        long anim = index_of(*st[i].e, "animation", array_size(s.j, "animations"), std::string(in_path) + ": stream");
+        if (anim < 0) {
+            if (!o.contains("animations"))
+                o["animations"] = json::array();
+            o["animations"].push_back({{"name", (*st[i].e).value("name", std::string("dmc"))},
+                                       {"channels", json::array()}, {"samplers", json::array()}});
+            anim = static_cast<long>(o["animations"].size() - 1);
+        }
+        json &a = o["animations"][static_cast<size_t>(anim)];
+        for (size_t k = 0; k < chans[i].size(); k++) {
+            chans[i][k]["sampler"] = a["samplers"].size();
+            a["samplers"].push_back(samplers[i][k]);
+            a["channels"].push_back(chans[i][k]);
+        }
+    }
+    json buffers = json::array({{{"byteLength", bin.size()}}});
+    if (!plain && nb.fallback) {
+        buffers.push_back({{"byteLength", nb.fallback},
+                           {"extensions", {{"EXT_meshopt_compression", {{"fallback", true}}}}}});
+        add_required(o, "EXT_meshopt_compression");
+        add_required(o, "KHR_mesh_quantization"); /* the normal targets' bytes */
+    }
+    o["buffers"] = buffers;
+    std::vector<uint8_t> out = serialise(o, bin, true);
+    dmc_error werr = {};
+    if (dmc_write_bytes(out_path, out.data(), out.size(), &werr) != DMC_OK)
+        fail(werr.status, "%s", werr.message);
+}
+
+} // namespace
+
+extern "C" dmc_status dmc_gltf_unstream_scene(const char *in_path, const char *out_path, int plain, dmc_error *err)
+{
+    if (!in_path || !out_path)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "dmc_gltf_unstream_scene: NULL path");
+    try {
+        unstream(in_path, out_path, plain != 0);
+    } catch (const failure &f) {
+        return dmc_fail(err, f.status, "%s", f.message.c_str());
+    } catch (const std::bad_alloc &) {
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "%s: out of memory writing the morph targets", out_path);
+    } catch (const std::exception &e) {
+        return dmc_fail(err, DMC_ERROR_FORMAT, "%s: %s", in_path, e.what());
     }
     return DMC_OK;
 }

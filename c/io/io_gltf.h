@@ -44,6 +44,15 @@ dmc_status dmc_gltf_write_compact(const char *path, uint32_t V, uint32_t F, dmc_
                                   const float *positions, const uint32_t *triangles, uint32_t T,
                                   const float *texcoords, dmc_error *err);
 
+/* dmcdec model.dmc.glb -o out.glb (gltf_scene.cpp): the scene of a file
+ * with DMC_vertex_animation streams written back as a GLB without the
+ * extension, each stream's frames morph targets of its target primitives
+ * (in their own space at the rest pose, so skins and the other clips still
+ * work) driven by LINEAR weights in the stream's clip. plain: float views;
+ * else quantised, meshopt-compressed target views (EXT_meshopt_compression
+ * and KHR_mesh_quantization required). */
+dmc_status dmc_gltf_unstream_scene(const char *in_path, const char *out_path, int plain, dmc_error *err);
+
 #ifdef __cplusplus
 }
 #endif

@@ -30,7 +30,7 @@ for spec in Fox.glb:Survey Fox.glb:Walk Fox.glb:Run CesiumMan.glb:0 MorphStressT
         # shellcheck disable=SC2086
         "$OUT/bin/dmcenc" "$G/$file" --clip "$clip" -o "$TMP/x.dmc" --sted 0.02 -v --json --no-progress $opts \
             > "$TMP/enc.txt" 2>&1
-        "$OUT/bin/dmcdec" "$TMP/x.dmc" -o "$TMP/x.glb" -q
+        "$OUT/bin/dmcdec" "$TMP/x.dmc" -o "$TMP/x.glb" -q --plain
         glb=$(wc -c < "$TMP/x.glb" | tr -d ' ')
         python3 - "$TMP/enc.txt" "$file" "$clip" "$start" "$glb" "$TMP/x.glb" "$bake" <<'PY'
 import json, struct, sys

@@ -5,7 +5,7 @@
 E=$BIN/dmcenc
 D=$BIN/dmcdec
 G=$SHARED/gltf
-plan 57
+plan 61
 
 # pc2 header: vertex and frame counts
 pc2_counts() { python3 -c 'import struct,sys; b=open(sys.argv[1],"rb").read(16+16); print(*struct.unpack_from("<i",b,16), struct.unpack_from("<i",b,28)[0])' "$1"; }
@@ -156,13 +156,19 @@ expect "dmcdec in glTF order" 0 ": 1728 vertices x 23 frames, 576 triangles, glT
 diff=$(pc2_diff "$TMP/walk_ref.pc2" "$TMP/walko.pc2")
 # the coding error of that encode: 0.016370 of the extent (0.011559 with 22 frames), pinned to 0.5%
 if in_range "$diff" 0.016288 0.016452; then ok "decoded glTF-order frames match --convert (max error $diff of the extent)"; else not_ok "decoded glTF-order frames match --convert" "$diff"; fi
-expect "dmcdec writes a GLB" 0 ": 1728 vertices x 23 frames, 576 triangles, glTF vertex order$" $D "$TMP/walko.dmc" -o "$TMP/walk.glb"
+expect "dmcdec --plain writes a float32 GLB" 0 ": 1728 vertices x 23 frames, 576 triangles, glTF vertex order$" $D "$TMP/walko.dmc" -o "$TMP/walk.glb" --plain
 # 23 frames at 30 fps: the end pose at 22/30 s (the clip's end is 0.7083 s)
 expect "the GLB reads back: its clip" 0 '^  0 "dmc": 0\.0000 s to 0\.7333 s \(0\.7333 s\)$' $E "$TMP/walk.glb" --list-clips
 check_number "the GLB reads back: one clip" ', ([0-9]+) clip\(s\)$' 1 1
 $E "$TMP/walk.glb" --convert -o "$TMP/back.pc2" -q
 diff=$(pc2_diff "$TMP/walko.pc2" "$TMP/back.pc2")
 if in_range "$diff" 0 0; then ok "the GLB's frames are the decoded frames ($diff)"; else not_ok "the GLB's frames are the decoded frames" "$diff"; fi
+# the default GLB is the compressed one (test_gltf_scene.sh checks it further)
+expect "dmcdec writes a compressed GLB by default" 0 ": 1728 vertices x 23 frames, 576 triangles, glTF vertex order$" $D "$TMP/walko.dmc" -o "$TMP/walkc.glb"
+if grep -q '"EXT_meshopt_compression"' "$TMP/walkc.glb" && ! grep -q '"EXT_meshopt_compression"' "$TMP/walk.glb"; then ok "the default GLB requires EXT_meshopt_compression, the --plain one does not"
+else not_ok "the default GLB is compressed, --plain is not"; fi
+expect "--plain with --compress is refused" 2 'plain and --compress contradict' $D "$TMP/walko.dmc" -o "$TMP/x.glb" --plain --compress
+expect "--plain with a .gltf output is refused" 2 'plain needs a .glb output' $D "$TMP/walko.dmc" -o "$TMP/x.gltf" --plain
 expect "dmcdec writes a .gltf" 0 ": 434 vertices x 23 frames, 576 triangles, glTF vertices \(the file has no stored glTF order: dmcenc --gltf-order\)$" $D "$TMP/walk.dmc" -o "$TMP/walk.gltf"
 if grep -q '"TEXCOORD_0"' "$TMP/walk.gltf" && grep -q 'data:application/octet-stream;base64' "$TMP/walk.gltf"; then ok "the .gltf has UVs and an embedded buffer"; else not_ok "the .gltf has UVs and an embedded buffer"; fi
 # an optimised answer: within the 0.5% tolerance above the target, not far below

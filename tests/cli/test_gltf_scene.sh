@@ -6,9 +6,9 @@
 # plain .dmc encode of the same clip (dmcenc --clip C --gltf-order) and decode
 # to the glTF vertices of the bake, the channels only the streams needed are
 # gone, and a stream that does not pay for itself is left out. Sizes are
-# printed and asserted. Then dmcdec --compress: the smaller fallback GLB
+# printed and asserted. Then dmcdec's default GLB: the smaller fallback
 # (quantised, meshopt-compressed morph targets with normals), valid, read
-# back by dmcenc within half a grid step, and its size against the plain GLB.
+# back by dmcenc within half a grid step, and its size against --plain.
 . tests/cli/lib.sh
 E=$BIN/dmcenc
 D=$BIN/dmcdec
@@ -23,7 +23,7 @@ MorphStressTest.gltf:wave.dmc.glb:TheWave:TheWave:0
 AnimatedMorphCube.gltf:cube.dmc.glb:0:Square:1
 SimpleSkin.gltf:simple.dmc.gltf:0:0:0"
 PER_CASE=7
-# dmcdec --compress: model, dmcenc options, the largest size against the plain
+# dmcdec's default (compressed) GLB: model, dmcenc options, the largest size against the --plain
 # GLB (measured 0.462, 0.524, 0.431, 0.153; the 8-vertex cube's two accessors'
 # JSON per frame outweigh its data: 1.079)
 COMPRESS="Fox.glb:--clip Survey:0.47
@@ -32,10 +32,17 @@ CesiumMan.glb::0.44
 MorphStressTest.gltf:--clip Individuals:0.16
 AnimatedMorphCube.gltf::1.10"
 PER_COMPRESS=3
-plan $((7 * PER_CASE + 5 + 5 * PER_COMPRESS + 2))
+# dmcdec SCENE.dmc.glb -o out.glb: model, dmcenc --clip, the streams' clips
+UNSTREAM="Fox.glb:all:Survey
+CesiumMan.glb:0:0
+MorphStressTest.gltf:all:Individuals,Pulse,TheWave
+AnimatedMorphCube.gltf:0:Square"
+PER_UNSTREAM=3
+TOTAL=$((7 * PER_CASE + 5 + 5 * PER_COMPRESS + 2 + 4 * PER_UNSTREAM + 3))
+plan $TOTAL
 
 if [ ! -r "$G/Fox.glb" ] || [ ! -r "$G/MorphStressTest.gltf" ]; then
-    for c in $(seq 1 $((7 * PER_CASE + 5 + 5 * PER_COMPRESS + 2))); do skip_case "case $c" "no ../shared/data/gltf"; done
+    for c in $(seq 1 $TOTAL); do skip_case "case $c" "no ../shared/data/gltf"; done
     exit 0
 fi
 HAVE_VALIDATOR=
@@ -249,7 +256,7 @@ expect "--fps keys with a .dmc.glb output is refused" 2 'needs uniform frames' "
 expect "--help documents the scene output" 0 'OUT.dmc.glb' "$E" --help
 expect "-q prints nothing on success" 0 '' sh -c "'$E' '$G/AnimatedMorphCube.gltf' -o '$TMP/q.dmc.glb' -q > '$TMP/q' 2>&1 && test ! -s '$TMP/q'"
 
-# dmcdec --compress: valid, smaller, and read back (dmcenc decodes meshopt and
+# dmcdec's default GLB: valid, smaller than --plain, and read back (dmcenc decodes meshopt and
 # quantised targets) within half a step of its 2^14-step grid
 cat > "$TMP/grid.py" <<'PY'
 import struct, sys
@@ -264,26 +271,26 @@ PY
 while IFS=: read -r model opts ratio; do
     name="$model${opts:+ $opts}"
     "$E" "$G/$model" $opts -o "$TMP/c.dmc" -q
-    "$D" "$TMP/c.dmc" -o "$TMP/plain.glb" -q
-    if "$D" "$TMP/c.dmc" -o "$TMP/small.glb" --compress -q; then
+    "$D" "$TMP/c.dmc" -o "$TMP/plain.glb" --plain -q
+    if "$D" "$TMP/c.dmc" -o "$TMP/small.glb" -q; then
         plain=$(wc -c < "$TMP/plain.glb") small=$(wc -c < "$TMP/small.glb")
         r=$(awk -v a="$small" -v b="$plain" 'BEGIN { printf "%.3f", a / b }')
-        echo "# $name: dmcdec GLB $plain bytes, --compress $small bytes ($r)"
-        if in_range "$r" 0.05 "$ratio"; then ok "$name: --compress $small bytes, $r of the plain GLB's $plain (at most $ratio)"
-        else not_ok "$name: --compress size" "$small of $plain bytes: $r, more than $ratio"; fi
-    else not_ok "$name: --compress" "dmcdec failed"; fi
-    if [ -z "$HAVE_VALIDATOR" ]; then skip_case "$name: --compress validator" "no glTF-Validator"
+        echo "# $name: dmcdec --plain GLB $plain bytes, default $small bytes ($r)"
+        if in_range "$r" 0.05 "$ratio"; then ok "$name: the default GLB $small bytes, $r of the --plain GLB's $plain (at most $ratio)"
+        else not_ok "$name: the default GLB's size" "$small of $plain bytes: $r, more than $ratio"; fi
+    else not_ok "$name: the default GLB" "dmcdec failed"; fi
+    if [ -z "$HAVE_VALIDATOR" ]; then skip_case "$name: the default GLB: validator" "no glTF-Validator"
     else
         validate "$TMP/small.glb" > "$TMP/vo" 2>&1
-        if [ "$(head -n 1 "$TMP/vo")" = "0 0" ]; then ok "$name: --compress: glTF-Validator: 0 errors, 0 warnings"
-        else not_ok "$name: --compress validator" "$(head -c 300 "$TMP/vo")"; fi
+        if [ "$(head -n 1 "$TMP/vo")" = "0 0" ]; then ok "$name: the default GLB: glTF-Validator: 0 errors, 0 warnings"
+        else not_ok "$name: the default GLB: validator" "$(head -c 300 "$TMP/vo")"; fi
     fi
     "$D" "$TMP/c.dmc" -o "$TMP/ref.pc2" -q
     "$E" "$TMP/small.glb" --convert -o "$TMP/back.pc2" -q
     q=$(python3 "$TMP/grid.py" "$TMP/ref.pc2" "$TMP/back.pc2")
     # the grid's rounding: half a step, and no less than a quarter (it is quantised)
-    if in_range "$q" 0.25 1.01; then ok "$name: --compress reads back within $q half-steps of the grid"
-    else not_ok "$name: --compress read back" "$q half-steps"; fi
+    if in_range "$q" 0.25 1.01; then ok "$name: the default GLB reads back within $q half-steps of the grid"
+    else not_ok "$name: the default GLB read back" "$q half-steps"; fi
 done <<EOF
 $COMPRESS
 EOF
@@ -328,6 +335,7 @@ for (const f of [0, 1, Math.floor(F / 2), F - 1]) {
 }
 console.log(`${(worst / (ext / 16383 / 2)).toFixed(4)} ${mesh.geometry.morphAttributes.normal ? 'normals' : 'no-normals'}`);
 JS
+# (with --compress, the default's alias for older scripts)
 if [ -z "$HAVE_VALIDATOR" ] || [ ! -d "$NODE_MODULES/three" ]; then skip_case "three.js plays the --compress GLB" "no three.js"
 else
     "$E" "$G/Fox.glb" --clip Survey -o "$TMP/c.dmc" -q && "$D" "$TMP/c.dmc" -o "$TMP/small.glb" --compress -q &&
@@ -338,3 +346,120 @@ else
     else not_ok "three.js plays the --compress GLB" "$t"; fi
 fi
 expect "--compress needs a .glb" 2 'compress needs a .glb output' "$D" "$TMP/c.dmc" -o "$TMP/x.pc2" --compress
+
+# dmcdec SCENE.dmc.glb -o out.glb: the scene back without the extension, each
+# stream morph targets of its primitives (in their space at the rest pose, so
+# skins still apply) and LINEAR weights in its clip. three.js plays each clip:
+# the world positions of the target nodes' vertices (morph targets, then the
+# skin) at the key times against the clip's .dmc decoded (dmcenc --clip C
+# --gltf-order, the stream's bytes), in half-steps of extent / 16383: the
+# local grid is a power of two at most that fine, its per-axis half step
+# turned by the node's or skin's rotation is at most sqrt(3) of them.
+cat > "$TMP/play.mjs" <<'JS'
+import { readFileSync } from 'node:fs';
+import { resolve } from 'node:path';
+import { pathToFileURL } from 'node:url';
+const [modules, file, clipName, pc2, ...nodeArgs] = process.argv.slice(2);
+const load = (p) => import(pathToFileURL(resolve(modules, p)).href);
+const THREE = await load('three/build/three.module.js');
+const { GLTFLoader } = await load('three/examples/jsm/loaders/GLTFLoader.js');
+const { MeshoptDecoder } = await load('three/examples/jsm/libs/meshopt_decoder.module.js');
+const b = readFileSync(file);
+const loader = new GLTFLoader();
+loader.setMeshoptDecoder(MeshoptDecoder);
+// no images in Node: the textures are not what is checked
+loader.register((parser) => { parser.loadTexture = () => Promise.resolve(null); return { name: 'no_textures' }; });
+const gltf = await loader.parseAsync(b.buffer.slice(b.byteOffset, b.byteOffset + b.byteLength), '');
+const clip = gltf.animations.find((a) => a.name === clipName) ||
+  gltf.animations.find((a) => a.tracks.some((t) => t.name.endsWith('morphTargetInfluences')));
+const mixer = new THREE.AnimationMixer(gltf.scene), action = mixer.clipAction(clip);
+action.setLoop(THREE.LoopOnce, 1); action.clampWhenFinished = true; action.play();
+const meshes = [];
+for (const n of nodeArgs.map(Number)) {
+  const list = [];
+  gltf.scene.traverse((o) => { const a = gltf.parser.associations.get(o); if (a && a.nodes === n) o.traverse((c) => { if (c.isMesh && !list.includes(c)) list.push(c); }); });
+  list.sort((x, y) => (gltf.parser.associations.get(x).primitives || 0) - (gltf.parser.associations.get(y).primitives || 0));
+  meshes.push(...list);
+}
+const r = readFileSync(pc2), V = r.readInt32LE(16), F = r.readInt32LE(28);
+const p = new Float32Array(r.buffer.slice(r.byteOffset + 32, r.byteOffset + 32 + V * F * 12));
+let ext = 0;
+for (let k = 0; k < 3; k++) {
+  let lo = Infinity, hi = -Infinity;
+  for (let i = k; i < p.length; i += 3) { lo = Math.min(lo, p[i]); hi = Math.max(hi, p[i]); }
+  ext = Math.max(ext, hi - lo);
+}
+const times = clip.tracks.find((t) => t.name.endsWith('morphTargetInfluences')).times;
+let worst = 0, count = 0;
+const q = new THREE.Vector3();
+for (const f of [0, 1, Math.floor(F / 2), F - 1]) {
+  mixer.setTime(times[f]);
+  gltf.scene.updateMatrixWorld(true);
+  let g = 0;
+  for (const m of meshes) {
+    if (m.isSkinnedMesh) m.skeleton.update();
+    for (let v = 0; v < m.geometry.attributes.position.count; v++, g++) {
+      m.getVertexPosition(v, q).applyMatrix4(m.matrixWorld);
+      const at = (f * V + g) * 3;
+      worst = Math.max(worst, Math.abs(q.x - p[at]), Math.abs(q.y - p[at + 1]), Math.abs(q.z - p[at + 2]));
+    }
+  }
+  count = g;
+}
+const normals = meshes.every((m) => m.geometry.morphAttributes.normal);
+console.log(`${(worst / (ext / 16383 / 2)).toFixed(4)} ${count === V ? 'all' : count + '/' + V} ${normals ? 'normals' : 'no-normals'}`);
+JS
+# the target nodes of stream CLIP of a scene (in the stream's order; 0: the unnamed clip)
+stream_nodes() {
+    python3 - "$1" "$2" <<'PY'
+import json, struct, sys
+b = open(sys.argv[1], "rb").read(); n, = struct.unpack_from("<I", b, 12); j = json.loads(b[20:20 + n])
+s = [s for s in j["extensions"]["DMC_vertex_animation"]["streams"] if s["name"] == sys.argv[2] or (sys.argv[2] == "0" and s["name"] == "")][0]
+out = []
+for t in s["targets"]:
+    if t["node"] not in out: out.append(t["node"])
+print(" ".join(map(str, out)))
+PY
+}
+while IFS=: read -r model clip clips; do
+    "$E" "$G/$model" --clip "$clip" -o "$TMP/u.dmc.glb" -q
+    if "$D" "$TMP/u.dmc.glb" -o "$TMP/u.glb" -q; then
+        echo "# $model: source $(wc -c < "$G/$model"), .dmc.glb $(wc -c < "$TMP/u.dmc.glb"), dmcdec of it $(wc -c < "$TMP/u.glb") bytes"
+        if ! grep -q DMC_vertex_animation "$TMP/u.glb" && grep -q '"EXT_meshopt_compression"' "$TMP/u.glb"; then ok "$model: dmcdec of the scene: no DMC_vertex_animation, meshopt-compressed targets"
+        else not_ok "$model: dmcdec of the scene: extensions" "$(head -c 300 "$TMP/u.glb" | tr -c '[:print:]' ' ')"; fi
+    else not_ok "$model: dmcdec of the scene" "dmcdec failed"; fi
+    if [ -z "$HAVE_VALIDATOR" ]; then skip_case "$model: dmcdec of the scene: validator" "no glTF-Validator"
+    else
+        validate "$TMP/u.glb" > "$TMP/vu" 2>&1; validate "$G/$model" > "$TMP/vs" 2>&1
+        if cmp -s "$TMP/vu" "$TMP/vs"; then ok "$model: dmcdec of the scene: glTF-Validator finds what it finds in the source ($(head -n 1 "$TMP/vu"))"
+        else not_ok "$model: dmcdec of the scene: validator" "$(head -c 300 "$TMP/vu")" "source: $(head -c 300 "$TMP/vs")"; fi
+    fi
+    if [ -z "$HAVE_VALIDATOR" ] || [ ! -d "$NODE_MODULES/three" ]; then skip_case "$model: three.js plays the scene's clips" "no three.js"
+    else
+        res=
+        for c in $(echo "$clips" | tr , ' '); do
+            "$E" "$G/$model" --clip "$c" --gltf-order -o "$TMP/u.dmc" -q && "$D" "$TMP/u.dmc" -o "$TMP/u.pc2" -q
+            name=$c; [ "$c" = 0 ] && name=
+            # shellcheck disable=SC2046
+            res="$res $c:$(node "$TMP/play.mjs" "$NODE_MODULES" "$TMP/u.glb" "$name" "$TMP/u.pc2" $(stream_nodes "$TMP/u.dmc.glb" "$c") 2>&1 | tr ' ' /)"
+        done
+        bad=$(echo "$res" | tr ' ' '\n' | awk -F'[:/]' 'NF && !($2 <= 1.8 && $3 == "all" && $4 == "normals")')
+        if [ -z "$bad" ]; then ok "$model: three.js plays every streamed clip of the scene within sqrt(3) half-steps, with normal targets:$res"
+        else not_ok "$model: three.js plays the scene's clips" "$res"; fi
+    fi
+done <<UNSTREAM_CASES
+$UNSTREAM
+UNSTREAM_CASES
+"$E" "$G/Fox.glb" -o "$TMP/u.dmc.glb" -q && "$D" "$TMP/u.dmc.glb" -o "$TMP/up.glb" --plain -q
+"$E" "$G/Fox.glb" --gltf-order -o "$TMP/u.dmc" -q && "$D" "$TMP/u.dmc" -o "$TMP/u.pc2" -q
+if [ -z "$HAVE_VALIDATOR" ] || [ ! -d "$NODE_MODULES/three" ]; then skip_case "--plain scene" "no three.js"
+else
+    # shellcheck disable=SC2046
+    set -- $(node "$TMP/play.mjs" "$NODE_MODULES" "$TMP/up.glb" Survey "$TMP/u.pc2" 1 2>&1)
+    v=$(validate "$TMP/up.glb" | head -n 1)
+    if in_range "${1:-x}" 0 0.01 && [ "$v" = "0 0" ] && ! grep -q EXT_meshopt "$TMP/up.glb"; then ok "Fox: dmcdec --plain of the scene: float targets, valid, three.js within $1 half-steps"
+    else not_ok "Fox: dmcdec --plain of the scene" "$* / validator $v"; fi
+fi
+"$E" "$G/SimpleSkin.gltf" -o "$TMP/ss.dmc.gltf" -q
+expect "a scene without streams is refused" 1 'no DMC_vertex_animation streams' "$D" "$TMP/ss.dmc.gltf" -o "$TMP/x.glb"
+expect "a scene input needs a .glb output" 2 'scene input .* needs a .glb output' "$D" "$TMP/u.dmc.glb" -o "$TMP/x.pc2"

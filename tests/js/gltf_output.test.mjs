@@ -1,6 +1,8 @@
-// The GLB that dmcdec writes, checked by others' code: Khronos' glTF-Validator
-// (no errors, no warnings) and three.js's GLTFLoader + AnimationMixer (the
-// frame three.js shows at time f / fps is the frame dmcdec decodes). The npm
+// The GLBs that dmcdec writes (--plain, and the default compressed one),
+// checked by others' code: Khronos' glTF-Validator (no errors, no warnings)
+// and three.js's GLTFLoader + AnimationMixer (the frame three.js shows at
+// time f / fps is the frame dmcdec decodes; within the grid's half step for
+// the compressed GLB). The npm
 // packages come from build/node-gltf (`make gltf-node`); without them, or
 // without ../shared/data/gltf, the tests are skipped.
 import assert from 'node:assert/strict';
@@ -29,7 +31,7 @@ const cases = [
   ['SimpleSkin.gltf', ['--gltf-order']],
 ];
 
-test('dmcdec GLB: glTF-Validator finds nothing, three.js plays the decoded frames', { skip }, async () => {
+test('dmcdec --plain GLB: glTF-Validator finds nothing, three.js plays the decoded frames', { skip }, async () => {
   const validator = (await import(pathToFileURL(join(NODE, 'gltf-validator', 'index.js')).href)).default;
   const THREE = await import(pathToFileURL(join(NODE, 'three', 'build', 'three.module.js')).href);
   const { GLTFLoader } = await import(pathToFileURL(join(NODE, 'three', 'examples', 'jsm', 'loaders', 'GLTFLoader.js')).href);
@@ -38,7 +40,7 @@ test('dmcdec GLB: glTF-Validator finds nothing, three.js plays the decoded frame
     for (const [file, opts] of cases) {
       const dmc = join(dir, 'x.dmc'), glb = join(dir, 'x.glb'), ref = join(dir, 'x.pc2');
       execFileSync(join(OUT, 'bin', 'dmcenc'), [join(SHARED, 'gltf', file), '-o', dmc, '-q', ...opts]);
-      execFileSync(join(OUT, 'bin', 'dmcdec'), [dmc, '-o', glb, '-q']);
+      execFileSync(join(OUT, 'bin', 'dmcdec'), [dmc, '-o', glb, '--plain', '-q']);
       execFileSync(join(OUT, 'bin', 'dmcdec'), [dmc, '-o', ref, '-q']);
       const bytes = new Uint8Array(readFileSync(glb));
       const report = await validator.validateBytes(bytes);
@@ -71,6 +73,64 @@ test('dmcdec GLB: glTF-Validator finds nothing, three.js plays the decoded frame
         assert.ok(worst < 1e-4, `${file} frame ${f}: three.js shows ${worst} away from the decoded frame`);
       }
       if (file.endsWith('.glb')) assert.ok(mesh.geometry.attributes.uv, file + ' has UVs');
+    }
+  } finally {
+    rmSync(dir, { recursive: true, force: true });
+  }
+});
+
+test('dmcdec default GLB (quantised, meshopt): glTF-Validator finds nothing, three.js plays the frames within half a grid step', { skip }, async () => {
+  const validator = (await import(pathToFileURL(join(NODE, 'gltf-validator', 'index.js')).href)).default;
+  const THREE = await import(pathToFileURL(join(NODE, 'three', 'build', 'three.module.js')).href);
+  const { GLTFLoader } = await import(pathToFileURL(join(NODE, 'three', 'examples', 'jsm', 'loaders', 'GLTFLoader.js')).href);
+  const { MeshoptDecoder } = await import(pathToFileURL(join(NODE, 'three', 'examples', 'jsm', 'libs', 'meshopt_decoder.module.js')).href);
+  const dir = mkdtempSync(join(tmpdir(), 'dmc-gltf-'));
+  try {
+    for (const [file, opts] of cases) {
+      const dmc = join(dir, 'x.dmc'), glb = join(dir, 'x.glb'), ref = join(dir, 'x.pc2');
+      execFileSync(join(OUT, 'bin', 'dmcenc'), [join(SHARED, 'gltf', file), '-o', dmc, '-q', ...opts]);
+      execFileSync(join(OUT, 'bin', 'dmcdec'), [dmc, '-o', glb, '-q']);
+      execFileSync(join(OUT, 'bin', 'dmcdec'), [dmc, '-o', ref, '-q']);
+      const bytes = new Uint8Array(readFileSync(glb));
+      const report = await validator.validateBytes(bytes);
+      assert.equal(report.issues.numErrors, 0, file + ': ' + JSON.stringify(report.issues.messages.slice(0, 3)));
+      assert.equal(report.issues.numWarnings, 0, file + ': ' + JSON.stringify(report.issues.messages.slice(0, 3)));
+      const loader = new GLTFLoader();
+      loader.setMeshoptDecoder(MeshoptDecoder);
+      const gltf = await loader.parseAsync(bytes.buffer.slice(bytes.byteOffset, bytes.byteOffset + bytes.byteLength), '');
+      const mesh = gltf.scene.getObjectByProperty('type', 'Mesh');
+      const clip = gltf.animations[0];
+      const mixer = new THREE.AnimationMixer(gltf.scene);
+      const action = mixer.clipAction(clip);
+      action.setLoop(THREE.LoopOnce, 1);
+      action.clampWhenFinished = true;
+      action.play();
+      gltf.scene.updateMatrixWorld(true);
+      const { V, F, p } = pc2(ref);
+      const pos = mesh.geometry.attributes.position, morph = mesh.geometry.morphAttributes.position;
+      assert.equal(pos.count, V, file);
+      assert.ok(mesh.geometry.morphAttributes.normal, file + ' has normal targets');
+      let ext = 0;
+      for (let k = 0; k < 3; k++) {
+        let lo = Infinity, hi = -Infinity;
+        for (let i = k; i < p.length; i += 3) { lo = Math.min(lo, p[i]); hi = Math.max(hi, p[i]); }
+        ext = Math.max(ext, hi - lo);
+      }
+      const bound = (ext / 16383 / 2) * 1.01, q = new THREE.Vector3(), times = clip.tracks[0].times;
+      for (const f of [0, 1, Math.floor(F / 2), F - 1]) {
+        mixer.setTime(times[f]);
+        const w = mesh.morphTargetInfluences;
+        let worst = 0;
+        for (let v = 0; v < V; v++) {
+          q.set(pos.getX(v), pos.getY(v), pos.getZ(v));
+          for (let i = 0; i < w.length; i++)
+            if (w[i]) { q.x += w[i] * morph[i].getX(v); q.y += w[i] * morph[i].getY(v); q.z += w[i] * morph[i].getZ(v); }
+          q.applyMatrix4(mesh.matrixWorld);
+          worst = Math.max(worst, Math.abs(q.x - p[(f * V + v) * 3]), Math.abs(q.y - p[(f * V + v) * 3 + 1]),
+                           Math.abs(q.z - p[(f * V + v) * 3 + 2]));
+        }
+        assert.ok(worst <= bound, `${file} frame ${f}: three.js shows ${worst} away from the decoded frame (bound ${bound})`);
+      }
     }
   } finally {
     rmSync(dir, { recursive: true, force: true });
