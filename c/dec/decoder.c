@@ -696,18 +696,29 @@ static int values_fit(uint64_t values, size_t coded)
 }
 
 /* Checks SEGM's fixed part; the segment's first fields go to s. */
+/* A segment's frames (SEGM or FAMC): they continue at the next frame,
+ * and the last segment ends at the animation's last. */
+static dmc_status check_frames(const dmc_decoder *d, const char *chunk, uint32_t first, uint32_t F, dmc_error *err)
+{
+    const dmc_header *h = &d->header;
+    if (first != d->next_frame || F == 0 || F > h->frame_count - d->next_frame)
+        return dmc_fail(err, DMC_ERROR_FORMAT, "%s %u: frames %u..+%u do not continue at frame %u of %u", chunk,
+                        d->next_segment, first, F, d->next_frame, h->frame_count);
+    if (d->next_segment + 1 == h->segment_count && d->next_frame + F != h->frame_count)
+        return dmc_fail(err, DMC_ERROR_FORMAT, "the last segment ends at frame %u of %u", d->next_frame + F,
+                        h->frame_count);
+    return DMC_OK;
+}
+
 static dmc_status check_segm_fields(dmc_decoder *d, const segment *s, uint32_t K0, size_t coded, dmc_error *err)
 {
     const dmc_header *h = &d->header;
     open_segment *o = d->open;
     uint32_t V = h->vertex_count, N = h->mode == 1 ? 0 : h->anchor_count, F = s->frame_count, B = s->basis_count;
     uint32_t flags = o->flags;
-    if (s->first_frame != d->next_frame || F == 0 || F > h->frame_count - d->next_frame)
-        return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: frames %u..+%u do not continue at frame %u of %u",
-                        d->next_segment, s->first_frame, F, d->next_frame, h->frame_count);
-    if (d->next_segment + 1 == h->segment_count && d->next_frame + F != h->frame_count)
-        return dmc_fail(err, DMC_ERROR_FORMAT, "the last segment ends at frame %u of %u",
-                        d->next_frame + F, h->frame_count);
+    dmc_status st = check_frames(d, "SEGM", s->first_frame, F, err);
+    if (st != DMC_OK)
+        return st;
     if (flags & ~(uint32_t)DMC_SEGM_KNOWN_FLAGS)
         return dmc_fail(err, DMC_ERROR_FORMAT, "SEGM %u: unknown flags 0x%x", d->next_segment, (unsigned)flags);
     if (o->geometry_columns > 0 && (h->mode != 0 || o->geometry_columns >= B))
@@ -860,13 +871,9 @@ static dmc_status decode_famc(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
                         d->next_segment, n);
     first = dmc_load_le32(p);
     F = dmc_load_le32(p + DMC_FAMC_FIXED_SIZE + 8); /* the stream header's frame count */
-    if (first != d->next_frame || F == 0 || F > h->frame_count - d->next_frame)
-        return dmc_fail(err, DMC_ERROR_FORMAT, "FAMC %u: frames %u..+%u do not continue at frame %u of %u",
-                        d->next_segment, first, F, d->next_frame, h->frame_count);
-    if (d->next_segment + 1 == h->segment_count && d->next_frame + F != h->frame_count)
-        return dmc_fail(err, DMC_ERROR_FORMAT, "the last segment ends at frame %u of %u", d->next_frame + F,
-                        h->frame_count);
-    st = grow_segment_table(d, err);
+    st = check_frames(d, "FAMC", first, F, err);
+    if (st == DMC_OK)
+        st = grow_segment_table(d, err);
     if (st != DMC_OK)
         return st;
     mesh.vertex_count = h->vertex_count;
