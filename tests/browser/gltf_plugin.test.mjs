@@ -655,8 +655,9 @@ test('shadows: the stream meshes cast the animated shadow (their patched depth m
   noErrors();
 });
 
-// a measurement, not a check (times are not asserted in make test): run with DMC_COST=1 (docs/BENCHMARKS.md)
-test('per-frame cost: mixer.update + render, GPU path against CPU path', { skip: skip || (!process.env.DMC_COST && 'DMC_COST=1 measures it'), timeout: 4 * TIMEOUT }, async (t) => {
+// a measurement, not a check (times are not asserted in make test, and it is
+// not registered there): DMC_COST=1 runs it (docs/BENCHMARKS.md)
+if (process.env.DMC_COST) test('per-frame cost: mixer.update + render, GPU path against CPU path', { skip, timeout: 4 * TIMEOUT }, async (t) => {
   // (Fox's glTF has no NORMAL: three shades it flat, the shader computes no normals; CesiumMan also flat-shaded
   // for comparison, where the GPU path reconstructs only the vertex's own position)
   for (const [c, flat] of [[cases.fox, false], [extra.cesium, false], [extra.cesium, true]].filter(([c]) => c)) {
