@@ -46,7 +46,7 @@ for m in "$G"/*.glb "$G"/*.gltf; do
     b=$(basename "$m")
     "$OUT/bin/dmcenc" "$m" --clip all -o "$TMP/s.dmc.glb" -q 2> /dev/null || "$OUT/bin/dmcenc" "$m" -o "$TMP/s.dmc.glb" -q
     if "$OUT/bin/dmcdec" "$TMP/s.dmc.glb" -o "$TMP/s.glb" -q 2> "$TMP/err"; then sg=$(size "$TMP/s.glb") sv=$(val "$TMP/s.glb")
-    else sg="-" sv="($(sed 's/.*: //' "$TMP/err" | head -c 40))"; fi
+    else sg="-" sv="refused: $(sed "s/.*: //; s/ (.*//" "$TMP/err" | tr -d "|" | head -c 48)"; fi
     sp=-
     "$OUT/bin/dmcdec" "$TMP/s.dmc.glb" -o "$TMP/sp.glb" --plain -q 2> /dev/null && sp=$(size "$TMP/sp.glb")
     "$OUT/bin/dmcenc" "$m" -o "$TMP/c.dmc" -q
