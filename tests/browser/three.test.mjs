@@ -346,8 +346,11 @@ test('the GPU positions and vertex normals equal the CPU decode\'s', { skip, tim
   noErrors();
   t.diagnostic(`${info.vertexCount} vertices, frames ${frames.join(', ')}: positions within ${pos.toExponential(2)} of the ` +
                `diagonal (${(pos * diag).toExponential(2)}), unit normals within ${nrm.toExponential(2)}`);
-  assert.ok(pos <= 1e-6, `positions differ by ${pos} of the diagonal`);
-  assert.ok(nrm <= 1e-3, `normals differ by ${nrm}`);
+  // SwiftShader: the shader sums the PCA terms in the decoder's order, so the
+  // positions are the decoder's bits (a GPU that fuses multiply-adds would
+  // differ within rounding); normals measured within 2.1e-7 of three's
+  assert.equal(pos, 0, `positions differ by ${pos} of the diagonal`);
+  assert.ok(nrm <= 1e-6, `normals differ by ${nrm}`);
 });
 
 test('a DMCMesh frame with MeshStandardMaterial and lights matches the CPU-decoded BufferGeometry', { skip, timeout: TIMEOUT }, async (t) => {
@@ -369,10 +372,11 @@ test('a DMCMesh frame with MeshStandardMaterial and lights matches the CPU-decod
   const ms = await page.evaluate((f) => window.T.timing(f), info.frameCount >> 1);
   t.diagnostic(`SwiftShader, 480x360: ${ms.smooth.toFixed(1)} ms a frame with the GPU's vertex normals, ${ms.flat.toFixed(1)} ms flat-shaded`);
   noErrors();
-  // measured on pdance (SwiftShader): at most 4/255, 0.001 % of the pixels over 2/255, mean 0.0002/255
-  assert.ok(worst.max <= 16, `a pixel differs by ${worst.max}/255`);
-  assert.ok(worst.over2 <= 1e-4, `${worst.over2} of the pixels differ by more than 2/255`);
-  assert.ok(worst.mean <= 0.005, `mean difference ${worst.mean}/255`);
+  // measured on pdance (SwiftShader, positions exact): identical images; a
+  // normal's last bits may move a pixel by 1/255
+  assert.ok(worst.max <= 1, `a pixel differs by ${worst.max}/255`);
+  assert.equal(worst.over2, 0, `${worst.over2} of the pixels differ by more than 2/255`);
+  assert.ok(worst.mean <= 1e-4, `mean difference ${worst.mean}/255`);
 });
 
 test('an AnimationMixer plays it: time advances, LoopRepeat wraps, LoopOnce holds the last frame, paused holds', { skip, timeout: TIMEOUT }, async (t) => {
@@ -435,7 +439,7 @@ test('a FAMC file: the GPU positions are the decoder\'s bit for bit, the normals
   noErrors();
   t.diagnostic(`${famc.split('/').at(-1)}: ${info.vertexCount} vertices, ${info.frameCount} frames, frames ${frames.join(', ')}: ` +
                `positions identical, unit normals within ${nrm.toExponential(2)}`);
-  assert.ok(nrm <= 1e-3, `normals differ by ${nrm}`);
+  assert.ok(nrm <= 1e-6, `normals differ by ${nrm}`); // measured 2.7e-7
   const shot = await page.evaluate(() => { window.T.aim(0); return window.T.compare(0); });
   writeFileSync(join(ARTEFACTS, 'three-famc.png'), Buffer.from(shot.shots.gpu.split(',')[1], 'base64'));
   assert.ok(shot.lit > 0.01, 'the mesh is drawn');
