@@ -147,6 +147,11 @@ function tables(o) {
 function curves(o) {
   o.push(`**Rate-distortion curves of the three modes** (STED-optimised: \`--bpfv X --metric sted --mode M\`, X = ${RATES.join(', ')}, and the STED 0.02 and 0.04 answers):`, '');
   const refs = [];
+  o.push(`| sequence | mode | ${RATES.map((r) => `STED at ${r} bpfv`).join(' | ')} |`, `|---|---|${RATES.map(() => '---|').join('')}`);
+  for (const s of SEQS)
+    for (const m of MODES)
+      o.push(`| ${s} | ${LABEL[m]} | ${curve(s, m, 'sted').map((p) => `${p.sted.toExponential(2)}${Math.abs(p.bpfv / p.target - 1) > 0.01 ? ` (at ${p.bpfv.toFixed(2)})` : ''}`).join(' | ')} |`);
+  o.push('');
   for (const s of SEQS) {
     const series = MODES.map((m) => ({
       name: `dmc ${LABEL[m]}`,
