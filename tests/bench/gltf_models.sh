@@ -5,7 +5,7 @@
 # GLB dmcdec writes from that scene (default: compressed; and --plain), and
 # from the default clip's .dmc: dmcdec's default GLB and --plain GLB, each
 # with glTF-Validator's errors/warnings; gltfpack (default and -c) when
-# build/node has it. Usage: OUT=build/gltf sh tests/bench/gltf_models.sh
+# build/node has it. Usage: OUT=build/release sh tests/bench/gltf_models.sh
 set -eu
 OUT=${OUT:-build/release}
 SHARED=${DMC_SHARED_DATA:-../shared/data}
