@@ -137,6 +137,8 @@ static void j_value(jparser *j, jval *v)
 static void j_free(jval *v)
 {
     size_t i;
+    if (!v)
+        return; /* the group's setup failed before the manifest was read */
     for (i = 0; i < v->count; i++) {
         j_free(&v->items[i]);
         if (v->keys)
