@@ -41,6 +41,7 @@
 #define PARAMS 5 /* the most of any mode */
 #define FAMC_PARAMS 5
 #define FAMC_STEP 0.5 /* the FAMC exponents' sampling step, in octaves */
+#define FAMC_RESIDUAL 4 /* the residuals' exponent among them */
 #define MAX_BASIS 400 /* the largest B searched */
 #define SLOPE_TOLERANCE 0.3 /* equal slopes: within 30% of each other */
 /* The search over all three parameters stops within this (or the target's
@@ -488,7 +489,7 @@ static dmc_status search_check(rd_search *S, const dmc_animation *anim, const dm
     S->target = target;
     S->fixed = fixed;
     S->open_ended = target->constraint == DMC_RD_SLOPE || target->constraint == DMC_RD_PARAMETER;
-    S->polish_param[0] = famc ? 4 : 0; /* the residuals' exponent, or k */
+    S->polish_param[0] = famc ? FAMC_RESIDUAL : 0; /* the residuals' exponent, or k */
     S->polish_param[1] = famc ? 2 : 1; /* the transforms', or QB */
     S->polishes = !(fixed & (1u << S->polish_param[0])) || !(fixed & (1u << S->polish_param[1]));
     S->search_tolerance = target->tolerance > SEARCH_TOLERANCE ? target->tolerance : SEARCH_TOLERANCE;
@@ -843,7 +844,7 @@ static dmc_status famc_residuals_off(rd_search *S, int *off, dmc_error *err)
     rd_point pt;
     dmc_status st;
     memcpy(q, S->best_p, sizeof q);
-    q[4] = famc_lo[4];
+    q[FAMC_RESIDUAL] = famc_lo[FAMC_RESIDUAL];
     st = invoke(&S->c, q, 0, &pt, err);
     *off = st == DMC_OK && fabs(pt.file_rate - S->best.file_rate) < 0.01 * S->best.file_rate;
     return st;
@@ -870,18 +871,17 @@ static dmc_status famc_other_basin(rd_search *S, const rd_search *start, int *me
     dmc_status st;
     int off = 0, met_t = 0;
     dmc_famc_params_default(&d);
-    if (!S->c.famc || S->open_ended || (S->fixed & (1u << 4)) || !(start->p[4] < d.q_residual))
+    if (!S->c.famc || S->open_ended || (S->fixed & (1u << FAMC_RESIDUAL)) || !(start->p[FAMC_RESIDUAL] < d.q_residual))
         return DMC_OK;
     st = famc_residuals_off(S, &off, err);
     if (st != DMC_OK || !off)
         return st;
     T = *start;
     T.c = S->c; /* the same evaluator; the invocations go on counting */
-    T.p[4] = d.q_residual;
+    T.p[FAMC_RESIDUAL] = d.q_residual;
     st = search_run(&T, &met_t, err);
     S->c = T.c;
     if (st == DMC_OK && second_is_better(S, *met, &T, met_t)) {
-        T.c = S->c;
         *S = T;
         *met = met_t;
     }
@@ -921,8 +921,7 @@ dmc_status dmc_optimise(const dmc_animation *anim, const dmc_rd_target *target,
         S.p[1] = params->qb;
         S.p[2] = params->basis_count;
     }
-    clamp(&S.c, S.p);
-    start = S;
+    start = S; /* search_run clamps */
     st = search_run(&S, &met, err);
     if (st == DMC_OK)
         st = famc_other_basin(&S, &start, &met, err);
