@@ -181,6 +181,10 @@ unit-tests: all $(UNIT_TESTS) $(OUT)/tests/distort $(FUZZ_REPLAY)
 bench: all $(BENCH_BIN) $(OUT)/tests/distort
 	$(Q)OUT=$(OUT) sh tests/bench/run.sh
 
+## bench-scale: issue 23's table, pdance subdivided up to LEVELS times (default 2: 113k vertices; 3: 452k), FLAGS= for dmcenc
+bench-scale: all $(OUT)/bench/subdivide
+	$(Q)OUT=$(OUT) sh tests/bench/scale.sh $(or $(LEVELS),2) $(FLAGS)
+
 ## demo: the web player: encode pdance (or INPUT=, or a generated sample), serve it, print the URL (examples/demo.sh)
 demo: deps
 	$(Q)$(MAKE) -s --no-print-directory all js $(OUT)/tests/distort
@@ -289,12 +293,14 @@ NODE ?= node
 # Debian's emcc runs its JS passes with node and needs Debian's node modules (acorn)
 WASM_ENV := NODE_PATH=/usr/share/nodejs
 WASM_OUT := build/wasm
-# The default modules are built with -DDMC_NO_FAMC and without FAMC's
-# sources (c/dec/famc_*.c): FAMC's decoder would take the default web
-# decoder over its size budget, so it lives in a second module, the whole
-# decoder (FAMC included), which the package loads only for FAMC files
+# The default modules are built with -DDMC_NO_FAMC -DDMC_NO_PATCHES and
+# without FAMC's sources (c/dec/famc_*.c) and patches.c: FAMC's decoder and
+# the patches of big meshes would take the default web decoder over its
+# size budget, so they live in a second module, the whole decoder, which
+# the package loads only for FAMC files and files with patches
 # (docs/WASM.md, "Two decoders: the FAMC module")
-WASM_FAMC_SRC := $(filter c/dec/famc_%.c,$(DEC_SRC))
+WASM_SMALL := -DDMC_NO_FAMC -DDMC_NO_PATCHES
+WASM_FAMC_SRC := $(filter c/dec/famc_%.c c/dec/patches.c,$(DEC_SRC))
 WASM_SRC := $(filter-out $(WASM_FAMC_SRC),$(DEC_SRC)) wasm/malloc.c
 # the exports, one by one (js/src/decoder.js calls nothing else)
 WASM_EXPORTS := malloc free dmc_status_string dmc_decoder_create dmc_decoder_destroy dmc_decoder_set_memory_limit \
@@ -340,21 +346,21 @@ WASM_HOT := c/dec/reconstruct.c
 JS_DIST := $(addprefix js/dist/,index.mjs index.cjs embedded.mjs embedded.cjs dmc_decoder.js index.d.mts index.d.cts dmc_decoder.d.ts \
              $(notdir $(WASM_BIN)))
 
-.PHONY: wasm js vectors wasm-bench wasm-sizes js-clean
+.PHONY: bench-scale wasm js vectors wasm-bench wasm-sizes js-clean
 
 ## wasm: the decoder as standalone WebAssembly: scalar and SIMD without FAMC, the FAMC module (build/wasm/)
 wasm: $(WASM_BIN)
 
-# objects: build/wasm/default/{scalar,simd}/ (with -DDMC_NO_FAMC), build/wasm/famc/scalar/
+# objects: build/wasm/default/{scalar,simd}/ (with $(WASM_SMALL)), build/wasm/famc/scalar/
 $(WASM_OUT)/default/scalar/%.o: %.c $(DEC_HDR)
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  EMCC    $<")
-	$(Q)$(WASM_ENV) $(EMCC) $(WASM_CFLAGS) -DDMC_NO_FAMC $(INC_dec) -Oz -c $< -o $@
+	$(Q)$(WASM_ENV) $(EMCC) $(WASM_CFLAGS) $(WASM_SMALL) $(INC_dec) -Oz -c $< -o $@
 
 $(WASM_OUT)/default/simd/%.o: %.c $(DEC_HDR)
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  EMCC    $< (simd)")
-	$(Q)$(WASM_ENV) $(EMCC) $(WASM_CFLAGS) -DDMC_NO_FAMC $(INC_dec) $(if $(filter $<,$(WASM_HOT)),-O2,-Oz) $(WASM_SIMD_ARCH) -c $< -o $@
+	$(Q)$(WASM_ENV) $(EMCC) $(WASM_CFLAGS) $(WASM_SMALL) $(INC_dec) $(if $(filter $<,$(WASM_HOT)),-O2,-Oz) $(WASM_SIMD_ARCH) -c $< -o $@
 
 $(WASM_OUT)/famc/scalar/%.o: %.c $(DEC_HDR)
 	@mkdir -p $(dir $@)

@@ -53,7 +53,7 @@ extern "C" {
 #define DMC_VERSION_NUMBER (DMC_VERSION_MAJOR * 10000 + DMC_VERSION_MINOR * 100 + DMC_VERSION_PATCH)
 /* ... and of the .dmc format it writes (docs/FORMAT.md, "Versions"): a
  * decoder reads every minor version of its major version. */
-#define DMC_FORMAT_VERSION_MAJOR 4
+#define DMC_FORMAT_VERSION_MAJOR 5
 #define DMC_FORMAT_VERSION_MINOR 0
 
 /* DMC_VERSION_NUMBER of the library linked at run time (it may differ from
@@ -312,9 +312,21 @@ typedef struct dmc_encoder_params {
                                 of the quantisers and the solves) and every
                                 sum keeps its order. With more than one, the
                                 allocator is called from those threads */
+    uint32_t patch_vertices; /* Laplacian mode: the Laplacian is cut into
+                                connected patches of about this many vertices
+                                (docs/FORMAT.md "Patches"), solved one by one,
+                                so decoding and encoding time and memory grow
+                                linearly with the mesh; the seams cost a little
+                                rate. 0 = automatic (the default):
+                                DMC_PATCH_VERTICES_AUTO on meshes of at least
+                                twice as many vertices, else none; else at
+                                least 256, and a value >= the vertex count
+                                (DMC_PATCH_VERTICES_NONE) cuts nothing */
 } dmc_encoder_params;
 
 #define DMC_PART_VALUES_NONE UINT32_MAX
+#define DMC_PATCH_VERTICES_AUTO 16384u
+#define DMC_PATCH_VERTICES_NONE UINT32_MAX
 
 void dmc_encoder_params_default(dmc_encoder_params *params);
 

@@ -98,6 +98,10 @@ static void usage(FILE *to)
           "  --anchors N       Laplacian anchors (default: one per connected component\n"
           "                    and 1.25% of the vertices more, at the farthest points)\n"
           "  --segment F       frames per segment (default: at most 400)\n"
+          "  --patch-vertices P  Laplacian mode: cut the mesh into patches of about P\n"
+          "                    vertices (256 or more), solved one by one: decoding and\n"
+          "                    encoding grow linearly with the mesh; `none` cuts nothing\n"
+          "                    (default: patches of 16384 on meshes of 32768 or more)\n"
           "  --seed S          anchor placement seed: each component's first anchor\n"
           "                    (default 1)\n"
           "  --anchor-trials N seeds tried from S; the best placement is kept (default 4)\n"
@@ -688,6 +692,12 @@ int main(int argc, char **argv)
             i++;
         } else if (!strcmp(a, "--anchors")) {
             if (!cli_parse_u32(v, 1, DMC_MAX_VERTICES, &p.anchor_count)) return bad_usage("--anchors needs a positive integer", v);
+            i++;
+        } else if (!strcmp(a, "--patch-vertices")) {
+            if (v && !strcmp(v, "none"))
+                p.patch_vertices = DMC_PATCH_VERTICES_NONE;
+            else if (!cli_parse_u32(v, 256, UINT32_MAX, &p.patch_vertices))
+                return bad_usage("--patch-vertices needs an integer of at least 256, or none", v);
             i++;
         } else if (!strcmp(a, "--segment")) {
             if (!cli_parse_u32(v, 1, DMC_MAX_FRAMES, &p.segment_frames)) return bad_usage("--segment needs a positive integer", v);

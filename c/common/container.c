@@ -109,7 +109,8 @@ void dmc_header_serialise(const dmc_header *h, uint8_t *p)
     dmc_store_le32(p + 20, h->anchor_count);
     dmc_store_le32(p + 24, h->flags);
     dmc_store_le32(p + 28, h->mode);
-    put64(p + 32, h->reserved);
+    dmc_store_le32(p + 32, h->patch_vertices);
+    dmc_store_le32(p + 36, h->reserved);
     putf64(p + 40, h->fps);
     putf64(p + 48, h->start_frame);
     putf64(p + 56, h->sampling);
@@ -130,7 +131,8 @@ dmc_status dmc_header_parse(const uint8_t *payload, size_t size, dmc_header *h, 
     h->anchor_count = dmc_read_u32(&r);
     h->flags = dmc_read_u32(&r);
     h->mode = dmc_read_u32(&r);
-    h->reserved = dmc_read_u64(&r);
+    h->patch_vertices = dmc_read_u32(&r);
+    h->reserved = dmc_read_u32(&r);
     h->fps = dmc_read_f64(&r);
     h->start_frame = dmc_read_f64(&r);
     h->sampling = dmc_read_f64(&r);
@@ -148,7 +150,12 @@ dmc_status dmc_header_parse(const uint8_t *payload, size_t size, dmc_header *h, 
     if (h->anchor_count == 0 || h->anchor_count > h->vertex_count)
         return dmc_fail(err, DMC_ERROR_FORMAT, "HEAD: anchor count %u outside 1..%u", h->anchor_count, h->vertex_count);
     if (h->reserved != 0)
-        return dmc_fail(err, DMC_ERROR_FORMAT, "HEAD: reserved field at byte 32 is not zero");
+        return dmc_fail(err, DMC_ERROR_FORMAT, "HEAD: reserved field at byte 36 is not zero");
+    if (h->patch_vertices != 0 && (h->mode != 0 || h->patch_vertices < DMC_PATCH_MIN ||
+                                   h->patch_vertices >= h->vertex_count))
+        return dmc_fail(err, DMC_ERROR_FORMAT,
+                        "HEAD: patch size %u must be 0, or in mode 0 at least %u and under the vertex count %u",
+                        h->patch_vertices, DMC_PATCH_MIN, h->vertex_count);
     if (h->flags & ~DMC_FLAG_PERMUTATION)
         return dmc_fail(err, DMC_ERROR_FORMAT, "HEAD: reserved flag bits set (0x%x)", h->flags);
     if (h->mode > 2)

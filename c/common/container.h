@@ -46,6 +46,10 @@
 
 #define DMC_FLAG_PERMUTATION 1u
 
+/* The smallest patch size (HEAD.patch_vertices) a file may ask for: below
+ * it the anchors, one per patch at least, cost more than the factor saves. */
+#define DMC_PATCH_MIN 256u
+
 extern const uint8_t dmc_signature[DMC_SIGNATURE_SIZE - 4];
 
 uint32_t dmc_crc32(uint32_t crc, const uint8_t *data, size_t size);
@@ -53,7 +57,8 @@ uint32_t dmc_crc32(uint32_t crc, const uint8_t *data, size_t size);
 typedef struct dmc_header {
     uint32_t vertex_count, triangle_count, frame_count, segment_count;
     uint32_t segment_frames, anchor_count, flags, mode;
-    uint64_t reserved; /* 0 (the anchors are listed in ANCH) */
+    uint32_t patch_vertices; /* mode 0: the Laplacian's patch size P (patches.h); 0: one Laplacian */
+    uint32_t reserved;       /* 0 */
     double fps, start_frame, sampling;
     double average_edge_length;
 } dmc_header;

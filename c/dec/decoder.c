@@ -131,8 +131,8 @@ struct dmc_decoder {
     int have_neighbours;        /* lap built */
     int have_solver;
     dmc_laplacian lap;
-    dmc_cholesky *chol;
-    dmc_cholesky *geo_chol;     /* the geometric stage's factor, refactored per segment */
+    dmc_lap_factor *chol;
+    dmc_lap_factor *geo_chol;     /* the geometric stage's factor, refactored per segment */
 };
 
 static dmc_status stick(dmc_decoder *d, dmc_status st, dmc_error *err)
@@ -224,8 +224,8 @@ void dmc_decoder_destroy(dmc_decoder *d)
     dmc_vmap_free(&alloc, &d->vmap);
     dmc_free(&alloc, d->vmap_raw);
     dmc_laplacian_free(&alloc, &d->lap);
-    dmc_cholesky_destroy(d->chol);
-    dmc_cholesky_destroy(d->geo_chol);
+    dmc_lap_factor_destroy(d->chol);
+    dmc_lap_factor_destroy(d->geo_chol);
     alloc = d->budget.user;
     dmc_free(&alloc, d);
 }
@@ -291,6 +291,11 @@ static dmc_status decode_head(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
         return dmc_fail(err, DMC_ERROR_UNSUPPORTED, "HEAD: FAMC mode (2) needs a decoder built with FAMC (this one "
                         "was built with DMC_NO_FAMC; the dmc-decoder package loads its FAMC module for such files)");
 #endif
+#ifdef DMC_NO_PATCHES
+    if (h->patch_vertices)
+        return dmc_fail(err, DMC_ERROR_UNSUPPORTED, "HEAD: patches of %u vertices need the whole decoder (this one "
+                        "has DMC_NO_PATCHES; the dmc-decoder package loads its FAMC module)", h->patch_vertices);
+#endif
     d->stage = STAGE_CONN;
     return DMC_OK;
 }
@@ -351,6 +356,7 @@ static dmc_status decode_anch(dmc_decoder *d, const uint8_t *p, size_t n, dmc_er
 static dmc_status build_neighbours(dmc_decoder *d, dmc_error *err)
 {
     dmc_status st = dmc_laplacian_build(&d->alloc, d->header.vertex_count, d->triangles, d->header.triangle_count,
+                                        d->header.patch_vertices,
                                         d->anchors, d->header.mode == 0 ? d->header.anchor_count : 0, &d->lap, err);
     if (st == DMC_OK)
         d->have_neighbours = 1;
@@ -362,7 +368,7 @@ static dmc_status build_neighbours(dmc_decoder *d, dmc_error *err)
 static dmc_status check_factor_paid(const dmc_decoder *d, size_t coded, const char *what, dmc_error *err)
 {
     dmc_cholesky_info info;
-    dmc_cholesky_get_info(d->chol, &info);
+    dmc_lap_factor_info(d->chol, &info);
     if ((uint64_t)coded + 16 < DMC_FACTOR_BYTES(info.flops))
         return dmc_fail(err, DMC_ERROR_FORMAT,
                         "SEGM %u: %s (%llu flops) needs at least %llu coded bytes, the segment has %zu",
@@ -401,7 +407,7 @@ static double row_step(const dmc_decoder *d, const int32_t *exps, double step, s
 
 /* Solves local columns [l0, l1) of a chunk's q (stride K) with the factor
  * chol of lap's normal matrix into features (local column l at l V). */
-static dmc_status solve_columns(dmc_decoder *d, const dmc_laplacian *lap, dmc_cholesky *chol, const int32_t *q,
+static dmc_status solve_columns(dmc_decoder *d, const dmc_laplacian *lap, dmc_lap_factor *chol, const int32_t *q,
                                 uint32_t K, uint32_t l0, uint32_t l1, float *features, dmc_error *err)
 {
     if (l0 >= l1)

@@ -4,6 +4,7 @@
 #include "laplacian.h"
 
 #include "cholesky.h"
+#include "patches.h"
 
 #include <string.h>
 
@@ -15,12 +16,46 @@ uint64_t dmc_splitmix64(uint64_t *state)
     return z ^ (z >> 31);
 }
 
+#ifndef DMC_NO_PATCHES
+/* Keeps of each vertex's neighbours those in its own patch or an earlier
+ * one (FORMAT.md "Patches"), compacting the CSR (offsets, to) in place,
+ * and the labels in lap->patch. */
+static dmc_status cut_patches(const dmc_alloc *alloc, dmc_laplacian *lap, uint32_t *to, uint32_t P,
+                              dmc_error *err)
+{
+    uint32_t V = lap->vertex_count, v, k, u = 0, first;
+    uint32_t *label = dmc_alloc_array(alloc, (size_t)V + 1, sizeof *label);
+    uint32_t *s1 = dmc_alloc_array(alloc, (size_t)V + 1, sizeof *s1);
+    uint32_t *s2 = dmc_alloc_array(alloc, (size_t)V + 1, sizeof *s2);
+    if (!label || !s1 || !s2) {
+        dmc_free(alloc, label);
+        dmc_free(alloc, s1);
+        dmc_free(alloc, s2);
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the Laplacian's patches");
+    }
+    lap->patch_count = dmc_patch_labels(V, lap->offsets, to, P, label, s1, s2);
+    for (v = 0, first = 0; v < V; v++) {
+        uint32_t end = lap->offsets[v + 1];
+        lap->offsets[v] = u;
+        for (k = first; k < end; k++)
+            if (label[to[k]] <= label[v])
+                to[u++] = to[k];
+        first = end;
+    }
+    lap->offsets[V] = u;
+    lap->patch = label;
+    dmc_free(alloc, s1);
+    dmc_free(alloc, s2);
+    return DMC_OK;
+}
+#endif
+
 /* Neighbour CSR from the unique undirected edges: the half-edges bucketed
  * by their first vertex (a counting sort), each bucket sorted and its
  * repeats dropped. The result is the sorted unique (from, to) list, as a
  * comparison sort of the pairs would give, in linear time. */
 static dmc_status build_neighbours(const dmc_alloc *alloc, dmc_laplacian *lap, const uint32_t *tris,
-                                   uint32_t T, dmc_error *err)
+                                   uint32_t T, uint32_t patch_vertices, dmc_error *err)
 {
     uint32_t V = lap->vertex_count, v;
     size_t i, u, n;
@@ -63,6 +98,18 @@ static dmc_status build_neighbours(const dmc_alloc *alloc, dmc_laplacian *lap, c
     }
     lap->offsets[V] = (uint32_t)u;
     dmc_free(alloc, start);
+#ifdef DMC_NO_PATCHES
+    (void)patch_vertices; /* the decoder refuses such files at HEAD */
+#else
+    if (patch_vertices > 0 && patch_vertices < V) {
+        dmc_status st = cut_patches(alloc, lap, to, patch_vertices, err);
+        if (st != DMC_OK) {
+            dmc_free(alloc, to);
+            return st;
+        }
+        u = lap->offsets[V];
+    }
+#endif
     lap->neighbours = dmc_alloc_array(alloc, u + 1, sizeof(uint32_t));
     if (!lap->neighbours) {
         dmc_free(alloc, to);
@@ -150,17 +197,18 @@ void dmc_laplacian_free(const dmc_alloc *alloc, dmc_laplacian *lap)
     dmc_free(alloc, lap->offsets);
     dmc_free(alloc, lap->neighbours);
     dmc_free(alloc, lap->anchors);
+    dmc_free(alloc, lap->patch);
     memset(lap, 0, sizeof *lap);
 }
 
 dmc_status dmc_laplacian_build(const dmc_alloc *alloc, uint32_t V, const uint32_t *tris, uint32_t T,
-                               const uint32_t *anchors, uint32_t anchor_count, dmc_laplacian *lap,
-                               dmc_error *err)
+                               uint32_t patch_vertices, const uint32_t *anchors, uint32_t anchor_count,
+                               dmc_laplacian *lap, dmc_error *err)
 {
     dmc_status st;
     memset(lap, 0, sizeof *lap);
     lap->vertex_count = V;
-    st = build_neighbours(alloc, lap, tris, T, err);
+    st = build_neighbours(alloc, lap, tris, T, patch_vertices, err);
     if (st == DMC_OK)
         st = set_anchors(alloc, lap, anchors, anchor_count, err);
     if (st != DMC_OK)
@@ -343,77 +391,3 @@ oom:
     return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the normal matrix");
 }
 
-dmc_status dmc_laplacian_factor(const dmc_alloc *alloc, const dmc_laplacian *lap, dmc_factor_stage stage,
-                                struct dmc_cholesky **out, dmc_error *err)
-{
-    uint32_t *colptr = NULL, *rowind = NULL;
-    double *values = NULL;
-    dmc_cholesky *chol = NULL;
-    dmc_cholesky_info info;
-    dmc_status st;
-
-    *out = NULL;
-    st = dmc_laplacian_normal_matrix(alloc, lap, &colptr, &rowind, &values, err);
-    if (st == DMC_OK)
-        st = dmc_cholesky_analyze(alloc, lap->vertex_count, colptr, rowind, &chol, err);
-    if (st == DMC_OK) {
-        dmc_cholesky_get_info(chol, &info);
-        if (info.stored > DMC_FACTOR_MAX_ENTRIES(info.nnz_a))
-            st = dmc_fail(err, DMC_ERROR_TOO_LARGE,
-                          "the Laplacian's factor would need %llu entries, more than 64 times its "
-                          "%llu (the mesh is not mesh-like enough to code)",
-                          (unsigned long long)info.stored, (unsigned long long)info.nnz_a);
-    }
-    if (st == DMC_OK && stage == DMC_FACTOR_NUMERIC)
-        st = dmc_cholesky_numeric(chol, values, err);
-    dmc_free(alloc, colptr);
-    dmc_free(alloc, rowind);
-    dmc_free(alloc, values);
-    if (st != DMC_OK || stage == DMC_FACTOR_CHECK) {
-        dmc_cholesky_destroy(chol);
-        return st;
-    }
-    *out = chol;
-    return DMC_OK;
-}
-
-dmc_status dmc_laplacian_solve_columns(const dmc_alloc *alloc, const dmc_laplacian *lap, dmc_cholesky *chol,
-                                       const int32_t *q, uint32_t B, uint32_t c0, uint32_t c1,
-                                       const double *steps, float *features, dmc_error *err)
-{
-    uint32_t V = lap->vertex_count, N = lap->anchor_count, n = c1 - c0, i, j;
-    double *y = dmc_alloc_array(alloc, ((size_t)V + N) * n + 1, sizeof *y);
-    double *x = dmc_alloc_array(alloc, (size_t)V * n + 1, sizeof *x);
-    dmc_status st = DMC_OK;
-    if (!y || !x) {
-        st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the feature solve");
-        goto done;
-    }
-    for (i = 0; i < V + N; i++)
-        for (j = 0; j < n; j++)
-            y[(size_t)i * n + j] = q[(size_t)i * B + c0 + j] * steps[i];
-    dmc_laplacian_apply_transpose(lap, y, n, x);
-    st = dmc_cholesky_solve(chol, x, n, err);
-    if (st == DMC_OK)
-        for (i = 0; i < V; i++)
-            for (j = 0; j < n; j++)
-                features[(size_t)(c0 + j) * V + i] = (float)x[(size_t)i * n + j];
-done:
-    dmc_free(alloc, y);
-    dmc_free(alloc, x);
-    return st;
-}
-
-dmc_status dmc_laplacian_refactor(const dmc_alloc *alloc, const dmc_laplacian *lap, dmc_cholesky *chol,
-                                  dmc_error *err)
-{
-    uint32_t *colptr = NULL, *rowind = NULL;
-    double *values = NULL;
-    dmc_status st = dmc_laplacian_normal_matrix(alloc, lap, &colptr, &rowind, &values, err);
-    if (st == DMC_OK)
-        st = dmc_cholesky_numeric(chol, values, err);
-    dmc_free(alloc, colptr);
-    dmc_free(alloc, rowind);
-    dmc_free(alloc, values);
-    return st;
-}

@@ -55,7 +55,9 @@ static void bucket_insert(buckets *b, uint32_t v, uint32_t d)
 
 /* Breadth-first from the `count` sources in queue[0..count): every vertex
  * whose distance falls is moved to its new bucket. A vertex enters the
- * queue at most once per call (its first visit is its shortest). */
+ * queue at most once per call (its first visit is its shortest). Within
+ * patches: a patch is solved before the later ones that list it, so their
+ * anchors do not hold its seam. */
 static void relax_from(const dmc_laplacian *mesh, buckets *b, uint32_t *queue, uint32_t count)
 {
     uint32_t head = 0, tail = count;
@@ -63,6 +65,8 @@ static void relax_from(const dmc_laplacian *mesh, buckets *b, uint32_t *queue, u
         uint32_t x = queue[head++], k;
         for (k = mesh->offsets[x]; k < mesh->offsets[x + 1]; k++) {
             uint32_t y = mesh->neighbours[k];
+            if (mesh->patch && mesh->patch[y] != mesh->patch[x])
+                continue;
             if (b->dist[x] + 1 < b->dist[y]) {
                 if (b->dist[y] != NONE)
                     bucket_unlink(b, y);

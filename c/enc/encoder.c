@@ -55,6 +55,7 @@ void dmc_encoder_params_default(dmc_encoder_params *p)
     p->vertex_map = NULL;
     p->part_values = 0;
     p->threads = 0;
+    p->patch_vertices = 0;
 }
 
 void dmc_buffer_free(const dmc_allocator *allocator, void *buffer)
@@ -124,6 +125,9 @@ dmc_status dmc_enc_check_params(const dmc_encoder_params *p, dmc_error *err)
                         "step adaptation %g: must be within 0..2 or DMC_STEP_ADAPT_AUTO", p->step_adapt);
     if (p->basis_count > 65535)
         return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "%u basis vectors: at most 65535", p->basis_count);
+    if (p->patch_vertices != 0 && p->patch_vertices < DMC_PATCH_MIN)
+        return dmc_fail(err, DMC_ERROR_INVALID_ARGUMENT, "patches of %u vertices: 0 (automatic) or at least %u",
+                        p->patch_vertices, DMC_PATCH_MIN);
     return DMC_OK;
 }
 
@@ -164,8 +168,8 @@ static double average_edge_length(const dmc_animation *anim, const dmc_laplacian
                 uint32_t n = lap->neighbours[j];
                 const float *a, *b;
                 double dx, dy, dz;
-                if (n < i)
-                    continue;
+                if (n < i && !(lap->patch && lap->patch[n] != lap->patch[i]))
+                    continue; /* each edge once: a row lists a neighbour in an earlier patch alone */
                 a = p + 3 * (size_t)new_to_old[i];
                 b = p + 3 * (size_t)new_to_old[n];
                 dx = (double)a[0] - b[0];
@@ -749,13 +753,13 @@ done:
  * is handed back there rather than destroyed (it is the decoder's factor
  * of lap's Tutte normal matrix: the plan's, should lap be chosen). */
 static dmc_status placement_error(const encoder_state *e, const dmc_laplacian *lap,
-                                  const segment_work *w, double *error, dmc_cholesky **keep, dmc_error *err)
+                                  const segment_work *w, double *error, dmc_lap_factor **keep, dmc_error *err)
 {
     uint32_t V = e->anim->vertex_count, B = w->basis_count, v, j;
     int32_t *q = NULL;
     float *x = NULL;
     double sum = 0.0;
-    dmc_cholesky *chol = NULL;
+    dmc_lap_factor *chol = NULL;
     dmc_status st = dmc_laplacian_factor(e->alloc, lap, DMC_FACTOR_NUMERIC, &chol, err);
     if (st == DMC_OK)
         st = dmc_enc_segment_quantise(e, lap, w, &q, err);
@@ -779,7 +783,7 @@ static dmc_status placement_error(const encoder_state *e, const dmc_laplacian *l
         chol = NULL;
     }
 done:
-    dmc_cholesky_destroy(chol);
+    dmc_lap_factor_destroy(chol);
     dmc_free(e->alloc, q);
     dmc_free(e->alloc, x);
     return st;
@@ -793,7 +797,8 @@ static dmc_status placed_laplacian(const encoder_state *e, const uint32_t *tris,
     dmc_status st = dmc_anchors_place(e->alloc, e->neighbours, anchors, seed, &list, &count, err);
     memset(lap, 0, sizeof *lap); /* freeable whatever fails */
     if (st == DMC_OK)
-        st = dmc_laplacian_build(e->alloc, e->anim->vertex_count, tris, T, list, count, lap, err);
+        st = dmc_laplacian_build(e->alloc, e->anim->vertex_count, tris, T, e->patch_vertices, list, count, lap,
+                                 err);
     dmc_free(e->alloc, list);
     return st;
 }
@@ -813,7 +818,7 @@ typedef struct anchor_trials_job {
     dmc_status *status;
     dmc_error *err;
     dmc_laplacian *laps; /* each trial's, kept for the one chosen */
-    dmc_cholesky **factors; /* each trial's factor, or NULL: not kept */
+    dmc_lap_factor **factors; /* each trial's factor, or NULL: not kept */
     uint32_t first;
 } anchor_trials_job;
 
@@ -852,7 +857,7 @@ static dmc_status trials_round_end(anchor_trials_job *job, uint32_t t0, uint32_t
     }
     for (t = 0; job->factors && t < t1; t++)
         if (st != DMC_OK || t != *chosen || !carry) {
-            dmc_cholesky_destroy(job->factors[t]);
+            dmc_lap_factor_destroy(job->factors[t]);
             job->factors[t] = NULL;
         }
     return st;
@@ -874,7 +879,7 @@ static dmc_status trials_round_end(anchor_trials_job *job, uint32_t t0, uint32_t
  * would add one: 0.8 GB at 452k vertices). */
 static dmc_status choose_anchors(encoder_state *e, const uint32_t *tris, uint32_t T, uint32_t anchors,
                                  const segment_work *w, dmc_laplacian *lap, uint64_t *seed_out,
-                                 dmc_cholesky **factor_out, dmc_error *err)
+                                 dmc_lap_factor **factor_out, dmc_error *err)
 {
     uint32_t trials = e->params->anchor_trials ? e->params->anchor_trials : 1, t, t0, t1, chosen = 0;
     uint32_t threads = e->params->threads, concurrent;
@@ -896,7 +901,7 @@ static dmc_status choose_anchors(encoder_state *e, const uint32_t *tris, uint32_
         dmc_status *status = dmc_alloc_array(e->alloc, trials, sizeof *status);
         dmc_error *errors = dmc_alloc_zeroed(e->alloc, trials, sizeof *errors);
         dmc_laplacian *laps = dmc_alloc_zeroed(e->alloc, trials, sizeof *laps);
-        dmc_cholesky **factors = factor_out ? dmc_alloc_zeroed(e->alloc, trials, sizeof *factors) : NULL;
+        dmc_lap_factor **factors = factor_out ? dmc_alloc_zeroed(e->alloc, trials, sizeof *factors) : NULL;
         if (!job || !error || !status || !errors || !laps || (factor_out && !factors))
             st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the anchor trials");
         else {
@@ -934,7 +939,7 @@ static dmc_status choose_anchors(encoder_state *e, const uint32_t *tris, uint32_
             }
         }
         for (t = 0; factors && t < trials; t++) /* none but after an error */
-            dmc_cholesky_destroy(factors[t]);
+            dmc_lap_factor_destroy(factors[t]);
         dmc_free(e->alloc, factors);
         dmc_free(e->alloc, laps);
         dmc_free(e->alloc, job);
@@ -951,8 +956,8 @@ static dmc_status choose_anchors(encoder_state *e, const uint32_t *tris, uint32_
 void dmc_enc_plan_close(encoder_plan *p)
 {
     dmc_enc_segment_free(&p->alloc, &p->first);
-    dmc_cholesky_destroy(p->tutte);
-    dmc_cholesky_destroy(p->geometric);
+    dmc_lap_factor_destroy(p->tutte);
+    dmc_lap_factor_destroy(p->geometric);
     dmc_laplacian_free(&p->alloc, &p->lap);
     dmc_laplacian_free(&p->alloc, &p->neighbours);
     dmc_free(&p->alloc, p->new_to_old);
@@ -994,6 +999,17 @@ dmc_status dmc_enc_plan_geometric(encoder_plan *p, dmc_error *err)
     return st;
 }
 
+/* The patch size in force (HEAD.patch_vertices): params' where it cuts the
+ * mesh, in Laplacian mode; automatic, DMC_PATCH_VERTICES_AUTO on meshes of
+ * more than two such patches, whose factor would otherwise fill in. */
+static uint32_t patch_size(const dmc_encoder_params *params, uint32_t V)
+{
+    uint32_t P = params->patch_vertices ? params->patch_vertices : DMC_PATCH_VERTICES_AUTO;
+    if (params->mode != DMC_MODE_LAPLACIAN || P >= V || (!params->patch_vertices && V / 2 < P))
+        return 0;
+    return P;
+}
+
 /* pca_basis: how many PCA vectors segment 0 keeps (at least params'). */
 dmc_status dmc_enc_plan_open(encoder_plan *p, const dmc_animation *anim, const dmc_encoder_params *params,
                              const dmc_allocator *allocator, uint32_t pca_basis, dmc_error *err)
@@ -1033,7 +1049,8 @@ dmc_status dmc_enc_plan_open(encoder_plan *p, const dmc_animation *anim, const d
         goto done;
     }
     /* the neighbours (not the anchors) give the edge length */
-    st = dmc_laplacian_build(&p->alloc, V, p->tris, T, NULL, 0, &p->neighbours, err);
+    e->patch_vertices = patch_size(params, V);
+    st = dmc_laplacian_build(&p->alloc, V, p->tris, T, e->patch_vertices, NULL, 0, &p->neighbours, err);
     if (st != DMC_OK)
         goto done;
     anchors = params->anchor_count ? params->anchor_count
@@ -1081,7 +1098,7 @@ dmc_status dmc_enc_plan_open(encoder_plan *p, const dmc_animation *anim, const d
     } else {
         /* refuse what the decoder would refuse: the same limits, checked
          * with the decoder's own symbolic factorisation */
-        struct dmc_cholesky *none = NULL;
+        dmc_lap_factor *none = NULL;
         /* the geometric stage solves its first columns as the decoder does,
          * so it needs the decoder's factor (the chosen trial's, when it was
          * kept); without it, the same symbolic check */
@@ -1103,10 +1120,10 @@ dmc_status dmc_enc_plan_open(encoder_plan *p, const dmc_animation *anim, const d
         }
         if (st == DMC_OK) {
             dmc_cholesky_info info;
-            dmc_cholesky_get_info(p->tutte ? p->tutte : none, &info);
+            dmc_lap_factor_info(p->tutte ? p->tutte : none, &info);
             p->factor_flops = info.flops;
         }
-        dmc_cholesky_destroy(none);
+        dmc_lap_factor_destroy(none);
     }
 done:
     dmc_free(&p->alloc, old_to_new);
@@ -1156,6 +1173,7 @@ dmc_status dmc_enc_plan_write_prefix(const encoder_plan *p, int keep_order, cons
     h.anchor_count = p->e.params->mode != DMC_MODE_LAPLACIAN ? 1 : p->lap.anchor_count;
     h.flags = keep_order ? DMC_FLAG_PERMUTATION : 0;
     h.mode = (uint32_t)p->e.params->mode;
+    h.patch_vertices = p->e.patch_vertices;
     h.fps = anim->timing.fps;
     h.start_frame = anim->timing.start_frame;
     h.sampling = anim->timing.sampling;

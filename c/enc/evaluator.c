@@ -16,7 +16,7 @@ struct dmc_encoder_evaluator {
     dmc_encoder_params params; /* the plan's e.params points here */
     encoder_plan plan;
     segment_work *segments;    /* every segment's PCA, kept */
-    dmc_cholesky *tutte;       /* the decoder's factor of the Tutte normal matrix,
+    dmc_lap_factor *tutte;       /* the decoder's factor of the Tutte normal matrix,
                                   where the plan has none (no geometry columns) */
     uint64_t prefix_bytes;
     dmc_buf file, chunk;       /* scratch, reused */
@@ -59,7 +59,7 @@ void dmc_encoder_evaluator_destroy(dmc_encoder_evaluator *ev)
             dmc_enc_segment_free(&alloc, &ev->segments[i]);
         dmc_free(&alloc, ev->segments);
     }
-    dmc_cholesky_destroy(ev->tutte);
+    dmc_lap_factor_destroy(ev->tutte);
     dmc_buf_free(&ev->file);
     dmc_buf_free(&ev->chunk);
     dmc_free(&alloc, ev->features);

@@ -26,15 +26,16 @@ typedef struct encoder_state {
     const dmc_encoder_params *params;
     const uint32_t *new_to_old;
     const dmc_laplacian *lap;
-    const dmc_laplacian *neighbours; /* the mesh's neighbour lists, coder order */
+    const dmc_laplacian *neighbours; /* the mesh's neighbour lists, coder order (cut into patches) */
+    uint32_t patch_vertices;    /* HEAD.patch_vertices: the patch size in force, 0 for none */
     double edge_length;
     double k, qb;               /* the quantisers in force (the optimiser varies them) */
     uint32_t basis_count;       /* the basis vectors in force */
     const uint32_t *predictors; /* Coddyc: the traversal's parallelograms */
     const uint32_t *tris;       /* the triangles in coder numbering */
-    dmc_cholesky *tutte;        /* the decoder's factor of the Tutte normal matrix
+    dmc_lap_factor *tutte;        /* the decoder's factor of the Tutte normal matrix
                                    (Laplacian mode with geometry columns) */
-    dmc_cholesky *geometric;    /* the same pattern, refactored with each segment's
+    dmc_lap_factor *geometric;    /* the same pattern, refactored with each segment's
                                    geometric weights */
     int tutte_last_use;         /* nothing needs tutte after this segment's geometric
                                    stage, which may then refactor tutte itself */
@@ -85,9 +86,9 @@ typedef struct encoder_plan {
     uint32_t segment_count, segment_frames;
     dmc_buf conn;      /* the CONN payload, padded */
     segment_work first; /* segment 0, projected with the plan's parameters */
-    dmc_cholesky *tutte; /* the decoder's factor (geometry columns only) */
+    dmc_lap_factor *tutte; /* the decoder's factor (geometry columns only) */
     uint64_t factor_flops; /* the decoder's factorisation work (mode 0), for rule 5 */
-    dmc_cholesky *geometric; /* its pattern, for the geometric stage's factors
+    dmc_lap_factor *geometric; /* its pattern, for the geometric stage's factors
                                 (dmc_enc_plan_geometric; NULL with one segment
                                 in dmc_encode, which refactors tutte) */
 } encoder_plan;
@@ -115,7 +116,7 @@ void dmc_enc_round_column(const encoder_state *e, const dmc_laplacian *lap, cons
                           const double *parts, double *y, int32_t *q, int weight);
 dmc_status dmc_enc_segment_quantise(const encoder_state *e, const dmc_laplacian *lap,
                                     const segment_work *w, int32_t **q_out, dmc_error *err);
-dmc_status dmc_enc_decoder_solve(const encoder_state *e, const dmc_laplacian *lap, dmc_cholesky *chol,
+dmc_status dmc_enc_decoder_solve(const encoder_state *e, const dmc_laplacian *lap, dmc_lap_factor *chol,
                                  const segment_work *w, const int32_t *q, uint32_t c0, uint32_t c1,
                                  float *features, dmc_error *err);
 uint32_t dmc_enc_geometry_columns(const encoder_state *e, uint32_t B);

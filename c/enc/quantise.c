@@ -283,7 +283,7 @@ dmc_status dmc_enc_segment_quantise(const encoder_state *e, const dmc_laplacian 
 typedef struct solve_job {
     const encoder_state *e;
     const dmc_laplacian *lap;
-    dmc_cholesky *chol;
+    dmc_lap_factor *chol;
     const int32_t *q;
     const double *steps;
     float *features;
@@ -313,7 +313,7 @@ static void solve_part(void *ctx, uint32_t i, uint32_t worker)
  * j * V, floats), in parts of at most SOLVE_COLUMNS columns, as many a
  * thread, up to `threads` at once (concurrent solves on one factor are
  * safe: cholesky.h). */
-dmc_status dmc_enc_decoder_solve(const encoder_state *e, const dmc_laplacian *lap, dmc_cholesky *chol,
+dmc_status dmc_enc_decoder_solve(const encoder_state *e, const dmc_laplacian *lap, dmc_lap_factor *chol,
                                  const segment_work *w, const int32_t *q, uint32_t c0, uint32_t c1,
                                  float *features, dmc_error *err)
 {
@@ -509,7 +509,7 @@ static void tutte_columns_take(const tutte_columns *tc, uint32_t V, uint32_t N, 
  * geometric stage (e->tutte_last_use), Tutte's itself, so that one numeric
  * factor is held rather than two (the same pattern and analysis: the same
  * bits). */
-static dmc_cholesky *geometric_factor(const encoder_state *e)
+static dmc_lap_factor *geometric_factor(const encoder_state *e)
 {
     return e->tutte_last_use ? e->tutte : e->geometric;
 }
@@ -529,7 +529,7 @@ static dmc_cholesky *geometric_factor(const encoder_state *e)
  * tries the next candidate, or codes the segment with Tutte weights
  * alone); any other error is the caller's to report. */
 static dmc_status geometric_quantise(const encoder_state *e, const segment_work *w, const segment_coded *c,
-                                     const tutte_columns *tc, uint32_t C, uint32_t prior, dmc_cholesky *factor,
+                                     const tutte_columns *tc, uint32_t C, uint32_t prior, dmc_lap_factor *factor,
                                      const double *tutte_column_error, int32_t *q, float *features, dmc_error *err)
 {
     const dmc_alloc *alloc = e->alloc;
@@ -647,7 +647,7 @@ typedef struct geo_candidate {
 
 /* Codes candidate g, refactoring `factor`, and takes its cost. */
 static dmc_status candidate_cost(const encoder_state *e, const segment_work *w, const segment_coded *c,
-                                 const tutte_columns *tc, const double *tutte_column_error, dmc_cholesky *factor,
+                                 const tutte_columns *tc, const double *tutte_column_error, dmc_lap_factor *factor,
                                  geo_candidate *g, dmc_error *err)
 {
     uint32_t V = e->anim->vertex_count;
@@ -672,7 +672,7 @@ typedef struct candidates_job {
     const segment_coded *c;
     const tutte_columns *tc;
     const double *tutte_column_error;
-    dmc_cholesky *shared;
+    dmc_lap_factor *shared;
     geo_candidate *cand;
 } candidates_job;
 
@@ -680,13 +680,13 @@ static void candidate_task(void *ctx, uint32_t i, uint32_t worker)
 {
     candidates_job *job = ctx;
     geo_candidate *g = &job->cand[i];
-    dmc_cholesky *own = NULL;
+    dmc_lap_factor *own = NULL;
     (void)worker;
     g->st = i == 0 ? DMC_OK : dmc_laplacian_factor(job->e.alloc, job->e.lap, DMC_FACTOR_SYMBOLIC, &own, &g->err);
     if (g->st == DMC_OK)
         g->st = candidate_cost(&job->e, job->w, job->c, job->tc, job->tutte_column_error, i == 0 ? job->shared : own,
                                g, &g->err);
-    dmc_cholesky_destroy(own);
+    dmc_lap_factor_destroy(own);
 }
 
 /* The winner so far takes c's arrays' place (the loser's arrays, c's

@@ -264,19 +264,20 @@ class Session {
     }
   }
 
-  // Picks the module once the bytes reach HEAD's coding mode (signature 8
-  // bytes, chunk header 8, the mode a u32 at payload byte 28: file byte
-  // 44; encoders write HEAD first, and the FAMC module reads every file
-  // anyway): FAMC (2) goes to the FAMC module, when it is at hand; then the
-  // kept bytes are decoded. `end`: no more bytes will come.
+  // Picks the module once the bytes reach HEAD's coding mode and patch size
+  // (signature 8 bytes, chunk header 8, then u32s at payload bytes 28 and
+  // 32: file bytes 44 and 48; encoders write HEAD first, and the FAMC
+  // module reads every file anyway): FAMC (mode 2) and patches (a big
+  // mesh) go to the FAMC module, the whole decoder, when it is at hand;
+  // then the kept bytes are decoded. `end`: no more bytes will come.
   pick(end) {
-    var k = this.kept, self = this, w;
-    if (k.length < 48 && !end) return;
-    if (k.length > 47 && new DataView(k.buffer).getUint32(44, true) === 2 && !(w = this.d._famcNow())) {
+    var k = this.kept, self = this, w, h = k.length > 51 && new DataView(k.buffer);
+    if (!h && !end) return;
+    if (h && (h.getUint32(44, true) === 2 || h.getUint32(48, true) !== 0) && !(w = this.d._famcNow())) {
       this.wait = this.wait || this.d.loadFamc().catch(function (e) { self.error = e; });
       if (!end) return;
       // a synchronous call cannot wait for the download
-      var e = new DMCError('DMC_ERROR_UNSUPPORTED', 'a FAMC file: await decoder.loadFamc()');
+      var e = new DMCError('DMC_ERROR_UNSUPPORTED', 'a FAMC file or one with patches: await decoder.loadFamc()');
       e.famc = this.wait;
       throw e;
     }

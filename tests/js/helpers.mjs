@@ -122,8 +122,9 @@ export const PAYLOAD_BUDGET = 39100;
 export const LOADER_BUDGET = 6300;
 export const EMBEDDED_BUDGET = 150000;
 // the FAMC module (dmc_decoder_famc.wasm, gzip -9), which the default entry
-// fetches only for a FAMC file: 41,699 B measured, a small margin above
-export const FAMC_BUDGET = 42000;
+// fetches only for a FAMC file or one with patches: 41,699 B measured, then
+// 43,548 B with the patches (format 5.0), a small margin above
+export const FAMC_BUDGET = 43900;
 
 // CRC-32 (ISO-HDLC) of bytes: the chunks' checksum (FORMAT.md), and PNG's
 export function crc32(bytes) {

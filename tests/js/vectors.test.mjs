@@ -122,6 +122,22 @@ test('the default modules, used directly, refuse FAMC files (DMC_ERROR_UNSUPPORT
   assert.equal(rawDecode('dmc_decoder_famc.wasm', pca).status, 0);
 });
 
+test('files with patches (a big mesh\'s) go to the FAMC module too: the default modules refuse them at HEAD', async () => {
+  const bytes = vector('patches.dmc');
+  for (const file of ['dmc_decoder.wasm', ...(build.simd ? ['dmc_decoder_simd.wasm'] : [])]) {
+    const r = rawDecode(file, bytes);
+    assert.equal(r.status, STATUS.DMC_ERROR_UNSUPPORTED, file);
+    assert.match(r.message, /patches of 256 vertices need a decoder built with them/, file);
+    assert.equal(r.events, 0, file);
+  }
+  assert.equal(rawDecode('dmc_decoder_famc.wasm', bytes).status, 0);
+  // the package switches by itself: stream() waits for the module
+  const d = await createDecoder();
+  let done = 0;
+  for await (const ev of d.stream([bytes.subarray(0, 40), bytes.subarray(40)])) if (ev.type === 'end') done++;
+  assert.equal(done, 1);
+});
+
 test('a FAMC file switches the package to the FAMC module: stream(), push(), decode()', async () => {
   const v = manifest.valid.find((x) => x.file === 'famc.dmc'), bytes = vector(v.file);
   // stream(): waits for the module by itself

@@ -69,7 +69,7 @@ static void test_farthest_points(void **state)
     dmc_laplacian mesh;
     dmc_error err = {0};
     (void)state;
-    assert_int_equal(dmc_laplacian_build(&al, V, tris, T, NULL, 0, &mesh, &err), DMC_OK);
+    assert_int_equal(dmc_laplacian_build(&al, V, tris, T, 0, NULL, 0, &mesh, &err), DMC_OK);
     assert_int_equal(mesh.component_count, 1);
     for (seed = 1; seed <= 8; seed++) {
         uint32_t i;
@@ -102,7 +102,7 @@ static void test_components(void **state)
     dmc_laplacian mesh, lap;
     dmc_error err = {0};
     (void)state;
-    assert_int_equal(dmc_laplacian_build(&al, V, tris, T, NULL, 0, &mesh, &err), DMC_OK);
+    assert_int_equal(dmc_laplacian_build(&al, V, tris, T, 0, NULL, 0, &mesh, &err), DMC_OK);
     assert_int_equal(mesh.component_count, 6);
     assert_int_equal(dmc_anchors_default_count(V, 6), 6 + (V + 40) / 80);
     assert_int_equal(dmc_anchors_place(&al, &mesh, 9, 3, &a, &n, &err), DMC_OK);
@@ -113,17 +113,17 @@ static void test_components(void **state)
     /* four anchors on a 40 x 2 strip: the best radius is 5, the islands'
      * 1; farthest points stay within twice that (measured: 7) */
     assert_true(covering_radius(&mesh, a, n) <= 2 * 5);
-    assert_int_equal(dmc_laplacian_build(&al, V, tris, T, a, n, &lap, &err), DMC_OK);
+    assert_int_equal(dmc_laplacian_build(&al, V, tris, T, 0, a, n, &lap, &err), DMC_OK);
     assert_int_equal(lap.anchor_count, 9);
     dmc_laplacian_free(&al, &lap);
     /* a list that leaves a component out, or does not ascend, is refused */
-    assert_int_equal(dmc_laplacian_build(&al, V, tris, T, a, n - 1, &lap, &err), DMC_ERROR_FORMAT);
+    assert_int_equal(dmc_laplacian_build(&al, V, tris, T, 0, a, n - 1, &lap, &err), DMC_ERROR_FORMAT);
     assert_non_null(strstr(err.message, "1 of the mesh's 6 components hold no anchor"));
     {
         uint32_t t = a[0];
         a[0] = a[1];
         a[1] = t;
-        assert_int_equal(dmc_laplacian_build(&al, V, tris, T, a, n, &lap, &err), DMC_ERROR_FORMAT);
+        assert_int_equal(dmc_laplacian_build(&al, V, tris, T, 0, a, n, &lap, &err), DMC_ERROR_FORMAT);
         assert_non_null(strstr(err.message, "not ascending"));
     }
     dmc_free(&al, a);

@@ -78,11 +78,11 @@ static dmc_status build_placed(uint32_t V, const uint32_t *tris, uint32_t T, uin
 {
     dmc_laplacian mesh;
     uint32_t *list = NULL, count = 0;
-    dmc_status st = dmc_laplacian_build(&al, V, tris, T, NULL, 0, &mesh, err);
+    dmc_status st = dmc_laplacian_build(&al, V, tris, T, 0, NULL, 0, &mesh, err);
     if (st == DMC_OK)
         st = dmc_anchors_place(&al, &mesh, anchors, seed, &list, &count, err);
     if (st == DMC_OK)
-        st = dmc_laplacian_build(&al, V, tris, T, list, count, lap, err);
+        st = dmc_laplacian_build(&al, V, tris, T, 0, list, count, lap, err);
     dmc_free(&al, list);
     dmc_laplacian_free(&al, &mesh);
     return st;

@@ -117,6 +117,7 @@ static double step_adapt = 1.0; /* the encoder's defaults unless a vector says o
 static uint32_t geometry_columns = 3;
 static double basis_adapt = 1.0; /* the default */
 static uint32_t part_values = DMC_PART_VALUES_NONE; /* one chunk per segment unless a vector says otherwise */
+static uint32_t patch_vertices = DMC_PATCH_VERTICES_NONE; /* one solve unless a vector says otherwise */
 
 /* Encodes (and destroys) a at the vectors' fixed parameters and these. */
 static uint8_t *encode_mapped(dmc_animation *a, uint32_t B, double qr, uint32_t segment_frames, uint32_t anchors,
@@ -141,6 +142,7 @@ static uint8_t *encode_mapped(dmc_animation *a, uint32_t B, double qr, uint32_t 
     p.geometry_columns = geometry_columns;
     p.vertex_map = vertex_map;
     p.part_values = part_values;
+    p.patch_vertices = patch_vertices;
     if (p.mode == DMC_MODE_FAMC)
         p.famc_residual = qr; /* the other FAMC steps at their defaults */
     check(dmc_encode(a, &p, NULL, &out, size, stats, &err), &err, "encode");
@@ -612,6 +614,12 @@ int main(int argc, char **argv)
                 "graded_steps.dmc's animation with Tutte weights for every basis vector (no geometric stage: SEGM geometry columns 0)",
                 "graded grid 10x8, 16 frames", 5, 6, 0, 0, 0);
     geometry_columns = 3;
+    patch_vertices = 256;
+    add_encoded("patches.dmc",
+                "32 x 24 grid, 12 frames, B = 6, HEAD patch_vertices 256: the normal equations solved patch by patch "
+                "(FORMAT.md \"Patches\")",
+                "grid 32x24, 12 frames", 6, 6, 0, 0, 0);
+    patch_vertices = DMC_PATCH_VERTICES_NONE;
     m = valid[0].bytes;
     ms = valid[0].size;
     {
@@ -665,8 +673,12 @@ int main(int argc, char **argv)
     b[1] = 'X';
     add_invalid("bad_signature.dmc", "signature \\x89XMC", b, ms, "DMC_ERROR_FORMAT", "signature");
     b = copy_bytes(m, ms);
-    b[4] = 5;
-    add_invalid("version_5.dmc", "major version 5", b, ms, "DMC_ERROR_UNSUPPORTED", "version 5.0");
+    b[4] = 6;
+    add_invalid("version_6.dmc", "major version 6", b, ms, "DMC_ERROR_UNSUPPORTED", "version 6.0");
+    b = copy_bytes(m, ms);
+    b[4] = 4;
+    add_invalid("version_4.dmc", "major version 4 (before patches)", b, ms, "DMC_ERROR_UNSUPPORTED",
+                "version 4.0");
     b = copy_bytes(m, ms);
     b[4] = 3;
     add_invalid("version_3.dmc", "major version 3 (before FAMC mode)", b, ms, "DMC_ERROR_UNSUPPORTED",
@@ -864,12 +876,18 @@ int main(int argc, char **argv)
         fix_crc(b, at);
         add_invalid("anchor_list.dmc", "components.dmc with HEAD anchor_count 39 (= V) for its ANCH chunk of 3, CRC valid",
                     b, c->size, "DMC_ERROR_FORMAT", "ANCH: ");
-        /* the anchor seed's old place is reserved */
+        /* HEAD's reserved word */
+        b = copy_bytes(c->bytes, c->size);
+        b[at + 8 + 36] = 1;
+        fix_crc(b, at);
+        add_invalid("head_reserved.dmc", "components.dmc with HEAD byte 36 (reserved) set, CRC valid", b, c->size,
+                    "DMC_ERROR_FORMAT", "reserved field");
+        /* a patch size below the smallest (and one in mode 1: coddyc) */
         b = copy_bytes(c->bytes, c->size);
         b[at + 8 + 32] = 1;
         fix_crc(b, at);
-        add_invalid("head_reserved.dmc", "components.dmc with HEAD byte 32 (reserved) set, CRC valid", b, c->size,
-                    "DMC_ERROR_FORMAT", "reserved field");
+        add_invalid("head_patches.dmc", "components.dmc with HEAD patch_vertices 1 (below 256), CRC valid", b, c->size,
+                    "DMC_ERROR_FORMAT", "patch size");
         /* mode 0 without its anchors */
         {
             size_t anch = chunk_offset(c->bytes, c->size, "ANCH", 0), end = chunk_end(c->bytes, anch);

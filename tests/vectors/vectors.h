@@ -511,6 +511,8 @@ static inline dmc_animation *vec_source(const char *name)
 {
     if (!strcmp(name, "grid 9x7, 40 frames"))
         return vec_grid_animation(9, 7, 40, 0);
+    if (!strcmp(name, "grid 32x24, 12 frames"))
+        return vec_grid_animation(32, 24, 12, 0);
     if (!strcmp(name, "grid 8x6 + 1 unused, 20 frames, shuffled"))
         return vec_shuffle_vertices(vec_grid_animation(8, 6, 20, 1));
     if (!strcmp(name, "grid 6x5, 24 frames"))
