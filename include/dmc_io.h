@@ -340,6 +340,20 @@ dmc_status dmc_gltf_write_scene(const dmc_gltf *gltf, const char *source_path, c
                                 dmc_gltf_stream *streams, uint32_t stream_count,
                                 dmc_gltf_scene_report *report, dmc_error *err);
 
+/* dmcdec model.dmc.glb -o out.glb (c/io/gltf_scene.cpp, docs/GLTF.md): the
+ * scene of a file with DMC_vertex_animation streams (what
+ * dmc_gltf_write_scene writes) written back to out_path as a GLB without
+ * the extension, each stream's frames morph targets of its target
+ * primitives (in their own space at the rest pose, so skins and the other
+ * clips still work) driven by LINEAR weights in the stream's clip. plain:
+ * float views; else quantised, meshopt-compressed target views
+ * (EXT_meshopt_compression and KHR_mesh_quantization required). Errors:
+ * DMC_ERROR_INVALID_ARGUMENT (NULL), DMC_ERROR_FORMAT (no streams, broken
+ * JSON), DMC_ERROR_BAD_DATA (a stream that does not decode or fit its
+ * targets), DMC_ERROR_UNSUPPORTED, DMC_ERROR_TOO_LARGE, DMC_ERROR_IO,
+ * DMC_ERROR_OUT_OF_MEMORY. */
+dmc_status dmc_gltf_unstream_scene(const char *in_path, const char *out_path, int plain, dmc_error *err);
+
 #ifdef __cplusplus
 }
 #endif

@@ -53,9 +53,4 @@ int cli_refuse_same_file(const char *tool, const char *option, const char *out, 
  * missing input), else EXIT_OK. */
 int cli_check_output_dir(const char *tool, const char *option, const char *path);
 
-/* In libdmc (c/io/gltf_scene.cpp, declared in c/io/io_gltf.h, which the
- * tools cannot include): dmcdec model.dmc.glb -o out.glb, the scene with
- * its DMC_vertex_animation streams as morph targets any player plays. */
-dmc_status dmc_gltf_unstream_scene(const char *in_path, const char *out_path, int plain, dmc_error *err);
-
 #endif

@@ -75,33 +75,8 @@ struct glb {
      * ATTRIBUTES (vertex data) or TRIANGLES (an index buffer). */
     size_t compressed(const void *d, size_t count, size_t stride, bool triangles)
     {
-        std::vector<uint8_t> enc;
-        if (triangles) {
-            size_t vertices = 0;
-            for (size_t i = 0; i < count; i++)
-                vertices = std::max<size_t>(vertices, 1 + (stride == 2 ? static_cast<const uint16_t *>(d)[i]
-                                                                      : static_cast<const uint32_t *>(d)[i]));
-            enc.resize(meshopt_encodeIndexBufferBound(count, vertices));
-            enc.resize(stride == 2 ? meshopt_encodeIndexBuffer(enc.data(), enc.size(), static_cast<const uint16_t *>(d), count)
-                                   : meshopt_encodeIndexBuffer(enc.data(), enc.size(), static_cast<const uint32_t *>(d), count));
-        } else {
-            enc.resize(meshopt_encodeVertexBufferBound(count, stride));
-            enc.resize(meshopt_encodeVertexBuffer(enc.data(), enc.size(), d, count, stride));
-        }
-        if (enc.empty())
-            throw failure{DMC_ERROR_INVALID_ARGUMENT, "meshopt could not encode a buffer view"};
-        size_t at = put(enc.data(), enc.size());
-        while (fallback % 4)
-            fallback++;
-        json bv = {{"buffer", 1}, {"byteOffset", fallback}, {"byteLength", count * stride},
-                   {"extensions", {{"EXT_meshopt_compression", {{"buffer", 0}, {"byteOffset", at},
-                                                                {"byteLength", enc.size()}, {"byteStride", stride},
-                                                                {"mode", triangles ? "TRIANGLES" : "ATTRIBUTES"},
-                                                                {"count", count}}}}}};
-        if (!triangles)
-            bv["byteStride"] = stride;
-        fallback += count * stride;
-        return add_view(bv);
+        return add_view(dmc_gltf_io::meshopt_view<json>(bin, &fallback, dmc_gltf_io::meshopt_encode(d, count, stride, triangles),
+                                                        count, stride, triangles, nullptr));
     }
 
     size_t accessor(json a)

@@ -37,6 +37,7 @@ extern "C" {
 #include "io.h"
 }
 #include "gltf_bake.h"
+#include "io_gltf.h"
 #include "dmc_io.h"
 
 #include "gltf_failure.h"
@@ -1287,16 +1288,18 @@ extern "C" dmc_status dmc_gltf_write_scene(const dmc_gltf *gltf, const char *sou
 
 /* ---- the way back: a scene with streams to morph targets any player plays ----
  *
- * dmcdec model.dmc.glb -o out.glb (dmc_gltf_unstream_scene, io_gltf.h). Each
+ * dmcdec model.dmc.glb -o out.glb (dmc_gltf_unstream_scene, dmc_io.h). Each
  * stream's world-space frames become morph targets of its target primitives,
  * in the primitive's own space: at the static pose the clip plays in (the
  * channels a stream replaced are gone, so its nodes and joints stay at their
  * rest transforms) a vertex's local-to-world map is affine (the node's world
  * matrix, or its blended skin matrix), so local = M^-1 world is exact, and
- * skins, materials and the other clips keep working. Position deltas on a
- * power-of-two grid through meshopt's exponential filter, normal deltas as
- * normalised bytes (EXT_meshopt_compression, KHR_mesh_quantization); LINEAR
- * weights, one-hot per frame at the extension's frame times. */
+ * skins, materials and the other clips keep working. Position deltas as
+ * SHORT integers on a power-of-two grid per node, which the node's scale or
+ * its skin's inverse bind matrices put back (write_positions; 32-bit words
+ * through meshopt's exponential filter where that cannot be exact), normal
+ * deltas as normalised bytes (EXT_meshopt_compression, KHR_mesh_quantization);
+ * LINEAR weights, one-hot per frame at the extension's frame times. */
 
 namespace {
 
@@ -1460,7 +1463,6 @@ struct new_bytes {
         if (plain)
             return view(v.data(), v.size() * 4, 12);
         std::vector<uint32_t> filtered(v.size());
-        std::vector<uint8_t> enc(meshopt_encodeVertexBufferBound(count, 12));
         for (size_t i = 0; i < v.size(); i++) {
             double k = std::nearbyint(std::ldexp(static_cast<double>(v[i]), -exp2));
             if (!(std::fabs(k) < 8388608.0))
@@ -1468,10 +1470,23 @@ struct new_bytes {
             filtered[i] = (static_cast<uint32_t>(exp2) << 24) | (static_cast<uint32_t>(static_cast<int32_t>(k)) & 0xFFFFFFu);
             v[i] = static_cast<float>(std::ldexp(k, exp2));
         }
-        enc.resize(meshopt_encodeVertexBuffer(enc.data(), enc.size(), filtered.data(), count, 12));
-        if (enc.empty())
-            fail(DMC_ERROR_INVALID_ARGUMENT, "meshopt could not encode a buffer view");
-        return compressed_view(enc, count, 12, "EXPONENTIAL");
+        return compressed_view(dmc_gltf_io::meshopt_encode(filtered.data(), count, 12, false), count, 12, "EXPONENTIAL");
+    }
+
+    /* count VEC3s as SHORT integers k, the values k 2^e (4 shorts a vertex,
+     * meshopt compressed); the values are replaced by the k. */
+    size_t short3(std::vector<float> &v, int exp2)
+    {
+        size_t count = v.size() / 3;
+        std::vector<int16_t> q(count * 4, 0);
+        for (size_t i = 0; i < v.size(); i++) {
+            double k = std::nearbyint(std::ldexp(static_cast<double>(v[i]), -exp2));
+            if (!(std::fabs(k) <= 32767.0))
+                fail(DMC_ERROR_TOO_LARGE, "a morph target value %g does not fit 16 bits of a 2^%d grid", v[i], exp2);
+            q[i / 3 * 4 + i % 3] = static_cast<int16_t>(k);
+            v[i] = static_cast<float>(k);
+        }
+        return compressed_view(dmc_gltf_io::meshopt_encode(q.data(), count, 8, false), count, 8, nullptr);
     }
 
     /* Normal deltas as normalised bytes (KHR_mesh_quantization), 4 a vertex,
@@ -1484,34 +1499,12 @@ struct new_bytes {
         std::vector<int8_t> q(count * 4, 0);
         for (size_t i = 0; i < v.size(); i++)
             q[i / 3 * 4 + i % 3] = static_cast<int8_t>(std::lround(std::max(-1.0f, std::min(1.0f, v[i])) * 127.0f));
-        std::vector<uint8_t> enc(meshopt_encodeVertexBufferBound(count, 4));
-        enc.resize(meshopt_encodeVertexBuffer(enc.data(), enc.size(), q.data(), count, 4));
-        if (enc.empty())
-            fail(DMC_ERROR_INVALID_ARGUMENT, "meshopt could not encode a buffer view");
-        return compressed_view(enc, count, 4, nullptr);
+        return compressed_view(dmc_gltf_io::meshopt_encode(q.data(), count, 4, false), count, 4, nullptr);
     }
 
     size_t compressed_view(const std::vector<uint8_t> &enc, size_t count, size_t stride, const char *filter)
     {
-        json bv = json::object();
-        while (fallback % 4)
-            fallback++;
-        bv["buffer"] = 1;
-        bv["byteOffset"] = fallback;
-        bv["byteLength"] = count * stride;
-        bv["byteStride"] = stride;
-        json e = json::object();
-        e["buffer"] = 0;
-        e["byteOffset"] = append(bin, enc.data(), enc.size(), 0);
-        e["byteLength"] = enc.size();
-        e["byteStride"] = stride;
-        e["mode"] = "ATTRIBUTES";
-        if (filter)
-            e["filter"] = filter;
-        e["count"] = count;
-        bv["extensions"]["EXT_meshopt_compression"] = e;
-        fallback += count * stride;
-        o["bufferViews"].push_back(bv);
+        o["bufferViews"].push_back(dmc_gltf_io::meshopt_view<json>(bin, &fallback, enc, count, stride, false, filter));
         return o["bufferViews"].size() - 1;
     }
 
@@ -1575,18 +1568,33 @@ void rest_normals(const dmc_gltf_primitive &p, const uint32_t *group, std::vecto
 }
 
 /* What one target primitive of one stream contributes. */
+/* The position targets of one stream on one primitive, written once every
+ * stream has added its own (the compressed output: the node's grid depends
+ * on all of them). */
+struct pending_positions {
+    long node, mesh, primitive; /* the output's node, mesh, primitive */
+    long reader_mesh;           /* the reader's mesh and primitive (it skips points and lines) */
+    uint32_t reader_primitive;
+    bool skinned;
+    std::vector<float> dp; /* F * count * 3 local deltas, frame-major */
+    uint32_t count;
+    int exp2;                 /* this one's own grid: 2^exp2 */
+    std::vector<size_t> accessors; /* one a frame, filled by write_positions */
+};
+
 struct unstream_ctx {
     const source &s;
     const dmc_gltf_scene &sc;
     const std::vector<double> &world, &joint_mats; /* per node; per skin joint (skin_base) */
     const std::vector<size_t> &skin_base;
     new_bytes &nb;
+    std::vector<pending_positions> pending; /* compressed only */
 };
 
 /* The F position (and normal) targets of one target primitive: local =
  * M^-1 world at the rest pose, minus what the primitive shows there. */
-void add_stream_targets(unstream_ctx &c, json &prim, const unstream_stream &st, const json &t, const std::string &what,
-                        const std::vector<std::vector<float>> &normals)
+void add_stream_targets(unstream_ctx &c, json &prim, long out_mesh, const unstream_stream &st, const json &t,
+                        const std::string &what, const std::vector<std::vector<float>> &normals)
 {
     long node = t["node"].get<long>(), mesh = t["mesh"].get<long>(), pi = t["primitive"].get<long>();
     uint32_t first = t["firstVertex"].get<uint32_t>(), count = t["vertexCount"].get<uint32_t>();
@@ -1608,23 +1616,16 @@ void add_stream_targets(unstream_ctx &c, json &prim, const unstream_stream &st, 
     bool skinned = nd.skin >= 0 && p.influences;
     /* normal targets are deltas from the rest pose's computed normals (not
      * the authored ones, whatever their storage): zero where nothing moves,
-     * and the authored shading kept */
+     * and the authored shading kept. A primitive without NORMAL gets none:
+     * a player shades it flat from the positions it draws (glTF 2.0 asks so),
+     * as the source is shown, and that follows the targets by itself */
     std::vector<float> base_n;
     const json *attrs = member(jm["primitives"][static_cast<size_t>(pi)], "attributes");
     const json *old_targets = member(prim, "targets");
     bool no_targets = !old_targets || old_targets->empty();
-    bool has_normal = attrs && attrs->contains("NORMAL");
-    bool added = !has_normal && prim.contains("attributes") && prim["attributes"].contains("NORMAL"); /* by an earlier stream */
-    bool want_normals = (has_normal || added) && (no_targets || (*old_targets)[0].contains("NORMAL"));
-    if (want_normals || (attrs && !has_normal && no_targets))
+    bool want_normals = attrs && attrs->contains("NORMAL") && (no_targets || (*old_targets)[0].contains("NORMAL"));
+    if (want_normals)
         rest_normals(p, &st.group[first], base_n);
-    if (attrs && !has_normal && !added && no_targets) {
-        /* no normals (a player shades it flat): the rest pose's smooth
-         * normals, so that the normal targets have a base */
-        prim["attributes"]["NORMAL"] = c.nb.accessor(vec3_accessor(c.nb.view(base_n.data(), base_n.size() * 4), 0,
-                                                                   count, nullptr, false));
-        want_normals = true;
-    }
     std::vector<float> dp(static_cast<size_t>(count) * st.F * 3), dn(want_normals ? dp.size() : 0);
     for (uint32_t v = 0; v < count; v++) {
         double m[16] = {0}, inv[9], rest[3];
@@ -1685,7 +1686,8 @@ void add_stream_targets(unstream_ctx &c, json &prim, const unstream_stream &st, 
         extent = std::max(extent, hi[q] - lo[q]);
     int e = extent > 0 ? static_cast<int>(std::floor(std::log2(extent / 16383.0))) : -20;
     e = std::max(-100, std::min(100, e));
-    size_t pv = c.nb.vec3(dp, e), nv = want_normals ? c.nb.snorm8(dn) : 0;
+    size_t pv = c.nb.plain ? c.nb.vec3(dp, e) : 0, nv = want_normals ? c.nb.snorm8(dn) : 0;
+    pending_positions pend{node, out_mesh, pi, mesh, bp, skinned, {}, count, e, {}};
     json extra = json::object(); /* attributes of the older targets we do not compute: zero */
     if (old_targets && !old_targets->empty())
         for (auto it = (*old_targets)[0].begin(); it != (*old_targets)[0].end(); ++it)
@@ -1702,7 +1704,10 @@ void add_stream_targets(unstream_ctx &c, json &prim, const unstream_stream &st, 
     for (uint32_t f = 0; f < st.F; f++) {
         json tj = json::object();
         size_t off = static_cast<size_t>(f) * count;
-        tj["POSITION"] = c.nb.accessor(vec3_accessor(pv, off * 12, count, &dp[off * 3], true));
+        if (c.nb.plain)
+            tj["POSITION"] = c.nb.accessor(vec3_accessor(pv, off * 12, count, &dp[off * 3], true));
+        else
+            pend.accessors.push_back(tj["POSITION"] = c.nb.accessor(json::object())); /* write_positions fills it */
         if (want_normals) {
             json na = vec3_accessor(nv, off * (c.nb.plain ? 12 : 4), count, nullptr, false);
             if (!c.nb.plain) {
@@ -1714,6 +1719,216 @@ void add_stream_targets(unstream_ctx &c, json &prim, const unstream_stream &st, 
         for (auto it = extra.begin(); it != extra.end(); ++it)
             tj[it.key()] = it.value();
         prim["targets"].push_back(tj);
+    }
+    if (!c.nb.plain) {
+        pend.dp = std::move(dp);
+        c.pending.push_back(std::move(pend));
+    }
+}
+
+/* How many times the output refers to accessor a (meshes, skins, animations,
+ * instancing): a rewrite in place needs one. */
+size_t accessor_uses(const json &o, size_t a)
+{
+    size_t n = 0;
+    auto count = [&](const json *x) {
+        if (x && x->is_object())
+            for (auto it = x->begin(); it != x->end(); ++it)
+                n += it.value().is_number_unsigned() && it.value().get<size_t>() == a;
+    };
+    for (const json &m : o.value("meshes", json::array()))
+        for (const json &p : m.value("primitives", json::array())) {
+            count(member(p, "attributes"));
+            n += member(p, "indices") && p["indices"].is_number_unsigned() && p["indices"].get<size_t>() == a;
+            for (const json &t : p.value("targets", json::array()))
+                count(&t);
+        }
+    for (const json &k : o.value("skins", json::array()))
+        n += member(k, "inverseBindMatrices") && k["inverseBindMatrices"] == a;
+    for (const json &an : o.value("animations", json::array()))
+        for (const json &sp : an.value("samplers", json::array()))
+            n += (sp.value("input", json()) == a) + (sp.value("output", json()) == a);
+    for (const json &nd : o.value("nodes", json::array()))
+        if (const json *e = member(nd, "extensions"))
+            if (const json *i = member(*e, "EXT_mesh_gpu_instancing"))
+                count(member(*i, "attributes"));
+    return n;
+}
+
+/* Can the node's mesh take integer targets on a grid 2^e, its positions
+ * divided by 2^e and 2^e put back by a transform? Only where that is exact,
+ * and the same for glTF and three.js: every primitive of the node's (own)
+ * mesh is a stream's, none had targets of the source's; a skinned node
+ * (whose transform glTF ignores) through its inverse bind matrices, when
+ * its rest world matrix has no translation (three applies it before the
+ * skin, and a scale then commutes with it); another node through its own
+ * scale, when it has no children, camera, extensions or animated TRS. */
+bool can_scale(const unstream_ctx &c, const json &o, long node, const std::vector<pending_positions *> &list,
+               size_t targets_before)
+{
+    const json &nd = o["nodes"][static_cast<size_t>(node)];
+    const json &m = o["meshes"][static_cast<size_t>(list[0]->mesh)];
+    std::set<long> prims;
+    for (const pending_positions *p : list) {
+        prims.insert(p->primitive);
+        if (p->skinned != list[0]->skinned)
+            return false;
+    }
+    if (targets_before != 0 || prims.size() != array_size(m, "primitives"))
+        return false;
+    for (const json &p : m["primitives"]) {
+        const json *a = member(p, "attributes");
+        if (!a || !member(*a, "POSITION") || !(*a)["POSITION"].is_number_unsigned())
+            return false;
+    }
+    if (list[0]->skinned) {
+        const double *w = &c.world[16 * static_cast<size_t>(node)];
+        return w[12] == 0 && w[13] == 0 && w[14] == 0 && member(nd, "skin") && nd["skin"].is_number_unsigned() &&
+               nd["skin"].get<size_t>() < c.sc.skin_count;
+    }
+    if (member(nd, "skin") || array_size(nd, "children") || member(nd, "camera") || member(nd, "extensions"))
+        return false;
+    for (const json &e : o.value("extensionsUsed", json::array()))
+        if (e == "KHR_animation_pointer")
+            return false;
+    for (const json &an : o.value("animations", json::array()))
+        for (const json &ch : an.value("channels", json::array())) {
+            const json *t = member(ch, "target");
+            if (t && t->value("node", json()) == node && t->value("path", std::string()) != "weights")
+                return false;
+        }
+    return true;
+}
+
+/* Divides a primitive's POSITION by 2^e (exact: a power of two), in place
+ * when it is float data only it uses, else as a new float accessor. */
+void scale_positions(unstream_ctx &c, json &o, json &prim, const dmc_gltf_primitive &p, int e)
+{
+    size_t a = prim["attributes"]["POSITION"].get<size_t>();
+    json &acc = o["accessors"][a];
+    bool in_place = acc.value("componentType", 0) == 5126 && !acc.value("normalized", false) && !member(acc, "sparse") &&
+                    member(acc, "bufferView") && accessor_uses(o, a) == 1 && acc.value("count", uint64_t{0}) == p.vertex_count;
+    std::vector<float> v(static_cast<size_t>(p.vertex_count) * 3);
+    for (size_t i = 0; i < v.size(); i++)
+        v[i] = static_cast<float>(std::ldexp(static_cast<double>(p.positions[i]), -e));
+    if (in_place) {
+        const json &bv = o["bufferViews"][acc["bufferView"].get<size_t>()];
+        size_t stride = bv.value("byteStride", size_t{12}), at = bv.value("byteOffset", size_t{0}) + acc.value("byteOffset", size_t{0});
+        if (at + (p.vertex_count ? (p.vertex_count - 1) * stride + 12 : 0) > c.nb.bin.size())
+            in_place = false;
+        else
+            for (size_t i = 0; i < p.vertex_count; i++)
+                memcpy(c.nb.bin.data() + at + i * stride, &v[3 * i], 12);
+    }
+    json na = vec3_accessor(in_place ? acc["bufferView"].get<size_t>() : c.nb.view(v.data(), v.size() * 4), 0,
+                            p.vertex_count, v.data(), true);
+    if (in_place) {
+        acc["min"] = na["min"];
+        acc["max"] = na["max"];
+    } else {
+        prim["attributes"]["POSITION"] = c.nb.accessor(na);
+    }
+}
+
+/* The compressed position targets, once every stream has added its own: per
+ * node, SHORT integers on one grid 2^e (the coarsest of its views' own, then
+ * coarser until every delta fits 16 bits) with 2^e in a transform and the
+ * positions divided by it (can_scale); elsewhere each view in 32-bit words
+ * through meshopt's EXPONENTIAL filter on its own grid. */
+void write_positions(unstream_ctx &c, json &o, const std::map<long, size_t> &first_new)
+{
+    std::map<long, std::vector<pending_positions *>> by_node;
+    for (pending_positions &p : c.pending)
+        by_node[p.node].push_back(&p);
+    for (auto &entry : by_node) {
+        long node = entry.first;
+        std::vector<pending_positions *> &list = entry.second;
+        bool scaled = can_scale(c, o, node, list, first_new.at(list[0]->mesh));
+        int e = -100;
+        double big = 0;
+        for (const pending_positions *p : list) {
+            e = std::max(e, p->exp2);
+            for (float x : p->dp)
+                big = std::max(big, std::fabs(static_cast<double>(x)));
+        }
+        while (std::ldexp(big, -e) >= 32767.0 && e < 100)
+            e++;
+        for (pending_positions *p : list) {
+            size_t pv = scaled ? c.nb.short3(p->dp, e) : c.nb.vec3(p->dp, p->exp2);
+            for (size_t f = 0; f < p->accessors.size(); f++) {
+                size_t off = f * p->count;
+                json a = vec3_accessor(pv, off * (scaled ? 8 : 12), p->count, &p->dp[off * 3], true);
+                if (scaled) {
+                    a["componentType"] = 5122;
+                    for (const char *k : {"min", "max"})
+                        for (json &x : a[k])
+                            x = static_cast<int>(x.get<float>());
+                }
+                o["accessors"][p->accessors[f]] = a;
+            }
+            std::vector<float>().swap(p->dp);
+        }
+        if (!scaled)
+            continue;
+        json &nd = o["nodes"][static_cast<size_t>(node)];
+        json &m = o["meshes"][static_cast<size_t>(list[0]->mesh)];
+        std::set<long> done;
+        for (const pending_positions *p : list)
+            if (done.insert(p->primitive).second)
+                scale_positions(c, o, m["primitives"][static_cast<size_t>(p->primitive)],
+                                c.sc.meshes[p->reader_mesh].primitives[p->reader_primitive], e);
+        double k = std::ldexp(1.0, e);
+        if (list[0]->skinned) {
+            /* IBM' = IBM diag(2^e, 2^e, 2^e, 1): the joints see the positions they saw */
+            size_t skin = nd["skin"].get<size_t>();
+            const dmc_gltf_skin &sk = c.sc.skins[skin];
+            std::vector<float> ibm(static_cast<size_t>(sk.joint_count) * 16);
+            for (size_t i = 0; i < ibm.size(); i++)
+                ibm[i] = static_cast<float>(sk.inverse_bind[i] * (i % 16 < 12 ? k : 1.0));
+            size_t users = 0;
+            for (const json &n : o["nodes"])
+                users += n.value("skin", json()) == skin;
+            json &js = o["skins"][skin];
+            const json *old = member(js, "inverseBindMatrices");
+            size_t oa = old && old->is_number_unsigned() ? old->get<size_t>() : SIZE_MAX;
+            const json *acc = oa < array_size(o, "accessors") ? &o["accessors"][oa] : nullptr;
+            const json *bv = acc && member(*acc, "bufferView") ? &o["bufferViews"][(*acc)["bufferView"].get<size_t>()] : nullptr;
+            size_t at = bv ? bv->value("byteOffset", size_t{0}) + acc->value("byteOffset", size_t{0}) : 0;
+            if (users == 1 && bv && accessor_uses(o, oa) == 1 && acc->value("componentType", 0) == 5126 &&
+                !member(*acc, "sparse") && acc->value("count", uint64_t{0}) == sk.joint_count &&
+                bv->value("byteStride", size_t{64}) == 64 && at + ibm.size() * 4 <= c.nb.bin.size()) {
+                memcpy(c.nb.bin.data() + at, ibm.data(), ibm.size() * 4); /* its only user: in place */
+                json &a = o["accessors"][oa];
+                if (member(a, "min") || member(a, "max")) {
+                    std::vector<float> lo(16, HUGE_VALF), hi(16, -HUGE_VALF);
+                    for (size_t i = 0; i < ibm.size(); i++) {
+                        lo[i % 16] = std::min(lo[i % 16], ibm[i]);
+                        hi[i % 16] = std::max(hi[i % 16], ibm[i]);
+                    }
+                    a["min"] = lo;
+                    a["max"] = hi;
+                }
+            } else {
+                json a = json::object();
+                a["bufferView"] = c.nb.view(ibm.data(), ibm.size() * 4);
+                a["componentType"] = 5126;
+                a["count"] = sk.joint_count;
+                a["type"] = "MAT4";
+                if (users > 1) { /* the other nodes keep theirs */
+                    o["skins"].push_back(js);
+                    nd["skin"] = o["skins"].size() - 1;
+                }
+                o["skins"][nd["skin"].get<size_t>()]["inverseBindMatrices"] = c.nb.accessor(a);
+            }
+        } else if (member(nd, "matrix")) {
+            for (int i = 0; i < 12; i++)
+                nd["matrix"][static_cast<size_t>(i)] = nd["matrix"][static_cast<size_t>(i)].get<double>() * k;
+        } else {
+            json sc = member(nd, "scale") ? nd["scale"] : json::array({1.0, 1.0, 1.0});
+            for (json &x : sc)
+                x = x.get<double>() * k;
+            nd["scale"] = sc;
+        }
     }
 }
 
@@ -1876,7 +2091,7 @@ void unstream(const char *in_path, const char *out_path, bool plain)
     if (!o.contains("bufferViews"))
         o["bufferViews"] = json::array();
     new_bytes nb{o, bin, plain};
-    unstream_ctx c{s, sc, world, joint_mats, skin_base, nb};
+    unstream_ctx c{s, sc, world, joint_mats, skin_base, nb, {}};
     /* a mesh used by several nodes gets a copy per streamed node: the local
      * positions differ with the node */
     std::vector<long> users(array_size(o, "meshes"), 0), out_mesh(array_size(o, "nodes"), -1);
@@ -1931,7 +2146,7 @@ void unstream(const char *in_path, const char *out_path, bool plain)
             json &prim = m["primitives"][static_cast<size_t>(pi)];
             uint32_t before = static_cast<uint32_t>(array_size(prim, "targets"));
             first_new.emplace(out_mesh[node], before);
-            add_stream_targets(c, prim, st[i], t, what, normals);
+            add_stream_targets(c, prim, out_mesh[node], st[i], t, what, normals);
             if (nodes_done.insert(node).second)
                 channels.push_back({node, before});
         }
@@ -1940,6 +2155,7 @@ void unstream(const char *in_path, const char *out_path, bool plain)
             pad_targets(nb, o["meshes"][static_cast<size_t>(out_mesh[ch.first])]);
         }
     }
+    write_positions(c, o, first_new);
     /* the weights, once every stream has added its targets (the width is the final count) */
     std::vector<json> samplers(st.size(), json::array()), chans(st.size(), json::array());
     for (const pending_channel &pc : pending) {

@@ -44,17 +44,80 @@ dmc_status dmc_gltf_write_compact(const char *path, uint32_t V, uint32_t F, dmc_
                                   const float *positions, const uint32_t *triangles, uint32_t T,
                                   const float *texcoords, dmc_error *err);
 
-/* dmcdec model.dmc.glb -o out.glb (gltf_scene.cpp): the scene of a file
- * with DMC_vertex_animation streams written back as a GLB without the
- * extension, each stream's frames morph targets of its target primitives
- * (in their own space at the rest pose, so skins and the other clips still
- * work) driven by LINEAR weights in the stream's clip. plain: float views;
- * else quantised, meshopt-compressed target views (EXT_meshopt_compression
- * and KHR_mesh_quantization required). */
-dmc_status dmc_gltf_unstream_scene(const char *in_path, const char *out_path, int plain, dmc_error *err);
-
 #ifdef __cplusplus
 }
+
+/* For the C++ writers (gltf_compact.cpp, gltf_scene.cpp; after internal.h):
+ * their EXT_meshopt_compression buffer views, written one way. */
+#include <algorithm>
+#include <vector>
+
+#include <meshoptimizer.h>
+
+#include "gltf_failure.h"
+
+namespace dmc_gltf_io {
+
+/* count elements of stride bytes encoded by libmeshoptimizer: a vertex
+ * buffer, or (triangles) an index buffer of 2- or 4-byte indices. */
+inline std::vector<uint8_t> meshopt_encode(const void *d, size_t count, size_t stride, bool triangles)
+{
+    std::vector<uint8_t> enc;
+    if (triangles) {
+        size_t vertices = 0;
+        for (size_t i = 0; i < count; i++)
+            vertices = std::max<size_t>(vertices, 1 + (stride == 2 ? static_cast<const uint16_t *>(d)[i]
+                                                                  : static_cast<const uint32_t *>(d)[i]));
+        enc.resize(meshopt_encodeIndexBufferBound(count, vertices));
+        enc.resize(stride == 2 ? meshopt_encodeIndexBuffer(enc.data(), enc.size(), static_cast<const uint16_t *>(d), count)
+                               : meshopt_encodeIndexBuffer(enc.data(), enc.size(), static_cast<const uint32_t *>(d), count));
+    } else {
+        enc.resize(meshopt_encodeVertexBufferBound(count, stride));
+        enc.resize(meshopt_encodeVertexBuffer(enc.data(), enc.size(), d, count, stride));
+    }
+    if (enc.empty())
+        fail(DMC_ERROR_INVALID_ARGUMENT, "meshopt could not encode a buffer view");
+    return enc;
+}
+
+/* The buffer view of meshopt's bytes enc: they go to bin (buffer 0, at a
+ * multiple of 4), the count * stride decoded bytes are laid out in buffer 1
+ * (the fallback without data) from *fallback rounded up to 4, which then
+ * moves past them. triangles: mode TRIANGLES (no byteStride on the view),
+ * else ATTRIBUTES with filter (or none: NULL). Json: nlohmann's json or
+ * ordered_json; the keys in the order buffer, byteOffset, byteLength,
+ * byteStride, extensions (as the scene writer has always written them). */
+template <class Json>
+Json meshopt_view(std::vector<uint8_t> &bin, size_t *fallback, const std::vector<uint8_t> &enc, size_t count,
+                  size_t stride, bool triangles, const char *filter)
+{
+    while (bin.size() % 4)
+        bin.push_back(0);
+    size_t at = bin.size();
+    bin.insert(bin.end(), enc.begin(), enc.end());
+    while (*fallback % 4)
+        (*fallback)++;
+    Json bv = Json::object();
+    bv["buffer"] = 1;
+    bv["byteOffset"] = *fallback;
+    bv["byteLength"] = count * stride;
+    if (!triangles)
+        bv["byteStride"] = stride;
+    Json e = Json::object();
+    e["buffer"] = 0;
+    e["byteOffset"] = at;
+    e["byteLength"] = enc.size();
+    e["byteStride"] = stride;
+    e["mode"] = triangles ? "TRIANGLES" : "ATTRIBUTES";
+    if (filter)
+        e["filter"] = filter;
+    e["count"] = count;
+    bv["extensions"]["EXT_meshopt_compression"] = e;
+    *fallback += count * stride;
+    return bv;
+}
+
+} // namespace dmc_gltf_io
 #endif
 
 #endif

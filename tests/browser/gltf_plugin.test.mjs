@@ -30,7 +30,7 @@ import { after, before, test } from 'node:test';
 import { execFileSync } from 'node:child_process';
 import { copyFileSync, existsSync, mkdirSync, readFileSync, writeFileSync } from 'node:fs';
 import { join } from 'node:path';
-import { ARTEFACTS, NODE_MODULES, OUT, SHARED, launch, missing } from './helpers.mjs';
+import { ARTEFACTS, NODE_MODULES, OUT, SHARED, launch, missing, pixelDiff } from './helpers.mjs';
 import { startServer } from '../../examples/web/server.mjs';
 
 const GLTF = join(SHARED, 'gltf');
@@ -268,24 +268,9 @@ T.shots = (keys, t, shadowed = false) => {
     if (home) home.add(gltf.scene); else scene.remove(gltf.scene);
   }
   shadows(false);
-  const b = images[0], diffs = [];
-  for (const a of images.slice(1)) {
-    let max = 0, over0 = 0, over2 = 0, over8 = 0, sum = 0, lit = 0;
-    const levels = new Set();
-    for (let i = 0; i < a.length; i += 4) {
-      const d = Math.max(Math.abs(a[i] - b[i]), Math.abs(a[i + 1] - b[i + 1]), Math.abs(a[i + 2] - b[i + 2]));
-      max = Math.max(max, d);
-      sum += d;
-      if (d > 0) over0++;
-      if (d > 2) over2++;
-      if (d > 8) over8++;
-      if (Math.abs(b[i] - 28) + Math.abs(b[i + 1] - 31) + Math.abs(b[i + 2] - 36) > 24) { lit++; levels.add(b[i] >> 2); }
-    }
-    const n = a.length / 4;
-    diffs.push({ max, mean: sum / n, over0: over0 / n, over2: over2 / n, over8: over8 / n, lit: lit / n, shades: levels.size });
-  }
-  return { diffs, shots };
+  return { diffs: images.slice(1).map((a) => pixelDiff(a, images[0])), shots };
 };
+${pixelDiff}
 
 // ms per frame of an AnimationMixer playing the stream's clip: mixer.update
 // (the main thread's work) and update + render + a 1-pixel readPixels (which

@@ -63,3 +63,25 @@ export { chunks, crc32 } from '../js/helpers.mjs';
 export function read(path) {
   return new Uint8Array(readFileSync(path));
 }
+
+// The pixel differences of two RGBA readPixels images a and b of the test
+// pages (three.test.mjs, gltf_plugin.test.mjs): per pixel the largest
+// channel difference; its max, mean, the shares of pixels over 0, 2 and 8;
+// and b's pixels that are not the pages' background 0x1c1f24 (lit) in how
+// many shades. It runs in the page: each PAGE inlines its source
+// (`${pixelDiff}`), so it uses nothing outside itself.
+export function pixelDiff(a, b) {
+  let max = 0, over0 = 0, over2 = 0, over8 = 0, sum = 0, lit = 0;
+  const levels = new Set();
+  for (let i = 0; i < a.length; i += 4) {
+    const d = Math.max(Math.abs(a[i] - b[i]), Math.abs(a[i + 1] - b[i + 1]), Math.abs(a[i + 2] - b[i + 2]));
+    max = Math.max(max, d);
+    sum += d;
+    if (d > 0) over0++;
+    if (d > 2) over2++;
+    if (d > 8) over8++;
+    if (Math.abs(b[i] - 28) + Math.abs(b[i + 1] - 31) + Math.abs(b[i + 2] - 36) > 24) { lit++; levels.add(b[i] >> 2); }
+  }
+  const n = a.length / 4;
+  return { max, mean: sum / n, over0: over0 / n, over2: over2 / n, over8: over8 / n, lit: lit / n, shades: levels.size };
+}

@@ -18,7 +18,7 @@ import assert from 'node:assert/strict';
 import { after, before, test } from 'node:test';
 import { existsSync, mkdirSync, writeFileSync } from 'node:fs';
 import { join } from 'node:path';
-import { ARTEFACTS, NODE_MODULES, SHARED, encode, launch, missing, read, testAnimation } from './helpers.mjs';
+import { ARTEFACTS, NODE_MODULES, SHARED, encode, launch, missing, pixelDiff, read, testAnimation } from './helpers.mjs';
 import { startServer } from '../../examples/web/server.mjs';
 
 const skip = missing() || (!existsSync(join(NODE_MODULES, 'three', 'package.json')) && 'three is not in build/node (make web-npm)') ||
@@ -121,20 +121,9 @@ T.compare = (f) => {
   const b = pixels();
   shots.cpu = renderer.domElement.toDataURL();
   mesh.visible = true; ref.visible = false;
-  let max = 0, over0 = 0, over2 = 0, over8 = 0, sum = 0, lit = 0;
-  const levels = new Set();
-  for (let i = 0; i < a.length; i += 4) {
-    const d = Math.max(Math.abs(a[i] - b[i]), Math.abs(a[i + 1] - b[i + 1]), Math.abs(a[i + 2] - b[i + 2]));
-    max = Math.max(max, d);
-    sum += d;
-    if (d > 0) over0++;
-    if (d > 2) over2++;
-    if (d > 8) over8++;
-    if (Math.abs(b[i] - 28) + Math.abs(b[i + 1] - 31) + Math.abs(b[i + 2] - 36) > 24) { lit++; levels.add(b[i] >> 2); }
-  }
-  const n = a.length / 4;
-  return { frame: mesh.frame, max, mean: sum / n, over0: over0 / n, over2: over2 / n, over8: over8 / n, lit: lit / n, shades: levels.size, shots };
+  return { frame: mesh.frame, ...pixelDiff(a, b), shots };
 };
+${pixelDiff}
 
 // the GPU's positions (mode 0) or vertex normals (mode 1) of frame f, read
 // back: one point per vertex into a float render target

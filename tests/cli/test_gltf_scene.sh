@@ -38,7 +38,7 @@ CesiumMan.glb:0:0
 MorphStressTest.gltf:all:Individuals,Pulse,TheWave
 AnimatedMorphCube.gltf:0:Square"
 PER_UNSTREAM=3
-TOTAL=$((7 * PER_CASE + 5 + 5 * PER_COMPRESS + 2 + 4 * PER_UNSTREAM + 3))
+TOTAL=$((7 * PER_CASE + 5 + 5 * PER_COMPRESS + 2 + 4 * PER_UNSTREAM + 4))
 plan $TOTAL
 
 if [ ! -r "$G/Fox.glb" ] || [ ! -r "$G/MorphStressTest.gltf" ]; then
@@ -354,7 +354,9 @@ expect "--compress needs a .glb" 2 'compress needs a .glb output' "$D" "$TMP/c.d
 # skin) at the key times against the clip's .dmc decoded (dmcenc --clip C
 # --gltf-order, the stream's bytes), in half-steps of extent / 16383: the
 # local grid is a power of two at most that fine, its per-axis half step
-# turned by the node's or skin's rotation is at most sqrt(3) of them.
+# turned by the node's or skin's rotation is at most sqrt(3) of them. (The
+# grid is the node's, the coarsest of its streams' own: MorphStressTest's
+# three streams on one node measure 0.998-0.9999.)
 cat > "$TMP/play.mjs" <<'JS'
 import { readFileSync } from 'node:fs';
 import { resolve } from 'node:path';
@@ -406,7 +408,10 @@ for (const f of [0, 1, Math.floor(F / 2), F - 1]) {
   }
   count = g;
 }
-const normals = meshes.every((m) => m.geometry.morphAttributes.normal);
+// normal targets where the primitive has NORMAL; where it has none (Fox), no
+// normal targets and three's flat shading, as the source is drawn
+const normals = meshes.every((m) => (m.geometry.attributes.normal ? !!m.geometry.morphAttributes.normal
+  : !m.geometry.morphAttributes.normal && [m.material].flat().every((x) => x.flatShading)));
 console.log(`${(worst / (ext / 16383 / 2)).toFixed(4)} ${count === V ? 'all' : count + '/' + V} ${normals ? 'normals' : 'no-normals'}`);
 JS
 # the target nodes of stream CLIP of a scene (in the stream's order; 0: the unnamed clip)
@@ -425,8 +430,23 @@ while IFS=: read -r model clip clips; do
     "$E" "$G/$model" --clip "$clip" -o "$TMP/u.dmc.glb" -q
     if "$D" "$TMP/u.dmc.glb" -o "$TMP/u.glb" -q; then
         echo "# $model: source $(wc -c < "$G/$model"), .dmc.glb $(wc -c < "$TMP/u.dmc.glb"), dmcdec of it $(wc -c < "$TMP/u.glb") bytes"
-        if ! grep -q DMC_vertex_animation "$TMP/u.glb" && grep -q '"EXT_meshopt_compression"' "$TMP/u.glb"; then ok "$model: dmcdec of the scene: no DMC_vertex_animation, meshopt-compressed targets"
-        else not_ok "$model: dmcdec of the scene: extensions" "$(head -c 300 "$TMP/u.glb" | tr -c '[:print:]' ' ')"; fi
+        # a primitive has NORMAL in the output where it had in the source: none
+        # is added where a player shades the source flat (Fox)
+        nrm=$(python3 - "$G/$model" "$TMP/u.glb" <<'PY'
+import json, struct, sys
+def j(p):
+    b = open(p, "rb").read()
+    return json.loads(b[20:20 + struct.unpack_from("<I", b, 12)[0]]) if b[:4] == b"glTF" else json.loads(b)
+s, o = j(sys.argv[1]), j(sys.argv[2])
+has = lambda g, m: ["NORMAL" in p["attributes"] for p in g["meshes"][m]["primitives"]]
+print("same" if all(has(s, n["mesh"]) == has(o, m["mesh"]) for n, m in zip(s["nodes"], o["nodes"]) if "mesh" in n) else "differ")
+PY
+)
+        # every shared model's target nodes take 16-bit targets (no 32-bit EXPONENTIAL views)
+        if ! grep -q DMC_vertex_animation "$TMP/u.glb" && grep -q '"EXT_meshopt_compression"' "$TMP/u.glb" &&
+           ! grep -q '"EXPONENTIAL"' "$TMP/u.glb" && [ "$nrm" = same ]; then
+            ok "$model: dmcdec of the scene: no DMC_vertex_animation, meshopt-compressed 16-bit targets, NORMAL where the source has it"
+        else not_ok "$model: dmcdec of the scene: extensions, NORMAL $nrm" "$(head -c 300 "$TMP/u.glb" | tr -c '[:print:]' ' ')"; fi
     else not_ok "$model: dmcdec of the scene" "dmcdec failed"; fi
     if [ -z "$HAVE_VALIDATOR" ]; then skip_case "$model: dmcdec of the scene: validator" "no glTF-Validator"
     else
@@ -444,7 +464,7 @@ while IFS=: read -r model clip clips; do
             res="$res $c:$(node "$TMP/play.mjs" "$NODE_MODULES" "$TMP/u.glb" "$name" "$TMP/u.pc2" $(stream_nodes "$TMP/u.dmc.glb" "$c") 2>&1 | tr ' ' /)"
         done
         bad=$(echo "$res" | tr ' ' '\n' | awk -F'[:/]' 'NF && !($2 <= 1.8 && $3 == "all" && $4 == "normals")')
-        if [ -z "$bad" ]; then ok "$model: three.js plays every streamed clip of the scene within sqrt(3) half-steps, with normal targets:$res"
+        if [ -z "$bad" ]; then ok "$model: three.js plays every streamed clip of the scene within sqrt(3) half-steps, with normal targets (flat shading without NORMAL):$res"
         else not_ok "$model: three.js plays the scene's clips" "$res"; fi
     fi
 done <<UNSTREAM_CASES
@@ -459,6 +479,29 @@ else
     v=$(validate "$TMP/up.glb" | head -n 1)
     if in_range "${1:-x}" 0 0.01 && [ "$v" = "0 0" ] && ! grep -q EXT_meshopt "$TMP/up.glb"; then ok "Fox: dmcdec --plain of the scene: float targets, valid, three.js within $1 half-steps"
     else not_ok "Fox: dmcdec --plain of the scene" "$* / validator $v"; fi
+fi
+# a node that cannot take a scale (here: it has a child) keeps 32-bit targets
+# through meshopt's EXPONENTIAL filter, on each view's own grid: the same bound
+python3 - "$G/AnimatedMorphCube.gltf" "$TMP/kid.gltf" <<'PY'
+import base64, json, os, sys
+j = json.load(open(sys.argv[1]))
+j["nodes"].append({"name": "child"})
+j["nodes"][0]["children"] = [len(j["nodes"]) - 1]
+for b in j["buffers"]:  # embedded: the copy is elsewhere than its .bin
+    d = open(os.path.join(os.path.dirname(sys.argv[1]), b["uri"]), "rb").read()
+    b["uri"] = "data:application/octet-stream;base64," + base64.b64encode(d).decode()
+json.dump(j, open(sys.argv[2], "w"))
+PY
+if [ -z "$HAVE_VALIDATOR" ] || [ ! -d "$NODE_MODULES/three" ]; then skip_case "32-bit targets" "no three.js"
+else
+    "$E" "$TMP/kid.gltf" -o "$TMP/kid.dmc.glb" -q && "$D" "$TMP/kid.dmc.glb" -o "$TMP/kid.glb" -q &&
+        "$E" "$TMP/kid.gltf" --gltf-order -o "$TMP/kid.dmc" -q && "$D" "$TMP/kid.dmc" -o "$TMP/kid.pc2" -q
+    # shellcheck disable=SC2046
+    set -- $(node "$TMP/play.mjs" "$NODE_MODULES" "$TMP/kid.glb" Square "$TMP/kid.pc2" 0 2>&1)
+    v=$(validate "$TMP/kid.glb" | head -n 1)
+    if in_range "${1:-x}" 0.25 1.8 && [ "${2:-}" = all ] && [ "$v" = "0 0" ] && grep -q '"EXPONENTIAL"' "$TMP/kid.glb"; then
+        ok "a streamed node with a child: 32-bit EXPONENTIAL targets, valid, three.js within $1 half-steps"
+    else not_ok "a streamed node with a child" "$* / validator $v / $(grep -c EXPONENTIAL "$TMP/kid.glb") EXPONENTIAL"; fi
 fi
 "$E" "$G/SimpleSkin.gltf" -o "$TMP/ss.dmc.gltf" -q
 expect "a scene without streams is refused" 1 'no DMC_vertex_animation streams' "$D" "$TMP/ss.dmc.gltf" -o "$TMP/x.glb"

@@ -2,7 +2,10 @@
 // checked by others' code: Khronos' glTF-Validator (no errors, no warnings)
 // and three.js's GLTFLoader + AnimationMixer (the frame three.js shows at
 // time f / fps is the frame dmcdec decodes; within the grid's half step for
-// the compressed GLB). The npm
+// the compressed GLB). And Fox's Survey streamed (dmcenc --clip Survey -o
+// x.dmc.glb) as three.js shows it against the source's own skinned
+// animation (tests/bench/gltf_three_error.mjs): through dmc-decoder/three's
+// plugin and through dmcdec's GLB of the scene. The npm
 // packages come from build/node-gltf (`make gltf-node`); without them, or
 // without ../shared/data/gltf, the tests are skipped.
 import assert from 'node:assert/strict';
@@ -13,6 +16,7 @@ import { join } from 'node:path';
 import { pathToFileURL } from 'node:url';
 import { test } from 'node:test';
 import { ROOT, OUT, SHARED, haveShared } from './helpers.mjs';
+import { measure } from '../bench/gltf_three_error.mjs';
 
 const NODE = join(ROOT, process.env.GLTF_NODE || 'build/node-gltf', 'node_modules');
 const haveModules = existsSync(join(NODE, 'three', 'package.json')) && existsSync(join(NODE, 'gltf-validator'));
@@ -131,6 +135,38 @@ test('dmcdec default GLB (quantised, meshopt): glTF-Validator finds nothing, thr
         }
         assert.ok(worst <= bound, `${file} frame ${f}: three.js shows ${worst} away from the decoded frame (bound ${bound})`);
       }
+    }
+  } finally {
+    rmSync(dir, { recursive: true, force: true });
+  }
+});
+
+// measured (dmcenc defaults, three@0.160.1 of build/node-gltf): the plugin at
+// the frame times 4.83e-3 of the diagonal at most, RMS 1.13e-3, halfway
+// between frames 4.75e-3 and 1.10e-3 (the codec's error: the stream's
+// linear blend adds nothing visible); the scene's dmcdec GLB the same up to
+// its grid (sqrt(3) half-steps of 1/16383 of an extent, at most the diagonal)
+test('Fox Survey in three.js against the source: the plugin and the scene\'s dmcdec GLB within the measured error', {
+  skip: skip || (!existsSync(join(ROOT, 'js', 'dist', 'three.mjs')) && 'js/dist is not built (make js)'),
+}, async () => {
+  const dir = mkdtempSync(join(tmpdir(), 'dmc-gltf-'));
+  try {
+    const src = join(SHARED, 'gltf', 'Fox.glb'), scene = join(dir, 'fox.dmc.glb'), glb = join(dir, 'fox.glb');
+    execFileSync(join(OUT, 'bin', 'dmcenc'), [src, '--clip', 'Survey', '-o', scene, '-q']);
+    execFileSync(join(OUT, 'bin', 'dmcdec'), [scene, '-o', glb, '-q']);
+    const r = await measure(src, scene, [glb], NODE);
+    assert.equal(r.length, 1);
+    const [s] = r, grid = Math.sqrt(3) / 2 / 16383;
+    assert.deepEqual([s.name, s.vertices, s.frames], ['Survey', 1728, 104]);
+    for (const [what, e, max, rms] of [['frames', s.plugin.frames, 4.9e-3, 1.15e-3], ['between', s.plugin.mid, 4.8e-3, 1.12e-3]]) {
+      assert.ok(e.max <= max && e.rms <= rms, `the plugin ${what}: ${e.max} / ${e.rms} of the diagonal (bounds ${max} / ${rms})`);
+      // and not below the codec's error: a measurement comparing the plugin with itself would pass the bound above
+      assert.ok(e.max > 1e-3, `the plugin ${what}: ${e.max}, less than the codec's error`);
+    }
+    for (const k of ['frames', 'mid']) {
+      const f = s.fallbacks[0][k], p = s.plugin[k];
+      assert.ok(f.max <= p.max + grid && f.rms <= p.rms + grid,
+                `dmcdec's GLB (${k}): ${f.max} / ${f.rms}, the plugin's ${p.max} / ${p.rms}, the grid ${grid}`);
     }
   } finally {
     rmSync(dir, { recursive: true, force: true });
