@@ -93,7 +93,7 @@ FUZZ_REPLAY  := $(FUZZ_TARGETS:%=$(OUT)/fuzz/replay_%)
 BENCH_BIN  := $(OUT)/bench/bench_metric
 BENCH_BIN  += $(OUT)/bench/bench_cholesky $(OUT)/bench/bench_connectivity
 # subdivide: issue 23's big inputs (pdance subdivided 1-3 times), for the scale figures
-BENCH_BIN  += $(OUT)/bench/subdivide
+BENCH_BIN  += $(OUT)/bench/subdivide $(OUT)/bench/bench_patches
 
 # Debian packages the project builds and tests with (README: "Dependencies").
 DEB_PACKAGES := build-essential pkg-config libcmocka-dev libsuitesparse-dev liblapack-dev \
@@ -165,6 +165,11 @@ $(OUT)/bench/%: tests/bench/%.c $(OUT)/lib/libdmc.a
 	$(Q)$(CC) $(ALL_CFLAGS) $(INC_ALL) $(ALL_LDFLAGS) -o $@ $< $(OUT)/lib/libdmc.a $(LIBS)
 
 # bench_cholesky compares the library's sparse Cholesky with CHOLMOD's
+$(OUT)/bench/bench_patches: tests/bench/bench_patches.c c/dec/laplacian.h $(OUT)/lib/libdmc.a
+	@mkdir -p $(dir $@)
+	@$(if $(Q),echo "  CC      $<")
+	$(Q)$(CC) $(ALL_CFLAGS) $(INC_ALL) $(ALL_LDFLAGS) -o $@ $< $(OUT)/lib/libdmc.a $(LIBS)
+
 $(OUT)/bench/bench_cholesky: tests/bench/bench_cholesky.c c/dec/cholesky.h $(OUT)/lib/libdmc.a
 	@mkdir -p $(dir $@)
 	@$(if $(Q),echo "  CC      $<")
