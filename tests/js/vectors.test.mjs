@@ -127,7 +127,7 @@ test('files with patches (a big mesh\'s) go to the FAMC module too: the default 
   for (const file of ['dmc_decoder.wasm', ...(build.simd ? ['dmc_decoder_simd.wasm'] : [])]) {
     const r = rawDecode(file, bytes);
     assert.equal(r.status, STATUS.DMC_ERROR_UNSUPPORTED, file);
-    assert.match(r.message, /patches of 256 vertices need a decoder built with them/, file);
+    assert.match(r.message, /patches of 256 vertices need the whole decoder/, file);
     assert.equal(r.events, 0, file);
   }
   assert.equal(rawDecode('dmc_decoder_famc.wasm', bytes).status, 0);
