@@ -309,10 +309,11 @@ WASM_CFLAGS := -std=c99 $(WARN) $(FPFLAGS) -DNDEBUG -DDMC_DECODE_ONLY -Iinclude
 # -Oz at the link runs Debian's wasm-opt (binaryen) -Oz, which also strips
 # names and debug sections (--converge: its passes again until the module
 # stops shrinking, 0.25 KB gzipped; then twice --flatten --rereloop -Oz,
-# which rebuilds the control flow: 0.25-0.3 KB gzipped); malloc and free
+# which rebuilds the control flow: 0.25-0.3 KB gzipped; and -Oz once more,
+# which the second round leaves room for: 0.11-0.13 KB); malloc and free
 # are wasm/malloc.c's (-sMALLOC=none), 0.7 KB gzipped smaller than emmalloc
 # (itself 5 KB smaller than dlmalloc); the decoder never reads errno
-WASM_PASSES := --converge,--flatten,--rereloop,-Oz,--flatten,--rereloop,-Oz
+WASM_PASSES := --converge,--flatten,--rereloop,-Oz,--flatten,--rereloop,-Oz,-Oz
 WASM_LDFLAGS := -Oz --no-entry -sSTANDALONE_WASM -sALLOW_MEMORY_GROWTH -sTOTAL_STACK=1MB \
                 -sINITIAL_MEMORY=4MB -sMALLOC=none -sSUPPORT_ERRNO=0 -sBINARYEN_EXTRA_PASSES=$(WASM_PASSES) \
                 -sEXPORTED_FUNCTIONS=$(subst $(WASM_SPACE),$(WASM_COMMA),$(strip $(WASM_EXPORTS:%=_%)))

@@ -20,9 +20,11 @@
 //                         and CommonJS when required; embedded too
 //   dist/embedded.cjs     CommonJS, embedded: requires dmc_decoder.js
 //   dist/index.d.mts, dist/index.d.cts   the types for each
-// The JS is minified (comments and indentation dropped, one line per source
-// line kept) with Debian's acorn, the tokenizer emcc uses. The output is a
-// pure function of the inputs (no dates), so rebuilding gives the same bytes.
+// The JS is minified twice: comments and indentation dropped with Debian's
+// acorn (the tokenizer emcc uses), then Debian's terser (local names and the
+// internal properties of INTERNAL renamed, what compresses folded). The
+// output is a pure function of the inputs (no dates), so rebuilding gives
+// the same bytes.
 import { createHash } from 'node:crypto';
 import { mkdirSync, readFileSync, renameSync, rmSync, writeFileSync } from 'node:fs';
 import { createRequire } from 'node:module';
@@ -55,8 +57,9 @@ function loadAcorn() {
 const acorn = loadAcorn();
 
 // terser (Debian's package: make deps), after the token minifier: it
-// mangles local names and folds what compresses, about 15% of the loader's
-// gzip size; deterministic, so the bytes still repeat.
+// mangles local names (and INTERNAL's properties) and folds what
+// compresses, about 15% of the loader's gzip size; deterministic, so the
+// bytes still repeat.
 function loadTerser() {
   const require = createRequire(import.meta.url);
   // Debian's terser finds its own dependencies in /usr/share/nodejs, which
@@ -71,15 +74,37 @@ function loadTerser() {
     try {
       return require('/usr/share/nodejs/terser');
     } catch {
-      console.error('pack.mjs: terser not found (Debian package terser: make deps)');
-      process.exit(1);
+      // the package still builds and works, only larger (about 0.8 KB
+      // gzipped: tests/js/sizes.test.mjs then fails its budgets)
+      console.error('pack.mjs: terser not found (Debian package terser: make deps): ' +
+                    'the JS is minified without it, and larger');
+      return null;
     }
   }
 }
 const terser = loadTerser();
 const KEEP = /webpackIgnore|@vite-ignore/;
+// Properties terser may rename too (mangle.properties): those of the
+// loader's own objects (the instance wrapper, the session) and the private
+// fields (_name) of the public classes, about 0.1 KB of the default entry's
+// gzip. A list, not a pattern (/^_/ would take the wasm's _initialize): the
+// API's names (index.d.ts), the wasm's exports and imports (looked up by
+// name: e._initialize, env), what three.js and the tests read and the
+// host's (fs.readFile, process.getBuiltinModule) must keep theirs, and a
+// property left off the list only stays long. Checked below: none of them
+// is a word of the types or of three.js.
+const INTERNAL = ['scratch', 'clearError', 'inputSize', 'u8', 'U8', 'U32', 'I32', 'F32', 'F64', 'fail',
+  'stage', 'seen', 'ptr', 'framePtr', 'pick', 'alive', 'raise', 'abandon', '_w', '_s', '_famcNow', '_famc',
+  '_load', '_open', '_session', '_originalOrder', '_vertexMap', '_pushOptions'];
+for (const file of ['index.d.ts', 'three.d.ts', 'three.js']) {
+  const words = new Set(readFileSync(join(args.src, file), 'utf8').match(/[\w$]+/g));
+  const clash = INTERNAL.filter((name) => words.has(name));
+  if (clash.length) throw new Error(`pack.mjs: ${clash.join(', ')} in js/src/${file}: not internal, take off INTERNAL`);
+}
+const MANGLE = { properties: { regex: new RegExp(`^(${INTERNAL.map((n) => n.replace(/\$/g, '\\$')).join('|')})$`) } };
 async function squeeze(text, module) {
-  const r = await terser.minify(text, { module, compress: { passes: 2 }, mangle: true,
+  if (!terser) return text.endsWith('\n') ? text : text + '\n';
+  const r = await terser.minify(text, { module, compress: { passes: 2 }, mangle: MANGLE,
     format: { comments: (node, c) => KEEP.test(c.value), quote_style: 3 } });
   return r.code + '\n';
 }

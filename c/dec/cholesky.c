@@ -503,7 +503,10 @@ internal:
     status = dmc_fail(err, DMC_ERROR_BAD_DATA, "cholesky: internal error in the supernode structure");
     goto done;
 oom:
-    status = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "cholesky: out of memory (n = %d)", n);
+    /* %u, as analyze and the numeric phase write it: one string in the
+     * wasm, and n >= 0 prints as with %d */
+    status = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "cholesky: out of memory (n = %u)",
+                      (unsigned)n);
 done:
     dmc_free(al, nchild);
     dmc_free(al, fs_first);
@@ -723,111 +726,18 @@ done:
 /* Dense kernels                                                            */
 /* ------------------------------------------------------------------------ */
 
-/* The micro-kernels below compute C[i + u*ldc] = (zero ? 0 : C[i + u*ldc])
+/* The micro-kernel below computes C[i + u*ldc] = (zero ? 0 : C[i + u*ldc])
  * - sum_k A[i + k*lda] * B[u + k*ldb] for a block of rows i and columns u,
  * each entry subtracting its products one by one in ascending k. Any
- * blocking of the loops around them therefore gives the same bits. */
-
-static void micro_4x4(size_t K, const double *restrict a, size_t lda, const double *restrict b,
-                      size_t ldb, double *restrict c, size_t ldc, int zero)
-{
-    double *c0 = c, *c1 = c + ldc, *c2 = c + 2 * ldc, *c3 = c + 3 * ldc;
-    double x00, x01, x02, x03, x10, x11, x12, x13;
-    double x20, x21, x22, x23, x30, x31, x32, x33;
-    size_t k;
-    if (zero) {
-        x00 = x01 = x02 = x03 = x10 = x11 = x12 = x13 = 0.0;
-        x20 = x21 = x22 = x23 = x30 = x31 = x32 = x33 = 0.0;
-    } else {
-        x00 = c0[0]; x01 = c0[1]; x02 = c0[2]; x03 = c0[3];
-        x10 = c1[0]; x11 = c1[1]; x12 = c1[2]; x13 = c1[3];
-        x20 = c2[0]; x21 = c2[1]; x22 = c2[2]; x23 = c2[3];
-        x30 = c3[0]; x31 = c3[1]; x32 = c3[2]; x33 = c3[3];
-    }
-    for (k = 0; k < K; k++, a += lda, b += ldb) {
-        double a0 = a[0], a1 = a[1], a2 = a[2], a3 = a[3];
-        double b0 = b[0], b1 = b[1], b2 = b[2], b3 = b[3];
-        x00 -= a0 * b0; x01 -= a1 * b0; x02 -= a2 * b0; x03 -= a3 * b0;
-        x10 -= a0 * b1; x11 -= a1 * b1; x12 -= a2 * b1; x13 -= a3 * b1;
-        x20 -= a0 * b2; x21 -= a1 * b2; x22 -= a2 * b2; x23 -= a3 * b2;
-        x30 -= a0 * b3; x31 -= a1 * b3; x32 -= a2 * b3; x33 -= a3 * b3;
-    }
-    c0[0] = x00; c0[1] = x01; c0[2] = x02; c0[3] = x03;
-    c1[0] = x10; c1[1] = x11; c1[2] = x12; c1[3] = x13;
-    c2[0] = x20; c2[1] = x21; c2[2] = x22; c2[3] = x23;
-    c3[0] = x30; c3[1] = x31; c3[2] = x32; c3[3] = x33;
-}
-
-/* four rows, one column */
-static void micro_4x1(size_t K, const double *restrict a, size_t lda, const double *restrict b,
-                      size_t ldb, double *restrict c, int zero)
-{
-    double x0, x1, x2, x3;
-    size_t k;
-    if (zero) {
-        x0 = x1 = x2 = x3 = 0.0;
-    } else {
-        x0 = c[0]; x1 = c[1]; x2 = c[2]; x3 = c[3];
-    }
-    for (k = 0; k < K; k++, a += lda, b += ldb) {
-        double bb = b[0];
-        x0 -= a[0] * bb; x1 -= a[1] * bb; x2 -= a[2] * bb; x3 -= a[3] * bb;
-    }
-    c[0] = x0; c[1] = x1; c[2] = x2; c[3] = x3;
-}
-
-/* one row, four columns */
-static void micro_1x4(size_t K, const double *restrict a, size_t lda, const double *restrict b,
-                      size_t ldb, double *restrict c, size_t ldc, int zero)
-{
-    double x0, x1, x2, x3;
-    size_t k;
-    if (zero) {
-        x0 = x1 = x2 = x3 = 0.0;
-    } else {
-        x0 = c[0]; x1 = c[ldc]; x2 = c[2 * ldc]; x3 = c[3 * ldc];
-    }
-    for (k = 0; k < K; k++, a += lda, b += ldb) {
-        double a0 = a[0];
-        x0 -= a0 * b[0]; x1 -= a0 * b[1]; x2 -= a0 * b[2]; x3 -= a0 * b[3];
-    }
-    c[0] = x0; c[ldc] = x1; c[2 * ldc] = x2; c[3 * ldc] = x3;
-}
-
-static void micro_1x1(size_t K, const double *restrict a, size_t lda, const double *restrict b,
-                      size_t ldb, double *restrict c, int zero)
-{
-    double x0 = zero ? 0.0 : c[0];
-    size_t k;
-    for (k = 0; k < K; k++, a += lda, b += ldb)
-        x0 -= a[0] * b[0];
-    c[0] = x0;
-}
-
-/* C -= A B^T (C = -A B^T when zero) for the lower block trapezoid of the
- * m x n matrix C: the 4 x 4 blocks (i, j) with j < i + 4 (entries above the
- * diagonal of the diagonal blocks are computed too, and never read). A is
- * m x K, B is n x K, both column-major. Row strips outside, column blocks
- * inside, so that a strip of A is read from memory once. */
-static void gemm_lower(size_t m, size_t n, size_t K, const double *A, size_t lda,
-                       const double *B, size_t ldb, double *C, size_t ldc, int zero)
-{
-    size_t i, j;
-    for (i = 0; i + 4 <= m; i += 4) {
-        size_t jend = i + 4 < n ? i + 4 : n;
-        for (j = 0; j + 4 <= jend; j += 4)
-            micro_4x4(K, A + i, lda, B + j, ldb, C + i + j * ldc, ldc, zero);
-        for (; j < jend; j++)
-            micro_4x1(K, A + i, lda, B + j, ldb, C + i + j * ldc, zero);
-    }
-    for (; i < m; i++) {
-        size_t jend = i + 1 < n ? i + 1 : n;
-        for (j = 0; j + 4 <= jend; j += 4)
-            micro_1x4(K, A + i, lda, B + j, ldb, C + i + j * ldc, ldc, zero);
-        for (; j < jend; j++)
-            micro_1x1(K, A + i, lda, B + j, ldb, C + i + j * ldc, zero);
-    }
-}
+ * blocking of the loops around it therefore gives the same bits.
+ *
+ * It is the only one: every update (a descendant's, the panel's) packs its
+ * operand first. Unpacked kernels (4 x 4, 4 x 1, 1 x 4 and 1 x 1) for the
+ * updates of fewer than 8 columns and the panel's blocks of four computed
+ * the same bits, a little faster natively (the factorisation of pdance
+ * 6.2 against 6.8 ms, about 0.5% of its decode) and no faster in the wasm
+ * decode, for 1.5-1.7 KB of the wasm (0.6-0.7 KB gzipped: docs/WASM.md,
+ * "Smaller: issue 25"). */
 
 /* Packed operands: strip s of a packed m x K matrix holds rows 4s..4s+3 as
  * P[(s*K + k)*4 + t] (rows past m are zero), so that the micro-kernel reads
@@ -903,8 +813,11 @@ static void micro_packed(size_t K, const double *restrict a, const double *restr
     }
 }
 
-/* gemm_lower with A packed (P, m rows) and B = its first n rows: the common
- * case C = -L_d L_d^T of a descendant, and the panel update. */
+/* C -= A A_n^T (C = -A A_n^T when zero), A packed (P, m rows) and A_n its
+ * first n rows, for the lower block trapezoid of the m x n matrix C: the
+ * 4 x 4 blocks (i, j) with j < i + 4 (entries above the diagonal of the
+ * diagonal blocks are computed too, and never read). The update C = -L_d
+ * L_d^T of a descendant, and the panel's. */
 static void gemm_lower_packed(size_t m, size_t n, size_t K, const double *P, double *C,
                               size_t ldc, int zero)
 {
@@ -947,7 +860,6 @@ static void scale(double *y, double a, size_t len)
  * Returns -1, or the local column whose pivot is not positive (then *pivot
  * is its value). */
 #define PANEL_NB 32
-#define PACK_MIN 8 /* descendant updates touching fewer columns are not packed */
 static int32_t panel_factor(double *L, size_t m, int32_t w, double *pack, double *pivot)
 {
     size_t cb, W = (size_t)w;
@@ -959,9 +871,10 @@ static int32_t panel_factor(double *L, size_t m, int32_t w, double *pack, double
         }
         for (sb = cb; sb < cb + bw; sb += 4) {
             size_t sw = cb + bw - sb < 4 ? cb + bw - sb : 4, u, u2;
-            if (sb > cb)
-                gemm_lower(m - sb, sw, sb - cb, L + sb + cb * m, m, L + sb + cb * m, m,
-                           L + sb + sb * m, m, 0);
+            if (sb > cb) {
+                pack_strips(m - sb, sb - cb, L + sb + cb * m, m, pack);
+                gemm_lower_packed(m - sb, sw, sb - cb, pack, L + sb + sb * m, m, 0);
+            }
             for (u = 0; u < sw; u++) {
                 size_t c = sb + u;
                 double *col = L + c * m, d;
@@ -1051,12 +964,8 @@ dmc_status dmc_cholesky_numeric(dmc_cholesky *ch, const double *values, dmc_erro
             n2 = md - p1;
             for (ii = 0; ii < n2; ii++)
                 rel[ii] = map[rd[p1 + ii]];
-            if (n1 >= PACK_MIN) {
-                pack_strips(n2, wd, Ld + p1, md, pack);
-                gemm_lower_packed(n2, n1, wd, pack, cw, n2, 1);
-            } else {
-                gemm_lower(n2, n1, wd, Ld + p1, md, Ld + p1, md, cw, n2, 1);
-            }
+            pack_strips(n2, wd, Ld + p1, md, pack);
+            gemm_lower_packed(n2, n1, wd, pack, cw, n2, 1);
             for (jj = 0; jj < n1; jj++) {
                 double *t = Ls + (size_t)(rd[p1 + jj] - f) * ms;
                 const double *c = cw + jj * n2;
@@ -1089,7 +998,8 @@ dmc_status dmc_cholesky_numeric(dmc_cholesky *ch, const double *values, dmc_erro
     status = DMC_OK;
     goto done;
 oom:
-    status = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "cholesky: out of memory (n = %d)", ch->n);
+    status = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "cholesky: out of memory (n = %u)",
+                      (unsigned)ch->n);
 done:
     dmc_free(al, map);
     dmc_free(al, head);
@@ -1254,24 +1164,12 @@ static void solve_forward(const dmc_cholesky *ch, double *X, size_t R)
         const double *L = ch->lx + ch->valptr[s];
         double *Y = X + f * R;
         size_t c, k;
-        /* the diagonal block, four rows at a time:
-         * y_c = (b_c - sum_{k<c} L_ck y_k) / L_cc, k ascending */
-        for (c = 0; c + 4 <= w; c += 4) {
-            double *y0 = Y + c * R, *y1 = y0 + R, *y2 = y1 + R, *y3 = y2 + R;
-            const double *l = L + c + c * m;
-            rows_sub4(R, c, L + c, m, Y, y0, y1, y2, y3);
-            scale(y0, 1.0 / l[0], R);
-            axpy_sub(y1, y0, l[1], R);
-            scale(y1, 1.0 / l[1 + m], R);
-            axpy_sub(y2, y0, l[2], R);
-            axpy_sub(y2, y1, l[2 + m], R);
-            scale(y2, 1.0 / l[2 + 2 * m], R);
-            axpy_sub(y3, y0, l[3], R);
-            axpy_sub(y3, y1, l[3 + m], R);
-            axpy_sub(y3, y2, l[3 + 2 * m], R);
-            scale(y3, 1.0 / l[3 + 3 * m], R);
-        }
-        for (; c < w; c++) {
+        /* the diagonal block, a row at a time: y_c = (b_c - sum_{k<c} L_ck
+         * y_k) / L_cc, k ascending. Four rows at a time (rows_sub4 for k
+         * below the block of four, then axpy_sub inside it) subtracted the
+         * same products in the same order, so the same bits, and measured
+         * no faster in the wasm decode, for 0.4 KB of the wasm (docs/WASM.md) */
+        for (c = 0; c < w; c++) {
             double *yc = Y + c * R;
             row_sub1(R, c, L + c, m, Y, yc);
             scale(yc, 1.0 / L[c + c * m], R);

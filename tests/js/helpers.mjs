@@ -112,18 +112,22 @@ export function expected(entry) {
 // whose decoder went into a module of its own, the JS switching to it, and
 // wasm-opt --converge took 0.25 KB back; 38,813 B after issue 25's item 4:
 // no qsort, wasm/malloc.c, --flatten --rereloop, bulk memory in the SIMD
-// build), about 300 B above it, so that a growth is seen; raise it on
-// purpose only. Issue 25's goal is 30 KB (30,720 B), which the wasm alone
-// exceeds (docs/WASM.md, "What a page fetches").
-export const PAYLOAD_BUDGET = 39100;
+// build; 37,812 B after issue 25's item 5: terser renames the loader's
+// internal properties, the Cholesky has one dense kernel and solves its
+// diagonal blocks forward a row at a time, one more wasm-opt -Oz),
+// about 2% above it, so that a growth is seen; raise it on purpose only.
+// Issue 25's goal is 30 KB (30,720 B), which the wasm alone exceeds
+// (docs/WASM.md, "What a page fetches").
+export const PAYLOAD_BUDGET = 38600;
 // the default entry's JS alone (index.mjs: 6,183 B with the switch to the
-// FAMC module), and the single-file entries (146,503 B with the FAMC module
-// inside: 146,616 B the classic script), each about 2% above what it measured
-export const LOADER_BUDGET = 6300;
-export const EMBEDDED_BUDGET = 150000;
+// FAMC module, 5,368 B minified by terser), and the single-file entries
+// (136,731 B with the FAMC module inside: 136,798 B the classic script),
+// each about 2% above what it measured
+export const LOADER_BUDGET = 5480;
+export const EMBEDDED_BUDGET = 139500;
 // the FAMC module (dmc_decoder_famc.wasm, gzip -9), which the default entry
-// fetches only for a FAMC file: 41,699 B measured, a small margin above
-export const FAMC_BUDGET = 42000;
+// fetches only for a FAMC file: 40,610 B measured, a small margin above
+export const FAMC_BUDGET = 41000;
 
 // CRC-32 (ISO-HDLC) of bytes: the chunks' checksum (FORMAT.md), and PNG's
 export function crc32(bytes) {
