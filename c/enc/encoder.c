@@ -347,6 +347,7 @@ static dmc_pca_input segment_input(const encoder_state *e, const segment_work *w
     in.first = w->first;
     in.frames = w->frames;
     in.new_to_old = e->new_to_old;
+    in.gram_block = 0;
     return in;
 }
 

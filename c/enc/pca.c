@@ -102,6 +102,66 @@ static void normalise_signs(double *vecs, size_t n, uint32_t count)
     }
 }
 
+/* Vertices a block of the Gram matrix's sum: V for one dsyrk. */
+static uint32_t gram_block(const dmc_pca_input *in)
+{
+    uint32_t V = in->vertex_count;
+    if (V < 3 * in->frames)
+        return V;
+    if (in->gram_block)
+        return in->gram_block < V ? in->gram_block : V;
+    return (uint64_t)V * 3 * in->frames * sizeof(double) <= DMC_PCA_WHOLE_BYTES ? V : DMC_PCA_GRAM_BLOCK;
+}
+
+/* Centred trajectories of vertices [v0, v0 + n) into A (n x 3F, column
+ * major): the whole matrix's doubles, with mean from column_means. */
+static void centred_block(const dmc_pca_input *in, const double *mean, uint32_t v0, uint32_t n, double *A)
+{
+    uint32_t F = in->frames, V = in->vertex_count, f, v, a;
+    for (f = 0; f < F; f++) {
+        const float *frame = in->positions + (size_t)(in->first + f) * V * 3;
+        for (v = 0; v < n; v++) {
+            uint32_t src = in->new_to_old ? in->new_to_old[v0 + v] : v0 + v;
+            for (a = 0; a < 3; a++)
+                A[v + (size_t)n * (a * F + f)] = (double)frame[3 * (size_t)src + a] - mean[a * F + f];
+        }
+    }
+}
+
+/* Each column's mean, summed in vertex order as over the whole matrix. */
+static void column_means(const dmc_pca_input *in, double *mean)
+{
+    uint32_t F = in->frames, V = in->vertex_count, f, v, a;
+    for (f = 0; f < F; f++) {
+        const float *frame = in->positions + (size_t)(in->first + f) * V * 3;
+        for (a = 0; a < 3; a++) {
+            double s = 0.0;
+            for (v = 0; v < V; v++)
+                s += frame[3 * (size_t)(in->new_to_old ? in->new_to_old[v] : v) + a];
+            mean[a * F + f] = s / V;
+        }
+    }
+}
+
+/* g (3F x 3F, lower) = A^T A summed over blocks of `block` vertices. */
+static dmc_status blocked_gram(const dmc_alloc *alloc, const dmc_pca_input *in, const double *mean, uint32_t block,
+                               double *g, dmc_error *err)
+{
+    const int n3 = (int)(3 * in->frames);
+    const double one = 1.0, zero = 0.0;
+    double *A = dmc_alloc_array(alloc, (size_t)block * n3, sizeof *A);
+    uint32_t v0;
+    if (!A)
+        return dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the PCA's blocks of %u vertices", block);
+    for (v0 = 0; v0 < in->vertex_count; v0 += block) {
+        int nb = (int)(in->vertex_count - v0 < block ? in->vertex_count - v0 : block);
+        centred_block(in, mean, v0, (uint32_t)nb, A);
+        dsyrk_("L", "T", &n3, &nb, &one, A, &nb, v0 ? &one : &zero, g, &n3, 1, 1);
+    }
+    dmc_free(alloc, A);
+    return DMC_OK;
+}
+
 dmc_status dmc_pca_compute(const dmc_alloc *alloc, const dmc_pca_input *in, uint32_t B, dmc_pca *pca,
                            dmc_error *err)
 {
@@ -124,6 +184,19 @@ dmc_status dmc_pca_compute(const dmc_alloc *alloc, const dmc_pca_input *in, uint
     pca->mean = dmc_alloc_zeroed(alloc, (size_t)n3, sizeof(double));
     pca->basis = dmc_alloc_array(alloc, (size_t)n3 * (B ? B : 1), sizeof(double));
     pca->eigenvalues = dmc_alloc_array(alloc, B ? B : 1, sizeof(double));
+    if (B > 0 && gram_block(in) < V) {
+        /* big: the Gram matrix in blocks, the whole A never held */
+        g = dmc_alloc_array(alloc, (size_t)n3 * n3, sizeof *g);
+        if (!pca->mean || !pca->basis || !pca->eigenvalues || !g) {
+            st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the PCA of %u x %u", V, F);
+            goto done;
+        }
+        column_means(in, pca->mean);
+        st = blocked_gram(alloc, in, pca->mean, gram_block(in), g, err);
+        if (st == DMC_OK)
+            st = leading_eigenpairs(alloc, g, n3, (int)B, pca->eigenvalues, pca->basis, err);
+        goto trim;
+    }
     A = dmc_alloc_array(alloc, (size_t)V * n3, sizeof(double));
     if (!pca->mean || !pca->basis || !pca->eigenvalues || !A) {
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the PCA of %u x %u", V, F);
@@ -185,6 +258,7 @@ dmc_status dmc_pca_compute(const dmc_alloc *alloc, const dmc_pca_input *in, uint
         }
         dmc_free(alloc, u);
     }
+trim:
     if (st == DMC_OK) {
         /* directions without variance carry nothing (and would make the
          * quantised basis singular): keep those with eigenvalue above

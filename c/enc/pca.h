@@ -24,12 +24,18 @@ typedef struct dmc_pca_input {
     const float *positions;
     uint32_t vertex_count, first, frames;
     const uint32_t *new_to_old;
+    uint32_t gram_block; /* vertices a block of the Gram matrix's sum; 0: automatic (below) */
 } dmc_pca_input;
 
 /* basis_count is clamped to min(3F, V). The centred trajectory matrix
  * (V x 3F doubles, 24 bytes per vertex and frame) lives only during the
  * call: dmc_pca_project rebuilds it from the floats and the mean, block by
- * block, with the same doubles. */
+ * block, with the same doubles. Where it would take more than
+ * DMC_PCA_WHOLE_BYTES (and V >= 3F), the Gram matrix is summed over blocks
+ * of DMC_PCA_GRAM_BLOCK vertices instead, one block of centred doubles at
+ * a time (other sums: other bits than one dsyrk, still deterministic). */
+#define DMC_PCA_WHOLE_BYTES ((uint64_t)1 << 30)
+#define DMC_PCA_GRAM_BLOCK 65536u
 dmc_status dmc_pca_compute(const dmc_alloc *alloc, const dmc_pca_input *in, uint32_t basis_count, dmc_pca *out,
                            dmc_error *err);
 
