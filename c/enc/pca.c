@@ -102,12 +102,10 @@ static void normalise_signs(double *vecs, size_t n, uint32_t count)
     }
 }
 
-/* Vertices a block of the Gram matrix's sum: V for one dsyrk. */
+/* Vertices a block of the Gram matrix's sum (V >= 3F): V for one dsyrk. */
 static uint32_t gram_block(const dmc_pca_input *in)
 {
     uint32_t V = in->vertex_count;
-    if (V < 3 * in->frames)
-        return V;
     if (in->gram_block)
         return in->gram_block < V ? in->gram_block : V;
     return (uint64_t)V * 3 * in->frames * sizeof(double) <= DMC_PCA_WHOLE_BYTES ? V : DMC_PCA_GRAM_BLOCK;
@@ -143,7 +141,8 @@ static void column_means(const dmc_pca_input *in, double *mean)
     }
 }
 
-/* g (3F x 3F, lower) = A^T A summed over blocks of `block` vertices. */
+/* g (3F x 3F, lower) = A^T A summed over blocks of `block` vertices (one
+ * dsyrk of the whole A with block V). */
 static dmc_status blocked_gram(const dmc_alloc *alloc, const dmc_pca_input *in, const double *mean, uint32_t block,
                                double *g, dmc_error *err)
 {
@@ -165,11 +164,10 @@ static dmc_status blocked_gram(const dmc_alloc *alloc, const dmc_pca_input *in, 
 dmc_status dmc_pca_compute(const dmc_alloc *alloc, const dmc_pca_input *in, uint32_t B, dmc_pca *pca,
                            dmc_error *err)
 {
-    const float *positions = in->positions;
-    const uint32_t V = in->vertex_count, first = in->first, F = in->frames, *new_to_old = in->new_to_old;
+    const uint32_t V = in->vertex_count, F = in->frames;
     const int n3 = (int)(3 * F), nv = (int)V;
     double *A = NULL, *g = NULL;
-    uint32_t f, v, a, j;
+    uint32_t j;
     dmc_status st = DMC_OK;
     const double one = 1.0, zero = 0.0;
 
@@ -184,62 +182,34 @@ dmc_status dmc_pca_compute(const dmc_alloc *alloc, const dmc_pca_input *in, uint
     pca->mean = dmc_alloc_zeroed(alloc, (size_t)n3, sizeof(double));
     pca->basis = dmc_alloc_array(alloc, (size_t)n3 * (B ? B : 1), sizeof(double));
     pca->eigenvalues = dmc_alloc_array(alloc, B ? B : 1, sizeof(double));
-    if (B > 0 && gram_block(in) < V) {
-        /* big: the Gram matrix in blocks, the whole A never held */
-        g = dmc_alloc_array(alloc, (size_t)n3 * n3, sizeof *g);
-        if (!pca->mean || !pca->basis || !pca->eigenvalues || !g) {
-            st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the PCA of %u x %u", V, F);
-            goto done;
-        }
-        column_means(in, pca->mean);
-        st = blocked_gram(alloc, in, pca->mean, gram_block(in), g, err);
-        if (st == DMC_OK)
-            st = leading_eigenpairs(alloc, g, n3, (int)B, pca->eigenvalues, pca->basis, err);
-        goto trim;
-    }
-    A = dmc_alloc_array(alloc, (size_t)V * n3, sizeof(double));
-    if (!pca->mean || !pca->basis || !pca->eigenvalues || !A) {
+    if (!pca->mean || !pca->basis || !pca->eigenvalues) {
         st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the PCA of %u x %u", V, F);
         goto done;
     }
-    /* A[v + V * (a F + f)] = position - mean, column-major V x 3F */
-    for (f = 0; f < F; f++) {
-        const float *frame = positions + (size_t)(first + f) * V * 3;
-        for (v = 0; v < V; v++) {
-            uint32_t src = new_to_old ? new_to_old[v] : v;
-            for (a = 0; a < 3; a++)
-                A[v + (size_t)V * (a * F + f)] = frame[3 * (size_t)src + a];
-        }
-    }
-    for (j = 0; j < (uint32_t)n3; j++) {
-        double s = 0.0, mean;
-        double *col = A + (size_t)V * j;
-        for (v = 0; v < V; v++)
-            s += col[v];
-        mean = s / V;
-        pca->mean[j] = mean;
-        for (v = 0; v < V; v++)
-            col[v] -= mean;
-    }
+    column_means(in, pca->mean);
     if (B == 0)
         goto done;
     if (V >= 3 * F) {
+        /* A^T A (3F x 3F), in one dsyrk or, big, over blocks of vertices */
         g = dmc_alloc_array(alloc, (size_t)n3 * n3, sizeof *g);
         if (!g) {
             st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the Gram matrix");
             goto done;
         }
-        dsyrk_("L", "T", &n3, &nv, &one, A, &nv, &zero, g, &n3, 1, 1);
-        st = leading_eigenpairs(alloc, g, n3, (int)B, pca->eigenvalues, pca->basis, err);
+        st = blocked_gram(alloc, in, pca->mean, gram_block(in), g, err);
+        if (st == DMC_OK)
+            st = leading_eigenpairs(alloc, g, n3, (int)B, pca->eigenvalues, pca->basis, err);
     } else {
         /* A A^T (V x V), eigenvectors u_j; basis_j = A^T u_j / |A^T u_j| */
         double *u = dmc_alloc_array(alloc, (size_t)V * B, sizeof *u);
+        A = dmc_alloc_array(alloc, (size_t)V * n3, sizeof *A);
         g = dmc_alloc_array(alloc, (size_t)V * V, sizeof *g);
-        if (!g || !u) {
+        if (!g || !u || !A) {
             dmc_free(alloc, u);
             st = dmc_fail(err, DMC_ERROR_OUT_OF_MEMORY, "out of memory for the Gram matrix");
             goto done;
         }
+        centred_block(in, pca->mean, 0, V, A);
         dsyrk_("L", "N", &nv, &n3, &one, A, &nv, &zero, g, &nv, 1, 1);
         st = leading_eigenpairs(alloc, g, nv, (int)B, pca->eigenvalues, u, err);
         if (st == DMC_OK) {
@@ -258,7 +228,6 @@ dmc_status dmc_pca_compute(const dmc_alloc *alloc, const dmc_pca_input *in, uint
         }
         dmc_free(alloc, u);
     }
-trim:
     if (st == DMC_OK) {
         /* directions without variance carry nothing (and would make the
          * quantised basis singular): keep those with eigenvalue above
@@ -277,8 +246,8 @@ done:
     return st;
 }
 
-/* dmc_pca_project's work: block i's rows of A E, A rebuilt as
- * dmc_pca_compute built it (the float, then less the double mean). */
+/* dmc_pca_project's work: block i's rows of A E, A rebuilt by
+ * centred_block as dmc_pca_compute built it. */
 typedef struct project_job {
     const dmc_pca_input *in;
     const double *mean, *E;
@@ -291,22 +260,12 @@ static void project_block(void *ctx, uint32_t i, uint32_t worker)
 {
     const project_job *job = ctx;
     const dmc_pca_input *in = job->in;
-    const uint32_t V = in->vertex_count, F = in->frames, v0 = i * DMC_PCA_BLOCK;
+    const uint32_t V = in->vertex_count, v0 = i * DMC_PCA_BLOCK;
     const uint32_t R = V - v0 < DMC_PCA_BLOCK ? V - v0 : DMC_PCA_BLOCK;
     const double one = 1.0, zero = 0.0;
     double *A = job->scratch[worker];
     int rows = (int)R;
-    uint32_t f, r, a;
-    for (f = 0; f < F; f++) {
-        const float *frame = in->positions + (size_t)(in->first + f) * V * 3;
-        for (a = 0; a < 3; a++) {
-            double mean = job->mean[a * F + f], *col = A + (size_t)R * (a * F + f);
-            for (r = 0; r < R; r++) {
-                uint32_t src = in->new_to_old ? in->new_to_old[v0 + r] : v0 + r;
-                col[r] = (double)frame[3 * (size_t)src + a] - mean;
-            }
-        }
-    }
+    centred_block(in, job->mean, v0, R, A);
     dgemm_("N", "N", &rows, &job->bb, &job->n3, &one, A, &rows, job->E, &job->n3, &zero, job->AE + v0, &job->nv, 1,
            1);
 }
