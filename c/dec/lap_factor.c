@@ -85,20 +85,24 @@ void dmc_lap_factor_info(const dmc_lap_factor *f, dmc_cholesky_info *info)
     dmc_cholesky_get_info(f->chol[0], info);
 }
 
+/* The weight of entry k of vertex v's full row: lap->weights', or
+ * Tutte's 1 / deg(v) (as dmc_laplacian_apply takes it). */
+static double row_weight(const dmc_laplacian *lap, uint32_t v, uint32_t k)
+{
+    return lap->weights ? lap->weights[k] : 1.0 / (double)(lap->offsets[v + 1] - lap->offsets[v]);
+}
+
 #ifndef DMC_NO_PATCHES
-/* The sub-Laplacians' weights from lap's rows (Tutte's 1/deg of the full
- * row, or lap->weights). */
+/* The sub-Laplacians' weights: their full rows'. */
 static void sub_weights(dmc_lap_factor *f, const dmc_laplacian *lap)
 {
     uint32_t p, i, k;
     for (p = 0; p < f->patches; p++) {
         const dmc_laplacian *s = &f->sub[p];
         size_t base = (size_t)(s->neighbours - f->sub_neighbours);
-        for (i = 0; i < s->vertex_count; i++) {
-            uint32_t v = f->member[f->start[p] + i], deg = lap->offsets[v + 1] - lap->offsets[v];
+        for (i = 0; i < s->vertex_count; i++)
             for (k = s->offsets[i]; k < s->offsets[i + 1]; k++)
-                f->sub_weights[base + k] = lap->weights ? lap->weights[f->sub_entry[base + k]] : 1.0 / (double)deg;
-        }
+                f->sub_weights[base + k] = row_weight(lap, f->member[f->start[p] + i], f->sub_entry[base + k]);
     }
 }
 
@@ -282,7 +286,7 @@ static void patch_rows(const dmc_lap_factor *f, const dmc_laplacian *lap, uint32
             out[j] = q[(size_t)v * B + c0 + j] * steps[v];
         for (k = b; k < e && PATCHES(f); k++) {
             uint32_t u = lap->neighbours[k];
-            double w = lap->weights ? lap->weights[k] : 1.0 / (double)(e - b);
+            double w = row_weight(lap, v, k);
             if (lap->patch[u] == p)
                 continue;
             for (j = 0; j < n; j++)

@@ -129,7 +129,7 @@ export const LOADER_BUDGET = 5480;
 export const EMBEDDED_BUDGET = 139500;
 // the FAMC module (dmc_decoder_famc.wasm, gzip -9), the whole decoder,
 // which the default entry fetches only for a FAMC file or one with patches:
-// 40,610 B measured, then 41,351 B with format 5.0's patches, a small
+// 40,610 B measured, then 41,338 B with format 5.0's patches, a small
 // margin above
 export const FAMC_BUDGET = 42100;
 
